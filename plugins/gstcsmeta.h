@@ -1,0 +1,87 @@
+/* colorservo — what the elements of the plugin say to each other.
+ *
+ * Downstream, with each buffer (GstVideoRegionOfInterestMeta):
+ *  - roi_type "target" (colorclassify): rect = bounding box of the target, full-frame;
+ *    param structure "colorservo/target" with fields
+ *      cx, cy (gdouble, px)       centre of the fitted ellipse
+ *      major, minor (gdouble, px) ellipse semi-axes; angle (gdouble, deg)
+ *      radius (gdouble, px)       fitted circle radius
+ *      area (gdouble, px²)        pixels of the target component
+ *      sigma-x, sigma-y (gdouble, px) spread of the component
+ *      p-o (gdouble)              target prior p(o) used for the frame
+ *      confidence (gdouble, 0..1)
+ *      lighting (gint)            most likely lighting condition, −1 unknown
+ *      lost (gboolean)            TRUE: no target in this frame (rect is 0×0)
+ *  - roi_type "search-window" (windowcrop): rect = the window processed, full-frame;
+ *    param structure "colorservo/window" with fields
+ *      offset-x, offset-y (gint)  where the buffer's (0,0) lies in the full frame
+ *                                 (0,0 in mark mode, the crop origin in crop mode)
+ *      full-width, full-height (gint)  size of the full frame
+ *      fallback (gboolean)        TRUE: the window is the full frame (target lost)
+ *
+ * Upstream, as GST_EVENT_CUSTOM_UPSTREAM with a named structure:
+ *  - "colorservo/window-feedback" (targetservo → windowcrop, colorclassify):
+ *      lost (gboolean), cx, cy, sigma-x, sigma-y, radius (gdouble, px, full-frame),
+ *      shift-x, shift-y (gdouble, px): image motion the camera command just sent is
+ *      expected to cause (the paper's x_co, y_co of eq. 49's input), 0 for a static
+ *      camera; pts (guint64, GstClockTime of the frame)
+ *  - "colorservo/head-pose" (pantiltsink → targetservo, on its control pad):
+ *      pan, tilt (gdouble, deg), pan-rate, tilt-rate (gdouble, deg/s),
+ *      running-time (guint64, when the pose was read, GST_CLOCK_TIME_NONE unknown)
+ */
+#ifndef __GST_CS_META_H__
+#define __GST_CS_META_H__
+
+#include <gst/gst.h>
+#include <gst/video/video.h>
+#include "colorservo/target.h"
+
+G_BEGIN_DECLS
+
+#define GST_CS_ROI_TARGET "target"
+#define GST_CS_ROI_WINDOW "search-window"
+#define GST_CS_TARGET_PARAMS "colorservo/target"
+#define GST_CS_WINDOW_PARAMS "colorservo/window"
+#define GST_CS_EVENT_WINDOW_FEEDBACK "colorservo/window-feedback"
+#define GST_CS_EVENT_HEAD_POSE "colorservo/head-pose"
+#define GST_CS_PAN_TILT_CAPS "application/x-pan-tilt, format=(string)ptc1"
+
+/* Target meta: attach / read (FALSE when the buffer carries none). */
+GstVideoRegionOfInterestMeta *gst_cs_buffer_add_target_meta (GstBuffer *buf,
+    const cs_target *t);
+gboolean gst_cs_buffer_get_target (GstBuffer *buf, cs_target *t);
+
+/* Search-window meta. */
+typedef struct {
+  cs_rect rect;            /* full-frame window */
+  gint offset_x, offset_y; /* buffer origin in the full frame */
+  gint full_width, full_height;
+  gboolean fallback;
+} GstCsWindow;
+
+GstVideoRegionOfInterestMeta *gst_cs_buffer_add_window_meta (GstBuffer *buf,
+    const GstCsWindow *w);
+gboolean gst_cs_buffer_get_window (GstBuffer *buf, GstCsWindow *w);
+
+/* Window feedback event. */
+typedef struct {
+  gboolean lost;
+  gdouble cx, cy, sigma_x, sigma_y, radius;
+  gdouble shift_x, shift_y;
+  GstClockTime pts;
+} GstCsWindowFeedback;
+
+GstEvent *gst_cs_window_feedback_event_new (const GstCsWindowFeedback *fb);
+gboolean gst_cs_window_feedback_event_parse (GstEvent *event, GstCsWindowFeedback *fb);
+
+/* Head pose event. */
+typedef struct {
+  gdouble pan, tilt, pan_rate, tilt_rate;
+  GstClockTime running_time;
+} GstCsHeadPose;
+
+GstEvent *gst_cs_head_pose_event_new (const GstCsHeadPose *pose);
+gboolean gst_cs_head_pose_event_parse (GstEvent *event, GstCsHeadPose *pose);
+
+G_END_DECLS
+#endif

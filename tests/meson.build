@@ -1,0 +1,36 @@
+# Tests. Unit tests (Check) live in one folder per library area, element tests
+# (gst-check / GstHarness) in elements/, end-to-end pipeline tests in e2e/, fuzz
+# targets in fuzz/. Every test gets the environment below.
+shared_data_dir = meson.project_source_root() / '..' / 'shared' / 'data'
+
+test_env = environment()
+test_env.set('CK_DEFAULT_TIMEOUT', '300')
+test_env.set('CS_SHARED_DATA', shared_data_dir)
+test_env.set('CS_SOURCE_ROOT', meson.project_source_root())
+test_env.set('CS_BUILD_ROOT', meson.project_build_root())
+if gst_dep.found()
+  # Isolated registry: our plugin from the build tree plus the system's plugins
+  # (videotestsrc, appsrc, encoders) — never a colorservo installed on the machine.
+  test_env.set('GST_PLUGIN_PATH_1_0', meson.project_build_root() / 'plugins')
+  test_env.set('GST_PLUGIN_SYSTEM_PATH_1_0', gst_dep.get_variable('pluginsdir'))
+  test_env.set('GST_PLUGIN_LOADING_WHITELIST', '')
+  test_env.set('GST_DEBUG', 'GST_REFCOUNTING:2,*:1')
+endif
+
+# Unit-test helper: cs_test(name, sources [, deps, timeout, suite])
+unit_deps = [libcolorservo_dep, check_dep, m_dep]
+unit_inc = include_directories('.')
+
+foreach area : ['colour', 'model', 'blob', 'control', 'window', 'ptz', 'sim']
+  if fs.exists(area / 'meson.build')
+    subdir(area)
+  endif
+endforeach
+if gst_dep.found() and gstcheck_dep.found()
+  subdir('elements')
+endif
+foreach extra : ['e2e', 'fuzz']
+  if fs.exists(extra / 'meson.build')
+    subdir(extra)
+  endif
+endforeach
