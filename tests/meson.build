@@ -21,6 +21,11 @@ endif
 unit_deps = [libcolorservo_dep, check_dep, m_dep]
 unit_inc = include_directories('.')
 
+# tests/common: helpers shared by tests (synthetic images); defines synth_dep.
+if fs.exists('common' / 'meson.build')
+  subdir('common')
+endif
+
 foreach area : ['colour', 'model', 'blob', 'control', 'window', 'ptz', 'sim']
   if fs.exists(area / 'meson.build')
     subdir(area)
