@@ -122,7 +122,7 @@ enqueue (cs_head *h, axis_mode mode, double a, double b)
 cs_status
 cs_head_goto (cs_head *h, double pan, double tilt)
 {
-  if (!h)
+  if (!h || !isfinite (pan) || !isfinite (tilt))
     return CS_ERR_ARG;
   return enqueue (h, MODE_POSITION,
       clampd (pan, h->cfg.pan.min_angle, h->cfg.pan.max_angle),
@@ -132,7 +132,7 @@ cs_head_goto (cs_head *h, double pan, double tilt)
 cs_status
 cs_head_move (cs_head *h, double pan_rate, double tilt_rate)
 {
-  if (!h)
+  if (!h || !isfinite (pan_rate) || !isfinite (tilt_rate))
     return CS_ERR_ARG;
   return enqueue (h, MODE_VELOCITY,
       clampd (pan_rate, -h->cfg.pan.max_rate, h->cfg.pan.max_rate),
