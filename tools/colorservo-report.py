@@ -1,0 +1,199 @@
+#!/usr/bin/python3
+"""colorservo-report: score and plot a tracking run.
+
+Reads the telemetry CSV written by targetservo (telemetry=PATH) and, when given, the
+ground truth CSV written by pantiltsimsrc (ground-truth=PATH); prints a summary and
+writes PNG plots (the paper's Fig. 18 and 19 for this run):
+
+  tracking-error.png   target offset from the image centre, px, over time
+  commands.png         pan/tilt commands and head pose, deg, over time
+  distance.png         estimated vs true distance, m, over time
+
+With --check the run is also judged against bounds (used by the end-to-end test):
+the exit status is 1 when any bound is exceeded, and each verdict is printed.
+"""
+import argparse
+import csv
+import math
+import os
+import sys
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        sys.exit(f"colorservo-report: {path}: no rows")
+    return rows
+
+
+def num(row, key, default=math.nan):
+    try:
+        v = float(row[key])
+        return v
+    except (KeyError, ValueError, TypeError):
+        return default
+
+
+def rms(values):
+    values = [v for v in values if not math.isnan(v)]
+    return math.sqrt(sum(v * v for v in values) / len(values)) if values else math.nan
+
+
+def median(values):
+    values = sorted(v for v in values if not math.isnan(v))
+    if not values:
+        return math.nan
+    n = len(values)
+    return values[n // 2] if n % 2 else 0.5 * (values[n // 2 - 1] + values[n // 2])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("telemetry", help="telemetry CSV from targetservo")
+    ap.add_argument("--truth", help="ground-truth CSV from pantiltsimsrc")
+    ap.add_argument("--width", type=int, required=True, help="frame width, px")
+    ap.add_argument("--height", type=int, required=True, help="frame height, px")
+    ap.add_argument("--out", help="folder for the PNG plots (none: no plots)")
+    ap.add_argument("--skip", type=float, default=0.0,
+                    help="seconds at the start left out of the scores (initialisation)")
+    ap.add_argument("--check", action="store_true", help="judge against the bounds below")
+    ap.add_argument("--max-rms", type=float, default=40.0, help="bound on RMS centring error, px")
+    ap.add_argument("--max-lost-run", type=int, default=15,
+                    help="bound on the longest run of lost frames after --skip")
+    ap.add_argument("--max-dist-err", type=float, default=0.15,
+                    help="bound on the median relative distance error")
+    ap.add_argument("--require-adaptive", action="store_true",
+                    help="require the adaptive (state-feedback) phase to be engaged")
+    args = ap.parse_args()
+
+    tel = read_csv(args.telemetry)
+    truth = {}
+    if args.truth:
+        for r in read_csv(args.truth):
+            truth[round(num(r, "pts") * 1000)] = r
+
+    cx0, cy0 = args.width / 2.0, args.height / 2.0
+    t, ex, ey, lost, dist, tdist = [], [], [], [], [], []
+    pan, tilt, pan_cmd, tilt_cmd, phase = [], [], [], [], []
+    for r in tel:
+        pts = num(r, "pts")
+        t.append(pts)
+        is_lost = num(r, "lost", 1.0) != 0.0
+        lost.append(is_lost)
+        g = truth.get(round(pts * 1000))
+        if g is not None and num(g, "visible", 1.0) != 0.0:
+            # Centring error is about where the target really is, not where we think.
+            ex.append(num(g, "true_x") - cx0)
+            ey.append(num(g, "true_y") - cy0)
+            tdist.append(math.sqrt(num(g, "x") ** 2 + num(g, "y") ** 2 + num(g, "z") ** 2))
+        else:
+            ex.append(math.nan if is_lost else num(r, "target_x") - cx0)
+            ey.append(math.nan if is_lost else num(r, "target_y") - cy0)
+            tdist.append(math.nan)
+        dist.append(math.nan if is_lost else num(r, "distance"))
+        pan.append(num(r, "pan"))
+        tilt.append(num(r, "tilt"))
+        pan_cmd.append(num(r, "pan_cmd"))
+        tilt_cmd.append(num(r, "tilt_cmd"))
+        phase.append(r.get("phase", ""))
+
+    t0 = t[0]
+    scored = [i for i in range(len(t)) if t[i] - t0 >= args.skip]
+    err = [math.hypot(ex[i], ey[i]) for i in scored]
+    rms_err = rms(err)
+    n_lost = sum(1 for i in scored if lost[i])
+    longest, run = 0, 0
+    for i in scored:
+        run = run + 1 if lost[i] else 0
+        longest = max(longest, run)
+    rel = [abs(dist[i] - tdist[i]) / tdist[i] for i in scored
+           if not math.isnan(dist[i]) and not math.isnan(tdist[i]) and tdist[i] > 0]
+    med_rel = median(rel)
+    adaptive = sum(1 for p in phase if p not in ("", "pi", "init", "idle", "0"))
+
+    print(f"frames: {len(t)} ({len(scored)} scored after {args.skip:.1f} s)")
+    print(f"RMS centring error: {rms_err:.1f} px")
+    print(f"frames lost: {n_lost} (longest run {longest})")
+    if rel:
+        print(f"distance error: median {100 * med_rel:.1f} %, "
+              f"RMS {rms([d * 100 for d in rel]):.1f} %")
+    print(f"adaptive phase frames: {adaptive}")
+
+    if args.out:
+        plot(args.out, t, ex, ey, lost, pan, tilt, pan_cmd, tilt_cmd, dist, tdist, phase)
+
+    if args.check:
+        verdicts = [
+            (rms_err <= args.max_rms, f"RMS centring error {rms_err:.1f} <= {args.max_rms} px"),
+            (longest <= args.max_lost_run, f"longest lost run {longest} <= {args.max_lost_run}"),
+        ]
+        if args.truth:
+            verdicts.append((rel and med_rel <= args.max_dist_err,
+                             f"median distance error {100 * med_rel:.1f} % <= "
+                             f"{100 * args.max_dist_err:.0f} %"))
+        if args.require_adaptive:
+            verdicts.append((adaptive > 0, f"adaptive phase engaged ({adaptive} frames)"))
+        ok = True
+        for good, text in verdicts:
+            print(("PASS " if good else "FAIL ") + text)
+            ok = ok and bool(good)
+        return 0 if ok else 1
+    return 0
+
+
+def plot(out, t, ex, ey, lost, pan, tilt, pan_cmd, tilt_cmd, dist, tdist, phase):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    os.makedirs(out, exist_ok=True)
+    t0 = t[0]
+    tt = [x - t0 for x in t]
+
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    ax.plot(tt, ex, label="x error")
+    ax.plot(tt, ey, label="y error")
+    lost_t = [tt[i] for i in range(len(tt)) if lost[i]]
+    if lost_t:
+        ax.plot(lost_t, [0] * len(lost_t), "rx", ms=4, label="lost")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("target offset from centre (px)")
+    ax.set_title("Tracking error (cf. paper Fig. 18)")
+    ax.legend(loc="upper right")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "tracking-error.png"), dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    ax.plot(tt, pan_cmd, label="pan command", lw=1)
+    ax.plot(tt, pan, label="pan", lw=1.5, alpha=0.7)
+    ax.plot(tt, tilt_cmd, label="tilt command", lw=1)
+    ax.plot(tt, tilt, label="tilt", lw=1.5, alpha=0.7)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("angle (deg)")
+    ax.set_title("Pan/tilt commands and head pose")
+    ax.legend(loc="upper right", ncol=2)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "commands.png"), dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    ax.plot(tt, dist, label="estimated", lw=1)
+    if any(not math.isnan(d) for d in tdist):
+        ax.plot(tt, tdist, label="true", lw=1.5, alpha=0.7)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("distance (m)")
+    ax.set_title("Distance estimate (cf. paper Fig. 19)")
+    ax.legend(loc="upper right")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "distance.png"), dpi=110)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
