@@ -39,3 +39,19 @@ foreach extra : ['e2e', 'fuzz']
     subdir(extra)
   endif
 endforeach
+
+# Memory checking: `meson test -C build --setup valgrind` runs every test under
+# memcheck (Check's fork off, GLib's slice allocator off, our suppressions for the
+# one-time allocations of GLib's type system, GStreamer's registry and OpenCV).
+valgrind = find_program('valgrind', required : false)
+if valgrind.found()
+  add_test_setup('valgrind',
+    exe_wrapper : [valgrind, '--tool=memcheck', '--error-exitcode=1', '--leak-check=full',
+                   '--show-leak-kinds=definite', '--errors-for-leak-kinds=definite',
+                   '--num-callers=30', '--trace-children=no',
+                   '--suppressions=' + meson.current_source_dir() / 'valgrind.supp'],
+    env : {'CK_FORK' : 'no', 'G_SLICE' : 'always-malloc', 'G_DEBUG' : 'gc-friendly',
+           'GST_REGISTRY_FORK' : 'no', 'CS_UNDER_VALGRIND' : '1'},
+    timeout_multiplier : 20)
+endif
+# Sanitizers use their own build: see scripts/sanitize.sh (ASan + UBSan).
