@@ -1,0 +1,156 @@
+/* colorservo — the blob stage: from a classified mask to one target record.
+ *
+ * Paper: end of section 2.2.2 (falsely classified pixels are removed by erosion and
+ * dilation of the binary image), section 3.6 and Fig. 16 (the target's image radius is
+ * measured by a fast ellipse fit, ref. [32] = Fitzgibbon, Pilu & Fisher, "Direct least
+ * square fitting of ellipses", 1999, or by a slower, more precise circle fit), section
+ * 2.2.3 (the model updater takes a random patch inside the fitted circle/ellipse).
+ *
+ * Pipeline of cs_blob_find():
+ *  1. binarise the mask (non-zero = target), morphological opening (erosion then
+ *     dilation, removes isolated false positives) then closing (dilation then erosion,
+ *     fills pin holes), both with a disc of the configured radius;
+ *  2. 8-connected components; those smaller than min_area are dropped, the
+ *     max_components largest are considered;
+ *  3. the target component is the one with the largest posterior mass Σ p(o|x)
+ *     (its area when no posterior is given) or, when a predicted point is given, the
+ *     one whose centroid is nearest to it (within the gate);
+ *  4. moments of the component: area m00, centroid (m10/m00, m01/m00), standard
+ *     deviations sigma_x = sqrt(mu20/m00), sigma_y = sqrt(mu02/m00), bounding box;
+ *  5. boundary: the crack-edge points (midpoints between a pixel of the hole-filled
+ *     component and each background 4-neighbour), i.e. the digitised outline at
+ *     sub-pixel position, so a disc of radius R gives points at distance ≈ R;
+ *  6. ellipse fit: direct least squares (Fitzgibbon [32]): minimise ‖D a‖² subject to
+ *     aᵀ C a = 4ac − b² = 1 for the conic a x² + b xy + c y² + d x + e y + f = 0,
+ *     solved as the generalised eigenproblem S a = λ C a (S = DᵀD), numerically
+ *     stabilised as Halíř & Flusser (1998). Cost O(n) in boundary points n, one 3×3
+ *     eigenproblem: a few µs for a 300-point outline;
+ *  7. circle fit: algebraic Kåsa fit (x² + y² + D x + E y + F = 0, linear LS) for a
+ *     start, RANSAC over random point triples (circle through three points, inliers
+ *     within max(1 px, 3 % of r)), then a geometric fit (Gauss–Newton on
+ *     Σ (‖p_i − c‖ − r)² over the inliers, re-trimmed each iteration). Robust to
+ *     occlusions and boundary clutter, cost O(iterations · n): ~0.1–0.3 ms for a
+ *     300-point outline and 200 RANSAC iterations, i.e. 20–100× the ellipse fit —
+ *     the paper's "slower, more precise" option.
+ *
+ * Coordinates: the mask (and posterior) passed in covers `roi` of a frame_w×frame_h
+ * frame: mask[0] is full-frame pixel (roi.x, roi.y). The target record is always in
+ * full-frame pixels (pixel centres at integer coordinates).
+ */
+#ifndef COLORSERVO_BLOB_H
+#define COLORSERVO_BLOB_H
+
+#include "colorservo/common.h"
+#include "colorservo/target.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Which shape fits run (bit set). */
+typedef enum {
+  CS_BLOB_FIT_ELLIPSE = 1,   /* direct least-squares ellipse only (fast) */
+  CS_BLOB_FIT_CIRCLE = 2,    /* robust circle only (slower, more precise) */
+  CS_BLOB_FIT_BOTH = 3,      /* both: ellipse axes/angle and circle radius */
+} cs_blob_fit;
+
+typedef struct {
+  int open_radius;       /* opening disc radius, px, 0..32 (0 = none; default 1) */
+  int close_radius;      /* closing disc radius, px, 0..32 (0 = none; default 1) */
+  int min_area;          /* smallest component kept, px, >= 1 (default 20) */
+  int max_components;    /* largest components considered, 1..1024 (default 16) */
+  cs_blob_fit fit;       /* default CS_BLOB_FIT_BOTH */
+  double prefer_gate;    /* px: with a predicted point, components whose centroid is
+                            farther than this are rejected; 0 = no gate (default 0) */
+  int ransac_iterations; /* circle RANSAC triples, 1..100000 (default 200) */
+  unsigned seed;         /* RANSAC seed; each call reseeds, so results are
+                            reproducible frame by frame (default 1) */
+} cs_blob_config;
+
+/* Fills *cfg with the defaults above. */
+void cs_blob_config_default (cs_blob_config *cfg);
+
+/* Checks a configuration: CS_OK or CS_ERR_ARG. */
+cs_status cs_blob_config_validate (const cs_blob_config *cfg);
+
+/* Details of the last cs_blob_find(), for diagnostics, tests and overlays. */
+typedef struct {
+  int n_components;          /* components passing min_area (after morphology) */
+  double centroid_x, centroid_y; /* centroid of the target component, full-frame */
+  bool ellipse_ok;           /* ellipse fit ran and produced a valid ellipse */
+  double ellipse_cx, ellipse_cy, ellipse_major, ellipse_minor, ellipse_angle;
+  bool circle_ok;            /* circle fit ran and produced a valid circle */
+  double circle_cx, circle_cy, circle_r;
+  double circle_inlier_ratio;  /* inliers / boundary points of the final circle */
+  double circle_rms;         /* geometric RMS residual of the inliers, px */
+  int n_boundary;            /* crack-edge points of the outline */
+  double mean_posterior;     /* mean p(o|x) over the component, 0..1 (1: no prob) */
+  double fill;               /* shape quality: area vs fitted area, 0..1 */
+} cs_blob_detail;
+
+typedef struct cs_blob cs_blob;
+
+/* Creates a blob stage. cfg NULL = defaults. *out is owned by the caller
+ * (cs_blob_destroy). CS_ERR_ARG for a bad cfg or NULL out, CS_ERR_NOMEM. */
+cs_status cs_blob_create (const cs_blob_config *cfg, cs_blob **out);
+void cs_blob_destroy (cs_blob *blob);
+/* Replaces the configuration (CS_ERR_ARG if invalid; the old one is kept). */
+cs_status cs_blob_set_config (cs_blob *blob, const cs_blob_config *cfg);
+void cs_blob_get_config (const cs_blob *blob, cs_blob_config *cfg);
+
+/* Finds the target in a classified mask.
+ *  mask       roi.width × roi.height bytes, row pitch `stride`; non-zero = target.
+ *             Read only; not modified.
+ *  stride     bytes per row of mask and prob, >= roi.width.
+ *  prob       NULL or the posterior p(o|x) as 0..255, same layout as mask; weights the
+ *             component choice (posterior mass) and the confidence.
+ *  roi        where the mask lies in the full frame; must lie inside
+ *             [0, frame_w) × [0, frame_h) and be non-empty.
+ *  prefer_xy  NULL, or a predicted centre {x, y} (full-frame px): pick the component
+ *             nearest to it (see prefer_gate) instead of the heaviest one.
+ *  out        the target record. When no component passes, *out = cs_target_lost()
+ *             and the call still returns CS_OK. p_o and lighting are left for the
+ *             caller (0 and −1 here).
+ * Centre: the circle centre when the circle fit runs and succeeds, else the ellipse
+ * centre, else the centroid. Radius: the circle radius, or sqrt(major·minor) when
+ * only the ellipse runs. Axes: the ellipse's, or the circle radius twice when only the
+ * circle runs (angle 0). Confidence = mean posterior × fill, fill = min(A, A_fit) /
+ * max(A, A_fit) with A the component area and A_fit the fitted circle (or ellipse)
+ * area.
+ * Returns CS_OK, CS_ERR_ARG (NULL blob/mask/out, bad roi, stride < roi.width),
+ * CS_ERR_NOMEM. */
+cs_status cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride,
+    const uint8_t *prob, cs_rect roi, int frame_w, int frame_h,
+    const double *prefer_xy, cs_target *out);
+
+/* Copies the details of the last cs_blob_find() call (zeros before the first). */
+void cs_blob_get_detail (const cs_blob *blob, cs_blob_detail *out);
+
+/* Direct least-squares ellipse fit (Fitzgibbon [32]) of n points xy[2i], xy[2i+1].
+ * Outputs the centre, semi-axes (major >= minor) and the major axis angle in degrees
+ * (−90, 90] from +x (y down). CS_ERR_ARG (NULL, n < 5), CS_ERR_NUMERIC (degenerate
+ * points: the best conic is not an ellipse). */
+cs_status cs_fit_ellipse_direct (const double *xy, int n, double *cx, double *cy,
+    double *major, double *minor, double *angle_deg);
+
+/* Robust circle fit of n points (Kåsa start, RANSAC with `iterations` triples from
+ * `seed`, trimmed geometric refinement). inlier_ratio and rms may be NULL.
+ * CS_ERR_ARG (NULL, n < 3, iterations < 1), CS_ERR_NUMERIC (collinear points). */
+cs_status cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed,
+    double *cx, double *cy, double *r, double *inlier_ratio, double *rms);
+
+/* Algebraic (Kåsa) circle fit, the fast non-robust baseline. */
+cs_status cs_fit_circle_kasa (const double *xy, int n, double *cx, double *cy, double *r);
+
+/* A random square patch of side patch_w px inside the fitted ellipse of t (all four
+ * corners inside), for the model update (paper 2.2.3). Deterministic for a seed. The
+ * patch is full-frame and not clipped to the frame (clip with cs_rect_clip).
+ * Returns CS_OK, CS_ERR_ARG (NULL, patch_w < 1), CS_ERR_STATE (t->lost),
+ * CS_ERR_NODATA (the ellipse cannot hold such a patch). */
+cs_status cs_blob_random_patch (const cs_target *t, unsigned seed, int patch_w,
+    cs_rect *out);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* COLORSERVO_BLOB_H */

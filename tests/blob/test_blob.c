@@ -1,0 +1,539 @@
+/* tests/blob — the blob stage (lib/blob, colorservo/blob.h) on synthetic masks.
+ *
+ * Figures are printed on stdout (meson's testlog) so the Fig. 16 comparison of the
+ * ellipse and circle fits can be read off a run. All noise comes from fixed seeds. */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "colorservo/blob.h"
+
+#define W 240
+#define H 200
+
+static uint32_t
+lcg (uint32_t *s)
+{
+  *s = *s * 1664525u + 1013904223u;
+  return *s >> 8;
+}
+
+/* Filled ellipse (semi-axes a, b, angle deg) of pixel centres, value 255. */
+static void
+draw_ellipse (uint8_t *m, int stride, int w, int h, double cx, double cy, double a,
+    double b, double ang_deg)
+{
+  double t = ang_deg * M_PI / 180.0, ct = cos (t), st = sin (t);
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      double dx = x - cx, dy = y - cy;
+      double u = (dx * ct + dy * st) / a, v = (-dx * st + dy * ct) / b;
+      if (u * u + v * v <= 1.0)
+        m[y * stride + x] = 255;
+    }
+}
+
+/* Flips a fraction `p` of all pixels (salt and pepper). */
+static void
+salt_pepper (uint8_t *m, int stride, int w, int h, double p, uint32_t seed)
+{
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++)
+      if ((lcg (&seed) & 0xffff) < p * 65536.0)
+        m[y * stride + x] = m[y * stride + x] ? 0 : 255;
+}
+
+/* Occluder: clears every pixel right of x0 within rows y0..y1. */
+static void
+occlude (uint8_t *m, int stride, int w, int x0, int y0, int y1)
+{
+  for (int y = y0; y <= y1; y++)
+    for (int x = x0; x < w; x++)
+      m[y * stride + x] = 0;
+}
+
+static cs_blob *
+make_blob (cs_blob_fit fit)
+{
+  cs_blob_config cfg;
+  cs_blob_config_default (&cfg);
+  cfg.fit = fit;
+  cs_blob *b = NULL;
+  ck_assert_int_eq (cs_blob_create (&cfg, &b), CS_OK);
+  ck_assert_ptr_nonnull (b);
+  return b;
+}
+
+static const cs_rect full = {0, 0, W, H};
+
+/* ---- circles: clean, noisy, occluded (Fig. 16) -------------------------------- */
+
+typedef struct {
+  double r;
+  double noise;  /* salt-and-pepper fraction */
+  int occluded;  /* clear the right 30 % of the disc's top two thirds */
+} circle_case;
+
+static const circle_case circle_cases[] = {
+  {20, 0.00, 0}, {50, 0.00, 0},
+  {20, 0.05, 0}, {50, 0.05, 0},
+  {20, 0.05, 1}, {50, 0.05, 1},
+};
+
+START_TEST (test_circle_fits)
+{
+  const circle_case *c = &circle_cases[_i];
+  uint8_t *m = calloc (W * H, 1);
+  const double cx = 117.3, cy = 96.6;
+  draw_ellipse (m, W, W, H, cx, cy, c->r, c->r, 0);
+  if (c->occluded)
+    occlude (m, W, W, (int) (cx + 0.4 * c->r), 0, (int) (cy + 0.3 * c->r));
+  if (c->noise > 0)
+    salt_pepper (m, W, W, H, c->noise, 1234u + (uint32_t) c->r);
+
+  cs_blob *b = make_blob (CS_BLOB_FIT_BOTH);
+  cs_target t;
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+  ck_assert (!t.lost);
+  cs_blob_detail d;
+  cs_blob_get_detail (b, &d);
+  ck_assert (d.circle_ok && d.ellipse_ok);
+
+  double ce_c = hypot (d.circle_cx - cx, d.circle_cy - cy);
+  double re_c = fabs (d.circle_r - c->r) / c->r;
+  double ce_e = hypot (d.ellipse_cx - cx, d.ellipse_cy - cy);
+  double ae_e = fmax (fabs (d.ellipse_major - c->r), fabs (d.ellipse_minor - c->r)) / c->r;
+  printf ("circle r=%.0f noise=%.2f occl=%d: circle centre err %.3f px, radius err "
+      "%.2f %% (inliers %.2f, rms %.2f px) | ellipse centre err %.3f px, axis err "
+      "%.2f %% | centroid err %.3f px | conf %.3f\n", c->r, c->noise, c->occluded,
+      ce_c, 100 * re_c, d.circle_inlier_ratio, d.circle_rms, ce_e, 100 * ae_e,
+      hypot (d.centroid_x - cx, d.centroid_y - cy), t.confidence);
+
+  /* The record uses the circle when both fits run. */
+  ck_assert_double_eq_tol (t.cx, d.circle_cx, 1e-12);
+  ck_assert_double_eq_tol (t.radius, d.circle_r, 1e-12);
+  ck_assert_msg (ce_c < 1.0, "circle centre error %.3f px", ce_c);
+  ck_assert_msg (re_c < 0.03, "circle radius error %.2f %%", 100 * re_c);
+  if (!c->occluded) {
+    ck_assert_msg (ce_e < 1.0, "ellipse centre error %.3f px", ce_e);
+    ck_assert_msg (ae_e < 0.05, "ellipse axis error %.2f %%", 100 * ae_e);
+    /* Moments of a disc: sigma = r/2. */
+    ck_assert_double_eq_tol (t.sigma_x, c->r / 2, 0.05 * c->r / 2);
+    ck_assert_double_eq_tol (t.sigma_y, c->r / 2, 0.05 * c->r / 2);
+    ck_assert_double_eq_tol (t.area, M_PI * c->r * c->r, 0.05 * M_PI * c->r * c->r);
+    ck_assert (t.confidence > 0.9);
+  } else {
+    /* Fig. 16, noisy case: the robust circle is the better fit, by a margin. */
+    ck_assert_msg (re_c + ce_c / c->r < 0.5 * (ae_e + ce_e / c->r),
+        "circle (%.3f) not clearly better than ellipse (%.3f)", re_c + ce_c / c->r,
+        ae_e + ce_e / c->r);
+    ck_assert (t.confidence < 0.95);
+  }
+  /* bbox holds the visible disc. */
+  ck_assert_int_le (t.bbox.x, (int) (cx - c->r) + 1);
+  ck_assert_int_ge (t.bbox.x + t.bbox.width, (int) (cx + (c->occluded ? 0.4 : 1.0) * c->r) - 1);
+  cs_blob_destroy (b);
+  free (m);
+}
+END_TEST
+
+/* Fig. 16 over many noise seeds: mean errors of both fits, circle must win. */
+START_TEST (test_fig16_statistics)
+{
+  const double r = 30;
+  double sum_c = 0, sum_e = 0;
+  const int runs = 20;
+  cs_blob *b = make_blob (CS_BLOB_FIT_BOTH);
+  uint8_t *m = malloc (W * H);
+  for (int k = 0; k < runs; k++) {
+    uint32_t s = 99u + k;
+    double cx = 90 + (lcg (&s) % 60), cy = 80 + (lcg (&s) % 40);
+    memset (m, 0, W * H);
+    draw_ellipse (m, W, W, H, cx, cy, r, r, 0);
+    /* an occluder from a random side: a horizontal or vertical band */
+    int side = k % 4;
+    for (int y = 0; y < H; y++)
+      for (int x = 0; x < W; x++) {
+        int hit = (side == 0 && x > cx + 0.5 * r && y < cy) ||
+            (side == 1 && x < cx - 0.5 * r && y > cy) ||
+            (side == 2 && y < cy - 0.5 * r) || (side == 3 && y > cy + 0.6 * r && x > cx);
+        if (hit)
+          m[y * W + x] = 0;
+      }
+    salt_pepper (m, W, W, H, 0.05, 7u * k + 1);
+    cs_target t;
+    ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+    cs_blob_detail d;
+    cs_blob_get_detail (b, &d);
+    ck_assert (d.circle_ok);
+    sum_c += fabs (d.circle_r - r) / r;
+    sum_e += d.ellipse_ok ? fabs (sqrt (d.ellipse_major * d.ellipse_minor) - r) / r : 1.0;
+  }
+  printf ("Fig.16 statistics (r=30, 5%% salt&pepper, occluded, %d runs): mean radius "
+      "error circle %.2f %%, ellipse %.2f %%\n", runs, 100 * sum_c / runs,
+      100 * sum_e / runs);
+  ck_assert (sum_c / runs < 0.03);
+  ck_assert (sum_c < sum_e);
+  free (m);
+  cs_blob_destroy (b);
+}
+END_TEST
+
+/* ---- rotated ellipses --------------------------------------------------------- */
+
+static const double angles[] = {0, 17, 30, 45, 60, 80, -30, -72};
+
+START_TEST (test_rotated_ellipse)
+{
+  double ang = angles[_i];
+  uint8_t *m = calloc (W * H, 1);
+  const double cx = 121.4, cy = 99.2, a = 60, bb = 30;
+  draw_ellipse (m, W, W, H, cx, cy, a, bb, ang);
+  salt_pepper (m, W, W, H, 0.02, 77u + _i);
+  cs_blob *b = make_blob (CS_BLOB_FIT_ELLIPSE);
+  cs_target t;
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+  ck_assert (!t.lost);
+  double dang = fabs (t.angle - ang);
+  if (dang > 90)
+    dang = 180 - dang;
+  printf ("ellipse %.0f deg: angle err %.2f deg, axes %.2f/%.2f (true %.0f/%.0f), centre "
+      "err %.3f px\n", ang, dang, t.major, t.minor, a, bb, hypot (t.cx - cx, t.cy - cy));
+  ck_assert_msg (dang < 3.0, "angle error %.2f deg", dang);
+  ck_assert (fabs (t.major - a) / a < 0.05);
+  ck_assert (fabs (t.minor - bb) / bb < 0.05);
+  ck_assert (hypot (t.cx - cx, t.cy - cy) < 1.0);
+  /* Ellipse only: radius is the geometric mean of the axes. */
+  ck_assert_double_eq_tol (t.radius, sqrt (t.major * t.minor), 1e-9);
+  cs_blob_destroy (b);
+  free (m);
+}
+END_TEST
+
+/* ---- component choice ----------------------------------------------------------- */
+
+START_TEST (test_prefer_nearest)
+{
+  uint8_t *m = calloc (W * H, 1);
+  draw_ellipse (m, W, W, H, 60, 100, 30, 30, 0);   /* big, left */
+  draw_ellipse (m, W, W, H, 190, 60, 15, 15, 0);   /* small, right */
+  cs_blob *b = make_blob (CS_BLOB_FIT_BOTH);
+  cs_target t;
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+  ck_assert (!t.lost);
+  ck_assert (hypot (t.cx - 60, t.cy - 100) < 1.0);
+  cs_blob_detail d;
+  cs_blob_get_detail (b, &d);
+  ck_assert_int_eq (d.n_components, 2);
+
+  double pred[2] = {175, 70};
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, pred, &t), CS_OK);
+  ck_assert (!t.lost);
+  ck_assert (hypot (t.cx - 190, t.cy - 60) < 1.0);
+  ck_assert (fabs (t.radius - 15) < 0.45);
+
+  double pred2[2] = {80, 110};
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, pred2, &t), CS_OK);
+  ck_assert (hypot (t.cx - 60, t.cy - 100) < 1.0);
+
+  /* Gate: nothing within 25 px of the prediction → lost. */
+  cs_blob_config cfg;
+  cs_blob_get_config (b, &cfg);
+  cfg.prefer_gate = 25;
+  ck_assert_int_eq (cs_blob_set_config (b, &cfg), CS_OK);
+  double far[2] = {120, 180};
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, far, &t), CS_OK);
+  ck_assert (t.lost);
+  ck_assert_int_eq (t.lighting, -1);
+  /* ... and the gate still admits the near one. */
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, pred, &t), CS_OK);
+  ck_assert (!t.lost && hypot (t.cx - 190, t.cy - 60) < 1.0);
+  cs_blob_destroy (b);
+  free (m);
+}
+END_TEST
+
+START_TEST (test_posterior_mass)
+{
+  /* Two equal discs; the posterior is high on the right one only. */
+  uint8_t *m = calloc (W * H, 1), *p = calloc (W * H, 1);
+  draw_ellipse (m, W, W, H, 60, 100, 25, 25, 0);
+  draw_ellipse (m, W, W, H, 180, 100, 25, 25, 0);
+  for (int y = 0; y < H; y++)
+    for (int x = 0; x < W; x++)
+      if (m[y * W + x])
+        p[y * W + x] = x > 120 ? 230 : 100;
+  cs_blob *b = make_blob (CS_BLOB_FIT_CIRCLE);
+  cs_target t;
+  ck_assert_int_eq (cs_blob_find (b, m, W, p, full, W, H, NULL, &t), CS_OK);
+  ck_assert (!t.lost);
+  ck_assert (hypot (t.cx - 180, t.cy - 100) < 1.0);
+  cs_blob_detail d;
+  cs_blob_get_detail (b, &d);
+  ck_assert_double_eq_tol (d.mean_posterior, 230 / 255.0, 1e-9);
+  ck_assert (t.confidence > 0.8 * 230 / 255.0 && t.confidence <= 230 / 255.0);
+  /* Circle only: axes are the radius, angle 0. */
+  ck_assert_double_eq_tol (t.major, t.radius, 1e-12);
+  ck_assert_double_eq_tol (t.angle, 0, 1e-12);
+  cs_blob_destroy (b);
+  free (m);
+  free (p);
+}
+END_TEST
+
+START_TEST (test_roi_offset)
+{
+  /* The mask covers a 100×80 window at (90, 70) of a 320×240 frame. */
+  const int fw = 320, fh = 240, rw = 100, rh = 80, stride = 128;
+  uint8_t *m = calloc (stride * rh, 1);
+  draw_ellipse (m, stride, rw, rh, 48.5, 41.25, 22, 22, 0);
+  cs_blob *b = make_blob (CS_BLOB_FIT_BOTH);
+  cs_target t;
+  cs_rect roi = {90, 70, rw, rh};
+  ck_assert_int_eq (cs_blob_find (b, m, stride, NULL, roi, fw, fh, NULL, &t), CS_OK);
+  ck_assert (!t.lost);
+  ck_assert (hypot (t.cx - 138.5, t.cy - 111.25) < 0.5);
+  ck_assert_int_ge (t.bbox.x, 90);
+  ck_assert_int_ge (t.bbox.y, 70);
+  ck_assert (abs (t.bbox.x - (int) ceil (138.5 - 22)) <= 1);
+  cs_blob_destroy (b);
+  free (m);
+}
+END_TEST
+
+START_TEST (test_empty_and_specks)
+{
+  uint8_t *m = calloc (W * H, 1);
+  cs_blob *b = make_blob (CS_BLOB_FIT_BOTH);
+  cs_target t;
+  t.lost = false;
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+  ck_assert (t.lost);
+  ck_assert_int_eq (t.lighting, -1);
+  /* 3 % isolated salt only: morphology and min_area remove everything. */
+  salt_pepper (m, W, W, H, 0.03, 5);
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+  ck_assert (t.lost);
+  cs_blob_detail d;
+  cs_blob_get_detail (b, &d);
+  ck_assert_int_eq (d.n_components, 0);
+  cs_blob_destroy (b);
+  free (m);
+}
+END_TEST
+
+START_TEST (test_bad_args)
+{
+  uint8_t m[16 * 16] = {0};
+  cs_target t;
+  cs_blob *b = NULL;
+  cs_blob_config cfg;
+  ck_assert_int_eq (cs_blob_create (NULL, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_create (NULL, &b), CS_OK);
+  cs_rect r = {0, 0, 16, 16};
+  ck_assert_int_eq (cs_blob_find (NULL, m, 16, NULL, r, 16, 16, NULL, &t), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_find (b, NULL, 16, NULL, r, 16, 16, NULL, &t), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_find (b, m, 16, NULL, r, 16, 16, NULL, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_find (b, m, 15, NULL, r, 16, 16, NULL, &t), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_find (b, m, 16, NULL, r, 15, 16, NULL, &t), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_find (b, m, 16, NULL, r, 0, 0, NULL, &t), CS_ERR_ARG);
+  cs_rect neg = {-1, 0, 8, 8}, empty = {0, 0, 0, 8}, over = {10, 10, 8, 8};
+  ck_assert_int_eq (cs_blob_find (b, m, 16, NULL, neg, 16, 16, NULL, &t), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_find (b, m, 16, NULL, empty, 16, 16, NULL, &t), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_find (b, m, 16, NULL, over, 16, 16, NULL, &t), CS_ERR_ARG);
+  double nanp[2] = {NAN, 0};
+  ck_assert_int_eq (cs_blob_find (b, m, 16, NULL, r, 16, 16, nanp, &t), CS_ERR_ARG);
+
+  /* Every bad configuration. */
+  cs_blob_config_default (&cfg);
+  ck_assert_int_eq (cs_blob_config_validate (&cfg), CS_OK);
+  ck_assert_int_eq (cs_blob_config_validate (NULL), CS_ERR_ARG);
+#define BAD(stmt)                                                  \
+  do {                                                             \
+    cs_blob_config_default (&cfg);                                 \
+    stmt;                                                          \
+    ck_assert_int_eq (cs_blob_config_validate (&cfg), CS_ERR_ARG); \
+    cs_blob *x = (cs_blob *) 0x1;                                  \
+    ck_assert_int_eq (cs_blob_create (&cfg, &x), CS_ERR_ARG);      \
+    ck_assert_ptr_null (x);                                        \
+    ck_assert_int_eq (cs_blob_set_config (b, &cfg), CS_ERR_ARG);   \
+  } while (0)
+  BAD (cfg.open_radius = -1);
+  BAD (cfg.open_radius = 33);
+  BAD (cfg.close_radius = -2);
+  BAD (cfg.min_area = 0);
+  BAD (cfg.max_components = 0);
+  BAD (cfg.max_components = 5000);
+  BAD (cfg.fit = (cs_blob_fit) 0);
+  BAD (cfg.fit = (cs_blob_fit) 4);
+  BAD (cfg.prefer_gate = -1);
+  BAD (cfg.prefer_gate = NAN);
+  BAD (cfg.ransac_iterations = 0);
+#undef BAD
+
+  /* Fits. */
+  double xy[10] = {0, 0, 1, 1, 2, 2, 3, 3, 4, 4}, cx, cy, ma, mi, an, rr;
+  ck_assert_int_eq (cs_fit_ellipse_direct (NULL, 5, &cx, &cy, &ma, &mi, &an), CS_ERR_ARG);
+  ck_assert_int_eq (cs_fit_ellipse_direct (xy, 4, &cx, &cy, &ma, &mi, &an), CS_ERR_ARG);
+  ck_assert_int_eq (cs_fit_ellipse_direct (xy, 5, &cx, &cy, &ma, &mi, &an), CS_ERR_NUMERIC);
+  ck_assert_int_eq (cs_fit_circle_robust (xy, 2, 10, 1, &cx, &cy, &rr, NULL, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_fit_circle_robust (xy, 5, 0, 1, &cx, &cy, &rr, NULL, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_fit_circle_robust (xy, 5, 50, 1, &cx, &cy, &rr, NULL, NULL),
+      CS_ERR_NUMERIC);
+  ck_assert_int_eq (cs_fit_circle_kasa (xy, 5, &cx, &cy, &rr), CS_ERR_NUMERIC);
+
+  /* Patch. */
+  cs_target lost = cs_target_lost ();
+  cs_rect pr;
+  ck_assert_int_eq (cs_blob_random_patch (NULL, 1, 5, &pr), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_random_patch (&lost, 1, 0, &pr), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_random_patch (&lost, 1, 5, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_random_patch (&lost, 1, 5, &pr), CS_ERR_STATE);
+
+  cs_blob_destroy (b);
+  cs_blob_destroy (NULL);
+}
+END_TEST
+
+/* ---- random patch ------------------------------------------------------------- */
+
+START_TEST (test_random_patch)
+{
+  cs_target t = cs_target_lost ();
+  t.lost = false;
+  t.cx = 150.3;
+  t.cy = 90.7;
+  t.major = 40;
+  t.minor = 18;
+  t.angle = 35;
+  const double th = t.angle * M_PI / 180;
+  double sx = 0, sy = 0;
+  int distinct = 0;
+  cs_rect prev = {0};
+  for (unsigned s = 0; s < 300; s++) {
+    cs_rect r;
+    ck_assert_int_eq (cs_blob_random_patch (&t, s, 9, &r), CS_OK);
+    ck_assert_int_eq (r.width, 9);
+    ck_assert_int_eq (r.height, 9);
+    /* every pixel centre of the patch is inside the ellipse */
+    for (int y = r.y; y < r.y + 9; y++)
+      for (int x = r.x; x < r.x + 9; x++) {
+        double dx = x - t.cx, dy = y - t.cy;
+        double u = (dx * cos (th) + dy * sin (th)) / t.major;
+        double v = (-dx * sin (th) + dy * cos (th)) / t.minor;
+        ck_assert (u * u + v * v <= 1.0);
+      }
+    cs_rect again;
+    ck_assert_int_eq (cs_blob_random_patch (&t, s, 9, &again), CS_OK);
+    ck_assert (memcmp (&r, &again, sizeof r) == 0);
+    if (s > 0 && (r.x != prev.x || r.y != prev.y))
+      distinct++;
+    prev = r;
+    sx += r.x + 4;
+    sy += r.y + 4;
+  }
+  /* Random, and spread around the centre (mean within 2 px of it). */
+  ck_assert_int_gt (distinct, 200);
+  ck_assert (fabs (sx / 300 - t.cx) < 2.0 && fabs (sy / 300 - t.cy) < 2.0);
+  cs_rect r;
+  ck_assert_int_eq (cs_blob_random_patch (&t, 1, 40, &r), CS_ERR_NODATA);
+}
+END_TEST
+
+/* ---- cost of the fits (figures only; the paper: circle slower) ------------------- */
+
+static double
+now_s (void)
+{
+  struct timespec ts;
+  clock_gettime (CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+START_TEST (test_fit_cost)
+{
+  uint8_t *m = calloc (W * H, 1);
+  draw_ellipse (m, W, W, H, 120, 100, 50, 50, 0);
+  salt_pepper (m, W, W, H, 0.05, 3);
+  double tt[3];
+  const cs_blob_fit fits[3] = {CS_BLOB_FIT_ELLIPSE, CS_BLOB_FIT_CIRCLE, CS_BLOB_FIT_BOTH};
+  const int reps = 30;
+  int nb = 0;
+  for (int f = 0; f < 3; f++) {
+    cs_blob *b = make_blob (fits[f]);
+    cs_target t;
+    double t0 = now_s ();
+    for (int k = 0; k < reps; k++)
+      ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+    tt[f] = (now_s () - t0) / reps;
+    cs_blob_detail d;
+    cs_blob_get_detail (b, &d);
+    nb = d.n_boundary;
+    cs_blob_destroy (b);
+  }
+  /* Fit alone, on the outline points. */
+  int n = 0;
+  double *xy = malloc (sizeof (double) * 2 * 400);
+  for (int i = 0; i < 400; i++) {
+    double a = 2 * M_PI * i / 400;
+    xy[2 * n] = 100 + 50 * cos (a);
+    xy[2 * n + 1] = 80 + 50 * sin (a);
+    n++;
+  }
+  double cx, cy, ma, mi, an, rr;
+  double t0 = now_s ();
+  for (int k = 0; k < 200; k++)
+    ck_assert_int_eq (cs_fit_ellipse_direct (xy, n, &cx, &cy, &ma, &mi, &an), CS_OK);
+  double te = (now_s () - t0) / 200;
+  t0 = now_s ();
+  for (int k = 0; k < 200; k++)
+    ck_assert_int_eq (cs_fit_circle_robust (xy, n, 200, k, &cx, &cy, &rr, NULL, NULL),
+        CS_OK);
+  double tc = (now_s () - t0) / 200;
+  ck_assert (fabs (rr - 50) < 1e-6 && fabs (ma - 50) < 1e-6);
+  printf ("cost on %dx%d mask, r=50, %d outline points: find(ellipse) %.3f ms, "
+      "find(circle) %.3f ms, find(both) %.3f ms; fits alone on 400 points: ellipse "
+      "%.1f us, circle (200 RANSAC) %.1f us (x%.0f)\n", W, H, nb, tt[0] * 1e3,
+      tt[1] * 1e3, tt[2] * 1e3, te * 1e6, tc * 1e6, tc / te);
+  free (xy);
+  free (m);
+}
+END_TEST
+
+static Suite *
+blob_suite (void)
+{
+  Suite *s = suite_create ("blob");
+  TCase *tc = tcase_create ("fit");
+  tcase_set_timeout (tc, 60);
+  tcase_add_loop_test (tc, test_circle_fits, 0,
+      (int) (sizeof circle_cases / sizeof circle_cases[0]));
+  tcase_add_test (tc, test_fig16_statistics);
+  tcase_add_loop_test (tc, test_rotated_ellipse, 0, (int) (sizeof angles / sizeof angles[0]));
+  suite_add_tcase (s, tc);
+  TCase *tc2 = tcase_create ("choice");
+  tcase_add_test (tc2, test_prefer_nearest);
+  tcase_add_test (tc2, test_posterior_mass);
+  tcase_add_test (tc2, test_roi_offset);
+  tcase_add_test (tc2, test_empty_and_specks);
+  tcase_add_test (tc2, test_bad_args);
+  tcase_add_test (tc2, test_random_patch);
+  tcase_add_test (tc2, test_fit_cost);
+  suite_add_tcase (s, tc2);
+  return s;
+}
+
+int
+main (void)
+{
+  SRunner *sr = srunner_create (blob_suite ());
+  srunner_run_all (sr, CK_NORMAL);
+  int failed = srunner_ntests_failed (sr);
+  srunner_free (sr);
+  return failed ? 1 : 0;
+}
