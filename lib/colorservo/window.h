@@ -83,7 +83,11 @@ typedef enum {
 typedef struct {
   int frame_width, frame_height; /* full frame, px (> 0) */
   int order;              /* M, taps of each NLMS filter, 1..CS_WINDOW_MAX_ORDER (2) */
-  double mu;              /* NLMS step size μ, 0 < μ < 2 (default 0.5) */
+  double mu;              /* NLMS step size μ, 0 < μ < 2 (default 0.3) */
+  double delta;           /* NLMS regulariser δ of the position filters, px², > 0
+                             (default 4): step μ/(δ + uᵀu); motion at the level of
+                             the detection noise then barely moves the weights */
+  double delta_size;      /* δ of the spread filters, px², > 0 (default 0.25) */
   cs_window_form form;    /* regressor form (default CS_WINDOW_FORM_INCREMENT) */
   double c1, c2;          /* scale factors C1, C2 of eq. 46–47 on σ, > 0 (default 6) */
   double epsilon;         /* tolerance ε, px, ≥ 0 (default 8) */

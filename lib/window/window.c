@@ -45,7 +45,9 @@ cs_window_config_default (cs_window_config *cfg, int width, int height)
   cfg->frame_width = width;
   cfg->frame_height = height;
   cfg->order = 2;
-  cfg->mu = 0.5;
+  cfg->mu = 0.3;
+  cfg->delta = 4.0;
+  cfg->delta_size = 0.25;
   cfg->form = CS_WINDOW_FORM_INCREMENT;
   cfg->c1 = 6.0;
   cfg->c2 = 6.0;
@@ -75,6 +77,8 @@ cs_window_config_validate (const cs_window_config *cfg)
   if (cfg->order < 1 || cfg->order > CS_WINDOW_MAX_ORDER)
     return CS_ERR_ARG;
   if (!isfinite (cfg->mu) || cfg->mu <= 0.0 || cfg->mu >= 2.0)
+    return CS_ERR_ARG;
+  if (!finite_pos (cfg->delta) || !finite_pos (cfg->delta_size))
     return CS_ERR_ARG;
   if (cfg->form != CS_WINDOW_FORM_INCREMENT && cfg->form != CS_WINDOW_FORM_ABSOLUTE)
     return CS_ERR_ARG;
@@ -129,8 +133,8 @@ make_filters (const cs_window_config *cfg, axis_filter *f,
   cs_lms_config_default (&lc, cfg->order);
   lc.mu = cfg->mu;
   lc.normalized = true;
-  lc.delta = 1e-3;        /* px²: keeps the step bounded when the motion is ~0 */
   for (int i = 0; i < N_FILTERS; i++) {
+    lc.delta = i < F_SIG_X ? cfg->delta : cfg->delta_size;
     if (w)
       memcpy (w0, w[i], sizeof w0);
     else
@@ -298,7 +302,8 @@ cs_window_predictor_set_config (cs_window_predictor *p, const cs_window_config *
     return st;
 
   const bool structural = cfg->order != p->cfg.order || cfg->form != p->cfg.form;
-  if (structural || cfg->mu != p->cfg.mu) {
+  if (structural || cfg->mu != p->cfg.mu || cfg->delta != p->cfg.delta ||
+      cfg->delta_size != p->cfg.delta_size) {
     /* NLMS filters have their step fixed at creation: rebuild them, carrying the
      * learned weights over unless the structure changed. */
     double w[N_FILTERS][CS_WINDOW_MAX_ORDER];
