@@ -34,6 +34,7 @@ extern "C" {
 #define CS_MODEL_VERSION 1
 #define CS_MODEL_MAX_NE 16          /* most illuminant basis functions */
 #define CS_MODEL_MAX_CONDITIONS 32  /* most lighting conditions */
+#define CS_LEARN_MAX_PATCH 4096     /* most pixels per patch (cs_learn_config.patch_pixels) */
 
 typedef struct {
   double q_e[CS_MODEL_MAX_NE];  /* illuminant vector, row of L (eq. 8) */
@@ -63,42 +64,84 @@ typedef struct {
 
 /* Learning configuration. */
 typedef struct {
-  int n_e;                 /* N_e (default 10; 1..CS_MODEL_MAX_NE) */
-  int max_conditions;      /* most lighting conditions EM may find (default 10) */
+  int n_e;                 /* N_e (default 10; 1..CS_MODEL_MAX_NE, ≤ 3·patch_pixels) */
+  int max_conditions;      /* most lighting conditions EM may find (default 10;
+                              1..CS_MODEL_MAX_CONDITIONS) */
   double loglik_gain;      /* stop growing when the gain per added component, per
-                              sample, falls below this (default 0.05 nats) */
-  int patch_pixels;        /* p: pixels sampled from each frame's region (default 64) */
-  int min_frames;          /* f must reach this before learning (default 30) */
-  double min_chroma;       /* pixels less saturated than this are skipped as grey (0.05) */
+                              sample, falls below this (default 0.05 nats; > 0) */
+  int patch_pixels;        /* p: pixels sampled from each frame's region (default 64;
+                              1..CS_LEARN_MAX_PATCH) */
+  int min_frames;          /* f must reach this before learning (default 30; ≥ 2 and
+                              ≥ n_e) */
+  double min_chroma;       /* pixels less saturated than this are skipped as grey (0.05;
+                              0 ≤ min_chroma < 2); pixels whose channel differences sum
+                              to less than CS_ACHROMATIC_DEFAULT (12, 8-bit units,
+                              colour.h) are always skipped */
   unsigned seed;           /* pixel sampling and EM initialisation seed */
   cs_log_fn log;           /* optional progress callback (NULL: silent) */
   void *log_data;
 } cs_learn_config;
 
+/* Fills *cfg with the defaults above (seed 1, no log). */
 void cs_learn_config_default (cs_learn_config *cfg);
+/* CS_OK if every field is in range, CS_ERR_ARG otherwise (also for NULL). */
+cs_status cs_learn_config_check (const cs_learn_config *cfg);
 
+/* The learner copies *cfg; it accumulates patches (one row of H per accepted frame)
+ * until cs_learner_finish(). Memory grows by 4·p doubles per frame. */
 typedef struct cs_learner cs_learner;
 
+/* CS_ERR_ARG for a NULL out or a bad cfg (see cs_learn_config_check), CS_ERR_NOMEM. */
 cs_status cs_learner_create (const cs_learn_config *cfg, cs_learner **out);
-void cs_learner_destroy (cs_learner *l);
+void cs_learner_destroy (cs_learner *l);      /* NULL is a no-op */
+void cs_learner_reset (cs_learner *l);        /* forgets every frame */
 /* Samples cfg.patch_pixels pixels of `region` (full-frame, clipped) of img as one row
- * of H. Frames whose region holds too few chromatic pixels are skipped: returns
- * CS_ERR_NODATA (not fatal). */
+ * of H. Sampling is deterministic: a fixed sequence of 8·p relative positions in
+ * [0,1)² (drawn once from cfg.seed) is mapped into the region; near-grey pixels are
+ * skipped and the first p chromatic ones are used, in sequence order, so pixel i of
+ * the patch is the same point of a region that follows the target. Frames whose
+ * region holds too few chromatic pixels are skipped: returns CS_ERR_NODATA (not
+ * fatal). CS_ERR_ARG: NULL l, invalid image, empty region or region outside the frame. */
 cs_status cs_learner_add_frame (cs_learner *l, const cs_image *img, cs_rect region);
-/* Same, from explicit pixels: `rgb` holds n RGB triplets (n ≥ patch_pixels). */
+/* Same, from explicit pixels: `rgb` holds n RGB triplets (n ≥ patch_pixels, else
+ * CS_ERR_ARG); the first patch_pixels chromatic ones, in order, form the patch;
+ * CS_ERR_NODATA when fewer are chromatic. */
 cs_status cs_learner_add_pixels (cs_learner *l, const uint8_t *rgb, int n);
-int cs_learner_frames (const cs_learner *l);
-/* SVD + EM: fills *model. CS_ERR_NODATA before min_frames frames. */
+int cs_learner_frames (const cs_learner *l);  /* frames accepted so far */
+/* SVD + EM (eq. 7–9, Fig. 1; method in lib/model/learn.cpp): fills *model (name
+ * empty). CS_ERR_NODATA before min_frames frames, CS_ERR_ARG for NULL arguments,
+ * CS_ERR_NUMERIC if the decomposition fails. The learner keeps its frames: more may be
+ * added and finish called again.
+ *
+ * EM dimension: EM runs on the rows of Q centred and rotated onto their principal
+ * axes, keeping the d axes that hold 99.5 % of the variance (d ≤ n_e) and at most
+ * f / (2·max_conditions) − 1 of them (≥ 1), so few frames give a low-dimensional,
+ * well-posed mixture; covariances get a floor (10⁻³ of the smallest kept variance).
+ * model->loglik[k−1] is the mean log-likelihood per frame of the best k-component
+ * mixture in that space; n_loglik counts the sizes tried, including the one whose
+ * gain fell below loglik_gain (so n_loglik = n_conditions + 1 unless max_conditions
+ * or f/2 was reached). */
 cs_status cs_learner_finish (cs_learner *l, cs_model *model);
 
-/* Model file (text, versioned; format documented in lib/model/README or model.c).
- * On failure *errmsg (if non-NULL) receives a malloc'd message naming the file, the
- * line and the problem; the caller frees it. */
+/* Model file (text, versioned; format documented in lib/model/FORMAT.md), written
+ * and read in the C locale whatever the process locale, numbers with 17 significant
+ * digits so a round trip is exact.
+ * On failure *errmsg (if non-NULL) receives a malloc'd message "PATH:LINE: problem"
+ * (PATH is "<memory>" for cs_model_parse); the caller frees it; on success *errmsg
+ * is set to NULL. Returns: CS_ERR_ARG (NULL arguments; for save, a model that fails
+ * cs_model_validate), CS_ERR_IO (open/read/write failure), CS_ERR_FORMAT (malformed,
+ * truncated, inconsistent file), CS_ERR_VERSION (a "colorservo-model N" header with
+ * N ≠ CS_MODEL_VERSION). On failure *m is left zeroed. */
 cs_status cs_model_save (const cs_model *m, const char *path, char **errmsg);
 cs_status cs_model_load (const char *path, cs_model *m, char **errmsg);
 /* Same from/to memory (used by tests and fuzzers). */
 cs_status cs_model_parse (const char *text, size_t len, cs_model *m, char **errmsg);
-/* Checks internal consistency (sizes, finite values, SPD covariances, weights). */
+/* Checks internal consistency: version, 1 ≤ n_e ≤ CS_MODEL_MAX_NE,
+ * 1 ≤ n_conditions ≤ CS_MODEL_MAX_CONDITIONS, 0 ≤ n_loglik ≤ CS_MODEL_MAX_CONDITIONS,
+ * finite values, h_n in [0,1] summing to 1 (±1e-6), symmetric positive-definite
+ * covariances, chroma_var ≥ 0, weights ≥ 0 summing to 1 (±1e-9), usage ≥ 0,
+ * singular values ≥ 0, NUL-terminated name without control characters.
+ * CS_OK or CS_ERR_ARG. */
 cs_status cs_model_validate (const cs_model *m);
 
 /* Online update (section 2.2.3, eq. 13). Given the nominal colour (l1,l2,l3) and
@@ -107,14 +150,41 @@ cs_status cs_model_validate (const cs_model *m);
  * condition and physically plausible (q_e = h_n·R⁻¹ reproduces h_n through σ̄ within
  * tolerance and the chroma is target-like), it replaces the least used condition,
  * whose probability is set to the mean of the others. Returns the index replaced
- * through *replaced (−1 if no update was made). */
+ * through *replaced (−1 if no update was made).
+ *
+ * Details: the distance to condition l is (h − h_n(l))ᵀ(Σ_h(l) + cov)⁻¹(h − h_n(l)) in
+ * the (l1, l3) chart; "plausible" also needs chroma_mean ≥ min_chroma_ratio × the
+ * smallest chroma_mean of the model's conditions and a distance ≤ max_shift to the
+ * nearest nominal colour. The replaced condition is the one with the smallest usage
+ * (ties: smallest weight, then lowest index); it gets q_e = h_n·R⁻¹, h_n, cov +
+ * cov_floor·I, the chroma figures, usage = mean usage of the others, learned = false,
+ * weight = mean weight of the others, then all weights are renormalised to sum 1.
+ * R⁻¹ and σ̄ are not changed. While n_conditions < cfg.max_conditions the new
+ * condition is appended instead of replacing one (same weight rule), so a model
+ * learned under few lights can grow to the paper's 10 before it starts forgetting;
+ * *replaced then receives the new index.
+ * Returns CS_OK (also when no update was made), CS_ERR_ARG for NULL pointers, an
+ * invalid model or config, h_n not finite/non-negative/summing to 1, cov not SPD,
+ * chroma values not finite or negative. */
 typedef struct {
   double novelty_mahal;    /* min Mahalanobis distance² to count as new (default 9) */
   double plausibility;     /* max reconstruction error ‖h_n − q_eᵀσ̄‖ (default 0.08) */
   double cov_floor;        /* floor added to a new condition's covariance (1e-4) */
+  double max_shift;        /* a new nominal colour must lie within this Euclidean
+                              distance (l1l2l3 units) of the nearest known nominal
+                              colour: illuminant changes move a surface's colour
+                              continuously, a larger jump is another material
+                              (default 0.35; > 0) */
+  double min_chroma_ratio; /* chroma_mean must reach this fraction of the smallest
+                              learned chroma_mean: washed-out/grey patches are not the
+                              target (default 0.5; 0..1) */
+  int max_conditions;      /* append new conditions up to this count, then replace
+                              (default 10; 1..CS_MODEL_MAX_CONDITIONS) */
 } cs_update_config;
 
 void cs_update_config_default (cs_update_config *cfg);
+/* CS_OK if every field is finite and in range, CS_ERR_ARG otherwise. */
+cs_status cs_update_config_check (const cs_update_config *cfg);
 cs_status cs_model_update (cs_model *m, const cs_update_config *cfg,
     const double h_n[3], const double cov[2][2], double chroma_mean, double chroma_var,
     int *replaced);

@@ -1,0 +1,54 @@
+/* lib/model — internal helpers shared by the model sources (not installed).
+ *
+ * Pixel conversion RGB → l1l2l3 (paper eq. 2) plus the chroma magnitude
+ * c = (|R−G| + |R−B| + |G−B|) / (R + G + B), with lib/colour's achromatic rule
+ * (colour.h: D < CS_ACHROMATIC_DEFAULT counts is undefined) and the learner's
+ * min_chroma on top. When lib/colour's colour.c is built into the library this
+ * forwards to cs_l1l2l3() (one definition of eq. 2 in the tree).
+ */
+#ifndef CS_MODEL_INTERNAL_H
+#define CS_MODEL_INTERNAL_H
+
+#include <math.h>
+#include <stdint.h>
+
+#include "colorservo/colour.h"
+#include "colorservo/model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Below this sum of absolute channel differences (8-bit units) l1l2l3 is undefined
+ * (sensor noise) whatever min_chroma says. */
+#define CS_MODEL_MIN_DIFF_SUM CS_ACHROMATIC_DEFAULT
+
+/* Converts one 8-bit pixel. Returns 0 and fills l[3] (l1, l2, l3; sum 1) and
+ * *chroma when the pixel is chromatic enough (chroma ≥ min_chroma and the
+ * difference sum ≥ CS_MODEL_MIN_DIFF_SUM), −1 when it is near-grey (outputs untouched). */
+static inline int
+cs_model_pixel_l123 (double r, double g, double b, double min_chroma, double l[3],
+    double *chroma)
+{
+  double drg = fabs (r - g), drb = fabs (r - b), dgb = fabs (g - b);
+  double s = drg + drb + dgb, sum = r + g + b;
+  if (s < CS_MODEL_MIN_DIFF_SUM || sum <= 0.0)
+    return -1;
+  double c = s / sum;
+  if (c < min_chroma)
+    return -1;
+  l[0] = drg / s;
+  l[1] = drb / s;
+  l[2] = dgb / s;
+  *chroma = c;
+  return 0;
+}
+
+/* Message helper: *errmsg = malloc'd printf result (if errmsg non-NULL). */
+void cs_model_set_error (char **errmsg, const char *fmt, ...)
+    __attribute__ ((format (printf, 2, 3)));
+
+#ifdef __cplusplus
+}
+#endif
+#endif
