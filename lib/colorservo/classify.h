@@ -1,0 +1,170 @@
+/* colorservo — per-pixel Bayesian colour classification under varying light
+ * (paper section 2.2.2, eq. 10–12).
+ *
+ * For a pixel x of colour h (l1l2l3, eq. 2, in the chart z = (l1, l3)) with chroma
+ * magnitude c (colour.h), and the model's lighting conditions l = 1..N_LS
+ * (model.h), the classifier evaluates
+ *
+ *   p(h | l)   = N(z; z_N(l), Σ_h(l)) · N(c; c̄(l), var_c(l))              (eq. 12)
+ *       the measurement likelihood around the nominal colour h_N(l). We use the
+ *       normalised Gaussian exp(−½ d²) / (2π √|Σ|); eq. 12 as printed drops the ½
+ *       and writes the constant as (2π/|Σ|)^(−3/2), which is not a density in 2-D.
+ *       The chroma factor is the chroma cue (config `use_chroma`).
+ *   π_l(x)     ∝ p(q_e | l) · p(l | x)                                     (eq. 11)
+ *       p(q_e|l) is the condition weight of the model, p(l|x) the illumination map.
+ *   T(h, x)    = max_l  p(h | l) · π_l(x) / max_k π_k(x)                   (eq. 10)
+ *       the MAP over lighting conditions. Dividing by max_k π_k keeps T a density of
+ *       the target's colour under the locally most plausible light: with a uniform
+ *       map T is the likelihood under the best-fitting condition, and the map can
+ *       only *lower* conditions that are implausible at x. l̂(x) is the argmax.
+ *   B(h)       = background density of z (and c) in the same chart: a running,
+ *       quantised histogram of the processed window of previous frames, each pixel
+ *       weighted by 1 − its posterior (pixels explained by the target do not teach
+ *       the background), plus a uniform floor (config `bg_floor`).
+ *   p(o)       = target prior: the previous frame's target fraction in the processed
+ *       window, never below `p_o_floor` (so one all-miss frame cannot stop the
+ *       detection for good) and never above 1 − p_o_floor.
+ *   posterior  p(target | h, x) = p(o)·T / (p(o)·T + (1 − p(o))·B)
+ *   decision   mask = 255 where posterior ≥ threshold.
+ *
+ * Achromatic pixels (|R−G|+|R−B|+|G−B| < `achromatic` 8-bit counts) are never
+ * target (posterior 0, light −1).
+ *
+ * Illumination map p(l | x). The frame is divided into cells of `map_cell` pixels;
+ * each cell holds a distribution over the N_LS conditions, uniform at start.
+ * Voting (section 2.2.2): after a frame, in every cell with V > 0 target pixels of
+ * which v_l had l̂ = l, p(l|cell) ← (1 − map_rate)·p(l|cell) + map_rate·v_l / V,
+ * which raises the used condition and lowers the others (the sum stays 1). Every
+ * frame, every cell also decays toward uniform: p ← (1 − map_decay)·p + map_decay/N.
+ * The map is attached to the scene, not to the sensor: when the camera moves, the
+ * caller calls cs_classifier_shift_map() with the image motion the pan-tilt command
+ * causes (pixels the scene moves by in the image); the map is shifted by whole cells
+ * (sub-cell motion is accumulated), and cells entering the frame start uniform.
+ * Without shifts the decay makes a stale map fade instead of misleading.
+ *
+ * Speed. At create / set_model time the classifier tabulates, for every colour of
+ * a (lut_bits)³ quantised RGB cube, whether it can be the target at all (within
+ * Mahalanobis² `gate` of some condition and chromatic) and, for those candidates,
+ * p(h|l) per condition and the histogram bin. Per frame a pixel costs one table
+ * bit test; only candidates get the full evaluation. Colours outside the gate get
+ * posterior 0 (their likelihood is below e^(−gate/2) of the peak).
+ * One classifier is not thread-safe; distinct classifiers are independent.
+ */
+#ifndef COLORSERVO_CLASSIFY_H
+#define COLORSERVO_CLASSIFY_H
+
+#include "colorservo/common.h"
+#include "colorservo/model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct {
+  double threshold;    /* posterior decision threshold, 0 < t < 1 (default 0.5) */
+  double p_o_floor;    /* least target prior p(o), 0 < f ≤ 0.5 (default 0.01) */
+  double p_o_initial;  /* p(o) before the first frame, f ≤ p ≤ 1 − f (default 0.05) */
+  int map_cell;        /* illumination-map cell size, pixels, 4..1024 (default 32) */
+  double map_rate;     /* voting rate η of the map, 0..1 (default 0.2) */
+  double map_decay;    /* per-frame decay of the map toward uniform, 0..1 (0.01) */
+  double achromatic;   /* achromatic threshold on |R−G|+|R−B|+|G−B|, 8-bit counts,
+                          0..510 (default CS_ACHROMATIC_DEFAULT = 12) */
+  double gate;         /* Mahalanobis² beyond which a colour is never target,
+                          1..400 (default 25) */
+  double bg_floor;     /* background density floor, as a multiple of the uniform
+                          density over the (l1, l3, c) domain, > 0 (default 1) */
+  double bg_rate;      /* running background histogram update rate, 0 < r ≤ 1
+                          (default 0.3) */
+  int lut_bits;        /* bits per channel of the RGB table, 4..7 (default 6:
+                          256 KiB index bits + 1 MiB index) */
+  bool use_chroma;     /* include the chroma cue in p(h|l) (default true) */
+} cs_classifier_config;
+
+/* Fills *cfg with the defaults above. */
+void cs_classifier_config_default (cs_classifier_config *cfg);
+
+/* Per-frame results of cs_classifier_run. */
+typedef struct {
+  double p_o;            /* the target prior used for this frame */
+  double p_o_next;       /* the prior the next frame will use */
+  long n_pixels;         /* pixels processed (clipped roi area) */
+  long n_candidates;     /* pixels whose colour passed the table gate */
+  long n_target;         /* pixels with posterior ≥ threshold */
+  int n_conditions;      /* N_LS of the model */
+  long votes[CS_MODEL_MAX_CONDITIONS]; /* target pixels per most likely condition */
+  int best_condition;    /* condition with most votes, −1 if no target pixel */
+  cs_rect roi;           /* the region actually processed (roi clipped) */
+} cs_classify_stats;
+
+typedef struct cs_classifier cs_classifier;
+
+/* Creates a classifier for `model` (copied: the caller may free or change its model
+ * afterwards; call cs_classifier_set_model to apply changes). cfg NULL = defaults.
+ * Returns CS_ERR_ARG for NULL model/out, a configuration value outside its range
+ * or NaN, or a model with 0 (or > CS_MODEL_MAX_CONDITIONS) conditions, non-finite
+ * values, a covariance that is not symmetric positive definite, a negative chroma
+ * variance, or weights that are negative or all zero. CS_ERR_NOMEM on allocation
+ * failure. *out is NULL on failure. */
+cs_status cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
+    cs_classifier **out);
+
+/* Frees everything; NULL is a no-op. */
+void cs_classifier_destroy (cs_classifier *cls);
+
+/* Forgets the scene state: illumination map back to uniform, p(o) back to
+ * p_o_initial, background histogram emptied. The model and tables are kept. */
+void cs_classifier_reset (cs_classifier *cls);
+
+/* Replaces the model (e.g. after an online update, eq. 13) and rebuilds the tables.
+ * If the number of conditions is unchanged the illumination map is kept (a replaced
+ * condition's map entries are the caller's concern: the map keeps its old votes);
+ * otherwise the map is reset to uniform. Same model checks as _create; on error the
+ * classifier keeps its previous model. */
+cs_status cs_classifier_set_model (cs_classifier *cls, const cs_model *model);
+
+/* Classifies the pixels of `roi` (full-frame coordinates, clipped to the image) of
+ * img (any cs_pixfmt). Output buffers are full-frame sized (img->height rows of
+ * out_stride bytes, out_stride ≥ img->width) and are written ONLY inside the
+ * clipped roi; everything outside is left untouched. Each output may be NULL:
+ *   prob  — posterior p(target | h, x) · 255, rounded
+ *   mask  — 255 where posterior ≥ threshold, else 0
+ *   light — l̂ (0..N_LS−1) for target pixels, −1 for the others
+ * stats (may be NULL) receives the per-frame figures. Updates the illumination map
+ * (voting + decay), the background histogram and p(o) for the next frame.
+ * The illumination map is sized from the first frame; a frame of another size
+ * resets the scene state (as _reset) before it is processed.
+ * CS_ERR_ARG for NULL cls/img, an invalid image (cs_image_validate), out_stride <
+ * width while an output is given, or a roi that is empty or entirely outside the
+ * frame. */
+cs_status cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
+    uint8_t *prob, uint8_t *mask, int8_t *light, int out_stride,
+    cs_classify_stats *stats);
+
+/* Moves the illumination map with the scene: the scene moved by (dx, dy) pixels in
+ * the image (e.g. −focal·Δpan for a pan step). Whole cells are shifted, the rest is
+ * carried to the next call; cells that enter are uniform. CS_ERR_ARG on NULL or
+ * non-finite values. A no-op (CS_OK) before the first frame. */
+cs_status cs_classifier_shift_map (cs_classifier *cls, double dx, double dy);
+
+/* Illumination-map geometry: *cols × *rows cells of *cell pixels (any pointer may be
+ * NULL). CS_ERR_STATE before the first frame. */
+cs_status cs_classifier_map_size (const cs_classifier *cls, int *cols, int *rows,
+    int *cell);
+
+/* Copies the map into out (cols · rows · N_LS floats, index
+ * (row · cols + col) · N_LS + l, each cell sums to 1); n_out is the capacity in
+ * floats. CS_ERR_STATE before the first frame, CS_ERR_ARG if out is NULL or too
+ * small. */
+cs_status cs_classifier_get_map (const cs_classifier *cls, float *out, size_t n_out);
+
+/* p(l | x) for the cell holding pixel (x, y) (clamped into the frame): p[N_LS].
+ * CS_ERR_STATE before the first frame. */
+cs_status cs_classifier_map_at (const cs_classifier *cls, int x, int y, float *p);
+
+/* The target prior the next frame will use. */
+double cs_classifier_p_o (const cs_classifier *cls);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* COLORSERVO_CLASSIFY_H */
