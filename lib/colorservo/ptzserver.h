@@ -24,8 +24,8 @@
  *   FLIR PTU: PP/TP/PO/TO/PS/TS/H/HP/HT/CI/CV/R/PR/TR and queries PP/TP/PS/TS; each
  *     command answered with "*\r\n" or "* <value>\r\n", unknown ones with "! <text>\r\n".
  *     Positions in PS/TS speed mode CV are velocities (counts/s).
- *   Maestro: 0x84 targets (per configured channel), 0x87 speed (limits the servo rate),
- *     0xA2 home (0°), 0x90 → 2-byte position in quarter-µs.
+ *   Maestro: 0x84 targets (per configured channel), 0x87/0x89 speed/accel (logged; the simulated
+ *     head keeps its own rate limits), 0xA2 home (0°), 0x90 → 2-byte position in quarter-µs.
  *
  * Thread-safety: a cs_ptz_server and its head are not locked. When a cs_ptz_serve
  * thread runs (cs_ptz_serve_start), touch the head only between cs_ptz_serve_lock()

@@ -1,0 +1,386 @@
+/* Transports: configuration and serial error handling (libserialport cannot open a
+ * pseudo-terminal, so the serial path is tested for its errors), and the whole path
+ * client → link → loopback server → simulated head → reply over TCP and UDP. */
+#define _GNU_SOURCE
+#include <check.h>
+#include <arpa/inet.h>
+#include <math.h>
+#include <netinet/in.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "colorservo/link.h"
+#include "colorservo/ptzserver.h"
+
+static double
+now_s (void)
+{
+  struct timespec ts;
+  clock_gettime (CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static cs_link_config
+cfg_for (const char *dev)
+{
+  cs_link_config c;
+  cs_link_config_default (&c);
+  c.device = dev;
+  return c;
+}
+
+START_TEST (test_config_check)
+{
+  static const char *const bad[] = { "tcp://localhost", "tcp://:4000", "tcp://h:0",
+    "tcp://h:70000", "udp://h:12x", "ftp://h:21", "", "tcp://[::1:5" };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    cs_link_config c = cfg_for (bad[i]);
+    ck_assert_msg (cs_link_config_check (&c, NULL) == CS_ERR_ARG, "'%s' accepted", bad[i]);
+    cs_link *l = (cs_link *) 1;
+    char err[200];
+    ck_assert_int_eq (cs_link_open (&c, &l, err, sizeof err), CS_ERR_ARG);
+    ck_assert_ptr_null (l);
+    ck_assert (strlen (err) > 0);
+  }
+  cs_link_kind k;
+  cs_link_config c = cfg_for ("tcp://127.0.0.1:4000");
+  ck_assert_int_eq (cs_link_config_check (&c, &k), CS_OK);
+  ck_assert_int_eq (k, CS_LINK_TCP);
+  c = cfg_for ("udp://[::1]:52381");
+  ck_assert_int_eq (cs_link_config_check (&c, &k), CS_OK);
+  ck_assert_int_eq (k, CS_LINK_UDP);
+  c = cfg_for ("/dev/ttyUSB0");
+  ck_assert_int_eq (cs_link_config_check (&c, &k), CS_OK);
+  ck_assert_int_eq (k, CS_LINK_SERIAL);
+  /* Serial settings: non-standard baud, 9 data bits, 3 stop bits, bad parity. */
+  c.baud = 12345;
+  ck_assert_int_eq (cs_link_config_check (&c, NULL), CS_ERR_ARG);
+  c.baud = 0;
+  ck_assert_int_eq (cs_link_config_check (&c, NULL), CS_ERR_ARG);
+  c.baud = 115200;
+  c.data_bits = 9;
+  ck_assert_int_eq (cs_link_config_check (&c, NULL), CS_ERR_ARG);
+  c.data_bits = 7;
+  c.stop_bits = 3;
+  ck_assert_int_eq (cs_link_config_check (&c, NULL), CS_ERR_ARG);
+  c.stop_bits = 2;
+  c.parity = (cs_link_parity) 7;
+  ck_assert_int_eq (cs_link_config_check (&c, NULL), CS_ERR_ARG);
+  c.parity = CS_PARITY_EVEN;
+  ck_assert_int_eq (cs_link_config_check (&c, NULL), CS_OK);
+  c = cfg_for ("tcp://127.0.0.1:4000");
+  c.connect_timeout_ms = 0;
+  ck_assert_int_eq (cs_link_config_check (&c, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_link_config_check (NULL, NULL), CS_ERR_ARG);
+}
+END_TEST
+
+START_TEST (test_serial_missing_port)
+{
+  cs_link_config c = cfg_for ("/dev/ttyCSNOSUCHPORT7");
+  cs_link *l = (cs_link *) 1;
+  char err[256];
+  cs_status st = cs_link_open (&c, &l, err, sizeof err);
+#if HAVE_SERIAL
+  ck_assert_int_eq (st, CS_ERR_IO);
+  ck_assert_msg (strstr (err, "/dev/ttyCSNOSUCHPORT7") != NULL, "message '%s'", err);
+#else
+  ck_assert_int_eq (st, CS_ERR_UNSUPPORTED);
+#endif
+  ck_assert_ptr_null (l);
+  /* A path that is not a serial device at all is refused the same clear way. */
+  c = cfg_for ("/etc/hostname");
+  st = cs_link_open (&c, &l, err, sizeof err);
+  ck_assert (st == CS_ERR_IO || st == CS_ERR_UNSUPPORTED);
+  ck_assert_ptr_null (l);
+  ck_assert (strlen (err) > 0);
+}
+END_TEST
+
+static int
+free_port (int type)
+{
+  int fd = socket (AF_INET, type, 0);
+  struct sockaddr_in a = { .sin_family = AF_INET, .sin_addr.s_addr = htonl (INADDR_LOOPBACK) };
+  bind (fd, (struct sockaddr *) &a, sizeof a);
+  socklen_t l = sizeof a;
+  getsockname (fd, (struct sockaddr *) &a, &l);
+  close (fd);
+  return ntohs (a.sin_port);
+}
+
+START_TEST (test_tcp_refused)
+{
+  char dev[64];
+  snprintf (dev, sizeof dev, "tcp://127.0.0.1:%d", free_port (SOCK_STREAM));
+  cs_link_config c = cfg_for (dev);
+  cs_link *l = NULL;
+  char err[256];
+  double t0 = now_s ();
+  ck_assert_int_eq (cs_link_open (&c, &l, err, sizeof err), CS_ERR_IO);
+  ck_assert (now_s () - t0 < 1.0);
+  ck_assert_msg (strstr (err, "refused") != NULL, "message '%s'", err);
+}
+END_TEST
+
+typedef struct {
+  cs_head *head;
+  cs_ptz_server *srv;
+  cs_ptz_serve *sv;
+} served;
+
+static void
+serve_up (served *s, cs_ptz_protocol p, cs_ptz_serve_transport t, int port)
+{
+  cs_head_config hc;
+  cs_head_config_default (&hc);
+  ck_assert_int_eq (cs_head_create (&hc, &s->head), CS_OK);
+  cs_ptz_config pc;
+  cs_ptz_config_default (p, &pc);
+  ck_assert_int_eq (cs_ptz_server_create (&pc, s->head, &s->srv), CS_OK);
+  cs_ptz_serve_config sc = { .transport = t, .port = port, .step_head = true };
+  ck_assert_int_eq (cs_ptz_serve_create (&sc, s->srv, &s->sv), CS_OK);
+  ck_assert_int_gt (cs_ptz_serve_port (s->sv), 0);
+  ck_assert_int_eq (cs_ptz_serve_start (s->sv), CS_OK);
+}
+
+static void
+serve_down (served *s)
+{
+  cs_ptz_serve_destroy (s->sv);
+  cs_ptz_server_destroy (s->srv);
+  cs_head_destroy (s->head);
+}
+
+/* Sends a request; for queries, reads until a new pose arrives (≤ 2 s). */
+static bool
+exchange (cs_link *l, cs_ptz_client *c, cs_ptz_request r)
+{
+  uint8_t b[CS_PTZ_MAX_ENCODED];
+  uint32_t seq0;
+  cs_ptz_client_feedback (c, NULL, &seq0);
+  int n = cs_ptz_client_encode (c, &r, b, sizeof b);
+  ck_assert_int_gt (n, 0);
+  ck_assert_int_eq (cs_link_write (l, b, (size_t) n, 500, NULL), CS_OK);
+  if (r.type != CS_PTZ_REQ_QUERY)
+    return true;
+  double t0 = now_s ();
+  while (now_s () - t0 < 2.0) {
+    uint8_t in[256];
+    size_t got;
+    cs_status st = cs_link_read (l, in, sizeof in, &got, 100);
+    if (st == CS_OK)
+      cs_ptz_client_feed (c, in, got);
+    uint32_t seq;
+    cs_ptz_client_feedback (c, NULL, &seq);
+    if (seq != seq0)
+      return true;
+  }
+  return false;
+}
+
+static void
+full_path (cs_ptz_protocol p, cs_ptz_serve_transport t)
+{
+  served s;
+  serve_up (&s, p, t, 0);
+  char dev[64];
+  snprintf (dev, sizeof dev, "%s://127.0.0.1:%d", t == CS_PTZ_SERVE_TCP ? "tcp" : "udp",
+      cs_ptz_serve_port (s.sv));
+  cs_link_config lc = cfg_for (dev);
+  cs_link *l = NULL;
+  char err[256];
+  ck_assert_msg (cs_link_open (&lc, &l, err, sizeof err) == CS_OK, "open: %s", err);
+  cs_ptz_config pc;
+  cs_ptz_config_default (p, &pc);
+  cs_ptz_client *c;
+  ck_assert_int_eq (cs_ptz_client_create (&pc, &c), CS_OK);
+  exchange (l, c, (cs_ptz_request) { .type = CS_PTZ_REQ_GOTO, .pan = 25.0, .tilt = -8.0 });
+  /* The head reaches the commanded angles; the queried pose says so. */
+  double t0 = now_s ();
+  cs_ptz_feedback fb = { 0 };
+  bool reached = false;
+  while (now_s () - t0 < 4.0 && !reached) {
+    ck_assert_msg (exchange (l, c, (cs_ptz_request) { .type = CS_PTZ_REQ_QUERY }),
+        "%s: no reply", cs_ptz_protocol_name (p));
+    cs_ptz_client_feedback (c, &fb, NULL);
+    reached = fabs (fb.pan - 25.0) < 0.1 && fabs (fb.tilt + 8.0) < 0.1;
+    usleep (50000);
+  }
+  ck_assert_msg (reached, "%s over %s: pose %.3f,%.3f", cs_ptz_protocol_name (p), dev,
+      fb.pan, fb.tilt);
+  cs_ptz_serve_lock (s.sv);
+  cs_head_pose hp = cs_head_get_pose (s.head);
+  cs_ptz_serve_unlock (s.sv);
+  ck_assert (fabs (hp.pan - 25.0) < 0.1 && fabs (hp.tilt + 8.0) < 0.1);
+  cs_ptz_client_destroy (c);
+  cs_link_close (l);
+  serve_down (&s);
+}
+
+START_TEST (test_full_path_tcp)
+{
+  full_path (CS_PTZ_PELCO_D, CS_PTZ_SERVE_TCP);
+  full_path (CS_PTZ_FLIR_PTU, CS_PTZ_SERVE_TCP);
+  full_path (CS_PTZ_VISCA, CS_PTZ_SERVE_TCP);
+}
+END_TEST
+
+START_TEST (test_full_path_udp)
+{
+  full_path (CS_PTZ_VISCA_IP, CS_PTZ_SERVE_UDP);
+  full_path (CS_PTZ_MAESTRO, CS_PTZ_SERVE_UDP);
+}
+END_TEST
+
+static void *
+interrupter (void *p)
+{
+  usleep (100000);
+  cs_link_interrupt (p);
+  return NULL;
+}
+
+START_TEST (test_timeouts_interrupt_reconnect)
+{
+  served s;
+  serve_up (&s, CS_PTZ_PELCO_D, CS_PTZ_SERVE_TCP, 0);
+  char dev[64];
+  snprintf (dev, sizeof dev, "tcp://127.0.0.1:%d", cs_ptz_serve_port (s.sv));
+  cs_link_config lc = cfg_for (dev);
+  cs_link *l = NULL;
+  ck_assert_int_eq (cs_link_open (&lc, &l, NULL, 0), CS_OK);
+  /* Nothing to read: a bounded wait. */
+  uint8_t b[64];
+  size_t got;
+  double t0 = now_s ();
+  ck_assert_int_eq (cs_link_read (l, b, sizeof b, &got, 150), CS_ERR_TIMEOUT);
+  double dt = now_s () - t0;
+  ck_assert_msg (dt >= 0.14 && dt < 0.6, "read timeout took %.3f s", dt);
+  ck_assert_uint_eq (got, 0);
+  /* A long wait is cut short by an interrupt from another thread. */
+  pthread_t th;
+  pthread_create (&th, NULL, interrupter, l);
+  t0 = now_s ();
+  ck_assert_int_eq (cs_link_read (l, b, sizeof b, &got, 5000), CS_ERR_STATE);
+  dt = now_s () - t0;
+  pthread_join (th, NULL);
+  ck_assert_msg (dt < 1.0, "interrupt took %.3f s", dt);
+  ck_assert_int_eq (cs_link_write (l, b, 1, 100, NULL), CS_ERR_STATE);
+  cs_link_clear_interrupt (l);
+  /* The server drops us: reads say the link is down; reopen restores it. */
+  usleep (50000);
+  cs_ptz_serve_drop_client (s.sv);
+  t0 = now_s ();
+  cs_status st;
+  do
+    st = cs_link_read (l, b, sizeof b, &got, 100);
+  while (st == CS_ERR_TIMEOUT && now_s () - t0 < 2.0);
+  ck_assert_int_eq (st, CS_ERR_LINK);
+  ck_assert (strlen (cs_link_error (l)) > 0);
+  ck_assert_int_eq (cs_link_reopen (l), CS_OK);
+  cs_ptz_config pc;
+  cs_ptz_config_default (CS_PTZ_PELCO_D, &pc);
+  cs_ptz_client *c;
+  cs_ptz_client_create (&pc, &c);
+  ck_assert (exchange (l, c, (cs_ptz_request) { .type = CS_PTZ_REQ_QUERY }));
+  ck_assert_uint_ge (cs_ptz_serve_n_connections (s.sv), 2);
+  cs_ptz_client_destroy (c);
+  cs_link_close (l);
+  serve_down (&s);
+}
+END_TEST
+
+START_TEST (test_stuck_peer_write_timeout)
+{
+  /* A peer that accepts and never reads: writes time out instead of blocking. */
+  int lfd = socket (AF_INET, SOCK_STREAM, 0);
+  struct sockaddr_in a = { .sin_family = AF_INET, .sin_addr.s_addr = htonl (INADDR_LOOPBACK) };
+  ck_assert_int_eq (bind (lfd, (struct sockaddr *) &a, sizeof a), 0);
+  listen (lfd, 1);
+  socklen_t al = sizeof a;
+  getsockname (lfd, (struct sockaddr *) &a, &al);
+  char dev[64];
+  snprintf (dev, sizeof dev, "tcp://127.0.0.1:%d", ntohs (a.sin_port));
+  cs_link_config lc = cfg_for (dev);
+  cs_link *l = NULL;
+  ck_assert_int_eq (cs_link_open (&lc, &l, NULL, 0), CS_OK);
+  size_t big = 64u << 20;
+  uint8_t *buf = calloc (1, big);
+  size_t written = 0;
+  double t0 = now_s ();
+  cs_status st = cs_link_write (l, buf, big, 200, &written);
+  double dt = now_s () - t0;
+  ck_assert_int_eq (st, CS_ERR_TIMEOUT);
+  ck_assert_msg (dt < 1.5, "write timeout took %.3f s", dt);
+  ck_assert (written > 0 && written < big);
+  free (buf);
+  cs_link_close (l);
+  close (lfd);
+}
+END_TEST
+
+START_TEST (test_serve_errors)
+{
+  cs_head_config hc;
+  cs_head_config_default (&hc);
+  cs_head *h;
+  cs_head_create (&hc, &h);
+  cs_ptz_config pc;
+  cs_ptz_config_default (CS_PTZ_PELCO_D, &pc);
+  cs_ptz_server *srv;
+  cs_ptz_server_create (&pc, h, &srv);
+  cs_ptz_serve_config sc = { .transport = CS_PTZ_SERVE_TCP, .port = 70000 };
+  cs_ptz_serve *sv = (cs_ptz_serve *) 1;
+  ck_assert_int_eq (cs_ptz_serve_create (&sc, srv, &sv), CS_ERR_ARG);
+  ck_assert_ptr_null (sv);
+  /* A port in use cannot be bound twice. */
+  sc.port = 0;
+  cs_ptz_serve *a = NULL, *b = NULL;
+  ck_assert_int_eq (cs_ptz_serve_create (&sc, srv, &a), CS_OK);
+  ck_assert_int_eq (cs_ptz_serve_step (a, 0), CS_OK);
+  sc.port = cs_ptz_serve_port (a);
+  ck_assert_int_eq (cs_ptz_serve_create (&sc, srv, &b), CS_ERR_IO);
+  ck_assert_int_eq (cs_ptz_serve_start (a), CS_OK);
+  ck_assert_int_eq (cs_ptz_serve_step (a, 0), CS_ERR_STATE);
+  cs_ptz_serve_destroy (a);
+  /* The port is free again at once (SO_REUSEADDR): a restarted server gets it back. */
+  ck_assert_int_eq (cs_ptz_serve_create (&sc, srv, &b), CS_OK);
+  cs_ptz_serve_destroy (b);
+  cs_ptz_server_destroy (srv);
+  cs_head_destroy (h);
+}
+END_TEST
+
+static Suite *
+link_suite (void)
+{
+  Suite *s = suite_create ("ptz-link");
+  TCase *tc = tcase_create ("link");
+  tcase_set_timeout (tc, 60);
+  tcase_add_test (tc, test_config_check);
+  tcase_add_test (tc, test_serial_missing_port);
+  tcase_add_test (tc, test_tcp_refused);
+  tcase_add_test (tc, test_full_path_tcp);
+  tcase_add_test (tc, test_full_path_udp);
+  tcase_add_test (tc, test_timeouts_interrupt_reconnect);
+  tcase_add_test (tc, test_stuck_peer_write_timeout);
+  tcase_add_test (tc, test_serve_errors);
+  suite_add_tcase (s, tc);
+  return s;
+}
+
+int
+main (void)
+{
+  SRunner *sr = srunner_create (link_suite ());
+  srunner_run_all (sr, CK_NORMAL);
+  int failed = srunner_ntests_failed (sr);
+  srunner_free (sr);
+  return failed ? 1 : 0;
+}
