@@ -1,0 +1,134 @@
+/* colorservo — the two-phase per-axis visual servo (paper sections 3.1–3.4).
+ *
+ * Physical signals (one servo per axis; pan shown, tilt is the same with β):
+ *   y(k)  = α(k), degrees: the target's angle off the optical axis from eq. 16–17
+ *           (camera.h), + right (pan) / + up (tilt). The goal is y → 0 (centred).
+ *   u(k)  = degrees: the axis motion commanded over the next frame period T, i.e. a
+ *           rate command u/T in deg/s. It is sent either as a velocity command
+ *           (rate = u/T) or as an absolute setpoint s(k) = s(k−1) + u(k) (the
+ *           integrated command, clamped to the angle limits); the identification
+ *           learns whichever plant the head presents.
+ *   pose  = the axis angle: measured (head feedback) when given, else the integrated
+ *           command s(k).
+ * The plant seen by the servo (head servo + camera + target) is identified online as
+ * the ARX model of ident.h (eq. 23–34). The target's own motion is a disturbance of
+ * this plant (Fig. 11); its absolute angle θ_t = pose + y is tracked by a constant-
+ * velocity Kalman filter (kalman.h; state [θ_t, ω_t]) — "the target movement is
+ * estimated in real-time" (section 3.1).
+ *
+ * Phase 1 — initialisation (3.2): rate = PI(y) (control.h: kp·y + ki·∫y, anti-windup)
+ *   while the identifier collects (u, y) and the observers train.
+ * Phase 2 — observer-based full-state feedback (3.4): once at least init_frames frames
+ *   have passed and the identification has CONVERGED (ident.h criterion):
+ *     x̂(k)   = Kalman current observer on the identified canonical model, input
+ *              u_fb = u − u_ff (the part of the command not spent following the
+ *              target), output y (eq. 35–36)
+ *     K(k)   = α − â(k) for the desired poles (eq. 37–45, control.h)
+ *     u(k)   = −K(k)·x̂(k) + u_ff(k),  u_ff = ω̂_t·T  (target-rate feed-forward;
+ *              disable with feedforward = false for plain eq. 37)
+ * Back to phase 1 (PI integrator preloaded for a bumpless transfer) when the model
+ *   DIVERGES, or the target has been lost for more than lost_frames frames.
+ * Target lost: phase 1 commands rate 0 (integrator frozen); phase 2 coasts on u_ff for
+ *   coast_frames frames, then rate 0.
+ * Limits, always: |rate| ≤ max_rate, and the next commanded angle pose + u stays in
+ *   [min_angle, max_angle] (rate limited accordingly); the setpoint is clamped too.
+ * Never NaN: a non-finite y, pose or dt is refused (CS_ERR_NUMERIC) with a valid hold
+ *   command in *out (rate 0, setpoint unchanged, held = true); the sample counts as a
+ *   lost frame.
+ */
+#ifndef COLORSERVO_SERVO_H
+#define COLORSERVO_SERVO_H
+
+#include "colorservo/common.h"
+#include "colorservo/control.h"
+#include "colorservo/ident.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum {
+  CS_SERVO_PHASE_PI = 1,        /* initialisation: PI + identification (3.2–3.3) */
+  CS_SERVO_PHASE_FEEDBACK = 2,  /* observer-based state feedback (3.4) */
+} cs_servo_phase;
+
+typedef struct {
+  double period;        /* nominal frame period T, s, (0, 1] (default 1/30) */
+  double kp;            /* PI proportional gain, (deg/s)/deg, ≥ 0 (default 5) */
+  double ki;            /* PI integral gain, (deg/s)/(deg·s), ≥ 0 (default 6) */
+  double wn;            /* desired closed-loop natural frequency, rad/s (default 7) */
+  double zeta;          /* desired damping (default 0.9) */
+  bool use_s_poles;     /* true: use s_re/s_im instead of wn/zeta */
+  double s_re[2], s_im[2];   /* desired s-plane poles (real pair or conjugate pair) */
+  cs_ident_config ident;     /* identification (defaults of ident.h) */
+  int init_frames;      /* minimum frames in phase 1, 1..100000 (default 45) */
+  int lost_frames;      /* lost frames before falling back to phase 1, ≥ 1 (15) */
+  int coast_frames;     /* lost frames phase 2 keeps the feed-forward, ≥ 0 (5) */
+  double min_angle, max_angle;  /* deg, min < max (default −170, 170) */
+  double max_rate;      /* deg/s, > 0 (default 120) */
+  double obs_q;         /* plant observer process noise variance per state, > 0 (1e-2) */
+  double obs_r;         /* plant observer measurement noise variance, deg², > 0 (1e-3) */
+  double target_q;      /* target acceleration noise density, deg²/s³, > 0 (2000) */
+  double target_r;      /* target angle measurement variance, deg², > 0 (0.01) */
+  bool feedforward;     /* phase 2 target-rate feed-forward (default true) */
+} cs_servo_config;
+
+typedef struct {
+  double y;             /* deg, target angle off the optical axis (α or β) */
+  bool valid;           /* false: target lost in this frame (y ignored) */
+  double pose;          /* deg, measured axis angle */
+  bool pose_valid;      /* false: use the integrated command as the pose */
+  double dt;            /* s since the previous step; ≤ 0 means cfg.period */
+} cs_servo_input;
+
+typedef struct {
+  cs_servo_phase phase;
+  double u;             /* deg commanded over the next period (= rate·T) */
+  double rate;          /* deg/s, velocity command */
+  double setpoint;      /* deg, absolute command (integrated, clamped) */
+  double pose;          /* deg, pose used this step */
+  double target_angle;  /* deg, estimated absolute target angle θ̂_t */
+  double target_rate;   /* deg/s, estimated target rate ω̂_t */
+  double u_ff;          /* deg, feed-forward part of u (phase 2) */
+  bool held;            /* non-finite input: hold command */
+  bool limited;         /* a rate or angle limit clamped the command */
+  int lost_count;       /* consecutive lost frames */
+} cs_servo_output;
+
+typedef struct cs_servo_axis cs_servo_axis;
+
+void cs_servo_config_default (cs_servo_config *cfg);
+/* CS_OK, or CS_ERR_ARG for any value out of range (including the poles: they must
+ * map into the primary strip with the period, see control.h) or a bad ident config. */
+cs_status cs_servo_config_validate (const cs_servo_config *cfg);
+
+cs_status cs_servo_axis_create (const cs_servo_config *cfg, cs_servo_axis **out);
+void cs_servo_axis_destroy (cs_servo_axis *ax);
+/* Back to phase 1 with zero model, observers and integrator; setpoint = `pose`. */
+void cs_servo_axis_reset (cs_servo_axis *ax, double pose);
+/* Replaces the configuration while running: gains, poles, limits and frame counts
+ * apply at the next step; a changed ident config restarts the identification (and
+ * so phase 1). CS_ERR_ARG keeps the old configuration. */
+cs_status cs_servo_axis_set_config (cs_servo_axis *ax, const cs_servo_config *cfg);
+void cs_servo_axis_get_config (const cs_servo_axis *ax, cs_servo_config *cfg);
+
+/* One frame. Returns CS_OK, CS_ERR_ARG (NULL), or CS_ERR_NUMERIC (non-finite input;
+ * *out still holds a safe hold command). */
+cs_status cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in,
+    cs_servo_output *out);
+
+/* Introspection (telemetry, messages, tests). */
+void cs_servo_axis_get_model (const cs_servo_axis *ax, cs_arx *out);
+cs_ident_state cs_servo_axis_get_ident_state (const cs_servo_axis *ax);
+double cs_servo_axis_get_npe (const cs_servo_axis *ax);
+/* Current feedback gain K = [K1, K2] (zeros until a sane model exists). */
+void cs_servo_axis_get_gain (const cs_servo_axis *ax, double K[2]);
+/* Observer state x̂ (2 values). */
+void cs_servo_axis_get_state (const cs_servo_axis *ax, double x[2]);
+
+const char *cs_servo_phase_name (cs_servo_phase p);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,456 @@
+/* colorservo — two-phase per-axis servo; see colorservo/servo.h. */
+#include "colorservo/servo.h"
+#include "colorservo/kalman.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+struct cs_servo_axis {
+  cs_servo_config cfg;
+  cs_ident *id;
+  cs_kalman *obs;          /* plant observer, canonical 2-state (eq. 35–36) */
+  cs_kalman *tgt;          /* target angle/rate, constant-velocity model */
+  cs_pi pi;
+  cs_servo_phase phase;
+  long frames;             /* steps since reset */
+  int lost;                /* consecutive lost frames */
+  bool tgt_init;
+  bool obs_valid;          /* the observer runs on a sane model */
+  double setpoint;
+  double u_prev;           /* applied u of the previous step, deg */
+  double ufb_prev;         /* its feedback part (u − u_ff) */
+  double K[2];
+  cs_arx model;
+};
+
+void
+cs_servo_config_default (cs_servo_config *c)
+{
+  memset (c, 0, sizeof *c);
+  c->period = 1.0 / 30.0;
+  c->kp = 5.0;
+  c->ki = 6.0;
+  c->wn = 7.0;
+  c->zeta = 0.9;
+  c->use_s_poles = false;
+  c->s_re[0] = c->s_re[1] = -6.0;
+  c->s_im[0] = c->s_im[1] = 0.0;
+  cs_ident_config_default (&c->ident);
+  c->init_frames = 45;
+  c->lost_frames = 15;
+  c->coast_frames = 5;
+  c->min_angle = -170.0;
+  c->max_angle = 170.0;
+  c->max_rate = 120.0;
+  c->obs_q = 1e-2;
+  c->obs_r = 1e-3;
+  c->target_q = 2000.0;
+  c->target_r = 0.01;
+  c->feedforward = true;
+}
+
+static bool
+pos_fin (double v)
+{
+  return isfinite (v) && v > 0;
+}
+
+static cs_status
+desired_poles (const cs_servo_config *c, double T, cs_zpoles *p)
+{
+  if (c->use_s_poles)
+    return cs_zpoles_from_s (c->s_re, c->s_im, T, p);
+  return cs_zpoles_from_wn_zeta (c->wn, c->zeta, T, p);
+}
+
+cs_status
+cs_servo_config_validate (const cs_servo_config *c)
+{
+  if (!c)
+    return CS_ERR_ARG;
+  if (!pos_fin (c->period) || c->period > 1.0)
+    return CS_ERR_ARG;
+  if (!isfinite (c->kp) || c->kp < 0 || !isfinite (c->ki) || c->ki < 0)
+    return CS_ERR_ARG;
+  cs_zpoles p;
+  if (desired_poles (c, c->period, &p) != CS_OK)
+    return CS_ERR_ARG;
+  if (cs_ident_config_validate (&c->ident) != CS_OK)
+    return CS_ERR_ARG;
+  if (c->init_frames < 1 || c->init_frames > 100000 || c->lost_frames < 1 ||
+      c->coast_frames < 0)
+    return CS_ERR_ARG;
+  if (!isfinite (c->min_angle) || !isfinite (c->max_angle) || c->min_angle >= c->max_angle)
+    return CS_ERR_ARG;
+  if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
+      !pos_fin (c->target_q) || !pos_fin (c->target_r))
+    return CS_ERR_ARG;
+  return CS_OK;
+}
+
+static cs_status
+make_filters (cs_servo_axis *ax)
+{
+  const cs_servo_config *c = &ax->cfg;
+  cs_status st;
+  cs_ident *id = NULL;
+  cs_kalman *obs = NULL, *tgt = NULL;
+  if ((st = cs_ident_create (&c->ident, &id)) != CS_OK)
+    goto fail;
+  const double Qo[4] = { c->obs_q, 0, 0, c->obs_q };
+  const double P0[4] = { 10.0, 0, 0, 10.0 };
+  cs_kalman_config kc = { .n = 2, .Q = Qo, .R = c->obs_r, .x0 = NULL, .P0 = P0 };
+  if ((st = cs_kalman_create (&kc, &obs)) != CS_OK)
+    goto fail;
+  const double Qt[4] = { 1e-3, 0, 0, 1e-3 };
+  const double Pt[4] = { 100.0, 0, 0, 1e4 };
+  cs_kalman_config tc = { .n = 2, .Q = Qt, .R = c->target_r, .x0 = NULL, .P0 = Pt };
+  if ((st = cs_kalman_create (&tc, &tgt)) != CS_OK)
+    goto fail;
+  cs_ident_destroy (ax->id);
+  cs_kalman_destroy (ax->obs);
+  cs_kalman_destroy (ax->tgt);
+  ax->id = id;
+  ax->obs = obs;
+  ax->tgt = tgt;
+  return CS_OK;
+fail:
+  cs_ident_destroy (id);
+  cs_kalman_destroy (obs);
+  cs_kalman_destroy (tgt);
+  return st;
+}
+
+static cs_status
+init_pi (cs_servo_axis *ax)
+{
+  cs_pi_config pc = { .kp = ax->cfg.kp, .ki = ax->cfg.ki,
+    .out_min = -ax->cfg.max_rate, .out_max = ax->cfg.max_rate };
+  double integ = ax->pi.integ;
+  cs_status st = cs_pi_init (&ax->pi, &pc);
+  if (st == CS_OK && isfinite (integ))
+    ax->pi.integ = fmax (-pc.out_max, fmin (pc.out_max, integ));
+  return st;
+}
+
+cs_status
+cs_servo_axis_create (const cs_servo_config *cfg, cs_servo_axis **out)
+{
+  if (!out)
+    return CS_ERR_ARG;
+  *out = NULL;
+  if (cs_servo_config_validate (cfg) != CS_OK)
+    return CS_ERR_ARG;
+  cs_servo_axis *ax = calloc (1, sizeof *ax);
+  if (!ax)
+    return CS_ERR_NOMEM;
+  ax->cfg = *cfg;
+  ax->cfg.ident.initial = NULL;    /* not kept: the pointer may not outlive cfg */
+  cs_status st = make_filters (ax);
+  if (st == CS_OK)
+    st = init_pi (ax);
+  if (st != CS_OK) {
+    cs_servo_axis_destroy (ax);
+    return st;
+  }
+  cs_servo_axis_reset (ax, 0.0);
+  *out = ax;
+  return CS_OK;
+}
+
+void
+cs_servo_axis_destroy (cs_servo_axis *ax)
+{
+  if (!ax)
+    return;
+  cs_ident_destroy (ax->id);
+  cs_kalman_destroy (ax->obs);
+  cs_kalman_destroy (ax->tgt);
+  free (ax);
+}
+
+void
+cs_servo_axis_reset (cs_servo_axis *ax, double pose)
+{
+  if (!ax)
+    return;
+  cs_ident_reset (ax->id);
+  cs_kalman_reset (ax->obs);
+  cs_kalman_reset (ax->tgt);
+  cs_pi_reset (&ax->pi);
+  ax->phase = CS_SERVO_PHASE_PI;
+  ax->frames = 0;
+  ax->lost = 0;
+  ax->tgt_init = false;
+  ax->obs_valid = false;
+  if (!isfinite (pose))
+    pose = 0.0;
+  ax->setpoint = fmax (ax->cfg.min_angle, fmin (ax->cfg.max_angle, pose));
+  ax->u_prev = ax->ufb_prev = 0.0;
+  ax->K[0] = ax->K[1] = 0.0;
+  memset (&ax->model, 0, sizeof ax->model);
+}
+
+cs_status
+cs_servo_axis_set_config (cs_servo_axis *ax, const cs_servo_config *cfg)
+{
+  if (!ax || cs_servo_config_validate (cfg) != CS_OK)
+    return CS_ERR_ARG;
+  cs_servo_config old = ax->cfg;
+  cs_servo_config c = *cfg;
+  c.ident.initial = NULL;
+  const bool rebuild = memcmp (&old.ident, &c.ident, sizeof c.ident) != 0 ||
+      old.obs_q != c.obs_q || old.obs_r != c.obs_r || old.target_r != c.target_r;
+  ax->cfg = c;
+  if (rebuild) {
+    cs_status st = make_filters (ax);
+    if (st != CS_OK) {
+      ax->cfg = old;
+      return st;
+    }
+    ax->phase = CS_SERVO_PHASE_PI;
+    ax->frames = 0;
+    ax->tgt_init = false;
+    ax->obs_valid = false;
+  }
+  if (init_pi (ax) != CS_OK) {
+    ax->cfg = old;
+    return CS_ERR_ARG;
+  }
+  ax->setpoint = fmax (c.min_angle, fmin (c.max_angle, ax->setpoint));
+  return CS_OK;
+}
+
+void
+cs_servo_axis_get_config (const cs_servo_axis *ax, cs_servo_config *cfg)
+{
+  *cfg = ax->cfg;
+}
+
+static double
+clampd (double v, double lo, double hi)
+{
+  return v < lo ? lo : (v > hi ? hi : v);
+}
+
+/* Target estimator: constant-velocity model over dt. */
+static void
+target_predict (cs_servo_axis *ax, double dt)
+{
+  const double A[4] = { 1.0, dt, 0.0, 1.0 };
+  const double B[2] = { 0.0, 0.0 };
+  const double C[2] = { 1.0, 0.0 };
+  const double q = ax->cfg.target_q;
+  const double Q[4] = { q * dt * dt * dt / 3.0, q * dt * dt / 2.0,
+    q * dt * dt / 2.0, q * dt };
+  cs_kalman_set_model (ax->tgt, A, B, C);
+  cs_kalman_set_noise (ax->tgt, Q, ax->cfg.target_r);
+  cs_kalman_predict (ax->tgt, 0.0);
+}
+
+/* The identified model in controllable canonical form (eq. 32–34). */
+static void
+observer_model (cs_servo_axis *ax, const cs_arx *m)
+{
+  const double A[4] = { 0.0, 1.0, -m->a0, -m->a1 };
+  const double B[2] = { 0.0, 1.0 };
+  const double C[2] = { m->c0, m->c1 };
+  cs_kalman_set_model (ax->obs, A, B, C);
+}
+
+static void
+fill_hold (cs_servo_axis *ax, double pose, cs_servo_output *out)
+{
+  memset (out, 0, sizeof *out);
+  out->phase = ax->phase;
+  out->u = 0.0;
+  out->rate = 0.0;
+  out->setpoint = ax->setpoint;
+  out->pose = isfinite (pose) ? pose : ax->setpoint;
+  const double *xt = cs_kalman_state (ax->tgt);
+  out->target_angle = isfinite (xt[0]) ? xt[0] : out->pose;
+  out->target_rate = isfinite (xt[1]) ? xt[1] : 0.0;
+  out->held = true;
+  out->lost_count = ax->lost;
+}
+
+cs_status
+cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output *out)
+{
+  if (!ax || !in || !out)
+    return CS_ERR_ARG;
+  const cs_servo_config *c = &ax->cfg;
+  const bool bad = (in->valid && !isfinite (in->y)) ||
+      (in->pose_valid && !isfinite (in->pose)) || !isfinite (in->dt);
+  if (bad) {
+    /* refuse: hold, count as lost, keep every filter as it was */
+    ax->lost++;
+    cs_ident_gap (ax->id);
+    ax->u_prev = ax->ufb_prev = 0.0;
+    fill_hold (ax, in->pose_valid ? in->pose : ax->setpoint, out);
+    return CS_ERR_NUMERIC;
+  }
+  const double T = (in->dt > 0 && in->dt <= 1.0) ? in->dt : c->period;
+  const double pose = in->pose_valid ? in->pose : ax->setpoint;
+  ax->frames++;
+
+  /* 1. estimators */
+  if (in->valid) {
+    ax->lost = 0;
+    const double theta = pose + in->y;
+    if (!ax->tgt_init) {
+      const double x0[2] = { theta, 0.0 };
+      cs_kalman_reset (ax->tgt);
+      cs_kalman_set_state (ax->tgt, x0);
+      ax->tgt_init = true;
+    } else {
+      target_predict (ax, T);
+      cs_kalman_correct (ax->tgt, theta, NULL);
+    }
+    cs_ident_update (ax->id, in->y, ax->u_prev, NULL);        /* eq. 28–31 */
+    cs_ident_get (ax->id, &ax->model);
+    const cs_ident_config *ic = &c->ident;
+    if (cs_arx_sane (&ax->model, ic->param_bound, ic->pole_bound, ic->min_gain)) {
+      observer_model (ax, &ax->model);
+      if (!ax->obs_valid)
+        cs_kalman_reset (ax->obs);
+      if (cs_kalman_step (ax->obs, ax->ufb_prev, in->y, NULL) == CS_OK)  /* eq. 35–36 */
+        ax->obs_valid = true;
+      else
+        ax->obs_valid = false;
+    } else {
+      ax->obs_valid = false;
+    }
+  } else {
+    ax->lost++;
+    cs_ident_gap (ax->id);
+    if (ax->tgt_init)
+      target_predict (ax, T);
+    if (ax->obs_valid)
+      cs_kalman_predict (ax->obs, ax->ufb_prev);
+    if (ax->lost > c->lost_frames)
+      ax->tgt_init = false;
+  }
+
+  /* 2. gain for the current model and period (eq. 39–45) */
+  cs_zpoles zp;
+  if (ax->obs_valid && desired_poles (c, T, &zp) == CS_OK)
+    cs_place_gain (&ax->model, &zp, ax->K);
+  else
+    ax->K[0] = ax->K[1] = 0.0;
+
+  /* 3. phase logic */
+  const cs_ident_state ist = cs_ident_get_state (ax->id);
+  if (ax->phase == CS_SERVO_PHASE_FEEDBACK) {
+    if (ist != CS_IDENT_CONVERGED || !ax->obs_valid || ax->lost > c->lost_frames) {
+      ax->phase = CS_SERVO_PHASE_PI;
+      if (in->valid)
+        cs_pi_preload (&ax->pi, in->y, ax->u_prev / T);     /* bumpless */
+      else
+        cs_pi_reset (&ax->pi);
+    }
+  } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid &&
+      ax->frames >= c->init_frames) {
+    ax->phase = CS_SERVO_PHASE_FEEDBACK;
+  }
+
+  /* 4. command, limited */
+  const double lo = fmax (-c->max_rate, (c->min_angle - pose) / T);
+  const double hi = fmin (c->max_rate, (c->max_angle - pose) / T);
+  const double *xt = cs_kalman_state (ax->tgt);
+  const double w_t = ax->tgt_init && isfinite (xt[1]) ? xt[1] : 0.0;
+  double u_ff = 0.0, rate = 0.0;
+  if (ax->phase == CS_SERVO_PHASE_PI) {
+    if (in->valid)
+      rate = cs_pi_step (&ax->pi, in->y, T, lo, hi);
+    else
+      rate = 0.0;
+  } else {
+    u_ff = c->feedforward ? w_t * T : 0.0;
+    if (in->valid) {
+      const double *x = cs_kalman_state (ax->obs);
+      const double u_fb = -(ax->K[0] * x[0] + ax->K[1] * x[1]);   /* eq. 37, 41 */
+      rate = (u_fb + u_ff) / T;
+    } else if (ax->lost <= c->coast_frames) {
+      rate = u_ff / T;
+    } else {
+      u_ff = 0.0;
+      rate = 0.0;
+    }
+  }
+  bool limited = false;
+  if (!isfinite (rate))
+    rate = 0.0, limited = true;
+  double r2 = clampd (rate, lo < hi ? lo : hi, hi);
+  if (r2 != rate)
+    limited = true;
+  rate = r2;
+  const double u = rate * T;
+  ax->setpoint = clampd (ax->setpoint + u, c->min_angle, c->max_angle);
+  if (in->pose_valid) {
+    /* with feedback, never let the setpoint run away from the head (stuck axis) */
+    const double lead = c->max_rate * 0.5;
+    ax->setpoint = clampd (ax->setpoint, pose - lead, pose + lead);
+    ax->setpoint = clampd (ax->setpoint, c->min_angle, c->max_angle);
+  }
+  ax->u_prev = u;
+  ax->ufb_prev = u - u_ff;
+
+  memset (out, 0, sizeof *out);
+  out->phase = ax->phase;
+  out->u = u;
+  out->rate = rate;
+  out->setpoint = ax->setpoint;
+  out->pose = pose;
+  out->target_angle = ax->tgt_init ? xt[0] : pose;
+  out->target_rate = w_t;
+  out->u_ff = u_ff;
+  out->held = false;
+  out->limited = limited;
+  out->lost_count = ax->lost;
+  return CS_OK;
+}
+
+void
+cs_servo_axis_get_model (const cs_servo_axis *ax, cs_arx *out)
+{
+  cs_ident_get (ax->id, out);
+}
+
+cs_ident_state
+cs_servo_axis_get_ident_state (const cs_servo_axis *ax)
+{
+  return cs_ident_get_state (ax->id);
+}
+
+double
+cs_servo_axis_get_npe (const cs_servo_axis *ax)
+{
+  return cs_ident_npe (ax->id);
+}
+
+void
+cs_servo_axis_get_gain (const cs_servo_axis *ax, double K[2])
+{
+  K[0] = ax->K[0];
+  K[1] = ax->K[1];
+}
+
+void
+cs_servo_axis_get_state (const cs_servo_axis *ax, double x[2])
+{
+  const double *s = cs_kalman_state (ax->obs);
+  x[0] = s[0];
+  x[1] = s[1];
+}
+
+const char *
+cs_servo_phase_name (cs_servo_phase p)
+{
+  switch (p) {
+    case CS_SERVO_PHASE_PI: return "pi";
+    case CS_SERVO_PHASE_FEEDBACK: return "feedback";
+    default: return "invalid";
+  }
+}
