@@ -1,0 +1,1248 @@
+/* colorservo — colorclassify: colour-target detection under varying light.
+ *
+ * This library is free software; you can redistribute it and/or modify it under the
+ * terms of the GNU Library General Public License as published by the Free Software
+ * Foundation; either version 2.1 of the License, or (at your option) any later version.
+ */
+/**
+ * SECTION:element-colorclassify
+ * @title: colorclassify
+ *
+ * Finds a coloured target (a ball) in each frame, robustly under changing light, as in
+ * "Color-based visual servoing under varying illumination conditions" (sections 2.2
+ * and 3.6): every pixel of the processed region is classified by a MAP decision over
+ * the learned lighting conditions (eq. 10–12, libcolorservo classify.h); the binary
+ * image is cleaned by erosion and dilation, the target component is chosen and an
+ * ellipse (direct least squares) and/or a robust circle are fitted (blob.h). The
+ * result travels with the buffer as a #GstVideoRegionOfInterestMeta of type "target"
+ * (param structure "colorservo/target", see gstcsmeta.h) and in element messages.
+ *
+ * The element works in place; video passes through, optionally overdrawn
+ * (#GstColorClassify:display).
+ *
+ * ## Learning
+ *
+ * With #GstColorClassify:learn=true the element does not need an existing model: it
+ * accumulates #GstColorClassify:learn-region (full-frame pixels) over
+ * #GstColorClassify:learn-frames frames (frames whose region holds too few chromatic
+ * pixels are not counted), learns the model (SVD + EM, model.h), writes it to
+ * #GstColorClassify:model, posts a "colorservo-learned" element message and switches
+ * to classifying with the new model (the learn property then reads back false).
+ * The target should fill the region and the light should vary while learning.
+ *
+ * ## Online model update
+ *
+ * With #GstColorClassify:update=true, every #GstColorClassify:update-interval frames in
+ * which the target is found, a random square patch inside the fitted ellipse (side
+ * radius/2, 4..16 px) gives a nominal colour and covariance; a new lighting condition
+ * replaces the least used one when it is far from all known ones (eq. 13,
+ * cs_model_update), and the classifier continues with the updated model (paper 2.2.3).
+ *
+ * ## Search window
+ *
+ * If a buffer carries a "search-window" ROI meta (windowcrop), only that region is
+ * classified. In mark mode (the buffer is the full frame) the window rect is
+ * processed; in crop mode (the buffer is the crop) the whole buffer is processed and
+ * its offset-x/offset-y place it in the full frame. Either way the target record is
+ * in full-frame pixels. Without the meta the whole buffer is the frame.
+ *
+ * The upstream "colorservo/window-feedback" event (targetservo) is always forwarded
+ * upstream; its shift-x/shift-y (the image motion the camera command is expected to
+ * cause) shifts the illumination map p(l) and the predicted target position so both
+ * follow the scene.
+ *
+ * The target component is the one nearest to the previous target (moved by the
+ * feedback shift) within max(40 px, 4 × its radius); when none lies there, or the
+ * target was lost, the one with the largest posterior mass.
+ *
+ * ## Element messages
+ *
+ * Every #GstColorClassify:message-interval frames (0: never) an element message
+ * "colorclassify" is posted with the fields:
+ *
+ * * `timestamp` (#guint64): buffer timestamp (PTS), ns or GST_CLOCK_TIME_NONE
+ * * `stream-time` (#guint64): stream time of the buffer, ns
+ * * `running-time` (#guint64): running time of the buffer, ns
+ * * `duration` (#guint64): buffer duration, ns or GST_CLOCK_TIME_NONE
+ * * `frame` (#guint64): frames processed since start
+ * * `learning` (#gboolean): TRUE while the element is learning (target fields lost)
+ * * `lost` (#gboolean): TRUE when no target was found (the fields below are 0)
+ * * `cx`, `cy` (#gdouble): target centre, full-frame px
+ * * `major`, `minor` (#gdouble): fitted ellipse semi-axes, px
+ * * `angle` (#gdouble): ellipse major-axis orientation, degrees from +x (y down)
+ * * `radius` (#gdouble): fitted circle radius, px
+ * * `area` (#gdouble): pixels of the target component
+ * * `sigma-x`, `sigma-y` (#gdouble): standard deviation of the component, px
+ * * `bbox-x`, `bbox-y`, `bbox-width`, `bbox-height` (#gint): bounding box, full-frame
+ * * `confidence` (#gdouble): 0..1, mean posterior × shape fill ratio
+ * * `p-o` (#gdouble): target prior p(o) used for the frame (eq. 11)
+ * * `lighting` (#gint): most likely lighting condition inside the target, −1 unknown
+ * * `window-x`, `window-y`, `window-width`, `window-height` (#gint): region
+ *   classified, full-frame px
+ * * `target-pixels` (#gint): pixels classified as target in the region
+ * * `conditions` (#gint): lighting conditions in the model (0 while learning)
+ * * `updates` (#guint): lighting conditions replaced by the online update so far
+ *
+ * When learning finishes an element message "colorservo-learned" is posted with
+ * `path` (#gchararray, the model file written), `frames` (#gint, frames learned
+ * from), `conditions` (#gint, lighting conditions found), `n-e` (#gint, basis
+ * functions kept).
+ *
+ * ## Example launch lines
+ * |[
+ * gst-launch-1.0 v4l2src ! videoconvert ! colorclassify learn=true model=ball.csm \
+ *     learn-region=280,200,80,80 learn-frames=100 display=overlay ! videoconvert ! autovideosink
+ * gst-launch-1.0 filesrc location=ball.mp4 ! decodebin ! videoconvert ! \
+ *     colorclassify model=ball.csm display=mask ! videoconvert ! autovideosink
+ * ]|
+ */
+#ifdef HAVE_CONFIG_H
+#include "config.h"
+#endif
+
+#include "gstcolorclassify.h"
+#include "gstcsmeta.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "colorservo/blob.h"
+#include "colorservo/classify.h"
+#include "colorservo/colour.h"
+#include "colorservo/model.h"
+
+GST_DEBUG_CATEGORY_STATIC (gst_color_classify_debug);
+#define GST_CAT_DEFAULT gst_color_classify_debug
+
+#define DEFAULT_PROP_MODEL NULL
+#define DEFAULT_PROP_LEARN FALSE
+#define DEFAULT_PROP_LEARN_REGION NULL
+#define DEFAULT_PROP_LEARN_FRAMES 60
+#define DEFAULT_PROP_UPDATE FALSE
+#define DEFAULT_PROP_UPDATE_INTERVAL 10
+#define DEFAULT_PROP_THRESHOLD 0.5
+#define DEFAULT_PROP_DISPLAY GST_COLOR_CLASSIFY_DISPLAY_NONE
+#define DEFAULT_PROP_MESSAGE_INTERVAL 1
+#define DEFAULT_PROP_FIT GST_COLOR_CLASSIFY_FIT_BOTH
+#define DEFAULT_PROP_MIN_AREA 20
+#define DEFAULT_PROP_MORPHOLOGY_RADIUS 1
+
+enum
+{
+  PROP_0,
+  PROP_MODEL,
+  PROP_LEARN,
+  PROP_LEARN_REGION,
+  PROP_LEARN_FRAMES,
+  PROP_UPDATE,
+  PROP_UPDATE_INTERVAL,
+  PROP_THRESHOLD,
+  PROP_DISPLAY,
+  PROP_MESSAGE_INTERVAL,
+  PROP_FIT,
+  PROP_MIN_AREA,
+  PROP_MORPHOLOGY_RADIUS,
+};
+
+#define VIDEO_CAPS GST_VIDEO_CAPS_MAKE ("{ RGB, BGR, RGBx, BGRx, xRGB, xBGR, RGBA, BGRA }")
+
+static GstStaticPadTemplate gst_color_classify_src_template =
+GST_STATIC_PAD_TEMPLATE ("src", GST_PAD_SRC, GST_PAD_ALWAYS,
+    GST_STATIC_CAPS (VIDEO_CAPS));
+
+static GstStaticPadTemplate gst_color_classify_sink_template =
+GST_STATIC_PAD_TEMPLATE ("sink", GST_PAD_SINK, GST_PAD_ALWAYS,
+    GST_STATIC_CAPS (VIDEO_CAPS));
+
+struct _GstColorClassify
+{
+  GstVideoFilter videofilter;
+
+  /* properties, under the object lock */
+  gchar *model_path;
+  gboolean learn;
+  cs_rect learn_region;         /* width 0: not set (centre square) */
+  gint learn_frames;
+  gboolean update;
+  guint update_interval;
+  gdouble threshold;
+  GstColorClassifyDisplay display;
+  guint message_interval;
+  GstColorClassifyFit fit;
+  gint min_area;
+  gint morphology_radius;
+  gboolean tuning_changed;      /* threshold/blob settings to apply */
+  gdouble pending_shift_x, pending_shift_y;     /* window feedback, not yet applied */
+
+  /* streaming state */
+  cs_pixfmt pixfmt;
+  cs_pixlayout layout;
+  gint width, height;
+  gboolean learning;
+  cs_learner *learner;
+  gint learned, learn_rejected;
+  gboolean learn_warned;
+  cs_model *model;
+  cs_classifier *cls;
+  cs_blob *blob;
+  guint8 *prob, *mask;
+  gint8 *light;
+  gint learn_frames_target;
+  gint last_off_x, last_off_y;
+  gboolean have_off;
+  guint64 frames;
+  guint updates;
+  cs_target last;
+  gdouble threshold_applied;
+};
+
+#define gst_color_classify_parent_class parent_class
+G_DEFINE_TYPE (GstColorClassify, gst_color_classify, GST_TYPE_VIDEO_FILTER);
+GST_ELEMENT_REGISTER_DEFINE (colorclassify, "colorclassify", GST_RANK_NONE,
+    GST_TYPE_COLOR_CLASSIFY);
+
+#define GST_TYPE_COLOR_CLASSIFY_DISPLAY (gst_color_classify_display_get_type ())
+static GType
+gst_color_classify_display_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {GST_COLOR_CLASSIFY_DISPLAY_NONE, "Video passes unchanged", "none"},
+    {GST_COLOR_CLASSIFY_DISPLAY_OVERLAY,
+        "Draw the fitted ellipse (blue), circle (green), centre and window (yellow)",
+        "overlay"},
+    {GST_COLOR_CLASSIFY_DISPLAY_MASK,
+        "Binary frame: pixels classified as target white, all else black", "mask"},
+    {GST_COLOR_CLASSIFY_DISPLAY_PROBABILITY, "Posterior p(o|x) as grey",
+        "probability"},
+    {GST_COLOR_CLASSIFY_DISPLAY_LIGHTING,
+        "Pixels coloured by their most likely lighting condition", "lighting"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("GstColorClassifyDisplay", values);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
+#define GST_TYPE_COLOR_CLASSIFY_FIT (gst_color_classify_fit_get_type ())
+static GType
+gst_color_classify_fit_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {GST_COLOR_CLASSIFY_FIT_ELLIPSE, "Direct least-squares ellipse (fast)", "ellipse"},
+    {GST_COLOR_CLASSIFY_FIT_CIRCLE, "Robust circle (slower, more precise)", "circle"},
+    {GST_COLOR_CLASSIFY_FIT_BOTH, "Both; centre and radius from the circle", "both"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("GstColorClassifyFit", values);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
+/* ---- helpers ---------------------------------------------------------------- */
+
+/* Parses "x,y,w,h" (integers, w, h > 0, x, y >= 0; spaces allowed). */
+static gboolean
+parse_region (const gchar * s, cs_rect * r)
+{
+  int x, y, w, h;
+  char tail;
+  if (!s || sscanf (s, " %d , %d , %d , %d %c", &x, &y, &w, &h, &tail) != 4)
+    return FALSE;
+  if (x < 0 || y < 0 || w <= 0 || h <= 0)
+    return FALSE;
+  r->x = x;
+  r->y = y;
+  r->width = w;
+  r->height = h;
+  return TRUE;
+}
+
+static cs_pixfmt
+pixfmt_from_video (GstVideoFormat f)
+{
+  switch (f) {
+    case GST_VIDEO_FORMAT_RGB:
+      return CS_PIX_RGB;
+    case GST_VIDEO_FORMAT_BGR:
+      return CS_PIX_BGR;
+    case GST_VIDEO_FORMAT_RGBx:
+      return CS_PIX_RGBX;
+    case GST_VIDEO_FORMAT_BGRx:
+      return CS_PIX_BGRX;
+    case GST_VIDEO_FORMAT_xRGB:
+      return CS_PIX_XRGB;
+    case GST_VIDEO_FORMAT_xBGR:
+      return CS_PIX_XBGR;
+    case GST_VIDEO_FORMAT_RGBA:
+      return CS_PIX_RGBA;
+    case GST_VIDEO_FORMAT_BGRA:
+      return CS_PIX_BGRA;
+    default:
+      return CS_PIX_N_FORMATS;
+  }
+}
+
+static void
+blob_config_from_props (GstColorClassify * self, cs_blob_config * cfg)
+{
+  cs_blob_config_default (cfg);
+  cfg->open_radius = self->morphology_radius;
+  cfg->close_radius = self->morphology_radius;
+  cfg->min_area = self->min_area;
+  cfg->fit = (cs_blob_fit) self->fit;
+}
+
+/* Pixel writer for packed RGB formats; clips to the frame. */
+typedef struct
+{
+  guint8 *data;
+  gint stride, width, height;
+  cs_pixlayout lay;
+} Canvas;
+
+static inline void
+canvas_put (const Canvas * c, int x, int y, guint8 r, guint8 g, guint8 b)
+{
+  if (x < 0 || y < 0 || x >= c->width || y >= c->height)
+    return;
+  guint8 *p = c->data + (gsize) y * c->stride + (gsize) x * c->lay.bpp;
+  p[c->lay.r] = r;
+  p[c->lay.g] = g;
+  p[c->lay.b] = b;
+}
+
+/* Sets a whole pixel to grey v (the 4th byte of 4-byte formats, alpha or padding,
+ * becomes 255 so RGBA output stays opaque). */
+static inline void
+canvas_grey (const Canvas * c, guint8 * p, guint8 v)
+{
+  if (c->lay.bpp == 4) {
+    p[0] = p[1] = p[2] = p[3] = 255;
+  }
+  p[c->lay.r] = p[c->lay.g] = p[c->lay.b] = v;
+}
+
+static void
+draw_conic (const Canvas * c, double cx, double cy, double a, double b, double ang_deg,
+    guint8 r, guint8 g, guint8 bl)
+{
+  if (!(a > 0) || !(b > 0) || !isfinite (cx) || !isfinite (cy) || a > 1e5)
+    return;
+  double t = ang_deg * G_PI / 180.0, ct = cos (t), st = sin (t);
+  int n = CLAMP ((int) (8 * a), 32, 4096);
+  for (int i = 0; i < n; i++) {
+    double u = 2 * G_PI * i / n;
+    double ex = a * cos (u), ey = b * sin (u);
+    int x = (int) lround (cx + ex * ct - ey * st);
+    int y = (int) lround (cy + ex * st + ey * ct);
+    canvas_put (c, x, y, r, g, bl);
+  }
+}
+
+static void
+draw_rect (const Canvas * c, cs_rect rc, guint8 r, guint8 g, guint8 b)
+{
+  for (int x = rc.x; x < rc.x + rc.width; x++) {
+    canvas_put (c, x, rc.y, r, g, b);
+    canvas_put (c, x, rc.y + rc.height - 1, r, g, b);
+  }
+  for (int y = rc.y; y < rc.y + rc.height; y++) {
+    canvas_put (c, rc.x, y, r, g, b);
+    canvas_put (c, rc.x + rc.width - 1, y, r, g, b);
+  }
+}
+
+static const guint8 lighting_palette[][3] = {
+  {230, 25, 75}, {60, 180, 75}, {255, 225, 25}, {0, 130, 200}, {245, 130, 48},
+  {145, 30, 180}, {70, 240, 240}, {240, 50, 230}, {210, 245, 60}, {250, 190, 212},
+  {0, 128, 128}, {220, 190, 255}, {170, 110, 40}, {255, 250, 200}, {128, 0, 0},
+  {170, 255, 195},
+};
+
+static void
+post_learned (GstColorClassify * self, const gchar * path)
+{
+  GstStructure *s = gst_structure_new ("colorservo-learned",
+      "path", G_TYPE_STRING, path,
+      "frames", G_TYPE_INT, self->model->n_frames,
+      "conditions", G_TYPE_INT, self->model->n_conditions,
+      "n-e", G_TYPE_INT, self->model->n_e, NULL);
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_element (GST_OBJECT (self), s));
+}
+
+static gboolean
+make_classifier (GstColorClassify * self, gdouble threshold)
+{
+  cs_classifier_config cfg;
+  cs_classifier_config_default (&cfg);
+  cfg.threshold = CLAMP (threshold, 0.001, 0.999);  /* the classifier wants 0 < t < 1 */
+  cs_classifier_destroy (self->cls);
+  self->cls = NULL;
+  cs_status st = cs_classifier_create (self->model, &cfg, &self->cls);
+  if (st != CS_OK) {
+    GST_ELEMENT_ERROR (self, LIBRARY, INIT, ("Could not set up the classifier"),
+        ("cs_classifier_create: %s", cs_strerror (st)));
+    return FALSE;
+  }
+  self->threshold_applied = threshold;
+  return TRUE;
+}
+
+/* Learning finished (enough frames): SVD + EM, save, switch to classifying. */
+static gboolean
+finish_learning (GstColorClassify * self)
+{
+  gchar *path;
+  gdouble threshold;
+  GST_OBJECT_LOCK (self);
+  path = g_strdup (self->model_path);
+  threshold = self->threshold;
+  GST_OBJECT_UNLOCK (self);
+
+  cs_status st = cs_learner_finish (self->learner, self->model);
+  if (st != CS_OK) {
+    GST_ELEMENT_ERROR (self, LIBRARY, FAILED, ("Learning the colour model failed"),
+        ("cs_learner_finish after %d frames: %s", self->learned, cs_strerror (st)));
+    g_free (path);
+    return FALSE;
+  }
+  char *err = NULL;
+  st = cs_model_save (self->model, path, &err);
+  if (st != CS_OK) {
+    GST_ELEMENT_ERROR (self, RESOURCE, OPEN_WRITE,
+        ("Could not write the model file \"%s\"", path),
+        ("%s", err ? err : cs_strerror (st)));
+    free (err);
+    g_free (path);
+    return FALSE;
+  }
+  GST_INFO_OBJECT (self, "learned %d conditions from %d frames, saved to %s",
+      self->model->n_conditions, self->learned, path);
+  cs_learner_destroy (self->learner);
+  self->learner = NULL;
+  self->learning = FALSE;
+  if (!make_classifier (self, threshold)) {
+    g_free (path);
+    return FALSE;
+  }
+  post_learned (self, path);
+  g_free (path);
+  GST_OBJECT_LOCK (self);
+  self->learn = FALSE;
+  GST_OBJECT_UNLOCK (self);
+  g_object_notify (G_OBJECT (self), "learn");
+  return TRUE;
+}
+
+/* Online model update (paper 2.2.3, eq. 13) from a random patch inside the target. */
+static void
+online_update (GstColorClassify * self, const cs_image * img, const cs_target * t,
+    gint off_x, gint off_y)
+{
+  int side = CLAMP ((int) (t->radius / 2), 4, 16);
+  cs_rect patch;
+  if (cs_blob_random_patch (t, (unsigned) self->frames, side, &patch) != CS_OK)
+    return;
+  patch.x -= off_x;             /* full-frame -> buffer coordinates */
+  patch.y -= off_y;
+  patch = cs_rect_clip (patch, img->width, img->height);
+  int n = patch.width * patch.height;
+  if (n < 9)
+    return;
+  float l1[16 * 16], l3[16 * 16], ch[16 * 16];
+  guint8 valid[16 * 16];
+  if (cs_image_to_l1l2l3 (img, patch, CS_ACHROMATIC_DEFAULT, l1, l3, ch, valid) != CS_OK)
+    return;
+  double s1 = 0, s3 = 0, s11 = 0, s13 = 0, s33 = 0, sc = 0, scc = 0;
+  int k = 0;
+  for (int i = 0; i < n; i++) {
+    if (!valid[i])
+      continue;
+    s1 += l1[i];
+    s3 += l3[i];
+    s11 += (double) l1[i] * l1[i];
+    s13 += (double) l1[i] * l3[i];
+    s33 += (double) l3[i] * l3[i];
+    sc += ch[i];
+    scc += (double) ch[i] * ch[i];
+    k++;
+  }
+  if (k < n / 2 || k < 5)
+    return;
+  double m1 = s1 / k, m3 = s3 / k, mc = sc / k;
+  double h_n[3] = { m1, 1.0 - m1 - m3, m3 };
+  double cov[2][2] = { {s11 / k - m1 * m1, s13 / k - m1 * m3},
+  {s13 / k - m1 * m3, s33 / k - m3 * m3}
+  };
+  double cvar = MAX (scc / k - mc * mc, 0.0);
+  cs_update_config ucfg;
+  cs_update_config_default (&ucfg);
+  int replaced = -1;
+  cs_status st = cs_model_update (self->model, &ucfg, h_n, cov, mc, cvar, &replaced);
+  if (st != CS_OK) {
+    GST_DEBUG_OBJECT (self, "model update: %s", cs_strerror (st));
+    return;
+  }
+  if (replaced >= 0) {
+    st = cs_classifier_set_model (self->cls, self->model);
+    if (st == CS_OK) {
+      self->updates++;
+      GST_INFO_OBJECT (self, "online update replaced lighting condition %d "
+          "(h_n %.3f %.3f %.3f)", replaced, h_n[0], h_n[1], h_n[2]);
+    } else {
+      GST_WARNING_OBJECT (self, "classifier rejected the updated model: %s",
+          cs_strerror (st));
+    }
+  }
+}
+
+static void
+post_frame_message (GstColorClassify * self, GstBuffer * buf, const cs_target * t,
+    cs_rect win, gint target_pixels)
+{
+  GstBaseTransform *trans = GST_BASE_TRANSFORM (self);
+  GstClockTime ts = GST_BUFFER_PTS (buf), st = GST_CLOCK_TIME_NONE,
+      rt = GST_CLOCK_TIME_NONE;
+  if (GST_CLOCK_TIME_IS_VALID (ts)) {
+    st = gst_segment_to_stream_time (&trans->segment, GST_FORMAT_TIME, ts);
+    rt = gst_segment_to_running_time (&trans->segment, GST_FORMAT_TIME, ts);
+  }
+  GstStructure *s = gst_structure_new ("colorclassify",
+      "timestamp", G_TYPE_UINT64, ts,
+      "stream-time", G_TYPE_UINT64, st,
+      "running-time", G_TYPE_UINT64, rt,
+      "duration", G_TYPE_UINT64, GST_BUFFER_DURATION (buf),
+      "frame", G_TYPE_UINT64, self->frames,
+      "learning", G_TYPE_BOOLEAN, self->learning,
+      "lost", G_TYPE_BOOLEAN, (gboolean) t->lost,
+      "cx", G_TYPE_DOUBLE, t->cx, "cy", G_TYPE_DOUBLE, t->cy,
+      "major", G_TYPE_DOUBLE, t->major, "minor", G_TYPE_DOUBLE, t->minor,
+      "angle", G_TYPE_DOUBLE, t->angle, "radius", G_TYPE_DOUBLE, t->radius,
+      "area", G_TYPE_DOUBLE, t->area,
+      "sigma-x", G_TYPE_DOUBLE, t->sigma_x, "sigma-y", G_TYPE_DOUBLE, t->sigma_y,
+      "bbox-x", G_TYPE_INT, t->bbox.x, "bbox-y", G_TYPE_INT, t->bbox.y,
+      "bbox-width", G_TYPE_INT, t->bbox.width,
+      "bbox-height", G_TYPE_INT, t->bbox.height,
+      "confidence", G_TYPE_DOUBLE, t->confidence, "p-o", G_TYPE_DOUBLE, t->p_o,
+      "lighting", G_TYPE_INT, t->lighting,
+      "window-x", G_TYPE_INT, win.x, "window-y", G_TYPE_INT, win.y,
+      "window-width", G_TYPE_INT, win.width, "window-height", G_TYPE_INT, win.height,
+      "target-pixels", G_TYPE_INT, target_pixels,
+      "conditions", G_TYPE_INT, self->learning ? 0 : self->model->n_conditions,
+      "updates", G_TYPE_UINT, self->updates, NULL);
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_element (GST_OBJECT (self), s));
+}
+
+/* Most frequent lighting condition among target pixels of the component's bbox. */
+static gint
+dominant_lighting (GstColorClassify * self, const cs_target * t, gint off_x, gint off_y)
+{
+  guint hist[256] = { 0 };
+  cs_rect r = { t->bbox.x - off_x, t->bbox.y - off_y, t->bbox.width, t->bbox.height };
+  r = cs_rect_clip (r, self->width, self->height);
+  for (int y = r.y; y < r.y + r.height; y++) {
+    const guint8 *m = self->mask + (gsize) y * self->width;
+    const gint8 *l = self->light + (gsize) y * self->width;
+    for (int x = r.x; x < r.x + r.width; x++)
+      if (m[x] && l[x] >= 0)
+        hist[(guint8) l[x]]++;
+  }
+  gint best = -1;
+  guint bc = 0;
+  for (int i = 0; i < 256; i++)
+    if (hist[i] > bc) {
+      bc = hist[i];
+      best = i;
+    }
+  return best;
+}
+
+static void
+render_display (GstColorClassify * self, GstVideoFrame * frame,
+    GstColorClassifyDisplay display, const cs_target * t, cs_rect proc,
+    gint off_x, gint off_y)
+{
+  Canvas c;
+  c.data = GST_VIDEO_FRAME_PLANE_DATA (frame, 0);
+  c.stride = GST_VIDEO_FRAME_PLANE_STRIDE (frame, 0);
+  c.width = self->width;
+  c.height = self->height;
+  c.lay = self->layout;
+
+  if (self->learning) {
+    if (display == GST_COLOR_CLASSIFY_DISPLAY_OVERLAY) {
+      cs_rect lr = proc;
+      lr.x -= off_x;
+      lr.y -= off_y;
+      draw_rect (&c, lr, 255, 0, 0);
+    }
+    return;
+  }
+
+  /* proc in buffer coordinates */
+  cs_rect pb = { proc.x - off_x, proc.y - off_y, proc.width, proc.height };
+  switch (display) {
+    case GST_COLOR_CLASSIFY_DISPLAY_NONE:
+      break;
+    case GST_COLOR_CLASSIFY_DISPLAY_MASK:
+    case GST_COLOR_CLASSIFY_DISPLAY_PROBABILITY:
+    case GST_COLOR_CLASSIFY_DISPLAY_LIGHTING:
+      for (int y = 0; y < c.height; y++) {
+        guint8 *row = c.data + (gsize) y * c.stride;
+        const guint8 *m = self->mask + (gsize) y * self->width;
+        const guint8 *p = self->prob + (gsize) y * self->width;
+        const gint8 *l = self->light + (gsize) y * self->width;
+        gboolean yin = y >= pb.y && y < pb.y + pb.height;
+        for (int x = 0; x < c.width; x++) {
+          guint8 *px = row + (gsize) x * c.lay.bpp;
+          gboolean in = yin && x >= pb.x && x < pb.x + pb.width;
+          if (display == GST_COLOR_CLASSIFY_DISPLAY_MASK) {
+            canvas_grey (&c, px, in && m[x] ? 255 : 0);
+          } else if (display == GST_COLOR_CLASSIFY_DISPLAY_PROBABILITY) {
+            canvas_grey (&c, px, in ? p[x] : 0);
+          } else {
+            canvas_grey (&c, px, 0);
+            if (in && l[x] >= 0) {
+              const guint8 *col = lighting_palette[l[x] % G_N_ELEMENTS (lighting_palette)];
+              px[c.lay.r] = col[0];
+              px[c.lay.g] = col[1];
+              px[c.lay.b] = col[2];
+            }
+          }
+        }
+      }
+      break;
+    case GST_COLOR_CLASSIFY_DISPLAY_OVERLAY:
+      draw_rect (&c, pb, 255, 255, 0);
+      if (!t->lost) {
+        double cx = t->cx - off_x, cy = t->cy - off_y;
+        draw_conic (&c, cx, cy, t->major, t->minor, t->angle, 0, 0, 255);
+        draw_conic (&c, cx, cy, t->radius, t->radius, 0, 0, 255, 0);
+        for (int d = -4; d <= 4; d++) {
+          canvas_put (&c, (int) lround (cx) + d, (int) lround (cy), 255, 0, 0);
+          canvas_put (&c, (int) lround (cx), (int) lround (cy) + d, 255, 0, 0);
+        }
+      }
+      break;
+  }
+}
+
+/* ---- vfuncs ------------------------------------------------------------------- */
+
+static gboolean
+gst_color_classify_start (GstBaseTransform * trans)
+{
+  GstColorClassify *self = GST_COLOR_CLASSIFY (trans);
+  gchar *path;
+  gboolean learn;
+  gint learn_frames;
+  gdouble threshold;
+  cs_blob_config bcfg;
+
+  GST_OBJECT_LOCK (self);
+  path = g_strdup (self->model_path);
+  learn = self->learn;
+  learn_frames = self->learn_frames;
+  threshold = self->threshold;
+  blob_config_from_props (self, &bcfg);
+  self->tuning_changed = FALSE;
+  self->pending_shift_x = self->pending_shift_y = 0;
+  GST_OBJECT_UNLOCK (self);
+
+  self->frames = 0;
+  self->updates = 0;
+  self->learned = self->learn_rejected = 0;
+  self->learn_warned = FALSE;
+  self->last = cs_target_lost ();
+  self->model = g_new0 (cs_model, 1);
+
+  if (cs_blob_create (&bcfg, &self->blob) != CS_OK)
+    goto blob_failed;
+
+  if (!path || !*path)
+    goto no_path;
+
+  if (learn) {
+    cs_learn_config lcfg;
+    cs_learn_config_default (&lcfg);
+    lcfg.min_frames = learn_frames;
+    self->learn_frames_target = learn_frames;
+    cs_status st = cs_learner_create (&lcfg, &self->learner);
+    if (st != CS_OK)
+      goto learner_failed;
+    self->learning = TRUE;
+  } else {
+    char *err = NULL;
+    cs_status st = cs_model_load (path, self->model, &err);
+    if (st != CS_OK) {
+      GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
+          ("Could not load the colour model \"%s\"", path),
+          ("%s (%s)", err ? err : "no details", cs_strerror (st)));
+      free (err);
+      goto failed;
+    }
+    self->learning = FALSE;
+    if (!make_classifier (self, threshold))
+      goto failed;
+  }
+  g_free (path);
+  return TRUE;
+
+no_path:
+  GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("No model file given"),
+      ("Set the \"model\" property: the file to read, or with learn=true the file "
+          "to write"));
+  goto failed;
+blob_failed:
+  GST_ELEMENT_ERROR (self, LIBRARY, SETTINGS, ("Invalid blob settings"),
+      ("min-area %d, morphology-radius %d", bcfg.min_area, bcfg.open_radius));
+  goto failed;
+learner_failed:
+  GST_ELEMENT_ERROR (self, LIBRARY, SETTINGS, ("Could not set up learning"),
+      ("cs_learner_create with learn-frames=%d failed", learn_frames));
+  goto failed;
+failed:
+  g_free (path);
+  return FALSE;
+}
+
+static gboolean
+gst_color_classify_stop (GstBaseTransform * trans)
+{
+  GstColorClassify *self = GST_COLOR_CLASSIFY (trans);
+  cs_classifier_destroy (self->cls);
+  self->cls = NULL;
+  cs_learner_destroy (self->learner);
+  self->learner = NULL;
+  cs_blob_destroy (self->blob);
+  self->blob = NULL;
+  g_clear_pointer (&self->model, g_free);
+  g_clear_pointer (&self->prob, g_free);
+  g_clear_pointer (&self->mask, g_free);
+  g_clear_pointer (&self->light, g_free);
+  self->learning = FALSE;
+  return TRUE;
+}
+
+static gboolean
+gst_color_classify_set_info (GstVideoFilter * filter, GstCaps * incaps,
+    GstVideoInfo * in_info, GstCaps * outcaps, GstVideoInfo * out_info)
+{
+  GstColorClassify *self = GST_COLOR_CLASSIFY (filter);
+  cs_pixfmt f = pixfmt_from_video (GST_VIDEO_INFO_FORMAT (in_info));
+  if (f == CS_PIX_N_FORMATS || cs_pixfmt_layout (f, &self->layout) != CS_OK)
+    goto unsupported;
+  self->pixfmt = f;
+  self->width = GST_VIDEO_INFO_WIDTH (in_info);
+  self->height = GST_VIDEO_INFO_HEIGHT (in_info);
+  gsize n = (gsize) self->width * self->height;
+  g_free (self->prob);
+  g_free (self->mask);
+  g_free (self->light);
+  self->prob = g_malloc0 (n);
+  self->mask = g_malloc0 (n);
+  self->light = g_malloc0 (n);
+  self->have_off = FALSE;
+  GST_DEBUG_OBJECT (self, "%dx%d %s", self->width, self->height,
+      gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (in_info)));
+  return TRUE;
+
+unsupported:
+  GST_ERROR_OBJECT (self, "unsupported format %s",
+      gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (in_info)));
+  return FALSE;
+}
+
+static gboolean
+gst_color_classify_src_event (GstBaseTransform * trans, GstEvent * event)
+{
+  GstColorClassify *self = GST_COLOR_CLASSIFY (trans);
+  if (GST_EVENT_TYPE (event) == GST_EVENT_CUSTOM_UPSTREAM) {
+    GstCsWindowFeedback fb;
+    if (gst_cs_window_feedback_event_parse (event, &fb)) {
+      GST_LOG_OBJECT (self, "window feedback: shift %.2f, %.2f", fb.shift_x,
+          fb.shift_y);
+      if (isfinite (fb.shift_x) && isfinite (fb.shift_y)) {
+        GST_OBJECT_LOCK (self);
+        self->pending_shift_x += fb.shift_x;
+        self->pending_shift_y += fb.shift_y;
+        GST_OBJECT_UNLOCK (self);
+      }
+    }
+  }
+  /* always forwarded upstream (windowcrop needs it too) */
+  return GST_BASE_TRANSFORM_CLASS (parent_class)->src_event (trans, event);
+}
+
+static GstFlowReturn
+gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * frame)
+{
+  GstColorClassify *self = GST_COLOR_CLASSIFY (filter);
+  GstBuffer *buf = frame->buffer;
+  GstColorClassifyDisplay display;
+  guint message_interval, update_interval;
+  gboolean update, tuning;
+  gdouble threshold, shift_x, shift_y;
+  cs_rect learn_region;
+  cs_blob_config bcfg;
+
+  GST_OBJECT_LOCK (self);
+  display = self->display;
+  message_interval = self->message_interval;
+  update = self->update;
+  update_interval = self->update_interval;
+  threshold = self->threshold;
+  learn_region = self->learn_region;
+  tuning = self->tuning_changed;
+  self->tuning_changed = FALSE;
+  if (tuning)
+    blob_config_from_props (self, &bcfg);
+  shift_x = self->pending_shift_x;
+  shift_y = self->pending_shift_y;
+  self->pending_shift_x = self->pending_shift_y = 0;
+  GST_OBJECT_UNLOCK (self);
+
+  self->frames++;
+  if (tuning && cs_blob_set_config (self->blob, &bcfg) != CS_OK)
+    GST_WARNING_OBJECT (self, "invalid blob settings ignored");
+
+  cs_image img;
+  img.data = GST_VIDEO_FRAME_PLANE_DATA (frame, 0);
+  img.width = self->width;
+  img.height = self->height;
+  img.stride = GST_VIDEO_FRAME_PLANE_STRIDE (frame, 0);
+  img.format = self->pixfmt;
+
+  /* Where this buffer lies in the full frame, and the region to process. */
+  gint off_x = 0, off_y = 0, full_w = self->width, full_h = self->height;
+  cs_rect proc = { 0, 0, self->width, self->height };   /* full-frame */
+  GstCsWindow win;
+  if (gst_cs_buffer_get_window (buf, &win)) {
+    gboolean mark = win.offset_x == 0 && win.offset_y == 0 &&
+        win.full_width == self->width && win.full_height == self->height;
+    if (mark) {
+      proc = cs_rect_clip (win.rect, self->width, self->height);
+    } else if (win.offset_x >= 0 && win.offset_y >= 0 &&
+        win.offset_x + self->width <= win.full_width &&
+        win.offset_y + self->height <= win.full_height) {
+      off_x = win.offset_x;
+      off_y = win.offset_y;
+      full_w = win.full_width;
+      full_h = win.full_height;
+      proc.x = off_x;
+      proc.y = off_y;
+    } else {
+      GST_WARNING_OBJECT (self, "inconsistent search-window meta (offset %d,%d, "
+          "full %dx%d for a %dx%d buffer) ignored", win.offset_x, win.offset_y,
+          win.full_width, win.full_height, self->width, self->height);
+    }
+  }
+  if (proc.width <= 0 || proc.height <= 0) {
+    proc.x = off_x;
+    proc.y = off_y;
+    proc.width = self->width;
+    proc.height = self->height;
+  }
+  /* proc in buffer coordinates */
+  cs_rect pb = { proc.x - off_x, proc.y - off_y, proc.width, proc.height };
+
+  cs_target t = cs_target_lost ();
+  gint target_pixels = 0;
+  cs_status st = CS_OK;
+
+  if (self->learning) {
+    if (learn_region.width <= 0) {
+      int side = MAX (MIN (full_w, full_h) / 4, 2);
+      learn_region.x = (full_w - side) / 2;
+      learn_region.y = (full_h - side) / 2;
+      learn_region.width = learn_region.height = side;
+    }
+    cs_rect lr = { learn_region.x - off_x, learn_region.y - off_y,
+      learn_region.width, learn_region.height
+    };
+    lr = cs_rect_clip (lr, self->width, self->height);
+    st = lr.width > 0 ? cs_learner_add_frame (self->learner, &img, lr)
+        : CS_ERR_NODATA;
+    if (st == CS_OK) {
+      self->learned++;
+    } else if (st == CS_ERR_NODATA) {
+      self->learn_rejected++;
+      if (!self->learn_warned && self->learn_rejected > 30 &&
+          self->learn_rejected > 2 * self->learned) {
+        GST_ELEMENT_WARNING (self, STREAM, FAILED,
+            ("The learn region holds too few coloured pixels"),
+            ("%d of %d frames rejected; is learn-region=%d,%d,%d,%d on the target?",
+                self->learn_rejected, self->learn_rejected + self->learned,
+                learn_region.x, learn_region.y, learn_region.width,
+                learn_region.height));
+        self->learn_warned = TRUE;
+      }
+    } else {
+      goto learn_failed;
+    }
+    render_display (self, frame, display, &t, learn_region, off_x, off_y);
+    if (message_interval > 0 && self->frames % message_interval == 0)
+      post_frame_message (self, buf, &t, learn_region, 0);
+    gst_cs_buffer_add_target_meta (buf, &t);
+    if (self->learned >= self->learn_frames_target && !finish_learning (self))
+      return GST_FLOW_ERROR;
+    return GST_FLOW_OK;
+  }
+
+  /* In crop mode the buffer origin moves with the window: the scene moves by the
+   * opposite amount in buffer coordinates, and the illumination map must follow. */
+  gdouble map_dx = shift_x, map_dy = shift_y;
+  if (self->have_off) {
+    map_dx -= off_x - self->last_off_x;
+    map_dy -= off_y - self->last_off_y;
+  }
+  self->last_off_x = off_x;
+  self->last_off_y = off_y;
+  self->have_off = TRUE;
+  if (map_dx != 0 || map_dy != 0)
+    cs_classifier_shift_map (self->cls, map_dx, map_dy);
+
+  cs_classify_stats stats;
+  st = cs_classifier_run (self->cls, &img, pb, self->prob, self->mask,
+      self->light, self->width, &stats);
+  if (st != CS_OK)
+    goto classify_failed;
+
+  /* The decision threshold is live: re-decide from the posterior. */
+  if (threshold != self->threshold_applied) {
+    int thr = (int) ceil (threshold * 255.0 - 1e-9);
+    for (int y = pb.y; y < pb.y + pb.height; y++) {
+      const guint8 *p = self->prob + (gsize) y * self->width;
+      guint8 *m = self->mask + (gsize) y * self->width;
+      for (int x = pb.x; x < pb.x + pb.width; x++)
+        m[x] = p[x] >= thr ? 255 : 0;
+    }
+  }
+  for (int y = pb.y; y < pb.y + pb.height; y++) {
+    const guint8 *m = self->mask + (gsize) y * self->width;
+    for (int x = pb.x; x < pb.x + pb.width; x++)
+      target_pixels += m[x] != 0;
+  }
+
+  /* Blob: prefer the previous target moved by the commanded image motion. */
+  const gsize o = (gsize) pb.y * self->width + pb.x;
+  double pred[2];
+  const double *prefer = NULL;
+  if (!self->last.lost) {
+    pred[0] = self->last.cx + shift_x;
+    pred[1] = self->last.cy + shift_y;
+    prefer = pred;
+  }
+  st = CS_OK;
+  if (prefer) {
+    cs_blob_config cur;
+    cs_blob_get_config (self->blob, &cur);
+    cur.prefer_gate = MAX (40.0, 4.0 * self->last.radius);
+    cs_blob_set_config (self->blob, &cur);
+    st = cs_blob_find (self->blob, self->mask + o, self->width, self->prob + o, proc,
+        full_w, full_h, prefer, &t);
+  }
+  if (st == CS_OK && (!prefer || t.lost))
+    st = cs_blob_find (self->blob, self->mask + o, self->width, self->prob + o, proc,
+        full_w, full_h, NULL, &t);
+  if (st != CS_OK)
+    goto blob_failed;
+  t.p_o = stats.p_o;
+  if (!t.lost)
+    t.lighting = dominant_lighting (self, &t, off_x, off_y);
+  self->last = t;
+
+  if (update && !t.lost && update_interval > 0 && self->frames % update_interval == 0)
+    online_update (self, &img, &t, off_x, off_y);
+
+  render_display (self, frame, display, &t, proc, off_x, off_y);
+  gst_cs_buffer_add_target_meta (buf, &t);
+  if (message_interval > 0 && self->frames % message_interval == 0)
+    post_frame_message (self, buf, &t, proc, target_pixels);
+  return GST_FLOW_OK;
+
+learn_failed:
+  GST_ELEMENT_ERROR (self, LIBRARY, FAILED, ("Learning failed"),
+      ("cs_learner_add_frame: %s", cs_strerror (st)));
+  return GST_FLOW_ERROR;
+classify_failed:
+  GST_ELEMENT_ERROR (self, LIBRARY, FAILED, ("Pixel classification failed"),
+      ("cs_classifier_run on %d,%d %dx%d: %s", pb.x, pb.y, pb.width, pb.height,
+          cs_strerror (st)));
+  return GST_FLOW_ERROR;
+blob_failed:
+  GST_ELEMENT_ERROR (self, LIBRARY, FAILED, ("Target extraction failed"),
+      ("cs_blob_find: %s", cs_strerror (st)));
+  return GST_FLOW_ERROR;
+}
+
+/* ---- class ------------------------------------------------------------------------ */
+
+static void gst_color_classify_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec);
+static void gst_color_classify_get_property (GObject * object, guint prop_id,
+    GValue * value, GParamSpec * pspec);
+static void gst_color_classify_finalize (GObject * object);
+
+static void
+gst_color_classify_class_init (GstColorClassifyClass * klass)
+{
+  GObjectClass *gobject_class = (GObjectClass *) klass;
+  GstElementClass *element_class = (GstElementClass *) klass;
+  GstBaseTransformClass *trans_class = (GstBaseTransformClass *) klass;
+  GstVideoFilterClass *vfilter_class = (GstVideoFilterClass *) klass;
+
+  GST_DEBUG_CATEGORY_INIT (gst_color_classify_debug, "colorclassify", 0,
+      "colour-target classification");
+
+  gobject_class->set_property = gst_color_classify_set_property;
+  gobject_class->get_property = gst_color_classify_get_property;
+  gobject_class->finalize = gst_color_classify_finalize;
+
+  g_object_class_install_property (gobject_class, PROP_MODEL,
+      g_param_spec_string ("model", "Model file",
+          "Colour model file (colorservo text format) read when the element starts; "
+          "with learn=true, the file the learned model is written to",
+          DEFAULT_PROP_MODEL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_LEARN,
+      g_param_spec_boolean ("learn", "Learn",
+          "Learn the model from learn-region over learn-frames frames, write it to "
+          "'model', then classify with it (reads back false once learned)",
+          DEFAULT_PROP_LEARN,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_LEARN_REGION,
+      g_param_spec_string ("learn-region", "Learn region",
+          "Region holding the target while learning, \"x,y,w,h\" in full-frame pixels "
+          "(x, y >= 0; w, h > 0); NULL = a centred square of side min(width,height)/4",
+          DEFAULT_PROP_LEARN_REGION,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_LEARN_FRAMES,
+      g_param_spec_int ("learn-frames", "Learn frames",
+          "Frames of the learn region to accumulate before learning (frames with too "
+          "few coloured pixels do not count)", 2, 100000, DEFAULT_PROP_LEARN_FRAMES,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_UPDATE,
+      g_param_spec_boolean ("update", "Online update",
+          "Online model update (paper 2.2.3, eq. 13): new lighting conditions seen "
+          "inside the fitted target replace the least used ones",
+          DEFAULT_PROP_UPDATE,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING |
+          GST_PARAM_CONTROLLABLE));
+  g_object_class_install_property (gobject_class, PROP_UPDATE_INTERVAL,
+      g_param_spec_uint ("update-interval", "Update interval",
+          "Frames between two online update attempts (k)", 1, 10000,
+          DEFAULT_PROP_UPDATE_INTERVAL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_THRESHOLD,
+      g_param_spec_double ("threshold", "Threshold",
+          "Decision threshold on the posterior p(target|h,x): pixels at or above it "
+          "are target", 0.0, 1.0, DEFAULT_PROP_THRESHOLD,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING |
+          GST_PARAM_CONTROLLABLE));
+  g_object_class_install_property (gobject_class, PROP_DISPLAY,
+      g_param_spec_enum ("display", "Display", "What the output video shows",
+          GST_TYPE_COLOR_CLASSIFY_DISPLAY, DEFAULT_PROP_DISPLAY,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_MESSAGE_INTERVAL,
+      g_param_spec_uint ("message-interval", "Message interval",
+          "Frames between two \"colorclassify\" element messages (0 = no messages)",
+          0, G_MAXUINT, DEFAULT_PROP_MESSAGE_INTERVAL,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_FIT,
+      g_param_spec_enum ("fit", "Fit",
+          "Shape fit giving the target centre and radius",
+          GST_TYPE_COLOR_CLASSIFY_FIT, DEFAULT_PROP_FIT,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_MIN_AREA,
+      g_param_spec_int ("min-area", "Minimum area",
+          "Smallest target component, pixels (after morphology)", 1, G_MAXINT,
+          DEFAULT_PROP_MIN_AREA,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING |
+          GST_PARAM_CONTROLLABLE));
+  g_object_class_install_property (gobject_class, PROP_MORPHOLOGY_RADIUS,
+      g_param_spec_int ("morphology-radius", "Morphology radius",
+          "Radius in pixels of the disc used to open (erode, dilate) and close "
+          "(dilate, erode) the target mask; 0 = no morphology", 0, 32,
+          DEFAULT_PROP_MORPHOLOGY_RADIUS,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+
+  gst_element_class_set_static_metadata (element_class,
+      "Colour target classifier", "Filter/Analyzer/Video",
+      "Finds a coloured target under varying light (Bayesian pixel classification, "
+      "ellipse/circle fit) and attaches it as a \"target\" ROI meta",
+      "colorservo team <https://colorservo.invalid>");
+  gst_element_class_add_static_pad_template (element_class,
+      &gst_color_classify_sink_template);
+  gst_element_class_add_static_pad_template (element_class,
+      &gst_color_classify_src_template);
+
+  trans_class->start = GST_DEBUG_FUNCPTR (gst_color_classify_start);
+  trans_class->stop = GST_DEBUG_FUNCPTR (gst_color_classify_stop);
+  trans_class->src_event = GST_DEBUG_FUNCPTR (gst_color_classify_src_event);
+  vfilter_class->set_info = GST_DEBUG_FUNCPTR (gst_color_classify_set_info);
+  vfilter_class->transform_frame_ip =
+      GST_DEBUG_FUNCPTR (gst_color_classify_transform_frame_ip);
+
+  gst_type_mark_as_plugin_api (GST_TYPE_COLOR_CLASSIFY_DISPLAY, 0);
+  gst_type_mark_as_plugin_api (GST_TYPE_COLOR_CLASSIFY_FIT, 0);
+}
+
+static void
+gst_color_classify_init (GstColorClassify * self)
+{
+  self->model_path = g_strdup (DEFAULT_PROP_MODEL);
+  self->learn = DEFAULT_PROP_LEARN;
+  self->learn_region.width = self->learn_region.height = 0;
+  self->learn_frames = DEFAULT_PROP_LEARN_FRAMES;
+  self->update = DEFAULT_PROP_UPDATE;
+  self->update_interval = DEFAULT_PROP_UPDATE_INTERVAL;
+  self->threshold = DEFAULT_PROP_THRESHOLD;
+  self->display = DEFAULT_PROP_DISPLAY;
+  self->message_interval = DEFAULT_PROP_MESSAGE_INTERVAL;
+  self->fit = DEFAULT_PROP_FIT;
+  self->min_area = DEFAULT_PROP_MIN_AREA;
+  self->morphology_radius = DEFAULT_PROP_MORPHOLOGY_RADIUS;
+  self->last = cs_target_lost ();
+  /* in place, never passthrough: the meta is added to every buffer */
+  gst_base_transform_set_in_place (GST_BASE_TRANSFORM (self), TRUE);
+}
+
+static void
+gst_color_classify_finalize (GObject * object)
+{
+  GstColorClassify *self = GST_COLOR_CLASSIFY (object);
+  g_free (self->model_path);
+  G_OBJECT_CLASS (parent_class)->finalize (object);
+}
+
+static void
+gst_color_classify_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstColorClassify *self = GST_COLOR_CLASSIFY (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_MODEL:
+      g_free (self->model_path);
+      self->model_path = g_value_dup_string (value);
+      break;
+    case PROP_LEARN:
+      self->learn = g_value_get_boolean (value);
+      break;
+    case PROP_LEARN_REGION:{
+      const gchar *s = g_value_get_string (value);
+      cs_rect r;
+      if (!s || !*s) {
+        self->learn_region.width = self->learn_region.height = 0;
+      } else if (parse_region (s, &r)) {
+        self->learn_region = r;
+      } else {
+        GST_WARNING_OBJECT (self, "learn-region \"%s\" is not \"x,y,w,h\" with "
+            "x,y >= 0 and w,h > 0; keeping the previous region", s);
+      }
+      break;
+    }
+    case PROP_LEARN_FRAMES:
+      self->learn_frames = g_value_get_int (value);
+      break;
+    case PROP_UPDATE:
+      self->update = g_value_get_boolean (value);
+      break;
+    case PROP_UPDATE_INTERVAL:
+      self->update_interval = g_value_get_uint (value);
+      break;
+    case PROP_THRESHOLD:
+      self->threshold = g_value_get_double (value);
+      break;
+    case PROP_DISPLAY:
+      self->display = g_value_get_enum (value);
+      break;
+    case PROP_MESSAGE_INTERVAL:
+      self->message_interval = g_value_get_uint (value);
+      break;
+    case PROP_FIT:
+      self->fit = g_value_get_enum (value);
+      self->tuning_changed = TRUE;
+      break;
+    case PROP_MIN_AREA:
+      self->min_area = g_value_get_int (value);
+      self->tuning_changed = TRUE;
+      break;
+    case PROP_MORPHOLOGY_RADIUS:
+      self->morphology_radius = g_value_get_int (value);
+      self->tuning_changed = TRUE;
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static void
+gst_color_classify_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstColorClassify *self = GST_COLOR_CLASSIFY (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_MODEL:
+      g_value_set_string (value, self->model_path);
+      break;
+    case PROP_LEARN:
+      g_value_set_boolean (value, self->learn);
+      break;
+    case PROP_LEARN_REGION:
+      if (self->learn_region.width > 0)
+        g_value_take_string (value, g_strdup_printf ("%d,%d,%d,%d",
+                self->learn_region.x, self->learn_region.y, self->learn_region.width,
+                self->learn_region.height));
+      else
+        g_value_set_string (value, NULL);
+      break;
+    case PROP_LEARN_FRAMES:
+      g_value_set_int (value, self->learn_frames);
+      break;
+    case PROP_UPDATE:
+      g_value_set_boolean (value, self->update);
+      break;
+    case PROP_UPDATE_INTERVAL:
+      g_value_set_uint (value, self->update_interval);
+      break;
+    case PROP_THRESHOLD:
+      g_value_set_double (value, self->threshold);
+      break;
+    case PROP_DISPLAY:
+      g_value_set_enum (value, self->display);
+      break;
+    case PROP_MESSAGE_INTERVAL:
+      g_value_set_uint (value, self->message_interval);
+      break;
+    case PROP_FIT:
+      g_value_set_enum (value, self->fit);
+      break;
+    case PROP_MIN_AREA:
+      g_value_set_int (value, self->min_area);
+      break;
+    case PROP_MORPHOLOGY_RADIUS:
+      g_value_set_int (value, self->morphology_radius);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
