@@ -567,8 +567,9 @@ gst_window_crop_transform (GstBaseTransform * trans, GstBuffer * inbuf,
     oy = MIN ((gint) (t / nx) * ch, fh - ch);
   } else {
     self->scan_tile = 0;
-    ox = clamp_origin (w.rect.x + 0.5 * w.rect.width, cw, fw);
-    oy = clamp_origin (w.rect.y + 0.5 * w.rect.height, ch, fh);
+    /* centred on the predicted centre (the window may be clipped by the border) */
+    ox = clamp_origin (CLAMP (w.cx, 0.0, (gdouble) fw), cw, fw);
+    oy = clamp_origin (CLAMP (w.cy, 0.0, (gdouble) fh), ch, fh);
   }
   GST_OBJECT_UNLOCK (self);
 
