@@ -189,7 +189,7 @@ synth_scene_default (synth_scene *s, int width, int height)
   s->shadow_dy = s->radius * 0.9;
   s->shadow_depth = 0.6;
   s->n_distractors = 4;
-  s->distractor_body[0] = 0.70; s->distractor_body[1] = 0.42; s->distractor_body[2] = 0.28;
+  s->distractor_body[0] = 0.70; s->distractor_body[1] = 0.50; s->distractor_body[2] = 0.38;
   s->distractor_jitter = 0.15;
   s->distractor_radius = s->radius * 0.7;
   s->textured = 1;
@@ -242,7 +242,8 @@ synth_render (const synth_scene *s, uint8_t *rgb, int stride, uint8_t *mask,
     }
   }
 
-  rng_t nr = { (uint64_t) s->seed * 0x9E3779B97F4A7C15ULL + 0x1234567ULL };
+  rng_t nr = { (uint64_t) (s->noise_seed ? s->noise_seed : s->seed)
+      * 0x9E3779B97F4A7C15ULL + 0x1234567ULL };
   const double tex_scale = 1.0 / 24.0;
   double lit_bg = (L[2] > 0 ? L[2] : 0);  /* flat background facing the camera */
   double bg_shade = s->ambient + (1.0 - s->ambient) * lit_bg;

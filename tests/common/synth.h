@@ -61,12 +61,14 @@ typedef struct {
   double noise_sigma;           /* Gaussian sensor noise σ in 8-bit units (after gamma) */
   double gamma;                 /* display gamma γ; output is linear^(1/γ) */
   unsigned seed;                /* texture, distractor placement and noise seed */
+  unsigned noise_seed;          /* if non-zero, the sensor-noise seed instead of seed,
+                                   so a sequence can keep its scene and vary noise */
 } synth_scene;
 
 /* A 320×240-style default: orange ball (body 0.85, 0.30, 0.06) of radius
  * min(w,h)/6 at the centre, light from upper left, k_s 0.5, ambient 0.25, neutral
  * light of intensity 1, textured background, 4 distractors (skin/wood-like,
- * body 0.70, 0.42, 0.28), no shadow, σ = 2, γ = 2.2, seed 1. */
+ * body 0.70, 0.50, 0.38 ± 15 %), no shadow, σ = 2, γ = 2.2, seed 1, noise_seed 0. */
 void synth_scene_default (synth_scene *s, int width, int height);
 
 /* Renders the scene. rgb: width×height packed RGB, `stride` bytes per row
