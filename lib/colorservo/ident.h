@@ -13,13 +13,19 @@
  * with regressor φ(k) = [y(k−1), y(k−2), u(k−1), u(k−2)]ᵀ and desired output y(k)
  * (eq. 28–31: predict ŷ = wᵀφ, e = y − ŷ, w ← w + μ/(δ+φᵀφ)·φ·e).
  *
- * Differenced mode (default on). In the servo, y is the target's angle off the optical
- * axis and the target's own motion adds a slowly varying term to y that the ARX
- * model does not contain (the disturbance n of the paper's Fig. 11); regressing on
- * first differences Δy(k) = y(k) − y(k−1), Δu(k) = u(k) − u(k−1) (same parameters,
- * since the model is linear) removes a constant target rate from the equation error
- * instead of letting it bias â, ĉ. A known ARX plant without disturbance converges to
- * the same parameters either way.
+ * Disturbance. In the servo, y is the target's angle off the optical axis and the
+ * target's own motion adds a term to the equation that the ARX model does not contain
+ * (the disturbance n of the paper's Fig. 11): for a target turning at ω_t it is about
+ * (a1 + 2·a0)·ω_t·T per step, slowly varying. Two remedies, both options:
+ *  - bias (default on): a 5th tap with constant regressor 1 (units of y) estimates
+ *    that offset b̂ alongside â, ĉ, so it does not bias them:
+ *      y(k) = −a1·y(k−1) − a0·y(k−2) + c1·u(k−1) + c0·u(k−2) + b;
+ *  - differenced (default off): regress first differences Δy(k) on Δy, Δu (same
+ *    parameters, the model being linear), which removes a constant offset; it
+ *    amplifies noise and unmodelled delay, so it measured worse on the simulated head
+ *    (NPE ≈ 0.15 vs 0.003 with the bias tap, open-loop PRBS, 0.3 px noise).
+ * A known ARX plant without disturbance converges to the same parameters either way
+ * (b̂ → 0).
  *
  * Convergence criterion. With λ = 1 − 1/window, exponentially windowed energies
  *   E_e ← λ·E_e + (1−λ)·e²,  E_d ← λ·E_d + (1−λ)·d²   (d = desired output, Δy or y)
@@ -59,16 +65,21 @@ typedef enum {
 typedef struct {
   double mu;              /* NLMS step, 0 < μ < 2 (default 0.5) */
   double delta;           /* NLMS regulariser > 0 (default 1e-4) */
-  bool differenced;       /* identify on first differences (default true) */
+  bool differenced;       /* identify on first differences (default false) */
+  bool bias;              /* add a constant regressor (5th tap) absorbing a slowly
+                             varying offset of the equation (default true) */
   int window;             /* NPE / drift window, updates, 2..10000 (default 30) */
   int hold;               /* consecutive updates for both criteria, 1..10000 (default 15) */
   double converge_npe;    /* (0, 10] (default 0.25) */
-  double converge_drift;  /* (0, 10] (default 0.05) */
+  double converge_drift;  /* (0, 10] (default 0.1) */
   double diverge_npe;     /* > converge_npe (default 2.0) */
   double noise_floor;     /* ≥ 0, units of y (default 0.01) */
   double param_bound;     /* > 0 (default 10) */
   double pole_bound;      /* > 0 (default 1.05) */
   double min_gain;        /* ≥ 0 (default 1e-3) */
+  double input_scale;     /* > 0: u enters the regressor as s·u and the taps hold c/s,
+                             so the input taps adapt as fast as the output ones when u
+                             is smaller than y (conditioning of the NLMS; default 1) */
   const cs_arx *initial;  /* NULL = start from zero (default) */
 } cs_ident_config;
 
@@ -91,8 +102,17 @@ void cs_ident_reset (cs_ident *id);
  * prediction error of this update (0 while filling). */
 cs_status cs_ident_update (cs_ident *id, double y, double u_prev, double *err);
 
+/* Re-references the output: adds dy to the stored output history (the next samples
+ * are expected dy higher too). For an integrating plant (1 + a1 + a0 = 0) or with the
+ * bias tap this leaves the equation unchanged; used to keep an unbounded output
+ * (e.g. an axis angle) near zero. */
+void cs_ident_shift (cs_ident *id, double dy);
+
 /* A missing sample (target lost): clears the history, keeps the parameters. */
 void cs_ident_gap (cs_ident *id);
+
+/* The bias tap b̂ (0 when the option is off). */
+double cs_ident_bias (const cs_ident *id);
 
 /* One-step-ahead prediction ŷ(k+1) from the current history given u(k) (y units);
  * CS_ERR_NODATA while the history is not full. */

@@ -11,13 +11,20 @@
  *   pose  = the axis angle: measured (head feedback) when given, else the integrated
  *           command s(k).
  * The plant seen by the servo (head servo + camera + target) is identified online as
- * the ARX model of ident.h (eq. 23–34). The target's own motion is a disturbance of
+ * the ARX model of ident.h (eq. 23–34). Since y = θ_t − pose, the input→output
+ * dynamics u → y are those of u → −pose; the identifier is fed z(k) = −(pose(k) −
+ * anchor) (anchor re-set every 10°, cs_ident_shift), which has the same ARX
+ * parameters without the target's motion in the equation error — identifying on y in
+ * closed loop was measured to wander (the PI makes u and y collinear and the target
+ * motion biases â). Without head feedback the pose is the integrated command, and
+ * the identification yields the ideal head (a pure integrator). The target's own motion is a disturbance of
  * this plant (Fig. 11); its absolute angle θ_t = pose + y is tracked by a constant-
  * velocity Kalman filter (kalman.h; state [θ_t, ω_t]) — "the target movement is
  * estimated in real-time" (section 3.1).
  *
  * Phase 1 — initialisation (3.2): rate = PI(y) (control.h: kp·y + ki·∫y, anti-windup)
- *   while the identifier collects (u, y) and the observers train.
+ *   + an optional pseudo-random binary probing signal (`excitation`, deg/s, off by
+ *   default) while the identifier collects (u, z) and the observers train.
  * Phase 2 — observer-based full-state feedback (3.4): once at least init_frames frames
  *   have passed and the identification has CONVERGED (ident.h criterion):
  *     x̂(k)   = Kalman current observer on the identified canonical model, input
@@ -71,6 +78,10 @@ typedef struct {
   double target_q;      /* target acceleration noise density, deg²/s³, > 0 (2000) */
   double target_r;      /* target angle measurement variance, deg², > 0 (0.01) */
   bool feedforward;     /* phase 2 target-rate feed-forward (default true) */
+  double excitation;    /* deg/s: amplitude of a pseudo-random binary probing signal
+                           added to the PI command in phase 1 so that closed-loop data
+                           excite the plant (identifiability), 0..max_rate (default 0) */
+  uint32_t seed;        /* seed of the probing sequence, ≠ 0 (default 1) */
 } cs_servo_config;
 
 typedef struct {

@@ -15,7 +15,7 @@ struct cs_ident {
   double y[3], u[3];
   int filled;            /* valid samples in the history */
   double ee, ed;         /* windowed energies */
-  double wbar[4];        /* windowed mean of the weights */
+  double wbar[5];        /* windowed mean of the weights */
   int good, bad;         /* consecutive updates meeting the criteria */
   long updates;
   cs_ident_state state;
@@ -27,16 +27,18 @@ cs_ident_config_default (cs_ident_config *cfg)
   memset (cfg, 0, sizeof *cfg);
   cfg->mu = 0.5;
   cfg->delta = 1e-4;
-  cfg->differenced = true;
+  cfg->differenced = false;
+  cfg->bias = true;
   cfg->window = 30;
   cfg->hold = 15;
   cfg->converge_npe = 0.25;
-  cfg->converge_drift = 0.05;
+  cfg->converge_drift = 0.1;
   cfg->diverge_npe = 2.0;
   cfg->noise_floor = 0.01;
   cfg->param_bound = 10.0;
   cfg->pole_bound = 1.05;
   cfg->min_gain = 1e-3;
+  cfg->input_scale = 1.0;
   cfg->initial = NULL;
 }
 
@@ -63,6 +65,8 @@ cs_ident_config_validate (const cs_ident_config *c)
       c->param_bound <= 0 || !fin (c->pole_bound) || c->pole_bound <= 0 ||
       !fin (c->min_gain) || c->min_gain < 0)
     return CS_ERR_ARG;
+  if (!fin (c->input_scale) || c->input_scale <= 0)
+    return CS_ERR_ARG;
   if (c->initial && (!fin (c->initial->a1) || !fin (c->initial->a0) ||
           !fin (c->initial->c1) || !fin (c->initial->c0)))
     return CS_ERR_ARG;
@@ -70,12 +74,12 @@ cs_ident_config_validate (const cs_ident_config *c)
 }
 
 static void
-weights_from_arx (const cs_arx *m, double w[4])
+weights_from_arx (const cs_arx *m, double s, double w[4])
 {
-  w[0] = -m->a1;              /* eq. 27: w = [−a1, −a0, c1, c0] */
+  w[0] = -m->a1;              /* eq. 27: w = [−a1, −a0, c1, c0] (input taps over s) */
   w[1] = -m->a0;
-  w[2] = m->c1;
-  w[3] = m->c0;
+  w[2] = m->c1 / s;
+  w[3] = m->c0 / s;
 }
 
 cs_status
@@ -93,10 +97,10 @@ cs_ident_create (const cs_ident_config *cfg, cs_ident **out)
   id->cfg.initial = NULL;
   if (cfg->initial)
     id->initial = *cfg->initial;
-  double w0[4];
-  weights_from_arx (&id->initial, w0);
+  double w0[5] = { 0, 0, 0, 0, 0 };
+  weights_from_arx (&id->initial, cfg->input_scale, w0);
   cs_lms_config lc;
-  cs_lms_config_default (&lc, 4);
+  cs_lms_config_default (&lc, cfg->bias ? 5 : 4);
   lc.mu = cfg->mu;
   lc.delta = cfg->delta;
   lc.normalized = true;
@@ -126,7 +130,7 @@ cs_ident_reset (cs_ident *id)
   if (!id)
     return;
   cs_lms_reset (id->lms);
-  memcpy (id->wbar, cs_lms_weights (id->lms), sizeof id->wbar);
+  memcpy (id->wbar, cs_lms_weights (id->lms), sizeof (double) * cs_lms_order (id->lms));
   memset (id->y, 0, sizeof id->y);
   memset (id->u, 0, sizeof id->u);
   id->filled = 0;
@@ -135,6 +139,15 @@ cs_ident_reset (cs_ident *id)
   id->good = id->bad = 0;
   id->updates = 0;
   id->state = CS_IDENT_LEARNING;
+}
+
+void
+cs_ident_shift (cs_ident *id, double dy)
+{
+  if (!id || !fin (dy))
+    return;
+  for (int i = 0; i < 3; i++)
+    id->y[i] += dy;
 }
 
 void
@@ -152,8 +165,9 @@ needed (const cs_ident *id)
 
 /* Regressor φ (eq. 28), in plain or differenced form, from the history. */
 static void
-regressor (const cs_ident *id, double phi[4])
+regressor (const cs_ident *id, double phi[5])
 {
+  phi[4] = 1.0;                       /* bias tap (used only when order is 5) */
   if (id->cfg.differenced) {
     phi[0] = id->y[0] - id->y[1];
     phi[1] = id->y[1] - id->y[2];
@@ -165,6 +179,8 @@ regressor (const cs_ident *id, double phi[4])
     phi[2] = id->u[0];
     phi[3] = id->u[1];
   }
+  phi[2] *= id->cfg.input_scale;
+  phi[3] *= id->cfg.input_scale;
 }
 
 static void
@@ -224,7 +240,7 @@ cs_ident_update (cs_ident *id, double y, double u_prev, double *err)
     push (id, y, u_prev);
     return CS_OK;
   }
-  double phi[4];
+  double phi[5];
   regressor (id, phi);
   const double d = id->cfg.differenced ? y - id->y[0] : y;
   double e = 0.0;
@@ -241,7 +257,7 @@ cs_ident_update (cs_ident *id, double y, double u_prev, double *err)
   id->ed = lam * id->ed + (1.0 - lam) * d * d;
   const double *w = cs_lms_weights (id->lms);
   double dn = 0.0, wn = 0.0;
-  for (int i = 0; i < 4; i++) {
+  for (int i = 0; i < 4; i++) {          /* drift of the model taps (not the bias) */
     id->wbar[i] = lam * id->wbar[i] + (1.0 - lam) * w[i];
     dn += (w[i] - id->wbar[i]) * (w[i] - id->wbar[i]);
     wn += id->wbar[i] * id->wbar[i];
@@ -256,7 +272,7 @@ cs_ident_update (cs_ident *id, double y, double u_prev, double *err)
       fabs (m.c1) <= 1e3 * c->param_bound && fabs (m.c0) <= 1e3 * c->param_bound;
   if (!finite_ok) {                       /* blown up: start from scratch */
     cs_lms_reset (id->lms);
-    memcpy (id->wbar, cs_lms_weights (id->lms), sizeof id->wbar);
+    memcpy (id->wbar, cs_lms_weights (id->lms), sizeof (double) * cs_lms_order (id->lms));
     id->ee = id->ed = 0.0;
     id->good = id->bad = 0;
     id->state = id->state == CS_IDENT_CONVERGED ? CS_IDENT_DIVERGED : id->state;
@@ -293,16 +309,18 @@ cs_ident_predict (const cs_ident *id, double u_now, double *y_next)
   const double *w = cs_lms_weights (id->lms);
   if (id->cfg.differenced) {
     /* Δŷ(k+1) = w·[Δy(k), Δy(k−1), Δu(k), Δu(k−1)] */
-    double phi[4] = { id->y[0] - id->y[1], id->y[1] - id->y[2], u_now - id->u[0],
-      id->u[0] - id->u[1] };
+    const double sc = id->cfg.input_scale;
+    double phi[5] = { id->y[0] - id->y[1], id->y[1] - id->y[2], sc * (u_now - id->u[0]),
+      sc * (id->u[0] - id->u[1]), 1.0 };
     double dy = 0.0;
-    for (int i = 0; i < 4; i++)
+    for (int i = 0; i < cs_lms_order (id->lms); i++)
       dy += w[i] * phi[i];
     *y_next = id->y[0] + dy;
   } else {
-    double phi[4] = { id->y[0], id->y[1], u_now, id->u[0] };
+    const double sc = id->cfg.input_scale;
+    double phi[5] = { id->y[0], id->y[1], sc * u_now, sc * id->u[0], 1.0 };
     double yn = 0.0;
-    for (int i = 0; i < 4; i++)
+    for (int i = 0; i < cs_lms_order (id->lms); i++)
       yn += w[i] * phi[i];
     *y_next = yn;
   }
@@ -315,14 +333,20 @@ cs_ident_get (const cs_ident *id, cs_arx *out)
   const double *w = cs_lms_weights (id->lms);
   out->a1 = -w[0];
   out->a0 = -w[1];
-  out->c1 = w[2];
-  out->c0 = w[3];
+  out->c1 = w[2] * id->cfg.input_scale;
+  out->c0 = w[3] * id->cfg.input_scale;
 }
 
 cs_ident_state
 cs_ident_get_state (const cs_ident *id)
 {
   return id->state;
+}
+
+double
+cs_ident_bias (const cs_ident *id)
+{
+  return cs_lms_order (id->lms) == 5 ? cs_lms_weights (id->lms)[4] : 0.0;
 }
 
 double

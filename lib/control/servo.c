@@ -22,6 +22,10 @@ struct cs_servo_axis {
   double ufb_prev;         /* its feedback part (u − u_ff) */
   double K[2];
   cs_arx model;
+  double anchor;           /* reference angle of the identification output */
+  uint32_t lfsr;           /* probing sequence state */
+  int prbs_hold;           /* frames the current probing level is held */
+  double prbs;             /* current level, ±1 */
 };
 
 void
@@ -48,6 +52,8 @@ cs_servo_config_default (cs_servo_config *c)
   c->target_q = 2000.0;
   c->target_r = 0.01;
   c->feedforward = true;
+  c->excitation = 0.0;
+  c->seed = 1;
 }
 
 static bool
@@ -82,6 +88,9 @@ cs_servo_config_validate (const cs_servo_config *c)
       c->coast_frames < 0)
     return CS_ERR_ARG;
   if (!isfinite (c->min_angle) || !isfinite (c->max_angle) || c->min_angle >= c->max_angle)
+    return CS_ERR_ARG;
+  if (!isfinite (c->excitation) || c->excitation < 0 || c->excitation > c->max_rate ||
+      c->seed == 0)
     return CS_ERR_ARG;
   if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
@@ -190,6 +199,27 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->u_prev = ax->ufb_prev = 0.0;
   ax->K[0] = ax->K[1] = 0.0;
   memset (&ax->model, 0, sizeof ax->model);
+  ax->anchor = ax->setpoint;
+  ax->lfsr = ax->cfg.seed;
+  ax->prbs_hold = 0;
+  ax->prbs = 1.0;
+}
+
+/* Pseudo-random binary level, each held for 1–4 frames (xorshift32). */
+static double
+probe (cs_servo_axis *ax)
+{
+  if (ax->prbs_hold <= 0) {
+    uint32_t x = ax->lfsr;
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    ax->lfsr = x;
+    ax->prbs = (x & 1u) ? 1.0 : -1.0;
+    ax->prbs_hold = 1 + (int) ((x >> 1) & 3u);
+  }
+  ax->prbs_hold--;
+  return ax->prbs;
 }
 
 cs_status
@@ -295,6 +325,15 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   const double pose = in->pose_valid ? in->pose : ax->setpoint;
   ax->frames++;
 
+  /* identification output: the camera's share of y, z = −(pose − anchor)
+   * (y = θ_t − pose: same input→output dynamics, without the target's motion) */
+  if (fabs (pose - ax->anchor) > 10.0) {
+    cs_ident_shift (ax->id, pose - ax->anchor);
+    ax->anchor = pose;
+  }
+  cs_ident_update (ax->id, -(pose - ax->anchor), ax->u_prev, NULL);   /* eq. 28–31 */
+  cs_ident_get (ax->id, &ax->model);
+
   /* 1. estimators */
   if (in->valid) {
     ax->lost = 0;
@@ -308,8 +347,6 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       target_predict (ax, T);
       cs_kalman_correct (ax->tgt, theta, NULL);
     }
-    cs_ident_update (ax->id, in->y, ax->u_prev, NULL);        /* eq. 28–31 */
-    cs_ident_get (ax->id, &ax->model);
     const cs_ident_config *ic = &c->ident;
     if (cs_arx_sane (&ax->model, ic->param_bound, ic->pole_bound, ic->min_gain)) {
       observer_model (ax, &ax->model);
@@ -324,7 +361,6 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     }
   } else {
     ax->lost++;
-    cs_ident_gap (ax->id);
     if (ax->tgt_init)
       target_predict (ax, T);
     if (ax->obs_valid)
@@ -362,10 +398,13 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   const double w_t = ax->tgt_init && isfinite (xt[1]) ? xt[1] : 0.0;
   double u_ff = 0.0, rate = 0.0;
   if (ax->phase == CS_SERVO_PHASE_PI) {
-    if (in->valid)
+    if (in->valid) {
       rate = cs_pi_step (&ax->pi, in->y, T, lo, hi);
-    else
+      if (c->excitation > 0)
+        rate += c->excitation * probe (ax);
+    } else {
       rate = 0.0;
+    }
   } else {
     u_ff = c->feedforward ? w_t * T : 0.0;
     if (in->valid) {
@@ -395,7 +434,9 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     ax->setpoint = clampd (ax->setpoint, c->min_angle, c->max_angle);
   }
   ax->u_prev = u;
-  ax->ufb_prev = u - u_ff;
+  /* observer input: the share of u not spent following the target, in both phases
+   * (so the observer is already consistent when phase 2 starts) */
+  ax->ufb_prev = u - (in->valid || ax->lost <= c->coast_frames ? w_t * T : 0.0);
 
   memset (out, 0, sizeof *out);
   out->phase = ax->phase;
