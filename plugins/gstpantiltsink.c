@@ -1,0 +1,1213 @@
+/* colorservo — pantiltsink: writes pan-tilt commands to a real head.
+ *
+ * SECTION:element-pantiltsink
+ * @title: pantiltsink
+ *
+ * Receives `application/x-pan-tilt` command lines (colorservo/ptcmd.h: one
+ * `PTC1 seq=… mode=…` line per command, from targetservo's control pad or replayed by
+ * filesrc in arbitrary chunks, reassembled here) and drives a pan-tilt head over a
+ * serial port, TCP (ser2net-style raw socket) or UDP, speaking Pelco-D, Pelco-P, Sony
+ * VISCA, VISCA over IP, FLIR/DP PTU ASCII or the Pololu Maestro compact protocol.
+ *
+ * Behaviour
+ * - Latest command wins: render() only stores the newest command and returns; a writer
+ *   thread sends it. A command that arrives before the previous one was sent replaces
+ *   it (counted as overwritten), so there is never a growing queue.
+ * - Soft limits and rate limits always hold: every command becomes a setpoint
+ *   trajectory computed here — absolute/relative/home targets are clamped to
+ *   [pan-min, pan-max] × [tilt-min, tilt-max] and approached at no more than
+ *   max-pan-rate / max-tilt-rate; velocity commands are clamped to the rate limits and
+ *   integrated into a setpoint that stops at the soft limits. The setpoint goes to the
+ *   head as absolute positions at update-rate. While the head's position is not known
+ *   yet (no position reply so far, or query-rate = 0) a velocity command is passed to
+ *   the head as a velocity (rate-clamped; the angle limits cannot be enforced without
+ *   knowing where the head is, a warning says so) and the first absolute target is sent
+ *   as is (clamped).
+ * - A link fault (cannot connect, peer closed, write timeout) posts a
+ *   GST_ELEMENT_WARNING once per outage and reconnects with exponential backoff
+ *   (100 ms doubling to reconnect-max); the pipeline keeps PLAYING. With
+ *   fault-is-error=true the fault is a GST_ELEMENT_ERROR (RESOURCE) instead.
+ * - Position queries at query-rate: replies are posted as element messages and sent
+ *   upstream as the "colorservo/head-pose" custom event (plugins/gstcsmeta.h) on the
+ *   sink pad, for targetservo.
+ * - Every wait is bounded (timeout for connect and write, ≤ 50 ms polls); flushing
+ *   and state changes interrupt the writer (unlock/unlock_stop). EOS stops the head.
+ *
+ * Defaults: sync=false (commands apply as they arrive), async=false (a control sink does
+ * not hold up preroll).
+ *
+ * Element messages
+ * - "pantiltsink-pose", each position reply:
+ *     pan, tilt (gdouble, deg); pan-rate, tilt-rate (gdouble, deg/s, difference of the
+ *     last two replies); running-time (guint64, when the reply arrived,
+ *     GST_CLOCK_TIME_NONE before PLAYING)
+ * - "pantiltsink-clamped", at most twice a second while commands exceed the limits:
+ *     requested-pan, requested-tilt, requested-pan-rate, requested-tilt-rate (gdouble,
+ *     as received), pan, tilt, pan-rate, tilt-rate (gdouble, what will be used),
+ *     count (guint64, clamped commands so far), timestamp, stream-time, running-time,
+ *     duration (guint64, of the buffer that carried the command)
+ * - "pantiltsink-link", on connect and on loss:
+ *     connected (gboolean), device (string), reason (string, the system's error text
+ *     when connected is FALSE), reconnects (guint64)
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 filesrc location=commands.ptc ! pantiltsink device=/dev/ttyUSB0 \
+ *     protocol=pelco-d address=1 baud=9600 pan-min=-90 pan-max=90
+ * gst-launch-1.0 pantiltsimsrc port=4000 ! … ! targetservo name=s … \
+ *     s.control ! pantiltsink device=tcp://127.0.0.1:4000 protocol=pelco-d
+ * ]|
+ */
+#ifdef HAVE_CONFIG_H
+#include "config.h"
+#endif
+
+#include <math.h>
+#include <string.h>
+
+#include "gstpantiltsink.h"
+#include "gstcsmeta.h"
+
+GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sink_debug);
+#define GST_CAT_DEFAULT gst_pan_tilt_sink_debug
+
+#define DEFAULT_PROP_DEVICE NULL
+#define DEFAULT_PROP_PROTOCOL CS_PTZ_PELCO_D
+#define DEFAULT_PROP_ADDRESS 1
+#define DEFAULT_PROP_BAUD 9600
+#define DEFAULT_PROP_PAN_MIN -170.0
+#define DEFAULT_PROP_PAN_MAX 170.0
+#define DEFAULT_PROP_TILT_MIN -60.0
+#define DEFAULT_PROP_TILT_MAX 60.0
+#define DEFAULT_PROP_MAX_PAN_RATE 60.0
+#define DEFAULT_PROP_MAX_TILT_RATE 60.0
+#define DEFAULT_PROP_HEAD_MAX_RATE 60.0
+#define DEFAULT_PROP_QUERY_RATE 5.0
+#define DEFAULT_PROP_UPDATE_RATE 20.0
+#define DEFAULT_PROP_TIMEOUT 500
+#define DEFAULT_PROP_RECONNECT_MAX 2000
+#define DEFAULT_PROP_FAULT_IS_ERROR FALSE
+
+#define RECONNECT_MIN_MS 100
+#define MAX_LINE_BYTES (4 * CS_PTCMD_MAX_LINE)
+
+enum
+{
+  PROP_0,
+  PROP_DEVICE,
+  PROP_PROTOCOL,
+  PROP_ADDRESS,
+  PROP_BAUD,
+  PROP_PAN_MIN,
+  PROP_PAN_MAX,
+  PROP_TILT_MIN,
+  PROP_TILT_MAX,
+  PROP_MAX_PAN_RATE,
+  PROP_MAX_TILT_RATE,
+  PROP_HEAD_MAX_RATE,
+  PROP_QUERY_RATE,
+  PROP_UPDATE_RATE,
+  PROP_TIMEOUT,
+  PROP_RECONNECT_MAX,
+  PROP_FAULT_IS_ERROR,
+  PROP_STATS,
+};
+
+static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
+    GST_PAD_SINK,
+    GST_PAD_ALWAYS,
+    GST_STATIC_CAPS (GST_CS_PAN_TILT_CAPS));
+
+#define gst_pan_tilt_sink_parent_class parent_class
+G_DEFINE_TYPE (GstPanTiltSink, gst_pan_tilt_sink, GST_TYPE_BASE_SINK);
+GST_ELEMENT_REGISTER_DEFINE (pantiltsink, "pantiltsink", GST_RANK_NONE,
+    GST_TYPE_PAN_TILT_SINK);
+
+GType
+gst_pan_tilt_sink_protocol_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {CS_PTZ_PELCO_D, "Pelco-D (7-byte frames, RS-485)", "pelco-d"},
+    {CS_PTZ_PELCO_P, "Pelco-P (8-byte frames, RS-485)", "pelco-p"},
+    {CS_PTZ_VISCA, "Sony VISCA (RS-232)", "visca"},
+    {CS_PTZ_VISCA_IP, "Sony VISCA over IP (UDP 52381)", "visca-ip"},
+    {CS_PTZ_FLIR_PTU, "FLIR / Directed Perception PTU ASCII", "flir-ptu"},
+    {CS_PTZ_MAESTRO, "Pololu Maestro compact protocol (servos)", "maestro"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("GstPanTiltSinkProtocol", values);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
+/* ---- helpers ---------------------------------------------------------------------- */
+
+typedef struct {
+  gdouble pan_min, pan_max, tilt_min, tilt_max;
+  gdouble max_pan_rate, max_tilt_rate;
+  gdouble query_rate, update_rate;
+  gint timeout_ms, reconnect_max_ms;
+  gboolean fault_is_error;
+} Limits;
+
+static void
+snapshot (GstPanTiltSink * self, Limits * l)
+{
+  GST_OBJECT_LOCK (self);
+  l->pan_min = MIN (self->pan_min, self->pan_max);
+  l->pan_max = MAX (self->pan_min, self->pan_max);
+  l->tilt_min = MIN (self->tilt_min, self->tilt_max);
+  l->tilt_max = MAX (self->tilt_min, self->tilt_max);
+  l->max_pan_rate = self->max_pan_rate;
+  l->max_tilt_rate = self->max_tilt_rate;
+  l->query_rate = self->query_rate;
+  l->update_rate = self->update_rate;
+  l->timeout_ms = self->timeout_ms;
+  l->reconnect_max_ms = self->reconnect_max_ms;
+  l->fault_is_error = self->fault_is_error;
+  GST_OBJECT_UNLOCK (self);
+}
+
+static gdouble
+clampd (gdouble v, gdouble lo, gdouble hi)
+{
+  return v < lo ? lo : (v > hi ? hi : v);
+}
+
+static GstClockTime
+current_running_time (GstPanTiltSink * self)
+{
+  GstClock *clock = gst_element_get_clock (GST_ELEMENT (self));
+  GstClockTime rt = GST_CLOCK_TIME_NONE;
+  if (clock) {
+    GstClockTime now = gst_clock_get_time (clock);
+    GstClockTime base = gst_element_get_base_time (GST_ELEMENT (self));
+    if (GST_ELEMENT (self)->current_state == GST_STATE_PLAYING && now >= base)
+      rt = now - base;
+    gst_object_unref (clock);
+  }
+  return rt;
+}
+
+static void
+post_link_message (GstPanTiltSink * self, gboolean connected, const gchar * reason)
+{
+  guint64 n;
+  g_mutex_lock (&self->lock);
+  n = self->n_reconnects;
+  g_mutex_unlock (&self->lock);
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_element (GST_OBJECT (self),
+          gst_structure_new ("pantiltsink-link", "connected", G_TYPE_BOOLEAN, connected,
+              "device", G_TYPE_STRING, self->link_cfg.device,
+              "reason", G_TYPE_STRING, reason ? reason : "",
+              "reconnects", G_TYPE_UINT64, n, NULL)));
+}
+
+/* Writes bytes; on a fault closes the link and returns FALSE. */
+static gboolean
+link_send (GstPanTiltSink * self, const uint8_t * b, size_t n, const Limits * lim,
+    gchar ** fault)
+{
+  cs_link *l = self->link;       /* only this thread replaces it */
+  if (!l || n == 0)
+    return l != NULL;
+  cs_status st = cs_link_write (l, b, n, lim->timeout_ms, NULL);
+  if (st == CS_ERR_STATE) {      /* interrupted by flush / stop: not a fault */
+    cs_link_clear_interrupt (l);
+    return TRUE;
+  }
+  if (st != CS_OK) {
+    *fault = g_strdup_printf ("%s (%s)", cs_link_error (l), cs_strerror (st));
+    return FALSE;
+  }
+  g_mutex_lock (&self->lock);
+  self->n_writes++;
+  g_mutex_unlock (&self->lock);
+  return TRUE;
+}
+
+static gboolean
+send_request (GstPanTiltSink * self, const cs_ptz_request * r, const Limits * lim,
+    gchar ** fault)
+{
+  uint8_t b[CS_PTZ_MAX_ENCODED];
+  int n = cs_ptz_client_encode (self->client, r, b, sizeof b);
+  if (n < 0) {
+    GST_WARNING_OBJECT (self, "cannot encode request %d for %s: %s", r->type,
+        cs_ptz_protocol_name (self->ptz_cfg.protocol), cs_strerror (n));
+    return TRUE;
+  }
+  return link_send (self, b, (size_t) n, lim, fault);
+}
+
+static gboolean
+send_setpoint (GstPanTiltSink * self, const Limits * lim, gchar ** fault)
+{
+  cs_ptz_request r = {.type = CS_PTZ_REQ_GOTO,.pan = self->sp_pan,.tilt = self->sp_tilt,
+    .pan_rate = self->motion == GST_PAN_TILT_SINK_VELOCITY ? fabs (self->rate_pan) :
+        self->rate_pan,
+    .tilt_rate = self->motion == GST_PAN_TILT_SINK_VELOCITY ? fabs (self->rate_tilt) :
+        self->rate_tilt
+  };
+  if (r.pan_rate <= 0)
+    r.pan_rate = lim->max_pan_rate;
+  if (r.tilt_rate <= 0)
+    r.tilt_rate = lim->max_tilt_rate;
+  return send_request (self, &r, lim, fault);
+}
+
+/* Turns a received command into the motion state (writer thread). Returns FALSE on a
+ * link fault. */
+static gboolean
+apply_command (GstPanTiltSink * self, const cs_ptcmd * c, const Limits * lim,
+    gchar ** fault)
+{
+  gdouble base_pan = self->have_sp ? self->sp_pan : self->pose_pan;
+  gdouble base_tilt = self->have_sp ? self->sp_tilt : self->pose_tilt;
+  gboolean known = self->have_sp || self->have_pose;
+  switch (c->mode) {
+    case CS_PTCMD_ABS:
+    case CS_PTCMD_REL:
+    case CS_PTCMD_HOME:{
+      gdouble p = c->pan, t = c->tilt;
+      if (c->mode == CS_PTCMD_HOME)
+        p = t = 0.0;
+      if (c->mode == CS_PTCMD_REL) {
+        p += base_pan;
+        t += base_tilt;
+      }
+      self->tgt_pan = clampd (p, lim->pan_min, lim->pan_max);
+      self->tgt_tilt = clampd (t, lim->tilt_min, lim->tilt_max);
+      self->rate_pan = c->pan_rate > 0 && c->mode == CS_PTCMD_ABS ?
+          MIN (c->pan_rate, lim->max_pan_rate) : lim->max_pan_rate;
+      self->rate_tilt = c->tilt_rate > 0 && c->mode == CS_PTCMD_ABS ?
+          MIN (c->tilt_rate, lim->max_tilt_rate) : lim->max_tilt_rate;
+      if (!known) {
+        /* Where the head is is unknown: the first target goes as is (clamped). */
+        self->sp_pan = self->tgt_pan;
+        self->sp_tilt = self->tgt_tilt;
+        self->have_sp = TRUE;
+        self->motion = GST_PAN_TILT_SINK_IDLE;
+        self->last_update_us = g_get_monotonic_time ();
+        return send_setpoint (self, lim, fault);
+      }
+      if (!self->have_sp) {
+        self->sp_pan = self->pose_pan;
+        self->sp_tilt = self->pose_tilt;
+        self->have_sp = TRUE;
+      }
+      if (self->motion != GST_PAN_TILT_SINK_SLEW)
+        self->last_update_us = g_get_monotonic_time ();
+      self->motion = GST_PAN_TILT_SINK_SLEW;
+      return TRUE;
+    }
+    case CS_PTCMD_VEL:
+      self->rate_pan = clampd (c->pan_rate, -lim->max_pan_rate, lim->max_pan_rate);
+      self->rate_tilt = clampd (c->tilt_rate, -lim->max_tilt_rate, lim->max_tilt_rate);
+      if (!known) {
+        cs_ptz_request r = {.type = CS_PTZ_REQ_MOVE,.pan_rate = self->rate_pan,
+          .tilt_rate = self->rate_tilt
+        };
+        if (!self->warned_direct) {
+          self->warned_direct = TRUE;
+          GST_ELEMENT_WARNING (self, RESOURCE, SETTINGS,
+              ("Head position unknown: angle limits are not enforced yet"),
+              ("velocity commands go to the head as velocities until it reports its "
+                  "position (query-rate > 0 and a protocol with position replies)"));
+        }
+        self->motion = GST_PAN_TILT_SINK_DIRECT;
+        return send_request (self, &r, lim, fault);
+      }
+      if (!self->have_sp) {
+        self->sp_pan = self->pose_pan;
+        self->sp_tilt = self->pose_tilt;
+        self->have_sp = TRUE;
+      }
+      if (self->motion != GST_PAN_TILT_SINK_VELOCITY)
+        self->last_update_us = g_get_monotonic_time ();
+      self->motion = GST_PAN_TILT_SINK_VELOCITY;
+      return TRUE;
+    case CS_PTCMD_STOP:
+    default:
+      if (self->motion == GST_PAN_TILT_SINK_DIRECT || !known) {
+        cs_ptz_request r = {.type = CS_PTZ_REQ_STOP,.pan = self->pose_pan,
+          .tilt = self->pose_tilt
+        };
+        self->motion = GST_PAN_TILT_SINK_IDLE;
+        return send_request (self, &r, lim, fault);
+      }
+      self->motion = GST_PAN_TILT_SINK_IDLE;      /* the setpoint holds */
+      return TRUE;
+  }
+}
+
+/* Advances the setpoint trajectory and sends it (writer thread). */
+static gboolean
+update_setpoint (GstPanTiltSink * self, const Limits * lim, gint64 now, gboolean force,
+    gchar ** fault)
+{
+  if (!self->have_sp || self->motion == GST_PAN_TILT_SINK_DIRECT)
+    return TRUE;
+  gdouble period = 1.0 / MAX (lim->update_rate, 0.1);
+  gdouble dt = (now - self->last_update_us) * 1e-6;
+  if (!force && self->motion == GST_PAN_TILT_SINK_IDLE)
+    return TRUE;
+  if (!force && dt < period * 0.999)
+    return TRUE;
+  dt = clampd (dt, 0.0, 1.5 * period);
+  gdouble op = self->sp_pan, ot = self->sp_tilt;
+  if (self->motion == GST_PAN_TILT_SINK_SLEW) {
+    gdouble tp = clampd (self->tgt_pan, lim->pan_min, lim->pan_max);
+    gdouble tt = clampd (self->tgt_tilt, lim->tilt_min, lim->tilt_max);
+    gdouble mp = MIN (self->rate_pan, lim->max_pan_rate) * dt;
+    gdouble mt = MIN (self->rate_tilt, lim->max_tilt_rate) * dt;
+    self->sp_pan += clampd (tp - self->sp_pan, -mp, mp);
+    self->sp_tilt += clampd (tt - self->sp_tilt, -mt, mt);
+    if (fabs (self->sp_pan - tp) < 1e-9 && fabs (self->sp_tilt - tt) < 1e-9)
+      self->motion = GST_PAN_TILT_SINK_IDLE;
+  } else if (self->motion == GST_PAN_TILT_SINK_VELOCITY) {
+    self->sp_pan += clampd (self->rate_pan, -lim->max_pan_rate, lim->max_pan_rate) * dt;
+    self->sp_tilt += clampd (self->rate_tilt, -lim->max_tilt_rate, lim->max_tilt_rate) * dt;
+  }
+  self->sp_pan = clampd (self->sp_pan, lim->pan_min, lim->pan_max);
+  self->sp_tilt = clampd (self->sp_tilt, lim->tilt_min, lim->tilt_max);
+  self->last_update_us = now;
+  if (!force && fabs (op - self->sp_pan) < 1e-6 && fabs (ot - self->sp_tilt) < 1e-6)
+    return TRUE;
+  return send_setpoint (self, lim, fault);
+}
+
+static void
+handle_replies (GstPanTiltSink * self, const uint8_t * b, size_t n)
+{
+  cs_ptz_client_feed (self->client, b, n);
+  cs_ptz_feedback fb;
+  guint32 seq;
+  cs_ptz_client_feedback (self->client, &fb, &seq);
+  if (seq == self->pose_seq)
+    return;
+  self->pose_seq = seq;
+  gint64 now = g_get_monotonic_time ();
+  GstCsHeadPose pose = {.pan = fb.pan,.tilt = fb.tilt };
+  if (self->have_pose && now > self->pose_time_us) {
+    gdouble dt = (now - self->pose_time_us) * 1e-6;
+    pose.pan_rate = (fb.pan - self->pose_pan) / dt;
+    pose.tilt_rate = (fb.tilt - self->pose_tilt) / dt;
+  }
+  self->pose_pan = fb.pan;
+  self->pose_tilt = fb.tilt;
+  self->pose_time_us = now;
+  if (!self->have_pose && self->motion == GST_PAN_TILT_SINK_DIRECT) {
+    /* Now known: continue the velocity as a limited setpoint trajectory. */
+    self->sp_pan = fb.pan;
+    self->sp_tilt = fb.tilt;
+    self->have_sp = TRUE;
+    self->motion = GST_PAN_TILT_SINK_VELOCITY;
+    self->last_update_us = now;
+  }
+  self->have_pose = TRUE;
+  pose.running_time = current_running_time (self);
+  GST_LOG_OBJECT (self, "pose %.3f %.3f", pose.pan, pose.tilt);
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_element (GST_OBJECT (self),
+          gst_structure_new ("pantiltsink-pose", "pan", G_TYPE_DOUBLE, pose.pan,
+              "tilt", G_TYPE_DOUBLE, pose.tilt, "pan-rate", G_TYPE_DOUBLE, pose.pan_rate,
+              "tilt-rate", G_TYPE_DOUBLE, pose.tilt_rate, "running-time", G_TYPE_UINT64,
+              pose.running_time, NULL)));
+  gst_pad_push_event (GST_BASE_SINK_PAD (self), gst_cs_head_pose_event_new (&pose));
+}
+
+static gboolean
+try_connect (GstPanTiltSink * self, const Limits * lim, gchar ** fault)
+{
+  cs_link *l = NULL;
+  char err[256];
+  self->link_cfg.connect_timeout_ms = MAX (lim->timeout_ms, 1);
+  cs_status st = cs_link_open (&self->link_cfg, &l, err, sizeof err);
+  if (st != CS_OK) {
+    *fault = g_strdup_printf ("%s (%s)", err, cs_strerror (st));
+    return FALSE;
+  }
+  g_mutex_lock (&self->lock);
+  self->link = l;
+  if (self->flushing || self->quit)
+    cs_link_interrupt (l);
+  g_mutex_unlock (&self->lock);
+  cs_ptz_client_reset (self->client);
+  uint8_t b[CS_PTZ_MAX_ENCODED];
+  int n = cs_ptz_client_encode_init (self->client, b, sizeof b);
+  if (n > 0 && !link_send (self, b, (size_t) n, lim, fault))
+    return FALSE;
+  return TRUE;
+}
+
+static void
+drop_link (GstPanTiltSink * self)
+{
+  g_mutex_lock (&self->lock);
+  cs_link *l = self->link;
+  self->link = NULL;
+  g_mutex_unlock (&self->lock);
+  cs_link_close (l);
+}
+
+static gpointer
+writer_thread (gpointer data)
+{
+  GstPanTiltSink *self = data;
+  gint backoff = RECONNECT_MIN_MS;
+  gint64 next_connect = 0;
+  gboolean outage_reported = FALSE, ever_connected = FALSE;
+  Limits lim;
+
+  for (;;) {
+    cs_ptcmd cmd;
+    gboolean have_cmd = FALSE;
+    gchar *fault = NULL;
+    snapshot (self, &lim);
+    gint64 now = g_get_monotonic_time ();
+
+    g_mutex_lock (&self->lock);
+    if (self->quit) {
+      g_mutex_unlock (&self->lock);
+      break;
+    }
+    if (self->have_cmd && !self->flushing) {
+      cmd = self->cmd;
+      have_cmd = TRUE;
+      self->have_cmd = FALSE;
+    }
+    gboolean flushing = self->flushing;
+    gboolean up = self->link != NULL;
+    if (!up && now < next_connect && !have_cmd) {
+      g_cond_wait_until (&self->cond, &self->lock, next_connect);
+      g_mutex_unlock (&self->lock);
+      continue;
+    }
+    g_mutex_unlock (&self->lock);
+
+    if (!up) {
+      if (now < next_connect) {
+        /* Link down: remember the command so the head gets it on reconnect. */
+        if (have_cmd)
+          apply_command (self, &cmd, &lim, &fault);
+        g_free (fault);
+        continue;
+      }
+      if (!try_connect (self, &lim, &fault)) {
+        drop_link (self);
+        if (lim.fault_is_error) {
+          GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ_WRITE,
+              ("Could not open pan-tilt link %s", self->link_cfg.device), ("%s", fault));
+          g_free (fault);
+          break;
+        }
+        if (!outage_reported) {
+          outage_reported = TRUE;
+          GST_ELEMENT_WARNING (self, RESOURCE, OPEN_READ_WRITE,
+              ("Could not open pan-tilt link %s, retrying", self->link_cfg.device),
+              ("%s", fault));
+          post_link_message (self, FALSE, fault);
+        }
+        GST_DEBUG_OBJECT (self, "connect failed: %s; next try in %d ms", fault, backoff);
+        g_free (fault);
+        next_connect = g_get_monotonic_time () + (gint64) backoff * 1000;
+        backoff = MIN (backoff * 2, MAX (lim.reconnect_max_ms, RECONNECT_MIN_MS));
+        if (have_cmd)
+          apply_command (self, &cmd, &lim, &fault);
+        g_free (fault);
+        fault = NULL;
+        continue;
+      }
+      g_mutex_lock (&self->lock);
+      if (ever_connected)
+        self->n_reconnects++;
+      g_mutex_unlock (&self->lock);
+      ever_connected = TRUE;
+      outage_reported = FALSE;
+      backoff = RECONNECT_MIN_MS;
+      GST_INFO_OBJECT (self, "link %s up", self->link_cfg.device);
+      post_link_message (self, TRUE, NULL);
+      self->next_query_us = 0;
+      /* Re-send where the head should be (it may have been power-cycled). */
+      if (self->have_sp && self->motion != GST_PAN_TILT_SINK_DIRECT &&
+          !update_setpoint (self, &lim, g_get_monotonic_time (), TRUE, &fault))
+        goto link_fault;
+      continue;
+    }
+
+    now = g_get_monotonic_time ();
+    if (have_cmd && !apply_command (self, &cmd, &lim, &fault))
+      goto link_fault;
+    if (!flushing && !update_setpoint (self, &lim, now, have_cmd, &fault))
+      goto link_fault;
+    if (!flushing && lim.query_rate > 0 && now >= self->next_query_us) {
+      cs_ptz_request q = {.type = CS_PTZ_REQ_QUERY };
+      self->next_query_us = now + (gint64) (1e6 / lim.query_rate);
+      if (!send_request (self, &q, &lim, &fault))
+        goto link_fault;
+    }
+
+    /* Wait for replies until the next thing to do (≤ 50 ms; new commands, flushes and
+     * stop interrupt the wait). */
+    {
+      gint64 deadline = now + 50000;
+      if (self->motion == GST_PAN_TILT_SINK_SLEW || self->motion == GST_PAN_TILT_SINK_VELOCITY)
+        deadline = MIN (deadline, self->last_update_us +
+            (gint64) (1e6 / MAX (lim.update_rate, 0.1)));
+      if (lim.query_rate > 0)
+        deadline = MIN (deadline, self->next_query_us);
+      gint wait_ms = (gint) ((deadline - g_get_monotonic_time () + 999) / 1000);
+      wait_ms = CLAMP (wait_ms, 0, 50);
+      uint8_t in[512];
+      size_t got = 0;
+      cs_status st = cs_link_read (self->link, in, sizeof in, &got, wait_ms);
+      if (st == CS_OK) {
+        handle_replies (self, in, got);
+      } else if (st == CS_ERR_STATE) {
+        cs_link_clear_interrupt (self->link);
+      } else if (st != CS_ERR_TIMEOUT) {
+        fault = g_strdup_printf ("%s (%s)", cs_link_error (self->link), cs_strerror (st));
+        goto link_fault;
+      }
+    }
+    continue;
+
+  link_fault:
+    GST_DEBUG_OBJECT (self, "link fault: %s", fault);
+    drop_link (self);
+    if (lim.fault_is_error) {
+      GST_ELEMENT_ERROR (self, RESOURCE, WRITE,
+          ("Pan-tilt link %s failed", self->link_cfg.device), ("%s", fault));
+      g_free (fault);
+      break;
+    }
+    if (!outage_reported) {
+      outage_reported = TRUE;
+      GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
+          ("Pan-tilt link %s lost, reconnecting", self->link_cfg.device), ("%s", fault));
+      post_link_message (self, FALSE, fault);
+    }
+    g_free (fault);
+    backoff = RECONNECT_MIN_MS;
+    next_connect = g_get_monotonic_time () + (gint64) backoff * 1000;
+  }
+
+  /* Leaving: a head driven by a raw velocity must not keep turning. */
+  if (self->link && self->motion == GST_PAN_TILT_SINK_DIRECT) {
+    gchar *fault = NULL;
+    cs_ptz_request r = {.type = CS_PTZ_REQ_STOP,.pan = self->pose_pan,.tilt = self->pose_tilt };
+    cs_link_clear_interrupt (self->link);
+    snapshot (self, &lim);
+    lim.timeout_ms = MIN (lim.timeout_ms, 100);
+    send_request (self, &r, &lim, &fault);
+    g_free (fault);
+  }
+  return NULL;
+}
+
+/* Parses complete lines from the reassembly buffer; returns TRUE with the last valid
+ * command in *out. */
+static gboolean
+take_lines (GstPanTiltSink * self, cs_ptcmd * out)
+{
+  gboolean have = FALSE;
+  guint start = 0;
+  for (guint i = 0; i < self->line->len; i++) {
+    if (self->line->data[i] != '\n')
+      continue;
+    guint len = i - start;
+    const char *l = (const char *) self->line->data + start;
+    if (self->line_overflow) {
+      self->line_overflow = FALSE;           /* the tail of an over-long line */
+    } else if (len > 0 && !(len == 1 && l[0] == '\r')) {
+      cs_ptcmd c;
+      cs_status st = cs_ptcmd_parse (l, len, &c);
+      if (st == CS_OK) {
+        *out = c;
+        have = TRUE;
+      } else {
+        if (self->n_bad_lines++ == 0)
+          GST_ELEMENT_WARNING (self, STREAM, DECODE, ("Invalid pan-tilt command line"),
+              ("'%.*s': %s (further bad lines are only logged)", (int) MIN (len, 80), l,
+                  cs_strerror (st)));
+        GST_DEBUG_OBJECT (self, "bad line: %s", cs_strerror (st));
+      }
+    }
+    start = i + 1;
+  }
+  if (start > 0)
+    g_byte_array_remove_range (self->line, 0, start);
+  if (self->line->len > MAX_LINE_BYTES) {
+    /* No newline in sight: drop it, and skip up to the next newline. */
+    GST_WARNING_OBJECT (self, "dropping %u bytes without a newline", self->line->len);
+    g_byte_array_set_size (self->line, 0);
+    self->line_overflow = TRUE;
+    self->n_bad_lines++;
+  }
+  return have;
+}
+
+static void
+report_clamp (GstPanTiltSink * self, GstBuffer * buf, const cs_ptcmd * in,
+    const cs_ptcmd * out)
+{
+  self->n_clamped++;
+  GST_DEBUG_OBJECT (self, "command clamped: %.2f,%.2f → %.2f,%.2f", in->pan, in->tilt,
+      out->pan, out->tilt);
+  gint64 now = g_get_monotonic_time ();
+  if (self->last_clamp_msg != GST_CLOCK_TIME_NONE &&
+      now - (gint64) self->last_clamp_msg < 500000)
+    return;
+  self->last_clamp_msg = (GstClockTime) now;
+  GstBaseSink *bs = GST_BASE_SINK (self);
+  GstClockTime ts = GST_BUFFER_PTS (buf), st = GST_CLOCK_TIME_NONE, rt = GST_CLOCK_TIME_NONE;
+  GST_OBJECT_LOCK (self);
+  if (GST_CLOCK_TIME_IS_VALID (ts) && bs->segment.format == GST_FORMAT_TIME) {
+    st = gst_segment_to_stream_time (&bs->segment, GST_FORMAT_TIME, ts);
+    rt = gst_segment_to_running_time (&bs->segment, GST_FORMAT_TIME, ts);
+  }
+  GST_OBJECT_UNLOCK (self);
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_element (GST_OBJECT (self),
+          gst_structure_new ("pantiltsink-clamped",
+              "requested-pan", G_TYPE_DOUBLE, in->pan,
+              "requested-tilt", G_TYPE_DOUBLE, in->tilt,
+              "requested-pan-rate", G_TYPE_DOUBLE, in->pan_rate,
+              "requested-tilt-rate", G_TYPE_DOUBLE, in->tilt_rate,
+              "pan", G_TYPE_DOUBLE, out->pan, "tilt", G_TYPE_DOUBLE, out->tilt,
+              "pan-rate", G_TYPE_DOUBLE, out->pan_rate,
+              "tilt-rate", G_TYPE_DOUBLE, out->tilt_rate,
+              "count", G_TYPE_UINT64, self->n_clamped,
+              "timestamp", G_TYPE_UINT64, ts, "stream-time", G_TYPE_UINT64, st,
+              "running-time", G_TYPE_UINT64, rt,
+              "duration", G_TYPE_UINT64, GST_BUFFER_DURATION (buf), NULL)));
+}
+
+/* Clamps an incoming command to the limits (for the report; the writer clamps again
+ * against the limits current when it moves). */
+static gboolean
+clamp_command (GstPanTiltSink * self, cs_ptcmd * c)
+{
+  Limits l;
+  snapshot (self, &l);
+  cs_ptcmd o = *c;
+  if (c->mode == CS_PTCMD_ABS) {
+    o.pan = clampd (c->pan, l.pan_min, l.pan_max);
+    o.tilt = clampd (c->tilt, l.tilt_min, l.tilt_max);
+  }
+  if (c->mode == CS_PTCMD_ABS || c->mode == CS_PTCMD_VEL) {
+    gdouble pr = c->mode == CS_PTCMD_ABS ? fabs (c->pan_rate) : c->pan_rate;
+    gdouble tr = c->mode == CS_PTCMD_ABS ? fabs (c->tilt_rate) : c->tilt_rate;
+    o.pan_rate = clampd (pr, -l.max_pan_rate, l.max_pan_rate);
+    o.tilt_rate = clampd (tr, -l.max_tilt_rate, l.max_tilt_rate);
+  }
+  gboolean changed = o.pan != c->pan || o.tilt != c->tilt || o.pan_rate != c->pan_rate ||
+      o.tilt_rate != c->tilt_rate;
+  *c = o;
+  return changed;
+}
+
+/* ---- vfuncs ----------------------------------------------------------------------- */
+
+static gboolean
+gst_pan_tilt_sink_start (GstBaseSink * bsink)
+{
+  GstPanTiltSink *self = GST_PAN_TILT_SINK (bsink);
+  gchar *device;
+  cs_ptz_protocol proto;
+  gint address, baud;
+  gdouble head_rate;
+
+  GST_OBJECT_LOCK (self);
+  device = g_strdup (self->device);
+  proto = self->protocol;
+  address = self->address;
+  baud = self->baud;
+  head_rate = self->head_max_rate;
+  GST_OBJECT_UNLOCK (self);
+
+  if (!device || !device[0])
+    goto no_device;
+
+  cs_link_config_default (&self->link_cfg);
+  g_free ((gchar *) self->link_cfg.device);
+  self->link_cfg.device = device;
+  self->link_cfg.baud = baud;
+  if (cs_link_config_check (&self->link_cfg, NULL) != CS_OK)
+    goto bad_device;
+
+  cs_ptz_config_default (proto, &self->ptz_cfg);
+  self->ptz_cfg.address = address;
+  self->ptz_cfg.pan_max_rate = self->ptz_cfg.tilt_max_rate = head_rate;
+  if (cs_ptz_client_create (&self->ptz_cfg, &self->client) != CS_OK)
+    goto bad_protocol;
+
+  self->motion = GST_PAN_TILT_SINK_IDLE;
+  self->have_sp = self->have_pose = FALSE;
+  self->pose_seq = 0;
+  self->warned_direct = FALSE;
+  self->next_query_us = 0;
+  self->n_bad_lines = self->n_clamped = 0;
+  self->last_clamp_msg = GST_CLOCK_TIME_NONE;
+  self->line_overflow = FALSE;
+  g_byte_array_set_size (self->line, 0);
+  self->quit = self->flushing = self->have_cmd = FALSE;
+  self->n_commands = self->n_overwritten = self->n_writes = self->n_reconnects = 0;
+
+  /* Open now; a head that is not there yet (a simulator that starts after us, a
+   * cable) is retried by the writer unless fault-is-error. */
+  {
+    Limits lim;
+    gchar *fault = NULL;
+    snapshot (self, &lim);
+    if (!try_connect (self, &lim, &fault)) {
+      drop_link (self);
+      if (lim.fault_is_error) {
+        GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ_WRITE,
+            ("Could not open pan-tilt link %s", device), ("%s", fault));
+        g_free (fault);
+        goto open_failed;
+      }
+      GST_INFO_OBJECT (self, "initial open failed (%s); the writer retries", fault);
+      g_free (fault);
+    }
+  }
+
+  self->thread = g_thread_try_new ("pantiltsink", writer_thread, self, NULL);
+  if (!self->thread)
+    goto no_thread;
+  return TRUE;
+
+no_device:
+  GST_ELEMENT_ERROR (self, RESOURCE, NOT_FOUND, ("No device set"),
+      ("set device= to a serial port path, tcp://host:port or udp://host:port"));
+  g_free (device);
+  return FALSE;
+bad_device:
+  GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Invalid device '%s'", device),
+      ("expected a serial port path (with a standard baud rate, %d given), "
+          "tcp://host:port or udp://host:port", baud));
+  return FALSE;
+bad_protocol:
+  GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Invalid settings for protocol %s",
+          cs_ptz_protocol_name (proto)), ("address %d out of range for the protocol "
+          "(Pelco-D 1..255, Pelco-P 1..32, VISCA 1..7) or head-max-rate invalid", address));
+  return FALSE;
+open_failed:
+  cs_ptz_client_destroy (self->client);
+  self->client = NULL;
+  return FALSE;
+no_thread:
+  GST_ELEMENT_ERROR (self, RESOURCE, FAILED, ("Could not start the writer thread"), (NULL));
+  drop_link (self);
+  cs_ptz_client_destroy (self->client);
+  self->client = NULL;
+  return FALSE;
+}
+
+static gboolean
+gst_pan_tilt_sink_stop (GstBaseSink * bsink)
+{
+  GstPanTiltSink *self = GST_PAN_TILT_SINK (bsink);
+  g_mutex_lock (&self->lock);
+  self->quit = TRUE;
+  if (self->link)
+    cs_link_interrupt (self->link);
+  g_cond_broadcast (&self->cond);
+  g_mutex_unlock (&self->lock);
+  if (self->thread) {
+    g_thread_join (self->thread);
+    self->thread = NULL;
+  }
+  drop_link (self);
+  cs_ptz_client_destroy (self->client);
+  self->client = NULL;
+  GST_DEBUG_OBJECT (self, "stopped: %" G_GUINT64_FORMAT " commands, %" G_GUINT64_FORMAT
+      " overwritten, %" G_GUINT64_FORMAT " writes", self->n_commands, self->n_overwritten,
+      self->n_writes);
+  return TRUE;
+}
+
+static gboolean
+gst_pan_tilt_sink_unlock (GstBaseSink * bsink)
+{
+  GstPanTiltSink *self = GST_PAN_TILT_SINK (bsink);
+  g_mutex_lock (&self->lock);
+  self->flushing = TRUE;
+  self->have_cmd = FALSE;
+  if (self->link)
+    cs_link_interrupt (self->link);
+  g_cond_broadcast (&self->cond);
+  g_mutex_unlock (&self->lock);
+  return TRUE;
+}
+
+static gboolean
+gst_pan_tilt_sink_unlock_stop (GstBaseSink * bsink)
+{
+  GstPanTiltSink *self = GST_PAN_TILT_SINK (bsink);
+  g_mutex_lock (&self->lock);
+  self->flushing = FALSE;
+  g_cond_broadcast (&self->cond);
+  g_mutex_unlock (&self->lock);
+  return TRUE;
+}
+
+static void
+submit (GstPanTiltSink * self, const cs_ptcmd * c)
+{
+  g_mutex_lock (&self->lock);
+  if (self->have_cmd)
+    self->n_overwritten++;     /* latest command wins */
+  self->cmd = *c;
+  self->have_cmd = TRUE;
+  self->cmd_time_us = g_get_monotonic_time ();
+  self->n_commands++;
+  if (self->link)
+    cs_link_interrupt (self->link);
+  g_cond_broadcast (&self->cond);
+  g_mutex_unlock (&self->lock);
+}
+
+static GstFlowReturn
+gst_pan_tilt_sink_render (GstBaseSink * bsink, GstBuffer * buf)
+{
+  GstPanTiltSink *self = GST_PAN_TILT_SINK (bsink);
+  GstMapInfo map;
+  cs_ptcmd c;
+
+  if (!gst_buffer_map (buf, &map, GST_MAP_READ))
+    goto map_failed;
+  g_byte_array_append (self->line, map.data, (guint) map.size);
+  gst_buffer_unmap (buf, &map);
+
+  if (!take_lines (self, &c))
+    return GST_FLOW_OK;
+  cs_ptcmd orig = c;
+  if (clamp_command (self, &c))
+    report_clamp (self, buf, &orig, &c);
+  submit (self, &c);
+  return GST_FLOW_OK;
+
+map_failed:
+  GST_ELEMENT_ERROR (self, RESOURCE, READ, ("Could not map buffer"), (NULL));
+  return GST_FLOW_ERROR;
+}
+
+static gboolean
+gst_pan_tilt_sink_event (GstBaseSink * bsink, GstEvent * event)
+{
+  GstPanTiltSink *self = GST_PAN_TILT_SINK (bsink);
+  switch (GST_EVENT_TYPE (event)) {
+    case GST_EVENT_EOS:{
+      /* The stream is over: hold the head where it is. */
+      cs_ptcmd stop = {.mode = CS_PTCMD_STOP,.t = -1 };
+      submit (self, &stop);
+      break;
+    }
+    case GST_EVENT_FLUSH_STOP:
+      g_byte_array_set_size (self->line, 0);
+      self->line_overflow = FALSE;
+      break;
+    default:
+      break;
+  }
+  return GST_BASE_SINK_CLASS (parent_class)->event (bsink, event);
+}
+
+/* ---- GObject ---------------------------------------------------------------------- */
+
+static void gst_pan_tilt_sink_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec);
+static void gst_pan_tilt_sink_get_property (GObject * object, guint prop_id,
+    GValue * value, GParamSpec * pspec);
+
+static void
+gst_pan_tilt_sink_finalize (GObject * object)
+{
+  GstPanTiltSink *self = GST_PAN_TILT_SINK (object);
+  g_free (self->device);
+  g_free ((gchar *) self->link_cfg.device);
+  g_byte_array_unref (self->line);
+  g_mutex_clear (&self->lock);
+  g_cond_clear (&self->cond);
+  G_OBJECT_CLASS (parent_class)->finalize (object);
+}
+
+static void
+gst_pan_tilt_sink_class_init (GstPanTiltSinkClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  GstBaseSinkClass *bsink_class = GST_BASE_SINK_CLASS (klass);
+  const GParamFlags rw = G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS;
+  const GParamFlags live = rw | GST_PARAM_MUTABLE_PLAYING | GST_PARAM_CONTROLLABLE;
+
+  GST_DEBUG_CATEGORY_INIT (gst_pan_tilt_sink_debug, "pantiltsink", 0,
+      "pan-tilt head command sink");
+
+  gobject_class->set_property = gst_pan_tilt_sink_set_property;
+  gobject_class->get_property = gst_pan_tilt_sink_get_property;
+  gobject_class->finalize = gst_pan_tilt_sink_finalize;
+
+  g_object_class_install_property (gobject_class, PROP_DEVICE,
+      g_param_spec_string ("device", "Device",
+          "Where the head is: a serial port path (/dev/ttyUSB0), tcp://host:port "
+          "(raw socket, e.g. ser2net) or udp://host:port (e.g. VISCA over IP on 52381)",
+          DEFAULT_PROP_DEVICE, rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_PROTOCOL,
+      g_param_spec_enum ("protocol", "Protocol", "Pan-tilt protocol the head speaks",
+          GST_TYPE_PAN_TILT_SINK_PROTOCOL, DEFAULT_PROP_PROTOCOL,
+          rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_ADDRESS,
+      g_param_spec_int ("address", "Address",
+          "Receiver address: Pelco-D 1..255, Pelco-P 1..32, VISCA 1..7 (ignored by "
+          "visca-ip, flir-ptu and maestro)", 1, 255, DEFAULT_PROP_ADDRESS,
+          rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_BAUD,
+      g_param_spec_int ("baud", "Baud rate",
+          "Serial baud rate, a standard rate 50..4000000 (8N1; ignored for tcp:// and "
+          "udp://)", 50, 4000000, DEFAULT_PROP_BAUD, rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_PAN_MIN,
+      g_param_spec_double ("pan-min", "Pan minimum",
+          "Soft limit: smallest pan angle ever commanded, degrees", -360.0, 360.0,
+          DEFAULT_PROP_PAN_MIN, live));
+  g_object_class_install_property (gobject_class, PROP_PAN_MAX,
+      g_param_spec_double ("pan-max", "Pan maximum",
+          "Soft limit: largest pan angle ever commanded, degrees", -360.0, 360.0,
+          DEFAULT_PROP_PAN_MAX, live));
+  g_object_class_install_property (gobject_class, PROP_TILT_MIN,
+      g_param_spec_double ("tilt-min", "Tilt minimum",
+          "Soft limit: smallest tilt angle ever commanded, degrees", -180.0, 180.0,
+          DEFAULT_PROP_TILT_MIN, live));
+  g_object_class_install_property (gobject_class, PROP_TILT_MAX,
+      g_param_spec_double ("tilt-max", "Tilt maximum",
+          "Soft limit: largest tilt angle ever commanded, degrees", -180.0, 180.0,
+          DEFAULT_PROP_TILT_MAX, live));
+  g_object_class_install_property (gobject_class, PROP_MAX_PAN_RATE,
+      g_param_spec_double ("max-pan-rate", "Maximum pan rate",
+          "Rate limit of the commanded pan, deg/s", 0.01, 1000.0,
+          DEFAULT_PROP_MAX_PAN_RATE, live));
+  g_object_class_install_property (gobject_class, PROP_MAX_TILT_RATE,
+      g_param_spec_double ("max-tilt-rate", "Maximum tilt rate",
+          "Rate limit of the commanded tilt, deg/s", 0.01, 1000.0,
+          DEFAULT_PROP_MAX_TILT_RATE, live));
+  g_object_class_install_property (gobject_class, PROP_HEAD_MAX_RATE,
+      g_param_spec_double ("head-max-rate", "Head maximum rate",
+          "The head's speed at the protocol's top speed code (Pelco 0x3F, VISCA 0x18/0x14), "
+          "deg/s: converts rates to speed codes", 0.1, 1000.0, DEFAULT_PROP_HEAD_MAX_RATE,
+          rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_QUERY_RATE,
+      g_param_spec_double ("query-rate", "Query rate",
+          "Position queries per second (0 = never; the head's position is then unknown)",
+          0.0, 100.0, DEFAULT_PROP_QUERY_RATE, live));
+  g_object_class_install_property (gobject_class, PROP_UPDATE_RATE,
+      g_param_spec_double ("update-rate", "Update rate",
+          "Setpoints sent per second while the head moves, Hz (mind the baud rate: a "
+          "Pelco goto is 14 bytes)", 1.0, 200.0, DEFAULT_PROP_UPDATE_RATE, live));
+  g_object_class_install_property (gobject_class, PROP_TIMEOUT,
+      g_param_spec_int ("timeout", "Timeout",
+          "Bound on connecting and on each write, milliseconds; a write that does not "
+          "complete in time is a link fault", 1, 60000, DEFAULT_PROP_TIMEOUT, live));
+  g_object_class_install_property (gobject_class, PROP_RECONNECT_MAX,
+      g_param_spec_int ("reconnect-max", "Reconnect maximum",
+          "Longest wait between reconnection attempts, milliseconds (backoff starts at "
+          "100 ms and doubles)", 100, 600000, DEFAULT_PROP_RECONNECT_MAX, live));
+  g_object_class_install_property (gobject_class, PROP_FAULT_IS_ERROR,
+      g_param_spec_boolean ("fault-is-error", "Fault is error",
+          "A link fault is an error that stops the pipeline instead of a warning and a "
+          "reconnection", DEFAULT_PROP_FAULT_IS_ERROR, live));
+  g_object_class_install_property (gobject_class, PROP_STATS,
+      g_param_spec_boxed ("stats", "Statistics",
+          "Counters: commands (received), overwritten (replaced before sending: latest "
+          "wins), writes, reconnects, bad-lines, clamped (all guint64)",
+          GST_TYPE_STRUCTURE, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
+
+  gst_element_class_add_static_pad_template (element_class, &sink_template);
+  gst_element_class_set_static_metadata (element_class, "Pan-tilt head sink",
+      "Sink/Device", "Drives a pan-tilt head (Pelco-D/P, VISCA, VISCA over IP, FLIR PTU, "
+      "Pololu Maestro) over serial, TCP or UDP from application/x-pan-tilt commands",
+      "colorservo team");
+
+  bsink_class->start = GST_DEBUG_FUNCPTR (gst_pan_tilt_sink_start);
+  bsink_class->stop = GST_DEBUG_FUNCPTR (gst_pan_tilt_sink_stop);
+  bsink_class->unlock = GST_DEBUG_FUNCPTR (gst_pan_tilt_sink_unlock);
+  bsink_class->unlock_stop = GST_DEBUG_FUNCPTR (gst_pan_tilt_sink_unlock_stop);
+  bsink_class->render = GST_DEBUG_FUNCPTR (gst_pan_tilt_sink_render);
+  bsink_class->event = GST_DEBUG_FUNCPTR (gst_pan_tilt_sink_event);
+
+  gst_type_mark_as_plugin_api (GST_TYPE_PAN_TILT_SINK_PROTOCOL, 0);
+}
+
+static void
+gst_pan_tilt_sink_init (GstPanTiltSink * self)
+{
+  self->device = g_strdup (DEFAULT_PROP_DEVICE);
+  self->protocol = DEFAULT_PROP_PROTOCOL;
+  self->address = DEFAULT_PROP_ADDRESS;
+  self->baud = DEFAULT_PROP_BAUD;
+  self->pan_min = DEFAULT_PROP_PAN_MIN;
+  self->pan_max = DEFAULT_PROP_PAN_MAX;
+  self->tilt_min = DEFAULT_PROP_TILT_MIN;
+  self->tilt_max = DEFAULT_PROP_TILT_MAX;
+  self->max_pan_rate = DEFAULT_PROP_MAX_PAN_RATE;
+  self->max_tilt_rate = DEFAULT_PROP_MAX_TILT_RATE;
+  self->head_max_rate = DEFAULT_PROP_HEAD_MAX_RATE;
+  self->query_rate = DEFAULT_PROP_QUERY_RATE;
+  self->update_rate = DEFAULT_PROP_UPDATE_RATE;
+  self->timeout_ms = DEFAULT_PROP_TIMEOUT;
+  self->reconnect_max_ms = DEFAULT_PROP_RECONNECT_MAX;
+  self->fault_is_error = DEFAULT_PROP_FAULT_IS_ERROR;
+  self->line = g_byte_array_new ();
+  self->last_clamp_msg = GST_CLOCK_TIME_NONE;
+  g_mutex_init (&self->lock);
+  g_cond_init (&self->cond);
+  cs_link_config_default (&self->link_cfg);
+  gst_base_sink_set_sync (GST_BASE_SINK (self), FALSE);
+  gst_base_sink_set_async_enabled (GST_BASE_SINK (self), FALSE);
+}
+
+static void
+gst_pan_tilt_sink_set_property (GObject * object, guint prop_id, const GValue * value,
+    GParamSpec * pspec)
+{
+  GstPanTiltSink *self = GST_PAN_TILT_SINK (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_DEVICE:
+      g_free (self->device);
+      self->device = g_value_dup_string (value);
+      break;
+    case PROP_PROTOCOL:
+      self->protocol = (cs_ptz_protocol) g_value_get_enum (value);
+      break;
+    case PROP_ADDRESS:
+      self->address = g_value_get_int (value);
+      break;
+    case PROP_BAUD:
+      self->baud = g_value_get_int (value);
+      break;
+    case PROP_PAN_MIN:
+      self->pan_min = g_value_get_double (value);
+      break;
+    case PROP_PAN_MAX:
+      self->pan_max = g_value_get_double (value);
+      break;
+    case PROP_TILT_MIN:
+      self->tilt_min = g_value_get_double (value);
+      break;
+    case PROP_TILT_MAX:
+      self->tilt_max = g_value_get_double (value);
+      break;
+    case PROP_MAX_PAN_RATE:
+      self->max_pan_rate = g_value_get_double (value);
+      break;
+    case PROP_MAX_TILT_RATE:
+      self->max_tilt_rate = g_value_get_double (value);
+      break;
+    case PROP_HEAD_MAX_RATE:
+      self->head_max_rate = g_value_get_double (value);
+      break;
+    case PROP_QUERY_RATE:
+      self->query_rate = g_value_get_double (value);
+      break;
+    case PROP_UPDATE_RATE:
+      self->update_rate = g_value_get_double (value);
+      break;
+    case PROP_TIMEOUT:
+      self->timeout_ms = g_value_get_int (value);
+      break;
+    case PROP_RECONNECT_MAX:
+      self->reconnect_max_ms = g_value_get_int (value);
+      break;
+    case PROP_FAULT_IS_ERROR:
+      self->fault_is_error = g_value_get_boolean (value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static void
+gst_pan_tilt_sink_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstPanTiltSink *self = GST_PAN_TILT_SINK (object);
+
+  if (prop_id == PROP_STATS) {
+    g_mutex_lock (&self->lock);
+    GstStructure *s = gst_structure_new ("pantiltsink-stats",
+        "commands", G_TYPE_UINT64, self->n_commands,
+        "overwritten", G_TYPE_UINT64, self->n_overwritten,
+        "writes", G_TYPE_UINT64, self->n_writes,
+        "reconnects", G_TYPE_UINT64, self->n_reconnects,
+        "bad-lines", G_TYPE_UINT64, self->n_bad_lines,
+        "clamped", G_TYPE_UINT64, self->n_clamped, NULL);
+    g_mutex_unlock (&self->lock);
+    g_value_take_boxed (value, s);
+    return;
+  }
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_DEVICE:
+      g_value_set_string (value, self->device);
+      break;
+    case PROP_PROTOCOL:
+      g_value_set_enum (value, self->protocol);
+      break;
+    case PROP_ADDRESS:
+      g_value_set_int (value, self->address);
+      break;
+    case PROP_BAUD:
+      g_value_set_int (value, self->baud);
+      break;
+    case PROP_PAN_MIN:
+      g_value_set_double (value, self->pan_min);
+      break;
+    case PROP_PAN_MAX:
+      g_value_set_double (value, self->pan_max);
+      break;
+    case PROP_TILT_MIN:
+      g_value_set_double (value, self->tilt_min);
+      break;
+    case PROP_TILT_MAX:
+      g_value_set_double (value, self->tilt_max);
+      break;
+    case PROP_MAX_PAN_RATE:
+      g_value_set_double (value, self->max_pan_rate);
+      break;
+    case PROP_MAX_TILT_RATE:
+      g_value_set_double (value, self->max_tilt_rate);
+      break;
+    case PROP_HEAD_MAX_RATE:
+      g_value_set_double (value, self->head_max_rate);
+      break;
+    case PROP_QUERY_RATE:
+      g_value_set_double (value, self->query_rate);
+      break;
+    case PROP_UPDATE_RATE:
+      g_value_set_double (value, self->update_rate);
+      break;
+    case PROP_TIMEOUT:
+      g_value_set_int (value, self->timeout_ms);
+      break;
+    case PROP_RECONNECT_MAX:
+      g_value_set_int (value, self->reconnect_max_ms);
+      break;
+    case PROP_FAULT_IS_ERROR:
+      g_value_set_boolean (value, self->fault_is_error);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
