@@ -77,6 +77,10 @@ typedef struct {
                               0 ≤ min_chroma < 2); pixels whose channel differences sum
                               to less than CS_ACHROMATIC_DEFAULT (12, 8-bit units,
                               colour.h) are always skipped */
+  double min_separation;   /* a mixture whose closest two components have pixel colour
+                              distributions closer than this (Mahalanobis², (l1, l3)
+                              chart, mean covariance) is not accepted: same light
+                              (default 1, i.e. 1 σ; ≥ 0, 0 disables) */
   unsigned seed;           /* pixel sampling and EM initialisation seed */
   cs_log_fn log;           /* optional progress callback (NULL: silent) */
   void *log_data;
@@ -96,16 +100,18 @@ cs_status cs_learner_create (const cs_learn_config *cfg, cs_learner **out);
 void cs_learner_destroy (cs_learner *l);      /* NULL is a no-op */
 void cs_learner_reset (cs_learner *l);        /* forgets every frame */
 /* Samples cfg.patch_pixels pixels of `region` (full-frame, clipped) of img as one row
- * of H. Sampling is deterministic: a fixed sequence of 8·p relative positions in
- * [0,1)² (drawn once from cfg.seed) is mapped into the region; near-grey pixels are
- * skipped and the first p chromatic ones are used, in sequence order, so pixel i of
- * the patch is the same point of a region that follows the target. Frames whose
- * region holds too few chromatic pixels are skipped: returns CS_ERR_NODATA (not
- * fatal). CS_ERR_ARG: NULL l, invalid image, empty region or region outside the frame. */
+ * of H. Sampling is deterministic: p relative positions in [0,1)², drawn once from
+ * cfg.seed, are mapped into the region, so pixel i of the patch is the same point of
+ * a region that follows the target (column i of H keeps its meaning, eq. 7).
+ * Near-grey samples (see min_chroma) and clipped ones (a channel ≥ 250) do not
+ * follow eq. 1: they are replaced in H by the mean colour of the frame's valid
+ * samples and left out of Σ_h and the chroma statistics. A frame with fewer than
+ * half valid samples is skipped: returns CS_ERR_NODATA (not fatal).
+ * CS_ERR_ARG: NULL l, invalid image, empty region or region outside the frame. */
 cs_status cs_learner_add_frame (cs_learner *l, const cs_image *img, cs_rect region);
 /* Same, from explicit pixels: `rgb` holds n RGB triplets (n ≥ patch_pixels, else
- * CS_ERR_ARG); the first patch_pixels chromatic ones, in order, form the patch;
- * CS_ERR_NODATA when fewer are chromatic. */
+ * CS_ERR_ARG); the first patch_pixels of them form the patch, in order (same
+ * grey/clipped rule and CS_ERR_NODATA). */
 cs_status cs_learner_add_pixels (cs_learner *l, const uint8_t *rgb, int n);
 int cs_learner_frames (const cs_learner *l);  /* frames accepted so far */
 /* SVD + EM (eq. 7–9, Fig. 1; method in lib/model/learn.cpp): fills *model (name
@@ -117,10 +123,11 @@ int cs_learner_frames (const cs_learner *l);  /* frames accepted so far */
  * axes, keeping the d axes that hold 99.5 % of the variance (d ≤ n_e) and at most
  * f / (2·max_conditions) − 1 of them (≥ 1), so few frames give a low-dimensional,
  * well-posed mixture; covariances get a floor (10⁻³ of the smallest kept variance).
+ * Growth stops at the first k whose gain is below loglik_gain or whose closest two
+ * components are less than min_separation apart; N_LS = k − 1.
  * model->loglik[k−1] is the mean log-likelihood per frame of the best k-component
- * mixture in that space; n_loglik counts the sizes tried, including the one whose
- * gain fell below loglik_gain (so n_loglik = n_conditions + 1 unless max_conditions
- * or f/2 was reached). */
+ * mixture in that space; n_loglik counts the sizes tried, including the rejected
+ * one (so n_loglik = n_conditions + 1 unless max_conditions or f/2 was reached). */
 cs_status cs_learner_finish (cs_learner *l, cs_model *model);
 
 /* Model file (text, versioned; format documented in lib/model/FORMAT.md), written

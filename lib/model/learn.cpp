@@ -17,13 +17,20 @@
  *      covariance; with few frames d falls towards 1). Coordinates are scaled so the
  *      leading axis has unit variance.
  *   4. EM Gaussian mixtures (full covariances, Eigen LLT) with k = 1, 2, … components;
- *      every covariance gets a floor ε·I, ε = max(CS_EM_FLOOR_REL·λ_d/λ_1,
- *      CS_EM_FLOOR_MIN) in the scaled space, which keeps EM well-posed with few
- *      frames per component and stops a component from collapsing on a few frames.
+ *      every covariance gets a floor ε·I: the pixel-noise variance σ_r² that the
+ *      truncated SVD leaves in H's residual (what one direction of q-space sees
+ *      of the sensor noise), and at least CS_EM_FLOOR_REL·λ_d/λ_1 in the scaled
+ *      space. This keeps EM well-posed with few frames per component and stops a
+ *      component from collapsing on a few frames (a spike narrower than the noise
+ *      would buy log-likelihood without describing a light).
  *      Each k is fitted from several seeded k-means++ starts plus a greedy start
  *      (the k−1 solution plus a component on its worst-explained frame); the best
  *      log-likelihood wins. Growth stops when the gain of the mean log-likelihood
- *      per frame falls below cfg.loglik_gain (Fig. 1); the last accepted k is N_LS.
+ *      per frame falls below cfg.loglik_gain (Fig. 1), or when two components of
+ *      the new mixture describe colours the classifier cannot tell apart (pixel
+ *      colour distributions closer than cfg.min_separation, Mahalanobis², in the
+ *      (l1, l3) chart — a non-Gaussian spread of one light, e.g. exposure changes,
+ *      buys log-likelihood without being a new light); the last accepted k is N_LS.
  *   5. Per condition l (frames hard-assigned by their largest responsibility):
  *      q_e(l) = responsibility-weighted mean of the rows of Q (row of L, eq. 8),
  *      h_n(l) = mean patch colour of its frames (row of H_N), Σ_h(l) = covariance of
@@ -48,11 +55,11 @@
 #define CS_EM_ENERGY 0.995      /* variance fraction kept for the EM space */
 #define CS_EM_FLOOR_REL 1e-3    /* covariance floor, relative to λ_d/λ_1 */
 #define CS_EM_FLOOR_MIN 1e-8    /* absolute covariance floor in the scaled space */
+#define CS_EM_FLOOR_NOISE 1.0   /* covariance floor, in units of the pixel noise */
 #define CS_EM_RESTARTS 4        /* k-means++ starts per component count */
 #define CS_EM_MAX_ITER 300
 #define CS_EM_TOL 1e-10         /* stop when the mean log-likelihood moves less */
 #define CS_COV_FLOOR 1e-6       /* floor added to every Σ_h (chart units²) */
-#define CS_SAMPLE_CANDIDATES 8  /* candidate positions per patch pixel */
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
@@ -262,11 +269,56 @@ init_greedy (const MatrixXd &Z, const gmm &prev, double floor_eps, gmm &g)
   g.w (prev.k) = 1.0 / g.k;
 }
 
+/* Per-frame pixel moments in the (l1, l3) chart (valid samples only). */
+struct frame_moments {
+  std::vector<double> n, s1, s3, s11, s13, s33;
+};
+
+/* Smallest pairwise colour separation of the mixture's components:
+ * d² = Δᵀ ((Σ_a + Σ_b)/2)⁻¹ Δ between their responsibility-weighted pixel colour
+ * distributions in the (l1, l3) chart. */
+double
+min_separation (const gmm &g, const frame_moments &fm)
+{
+  const int f = (int) fm.n.size ();
+  std::vector<double> m1 (g.k), m3 (g.k), c11 (g.k), c13 (g.k), c33 (g.k);
+  for (int j = 0; j < g.k; j++) {
+    double n = 0, a = 0, b = 0, aa = 0, ab = 0, bb = 0;
+    for (int t = 0; t < f; t++) {
+      double r = g.resp (t, j);
+      n += r * fm.n[t];
+      a += r * fm.s1[t];
+      b += r * fm.s3[t];
+      aa += r * fm.s11[t];
+      ab += r * fm.s13[t];
+      bb += r * fm.s33[t];
+    }
+    if (n <= 0)
+      return 0.0;
+    m1[j] = a / n;
+    m3[j] = b / n;
+    c11[j] = aa / n - m1[j] * m1[j] + CS_COV_FLOOR;
+    c13[j] = ab / n - m1[j] * m3[j];
+    c33[j] = bb / n - m3[j] * m3[j] + CS_COV_FLOOR;
+  }
+  double best = std::numeric_limits<double>::infinity ();
+  for (int a = 0; a < g.k; a++)
+    for (int b = a + 1; b < g.k; b++) {
+      double s11 = 0.5 * (c11[a] + c11[b]), s13 = 0.5 * (c13[a] + c13[b]),
+             s33 = 0.5 * (c33[a] + c33[b]);
+      double det = s11 * s33 - s13 * s13;
+      double d1 = m1[a] - m1[b], d3 = m3[a] - m3[b];
+      double d2 = det > 0 ? (s33 * d1 * d1 - 2 * s13 * d1 * d3 + s11 * d3 * d3) / det : 0.0;
+      best = std::min (best, d2);
+    }
+  return best;
+}
+
 } // namespace
 
 struct cs_learner {
   cs_learn_config cfg;
-  std::vector<double> cand_u, cand_v; /* fixed sampling sequence in [0,1)² */
+  std::vector<double> cand_u, cand_v; /* fixed sample positions in [0,1)² */
   std::vector<double> l123;           /* f × p × 3 */
   std::vector<double> chroma;         /* f × p */
   int frames = 0;
@@ -287,6 +339,7 @@ cs_learn_config_default (cs_learn_config *cfg)
   cfg->patch_pixels = 64;
   cfg->min_frames = 30;
   cfg->min_chroma = 0.05;
+  cfg->min_separation = 1.0;
   cfg->seed = 1;
   cfg->log = NULL;
   cfg->log_data = NULL;
@@ -310,6 +363,8 @@ cs_learn_config_check (const cs_learn_config *cfg)
     return CS_ERR_ARG;
   if (!std::isfinite (cfg->min_chroma) || cfg->min_chroma < 0 || cfg->min_chroma >= 2.0)
     return CS_ERR_ARG;
+  if (!std::isfinite (cfg->min_separation) || cfg->min_separation < 0)
+    return CS_ERR_ARG;
   return CS_OK;
 }
 
@@ -327,7 +382,7 @@ cs_learner_create (const cs_learn_config *cfg, cs_learner **out)
     return CS_ERR_NOMEM;
   try {
     l->cfg = *cfg;
-    int n = CS_SAMPLE_CANDIDATES * cfg->patch_pixels;
+    int n = cfg->patch_pixels;
     rng r{(uint64_t) cfg->seed * 0x2545F4914F6CDD1DULL + 7};
     l->cand_u.resize (n);
     l->cand_v.resize (n);
@@ -382,6 +437,43 @@ push_patch (cs_learner *l, const double *lv, const double *cv)
   return CS_OK;
 }
 
+/* Converts the p samples of one patch; invalid (grey or clipped) samples are
+ * replaced by the mean colour of the valid ones so that every column of H keeps
+ * meaning the same point of the region (a skipped sample must not shift the
+ * others). Fewer than half valid samples: the frame is skipped. */
+static cs_status
+add_patch (cs_learner *l, const uint8_t *const *px, int stride_r, int stride_g,
+    int stride_b)
+{
+  const int p = l->cfg.patch_pixels;
+  std::vector<double> lv (3 * p), cv (p);
+  std::vector<uint8_t> ok (p);
+  int good = 0;
+  double mean[3] = {0, 0, 0};
+  for (int i = 0; i < p; i++) {
+    const uint8_t *q = px[i];
+    ok[i] = cs_model_pixel_l123 (q[stride_r], q[stride_g], q[stride_b], l->cfg.min_chroma,
+        &lv[3 * i], &cv[i]) == 0;
+    if (ok[i]) {
+      good++;
+      for (int c = 0; c < 3; c++)
+        mean[c] += lv[3 * i + c];
+    }
+  }
+  if (2 * good < p || good == 0) {
+    l->skipped++;
+    logf_ (l->cfg, CS_LOG_DEBUG, "learn: frame skipped, %d of %d samples chromatic", good, p);
+    return CS_ERR_NODATA;
+  }
+  for (int i = 0; i < p; i++)
+    if (!ok[i]) {
+      for (int c = 0; c < 3; c++)
+        lv[3 * i + c] = mean[c] / good;
+      cv[i] = -1.0; /* marks an imputed sample: not used for Σ_h and chroma */
+    }
+  return push_patch (l, lv.data (), cv.data ());
+}
+
 cs_status
 cs_learner_add_frame (cs_learner *l, const cs_image *img, cs_rect region)
 {
@@ -395,24 +487,17 @@ cs_learner_add_frame (cs_learner *l, const cs_image *img, cs_rect region)
   cs_pixlayout lay;
   cs_pixfmt_layout (img->format, &lay);
   const int p = l->cfg.patch_pixels;
-  std::vector<double> lv (3 * p), cv (p);
-  int got = 0;
-  const int n = (int) l->cand_u.size ();
-  for (int k = 0; k < n && got < p; k++) {
-    int x = r.x + std::min (r.width - 1, (int) (l->cand_u[k] * r.width));
-    int y = r.y + std::min (r.height - 1, (int) (l->cand_v[k] * r.height));
-    const uint8_t *px = img->data + (size_t) y * img->stride + (size_t) x * lay.bpp;
-    if (cs_model_pixel_l123 (px[lay.r], px[lay.g], px[lay.b], l->cfg.min_chroma,
-            &lv[3 * got], &cv[got]) == 0)
-      got++;
+  try {
+    std::vector<const uint8_t *> px (p);
+    for (int k = 0; k < p; k++) {
+      int x = r.x + std::min (r.width - 1, (int) (l->cand_u[k] * r.width));
+      int y = r.y + std::min (r.height - 1, (int) (l->cand_v[k] * r.height));
+      px[k] = img->data + (size_t) y * img->stride + (size_t) x * lay.bpp;
+    }
+    return add_patch (l, px.data (), lay.r, lay.g, lay.b);
+  } catch (const std::bad_alloc &) {
+    return CS_ERR_NOMEM;
   }
-  if (got < p) {
-    l->skipped++;
-    logf_ (l->cfg, CS_LOG_DEBUG, "learn: frame skipped, %d of %d chromatic samples",
-        got, p);
-    return CS_ERR_NODATA;
-  }
-  return push_patch (l, lv.data (), cv.data ());
 }
 
 cs_status
@@ -421,18 +506,14 @@ cs_learner_add_pixels (cs_learner *l, const uint8_t *rgb, int n)
   if (!l || !rgb || n < l->cfg.patch_pixels)
     return CS_ERR_ARG;
   const int p = l->cfg.patch_pixels;
-  std::vector<double> lv (3 * p), cv (p);
-  int got = 0;
-  for (int k = 0; k < n && got < p; k++) {
-    if (cs_model_pixel_l123 (rgb[3 * k], rgb[3 * k + 1], rgb[3 * k + 2],
-            l->cfg.min_chroma, &lv[3 * got], &cv[got]) == 0)
-      got++;
+  try {
+    std::vector<const uint8_t *> px (p);
+    for (int k = 0; k < p; k++)
+      px[k] = rgb + 3 * (size_t) k;
+    return add_patch (l, px.data (), 0, 1, 2);
+  } catch (const std::bad_alloc &) {
+    return CS_ERR_NOMEM;
   }
-  if (got < p) {
-    l->skipped++;
-    return CS_ERR_NODATA;
-  }
-  return push_patch (l, lv.data (), cv.data ());
 }
 
 static cs_status
@@ -485,10 +566,34 @@ learn (cs_learner *lr, cs_model *model)
     d = dcap;
   double scale = lam (0) > 0 ? 1.0 / std::sqrt (lam (0)) : 1.0;
   MatrixXd Z = Qc * axes.leftCols (d) * scale;
+  /* Covariance floor: no component narrower than the pixel noise seen through one
+   * direction of q-space. The noise variance per entry of H is estimated from the
+   * energy the truncated SVD leaves out (σ_r² = Σ_{j>N_e} s_j² / ((f−N_e)(3p−N_e))). */
+  double resid = 0;
+  for (int j = ne; j < sv.size (); j++)
+    resid += sv (j) * sv (j);
+  double dof = (double) std::max (1, f - ne) * (double) std::max (1, cols - ne);
+  double noise_var = resid / dof;
   double floor_eps = std::max (CS_EM_FLOOR_REL * (lam (0) > 0 ? lam (d - 1) / lam (0) : 1.0),
       CS_EM_FLOOR_MIN);
+  floor_eps = std::max (floor_eps, CS_EM_FLOOR_NOISE * noise_var * scale * scale);
   logf_ (cfg, CS_LOG_INFO, "learn: EM in %d of %d dimensions (cap %d), covariance floor %.3g",
       d, ne, dcap, floor_eps);
+
+  frame_moments fm;
+  fm.n.assign (f, 0); fm.s1.assign (f, 0); fm.s3.assign (f, 0);
+  fm.s11.assign (f, 0); fm.s13.assign (f, 0); fm.s33.assign (f, 0);
+  for (int t = 0; t < f; t++) {
+    const double *lv = &lr->l123[(size_t) t * cols];
+    const double *cv = &lr->chroma[(size_t) t * p];
+    for (int i = 0; i < p; i++) {
+      if (cv[i] < 0)
+        continue;
+      double a = lv[3 * i], b = lv[3 * i + 2];
+      fm.n[t] += 1; fm.s1[t] += a; fm.s3[t] += b;
+      fm.s11[t] += a * a; fm.s13[t] += a * b; fm.s33[t] += b * b;
+    }
+  }
 
   /* 4. Grow the mixture (Fig. 1). */
   int kmax = std::min (cfg.max_conditions, f / 2);
@@ -524,14 +629,15 @@ learn (cs_learner *lr, cs_model *model)
       return CS_ERR_NUMERIC;
     lls[n_ll++] = best.ll;
     double gain = k > 1 ? best.ll - lls[k - 2] : 0.0;
+    double sep = k > 1 ? min_separation (best, fm) : 0.0;
     if (k == 1)
       logf_ (cfg, CS_LOG_INFO, "learn: EM %2d component  : log-likelihood %.5f per frame (%d iterations)",
           k, best.ll, best.iterations);
     else
-      logf_ (cfg, CS_LOG_INFO, "learn: EM %2d components : log-likelihood %.5f per frame, gain %.5f (%d iterations)",
-          k, best.ll, gain, best.iterations);
+      logf_ (cfg, CS_LOG_INFO, "learn: EM %2d components : log-likelihood %.5f per frame, gain %.5f, "
+          "closest colours d2 = %.2f (%d iterations)", k, best.ll, gain, sep, best.iterations);
     best_by_k.push_back (best);
-    if (k > 1 && gain < cfg.loglik_gain) {
+    if (k > 1 && (gain < cfg.loglik_gain || sep < cfg.min_separation)) {
       chosen = k - 1;
       break;
     }
@@ -595,6 +701,8 @@ learn (cs_learner *lr, cs_model *model)
       const double *lv = &lr->l123[(size_t) t * cols];
       const double *cv = &lr->chroma[(size_t) t * p];
       for (int i = 0; i < p; i++) {
+        if (cv[i] < 0)
+          continue; /* imputed sample */
         for (int c = 0; c < 3; c++)
           hs[c] += lv[3 * i + c];
         s13[0] += lv[3 * i];

@@ -23,13 +23,20 @@ extern "C" {
  * (sensor noise) whatever min_chroma says. */
 #define CS_MODEL_MIN_DIFF_SUM CS_ACHROMATIC_DEFAULT
 
+/* Pixels with a channel at or above this (8-bit) are clipped by the sensor: their
+ * colour no longer follows the dichromatic model (eq. 1), so learning skips them. */
+#define CS_MODEL_SATURATED 250.0
+
 /* Converts one 8-bit pixel. Returns 0 and fills l[3] (l1, l2, l3; sum 1) and
  * *chroma when the pixel is chromatic enough (chroma ≥ min_chroma and the
- * difference sum ≥ CS_MODEL_MIN_DIFF_SUM), −1 when it is near-grey (outputs untouched). */
+ * difference sum ≥ CS_MODEL_MIN_DIFF_SUM and no channel is saturated), −1 when it
+ * is near-grey or clipped (outputs untouched). */
 static inline int
 cs_model_pixel_l123 (double r, double g, double b, double min_chroma, double l[3],
     double *chroma)
 {
+  if (r >= CS_MODEL_SATURATED || g >= CS_MODEL_SATURATED || b >= CS_MODEL_SATURATED)
+    return -1;
   double drg = fabs (r - g), drb = fabs (r - b), dgb = fabs (g - b);
   double s = drg + drb + dgb, sum = r + g + b;
   if (s < CS_MODEL_MIN_DIFF_SUM || sum <= 0.0)
