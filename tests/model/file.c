@@ -1,0 +1,409 @@
+/* tests/model/file.c — the model file (lib/model/FORMAT.md): exact round trip and a
+ * strict reader (truncated, corrupt, wrong-version files give the right code and a
+ * message naming the file and the line). */
+#define _GNU_SOURCE
+#include <check.h>
+#include <locale.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "colorservo/model.h"
+
+/* A valid model with awkward numbers (not representable in short decimals). */
+static void
+make_model (cs_model *m)
+{
+  memset (m, 0, sizeof *m);
+  m->version = CS_MODEL_VERSION;
+  m->n_e = 10;
+  m->n_conditions = 3;
+  m->n_frames = 300;
+  m->n_pixels = 64;
+  strcpy (m->name, "orange ball, hall B");
+  for (int e = 0; e < m->n_e; e++) {
+    m->singular_values[e] = 100.0 / (e + 1) + M_PI * 1e-7;
+    for (int c = 0; c < 3; c++) {
+      m->sigma_mean[e][c] = sin (e * 3 + c + 0.1) / 3.0;
+      m->r_inv[c][e] = cos (e * 7 + c) * 1e3 / 7.0;
+    }
+  }
+  m->n_loglik = 4;
+  for (int i = 0; i < 4; i++)
+    m->loglik[i] = -1.0 / 3.0 + i * 1.1;
+  const double w[3] = {0.5, 1.0 / 3.0, 1.0 / 6.0};
+  for (int n = 0; n < 3; n++) {
+    cs_condition *c = &m->cond[n];
+    for (int e = 0; e < m->n_e; e++)
+      c->q_e[e] = exp (-e) * (n + 1) / 3.0;
+    c->h_n[0] = 0.1 * (n + 1) / 3.0;
+    c->h_n[1] = 0.5;
+    c->h_n[2] = 1.0 - c->h_n[0] - c->h_n[1];
+    c->cov[0][0] = 1e-3 / 3.0;
+    c->cov[1][1] = 2e-3 / 7.0;
+    c->cov[0][1] = c->cov[1][0] = -1e-4 / 9.0;
+    c->chroma_mean = 0.7 + n / 11.0;
+    c->chroma_var = 1e-3 / 13.0;
+    c->weight = w[n];
+    c->usage = 1234.5 * n;
+    c->learned = n != 2;
+  }
+}
+
+static char tmpdir[256];
+
+static void
+setup (void)
+{
+  const char *base = getenv ("TMPDIR");
+  snprintf (tmpdir, sizeof tmpdir, "%s/cs-model-file-XXXXXX", base ? base : "/tmp");
+  ck_assert_ptr_nonnull (mkdtemp (tmpdir));
+}
+
+static void
+teardown (void)
+{
+  char cmd[300];
+  snprintf (cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
+  if (system (cmd) != 0)
+    fprintf (stderr, "could not remove %s\n", tmpdir);
+}
+
+static char *
+model_text (const cs_model *m, size_t *len)
+{
+  char path[300];
+  snprintf (path, sizeof path, "%s/text.csm", tmpdir);
+  char *err = NULL;
+  ck_assert_int_eq (cs_model_save (m, path, &err), CS_OK);
+  ck_assert_ptr_null (err);
+  FILE *fp = fopen (path, "rb");
+  ck_assert_ptr_nonnull (fp);
+  static char buf[65536];
+  *len = fread (buf, 1, sizeof buf - 1, fp);
+  buf[*len] = '\0';
+  fclose (fp);
+  return buf;
+}
+
+static double
+relerr (double a, double b)
+{
+  double d = fabs (a - b), s = fmax (fabs (a), fabs (b));
+  return s > 0 ? d / s : d;
+}
+
+static double
+max_relerr (const cs_model *a, const cs_model *b)
+{
+  double w = 0;
+  for (int e = 0; e < a->n_e; e++) {
+    w = fmax (w, relerr (a->singular_values[e], b->singular_values[e]));
+    for (int c = 0; c < 3; c++) {
+      w = fmax (w, relerr (a->sigma_mean[e][c], b->sigma_mean[e][c]));
+      w = fmax (w, relerr (a->r_inv[c][e], b->r_inv[c][e]));
+    }
+  }
+  for (int i = 0; i < a->n_loglik; i++)
+    w = fmax (w, relerr (a->loglik[i], b->loglik[i]));
+  for (int n = 0; n < a->n_conditions; n++) {
+    const cs_condition *x = &a->cond[n], *y = &b->cond[n];
+    for (int e = 0; e < a->n_e; e++)
+      w = fmax (w, relerr (x->q_e[e], y->q_e[e]));
+    for (int c = 0; c < 3; c++)
+      w = fmax (w, relerr (x->h_n[c], y->h_n[c]));
+    for (int i = 0; i < 4; i++)
+      w = fmax (w, relerr (x->cov[i / 2][i % 2], y->cov[i / 2][i % 2]));
+    w = fmax (w, relerr (x->chroma_mean, y->chroma_mean));
+    w = fmax (w, relerr (x->chroma_var, y->chroma_var));
+    w = fmax (w, relerr (x->weight, y->weight));
+    w = fmax (w, relerr (x->usage, y->usage));
+  }
+  return w;
+}
+
+START_TEST (test_round_trip)
+{
+  cs_model m, r;
+  make_model (&m);
+  ck_assert_int_eq (cs_model_validate (&m), CS_OK);
+  char path[300];
+  snprintf (path, sizeof path, "%s/ball.csm", tmpdir);
+  char *err = (char *) 0x1;
+  ck_assert_int_eq (cs_model_save (&m, path, &err), CS_OK);
+  ck_assert_ptr_null (err);
+  ck_assert_int_eq (cs_model_load (path, &r, &err), CS_OK);
+  ck_assert_ptr_null (err);
+  double e = max_relerr (&m, &r);
+  printf ("model/file: round-trip max relative error %.3g\n", e);
+  fflush (stdout);
+  ck_assert_double_le (e, 1e-12);
+  ck_assert_int_eq (r.version, m.version);
+  ck_assert_int_eq (r.n_e, m.n_e);
+  ck_assert_int_eq (r.n_conditions, m.n_conditions);
+  ck_assert_int_eq (r.n_frames, m.n_frames);
+  ck_assert_int_eq (r.n_pixels, m.n_pixels);
+  ck_assert_int_eq (r.n_loglik, m.n_loglik);
+  ck_assert_str_eq (r.name, m.name);
+  for (int n = 0; n < 3; n++)
+    ck_assert_int_eq (r.cond[n].learned, m.cond[n].learned);
+  /* %.17g round trips exactly. */
+  ck_assert_int_eq (memcmp (&m, &r, sizeof m), 0);
+}
+END_TEST
+
+/* A process locale with a decimal comma must not change the file. */
+START_TEST (test_locale)
+{
+  cs_model m, r;
+  make_model (&m);
+  size_t len;
+  char *text = strdup (model_text (&m, &len));
+  const char *locs[] = {"de_DE.UTF-8", "fr_FR.UTF-8", "de_DE", "C.UTF-8"};
+  const char *got = NULL;
+  for (size_t i = 0; i < sizeof locs / sizeof *locs && !got; i++)
+    got = setlocale (LC_ALL, locs[i]);
+  size_t len2;
+  char *text2 = model_text (&m, &len2);
+  ck_assert_uint_eq (len, len2);
+  ck_assert_int_eq (memcmp (text, text2, len), 0);
+  ck_assert_int_eq (cs_model_parse (text, len, &r, NULL), CS_OK);
+  ck_assert_double_le (max_relerr (&m, &r), 1e-12);
+  setlocale (LC_ALL, "C");
+  free (text);
+}
+END_TEST
+
+/* Replaces the first occurrence of `from` by `to` in the saved text; parses it;
+ * checks the code and that the message names the source and `line`. */
+static void
+expect_error (const char *from, const char *to, cs_status want, int line,
+    const char *needle)
+{
+  cs_model m, r;
+  make_model (&m);
+  size_t len;
+  char *text = model_text (&m, &len);
+  char *buf = malloc (len + strlen (to) + 1);
+  char *at = strstr (text, from);
+  ck_assert_msg (at != NULL, "'%s' not in the model text", from);
+  size_t pre = (size_t) (at - text);
+  memcpy (buf, text, pre);
+  strcpy (buf + pre, to);
+  strcat (buf, at + strlen (from));
+  char *err = NULL;
+  cs_status st = cs_model_parse (buf, strlen (buf), &r, &err);
+  ck_assert_msg (st == want, "'%s' -> '%s': got %d (%s), want %d", from, to, st,
+      err ? err : "-", want);
+  ck_assert_ptr_nonnull (err);
+  char loc[400];
+  snprintf (loc, sizeof loc, "<memory>:%d:", line);
+  ck_assert_msg (strstr (err, loc) == err, "message '%s' lacks '%s'", err, loc);
+  if (needle)
+    ck_assert_msg (strstr (err, needle), "message '%s' lacks '%s'", err, needle);
+  /* The same through a file: the message names the path. */
+  char path[300];
+  snprintf (path, sizeof path, "%s/bad.csm", tmpdir);
+  FILE *fp = fopen (path, "wb");
+  fwrite (buf, 1, strlen (buf), fp);
+  fclose (fp);
+  free (err);
+  err = NULL;
+  ck_assert_int_eq (cs_model_load (path, &r, &err), want);
+  snprintf (loc, sizeof loc, "%s:%d:", path, line);
+  ck_assert_msg (err && strstr (err, loc) == err, "message '%s' lacks '%s'", err, loc);
+  free (err);
+  free (buf);
+  /* A failed parse leaves the model zeroed. */
+  ck_assert_int_eq (r.n_conditions, 0);
+}
+
+/* Line numbers of the saved text (see write_model): 1 header, 2 comment, 3 name,
+ * 4 n_e, 5 n_conditions, 6 n_frames, 7 n_pixels, 8 singular_values, 9 comment,
+ * 10 sigma_mean, 11 comment, 12 r_inv, 13 loglik, 14 blank, 15 [condition 0],
+ * 16 q_e, 17 h_n, 18 cov, 19 chroma_mean, 20 chroma_var, 21 weight, 22 usage,
+ * 23 learned, 24 blank, 25 [condition 1] … 35 [condition 2] … 44 blank, 45 end. */
+START_TEST (test_corrupt)
+{
+  expect_error ("colorservo-model 1", "colorservo-model 2", CS_ERR_VERSION, 1, "version 2");
+  expect_error ("colorservo-model 1", "colorservo-model 0", CS_ERR_VERSION, 1, "version");
+  expect_error ("colorservo-model 1", "colorservo-model one", CS_ERR_FORMAT, 1, "version");
+  expect_error ("colorservo-model 1", "colourservo-model 1", CS_ERR_FORMAT, 1, "not a colorservo model");
+  expect_error ("n_e = 10", "n_e = 17", CS_ERR_FORMAT, 4, "n_e");
+  expect_error ("n_e = 10", "n_e = 9", CS_ERR_FORMAT, 8, "singular_values");
+  expect_error ("n_e = 10", "n_e = ten", CS_ERR_FORMAT, 4, "integer");
+  expect_error ("n_conditions = 3", "n_conditions = 4", CS_ERR_FORMAT, 45, "missing [condition 3]");
+  expect_error ("n_conditions = 3", "n_conditions = 2", CS_ERR_FORMAT, 35, "n_conditions = 2");
+  expect_error ("n_conditions = 3", "n_conditions = 0", CS_ERR_FORMAT, 5, "out of range");
+  expect_error ("n_frames = 300", "n_frames = 300\nn_frames = 301", CS_ERR_FORMAT, 7, "duplicate key 'n_frames' (first on line 6)");
+  expect_error ("n_pixels = 64\n", "", CS_ERR_FORMAT, 14, "missing key 'n_pixels'");
+  expect_error ("n_pixels = 64", "n_pixel = 64", CS_ERR_FORMAT, 7, "unknown key");
+  expect_error ("n_pixels = 64", "n_pixels 64", CS_ERR_FORMAT, 7, "key = value");
+  expect_error ("\n[condition 1]", "\nweight = 1\n[condition 1]", CS_ERR_FORMAT, 25, "duplicate key 'weight'");
+  expect_error ("[condition 1]", "[condition 2]", CS_ERR_FORMAT, 25, "expected [condition 1]");
+  expect_error ("[condition 1]", "[condition 0]", CS_ERR_FORMAT, 25, "expected [condition 1]");
+  expect_error ("[condition 1]", "[condition 1", CS_ERR_FORMAT, 25, "section");
+  expect_error ("[condition 0]\n", "", CS_ERR_FORMAT, 15, "belongs in a [condition N] block");
+  expect_error ("h_n = ", "h_n = 0.1 ", CS_ERR_FORMAT, 17, "h_n");
+  expect_error ("h_n = ", "h_n = nan ", CS_ERR_FORMAT, 17, "not a finite number");
+  expect_error ("h_n = ", "h_n = inf ", CS_ERR_FORMAT, 17, "not a finite number");
+  expect_error ("h_n = ", "h_n = 1e999 ", CS_ERR_FORMAT, 17, "not a finite number");
+  expect_error ("h_n = ", "h_n = 0x1p-3 ", CS_ERR_FORMAT, 17, "not a finite number");
+  expect_error ("h_n = ", "h_n = 0.1.2 ", CS_ERR_FORMAT, 17, "not a finite number");
+  expect_error ("cov = ", "cov = -1 ", CS_ERR_FORMAT, 18, "cov");
+  expect_error ("cov = ", "cov = 1 1 1 1 ", CS_ERR_FORMAT, 18, "'cov' needs 4 values");
+  expect_error ("chroma_var = ", "chroma_var = -", CS_ERR_FORMAT, 20, "chroma_var");
+  expect_error ("weight = 0.5", "weight = 0.6", CS_ERR_FORMAT, 45, "weights sum");
+  expect_error ("weight = 0.5", "weight = -0.5", CS_ERR_FORMAT, 21, "weight is negative");
+  expect_error ("learned = 1", "learned = 2", CS_ERR_FORMAT, 23, "0 or 1");
+  expect_error ("usage = 0\n", "", CS_ERR_FORMAT, 24, "missing key 'usage' in [condition 0]");
+  expect_error ("\nend\n", "\nend\nn_e = 3\n", CS_ERR_FORMAT, 46, "after 'end'");
+  expect_error ("\nend\n", "\n", CS_ERR_FORMAT, 44, "truncated");
+  expect_error ("name = orange", "name = or\001ange", CS_ERR_FORMAT, 3, "control character");
+}
+END_TEST
+
+/* Non-SPD covariances are rejected with the line of the cov key. */
+START_TEST (test_non_spd)
+{
+  cs_model m;
+  make_model (&m);
+  size_t len;
+  char *text = model_text (&m, &len);
+  char *at = strstr (text, "cov = ");
+  ck_assert_ptr_nonnull (at);
+  char *eol = strchr (at, '\n');
+  const char *bad[] = {
+    "cov = 1e-3 2e-3 2e-3 1e-3",   /* det < 0 */
+    "cov = 1e-3 1e-4 2e-4 1e-3",   /* not symmetric */
+    "cov = 0 0 0 1e-3",            /* singular */
+    "cov = -1e-3 0 0 -1e-3",       /* negative definite */
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+    char buf[65536];
+    size_t pre = (size_t) (at - text);
+    memcpy (buf, text, pre);
+    strcpy (buf + pre, bad[i]);
+    strcat (buf, eol);
+    char *err = NULL;
+    cs_model r;
+    ck_assert_int_eq (cs_model_parse (buf, strlen (buf), &r, &err), CS_ERR_FORMAT);
+    ck_assert_msg (strstr (err, "<memory>:18:") == err, "%s", err);
+    ck_assert_ptr_nonnull (strstr (err, "cov"));
+    free (err);
+  }
+}
+END_TEST
+
+/* Every truncation of a valid file is an error (never a crash, never CS_OK). */
+START_TEST (test_truncated)
+{
+  cs_model m, r;
+  make_model (&m);
+  size_t len;
+  char *text = model_text (&m, &len);
+  int fails = 0;
+  for (size_t cut = 0; cut + 1 < len; cut++) {
+    char *err = NULL;
+    cs_status st = cs_model_parse (text, cut, &r, &err);
+    /* Cutting only the final newline leaves a complete file. */
+    if (st == CS_OK) {
+      ck_assert_uint_ge (cut, len - 1);
+      continue;
+    }
+    ck_assert_int_eq (st, CS_ERR_FORMAT);
+    ck_assert_ptr_nonnull (err);
+    ck_assert_ptr_nonnull (strstr (err, "<memory>:"));
+    free (err);
+    fails++;
+  }
+  ck_assert_int_eq (fails, (int) len - 1);
+  ck_assert_int_eq (cs_model_parse (text, len, &r, NULL), CS_OK);
+  /* Embedded NUL. */
+  char buf[65536];
+  memcpy (buf, text, len);
+  buf[100] = '\0';
+  char *err = NULL;
+  ck_assert_int_eq (cs_model_parse (buf, len, &r, &err), CS_ERR_FORMAT);
+  ck_assert_ptr_nonnull (strstr (err, "NUL"));
+  free (err);
+  err = NULL;
+  ck_assert_int_eq (cs_model_parse ("", 0, &r, &err), CS_ERR_FORMAT);
+  ck_assert_ptr_nonnull (strstr (err, "<memory>:1:"));
+  free (err);
+}
+END_TEST
+
+START_TEST (test_io_and_args)
+{
+  cs_model m, r;
+  make_model (&m);
+  char *err = NULL;
+  char path[300];
+  snprintf (path, sizeof path, "%s/missing/x.csm", tmpdir);
+  ck_assert_int_eq (cs_model_save (&m, path, &err), CS_ERR_IO);
+  ck_assert_ptr_nonnull (strstr (err, path));
+  free (err);
+  err = NULL;
+  ck_assert_int_eq (cs_model_load (path, &r, &err), CS_ERR_IO);
+  ck_assert_ptr_nonnull (strstr (err, path));
+  free (err);
+  ck_assert_int_eq (cs_model_load (NULL, &r, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_model_load (path, NULL, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_model_parse (NULL, 10, &r, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_model_save (NULL, path, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_model_validate (NULL), CS_ERR_ARG);
+  /* An invalid model is refused by save and by validate. */
+  snprintf (path, sizeof path, "%s/x.csm", tmpdir);
+  cs_model b = m;
+  b.cond[1].weight = 0.9;
+  ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  ck_assert_int_eq (cs_model_save (&b, path, NULL), CS_ERR_ARG);
+  ck_assert_int_ne (access (path, F_OK), 0);
+  b = m; b.n_e = 0;                     ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.n_conditions = 33;           ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.version = 2;                 ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.cond[0].cov[0][1] = 1;       ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.cond[0].h_n[0] = NAN;        ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.cond[0].h_n[0] += 0.1;       ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.r_inv[1][2] = INFINITY;      ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.n_loglik = -1;               ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.cond[2].usage = -1;          ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.name[3] = '\n';              ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; memset (b.name, 'x', sizeof b.name); ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  /* Saving over an existing file replaces it atomically. */
+  ck_assert_int_eq (cs_model_save (&m, path, NULL), CS_OK);
+  m.n_frames = 7;
+  ck_assert_int_eq (cs_model_save (&m, path, NULL), CS_OK);
+  ck_assert_int_eq (cs_model_load (path, &r, NULL), CS_OK);
+  ck_assert_int_eq (r.n_frames, 7);
+}
+END_TEST
+
+static Suite *
+file_suite (void)
+{
+  Suite *s = suite_create ("model-file");
+  TCase *tc = tcase_create ("file");
+  tcase_add_checked_fixture (tc, setup, teardown);
+  tcase_add_test (tc, test_round_trip);
+  tcase_add_test (tc, test_locale);
+  tcase_add_test (tc, test_corrupt);
+  tcase_add_test (tc, test_non_spd);
+  tcase_add_test (tc, test_truncated);
+  tcase_add_test (tc, test_io_and_args);
+  suite_add_tcase (s, tc);
+  return s;
+}
+
+int
+main (void)
+{
+  SRunner *sr = srunner_create (file_suite ());
+  srunner_run_all (sr, CK_NORMAL);
+  int failed = srunner_ntests_failed (sr);
+  srunner_free (sr);
+  return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
