@@ -300,8 +300,10 @@ apply_command (GstPanTiltSink * self, const cs_ptcmd * c, const Limits * lim,
         self->sp_tilt = self->pose_tilt;
         self->have_sp = TRUE;
       }
+      /* Starting to slew: the first step (sent at once) covers one update period. */
       if (self->motion != GST_PAN_TILT_SINK_SLEW)
-        self->last_update_us = g_get_monotonic_time ();
+        self->last_update_us = g_get_monotonic_time () -
+            (gint64) (1e6 / MAX (lim->update_rate, 0.1));
       self->motion = GST_PAN_TILT_SINK_SLEW;
       return TRUE;
     }
@@ -328,7 +330,8 @@ apply_command (GstPanTiltSink * self, const cs_ptcmd * c, const Limits * lim,
         self->have_sp = TRUE;
       }
       if (self->motion != GST_PAN_TILT_SINK_VELOCITY)
-        self->last_update_us = g_get_monotonic_time ();
+        self->last_update_us = g_get_monotonic_time () -
+            (gint64) (1e6 / MAX (lim->update_rate, 0.1));
       self->motion = GST_PAN_TILT_SINK_VELOCITY;
       return TRUE;
     case CS_PTCMD_STOP:

@@ -1,0 +1,211 @@
+/* colorservo-ptu-sim — a simulated pan-tilt head on a loopback port.
+ *
+ *   colorservo-ptu-sim --protocol P (--tcp PORT | --udp PORT) [--address N]
+ *                      [--log FILE] [--duration S] [--quiet]
+ *
+ * Serves the head model of colorservo/head.h on 127.0.0.1:PORT speaking protocol P
+ * (pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro), answers position queries,
+ * logs every decoded command (to FILE, or stderr) with the simulated time, prints the
+ * pose once a second, and exits cleanly on SIGINT/SIGTERM or after --duration seconds.
+ * PORT 0 picks a free port; the port in use is printed on the first line of stdout:
+ *   listening tcp 127.0.0.1:PORT protocol P
+ */
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "colorservo/ptzserver.h"
+
+static volatile sig_atomic_t stop_requested = 0;
+
+static void
+on_signal (int sig)
+{
+  (void) sig;
+  stop_requested = 1;
+}
+
+typedef struct {
+  FILE *f;
+  cs_head *head;
+} log_ctx;
+
+static void
+log_line (cs_log_level level, const char *msg, void *ud)
+{
+  log_ctx *c = ud;
+  cs_head_pose p = cs_head_get_pose (c->head);
+  fprintf (c->f, "%10.3f %s %s\n", p.time, level == CS_LOG_WARNING ? "WARN" : "recv", msg);
+  fflush (c->f);
+}
+
+static void
+usage (FILE *f)
+{
+  fprintf (f,
+      "usage: colorservo-ptu-sim --protocol P (--tcp PORT | --udp PORT) [--address N]\n"
+      "                          [--log FILE] [--duration S] [--quiet]\n"
+      "  P: pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro\n"
+      "  PORT: 0..65535 on 127.0.0.1 (0 = any free port, printed)\n");
+}
+
+static int
+parse_int (const char *s, long lo, long hi, long *out)
+{
+  char *end = NULL;
+  errno = 0;
+  long v = strtol (s, &end, 10);
+  if (!s[0] || *end || errno || v < lo || v > hi)
+    return -1;
+  *out = v;
+  return 0;
+}
+
+int
+main (int argc, char **argv)
+{
+  const char *proto_name = NULL, *log_path = NULL;
+  long port = -1, address = 1;
+  double duration = 0;
+  int transport = -1;
+  int quiet = 0;
+
+  for (int i = 1; i < argc; i++) {
+    const char *a = argv[i];
+    const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+    if (!strcmp (a, "--help") || !strcmp (a, "-h")) {
+      usage (stdout);
+      return 0;
+    } else if (!strcmp (a, "--quiet")) {
+      quiet = 1;
+      continue;
+    }
+    if (!v) {
+      fprintf (stderr, "colorservo-ptu-sim: %s needs a value\n", a);
+      usage (stderr);
+      return 2;
+    }
+    i++;
+    if (!strcmp (a, "--protocol")) {
+      proto_name = v;
+    } else if (!strcmp (a, "--tcp") || !strcmp (a, "--udp")) {
+      if (parse_int (v, 0, 65535, &port) < 0) {
+        fprintf (stderr, "colorservo-ptu-sim: bad port '%s' (0..65535)\n", v);
+        return 2;
+      }
+      transport = a[2] == 't' ? CS_PTZ_SERVE_TCP : CS_PTZ_SERVE_UDP;
+    } else if (!strcmp (a, "--address")) {
+      if (parse_int (v, 1, 255, &address) < 0) {
+        fprintf (stderr, "colorservo-ptu-sim: bad address '%s'\n", v);
+        return 2;
+      }
+    } else if (!strcmp (a, "--log")) {
+      log_path = v;
+    } else if (!strcmp (a, "--duration")) {
+      char *end = NULL;
+      duration = strtod (v, &end);
+      if (*end || !(duration > 0) || duration > 1e7) {
+        fprintf (stderr, "colorservo-ptu-sim: bad duration '%s' (seconds > 0)\n", v);
+        return 2;
+      }
+    } else {
+      fprintf (stderr, "colorservo-ptu-sim: unknown option '%s'\n", a);
+      usage (stderr);
+      return 2;
+    }
+  }
+  cs_ptz_protocol proto;
+  if (!proto_name || cs_ptz_protocol_from_name (proto_name, &proto) != CS_OK) {
+    fprintf (stderr, "colorservo-ptu-sim: --protocol must be one of pelco-d, pelco-p, "
+        "visca, visca-ip, flir-ptu, maestro\n");
+    return 2;
+  }
+  if (transport < 0) {
+    fprintf (stderr, "colorservo-ptu-sim: give --tcp PORT or --udp PORT\n");
+    return 2;
+  }
+
+  cs_head_config hc;
+  cs_head_config_default (&hc);
+  cs_head *head = NULL;
+  cs_ptz_config pc;
+  cs_ptz_config_default (proto, &pc);
+  pc.address = (int) address;
+  cs_ptz_server *srv = NULL;
+  cs_ptz_serve *sv = NULL;
+  FILE *logf = stderr;
+  int rc = 1;
+  cs_status st;
+
+  if ((st = cs_head_create (&hc, &head)) != CS_OK) {
+    fprintf (stderr, "colorservo-ptu-sim: head: %s\n", cs_strerror (st));
+    goto out;
+  }
+  if ((st = cs_ptz_server_create (&pc, head, &srv)) != CS_OK) {
+    fprintf (stderr, "colorservo-ptu-sim: address %ld is not valid for %s\n", address,
+        proto_name);
+    rc = 2;
+    goto out;
+  }
+  if (log_path && !(logf = fopen (log_path, "w"))) {
+    fprintf (stderr, "colorservo-ptu-sim: cannot open log %s: %s\n", log_path,
+        strerror (errno));
+    logf = stderr;
+    goto out;
+  }
+  log_ctx lc = { logf, head };
+  cs_ptz_server_set_log (srv, log_line, &lc);
+  cs_ptz_serve_config sc = { .transport = (cs_ptz_serve_transport) transport,
+    .port = (int) port, .step_head = true };
+  if ((st = cs_ptz_serve_create (&sc, srv, &sv)) != CS_OK) {
+    fprintf (stderr, "colorservo-ptu-sim: cannot listen on 127.0.0.1:%ld: %s\n", port,
+        strerror (errno));
+    goto out;
+  }
+  printf ("listening %s 127.0.0.1:%d protocol %s\n", transport == CS_PTZ_SERVE_TCP ? "tcp" :
+      "udp", cs_ptz_serve_port (sv), proto_name);
+  fflush (stdout);
+
+  struct sigaction sa;
+  memset (&sa, 0, sizeof sa);
+  sa.sa_handler = on_signal;
+  sigaction (SIGINT, &sa, NULL);
+  sigaction (SIGTERM, &sa, NULL);
+
+  struct timespec t0, now;
+  clock_gettime (CLOCK_MONOTONIC, &t0);
+  double next_print = 1.0;
+  while (!stop_requested) {
+    if ((st = cs_ptz_serve_step (sv, 20)) != CS_OK) {
+      fprintf (stderr, "colorservo-ptu-sim: %s\n", cs_strerror (st));
+      goto out;
+    }
+    clock_gettime (CLOCK_MONOTONIC, &now);
+    double el = (now.tv_sec - t0.tv_sec) + (now.tv_nsec - t0.tv_nsec) * 1e-9;
+    if (!quiet && el >= next_print) {
+      cs_head_pose p = cs_head_get_pose (head);
+      printf ("t=%.1f pan=%.3f tilt=%.3f pan_rate=%.2f tilt_rate=%.2f\n", el, p.pan, p.tilt,
+          p.pan_rate, p.tilt_rate);
+      fflush (stdout);
+      next_print += 1.0;
+    }
+    if (duration > 0 && el >= duration)
+      break;
+  }
+  cs_ptz_server_stats ss;
+  cs_ptz_server_get_stats (srv, &ss);
+  printf ("exit: %u commands, %u queries, %u rejected, %zu bytes\n", ss.n_commands,
+      ss.n_queries, ss.n_bad, ss.n_bytes);
+  rc = 0;
+
+out:
+  cs_ptz_serve_destroy (sv);
+  cs_ptz_server_destroy (srv);
+  cs_head_destroy (head);
+  if (logf && logf != stderr)
+    fclose (logf);
+  return rc;
+}

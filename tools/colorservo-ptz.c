@@ -1,0 +1,220 @@
+/* colorservo-ptz — send one command to a pan-tilt head and print its reply.
+ *
+ *   colorservo-ptz --device DEV --protocol P [--address N] [--baud B] [--timeout MS]
+ *                  goto PAN TILT | rel PAN TILT | move PAN_SPEED TILT_SPEED | stop |
+ *                  home | query
+ *
+ * DEV: a serial port, tcp://host:port or udp://host:port. Angles in degrees, speeds
+ * in deg/s. "query" prints "pan=<deg> tilt=<deg>"; other commands print what the head
+ * answered (VISCA ack/completion, PTU "*"/"!", nothing for Pelco/Maestro, which do not
+ * acknowledge). Exit status: 0 done, 1 link/protocol failure, 2 usage.
+ */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "colorservo/link.h"
+#include "colorservo/ptz.h"
+
+static void
+usage (FILE *f)
+{
+  fprintf (f,
+      "usage: colorservo-ptz --device DEV --protocol P [--address N] [--baud B] "
+      "[--timeout MS]\n"
+      "                      goto PAN TILT | rel PAN TILT | move PAN_SPEED TILT_SPEED |\n"
+      "                      stop | home | query\n"
+      "  DEV: /dev/ttyUSB0, tcp://host:port or udp://host:port\n"
+      "  P:   pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro\n");
+}
+
+static int
+num (const char *s, double *out)
+{
+  char *end = NULL;
+  double v = strtod (s, &end);
+  if (!s[0] || *end || !isfinite (v) || fabs (v) > 1e6)
+    return -1;
+  *out = v;
+  return 0;
+}
+
+static double
+now_ms (void)
+{
+  struct timespec ts;
+  clock_gettime (CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+int
+main (int argc, char **argv)
+{
+  const char *device = NULL, *proto_name = NULL;
+  long address = 1, baud = 9600, timeout = 1000;
+  int i = 1;
+  for (; i < argc; i++) {
+    const char *a = argv[i];
+    if (a[0] != '-' || a[1] != '-')
+      break;
+    if (!strcmp (a, "--help")) {
+      usage (stdout);
+      return 0;
+    }
+    if (i + 1 >= argc) {
+      fprintf (stderr, "colorservo-ptz: %s needs a value\n", a);
+      return 2;
+    }
+    const char *v = argv[++i];
+    char *end = NULL;
+    if (!strcmp (a, "--device")) {
+      device = v;
+    } else if (!strcmp (a, "--protocol")) {
+      proto_name = v;
+    } else if (!strcmp (a, "--address") || !strcmp (a, "--baud") || !strcmp (a, "--timeout")) {
+      errno = 0;
+      long n = strtol (v, &end, 10);
+      if (!v[0] || *end || errno || n < 1 || n > 4000000) {
+        fprintf (stderr, "colorservo-ptz: bad value '%s' for %s\n", v, a);
+        return 2;
+      }
+      if (a[2] == 'a')
+        address = n;
+      else if (a[2] == 'b')
+        baud = n;
+      else
+        timeout = n > 60000 ? 60000 : n;
+    } else {
+      fprintf (stderr, "colorservo-ptz: unknown option '%s'\n", a);
+      usage (stderr);
+      return 2;
+    }
+  }
+  if (!device || !proto_name || i >= argc) {
+    usage (stderr);
+    return 2;
+  }
+  cs_ptz_protocol proto;
+  if (cs_ptz_protocol_from_name (proto_name, &proto) != CS_OK) {
+    fprintf (stderr, "colorservo-ptz: unknown protocol '%s'\n", proto_name);
+    return 2;
+  }
+  const char *verb = argv[i++];
+  int nargs = argc - i;
+  cs_ptz_request req = { 0 };
+  double a1 = 0, a2 = 0;
+  int want = 0;
+  if (!strcmp (verb, "goto")) {
+    req.type = CS_PTZ_REQ_GOTO;
+    want = 2;
+  } else if (!strcmp (verb, "rel")) {
+    req.type = CS_PTZ_REQ_REL;
+    want = 2;
+  } else if (!strcmp (verb, "move")) {
+    req.type = CS_PTZ_REQ_MOVE;
+    want = 2;
+  } else if (!strcmp (verb, "stop")) {
+    req.type = CS_PTZ_REQ_STOP;
+  } else if (!strcmp (verb, "home")) {
+    req.type = CS_PTZ_REQ_HOME;
+  } else if (!strcmp (verb, "query")) {
+    req.type = CS_PTZ_REQ_QUERY;
+  } else {
+    fprintf (stderr, "colorservo-ptz: unknown command '%s'\n", verb);
+    usage (stderr);
+    return 2;
+  }
+  if (nargs != want || (want == 2 && (num (argv[i], &a1) < 0 || num (argv[i + 1], &a2) < 0))) {
+    fprintf (stderr, "colorservo-ptz: '%s' takes %d numeric argument%s\n", verb, want,
+        want == 1 ? "" : "s");
+    return 2;
+  }
+  if (req.type == CS_PTZ_REQ_MOVE) {
+    req.pan_rate = a1;
+    req.tilt_rate = a2;
+  } else {
+    req.pan = a1;
+    req.tilt = a2;
+  }
+
+  cs_ptz_config pc;
+  cs_ptz_config_default (proto, &pc);
+  pc.address = (int) address;
+  cs_ptz_client *cli = NULL;
+  if (cs_ptz_client_create (&pc, &cli) != CS_OK) {
+    fprintf (stderr, "colorservo-ptz: address %ld is not valid for %s\n", address,
+        proto_name);
+    return 2;
+  }
+  cs_link_config lc;
+  cs_link_config_default (&lc);
+  lc.device = device;
+  lc.baud = (int) baud;
+  lc.connect_timeout_ms = (int) timeout;
+  cs_link *link = NULL;
+  char err[256];
+  cs_status st = cs_link_open (&lc, &link, err, sizeof err);
+  if (st != CS_OK) {
+    fprintf (stderr, "colorservo-ptz: %s\n", err[0] ? err : cs_strerror (st));
+    cs_ptz_client_destroy (cli);
+    return st == CS_ERR_ARG ? 2 : 1;
+  }
+  int rc = 1;
+  uint8_t out[2 * CS_PTZ_MAX_ENCODED];
+  int n0 = cs_ptz_client_encode_init (cli, out, sizeof out);
+  if (n0 < 0)
+    n0 = 0;
+  int n = cs_ptz_client_encode (cli, &req, out + n0, sizeof out - (size_t) n0);
+  if (n < 0) {
+    fprintf (stderr, "colorservo-ptz: %s cannot express '%s': %s\n", proto_name, verb,
+        cs_strerror (n));
+    rc = n == CS_ERR_UNSUPPORTED ? 1 : 2;
+    goto out;
+  }
+  if ((st = cs_link_write (link, out, (size_t) (n0 + n), (int) timeout, NULL)) != CS_OK) {
+    fprintf (stderr, "colorservo-ptz: %s\n", cs_link_error (link));
+    goto out;
+  }
+  /* Replies: wait for the pose (query) or collect acknowledgements for a while. */
+  double end = now_ms () + (req.type == CS_PTZ_REQ_QUERY ? timeout : fmin (timeout, 300));
+  uint32_t seq = 0;
+  while (now_ms () < end) {
+    uint8_t in[512];
+    size_t got = 0;
+    st = cs_link_read (link, in, sizeof in, &got, (int) fmax (1, end - now_ms ()));
+    if (st == CS_OK) {
+      cs_ptz_client_feed (cli, in, got);
+    } else if (st != CS_ERR_TIMEOUT) {
+      fprintf (stderr, "colorservo-ptz: %s\n", cs_link_error (link));
+      goto out;
+    }
+    cs_ptz_client_feedback (cli, NULL, &seq);
+    if (req.type == CS_PTZ_REQ_QUERY && seq > 0)
+      break;
+  }
+  cs_ptz_feedback fb;
+  cs_ptz_client_feedback (cli, &fb, &seq);
+  if (req.type == CS_PTZ_REQ_QUERY) {
+    if (seq == 0) {
+      fprintf (stderr, "colorservo-ptz: no position reply within %ld ms%s\n", timeout,
+          fb.n_bad ? " (malformed replies received)" : "");
+      goto out;
+    }
+    printf ("pan=%.3f tilt=%.3f\n", fb.pan, fb.tilt);
+  } else {
+    printf ("sent %s (%d bytes): %u acknowledged, %u errors, %u malformed\n", verb, n,
+        fb.n_acks, fb.n_errors, fb.n_bad);
+    if (fb.n_errors) {
+      fprintf (stderr, "colorservo-ptz: the head answered with an error\n");
+      goto out;
+    }
+  }
+  rc = 0;
+out:
+  cs_link_close (link);
+  cs_ptz_client_destroy (cli);
+  return rc;
+}
