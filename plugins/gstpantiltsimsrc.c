@@ -1,0 +1,901 @@
+/* colorservo — pantiltsimsrc: a simulated pan-tilt camera.
+ *
+ * SECTION:element-pantiltsimsrc
+ * @title: pantiltsimsrc
+ *
+ * A live video source that renders a physically plausible scene (libcolorservo's
+ * cs_scene: a room of measured reflectances, hue-alike distractors, a coloured ball on
+ * a scripted trajectory, dichromatic shading with a highlight and a cast shadow, real
+ * illuminant spectra and camera sensitivities, white balance, gamma, sensor noise) as
+ * seen from a simulated pan-tilt head (cs_head: 2nd-order servo axes with rate,
+ * acceleration and latency limits). The head is served on 127.0.0.1:#GstPanTiltSimSrc:port
+ * speaking a real protocol (#GstPanTiltSimSrc:protocol: Pelco-D/P, VISCA, VISCA over
+ * IP (UDP), FLIR PTU, Maestro), so `pantiltsink` drives it exactly as hardware.
+ *
+ * Frame n is captured at simulated time t = n · frame duration: the head advances by
+ * one frame duration per frame (commands received meanwhile are applied by the
+ * serving thread) and the frame is rendered from the head's pose at t. With
+ * #GstBaseSrc:is-live (default) the element waits on the pipeline clock until each
+ * frame's capture time; with is-live=false it produces frames as fast as downstream
+ * takes them (simulated time still advances by one frame duration per buffer), which
+ * offline tests use. The scene is deterministic for a #GstPanTiltSimSrc:seed.
+ *
+ * Ground truth travels with every buffer as a #GstVideoRegionOfInterestMeta of type
+ * "ground-truth" (rect: bounding box of the ball's pixels, clipped; 0×0 when it is not
+ * in view) with a param structure "colorservo/ground-truth":
+ *  - time (gdouble, s): simulated capture time
+ *  - cx, cy (gdouble, px): projection of the ball's centre (NaN when behind the camera)
+ *  - radius (gdouble, px): fx·R/z, the ball's apparent radius
+ *  - x, y, z (gdouble, m): the ball's centre in the world frame (x right, y up, z
+ *    forward at pan = tilt = 0; the camera is at the origin)
+ *  - cam-x, cam-y, cam-z (gdouble, m): the same in the camera frame
+ *  - pan, tilt (gdouble, deg): the head pose rendered (positive pan = right, tilt = up)
+ *  - visible (gboolean), pixels (gint): pixels whose centre sees the ball
+ *  - lighting (gchararray): the lights in force, e.g. "FL2+D65", "off:D65",
+ *    "cct:4500K+D65"; lamp-on (gboolean); lamp-intensity, ambient-intensity (gdouble)
+ *
+ * #GstPanTiltSimSrc:ground-truth names a CSV file that receives the same, one row per
+ * frame: pts (ns), true_x, true_y, true_radius (px), x, y, z (world, m), pan, tilt
+ * (deg), lighting, then visible, cam_x, cam_y, cam_z, lamp_intensity, time.
+ *
+ * Element message "pantiltsimsrc-listening", posted when the server is bound (in the
+ * READY→PAUSED change): port (gint), host (gchararray "127.0.0.1"), transport
+ * (gchararray "tcp" or "udp"), protocol (gchararray, as #GstPanTiltSimSrc:protocol).
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 pantiltsimsrc port=4000 lighting=lights-off ! videoconvert ! autovideosink
+ * ]| Shows the simulated camera; drive it with
+ * `... ! pantiltsink device=tcp://127.0.0.1:4000 protocol=pelco-d`.
+ * |[
+ * gst-launch-1.0 pantiltsimsrc is-live=false num-buffers=300 scenario=figure-eight \
+ *     ground-truth=gt.csv ! videoconvert ! x264enc ! mp4mux ! filesink location=sim.mp4
+ * ]| Renders ten seconds offline with the ground truth beside it.
+ */
+#ifdef HAVE_CONFIG_H
+#include "config.h"
+#endif
+
+#include "gstpantiltsimsrc.h"
+
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+
+GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sim_src_debug);
+#define GST_CAT_DEFAULT gst_pan_tilt_sim_src_debug
+
+#define DEFAULT_PROP_WIDTH 640
+#define DEFAULT_PROP_HEIGHT 480
+#define DEFAULT_PROP_FPS_N 30
+#define DEFAULT_PROP_FPS_D 1
+#define DEFAULT_PROP_SEED 1
+#define DEFAULT_PROP_SCENARIO CS_TRAJ_PASS_BY
+#define DEFAULT_PROP_LIGHTING CS_LIGHT_LIGHTS_OFF
+#define DEFAULT_PROP_EVENT_TIME 5.0
+#define DEFAULT_PROP_TARGET_DIAMETER 0.2
+#define DEFAULT_PROP_HFOV 60.0
+#define DEFAULT_PROP_TARGET_REFLECTANCE "cc:red"
+#define DEFAULT_PROP_PROTOCOL CS_PTZ_PELCO_D
+#define DEFAULT_PROP_ADDRESS 1
+#define DEFAULT_PROP_PORT 0
+#define DEFAULT_PROP_GROUND_TRUTH NULL
+#define DEFAULT_PROP_IS_LIVE TRUE
+
+enum
+{
+  PROP_0,
+  PROP_WIDTH,
+  PROP_HEIGHT,
+  PROP_FRAMERATE,
+  PROP_SEED,
+  PROP_SCENARIO,
+  PROP_LIGHTING,
+  PROP_EVENT_TIME,
+  PROP_TARGET_DIAMETER,
+  PROP_HFOV,
+  PROP_TARGET_REFLECTANCE,
+  PROP_PROTOCOL,
+  PROP_ADDRESS,
+  PROP_PORT,
+  PROP_BOUND_PORT,
+  PROP_GROUND_TRUTH,
+  PROP_IS_LIVE,
+};
+
+#define SIM_FORMATS "{ RGB, RGBx, BGRx, xRGB, xBGR, BGR }"
+
+static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
+    GST_PAD_SRC, GST_PAD_ALWAYS,
+    GST_STATIC_CAPS (GST_VIDEO_CAPS_MAKE (SIM_FORMATS)));
+
+#define gst_pan_tilt_sim_src_parent_class parent_class
+G_DEFINE_TYPE (GstPanTiltSimSrc, gst_pan_tilt_sim_src, GST_TYPE_PUSH_SRC);
+GST_ELEMENT_REGISTER_DEFINE (pantiltsimsrc, "pantiltsimsrc", GST_RANK_NONE,
+    GST_TYPE_PAN_TILT_SIM_SRC);
+
+static void gst_pan_tilt_sim_src_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec);
+static void gst_pan_tilt_sim_src_get_property (GObject * object, guint prop_id,
+    GValue * value, GParamSpec * pspec);
+static void gst_pan_tilt_sim_src_finalize (GObject * object);
+
+/* ------------------------------------------------------------------ enums */
+
+GType
+gst_pan_tilt_sim_src_scenario_get_type (void)
+{
+  static GType t = 0;
+  static const GEnumValue values[] = {
+    {CS_TRAJ_STATIC, "The ball rests in front of the camera", "static"},
+    {CS_TRAJ_PASS_BY, "The ball passes back and forth across the view", "pass-by"},
+    {CS_TRAJ_APPROACH, "The ball approaches and recedes (1.5 .. 4.5 m)", "approach"},
+    {CS_TRAJ_FIGURE_EIGHT, "The ball draws a figure eight", "figure-eight"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&t)) {
+    GType tmp = g_enum_register_static ("GstPanTiltSimSrcScenario", values);
+    g_once_init_leave (&t, tmp);
+  }
+  return t;
+}
+
+GType
+gst_pan_tilt_sim_src_lighting_get_type (void)
+{
+  static GType t = 0;
+  static const GEnumValue values[] = {
+    {CS_LIGHT_STEADY, "Steady lamp (FL2) and ambient daylight (D65)", "steady"},
+    {CS_LIGHT_LIGHTS_OFF, "The lamp goes off at event-time: dimmer, bluer ambient light",
+        "lights-off"},
+    {CS_LIGHT_TEMPERATURE_SWEEP,
+        "The lamp's colour temperature sweeps 3000 -> 7500 K over 8 s from event-time",
+        "temperature-sweep"},
+    {CS_LIGHT_FLICKER, "100 Hz lamp flicker (30% depth) aliased to the frame rate",
+        "flicker"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&t)) {
+    GType tmp = g_enum_register_static ("GstPanTiltSimSrcLighting", values);
+    g_once_init_leave (&t, tmp);
+  }
+  return t;
+}
+
+GType
+gst_pan_tilt_sim_src_protocol_get_type (void)
+{
+  static GType t = 0;
+  static const GEnumValue values[] = {
+    {GST_PAN_TILT_SIM_SRC_PROTOCOL_NONE, "No server: the head stays at pan = tilt = 0",
+        "none"},
+    {CS_PTZ_PELCO_D, "Pelco-D over TCP", "pelco-d"},
+    {CS_PTZ_PELCO_P, "Pelco-P over TCP", "pelco-p"},
+    {CS_PTZ_VISCA, "Sony VISCA over TCP", "visca"},
+    {CS_PTZ_VISCA_IP, "Sony VISCA over IP (UDP)", "visca-ip"},
+    {CS_PTZ_FLIR_PTU, "FLIR/DP PTU ASCII over TCP", "flir-ptu"},
+    {CS_PTZ_MAESTRO, "Pololu Maestro over TCP", "maestro"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&t)) {
+    GType tmp = g_enum_register_static ("GstPanTiltSimSrcProtocol", values);
+    g_once_init_leave (&t, tmp);
+  }
+  return t;
+}
+
+/* ------------------------------------------------------------------ helpers */
+
+/* Scene configuration from the properties (object lock held). The mapping is
+ * cs_scene_config_default plus the properties; the approach scenario uses a 1.5 m
+ * amplitude around 3 m, the others 1 m. */
+static cs_status
+build_scene_config (GstPanTiltSimSrc * self, cs_scene_config * cfg)
+{
+  cs_scene_config_default (cfg);
+  if (cs_scene_config_set_camera (cfg, self->width, self->height, self->hfov) != CS_OK)
+    return CS_ERR_ARG;
+  cfg->seed = self->seed;
+  cfg->trajectory = self->scenario;
+  cfg->amplitude = self->scenario == CS_TRAJ_APPROACH ? 1.5 : 1.0;
+  cfg->lighting = self->lighting;
+  cfg->event_time = self->event_time;
+  cfg->target_diameter = self->target_diameter;
+  if (self->target_reflectance) {
+    if (strlen (self->target_reflectance) >= sizeof cfg->target_reflectance)
+      return CS_ERR_ARG;
+    g_strlcpy (cfg->target_reflectance, self->target_reflectance,
+        sizeof cfg->target_reflectance);
+  }
+  if (self->fps_n > 0)
+    cfg->exposure_time = MIN (0.5 * self->fps_d / (double) self->fps_n, 1.0);
+  return cs_scene_config_validate (cfg);
+}
+
+static gboolean
+rebuild_scene (GstPanTiltSimSrc * self)
+{
+  cs_scene_config cfg;
+  cs_scene *scene = NULL;
+  cs_status st;
+
+  GST_OBJECT_LOCK (self);
+  st = build_scene_config (self, &cfg);
+  self->scene_dirty = FALSE;
+  GST_OBJECT_UNLOCK (self);
+  if (st == CS_OK)
+    st = cs_scene_create (&cfg, &scene);
+  if (st != CS_OK) {
+    GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
+        ("Invalid simulation settings"),
+        ("cs_scene_create: %s (check target-diameter, hfov, target-reflectance)",
+            cs_strerror (st)));
+    return FALSE;
+  }
+  cs_scene_destroy (self->scene);
+  self->scene = scene;
+  return TRUE;
+}
+
+static void
+write_gt_row (GstPanTiltSimSrc * self, GstClockTime pts, const cs_scene_truth * gt)
+{
+  if (!self->gt_file)
+    return;
+  fprintf (self->gt_file,
+      "%" G_GUINT64_FORMAT ",%.4f,%.4f,%.4f,%.5f,%.5f,%.5f,%.4f,%.4f,%s,%d,%.5f,%.5f,"
+      "%.5f,%.4f,%.6f\n", (guint64) pts, gt->u, gt->v, gt->radius, gt->world[0],
+      gt->world[1], gt->world[2], gt->pan, gt->tilt, gt->light.name, gt->visible ? 1 : 0,
+      gt->cam[0], gt->cam[1], gt->cam[2], gt->light.lamp_intensity, gt->time);
+}
+
+static void
+attach_gt_meta (GstBuffer * buf, const cs_scene_truth * gt)
+{
+  GstVideoRegionOfInterestMeta *roi;
+  guint x = 0, y = 0, w = 0, h = 0;
+
+  if (gt->visible) {
+    x = gt->bbox.x;
+    y = gt->bbox.y;
+    w = gt->bbox.width;
+    h = gt->bbox.height;
+  }
+  roi = gst_buffer_add_video_region_of_interest_meta (buf,
+      GST_PAN_TILT_SIM_SRC_ROI_TYPE, x, y, w, h);
+  if (!roi)
+    return;
+  gst_video_region_of_interest_meta_add_param (roi,
+      gst_structure_new (GST_PAN_TILT_SIM_SRC_GT_PARAMS,
+          "time", G_TYPE_DOUBLE, gt->time,
+          "cx", G_TYPE_DOUBLE, gt->u, "cy", G_TYPE_DOUBLE, gt->v,
+          "radius", G_TYPE_DOUBLE, gt->radius,
+          "x", G_TYPE_DOUBLE, gt->world[0], "y", G_TYPE_DOUBLE, gt->world[1],
+          "z", G_TYPE_DOUBLE, gt->world[2],
+          "cam-x", G_TYPE_DOUBLE, gt->cam[0], "cam-y", G_TYPE_DOUBLE, gt->cam[1],
+          "cam-z", G_TYPE_DOUBLE, gt->cam[2],
+          "pan", G_TYPE_DOUBLE, gt->pan, "tilt", G_TYPE_DOUBLE, gt->tilt,
+          "visible", G_TYPE_BOOLEAN, (gboolean) gt->visible,
+          "pixels", G_TYPE_INT, gt->pixels,
+          "lighting", G_TYPE_STRING, gt->light.name,
+          "lamp-on", G_TYPE_BOOLEAN, (gboolean) gt->light.lamp_on,
+          "lamp-intensity", G_TYPE_DOUBLE, gt->light.lamp_intensity,
+          "ambient-intensity", G_TYPE_DOUBLE, gt->light.ambient_intensity, NULL));
+}
+
+/* Waits on the clock until running time `rt`. FALSE when unlocked (flushing). */
+static gboolean
+wait_until (GstPanTiltSimSrc * self, GstClockTime rt)
+{
+  GstClock *clock = gst_element_get_clock (GST_ELEMENT (self));
+  GstClockID id;
+  GstClockReturn ret;
+
+  if (!clock)
+    return TRUE;
+  id = gst_clock_new_single_shot_id (clock,
+      gst_element_get_base_time (GST_ELEMENT (self)) + rt);
+  gst_object_unref (clock);
+
+  GST_OBJECT_LOCK (self);
+  if (self->unlocking) {
+    GST_OBJECT_UNLOCK (self);
+    gst_clock_id_unref (id);
+    return FALSE;
+  }
+  self->clock_id = id;
+  GST_OBJECT_UNLOCK (self);
+
+  ret = gst_clock_id_wait (id, NULL);
+
+  GST_OBJECT_LOCK (self);
+  self->clock_id = NULL;
+  GST_OBJECT_UNLOCK (self);
+  gst_clock_id_unref (id);
+  return ret != GST_CLOCK_UNSCHEDULED;
+}
+
+/* ------------------------------------------------------------------ vfuncs */
+
+static GstCaps *
+gst_pan_tilt_sim_src_get_caps (GstBaseSrc * bsrc, GstCaps * filter)
+{
+  GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (bsrc);
+  GstCaps *caps = gst_pad_get_pad_template_caps (GST_BASE_SRC_PAD (bsrc));
+
+  caps = gst_caps_make_writable (caps);
+  GST_OBJECT_LOCK (self);
+  gst_caps_set_simple (caps, "width", G_TYPE_INT, self->width,
+      "height", G_TYPE_INT, self->height,
+      "framerate", GST_TYPE_FRACTION, self->fps_n, self->fps_d,
+      "pixel-aspect-ratio", GST_TYPE_FRACTION, 1, 1, NULL);
+  GST_OBJECT_UNLOCK (self);
+  if (filter) {
+    GstCaps *tmp = gst_caps_intersect_full (filter, caps, GST_CAPS_INTERSECT_FIRST);
+    gst_caps_unref (caps);
+    caps = tmp;
+  }
+  return caps;
+}
+
+static gboolean
+gst_pan_tilt_sim_src_set_caps (GstBaseSrc * bsrc, GstCaps * caps)
+{
+  GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (bsrc);
+  GstVideoInfo info;
+
+  if (!gst_video_info_from_caps (&info, caps))
+    goto invalid_caps;
+  switch (GST_VIDEO_INFO_FORMAT (&info)) {
+    case GST_VIDEO_FORMAT_RGB: self->pixfmt = CS_PIX_RGB; break;
+    case GST_VIDEO_FORMAT_BGR: self->pixfmt = CS_PIX_BGR; break;
+    case GST_VIDEO_FORMAT_RGBx: self->pixfmt = CS_PIX_RGBX; break;
+    case GST_VIDEO_FORMAT_BGRx: self->pixfmt = CS_PIX_BGRX; break;
+    case GST_VIDEO_FORMAT_xRGB: self->pixfmt = CS_PIX_XRGB; break;
+    case GST_VIDEO_FORMAT_xBGR: self->pixfmt = CS_PIX_XBGR; break;
+    default: goto invalid_caps;
+  }
+  if (GST_VIDEO_INFO_FPS_N (&info) <= 0 || GST_VIDEO_INFO_FPS_D (&info) <= 0)
+    goto invalid_caps;
+  self->info = info;
+  gst_base_src_set_blocksize (bsrc, GST_VIDEO_INFO_SIZE (&info));
+  GST_DEBUG_OBJECT (self, "negotiated %" GST_PTR_FORMAT, caps);
+  return TRUE;
+
+invalid_caps:
+  GST_ERROR_OBJECT (self, "unsupported caps %" GST_PTR_FORMAT, caps);
+  return FALSE;
+}
+
+static gboolean
+gst_pan_tilt_sim_src_start (GstBaseSrc * bsrc)
+{
+  GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (bsrc);
+  cs_head_config hcfg;
+  gchar *path;
+  gint protocol, address, port;
+  cs_status st;
+
+  gst_video_info_init (&self->info);
+  self->n_frames = 0;
+  self->have_start = FALSE;
+  self->start_offset = 0;
+  self->unlocking = FALSE;
+
+  if (!rebuild_scene (self))
+    return FALSE;
+  cs_head_config_default (&hcfg);
+  if (cs_head_create (&hcfg, &self->head) != CS_OK)
+    goto no_head;
+
+  GST_OBJECT_LOCK (self);
+  path = g_strdup (self->gt_path);
+  protocol = self->protocol;
+  address = self->address;
+  port = self->port;
+  GST_OBJECT_UNLOCK (self);
+
+  if (path && *path) {
+    self->gt_file = fopen (path, "w");
+    if (!self->gt_file)
+      goto no_gt_file;
+    fputs ("pts,true_x,true_y,true_radius,x,y,z,pan,tilt,lighting,visible,cam_x,cam_y,"
+        "cam_z,lamp_intensity,time\n", self->gt_file);
+  }
+
+  if (protocol != GST_PAN_TILT_SIM_SRC_PROTOCOL_NONE) {
+    cs_ptz_config pcfg;
+    cs_ptz_serve_config scfg = { 0 };
+    cs_ptz_config_default ((cs_ptz_protocol) protocol, &pcfg);
+    pcfg.address = address;
+    st = cs_ptz_server_create (&pcfg, self->head, &self->server);
+    if (st != CS_OK)
+      goto bad_protocol;
+    scfg.transport = protocol == CS_PTZ_VISCA_IP ? CS_PTZ_SERVE_UDP : CS_PTZ_SERVE_TCP;
+    scfg.port = port;
+    scfg.step_head = false;     /* the streaming thread steps the head per frame */
+    st = cs_ptz_serve_create (&scfg, self->server, &self->serve);
+    if (st != CS_OK)
+      goto no_bind;
+    st = cs_ptz_serve_start (self->serve);
+    if (st != CS_OK)
+      goto no_bind;
+    GST_OBJECT_LOCK (self);
+    self->bound_port = cs_ptz_serve_port (self->serve);
+    GST_OBJECT_UNLOCK (self);
+    GST_INFO_OBJECT (self, "serving %s on 127.0.0.1:%d",
+        cs_ptz_protocol_name ((cs_ptz_protocol) protocol), self->bound_port);
+    gst_element_post_message (GST_ELEMENT (self),
+        gst_message_new_element (GST_OBJECT (self),
+            gst_structure_new (GST_PAN_TILT_SIM_SRC_MSG_LISTENING,
+                "port", G_TYPE_INT, self->bound_port,
+                "host", G_TYPE_STRING, "127.0.0.1",
+                "transport", G_TYPE_STRING,
+                scfg.transport == CS_PTZ_SERVE_UDP ? "udp" : "tcp",
+                "protocol", G_TYPE_STRING,
+                cs_ptz_protocol_name ((cs_ptz_protocol) protocol), NULL)));
+  }
+  g_free (path);
+  return TRUE;
+
+no_head:
+  GST_ELEMENT_ERROR (self, RESOURCE, FAILED, ("Could not create the simulated head"),
+      (NULL));
+  return FALSE;
+no_gt_file:
+  GST_ELEMENT_ERROR (self, RESOURCE, OPEN_WRITE,
+      ("Could not open ground-truth file \"%s\" for writing.", path),
+      GST_ERROR_SYSTEM);
+  g_free (path);
+  return FALSE;
+bad_protocol:
+  GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Invalid protocol settings"),
+      ("cs_ptz_server_create: %s (address %d)", cs_strerror (st), address));
+  g_free (path);
+  return FALSE;
+no_bind:
+  GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ_WRITE,
+      ("Could not serve the simulated head on 127.0.0.1:%d", port),
+      ("%s: %s", cs_strerror (st), g_strerror (errno)));
+  g_free (path);
+  return FALSE;
+}
+
+static gboolean
+gst_pan_tilt_sim_src_stop (GstBaseSrc * bsrc)
+{
+  GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (bsrc);
+
+  cs_ptz_serve_destroy (self->serve);
+  self->serve = NULL;
+  cs_ptz_server_destroy (self->server);
+  self->server = NULL;
+  cs_head_destroy (self->head);
+  self->head = NULL;
+  cs_scene_destroy (self->scene);
+  self->scene = NULL;
+  if (self->gt_file) {
+    fclose (self->gt_file);
+    self->gt_file = NULL;
+  }
+  GST_OBJECT_LOCK (self);
+  self->bound_port = 0;
+  GST_OBJECT_UNLOCK (self);
+  return TRUE;
+}
+
+static gboolean
+gst_pan_tilt_sim_src_unlock (GstBaseSrc * bsrc)
+{
+  GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (bsrc);
+
+  GST_OBJECT_LOCK (self);
+  self->unlocking = TRUE;
+  if (self->clock_id)
+    gst_clock_id_unschedule (self->clock_id);
+  GST_OBJECT_UNLOCK (self);
+  return TRUE;
+}
+
+static gboolean
+gst_pan_tilt_sim_src_unlock_stop (GstBaseSrc * bsrc)
+{
+  GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (bsrc);
+
+  GST_OBJECT_LOCK (self);
+  self->unlocking = FALSE;
+  GST_OBJECT_UNLOCK (self);
+  return TRUE;
+}
+
+static gboolean
+gst_pan_tilt_sim_src_query (GstBaseSrc * bsrc, GstQuery * query)
+{
+  GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (bsrc);
+
+  if (GST_QUERY_TYPE (query) == GST_QUERY_LATENCY) {
+    GstClockTime lat = 0;
+    GST_OBJECT_LOCK (self);
+    if (self->fps_n > 0)
+      lat = gst_util_uint64_scale_int (GST_SECOND, self->fps_d, self->fps_n);
+    GST_OBJECT_UNLOCK (self);
+    /* a live frame is delivered once rendered, within one frame time of capture */
+    gst_query_set_latency (query, gst_base_src_is_live (bsrc), lat, lat);
+    return TRUE;
+  }
+  return GST_BASE_SRC_CLASS (parent_class)->query (bsrc, query);
+}
+
+static GstFlowReturn
+gst_pan_tilt_sim_src_fill (GstPushSrc * psrc, GstBuffer * buf)
+{
+  GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (psrc);
+  GstBaseSrc *bsrc = GST_BASE_SRC (psrc);
+  GstVideoFrame frame;
+  cs_scene_truth gt;
+  cs_head_pose pose;
+  GstClockTime pts, dur, sim;
+  gboolean dirty;
+  cs_status st;
+  gint fps_n = GST_VIDEO_INFO_FPS_N (&self->info), fps_d = GST_VIDEO_INFO_FPS_D (&self->info);
+
+  if (G_UNLIKELY (GST_VIDEO_INFO_FORMAT (&self->info) == GST_VIDEO_FORMAT_UNKNOWN))
+    goto not_negotiated;
+  GST_OBJECT_LOCK (self);
+  dirty = self->scene_dirty;
+  GST_OBJECT_UNLOCK (self);
+  if (dirty && !rebuild_scene (self))
+    return GST_FLOW_ERROR;
+  if (GST_VIDEO_INFO_WIDTH (&self->info) != cs_scene_get_config (self->scene)->width ||
+      GST_VIDEO_INFO_HEIGHT (&self->info) != cs_scene_get_config (self->scene)->height)
+    goto not_negotiated;
+
+  sim = gst_util_uint64_scale (self->n_frames, (guint64) fps_d * GST_SECOND, fps_n);
+  dur = gst_util_uint64_scale (self->n_frames + 1, (guint64) fps_d * GST_SECOND, fps_n) -
+      sim;
+
+  if (gst_base_src_is_live (bsrc)) {
+    if (!self->have_start) {
+      GstClock *clock = gst_element_get_clock (GST_ELEMENT (self));
+      if (clock) {
+        GstClockTime now = gst_clock_get_time (clock);
+        GstClockTime base = gst_element_get_base_time (GST_ELEMENT (self));
+        self->start_offset = now > base ? now - base : 0;
+        gst_object_unref (clock);
+      }
+      self->have_start = TRUE;
+    }
+    pts = self->start_offset + sim;
+    if (!wait_until (self, pts))
+      return GST_FLOW_FLUSHING;
+  } else {
+    pts = sim;
+  }
+
+  /* The head advances by one frame duration per frame; the pose at capture time. */
+  if (self->serve)
+    cs_ptz_serve_lock (self->serve);
+  if (self->n_frames > 0)
+    cs_head_step (self->head, (double) dur / GST_SECOND);
+  pose = cs_head_get_pose (self->head);
+  if (self->serve)
+    cs_ptz_serve_unlock (self->serve);
+
+  if (!gst_video_frame_map (&frame, &self->info, buf, GST_MAP_WRITE))
+    goto map_failed;
+  st = cs_scene_render (self->scene, (double) sim / GST_SECOND, pose.pan, pose.tilt,
+      GST_VIDEO_FRAME_PLANE_DATA (&frame, 0), GST_VIDEO_FRAME_PLANE_STRIDE (&frame, 0),
+      self->pixfmt, NULL, 0, &gt);
+  gst_video_frame_unmap (&frame);
+  if (st != CS_OK)
+    goto render_failed;
+
+  attach_gt_meta (buf, &gt);
+  write_gt_row (self, pts, &gt);
+
+  GST_BUFFER_PTS (buf) = pts;
+  GST_BUFFER_DTS (buf) = GST_CLOCK_TIME_NONE;
+  GST_BUFFER_DURATION (buf) = dur;
+  GST_BUFFER_OFFSET (buf) = self->n_frames;
+  GST_BUFFER_OFFSET_END (buf) = self->n_frames + 1;
+  if (self->n_frames == 0)
+    GST_BUFFER_FLAG_SET (buf, GST_BUFFER_FLAG_DISCONT);
+  self->n_frames++;
+  return GST_FLOW_OK;
+
+not_negotiated:
+  GST_ELEMENT_ERROR (self, CORE, NEGOTIATION, (NULL),
+      ("format wasn't negotiated before fill, or size changed without renegotiation"));
+  return GST_FLOW_NOT_NEGOTIATED;
+map_failed:
+  GST_ELEMENT_ERROR (self, RESOURCE, WRITE, (NULL), ("could not map the output buffer"));
+  return GST_FLOW_ERROR;
+render_failed:
+  GST_ELEMENT_ERROR (self, STREAM, FAILED, (NULL), ("cs_scene_render: %s",
+          cs_strerror (st)));
+  return GST_FLOW_ERROR;
+}
+
+/* ------------------------------------------------------------------ class */
+
+static void
+gst_pan_tilt_sim_src_class_init (GstPanTiltSimSrcClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  GstBaseSrcClass *basesrc_class = GST_BASE_SRC_CLASS (klass);
+  GstPushSrcClass *pushsrc_class = GST_PUSH_SRC_CLASS (klass);
+  const GParamFlags rw = G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS;
+  const GParamFlags live = rw | GST_PARAM_MUTABLE_PLAYING;
+
+  gobject_class->set_property = gst_pan_tilt_sim_src_set_property;
+  gobject_class->get_property = gst_pan_tilt_sim_src_get_property;
+  gobject_class->finalize = gst_pan_tilt_sim_src_finalize;
+
+  g_object_class_install_property (gobject_class, PROP_WIDTH,
+      g_param_spec_int ("width", "Width",
+          "Frame width in pixels (16 .. 4096); the caps are fixed to it", 16, 4096,
+          DEFAULT_PROP_WIDTH, rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_HEIGHT,
+      g_param_spec_int ("height", "Height",
+          "Frame height in pixels (16 .. 4096); the caps are fixed to it", 16, 4096,
+          DEFAULT_PROP_HEIGHT, rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_FRAMERATE,
+      gst_param_spec_fraction ("framerate", "Frame rate",
+          "Frames per second (1/1 .. 240/1); simulated time advances by 1/framerate "
+          "per frame", 1, 1, 240, 1, DEFAULT_PROP_FPS_N, DEFAULT_PROP_FPS_D,
+          rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_SEED,
+      g_param_spec_uint64 ("seed", "Seed",
+          "Seed of the sensor noise: the same seed and settings give the same frames",
+          0, G_MAXUINT64, DEFAULT_PROP_SEED, live));
+  g_object_class_install_property (gobject_class, PROP_SCENARIO,
+      g_param_spec_enum ("scenario", "Scenario",
+          "Trajectory of the ball (3 m in front of the camera, 1 m amplitude; approach: "
+          "1.5 .. 4.5 m), 8 s per pass/period", GST_TYPE_PAN_TILT_SIM_SRC_SCENARIO,
+          DEFAULT_PROP_SCENARIO, live));
+  g_object_class_install_property (gobject_class, PROP_LIGHTING,
+      g_param_spec_enum ("lighting", "Lighting",
+          "Illumination schedule; its change happens at event-time",
+          GST_TYPE_PAN_TILT_SIM_SRC_LIGHTING, DEFAULT_PROP_LIGHTING, live));
+  g_object_class_install_property (gobject_class, PROP_EVENT_TIME,
+      g_param_spec_double ("event-time", "Event time",
+          "Simulated time of the lighting event in seconds (lights off, sweep start)",
+          0.0, 1e6, DEFAULT_PROP_EVENT_TIME, live));
+  g_object_class_install_property (gobject_class, PROP_TARGET_DIAMETER,
+      g_param_spec_double ("target-diameter", "Target diameter",
+          "Diameter of the ball in metres (0.01 .. 0.5)", 0.01, 0.5,
+          DEFAULT_PROP_TARGET_DIAMETER, live));
+  g_object_class_install_property (gobject_class, PROP_HFOV,
+      g_param_spec_double ("hfov", "Horizontal field of view",
+          "Horizontal field of view of the pinhole camera in degrees (5 .. 150); "
+          "fx = fy = (width/2)/tan(hfov/2), principal point at the image centre",
+          5.0, 150.0, DEFAULT_PROP_HFOV, live));
+  g_object_class_install_property (gobject_class, PROP_TARGET_REFLECTANCE,
+      g_param_spec_string ("target-reflectance", "Target reflectance",
+          "Embedded reflectance of the ball, e.g. \"cc:red\", \"cc:orange yellow\", "
+          "\"cc:yellow\", \"pmc:Orange\" (ColorChecker / PMC names)",
+          DEFAULT_PROP_TARGET_REFLECTANCE, live));
+  g_object_class_install_property (gobject_class, PROP_PROTOCOL,
+      g_param_spec_enum ("protocol", "Protocol",
+          "Pan-tilt protocol the simulated head is served with (visca-ip on UDP, the "
+          "others on TCP)", GST_TYPE_PAN_TILT_SIM_SRC_PROTOCOL, DEFAULT_PROP_PROTOCOL,
+          rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_ADDRESS,
+      g_param_spec_int ("address", "Address",
+          "Device address the head answers to (Pelco-D 1..255, Pelco-P 1..32, VISCA "
+          "1..7; ignored by the others)", 1, 255, DEFAULT_PROP_ADDRESS,
+          rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_PORT,
+      g_param_spec_int ("port", "Port",
+          "Loopback port (127.0.0.1) the head is served on; 0 = pick a free port (see "
+          "bound-port and the \"pantiltsimsrc-listening\" message)", 0, 65535,
+          DEFAULT_PROP_PORT, rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_BOUND_PORT,
+      g_param_spec_int ("bound-port", "Bound port",
+          "Port the head is actually served on (0 while not serving)", 0, 65535, 0,
+          G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
+  g_object_class_install_property (gobject_class, PROP_GROUND_TRUTH,
+      g_param_spec_string ("ground-truth", "Ground-truth file",
+          "Path of a CSV file receiving one row of ground truth per frame (NULL: none)",
+          DEFAULT_PROP_GROUND_TRUTH, rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_IS_LIVE,
+      g_param_spec_boolean ("is-live", "Is live",
+          "Live: wait on the clock until each frame's capture time; not live: "
+          "produce frames as fast as downstream takes them",
+          DEFAULT_PROP_IS_LIVE, rw | GST_PARAM_MUTABLE_READY));
+
+  gst_element_class_set_static_metadata (element_class,
+      "Simulated pan-tilt camera", "Source/Video",
+      "Renders a ball under changing light as seen by a simulated pan-tilt head "
+      "served on a loopback port with a real pan-tilt protocol",
+      "colorservo developers");
+  gst_element_class_add_static_pad_template (element_class, &src_template);
+
+  basesrc_class->get_caps = GST_DEBUG_FUNCPTR (gst_pan_tilt_sim_src_get_caps);
+  basesrc_class->set_caps = GST_DEBUG_FUNCPTR (gst_pan_tilt_sim_src_set_caps);
+  basesrc_class->start = GST_DEBUG_FUNCPTR (gst_pan_tilt_sim_src_start);
+  basesrc_class->stop = GST_DEBUG_FUNCPTR (gst_pan_tilt_sim_src_stop);
+  basesrc_class->unlock = GST_DEBUG_FUNCPTR (gst_pan_tilt_sim_src_unlock);
+  basesrc_class->unlock_stop = GST_DEBUG_FUNCPTR (gst_pan_tilt_sim_src_unlock_stop);
+  basesrc_class->query = GST_DEBUG_FUNCPTR (gst_pan_tilt_sim_src_query);
+  pushsrc_class->fill = GST_DEBUG_FUNCPTR (gst_pan_tilt_sim_src_fill);
+
+  gst_type_mark_as_plugin_api (GST_TYPE_PAN_TILT_SIM_SRC_SCENARIO, 0);
+  gst_type_mark_as_plugin_api (GST_TYPE_PAN_TILT_SIM_SRC_LIGHTING, 0);
+  gst_type_mark_as_plugin_api (GST_TYPE_PAN_TILT_SIM_SRC_PROTOCOL, 0);
+
+  GST_DEBUG_CATEGORY_INIT (gst_pan_tilt_sim_src_debug, "pantiltsimsrc", 0,
+      "Simulated pan-tilt camera");
+}
+
+static void
+gst_pan_tilt_sim_src_init (GstPanTiltSimSrc * self)
+{
+  self->width = DEFAULT_PROP_WIDTH;
+  self->height = DEFAULT_PROP_HEIGHT;
+  self->fps_n = DEFAULT_PROP_FPS_N;
+  self->fps_d = DEFAULT_PROP_FPS_D;
+  self->seed = DEFAULT_PROP_SEED;
+  self->scenario = DEFAULT_PROP_SCENARIO;
+  self->lighting = DEFAULT_PROP_LIGHTING;
+  self->event_time = DEFAULT_PROP_EVENT_TIME;
+  self->target_diameter = DEFAULT_PROP_TARGET_DIAMETER;
+  self->hfov = DEFAULT_PROP_HFOV;
+  self->target_reflectance = g_strdup (DEFAULT_PROP_TARGET_REFLECTANCE);
+  self->protocol = DEFAULT_PROP_PROTOCOL;
+  self->address = DEFAULT_PROP_ADDRESS;
+  self->port = DEFAULT_PROP_PORT;
+  self->gt_path = NULL;
+  gst_video_info_init (&self->info);
+
+  gst_base_src_set_live (GST_BASE_SRC (self), DEFAULT_PROP_IS_LIVE);
+  gst_base_src_set_format (GST_BASE_SRC (self), GST_FORMAT_TIME);
+}
+
+static void
+gst_pan_tilt_sim_src_finalize (GObject * object)
+{
+  GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (object);
+
+  g_free (self->target_reflectance);
+  g_free (self->gt_path);
+  G_OBJECT_CLASS (parent_class)->finalize (object);
+}
+
+/* ------------------------------------------------------------------ properties */
+
+static void
+gst_pan_tilt_sim_src_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (object);
+
+  if (prop_id == PROP_IS_LIVE) {
+    gst_base_src_set_live (GST_BASE_SRC (self), g_value_get_boolean (value));
+    return;
+  }
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_WIDTH:
+      self->width = g_value_get_int (value);
+      break;
+    case PROP_HEIGHT:
+      self->height = g_value_get_int (value);
+      break;
+    case PROP_FRAMERATE:
+      self->fps_n = gst_value_get_fraction_numerator (value);
+      self->fps_d = gst_value_get_fraction_denominator (value);
+      break;
+    case PROP_SEED:
+      self->seed = g_value_get_uint64 (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_SCENARIO:
+      self->scenario = g_value_get_enum (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_LIGHTING:
+      self->lighting = g_value_get_enum (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_EVENT_TIME:
+      self->event_time = g_value_get_double (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_TARGET_DIAMETER:
+      self->target_diameter = g_value_get_double (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_HFOV:
+      self->hfov = g_value_get_double (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_TARGET_REFLECTANCE:
+      g_free (self->target_reflectance);
+      self->target_reflectance = g_value_dup_string (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_PROTOCOL:
+      self->protocol = g_value_get_enum (value);
+      break;
+    case PROP_ADDRESS:
+      self->address = g_value_get_int (value);
+      break;
+    case PROP_PORT:
+      self->port = g_value_get_int (value);
+      break;
+    case PROP_GROUND_TRUTH:
+      g_free (self->gt_path);
+      self->gt_path = g_value_dup_string (value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
+
+static void
+gst_pan_tilt_sim_src_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (object);
+
+  if (prop_id == PROP_IS_LIVE) {
+    g_value_set_boolean (value, gst_base_src_is_live (GST_BASE_SRC (self)));
+    return;
+  }
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_WIDTH:
+      g_value_set_int (value, self->width);
+      break;
+    case PROP_HEIGHT:
+      g_value_set_int (value, self->height);
+      break;
+    case PROP_FRAMERATE:
+      gst_value_set_fraction (value, self->fps_n, self->fps_d);
+      break;
+    case PROP_SEED:
+      g_value_set_uint64 (value, self->seed);
+      break;
+    case PROP_SCENARIO:
+      g_value_set_enum (value, self->scenario);
+      break;
+    case PROP_LIGHTING:
+      g_value_set_enum (value, self->lighting);
+      break;
+    case PROP_EVENT_TIME:
+      g_value_set_double (value, self->event_time);
+      break;
+    case PROP_TARGET_DIAMETER:
+      g_value_set_double (value, self->target_diameter);
+      break;
+    case PROP_HFOV:
+      g_value_set_double (value, self->hfov);
+      break;
+    case PROP_TARGET_REFLECTANCE:
+      g_value_set_string (value, self->target_reflectance);
+      break;
+    case PROP_PROTOCOL:
+      g_value_set_enum (value, self->protocol);
+      break;
+    case PROP_ADDRESS:
+      g_value_set_int (value, self->address);
+      break;
+    case PROP_PORT:
+      g_value_set_int (value, self->port);
+      break;
+    case PROP_BOUND_PORT:
+      g_value_set_int (value, self->bound_port);
+      break;
+    case PROP_GROUND_TRUTH:
+      g_value_set_string (value, self->gt_path);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
