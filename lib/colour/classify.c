@@ -8,6 +8,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define CS_HAVE_AVX2_PATH 1
+#else
+#define CS_HAVE_AVX2_PATH 0
+#endif
+
 /* Background histogram over the chart (l1, l3) ∈ [0, 0.5]² (one of l1, l2, l3 is
  * always exactly 1/2, so neither l1 nor l3 exceeds it) and chroma c ∈ [0, 2]. */
 #define HB_L 64
@@ -15,6 +22,20 @@
 #define CHART_MAX 0.5
 #define CHROMA_MAX 2.0
 #define VAR_FLOOR 1e-6
+/* Conditions kept per candidate colour: its TOP_K most likely ones. With N_LS ≤
+ * TOP_K the MAP is exact; beyond, a condition outside a colour's four best would
+ * need a ρ ratio above their likelihood ratio to win, which the map's decay toward
+ * uniform keeps from happening in practice. Keeps one candidate in 32 bytes. */
+#define TOP_K 4   /* the evaluation below is unrolled for exactly 4 */
+
+/* One candidate colour of the quantised RGB cube. */
+typedef struct {
+  float lik[TOP_K];   /* p(h|l) of its TOP_K most likely conditions, 0 = unused */
+  uint8_t l[TOP_K];   /* those conditions */
+  uint32_t bin;       /* background histogram bin */
+  float bg;           /* (1 − p(o))·B(h) for the current frame */
+  uint32_t pad;
+} cand_t;
 
 struct cs_classifier {
   cs_classifier_config cfg;
@@ -32,14 +53,16 @@ struct cs_classifier {
   int bits, shift;
   uint64_t *cand_bits;            /* 1 bit per quantised colour: candidate? */
   uint32_t *cand_index;           /* quantised colour → candidate number */
-  float *lik;                     /* n_cand × n: p(h|l) */
-  uint32_t *bin;                  /* n_cand: background histogram bin */
+  cand_t *cand;                   /* n_cand candidate colours */
+  uint16_t *xcell;                /* width: map column of each image column */
+  uint16_t *row_x;                /* width: candidate columns of the current row */
+  uint32_t *row_idx;              /* width: their table indices (phase 1 scratch) */
   long n_cand;
 
   /* background histogram */
   int n_bins;
   float *hist;                    /* running probability mass per bin */
-  float *frame_hist;              /* this frame's (1 − posterior) weights */
+  float *frame_hist;              /* this frame's background pixel counts */
   double inv_binvol, floor_density;
   long frames;
 
@@ -49,8 +72,15 @@ struct cs_classifier {
   float *rho;                     /* cols·rows·n, π_l / max π for this frame */
   int32_t *cell_votes;            /* cols·rows·n, this frame's votes */
   double acc_dx, acc_dy;
+  uint8_t *zone;                  /* cols·rows: cell belongs to the target zone */
+  int *stack;                     /* cols·rows: flood-fill scratch */
+
+  /* this frame's candidate pixels: cell and histogram bin (for the bg update) */
+  uint32_t *fc_cell, *fc_bin;
+  long fc_cap;
 
   double p_o;
+  bool avx2;                      /* phase 1 may use the AVX2 gather path */
 };
 
 void
@@ -178,9 +208,8 @@ build_tables (cs_classifier *cls)
   uint64_t *cb = calloc ((ncol + 63) / 64, sizeof *cb);
   uint32_t *ci = malloc (ncol * sizeof *ci);
   size_t cap = 4096;
-  float *lik = malloc (cap * (size_t) cls->n * sizeof *lik);
-  uint32_t *bin = malloc (cap * sizeof *bin);
-  if (!cb || !ci || !lik || !bin)
+  cand_t *cand = malloc (cap * sizeof *cand);
+  if (!cb || !ci || !cand)
     goto nomem;
   long nc = 0;
   double half = ((1 << shift) - 1) / 2.0, gate = cls->cfg.gate;
@@ -211,31 +240,41 @@ build_tables (cs_classifier *cls)
           continue;
         if ((size_t) nc == cap) {
           cap *= 2;
-          float *nl = realloc (lik, cap * (size_t) cls->n * sizeof *lik);
-          if (!nl)
+          cand_t *nn = realloc (cand, cap * sizeof *cand);
+          if (!nn)
             goto nomem;
-          lik = nl;
-          uint32_t *nb = realloc (bin, cap * sizeof *bin);
-          if (!nb)
-            goto nomem;
-          bin = nb;
+          cand = nn;
         }
-        for (int l = 0; l < cls->n; l++)
-          lik[(size_t) nc * cls->n + l] = d2[l] <= gate
-              ? (float) exp (cls->lognorm[l] - 0.5 * d2[l]) : 0.0f;
-        bin[nc] = (uint32_t) hist_bin (cls, h[0], h[2], c);
+        cand_t *e = &cand[nc];
+        memset (e, 0, sizeof *e);
+        /* keep the TOP_K most likely conditions within the gate, best first */
+        for (int l = 0; l < cls->n; l++) {
+          if (!(d2[l] <= gate))
+            continue;
+          float v = (float) exp (cls->lognorm[l] - 0.5 * d2[l]);
+          for (int k = 0; k < TOP_K; k++) {
+            if (v > e->lik[k]) {
+              for (int j = TOP_K - 1; j > k; j--) {
+                e->lik[j] = e->lik[j - 1];
+                e->l[j] = e->l[j - 1];
+              }
+              e->lik[k] = v;
+              e->l[k] = (uint8_t) l;
+              break;
+            }
+          }
+        }
+        e->bin = (uint32_t) hist_bin (cls, h[0], h[2], c);
         ci[idx] = (uint32_t) nc;
         cb[idx >> 6] |= (uint64_t) 1 << (idx & 63);
         nc++;
       }
   free (cls->cand_bits);
   free (cls->cand_index);
-  free (cls->lik);
-  free (cls->bin);
+  free (cls->cand);
   cls->cand_bits = cb;
   cls->cand_index = ci;
-  cls->lik = lik;
-  cls->bin = bin;
+  cls->cand = cand;
   cls->n_cand = nc;
   cls->bits = bits;
   cls->shift = shift;
@@ -244,8 +283,7 @@ build_tables (cs_classifier *cls)
 nomem:
   free (cb);
   free (ci);
-  free (lik);
-  free (bin);
+  free (cand);
   return CS_ERR_NOMEM;
 }
 
@@ -267,9 +305,23 @@ free_map (cs_classifier *cls)
   free (cls->map);
   free (cls->rho);
   free (cls->cell_votes);
+  free (cls->zone);
+  free (cls->stack);
+  free (cls->fc_cell);
+  free (cls->fc_bin);
+  free (cls->xcell);
+  free (cls->row_x);
+  free (cls->row_idx);
+  cls->xcell = NULL;
+  cls->row_x = NULL;
+  cls->row_idx = NULL;
   cls->map = NULL;
   cls->rho = NULL;
   cls->cell_votes = NULL;
+  cls->zone = NULL;
+  cls->stack = NULL;
+  cls->fc_cell = cls->fc_bin = NULL;
+  cls->fc_cap = 0;
   cls->width = cls->height = cls->cols = cls->rows = 0;
 }
 
@@ -283,10 +335,21 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->map = malloc (n * sizeof (float));
   cls->rho = malloc (n * sizeof (float));
   cls->cell_votes = malloc (n * sizeof (int32_t));
-  if (!cls->map || !cls->rho || !cls->cell_votes) {
+  cls->zone = malloc ((size_t) cols * rows);
+  cls->stack = malloc ((size_t) cols * rows * sizeof (int));
+  cls->fc_cap = (long) width * height / 16 + 1024;
+  cls->fc_cell = malloc ((size_t) cls->fc_cap * sizeof (uint32_t));
+  cls->fc_bin = malloc ((size_t) cls->fc_cap * sizeof (uint32_t));
+  cls->xcell = malloc ((size_t) width * sizeof (uint16_t));
+  cls->row_x = malloc ((size_t) width * sizeof (uint16_t));
+  cls->row_idx = malloc ((size_t) width * sizeof (uint32_t));
+  if (!cls->map || !cls->rho || !cls->cell_votes || !cls->zone || !cls->stack
+      || !cls->fc_cell || !cls->fc_bin || !cls->xcell || !cls->row_x || !cls->row_idx) {
     free_map (cls);
     return CS_ERR_NOMEM;
   }
+  for (int x = 0; x < width; x++)
+    cls->xcell[x] = (uint16_t) (x / cell);
   cls->width = width;
   cls->height = height;
   cls->cols = cols;
@@ -352,6 +415,10 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
     return st;
   }
   cs_classifier_reset (cls);
+#if CS_HAVE_AVX2_PATH
+  __builtin_cpu_init ();
+  cls->avx2 = __builtin_cpu_supports ("avx2") && getenv ("CS_NO_AVX2") == NULL;
+#endif
   *out = cls;
   return CS_OK;
 }
@@ -363,8 +430,7 @@ cs_classifier_destroy (cs_classifier *cls)
     return;
   free (cls->cand_bits);
   free (cls->cand_index);
-  free (cls->lik);
-  free (cls->bin);
+  free (cls->cand);
   free (cls->hist);
   free (cls->frame_hist);
   free_map (cls);
@@ -395,70 +461,317 @@ cs_classifier_set_model (cs_classifier *cls, const cs_model *model)
 /* ---- per frame ----------------------------------------------------------------- */
 
 typedef struct {
-  double p_o, thr;
-  double floor_d, inv_binvol;
-  double sum_post;
+  float p_o, thr;
   long n_cand, n_target;
+  int overflow;      /* the candidate buffer was too small: skip the bg update */
 } frame_ctx;
 
-/* The hot loop over one row, for one pixel layout (inlined with constant offsets). */
-static inline __attribute__ ((always_inline)) void
-classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, int ro,
-    int go, int bo, int y, int x0, int w, uint8_t *prob, uint8_t *mask, int8_t *light)
+#if CS_HAVE_AVX2_PATH
+/* Phase 1 with AVX2: 8 pixels at a time, their table words fetched with one gather;
+ * a group without candidates (the vast majority) costs no store at all.
+ * Returns the number of candidates appended to xs/ids; *done = pixels consumed (the
+ * caller finishes the tail). Bit idx of the uint64 bitset is bit idx&31 of uint32
+ * word idx>>5 on this little-endian target. */
+__attribute__ ((target ("avx2"))) static int
+phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
+    const uint32_t *bits32, uint16_t *xs, uint32_t *ids, int *done)
 {
-  const uint64_t *cb = cls->cand_bits;
-  const int bits = cls->bits, shift = cls->shift, n = cls->n, cell = cls->cfg.map_cell;
-  const int cell_row = (y / cell) * cls->cols;
-  const uint8_t *p = src + (size_t) x0 * bpp;
-  for (int x = 0; x < w; x++, p += bpp) {
-    uint32_t idx = ((uint32_t) (p[ro] >> shift) << (2 * bits))
-        | ((uint32_t) (p[go] >> shift) << bits) | (uint32_t) (p[bo] >> shift);
-    if (!((cb[idx >> 6] >> (idx & 63)) & 1))
-      continue;
-    /* candidate: full MAP over conditions */
-    uint32_t k = cls->cand_index[idx];
-    int c = cell_row + (x0 + x) / cell;
-    const float *lk = cls->lik + (size_t) k * n;
-    const float *rho = cls->rho + (size_t) c * n;
-    float best = 0;
-    int bl = -1;
-    for (int l = 0; l < n; l++) {
-      float t = lk[l] * rho[l];
-      if (t > best) {
-        best = t;
-        bl = l;
+  const int shift = 8 - bits;
+  const __m128i cr = _mm_cvtsi32_si128 (8 * ro + shift);
+  const __m128i cg = _mm_cvtsi32_si128 (8 * go + shift);
+  const __m128i cbb = _mm_cvtsi32_si128 (8 * bo + shift);
+  const __m128i sr = _mm_cvtsi32_si128 (2 * bits), sg = _mm_cvtsi32_si128 (bits);
+  const __m256i lm = _mm256_set1_epi32 ((1 << bits) - 1);
+  const __m256i m31 = _mm256_set1_epi32 (31), one = _mm256_set1_epi32 (1);
+  const __m128i shuf = _mm_setr_epi8 (0, 1, 2, -1, 3, 4, 5, -1, 6, 7, 8, -1, 9, 10, 11,
+      -1);
+  uint32_t tmp[8] __attribute__ ((aligned (32)));
+  int m = 0, x = 0;
+  /* bpp 3 reads 16 bytes at 3x + 12: stay 10 pixels from the row end */
+  const int lim = bpp == 3 ? w - 10 : w - 8;
+  for (; x <= lim; x += 8) {
+    __m256i v;
+    if (bpp == 3) {
+      __m128i a = _mm_loadu_si128 ((const __m128i *) (p + 3 * (size_t) x));
+      __m128i b = _mm_loadu_si128 ((const __m128i *) (p + 3 * (size_t) x + 12));
+      v = _mm256_set_m128i (_mm_shuffle_epi8 (b, shuf), _mm_shuffle_epi8 (a, shuf));
+    } else {
+      v = _mm256_loadu_si256 ((const __m256i *) (p + 4 * (size_t) x));
+    }
+    __m256i r = _mm256_and_si256 (_mm256_srl_epi32 (v, cr), lm);
+    __m256i g = _mm256_and_si256 (_mm256_srl_epi32 (v, cg), lm);
+    __m256i b = _mm256_and_si256 (_mm256_srl_epi32 (v, cbb), lm);
+    __m256i idx = _mm256_or_si256 (_mm256_or_si256 (_mm256_sll_epi32 (r, sr),
+            _mm256_sll_epi32 (g, sg)), b);
+    __m256i word = _mm256_i32gather_epi32 ((const int *) bits32,
+        _mm256_srli_epi32 (idx, 5), 4);
+    __m256i bit = _mm256_and_si256 (_mm256_srlv_epi32 (word,
+            _mm256_and_si256 (idx, m31)), one);
+    int msk = _mm256_movemask_ps (_mm256_castsi256_ps (_mm256_slli_epi32 (bit, 31)));
+    if (msk) {
+      _mm256_store_si256 ((__m256i *) tmp, idx);
+      while (msk) {
+        int j = __builtin_ctz ((unsigned) msk);
+        xs[m] = (uint16_t) (x + j);
+        ids[m] = tmp[j];
+        m++;
+        msk &= msk - 1;
       }
     }
-    uint32_t bn = cls->bin[k];
-    double B = cls->hist[bn] * fc->inv_binvol + fc->floor_d;
-    double pt = fc->p_o * best;
-    double post = pt / (pt + (1.0 - fc->p_o) * B);
-    fc->n_cand++;
-    fc->sum_post += post;
-    cls->frame_hist[bn] += (float) (1.0 - post);
-    int pq = (int) (post * 255.0 + 0.5);
-    if (prob)
-      prob[x] = (uint8_t) pq;
-    if (post >= fc->thr) {
-      fc->n_target++;
-      cls->cell_votes[(size_t) c * n + bl]++;
-      if (mask)
-        mask[x] = 255;
-      if (light)
-        light[x] = (int8_t) bl;
-    }
   }
+  *done = x < 0 ? 0 : x;
+  return m;
+}
+#endif
+
+/* The hot loop over one row, for one pixel layout and table size (inlined with
+ * constant offsets and shifts). Phase 1 is branch-free: one table bit per pixel,
+ * compacting the candidates' columns; phase 2 evaluates only those. */
+static inline __attribute__ ((always_inline)) void
+classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, int ro,
+    int go, int bo, int bits, int y, int x0, int w, uint8_t *prob, uint8_t *mask,
+    int8_t *light)
+{
+  const uint64_t *cb = cls->cand_bits;
+  const int shift = 8 - bits, n = cls->n;
+  const int cell_row = (y / cls->cfg.map_cell) * cls->cols;
+  uint16_t *xs = cls->row_x;
+  uint32_t *ids = cls->row_idx;
+  const uint8_t *p = src + (size_t) x0 * bpp;
+  int m = 0, x = 0;
+#if CS_HAVE_AVX2_PATH
+  if (cls->avx2) {
+    m = phase1_avx2 (p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb, xs, ids, &x);
+    p += (size_t) x * bpp;
+  }
+#endif
+  for (; x < w; x++, p += bpp) {
+    uint32_t idx = ((uint32_t) (p[ro] >> shift) << (2 * bits))
+        | ((uint32_t) (p[go] >> shift) << bits) | (uint32_t) (p[bo] >> shift);
+    xs[m] = (uint16_t) x;
+    ids[m] = idx;
+    m += (int) ((cb[idx >> 6] >> (idx & 63)) & 1);
+  }
+  if (m == 0)
+    return;
+  if (fc->n_cand + m > cls->fc_cap)
+    fc->overflow = 1;
+  /* everything the loop reads goes into locals: the byte stores below may alias
+   * anything, and would otherwise force reloads of the classifier's fields */
+  const float p_o = fc->p_o, thr = fc->thr;
+  const int store_fc = !fc->overflow;
+  const cand_t *const cand = cls->cand;
+  const uint32_t *const cidx = cls->cand_index;
+  const uint16_t *const xcell = cls->xcell + x0;
+  const float *const rho_base = cls->rho;
+  int32_t *const votes = cls->cell_votes;
+  uint32_t *const fcell = cls->fc_cell + fc->n_cand, *const fbin = cls->fc_bin + fc->n_cand;
+  long nt = 0;
+  int vslot = -1, vrun = 0;    /* run-length of votes into one (cell, l) slot */
+  for (int i = 0; i < m; i++) {
+    /* candidate: MAP over its conditions with the map prior ρ (eq. 10–11) */
+    const int xi = xs[i];
+    const cand_t *e = &cand[cidx[ids[i]]];
+    const int c = cell_row + xcell[xi];
+    const float *rho = rho_base + (size_t) c * n;
+    /* branch-free max over the TOP_K (= 4) entries: which one wins varies from
+     * pixel to pixel, so a branch here mispredicts */
+    const float t0 = e->lik[0] * rho[e->l[0]], t1 = e->lik[1] * rho[e->l[1]];
+    const float t2 = e->lik[2] * rho[e->l[2]], t3 = e->lik[3] * rho[e->l[3]];
+    const int g01 = t1 > t0, g23 = t3 > t2;
+    const float b01 = g01 ? t1 : t0, b23 = g23 ? t3 : t2;
+    const int l01 = e->l[g01], l23 = e->l[2 + g23];
+    const int g = b23 > b01;
+    const float best = g ? b23 : b01;
+    const int bl = g ? l23 : l01;
+    const float pt = p_o * best;
+    const float post = pt / (pt + e->bg);
+    const int is_t = post >= thr;
+    const uint8_t pq = (uint8_t) (int) (post * 255.0f + 0.5f);
+    if (store_fc) {
+      fcell[i] = (uint32_t) c;
+      fbin[i] = e->bin;
+    }
+    const int slot = c * n + bl;
+    if (slot != vslot) {
+      if (vslot >= 0)
+        votes[vslot] += vrun;
+      vslot = slot;
+      vrun = 0;
+    }
+    vrun += is_t;
+    nt += is_t;
+    if (prob)
+      prob[xi] = pq;
+    if (mask)
+      mask[xi] = (uint8_t) (is_t ? 255 : 0);
+    if (light)
+      light[xi] = (int8_t) (is_t ? bl : -1);
+  }
+  if (vslot >= 0)
+    votes[vslot] += vrun;
+  fc->n_cand += m;
+  fc->n_target += nt;
 }
 
-#define ROW_LOOP(BPP, RO, GO, BO)                                              \
+/* Pixels of cell k inside roi. */
+static long
+cell_area (const cs_classifier *cls, int k, cs_rect roi)
+{
+  int cell = cls->cfg.map_cell;
+  int x0 = (k % cls->cols) * cell, y0 = (k / cls->cols) * cell;
+  int x1 = x0 + cell, y1 = y0 + cell;
+  if (x0 < roi.x) x0 = roi.x;
+  if (y0 < roi.y) y0 = roi.y;
+  if (x1 > roi.x + roi.width) x1 = roi.x + roi.width;
+  if (y1 > roi.y + roi.height) y1 = roi.y + roi.height;
+  return (x1 > x0 && y1 > y0) ? (long) (x1 - x0) * (y1 - y0) : 0;
+}
+
+static long
+cell_total (const cs_classifier *cls, int k)
+{
+  const int32_t *v = cls->cell_votes + (size_t) k * cls->n;
+  long s = 0;
+  for (int l = 0; l < cls->n; l++)
+    s += v[l];
+  return s;
+}
+
+/* The target zone, at cell resolution: seeded at the densest 3×3 block of target
+ * votes, grown over 8-connected "strong" cells (target fraction ≥ half the largest
+ * cell fraction, so a compact target is followed while speckled false detections
+ * next to it are not), then dilated by one cell to cover the target's rim.
+ * Marks cls->zone and returns the number of roi pixels inside it. */
+static long
+find_zone (cs_classifier *cls, cs_rect roi)
+{
+  const int cols = cls->cols, rows = cls->rows, nc = cols * rows;
+  memset (cls->zone, 0, (size_t) nc);
+  /* per-cell target fraction, kept in the flood-fill stack's memory as floats
+   * would alias; use the rho scratch instead (recomputed every frame) */
+  float *frac = cls->rho;
+  float fmax = 0;
+  for (int k = 0; k < nc; k++) {
+    long a = cell_area (cls, k, roi), v = cell_total (cls, k);
+    frac[k] = a > 0 ? (float) v / (float) a : 0.0f;
+    if (frac[k] > fmax)
+      fmax = frac[k];
+  }
+  if (fmax <= 0)
+    return 0;
+  long best = 0;
+  int bc = -1;
+  for (int r = 0; r < rows; r++)
+    for (int c = 0; c < cols; c++) {
+      long s = 0;
+      for (int rr = r - 1; rr <= r + 1; rr++)
+        for (int cc = c - 1; cc <= c + 1; cc++)
+          if (rr >= 0 && rr < rows && cc >= 0 && cc < cols)
+            s += cell_total (cls, rr * cols + cc);
+      if (s > best) {
+        best = s;
+        bc = r * cols + c;
+      }
+    }
+  if (bc < 0)
+    return 0;
+  float strong = 0.5f * fmax;
+  int sp = 0;
+  /* seed: the voted cells of the densest block */
+  for (int rr = bc / cols - 1; rr <= bc / cols + 1; rr++)
+    for (int cc = bc % cols - 1; cc <= bc % cols + 1; cc++) {
+      if (rr < 0 || rr >= rows || cc < 0 || cc >= cols)
+        continue;
+      int k = rr * cols + cc;
+      if (frac[k] > 0) {
+        cls->zone[k] = 2;
+        if (frac[k] >= strong)
+          cls->stack[sp++] = k;
+      }
+    }
+  while (sp > 0) {
+    int k = cls->stack[--sp], r = k / cols, c = k % cols;
+    for (int rr = r - 1; rr <= r + 1; rr++)
+      for (int cc = c - 1; cc <= c + 1; cc++) {
+        if (rr < 0 || rr >= rows || cc < 0 || cc >= cols)
+          continue;
+        int q = rr * cols + cc;
+        if (!cls->zone[q] && frac[q] >= strong) {
+          cls->zone[q] = 2;
+          cls->stack[sp++] = q;
+        }
+      }
+  }
+  /* dilate by one cell (value 1) */
+  for (int k = 0; k < nc; k++) {
+    if (cls->zone[k] != 2)
+      continue;
+    int r = k / cols, c = k % cols;
+    for (int rr = r - 1; rr <= r + 1; rr++)
+      for (int cc = c - 1; cc <= c + 1; cc++)
+        if (rr >= 0 && rr < rows && cc >= 0 && cc < cols && !cls->zone[rr * cols + cc])
+          cls->zone[rr * cols + cc] = 1;
+  }
+  long inside = 0;
+  for (int k = 0; k < nc; k++)
+    if (cls->zone[k])
+      inside += cell_area (cls, k, roi);
+  return inside;
+}
+
+/* Running background histogram, H ← (1−λ)H + λ·F/|F|, from the pixels of the window
+ * OUTSIDE the target zone (so the target never teaches the background, and false
+ * detections away from it do). λ ≥ 1/(frames+1) so the first frames are not diluted
+ * by the empty start. A frame with no target pixel only decays H: with nothing
+ * found, an undetected target could be what fills the window, and learning it as
+ * background would lock it out. */
+static void
+update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
+{
+  double lam = cls->cfg.bg_rate;
+  if (lam < 1.0 / (cls->frames + 1))
+    lam = 1.0 / (cls->frames + 1);
+  cls->frames++;
+  if (fc->n_target == 0 || fc->overflow) {
+    float a = (float) (1.0 - cls->cfg.bg_rate);
+    for (int i = 0; i < cls->n_bins; i++)
+      cls->hist[i] *= a;
+    return;
+  }
+  long inside = find_zone (cls, roi);
+  double ftot = (double) roi.width * roi.height - (double) inside;
+  if (ftot < 1)
+    return;
+  memset (cls->frame_hist, 0, (size_t) cls->n_bins * sizeof (float));
+  for (long i = 0; i < fc->n_cand; i++)
+    if (!cls->zone[cls->fc_cell[i]])
+      cls->frame_hist[cls->fc_bin[i]] += 1.0f;
+  float a = (float) (1.0 - lam), bsc = (float) (lam / ftot);
+  for (int i = 0; i < cls->n_bins; i++)
+    cls->hist[i] = a * cls->hist[i] + bsc * cls->frame_hist[i];
+}
+
+#define ROW_LOOP(BPP, RO, GO, BO, BITS)                                        \
   for (int y = roi.y; y < roi.y + roi.height; y++) {                           \
     size_t o = (size_t) y * out_stride + roi.x;                                \
     if (prob) memset (prob + o, 0, (size_t) roi.width);                        \
     if (mask) memset (mask + o, 0, (size_t) roi.width);                        \
     if (light) memset (light + o, 0xff, (size_t) roi.width);                   \
     classify_row (cls, &fc, img->data + (size_t) y * img->stride, BPP, RO, GO, \
-        BO, y, roi.x, roi.width, prob ? prob + o : NULL, mask ? mask + o : NULL, \
-        light ? light + o : NULL);                                             \
+        BO, BITS, y, roi.x, roi.width, prob ? prob + o : NULL,                 \
+        mask ? mask + o : NULL, light ? light + o : NULL);                     \
+  }
+
+#define ROW_LOOP_FMT(BITS)                                                     \
+  switch (img->format) {                                                       \
+    case CS_PIX_RGB: ROW_LOOP (3, 0, 1, 2, BITS); break;                       \
+    case CS_PIX_BGR: ROW_LOOP (3, 2, 1, 0, BITS); break;                       \
+    case CS_PIX_RGBX: case CS_PIX_RGBA: ROW_LOOP (4, 0, 1, 2, BITS); break;    \
+    case CS_PIX_BGRX: case CS_PIX_BGRA: ROW_LOOP (4, 2, 1, 0, BITS); break;    \
+    case CS_PIX_XRGB: ROW_LOOP (4, 1, 2, 3, BITS); break;                      \
+    case CS_PIX_XBGR: ROW_LOOP (4, 3, 2, 1, BITS); break;                      \
+    default: return CS_ERR_ARG;                                                \
   }
 
 cs_status
@@ -496,33 +809,38 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
       r[l] = mx > 0 ? r[l] / mx : 1.0f;
   }
   memset (cls->cell_votes, 0, (size_t) ncells * n * sizeof (int32_t));
-  memset (cls->frame_hist, 0, (size_t) cls->n_bins * sizeof (float));
-
-  frame_ctx fc = { cls->p_o, cls->cfg.threshold, cls->floor_density, cls->inv_binvol,
-    0, 0, 0 };
-  switch (img->format) {
-    case CS_PIX_RGB: ROW_LOOP (3, 0, 1, 2); break;
-    case CS_PIX_BGR: ROW_LOOP (3, 2, 1, 0); break;
-    case CS_PIX_RGBX: case CS_PIX_RGBA: ROW_LOOP (4, 0, 1, 2); break;
-    case CS_PIX_BGRX: case CS_PIX_BGRA: ROW_LOOP (4, 2, 1, 0); break;
-    case CS_PIX_XRGB: ROW_LOOP (4, 1, 2, 3); break;
-    case CS_PIX_XBGR: ROW_LOOP (4, 3, 2, 1); break;
-    default: return CS_ERR_ARG;
+  /* this frame's background term per candidate colour: (1 − p(o))·B(h) */
+  {
+    float q = (float) (1.0 - cls->p_o), inv = (float) cls->inv_binvol;
+    float fl = (float) cls->floor_density;
+    for (long k = 0; k < cls->n_cand; k++) {
+      cand_t *e = &cls->cand[k];
+      e->bg = q * (cls->hist[e->bin] * inv + fl);
+    }
+  }
+  frame_ctx fc = { (float) cls->p_o, (float) cls->cfg.threshold, 0, 0, 0 };
+  /* make room for every pixel of the roi as a candidate (grown once, kept) */
+  long need = (long) roi.width * roi.height;
+  if (need > cls->fc_cap) {
+    uint32_t *nc = realloc (cls->fc_cell, (size_t) need * sizeof (uint32_t));
+    if (nc)
+      cls->fc_cell = nc;
+    uint32_t *nb = realloc (cls->fc_bin, (size_t) need * sizeof (uint32_t));
+    if (nb)
+      cls->fc_bin = nb;
+    if (nc && nb)
+      cls->fc_cap = need;
+  }
+  if (cls->bits == 6) {
+    ROW_LOOP_FMT (6)
+  } else {
+    const int bits = cls->bits;
+    ROW_LOOP_FMT (bits)
   }
 
   long npix = (long) roi.width * roi.height;
 
-  /* running background histogram: H ← (1−λ)H + λ·F/ΣF, λ ≥ 1/(frames+1) so the
-   * first frames are not diluted by the empty start */
-  double lam = cls->cfg.bg_rate, ftot = (double) npix - fc.sum_post;
-  if (lam < 1.0 / (cls->frames + 1))
-    lam = 1.0 / (cls->frames + 1);
-  if (ftot > 0.5) {
-    float a = (float) (1.0 - lam), bsc = (float) (lam / ftot);
-    for (int i = 0; i < cls->n_bins; i++)
-      cls->hist[i] = a * cls->hist[i] + bsc * cls->frame_hist[i];
-  }
-  cls->frames++;
+  update_background (cls, &fc, roi);
 
   /* illumination map: voting in cells with target pixels, then decay (sec. 2.2.2) */
   long votes[CS_MODEL_MAX_CONDITIONS] = { 0 };
