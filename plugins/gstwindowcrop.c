@@ -16,8 +16,9 @@
  * The prediction is learned from the upstream custom event
  * "colorservo/window-feedback" (see `plugins/gstcsmeta.h`) that targetservo sends once
  * per frame and colorclassify lets through: the detected centre and spread, whether
- * the target was lost, and the image shift the camera command is expected to cause
- * (the paper's x_co, y_co). Without feedback — at start, after a flush, or when no
+ * the target was lost, and the image motion of the scene the camera command is
+ * expected to cause (shift-x/-y, minus the paper's x_co, y_co: eq. 49's input
+ * x̄ − x_co is x̄ + shift-x). Without feedback — at start, after a flush, or when no
  * feedback arrived for more than `lost-frames` frames — the window is the full frame
  * and the meta says `fallback=TRUE`. While the target is lost the window widens by
  * `widen` per frame around the last prediction; after `lost-frames` lost frames it

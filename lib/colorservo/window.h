@@ -8,12 +8,18 @@
  *
  *   u(k) = x̄(k) − x_co(k)                                          (eq. 49 input)
  *
- * with x̄(k) the detected centre and x_co(k) the camera control signal expressed as an
- * image shift in pixels: the displacement of the camera's view caused by the command
- * sent after frame k (a pan to the right by Δ px gives x_co = +Δ; a static scene point
- * then moves by −Δ in the image). So u(k) is where the target of frame k lies in the
- * coordinates of frame k+1 if it did not move itself. targetservo sends x_co, y_co as
- * the shift-x / shift-y fields of the "colorservo/window-feedback" event.
+ * with x̄(k) the detected centre and x_co(k) the camera control signal expressed in
+ * image pixels. We take the signal in the form the elements exchange it (the
+ * shift-x / shift-y fields of the "colorservo/window-feedback" event, see
+ * plugins/gstcsmeta.h; colorclassify reads them the same way): s(k) = the image
+ * motion of the SCENE that the command sent after frame k is expected to cause
+ * between frame k and k+1 (a pan to the right by Δ px gives s = −Δ: static points
+ * move left). The camera's own displacement is x_co = −s, so
+ *
+ *   u(k) = x̄(k) − x_co(k) = x̄(k) + s(k)
+ *
+ * is where the target of frame k lies in the coordinates of frame k+1 if it did not
+ * move itself. For a static camera s = 0 and u(k) = x̄(k).
  *
  * An M-th order NLMS filter (lms.h) with tap weights w(k) = [w_0 … w_{M−1}]ᵀ (eq. 48)
  * and tapped delay line u(k) = [u(k) u(k−1) … u(k−M+1)]ᵀ (eq. 49) works in two steps,
@@ -55,7 +61,7 @@
  * rectangle is clipped to the frame.
  *
  * Loss. Each lost frame widens the window geometrically around the last prediction
- * (size × widen^n after n lost frames, the centre moved by −x_co like a static point);
+ * (size × widen^n after n lost frames, the centre moved by s like a static point);
  * the first `lost_frames` lost frames in a row get such a widened window, the next one
  * falls back to the full frame (fallback = true). When the
  * target is found again the delay lines restart from the new detection (increments
@@ -106,8 +112,9 @@ typedef struct {
   double cx, cy;          /* detected centre x̄(k), ȳ(k) */
   double sigma_x, sigma_y;/* spread of the target's pixels (std. dev.); ≤ 0: use radius */
   double radius;          /* fitted radius, used when σ is not given (σ = r/2); ≥ 0 */
-  double shift_x, shift_y;/* x_co(k), y_co(k): view displacement caused by the camera
-                             command (see above); 0 for a static camera */
+  double shift_x, shift_y;/* s(k): image motion of the scene the camera command is
+                             expected to cause before the next frame (= −x_co, see
+                             above; the event's shift-x/-y); 0 for a static camera */
 } cs_window_obs;
 
 /* The search window for the next frame. */

@@ -337,7 +337,7 @@ cs_window_predictor_get_config (const cs_window_predictor *p, cs_window_config *
 }
 
 /* The two steps of section 3.5 for one filter. `x` is the desired output of this frame
- * (x̄(k) or σ(k)) and `u` the new input sample u(k) (x̄(k) − x_co(k), or σ(k)).
+ * (x̄(k) or σ(k)) and `u` the new input sample u(k) (x̄(k) − x_co(k) = x̄(k) + s(k), or σ(k)).
  * Returns the prediction for the next frame. */
 static double
 filter_step (axis_filter *a, cs_window_form form, double x, double u)
@@ -407,8 +407,8 @@ cs_window_predictor_update (cs_window_predictor *p, const cs_window_obs *obs,
     if (p->tracking) {
       p->lost_count++;
       /* the last prediction follows the view like a static point */
-      p->pred_c[0] -= shift[0];
-      p->pred_c[1] -= shift[1];
+      p->pred_c[0] += shift[0];
+      p->pred_c[1] += shift[1];
       if (p->lost_count > c->lost_frames)
         p->fallback = true;
     }
@@ -440,7 +440,7 @@ cs_window_predictor_update (cs_window_predictor *p, const cs_window_obs *obs,
   }
 
   for (int a = 0; a < 2; a++) {
-    p->pred_c[a] = filter_step (&p->f[F_POS_X + a], c->form, pos[a], pos[a] - shift[a]);
+    p->pred_c[a] = filter_step (&p->f[F_POS_X + a], c->form, pos[a], pos[a] + shift[a]);
     double s = filter_step (&p->f[F_SIG_X + a], c->form, sig[a], sig[a]);
     p->pred_s[a] = s > 0.0 ? s : 0.0;
   }

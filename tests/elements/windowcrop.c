@@ -390,14 +390,15 @@ GST_END_TEST;
 
 GST_START_TEST (test_camera_shift)
 {
-  /* a static target seen by a panning camera: 6 px/frame view shift (x_co) moves the
-   * target −6 px/frame in the image; the window must lead it from the first frame */
+  /* a static target seen by a camera panning right: the scene moves −6 px/frame in
+   * the image (shift-x = −6, the paper's x_co = +6); the window must lead the target
+   * from the first frame */
   GstHarness *h = new_harness ("RGB", FW, FH, NULL);
   GstCsWindow w;
   gst_buffer_unref (push_pull (h, "RGB", FW, FH, 0));
   gdouble x = 250.0;
   for (gint k = 0; k < 5; k++) {
-    send_feedback (h, FALSE, x, 120.0, 4.0, 6.0, 0.0);
+    send_feedback (h, FALSE, x, 120.0, 4.0, -6.0, 0.0);
     x -= 6.0;
     GstBuffer *out = push_pull (h, "RGB", FW, FH, k + 1);
     fail_unless (gst_cs_buffer_get_window (out, &w));

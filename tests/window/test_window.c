@@ -105,8 +105,8 @@ typedef struct {
 } run_result;
 
 /* Runs n frames. camera_gain > 0: a P-controller pans the view by gain × the detected
- * offset, applied CAM_LATENCY frames later (a real head lags its command); the view
- * displacement between this frame and the next is reported as eq. 49's x_co unless
+ * offset, applied CAM_LATENCY frames later (a real head lags its command); the scene's
+ * image motion between this frame and the next (−x_co of eq. 49) is reported unless
  * hide_shift. */
 #define CAM_LATENCY 2
 static run_result
@@ -168,8 +168,9 @@ run (traj_kind kind, int n, cs_window_form form, double noise_px, double camera_
     cmd_x[0] = camera_gain > 0 && in_frame ? camera_gain * (obs.cx - 0.5 * W) : 0.0;
     cmd_y[0] = camera_gain > 0 && in_frame ? camera_gain * (obs.cy - 0.5 * H) : 0.0;
     const double sx = cmd_x[CAM_LATENCY], sy = cmd_y[CAM_LATENCY];
-    obs.shift_x = hide_shift ? 0.0 : sx;
-    obs.shift_y = hide_shift ? 0.0 : sy;
+    /* the view moves by +sx: the scene moves by −sx in the image (s = −x_co) */
+    obs.shift_x = hide_shift ? 0.0 : -sx;
+    obs.shift_y = hide_shift ? 0.0 : -sy;
     ck_assert_int_eq (cs_window_predictor_update (p, &obs, &win), CS_OK);
     pan_x += sx;
     pan_y += sy;
@@ -358,7 +359,7 @@ START_TEST (test_loss_widening_and_fallback)
     ck_assert_int_eq (w.lost_count, n);
     ck_assert_double_eq_tol (w.width, w0 * pow (1.5, n), 1e-6);
     ck_assert_double_eq_tol (w.height, h0 * pow (1.5, n), 1e-6);
-    ck_assert_double_eq_tol (w.cx, cx0 - 10.0 * n, 1e-9);  /* follows the view */
+    ck_assert_double_eq_tol (w.cx, cx0 + 10.0 * n, 1e-9);  /* moves with the scene */
   }
   ck_assert_int_eq (cs_window_predictor_update (p, &lost, &w), CS_OK);
   ck_assert (w.fallback);                      /* the 5th lost frame: full frame */
