@@ -72,7 +72,7 @@ typedef struct {
   int hold;               /* consecutive updates for both criteria, 1..10000 (default 15) */
   double converge_npe;    /* (0, 10] (default 0.25) */
   double converge_drift;  /* (0, 10] (default 0.1) */
-  double diverge_npe;     /* > converge_npe (default 2.0) */
+  double diverge_npe;     /* > converge_npe (default 1.0: worse than predicting 0) */
   double noise_floor;     /* ≥ 0, units of y (default 0.01) */
   double param_bound;     /* > 0 (default 10) */
   double pole_bound;      /* > 0 (default 1.05) */

@@ -8,9 +8,9 @@
  *   u = (−sin t·sin p, cos t, −sin t·cos p).
  * The target's ray in the camera, ((u_px − c_x)/f_x, (c_y − v_px)/f_y, 1), rotated into
  * the world gives azimuth = atan2(X, Z) and elevation = atan2(Y, √(X² + Z²)); for tilt
- * = 0 these are exactly pan + α and β (eq. 16–17), and pan + α, tilt + β to first order
- * otherwise — the paper's "pose of the camera and orientation angles of the target
- * image".
+ * = 0 the azimuth is exactly pan + α (eq. 16), and (azimuth, elevation) = (pan + α,
+ * tilt + β) to first order otherwise — the paper's "pose of the camera and orientation
+ * angles of the target image", done exactly.
  * Distance from the known target size (similar triangles):
  *   d = f·D / (2·r)        f = √(f_x·f_y) px, D target diameter m, r fitted radius px
  * low-pass filtered (first order, time constant tau): d̄ ← d̄ + (dt/(tau + dt))·(d − d̄).

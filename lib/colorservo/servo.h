@@ -67,7 +67,9 @@ typedef struct {
   double zeta;          /* desired damping (default 0.9) */
   bool use_s_poles;     /* true: use s_re/s_im instead of wn/zeta */
   double s_re[2], s_im[2];   /* desired s-plane poles (real pair or conjugate pair) */
-  cs_ident_config ident;     /* identification (defaults of ident.h) */
+  cs_ident_config ident;     /* identification (defaults of ident.h, except bias = false
+                                and pole_bound = 1.2: the output has no disturbance and
+                                the head integrates) */
   int init_frames;      /* minimum frames in phase 1, 1..100000 (default 45) */
   int lost_frames;      /* lost frames before falling back to phase 1, ≥ 1 (15) */
   int coast_frames;     /* lost frames phase 2 keeps the feed-forward, ≥ 0 (5) */

@@ -33,7 +33,7 @@ cs_ident_config_default (cs_ident_config *cfg)
   cfg->hold = 15;
   cfg->converge_npe = 0.25;
   cfg->converge_drift = 0.1;
-  cfg->diverge_npe = 2.0;
+  cfg->diverge_npe = 1.0;
   cfg->noise_floor = 0.01;
   cfg->param_bound = 10.0;
   cfg->pole_bound = 1.05;

@@ -41,6 +41,10 @@ cs_servo_config_default (cs_servo_config *c)
   c->s_re[0] = c->s_re[1] = -6.0;
   c->s_im[0] = c->s_im[1] = 0.0;
   cs_ident_config_default (&c->ident);
+  /* the identification output −(pose − anchor) has no disturbance: no bias tap; the
+   * head integrates, so allow the estimate of that pole to stray a little past 1 */
+  c->ident.bias = false;
+  c->ident.pole_bound = 1.2;
   c->init_frames = 45;
   c->lost_frames = 15;
   c->coast_frames = 5;
@@ -392,8 +396,11 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   }
 
   /* 4. command, limited */
-  const double lo = fmax (-c->max_rate, (c->min_angle - pose) / T);
-  const double hi = fmin (c->max_rate, (c->max_angle - pose) / T);
+  /* rate window: the next angle pose + rate·T inside the limits, |rate| ≤ max_rate
+   * (both bounds themselves within ±max_rate, so a pose already beyond a limit gives
+   * the fastest allowed return) */
+  const double lo = clampd ((c->min_angle - pose) / T, -c->max_rate, c->max_rate);
+  const double hi = clampd ((c->max_angle - pose) / T, -c->max_rate, c->max_rate);
   const double *xt = cs_kalman_state (ax->tgt);
   const double w_t = ax->tgt_init && isfinite (xt[1]) ? xt[1] : 0.0;
   double u_ff = 0.0, rate = 0.0;

@@ -1,0 +1,393 @@
+/* control/servo: the two-phase servo closed around the simulated head (plant.h):
+ * centring error vs PI alone on a pass-by, limits, NaN safety, lost-target fallback,
+ * configuration errors. */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "colorservo/plant.h"
+#include "colorservo/servo.h"
+
+#define T (1.0 / 30.0)
+
+typedef struct {
+  double err2[400];   /* true squared centring error per frame, deg² */
+  int switch_frame;   /* first frame in phase 2, −1 never */
+  int frames;
+  double max_abs_pan;
+} run_result;
+
+static void
+plant_passby (cs_plant_config *pc)
+{
+  cs_plant_config_default (pc);
+  pc->traj.type = CS_TRAJ_LINEAR;
+  pc->traj.p0[0] = -4.5;
+  pc->traj.p0[1] = 0.4;
+  pc->traj.p0[2] = 3.0;
+  pc->traj.v[0] = 1.5;      /* passes 3 m in front at 1.5 m/s: up to 29 deg/s */
+  pc->initial_pan = atan2 (-4.5, 3.0) * 180 / M_PI + 5.0;  /* target 5° off-centre */
+  pc->seed = 11;
+}
+
+/* Runs pan and tilt servos on the plant for n frames, velocity commands, head pose
+ * fed back (as pantiltsink reports it). */
+static void
+run_loop (const cs_plant_config *pc, const cs_servo_config *sc, int n, run_result *r)
+{
+  cs_plant *pl;
+  ck_assert_int_eq (cs_plant_create (pc, &pl), CS_OK);
+  cs_servo_config tc = *sc;
+  tc.min_angle = -60;
+  tc.max_angle = 60;
+  cs_servo_axis *pan, *tilt;
+  ck_assert_int_eq (cs_servo_axis_create (sc, &pan), CS_OK);
+  ck_assert_int_eq (cs_servo_axis_create (&tc, &tilt), CS_OK);
+  cs_head_pose hp = cs_head_get_pose (cs_plant_head (pl));
+  cs_servo_axis_reset (pan, hp.pan);
+  cs_servo_axis_reset (tilt, hp.tilt);
+  r->switch_frame = -1;
+  r->frames = n;
+  r->max_abs_pan = 0;
+  for (int k = 0; k < n; k++) {
+    cs_target m;
+    cs_plant_truth tr;
+    ck_assert_int_eq (cs_plant_observe (pl, &m, &tr), CS_OK);
+    double a = 0, b = 0;
+    if (!m.lost)
+      ck_assert_int_eq (cs_camera_pixel_to_angles (&pc->camera, m.cx, m.cy, &a, &b), CS_OK);
+    cs_servo_input ip = { a, !m.lost, tr.pose.pan, true, T };
+    cs_servo_input it = { b, !m.lost, tr.pose.tilt, true, T };
+    cs_servo_output op, ot;
+    ck_assert_int_eq (cs_servo_axis_step (pan, &ip, &op), CS_OK);
+    ck_assert_int_eq (cs_servo_axis_step (tilt, &it, &ot), CS_OK);
+    ck_assert (isfinite (op.rate) && isfinite (ot.rate));
+    cs_head_move (cs_plant_head (pl), op.rate, ot.rate);
+    r->err2[k] = tr.visible ? tr.alpha * tr.alpha + tr.beta * tr.beta : 30.0 * 30.0;
+    if (op.phase == CS_SERVO_PHASE_FEEDBACK && r->switch_frame < 0)
+      r->switch_frame = k;
+    r->max_abs_pan = fmax (r->max_abs_pan, fabs (tr.pose.pan));
+    ck_assert_int_eq (cs_plant_step (pl, T), CS_OK);
+  }
+  cs_servo_axis_destroy (pan);
+  cs_servo_axis_destroy (tilt);
+  cs_plant_destroy (pl);
+}
+
+static double
+rms_from (const run_result *r, int from)
+{
+  double s = 0;
+  int n = 0;
+  for (int k = from; k < r->frames; k++, n++)
+    s += r->err2[k];
+  return n ? sqrt (s / n) : INFINITY;
+}
+
+START_TEST (test_passby_beats_pi)
+{
+  cs_plant_config pc;
+  plant_passby (&pc);
+  cs_servo_config two, pi;
+  cs_servo_config_default (&two);
+  pi = two;
+  pi.init_frames = 100000;          /* never leaves phase 1: PI alone */
+  run_result rt, rp;
+  run_loop (&pc, &two, 180, &rt);
+  run_loop (&pc, &pi, 180, &rp);
+  ck_assert_msg (rt.switch_frame >= two.init_frames && rt.switch_frame < 130,
+      "switched to phase 2 at frame %d", rt.switch_frame);
+  ck_assert_int_eq (rp.switch_frame, -1);
+  /* identical up to the switch (same plant, same noise, same PI) */
+  for (int k = 0; k < rt.switch_frame; k++)
+    ck_assert_double_eq_tol (rt.err2[k], rp.err2[k], 1e-9);
+  const double e_two = rms_from (&rt, rt.switch_frame), e_pi = rms_from (&rp, rt.switch_frame);
+  printf ("pass-by, frames %d..179: RMS centring error two-phase %.3f deg, PI alone %.3f deg"
+      " (%.0f%% lower); whole run %.3f vs %.3f deg\n", rt.switch_frame, e_two, e_pi,
+      100 * (1 - e_two / e_pi), rms_from (&rt, 0), rms_from (&rp, 0));
+  ck_assert_msg (e_two <= 0.7 * e_pi, "two-phase %.3f vs PI %.3f", e_two, e_pi);
+  ck_assert_double_lt (rms_from (&rt, 0), rms_from (&rp, 0));
+}
+END_TEST
+
+START_TEST (test_circle_tracks)
+{
+  /* a frontal circle exercises both axes; the target stays in view all along */
+  cs_plant_config pc;
+  cs_plant_config_default (&pc);
+  pc.traj.type = CS_TRAJ_CIRCLE;
+  pc.traj.p0[0] = 0.0;
+  pc.traj.p0[2] = 4.0;
+  pc.traj.amp = 1.0;
+  pc.traj.omega = 1.0;
+  pc.initial_pan = atan2 (1.0, 4.0) * 180 / M_PI;
+  pc.dropout = 0.05;
+  cs_servo_config sc;
+  cs_servo_config_default (&sc);
+  run_result r;
+  run_loop (&pc, &sc, 300, &r);
+  ck_assert_int_ge (r.switch_frame, 0);
+  const double e = rms_from (&r, r.switch_frame);
+  printf ("circle (1 m at 4 m, 1 rad/s, 5%% dropouts): RMS %.3f deg after frame %d\n", e,
+      r.switch_frame);
+  ck_assert_double_lt (e, 1.0);
+  for (int k = 0; k < r.frames; k++)
+    ck_assert_msg (r.err2[k] < 20.0 * 20.0, "frame %d: error %.1f deg", k, sqrt (r.err2[k]));
+}
+END_TEST
+
+START_TEST (test_limits_hold)
+{
+  /* servo limits narrower than the head: ±30°, 50 deg/s; target steps to 500° */
+  cs_servo_config sc;
+  cs_servo_config_default (&sc);
+  sc.min_angle = -30;
+  sc.max_angle = 30;
+  sc.max_rate = 50;
+  cs_head_config hc;
+  cs_head_config_default (&hc);
+  cs_head *h;
+  ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+  for (int mode = 0; mode < 2; mode++) {          /* 0: velocity, 1: absolute */
+    cs_servo_axis *ax;
+    ck_assert_int_eq (cs_servo_axis_create (&sc, &ax), CS_OK);
+    cs_head_reset (h);
+    double worst_rate = 0, worst_sp = 0, worst_pose = 0;
+    for (int k = 0; k < 300; k++) {
+      cs_head_pose hp = cs_head_get_pose (h);
+      const double target = k < 150 ? 500.0 : -500.0;
+      cs_servo_input in = { target - hp.pan, true, hp.pan, true, T };
+      cs_servo_output o;
+      ck_assert_int_eq (cs_servo_axis_step (ax, &in, &o), CS_OK);
+      worst_rate = fmax (worst_rate, fabs (o.rate));
+      worst_sp = fmax (worst_sp, fabs (o.setpoint));
+      /* the next commanded angle stays inside, or (head already beyond after its
+       * braking overshoot) the command points back inside */
+      ck_assert (hp.pan + o.u <= 30.0 + 1e-9 || o.u < 0);
+      ck_assert (hp.pan + o.u >= -30.0 - 1e-9 || o.u > 0);
+      if (mode == 0)
+        cs_head_move (h, o.rate, 0);
+      else
+        cs_head_goto (h, o.setpoint, 0);
+      cs_head_step (h, T);
+      worst_pose = fmax (worst_pose, fabs (cs_head_get_pose (h).pan));
+    }
+    ck_assert_double_le (worst_rate, 50.0 + 1e-9);
+    ck_assert_double_le (worst_sp, 30.0 + 1e-9);
+    /* the head itself overshoots the commanded limit by its braking lag (latency +
+     * velocity loop ≈ 0.1 s at max_rate) */
+    ck_assert_msg (worst_pose < 30.0 + 0.1 * sc.max_rate, "mode %d: head reached %.2f deg", mode, worst_pose);
+    ck_assert_double_gt (worst_pose, 25.0);     /* and it did go there */
+    cs_servo_axis_destroy (ax);
+  }
+  cs_head_destroy (h);
+}
+END_TEST
+
+START_TEST (test_never_nan)
+{
+  cs_servo_config sc;
+  cs_servo_config_default (&sc);
+  cs_servo_axis *ax;
+  ck_assert_int_eq (cs_servo_axis_create (&sc, &ax), CS_OK);
+  const double bad[] = { NAN, INFINITY, -INFINITY };
+  int refused = 0;
+  for (int k = 0; k < 600; k++) {
+    cs_servo_input in = { 2.0 * sin (k * 0.05), true, 10.0 * sin (k * 0.01), true, T };
+    const int kind = k % 7;
+    if (kind == 3)
+      in.y = bad[k % 3];
+    else if (kind == 5)
+      in.pose = bad[(k / 7) % 3];
+    else if (kind == 6 && k % 2)
+      in.dt = bad[(k / 5) % 3];
+    cs_servo_output o;
+    cs_status st = cs_servo_axis_step (ax, &in, &o);
+    const bool is_bad = !isfinite (in.y) || !isfinite (in.pose) || !isfinite (in.dt);
+    ck_assert_int_eq (st, is_bad ? CS_ERR_NUMERIC : CS_OK);
+    if (is_bad) {
+      refused++;
+      ck_assert (o.held);
+      ck_assert_double_eq (o.rate, 0.0);
+    }
+    ck_assert (isfinite (o.u) && isfinite (o.rate) && isfinite (o.setpoint) &&
+        isfinite (o.target_angle) && isfinite (o.target_rate) && isfinite (o.pose));
+  }
+  ck_assert_int_gt (refused, 100);
+  /* a lost frame with a NaN y is not an error (y is ignored) */
+  cs_servo_input lost = { NAN, false, 0, true, T };
+  cs_servo_output o;
+  ck_assert_int_eq (cs_servo_axis_step (ax, &lost, &o), CS_OK);
+  ck_assert_int_eq (cs_servo_axis_step (ax, NULL, &o), CS_ERR_ARG);
+  cs_servo_axis_destroy (ax);
+}
+END_TEST
+
+START_TEST (test_lost_fallback)
+{
+  cs_plant_config pc;
+  cs_plant_config_default (&pc);
+  pc.traj.type = CS_TRAJ_STATIC;
+  pc.traj.p0[0] = 0.3;
+  pc.traj.p0[2] = 3.0;
+  cs_plant *pl;
+  ck_assert_int_eq (cs_plant_create (&pc, &pl), CS_OK);
+  cs_servo_config sc;
+  cs_servo_config_default (&sc);
+  sc.excitation = 3.0;               /* a static target: probe so the model converges */
+  cs_servo_axis *ax;
+  ck_assert_int_eq (cs_servo_axis_create (&sc, &ax), CS_OK);
+  int phase2_at = -1, back_at = -1;
+  for (int k = 0; k < 400; k++) {
+    cs_target m;
+    cs_plant_truth tr;
+    cs_plant_observe (pl, &m, &tr);
+    double a = 0, b = 0;
+    cs_camera_pixel_to_angles (&pc.camera, m.cx, m.cy, &a, &b);
+    const bool hidden = k >= 250;    /* the target disappears for good */
+    cs_servo_input in = { a, !m.lost && !hidden, tr.pose.pan, true, T };
+    cs_servo_output o;
+    ck_assert_int_eq (cs_servo_axis_step (ax, &in, &o), CS_OK);
+    if (phase2_at < 0 && o.phase == CS_SERVO_PHASE_FEEDBACK)
+      phase2_at = k;
+    if (hidden && back_at < 0 && o.phase == CS_SERVO_PHASE_PI)
+      back_at = k;
+    if (hidden && k > 250 + sc.coast_frames)
+      ck_assert_double_eq (o.rate, 0.0);     /* stops after coasting */
+    cs_head_move (cs_plant_head (pl), o.rate, 0);
+    cs_plant_step (pl, T);
+  }
+  ck_assert_msg (phase2_at > 0 && phase2_at < 250, "phase 2 at %d", phase2_at);
+  ck_assert_int_eq (back_at, 250 + sc.lost_frames);
+  cs_servo_axis_destroy (ax);
+  cs_plant_destroy (pl);
+}
+END_TEST
+
+START_TEST (test_live_config)
+{
+  cs_servo_config sc;
+  cs_servo_config_default (&sc);
+  cs_servo_axis *ax;
+  ck_assert_int_eq (cs_servo_axis_create (&sc, &ax), CS_OK);
+  cs_servo_input in = { 5.0, true, 0, true, T };
+  cs_servo_output o;
+  cs_servo_axis_step (ax, &in, &o);
+  cs_servo_config c2 = sc;
+  c2.max_rate = 10;
+  c2.kp = 1;
+  ck_assert_int_eq (cs_servo_axis_set_config (ax, &c2), CS_OK);
+  cs_servo_axis_step (ax, &in, &o);
+  ck_assert_double_le (fabs (o.rate), 10.0);
+  c2.max_rate = -1;
+  ck_assert_int_eq (cs_servo_axis_set_config (ax, &c2), CS_ERR_ARG);
+  cs_servo_config got;
+  cs_servo_axis_get_config (ax, &got);
+  ck_assert_double_eq (got.max_rate, 10.0);
+  cs_servo_axis_destroy (ax);
+}
+END_TEST
+
+START_TEST (test_bad_config)
+{
+  cs_servo_config ok;
+  cs_servo_config_default (&ok);
+  cs_servo_axis *ax = (cs_servo_axis *) 1;
+  ck_assert_int_eq (cs_servo_axis_create (NULL, &ax), CS_ERR_ARG);
+  ck_assert_ptr_null (ax);
+  ck_assert_int_eq (cs_servo_axis_create (&ok, NULL), CS_ERR_ARG);
+  for (int i = 0; i < 22; i++) {
+    cs_servo_config c = ok;
+    switch (i) {
+      case 0: c.period = 0; break;
+      case 1: c.period = 2; break;
+      case 2: c.kp = -1; break;
+      case 3: c.ki = NAN; break;
+      case 4: c.wn = 0; break;
+      case 5: c.zeta = -0.5; break;
+      case 6: c.wn = 500; c.zeta = 0.1; break;          /* outside the primary strip */
+      case 7: c.use_s_poles = true; c.s_re[0] = 1; break;
+      case 8: c.use_s_poles = true; c.s_im[0] = 2; break; /* not a conjugate pair */
+      case 9: c.ident.mu = 3; break;
+      case 10: c.init_frames = 0; break;
+      case 11: c.lost_frames = 0; break;
+      case 12: c.coast_frames = -1; break;
+      case 13: c.min_angle = 10; c.max_angle = 10; break;
+      case 14: c.max_angle = INFINITY; break;
+      case 15: c.max_rate = 0; break;
+      case 16: c.obs_q = 0; break;
+      case 17: c.obs_r = -1; break;
+      case 18: c.target_q = NAN; break;
+      case 19: c.target_r = 0; break;
+      case 20: c.excitation = -1; break;
+      case 21: c.seed = 0; break;
+    }
+    ck_assert_msg (cs_servo_config_validate (&c) == CS_ERR_ARG, "case %d accepted", i);
+    ck_assert_msg (cs_servo_axis_create (&c, &ax) == CS_ERR_ARG, "case %d created", i);
+  }
+  /* the plant refuses bad configurations too */
+  cs_plant_config pc;
+  cs_plant *pl = (cs_plant *) 1;
+  for (int i = 0; i < 8; i++) {
+    cs_plant_config_default (&pc);
+    switch (i) {
+      case 0: pc.camera.fx = 0; break;
+      case 1: pc.target_diameter = 0; break;
+      case 2: pc.noise_px = -1; break;
+      case 3: pc.dropout = 1.5; break;
+      case 4: pc.traj.type = (cs_traj_type) 9; break;
+      case 5: pc.traj.type = CS_TRAJ_APPROACH; pc.traj.v[0] = 0; break;
+      case 6: pc.head.latency = 5; break;
+      case 7: pc.traj.p0[1] = NAN; break;
+    }
+    ck_assert_msg (cs_plant_create (&pc, &pl) == CS_ERR_ARG, "plant case %d", i);
+    ck_assert_ptr_null (pl);
+  }
+}
+END_TEST
+
+START_TEST (test_trajectories)
+{
+  cs_trajectory tr = { .type = CS_TRAJ_CIRCLE, .p0 = { 0, 1, 5 }, .amp = 2, .omega = 0.5 };
+  double p[3];
+  for (double t = 0; t < 20; t += 0.7) {
+    ck_assert_int_eq (cs_trajectory_eval (&tr, t, p), CS_OK);
+    ck_assert_double_eq_tol (hypot (p[0], p[1] - 1), 2.0, 1e-12);
+    ck_assert_double_eq_tol (p[2], 5.0, 1e-12);
+  }
+  cs_trajectory ap = { .type = CS_TRAJ_APPROACH, .p0 = { 0, 0, 6 }, .v = { 0, 0, -3 },
+    .amp = 4, .omega = 1 };
+  double dmin = 1e9, dmax = 0;
+  for (double t = 0; t < 10; t += 0.05) {
+    cs_trajectory_eval (&ap, t, p);
+    dmin = fmin (dmin, p[2]);
+    dmax = fmax (dmax, p[2]);
+  }
+  ck_assert_double_eq_tol (dmin, 2.0, 1e-3);
+  ck_assert_double_eq_tol (dmax, 10.0, 1e-3);
+  ck_assert_int_eq (cs_trajectory_eval (&ap, NAN, p), CS_ERR_ARG);
+}
+END_TEST
+
+int
+main (void)
+{
+  Suite *s = suite_create ("control/servo");
+  TCase *tc = tcase_create ("servo");
+  tcase_set_timeout (tc, 100);
+  tcase_add_test (tc, test_passby_beats_pi);
+  tcase_add_test (tc, test_circle_tracks);
+  tcase_add_test (tc, test_limits_hold);
+  tcase_add_test (tc, test_never_nan);
+  tcase_add_test (tc, test_lost_fallback);
+  tcase_add_test (tc, test_live_config);
+  tcase_add_test (tc, test_bad_config);
+  tcase_add_test (tc, test_trajectories);
+  suite_add_tcase (s, tc);
+  SRunner *sr = srunner_create (s);
+  srunner_run_all (sr, CK_NORMAL);
+  int failed = srunner_ntests_failed (sr);
+  srunner_free (sr);
+  return failed ? EXIT_FAILURE : EXIT_SUCCESS;
+}
