@@ -578,13 +578,24 @@ cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *pro
       dt.ellipse_ok = cs_fit_ellipse_direct (pts.data (), np, &dt.ellipse_cx,
           &dt.ellipse_cy, &dt.ellipse_major, &dt.ellipse_minor, &dt.ellipse_angle) == CS_OK;
       /* A fit far bigger than the component's outline is a degenerate conic. */
-      if (dt.ellipse_ok && dt.ellipse_major > 2.0 * (bw + bh))
+      if (dt.ellipse_ok && (dt.ellipse_major > 2.0 * (bw + bh) ||
+              std::fabs (dt.ellipse_cx - (bx + roi.x + (bw - 1) / 2.0)) > bw + bh ||
+              std::fabs (dt.ellipse_cy - (by + roi.y + (bh - 1) / 2.0)) > bw + bh))
         dt.ellipse_ok = false;
     }
     if ((cfg.fit & CS_BLOB_FIT_CIRCLE) && np >= 3) {
       dt.circle_ok = cs_fit_circle_robust (pts.data (), np, cfg.ransac_iterations, cfg.seed,
           &dt.circle_cx, &dt.circle_cy, &dt.circle_r, &dt.circle_inlier_ratio,
           &dt.circle_rms) == CS_OK;
+      /* A circle must explain the component: not much larger than its bbox, centred
+       * near it, and supported by a fair share of the outline (else a ragged or
+       * straight outline gave a near-degenerate triple). */
+      const double ext = std::max (bw, bh);
+      const double bcx = bx + roi.x + (bw - 1) / 2.0, bcy = by + roi.y + (bh - 1) / 2.0;
+      if (dt.circle_ok && (dt.circle_r > 1.5 * ext + 2.0 ||
+              std::fabs (dt.circle_cx - bcx) > ext || std::fabs (dt.circle_cy - bcy) > ext ||
+              dt.circle_inlier_ratio < 0.25))
+        dt.circle_ok = false;
     }
 
     cs_target t = cs_target_lost ();

@@ -325,6 +325,40 @@ START_TEST (test_empty_and_specks)
 }
 END_TEST
 
+/* Shapes no circle explains (a bar, an L): the record stays finite and near the shape. */
+START_TEST (test_degenerate_shapes)
+{
+  uint8_t *m = calloc (W * H, 1);
+  for (int y = 97; y < 103; y++)
+    for (int x = 40; x < 200; x++)
+      m[y * W + x] = 255;
+  cs_blob *b = make_blob (CS_BLOB_FIT_BOTH);
+  cs_target t;
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+  ck_assert (!t.lost);
+  ck_assert (isfinite (t.cx) && isfinite (t.cy) && isfinite (t.radius));
+  ck_assert_msg (fabs (t.cx - 119.5) < 10 && fabs (t.cy - 99.5) < 10, "bar: %.1f,%.1f",
+      t.cx, t.cy);
+  ck_assert (t.radius < 160);
+  cs_blob_detail d;
+  cs_blob_get_detail (b, &d);
+  /* the bar is a long thin ellipse (the outline points of the long edges stretch the
+   * algebraic fit beyond the half-length 80), not a circle */
+  ck_assert (d.ellipse_ok);
+  ck_assert_msg (d.ellipse_major > 70 && d.ellipse_major < 2 * 166 && d.ellipse_minor < 6, "bar ellipse %.2f x %.2f", d.ellipse_major, d.ellipse_minor);
+  ck_assert (fabs (d.ellipse_angle) < 1.0);
+  /* an L of two bars */
+  for (int y = 20; y < 103; y++)
+    for (int x = 40; x < 46; x++)
+      m[y * W + x] = 255;
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+  ck_assert (!t.lost && isfinite (t.cx) && isfinite (t.cy));
+  ck_assert (t.cx > 0 && t.cx < W && t.cy > 0 && t.cy < H);
+  cs_blob_destroy (b);
+  free (m);
+}
+END_TEST
+
 START_TEST (test_bad_args)
 {
   uint8_t m[16 * 16] = {0};
@@ -521,6 +555,7 @@ blob_suite (void)
   tcase_add_test (tc2, test_posterior_mass);
   tcase_add_test (tc2, test_roi_offset);
   tcase_add_test (tc2, test_empty_and_specks);
+  tcase_add_test (tc2, test_degenerate_shapes);
   tcase_add_test (tc2, test_bad_args);
   tcase_add_test (tc2, test_random_patch);
   tcase_add_test (tc2, test_fit_cost);
