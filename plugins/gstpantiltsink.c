@@ -215,10 +215,14 @@ link_send (GstPanTiltSink * self, const uint8_t * b, size_t n, const Limits * li
   cs_link *l = self->link;       /* only this thread replaces it */
   if (!l || n == 0)
     return l != NULL;
-  cs_status st = cs_link_write (l, b, n, lim->timeout_ms, NULL);
-  if (st == CS_ERR_STATE) {      /* interrupted by flush / stop: not a fault */
-    cs_link_clear_interrupt (l);
-    return TRUE;
+  size_t written = 0;
+  cs_status st = cs_link_write (l, b, n, lim->timeout_ms, &written);
+  if (st == CS_ERR_STATE) {
+    /* A flush or stop interrupted a write that had to wait (the peer is not reading):
+     * a partly sent frame would desynchronise the head, so start over cleanly. */
+    *fault = g_strdup_printf ("write interrupted after %zu of %zu bytes (peer not "
+        "reading)", written, n);
+    return FALSE;
   }
   if (st != CS_OK) {
     *fault = g_strdup_printf ("%s (%s)", cs_link_error (l), cs_strerror (st));
@@ -464,8 +468,12 @@ writer_thread (gpointer data)
   GstPanTiltSink *self = data;
   gint backoff = RECONNECT_MIN_MS;
   gint64 next_connect = 0;
-  gboolean outage_reported = FALSE, ever_connected = FALSE;
+  gboolean outage_reported = FALSE, ever_connected;
   Limits lim;
+
+  g_mutex_lock (&self->lock);
+  ever_connected = self->link != NULL;         /* start() may have connected already */
+  g_mutex_unlock (&self->lock);
 
   for (;;) {
     cs_ptcmd cmd;
@@ -517,7 +525,7 @@ writer_thread (gpointer data)
           post_link_message (self, FALSE, fault);
         }
         GST_DEBUG_OBJECT (self, "connect failed: %s; next try in %d ms", fault, backoff);
-        g_free (fault);
+        g_clear_pointer (&fault, g_free);
         next_connect = g_get_monotonic_time () + (gint64) backoff * 1000;
         backoff = MIN (backoff * 2, MAX (lim.reconnect_max_ms, RECONNECT_MIN_MS));
         if (have_cmd)

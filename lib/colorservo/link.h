@@ -77,7 +77,9 @@ cs_status cs_link_read (cs_link *l, uint8_t *buf, size_t cap, size_t *got,
 /* Discards unread input (serial: flushes the OS buffer too). */
 void cs_link_drain (cs_link *l);
 /* Wakes a wait in cs_link_write/read in another thread, which returns CS_ERR_STATE;
- * the flag stays set until cs_link_clear_interrupt. Async-signal-safe. */
+ * the flag stays set until cs_link_clear_interrupt, and while it is set every wait
+ * returns at once (a write that can proceed without waiting still writes; a read
+ * returns CS_ERR_STATE). Async-signal-safe. */
 void cs_link_interrupt (cs_link *l);
 void cs_link_clear_interrupt (cs_link *l);
 /* The last error message (static storage of the link; "" when none). */

@@ -483,8 +483,6 @@ cs_link_write (cs_link *l, const uint8_t *buf, size_t n, int timeout_ms, size_t 
     set_err (l, "write %s: link is closed", l->device);
     return CS_ERR_LINK;
   }
-  if (atomic_load (&l->interrupted))
-    return CS_ERR_STATE;
   double deadline = now_ms () + timeout_ms;
   size_t done = 0;
   while (done < n) {

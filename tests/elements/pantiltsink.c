@@ -88,10 +88,22 @@ static GstHarness *
 sink_harness (const gchar * extra, const gchar * scheme, int port, const gchar * proto,
     GstBus ** bus)
 {
-  gchar *desc = g_strdup_printf ("pantiltsink device=%s://127.0.0.1:%d protocol=%s %s",
-      scheme, port, proto, extra ? extra : "");
-  GstHarness *h = gst_harness_new_parse (desc);
-  g_free (desc);
+  GstElement *e = gst_element_factory_make ("pantiltsink", NULL);
+  fail_unless (e != NULL);
+  gchar *dev = g_strdup_printf ("%s://127.0.0.1:%d", scheme, port);
+  g_object_set (e, "device", dev, NULL);
+  g_free (dev);
+  gst_util_set_object_arg (G_OBJECT (e), "protocol", proto);
+  gchar **kv = g_strsplit (extra ? extra : "", " ", -1);
+  for (gchar ** p = kv; *p; p++) {
+    gchar **pair = g_strsplit (*p, "=", 2);
+    if (pair[0] && pair[1])
+      gst_util_set_object_arg (G_OBJECT (e), pair[0], pair[1]);
+    g_strfreev (pair);
+  }
+  g_strfreev (kv);
+  GstHarness *h = gst_harness_new_with_element (e, "sink", NULL);
+  gst_object_unref (e);
   *bus = gst_bus_new ();
   gst_element_set_bus (h->element, *bus);
   gst_harness_set_src_caps_str (h, GST_CS_PAN_TILT_CAPS);
@@ -155,8 +167,10 @@ reach_angles (cs_ptz_protocol p, cs_ptz_serve_transport t, const gchar * scheme)
         "%s: head at %.2f,%.2f, wanted %.2f,%.2f", cs_ptz_protocol_name (p),
         sim_pose (&s).pan, sim_pose (&s).tilt, targets[k][0], targets[k][1]);
   }
-  /* Position feedback: element messages and upstream head-pose events. */
-  g_usleep (200000);
+  /* Position feedback: element messages and upstream head-pose events (after the
+   * servo has settled: it overshoots the end of a ramp by a few tenths). */
+  g_usleep (800000);
+  cs_head_pose settled = sim_pose (&s);
   GstMessage *m;
   gboolean saw_pose = FALSE;
   while ((m = gst_bus_pop_filtered (bus, GST_MESSAGE_ELEMENT))) {
@@ -186,8 +200,10 @@ reach_angles (cs_ptz_protocol p, cs_ptz_serve_transport t, const gchar * scheme)
   fail_unless (gst_cs_head_pose_event_parse (last, &hp));
   gst_event_unref (last);
   double tol = p == CS_PTZ_VISCA_IP ? 0.15 : 0.05;
-  fail_unless (fabs (hp.pan + 45.5) < tol && fabs (hp.tilt - 25.0) < tol,
-      "head-pose event %.3f,%.3f", hp.pan, hp.tilt);
+  fail_unless (fabs (hp.pan - settled.pan) < tol && fabs (hp.tilt - settled.tilt) < tol,
+      "head-pose event %.3f,%.3f, head %.3f,%.3f", hp.pan, hp.tilt, settled.pan,
+      settled.tilt);
+  fail_unless (fabs (settled.pan + 45.5) < 0.05 && fabs (settled.tilt - 25.0) < 0.05);
   fail_unless_equals_int (count_messages (bus, GST_MESSAGE_WARNING, NULL), 0);
   gst_harness_teardown (h);
   gst_object_unref (bus);
@@ -277,13 +293,17 @@ GST_START_TEST (test_limits_hold_fuzz)
   g_usleep (200000);
   GRand *rnd = g_rand_new_with_seed (77);
   double max_pan = 0, max_tilt = 0, max_pr = 0, max_tr = 0;
-  for (guint i = 0; i < 300; i++) {
-    cs_ptcmd_mode mode = (cs_ptcmd_mode) g_rand_int_range (rnd, 0, 5);
+  for (guint i = 0; i < 250; i++) {
+    /* abs 35 %, vel 35 %, rel 15 %, stop 10 %, home 5 %; each held 5..40 ms. */
+    gint32 pick = g_rand_int_range (rnd, 0, 100);
+    cs_ptcmd_mode mode = pick < 35 ? CS_PTCMD_ABS : pick < 70 ? CS_PTCMD_VEL :
+        pick < 85 ? CS_PTCMD_REL : pick < 95 ? CS_PTCMD_STOP : CS_PTCMD_HOME;
     double a = g_rand_double_range (rnd, -500, 500), b = g_rand_double_range (rnd, -500, 500);
     double r1 = g_rand_double_range (rnd, -900, 900), r2 = g_rand_double_range (rnd, -900, 900);
     fail_unless_equals_int (gst_harness_push (h, cmd_buffer (i, mode, a, b, r1, r2)),
         GST_FLOW_OK);
-    for (int k = 0; k < 2; k++) {
+    gint32 hold = g_rand_int_range (rnd, 1, 9);
+    for (int k = 0; k < hold; k++) {
       g_usleep (5000);
       cs_head_pose p = sim_pose (&s);
       max_pan = MAX (max_pan, fabs (p.pan));

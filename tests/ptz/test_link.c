@@ -271,7 +271,10 @@ START_TEST (test_timeouts_interrupt_reconnect)
   dt = now_s () - t0;
   pthread_join (th, NULL);
   ck_assert_msg (dt < 1.0, "interrupt took %.3f s", dt);
-  ck_assert_int_eq (cs_link_write (l, b, 1, 100, NULL), CS_ERR_STATE);
+  /* While the flag is set, waits return at once; a write that needs no wait goes out. */
+  ck_assert_int_eq (cs_link_read (l, b, sizeof b, &got, 1000), CS_ERR_STATE);
+  b[0] = 0;
+  ck_assert_int_eq (cs_link_write (l, b, 1, 100, NULL), CS_OK);
   cs_link_clear_interrupt (l);
   /* The server drops us: reads say the link is down; reopen restores it. */
   usleep (50000);
@@ -319,6 +322,15 @@ START_TEST (test_stuck_peer_write_timeout)
   ck_assert_int_eq (st, CS_ERR_TIMEOUT);
   ck_assert_msg (dt < 1.5, "write timeout took %.3f s", dt);
   ck_assert (written > 0 && written < big);
+  /* A write blocked on that peer is cut short by an interrupt. */
+  pthread_t th;
+  pthread_create (&th, NULL, interrupter, l);
+  t0 = now_s ();
+  st = cs_link_write (l, buf, big, 5000, &written);
+  dt = now_s () - t0;
+  pthread_join (th, NULL);
+  ck_assert_int_eq (st, CS_ERR_STATE);
+  ck_assert_msg (dt < 1.0, "interrupted write took %.3f s", dt);
   free (buf);
   cs_link_close (l);
   close (lfd);
