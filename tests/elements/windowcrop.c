@@ -448,11 +448,11 @@ GST_START_TEST (test_events)
 {
   GstHarness *h = new_harness ("RGB", FW, FH, NULL);
   gst_buffer_unref (push_pull (h, "RGB", FW, FH, 0));
-  while (gst_harness_try_pull_upstream_event (h))
-    ;
+  GstEvent *ev;
+  while ((ev = gst_harness_try_pull_upstream_event (h)))
+    gst_event_unref (ev);
   /* feedback is consumed here */
   send_feedback (h, FALSE, 100, 100, 4, 0, 0);
-  GstEvent *ev;
   while ((ev = gst_harness_try_pull_upstream_event (h))) {
     const GstStructure *s = gst_event_get_structure (ev);
     fail_if (s && gst_structure_has_name (s, GST_CS_EVENT_WINDOW_FEEDBACK));
@@ -545,7 +545,8 @@ GST_START_TEST (test_properties_while_playing)
   };
   gint64 end = g_get_monotonic_time () + 300 * G_TIME_SPAN_MILLISECOND;
   guint64 n = 0;
-  while (g_get_monotonic_time () < end) {
+  /* at least 300 ms of stress and 30 frames (valgrind is slow) */
+  while (g_get_monotonic_time () < end || n < 30) {
     send_feedback (h, n % 7 == 0, 100.0 + (n % 50), 80.0, 5.0, 1.0, 0.0);
     GstBuffer *out = push_pull (h, "RGBA", FW, FH, n++);
     GstCsWindow w;
