@@ -336,6 +336,63 @@ START_TEST (test_served_port)
 }
 END_TEST
 
+/* VISCA over IP: the head is served on UDP; a datagram client drives and reads it. */
+START_TEST (test_served_udp_visca)
+{
+  GstHarness *h = sim_harness (160, 120, "RGB");
+  g_object_set (h->element, "protocol", CS_PTZ_VISCA_IP, "port", 0, "scenario", 0, NULL);
+  gst_harness_play (h);
+  gst_buffer_unref (gst_harness_pull (h));
+  gint port = 0;
+  g_object_get (h->element, "bound-port", &port, NULL);
+  fail_unless (port > 0);
+
+  cs_ptz_config pcfg;
+  cs_ptz_config_default (CS_PTZ_VISCA_IP, &pcfg);
+  cs_ptz_client *client = NULL;
+  fail_unless_equals_int (cs_ptz_client_create (&pcfg, &client), CS_OK);
+  int fd = socket (AF_INET, SOCK_DGRAM, 0);
+  struct sockaddr_in a = { 0 };
+  a.sin_family = AF_INET;
+  a.sin_port = htons (port);
+  a.sin_addr.s_addr = htonl (INADDR_LOOPBACK);
+  fail_unless (connect (fd, (struct sockaddr *) &a, sizeof a) == 0);
+  send_request (fd, client, CS_PTZ_REQ_GOTO, -12.0, 4.0);
+  g_usleep (300 * 1000);
+  GstBuffer *b = NULL;
+  for (gint i = 0; i < 60; i++) {
+    if (b)
+      gst_buffer_unref (b);
+    b = gst_harness_pull (h);
+  }
+  const GstStructure *s = gt_of (b, NULL);
+  double pan = gt_double (s, "pan"), tilt = gt_double (s, "tilt");
+  printf ("pantiltsimsrc visca-ip: rendered pan %.3f tilt %.3f\n", pan, tilt);
+  fail_unless (fabs (pan + 12.0) < 0.2 && fabs (tilt - 4.0) < 0.2);
+  gst_buffer_unref (b);
+  send_request (fd, client, CS_PTZ_REQ_QUERY, 0, 0);
+  cs_ptz_feedback fb = { 0 };
+  uint32_t seq = 0;
+  gint64 end = g_get_monotonic_time () + 3 * G_USEC_PER_SEC;
+  while (!(fb.have_pan && fb.have_tilt) && g_get_monotonic_time () < end) {
+    struct pollfd p = { fd, POLLIN, 0 };
+    if (poll (&p, 1, 100) > 0) {
+      uint8_t in[256];
+      ssize_t n = recv (fd, in, sizeof in, 0);
+      if (n > 0)
+        cs_ptz_client_feed (client, in, n);
+      cs_ptz_client_feedback (client, &fb, &seq);
+    }
+  }
+  fail_unless (fb.have_pan && fb.have_tilt, "no VISCA position reply");
+  fail_unless (fabs (fb.pan - pan) < 0.2 && fabs (fb.tilt - tilt) < 0.2,
+      "queried %.2f %.2f", fb.pan, fb.tilt);
+  close (fd);
+  cs_ptz_client_destroy (client);
+  gst_harness_teardown (h);
+}
+END_TEST
+
 /* Live: frames are paced by the clock at the frame rate; latency is reported. */
 START_TEST (test_live)
 {
@@ -438,6 +495,7 @@ pantiltsimsrc_suite (void)
   tcase_add_test (tc, test_determinism);
   tcase_add_test (tc, test_ground_truth);
   tcase_add_test (tc, test_served_port);
+  tcase_add_test (tc, test_served_udp_visca);
   tcase_add_test (tc, test_live);
   tcase_add_test (tc, test_bad_settings);
   tcase_add_test (tc, test_properties_while_playing);
