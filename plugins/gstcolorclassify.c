@@ -122,6 +122,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_color_classify_debug);
 #define DEFAULT_PROP_LEARN_FRAMES 60
 #define DEFAULT_PROP_UPDATE FALSE
 #define DEFAULT_PROP_UPDATE_INTERVAL 10
+#define DEFAULT_PROP_UPDATE_NOVELTY 2.0
 #define DEFAULT_PROP_THRESHOLD 0.5
 #define DEFAULT_PROP_DISPLAY GST_COLOR_CLASSIFY_DISPLAY_NONE
 #define DEFAULT_PROP_MESSAGE_INTERVAL 1
@@ -138,6 +139,7 @@ enum
   PROP_LEARN_FRAMES,
   PROP_UPDATE,
   PROP_UPDATE_INTERVAL,
+  PROP_UPDATE_NOVELTY,
   PROP_THRESHOLD,
   PROP_DISPLAY,
   PROP_MESSAGE_INTERVAL,
@@ -167,6 +169,7 @@ struct _GstColorClassify
   gint learn_frames;
   gboolean update;
   guint update_interval;
+  gdouble update_novelty;
   gdouble threshold;
   GstColorClassifyDisplay display;
   guint message_interval;
@@ -443,10 +446,30 @@ finish_learning (GstColorClassify * self)
   return TRUE;
 }
 
+/* Smallest (h − h_n(l))ᵀ(Σ_h(l) + cov)⁻¹(h − h_n(l)) over the conditions, in the
+ * (l1, l3) chart: the novelty measure of cs_model_update (for the log). */
+static double
+nearest_mahal (const cs_model * m, const double h[3], double cov[2][2])
+{
+  double best = INFINITY;
+  for (int l = 0; l < m->n_conditions; l++) {
+    const cs_condition *c = &m->cond[l];
+    double a = c->cov[0][0] + cov[0][0], b = c->cov[0][1] + cov[0][1],
+        d = c->cov[1][1] + cov[1][1];
+    double det = a * d - b * b;
+    if (!(det > 0))
+      continue;
+    double v0 = h[0] - c->h_n[0], v1 = h[2] - c->h_n[2];
+    double q = (d * v0 * v0 - 2 * b * v0 * v1 + a * v1 * v1) / det;
+    best = MIN (best, q);
+  }
+  return best;
+}
+
 /* Online model update (paper 2.2.3, eq. 13) from a random patch inside the target. */
 static void
 online_update (GstColorClassify * self, const cs_image * img, const cs_target * t,
-    gint off_x, gint off_y)
+    gint off_x, gint off_y, gdouble novelty)
 {
   int side = CLAMP ((int) (t->radius / 2), 4, 16);
   cs_rect patch;
@@ -483,15 +506,22 @@ online_update (GstColorClassify * self, const cs_image * img, const cs_target * 
   double cov[2][2] = { {s11 / k - m1 * m1, s13 / k - m1 * m3},
   {s13 / k - m1 * m3, s33 / k - m3 * m3}
   };
+  /* One of l1, l2, l3 is always 1/2, so a patch of one hue lies on a line of the
+   * (l1, l3) chart and its covariance is singular: a small floor keeps it SPD. */
+  cov[0][0] += 1e-5;
+  cov[1][1] += 1e-5;
   double cvar = MAX (scc / k - mc * mc, 0.0);
   cs_update_config ucfg;
   cs_update_config_default (&ucfg);
+  ucfg.novelty_mahal = novelty;
   int replaced = -1;
   cs_status st = cs_model_update (self->model, &ucfg, h_n, cov, mc, cvar, &replaced);
-  if (st != CS_OK) {
-    GST_DEBUG_OBJECT (self, "model update: %s", cs_strerror (st));
+  GST_LOG_OBJECT (self, "update patch %d,%d %dx%d: h_n %.4f %.4f %.4f, chroma %.3f, "
+      "%d/%d valid, nearest condition at Mahalanobis² %.2f: %s, replaced %d",
+      patch.x, patch.y, patch.width, patch.height, h_n[0], h_n[1], h_n[2], mc, k, n,
+      nearest_mahal (self->model, h_n, cov), cs_strerror (st), replaced);
+  if (st != CS_OK)
     return;
-  }
   if (replaced >= 0) {
     st = cs_classifier_set_model (self->cls, self->model);
     if (st == CS_OK) {
@@ -791,6 +821,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   GstBuffer *buf = frame->buffer;
   GstColorClassifyDisplay display;
   guint message_interval, update_interval;
+  gdouble update_novelty;
   gboolean update, tuning;
   gdouble threshold, shift_x, shift_y;
   cs_rect learn_region;
@@ -801,6 +832,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   message_interval = self->message_interval;
   update = self->update;
   update_interval = self->update_interval;
+  update_novelty = self->update_novelty;
   threshold = self->threshold;
   learn_region = self->learn_region;
   tuning = self->tuning_changed;
@@ -963,7 +995,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   self->last = t;
 
   if (update && !t.lost && update_interval > 0 && self->frames % update_interval == 0)
-    online_update (self, &img, &t, off_x, off_y);
+    online_update (self, &img, &t, off_x, off_y, update_novelty);
 
   render_display (self, frame, display, &t, proc, off_x, off_y);
   gst_cs_buffer_add_target_meta (buf, &t);
@@ -1044,6 +1076,14 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
           "Frames between two online update attempts (k)", 1, 10000,
           DEFAULT_PROP_UPDATE_INTERVAL,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_UPDATE_NOVELTY,
+      g_param_spec_double ("update-novelty", "Update novelty",
+          "Online update: least Mahalanobis distance² of a patch's nominal colour from "
+          "every known condition (covariances of both summed) for it to become a new "
+          "condition. Must stay below the distance at which the target is lost (about "
+          "5-7 with the default classifier), or the update never fires", 0.1, 100.0,
+          DEFAULT_PROP_UPDATE_NOVELTY,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_THRESHOLD,
       g_param_spec_double ("threshold", "Threshold",
           "Decision threshold on the posterior p(target|h,x): pixels at or above it "
@@ -1107,6 +1147,7 @@ gst_color_classify_init (GstColorClassify * self)
   self->learn_frames = DEFAULT_PROP_LEARN_FRAMES;
   self->update = DEFAULT_PROP_UPDATE;
   self->update_interval = DEFAULT_PROP_UPDATE_INTERVAL;
+  self->update_novelty = DEFAULT_PROP_UPDATE_NOVELTY;
   self->threshold = DEFAULT_PROP_THRESHOLD;
   self->display = DEFAULT_PROP_DISPLAY;
   self->message_interval = DEFAULT_PROP_MESSAGE_INTERVAL;
@@ -1162,6 +1203,9 @@ gst_color_classify_set_property (GObject * object, guint prop_id,
       break;
     case PROP_UPDATE_INTERVAL:
       self->update_interval = g_value_get_uint (value);
+      break;
+    case PROP_UPDATE_NOVELTY:
+      self->update_novelty = g_value_get_double (value);
       break;
     case PROP_THRESHOLD:
       self->threshold = g_value_get_double (value);
@@ -1221,6 +1265,9 @@ gst_color_classify_get_property (GObject * object, guint prop_id, GValue * value
       break;
     case PROP_UPDATE_INTERVAL:
       g_value_set_uint (value, self->update_interval);
+      break;
+    case PROP_UPDATE_NOVELTY:
+      g_value_set_double (value, self->update_novelty);
       break;
     case PROP_THRESHOLD:
       g_value_set_double (value, self->threshold);

@@ -672,18 +672,18 @@ GST_START_TEST (test_missing_and_corrupt_model)
 {
   learn_model_once ();
   gchar *missing = g_build_filename (tmp_dir, "does-not-exist.csm", NULL);
-  expect_model_error (missing, NULL);
+  expect_model_error (missing, missing);
   gchar *corrupt = g_build_filename (tmp_dir, "corrupt.csm", NULL);
   fail_unless (g_file_set_contents (corrupt, "colorservo-model 1\nthis is not a model\n\x01\x02",
           -1, NULL));
-  expect_model_error (corrupt, NULL);
+  expect_model_error (corrupt, corrupt);
   /* truncated copy of a real model */
   gchar *text = NULL;
   gsize len = 0;
   fail_unless (g_file_get_contents (model_path, &text, &len, NULL));
   gchar *trunc = g_build_filename (tmp_dir, "truncated.csm", NULL);
   fail_unless (g_file_set_contents (trunc, text, len / 2, NULL));
-  expect_model_error (trunc, NULL);
+  expect_model_error (trunc, trunc);
   expect_model_error (NULL, NULL);
   g_free (text);
   g_free (missing);
@@ -768,39 +768,61 @@ GST_START_TEST (test_learn_mode)
 }
 GST_END_TEST;
 
-/* Online update on: runs, keeps finding the target under a new light. */
-GST_START_TEST (test_online_update)
+/* Online update (eq. 13): the light drifts from neutral to one the model never saw.
+ * Returns the frames (of the last `tail`) where the ball is found, and the number
+ * of conditions the update replaced. */
+static int
+run_light_ramp (gboolean update, const double end_gain[3], int frames, int tail,
+    guint * updates)
 {
-  GstHarness *h = harness_with ("RGB", "update", TRUE, "update-interval", 2,
+  GstHarness *h = harness_with ("RGB", "update", update, "update-interval", 1,
       "message-interval", 1, NULL);
   GstBus *bus = gst_bus_new ();
   gst_element_set_bus (h->element, bus);
   int found = 0;
-  for (guint64 n = 0; n < 12; n++) {
+  for (int n = 0; n < frames; n++) {
+    double a = MIN (1.0, (double) n / (frames - tail));
     synth_scene s;
     scene_for (&s, FW, FH, 160, 120, 0, 700u + n);
-    /* a light between the learned ones, a bit greener */
-    s.light = synth_light_rgb (0.95, 1.0, 0.75, 0.8);
+    s.light = synth_light_rgb (1 + a * (end_gain[0] - 1), 1 + a * (end_gain[1] - 1),
+        1 + a * (end_gain[2] - 1), 0.85);
     GstBuffer *out = gst_harness_push_and_pull (h, render_buffer ("RGB", &s, NULL, n));
     cs_target t;
     fail_unless (gst_cs_buffer_get_target (out, &t));
-    if (!t.lost && hypot (t.cx - 160, t.cy - 120) < 2.0)
-      found++;
+    gboolean ok = !t.lost && hypot (t.cx - 160, t.cy - 120) < 2.0 && t.area > 0.7 *
+        G_PI * 40 * 40;
+    if (n >= frames - tail)
+      found += ok;
+    GST_DEBUG ("update=%d frame %d: lost %d area %.0f centre %.1f,%.1f", update, n,
+        t.lost, t.area, t.cx, t.cy);
     gst_buffer_unref (out);
   }
-  guint updates = 0;
+  *updates = 0;
   GstMessage *msg;
   while ((msg = gst_bus_pop_filtered (bus, GST_MESSAGE_ELEMENT))) {
     const GstStructure *st = gst_message_get_structure (msg);
     if (gst_structure_has_name (st, "colorclassify"))
-      gst_structure_get_uint (st, "updates", &updates);
+      gst_structure_get_uint (st, "updates", updates);
     gst_message_unref (msg);
   }
-  GST_INFO ("online update: found %d/12, %u conditions replaced", found, updates);
-  fail_unless (found >= 10);
   gst_element_set_bus (h->element, NULL);
   gst_object_unref (bus);
   gst_harness_teardown (h);
+  return found;
+}
+
+GST_START_TEST (test_online_update)
+{
+  const double end_gain[3] = { 0.55, 1.0, 0.45 };
+  guint up_on, up_off;
+  int on = run_light_ramp (TRUE, end_gain, 60, 8, &up_on);
+  int off = run_light_ramp (FALSE, end_gain, 60, 8, &up_off);
+  GST_INFO ("online update under a new light: found %d/8 with update (%u conditions "
+      "replaced), %d/8 without", on, up_on, off);
+  fail_unless_equals_int (up_off, 0);
+  fail_unless (up_on >= 1);
+  fail_unless (on >= 7);
+  fail_unless (on > off);
 }
 GST_END_TEST;
 
