@@ -221,7 +221,12 @@ START_TEST (test_ground_truth)
     fail_unless_equals_string (f[9], i / 30.0 >= 0.2 ? "off:D65" : "FL2+D65");
     g_strfreev (f);
   }
-  fail_unless (lines[N + 1] != NULL && lines[N + 1][0] == '\0');
+  /* the source may have run ahead of the pulls: later rows continue the sequence */
+  guint nl = g_strv_length (lines);
+  fail_unless (nl >= (guint) N + 2 && lines[nl - 1][0] == '\0', "%u CSV lines", nl);
+  for (guint i = N + 1; i + 1 < nl; i++)
+    fail_unless_equals_uint64 (g_ascii_strtoull (lines[i], NULL, 10),
+        gst_util_uint64_scale (i - 1, GST_SECOND, 30));
   g_strfreev (lines);
   g_free (text);
   g_unlink (path);
@@ -292,15 +297,22 @@ START_TEST (test_served_port)
   send_request (fd, client, CS_PTZ_REQ_GOTO, 10.0, -5.0);
   g_usleep (300 * 1000);   /* the serving thread polls every 10 ms */
 
-  /* 2 s of simulated time: the head (120 deg/s, ω_n 12 rad/s) settles */
+  /* The source runs ahead of the pulls (not live), so frames rendered before the
+   * command reached the head may be queued: pull until the pose has settled (the
+   * head, 120 deg/s and ω_n 12 rad/s, needs < 1 s = 30 frames once commanded). */
   const GstStructure *s = NULL;
-  for (gint i = 0; i < 60; i++) {
-    b = gst_harness_pull (h);
-    if (i < 59)
+  double pan = 0, tilt = 0;
+  gint settled = 0;
+  b = NULL;
+  for (gint i = 0; i < 3000 && settled < 10; i++) {
+    if (b)
       gst_buffer_unref (b);
+    b = gst_harness_pull (h);
+    s = gt_of (b, NULL);
+    pan = gt_double (s, "pan");
+    tilt = gt_double (s, "tilt");
+    settled = (fabs (pan - 10.0) < 0.1 && fabs (tilt + 5.0) < 0.1) ? settled + 1 : 0;
   }
-  s = gt_of (b, NULL);
-  double pan = gt_double (s, "pan"), tilt = gt_double (s, "tilt");
   printf ("pantiltsimsrc: after goto(10, -5): rendered pan %.3f tilt %.3f\n", pan, tilt);
   fail_unless (fabs (pan - 10.0) < 0.1 && fabs (tilt + 5.0) < 0.1);
   /* the still ball moved by −fx·tan Δ, +fy·tan Δ (tilt down moves it up) */
@@ -360,13 +372,18 @@ START_TEST (test_served_udp_visca)
   send_request (fd, client, CS_PTZ_REQ_GOTO, -12.0, 4.0);
   g_usleep (300 * 1000);
   GstBuffer *b = NULL;
-  for (gint i = 0; i < 60; i++) {
+  const GstStructure *s = NULL;
+  double pan = 0, tilt = 0;
+  gint settled = 0;
+  for (gint i = 0; i < 3000 && settled < 10; i++) {
     if (b)
       gst_buffer_unref (b);
     b = gst_harness_pull (h);
+    s = gt_of (b, NULL);
+    pan = gt_double (s, "pan");
+    tilt = gt_double (s, "tilt");
+    settled = (fabs (pan + 12.0) < 0.2 && fabs (tilt - 4.0) < 0.2) ? settled + 1 : 0;
   }
-  const GstStructure *s = gt_of (b, NULL);
-  double pan = gt_double (s, "pan"), tilt = gt_double (s, "tilt");
   printf ("pantiltsimsrc visca-ip: rendered pan %.3f tilt %.3f\n", pan, tilt);
   fail_unless (fabs (pan + 12.0) < 0.2 && fabs (tilt - 4.0) < 0.2);
   gst_buffer_unref (b);
