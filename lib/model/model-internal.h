@@ -3,13 +3,12 @@
  * Pixel conversion RGB → l1l2l3 (paper eq. 2) plus the chroma magnitude
  * c = (|R−G| + |R−B| + |G−B|) / (R + G + B), with lib/colour's achromatic rule
  * (colour.h: D < CS_ACHROMATIC_DEFAULT counts is undefined) and the learner's
- * min_chroma on top. When lib/colour's colour.c is built into the library this
- * forwards to cs_l1l2l3() (one definition of eq. 2 in the tree).
+ * min_chroma and a clipping rule on top; eq. 2 itself is lib/colour's cs_l1l2l3()
+ * (one definition in the tree).
  */
 #ifndef CS_MODEL_INTERNAL_H
 #define CS_MODEL_INTERNAL_H
 
-#include <math.h>
 #include <stdint.h>
 
 #include "colorservo/colour.h"
@@ -37,16 +36,12 @@ cs_model_pixel_l123 (double r, double g, double b, double min_chroma, double l[3
 {
   if (r >= CS_MODEL_SATURATED || g >= CS_MODEL_SATURATED || b >= CS_MODEL_SATURATED)
     return -1;
-  double drg = fabs (r - g), drb = fabs (r - b), dgb = fabs (g - b);
-  double s = drg + drb + dgb, sum = r + g + b;
-  if (s < CS_MODEL_MIN_DIFF_SUM || sum <= 0.0)
+  double h[3], c;
+  if (!cs_l1l2l3 (r, g, b, CS_MODEL_MIN_DIFF_SUM, h, &c) || c < min_chroma)
     return -1;
-  double c = s / sum;
-  if (c < min_chroma)
-    return -1;
-  l[0] = drg / s;
-  l[1] = drb / s;
-  l[2] = dgb / s;
+  l[0] = h[0];
+  l[1] = h[1];
+  l[2] = h[2];
   *chroma = c;
   return 0;
 }
