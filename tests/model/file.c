@@ -382,6 +382,35 @@ START_TEST (test_io_and_args)
 }
 END_TEST
 
+/* The example in lib/model/FORMAT.md is a valid file. */
+START_TEST (test_format_doc_example)
+{
+  const char *root = getenv ("CS_SOURCE_ROOT");
+  if (!root)
+    return;
+  char path[512];
+  snprintf (path, sizeof path, "%s/lib/model/FORMAT.md", root);
+  FILE *fp = fopen (path, "rb");
+  ck_assert_ptr_nonnull (fp);
+  static char doc[65536];
+  size_t n = fread (doc, 1, sizeof doc - 1, fp);
+  fclose (fp);
+  doc[n] = '\0';
+  char *start = strstr (doc, "```\ncolorservo-model");
+  ck_assert_ptr_nonnull (start);
+  start += 4;
+  char *stop = strstr (start, "```");
+  ck_assert_ptr_nonnull (stop);
+  cs_model m;
+  char *err = NULL;
+  cs_status st = cs_model_parse (start, (size_t) (stop - start), &m, &err);
+  ck_assert_msg (st == CS_OK, "FORMAT.md example: %s", err ? err : "?");
+  ck_assert_int_eq (m.n_e, 2);
+  ck_assert_int_eq (m.n_conditions, 1);
+  ck_assert_str_eq (m.name, "orange ball");
+}
+END_TEST
+
 static Suite *
 file_suite (void)
 {
@@ -394,6 +423,7 @@ file_suite (void)
   tcase_add_test (tc, test_non_spd);
   tcase_add_test (tc, test_truncated);
   tcase_add_test (tc, test_io_and_args);
+  tcase_add_test (tc, test_format_doc_example);
   suite_add_tcase (s, tc);
   return s;
 }
