@@ -297,7 +297,7 @@ apply_command (GstPanTiltSink * self, const cs_ptcmd * c, const Limits * lim,
         self->have_sp = TRUE;
         self->motion = GST_PAN_TILT_SINK_IDLE;
         self->last_update_us = g_get_monotonic_time ();
-        return send_setpoint (self, lim, fault);
+        return TRUE;             /* update_setpoint (force) sends it */
       }
       if (!self->have_sp) {
         self->sp_pan = self->pose_pan;

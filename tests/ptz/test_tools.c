@@ -1,0 +1,164 @@
+/* The command-line tools end to end: colorservo-ptu-sim serves a simulated head on a
+ * free loopback port, colorservo-ptz drives and queries it; bad arguments give exit
+ * status 2 and a message; SIGTERM makes the simulator exit cleanly with its summary.
+ * Skips (77) when the tools were not built. */
+#define _GNU_SOURCE
+#include <check.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+static char sim_path[1024], ptz_path[1024];
+
+typedef struct {
+  pid_t pid;
+  FILE *out;
+  int port;
+} Proc;
+
+static void
+sim_start (Proc *p, const char *protocol, const char *transport, const char *logpath)
+{
+  int fds[2];
+  ck_assert_int_eq (pipe (fds), 0);
+  p->pid = fork ();
+  ck_assert_int_ge (p->pid, 0);
+  if (p->pid == 0) {
+    dup2 (fds[1], 1);
+    close (fds[0]);
+    close (fds[1]);
+    execl (sim_path, sim_path, "--protocol", protocol, transport, "0", "--duration", "20",
+        "--quiet", "--log", logpath, (char *) NULL);
+    _exit (127);
+  }
+  close (fds[1]);
+  p->out = fdopen (fds[0], "r");
+  char line[256] = "";
+  ck_assert_ptr_nonnull (fgets (line, sizeof line, p->out));
+  char *colon = strstr (line, "127.0.0.1:");
+  ck_assert_msg (colon != NULL, "first line '%s'", line);
+  p->port = atoi (colon + 10);
+  ck_assert_int_gt (p->port, 0);
+}
+
+static int
+sim_stop (Proc *p, char *summary, size_t len)
+{
+  kill (p->pid, SIGTERM);
+  summary[0] = '\0';
+  char line[256];
+  while (fgets (line, sizeof line, p->out))
+    if (strncmp (line, "exit:", 5) == 0)
+      snprintf (summary, len, "%s", line);
+  fclose (p->out);
+  int st = 0;
+  waitpid (p->pid, &st, 0);
+  return WIFEXITED (st) ? WEXITSTATUS (st) : -1;
+}
+
+/* Runs colorservo-ptz with args; returns the exit status, stdout+stderr in out. */
+static int
+run_ptz (char *out, size_t len, const char *args)
+{
+  char cmd[1400];
+  snprintf (cmd, sizeof cmd, "%s %s 2>&1", ptz_path, args);
+  FILE *f = popen (cmd, "r");
+  ck_assert_ptr_nonnull (f);
+  size_t n = fread (out, 1, len - 1, f);
+  out[n] = '\0';
+  int st = pclose (f);
+  return WIFEXITED (st) ? WEXITSTATUS (st) : -1;
+}
+
+static void
+drive (const char *protocol, const char *transport, const char *scheme)
+{
+  Proc p;
+  char logpath[] = "/tmp/cs-ptu-sim-log-XXXXXX";
+  int lfd = mkstemp (logpath);
+  ck_assert_int_ge (lfd, 0);
+  close (lfd);
+  sim_start (&p, protocol, transport, logpath);
+  char args[256], out[2048];
+  snprintf (args, sizeof args, "--device %s://127.0.0.1:%d --protocol %s goto 33.5 -12",
+      scheme, p.port, protocol);
+  ck_assert_msg (run_ptz (out, sizeof out, args) == 0, "goto: %s", out);
+  /* The simulated head needs ~1 s to get there. */
+  double pan = 0, tilt = 0;
+  for (int k = 0; k < 30; k++) {
+    usleep (100000);
+    snprintf (args, sizeof args, "--device %s://127.0.0.1:%d --protocol %s query", scheme,
+        p.port, protocol);
+    ck_assert_msg (run_ptz (out, sizeof out, args) == 0, "query: %s", out);
+    ck_assert_msg (sscanf (out, "pan=%lf tilt=%lf", &pan, &tilt) == 2, "query printed '%s'", out);
+    if (fabs (pan - 33.5) < 0.1 && fabs (tilt + 12.0) < 0.1)
+      break;
+  }
+  ck_assert_msg (fabs (pan - 33.5) < 0.1 && fabs (tilt + 12.0) < 0.1,
+      "%s: pose %.3f,%.3f", protocol, pan, tilt);
+  char summary[256];
+  ck_assert_int_eq (sim_stop (&p, summary, sizeof summary), 0);
+  ck_assert_msg (strstr (summary, "exit:") && !strstr (summary, " 0 queries"),
+      "summary '%s'", summary);
+  /* The log has the commands it received. */
+  FILE *lf = fopen (logpath, "r");
+  ck_assert_ptr_nonnull (lf);
+  char line[256];
+  int gotos = 0;
+  while (fgets (line, sizeof line, lf))
+    gotos += strstr (line, "recv goto") != NULL;
+  fclose (lf);
+  unlink (logpath);
+  ck_assert_int_ge (gotos, 1);
+}
+
+START_TEST (test_tools_tcp_udp)
+{
+  drive ("pelco-d", "--tcp", "tcp");
+  drive ("visca-ip", "--udp", "udp");
+}
+END_TEST
+
+START_TEST (test_tools_errors)
+{
+  char out[2048];
+  ck_assert_int_eq (run_ptz (out, sizeof out, "--device tcp://127.0.0.1:1 --protocol bogus query"), 2);
+  ck_assert (strstr (out, "unknown protocol") != NULL);
+  ck_assert_int_eq (run_ptz (out, sizeof out, "--device tcp://127.0.0.1:1 --protocol pelco-d goto 1"), 2);
+  ck_assert_int_eq (run_ptz (out, sizeof out, "--device tcp://127.0.0.1:1 --protocol pelco-d spin"), 2);
+  ck_assert_int_eq (run_ptz (out, sizeof out, "--device /dev/ttyCSNOSUCH0 --protocol visca query"), 1);
+  ck_assert_msg (strstr (out, "/dev/ttyCSNOSUCH0") != NULL, "'%s'", out);
+  ck_assert_int_eq (run_ptz (out, sizeof out, "--device /dev/ttyUSB0 --baud 1234 --protocol visca stop"), 2);
+  char cmd[1200];
+  snprintf (cmd, sizeof cmd, "%s --protocol visca --tcp 99999 >/dev/null 2>&1", sim_path);
+  int st = system (cmd);
+  ck_assert_int_eq (WEXITSTATUS (st), 2);
+}
+END_TEST
+
+int
+main (void)
+{
+  const char *root = getenv ("CS_BUILD_ROOT");
+  if (!root)
+    return 77;
+  snprintf (sim_path, sizeof sim_path, "%s/tools/colorservo-ptu-sim", root);
+  snprintf (ptz_path, sizeof ptz_path, "%s/tools/colorservo-ptz", root);
+  if (access (sim_path, X_OK) != 0 || access (ptz_path, X_OK) != 0)
+    return 77;
+  Suite *s = suite_create ("ptz-tools");
+  TCase *tc = tcase_create ("tools");
+  tcase_set_timeout (tc, 60);
+  tcase_add_test (tc, test_tools_tcp_udp);
+  tcase_add_test (tc, test_tools_errors);
+  suite_add_tcase (s, tc);
+  SRunner *sr = srunner_create (s);
+  srunner_run_all (sr, CK_NORMAL);
+  int failed = srunner_ntests_failed (sr);
+  srunner_free (sr);
+  return failed ? 1 : 0;
+}
