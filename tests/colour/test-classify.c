@@ -1,0 +1,771 @@
+/* tests/colour/test-classify.c — the per-pixel MAP classifier (eq. 10–12): F1 under
+ * light changes against a fixed HSV threshold, posterior behaviour, p(o) floor,
+ * illumination map voting/decay/shift, ROI-only writes, formats, bad arguments. */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "colorservo/classify.h"
+#include "colorservo/colour.h"
+#include "synth.h"
+#include "testmodel.h"
+
+#define W 320
+#define H 240
+
+enum { L_NEUTRAL, L_DIM, L_WARM, L_COOL, L_WARMDIM, L_COOLDIM, N_LIGHTS };
+static const char *light_names[N_LIGHTS] = { "neutral", "5x dimmer", "warm 3000K",
+  "cool 7500K", "warm dim", "cool dim" };
+
+static synth_light
+light_of (int l)
+{
+  switch (l) {
+    case L_NEUTRAL: return synth_light_neutral (1.0);
+    case L_DIM: return synth_light_neutral (0.2);
+    case L_WARM: return synth_light_warm (1.0);
+    case L_COOL: return synth_light_cool (1.0);
+    case L_WARMDIM: return synth_light_warm (0.2);
+    default: return synth_light_cool (0.2);
+  }
+}
+
+static void
+scene_init (synth_scene *s)
+{
+  synth_scene_default (s, W, H);
+  s->shadow = 1;
+}
+
+static void
+model_init (cs_model *m)
+{
+  synth_scene s;
+  scene_init (&s);
+  synth_light lights[N_LIGHTS];
+  for (int l = 0; l < N_LIGHTS; l++)
+    lights[l] = light_of (l);
+  testmodel_build (m, &s, lights, N_LIGHTS, 1e-4);
+}
+
+typedef struct {
+  uint8_t rgb[W * H * 3];
+  uint8_t truth[W * H];
+  uint8_t prob[W * H], mask[W * H];
+  int8_t light[W * H];
+} frame_buf;
+
+static frame_buf *
+frame_new (void)
+{
+  frame_buf *f = calloc (1, sizeof *f);
+  ck_assert_ptr_nonnull (f);
+  return f;
+}
+
+static cs_image
+frame_image (frame_buf *f)
+{
+  cs_image img = { f->rgb, W, H, W * 3, CS_PIX_RGB };
+  return img;
+}
+
+static const cs_rect full = { 0, 0, W, H };
+
+static double
+run_f1 (cs_classifier *cls, frame_buf *f, cs_classify_stats *st)
+{
+  cs_image img = frame_image (f);
+  ck_assert_int_eq (cs_classifier_run (cls, &img, full, f->prob, f->mask, f->light, W,
+          st), CS_OK);
+  return synth_f1 (f->mask, W, f->truth, W, W, H, 0, 0, 0, 0, NULL, NULL);
+}
+
+/* ---- F1 under light changes, against a fixed HSV threshold -------------------- */
+
+START_TEST (test_light_change_f1)
+{
+  cs_model m;
+  model_init (&m);
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+
+  /* HSV tuned on the first light's first frame (labelled by the ground truth) */
+  s.light = light_of (L_NEUTRAL);
+  s.noise_seed = 500;
+  synth_render (&s, f->rgb, W * 3, f->truth, W);
+  cs_image img = frame_image (f);
+  cs_hsv_range hsv;
+  ck_assert_int_eq (cs_hsv_tune (&img, f->truth, W, full, 0.98, 0.02, &hsv), CS_OK);
+
+  double ours[N_LIGHTS], first[N_LIGHTS], base[N_LIGHTS];
+  double ours_changed = 0, base_changed = 0, base_worst = 1;
+  printf ("colour/classify: F1 per light (3rd frame under it; 1st frame) vs HSV "
+      "tuned on neutral [H %.0f-%.0f S %.2f-%.2f V %.2f-%.2f]\n", hsv.h_lo, hsv.h_hi,
+      hsv.s_lo, hsv.s_hi, hsv.v_lo, hsv.v_hi);
+  for (int l = 0; l < N_LIGHTS; l++) {
+    s.light = light_of (l);
+    cs_classify_stats st;
+    for (int k = 0; k < 3; k++) {
+      s.noise_seed = 100 + 10 * l + k;
+      synth_render (&s, f->rgb, W * 3, f->truth, W);
+      double f1 = run_f1 (cls, f, &st);
+      if (k == 0)
+        first[l] = f1;
+      ours[l] = f1;
+    }
+    int nt;
+    ck_assert_int_eq (cs_hsv_classify (&hsv, &img, full, f->mask, W, &nt), CS_OK);
+    base[l] = synth_f1 (f->mask, W, f->truth, W, W, H, 0, 0, 0, 0, NULL, NULL);
+    printf ("  %-11s ours %.3f (first frame %.3f, p(o) %.3f, best l %d)  HSV %.3f\n",
+        light_names[l], ours[l], first[l], st.p_o, st.best_condition, base[l]);
+    if (l != L_NEUTRAL) {
+      ours_changed += ours[l] / (N_LIGHTS - 1);
+      base_changed += base[l] / (N_LIGHTS - 1);
+      if (base[l] < base_worst)
+        base_worst = base[l];
+    }
+    /* the condition the ball is explained by is the one learned under this light
+     * (neutral and cool are nearly the same colour for an orange ball) */
+    if (l == L_WARM || l == L_WARMDIM)
+      ck_assert (st.best_condition == L_WARM || st.best_condition == L_WARMDIM);
+  }
+  printf ("  mean over changed lights: ours %.3f, HSV %.3f (worst HSV %.3f)\n",
+      ours_changed, base_changed, base_worst);
+  for (int l = 0; l < N_LIGHTS; l++) {
+    ck_assert_msg (ours[l] >= 0.9, "F1 %.3f under %s", ours[l], light_names[l]);
+    ck_assert_msg (first[l] >= 0.8, "first-frame F1 %.3f under %s", first[l],
+        light_names[l]);
+  }
+  ck_assert_msg (base[L_NEUTRAL] >= 0.9, "HSV on its own light: %.3f", base[L_NEUTRAL]);
+  ck_assert_msg (base_changed <= 0.5 && ours_changed - base_changed >= 0.4,
+      "HSV %.3f vs ours %.3f", base_changed, ours_changed);
+  ck_assert (base_worst < 0.2);
+  free (f);
+  cs_classifier_destroy (cls);
+}
+END_TEST
+
+/* The chroma cue beside l1l2l3: measured, and it must not hurt. */
+START_TEST (test_chroma_cue)
+{
+  cs_model m;
+  model_init (&m);
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  double f1[2];
+  for (int use = 0; use < 2; use++) {
+    cs_classifier_config cfg;
+    cs_classifier_config_default (&cfg);
+    cfg.use_chroma = use;
+    cs_classifier *cls = NULL;
+    ck_assert_int_eq (cs_classifier_create (&m, &cfg, &cls), CS_OK);
+    double sum = 0;
+    for (int l = 0; l < N_LIGHTS; l++) {
+      s.light = light_of (l);
+      s.noise_seed = 300 + l;
+      synth_render (&s, f->rgb, W * 3, f->truth, W);
+      cs_classifier_reset (cls);
+      sum += run_f1 (cls, f, NULL);
+    }
+    f1[use] = sum / N_LIGHTS;
+    cs_classifier_destroy (cls);
+  }
+  printf ("colour/classify: first-frame mean F1 without chroma cue %.3f, with %.3f\n",
+      f1[0], f1[1]);
+  ck_assert (f1[1] >= f1[0] - 0.005);
+  ck_assert (f1[1] >= 0.85);
+  free (f);
+}
+END_TEST
+
+/* ---- posterior ---------------------------------------------------------------------- */
+
+static long
+count_fp (const frame_buf *f)
+{
+  long n = 0;
+  for (int i = 0; i < W * H; i++)
+    n += f->mask[i] && !f->truth[i];
+  return n;
+}
+
+START_TEST (test_background_only)
+{
+  cs_model m;
+  model_init (&m);
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.cx = -10 * s.radius;          /* no ball in the frame */
+  s.n_distractors = 6;
+  /* neutral light: the skin-like distractors are near the ball's hue only */
+  {
+    cs_classifier *cls = NULL;
+    ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+    s.light = light_of (L_NEUTRAL);
+    cs_classify_stats st;
+    long fp0 = 0;
+    for (int k = 0; k < 5; k++) {
+      s.noise_seed = 40 + k;
+      synth_render (&s, f->rgb, W * 3, f->truth, W);
+      run_f1 (cls, f, &st);
+      if (k == 0)
+        fp0 = count_fp (f);
+    }
+    long fp = count_fp (f);
+    printf ("colour/classify: background-only, neutral: FP %ld then %ld of %d px, "
+        "p(o) next %.4f\n", fp0, fp, W * H, st.p_o_next);
+    ck_assert (fp0 <= W * H / 1000);
+    ck_assert (fp <= W * H / 1000);
+    ck_assert (st.p_o_next <= 0.011);
+    cs_classifier_destroy (cls);
+  }
+  /* warm light: the distractors now take the ball's colour under the neutral lamp.
+   * The background histogram learns them and the posterior falls. */
+  {
+    cs_classifier *cls = NULL;
+    ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+    s.light = light_of (L_WARM);
+    long fp[10];
+    for (int k = 0; k < 10; k++) {
+      s.noise_seed = 60 + k;
+      synth_render (&s, f->rgb, W * 3, f->truth, W);
+      run_f1 (cls, f, NULL);
+      fp[k] = count_fp (f);
+    }
+    printf ("colour/classify: background-only, warm look-alikes: FP frame 1 %ld, "
+        "frame 5 %ld, frame 10 %ld\n", fp[0], fp[4], fp[9]);
+    ck_assert (fp[9] <= fp[0] / 2);
+    ck_assert (fp[9] <= W * H / 50);
+    cs_classifier_destroy (cls);
+  }
+  free (f);
+}
+END_TEST
+
+START_TEST (test_p_o_floor_recovers)
+{
+  cs_model m;
+  model_init (&m);
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.light = light_of (L_NEUTRAL);
+  double f1_after[2];
+  double floors[2] = { 1e-7, 0.01 };
+  for (int v = 0; v < 2; v++) {
+    cs_classifier_config cfg;
+    cs_classifier_config_default (&cfg);
+    cfg.p_o_floor = floors[v];
+    cs_classifier *cls = NULL;
+    ck_assert_int_eq (cs_classifier_create (&m, &cfg, &cls), CS_OK);
+    cs_classify_stats st;
+    s.noise_seed = 7;
+    synth_render (&s, f->rgb, W * 3, f->truth, W);
+    double f1 = run_f1 (cls, f, &st);
+    ck_assert (f1 >= 0.9);
+    /* p(o) follows the target fraction */
+    double frac = 0;
+    for (int i = 0; i < W * H; i++)
+      frac += f->truth[i] != 0;
+    frac /= W * H;
+    ck_assert (fabs (st.p_o_next - frac) < 0.2 * frac);
+    /* an all-miss frame: the lights go out */
+    memset (f->rgb, 0, sizeof f->rgb);
+    run_f1 (cls, f, &st);
+    ck_assert_int_eq (st.n_target, 0);
+    ck_assert (fabs (st.p_o_next - floors[v]) < 1e-12);
+    /* the ball is back */
+    s.noise_seed = 8;
+    synth_render (&s, f->rgb, W * 3, f->truth, W);
+    f1_after[v] = run_f1 (cls, f, &st);
+    cs_classifier_destroy (cls);
+  }
+  printf ("colour/classify: F1 right after an all-miss frame: floor 1e-7 %.3f, "
+      "floor 0.01 %.3f\n", f1_after[0], f1_after[1]);
+  ck_assert (f1_after[1] >= 0.9);
+  ck_assert (f1_after[0] < 0.5);   /* without a real floor p(o) stays collapsed */
+  free (f);
+}
+END_TEST
+
+/* ---- illumination map ---------------------------------------------------------------- */
+
+START_TEST (test_map_voting_decay_shift)
+{
+  cs_model m;
+  model_init (&m);
+  cs_classifier_config cfg;
+  cs_classifier_config_default (&cfg);
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, &cfg, &cls), CS_OK);
+  float p[CS_MODEL_MAX_CONDITIONS];
+  ck_assert_int_eq (cs_classifier_map_at (cls, 0, 0, p), CS_ERR_STATE);
+  ck_assert_int_eq (cs_classifier_shift_map (cls, 10, 10), CS_OK);  /* no-op */
+
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.light = light_of (L_WARM);
+  for (int k = 0; k < 10; k++) {
+    s.noise_seed = 900 + k;
+    synth_render (&s, f->rgb, W * 3, f->truth, W);
+    run_f1 (cls, f, NULL);
+  }
+  int cx = (int) s.cx, cy = (int) s.cy;
+  ck_assert_int_eq (cs_classifier_map_at (cls, cx, cy, p), CS_OK);
+  double sum = 0;
+  for (int l = 0; l < N_LIGHTS; l++)
+    sum += p[l];
+  ck_assert (fabs (sum - 1.0) < 1e-4);
+  double warm = p[L_WARM] + p[L_WARMDIM];
+  printf ("colour/classify: map at the ball after 10 warm frames: p(warm)+p(warm dim) "
+      "%.3f (uniform %.3f), p(neutral) %.3f\n", warm, 2.0 / N_LIGHTS, p[L_NEUTRAL]);
+  ck_assert (warm > 0.7);
+  ck_assert (p[L_NEUTRAL] < 0.5 / N_LIGHTS);
+  float far[CS_MODEL_MAX_CONDITIONS];
+  cs_classifier_map_at (cls, 2, 2, far);   /* a corner: no target, stays uniform */
+  for (int l = 0; l < N_LIGHTS; l++)
+    ck_assert (fabs (far[l] - 1.0 / N_LIGHTS) < 1e-4);
+
+  /* shift by two cells right: the peak follows the scene */
+  int cell;
+  ck_assert_int_eq (cs_classifier_map_size (cls, NULL, NULL, &cell), CS_OK);
+  float before[CS_MODEL_MAX_CONDITIONS], after[CS_MODEL_MAX_CONDITIONS];
+  cs_classifier_map_at (cls, cx, cy, before);
+  ck_assert_int_eq (cs_classifier_shift_map (cls, 2.0 * cell, 0), CS_OK);
+  cs_classifier_map_at (cls, cx + 2 * cell, cy, after);
+  for (int l = 0; l < N_LIGHTS; l++)
+    ck_assert (fabs (after[l] - before[l]) < 1e-6);
+  /* sub-cell motion accumulates: four quarter cells = one cell back */
+  for (int k = 0; k < 4; k++)
+    ck_assert_int_eq (cs_classifier_shift_map (cls, -0.25 * cell, 0), CS_OK);
+  cs_classifier_map_at (cls, cx + cell, cy, after);
+  for (int l = 0; l < N_LIGHTS; l++)
+    ck_assert (fabs (after[l] - before[l]) < 1e-6);
+  /* cells that entered from the left edge are uniform */
+  cs_classifier_map_at (cls, 0, cy, after);
+  for (int l = 0; l < N_LIGHTS; l++)
+    ck_assert (fabs (after[l] - 1.0 / N_LIGHTS) < 1e-6);
+
+  /* decay toward uniform while nothing is seen: p ← (1−δ)p + δ/N per frame */
+  cs_classifier_map_at (cls, cx + cell, cy, before);
+  memset (f->rgb, 0, sizeof f->rgb);
+  for (int k = 0; k < 20; k++)
+    run_f1 (cls, f, NULL);
+  cs_classifier_map_at (cls, cx + cell, cy, after);
+  double kdec = pow (1.0 - cfg.map_decay, 20);
+  for (int l = 0; l < N_LIGHTS; l++) {
+    double want = 1.0 / N_LIGHTS + (before[l] - 1.0 / N_LIGHTS) * kdec;
+    ck_assert_msg (fabs (after[l] - want) < 1e-4, "l %d: %g vs %g", l, after[l], want);
+  }
+  /* the whole map, for display */
+  int cols, rows;
+  cs_classifier_map_size (cls, &cols, &rows, NULL);
+  ck_assert_int_eq (cols, (W + cell - 1) / cell);
+  ck_assert_int_eq (rows, (H + cell - 1) / cell);
+  size_t nmap = (size_t) cols * rows * N_LIGHTS;
+  float *map = malloc (nmap * sizeof (float));
+  ck_assert_int_eq (cs_classifier_get_map (cls, map, nmap - 1), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_get_map (cls, map, nmap), CS_OK);
+  for (int c = 0; c < cols * rows; c++) {
+    double t = 0;
+    for (int l = 0; l < N_LIGHTS; l++)
+      t += map[c * N_LIGHTS + l];
+    ck_assert (fabs (t - 1) < 1e-4);
+  }
+  free (map);
+  /* reset: back to uniform */
+  cs_classifier_reset (cls);
+  cs_classifier_map_at (cls, cx, cy, after);
+  for (int l = 0; l < N_LIGHTS; l++)
+    ck_assert (fabs (after[l] - 1.0 / N_LIGHTS) < 1e-6);
+  free (f);
+  cs_classifier_destroy (cls);
+}
+END_TEST
+
+/* The map makes the lighting condition local: the ball visits the left half of the
+ * frame under a warm lamp, then the right half under a neutral one; each half
+ * remembers its own lamp, and the votes are counted per condition. */
+START_TEST (test_map_two_lamps)
+{
+  cs_model m;
+  model_init (&m);
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.n_distractors = 0;
+  s.radius = 30;
+  cs_classify_stats st[2];
+  for (int side = 0; side < 2; side++) {
+    s.cx = side ? 250 : 70;
+    s.light = light_of (side ? L_NEUTRAL : L_WARM);
+    for (int k = 0; k < 8; k++) {
+      s.noise_seed = 70 + 10 * side + k;
+      synth_render (&s, f->rgb, W * 3, f->truth, W);
+      double f1 = run_f1 (cls, f, &st[side]);
+      ck_assert_msg (f1 > 0.9, "side %d frame %d F1 %.3f", side, k, f1);
+    }
+  }
+  float pl[CS_MODEL_MAX_CONDITIONS], pr[CS_MODEL_MAX_CONDITIONS];
+  cs_classifier_map_at (cls, 70, 120, pl);
+  cs_classifier_map_at (cls, 250, 120, pr);
+  double lw = pl[L_WARM] + pl[L_WARMDIM], rw = pr[L_WARM] + pr[L_WARMDIM];
+  printf ("colour/classify: two lamps: left p(warm) %.3f, right p(warm) %.3f "
+      "p(neutral)+p(cool) %.3f; votes on the right: warm %ld neutral+cool %ld\n",
+      lw, rw, pr[L_NEUTRAL] + pr[L_COOL], st[1].votes[L_WARM] + st[1].votes[L_WARMDIM],
+      st[1].votes[L_NEUTRAL] + st[1].votes[L_COOL]);
+  ck_assert (lw > 0.6);     /* remembered after 8 frames of decay */
+  ck_assert (rw < 0.1);
+  ck_assert (pr[L_NEUTRAL] + pr[L_COOL] + pr[L_DIM] + pr[L_COOLDIM] > 0.8);
+  ck_assert (st[0].votes[L_WARM] + st[0].votes[L_WARMDIM] > 0.95 * st[0].n_target);
+  ck_assert (st[1].votes[L_WARM] + st[1].votes[L_WARMDIM] < 0.05 * st[1].n_target);
+  for (int side = 0; side < 2; side++) {
+    long total = 0;
+    for (int l = 0; l < N_LIGHTS; l++)
+      total += st[side].votes[l];
+    ck_assert_int_eq (total, st[side].n_target);
+  }
+  free (f);
+  cs_classifier_destroy (cls);
+}
+END_TEST
+
+/* ---- ROI, formats, code paths ------------------------------------------------------- */
+
+START_TEST (test_roi_only)
+{
+  cs_model m;
+  model_init (&m);
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.noise_seed = 3;
+  synth_render (&s, f->rgb, W * 3, f->truth, W);
+  memset (f->prob, 0xAB, sizeof f->prob);
+  memset (f->mask, 0xAB, sizeof f->mask);
+  memset (f->light, 0x55, sizeof f->light);
+  cs_rect roi = { 150, 100, 300, 300 };   /* partly outside: clipped to 170 × 140 */
+  cs_image img = frame_image (f);
+  cs_classify_stats st;
+  ck_assert_int_eq (cs_classifier_run (cls, &img, roi, f->prob, f->mask, f->light, W,
+          &st), CS_OK);
+  ck_assert_int_eq (st.roi.x, 150);
+  ck_assert_int_eq (st.roi.y, 100);
+  ck_assert_int_eq (st.roi.width, 170);
+  ck_assert_int_eq (st.roi.height, 140);
+  ck_assert_int_eq (st.n_pixels, 170 * 140);
+  long inside_t = 0, truth_in = 0;
+  for (int y = 0; y < H; y++)
+    for (int x = 0; x < W; x++) {
+      int i = y * W + x;
+      bool in = x >= 150 && y >= 100;
+      if (!in) {
+        ck_assert_int_eq (f->prob[i], 0xAB);
+        ck_assert_int_eq (f->mask[i], 0xAB);
+        ck_assert_int_eq (f->light[i], 0x55);
+      } else {
+        ck_assert (f->mask[i] == 0 || f->mask[i] == 255);
+        ck_assert ((f->mask[i] == 255) == (f->light[i] >= 0));
+        ck_assert ((f->mask[i] == 255) == (f->prob[i] >= 128));
+        inside_t += f->mask[i] != 0;
+        truth_in += f->truth[i] != 0;
+      }
+    }
+  ck_assert_int_eq (inside_t, st.n_target);
+  double f1 = synth_f1 (f->mask, W, f->truth, W, W, H, 150, 100, 170, 140, NULL, NULL);
+  ck_assert (truth_in > 1000);
+  ck_assert (f1 > 0.9);
+  /* outputs may be NULL: stats only */
+  ck_assert_int_eq (cs_classifier_run (cls, &img, full, NULL, NULL, NULL, 0, &st), CS_OK);
+  ck_assert (st.n_target > 4000);
+  free (f);
+  cs_classifier_destroy (cls);
+}
+END_TEST
+
+static void
+repack (const uint8_t *rgb, cs_pixfmt fmt, uint8_t *out, int *stride)
+{
+  cs_pixlayout lay;
+  cs_pixfmt_layout (fmt, &lay);
+  *stride = W * lay.bpp + 8;  /* padded rows */
+  memset (out, 0x77, (size_t) *stride * H);
+  for (int y = 0; y < H; y++)
+    for (int x = 0; x < W; x++) {
+      uint8_t *o = out + (size_t) y * *stride + (size_t) x * lay.bpp;
+      const uint8_t *p = rgb + ((size_t) y * W + x) * 3;
+      o[lay.r] = p[0];
+      o[lay.g] = p[1];
+      o[lay.b] = p[2];
+    }
+}
+
+START_TEST (test_formats_and_paths)
+{
+  cs_model m;
+  model_init (&m);
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.light = light_of (L_WARM);
+  s.noise_seed = 11;
+  synth_render (&s, f->rgb, W * 3, f->truth, W);
+  uint8_t *ref_p = malloc (W * H), *ref_m = malloc (W * H), *buf = malloc ((W * 4 + 8) * H);
+  uint8_t *pp = malloc (W * H), *pm = malloc (W * H);
+  int8_t *ref_l = malloc (W * H), *pl = malloc (W * H);
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  cs_image img = frame_image (f);
+  ck_assert_int_eq (cs_classifier_run (cls, &img, full, ref_p, ref_m, ref_l, W, NULL),
+      CS_OK);
+  cs_classifier_destroy (cls);
+  for (int fmt = 0; fmt < CS_PIX_N_FORMATS; fmt++) {
+    for (int scalar = 0; scalar < 2; scalar++) {
+      if (scalar)
+        setenv ("CS_NO_AVX2", "1", 1);
+      else
+        unsetenv ("CS_NO_AVX2");
+      ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+      int stride;
+      repack (f->rgb, (cs_pixfmt) fmt, buf, &stride);
+      cs_image im = { buf, W, H, stride, (cs_pixfmt) fmt };
+      ck_assert_int_eq (cs_classifier_run (cls, &im, full, pp, pm, pl, W, NULL), CS_OK);
+      ck_assert_msg (memcmp (pp, ref_p, W * H) == 0, "format %d scalar %d", fmt, scalar);
+      ck_assert (memcmp (pm, ref_m, W * H) == 0);
+      ck_assert (memcmp (pl, ref_l, W * H) == 0);
+      cs_classifier_destroy (cls);
+    }
+  }
+  unsetenv ("CS_NO_AVX2");
+  /* odd widths exercise the vector loop's tail */
+  for (int w = 1; w <= 21; w += 4) {
+    ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+    cs_image im = { f->rgb + (size_t) 100 * W * 3 + 3 * 140, w, 40, W * 3, CS_PIX_RGB };
+    cs_classify_stats st;
+    ck_assert_int_eq (cs_classifier_run (cls, &im, (cs_rect) { 0, 0, w, 40 }, pp, pm,
+            pl, W, &st), CS_OK);
+    for (int y = 0; y < 40; y++)
+      for (int x = 0; x < w; x++)
+        ck_assert_int_eq (pm[y * W + x] != 0, ref_m[(100 + y) * W + 140 + x] != 0);
+    cs_classifier_destroy (cls);
+  }
+  free (ref_p); free (ref_m); free (ref_l); free (buf); free (pp); free (pm); free (pl);
+  free (f);
+}
+END_TEST
+
+START_TEST (test_set_model)
+{
+  cs_model m, no_warm;
+  model_init (&m);
+  /* the same model without its two warm conditions */
+  no_warm = m;
+  int k = 0;
+  for (int l = 0; l < N_LIGHTS; l++)
+    if (l != L_WARM && l != L_WARMDIM)
+      no_warm.cond[k++] = m.cond[l];
+  testmodel_finish (&no_warm, k);
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&no_warm, NULL, &cls), CS_OK);
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.light = light_of (L_WARM);
+  s.noise_seed = 21;
+  synth_render (&s, f->rgb, W * 3, f->truth, W);
+  double before = run_f1 (cls, f, NULL);
+  ck_assert_int_eq (cs_classifier_set_model (cls, &m), CS_OK);
+  cs_classifier_reset (cls);
+  double after = run_f1 (cls, f, NULL);
+  printf ("colour/classify: warm light, model without warm conditions F1 %.3f, after "
+      "set_model with them %.3f\n", before, after);
+  ck_assert (after >= 0.85);
+  ck_assert (after > before + 0.1);
+  /* a bad model is refused and the classifier keeps working unchanged */
+  cs_model bad = m;
+  bad.cond[0].cov[0][0] = -1;
+  ck_assert_int_eq (cs_classifier_set_model (cls, &bad), CS_ERR_ARG);
+  cs_classifier_reset (cls);
+  ck_assert (fabs (run_f1 (cls, f, NULL) - after) < 1e-9);
+  free (f);
+  cs_classifier_destroy (cls);
+}
+END_TEST
+
+/* ---- bad arguments ------------------------------------------------------------------- */
+
+START_TEST (test_bad_arguments)
+{
+  cs_model m;
+  model_init (&m);
+  cs_classifier *cls = (cs_classifier *) 0x1;
+  ck_assert_int_eq (cs_classifier_create (NULL, NULL, &cls), CS_ERR_ARG);
+  ck_assert_ptr_null (cls);
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, NULL), CS_ERR_ARG);
+
+  /* every configuration value out of range or NaN */
+  for (int which = 0; which < 24; which++) {
+    cs_classifier_config c;
+    cs_classifier_config_default (&c);
+    switch (which) {
+      case 0: c.threshold = 0; break;
+      case 1: c.threshold = 1; break;
+      case 2: c.threshold = NAN; break;
+      case 3: c.p_o_floor = 0; break;
+      case 4: c.p_o_floor = 0.6; break;
+      case 5: c.p_o_floor = NAN; break;
+      case 6: c.p_o_initial = 0.001; break;   /* below the floor */
+      case 7: c.p_o_initial = NAN; break;
+      case 8: c.map_cell = 0; break;
+      case 9: c.map_cell = -32; break;
+      case 10: c.map_cell = 4096; break;
+      case 11: c.map_rate = -0.1; break;
+      case 12: c.map_rate = NAN; break;
+      case 13: c.map_decay = 1.5; break;
+      case 14: c.achromatic = -1; break;
+      case 15: c.achromatic = INFINITY; break;
+      case 16: c.gate = 0.5; break;
+      case 17: c.gate = NAN; break;
+      case 18: c.bg_floor = 0; break;
+      case 19: c.bg_floor = NAN; break;
+      case 20: c.bg_rate = 0; break;
+      case 21: c.bg_rate = 2; break;
+      case 22: c.lut_bits = 3; break;
+      default: c.lut_bits = 8; break;
+    }
+    cls = (cs_classifier *) 0x1;
+    ck_assert_msg (cs_classifier_create (&m, &c, &cls) == CS_ERR_ARG, "config %d", which);
+    ck_assert_ptr_null (cls);
+  }
+  /* bad models */
+  for (int which = 0; which < 10; which++) {
+    cs_model b = m;
+    switch (which) {
+      case 0: b.n_conditions = 0; break;
+      case 1: b.n_conditions = -3; break;
+      case 2: b.n_conditions = CS_MODEL_MAX_CONDITIONS + 1; break;
+      case 3: b.cond[1].h_n[0] = NAN; break;
+      case 4: b.cond[2].cov[0][0] = 0; break;             /* not positive definite */
+      case 5: b.cond[2].cov[0][1] = b.cond[2].cov[1][0] = 1.0; break;  /* det < 0 */
+      case 6: b.cond[3].cov[0][1] = 0.5; break;           /* not symmetric */
+      case 7: b.cond[0].chroma_var = -0.1; break;
+      case 8: b.cond[4].weight = -0.2; break;
+      default:
+        for (int l = 0; l < b.n_conditions; l++)
+          b.cond[l].weight = 0;
+        break;
+    }
+    cls = (cs_classifier *) 0x1;
+    ck_assert_msg (cs_classifier_create (&b, NULL, &cls) == CS_ERR_ARG, "model %d", which);
+    ck_assert_ptr_null (cls);
+  }
+
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  frame_buf *f = frame_new ();
+  cs_image img = frame_image (f);
+  ck_assert_int_eq (cs_classifier_run (NULL, &img, full, f->prob, NULL, NULL, W, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_run (cls, NULL, full, f->prob, NULL, NULL, W, NULL),
+      CS_ERR_ARG);
+  cs_image bad = img;
+  bad.data = NULL;
+  ck_assert_int_eq (cs_classifier_run (cls, &bad, full, f->prob, NULL, NULL, W, NULL),
+      CS_ERR_ARG);
+  bad = img;
+  bad.format = CS_PIX_N_FORMATS;
+  ck_assert_int_eq (cs_classifier_run (cls, &bad, full, f->prob, NULL, NULL, W, NULL),
+      CS_ERR_ARG);
+  bad.format = (cs_pixfmt) -1;
+  ck_assert_int_eq (cs_classifier_run (cls, &bad, full, f->prob, NULL, NULL, W, NULL),
+      CS_ERR_ARG);
+  bad = img;
+  bad.width = 0;
+  ck_assert_int_eq (cs_classifier_run (cls, &bad, full, f->prob, NULL, NULL, W, NULL),
+      CS_ERR_ARG);
+  bad = img;
+  bad.height = -5;
+  ck_assert_int_eq (cs_classifier_run (cls, &bad, full, f->prob, NULL, NULL, W, NULL),
+      CS_ERR_ARG);
+  bad = img;
+  bad.stride = W * 3 - 1;
+  ck_assert_int_eq (cs_classifier_run (cls, &bad, full, f->prob, NULL, NULL, W, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_run (cls, &img, full, f->prob, NULL, NULL, W - 1, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_run (cls, &img, (cs_rect) { 0, 0, 0, 10 }, f->prob,
+          NULL, NULL, W, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_run (cls, &img, (cs_rect) { 0, 0, 10, -1 }, f->prob,
+          NULL, NULL, W, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_run (cls, &img, (cs_rect) { W, 0, 10, 10 }, f->prob,
+          NULL, NULL, W, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_run (cls, &img, (cs_rect) { -20, -20, 10, 10 },
+          f->prob, NULL, NULL, W, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_shift_map (NULL, 1, 1), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_shift_map (cls, NAN, 1), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_shift_map (cls, 1, INFINITY), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_map_size (NULL, NULL, NULL, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_map_size (cls, NULL, NULL, NULL), CS_ERR_STATE);
+  float mp[64];
+  ck_assert_int_eq (cs_classifier_get_map (cls, mp, 64), CS_ERR_STATE);
+  ck_assert_int_eq (cs_classifier_get_map (NULL, mp, 64), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_map_at (cls, 0, 0, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_set_model (NULL, &m), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_set_model (cls, NULL), CS_ERR_ARG);
+  cs_model zero = m;
+  zero.n_conditions = 0;
+  ck_assert_int_eq (cs_classifier_set_model (cls, &zero), CS_ERR_ARG);
+  ck_assert (cs_classifier_p_o (NULL) == 0.0);
+  cs_classifier_reset (NULL);
+  cs_classifier_destroy (NULL);
+  cs_classifier_config_default (NULL);
+  /* after all that the classifier works */
+  ck_assert_int_eq (cs_classifier_run (cls, &img, full, f->prob, f->mask, f->light, W,
+          NULL), CS_OK);
+  ck_assert_int_eq (cs_classifier_get_map (cls, NULL, 0), CS_ERR_ARG);
+  free (f);
+  cs_classifier_destroy (cls);
+}
+END_TEST
+
+static Suite *
+classify_suite (void)
+{
+  Suite *s = suite_create ("colour/classify");
+  TCase *tc = tcase_create ("classify");
+  tcase_set_timeout (tc, 120);
+  tcase_add_test (tc, test_light_change_f1);
+  tcase_add_test (tc, test_chroma_cue);
+  tcase_add_test (tc, test_background_only);
+  tcase_add_test (tc, test_p_o_floor_recovers);
+  tcase_add_test (tc, test_map_voting_decay_shift);
+  tcase_add_test (tc, test_map_two_lamps);
+  tcase_add_test (tc, test_roi_only);
+  tcase_add_test (tc, test_formats_and_paths);
+  tcase_add_test (tc, test_set_model);
+  tcase_add_test (tc, test_bad_arguments);
+  suite_add_tcase (s, tc);
+  return s;
+}
+
+int
+main (void)
+{
+  SRunner *sr = srunner_create (classify_suite ());
+  srunner_run_all (sr, CK_NORMAL);
+  int failed = srunner_ntests_failed (sr);
+  srunner_free (sr);
+  return failed ? 1 : 0;
+}
