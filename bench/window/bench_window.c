@@ -13,7 +13,9 @@
  *
  * Also measured: the classifier's fixed cost per call (a 16×16 roi), which bounds
  * the speed-up whatever the window size.
- * Times are CPU time of the benchmark thread (the machine may be shared).
+ * Times are CPU time of the benchmark thread (the machine may be shared), medians
+ * over the frames; "cold" is one pass over a freshly rendered frame (as a pipeline
+ * sees a new capture), "warm" the minimum of repeats on the same frame.
  *
  * Usage: bench_window [frames]   (default 24)
  */
@@ -148,7 +150,7 @@ median (double *v, int n)
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-enum { T_FULL, T_WIN, T_WIN_CLS, T_BBOX, T_TINY, N_T };
+enum { T_FULL, T_WIN, T_WIN_CLS, T_BBOX, T_TINY, T_WARM_WIN, T_WARM_FULL, N_T };
 
 int
 main (int argc, char **argv)
@@ -256,6 +258,22 @@ main (int argc, char **argv)
     if (st == CS_OK)
       st = cs_classifier_run (probe, &img, tiny, NULL, NULL, NULL, W, NULL);
     const double t7 = now_s ();
+    /* warm: the same frame again, minimum of repeats (image and tables in cache):
+     * the classifier's throughput, against the cold single pass above, which is
+     * what a pipeline sees for a freshly captured frame */
+    double warm_win = 1e9, warm_full = 1e9;
+    for (int r = 0; r < 5 && st == CS_OK; r++) {
+      const double a = now_s ();
+      st = cs_classifier_run (probe, &img, w.rect, NULL, NULL, NULL, W, NULL);
+      const double b = now_s ();
+      warm_win = fmin (warm_win, b - a);
+    }
+    for (int r = 0; r < 3 && st == CS_OK; r++) {
+      const double a = now_s ();
+      st = cs_classifier_run (probe, &img, all, NULL, NULL, NULL, W, NULL);
+      const double b = now_s ();
+      warm_full = fmin (warm_full, b - a);
+    }
     /* candidate counts (pixels that need the full evaluation), outside the timing */
     if (st == CS_OK)
       st = cs_classifier_run (probe, &img, all, NULL, NULL, NULL, W, &sf);
@@ -270,6 +288,8 @@ main (int argc, char **argv)
       t[T_FULL][n_timed] = t4 - t3;
       t[T_BBOX][n_timed] = t6 - t5;
       t[T_TINY][n_timed] = t7 - t6;
+      t[T_WARM_WIN][n_timed] = warm_win;
+      t[T_WARM_FULL][n_timed] = warm_full;
       cand_full += sf.n_candidates;
       cand_win += sw.n_candidates;
       cand_bbox += sb.n_candidates;
@@ -297,7 +317,10 @@ main (int argc, char **argv)
       ms[T_FULL] / ms[T_BBOX]);
   printf ("  16x16 roi  : %8.3f ms/frame  (the classifier's fixed cost per call)\n",
       ms[T_TINY]);
-  printf ("  speed-up   : %8.1fx  (full / windowed)\n", ms[T_FULL] / ms[T_WIN]);
+  printf ("  speed-up   : %8.1fx  (full / windowed, cold single pass)\n",
+      ms[T_FULL] / ms[T_WIN]);
+  printf ("  warm       : full %.3f ms, window %.3f ms: %.1fx (same frame again, cached)\n",
+      ms[T_WARM_FULL], ms[T_WARM_WIN], ms[T_WARM_FULL] / ms[T_WARM_WIN]);
 
   for (int i = 0; i < N_T; i++)
     free (t[i]);
