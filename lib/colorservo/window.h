@@ -35,10 +35,11 @@
  *    prediction is x̂(k+1) = u(k) + wᵀ·[m(k) … m(k−M+1)]ᵀ, weights starting at zero.
  *    Same filter, same two steps, same input u(k); only the regressor is centred.
  *    Why: a raw-position regressor [u(k) u(k−1)] is ≈ u·[1 1] (hundreds of px of
- *    common mode against a few px of motion), so the normalised step learns the
- *    motion direction (w ≈ [2 −1] for constant velocity) several thousand times
- *    slower; the centred one learns it in a few frames. tests/window measures both
- *    against a constant-position predictor.
+ *    common mode against a few px of motion), so the normalised step along the
+ *    motion direction (w ≈ [2 −1] for constant velocity) shrinks with
+ *    (motion / position)² and learning takes orders of magnitude longer; the
+ *    centred one learns it in a few frames. tests/window measures both against a
+ *    constant-position predictor (weave at 3 m: 2.7 px vs 10.3 px vs 29.9 px RMS).
  *
  * Size (eq. 46–47). The paper gives
  *
@@ -63,8 +64,8 @@
  * Loss. Each lost frame widens the window geometrically around the last prediction
  * (size × widen^n after n lost frames, the centre moved by s like a static point);
  * the first `lost_frames` lost frames in a row get such a widened window, the next one
- * falls back to the full frame (fallback = true). When the
- * target is found again the delay lines restart from the new detection (increments
+ * falls back to the full frame (fallback = true). When the target is found again the
+ * delay lines restart from the new detection (increments
  * across the gap are meaningless) while the learned weights are kept.
  *
  * Before the first detection, and after cs_window_predictor_reset(), the window is
