@@ -1,0 +1,1171 @@
+/* colorservo — targetservo: two-phase pan-tilt visual servo and target localisation.
+ *
+ * This library is free software; you can redistribute it and/or modify it under the
+ * terms of the GNU Library General Public License as published by the Free Software
+ * Foundation; either version 2.1 of the License, or (at your option) any later version.
+ */
+/**
+ * SECTION:element-targetservo
+ * @title: targetservo
+ *
+ * Keeps a target centred with a pan-tilt head and estimates its 3D position, as in
+ * "Color-based visual servoing under varying illumination conditions", section 3.
+ * It reads the "target" ROI meta that colorclassify attaches to each buffer
+ * (gstcsmeta.h), turns the target centre into the angles α, β off the optical axis
+ * (eq. 16–17, from the camera intrinsics) and runs, per axis, the two-phase servo of
+ * libcolorservo (servo.h): a PI regulator while the plant is identified online with
+ * an NLMS filter (eq. 23–34), then, once the identification has converged, a Kalman
+ * current observer (eq. 35–36) with pole-placement state feedback (eq. 37–45) plus a
+ * feed-forward of the estimated target rate. It falls back to the PI when the model
+ * diverges or the target has been lost for long. The target's azimuth, elevation
+ * and distance (f·D/(2r), low-pass filtered, section 3.6) are estimated every frame.
+ *
+ * Video passes through untouched (in place, no copy, metas kept).
+ *
+ * ## The control pad
+ *
+ * An always source pad "control" carries `application/x-pan-tilt, format=ptc1`: one
+ * command line (colorservo/ptcmd.h, `PTC1 seq=… t=… mode=… …`) per video frame, with
+ * the frame's PTS and duration, to link to pantiltsink (or a filesink to record, a
+ * filesrc to replay). When it is not linked, commands are dropped silently. With
+ * #GstTargetServo:command=vel (default: the simulated head and Pelco-style heads
+ * take speed commands) the line is `mode=vel` with pan_rate/tilt_rate in deg/s (pan
+ * and tilt carry the integrated setpoint for information); with command=abs it is
+ * `mode=abs` with the setpoint in degrees and the rate limits as pan_rate/tilt_rate.
+ * A lost target gives rate 0 (vel) or an unchanged setpoint (abs) after coasting.
+ * In #GstTargetServo:mode=static nothing is sent on the control pad.
+ *
+ * The "colorservo/head-pose" event arriving upstream on the control pad (pantiltsink
+ * reports the head's position) is used as the head pose; without it the pose is the
+ * integrated command. The servo's identification then learns the head's real
+ * dynamics only with feedback (without it, an ideal head is assumed).
+ *
+ * ## Window feedback
+ *
+ * Every frame a "colorservo/window-feedback" event goes upstream on the video sink
+ * pad (to windowcrop and colorclassify): lost, cx, cy, sigma-x, sigma-y, radius of
+ * the target (px, full frame) and shift-x, shift-y = the image motion the command
+ * just sent will cause over the next frame, px (0 in static mode).
+ *
+ * ## Element messages
+ *
+ * Every #GstTargetServo:message-interval frames (0: never) an element message
+ * "targetservo" is posted with the fields:
+ *
+ * * `timestamp` (#guint64): buffer PTS, ns or GST_CLOCK_TIME_NONE
+ * * `stream-time` (#guint64): stream time of the buffer, ns
+ * * `running-time` (#guint64): running time of the buffer, ns
+ * * `duration` (#guint64): buffer duration, ns or GST_CLOCK_TIME_NONE
+ * * `frame` (#guint64): frames processed since start
+ * * `lost` (#gboolean): no target in this frame (alpha/beta are then the last ones)
+ * * `phase` (#gint): 1 = PI + identification, 2 = state feedback (both axes in phase
+ *   2), 0 = static mode
+ * * `pan-phase`, `tilt-phase` (#gint): per-axis phase (1 or 2; 0 static)
+ * * `alpha`, `beta` (#gdouble): target angles off the optical axis, degrees (eq. 16–17)
+ * * `pan`, `tilt` (#gdouble): head pose used, degrees (feedback or integrated command)
+ * * `pose-feedback` (#gboolean): TRUE when the pose comes from head-pose events
+ * * `pan-cmd`, `tilt-cmd` (#gdouble): command sent: deg/s (vel) or deg (abs)
+ * * `pan-rate`, `tilt-rate` (#gdouble): commanded rates, deg/s
+ * * `pan-a1`, `pan-a0`, `pan-c1`, `pan-c0`, `tilt-a1`, … (#gdouble): identified ARX
+ *   parameters of each axis, y(k) = −a1·y(k−1) − a0·y(k−2) + c1·u(k−1) + c0·u(k−2)
+ * * `pan-k1`, `pan-k2`, `tilt-k1`, `tilt-k2` (#gdouble): state-feedback gains (eq. 45)
+ * * `pan-target-rate`, `tilt-target-rate` (#gdouble): estimated target rates, deg/s
+ * * `azimuth`, `elevation` (#gdouble): target direction, degrees (world frame)
+ * * `distance` (#gdouble): filtered camera–target distance, m (0 until known)
+ * * `x`, `y`, `z` (#gdouble): target position, m (x right, y up, z forward at pan =
+ *   tilt = 0)
+ *
+ * ## Telemetry
+ *
+ * With #GstTargetServo:telemetry=PATH a CSV file is written: a header row, then one
+ * row per frame: pts (s), target_x, target_y, radius (px), alpha, beta, pan, tilt
+ * (deg), pan_cmd, tilt_cmd (deg/s or deg), command (vel/abs/none), phase,
+ * azimuth, elevation (deg), distance, x, y, z (m), lost (0/1).
+ *
+ * ## Example launch line
+ * |[
+ * gst-launch-1.0 pantiltsimsrc port=4000 ! windowcrop ! colorclassify model=ball.csm \
+ *   ! targetservo name=s target-diameter=0.2 telemetry=run.csv ! videoconvert \
+ *   ! autovideosink  s.control ! pantiltsink device=tcp://127.0.0.1:4000 protocol=pelco-d
+ * ]|
+ * Static camera, localisation only:
+ * |[
+ * gst-launch-1.0 filesrc location=ball.mkv ! decodebin ! videoconvert \
+ *   ! colorclassify model=ball.csm ! targetservo mode=static target-diameter=0.2 \
+ *   camera-matrix="800,0,319.5;0,800,239.5;0,0,1" ! fakesink
+ * ]|
+ */
+#ifdef HAVE_CONFIG_H
+#include "config.h"
+#endif
+
+#include "gsttargetservo.h"
+#include "gstcsmeta.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "colorservo/camera.h"
+#include "colorservo/locate.h"
+#include "colorservo/ptcmd.h"
+#include "colorservo/servo.h"
+
+GST_DEBUG_CATEGORY_STATIC (gst_target_servo_debug);
+#define GST_CAT_DEFAULT gst_target_servo_debug
+
+#define DEFAULT_PROP_FX 0.0
+#define DEFAULT_PROP_FY 0.0
+#define DEFAULT_PROP_CX -1.0
+#define DEFAULT_PROP_CY -1.0
+#define DEFAULT_PROP_HFOV 60.0
+#define DEFAULT_PROP_CAMERA_MATRIX NULL
+#define DEFAULT_PROP_TARGET_DIAMETER 0.2
+#define DEFAULT_PROP_WN 7.0
+#define DEFAULT_PROP_ZETA 0.9
+#define DEFAULT_PROP_S_POLES NULL
+#define DEFAULT_PROP_KP 5.0
+#define DEFAULT_PROP_KI 6.0
+#define DEFAULT_PROP_LMS_MU 0.5
+#define DEFAULT_PROP_INIT_FRAMES 45
+#define DEFAULT_PROP_LOST_FRAMES 15
+#define DEFAULT_PROP_PAN_MIN -170.0
+#define DEFAULT_PROP_PAN_MAX 170.0
+#define DEFAULT_PROP_TILT_MIN -60.0
+#define DEFAULT_PROP_TILT_MAX 60.0
+#define DEFAULT_PROP_MAX_PAN_RATE 120.0
+#define DEFAULT_PROP_MAX_TILT_RATE 120.0
+#define DEFAULT_PROP_MODE GST_TARGET_SERVO_MODE_PAN_TILT
+#define DEFAULT_PROP_COMMAND GST_TARGET_SERVO_COMMAND_VEL
+#define DEFAULT_PROP_TELEMETRY NULL
+#define DEFAULT_PROP_MESSAGE_INTERVAL 1
+#define DEFAULT_PROP_DISTANCE_TAU 0.2
+
+enum
+{
+  PROP_0,
+  PROP_FX,
+  PROP_FY,
+  PROP_CX,
+  PROP_CY,
+  PROP_HFOV,
+  PROP_CAMERA_MATRIX,
+  PROP_TARGET_DIAMETER,
+  PROP_WN,
+  PROP_ZETA,
+  PROP_S_POLES,
+  PROP_KP,
+  PROP_KI,
+  PROP_LMS_MU,
+  PROP_INIT_FRAMES,
+  PROP_LOST_FRAMES,
+  PROP_PAN_MIN,
+  PROP_PAN_MAX,
+  PROP_TILT_MIN,
+  PROP_TILT_MAX,
+  PROP_MAX_PAN_RATE,
+  PROP_MAX_TILT_RATE,
+  PROP_MODE,
+  PROP_COMMAND,
+  PROP_TELEMETRY,
+  PROP_MESSAGE_INTERVAL,
+  PROP_DISTANCE_TAU,
+};
+
+struct _GstTargetServo
+{
+  GstBaseTransform parent;
+
+  GstPad *controlpad;
+
+  /* properties, under the object lock */
+  gdouble fx, fy, cx, cy, hfov;
+  gchar *camera_matrix;
+  gdouble target_diameter;
+  gdouble wn, zeta;
+  gchar *s_poles;
+  gdouble kp, ki, lms_mu;
+  gint init_frames, lost_frames;
+  gdouble pan_min, pan_max, tilt_min, tilt_max;
+  gdouble max_pan_rate, max_tilt_rate;
+  GstTargetServoMode mode;
+  GstTargetServoCommand command;
+  gchar *telemetry;
+  guint message_interval;
+  gdouble distance_tau;
+  gboolean dirty;
+  /* head pose feedback, under the object lock */
+  gboolean have_pose;
+  GstCsHeadPose pose;
+
+  /* streaming state */
+  gint width, height;          /* negotiated frame size */
+  gint fps_n, fps_d;
+  gint cam_w, cam_h;           /* frame size the camera was built for */
+  cs_camera cam;
+  gboolean configured;
+  cs_servo_axis *pan, *tilt;
+  cs_locate *loc;
+  GstTargetServoMode cur_mode;
+  GstTargetServoCommand cur_command;
+  guint cur_interval;
+  gdouble cur_max_pan_rate, cur_max_tilt_rate;
+  FILE *tele;
+  guint32 seq;
+  guint64 frames;
+  GstClockTime last_pts;
+  gdouble last_alpha, last_beta;
+  gboolean control_ready;      /* sticky events sent on the control pad */
+  GstSegment segment;
+};
+
+static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
+    GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw(ANY)"));
+static GstStaticPadTemplate src_template = GST_STATIC_PAD_TEMPLATE ("src",
+    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw(ANY)"));
+static GstStaticPadTemplate control_template = GST_STATIC_PAD_TEMPLATE ("control",
+    GST_PAD_SRC, GST_PAD_ALWAYS, GST_STATIC_CAPS (GST_CS_PAN_TILT_CAPS));
+
+#define gst_target_servo_parent_class parent_class
+G_DEFINE_TYPE (GstTargetServo, gst_target_servo, GST_TYPE_BASE_TRANSFORM);
+GST_ELEMENT_REGISTER_DEFINE (targetservo, "targetservo", GST_RANK_NONE,
+    GST_TYPE_TARGET_SERVO);
+
+GType
+gst_target_servo_mode_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {GST_TARGET_SERVO_MODE_PAN_TILT, "Servo a pan-tilt head", "pan-tilt"},
+    {GST_TARGET_SERVO_MODE_STATIC, "Static camera: localisation only, no commands",
+        "static"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("GstTargetServoMode", values);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
+GType
+gst_target_servo_command_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {GST_TARGET_SERVO_COMMAND_VEL, "Velocity commands (deg/s)", "vel"},
+    {GST_TARGET_SERVO_COMMAND_ABS, "Absolute position commands (deg)", "abs"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("GstTargetServoCommand", values);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
+static void gst_target_servo_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec);
+static void gst_target_servo_get_property (GObject * object, guint prop_id,
+    GValue * value, GParamSpec * pspec);
+static void gst_target_servo_finalize (GObject * object);
+
+/* ---------------------------------------------------------------- helpers */
+
+/* "re,im;re,im" → two s-plane poles. */
+static gboolean
+parse_s_poles (const gchar * s, gdouble re[2], gdouble im[2])
+{
+  gchar **pairs = g_strsplit (s, ";", -1);
+  gboolean ok = g_strv_length (pairs) == 2;
+  for (gint i = 0; ok && i < 2; i++) {
+    gchar **v = g_strsplit (pairs[i], ",", -1);
+    ok = g_strv_length (v) == 2;
+    for (gint j = 0; ok && j < 2; j++) {
+      gchar *end = NULL;
+      gchar *t = g_strstrip (v[j]);
+      gdouble d = g_ascii_strtod (t, &end);
+      ok = end != t && *end == '\0' && isfinite (d);
+      if (j == 0)
+        re[i] = d;
+      else
+        im[i] = d;
+    }
+    g_strfreev (v);
+  }
+  g_strfreev (pairs);
+  return ok;
+}
+
+/* Builds camera, servo and locate configurations from the properties for a
+ * frame_w × frame_h frame and applies them. Called from the streaming thread. */
+static gboolean
+gst_target_servo_configure (GstTargetServo * self, gint frame_w, gint frame_h)
+{
+  cs_camera cam;
+  cs_servo_config pc, tc;
+  cs_locate_config lc;
+  gchar *err = NULL;
+  gboolean ok = TRUE;
+  gdouble fx, fy, cx, cy, hfov;
+  gchar *matrix, *poles;
+
+  GST_OBJECT_LOCK (self);
+  fx = self->fx;
+  fy = self->fy;
+  cx = self->cx;
+  cy = self->cy;
+  hfov = self->hfov;
+  matrix = g_strdup (self->camera_matrix);
+  poles = g_strdup (self->s_poles);
+
+  cs_servo_config_default (&pc);
+  pc.kp = self->kp;
+  pc.ki = self->ki;
+  pc.wn = self->wn;
+  pc.zeta = self->zeta;
+  pc.ident.mu = self->lms_mu;
+  pc.init_frames = self->init_frames;
+  pc.lost_frames = self->lost_frames;
+  if (self->fps_n > 0 && self->fps_d > 0)
+    pc.period = CLAMP ((gdouble) self->fps_d / self->fps_n, 1e-3, 1.0);
+  tc = pc;
+  pc.min_angle = self->pan_min;
+  pc.max_angle = self->pan_max;
+  pc.max_rate = self->max_pan_rate;
+  tc.min_angle = self->tilt_min;
+  tc.max_angle = self->tilt_max;
+  tc.max_rate = self->max_tilt_rate;
+  tc.seed = 2;
+  cs_locate_config_default (&lc);
+  lc.target_diameter = self->target_diameter;
+  lc.tau = self->distance_tau;
+  self->cur_mode = self->mode;
+  self->cur_command = self->command;
+  self->cur_interval = self->message_interval;
+  self->cur_max_pan_rate = self->max_pan_rate;
+  self->cur_max_tilt_rate = self->max_tilt_rate;
+  self->dirty = FALSE;
+  GST_OBJECT_UNLOCK (self);
+
+  /* camera: camera-matrix, else fx/fy (cx/cy < 0: frame centre), else hfov */
+  if (cs_camera_from_hfov (MAX (frame_w, 1), MAX (frame_h, 1), hfov, &cam) != CS_OK) {
+    err = g_strdup_printf ("bad frame size %dx%d or hfov %g", frame_w, frame_h, hfov);
+    goto bad;
+  }
+  if (matrix && *matrix) {
+    cs_status st = cs_camera_parse_matrix (matrix, &cam);
+    if (st != CS_OK) {
+      err = g_strdup_printf ("camera-matrix \"%s\": %s", matrix, cs_strerror (st));
+      goto bad;
+    }
+  } else if (fx > 0 && fy > 0) {
+    cam.fx = fx;
+    cam.fy = fy;
+    if (cx >= 0)
+      cam.cx = cx;
+    if (cy >= 0)
+      cam.cy = cy;
+  }
+  lc.camera = cam;
+
+  if (poles && *poles) {
+    pc.use_s_poles = tc.use_s_poles = TRUE;
+    if (!parse_s_poles (poles, pc.s_re, pc.s_im)) {
+      err = g_strdup_printf ("s-poles \"%s\": expected \"re,im;re,im\"", poles);
+      goto bad;
+    }
+    memcpy (tc.s_re, pc.s_re, sizeof pc.s_re);
+    memcpy (tc.s_im, pc.s_im, sizeof pc.s_im);
+  }
+  if (cs_servo_config_validate (&pc) != CS_OK || cs_servo_config_validate (&tc) != CS_OK) {
+    err = g_strdup ("invalid servo settings (angle limits min < max, poles in the "
+        "left half-plane inside the primary strip, real or conjugate pair)");
+    goto bad;
+  }
+
+  if (!self->pan) {
+    if (cs_servo_axis_create (&pc, &self->pan) != CS_OK ||
+        cs_servo_axis_create (&tc, &self->tilt) != CS_OK) {
+      err = g_strdup ("cannot create the servo");
+      goto bad;
+    }
+    cs_servo_axis_reset (self->pan, 0.0);
+    cs_servo_axis_reset (self->tilt, 0.0);
+  } else {
+    cs_servo_axis_set_config (self->pan, &pc);
+    cs_servo_axis_set_config (self->tilt, &tc);
+  }
+  if (!self->loc) {
+    if (cs_locate_create (&lc, &self->loc) != CS_OK) {
+      err = g_strdup ("cannot create the locator (target-diameter, camera)");
+      goto bad;
+    }
+  } else if (cs_locate_set_config (self->loc, &lc) != CS_OK) {
+    err = g_strdup ("invalid locator settings");
+    goto bad;
+  }
+  self->cam = cam;
+  self->cam_w = frame_w;
+  self->cam_h = frame_h;
+  self->configured = TRUE;
+  GST_DEBUG_OBJECT (self, "camera fx %g fy %g cx %g cy %g for %dx%d", cam.fx, cam.fy,
+      cam.cx, cam.cy, frame_w, frame_h);
+done:
+  g_free (matrix);
+  g_free (poles);
+  return ok;
+
+bad:
+  ok = FALSE;
+  if (self->configured) {
+    GST_ELEMENT_WARNING (self, LIBRARY, SETTINGS, ("Invalid settings, keeping the "
+            "previous ones"), ("%s", err));
+    ok = TRUE;                  /* keep running with the previous configuration */
+  } else {
+    GST_ELEMENT_ERROR (self, LIBRARY, SETTINGS, ("Invalid settings"), ("%s", err));
+  }
+  g_free (err);
+  goto done;
+}
+
+static void
+gst_target_servo_ensure_control_events (GstTargetServo * self)
+{
+  if (self->control_ready)
+    return;
+  gchar *sid = gst_pad_create_stream_id (self->controlpad, GST_ELEMENT (self), "control");
+  gst_pad_push_event (self->controlpad, gst_event_new_stream_start (sid));
+  g_free (sid);
+  GstCaps *caps = gst_static_pad_template_get_caps (&control_template);
+  gst_pad_push_event (self->controlpad, gst_event_new_caps (caps));
+  gst_caps_unref (caps);
+  GstSegment seg;
+  if (self->segment.format == GST_FORMAT_TIME)
+    seg = self->segment;
+  else
+    gst_segment_init (&seg, GST_FORMAT_TIME);
+  gst_pad_push_event (self->controlpad, gst_event_new_segment (&seg));
+  self->control_ready = TRUE;
+}
+
+static void
+write_telemetry_header (FILE * f)
+{
+  fputs ("pts,target_x,target_y,radius,alpha,beta,pan,tilt,pan_cmd,tilt_cmd,command,"
+      "phase,azimuth,elevation,distance,x,y,z,lost\n", f);
+}
+
+/* ---------------------------------------------------------------- vfuncs */
+
+static gboolean
+gst_target_servo_start (GstBaseTransform * trans)
+{
+  GstTargetServo *self = GST_TARGET_SERVO (trans);
+  gchar *path;
+
+  GST_OBJECT_LOCK (self);
+  path = g_strdup (self->telemetry);
+  self->dirty = TRUE;
+  self->have_pose = FALSE;
+  GST_OBJECT_UNLOCK (self);
+
+  self->seq = 0;
+  self->frames = 0;
+  self->last_pts = GST_CLOCK_TIME_NONE;
+  self->last_alpha = self->last_beta = 0.0;
+  self->configured = FALSE;
+  self->control_ready = FALSE;
+  gst_segment_init (&self->segment, GST_FORMAT_UNDEFINED);
+  if (path && *path) {
+    self->tele = fopen (path, "w");
+    if (!self->tele)
+      goto open_failed;
+    write_telemetry_header (self->tele);
+  }
+  g_free (path);
+  return TRUE;
+
+open_failed:
+  GST_ELEMENT_ERROR (self, RESOURCE, OPEN_WRITE,
+      ("Could not open telemetry file \"%s\" for writing.", path), GST_ERROR_SYSTEM);
+  g_free (path);
+  return FALSE;
+}
+
+static gboolean
+gst_target_servo_stop (GstBaseTransform * trans)
+{
+  GstTargetServo *self = GST_TARGET_SERVO (trans);
+  if (self->tele) {
+    fclose (self->tele);
+    self->tele = NULL;
+  }
+  cs_servo_axis_destroy (self->pan);
+  cs_servo_axis_destroy (self->tilt);
+  cs_locate_destroy (self->loc);
+  self->pan = self->tilt = NULL;
+  self->loc = NULL;
+  self->configured = FALSE;
+  return TRUE;
+}
+
+static gboolean
+gst_target_servo_set_caps (GstBaseTransform * trans, GstCaps * incaps,
+    GstCaps * outcaps)
+{
+  GstTargetServo *self = GST_TARGET_SERVO (trans);
+  GstStructure *s = gst_caps_get_structure (incaps, 0);
+  gint w = 0, h = 0, n = 0, d = 1;
+  if (!gst_structure_get_int (s, "width", &w) || !gst_structure_get_int (s, "height", &h)
+      || w <= 0 || h <= 0)
+    goto no_size;
+  if (!gst_structure_get_fraction (s, "framerate", &n, &d))
+    n = 0, d = 1;
+  self->width = w;
+  self->height = h;
+  GST_OBJECT_LOCK (self);
+  self->fps_n = n;
+  self->fps_d = d;
+  self->dirty = TRUE;
+  GST_OBJECT_UNLOCK (self);
+  return TRUE;
+
+no_size:
+  GST_ERROR_OBJECT (self, "caps without width/height: %" GST_PTR_FORMAT, incaps);
+  return FALSE;
+}
+
+static gboolean
+gst_target_servo_sink_event (GstBaseTransform * trans, GstEvent * event)
+{
+  GstTargetServo *self = GST_TARGET_SERVO (trans);
+
+  switch (GST_EVENT_TYPE (event)) {
+    case GST_EVENT_STREAM_START:
+      self->control_ready = FALSE;   /* new stream: re-send the sticky events */
+      break;
+    case GST_EVENT_SEGMENT:
+      gst_event_copy_segment (event, &self->segment);
+      if (self->segment.format == GST_FORMAT_TIME && self->control_ready)
+        gst_pad_push_event (self->controlpad, gst_event_new_segment (&self->segment));
+      break;
+    case GST_EVENT_FLUSH_START:
+    case GST_EVENT_FLUSH_STOP:
+    case GST_EVENT_EOS:
+      gst_pad_push_event (self->controlpad, gst_event_ref (event));
+      if (GST_EVENT_TYPE (event) == GST_EVENT_FLUSH_STOP)
+        self->last_pts = GST_CLOCK_TIME_NONE;
+      break;
+    default:
+      break;
+  }
+  return GST_BASE_TRANSFORM_CLASS (parent_class)->sink_event (trans, event);
+}
+
+static gboolean
+gst_target_servo_control_event (GstPad * pad, GstObject * parent, GstEvent * event)
+{
+  GstTargetServo *self = GST_TARGET_SERVO (parent);
+  GstCsHeadPose pose;
+
+  if (gst_cs_head_pose_event_parse (event, &pose)) {
+    GST_LOG_OBJECT (self, "head pose pan %g tilt %g", pose.pan, pose.tilt);
+    GST_OBJECT_LOCK (self);
+    self->pose = pose;
+    self->have_pose = TRUE;
+    GST_OBJECT_UNLOCK (self);
+    gst_event_unref (event);
+    return TRUE;
+  }
+  switch (GST_EVENT_TYPE (event)) {
+    case GST_EVENT_RECONFIGURE:
+      gst_event_unref (event);
+      return TRUE;
+    default:
+      /* seeks, QoS, navigation from the command branch are not for the video */
+      gst_event_unref (event);
+      return FALSE;
+  }
+}
+
+static GstFlowReturn
+gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
+{
+  GstTargetServo *self = GST_TARGET_SERVO (trans);
+  cs_target t;
+  GstCsWindow win;
+  gint fw = self->width, fh = self->height;
+  gboolean dirty, have_pose;
+  GstCsHeadPose pose;
+
+  /* full-frame size: from a search-window meta (crop mode), else the caps */
+  if (gst_cs_buffer_get_window (buf, &win) && win.full_width > 0 && win.full_height > 0) {
+    fw = win.full_width;
+    fh = win.full_height;
+  }
+  GST_OBJECT_LOCK (self);
+  dirty = self->dirty;
+  have_pose = self->have_pose;
+  pose = self->pose;
+  GST_OBJECT_UNLOCK (self);
+  if (dirty || !self->configured || fw != self->cam_w || fh != self->cam_h) {
+    if (!gst_target_servo_configure (self, fw, fh))
+      return GST_FLOW_ERROR;
+  }
+
+  if (!gst_cs_buffer_get_target (buf, &t))
+    t = cs_target_lost ();
+
+  /* timing */
+  const GstClockTime pts = GST_BUFFER_PTS (buf);
+  gdouble dt = 0.0;             /* ≤ 0: the servo uses the nominal period */
+  if (GST_CLOCK_TIME_IS_VALID (pts) && GST_CLOCK_TIME_IS_VALID (self->last_pts) &&
+      pts > self->last_pts)
+    dt = (gdouble) (pts - self->last_pts) / GST_SECOND;
+  if (dt > 1.0)
+    dt = 0.0;
+  self->last_pts = pts;
+  const gdouble T = dt > 0 ? dt : (self->fps_n > 0 && self->fps_d > 0 ?
+      (gdouble) self->fps_d / self->fps_n : 1.0 / 30.0);
+
+  /* angles off the optical axis (eq. 16–17) */
+  gdouble alpha = self->last_alpha, beta = self->last_beta;
+  gboolean valid = !t.lost &&
+      cs_camera_pixel_to_angles (&self->cam, t.cx, t.cy, &alpha, &beta) == CS_OK;
+  if (valid) {
+    self->last_alpha = alpha;
+    self->last_beta = beta;
+  }
+
+  const gboolean is_static = self->cur_mode == GST_TARGET_SERVO_MODE_STATIC;
+  cs_servo_output op = { 0 }, ot = { 0 };
+  gdouble pan_pose = have_pose ? pose.pan : 0.0, tilt_pose = have_pose ? pose.tilt : 0.0;
+  if (!is_static) {
+    cs_servo_input ip = { alpha, valid, pose.pan, have_pose, dt };
+    cs_servo_input it = { beta, valid, pose.tilt, have_pose, dt };
+    if (cs_servo_axis_step (self->pan, &ip, &op) != CS_OK)
+      GST_DEBUG_OBJECT (self, "pan servo held (non-finite input)");
+    if (cs_servo_axis_step (self->tilt, &it, &ot) != CS_OK)
+      GST_DEBUG_OBJECT (self, "tilt servo held (non-finite input)");
+    pan_pose = op.pose;
+    tilt_pose = ot.pose;
+  }
+
+  /* localisation (3.6) from the pose of this frame */
+  cs_location loc = { 0 };
+  cs_locate_step (self->loc, pan_pose, tilt_pose, t.cx, t.cy, t.radius, T, !valid, &loc);
+
+  /* command on the control pad */
+  const gboolean vel = self->cur_command == GST_TARGET_SERVO_COMMAND_VEL;
+  gdouble pan_cmd = 0, tilt_cmd = 0;
+  if (!is_static) {
+    cs_ptcmd cmd = { 0 };
+    char line[CS_PTCMD_MAX_LINE];
+    GstClockTime st = gst_segment_to_stream_time (&self->segment, GST_FORMAT_TIME, pts);
+    cmd.seq = self->seq++;
+    cmd.t = GST_CLOCK_TIME_IS_VALID (st) ? (gdouble) st / GST_SECOND : -1.0;
+    if (self->segment.format != GST_FORMAT_TIME)
+      cmd.t = GST_CLOCK_TIME_IS_VALID (pts) ? (gdouble) pts / GST_SECOND : -1.0;
+    cmd.pan = op.setpoint;
+    cmd.tilt = ot.setpoint;
+    if (vel) {
+      cmd.mode = CS_PTCMD_VEL;
+      cmd.pan_rate = op.rate;
+      cmd.tilt_rate = ot.rate;
+      pan_cmd = op.rate;
+      tilt_cmd = ot.rate;
+    } else {
+      cmd.mode = CS_PTCMD_ABS;
+      cmd.pan_rate = self->cur_max_pan_rate;
+      cmd.tilt_rate = self->cur_max_tilt_rate;
+      pan_cmd = op.setpoint;
+      tilt_cmd = ot.setpoint;
+    }
+    int n = cs_ptcmd_format (&cmd, line, sizeof line);
+    if (n > 0) {
+      gst_target_servo_ensure_control_events (self);
+      GstBuffer *out = gst_buffer_new_memdup (line, n);
+      GST_BUFFER_PTS (out) = pts;
+      GST_BUFFER_DTS (out) = GST_BUFFER_DTS (buf);
+      GST_BUFFER_DURATION (out) = GST_BUFFER_DURATION (buf);
+      GST_BUFFER_OFFSET (out) = cmd.seq;
+      GstFlowReturn fr = gst_pad_push (self->controlpad, out);
+      if (fr != GST_FLOW_OK && fr != GST_FLOW_NOT_LINKED && fr != GST_FLOW_FLUSHING)
+        GST_DEBUG_OBJECT (self, "control pad: %s", gst_flow_get_name (fr));
+    } else {
+      GST_WARNING_OBJECT (self, "could not format a command: %s", cs_strerror (n));
+    }
+  }
+
+  /* window feedback upstream */
+  GstCsWindowFeedback fb = { 0 };
+  fb.lost = !valid;
+  if (valid) {
+    fb.cx = t.cx;
+    fb.cy = t.cy;
+    fb.sigma_x = t.sigma_x;
+    fb.sigma_y = t.sigma_y;
+    fb.radius = t.radius;
+  }
+  if (!is_static)
+    cs_camera_rotation_shift (&self->cam, op.u, ot.u, &fb.shift_x, &fb.shift_y);
+  fb.pts = pts;
+  GstEvent *fev = gst_cs_window_feedback_event_new (&fb);
+  if (fev)
+    gst_pad_push_event (GST_BASE_TRANSFORM_SINK_PAD (trans), fev);
+
+  const gint pan_phase = is_static ? 0 : op.phase;
+  const gint tilt_phase = is_static ? 0 : ot.phase;
+  const gint phase = is_static ? 0 : MIN (pan_phase, tilt_phase);
+
+  if (self->tele) {
+    fprintf (self->tele, "%.6f,%.3f,%.3f,%.3f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%s,%d,"
+        "%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d\n",
+        GST_CLOCK_TIME_IS_VALID (pts) ? (gdouble) pts / GST_SECOND : -1.0,
+        valid ? t.cx : 0.0, valid ? t.cy : 0.0, valid ? t.radius : 0.0, alpha, beta,
+        pan_pose, tilt_pose, pan_cmd, tilt_cmd,
+        is_static ? "none" : (vel ? "vel" : "abs"), phase, loc.azimuth, loc.elevation,
+        loc.distance, loc.x, loc.y, loc.z, valid ? 0 : 1);
+  }
+
+  if (self->cur_interval > 0 && self->frames % self->cur_interval == 0) {
+    GstClockTime running = gst_segment_to_running_time (&self->segment, GST_FORMAT_TIME,
+        pts);
+    GstClockTime stream = gst_segment_to_stream_time (&self->segment, GST_FORMAT_TIME,
+        pts);
+    cs_arx mp = { 0 }, mt = { 0 };
+    gdouble kp[2] = { 0, 0 }, kt[2] = { 0, 0 };
+    if (!is_static) {
+      cs_servo_axis_get_model (self->pan, &mp);
+      cs_servo_axis_get_model (self->tilt, &mt);
+      cs_servo_axis_get_gain (self->pan, kp);
+      cs_servo_axis_get_gain (self->tilt, kt);
+    }
+    GstStructure *s = gst_structure_new ("targetservo",
+        "timestamp", G_TYPE_UINT64, (guint64) pts,
+        "stream-time", G_TYPE_UINT64, (guint64) stream,
+        "running-time", G_TYPE_UINT64, (guint64) running,
+        "duration", G_TYPE_UINT64, (guint64) GST_BUFFER_DURATION (buf),
+        "frame", G_TYPE_UINT64, self->frames,
+        "lost", G_TYPE_BOOLEAN, !valid,
+        "phase", G_TYPE_INT, phase,
+        "pan-phase", G_TYPE_INT, pan_phase, "tilt-phase", G_TYPE_INT, tilt_phase,
+        "alpha", G_TYPE_DOUBLE, alpha, "beta", G_TYPE_DOUBLE, beta,
+        "pan", G_TYPE_DOUBLE, pan_pose, "tilt", G_TYPE_DOUBLE, tilt_pose,
+        "pose-feedback", G_TYPE_BOOLEAN, have_pose,
+        "pan-cmd", G_TYPE_DOUBLE, pan_cmd, "tilt-cmd", G_TYPE_DOUBLE, tilt_cmd,
+        "pan-rate", G_TYPE_DOUBLE, op.rate, "tilt-rate", G_TYPE_DOUBLE, ot.rate,
+        "pan-a1", G_TYPE_DOUBLE, mp.a1, "pan-a0", G_TYPE_DOUBLE, mp.a0,
+        "pan-c1", G_TYPE_DOUBLE, mp.c1, "pan-c0", G_TYPE_DOUBLE, mp.c0,
+        "tilt-a1", G_TYPE_DOUBLE, mt.a1, "tilt-a0", G_TYPE_DOUBLE, mt.a0,
+        "tilt-c1", G_TYPE_DOUBLE, mt.c1, "tilt-c0", G_TYPE_DOUBLE, mt.c0,
+        "pan-k1", G_TYPE_DOUBLE, kp[0], "pan-k2", G_TYPE_DOUBLE, kp[1],
+        "tilt-k1", G_TYPE_DOUBLE, kt[0], "tilt-k2", G_TYPE_DOUBLE, kt[1],
+        "pan-target-rate", G_TYPE_DOUBLE, op.target_rate,
+        "tilt-target-rate", G_TYPE_DOUBLE, ot.target_rate,
+        "azimuth", G_TYPE_DOUBLE, loc.azimuth, "elevation", G_TYPE_DOUBLE, loc.elevation,
+        "distance", G_TYPE_DOUBLE, loc.distance,
+        "x", G_TYPE_DOUBLE, loc.x, "y", G_TYPE_DOUBLE, loc.y, "z", G_TYPE_DOUBLE, loc.z,
+        NULL);
+    gst_element_post_message (GST_ELEMENT (self),
+        gst_message_new_element (GST_OBJECT (self), s));
+  }
+  self->frames++;
+  return GST_FLOW_OK;
+}
+
+/* ---------------------------------------------------------------- class */
+
+static void
+gst_target_servo_class_init (GstTargetServoClass * klass)
+{
+  GObjectClass *gobject_class = G_OBJECT_CLASS (klass);
+  GstElementClass *element_class = GST_ELEMENT_CLASS (klass);
+  GstBaseTransformClass *trans_class = GST_BASE_TRANSFORM_CLASS (klass);
+  const GParamFlags rw = G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS;
+  const GParamFlags live = rw | GST_PARAM_MUTABLE_PLAYING | GST_PARAM_CONTROLLABLE;
+
+  GST_DEBUG_CATEGORY_INIT (gst_target_servo_debug, "targetservo", 0,
+      "two-phase pan-tilt visual servo");
+
+  gobject_class->set_property = gst_target_servo_set_property;
+  gobject_class->get_property = gst_target_servo_get_property;
+  gobject_class->finalize = gst_target_servo_finalize;
+
+  g_object_class_install_property (gobject_class, PROP_FX,
+      g_param_spec_double ("fx", "Focal length x",
+          "Horizontal focal length in pixels (0 = derive from hfov); used with fy when "
+          "camera-matrix is empty", 0.0, 1e6, DEFAULT_PROP_FX, live));
+  g_object_class_install_property (gobject_class, PROP_FY,
+      g_param_spec_double ("fy", "Focal length y",
+          "Vertical focal length in pixels (0 = derive from hfov)", 0.0, 1e6,
+          DEFAULT_PROP_FY, live));
+  g_object_class_install_property (gobject_class, PROP_CX,
+      g_param_spec_double ("cx", "Principal point x",
+          "Principal point x in full-frame pixels (-1 = frame centre); used with fx/fy",
+          -1.0, 1e6, DEFAULT_PROP_CX, live));
+  g_object_class_install_property (gobject_class, PROP_CY,
+      g_param_spec_double ("cy", "Principal point y",
+          "Principal point y in full-frame pixels (-1 = frame centre); used with fx/fy",
+          -1.0, 1e6, DEFAULT_PROP_CY, live));
+  g_object_class_install_property (gobject_class, PROP_HFOV,
+      g_param_spec_double ("hfov", "Horizontal field of view",
+          "Horizontal field of view in degrees, for the default intrinsics "
+          "fx = fy = (width/2)/tan(hfov/2), principal point at the frame centre",
+          1.0, 179.0, DEFAULT_PROP_HFOV, live));
+  g_object_class_install_property (gobject_class, PROP_CAMERA_MATRIX,
+      g_param_spec_string ("camera-matrix", "Camera matrix",
+          "Camera intrinsics overriding fx/fy/cx/cy/hfov: the OpenCV FileStorage text of "
+          "cameracalibrate's 'settings' property, or 9 numbers row-major "
+          "\"fx,0,cx;0,fy,cy;0,0,1\" (empty = unset)", DEFAULT_PROP_CAMERA_MATRIX, live));
+  g_object_class_install_property (gobject_class, PROP_TARGET_DIAMETER,
+      g_param_spec_double ("target-diameter", "Target diameter",
+          "Real diameter of the (spherical) target in metres, for the distance f*D/(2r)",
+          1e-4, 1e3, DEFAULT_PROP_TARGET_DIAMETER, live));
+  g_object_class_install_property (gobject_class, PROP_WN,
+      g_param_spec_double ("wn", "Natural frequency",
+          "Desired closed-loop natural frequency in rad/s of the state-feedback phase "
+          "(pole placement, z = exp(sT))", 0.01, 1000.0, DEFAULT_PROP_WN, live));
+  g_object_class_install_property (gobject_class, PROP_ZETA,
+      g_param_spec_double ("zeta", "Damping ratio",
+          "Desired closed-loop damping ratio of the state-feedback phase", 0.01, 10.0,
+          DEFAULT_PROP_ZETA, live));
+  g_object_class_install_property (gobject_class, PROP_S_POLES,
+      g_param_spec_string ("s-poles", "s-plane poles",
+          "Two desired s-plane poles \"re,im;re,im\" (1/s; a real pair or a conjugate "
+          "pair, re < 0) overriding wn/zeta; empty = use wn/zeta", DEFAULT_PROP_S_POLES,
+          live));
+  g_object_class_install_property (gobject_class, PROP_KP,
+      g_param_spec_double ("kp", "PI proportional gain",
+          "Proportional gain of the initialisation PI regulator, (deg/s) per degree",
+          0.0, 1000.0, DEFAULT_PROP_KP, live));
+  g_object_class_install_property (gobject_class, PROP_KI,
+      g_param_spec_double ("ki", "PI integral gain",
+          "Integral gain of the initialisation PI regulator, (deg/s) per degree-second",
+          0.0, 1000.0, DEFAULT_PROP_KI, live));
+  g_object_class_install_property (gobject_class, PROP_LMS_MU,
+      g_param_spec_double ("lms-mu", "LMS step",
+          "Normalised LMS step of the plant identification (0 < mu < 2); changing it "
+          "restarts the identification", 0.001, 1.999, DEFAULT_PROP_LMS_MU, live));
+  g_object_class_install_property (gobject_class, PROP_INIT_FRAMES,
+      g_param_spec_int ("init-frames", "Initialisation frames",
+          "Minimum number of frames in the PI + identification phase before the "
+          "state feedback may take over", 1, 100000, DEFAULT_PROP_INIT_FRAMES, live));
+  g_object_class_install_property (gobject_class, PROP_LOST_FRAMES,
+      g_param_spec_int ("lost-frames", "Lost frames",
+          "Frames without target after which the servo falls back to the PI phase",
+          1, 100000, DEFAULT_PROP_LOST_FRAMES, live));
+  g_object_class_install_property (gobject_class, PROP_PAN_MIN,
+      g_param_spec_double ("pan-min", "Pan minimum", "Lowest pan angle commanded, degrees",
+          -360.0, 360.0, DEFAULT_PROP_PAN_MIN, live));
+  g_object_class_install_property (gobject_class, PROP_PAN_MAX,
+      g_param_spec_double ("pan-max", "Pan maximum", "Highest pan angle commanded, degrees",
+          -360.0, 360.0, DEFAULT_PROP_PAN_MAX, live));
+  g_object_class_install_property (gobject_class, PROP_TILT_MIN,
+      g_param_spec_double ("tilt-min", "Tilt minimum",
+          "Lowest tilt angle commanded, degrees (+ up)", -180.0, 180.0,
+          DEFAULT_PROP_TILT_MIN, live));
+  g_object_class_install_property (gobject_class, PROP_TILT_MAX,
+      g_param_spec_double ("tilt-max", "Tilt maximum",
+          "Highest tilt angle commanded, degrees (+ up)", -180.0, 180.0,
+          DEFAULT_PROP_TILT_MAX, live));
+  g_object_class_install_property (gobject_class, PROP_MAX_PAN_RATE,
+      g_param_spec_double ("max-pan-rate", "Maximum pan rate",
+          "Largest pan rate commanded, deg/s", 0.01, 10000.0, DEFAULT_PROP_MAX_PAN_RATE,
+          live));
+  g_object_class_install_property (gobject_class, PROP_MAX_TILT_RATE,
+      g_param_spec_double ("max-tilt-rate", "Maximum tilt rate",
+          "Largest tilt rate commanded, deg/s", 0.01, 10000.0,
+          DEFAULT_PROP_MAX_TILT_RATE, live));
+  g_object_class_install_property (gobject_class, PROP_MODE,
+      g_param_spec_enum ("mode", "Mode",
+          "pan-tilt: servo the head; static: fixed camera, localisation only, nothing "
+          "on the control pad", GST_TYPE_TARGET_SERVO_MODE, DEFAULT_PROP_MODE, live));
+  g_object_class_install_property (gobject_class, PROP_COMMAND,
+      g_param_spec_enum ("command", "Command type",
+          "Commands sent on the control pad: vel (speeds, deg/s; suits the simulated "
+          "head and Pelco-style heads) or abs (positions, deg)",
+          GST_TYPE_TARGET_SERVO_COMMAND, DEFAULT_PROP_COMMAND, live));
+  g_object_class_install_property (gobject_class, PROP_TELEMETRY,
+      g_param_spec_string ("telemetry", "Telemetry file",
+          "Path of a CSV file written with one row per frame (header first); empty = "
+          "none. Opened when the element starts", DEFAULT_PROP_TELEMETRY,
+          rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_MESSAGE_INTERVAL,
+      g_param_spec_uint ("message-interval", "Message interval",
+          "Post a \"targetservo\" element message every N frames (0 = never)",
+          0, G_MAXUINT, DEFAULT_PROP_MESSAGE_INTERVAL, live));
+  g_object_class_install_property (gobject_class, PROP_DISTANCE_TAU,
+      g_param_spec_double ("distance-tau", "Distance filter time constant",
+          "Time constant of the distance low-pass filter, seconds (0 = unfiltered)",
+          0.0, 100.0, DEFAULT_PROP_DISTANCE_TAU, live));
+
+  gst_element_class_add_static_pad_template (element_class, &sink_template);
+  gst_element_class_add_static_pad_template (element_class, &src_template);
+  gst_element_class_add_static_pad_template (element_class, &control_template);
+  gst_element_class_set_static_metadata (element_class, "Target servo",
+      "Filter/Analyzer/Video",
+      "Two-phase pan-tilt visual servo (PI + identification, then Kalman observer "
+      "and pole placement) and 3D target localisation from the target ROI meta",
+      "colorservo team");
+
+  trans_class->start = GST_DEBUG_FUNCPTR (gst_target_servo_start);
+  trans_class->stop = GST_DEBUG_FUNCPTR (gst_target_servo_stop);
+  trans_class->set_caps = GST_DEBUG_FUNCPTR (gst_target_servo_set_caps);
+  trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_target_servo_sink_event);
+  trans_class->transform_ip = GST_DEBUG_FUNCPTR (gst_target_servo_transform_ip);
+  trans_class->transform_ip_on_passthrough = TRUE;
+  trans_class->passthrough_on_same_caps = TRUE;
+
+  gst_type_mark_as_plugin_api (GST_TYPE_TARGET_SERVO_MODE, 0);
+  gst_type_mark_as_plugin_api (GST_TYPE_TARGET_SERVO_COMMAND, 0);
+}
+
+static void
+gst_target_servo_init (GstTargetServo * self)
+{
+  self->controlpad = gst_pad_new_from_static_template (&control_template, "control");
+  gst_pad_set_event_function (self->controlpad,
+      GST_DEBUG_FUNCPTR (gst_target_servo_control_event));
+  gst_pad_use_fixed_caps (self->controlpad);
+  gst_element_add_pad (GST_ELEMENT (self), self->controlpad);
+
+  self->fx = DEFAULT_PROP_FX;
+  self->fy = DEFAULT_PROP_FY;
+  self->cx = DEFAULT_PROP_CX;
+  self->cy = DEFAULT_PROP_CY;
+  self->hfov = DEFAULT_PROP_HFOV;
+  self->camera_matrix = NULL;
+  self->target_diameter = DEFAULT_PROP_TARGET_DIAMETER;
+  self->wn = DEFAULT_PROP_WN;
+  self->zeta = DEFAULT_PROP_ZETA;
+  self->s_poles = NULL;
+  self->kp = DEFAULT_PROP_KP;
+  self->ki = DEFAULT_PROP_KI;
+  self->lms_mu = DEFAULT_PROP_LMS_MU;
+  self->init_frames = DEFAULT_PROP_INIT_FRAMES;
+  self->lost_frames = DEFAULT_PROP_LOST_FRAMES;
+  self->pan_min = DEFAULT_PROP_PAN_MIN;
+  self->pan_max = DEFAULT_PROP_PAN_MAX;
+  self->tilt_min = DEFAULT_PROP_TILT_MIN;
+  self->tilt_max = DEFAULT_PROP_TILT_MAX;
+  self->max_pan_rate = DEFAULT_PROP_MAX_PAN_RATE;
+  self->max_tilt_rate = DEFAULT_PROP_MAX_TILT_RATE;
+  self->mode = DEFAULT_PROP_MODE;
+  self->command = DEFAULT_PROP_COMMAND;
+  self->telemetry = NULL;
+  self->message_interval = DEFAULT_PROP_MESSAGE_INTERVAL;
+  self->distance_tau = DEFAULT_PROP_DISTANCE_TAU;
+  self->dirty = TRUE;
+  gst_segment_init (&self->segment, GST_FORMAT_UNDEFINED);
+
+  gst_base_transform_set_in_place (GST_BASE_TRANSFORM (self), TRUE);
+  gst_base_transform_set_passthrough (GST_BASE_TRANSFORM (self), TRUE);
+}
+
+static void
+gst_target_servo_finalize (GObject * object)
+{
+  GstTargetServo *self = GST_TARGET_SERVO (object);
+  g_free (self->camera_matrix);
+  g_free (self->s_poles);
+  g_free (self->telemetry);
+  if (self->tele)
+    fclose (self->tele);
+  cs_servo_axis_destroy (self->pan);
+  cs_servo_axis_destroy (self->tilt);
+  cs_locate_destroy (self->loc);
+  G_OBJECT_CLASS (parent_class)->finalize (object);
+}
+
+static void
+gst_target_servo_set_property (GObject * object, guint prop_id,
+    const GValue * value, GParamSpec * pspec)
+{
+  GstTargetServo *self = GST_TARGET_SERVO (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_FX:
+      self->fx = g_value_get_double (value);
+      break;
+    case PROP_FY:
+      self->fy = g_value_get_double (value);
+      break;
+    case PROP_CX:
+      self->cx = g_value_get_double (value);
+      break;
+    case PROP_CY:
+      self->cy = g_value_get_double (value);
+      break;
+    case PROP_HFOV:
+      self->hfov = g_value_get_double (value);
+      break;
+    case PROP_CAMERA_MATRIX:
+      g_free (self->camera_matrix);
+      self->camera_matrix = g_value_dup_string (value);
+      break;
+    case PROP_TARGET_DIAMETER:
+      self->target_diameter = g_value_get_double (value);
+      break;
+    case PROP_WN:
+      self->wn = g_value_get_double (value);
+      break;
+    case PROP_ZETA:
+      self->zeta = g_value_get_double (value);
+      break;
+    case PROP_S_POLES:
+      g_free (self->s_poles);
+      self->s_poles = g_value_dup_string (value);
+      break;
+    case PROP_KP:
+      self->kp = g_value_get_double (value);
+      break;
+    case PROP_KI:
+      self->ki = g_value_get_double (value);
+      break;
+    case PROP_LMS_MU:
+      self->lms_mu = g_value_get_double (value);
+      break;
+    case PROP_INIT_FRAMES:
+      self->init_frames = g_value_get_int (value);
+      break;
+    case PROP_LOST_FRAMES:
+      self->lost_frames = g_value_get_int (value);
+      break;
+    case PROP_PAN_MIN:
+      self->pan_min = g_value_get_double (value);
+      break;
+    case PROP_PAN_MAX:
+      self->pan_max = g_value_get_double (value);
+      break;
+    case PROP_TILT_MIN:
+      self->tilt_min = g_value_get_double (value);
+      break;
+    case PROP_TILT_MAX:
+      self->tilt_max = g_value_get_double (value);
+      break;
+    case PROP_MAX_PAN_RATE:
+      self->max_pan_rate = g_value_get_double (value);
+      break;
+    case PROP_MAX_TILT_RATE:
+      self->max_tilt_rate = g_value_get_double (value);
+      break;
+    case PROP_MODE:
+      self->mode = g_value_get_enum (value);
+      break;
+    case PROP_COMMAND:
+      self->command = g_value_get_enum (value);
+      break;
+    case PROP_TELEMETRY:
+      g_free (self->telemetry);
+      self->telemetry = g_value_dup_string (value);
+      break;
+    case PROP_MESSAGE_INTERVAL:
+      self->message_interval = g_value_get_uint (value);
+      break;
+    case PROP_DISTANCE_TAU:
+      self->distance_tau = g_value_get_double (value);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  self->dirty = TRUE;
+  GST_OBJECT_UNLOCK (self);
+}
+
+static void
+gst_target_servo_get_property (GObject * object, guint prop_id, GValue * value,
+    GParamSpec * pspec)
+{
+  GstTargetServo *self = GST_TARGET_SERVO (object);
+
+  GST_OBJECT_LOCK (self);
+  switch (prop_id) {
+    case PROP_FX:
+      g_value_set_double (value, self->fx);
+      break;
+    case PROP_FY:
+      g_value_set_double (value, self->fy);
+      break;
+    case PROP_CX:
+      g_value_set_double (value, self->cx);
+      break;
+    case PROP_CY:
+      g_value_set_double (value, self->cy);
+      break;
+    case PROP_HFOV:
+      g_value_set_double (value, self->hfov);
+      break;
+    case PROP_CAMERA_MATRIX:
+      g_value_set_string (value, self->camera_matrix);
+      break;
+    case PROP_TARGET_DIAMETER:
+      g_value_set_double (value, self->target_diameter);
+      break;
+    case PROP_WN:
+      g_value_set_double (value, self->wn);
+      break;
+    case PROP_ZETA:
+      g_value_set_double (value, self->zeta);
+      break;
+    case PROP_S_POLES:
+      g_value_set_string (value, self->s_poles);
+      break;
+    case PROP_KP:
+      g_value_set_double (value, self->kp);
+      break;
+    case PROP_KI:
+      g_value_set_double (value, self->ki);
+      break;
+    case PROP_LMS_MU:
+      g_value_set_double (value, self->lms_mu);
+      break;
+    case PROP_INIT_FRAMES:
+      g_value_set_int (value, self->init_frames);
+      break;
+    case PROP_LOST_FRAMES:
+      g_value_set_int (value, self->lost_frames);
+      break;
+    case PROP_PAN_MIN:
+      g_value_set_double (value, self->pan_min);
+      break;
+    case PROP_PAN_MAX:
+      g_value_set_double (value, self->pan_max);
+      break;
+    case PROP_TILT_MIN:
+      g_value_set_double (value, self->tilt_min);
+      break;
+    case PROP_TILT_MAX:
+      g_value_set_double (value, self->tilt_max);
+      break;
+    case PROP_MAX_PAN_RATE:
+      g_value_set_double (value, self->max_pan_rate);
+      break;
+    case PROP_MAX_TILT_RATE:
+      g_value_set_double (value, self->max_tilt_rate);
+      break;
+    case PROP_MODE:
+      g_value_set_enum (value, self->mode);
+      break;
+    case PROP_COMMAND:
+      g_value_set_enum (value, self->command);
+      break;
+    case PROP_TELEMETRY:
+      g_value_set_string (value, self->telemetry);
+      break;
+    case PROP_MESSAGE_INTERVAL:
+      g_value_set_uint (value, self->message_interval);
+      break;
+    case PROP_DISTANCE_TAU:
+      g_value_set_double (value, self->distance_tau);
+      break;
+    default:
+      G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
+      break;
+  }
+  GST_OBJECT_UNLOCK (self);
+}
