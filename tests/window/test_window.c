@@ -129,6 +129,19 @@ run (traj_kind kind, int n, cs_window_form form, double noise_px, double camera_
   cs_window_predictor_current (p, &win);
   double prev_det_x = 0, prev_det_y = 0;
   bool have_prev = false;
+  /* CS_WINDOW_CSV=dir: one CSV per run (the data of Fig. 15: true diameter against
+   * the predicted window width, frame by frame) */
+  FILE *csv = NULL;
+  const char *csv_dir = getenv ("CS_WINDOW_CSV");
+  if (csv_dir) {
+    char path[512];
+    snprintf (path, sizeof path, "%s/window-%d-%d-%.2f-%d.csv", csv_dir, (int) kind,
+        (int) form, camera_gain, (int) hide_shift);
+    csv = fopen (path, "w");
+    if (csv)
+      fprintf (csv, "frame,true_cx,true_cy,true_diameter,pred_cx,pred_cy,pred_width,"
+          "contained\n");
+  }
   double cmd_x[CAM_LATENCY + 1] = { 0 }, cmd_y[CAM_LATENCY + 1] = { 0 };
 
   for (int k = 0; k < n; k++) {
@@ -149,6 +162,9 @@ run (traj_kind kind, int n, cs_window_form form, double noise_px, double camera_
       se_sig += es * es;
       area += (double) win.rect.width * win.rect.height / ((double) W * H);
       const double d = 2.0 * tr.r;
+      if (csv)
+        fprintf (csv, "%d,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%d\n", k, tr.cx, tr.cy, d,
+            win.cx, win.cy, win.width, contains (win.rect, &tr));
       sw += win.width; sd += d; sww += win.width * win.width;
       sdd += d * d; swd += win.width * d;
       if (win.width < res.min_width) res.min_width = win.width;
@@ -188,6 +204,8 @@ run (traj_kind kind, int n, cs_window_form form, double noise_px, double camera_
   const double var = (sww / m - (sw / m) * (sw / m)) * (sdd / m - (sd / m) * (sd / m));
   res.corr_size = var > 1e-9 ? cov / sqrt (var) : 0.0;   /* 0: the size did not vary */
   cs_window_predictor_destroy (p);
+  if (csv)
+    fclose (csv);
   return res;
 }
 
