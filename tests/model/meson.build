@@ -7,3 +7,14 @@ foreach t : ['learn', 'file', 'update']
       env : test_env, suite : 'model', timeout : 120)
   endif
 endforeach
+
+# tools/colorservo-learn end to end: a generated PNG sequence (and YOLO labels) in,
+# a model file out that loads; bad input fails with a clear message.
+# (tools/meson.build does not export the tool target, so it is found by path; it is
+# built by default.)
+python3 = find_program('python3', required : false)
+if python3.found() and (fs.exists('../../tools/colorservo-learn.cpp') or fs.exists('../../tools/colorservo-learn.c'))
+  test('model/learn-tool', python3,
+    args : [files('learn_tool.py'), meson.project_build_root() / 'tools' / 'colorservo-learn'],
+    env : test_env, suite : 'model', timeout : 120)
+endif

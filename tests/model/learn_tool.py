@@ -1,0 +1,139 @@
+#!/usr/bin/env python3
+"""tests/model/learn_tool.py — end-to-end test of tools/colorservo-learn.
+
+Writes a PNG sequence (an orange ball under two lights, sensor noise, fixed seed)
+and YOLO label files into a temporary directory, runs the tool on it with
+--region and with --labels, checks that the written model loads (--info) with the
+two lighting conditions, and that bad input fails with a clear message.
+
+usage: learn_tool.py PATH/TO/colorservo-learn
+"""
+import math
+import os
+import random
+import struct
+import subprocess
+import sys
+import tempfile
+import zlib
+
+W, H = 64, 48
+CX, CY, R = 32.0, 24.0, 18.0
+BODY = (0.85, 0.30, 0.06)
+LIGHTS = [(1.0, 0.30, 1.0), (0.50, 1.0, 0.80)]
+FRAMES_PER_LIGHT = 20
+
+
+def write_png(path, rgb):
+    raw = b"".join(b"\x00" + bytes(rgb[y * W * 3:(y + 1) * W * 3]) for y in range(H))
+
+    def chunk(tag, data):
+        c = struct.pack(">I", len(data)) + tag + data
+        return c + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
+
+    with open(path, "wb") as f:
+        f.write(b"\x89PNG\r\n\x1a\n")
+        f.write(chunk(b"IHDR", struct.pack(">IIBBBBB", W, H, 8, 2, 0, 0, 0)))
+        f.write(chunk(b"IDAT", zlib.compress(raw, 6)))
+        f.write(chunk(b"IEND", b""))
+
+
+def render(light, intensity, rng):
+    lx, ly, lz = -0.4, -0.5, 0.77
+    out = bytearray(W * H * 3)
+    for y in range(H):
+        for x in range(W):
+            dx, dy = (x + 0.5 - CX) / R, (y + 0.5 - CY) / R
+            d2 = dx * dx + dy * dy
+            if d2 <= 1.0:
+                nz = math.sqrt(1.0 - d2)
+                shade = 0.3 + 0.7 * max(0.0, dx * lx + dy * ly + nz * lz)
+                lin = [intensity * light[c] * BODY[c] * shade for c in range(3)]
+            else:
+                lin = [0.18 * intensity * light[c] for c in range(3)]
+            for c in range(3):
+                v = 255.0 * max(0.0, min(1.0, lin[c])) ** (1 / 2.2) + rng.gauss(0, 2) + 0.5
+                out[3 * (y * W + x) + c] = max(0, min(255, int(v)))
+    return out
+
+
+def run(args, expect_ok=True):
+    p = subprocess.run(args, capture_output=True, text=True, timeout=120)
+    if expect_ok and p.returncode != 0:
+        sys.exit("FAIL: %s -> %d\n%s%s" % (" ".join(args), p.returncode, p.stdout, p.stderr))
+    return p
+
+
+def expect_fail(args, needle, code=None):
+    p = run(args, expect_ok=False)
+    msg = p.stderr
+    if p.returncode == 0 or (code is not None and p.returncode != code) or needle not in msg:
+        sys.exit("FAIL: %s should fail (%s) with '%s'; got %d:\n%s" %
+                 (" ".join(args), code, needle, p.returncode, msg))
+    print("ok: %s -> %d: %s" % (" ".join(args[1:]), p.returncode, msg.strip().splitlines()[-1]))
+
+
+def main():
+    tool = sys.argv[1]
+    rng = random.Random(7)
+    with tempfile.TemporaryDirectory(prefix="cs-learn-tool-") as tmp:
+        frames = os.path.join(tmp, "frames")
+        labels = os.path.join(tmp, "labels")
+        os.mkdir(frames)
+        os.mkdir(labels)
+        n = 0
+        for li, light in enumerate(LIGHTS):
+            for _ in range(FRAMES_PER_LIGHT):
+                img = render(light, 0.5 + 0.2 * rng.random(), rng)
+                write_png(os.path.join(frames, "%05d.png" % n), img)
+                with open(os.path.join(labels, "%05d.txt" % n), "w") as f:
+                    f.write("1 0.1 0.1 0.05 0.05\n")  # another class: ignored
+                    f.write("0 %.6f %.6f %.6f %.6f\n" % (CX / W, CY / H, 2 * R / W, 2 * R / H))
+                n += 1
+        model = os.path.join(tmp, "ball.csm")
+        pattern = os.path.join(frames, "%05d.png")
+
+        # Image pattern + fixed region.
+        p = run([tool, "--region", "25,17,14,14", "--min-frames", "20", "--name", "test ball",
+                 "-o", model, pattern])
+        print(p.stdout + p.stderr)
+        if "learned 2 lighting conditions" not in p.stdout or "frames read 40, used 40" not in p.stderr:
+            sys.exit("FAIL: expected 2 conditions from 40 frames")
+        info = run([tool, "--info", model]).stdout
+        print(info)
+        if "2 lighting conditions" not in info or '"test ball"' not in info:
+            sys.exit("FAIL: --info does not show the learned model")
+
+        # Directory input + YOLO labels (central 60 % of each box).
+        model2 = os.path.join(tmp, "ball2.csm")
+        p = run([tool, "--labels", labels, "--class", "0", "--min-frames", "20", "-o", model2, frames])
+        if "learned 2 lighting conditions" not in p.stdout:
+            sys.exit("FAIL: --labels run:\n" + p.stdout + p.stderr)
+        run([tool, "--info", model2])
+        # Labels of a class that is not there: every frame unlabelled.
+        expect_fail([tool, "--labels", labels, "--class", "3", "--min-frames", "20",
+                     "-o", model2, frames], "too few usable frames", 1)
+
+        # Bad input.
+        expect_fail([tool, "--region", "25,17,14,14", "-o", model, os.path.join(tmp, "none.mp4")],
+                    "No such file", 2)
+        expect_fail([tool, "--region", "200,200,10,10", "-o", model, pattern], "outside the 64x48 frame", 2)
+        expect_fail([tool, "--region", "25,17,14,14", "--frames", "10", "-o", model, pattern],
+                    "too few usable frames: 10 of the 30", 1)
+        expect_fail([tool, "--region", "25,17,-4,14", "-o", model, pattern], "bad value", 2)
+        expect_fail([tool, "--region", "25,17,14,14", "--basis", "0", "-o", model, pattern], "bad value", 2)
+        expect_fail([tool, "-o", model, pattern], "exactly one of --region and --labels", 2)
+        expect_fail([tool, "--region", "1,1,4,4", pattern], "need -o MODEL", 2)
+        expect_fail([tool, "--region", "1,1,4,4", "--min-frames", "20", "-o",
+                     os.path.join(tmp, "no", "dir.csm"), pattern], "cannot write", 1)
+        expect_fail([tool, "--info", os.path.join(tmp, "none.csm")], "cannot open", 2)
+        with open(os.path.join(tmp, "bad.csm"), "w") as f:
+            f.write("colorservo-model 7\n")
+        expect_fail([tool, "--info", os.path.join(tmp, "bad.csm")], "bad.csm:1: unsupported model version 7", 1)
+        if run([tool, "--help"]).stdout.count("--region") < 1:
+            sys.exit("FAIL: --help")
+    print("PASS")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,534 @@
+/* colorservo-learn — learn a target's colour model under varying light from a video,
+ * an image sequence or a set of labelled images (paper section 2.2.1), and write
+ * it as a .csm model file (lib/model/FORMAT.md).
+ *
+ * C++ only for OpenCV's VideoCapture/imread/glob; the learning is libcolorservo's
+ * C API (colorservo/model.h).
+ */
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "colorservo/model.h"
+
+namespace {
+
+const char *prog = "colorservo-learn";
+
+void
+usage (FILE *out)
+{
+  fprintf (out,
+      "Usage: %s [OPTIONS] -o MODEL INPUT\n"
+      "       %s --info MODEL\n"
+      "\n"
+      "Learns the colour model of a target seen under varying light (H = Q.S by SVD,\n"
+      "EM over the illuminant coefficients, eq. 7-9 of the paper) and writes MODEL\n"
+      "(.csm text file, see lib/model/FORMAT.md).\n"
+      "\n"
+      "INPUT is a video file, an image pattern such as frames/%%05d.png, a single\n"
+      "image, a directory of images or a glob such as 'shots/*.jpg' (quote it).\n"
+      "\n"
+      "Where the target is (one of):\n"
+      "  --region X,Y,W,H   the same rectangle in every frame (pixels, full frame;\n"
+      "                     clipped to the frame, must overlap it)\n"
+      "  --labels DIR       per-image YOLO label files DIR/<image name>.txt with lines\n"
+      "                     'class cx cy w h' (relative); image inputs only\n"
+      "  --class C          the label class of the target (default 0)\n"
+      "  --shrink F         use the central fraction F of each label box (0 < F <= 1,\n"
+      "                     default 0.6: inside a ball's circle, off the background)\n"
+      "\n"
+      "Learning:\n"
+      "  --frames N         use at most N frames (default: all)\n"
+      "  --step N           use every N-th frame read (default 1)\n"
+      "  --conditions N     most lighting conditions EM may find (1..%d, default 10)\n"
+      "  --basis N          N_e, illuminant basis functions (1..%d, default 10)\n"
+      "  --gain G           stop adding EM components when the log-likelihood gain\n"
+      "                     per frame falls below G nats (default 0.05)\n"
+      "  --separation D     ...or when two conditions' colours are closer than D\n"
+      "                     (Mahalanobis^2, default 1; 0 disables)\n"
+      "  --patch N          pixels sampled per frame (default 64)\n"
+      "  --min-frames N     frames needed before learning (default 30)\n"
+      "  --min-chroma C     skip pixels less saturated than C (0..2, default 0.05)\n"
+      "  --seed S           sampling/EM seed (default 1)\n"
+      "  --name TEXT        description stored in the model\n"
+      "\n"
+      "Output:\n"
+      "  -o, --output MODEL the model file to write\n"
+      "  -v, --verbose      also print every accepted/skipped frame\n"
+      "  -q, --quiet        print only errors\n"
+      "  --info MODEL       load MODEL, check it and print what it holds\n"
+      "  -h, --help         this text\n"
+      "\n"
+      "Exit status: 0 success, 1 learning failed (too few usable frames, numeric\n"
+      "failure, cannot write), 2 bad command line or unreadable input.\n",
+      prog, prog, CS_MODEL_MAX_CONDITIONS, CS_MODEL_MAX_NE);
+}
+
+int verbosity = 1;
+
+void
+log_cb (cs_log_level lvl, const char *msg, void *)
+{
+  if (lvl == CS_LOG_DEBUG && verbosity < 2)
+    return;
+  if (lvl >= CS_LOG_INFO && verbosity < 1)
+    return;
+  fprintf (stderr, "%s\n", msg);
+}
+
+bool
+parse_int (const char *s, long lo, long hi, int *out)
+{
+  char *end;
+  errno = 0;
+  long v = strtol (s, &end, 10);
+  if (!*s || *end || errno || v < lo || v > hi)
+    return false;
+  *out = (int) v;
+  return true;
+}
+
+bool
+parse_double (const char *s, double *out)
+{
+  char *end;
+  errno = 0;
+  double v = strtod (s, &end);
+  if (!*s || *end || errno || !std::isfinite (v))
+    return false;
+  *out = v;
+  return true;
+}
+
+bool
+is_dir (const std::string &p)
+{
+  struct stat st;
+  return stat (p.c_str (), &st) == 0 && S_ISDIR (st.st_mode);
+}
+
+bool
+exists (const std::string &p)
+{
+  struct stat st;
+  return stat (p.c_str (), &st) == 0;
+}
+
+bool
+has_image_ext (const std::string &p)
+{
+  std::string e = p.substr (p.find_last_of ('.') == std::string::npos ? p.size ()
+                                                                     : p.find_last_of ('.'));
+  for (char &c : e)
+    c = (char) tolower ((unsigned char) c);
+  return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".bmp" || e == ".ppm"
+      || e == ".pgm" || e == ".tif" || e == ".tiff" || e == ".webp";
+}
+
+std::string
+stem_of (const std::string &p)
+{
+  size_t s = p.find_last_of ('/');
+  std::string b = s == std::string::npos ? p : p.substr (s + 1);
+  size_t d = b.find_last_of ('.');
+  return d == std::string::npos ? b : b.substr (0, d);
+}
+
+/* Largest box of class `cls` in a YOLO label file, as a pixel rectangle shrunk to
+ * its central fraction. Returns false when the file or the class is absent. */
+bool
+label_region (const std::string &file, int cls, double shrink, int w, int h,
+    cs_rect *out, std::string *why)
+{
+  std::ifstream in (file);
+  if (!in) {
+    *why = "no label file " + file;
+    return false;
+  }
+  std::string line;
+  double best = -1;
+  int ln = 0;
+  while (std::getline (in, line)) {
+    ln++;
+    std::istringstream ss (line);
+    int c;
+    double cx, cy, bw, bh;
+    if (!(ss >> c))
+      continue;
+    if (!(ss >> cx >> cy >> bw >> bh) || bw <= 0 || bh <= 0) {
+      *why = file + ":" + std::to_string (ln) + ": malformed label line";
+      return false;
+    }
+    if (c != cls || bw * bh <= best)
+      continue;
+    best = bw * bh;
+    double rw = bw * shrink * w, rh = bh * shrink * h;
+    out->x = (int) std::lround (cx * w - rw / 2);
+    out->y = (int) std::lround (cy * h - rh / 2);
+    out->width = std::max (1, (int) std::lround (rw));
+    out->height = std::max (1, (int) std::lround (rh));
+  }
+  if (best < 0) {
+    *why = "no class " + std::to_string (cls) + " box in " + file;
+    return false;
+  }
+  return true;
+}
+
+int
+info (const char *path)
+{
+  cs_model m;
+  char *err = NULL;
+  cs_status st = cs_model_load (path, &m, &err);
+  if (st != CS_OK) {
+    fprintf (stderr, "%s: %s\n", prog, err ? err : cs_strerror (st));
+    free (err);
+    return st == CS_ERR_IO ? 2 : 1;
+  }
+  printf ("%s: colorservo model version %d, \"%s\"\n", path, m.version, m.name);
+  printf ("learned from %d frames of %d pixels, N_e = %d\n", m.n_frames, m.n_pixels, m.n_e);
+  printf ("%d lighting condition%s\n", m.n_conditions, m.n_conditions == 1 ? "" : "s");
+  for (int i = 0; i < m.n_loglik; i++)
+    printf ("  EM %2d component%s: log-likelihood %.4f per frame%s\n", i + 1,
+        i ? "s" : " ", m.loglik[i], i + 1 == m.n_conditions ? "  <- chosen" : "");
+  for (int n = 0; n < m.n_conditions; n++) {
+    const cs_condition *c = &m.cond[n];
+    printf ("  condition %d: h_n = (%.4f, %.4f, %.4f)  sd(l1, l3) = (%.4f, %.4f)  chroma %.3f"
+        "  weight %.3f  %s\n", n, c->h_n[0], c->h_n[1], c->h_n[2], sqrt (c->cov[0][0]),
+        sqrt (c->cov[1][1]), c->chroma_mean, c->weight, c->learned ? "learned" : "update");
+  }
+  return 0;
+}
+
+/* A source of frames: a list of image files, or a VideoCapture. */
+struct source {
+  std::vector<std::string> files;
+  size_t next_file = 0;
+  cv::VideoCapture cap;
+  bool video = false;
+  std::string current;
+
+  bool read (cv::Mat &frame, std::string *err) {
+    if (video) {
+      current.clear ();
+      return cap.read (frame) && !frame.empty ();
+    }
+    while (next_file < files.size ()) {
+      current = files[next_file++];
+      frame = cv::imread (current, cv::IMREAD_COLOR);
+      if (!frame.empty ())
+        return true;
+      *err = "cannot read image " + current;
+      return false;
+    }
+    return false;
+  }
+};
+
+bool
+open_source (const std::string &input, source &src, std::string *err)
+{
+  std::vector<cv::String> found;
+  if (is_dir (input)) {
+    cv::glob (input, found, false);
+    for (const cv::String &f : found)
+      if (has_image_ext (f))
+        src.files.push_back (f);
+    std::sort (src.files.begin (), src.files.end ());
+    if (src.files.empty ()) {
+      *err = "no images in directory " + input;
+      return false;
+    }
+    return true;
+  }
+  if (input.find_first_of ("*?[") != std::string::npos) {
+    try {
+      cv::glob (input, found, false);
+    } catch (const cv::Exception &) {
+      found.clear ();
+    }
+    for (const cv::String &f : found)
+      src.files.push_back (f);
+    std::sort (src.files.begin (), src.files.end ());
+    if (src.files.empty ()) {
+      *err = "no file matches " + input;
+      return false;
+    }
+    return true;
+  }
+  if (input.find ('%') == std::string::npos) {
+    if (!exists (input)) {
+      *err = input + ": " + strerror (ENOENT);
+      return false;
+    }
+    if (has_image_ext (input)) {
+      src.files.push_back (input);
+      return true;
+    }
+  }
+  src.video = true;
+  if (!src.cap.open (input)) {
+    *err = "cannot open " + input + " as a video or image sequence";
+    return false;
+  }
+  return true;
+}
+
+} // namespace
+
+int
+main (int argc, char **argv)
+{
+  cs_learn_config cfg;
+  cs_learn_config_default (&cfg);
+  cfg.log = log_cb;
+  cs_rect region = {0, 0, 0, 0};
+  bool have_region = false;
+  std::string labels, output, input, name;
+  int cls = 0, max_frames = 0, step = 1;
+  double shrink = 0.6;
+
+  for (int i = 1; i < argc; i++) {
+    std::string a = argv[i];
+    auto need = [&] (const char *what) -> const char * {
+      if (i + 1 >= argc) {
+        fprintf (stderr, "%s: %s needs %s (see --help)\n", prog, a.c_str (), what);
+        exit (2);
+      }
+      return argv[++i];
+    };
+    auto bad = [&] (const char *v) {
+      fprintf (stderr, "%s: bad value '%s' for %s (see --help)\n", prog, v, a.c_str ());
+      exit (2);
+    };
+    if (a == "-h" || a == "--help") {
+      usage (stdout);
+      return 0;
+    } else if (a == "--info") {
+      return info (need ("a model file"));
+    } else if (a == "--region") {
+      const char *v = need ("X,Y,W,H");
+      char tail;
+      if (sscanf (v, "%d,%d,%d,%d%c", &region.x, &region.y, &region.width, &region.height,
+              &tail) != 4 || region.width <= 0 || region.height <= 0)
+        bad (v);
+      have_region = true;
+    } else if (a == "--labels") {
+      labels = need ("a directory");
+    } else if (a == "--class") {
+      const char *v = need ("a class number");
+      if (!parse_int (v, 0, 1000000, &cls)) bad (v);
+    } else if (a == "--shrink") {
+      const char *v = need ("a fraction");
+      if (!parse_double (v, &shrink) || shrink <= 0 || shrink > 1) bad (v);
+    } else if (a == "--frames") {
+      const char *v = need ("a count");
+      if (!parse_int (v, 1, 100000000, &max_frames)) bad (v);
+    } else if (a == "--step") {
+      const char *v = need ("a count");
+      if (!parse_int (v, 1, 100000, &step)) bad (v);
+    } else if (a == "--conditions") {
+      const char *v = need ("a count");
+      if (!parse_int (v, 1, CS_MODEL_MAX_CONDITIONS, &cfg.max_conditions)) bad (v);
+    } else if (a == "--basis") {
+      const char *v = need ("a count");
+      if (!parse_int (v, 1, CS_MODEL_MAX_NE, &cfg.n_e)) bad (v);
+    } else if (a == "--gain") {
+      const char *v = need ("nats");
+      if (!parse_double (v, &cfg.loglik_gain) || cfg.loglik_gain <= 0) bad (v);
+    } else if (a == "--separation") {
+      const char *v = need ("a distance");
+      if (!parse_double (v, &cfg.min_separation) || cfg.min_separation < 0) bad (v);
+    } else if (a == "--patch") {
+      const char *v = need ("a count");
+      if (!parse_int (v, 1, CS_LEARN_MAX_PATCH, &cfg.patch_pixels)) bad (v);
+    } else if (a == "--min-frames") {
+      const char *v = need ("a count");
+      if (!parse_int (v, 2, 100000000, &cfg.min_frames)) bad (v);
+    } else if (a == "--min-chroma") {
+      const char *v = need ("a value");
+      if (!parse_double (v, &cfg.min_chroma)) bad (v);
+    } else if (a == "--seed") {
+      const char *v = need ("a number");
+      int s;
+      if (!parse_int (v, 0, 2147483647L, &s)) bad (v);
+      cfg.seed = (unsigned) s;
+    } else if (a == "--name") {
+      name = need ("text");
+      if (name.size () >= sizeof ((cs_model *) 0)->name) {
+        fprintf (stderr, "%s: --name is longer than %zu characters\n", prog,
+            sizeof ((cs_model *) 0)->name - 1);
+        return 2;
+      }
+    } else if (a == "-o" || a == "--output") {
+      output = need ("a file name");
+    } else if (a == "-v" || a == "--verbose") {
+      verbosity = 2;
+    } else if (a == "-q" || a == "--quiet") {
+      verbosity = 0;
+    } else if (a.size () > 1 && a[0] == '-') {
+      fprintf (stderr, "%s: unknown option %s (see --help)\n", prog, a.c_str ());
+      return 2;
+    } else if (input.empty ()) {
+      input = a;
+    } else {
+      fprintf (stderr, "%s: more than one INPUT ('%s', '%s')\n", prog, input.c_str (), a.c_str ());
+      return 2;
+    }
+  }
+  if (input.empty () || output.empty ()) {
+    fprintf (stderr, "%s: need -o MODEL and an INPUT (see --help)\n", prog);
+    return 2;
+  }
+  if (have_region == !labels.empty ()) {
+    fprintf (stderr, "%s: give exactly one of --region and --labels\n", prog);
+    return 2;
+  }
+  if (!labels.empty () && !is_dir (labels)) {
+    fprintf (stderr, "%s: --labels %s is not a directory\n", prog, labels.c_str ());
+    return 2;
+  }
+  if (cs_learn_config_check (&cfg) != CS_OK) {
+    fprintf (stderr, "%s: inconsistent learning options (n_e %d needs --patch >= %d and "
+        "--min-frames >= %d; --min-chroma must be in [0, 2))\n", prog, cfg.n_e,
+        (cfg.n_e + 2) / 3, cfg.n_e);
+    return 2;
+  }
+
+  source src;
+  std::string err;
+  cv::setNumThreads (1);
+  if (!open_source (input, src, &err)) {
+    fprintf (stderr, "%s: %s\n", prog, err.c_str ());
+    return 2;
+  }
+  if (!labels.empty () && src.video) {
+    fprintf (stderr, "%s: --labels needs image files as INPUT (a directory, glob or image), "
+        "not a video\n", prog);
+    return 2;
+  }
+
+  cs_learner *lr = NULL;
+  if (cs_learner_create (&cfg, &lr) != CS_OK) {
+    fprintf (stderr, "%s: cannot create the learner\n", prog);
+    return 1;
+  }
+  long read = 0, used = 0, skipped = 0, unlabelled = 0;
+  bool tty = isatty (STDERR_FILENO) && verbosity == 1;
+  cv::Mat frame;
+  while ((max_frames == 0 || used < max_frames) && src.read (frame, &err)) {
+    read++;
+    if ((read - 1) % step)
+      continue;
+    if (frame.depth () != CV_8U || frame.channels () != 3) {
+      fprintf (stderr, "%s: frame %ld is not 8-bit colour\n", prog, read);
+      cs_learner_destroy (lr);
+      return 2;
+    }
+    cs_rect r = region;
+    if (!labels.empty ()) {
+      std::string why;
+      if (!label_region (labels + "/" + stem_of (src.current) + ".txt", cls, shrink,
+              frame.cols, frame.rows, &r, &why)) {
+        unlabelled++;
+        if (verbosity >= 2)
+          fprintf (stderr, "skip %s: %s\n", src.current.c_str (), why.c_str ());
+        continue;
+      }
+    }
+    cs_rect clip = cs_rect_clip (r, frame.cols, frame.rows);
+    if (clip.width <= 0) {
+      if (labels.empty ()) {
+        fprintf (stderr, "%s: region %d,%d,%d,%d is outside the %dx%d frame\n", prog, r.x,
+            r.y, r.width, r.height, frame.cols, frame.rows);
+        cs_learner_destroy (lr);
+        return 2;
+      }
+      unlabelled++;
+      continue;
+    }
+    if (read == 1 && labels.empty () && (clip.width != r.width || clip.height != r.height)
+        && verbosity >= 1)
+      fprintf (stderr, "%s: warning: region clipped to %d,%d,%d,%d by the %dx%d frame\n",
+          prog, clip.x, clip.y, clip.width, clip.height, frame.cols, frame.rows);
+    cs_image img = {frame.data, frame.cols, frame.rows, (int) frame.step, CS_PIX_BGR};
+    cs_status st = cs_learner_add_frame (lr, &img, r);
+    if (st == CS_OK)
+      used++;
+    else if (st == CS_ERR_NODATA)
+      skipped++;
+    else {
+      fprintf (stderr, "%s: frame %ld: %s\n", prog, read, cs_strerror (st));
+      cs_learner_destroy (lr);
+      return 2;
+    }
+    if (verbosity >= 1 && (tty || read % 100 == 0))
+      fprintf (stderr, "%sframes read %ld, used %ld, grey/unusable %ld%s%s", tty ? "\r" : "",
+          read, used, skipped, unlabelled ? ", unlabelled " : "",
+          unlabelled ? std::to_string (unlabelled).c_str () : "");
+    if (verbosity >= 1 && !tty && read % 100 == 0)
+      fputc ('\n', stderr);
+  }
+  if (!err.empty ()) {
+    fprintf (stderr, "%s%s: %s\n", tty ? "\n" : "", prog, err.c_str ());
+    cs_learner_destroy (lr);
+    return 2;
+  }
+  if (verbosity >= 1)
+    fprintf (stderr, "%sframes read %ld, used %ld, grey/unusable %ld, unlabelled %ld\n",
+        tty ? "\r" : "", read, used, skipped, unlabelled);
+  if (read == 0) {
+    fprintf (stderr, "%s: %s holds no frames\n", prog, input.c_str ());
+    cs_learner_destroy (lr);
+    return 2;
+  }
+  if (used < cfg.min_frames) {
+    fprintf (stderr, "%s: too few usable frames: %ld of the %d needed (--min-frames); "
+        "is the region on the target?\n", prog, used, cfg.min_frames);
+    cs_learner_destroy (lr);
+    return 1;
+  }
+  cs_model m;
+  cs_status st = cs_learner_finish (lr, &m);
+  cs_learner_destroy (lr);
+  if (st != CS_OK) {
+    fprintf (stderr, "%s: learning failed: %s\n", prog, cs_strerror (st));
+    return 1;
+  }
+  snprintf (m.name, sizeof m.name, "%s", name.c_str ());
+  char *serr = NULL;
+  st = cs_model_save (&m, output.c_str (), &serr);
+  if (st != CS_OK) {
+    fprintf (stderr, "%s: %s\n", prog, serr ? serr : cs_strerror (st));
+    free (serr);
+    return 1;
+  }
+  if (verbosity >= 1) {
+    printf ("learned %d lighting condition%s from %d frames (%d pixels each, N_e = %d)\n",
+        m.n_conditions, m.n_conditions == 1 ? "" : "s", m.n_frames, m.n_pixels, m.n_e);
+    for (int i = 0; i < m.n_loglik; i++)
+      printf ("  EM %2d component%s: log-likelihood %.4f per frame%s\n", i + 1,
+          i ? "s" : " ", m.loglik[i], i + 1 == m.n_conditions ? "  <- chosen" : "");
+    for (int n = 0; n < m.n_conditions; n++)
+      printf ("  condition %d: nominal colour (l1, l2, l3) = (%.4f, %.4f, %.4f), weight %.3f\n",
+          n, m.cond[n].h_n[0], m.cond[n].h_n[1], m.cond[n].h_n[2], m.cond[n].weight);
+    printf ("wrote %s\n", output.c_str ());
+  }
+  return 0;
+}
