@@ -15,7 +15,8 @@
  * the speed-up whatever the window size.
  * Times are CPU time of the benchmark thread (the machine may be shared), medians
  * over the frames; "cold" is one pass over a freshly rendered frame (as a pipeline
- * sees a new capture), "warm" the minimum of repeats on the same frame.
+ * sees a new capture; caches evicted before each pass), "warm" the minimum of
+ * repeats on the same frame.
  *
  * Usage: bench_window [frames]   (default 24)
  */
@@ -150,6 +151,23 @@ median (double *v, int n)
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+/* Both timed passes start from the same cold state, as in a pipeline where a new
+ * capture arrives and other elements ran in between: 16 MiB (> L2) of unrelated
+ * memory is written and read first, evicting the image and the classifier's tables.
+ * Without it the pass timed second would find the tables warmed by the first. */
+#define EVICT_BYTES (16u << 20)
+
+static void
+evict_caches (uint8_t *scratch)
+{
+  static unsigned round;
+  volatile unsigned acc = 0;
+  memset (scratch, (int) (++round & 0xff), EVICT_BYTES);
+  for (size_t i = 0; i < EVICT_BYTES; i += 64)
+    acc += scratch[i];
+  (void) acc;
+}
+
 enum { T_FULL, T_WIN, T_WIN_CLS, T_BBOX, T_TINY, T_WARM_WIN, T_WARM_FULL, N_T };
 
 int
@@ -187,10 +205,11 @@ main (int argc, char **argv)
   uint8_t *rgb = malloc ((size_t) stride * H);
   uint8_t *mask_full = calloc ((size_t) W * H, 1);
   uint8_t *mask_win = calloc ((size_t) W * H, 1);
+  uint8_t *scratch = malloc (EVICT_BYTES);
   double *t[N_T];
   for (int i = 0; i < N_T; i++)
     t[i] = calloc (frames, sizeof (double));
-  if (!rgb || !mask_full || !mask_win || !t[N_T - 1])
+  if (!rgb || !mask_full || !mask_win || !scratch || !t[N_T - 1])
     return 1;
 
   double area = 0, err_full = 0, err_win = 0;
@@ -208,6 +227,7 @@ main (int argc, char **argv)
     /* windowed: classify the predicted window, measure, predict the next one */
     cs_window w;
     cs_window_predictor_current (pred, &w);
+    evict_caches (scratch);
     const double t0 = now_s ();
     st = cs_classifier_run (win, &img, w.rect, NULL, mask_win, NULL, W, NULL);
     const double t1 = now_s ();
@@ -232,7 +252,8 @@ main (int argc, char **argv)
     for (int y = w.rect.y; y < w.rect.y + w.rect.height; y++)
       memset (mask_win + (size_t) y * W + w.rect.x, 0, w.rect.width);
 
-    /* full frame, same image */
+    /* full frame, same image, same (cold) start */
+    evict_caches (scratch);
     const double t3 = now_s ();
     st = cs_classifier_run (full, &img, all, NULL, mask_full, NULL, W, NULL);
     const double t4 = now_s ();
@@ -325,6 +346,7 @@ main (int argc, char **argv)
   for (int i = 0; i < N_T; i++)
     free (t[i]);
   free (rgb);
+  free (scratch);
   free (mask_full);
   free (mask_win);
   cs_window_predictor_destroy (pred);
