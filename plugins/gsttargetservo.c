@@ -27,7 +27,10 @@
  * An always source pad "control" carries `application/x-pan-tilt, format=ptc1`: one
  * command line (colorservo/ptcmd.h, `PTC1 seq=… t=… mode=… …`) per video frame, with
  * the frame's PTS and duration, to link to pantiltsink (or a filesink to record, a
- * filesrc to replay). When it is not linked, commands are dropped silently. With
+ * filesrc to replay). When it is not linked, commands are dropped silently. The pad
+ * has its own streaming thread fed by a short queue (64 commands, the oldest dropped
+ * when full: the latest command wins), so a sink prerolling on the command branch
+ * never blocks the video (no queue element needed after the pad). With
  * #GstTargetServo:command=vel (default: the simulated head and Pelco-style heads
  * take speed commands) the line is `mode=vel` with pan_rate/tilt_rate in deg/s (pan
  * and tilt carry the integrated setpoint for information); with command=abs it is
@@ -218,7 +221,16 @@ struct _GstTargetServo
   gdouble last_alpha, last_beta;
   gboolean control_ready;      /* sticky events sent on the control pad */
   GstSegment segment;
+
+  /* control pad mailbox, under qlock; drained by the control pad's task */
+  GMutex qlock;
+  GCond qcond;
+  GQueue queue;                /* GstBuffer / GstEvent */
+  guint queued_buffers;
+  gboolean q_flushing;
 };
+
+#define CONTROL_QUEUE_MAX 64
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
     GST_PAD_SINK, GST_PAD_ALWAYS, GST_STATIC_CAPS ("video/x-raw(ANY)"));
@@ -430,23 +442,123 @@ bad:
   goto done;
 }
 
+/* Hands a buffer or an event to the control pad's thread (takes ownership). */
+static void
+gst_target_servo_enqueue (GstTargetServo * self, GstMiniObject * obj)
+{
+  g_mutex_lock (&self->qlock);
+  if (self->q_flushing) {
+    g_mutex_unlock (&self->qlock);
+    gst_mini_object_unref (obj);
+    return;
+  }
+  if (GST_IS_BUFFER (obj)) {
+    if (self->queued_buffers >= CONTROL_QUEUE_MAX) {
+      /* latest command wins: drop the oldest queued command */
+      for (GList * l = self->queue.head; l; l = l->next) {
+        if (GST_IS_BUFFER (l->data)) {
+          gst_mini_object_unref (l->data);
+          g_queue_delete_link (&self->queue, l);
+          self->queued_buffers--;
+          break;
+        }
+      }
+    }
+    self->queued_buffers++;
+  }
+  g_queue_push_tail (&self->queue, obj);
+  g_cond_signal (&self->qcond);
+  g_mutex_unlock (&self->qlock);
+}
+
+static void
+gst_target_servo_clear_queue (GstTargetServo * self)
+{
+  GstMiniObject *obj;
+  while ((obj = g_queue_pop_head (&self->queue)))
+    gst_mini_object_unref (obj);
+  self->queued_buffers = 0;
+}
+
+static void
+gst_target_servo_control_loop (gpointer user_data)
+{
+  GstTargetServo *self = GST_TARGET_SERVO (user_data);
+  GstMiniObject *obj;
+
+  g_mutex_lock (&self->qlock);
+  while (g_queue_is_empty (&self->queue) && !self->q_flushing)
+    g_cond_wait (&self->qcond, &self->qlock);
+  if (self->q_flushing) {
+    g_mutex_unlock (&self->qlock);
+    gst_pad_pause_task (self->controlpad);
+    return;
+  }
+  obj = g_queue_pop_head (&self->queue);
+  if (GST_IS_BUFFER (obj))
+    self->queued_buffers--;
+  g_mutex_unlock (&self->qlock);
+
+  if (GST_IS_BUFFER (obj)) {
+    GstFlowReturn fr = gst_pad_push (self->controlpad, GST_BUFFER_CAST (obj));
+    if (fr != GST_FLOW_OK && fr != GST_FLOW_NOT_LINKED && fr != GST_FLOW_FLUSHING)
+      GST_DEBUG_OBJECT (self, "control pad: %s", gst_flow_get_name (fr));
+  } else {
+    gst_pad_push_event (self->controlpad, GST_EVENT_CAST (obj));
+  }
+}
+
+static void
+gst_target_servo_control_start (GstTargetServo * self)
+{
+  g_mutex_lock (&self->qlock);
+  self->q_flushing = FALSE;
+  g_mutex_unlock (&self->qlock);
+  gst_pad_start_task (self->controlpad, gst_target_servo_control_loop, self, NULL);
+}
+
+static void
+gst_target_servo_control_flush (GstTargetServo * self)
+{
+  g_mutex_lock (&self->qlock);
+  self->q_flushing = TRUE;
+  gst_target_servo_clear_queue (self);
+  g_cond_broadcast (&self->qcond);
+  g_mutex_unlock (&self->qlock);
+}
+
+static gboolean
+gst_target_servo_control_activate (GstPad * pad, GstObject * parent, GstPadMode mode,
+    gboolean active)
+{
+  GstTargetServo *self = GST_TARGET_SERVO (parent);
+  if (mode != GST_PAD_MODE_PUSH)
+    return FALSE;
+  if (active) {
+    gst_target_servo_control_start (self);
+    return TRUE;
+  }
+  gst_target_servo_control_flush (self);
+  return gst_pad_stop_task (pad);
+}
+
 static void
 gst_target_servo_ensure_control_events (GstTargetServo * self)
 {
   if (self->control_ready)
     return;
   gchar *sid = gst_pad_create_stream_id (self->controlpad, GST_ELEMENT (self), "control");
-  gst_pad_push_event (self->controlpad, gst_event_new_stream_start (sid));
+  gst_target_servo_enqueue (self, GST_MINI_OBJECT_CAST (gst_event_new_stream_start (sid)));
   g_free (sid);
   GstCaps *caps = gst_static_pad_template_get_caps (&control_template);
-  gst_pad_push_event (self->controlpad, gst_event_new_caps (caps));
+  gst_target_servo_enqueue (self, GST_MINI_OBJECT_CAST (gst_event_new_caps (caps)));
   gst_caps_unref (caps);
   GstSegment seg;
   if (self->segment.format == GST_FORMAT_TIME)
     seg = self->segment;
   else
     gst_segment_init (&seg, GST_FORMAT_TIME);
-  gst_pad_push_event (self->controlpad, gst_event_new_segment (&seg));
+  gst_target_servo_enqueue (self, GST_MINI_OBJECT_CAST (gst_event_new_segment (&seg)));
   self->control_ready = TRUE;
 }
 
@@ -549,14 +661,23 @@ gst_target_servo_sink_event (GstBaseTransform * trans, GstEvent * event)
     case GST_EVENT_SEGMENT:
       gst_event_copy_segment (event, &self->segment);
       if (self->segment.format == GST_FORMAT_TIME && self->control_ready)
-        gst_pad_push_event (self->controlpad, gst_event_new_segment (&self->segment));
+        gst_target_servo_enqueue (self,
+            GST_MINI_OBJECT_CAST (gst_event_new_segment (&self->segment)));
       break;
     case GST_EVENT_FLUSH_START:
-    case GST_EVENT_FLUSH_STOP:
-    case GST_EVENT_EOS:
+      gst_target_servo_control_flush (self);
       gst_pad_push_event (self->controlpad, gst_event_ref (event));
-      if (GST_EVENT_TYPE (event) == GST_EVENT_FLUSH_STOP)
-        self->last_pts = GST_CLOCK_TIME_NONE;
+      break;
+    case GST_EVENT_FLUSH_STOP:
+      gst_pad_stop_task (self->controlpad);
+      gst_pad_push_event (self->controlpad, gst_event_ref (event));
+      self->last_pts = GST_CLOCK_TIME_NONE;
+      if (gst_pad_is_active (self->controlpad))
+        gst_target_servo_control_start (self);
+      break;
+    case GST_EVENT_EOS:
+      gst_target_servo_ensure_control_events (self);
+      gst_target_servo_enqueue (self, GST_MINI_OBJECT_CAST (gst_event_ref (event)));
       break;
     default:
       break;
@@ -691,9 +812,7 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
       GST_BUFFER_DTS (out) = GST_BUFFER_DTS (buf);
       GST_BUFFER_DURATION (out) = GST_BUFFER_DURATION (buf);
       GST_BUFFER_OFFSET (out) = cmd.seq;
-      GstFlowReturn fr = gst_pad_push (self->controlpad, out);
-      if (fr != GST_FLOW_OK && fr != GST_FLOW_NOT_LINKED && fr != GST_FLOW_FLUSHING)
-        GST_DEBUG_OBJECT (self, "control pad: %s", gst_flow_get_name (fr));
+      gst_target_servo_enqueue (self, GST_MINI_OBJECT_CAST (out));
     } else {
       GST_WARNING_OBJECT (self, "could not format a command: %s", cs_strerror (n));
     }
@@ -929,8 +1048,14 @@ gst_target_servo_init (GstTargetServo * self)
   self->controlpad = gst_pad_new_from_static_template (&control_template, "control");
   gst_pad_set_event_function (self->controlpad,
       GST_DEBUG_FUNCPTR (gst_target_servo_control_event));
+  gst_pad_set_activatemode_function (self->controlpad,
+      GST_DEBUG_FUNCPTR (gst_target_servo_control_activate));
   gst_pad_use_fixed_caps (self->controlpad);
   gst_element_add_pad (GST_ELEMENT (self), self->controlpad);
+  g_mutex_init (&self->qlock);
+  g_cond_init (&self->qcond);
+  g_queue_init (&self->queue);
+  self->q_flushing = TRUE;
 
   self->fx = DEFAULT_PROP_FX;
   self->fy = DEFAULT_PROP_FY;
@@ -977,6 +1102,9 @@ gst_target_servo_finalize (GObject * object)
   cs_servo_axis_destroy (self->pan);
   cs_servo_axis_destroy (self->tilt);
   cs_locate_destroy (self->loc);
+  gst_target_servo_clear_queue (self);
+  g_mutex_clear (&self->qlock);
+  g_cond_clear (&self->qcond);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
 
