@@ -610,6 +610,44 @@ START_TEST (test_determinism_and_noise)
 }
 END_TEST
 
+/* Shot noise: variance proportional to the linear signal (per pixel). */
+START_TEST (test_shot_noise)
+{
+  cs_scene_config cfg;
+  cs_scene_config_default (&cfg);
+  cs_scene_config_set_camera (&cfg, 320, 240, 60.0);
+  cfg.noise_read = 0.0;
+  cfg.noise_shot = 0.001;
+  cs_scene *a = make_scene (&cfg);
+  cfg.noise_shot = 0.0;
+  cs_scene *q = make_scene (&cfg);
+  frame fa = frame_new (cfg.width, cfg.height), fq = frame_new (cfg.width, cfg.height);
+  render (a, &fa, 0.25, 0, 0, NULL);
+  render (q, &fq, 0.25, 0, 0, NULL);
+  double got = 0, want = 0;
+  int n = 0;
+  for (size_t i = 0; i < (size_t) fa.w * fa.h * 3; i++) {
+    uint8_t c = fq.rgb[i];
+    if (c < 40 || c > 230)
+      continue;   /* stay away from clipping and the steep dark end */
+    double v = cs_spectra_decode (c);
+    double slope = 255.0 / 2.2 * pow (v, 1.0 / 2.2 - 1.0);
+    double d = (double) fa.rgb[i] - c;
+    got += d * d;
+    want += 0.001 * v * slope * slope + 1.0 / 12.0;
+    n++;
+  }
+  ck_assert_int_gt (n, 10000);
+  printf ("shot noise 0.001: measured rms %.2f codes, expected %.2f\n", sqrt (got / n),
+      sqrt (want / n));
+  ck_assert_double_eq_tol (sqrt (got / n), sqrt (want / n), 0.2 * sqrt (want / n));
+  frame_free (&fa);
+  frame_free (&fq);
+  cs_scene_destroy (a);
+  cs_scene_destroy (q);
+}
+END_TEST
+
 /* Every packed format carries the same colours. */
 START_TEST (test_formats)
 {
@@ -759,8 +797,10 @@ START_TEST (test_speed)
   double fps = n / dt;
   printf ("render 640x480 RGBx, moving head, temperature sweep: %.1f ms/frame = %.0f fps "
       "(one core, CPU time)\n", 1e3 * dt / n, fps);
-  /* a loose floor: the figure above is what matters; this catches a 3x regression */
-  ck_assert (fps > 10.0);
+  /* a loose floor: the figure above is what matters; this catches a 3x regression.
+   * Instrumented runs (valgrind, sanitizers) only report the figure. */
+  if (!getenv ("CS_UNDER_VALGRIND") && !getenv ("CS_UNDER_SANITIZER"))
+    ck_assert (fps > 10.0);
   free (buf);
   cs_scene_destroy (s);
 }
@@ -784,6 +824,7 @@ scene_suite (void)
   tcase_add_test (tc, test_flicker);
   tcase_add_test (tc, test_highlight_and_shadow);
   tcase_add_test (tc, test_determinism_and_noise);
+  tcase_add_test (tc, test_shot_noise);
   tcase_add_test (tc, test_formats);
   tcase_add_test (tc, test_bad_config);
   tcase_add_test (tc, test_speed);
