@@ -18,3 +18,8 @@ if python3.found() and (fs.exists('../../tools/colorservo-learn.cpp') or fs.exis
     args : [files('learn_tool.py'), meson.project_build_root() / 'tools' / 'colorservo-learn'],
     env : test_env, suite : 'model', timeout : 120)
 endif
+if python3.found() and (fs.exists('../../tools/colorservo-learn.cpp') or fs.exists('../../tools/colorservo-learn.c'))
+  test('model/learn-robocup', python3,
+    args : [files('learn_robocup.py'), meson.project_build_root() / 'tools' / 'colorservo-learn'],
+    env : test_env, suite : 'model', timeout : 120, should_fail : false)
+endif
