@@ -22,9 +22,12 @@
  * Upstream, as GST_EVENT_CUSTOM_UPSTREAM with a named structure:
  *  - "colorservo/window-feedback" (targetservo → windowcrop, colorclassify):
  *      lost (gboolean), cx, cy, sigma-x, sigma-y, radius (gdouble, px, full-frame),
- *      shift-x, shift-y (gdouble, px): image motion the camera command just sent is
- *      expected to cause (the paper's x_co, y_co of eq. 49's input), 0 for a static
- *      camera; pts (guint64, GstClockTime of the frame)
+ *      shift-x, shift-y (gdouble, px): the image motion of the static scene that the
+ *      camera command just sent is expected to cause, 0 for a static camera. Sign:
+ *      a pan to the right moves the scene LEFT, so shift-x < 0; a tilt up moves it
+ *      down (image y grows downwards), so shift-y > 0. The paper's camera control
+ *      signal of eq. 49 is x_co = −shift-x, so its input u = x̄ − x_co = x̄ + shift-x.
+ *      pts (guint64, GstClockTime of the frame)
  *  - "colorservo/head-pose" (pantiltsink → targetservo, on its control pad):
  *      pan, tilt (gdouble, deg), pan-rate, tilt-rate (gdouble, deg/s),
  *      running-time (guint64, when the pose was read, GST_CLOCK_TIME_NONE unknown)
