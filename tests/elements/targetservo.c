@@ -1,0 +1,525 @@
+/* elements/targetservo: GstHarness tests of the servo element — commands on the
+ * control pad close the loop around the simulated head, head-pose feedback, window
+ * feedback, telemetry, static mode, properties while PLAYING, state changes. */
+#include <gst/check/gstcheck.h>
+#include <gst/check/gstharness.h>
+#include <glib/gstdio.h>
+#include <unistd.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "gstcsmeta.h"
+#include "colorservo/camera.h"
+#include "colorservo/plant.h"
+#include "colorservo/ptcmd.h"
+
+#define T_NS (GST_SECOND / 30)
+#define CAPS "video/x-raw,format=RGB,width=640,height=480,framerate=30/1"
+#define MATRIX "800,0,319.5;0,800,239.5;0,0,1"
+
+typedef struct {
+  GstHarness *h;      /* video sink/src */
+  GstHarness *hc;     /* control pad */
+  GstBus *bus;
+} fixture;
+
+/* props: space-separated key=value pairs (values without spaces) */
+static void
+set_props (GstElement * e, const gchar * props)
+{
+  gchar **kv = g_strsplit (props ? props : "", " ", -1);
+  for (gchar ** p = kv; *p; p++) {
+    gchar *eq = strchr (*p, '=');
+    if (!eq)
+      continue;
+    *eq = '\0';
+    gst_util_set_object_arg (G_OBJECT (e), *p, eq + 1);
+  }
+  g_strfreev (kv);
+}
+
+static void
+fixture_setup (fixture * f, const gchar * props)
+{
+  GstElement *e = gst_element_factory_make ("targetservo", NULL);
+  fail_unless (e != NULL);
+  g_object_set (e, "camera-matrix", MATRIX, NULL);
+  set_props (e, props);
+  f->h = gst_harness_new_with_element (e, "sink", "src");
+  gst_object_unref (e);
+  f->hc = gst_harness_new_with_element (f->h->element, NULL, "control");
+  f->bus = gst_bus_new ();
+  gst_element_set_bus (f->h->element, f->bus);
+  gst_harness_set_src_caps_str (f->h, CAPS);
+  gst_harness_play (f->hc);
+}
+
+static void
+fixture_teardown (fixture * f)
+{
+  gst_harness_teardown (f->hc);
+  gst_harness_teardown (f->h);
+  gst_bus_set_flushing (f->bus, TRUE);
+  gst_object_unref (f->bus);
+}
+
+static GstBuffer *
+frame_with_target (guint k, const cs_target * t)
+{
+  GstBuffer *b = gst_buffer_new_allocate (NULL, 64, NULL);
+  GST_BUFFER_PTS (b) = k * T_NS;
+  GST_BUFFER_DURATION (b) = T_NS;
+  gst_cs_buffer_add_target_meta (b, t);
+  return b;
+}
+
+static cs_target
+target_at (double cx, double cy, double r)
+{
+  cs_target t = cs_target_lost ();
+  t.lost = FALSE;
+  t.cx = cx;
+  t.cy = cy;
+  t.radius = t.major = t.minor = r;
+  t.sigma_x = t.sigma_y = r / 2;
+  t.area = M_PI * r * r;
+  t.bbox = (cs_rect) { (int) (cx - r), (int) (cy - r), (int) (2 * r + 1), (int) (2 * r + 1) };
+  t.confidence = 1;
+  return t;
+}
+
+static cs_ptcmd
+pull_command (GstHarness * hc)
+{
+  GstBuffer *b = gst_harness_pull (hc);
+  fail_unless (b != NULL);
+  GstMapInfo map;
+  fail_unless (gst_buffer_map (b, &map, GST_MAP_READ));
+  cs_ptcmd c;
+  fail_unless_equals_int (cs_ptcmd_parse ((const char *) map.data, map.size, &c), CS_OK);
+  fail_unless (map.size > 0 && map.data[map.size - 1] == '\n');
+  gst_buffer_unmap (b, &map);
+  gst_buffer_unref (b);
+  return c;
+}
+
+static GstStructure *
+pop_message (GstBus * bus)
+{
+  GstMessage *m;
+  GstStructure *last = NULL;
+  while ((m = gst_bus_pop_filtered (bus, GST_MESSAGE_ELEMENT))) {
+    const GstStructure *s = gst_message_get_structure (m);
+    if (s && gst_structure_has_name (s, "targetservo")) {
+      if (last)
+        gst_structure_free (last);
+      last = gst_structure_copy (s);
+    }
+    gst_message_unref (m);
+  }
+  return last;
+}
+
+static gdouble
+get_d (const GstStructure * s, const gchar * f)
+{
+  gdouble v = NAN;
+  fail_unless (gst_structure_get_double (s, f, &v), "no field %s", f);
+  return v;
+}
+
+/* Closed loop: plant → target meta → element → command → head. */
+static double
+closed_loop (fixture * f, cs_plant * pl, const cs_camera * cam, int frames,
+    gboolean feedback, int *phase2_frames, double *rms_late)
+{
+  double a = 0, b = 0, se = 0;
+  int ne = 0;
+  *phase2_frames = 0;
+  for (int k = 0; k < frames; k++) {
+    cs_target m;
+    cs_plant_truth tr;
+    cs_plant_observe (pl, &m, &tr);
+    if (feedback) {
+      GstCsHeadPose p = { tr.pose.pan, tr.pose.tilt, tr.pose.pan_rate, tr.pose.tilt_rate,
+        GST_CLOCK_TIME_NONE };
+      fail_unless (gst_harness_push_upstream_event (f->hc, gst_cs_head_pose_event_new (&p)));
+    }
+    fail_unless_equals_int (gst_harness_push (f->h, frame_with_target (k, &m)), GST_FLOW_OK);
+    gst_buffer_unref (gst_harness_pull (f->h));
+    cs_ptcmd c = pull_command (f->hc);
+    fail_unless_equals_int (c.seq, k);
+    fail_unless_equals_int (c.mode, CS_PTCMD_VEL);
+    fail_unless (fabs (c.t - k / 30.0) < 1e-5, "t %f at frame %d", c.t, k);
+    cs_head_move (cs_plant_head (pl), c.pan_rate, c.tilt_rate);
+    GstStructure *s = pop_message (f->bus);
+    fail_unless (s != NULL);
+    /* the pan axis: on a horizontal pass-by the tilt axis never moves, so it has
+     * nothing to identify and rightly stays in phase 1 */
+    gint phase = 0;
+    gst_structure_get_int (s, "pan-phase", &phase);
+    if (phase == 2)
+      (*phase2_frames)++;
+    if (g_getenv ("TS_DEBUG") && k % 10 == 0)
+      g_printerr ("%d phase %d a1 %.3f a0 %.3f c1 %.3f c0 %.3f alpha %.3f\n", k, phase,
+          get_d (s, "pan-a1"), get_d (s, "pan-a0"), get_d (s, "pan-c1"), get_d (s, "pan-c0"),
+          get_d (s, "alpha"));
+    gst_structure_free (s);
+    cs_plant_step (pl, 1.0 / 30);
+    a = tr.alpha;
+    b = tr.beta;
+    if (k >= frames / 2) {
+      se += a * a + b * b;
+      ne++;
+    }
+  }
+  (void) cam;
+  if (rms_late)
+    *rms_late = ne ? sqrt (se / ne) : 0;
+  return hypot (a, b);
+}
+
+GST_START_TEST (test_commands_center_target)
+{
+  fixture f;
+  fixture_setup (&f, NULL);
+  /* first frame: target right of and above the centre → pan right, tilt up */
+  cs_target t = target_at (420, 180, 10);
+  fail_unless_equals_int (gst_harness_push (f.h, frame_with_target (0, &t)), GST_FLOW_OK);
+  GstBuffer *vb = gst_harness_pull (f.h);
+  /* video passes through with its meta */
+  cs_target back;
+  fail_unless (gst_cs_buffer_get_target (vb, &back));
+  fail_unless (back.cx == 420);
+  gst_buffer_unref (vb);
+  cs_ptcmd c = pull_command (f.hc);
+  fail_unless (c.pan_rate > 0 && c.tilt_rate > 0, "rates %f %f", c.pan_rate, c.tilt_rate);
+  fixture_teardown (&f);
+
+  /* the loop closed around the simulated head centres a static target 6° off */
+  fixture_setup (&f, NULL);
+  cs_plant_config pc;
+  cs_plant_config_default (&pc);
+  pc.traj.type = CS_TRAJ_STATIC;
+  pc.traj.p0[0] = 0.32;
+  pc.traj.p0[1] = -0.2;
+  pc.traj.p0[2] = 3.0;
+  cs_plant *pl;
+  fail_unless_equals_int (cs_plant_create (&pc, &pl), CS_OK);
+  cs_target m0;
+  cs_plant_truth tr0;
+  cs_plant_observe (pl, &m0, &tr0);
+  int p2;
+  const double err = closed_loop (&f, pl, &pc.camera, 60, FALSE, &p2, NULL);
+  GST_INFO ("static target: %.2f deg off-centre at start, %.3f after 2 s", hypot (tr0.alpha,
+          tr0.beta), err);
+  fail_unless (hypot (tr0.alpha, tr0.beta) > 5.0);
+  fail_unless (err < 0.3, "still %.3f deg off-centre", err);
+  cs_plant_destroy (pl);
+  fixture_teardown (&f);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_head_pose_feedback)
+{
+  fixture f;
+  fixture_setup (&f, NULL);
+  GstCsHeadPose p = { 20.0, 0.0, 0.0, 0.0, GST_CLOCK_TIME_NONE };
+  fail_unless (gst_harness_push_upstream_event (f.hc, gst_cs_head_pose_event_new (&p)));
+  cs_target t = target_at (319.5 + 80, 239.5, 10);     /* α = atan(0.1) */
+  fail_unless_equals_int (gst_harness_push (f.h, frame_with_target (0, &t)), GST_FLOW_OK);
+  gst_buffer_unref (gst_harness_pull (f.h));
+  pull_command (f.hc);
+  GstStructure *s = pop_message (f.bus);
+  fail_unless (s != NULL);
+  gboolean fbk = FALSE;
+  fail_unless (gst_structure_get_boolean (s, "pose-feedback", &fbk) && fbk);
+  fail_unless (fabs (get_d (s, "pan") - 20.0) < 1e-9);
+  const double alpha = atan (0.1) * 180 / M_PI;
+  fail_unless (fabs (get_d (s, "alpha") - alpha) < 1e-6);
+  fail_unless (fabs (get_d (s, "azimuth") - (20.0 + alpha)) < 1e-6, "azimuth %f",
+      get_d (s, "azimuth"));
+  gst_structure_free (s);
+  fixture_teardown (&f);
+
+  /* with feedback every frame the servo identifies the head and reaches phase 2 on a
+   * pass-by, keeping the target close to the centre */
+  fixture_setup (&f, NULL);
+  cs_plant_config pc;
+  cs_plant_config_default (&pc);
+  pc.traj.p0[0] = -1.0;
+  pc.traj.p0[2] = 3.0;
+  pc.traj.v[0] = 1.0;
+  pc.initial_pan = atan2 (-1.0, 3.0) * 180 / M_PI;
+  cs_plant *pl;
+  fail_unless_equals_int (cs_plant_create (&pc, &pl), CS_OK);
+  int p2;
+  double rms;
+  const double err = closed_loop (&f, pl, &pc.camera, 150, TRUE, &p2, &rms);
+  GST_INFO ("pass-by with feedback: %d frames in phase 2, final error %.3f deg, RMS of "
+      "the second half %.3f deg", p2, err, rms);
+  fail_unless (p2 > 20, "only %d frames in phase 2", p2);
+  fail_unless (err < 0.5, "final error %.3f deg", err);
+  fail_unless (rms < 0.5, "RMS %.3f deg", rms);
+  cs_plant_destroy (pl);
+  fixture_teardown (&f);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_window_feedback)
+{
+  fixture f;
+  fixture_setup (&f, NULL);
+  GstEvent *ev;
+  while ((ev = gst_harness_try_pull_upstream_event (f.h)))
+    gst_event_unref (ev);
+  cs_target t = target_at (420, 240, 12);
+  fail_unless_equals_int (gst_harness_push (f.h, frame_with_target (0, &t)), GST_FLOW_OK);
+  gst_buffer_unref (gst_harness_pull (f.h));
+  gboolean found = FALSE;
+  while ((ev = gst_harness_try_pull_upstream_event (f.h))) {
+    GstCsWindowFeedback fb;
+    if (gst_cs_window_feedback_event_parse (ev, &fb)) {
+      found = TRUE;
+      fail_if (fb.lost);
+      fail_unless (fb.cx == 420 && fb.cy == 240 && fb.radius == 12 && fb.sigma_x == 6);
+      /* panning right moves the scene left */
+      fail_unless (fb.shift_x < 0, "shift-x %f", fb.shift_x);
+      fail_unless_equals_uint64 (fb.pts, 0);
+    }
+    gst_event_unref (ev);
+  }
+  fail_unless (found);
+  /* lost frame: feedback says lost */
+  cs_target lost = cs_target_lost ();
+  gst_harness_push (f.h, frame_with_target (1, &lost));
+  gst_buffer_unref (gst_harness_pull (f.h));
+  found = FALSE;
+  while ((ev = gst_harness_try_pull_upstream_event (f.h))) {
+    GstCsWindowFeedback fb;
+    if (gst_cs_window_feedback_event_parse (ev, &fb)) {
+      found = TRUE;
+      fail_unless (fb.lost);
+    }
+    gst_event_unref (ev);
+  }
+  fail_unless (found);
+  fixture_teardown (&f);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_telemetry)
+{
+  gchar *path = g_build_filename (g_get_tmp_dir (), "targetservo-telemetry-XXXXXX.csv", NULL);
+  gint fd = g_mkstemp (path);
+  fail_unless (fd >= 0);
+  close (fd);
+  gchar *props = g_strdup_printf ("telemetry=%s", path);
+  fixture f;
+  fixture_setup (&f, props);
+  const int n = 25;
+  for (int k = 0; k < n; k++) {
+    cs_target t = k == 10 ? cs_target_lost () : target_at (330 + k, 240, 10);
+    fail_unless_equals_int (gst_harness_push (f.h, frame_with_target (k, &t)), GST_FLOW_OK);
+    gst_buffer_unref (gst_harness_pull (f.h));
+  }
+  fixture_teardown (&f);
+  gchar *text = NULL;
+  fail_unless (g_file_get_contents (path, &text, NULL, NULL));
+  gchar **lines = g_strsplit (text, "\n", -1);
+  const guint nl = g_strv_length (lines);
+  fail_unless_equals_int (nl, n + 2);          /* header, n rows, empty tail */
+  fail_unless_equals_string (lines[nl - 1], "");
+  const char *want[] = { "pts", "target_x", "target_y", "radius", "alpha", "beta", "pan",
+    "tilt", "pan_cmd", "tilt_cmd", "command", "phase", "azimuth", "elevation", "distance",
+    "x", "y", "z", "lost" };
+  gchar **head = g_strsplit (lines[0], ",", -1);
+  fail_unless_equals_int (g_strv_length (head), G_N_ELEMENTS (want));
+  for (guint i = 0; i < G_N_ELEMENTS (want); i++)
+    fail_unless_equals_string (head[i], want[i]);
+  g_strfreev (head);
+  for (int k = 0; k < n; k++) {
+    gchar **v = g_strsplit (lines[k + 1], ",", -1);
+    fail_unless_equals_int (g_strv_length (v), G_N_ELEMENTS (want));
+    fail_unless (fabs (g_ascii_strtod (v[0], NULL) - k / 30.0) < 1e-5);
+    fail_unless_equals_string (v[10], "vel");
+    fail_unless_equals_string (v[18], k == 10 ? "1" : "0");
+    if (k != 10)
+      fail_unless (fabs (g_ascii_strtod (v[1], NULL) - (330 + k)) < 1e-3);
+    /* distance f·D/(2r) = 800·0.2/20 = 8 m */
+    if (k < 10)
+      fail_unless (fabs (g_ascii_strtod (v[14], NULL) - 8.0) < 0.01, "distance %s", v[14]);
+    g_strfreev (v);
+  }
+  g_strfreev (lines);
+  g_free (text);
+  g_unlink (path);
+  g_free (path);
+  g_free (props);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_static_mode)
+{
+  fixture f;
+  fixture_setup (&f, "mode=static target-diameter=0.2");
+  const double R = 0.1, d = 7.0, r = 800 * R / d;   /* 11.43 px at 7 m */
+  double dist = 0;
+  for (int k = 0; k < 30; k++) {
+    cs_target t = target_at (300 + k, 250, r);
+    fail_unless_equals_int (gst_harness_push (f.h, frame_with_target (k, &t)), GST_FLOW_OK);
+    gst_buffer_unref (gst_harness_pull (f.h));
+    GstStructure *s = pop_message (f.bus);
+    fail_unless (s != NULL);
+    gint phase = -1;
+    gst_structure_get_int (s, "phase", &phase);
+    fail_unless_equals_int (phase, 0);
+    fail_unless (get_d (s, "pan-cmd") == 0.0);
+    dist = get_d (s, "distance");
+    gst_structure_free (s);
+    GstEvent *ev;
+    while ((ev = gst_harness_try_pull_upstream_event (f.h))) {
+      GstCsWindowFeedback fb;
+      if (gst_cs_window_feedback_event_parse (ev, &fb))
+        fail_unless (fb.shift_x == 0 && fb.shift_y == 0);
+      gst_event_unref (ev);
+    }
+  }
+  fail_unless (fabs (dist - d) / d < 0.02, "distance %f", dist);
+  /* no commands on the control pad */
+  g_usleep (20000);
+  fail_unless_equals_int (gst_harness_buffers_received (f.hc), 0);
+  fixture_teardown (&f);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_properties_playing)
+{
+  fixture f;
+  fixture_setup (&f, NULL);
+  cs_target t = target_at (600, 240, 10);         /* far right: wants a fast pan */
+  for (int k = 0; k < 5; k++) {
+    gst_harness_push (f.h, frame_with_target (k, &t));
+    gst_buffer_unref (gst_harness_pull (f.h));
+    pull_command (f.hc);
+  }
+  g_object_set (f.h->element, "max-pan-rate", 5.0, NULL);
+  for (int k = 5; k < 10; k++) {
+    gst_harness_push (f.h, frame_with_target (k, &t));
+    gst_buffer_unref (gst_harness_pull (f.h));
+    cs_ptcmd c = pull_command (f.hc);
+    fail_unless (fabs (c.pan_rate) <= 5.0 + 1e-9, "pan rate %f", c.pan_rate);
+    fail_unless (c.pan_rate > 0);
+  }
+  g_object_set (f.h->element, "command", 1 /* abs */ , NULL);
+  gst_harness_push (f.h, frame_with_target (10, &t));
+  gst_buffer_unref (gst_harness_pull (f.h));
+  cs_ptcmd c = pull_command (f.hc);
+  fail_unless_equals_int (c.mode, CS_PTCMD_ABS);
+  fail_unless (c.pan > 0 && c.pan_rate == 5.0);
+  /* hammer a few properties from another thread while streaming */
+  GValue v = G_VALUE_INIT;
+  g_value_init (&v, G_TYPE_DOUBLE);
+  g_value_set_double (&v, 2.0);
+  GstHarnessThread *th = gst_harness_stress_property_start_full (f.h, "kp", &v, 100);
+  GValue v2 = G_VALUE_INIT;
+  g_value_init (&v2, G_TYPE_DOUBLE);
+  g_value_set_double (&v2, 0.3);
+  GstHarnessThread *th2 = gst_harness_stress_property_start_full (f.h, "target-diameter",
+      &v2, 100);
+  for (int k = 11; k < 60; k++) {
+    fail_unless_equals_int (gst_harness_push (f.h, frame_with_target (k, &t)), GST_FLOW_OK);
+    gst_buffer_unref (gst_harness_pull (f.h));
+    pull_command (f.hc);
+  }
+  gst_harness_stress_thread_stop (th);
+  gst_harness_stress_thread_stop (th2);
+  g_value_unset (&v);
+  g_value_unset (&v2);
+  /* the new diameter is in use: 800·0.3/20 = 12 m */
+  GstStructure *s = pop_message (f.bus);
+  fail_unless (s != NULL);
+  fail_unless (fabs (get_d (s, "distance") - 12.0) < 0.1, "distance %f",
+      get_d (s, "distance"));
+  gst_structure_free (s);
+  /* an invalid setting while playing keeps the previous ones (warning, no error) */
+  g_object_set (f.h->element, "s-poles", "nonsense", NULL);
+  fail_unless_equals_int (gst_harness_push (f.h, frame_with_target (60, &t)), GST_FLOW_OK);
+  gst_buffer_unref (gst_harness_pull (f.h));
+  pull_command (f.hc);
+  g_object_set (f.h->element, "s-poles", "-5,3;-5,-3", NULL);
+  fail_unless_equals_int (gst_harness_push (f.h, frame_with_target (61, &t)), GST_FLOW_OK);
+  gst_buffer_unref (gst_harness_pull (f.h));
+  pull_command (f.hc);
+  fixture_teardown (&f);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_bad_settings)
+{
+  /* an unusable camera matrix before streaming is an error, not a crash */
+  GstHarness *h = gst_harness_new_with_padnames ("targetservo", "sink", "src");
+  g_object_set (h->element, "camera-matrix", "1 2 3", NULL);
+  gst_harness_set_src_caps_str (h, CAPS);
+  cs_target t = target_at (320, 240, 10);
+  fail_unless_equals_int (gst_harness_push (h, frame_with_target (0, &t)), GST_FLOW_ERROR);
+  gst_harness_teardown (h);
+  /* an unwritable telemetry path fails the state change */
+  GstElement *e = gst_element_factory_make ("targetservo", NULL);
+  g_object_set (e, "telemetry", "/nonexistent-dir/x/telemetry.csv", NULL);
+  fail_unless_equals_int (gst_element_set_state (e, GST_STATE_PAUSED),
+      GST_STATE_CHANGE_FAILURE);
+  gst_element_set_state (e, GST_STATE_NULL);
+  gst_object_unref (e);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_state_changes)
+{
+  GstElement *e = gst_element_factory_make ("targetservo", NULL);
+  fail_unless (e != NULL);
+  const GstState seq[] = { GST_STATE_READY, GST_STATE_PAUSED, GST_STATE_PLAYING,
+    GST_STATE_PAUSED, GST_STATE_READY, GST_STATE_NULL, GST_STATE_PLAYING, GST_STATE_NULL };
+  for (int r = 0; r < 3; r++)
+    for (guint i = 0; i < G_N_ELEMENTS (seq); i++)
+      fail_unless (gst_element_set_state (e, seq[i]) != GST_STATE_CHANGE_FAILURE);
+  gst_object_unref (e);
+  /* and with data flowing between restarts */
+  fixture f;
+  fixture_setup (&f, NULL);
+  for (int r = 0; r < 3; r++) {
+    cs_target t = target_at (350, 200, 10);
+    fail_unless_equals_int (gst_harness_push (f.h, frame_with_target (0, &t)), GST_FLOW_OK);
+    gst_buffer_unref (gst_harness_pull (f.h));
+    cs_ptcmd c = pull_command (f.hc);
+    fail_unless_equals_int (c.seq, 0);          /* restarted from scratch */
+    fail_unless (gst_element_set_state (f.h->element, GST_STATE_READY) ==
+        GST_STATE_CHANGE_SUCCESS);
+    gst_harness_play (f.h);
+    gst_harness_play (f.hc);
+    gst_harness_set_src_caps_str (f.h, CAPS);
+  }
+  fixture_teardown (&f);
+}
+GST_END_TEST;
+
+static Suite *
+targetservo_suite (void)
+{
+  Suite *s = suite_create ("targetservo");
+  TCase *tc = tcase_create ("general");
+  tcase_set_timeout (tc, 120);
+  tcase_add_test (tc, test_commands_center_target);
+  tcase_add_test (tc, test_head_pose_feedback);
+  tcase_add_test (tc, test_window_feedback);
+  tcase_add_test (tc, test_telemetry);
+  tcase_add_test (tc, test_static_mode);
+  tcase_add_test (tc, test_properties_playing);
+  tcase_add_test (tc, test_bad_settings);
+  tcase_add_test (tc, test_state_changes);
+  suite_add_tcase (s, tc);
+  return s;
+}
+
+GST_CHECK_MAIN (targetservo);
