@@ -367,6 +367,8 @@ invalid_caps:
   return FALSE;
 }
 
+static gboolean gst_pan_tilt_sim_src_stop (GstBaseSrc * bsrc);
+
 static gboolean
 gst_pan_tilt_sim_src_start (GstBaseSrc * bsrc)
 {
@@ -441,23 +443,27 @@ gst_pan_tilt_sim_src_start (GstBaseSrc * bsrc)
 no_head:
   GST_ELEMENT_ERROR (self, RESOURCE, FAILED, ("Could not create the simulated head"),
       (NULL));
+  gst_pan_tilt_sim_src_stop (bsrc);   /* basesrc does not call stop after a failed start */
   return FALSE;
 no_gt_file:
   GST_ELEMENT_ERROR (self, RESOURCE, OPEN_WRITE,
       ("Could not open ground-truth file \"%s\" for writing.", path),
       GST_ERROR_SYSTEM);
   g_free (path);
+  gst_pan_tilt_sim_src_stop (bsrc);   /* basesrc does not call stop after a failed start */
   return FALSE;
 bad_protocol:
   GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Invalid protocol settings"),
       ("cs_ptz_server_create: %s (address %d)", cs_strerror (st), address));
   g_free (path);
+  gst_pan_tilt_sim_src_stop (bsrc);   /* basesrc does not call stop after a failed start */
   return FALSE;
 no_bind:
   GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ_WRITE,
       ("Could not serve the simulated head on 127.0.0.1:%d", port),
       ("%s: %s", cs_strerror (st), g_strerror (errno)));
   g_free (path);
+  gst_pan_tilt_sim_src_stop (bsrc);   /* basesrc does not call stop after a failed start */
   return FALSE;
 }
 

@@ -15,6 +15,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "colorservo/ptcmd.h"
 #include "colorservo/ptz.h"
 #include "colorservo/scene.h"
 
@@ -410,6 +411,69 @@ START_TEST (test_served_udp_visca)
 }
 END_TEST
 
+/* The main job's path: pantiltsink drives the simulated head through Pelco-D over
+ * TCP, as it would drive hardware; the rendered pose follows the command stream. */
+START_TEST (test_driven_by_pantiltsink)
+{
+  GstElementFactory *f = gst_element_factory_find ("pantiltsink");
+  if (!f) {
+    printf ("pantiltsink not built: closed-loop test not run\n");
+    return;
+  }
+  gst_object_unref (f);
+  GstHarness *h = gst_harness_new ("pantiltsimsrc");
+  gst_harness_use_systemclock (h);
+  g_object_set (h->element, "is-live", TRUE, "width", 160, "height", 120,
+      "protocol", CS_PTZ_PELCO_D, "port", 0, "scenario", 0, NULL);
+  gst_harness_set_sink_caps_str (h, "video/x-raw,format=RGB");
+  gst_harness_play (h);
+  gst_buffer_unref (gst_harness_pull (h));
+  gint port = 0;
+  g_object_get (h->element, "bound-port", &port, NULL);
+  fail_unless (port > 0);
+
+  GstElement *sink = gst_element_factory_make ("pantiltsink", NULL);
+  gchar *dev = g_strdup_printf ("tcp://127.0.0.1:%d", port);
+  g_object_set (sink, "device", dev, NULL);
+  gst_util_set_object_arg (G_OBJECT (sink), "protocol", "pelco-d");
+  g_free (dev);
+  GstHarness *hs = gst_harness_new_with_element (sink, "sink", NULL);
+  gst_object_unref (sink);
+  gst_harness_set_src_caps_str (hs, "application/x-pan-tilt, format=(string)ptc1");
+  gst_harness_play (hs);
+  cs_ptcmd cmd = { 0 };
+  cmd.seq = 1;
+  cmd.t = 0.0;
+  cmd.mode = CS_PTCMD_ABS;
+  cmd.pan = 15.0;
+  cmd.tilt = 3.0;
+  char line[CS_PTCMD_MAX_LINE];
+  int n = cs_ptcmd_format (&cmd, line, sizeof line);
+  fail_unless (n > 0);
+  GstBuffer *cb = gst_buffer_new_memdup (line, n);
+  GST_BUFFER_PTS (cb) = 0;
+  fail_unless_equals_int (gst_harness_push (hs, cb), GST_FLOW_OK);
+
+  /* live at 30 fps: up to 10 s of frames for the sink to connect, slew and settle */
+  double pan = 0, tilt = 0;
+  gint settled = 0;
+  for (gint i = 0; i < 300 && settled < 5; i++) {
+    GstBuffer *b = gst_harness_pull (h);
+    fail_unless (b != NULL);
+    const GstStructure *s = gt_of (b, NULL);
+    pan = gt_double (s, "pan");
+    tilt = gt_double (s, "tilt");
+    settled = (fabs (pan - 15.0) < 0.2 && fabs (tilt - 3.0) < 0.2) ? settled + 1 : 0;
+    gst_buffer_unref (b);
+  }
+  printf ("pantiltsimsrc driven by pantiltsink (pelco-d/tcp): pan %.2f tilt %.2f\n", pan,
+      tilt);
+  fail_unless (settled >= 5, "head at pan %.2f tilt %.2f, commanded 15, 3", pan, tilt);
+  gst_harness_teardown (hs);
+  gst_harness_teardown (h);
+}
+END_TEST
+
 /* Live: frames are paced by the clock at the frame rate; latency is reported. */
 START_TEST (test_live)
 {
@@ -514,6 +578,7 @@ pantiltsimsrc_suite (void)
   tcase_add_test (tc, test_served_port);
   tcase_add_test (tc, test_served_udp_visca);
   tcase_add_test (tc, test_live);
+  tcase_add_test (tc, test_driven_by_pantiltsink);
   tcase_add_test (tc, test_bad_settings);
   tcase_add_test (tc, test_properties_while_playing);
   suite_add_tcase (s, tc);
