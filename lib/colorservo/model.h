@@ -19,7 +19,7 @@
  *
  * Colour coordinates. l1l2l3 sums to 1, so a 3×3 covariance is singular; the model
  * stores covariances in the 2-D chart (l1, l3) (l2 = 1 − l1 − l3), plus a
- * chroma-magnitude cue c = (|R−G|+|R−B|+|G−B|) / (R+G+B) ∈ [0, 2/3·…] per condition
+ * chroma-magnitude cue c = (|R−G|+|R−B|+|G−B|) / (R+G+B) ∈ [0, 2] per condition
  * (mean and variance), which separates saturated targets from washed-out look-alikes.
  */
 #ifndef COLORSERVO_MODEL_H

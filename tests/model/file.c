@@ -382,6 +382,60 @@ START_TEST (test_io_and_args)
 }
 END_TEST
 
+/* 3000 seeded random mutations (byte flips, deletions, duplicated lines) of a valid
+ * file: the reader returns CS_OK only for a model that validates, otherwise
+ * CS_ERR_FORMAT or CS_ERR_VERSION with a "<memory>:LINE:" message; never crashes. */
+START_TEST (test_mutations)
+{
+  cs_model m, r;
+  make_model (&m);
+  size_t len;
+  char *text = model_text (&m, &len);
+  static char buf[70000];
+  unsigned s = 12345;
+  int ok = 0, bad = 0;
+  for (int it = 0; it < 3000; it++) {
+    memcpy (buf, text, len);
+    size_t n = len;
+    int edits = 1 + it % 3;
+    for (int e = 0; e < edits; e++) {
+      s = s * 1103515245u + 12345u;
+      size_t at = (s >> 8) % n;
+      s = s * 1103515245u + 12345u;
+      switch ((s >> 16) % 4) {
+        case 0: buf[at] = (char) (s >> 3); break;
+        case 1: buf[at] = "0123456789.-e \n=#[]"[(s >> 5) % 20]; break;
+        case 2: memmove (buf + at, buf + at + 1, n - at - 1); n--; break;
+        default: {
+          char *ls = memchr (buf + at, '\n', n - at);
+          if (ls && n + (size_t) (ls - (buf + at)) < sizeof buf) {
+            size_t l = (size_t) (ls - (buf + at)) + 1;
+            memmove (buf + at + l, buf + at, n - at);
+            n += l;
+          }
+        }
+      }
+    }
+    char *err = NULL;
+    cs_status st = cs_model_parse (buf, n, &r, &err);
+    if (st == CS_OK) {
+      ck_assert_int_eq (cs_model_validate (&r), CS_OK);
+      ck_assert_ptr_null (err);
+      ok++;
+    } else {
+      ck_assert_msg (st == CS_ERR_FORMAT || st == CS_ERR_VERSION, "status %d", st);
+      ck_assert_ptr_nonnull (err);
+      ck_assert_msg (strncmp (err, "<memory>:", 9) == 0, "%s", err);
+      free (err);
+      bad++;
+    }
+  }
+  printf ("model/file: mutations: %d accepted (valid), %d rejected\n", ok, bad);
+  fflush (stdout);
+  ck_assert_int_gt (bad, 2000);
+}
+END_TEST
+
 /* The example in lib/model/FORMAT.md is a valid file. */
 START_TEST (test_format_doc_example)
 {
@@ -424,6 +478,7 @@ file_suite (void)
   tcase_add_test (tc, test_truncated);
   tcase_add_test (tc, test_io_and_args);
   tcase_add_test (tc, test_format_doc_example);
+  tcase_add_test (tc, test_mutations);
   suite_add_tcase (s, tc);
   return s;
 }
