@@ -23,6 +23,9 @@
  *   the head as a velocity (rate-clamped; the angle limits cannot be enforced without
  *   knowing where the head is, a warning says so) and the first absolute target is sent
  *   as is (clamped).
+ * - After connecting and after every reconnection the setpoints are held until the
+ *   head's first position reply (at most 1 s; query-rate > 0), so the head moves on from
+ *   where it really is within the rate limits, even if it was power-cycled or moved.
  * - A link fault (cannot connect, peer closed, write timeout) posts a
  *   GST_ELEMENT_WARNING once per outage and reconnects with exponential backoff
  *   (100 ms doubling to reconnect-max); the pipeline keeps PLAYING. With
@@ -273,6 +276,35 @@ apply_command (GstPanTiltSink * self, const cs_ptcmd * c, const Limits * lim,
   gdouble base_pan = self->have_sp ? self->sp_pan : self->pose_pan;
   gdouble base_tilt = self->have_sp ? self->sp_tilt : self->pose_tilt;
   gboolean known = self->have_sp || self->have_pose;
+  if (self->await_pose_until_us) {
+    /* Waiting for the head's position: remember the command, send nothing yet. */
+    switch (c->mode) {
+      case CS_PTCMD_ABS:
+      case CS_PTCMD_REL:
+      case CS_PTCMD_HOME:
+        self->tgt_pan = clampd (c->mode == CS_PTCMD_HOME ? 0.0 : c->pan +
+            (c->mode == CS_PTCMD_REL ? base_pan : 0.0), lim->pan_min, lim->pan_max);
+        self->tgt_tilt = clampd (c->mode == CS_PTCMD_HOME ? 0.0 : c->tilt +
+            (c->mode == CS_PTCMD_REL ? base_tilt : 0.0), lim->tilt_min, lim->tilt_max);
+        self->rate_pan = c->pan_rate > 0 && c->mode == CS_PTCMD_ABS ?
+            MIN (c->pan_rate, lim->max_pan_rate) : lim->max_pan_rate;
+        self->rate_tilt = c->tilt_rate > 0 && c->mode == CS_PTCMD_ABS ?
+            MIN (c->tilt_rate, lim->max_tilt_rate) : lim->max_tilt_rate;
+        self->motion = GST_PAN_TILT_SINK_SLEW;
+        break;
+      case CS_PTCMD_VEL:
+        self->rate_pan = clampd (c->pan_rate, -lim->max_pan_rate, lim->max_pan_rate);
+        self->rate_tilt = clampd (c->tilt_rate, -lim->max_tilt_rate, lim->max_tilt_rate);
+        self->motion = GST_PAN_TILT_SINK_VELOCITY;
+        break;
+      default:
+        /* Stop: hold wherever the head turns out to be. */
+        self->have_sp = FALSE;
+        self->motion = GST_PAN_TILT_SINK_IDLE;
+        break;
+    }
+    return TRUE;
+  }
   switch (c->mode) {
     case CS_PTCMD_ABS:
     case CS_PTCMD_REL:
@@ -304,10 +336,11 @@ apply_command (GstPanTiltSink * self, const cs_ptcmd * c, const Limits * lim,
         self->sp_tilt = self->pose_tilt;
         self->have_sp = TRUE;
       }
-      /* Starting to slew: the first step (sent at once) covers one update period. */
-      if (self->motion != GST_PAN_TILT_SINK_SLEW)
-        self->last_update_us = g_get_monotonic_time () -
-            (gint64) (1e6 / MAX (lim->update_rate, 0.1));
+      /* Resuming from rest: the setpoint moves from now on (no credit for the idle
+       * time, so the rate limit holds over any interval). Between slewing and
+       * velocity the clock just runs on. */
+      if (self->motion == GST_PAN_TILT_SINK_IDLE)
+        self->last_update_us = g_get_monotonic_time ();
       self->motion = GST_PAN_TILT_SINK_SLEW;
       return TRUE;
     }
@@ -333,9 +366,8 @@ apply_command (GstPanTiltSink * self, const cs_ptcmd * c, const Limits * lim,
         self->sp_tilt = self->pose_tilt;
         self->have_sp = TRUE;
       }
-      if (self->motion != GST_PAN_TILT_SINK_VELOCITY)
-        self->last_update_us = g_get_monotonic_time () -
-            (gint64) (1e6 / MAX (lim->update_rate, 0.1));
+      if (self->motion == GST_PAN_TILT_SINK_IDLE)
+        self->last_update_us = g_get_monotonic_time ();
       self->motion = GST_PAN_TILT_SINK_VELOCITY;
       return TRUE;
     case CS_PTCMD_STOP:
@@ -357,6 +389,26 @@ static gboolean
 update_setpoint (GstPanTiltSink * self, const Limits * lim, gint64 now, gboolean force,
     gchar ** fault)
 {
+  if (self->await_pose_until_us) {
+    if (now < self->await_pose_until_us)
+      return TRUE;               /* hold until the head says where it is */
+    /* No position reply in time: fall back to sending without knowing it. */
+    GST_INFO_OBJECT (self, "no position reply after connecting; sending blind");
+    self->await_pose_until_us = 0;
+    force = TRUE;
+    if (!self->have_sp && self->motion == GST_PAN_TILT_SINK_SLEW) {
+      self->sp_pan = self->tgt_pan;
+      self->sp_tilt = self->tgt_tilt;
+      self->have_sp = TRUE;
+      self->motion = GST_PAN_TILT_SINK_IDLE;
+    } else if (!self->have_sp && self->motion == GST_PAN_TILT_SINK_VELOCITY) {
+      cs_ptz_request r = {.type = CS_PTZ_REQ_MOVE,.pan_rate = self->rate_pan,
+        .tilt_rate = self->rate_tilt
+      };
+      self->motion = GST_PAN_TILT_SINK_DIRECT;
+      return send_request (self, &r, lim, fault);
+    }
+  }
   if (!self->have_sp || self->motion == GST_PAN_TILT_SINK_DIRECT)
     return TRUE;
   gdouble period = 1.0 / MAX (lim->update_rate, 0.1);
@@ -408,7 +460,20 @@ handle_replies (GstPanTiltSink * self, const uint8_t * b, size_t n)
   self->pose_pan = fb.pan;
   self->pose_tilt = fb.tilt;
   self->pose_time_us = now;
-  if (!self->have_pose && self->motion == GST_PAN_TILT_SINK_DIRECT) {
+  if (self->await_pose_until_us) {
+    /* The head's position after (re)connecting: move on from there, within the rate
+     * limits, to the target (or back to the setpoint it had before). */
+    self->await_pose_until_us = 0;
+    if (self->motion == GST_PAN_TILT_SINK_IDLE && self->have_sp) {
+      self->tgt_pan = self->sp_pan;
+      self->tgt_tilt = self->sp_tilt;
+      self->motion = GST_PAN_TILT_SINK_SLEW;
+    }
+    self->sp_pan = fb.pan;
+    self->sp_tilt = fb.tilt;
+    self->have_sp = TRUE;
+    self->last_update_us = now;
+  } else if (!self->have_pose && self->motion == GST_PAN_TILT_SINK_DIRECT) {
     /* Now known: continue the velocity as a limited setpoint trajectory. */
     self->sp_pan = fb.pan;
     self->sp_tilt = fb.tilt;
@@ -445,6 +510,10 @@ try_connect (GstPanTiltSink * self, const Limits * lim, gchar ** fault)
     cs_link_interrupt (l);
   g_mutex_unlock (&self->lock);
   cs_ptz_client_reset (self->client);
+  self->have_pose = FALSE;
+  self->next_query_us = 0;
+  self->await_pose_until_us = lim->query_rate > 0 ?
+      g_get_monotonic_time () + G_USEC_PER_SEC : 0;
   uint8_t b[CS_PTZ_MAX_ENCODED];
   int n = cs_ptz_client_encode_init (self->client, b, sizeof b);
   if (n > 0 && !link_send (self, b, (size_t) n, lim, fault))
@@ -543,7 +612,6 @@ writer_thread (gpointer data)
       backoff = RECONNECT_MIN_MS;
       GST_INFO_OBJECT (self, "link %s up", self->link_cfg.device);
       post_link_message (self, TRUE, NULL);
-      self->next_query_us = 0;
       /* Re-send where the head should be (it may have been power-cycled). */
       if (self->have_sp && self->motion != GST_PAN_TILT_SINK_DIRECT &&
           !update_setpoint (self, &lim, g_get_monotonic_time (), TRUE, &fault))
@@ -763,6 +831,7 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   self->pose_seq = 0;
   self->warned_direct = FALSE;
   self->next_query_us = 0;
+  self->await_pose_until_us = 0;
   self->n_bad_lines = self->n_clamped = 0;
   self->last_clamp_msg = GST_CLOCK_TIME_NONE;
   self->line_overflow = FALSE;

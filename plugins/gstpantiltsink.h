@@ -69,6 +69,8 @@ struct _GstPanTiltSink {
   gint64 pose_time_us;
   guint32 pose_seq;
   gint64 last_update_us, next_query_us;
+  gint64 await_pose_until_us;  /* after (re)connecting: hold setpoints until the head
+                                * reports where it is (0 = not waiting) */
   gboolean warned_direct;
 };
 

@@ -293,6 +293,27 @@ GST_START_TEST (test_limits_hold_fuzz)
   g_usleep (200000);
   GRand *rnd = g_rand_new_with_seed (77);
   double max_pan = 0, max_tilt = 0, max_pr = 0, max_tr = 0;
+  /* Head samples (time, pan, tilt): rates are judged over ≥ 100 ms windows, since the
+   * servo answers each discrete setpoint step with a short velocity spike. */
+  GArray *hist = g_array_new (FALSE, FALSE, sizeof (double) * 3);
+  /* First drive into the limits on purpose: a huge velocity, then a far target. */
+  const cs_ptcmd_mode push_modes[2] = { CS_PTCMD_VEL, CS_PTCMD_ABS };
+  for (int j = 0; j < 2; j++) {
+    fail_unless_equals_int (gst_harness_push (h, cmd_buffer (1000 + j, push_modes[j],
+                -1000, 1000, 500, -500)), GST_FLOW_OK);
+    for (int k = 0; k < (j == 0 ? 120 : 240); k++) {
+      g_usleep (10000);
+      cs_head_pose p = sim_pose (&s);
+      max_pan = MAX (max_pan, fabs (p.pan));
+      max_tilt = MAX (max_tilt, fabs (p.tilt));
+      double smp[3] = { p.time, p.pan, p.tilt };
+      g_array_append_vals (hist, smp, 1);
+    }
+    cs_head_pose p = sim_pose (&s);
+    double want_pan = j == 0 ? 30.0 : -30.0, want_tilt = j == 0 ? -20.0 : 20.0;
+    fail_unless (fabs (p.pan - want_pan) < 0.5 && fabs (p.tilt - want_tilt) < 0.5,
+        "pushed %d: head at %.2f,%.2f", j, p.pan, p.tilt);
+  }
   for (guint i = 0; i < 250; i++) {
     /* abs 35 %, vel 35 %, rel 15 %, stop 10 %, home 5 %; each held 5..40 ms. */
     gint32 pick = g_rand_int_range (rnd, 0, 100);
@@ -308,17 +329,30 @@ GST_START_TEST (test_limits_hold_fuzz)
       cs_head_pose p = sim_pose (&s);
       max_pan = MAX (max_pan, fabs (p.pan));
       max_tilt = MAX (max_tilt, fabs (p.tilt));
-      max_pr = MAX (max_pr, fabs (p.pan_rate));
-      max_tr = MAX (max_tr, fabs (p.tilt_rate));
+      double smp[3] = { p.time, p.pan, p.tilt };
+      g_array_append_vals (hist, smp, 1);
     }
   }
   g_rand_free (rnd);
   /* The soft limits and rate limits hold (tolerance: the servo's small overshoot). */
   fail_unless (max_pan <= 30.5, "pan reached %.2f", max_pan);
   fail_unless (max_tilt <= 20.5, "tilt reached %.2f", max_tilt);
-  fail_unless (max_pr <= 40.0 * 1.15, "pan rate reached %.2f", max_pr);
-  fail_unless (max_tr <= 30.0 * 1.15, "tilt rate reached %.2f", max_tr);
-  fail_unless (max_pan > 10.0, "the head hardly moved (%.2f): test not exercised", max_pan);
+  for (guint i = 0, j = 0; i < hist->len; i++) {
+    const double *a = (const double *) hist->data + 3 * i;
+    while (j < hist->len && ((const double *) hist->data)[3 * j] < a[0] + 0.1)
+      j++;
+    if (j == hist->len)
+      break;
+    const double *b = (const double *) hist->data + 3 * j;
+    max_pr = MAX (max_pr, fabs (b[1] - a[1]) / (b[0] - a[0]));
+    max_tr = MAX (max_tr, fabs (b[2] - a[2]) / (b[0] - a[0]));
+  }
+  g_array_free (hist, TRUE);
+  g_print ("limits fuzz: max |pan| %.2f (limit 30), max |tilt| %.2f (20), 100-ms rates "
+      "pan %.2f (40) tilt %.2f (30) deg/s\n", max_pan, max_tilt, max_pr, max_tr);
+  fail_unless (max_pr > 30.0, "pan never moved fast (%.2f): test not exercised", max_pr);
+  fail_unless (max_pr <= 40.0 * 1.05, "pan rate reached %.2f", max_pr);
+  fail_unless (max_tr <= 30.0 * 1.05, "tilt rate reached %.2f", max_tr);
   fail_unless (count_messages (bus, GST_MESSAGE_ELEMENT, "pantiltsink-clamped") >= 1);
   fail_unless (stat_of (h->element, "clamped") > 100);
   gst_harness_teardown (h);
