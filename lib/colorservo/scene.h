@@ -28,7 +28,10 @@
  * colour-correction matrix (raw → linear sRGB, fitted at that light), adds sensor
  * noise (shot noise of variance noise_shot·v plus read noise of deviation noise_read,
  * on the linear value v, 1.0 = full scale), applies gamma 1/2.2 and quantises to 8
- * bits. Noise is deterministic for a (seed, time) pair.
+ * bits. Noise is deterministic for a (seed, time) pair. The ball's silhouette is
+ * anti-aliased: an edge pixel blends ball and background by the fraction of five rays
+ * (centre and four sub-pixel) that hit the ball; the mask and ground truth count
+ * the pixels whose centre ray hits it.
  *
  * Illumination schedules (lighting): steady; lights-off (the lamp drops to
  * off_level at event_time — the room is left to the dimmer, differently coloured

@@ -771,12 +771,30 @@ cs_scene_render (cs_scene *s, double t, double pan, double tilt,
     for (int x = 0; x < W; x++) {
       float col[3];
       bool hit = false;
+      float cov = 0.0f, scol[3] = {0, 0, 0};
       if (sph_row && x >= bx0 && x <= bx1) {
+        /* centre ray decides the mask; the centre plus four sub-pixel rays give the
+         * coverage that blends the silhouette with the background (anti-aliasing) */
         float dxc = ((float) x - (float) k->cx) * ifx;
         float th = sphere_hit (dxc, dyc, C, R2);
-        if (th > 0.0f) {
-          hit = true;
-          float p[3] = {th * dxc, th * dyc, th};
+        float hx = dxc, hy = dyc, ht = th;
+        int nsub = th > 0.0f;
+        for (int q = 0; q < 4; q++) {
+          float sx = dxc + ((q & 1) ? 0.25f : -0.25f) * ifx;
+          float sy = dyc + ((q & 2) ? 0.25f : -0.25f) * ify;
+          float t2 = sphere_hit (sx, sy, C, R2);
+          if (t2 > 0.0f) {
+            nsub++;
+            if (ht <= 0.0f) {
+              hx = sx;
+              hy = sy;
+              ht = t2;
+            }
+          }
+        }
+        if (ht > 0.0f) {
+          cov = nsub / 5.0f;
+          float p[3] = {ht * hx, ht * hy, ht};
           float n[3] = {(p[0] - C[0]) / R, (p[1] - C[1]) / R, (p[2] - C[2]) / R};
           float ndl = n[0] * Lc[0] + n[1] * Lc[1] + n[2] * Lc[2];
           float kb = ndl > 0.0f ? ndl : 0.0f, ks = 0.0f;
@@ -790,7 +808,10 @@ cs_scene_render (cs_scene *s, double t, double pan, double tilt,
               ks = powf (ndh, half_shin);
           }
           for (int c = 0; c < 3; c++)
-            col[c] = kb * body_l[MAT_TARGET][c] + body_a[MAT_TARGET][c] + ks * spec[c];
+            scol[c] = kb * body_l[MAT_TARGET][c] + body_a[MAT_TARGET][c] + ks * spec[c];
+        }
+        if (th > 0.0f) {
+          hit = true;
           npix++;
           if (x < hx0) hx0 = x;
           if (x > hx1) hx1 = x;
@@ -798,7 +819,11 @@ cs_scene_render (cs_scene *s, double t, double pan, double tilt,
           if (y > hy1) hy1 = y;
         }
       }
-      if (!hit) {
+      if (cov >= 1.0f) {
+        col[0] = scol[0];
+        col[1] = scol[1];
+        col[2] = scol[2];
+      } else {
         float d[3] = {d0[0] + x * dd[0], d0[1] + x * dd[1], d0[2] + x * dd[2]};
         /* nearest room face along d */
         float tx = d[0] > 0.0f ? RW / d[0] : (d[0] < 0.0f ? -RW / d[0] : INFINITY);
@@ -850,7 +875,7 @@ cs_scene_render (cs_scene *s, double t, double pan, double tilt,
           }
         }
         for (int c = 0; c < 3; c++)
-          col[c] = kb * body_l[m][c] + body_a[m][c];
+          col[c] = cov * scol[c] + (1.0f - cov) * (kb * body_l[m][c] + body_a[m][c]);
       }
       if (mrow)
         mrow[x] = hit ? 255 : 0;

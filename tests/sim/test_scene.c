@@ -230,20 +230,30 @@ START_TEST (test_centre_and_radius)
       ck_assert_int_eq (cs_scene_truth_at (s, t, pan, tilt, &gt2), CS_OK);
       ck_assert_double_eq_tol (gt2.u, gt.u, 1e-9);
       ck_assert_int_le (abs (gt2.pixels - gt.pixels), 2 + gt.pixels / 500);
-      /* the pixels the mask marks are the ball's colour: reddish (R ≫ G, B), and
-       * its bounding box holds no other reddish pixel except near the edge */
-      int red_in = 0, red_out = 0;
-      for (int y = gt.bbox.y; y < gt.bbox.y + gt.bbox.height; y++)
-        for (int x = gt.bbox.x; x < gt.bbox.x + gt.bbox.width; x++) {
+      /* the pixels the mask marks are the ball's colour: the interior (mask pixels
+       * whose 4-neighbours are in the mask too) is reddish (R ≫ G, B); around it, in
+       * the bounding box grown by 3 px, no pixel off the mask and its neighbours is */
+      int red_in = 0, n_in = 0, red_out = 0, n_out = 0;
+      for (int y = gt.bbox.y - 3; y < gt.bbox.y + gt.bbox.height + 3; y++)
+        for (int x = gt.bbox.x - 3; x < gt.bbox.x + gt.bbox.width + 3; x++) {
+          if (x < 1 || y < 1 || x >= f.w - 1 || y >= f.h - 1)
+            continue;
           const uint8_t *p = f.rgb + (y * f.w + x) * 3;
+          const uint8_t *mk = f.mask + y * f.w + x;
           bool red = p[0] > 40 && p[0] > 2.2 * p[1] && p[0] > 2.2 * p[2];
-          if (f.mask[y * f.w + x])
+          int nb = !!mk[0] + !!mk[-1] + !!mk[1] + !!mk[-f.w] + !!mk[f.w];
+          if (nb == 5) {
             red_in += red;
-          else
+            n_in++;
+          } else if (nb == 0) {
             red_out += red;
+            n_out++;
+          }
         }
-      ck_assert_msg (red_in > 0.85 * n, "only %d of %d ball pixels reddish", red_in, n);
-      ck_assert_int_lt (red_out, 0.05 * n + 4);
+      ck_assert_msg (red_in > 0.85 * n_in, "only %d of %d ball pixels reddish (the rest: highlight)", red_in,
+          n_in);
+      ck_assert_msg (red_out < 0.01 * n_out + 2, "%d reddish pixels around the ball",
+          red_out);
     }
     frame_free (&f);
     cs_scene_destroy (s);
