@@ -76,6 +76,11 @@ GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sim_src_debug);
 #define DEFAULT_PROP_TARGET_DIAMETER 0.2
 #define DEFAULT_PROP_HFOV 60.0
 #define DEFAULT_PROP_TARGET_REFLECTANCE "cc:red"
+#define DEFAULT_PROP_LAMP "FL2"
+#define DEFAULT_PROP_AMBIENT "D65"
+#define DEFAULT_PROP_OFF_DURATION 0.0
+#define DEFAULT_PROP_DISTRACTORS 4
+#define DEFAULT_PROP_NOISE 1.0
 #define DEFAULT_PROP_PROTOCOL CS_PTZ_PELCO_D
 #define DEFAULT_PROP_ADDRESS 1
 #define DEFAULT_PROP_PORT 0
@@ -95,6 +100,11 @@ enum
   PROP_TARGET_DIAMETER,
   PROP_HFOV,
   PROP_TARGET_REFLECTANCE,
+  PROP_LAMP,
+  PROP_AMBIENT,
+  PROP_OFF_DURATION,
+  PROP_DISTRACTORS,
+  PROP_NOISE,
   PROP_PROTOCOL,
   PROP_ADDRESS,
   PROP_PORT,
@@ -207,6 +217,15 @@ build_scene_config (GstPanTiltSimSrc * self, cs_scene_config * cfg)
     g_strlcpy (cfg->target_reflectance, self->target_reflectance,
         sizeof cfg->target_reflectance);
   }
+  if (!self->lamp || strlen (self->lamp) >= sizeof cfg->lamp ||
+      !self->ambient || strlen (self->ambient) >= sizeof cfg->ambient)
+    return CS_ERR_ARG;
+  g_strlcpy (cfg->lamp, self->lamp, sizeof cfg->lamp);
+  g_strlcpy (cfg->ambient, self->ambient, sizeof cfg->ambient);
+  cfg->off_duration = self->off_duration;
+  cfg->n_distractors = self->distractors;
+  cfg->noise_shot *= self->noise * self->noise;
+  cfg->noise_read *= self->noise;
   if (self->fps_n > 0)
     cfg->exposure_time = MIN (0.5 * self->fps_d / (double) self->fps_n, 1.0);
   return cs_scene_config_validate (cfg);
@@ -228,7 +247,7 @@ rebuild_scene (GstPanTiltSimSrc * self)
   if (st != CS_OK) {
     GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
         ("Invalid simulation settings"),
-        ("cs_scene_create: %s (check target-diameter, hfov, target-reflectance)",
+        ("cs_scene_create: %s (check target-reflectance, lamp, ambient)",
             cs_strerror (st)));
     return FALSE;
   }
@@ -682,6 +701,27 @@ gst_pan_tilt_sim_src_class_init (GstPanTiltSimSrcClass * klass)
           "Embedded reflectance of the ball, e.g. \"cc:red\", \"cc:orange yellow\", "
           "\"cc:yellow\", \"pmc:Orange\" (ColorChecker / PMC names)",
           DEFAULT_PROP_TARGET_REFLECTANCE, live));
+  g_object_class_install_property (gobject_class, PROP_LAMP,
+      g_param_spec_string ("lamp", "Lamp",
+          "Embedded illuminant of the directional lamp: \"A\", \"D50\", \"D65\", "
+          "\"FL1\" .. \"FL12\", \"LED-B1\" .. \"LED-B5\", \"LED-RGB1\", ... "
+          "(ignored by temperature-sweep)", DEFAULT_PROP_LAMP, live));
+  g_object_class_install_property (gobject_class, PROP_AMBIENT,
+      g_param_spec_string ("ambient", "Ambient light",
+          "Embedded illuminant of the ambient light that remains when the lamp is off",
+          DEFAULT_PROP_AMBIENT, live));
+  g_object_class_install_property (gobject_class, PROP_OFF_DURATION,
+      g_param_spec_double ("off-duration", "Off duration",
+          "lights-off: seconds until the lamp comes back on (0 = stays off)",
+          0.0, 1e6, DEFAULT_PROP_OFF_DURATION, live));
+  g_object_class_install_property (gobject_class, PROP_DISTRACTORS,
+      g_param_spec_int ("distractors", "Distractors",
+          "Number of hue-alike patches (skin, orange, brown) on the far wall (0 .. 6)",
+          0, CS_SCENE_MAX_DISTRACTORS, DEFAULT_PROP_DISTRACTORS, live));
+  g_object_class_install_property (gobject_class, PROP_NOISE,
+      g_param_spec_double ("noise", "Noise",
+          "Sensor noise scale: 1 = default shot (variance v/3000) and read (0.003) "
+          "noise, 0 = noiseless (0 .. 10)", 0.0, 10.0, DEFAULT_PROP_NOISE, live));
   g_object_class_install_property (gobject_class, PROP_PROTOCOL,
       g_param_spec_enum ("protocol", "Protocol",
           "Pan-tilt protocol the simulated head is served with (visca-ip on UDP, the "
@@ -749,6 +789,11 @@ gst_pan_tilt_sim_src_init (GstPanTiltSimSrc * self)
   self->target_diameter = DEFAULT_PROP_TARGET_DIAMETER;
   self->hfov = DEFAULT_PROP_HFOV;
   self->target_reflectance = g_strdup (DEFAULT_PROP_TARGET_REFLECTANCE);
+  self->lamp = g_strdup (DEFAULT_PROP_LAMP);
+  self->ambient = g_strdup (DEFAULT_PROP_AMBIENT);
+  self->off_duration = DEFAULT_PROP_OFF_DURATION;
+  self->distractors = DEFAULT_PROP_DISTRACTORS;
+  self->noise = DEFAULT_PROP_NOISE;
   self->protocol = DEFAULT_PROP_PROTOCOL;
   self->address = DEFAULT_PROP_ADDRESS;
   self->port = DEFAULT_PROP_PORT;
@@ -765,6 +810,8 @@ gst_pan_tilt_sim_src_finalize (GObject * object)
   GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (object);
 
   g_free (self->target_reflectance);
+  g_free (self->lamp);
+  g_free (self->ambient);
   g_free (self->gt_path);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
@@ -820,6 +867,28 @@ gst_pan_tilt_sim_src_set_property (GObject * object, guint prop_id,
     case PROP_TARGET_REFLECTANCE:
       g_free (self->target_reflectance);
       self->target_reflectance = g_value_dup_string (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_LAMP:
+      g_free (self->lamp);
+      self->lamp = g_value_dup_string (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_AMBIENT:
+      g_free (self->ambient);
+      self->ambient = g_value_dup_string (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_OFF_DURATION:
+      self->off_duration = g_value_get_double (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_DISTRACTORS:
+      self->distractors = g_value_get_int (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_NOISE:
+      self->noise = g_value_get_double (value);
       self->scene_dirty = TRUE;
       break;
     case PROP_PROTOCOL:
@@ -883,6 +952,21 @@ gst_pan_tilt_sim_src_get_property (GObject * object, guint prop_id, GValue * val
       break;
     case PROP_TARGET_REFLECTANCE:
       g_value_set_string (value, self->target_reflectance);
+      break;
+    case PROP_LAMP:
+      g_value_set_string (value, self->lamp);
+      break;
+    case PROP_AMBIENT:
+      g_value_set_string (value, self->ambient);
+      break;
+    case PROP_OFF_DURATION:
+      g_value_set_double (value, self->off_duration);
+      break;
+    case PROP_DISTRACTORS:
+      g_value_set_int (value, self->distractors);
+      break;
+    case PROP_NOISE:
+      g_value_set_double (value, self->noise);
       break;
     case PROP_PROTOCOL:
       g_value_set_enum (value, self->protocol);

@@ -47,6 +47,10 @@ struct _GstPanTiltSimSrc {
   gdouble target_diameter;
   gdouble hfov;
   gchar *target_reflectance;
+  gchar *lamp, *ambient;
+  gdouble off_duration;
+  gint distractors;
+  gdouble noise;
   gint protocol;
   gint address;
   gint port;

@@ -516,6 +516,8 @@ START_TEST (test_bad_settings)
     {"ground-truth", "/nonexistent-dir/for/sure/gt.csv"},
     {"target-reflectance", "cc:unobtainium"},
     {"target-reflectance", ""},
+    {"lamp", "cc:red"},
+    {"ambient", "D99"},
   };
   for (guint i = 0; i < G_N_ELEMENTS (bad); i++) {
     GstElement *e = gst_element_factory_make ("pantiltsimsrc", NULL);
@@ -532,6 +534,39 @@ START_TEST (test_bad_settings)
       GST_STATE_CHANGE_FAILURE);
   gst_element_set_state (e, GST_STATE_NULL);
   gst_object_unref (e);
+}
+END_TEST
+
+/* noise=0 removes the sensor noise (the seed no longer matters); lamp, ambient and
+ * distractors reach the scene. */
+START_TEST (test_scene_properties)
+{
+  GstBuffer *b[2];
+  for (gint i = 0; i < 2; i++) {
+    GstHarness *h = sim_harness (160, 120, "RGB");
+    g_object_set (h->element, "noise", 0.0, "seed", (guint64) (i + 1), "lamp", "A",
+        "ambient", "D50", "distractors", 0, "lighting", 0, NULL);
+    gst_harness_play (h);
+    b[i] = gst_harness_pull (h);
+    const GstStructure *s = gt_of (b[i], NULL);
+    fail_unless_equals_string (gst_structure_get_string (s, "lighting"), "A+D50");
+    gst_harness_teardown (h);
+  }
+  GstMapInfo m0, m1;
+  gst_buffer_map (b[0], &m0, GST_MAP_READ);
+  gst_buffer_map (b[1], &m1, GST_MAP_READ);
+  fail_unless (memcmp (m0.data, m1.data, m0.size) == 0, "noise=0 frames differ");
+  /* under illuminant A with a D65 white balance the grey walls come out warm */
+  double r = 0, bl = 0;
+  for (gsize i = 0; i < m0.size; i += 3) {
+    r += m0.data[i];
+    bl += m0.data[i + 2];
+  }
+  fail_unless (r > 1.3 * bl, "R/B of the frame %.2f", r / bl);
+  gst_buffer_unmap (b[0], &m0);
+  gst_buffer_unmap (b[1], &m1);
+  gst_buffer_unref (b[0]);
+  gst_buffer_unref (b[1]);
 }
 END_TEST
 
@@ -580,6 +615,7 @@ pantiltsimsrc_suite (void)
   tcase_add_test (tc, test_live);
   tcase_add_test (tc, test_driven_by_pantiltsink);
   tcase_add_test (tc, test_bad_settings);
+  tcase_add_test (tc, test_scene_properties);
   tcase_add_test (tc, test_properties_while_playing);
   suite_add_tcase (s, tc);
   return s;
