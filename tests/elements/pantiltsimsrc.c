@@ -527,6 +527,22 @@ START_TEST (test_bad_settings)
     gst_element_set_state (e, GST_STATE_NULL);
     gst_object_unref (e);
   }
+  /* a port already served by another instance: a clear error, not a crash */
+  GstElement *e1 = gst_element_factory_make ("pantiltsimsrc", NULL);
+  g_object_set (e1, "is-live", FALSE, "port", 0, NULL);
+  fail_unless (gst_element_set_state (e1, GST_STATE_PAUSED) != GST_STATE_CHANGE_FAILURE);
+  gint busy = 0;
+  g_object_get (e1, "bound-port", &busy, NULL);
+  fail_unless (busy > 0);
+  GstElement *e2 = gst_element_factory_make ("pantiltsimsrc", NULL);
+  g_object_set (e2, "is-live", FALSE, "port", busy, NULL);
+  fail_unless_equals_int (gst_element_set_state (e2, GST_STATE_PAUSED),
+      GST_STATE_CHANGE_FAILURE);
+  gst_element_set_state (e2, GST_STATE_NULL);
+  gst_element_set_state (e1, GST_STATE_NULL);
+  gst_object_unref (e2);
+  gst_object_unref (e1);
+
   /* Pelco-P answers addresses 1..32 only */
   GstElement *e = gst_element_factory_make ("pantiltsimsrc", NULL);
   g_object_set (e, "is-live", FALSE, "protocol", CS_PTZ_PELCO_P, "address", 100, NULL);
