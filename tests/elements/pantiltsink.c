@@ -482,6 +482,69 @@ GST_START_TEST (test_chunked_lines_and_junk)
 
 GST_END_TEST;
 
+GST_START_TEST (test_state_cycles)
+{
+  Sim s;
+  GstBus *bus;
+  sim_up (&s, CS_PTZ_PELCO_P, CS_PTZ_SERVE_TCP, 0, NULL);
+  GstHarness *h = sink_harness ("query-rate=20", "tcp", s.port, "pelco-p", &bus);
+  const GstState path[] = { GST_STATE_READY, GST_STATE_PAUSED, GST_STATE_PLAYING,
+    GST_STATE_PAUSED, GST_STATE_READY, GST_STATE_NULL
+  };
+  for (int cycle = 0; cycle < 3; cycle++) {
+    for (guint k = 0; k < 3; k++)
+      fail_unless (gst_element_set_state (h->element, path[k]) != GST_STATE_CHANGE_FAILURE);
+    gst_harness_set_src_caps_str (h, GST_CS_PAN_TILT_CAPS);
+    double pan = -20.0 + 20.0 * cycle;
+    fail_unless_equals_int (gst_harness_push (h, cmd_buffer (cycle, CS_PTCMD_ABS, pan,
+                5.0 * cycle, 0, 0)), GST_FLOW_OK);
+    fail_unless (wait_pose (&s, pan, 5.0 * cycle, 0.1, 4.0), "cycle %d: head at %.2f,%.2f",
+        cycle, sim_pose (&s).pan, sim_pose (&s).tilt);
+    for (guint k = 3; k < G_N_ELEMENTS (path); k++)
+      fail_unless (gst_element_set_state (h->element, path[k]) != GST_STATE_CHANGE_FAILURE);
+  }
+  fail_unless_equals_int (count_messages (bus, GST_MESSAGE_ERROR, NULL), 0);
+  gst_harness_teardown (h);
+  gst_object_unref (bus);
+  sim_down (&s, TRUE);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_properties_while_playing)
+{
+  Sim s;
+  GstBus *bus;
+  sim_up (&s, CS_PTZ_MAESTRO, CS_PTZ_SERVE_UDP, 0, NULL);
+  GstHarness *h = sink_harness ("query-rate=20 pan-min=-80 pan-max=80 tilt-min=-80 "
+      "tilt-max=80", "udp", s.port, "maestro", &bus);
+  gst_harness_play (h);
+  GValue v = G_VALUE_INIT;
+  g_value_init (&v, G_TYPE_DOUBLE);
+  g_value_set_double (&v, 25.0);
+  GstHarnessThread *t1 = gst_harness_stress_property_start_full (h, "pan-max", &v, 2000);
+  g_value_set_double (&v, 7.0);
+  GstHarnessThread *t2 = gst_harness_stress_property_start_full (h, "query-rate", &v, 3000);
+  g_value_unset (&v);
+  for (guint i = 0; i < 100; i++) {
+    fail_unless_equals_int (gst_harness_push (h, cmd_buffer (i, i % 2 ? CS_PTCMD_VEL :
+                CS_PTCMD_ABS, 60.0 - i, 10.0, 20.0, -5.0)), GST_FLOW_OK);
+    g_usleep (5000);
+  }
+  gst_harness_stress_thread_stop (t1);
+  gst_harness_stress_thread_stop (t2);
+  /* pan-max stayed 25 (the value stressed): the Maestro servo went no further. */
+  gst_harness_push (h, cmd_buffer (200, CS_PTCMD_ABS, 70.0, 0.0, 0, 0));
+  fail_unless (wait_pose (&s, 25.0, 0.0, 0.2, 5.0), "head at %.2f,%.2f",
+      sim_pose (&s).pan, sim_pose (&s).tilt);
+  fail_unless_equals_int (count_messages (bus, GST_MESSAGE_ERROR, NULL), 0);
+  gst_harness_teardown (h);
+  gst_object_unref (bus);
+  sim_down (&s, TRUE);
+}
+
+GST_END_TEST;
+
 GST_START_TEST (test_bad_settings)
 {
   GstElement *e = gst_element_factory_make ("pantiltsink", NULL);
@@ -554,6 +617,8 @@ pantiltsink_suite (void)
   tcase_add_test (tc, test_flush_stuck_link);
   tcase_add_test (tc, test_stop_while_connect_hangs);
   tcase_add_test (tc, test_chunked_lines_and_junk);
+  tcase_add_test (tc, test_state_cycles);
+  tcase_add_test (tc, test_properties_while_playing);
   tcase_add_test (tc, test_bad_settings);
   suite_add_tcase (s, tc);
   return s;
