@@ -269,10 +269,11 @@ int cs_ptz_client_encode (cs_ptz_client *c, const cs_ptz_request *req, uint8_t *
     size_t cap);
 /* Bytes that ask the head for its resolution (FLIR PR/TR), 0 bytes for others. */
 int cs_ptz_client_encode_init (cs_ptz_client *c, uint8_t *buf, size_t cap);
-/* Feeds received bytes (any chunking). Updates *fb (cumulative since create/reset:
- * have_pan/have_tilt stay true once a value arrived; the position is the latest).
- * Returns CS_OK, or CS_ERR_ARG. Malformed input is skipped (counted in n_bad), never
- * misread. */
+/* Feeds received bytes (any chunking) and updates the feedback read by
+ * cs_ptz_client_feedback (cumulative since create: have_pan/have_tilt stay true once a
+ * value arrived; the position is the latest). Returns CS_OK, or CS_ERR_ARG for NULL
+ * with n > 0. Malformed input is skipped (counted in n_bad), never misread; replies
+ * nobody asked for (FLIR, Maestro) are not taken as positions. */
 cs_status cs_ptz_client_feed (cs_ptz_client *c, const uint8_t *in, size_t n);
 /* Latest feedback; *pose_seq increments each time a complete (pan, tilt) pair arrived. */
 void cs_ptz_client_feedback (const cs_ptz_client *c, cs_ptz_feedback *fb,
