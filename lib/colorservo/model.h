@@ -122,7 +122,8 @@ int cs_learner_frames (const cs_learner *l);  /* frames accepted so far */
  * EM dimension: EM runs on the rows of Q centred and rotated onto their principal
  * axes, keeping the d axes that hold 99.5 % of the variance (d ≤ n_e) and at most
  * f / (2·max_conditions) − 1 of them (≥ 1), so few frames give a low-dimensional,
- * well-posed mixture; covariances get a floor (10⁻³ of the smallest kept variance).
+ * well-posed mixture; covariances get a floor: the pixel-noise variance left in the
+ * SVD residual of H, and at least 10⁻³ of the smallest kept variance.
  * Growth stops at the first k whose gain is below loglik_gain or whose closest two
  * components are less than min_separation apart; N_LS = k − 1.
  * model->loglik[k−1] is the mean log-likelihood per frame of the best k-component

@@ -414,6 +414,35 @@ START_TEST (test_grey_skipped)
 }
 END_TEST
 
+/* Degenerate input: every frame the same patch (zero variance in Q). One condition,
+ * finite numbers, a valid model. */
+START_TEST (test_constant_input)
+{
+  cs_learn_config cfg;
+  cs_learn_config_default (&cfg);
+  cs_learner *lr;
+  ck_assert_int_eq (cs_learner_create (&cfg, &lr), CS_OK);
+  uint8_t px[64 * 3];
+  for (int i = 0; i < 64; i++) {
+    px[3 * i] = (uint8_t) (200 + i % 5);
+    px[3 * i + 1] = (uint8_t) (100 + i % 7);
+    px[3 * i + 2] = 40;
+  }
+  for (int f = 0; f < 30; f++)
+    ck_assert_int_eq (cs_learner_add_pixels (lr, px, 64), CS_OK);
+  cs_model m;
+  ck_assert_int_eq (cs_learner_finish (lr, &m), CS_OK);
+  ck_assert_int_eq (m.n_conditions, 1);
+  ck_assert_int_eq (cs_model_validate (&m), CS_OK);
+  ck_assert_double_eq_tol (m.cond[0].weight, 1.0, 1e-12);
+  /* Finishing again (more frames may come) gives the same model. */
+  cs_model m2;
+  ck_assert_int_eq (cs_learner_finish (lr, &m2), CS_OK);
+  ck_assert_int_eq (memcmp (&m, &m2, sizeof m), 0);
+  cs_learner_destroy (lr);
+}
+END_TEST
+
 static Suite *
 learn_suite (void)
 {
@@ -429,6 +458,7 @@ learn_suite (void)
   TCase *tb = tcase_create ("api");
   tcase_add_test (tb, test_bad_config);
   tcase_add_test (tb, test_grey_skipped);
+  tcase_add_test (tb, test_constant_input);
   suite_add_tcase (s, tb);
   return s;
 }
