@@ -2,7 +2,9 @@
  * (paper section 2.2.1, eq. 7–9, Fig. 1).
  *
  * Pipeline of cs_learner_finish():
- *   1. H (f × 3p, eq. 7): row t = the l1l2l3 triplets of the p patch pixels of frame t.
+ *   1. H (f × 3p, eq. 7): row t = the l1l2l3 triplets of the p patch pixels of frame t
+ *      (fixed sample positions in the region; grey or clipped samples carry the
+ *      frame's mean colour so the columns stay aligned, see cs_learner_add_frame).
  *   2. Thin SVD (Eigen BDCSVD) H = U Σ Vᵀ, truncated to N_e terms:
  *        Q = U_Ne Σ_Ne (f × N_e), S = V_Neᵀ (N_e × 3p),
  *        σ̄ = mean over pixels i of σ(x_i) (the N_e × 3 blocks of S), so that the
@@ -33,9 +35,11 @@
  *      buys log-likelihood without being a new light); the last accepted k is N_LS.
  *   5. Per condition l (frames hard-assigned by their largest responsibility):
  *      q_e(l) = responsibility-weighted mean of the rows of Q (row of L, eq. 8),
- *      h_n(l) = mean patch colour of its frames (row of H_N), Σ_h(l) = covariance of
- *      its pixels in the (l1, l3) chart plus CS_COV_FLOOR·I, chroma mean/variance of
- *      its pixels, weight = EM mixture weight, usage = its pixel count.
+ *      h_n(l) = mean colour of the valid pixels of its frames (row of H_N),
+ *      Σ_h(l) = their covariance in the (l1, l3) chart plus CS_COV_FLOOR·I, their
+ *      chroma mean/variance, weight = EM mixture weight (renormalised over the
+ *      conditions that own frames), usage = their pixel count. Conditions are
+ *      ordered by decreasing weight.
  *   6. R⁻¹ = pinv(H_N)·L (eq. 9; Eigen CompleteOrthogonalDecomposition).
  */
 #include <Eigen/Dense>
