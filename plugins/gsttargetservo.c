@@ -40,8 +40,10 @@
  *
  * The "colorservo/head-pose" event arriving upstream on the control pad (pantiltsink
  * reports the head's position) is used as the head pose; without it the pose is the
- * integrated command. The servo's identification then learns the head's real
- * dynamics only with feedback (without it, an ideal head is assumed).
+ * integrated command. The identification needs the measured pose to learn the head's
+ * dynamics: without head-pose events the servo stays in phase 1 (PI), which measured
+ * better than a state feedback designed for an ideal head (libcolorservo servo.h,
+ * require_pose).
  *
  * ## Window feedback
  *

@@ -34,7 +34,8 @@
  *     u(k)   = −K(k)·x̂(k) + u_ff(k),  u_ff = ω̂_t·T  (target-rate feed-forward;
  *              disable with feedforward = false for plain eq. 37)
  * Back to phase 1 (PI integrator preloaded for a bumpless transfer) when the model
- *   DIVERGES, or the target has been lost for more than lost_frames frames.
+ *   DIVERGES, or the target has been lost for more than lost_frames frames, or (with
+ *   require_pose) the pose stops being measured.
  * Target lost: phase 1 commands rate 0 (integrator frozen); phase 2 coasts on u_ff for
  *   coast_frames frames, then rate 0.
  * Limits, always: |rate| ≤ max_rate, and the next commanded angle pose + u stays in
@@ -84,6 +85,11 @@ typedef struct {
                            added to the PI command in phase 1 so that closed-loop data
                            excite the plant (identifiability), 0..max_rate (default 0) */
   uint32_t seed;        /* seed of the probing sequence, ≠ 0 (default 1) */
+  bool require_pose;    /* phase 2 only with a measured pose (default true): from the
+                           integrated command alone the head's lag cannot be identified
+                           and the target-rate estimate θ̂_t = pose + y then feeds back
+                           through u_ff; measured on the pass-by of tests/control/servo.c
+                           without feedback: 4.9× the PI's RMS error */
 } cs_servo_config;
 
 typedef struct {

@@ -58,6 +58,7 @@ cs_servo_config_default (cs_servo_config *c)
   c->feedforward = true;
   c->excitation = 0.0;
   c->seed = 1;
+  c->require_pose = true;
 }
 
 static bool
@@ -383,7 +384,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   /* 3. phase logic */
   const cs_ident_state ist = cs_ident_get_state (ax->id);
   if (ax->phase == CS_SERVO_PHASE_FEEDBACK) {
-    if (ist != CS_IDENT_CONVERGED || !ax->obs_valid || ax->lost > c->lost_frames) {
+    if (ist != CS_IDENT_CONVERGED || !ax->obs_valid || ax->lost > c->lost_frames ||
+        (c->require_pose && !in->pose_valid)) {
       ax->phase = CS_SERVO_PHASE_PI;
       if (in->valid)
         cs_pi_preload (&ax->pi, in->y, ax->u_prev / T);     /* bumpless */
@@ -391,7 +393,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
         cs_pi_reset (&ax->pi);
     }
   } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid &&
-      ax->frames >= c->init_frames) {
+      ax->frames >= c->init_frames && (in->pose_valid || !c->require_pose)) {
     ax->phase = CS_SERVO_PHASE_FEEDBACK;
   }
 
@@ -443,7 +445,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   ax->u_prev = u;
   /* observer input: the share of u not spent following the target, in both phases
    * (so the observer is already consistent when phase 2 starts) */
-  ax->ufb_prev = u - (in->valid || ax->lost <= c->coast_frames ? w_t * T : 0.0);
+  ax->ufb_prev = u - (c->feedforward && (in->valid || ax->lost <= c->coast_frames) ?
+      w_t * T : 0.0);
 
   memset (out, 0, sizeof *out);
   out->phase = ax->phase;

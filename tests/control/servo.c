@@ -34,7 +34,8 @@ plant_passby (cs_plant_config *pc)
 /* Runs pan and tilt servos on the plant for n frames, velocity commands, head pose
  * fed back (as pantiltsink reports it). */
 static void
-run_loop (const cs_plant_config *pc, const cs_servo_config *sc, int n, run_result *r)
+run_loop_fb (const cs_plant_config *pc, const cs_servo_config *sc, int n, bool feedback,
+    run_result *r)
 {
   cs_plant *pl;
   ck_assert_int_eq (cs_plant_create (pc, &pl), CS_OK);
@@ -57,8 +58,8 @@ run_loop (const cs_plant_config *pc, const cs_servo_config *sc, int n, run_resul
     double a = 0, b = 0;
     if (!m.lost)
       ck_assert_int_eq (cs_camera_pixel_to_angles (&pc->camera, m.cx, m.cy, &a, &b), CS_OK);
-    cs_servo_input ip = { a, !m.lost, tr.pose.pan, true, T };
-    cs_servo_input it = { b, !m.lost, tr.pose.tilt, true, T };
+    cs_servo_input ip = { a, !m.lost, tr.pose.pan, feedback, T };
+    cs_servo_input it = { b, !m.lost, tr.pose.tilt, feedback, T };
     cs_servo_output op, ot;
     ck_assert_int_eq (cs_servo_axis_step (pan, &ip, &op), CS_OK);
     ck_assert_int_eq (cs_servo_axis_step (tilt, &it, &ot), CS_OK);
@@ -73,6 +74,12 @@ run_loop (const cs_plant_config *pc, const cs_servo_config *sc, int n, run_resul
   cs_servo_axis_destroy (pan);
   cs_servo_axis_destroy (tilt);
   cs_plant_destroy (pl);
+}
+
+static void
+run_loop (const cs_plant_config *pc, const cs_servo_config *sc, int n, run_result *r)
+{
+  run_loop_fb (pc, sc, n, true, r);
 }
 
 static double
@@ -108,6 +115,32 @@ START_TEST (test_passby_beats_pi)
       100 * (1 - e_two / e_pi), rms_from (&rt, 0), rms_from (&rp, 0));
   ck_assert_msg (e_two <= 0.7 * e_pi, "two-phase %.3f vs PI %.3f", e_two, e_pi);
   ck_assert_double_lt (rms_from (&rt, 0), rms_from (&rp, 0));
+}
+END_TEST
+
+START_TEST (test_requires_pose)
+{
+  /* without a measured pose the head's lag cannot be identified: the servo keeps the
+   * PI (require_pose); forcing phase 2 anyway is measurably worse than the PI */
+  cs_plant_config pc;
+  plant_passby (&pc);
+  cs_servo_config two, pi, forced;
+  cs_servo_config_default (&two);
+  pi = two;
+  pi.init_frames = 100000;
+  forced = two;
+  forced.require_pose = false;
+  run_result rt, rp, rf;
+  run_loop_fb (&pc, &two, 180, false, &rt);
+  run_loop_fb (&pc, &pi, 180, false, &rp);
+  run_loop_fb (&pc, &forced, 180, false, &rf);
+  ck_assert_int_eq (rt.switch_frame, -1);
+  ck_assert_double_eq_tol (rms_from (&rt, 0), rms_from (&rp, 0), 1e-9);
+  ck_assert_int_ge (rf.switch_frame, 0);
+  printf ("pass-by without pose feedback: PI %.3f deg, forced phase 2 %.3f deg RMS from "
+      "frame %d\n", rms_from (&rp, rf.switch_frame), rms_from (&rf, rf.switch_frame),
+      rf.switch_frame);
+  ck_assert_double_gt (rms_from (&rf, rf.switch_frame), rms_from (&rp, rf.switch_frame));
 }
 END_TEST
 
@@ -377,6 +410,7 @@ main (void)
   TCase *tc = tcase_create ("servo");
   tcase_set_timeout (tc, 100);
   tcase_add_test (tc, test_passby_beats_pi);
+  tcase_add_test (tc, test_requires_pose);
   tcase_add_test (tc, test_circle_tracks);
   tcase_add_test (tc, test_limits_hold);
   tcase_add_test (tc, test_never_nan);
