@@ -181,11 +181,15 @@ main (int argc, char **argv)
   /* Replies: wait for the pose (query) or collect acknowledgements for a while. */
   double end = now_ms () + (req.type == CS_PTZ_REQ_QUERY ? timeout : fmin (timeout, 300));
   uint32_t seq = 0;
+  uint8_t raw[256];
+  size_t n_raw = 0;
   while (now_ms () < end) {
     uint8_t in[512];
     size_t got = 0;
     st = cs_link_read (link, in, sizeof in, &got, (int) fmax (1, end - now_ms ()));
     if (st == CS_OK) {
+      for (size_t k = 0; k < got && n_raw < sizeof raw; k++)
+        raw[n_raw++] = in[k];
       cs_ptz_client_feed (cli, in, got);
     } else if (st != CS_ERR_TIMEOUT) {
       fprintf (stderr, "colorservo-ptz: %s\n", cs_link_error (link));
@@ -207,6 +211,17 @@ main (int argc, char **argv)
   } else {
     printf ("sent %s (%d bytes): %u acknowledged, %u errors, %u malformed\n", verb, n,
         fb.n_acks, fb.n_errors, fb.n_bad);
+    if (n_raw > 0) {
+      /* The head's own words: text protocols as text, the others in hex. */
+      printf ("reply:");
+      for (size_t k = 0; k < n_raw; k++) {
+        if (proto == CS_PTZ_FLIR_PTU)
+          putchar (raw[k] == '\r' ? ' ' : (raw[k] == '\n' ? '|' : raw[k]));
+        else
+          printf (" %02X", raw[k]);
+      }
+      putchar ('\n');
+    }
     if (fb.n_errors) {
       fprintf (stderr, "colorservo-ptz: the head answered with an error\n");
       goto out;

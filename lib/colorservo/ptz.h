@@ -267,7 +267,9 @@ void cs_ptz_client_reset (cs_ptz_client *c);
  * replies to expect (needed by FLIR and Maestro, whose replies carry no tag). */
 int cs_ptz_client_encode (cs_ptz_client *c, const cs_ptz_request *req, uint8_t *buf,
     size_t cap);
-/* Bytes that ask the head for its resolution (FLIR PR/TR), 0 bytes for others. */
+/* Bytes to send first on a new connection: FLIR asks for the resolution (PR/TR), VISCA
+ * over IP resets the sequence number (0x0200 / 0x01, answered 0x0201); 0 bytes for
+ * the others. Returns the length or a negative cs_status. */
 int cs_ptz_client_encode_init (cs_ptz_client *c, uint8_t *buf, size_t cap);
 /* Feeds received bytes (any chunking) and updates the feedback read by
  * cs_ptz_client_feedback (cumulative since create: have_pan/have_tilt stay true once a

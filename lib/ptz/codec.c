@@ -951,6 +951,15 @@ cs_ptz_client_encode_init (cs_ptz_client *c, uint8_t *buf, size_t cap)
 {
   if (!c || !buf)
     return CS_ERR_ARG;
+  if (c->cfg.protocol == CS_PTZ_VISCA_IP) {
+    /* Control command RESET (payload type 0x0200, payload 0x01, sequence 0): cameras
+     * expect it before the first command of a session; commands then count from 1. */
+    static const uint8_t reset[1] = { 0x01 };
+    int n = cs_visca_ip_wrap (0x0200, 0, reset, 1, buf, cap);
+    if (n > 0)
+      c->seq = 1;
+    return n;
+  }
   if (c->cfg.protocol != CS_PTZ_FLIR_PTU)
     return 0;
   static const char q[] = "PR TR\n";

@@ -196,6 +196,20 @@ START_TEST (test_visca_ip_header)
   cs_ptz_request r = { .type = CS_PTZ_REQ_QUERY };
   n = cs_ptz_encode (&cfg, &r, 0x01020304u, d, sizeof d);
   expect_bytes (d, n, want, 13, "generic visca-ip inquiry");
+  /* A session starts with the sequence-number RESET; commands then count from 1. */
+  cs_ptz_client *c;
+  ck_assert_int_eq (cs_ptz_client_create (&cfg, &c), CS_OK);
+  static const uint8_t reset[9] = { 0x02, 0x00, 0x00, 0x01, 0, 0, 0, 0, 0x01 };
+  n = cs_ptz_client_encode_init (c, d, sizeof d);
+  expect_bytes (d, n, reset, 9, "visca-ip reset");
+  n = cs_ptz_client_encode (c, &r, d, sizeof d);
+  ck_assert (n == 13 && d[7] == 1 && d[4] == 0 && d[5] == 0 && d[6] == 0);
+  static const uint8_t reset_ack[9] = { 0x02, 0x01, 0x00, 0x01, 0, 0, 0, 0, 0x01 };
+  cs_ptz_client_feed (c, reset_ack, 9);
+  cs_ptz_feedback fb;
+  cs_ptz_client_feedback (c, &fb, NULL);
+  ck_assert (fb.n_acks == 1 && fb.n_bad == 0);
+  cs_ptz_client_destroy (c);
 }
 END_TEST
 
