@@ -81,6 +81,8 @@ GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sim_src_debug);
 #define DEFAULT_PROP_OFF_DURATION 0.0
 #define DEFAULT_PROP_DISTRACTORS 4
 #define DEFAULT_PROP_NOISE 1.0
+#define DEFAULT_PROP_HEAD_MAX_RATE 120.0
+#define DEFAULT_PROP_HEAD_LATENCY 0.04
 #define DEFAULT_PROP_PROTOCOL CS_PTZ_PELCO_D
 #define DEFAULT_PROP_ADDRESS 1
 #define DEFAULT_PROP_PORT 0
@@ -105,6 +107,8 @@ enum
   PROP_OFF_DURATION,
   PROP_DISTRACTORS,
   PROP_NOISE,
+  PROP_HEAD_MAX_RATE,
+  PROP_HEAD_LATENCY,
   PROP_PROTOCOL,
   PROP_ADDRESS,
   PROP_PORT,
@@ -406,6 +410,10 @@ gst_pan_tilt_sim_src_start (GstBaseSrc * bsrc)
   if (!rebuild_scene (self))
     return FALSE;
   cs_head_config_default (&hcfg);
+  GST_OBJECT_LOCK (self);
+  hcfg.pan.max_rate = hcfg.tilt.max_rate = self->head_max_rate;
+  hcfg.latency = self->head_latency;
+  GST_OBJECT_UNLOCK (self);
   if (cs_head_create (&hcfg, &self->head) != CS_OK)
     goto no_head;
 
@@ -722,6 +730,15 @@ gst_pan_tilt_sim_src_class_init (GstPanTiltSimSrcClass * klass)
       g_param_spec_double ("noise", "Noise",
           "Sensor noise scale: 1 = default shot (variance v/3000) and read (0.003) "
           "noise, 0 = noiseless (0 .. 10)", 0.0, 10.0, DEFAULT_PROP_NOISE, live));
+  g_object_class_install_property (gobject_class, PROP_HEAD_MAX_RATE,
+      g_param_spec_double ("head-max-rate", "Head maximum rate",
+          "Top speed of each head axis in deg/s (1 .. 1000); the axes are 2nd-order "
+          "servos (ω_n 12 rad/s, ζ 0.8, 600 deg/s², pan ±170°, tilt ±60°)",
+          1.0, 1000.0, DEFAULT_PROP_HEAD_MAX_RATE, rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_HEAD_LATENCY,
+      g_param_spec_double ("head-latency", "Head latency",
+          "Seconds between a command's arrival and its effect on the head (0 .. 1)",
+          0.0, 1.0, DEFAULT_PROP_HEAD_LATENCY, rw | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_PROTOCOL,
       g_param_spec_enum ("protocol", "Protocol",
           "Pan-tilt protocol the simulated head is served with (visca-ip on UDP, the "
@@ -794,6 +811,8 @@ gst_pan_tilt_sim_src_init (GstPanTiltSimSrc * self)
   self->off_duration = DEFAULT_PROP_OFF_DURATION;
   self->distractors = DEFAULT_PROP_DISTRACTORS;
   self->noise = DEFAULT_PROP_NOISE;
+  self->head_max_rate = DEFAULT_PROP_HEAD_MAX_RATE;
+  self->head_latency = DEFAULT_PROP_HEAD_LATENCY;
   self->protocol = DEFAULT_PROP_PROTOCOL;
   self->address = DEFAULT_PROP_ADDRESS;
   self->port = DEFAULT_PROP_PORT;
@@ -891,6 +910,12 @@ gst_pan_tilt_sim_src_set_property (GObject * object, guint prop_id,
       self->noise = g_value_get_double (value);
       self->scene_dirty = TRUE;
       break;
+    case PROP_HEAD_MAX_RATE:
+      self->head_max_rate = g_value_get_double (value);
+      break;
+    case PROP_HEAD_LATENCY:
+      self->head_latency = g_value_get_double (value);
+      break;
     case PROP_PROTOCOL:
       self->protocol = g_value_get_enum (value);
       break;
@@ -967,6 +992,12 @@ gst_pan_tilt_sim_src_get_property (GObject * object, guint prop_id, GValue * val
       break;
     case PROP_NOISE:
       g_value_set_double (value, self->noise);
+      break;
+    case PROP_HEAD_MAX_RATE:
+      g_value_set_double (value, self->head_max_rate);
+      break;
+    case PROP_HEAD_LATENCY:
+      g_value_set_double (value, self->head_latency);
       break;
     case PROP_PROTOCOL:
       g_value_set_enum (value, self->protocol);

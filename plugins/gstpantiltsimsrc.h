@@ -51,6 +51,7 @@ struct _GstPanTiltSimSrc {
   gdouble off_duration;
   gint distractors;
   gdouble noise;
+  gdouble head_max_rate, head_latency;
   gint protocol;
   gint address;
   gint port;

@@ -271,7 +271,7 @@ START_TEST (test_served_port)
   GstBus *bus = gst_bus_new ();
   gst_element_set_bus (h->element, bus);
   g_object_set (h->element, "protocol", CS_PTZ_PELCO_D, "port", 0,
-      "scenario", 0 /* static */, NULL);
+      "scenario", 0 /* static */, "head-max-rate", 20.0, "head-latency", 0.1, NULL);
   gst_harness_play (h);
   GstBuffer *b = gst_harness_pull (h);
   gst_buffer_unref (b);
@@ -304,6 +304,7 @@ START_TEST (test_served_port)
   const GstStructure *s = NULL;
   double pan = 0, tilt = 0;
   gint settled = 0;
+  double prev_pan = 0, max_step = 0;
   b = NULL;
   for (gint i = 0; i < 3000 && settled < 10; i++) {
     if (b)
@@ -312,8 +313,14 @@ START_TEST (test_served_port)
     s = gt_of (b, NULL);
     pan = gt_double (s, "pan");
     tilt = gt_double (s, "tilt");
+    max_step = MAX (max_step, fabs (pan - prev_pan));
+    prev_pan = pan;
     settled = (fabs (pan - 10.0) < 0.1 && fabs (tilt + 5.0) < 0.1) ? settled + 1 : 0;
   }
+  /* head-max-rate=20 deg/s: at most 20/30 deg per frame */
+  printf ("pantiltsimsrc: fastest pan step %.3f deg/frame (limit %.3f)\n", max_step,
+      20.0 / 30.0);
+  fail_unless (max_step <= 20.0 / 30.0 + 1e-6 && max_step > 0.5 * 20.0 / 30.0);
   printf ("pantiltsimsrc: after goto(10, -5): rendered pan %.3f tilt %.3f\n", pan, tilt);
   fail_unless (fabs (pan - 10.0) < 0.1 && fabs (tilt + 5.0) < 0.1);
   /* the still ball moved by −fx·tan Δ, +fy·tan Δ (tilt down moves it up) */
