@@ -78,6 +78,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sink_debug);
 #define DEFAULT_PROP_PROTOCOL CS_PTZ_PELCO_D
 #define DEFAULT_PROP_ADDRESS 1
 #define DEFAULT_PROP_BAUD 9600
+#define DEFAULT_PROP_VISCA_MODEL CS_VISCA_GENERIC
 #define DEFAULT_PROP_PAN_MIN -170.0
 #define DEFAULT_PROP_PAN_MAX 170.0
 #define DEFAULT_PROP_TILT_MIN -60.0
@@ -101,6 +102,7 @@ enum
   PROP_PROTOCOL,
   PROP_ADDRESS,
   PROP_BAUD,
+  PROP_VISCA_MODEL,
   PROP_PAN_MIN,
   PROP_PAN_MAX,
   PROP_TILT_MIN,
@@ -141,6 +143,24 @@ gst_pan_tilt_sink_protocol_get_type (void)
   };
   if (g_once_init_enter (&type)) {
     GType t = g_enum_register_static ("GstPanTiltSinkProtocol", values);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
+GType
+gst_pan_tilt_sink_visca_model_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {CS_VISCA_GENERIC, "Generic VISCA PTZ (PTZOptics/Minrray class, 14.4 units/deg)",
+        "generic"},
+    {CS_VISCA_EVI_D70, "Sony EVI-D70 (13.33 units/deg)", "evi-d70"},
+    {CS_VISCA_EVI_D30, "Sony EVI-D30/D31 (pan 8.8, tilt 12 units/deg)", "evi-d30"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("GstPanTiltSinkViscaModel", values);
     g_once_init_leave (&type, t);
   }
   return type;
@@ -801,6 +821,7 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   cs_ptz_protocol proto;
   gint address, baud;
   gdouble head_rate;
+  cs_visca_model visca_model;
 
   GST_OBJECT_LOCK (self);
   device = g_strdup (self->device);
@@ -808,6 +829,7 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   address = self->address;
   baud = self->baud;
   head_rate = self->head_max_rate;
+  visca_model = self->visca_model;
   GST_OBJECT_UNLOCK (self);
 
   if (!device || !device[0])
@@ -823,6 +845,7 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   cs_ptz_config_default (proto, &self->ptz_cfg);
   self->ptz_cfg.address = address;
   self->ptz_cfg.pan_max_rate = self->ptz_cfg.tilt_max_rate = head_rate;
+  self->ptz_cfg.visca_model = visca_model;
   if (cs_ptz_client_create (&self->ptz_cfg, &self->client) != CS_OK)
     goto bad_protocol;
 
@@ -1053,6 +1076,11 @@ gst_pan_tilt_sink_class_init (GstPanTiltSinkClass * klass)
       g_param_spec_int ("baud", "Baud rate",
           "Serial baud rate, a standard rate 50..4000000 (8N1; ignored for tcp:// and "
           "udp://)", 50, 4000000, DEFAULT_PROP_BAUD, rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_VISCA_MODEL,
+      g_param_spec_enum ("visca-model", "VISCA model",
+          "VISCA position units per degree of the camera model (visca, visca-ip)",
+          GST_TYPE_PAN_TILT_SINK_VISCA_MODEL, DEFAULT_PROP_VISCA_MODEL,
+          rw | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_PAN_MIN,
       g_param_spec_double ("pan-min", "Pan minimum",
           "Soft limit: smallest pan angle ever commanded, degrees", -360.0, 360.0,
@@ -1122,6 +1150,7 @@ gst_pan_tilt_sink_class_init (GstPanTiltSinkClass * klass)
   bsink_class->event = GST_DEBUG_FUNCPTR (gst_pan_tilt_sink_event);
 
   gst_type_mark_as_plugin_api (GST_TYPE_PAN_TILT_SINK_PROTOCOL, 0);
+  gst_type_mark_as_plugin_api (GST_TYPE_PAN_TILT_SINK_VISCA_MODEL, 0);
 }
 
 static void
@@ -1131,6 +1160,7 @@ gst_pan_tilt_sink_init (GstPanTiltSink * self)
   self->protocol = DEFAULT_PROP_PROTOCOL;
   self->address = DEFAULT_PROP_ADDRESS;
   self->baud = DEFAULT_PROP_BAUD;
+  self->visca_model = DEFAULT_PROP_VISCA_MODEL;
   self->pan_min = DEFAULT_PROP_PAN_MIN;
   self->pan_max = DEFAULT_PROP_PAN_MAX;
   self->tilt_min = DEFAULT_PROP_TILT_MIN;
@@ -1150,6 +1180,7 @@ gst_pan_tilt_sink_init (GstPanTiltSink * self)
   cs_link_config_default (&self->link_cfg);
   gst_base_sink_set_sync (GST_BASE_SINK (self), FALSE);
   gst_base_sink_set_async_enabled (GST_BASE_SINK (self), FALSE);
+  gst_base_sink_set_last_sample_enabled (GST_BASE_SINK (self), FALSE);
 }
 
 static void
@@ -1172,6 +1203,9 @@ gst_pan_tilt_sink_set_property (GObject * object, guint prop_id, const GValue * 
       break;
     case PROP_BAUD:
       self->baud = g_value_get_int (value);
+      break;
+    case PROP_VISCA_MODEL:
+      self->visca_model = (cs_visca_model) g_value_get_enum (value);
       break;
     case PROP_PAN_MIN:
       self->pan_min = g_value_get_double (value);
@@ -1248,6 +1282,9 @@ gst_pan_tilt_sink_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_BAUD:
       g_value_set_int (value, self->baud);
+      break;
+    case PROP_VISCA_MODEL:
+      g_value_set_enum (value, self->visca_model);
       break;
     case PROP_PAN_MIN:
       g_value_set_double (value, self->pan_min);

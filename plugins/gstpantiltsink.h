@@ -16,6 +16,8 @@ G_DECLARE_FINAL_TYPE (GstPanTiltSink, gst_pan_tilt_sink, GST, PAN_TILT_SINK, Gst
 
 #define GST_TYPE_PAN_TILT_SINK_PROTOCOL (gst_pan_tilt_sink_protocol_get_type ())
 GType gst_pan_tilt_sink_protocol_get_type (void);
+#define GST_TYPE_PAN_TILT_SINK_VISCA_MODEL (gst_pan_tilt_sink_visca_model_get_type ())
+GType gst_pan_tilt_sink_visca_model_get_type (void);
 
 /* Writer-thread motion state (see the SECTION block of gstpantiltsink.c). */
 typedef enum {
@@ -33,6 +35,7 @@ struct _GstPanTiltSink {
   cs_ptz_protocol protocol;
   gint address;
   gint baud;
+  cs_visca_model visca_model;
   gdouble pan_min, pan_max, tilt_min, tilt_max;
   gdouble max_pan_rate, max_tilt_rate;
   gdouble head_max_rate;
