@@ -218,7 +218,8 @@ open_serial (cs_link *l)
     l->sp = NULL;
     cs_status st = sp_status (l, r, "open");
     if (st == CS_ERR_ARG) {
-      set_err (l, "open %s: no such serial port", l->device);
+      set_err (l, "open %s: no such serial port (libserialport finds no serial device "
+          "there; pseudo-terminals are not supported)", l->device);
       st = CS_ERR_IO;
     }
     return st;

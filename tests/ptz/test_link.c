@@ -3,6 +3,7 @@
  * client → link → loopback server → simulated head → reply over TCP and UDP. */
 #define _GNU_SOURCE
 #include <check.h>
+#include <fcntl.h>
 #include <arpa/inet.h>
 #include <math.h>
 #include <netinet/in.h>
@@ -93,6 +94,21 @@ START_TEST (test_serial_missing_port)
   ck_assert_int_eq (st, CS_ERR_UNSUPPORTED);
 #endif
   ck_assert_ptr_null (l);
+#if HAVE_SERIAL
+  /* libserialport cannot open a pseudo-terminal: a clear error, not a hang or a crash. */
+  int m = posix_openpt (O_RDWR | O_NOCTTY);
+  if (m >= 0 && grantpt (m) == 0 && unlockpt (m) == 0) {
+    char pts[128];
+    snprintf (pts, sizeof pts, "%s", ptsname (m));
+    c = cfg_for (pts);
+    st = cs_link_open (&c, &l, err, sizeof err);
+    ck_assert_int_eq (st, CS_ERR_IO);
+    ck_assert_ptr_null (l);
+    ck_assert_msg (strstr (err, pts) && strstr (err, "pseudo-terminal"), "message '%s'", err);
+  }
+  if (m >= 0)
+    close (m);
+#endif
   /* A path that is not a serial device at all is refused the same clear way. */
   c = cfg_for ("/etc/hostname");
   st = cs_link_open (&c, &l, err, sizeof err);
