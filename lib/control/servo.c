@@ -227,6 +227,18 @@ probe (cs_servo_axis *ax)
   return ax->prbs;
 }
 
+/* field by field: memcmp would also compare padding bytes */
+static bool
+ident_config_equal (const cs_ident_config *a, const cs_ident_config *b)
+{
+  return a->mu == b->mu && a->delta == b->delta && a->differenced == b->differenced &&
+      a->bias == b->bias && a->window == b->window && a->hold == b->hold &&
+      a->converge_npe == b->converge_npe && a->converge_drift == b->converge_drift &&
+      a->diverge_npe == b->diverge_npe && a->noise_floor == b->noise_floor &&
+      a->param_bound == b->param_bound && a->pole_bound == b->pole_bound &&
+      a->min_gain == b->min_gain && a->input_scale == b->input_scale;
+}
+
 cs_status
 cs_servo_axis_set_config (cs_servo_axis *ax, const cs_servo_config *cfg)
 {
@@ -235,7 +247,7 @@ cs_servo_axis_set_config (cs_servo_axis *ax, const cs_servo_config *cfg)
   cs_servo_config old = ax->cfg;
   cs_servo_config c = *cfg;
   c.ident.initial = NULL;
-  const bool rebuild = memcmp (&old.ident, &c.ident, sizeof c.ident) != 0 ||
+  const bool rebuild = !ident_config_equal (&old.ident, &c.ident) ||
       old.obs_q != c.obs_q || old.obs_r != c.obs_r || old.target_r != c.target_r;
   ax->cfg = c;
   if (rebuild) {

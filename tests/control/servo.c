@@ -319,6 +319,39 @@ START_TEST (test_live_config)
   cs_servo_axis_get_config (ax, &got);
   ck_assert_double_eq (got.max_rate, 10.0);
   cs_servo_axis_destroy (ax);
+
+  /* on a converged axis, retuning gains/poles keeps the model; a new LMS step
+   * restarts the identification (and so phase 1) */
+  cs_plant_config pc;
+  plant_passby (&pc);
+  cs_plant *pl;
+  ck_assert_int_eq (cs_plant_create (&pc, &pl), CS_OK);
+  ck_assert_int_eq (cs_servo_axis_create (&sc, &ax), CS_OK);
+  cs_servo_axis_reset (ax, cs_head_get_pose (cs_plant_head (pl)).pan);
+  int k = 0;
+  for (; k < 200 && o.phase != CS_SERVO_PHASE_FEEDBACK; k++) {
+    cs_target m;
+    cs_plant_truth tr;
+    cs_plant_observe (pl, &m, &tr);
+    cs_servo_input ip = { tr.alpha, true, tr.pose.pan, true, T };
+    cs_servo_axis_step (ax, &ip, &o);
+    cs_head_move (cs_plant_head (pl), o.rate, 0);
+    cs_plant_step (pl, T);
+  }
+  ck_assert_int_eq (o.phase, CS_SERVO_PHASE_FEEDBACK);
+  cs_servo_config c3 = sc;
+  c3.kp = 3;
+  c3.wn = 5;
+  ck_assert_int_eq (cs_servo_axis_set_config (ax, &c3), CS_OK);
+  ck_assert_int_eq (cs_servo_axis_get_ident_state (ax), CS_IDENT_CONVERGED);
+  c3.ident.mu = 0.2;
+  ck_assert_int_eq (cs_servo_axis_set_config (ax, &c3), CS_OK);
+  ck_assert_int_eq (cs_servo_axis_get_ident_state (ax), CS_IDENT_LEARNING);
+  cs_servo_input ip = { 0.1, true, 0, true, T };
+  cs_servo_axis_step (ax, &ip, &o);
+  ck_assert_int_eq (o.phase, CS_SERVO_PHASE_PI);
+  cs_servo_axis_destroy (ax);
+  cs_plant_destroy (pl);
 }
 END_TEST
 
