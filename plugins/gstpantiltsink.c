@@ -558,6 +558,7 @@ writer_thread (gpointer data)
   gint backoff = RECONNECT_MIN_MS;
   gint64 next_connect = 0;
   gboolean outage_reported = FALSE, ever_connected;
+  gint64 connected_at = g_get_monotonic_time ();
   Limits lim;
 
   g_mutex_lock (&self->lock);
@@ -629,7 +630,7 @@ writer_thread (gpointer data)
       g_mutex_unlock (&self->lock);
       ever_connected = TRUE;
       outage_reported = FALSE;
-      backoff = RECONNECT_MIN_MS;
+      connected_at = g_get_monotonic_time ();
       GST_INFO_OBJECT (self, "link %s up", self->link_cfg.device);
       post_link_message (self, TRUE, NULL);
       /* Re-send where the head should be (it may have been power-cycled). */
@@ -692,8 +693,12 @@ writer_thread (gpointer data)
       post_link_message (self, FALSE, fault);
     }
     g_free (fault);
-    backoff = RECONNECT_MIN_MS;
+    /* A link that worked for a while retries fast; one that fails right after each
+     * connect (a peer that accepts and never reads) keeps backing off. */
+    if (g_get_monotonic_time () - connected_at > 2 * G_USEC_PER_SEC)
+      backoff = RECONNECT_MIN_MS;
     next_connect = g_get_monotonic_time () + (gint64) backoff * 1000;
+    backoff = MIN (backoff * 2, MAX (lim.reconnect_max_ms, RECONNECT_MIN_MS));
   }
 
   /* Leaving: a head driven by a raw velocity must not keep turning. */
