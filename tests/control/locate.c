@@ -160,6 +160,68 @@ START_TEST (test_lowpass)
 }
 END_TEST
 
+START_TEST (test_approach_recede)
+{
+  /* static camera, ball approaching from 10 m to 2 m and receding (0.5 Hz-ish), noisy
+   * radius: the filtered distance follows within a few percent */
+  cs_plant_config pc;
+  cs_plant_config_default (&pc);
+  pc.traj.type = CS_TRAJ_APPROACH;
+  pc.traj.p0[0] = 0.2;
+  pc.traj.p0[1] = 0.1;
+  pc.traj.p0[2] = 6.0;
+  pc.traj.v[0] = 0.0;      /* (the default trajectory is a pass-by along x) */
+  pc.traj.v[2] = -1.0;
+  pc.traj.amp = 4.0;
+  pc.traj.omega = 0.5;
+  pc.noise_radius = 0.2;
+  pc.dropout = 0.05;
+  cs_plant *pl;
+  ck_assert_int_eq (cs_plant_create (&pc, &pl), CS_OK);
+  cs_locate_config lc;
+  config_640 (&lc);
+  lc.tau = 0.1;
+  cs_locate *loc;
+  ck_assert_int_eq (cs_locate_create (&lc, &loc), CS_OK);
+  double se = 0, se_raw = 0, worst = 0;
+  int n = 0, n_raw = 0, lost = 0;
+  for (int k = 0; k < 600; k++) {
+    cs_target m;
+    cs_plant_truth tr;
+    cs_plant_observe (pl, &m, &tr);
+    cs_location out;
+    ck_assert_int_eq (cs_locate_step (loc, tr.pose.pan, tr.pose.tilt, m.cx, m.cy, m.radius,
+            1.0 / 30, m.lost, &out), CS_OK);
+    lost += m.lost;
+    if (k > 30) {
+      const double e = (out.distance - tr.distance) / tr.distance;
+      se += e * e;
+      worst = fmax (worst, fabs (e));
+      n++;
+      if (!m.lost) {
+        const double er = (out.distance_raw - tr.distance) / tr.distance;
+        se_raw += er * er;
+        n_raw++;
+      }
+    }
+    cs_plant_step (pl, 1.0 / 30);
+  }
+  const double rms = sqrt (se / n), rms_raw = sqrt (se_raw / n_raw);
+  printf ("approach/recede 2-10 m at up to 2 m/s: distance RMS error filtered %.2f%% "
+      "(raw %.2f%%), worst %.2f%%, %d dropouts\n", 100 * rms, 100 * rms_raw, 100 * worst,
+      lost);
+  ck_assert_int_gt (lost, 10);
+  ck_assert_int_lt (lost, 60);
+  /* the low-pass lag at 2 m/s dominates here (raw is better while moving fast; the
+   * filter pays off at rest, test_lowpass): both stay within a few percent */
+  ck_assert_double_lt (rms, 0.05);
+  ck_assert_double_lt (rms_raw, 0.03);
+  ck_assert_double_lt (worst, 0.15);
+  cs_locate_destroy (loc);
+  cs_plant_destroy (pl);
+}
+END_TEST
+
 START_TEST (test_bad)
 {
   cs_locate_config ok;
@@ -199,6 +261,7 @@ main (void)
   tcase_add_test (tc, test_distance_7m);
   tcase_add_test (tc, test_direction_and_point);
   tcase_add_test (tc, test_lowpass);
+  tcase_add_test (tc, test_approach_recede);
   tcase_add_test (tc, test_bad);
   suite_add_tcase (s, tc);
   SRunner *sr = srunner_create (s);
