@@ -849,6 +849,8 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
         pan_pose, tilt_pose, pan_cmd, tilt_cmd,
         is_static ? "none" : (vel ? "vel" : "abs"), phase, loc.azimuth, loc.elevation,
         loc.distance, loc.x, loc.y, loc.z, valid ? 0 : 1);
+    if (self->frames % 30 == 29)        /* readable while running (tail -f, plots) */
+      fflush (self->tele);
   }
 
   if (self->cur_interval > 0 && self->frames % self->cur_interval == 0) {
