@@ -34,7 +34,10 @@
  *   upstream as the "colorservo/head-pose" custom event (plugins/gstcsmeta.h) on the
  *   sink pad, for targetservo.
  * - Every wait is bounded (timeout for connect and write, ≤ 50 ms polls); flushing
- *   and state changes interrupt the writer (unlock/unlock_stop). EOS stops the head.
+ *   and state changes interrupt the writer (unlock/unlock_stop).
+ * - EOS: a velocity is stopped; EOS is held (at most 10 s, interrupted by flushes)
+ *   until the last command went out and its target was reached, so a replayed file
+ *   that ends does not cut the last move short.
  *
  * Defaults: sync=false (commands apply as they arrive), async=false (a control sink does
  * not hold up preroll).
@@ -93,6 +96,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sink_debug);
 #define DEFAULT_PROP_FAULT_IS_ERROR FALSE
 
 #define RECONNECT_MIN_MS 100
+#define EOS_DRAIN_S 10
 #define MAX_LINE_BYTES (4 * CS_PTCMD_MAX_LINE)
 
 enum
@@ -574,6 +578,8 @@ writer_thread (gpointer data)
 
     g_mutex_lock (&self->lock);
     if (self->quit) {
+      self->busy = FALSE;
+      g_cond_broadcast (&self->cond);
       g_mutex_unlock (&self->lock);
       break;
     }
@@ -582,6 +588,9 @@ writer_thread (gpointer data)
       have_cmd = TRUE;
       self->have_cmd = FALSE;
     }
+    self->busy = self->link != NULL && (have_cmd ||
+        self->motion == GST_PAN_TILT_SINK_SLEW || self->await_pose_until_us != 0);
+    g_cond_broadcast (&self->cond);
     gboolean flushing = self->flushing;
     gboolean up = self->link != NULL;
     if (!up && now < next_connect && !have_cmd) {
@@ -864,7 +873,8 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   self->last_clamp_msg = GST_CLOCK_TIME_NONE;
   self->line_overflow = FALSE;
   g_byte_array_set_size (self->line, 0);
-  self->quit = self->flushing = self->have_cmd = FALSE;
+  self->quit = self->flushing = self->have_cmd = self->busy = FALSE;
+  self->last_mode = CS_PTCMD_STOP;
   self->n_commands = self->n_overwritten = self->n_writes = self->n_reconnects = 0;
 
   /* Open now; a head that is not there yet (a simulator that starts after us, a
@@ -974,6 +984,7 @@ submit (GstPanTiltSink * self, const cs_ptcmd * c)
     self->n_overwritten++;     /* latest command wins */
   self->cmd = *c;
   self->have_cmd = TRUE;
+  self->last_mode = c->mode;
   self->cmd_time_us = g_get_monotonic_time ();
   self->n_commands++;
   if (self->link)
@@ -1013,9 +1024,27 @@ gst_pan_tilt_sink_event (GstBaseSink * bsink, GstEvent * event)
   GstPanTiltSink *self = GST_PAN_TILT_SINK (bsink);
   switch (GST_EVENT_TYPE (event)) {
     case GST_EVENT_EOS:{
-      /* The stream is over: hold the head where it is. */
-      cs_ptcmd stop = {.mode = CS_PTCMD_STOP,.t = -1 };
-      submit (self, &stop);
+      /* The stream is over. A velocity must not run on forever: stop. Then, like a
+       * sink draining its device, let the writer finish the last command (send it,
+       * finish slewing to its target) before EOS goes on — at most EOS_DRAIN_S, and
+       * never while flushing or with the link down. */
+      gint64 end = g_get_monotonic_time () + EOS_DRAIN_S * G_USEC_PER_SEC;
+      g_mutex_lock (&self->lock);
+      gboolean vel = self->last_mode == CS_PTCMD_VEL;
+      g_mutex_unlock (&self->lock);
+      if (vel) {
+        cs_ptcmd stop = {.mode = CS_PTCMD_STOP,.t = -1 };
+        submit (self, &stop);
+      }
+      g_mutex_lock (&self->lock);
+      while ((self->have_cmd || self->busy) && !self->flushing && !self->quit &&
+          self->link && self->thread) {
+        if (!g_cond_wait_until (&self->cond, &self->lock, end)) {
+          GST_WARNING_OBJECT (self, "EOS: head still moving after %d s", EOS_DRAIN_S);
+          break;
+        }
+      }
+      g_mutex_unlock (&self->lock);
       break;
     }
     case GST_EVENT_FLUSH_STOP:

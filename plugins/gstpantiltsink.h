@@ -56,6 +56,8 @@ struct _GstPanTiltSink {
   GThread *thread;
   gboolean quit, flushing;
   gboolean have_cmd;
+  gboolean busy;               /* writer: a target is still being approached */
+  cs_ptcmd_mode last_mode;     /* mode of the last command received */
   cs_ptcmd cmd;
   gint64 cmd_time_us;          /* g_get_monotonic_time () when it arrived */
   cs_link *link;               /* replaced by the writer only, under lock */

@@ -482,6 +482,48 @@ GST_START_TEST (test_chunked_lines_and_junk)
 
 GST_END_TEST;
 
+GST_START_TEST (test_eos_drains)
+{
+  Sim s;
+  GstBus *bus;
+  sim_up (&s, CS_PTZ_PELCO_D, CS_PTZ_SERVE_TCP, 0, NULL);
+  GstHarness *h = sink_harness ("query-rate=20 max-pan-rate=50", "tcp", s.port, "pelco-d",
+      &bus);
+  gst_harness_play (h);
+  g_usleep (300000);             /* the first pose is known */
+  /* A far target then EOS at once (a replayed file ends): EOS returns only when the
+   * setpoint got there, so a pipeline shutting down at EOS does not cut the move. */
+  gst_harness_push (h, cmd_buffer (1, CS_PTCMD_ABS, 60.0, -10.0, 0, 0));
+  gint64 t0 = g_get_monotonic_time ();
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  double dt = (g_get_monotonic_time () - t0) * 1e-6;
+  fail_unless (dt > 0.9 && dt < 5.0, "EOS drained in %.2f s (60 deg at 50 deg/s)", dt);
+  fail_unless (wait_pose (&s, 60.0, -10.0, 0.1, 1.0), "head at %.2f,%.2f",
+      sim_pose (&s).pan, sim_pose (&s).tilt);
+  gst_harness_teardown (h);
+  gst_object_unref (bus);
+
+  /* A velocity then EOS: the head is stopped, not left turning. */
+  h = sink_harness ("query-rate=20", "tcp", s.port, "pelco-d", &bus);
+  gst_harness_play (h);
+  g_usleep (300000);
+  gst_harness_push (h, cmd_buffer (1, CS_PTCMD_VEL, 0, 0, -30.0, 0.0));
+  g_usleep (500000);
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  g_usleep (500000);
+  cs_head_pose a = sim_pose (&s);
+  g_usleep (500000);
+  cs_head_pose b = sim_pose (&s);
+  fail_unless (a.pan < 55.0, "velocity did not act (%.2f)", a.pan);
+  fail_unless (fabs (b.pan - a.pan) < 0.05, "still turning after EOS: %.2f → %.2f", a.pan,
+      b.pan);
+  gst_harness_teardown (h);
+  gst_object_unref (bus);
+  sim_down (&s, TRUE);
+}
+
+GST_END_TEST;
+
 GST_START_TEST (test_state_cycles)
 {
   Sim s;
@@ -617,6 +659,7 @@ pantiltsink_suite (void)
   tcase_add_test (tc, test_flush_stuck_link);
   tcase_add_test (tc, test_stop_while_connect_hangs);
   tcase_add_test (tc, test_chunked_lines_and_junk);
+  tcase_add_test (tc, test_eos_drains);
   tcase_add_test (tc, test_state_cycles);
   tcase_add_test (tc, test_properties_while_playing);
   tcase_add_test (tc, test_bad_settings);
