@@ -14,7 +14,8 @@
  *
  * Frame n is captured at simulated time t = n · frame duration: the head advances by
  * one frame duration per frame (commands received meanwhile are applied by the
- * serving thread) and the frame is rendered from the head's pose at t. With
+ * serving thread) and the frame is rendered from the head's pose at t, blurred by the
+ * head's motion during an exposure of half the frame duration. With
  * #GstBaseSrc:is-live (default) the element waits on the pipeline clock until each
  * frame's capture time; with is-live=false it produces frames as fast as downstream
  * takes them (simulated time still advances by one frame duration per buffer), which
@@ -616,8 +617,8 @@ gst_pan_tilt_sim_src_fill (GstPushSrc * psrc, GstBuffer * buf)
 
   if (!gst_video_frame_map (&frame, &self->info, buf, GST_MAP_WRITE))
     goto map_failed;
-  st = cs_scene_render (self->scene, (double) sim / GST_SECOND, pose.pan, pose.tilt,
-      GST_VIDEO_FRAME_PLANE_DATA (&frame, 0), GST_VIDEO_FRAME_PLANE_STRIDE (&frame, 0),
+  st = cs_scene_render_moving (self->scene, (double) sim / GST_SECOND, pose.pan,
+      pose.tilt, pose.pan_rate, pose.tilt_rate, GST_VIDEO_FRAME_PLANE_DATA (&frame, 0), GST_VIDEO_FRAME_PLANE_STRIDE (&frame, 0),
       self->pixfmt, NULL, 0, &gt);
   gst_video_frame_unmap (&frame);
   if (st != CS_OK)

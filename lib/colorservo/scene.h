@@ -188,6 +188,15 @@ cs_status cs_scene_render (cs_scene *s, double t, double pan, double tilt,
     uint8_t *out, int stride, cs_pixfmt format,
     uint8_t *mask, int mask_stride, cs_scene_truth *truth);
 
+/* As cs_scene_render, for a head turning at pan_rate, tilt_rate (deg/s, |rate| ≤ 1e4)
+ * during the exposure: the shutter is open over [t − exposure_time/2,
+ * t + exposure_time/2] and the frame averages up to 4 sub-poses spread over it (motion
+ * blur; one sub-pose when the blur is under a pixel). Mask and ground truth are those
+ * of the pose (pan, tilt) at t. cs_scene_render is this with both rates 0. */
+cs_status cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
+    double pan_rate, double tilt_rate, uint8_t *out, int stride, cs_pixfmt format,
+    uint8_t *mask, int mask_stride, cs_scene_truth *truth);
+
 /* Static names for enums ("pass-by", "lights-off", ...); NULL when out of range. */
 const char *cs_trajectory_name (cs_trajectory t);
 const char *cs_lighting_name (cs_lighting l);

@@ -669,6 +669,17 @@ cs_scene_render (cs_scene *s, double t, double pan, double tilt,
     uint8_t *out, int stride, cs_pixfmt format,
     uint8_t *mask, int mask_stride, cs_scene_truth *truth)
 {
+  return cs_scene_render_moving (s, t, pan, tilt, 0.0, 0.0, out, stride, format, mask,
+      mask_stride, truth);
+}
+
+#define MAX_SUBPOSES 4
+
+cs_status
+cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
+    double pan_rate, double tilt_rate, uint8_t *out, int stride, cs_pixfmt format,
+    uint8_t *mask, int mask_stride, cs_scene_truth *truth)
+{
   cs_pixlayout lay;
   if (!s || !out || cs_pixfmt_layout (format, &lay) != CS_OK)
     return CS_ERR_ARG;
@@ -676,7 +687,8 @@ cs_scene_render (cs_scene *s, double t, double pan, double tilt,
   const int W = k->width, H = k->height;
   if (stride < W * lay.bpp || (mask && mask_stride < W))
     return CS_ERR_ARG;
-  if (!(t >= 0.0) || !isfinite (t) || !isfinite (pan) || !isfinite (tilt))
+  if (!(t >= 0.0) || !isfinite (t) || !isfinite (pan) || !isfinite (tilt) ||
+      !(fabs (pan_rate) <= 1e4) || !(fabs (tilt_rate) <= 1e4))
     return CS_ERR_ARG;
 
   cs_scene_truth gt;
@@ -717,12 +729,29 @@ cs_scene_render (cs_scene *s, double t, double pan, double tilt,
     spec[c] = (float) (kl * k->specular * (M[3 * c] * w0 + M[3 * c + 1] * w1 + M[3 * c + 2] * w2));
   }
 
-  frame_axes ax;
-  axes_for (pan, tilt, &ax);
+  /* Motion blur: the shutter is open over [t − te/2, t + te/2] while the head turns
+   * at (pan_rate, tilt_rate); np sub-poses spread over the exposure are averaged
+   * (one when the blur is under a pixel). The ground truth and mask are the pose at t. */
+  const double te = k->exposure_time;
+  double blur_px = (fabs (pan_rate) * k->fx + fabs (tilt_rate) * k->fy) * te * DEG;
+  const int np = blur_px < 1.0 ? 1 : (blur_px < 3.0 ? 2 : (blur_px < 6.0 ? 3 : MAX_SUBPOSES));
+  frame_axes axs[MAX_SUBPOSES];
+  float Lcs[MAX_SUBPOSES][3], Cs[MAX_SUBPOSES][3];
+  int sbox[MAX_SUBPOSES][4];
+  bool sphk[MAX_SUBPOSES];
+  for (int kp = 0; kp < np; kp++) {
+    double f = np == 1 ? 0.0 : (double) kp / (np - 1) - 0.5;
+    double cam[3], lc[3];
+    axes_for (pan + pan_rate * te * f, tilt + tilt_rate * te * f, &axs[kp]);
+    to_cam (&axs[kp], s->light, lc);
+    to_cam (&axs[kp], gt.world, cam);
+    for (int i = 0; i < 3; i++) {
+      Lcs[kp][i] = (float) lc[i];
+      Cs[kp][i] = (float) cam[i];
+    }
+    sphk[kp] = sphere_box (s, cam, &sbox[kp][0], &sbox[kp][1], &sbox[kp][2], &sbox[kp][3]);
+  }
   const float L[3] = {(float) s->light[0], (float) s->light[1], (float) s->light[2]};
-  double lc_d[3];
-  to_cam (&ax, s->light, lc_d);
-  const float Lc[3] = {(float) lc_d[0], (float) lc_d[1], (float) lc_d[2]};
   /* Lambertian factor of each room face (inward normals). */
   float face_k[N_FACES];
   face_k[FACE_FRONT] = fmaxf (0.0f, -L[2]);
@@ -735,12 +764,25 @@ cs_scene_render (cs_scene *s, double t, double pan, double tilt,
   const float RB = (float) k->room_back, FY = (float) k->floor_y, CY = (float) k->ceiling_y;
   const float S[3] = {(float) gt.world[0], (float) gt.world[1], (float) gt.world[2]};
   const float R = (float) s->radius, R2 = R * R;
-  const float C[3] = {(float) gt.cam[0], (float) gt.cam[1], (float) gt.cam[2]};
+  const float C0[3] = {(float) gt.cam[0], (float) gt.cam[1], (float) gt.cam[2]};
   const bool lit = gt.light.lamp_intensity > 0.0;
   const int nd = k->n_distractors;
 
   int bx0 = 0, by0 = 0, bx1 = -1, by1 = -1;
   bool sph = sphere_box (s, gt.cam, &bx0, &by0, &bx1, &by1);
+  for (int kp = 0; kp < np; kp++) {
+    if (!sphk[kp])
+      continue;
+    if (!sph) {
+      bx0 = sbox[kp][0]; by0 = sbox[kp][1]; bx1 = sbox[kp][2]; by1 = sbox[kp][3];
+      sph = true;
+      continue;
+    }
+    bx0 = sbox[kp][0] < bx0 ? sbox[kp][0] : bx0;
+    by0 = sbox[kp][1] < by0 ? sbox[kp][1] : by0;
+    bx1 = sbox[kp][2] > bx1 ? sbox[kp][2] : bx1;
+    by1 = sbox[kp][3] > by1 ? sbox[kp][3] : by1;
+  }
   int hx0 = W, hy0 = H, hx1 = -1, hy1 = -1, npix = 0;
 
   /* Noise: a counter-based stream per (seed, time). */
@@ -759,20 +801,36 @@ cs_scene_render (cs_scene *s, double t, double pan, double tilt,
     uint8_t *row = out + (size_t) y * stride;
     uint8_t *mrow = mask ? mask + (size_t) y * mask_stride : NULL;
     const float dyc = -((float) y - (float) k->cy) * ify;
-    /* world ray at x: d = dxc·r + dyc·u + f, linear in x */
-    float d0[3], dd[3];
-    for (int i = 0; i < 3; i++) {
-      d0[i] = (float) (-k->cx * ifx * ax.r[i] + dyc * ax.u[i] + ax.f[i]);
-      dd[i] = (float) (ifx * ax.r[i]);
+    /* world ray at x: d = dxc·r + dyc·u + f, linear in x (per sub-pose) */
+    float d0s[MAX_SUBPOSES][3], dds[MAX_SUBPOSES][3];
+    bool sph_rows[MAX_SUBPOSES];
+    for (int kp = 0; kp < np; kp++) {
+      const frame_axes *ax = &axs[kp];
+      for (int i = 0; i < 3; i++) {
+        d0s[kp][i] = (float) (-k->cx * ifx * ax->r[i] + dyc * ax->u[i] + ax->f[i]);
+        dds[kp][i] = (float) (ifx * ax->r[i]);
+      }
+      sph_rows[kp] = sphk[kp] && y >= sbox[kp][1] && y <= sbox[kp][3];
     }
     const bool sph_row = sph && y >= by0 && y <= by1;
     uint64_t rnd = 0;
     int rnd_left = 0;
     for (int x = 0; x < W; x++) {
-      float col[3];
+      float col[3] = {0, 0, 0};
       bool hit = false;
-      float cov = 0.0f, scol[3] = {0, 0, 0};
-      if (sph_row && x >= bx0 && x <= bx1) {
+      if (sph_row && x >= bx0 && x <= bx1 &&
+          sphere_hit (((float) x - (float) k->cx) * ifx, dyc, C0, R2) > 0.0f) {
+        hit = true;   /* the centre ray at the pose of t sees the ball: mask, truth */
+        npix++;
+        if (x < hx0) hx0 = x;
+        if (x > hx1) hx1 = x;
+        if (y < hy0) hy0 = y;
+        if (y > hy1) hy1 = y;
+      }
+      for (int kp = 0; kp < np; kp++) {
+      const float *C = Cs[kp], *Lc = Lcs[kp], *d0 = d0s[kp], *dd = dds[kp];
+      float cov = 0.0f, scol[3] = {0, 0, 0}, pc[3];
+      if (sph_rows[kp] && x >= sbox[kp][0] && x <= sbox[kp][2]) {
         /* centre ray decides the mask; the centre plus four sub-pixel rays give the
          * coverage that blends the silhouette with the background (anti-aliasing) */
         float dxc = ((float) x - (float) k->cx) * ifx;
@@ -810,19 +868,11 @@ cs_scene_render (cs_scene *s, double t, double pan, double tilt,
           for (int c = 0; c < 3; c++)
             scol[c] = kb * body_l[MAT_TARGET][c] + body_a[MAT_TARGET][c] + ks * spec[c];
         }
-        if (th > 0.0f) {
-          hit = true;
-          npix++;
-          if (x < hx0) hx0 = x;
-          if (x > hx1) hx1 = x;
-          if (y < hy0) hy0 = y;
-          if (y > hy1) hy1 = y;
-        }
       }
       if (cov >= 1.0f) {
-        col[0] = scol[0];
-        col[1] = scol[1];
-        col[2] = scol[2];
+        pc[0] = scol[0];
+        pc[1] = scol[1];
+        pc[2] = scol[2];
       } else {
         float d[3] = {d0[0] + x * dd[0], d0[1] + x * dd[1], d0[2] + x * dd[2]};
         /* nearest room face along d */
@@ -875,8 +925,14 @@ cs_scene_render (cs_scene *s, double t, double pan, double tilt,
           }
         }
         for (int c = 0; c < 3; c++)
-          col[c] = cov * scol[c] + (1.0f - cov) * (kb * body_l[m][c] + body_a[m][c]);
+          pc[c] = cov * scol[c] + (1.0f - cov) * (kb * body_l[m][c] + body_a[m][c]);
       }
+      for (int c = 0; c < 3; c++)
+        col[c] += pc[c];
+      }   /* sub-poses */
+      if (np > 1)
+        for (int c = 0; c < 3; c++)
+          col[c] *= 1.0f / np;
       if (mrow)
         mrow[x] = hit ? 255 : 0;
       /* sensor: shot + read noise on the linear value, gamma, 8 bits */

@@ -620,6 +620,59 @@ START_TEST (test_determinism_and_noise)
 }
 END_TEST
 
+/* A head turning during the exposure smears the image along the motion; the ball's
+ * centroid stays on the ground truth of the mid-exposure pose. */
+START_TEST (test_motion_blur)
+{
+  cs_scene_config cfg;
+  cs_scene_config_default (&cfg);
+  quiet (&cfg);
+  cfg.trajectory = CS_TRAJ_STATIC;
+  cfg.exposure_time = 1.0 / 120.0;
+  cs_scene *s = make_scene (&cfg);
+  frame f = frame_new (cfg.width, cfg.height), g = frame_new (cfg.width, cfg.height);
+  cs_scene_truth gt, gt2;
+  render (s, &f, 0.5, 3.0, 0.0, &gt);
+  ck_assert_int_eq (cs_scene_render_moving (s, 0.5, 3.0, 0.0, 0.0, 0.0, g.rgb, g.w * 3,
+          CS_PIX_RGB, g.mask, g.w, &gt2), CS_OK);
+  ck_assert (memcmp (f.rgb, g.rgb, (size_t) f.w * f.h * 3) == 0);   /* rate 0 = still */
+  const double rate = 120.0;   /* deg/s: blur = rate·te·fx·π/180 px */
+  double blur = rate * cfg.exposure_time * M_PI / 180.0 * cfg.fx;
+  ck_assert_int_eq (cs_scene_render_moving (s, 0.5, 3.0, 0.0, rate, 0.0, g.rgb, g.w * 3,
+          CS_PIX_RGB, g.mask, g.w, &gt2), CS_OK);
+  ck_assert_double_eq_tol (gt2.u, gt.u, 1e-9);
+  ck_assert_int_eq (gt2.pixels, gt.pixels);
+  /* along the ball's centre row the blurred frame is the still frame averaged over
+   * the sub-poses (4 image shifts spread over the blur length, linear light) */
+  int yc = (int) lround (gt.v);
+  const uint8_t *rs = f.rgb + (size_t) yc * f.w * 3, *rb = g.rgb + (size_t) yc * f.w * 3;
+  double e_pred = 0, e_still = 0;
+  for (int x = (int) (gt.u - 50); x <= (int) (gt.u + 50); x++)
+    for (int c = 0; c < 3; c++) {
+      double pred = 0;
+      for (int q = 0; q < 4; q++) {
+        /* turning right moves the image left: the sample at x saw x + shift */
+        double xs = x + blur * ((double) q / 3 - 0.5);
+        int xi = (int) floor (xs);
+        double w = xs - xi;
+        pred += 0.25 * ((1 - w) * cs_spectra_decode (rs[xi * 3 + c]) +
+            w * cs_spectra_decode (rs[(xi + 1) * 3 + c]));
+      }
+      double v = cs_spectra_decode (rb[x * 3 + c]);
+      e_pred += fabs (v - pred);
+      e_still += fabs (v - cs_spectra_decode (rs[x * 3 + c]));
+    }
+  printf ("motion blur %.1f px: |blurred - predicted| %.3f, |blurred - still| %.3f\n",
+      blur, e_pred, e_still);
+  ck_assert (e_pred < 0.25 * e_still);
+  ck_assert_int_eq (cs_scene_render_moving (s, 0.5, 0, 0, NAN, 0, g.rgb, g.w * 3,
+          CS_PIX_RGB, NULL, 0, NULL), CS_ERR_ARG);
+  frame_free (&f);
+  frame_free (&g);
+  cs_scene_destroy (s);
+}
+END_TEST
+
 /* Shot noise: variance proportional to the linear signal (per pixel). */
 START_TEST (test_shot_noise)
 {
@@ -834,6 +887,7 @@ scene_suite (void)
   tcase_add_test (tc, test_flicker);
   tcase_add_test (tc, test_highlight_and_shadow);
   tcase_add_test (tc, test_determinism_and_noise);
+  tcase_add_test (tc, test_motion_blur);
   tcase_add_test (tc, test_shot_noise);
   tcase_add_test (tc, test_formats);
   tcase_add_test (tc, test_bad_config);
