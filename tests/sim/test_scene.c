@@ -860,6 +860,15 @@ START_TEST (test_speed)
   double fps = n / dt;
   printf ("render 640x480 RGBx, moving head, temperature sweep: %.1f ms/frame = %.0f fps "
       "(one core, CPU time)\n", 1e3 * dt / n, fps);
+  /* while the head slews at 120 deg/s the frame averages sub-poses (motion blur) */
+  clock_gettime (CLOCK_PROCESS_CPUTIME_ID, &t0);
+  for (int i = 0; i < 20; i++)
+    ck_assert_int_eq (cs_scene_render_moving (s, i / 30.0, 4.0 * i, 0.0, 120.0, 0.0, buf,
+            640 * 4, CS_PIX_RGBX, NULL, 0, NULL), CS_OK);
+  clock_gettime (CLOCK_PROCESS_CPUTIME_ID, &t1);
+  double dtb = (t1.tv_sec - t0.tv_sec) + 1e-9 * (t1.tv_nsec - t0.tv_nsec);
+  printf ("render 640x480 RGBx, slewing at 120 deg/s (motion blur): %.1f ms/frame = %.0f fps\n",
+      1e3 * dtb / 20, 20 / dtb);
   /* a loose floor: the figure above is what matters; this catches a 3x regression.
    * Instrumented runs (valgrind, sanitizers) only report the figure. */
   if (!getenv ("CS_UNDER_VALGRIND") && !getenv ("CS_UNDER_SANITIZER"))
