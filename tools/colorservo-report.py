@@ -19,6 +19,11 @@ import os
 import sys
 
 
+# targetservo's telemetry `phase` column: the names (or numbers) of the state-feedback
+# phase, as opposed to PI initialisation.
+ADAPTIVE_PHASES = ("adaptive", "feedback", "state-feedback", "2")
+
+
 def read_csv(path):
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
@@ -66,6 +71,11 @@ def main():
                     help="bound on the median relative distance error")
     ap.add_argument("--require-adaptive", action="store_true",
                     help="require the adaptive (state-feedback) phase to be engaged")
+    ap.add_argument("--lost-after", type=float, default=None,
+                    help="also report the fraction of frames lost after this time, s")
+    ap.add_argument("--check-lost-after", type=float, default=None,
+                    help="judge that at least this fraction of the frames after "
+                         "--lost-after is lost (for baselines expected to fail)")
     args = ap.parse_args()
 
     tel = read_csv(args.telemetry)
@@ -111,7 +121,11 @@ def main():
     rel = [abs(dist[i] - tdist[i]) / tdist[i] for i in scored
            if not math.isnan(dist[i]) and not math.isnan(tdist[i]) and tdist[i] > 0]
     med_rel = median(rel)
-    adaptive = sum(1 for p in phase if p not in ("", "pi", "init", "idle", "0"))
+    adaptive = sum(1 for p in phase if p in ADAPTIVE_PHASES)
+    lost_after = None
+    if args.lost_after is not None:
+        after = [i for i in range(len(t)) if t[i] - t0 >= args.lost_after]
+        lost_after = sum(1 for i in after if lost[i]) / max(1, len(after))
 
     print(f"frames: {len(t)} ({len(scored)} scored after {args.skip:.1f} s)")
     print(f"RMS centring error: {rms_err:.1f} px")
@@ -120,11 +134,13 @@ def main():
         print(f"distance error: median {100 * med_rel:.1f} %, "
               f"RMS {rms([d * 100 for d in rel]):.1f} %")
     print(f"adaptive phase frames: {adaptive}")
+    if lost_after is not None:
+        print(f"frames lost after {args.lost_after:.1f} s: {100 * lost_after:.0f} %")
 
     if args.out:
         plot(args.out, t, ex, ey, lost, pan, tilt, pan_cmd, tilt_cmd, dist, tdist, phase)
 
-    if args.check:
+    if args.check or args.check_lost_after is not None:
         verdicts = [
             (rms_err <= args.max_rms, f"RMS centring error {rms_err:.1f} <= {args.max_rms} px"),
             (longest <= args.max_lost_run, f"longest lost run {longest} <= {args.max_lost_run}"),
@@ -135,6 +151,10 @@ def main():
                              f"{100 * args.max_dist_err:.0f} %"))
         if args.require_adaptive:
             verdicts.append((adaptive > 0, f"adaptive phase engaged ({adaptive} frames)"))
+        if args.check_lost_after is not None and lost_after is not None:
+            verdicts = [(lost_after >= args.check_lost_after,
+                         f"lost {100 * lost_after:.0f} % >= {100 * args.check_lost_after:.0f} %"
+                         f" of the frames after {args.lost_after:.1f} s")]
         ok = True
         for good, text in verdicts:
             print(("PASS " if good else "FAIL ") + text)
