@@ -23,7 +23,9 @@
  *
  * with a directional lamp (Lambertian body term k_b = max(0, n·l), a Blinn-Phong
  * highlight k_s = specular·(n·h)^shininess on the sphere, a cast shadow of the sphere
- * on the room) plus an ambient light of its own spectrum (body term only, k_b = 1).
+ * on the room) plus an ambient light of its own spectrum (body term only), sky-like:
+ * brighter from above, a surface of normal n receives ambient·(0.75 + 0.25·n·up)
+ * (walls 0.75, floor 1, ceiling 0.5), so the ball stays shaded with the lamp off.
  * The camera white-balances at a fixed reference light (D65 by default), applies its
  * colour-correction matrix (raw → linear sRGB, fitted at that light), adds sensor
  * noise (shot noise of variance noise_shot·v plus read noise of deviation noise_read,

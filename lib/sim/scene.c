@@ -736,18 +736,21 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
   double blur_px = (fabs (pan_rate) * k->fx + fabs (tilt_rate) * k->fy) * te * DEG;
   const int np = blur_px < 1.0 ? 1 : (blur_px < 3.0 ? 2 : (blur_px < 6.0 ? 3 : MAX_SUBPOSES));
   frame_axes axs[MAX_SUBPOSES];
-  float Lcs[MAX_SUBPOSES][3], Cs[MAX_SUBPOSES][3];
+  float Lcs[MAX_SUBPOSES][3], Cs[MAX_SUBPOSES][3], Ucs[MAX_SUBPOSES][3];
   int sbox[MAX_SUBPOSES][4];
   bool sphk[MAX_SUBPOSES];
   for (int kp = 0; kp < np; kp++) {
     double f = np == 1 ? 0.0 : (double) kp / (np - 1) - 0.5;
-    double cam[3], lc[3];
+    double cam[3], lc[3], uc[3];
+    const double up[3] = {0.0, 1.0, 0.0};
     axes_for (pan + pan_rate * te * f, tilt + tilt_rate * te * f, &axs[kp]);
     to_cam (&axs[kp], s->light, lc);
     to_cam (&axs[kp], gt.world, cam);
+    to_cam (&axs[kp], up, uc);
     for (int i = 0; i < 3; i++) {
       Lcs[kp][i] = (float) lc[i];
       Cs[kp][i] = (float) cam[i];
+      Ucs[kp][i] = (float) uc[i];
     }
     sphk[kp] = sphere_box (s, cam, &sbox[kp][0], &sbox[kp][1], &sbox[kp][2], &sbox[kp][3]);
   }
@@ -760,6 +763,8 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
   face_k[FACE_RIGHT] = fmaxf (0.0f, -L[0]);
   face_k[FACE_FLOOR] = fmaxf (0.0f, L[1]);
   face_k[FACE_CEIL] = fmaxf (0.0f, -L[1]);
+  /* hemispherical ambient, brighter from above: 0.75 + 0.25·(n·up) */
+  float face_a[N_FACES] = {0.75f, 0.75f, 0.75f, 0.75f, 1.0f, 0.5f};
   const float RW = (float) k->room_half_width, RF = (float) k->room_front;
   const float RB = (float) k->room_back, FY = (float) k->floor_y, CY = (float) k->ceiling_y;
   const float S[3] = {(float) gt.world[0], (float) gt.world[1], (float) gt.world[2]};
@@ -828,7 +833,7 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
         if (y > hy1) hy1 = y;
       }
       for (int kp = 0; kp < np; kp++) {
-      const float *C = Cs[kp], *Lc = Lcs[kp], *d0 = d0s[kp], *dd = dds[kp];
+      const float *C = Cs[kp], *Lc = Lcs[kp], *Uc = Ucs[kp], *d0 = d0s[kp], *dd = dds[kp];
       float cov = 0.0f, scol[3] = {0, 0, 0}, pc[3];
       if (sph_rows[kp] && x >= sbox[kp][0] && x <= sbox[kp][2]) {
         /* centre ray decides the mask; the centre plus four sub-pixel rays give the
@@ -856,6 +861,7 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
           float n[3] = {(p[0] - C[0]) / R, (p[1] - C[1]) / R, (p[2] - C[2]) / R};
           float ndl = n[0] * Lc[0] + n[1] * Lc[1] + n[2] * Lc[2];
           float kb = ndl > 0.0f ? ndl : 0.0f, ks = 0.0f;
+          float amb = 0.75f + 0.25f * (n[0] * Uc[0] + n[1] * Uc[1] + n[2] * Uc[2]);
           if (lit && ndl > 0.0f) {
             /* Blinn-Phong: h = normalise(l + v), v = −p/|p| */
             float pl = sqrtf (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
@@ -866,7 +872,7 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
               ks = powf (ndh, half_shin);
           }
           for (int c = 0; c < 3; c++)
-            scol[c] = kb * body_l[MAT_TARGET][c] + body_a[MAT_TARGET][c] + ks * spec[c];
+            scol[c] = kb * body_l[MAT_TARGET][c] + amb * body_a[MAT_TARGET][c] + ks * spec[c];
         }
       }
       if (cov >= 1.0f) {
@@ -909,7 +915,7 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
         }
         if (m < 0)
           m = wall_material (face, a, b);
-        float kb = face_k[face];
+        float kb = face_k[face], ka_f = face_a[face];
         if (kb > 0.0f && lit) {
           /* cast shadow: does the ray from P towards the lamp pass the sphere? */
           float w[3] = {S[0] - th * d[0], S[1] - th * d[1], S[2] - th * d[2]};
@@ -925,7 +931,7 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
           }
         }
         for (int c = 0; c < 3; c++)
-          pc[c] = cov * scol[c] + (1.0f - cov) * (kb * body_l[m][c] + body_a[m][c]);
+          pc[c] = cov * scol[c] + (1.0f - cov) * (kb * body_l[m][c] + ka_f * body_a[m][c]);
       }
       for (int c = 0; c < 3; c++)
         col[c] += pc[c];

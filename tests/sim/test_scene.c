@@ -396,7 +396,8 @@ START_TEST (test_lights_off)
   /* expected for a grey wall facing −z: lamp·(n·l) + ambient vs ambient alone */
   double l = sqrt (0.45 * 0.45 + 0.75 * 0.75 + 0.5 * 0.5);
   double kb = 0.5 / l;
-  double ratio = cfg.ambient_intensity / (cfg.lamp_intensity * kb + cfg.ambient_intensity);
+  double amb = 0.75 * cfg.ambient_intensity;   /* a wall's share of the sky-like ambient */
+  double ratio = amb / (cfg.lamp_intensity * kb + amb);
   double got = m_off[1] / m_on[1];
   printf ("lights-off: G ratio %.3f (expected %.3f); B/R on %.3f off %.3f\n", got, ratio,
       m_on[2] / m_on[0], m_off[2] / m_off[0]);
@@ -419,7 +420,7 @@ START_TEST (test_lights_off)
   double pred_on[3];
   for (int c = 0; c < 3; c++)
     pred_on[c] = cfg.lamp_intensity * kb * of[c] / of[1] +
-        cfg.ambient_intensity * od[c] / od[1];
+        amb * od[c] / od[1];
   double br_pred = pred_on[2] / pred_on[0];
   ck_assert_double_eq_tol (m_on[2] / m_on[0], br_pred, 0.06 * br_pred);
   ck_assert_double_eq_tol (m_off[2] / m_off[0], 1.0, 0.06);   /* grey under D65 */
@@ -552,7 +553,8 @@ START_TEST (test_highlight_and_shadow)
   mean_linear (&f, (int) u - 2, (int) v - 2, 5, 5, in);
   mean_linear (&f2, (int) u - 2, (int) v - 2, 5, 5, out);
   double kb = -l[2];
-  double expect = cfg.ambient_intensity / (cfg.ambient_intensity + kb * cfg.lamp_intensity);
+  double amb = 0.75 * cfg.ambient_intensity;   /* a wall's share of the ambient */
+  double expect = amb / (amb + kb * cfg.lamp_intensity);
   printf ("shadow at (%.0f, %.0f): G ratio to lit %.3f (expected %.3f)\n", u, v,
       in[1] / out[1], expect);
   ck_assert_double_eq_tol (in[1] / out[1], expect, 0.05 * expect);
