@@ -418,7 +418,9 @@ GST_START_TEST (test_properties_playing)
   cs_ptcmd c = pull_command (f.hc);
   fail_unless_equals_int (c.mode, CS_PTCMD_ABS);
   fail_unless (c.pan > 0 && c.pan_rate == 5.0);
-  /* hammer a few properties from another thread while streaming */
+  /* a new target size applies while playing */
+  g_object_set (f.h->element, "target-diameter", 0.3, NULL);
+  /* hammer a few properties from other threads while streaming */
   GValue v = G_VALUE_INIT;
   g_value_init (&v, G_TYPE_DOUBLE);
   g_value_set_double (&v, 2.0);
