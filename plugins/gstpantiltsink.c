@@ -849,8 +849,8 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   if (!device || !device[0])
     goto no_device;
 
+  g_free ((gchar *) self->link_cfg.device);    /* the previous start's; defaults clear it */
   cs_link_config_default (&self->link_cfg);
-  g_free ((gchar *) self->link_cfg.device);
   self->link_cfg.device = device;
   self->link_cfg.baud = baud;
   if (cs_link_config_check (&self->link_cfg, NULL) != CS_OK)

@@ -86,7 +86,9 @@ push_stream_start (GstHarness *h, const gchar *caps, guint cycle)
   GstSegment seg;
   gst_segment_init (&seg, GST_FORMAT_TIME);
   gst_harness_push_event (h, gst_event_new_stream_start (id));
-  gst_harness_push_event (h, gst_event_new_caps (gst_caps_from_string (caps)));
+  GstCaps *c = gst_caps_from_string (caps);
+  gst_harness_push_event (h, gst_event_new_caps (c));
+  gst_caps_unref (c);
   gst_harness_push_event (h, gst_event_new_segment (&seg));
   g_free (id);
 }
