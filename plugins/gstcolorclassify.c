@@ -37,6 +37,18 @@
  * radius/2, 4..16 px) gives a nominal colour and covariance; a new lighting condition
  * replaces the least used one when it is far from all known ones (eq. 13,
  * cs_model_update), and the classifier continues with the updated model (paper 2.2.3).
+ * The update can only learn a light while the target is still found under it, so
+ * the novelty threshold (#GstColorClassify:update-novelty, Mahalanobis² with the
+ * condition's and the patch's covariances summed) must lie below the distance at
+ * which detection fails: with the default 2 a slow drift towards an unseen light is
+ * followed condition by condition (new conditions are appended up to 10, then the
+ * least used one is replaced).
+ *
+ * ## Threshold
+ *
+ * #GstColorClassify:threshold is applied live to the posterior of each pixel; the
+ * classifier's own target prior p(o) (eq. 11) is computed with the threshold the
+ * element started with.
  *
  * ## Search window
  *
@@ -396,7 +408,7 @@ make_classifier (GstColorClassify * self, gdouble threshold)
         ("cs_classifier_create: %s", cs_strerror (st)));
     return FALSE;
   }
-  self->threshold_applied = threshold;
+  self->threshold_applied = cfg.threshold;
   return TRUE;
 }
 
@@ -669,6 +681,8 @@ render_display (GstColorClassify * self, GstVideoFrame * frame,
 
 /* ---- vfuncs ------------------------------------------------------------------- */
 
+static gboolean gst_color_classify_stop (GstBaseTransform * trans);
+
 static gboolean
 gst_color_classify_start (GstBaseTransform * trans)
 {
@@ -706,6 +720,8 @@ gst_color_classify_start (GstBaseTransform * trans)
     cs_learn_config lcfg;
     cs_learn_config_default (&lcfg);
     lcfg.min_frames = learn_frames;
+    /* N_e basis functions need at least N_e frames (rows of H, eq. 7) */
+    lcfg.n_e = MIN (lcfg.n_e, learn_frames);
     self->learn_frames_target = learn_frames;
     cs_status st = cs_learner_create (&lcfg, &self->learner);
     if (st != CS_OK)
@@ -742,6 +758,8 @@ learner_failed:
       ("cs_learner_create with learn-frames=%d failed", learn_frames));
   goto failed;
 failed:
+  /* basetransform does not call stop() after a failed start() */
+  gst_color_classify_stop (trans);
   g_free (path);
   return FALSE;
 }
@@ -1062,7 +1080,8 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
   g_object_class_install_property (gobject_class, PROP_LEARN_FRAMES,
       g_param_spec_int ("learn-frames", "Learn frames",
           "Frames of the learn region to accumulate before learning (frames with too "
-          "few coloured pixels do not count)", 2, 100000, DEFAULT_PROP_LEARN_FRAMES,
+          "few coloured pixels do not count; below 10 frames fewer than the paper's "
+          "N_e = 10 illuminant basis functions are kept)", 2, 100000, DEFAULT_PROP_LEARN_FRAMES,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_UPDATE,
       g_param_spec_boolean ("update", "Online update",

@@ -183,7 +183,8 @@ GST_START_TEST (test_formats_and_meta)
   GstHarness *h = harness_with (fmt, NULL);
   const double cx = 141.3, cy = 128.6;
   double worst = 0;
-  for (guint64 n = 0; n < 4; n++) {
+  const guint64 frames = g_getenv ("CS_UNDER_VALGRIND") ? 1 : 4;
+  for (guint64 n = 0; n < frames; n++) {
     GstBuffer *out = gst_harness_push_and_pull (h, ball_buffer (fmt, cx, cy, 0, n, NULL));
     fail_unless (out != NULL);
     cs_target t;
@@ -706,6 +707,14 @@ GST_START_TEST (test_learn_mode)
   g_object_get (e, "learn-region", &region, NULL);
   fail_unless_equals_string (region, "140,100,40,40");
   g_free (region);
+  /* malformed regions are refused, the previous one is kept */
+  const gchar *bad_regions[] = { "1,2,3", "10,10,-5,4", "a,b,c,d", "1,2,3,4,5", "-1,0,4,4" };
+  for (guint i = 0; i < G_N_ELEMENTS (bad_regions); i++) {
+    g_object_set (e, "learn-region", bad_regions[i], NULL);
+    g_object_get (e, "learn-region", &region, NULL);
+    fail_unless_equals_string (region, "140,100,40,40");
+    g_free (region);
+  }
   GstBus *bus = gst_bus_new ();
   gst_element_set_bus (e, bus);
   GstHarness *h = gst_harness_new_with_element (e, "sink", "src");
@@ -816,13 +825,56 @@ GST_START_TEST (test_online_update)
   const double end_gain[3] = { 0.55, 1.0, 0.45 };
   guint up_on, up_off;
   int on = run_light_ramp (TRUE, end_gain, 60, 8, &up_on);
-  int off = run_light_ramp (FALSE, end_gain, 60, 8, &up_off);
+  /* (the run without update is the slow half; valgrind only checks the other) */
+  int off = g_getenv ("CS_UNDER_VALGRIND") ? 0 : run_light_ramp (FALSE, end_gain, 60, 8,
+      &up_off);
+  if (g_getenv ("CS_UNDER_VALGRIND"))
+    up_off = 0;
   GST_INFO ("online update under a new light: found %d/8 with update (%u conditions "
       "replaced), %d/8 without", on, up_on, off);
   fail_unless_equals_int (up_off, 0);
   fail_unless (up_on >= 1);
   fail_unless (on >= 7);
   fail_unless (on > off);
+}
+GST_END_TEST;
+
+/* Cost per frame (figures only, no pass/fail on time): 640x480, ball r = 40. */
+GST_START_TEST (test_throughput)
+{
+  if (g_getenv ("CS_UNDER_VALGRIND"))
+    return;
+  learn_model_once ();
+  const gchar *fits[] = { "ellipse", "circle", "both" };
+  for (guint f = 0; f < G_N_ELEMENTS (fits); f++) {
+    GstElement *e = gst_element_factory_make ("colorclassify", NULL);
+    gst_util_set_object_arg (G_OBJECT (e), "fit", fits[f]);
+    g_object_set (e, "model", model_path, "message-interval", 0, NULL);
+    GstHarness *h = gst_harness_new_with_element (e, "sink", "src");
+    gst_object_unref (e);
+    gst_harness_set_src_caps_str (h, "video/x-raw,format=RGB,width=640,height=480,"
+        "framerate=30/1");
+    const int n = 15;
+    GstBuffer *bufs[15];
+    for (int k = 0; k < n; k++) {
+      synth_scene s;
+      scene_for (&s, 640, 480, 300 + 3 * k, 240, 0, 40u + k);
+      bufs[k] = render_buffer ("RGB", &s, NULL, k);
+    }
+    gint64 t0 = g_get_monotonic_time ();
+    int found = 0;
+    for (int k = 0; k < n; k++) {
+      GstBuffer *out = gst_harness_push_and_pull (h, bufs[k]);
+      cs_target t;
+      found += gst_cs_buffer_get_target (out, &t) && !t.lost;
+      gst_buffer_unref (out);
+    }
+    double ms = (g_get_monotonic_time () - t0) / 1000.0 / n;
+    g_print ("colorclassify 640x480 fit=%s: %.2f ms/frame (%.0f fps), found %d/%d\n",
+        fits[f], ms, 1000.0 / ms, found, n);
+    fail_unless (found == n);
+    gst_harness_teardown (h);
+  }
 }
 GST_END_TEST;
 
@@ -847,6 +899,7 @@ colorclassify_suite (void)
   tcase_add_test (tc, test_missing_and_corrupt_model);
   tcase_add_test (tc, test_learn_mode);
   tcase_add_test (tc, test_online_update);
+  tcase_add_test (tc, test_throughput);
   return s;
 }
 
