@@ -24,14 +24,16 @@
  *     aᵀ C a = 4ac − b² = 1 for the conic a x² + b xy + c y² + d x + e y + f = 0,
  *     solved as the generalised eigenproblem S a = λ C a (S = DᵀD), numerically
  *     stabilised as Halíř & Flusser (1998). Cost O(n) in boundary points n, one 3×3
- *     eigenproblem: a few µs for a 300-point outline;
+ *     eigenproblem: ≈ 17 µs for 400 points (measured by tests/blob, this machine);
  *  7. circle fit: algebraic Kåsa fit (x² + y² + D x + E y + F = 0, linear LS) for a
  *     start, RANSAC over random point triples (circle through three points, inliers
  *     within max(1 px, 3 % of r)), then a geometric fit (Gauss–Newton on
  *     Σ (‖p_i − c‖ − r)² over the inliers, re-trimmed each iteration). Robust to
- *     occlusions and boundary clutter, cost O(iterations · n): ~0.1–0.3 ms for a
- *     300-point outline and 200 RANSAC iterations, i.e. 20–100× the ellipse fit —
- *     the paper's "slower, more precise" option.
+ *     occlusions and boundary clutter, cost O(iterations · n): ≈ 0.18 ms for 400
+ *     points and 200 RANSAC iterations, ~10× the ellipse fit — the paper's "slower,
+ *     more precise" option. A whole cs_blob_find() on a 240×200 mask with a r = 50
+ *     disc takes ≈ 0.36 ms with the ellipse only, ≈ 0.66 ms with the circle (the
+ *     morphology and components dominate the rest).
  *
  * Coordinates: the mask (and posterior) passed in covers `roi` of a frame_w×frame_h
  * frame: mask[0] is full-frame pixel (roi.x, roi.y). The target record is always in
