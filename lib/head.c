@@ -13,12 +13,14 @@ typedef enum { MODE_POSITION, MODE_VELOCITY } axis_mode;
 typedef struct {
   axis_mode mode;
   double value[2];       /* setpoint (deg) or rate (deg/s) per axis */
+  double rate_cap[2];    /* position mode: slew limit for this move, deg/s (0 = none) */
   double apply_at;       /* simulated time at which it takes effect */
 } pending_cmd;
 
 typedef struct {
   axis_mode mode;
   double sp;             /* position setpoint or rate command */
+  double rate_cap;       /* slew limit of the current position move, 0 = max_rate */
   double pos, vel;
 } axis_state;
 
@@ -102,7 +104,7 @@ cs_head_reset (cs_head *h)
 }
 
 static cs_status
-enqueue (cs_head *h, axis_mode mode, double a, double b)
+enqueue (cs_head *h, axis_mode mode, double a, double b, double cap_a, double cap_b)
 {
   if (!h || !isfinite (a) || !isfinite (b))
     return CS_ERR_ARG;
@@ -114,6 +116,8 @@ enqueue (cs_head *h, axis_mode mode, double a, double b)
   c->mode = mode;
   c->value[0] = a;
   c->value[1] = b;
+  c->rate_cap[0] = cap_a;
+  c->rate_cap[1] = cap_b;
   c->apply_at = h->time + h->cfg.latency;
   h->q_len++;
   return CS_OK;
@@ -122,11 +126,18 @@ enqueue (cs_head *h, axis_mode mode, double a, double b)
 cs_status
 cs_head_goto (cs_head *h, double pan, double tilt)
 {
-  if (!h || !isfinite (pan) || !isfinite (tilt))
+  return cs_head_goto_rate (h, pan, tilt, 0.0, 0.0);
+}
+
+cs_status
+cs_head_goto_rate (cs_head *h, double pan, double tilt, double pan_rate, double tilt_rate)
+{
+  if (!h || !isfinite (pan) || !isfinite (tilt) || !isfinite (pan_rate) ||
+      !isfinite (tilt_rate) || pan_rate < 0 || tilt_rate < 0)
     return CS_ERR_ARG;
   return enqueue (h, MODE_POSITION,
       clampd (pan, h->cfg.pan.min_angle, h->cfg.pan.max_angle),
-      clampd (tilt, h->cfg.tilt.min_angle, h->cfg.tilt.max_angle));
+      clampd (tilt, h->cfg.tilt.min_angle, h->cfg.tilt.max_angle), pan_rate, tilt_rate);
 }
 
 cs_status
@@ -136,7 +147,7 @@ cs_head_move (cs_head *h, double pan_rate, double tilt_rate)
     return CS_ERR_ARG;
   return enqueue (h, MODE_VELOCITY,
       clampd (pan_rate, -h->cfg.pan.max_rate, h->cfg.pan.max_rate),
-      clampd (tilt_rate, -h->cfg.tilt.max_rate, h->cfg.tilt.max_rate));
+      clampd (tilt_rate, -h->cfg.tilt.max_rate, h->cfg.tilt.max_rate), 0.0, 0.0);
 }
 
 cs_status
@@ -153,6 +164,7 @@ apply_due (cs_head *h)
     for (int i = 0; i < 2; i++) {
       h->ax[i].mode = c->mode;
       h->ax[i].sp = c->value[i];
+      h->ax[i].rate_cap = c->rate_cap[i];
     }
     h->q_head = (h->q_head + 1) % HEAD_QUEUE;
     h->q_len--;
@@ -168,7 +180,10 @@ axis_substep (axis_state *s, const cs_head_axis_config *a, double dt)
   else
     acc = 2.0 * a->zeta * a->wn * (s->sp - s->vel);
   acc = clampd (acc, -a->max_accel, a->max_accel);
-  s->vel = clampd (s->vel + acc * dt, -a->max_rate, a->max_rate);
+  double vmax = a->max_rate;
+  if (s->mode == MODE_POSITION && s->rate_cap > 0.0 && s->rate_cap < vmax)
+    vmax = s->rate_cap;
+  s->vel = clampd (s->vel + acc * dt, -vmax, vmax);
   s->pos += s->vel * dt;
   if (s->pos <= a->min_angle || s->pos >= a->max_angle) {
     s->pos = clampd (s->pos, a->min_angle, a->max_angle);

@@ -56,6 +56,11 @@ void cs_head_reset (cs_head *h);
 
 /* Absolute position command (clamped to the limits). */
 cs_status cs_head_goto (cs_head *h, double pan, double tilt);
+/* Absolute position command with a slew limit for this move, deg/s per axis
+ * (0 = the axis' max_rate; larger values are capped by max_rate). Negative or
+ * non-finite rates: CS_ERR_ARG. */
+cs_status cs_head_goto_rate (cs_head *h, double pan, double tilt, double pan_rate,
+    double tilt_rate);
 /* Velocity command, deg/s (clamped to max_rate). */
 cs_status cs_head_move (cs_head *h, double pan_rate, double tilt_rate);
 /* Stop: velocity 0 on both axes. */

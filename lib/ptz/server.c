@@ -140,8 +140,10 @@ sync_setpoints (cs_ptz_server *s)
   }
 }
 
+/* Absolute move; pan_rate/tilt_rate (deg/s, 0 = the head's full speed) are the
+ * speeds protocols such as VISCA carry with the move. */
 static void
-do_goto (cs_ptz_server *s, double pan, double tilt)
+do_goto_rate (cs_ptz_server *s, double pan, double tilt, double pan_rate, double tilt_rate)
 {
   const cs_head_config *hc = cs_head_get_config (s->head);
   if (!isfinite (pan) || !isfinite (tilt))
@@ -151,9 +153,15 @@ do_goto (cs_ptz_server *s, double pan, double tilt)
   s->sp_pan = pan;
   s->sp_tilt = tilt;
   s->velocity = false;
-  cs_head_goto (s->head, pan, tilt);
+  cs_head_goto_rate (s->head, pan, tilt, pan_rate, tilt_rate);
   s->st.n_commands++;
   slog (s, CS_LOG_INFO, "goto pan=%.3f tilt=%.3f", pan, tilt);
+}
+
+static void
+do_goto (cs_ptz_server *s, double pan, double tilt)
+{
+  do_goto_rate (s, pan, tilt, 0.0, 0.0);
 }
 
 static void
@@ -388,11 +396,13 @@ visca_packet (cs_ptz_server *s, const uint8_t *p, size_t n, bool ip, uint32_t se
       if (p[4] >= 1 && p[4] <= CS_VISCA_PAN_SPEED_MAX && p[5] >= 1 &&
           p[5] <= CS_VISCA_TILT_SPEED_MAX && visca_nibbles (p + 6, nib, 4 * nib, &up) &&
           visca_nibbles (p + 6 + nib, 4, 16, &ut)) {
+        const double pr = p[4] * s->cfg.pan_max_rate / CS_VISCA_PAN_SPEED_MAX;
+        const double tr = p[5] * s->cfg.tilt_max_rate / CS_VISCA_TILT_SPEED_MAX;
         if (c == 0x02) {
-          do_goto (s, up / pu, ut / tu);
+          do_goto_rate (s, up / pu, ut / tu, pr, tr);
         } else {
           sync_setpoints (s);
-          do_goto (s, s->sp_pan + up / pu, s->sp_tilt + ut / tu);
+          do_goto_rate (s, s->sp_pan + up / pu, s->sp_tilt + ut / tu, pr, tr);
         }
         ok = true;
       }

@@ -88,6 +88,26 @@ START_TEST (test_velocity_mode_and_stop)
 }
 END_TEST
 
+START_TEST (test_goto_with_rate)
+{
+  cs_head *h = make (0.0);
+  ck_assert_int_eq (cs_head_goto_rate (h, 40.0, 0.0, 10.0, 0.0), CS_OK);
+  double max_rate = 0;
+  for (int k = 0; k < 200; k++) {          /* 2 s: at 10 deg/s only ~20 deg */
+    cs_head_step (h, 0.01);
+    max_rate = fmax (max_rate, fabs (cs_head_get_pose (h).pan_rate));
+  }
+  ck_assert_double_le (max_rate, 10.0 + 1e-9);
+  ck_assert (cs_head_get_pose (h).pan > 18.0 && cs_head_get_pose (h).pan < 21.0);
+  cs_head_goto (h, 40.0, 0.0);             /* the next move is at full speed again */
+  cs_head_step (h, 1.0);
+  ck_assert_double_eq_tol (cs_head_get_pose (h).pan, 40.0, 0.1);
+  ck_assert_int_eq (cs_head_goto_rate (h, 0, 0, -1, 0), CS_ERR_ARG);
+  ck_assert_int_eq (cs_head_goto_rate (h, 0, 0, 0, NAN), CS_ERR_ARG);
+  cs_head_destroy (h);
+}
+END_TEST
+
 START_TEST (test_bounded_queue)
 {
   cs_head *h = make (0.5);
@@ -129,6 +149,7 @@ main (void)
   tcase_add_test (tc, test_latency_delays_motion);
   tcase_add_test (tc, test_limits_hold);
   tcase_add_test (tc, test_velocity_mode_and_stop);
+  tcase_add_test (tc, test_goto_with_rate);
   tcase_add_test (tc, test_bounded_queue);
   tcase_add_test (tc, test_bad_config);
   suite_add_tcase (s, tc);
