@@ -18,9 +18,19 @@
  *       map T is the likelihood under the best-fitting condition, and the map can
  *       only *lower* conditions that are implausible at x. l̂(x) is the argmax.
  *   B(h)       = background density of z (and c) in the same chart: a running,
- *       quantised histogram of the processed window of previous frames, each pixel
- *       weighted by 1 − its posterior (pixels explained by the target do not teach
- *       the background), plus a uniform floor (config `bg_floor`).
+ *       quantised histogram (64×64 chart bins × 32 chroma bins) of the processed
+ *       window of previous frames, plus a uniform floor (config `bg_floor`). Only
+ *       pixels outside the target zone teach it: the zone is the group of map cells
+ *       holding the densest block of target pixels (grown over cells at least half
+ *       as full as the fullest, dilated by one cell), so the target never learns
+ *       itself as background while false detections elsewhere do. A frame with no
+ *       target pixel only decays the histogram (an undetected target may be what
+ *       fills the window); a frame whose target pixels exceed
+ *       `max_target_fraction` of the window teaches with every pixel. The first
+ *       frame (and the first after a reset) has only the floor. One target is
+ *       assumed: a second object of the target's colour outside the zone is learned
+ *       as background and lowers the posterior of that colour, which is what its
+ *       presence means for a single-target tracker.
  *   p(o)       = target prior: the previous frame's target fraction in the processed
  *       window, never below `p_o_floor` (so one all-miss frame cannot stop the
  *       detection for good) and never above 1 − p_o_floor.
@@ -78,6 +88,9 @@ typedef struct {
   int lut_bits;        /* bits per channel of the RGB table, 4..7 (default 6:
                           256 KiB index bits + 1 MiB index) */
   bool use_chroma;     /* include the chroma cue in p(h|l) (default true) */
+  double max_target_fraction; /* a frame whose target pixels exceed this fraction of
+                          the window is not trusted to locate the target: all its
+                          pixels teach the background; 0 < f ≤ 1 (default 0.5) */
 } cs_classifier_config;
 
 /* Fills *cfg with the defaults above. */

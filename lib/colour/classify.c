@@ -76,7 +76,7 @@ struct cs_classifier {
   int *stack;                     /* cols·rows: flood-fill scratch */
 
   /* this frame's candidate pixels: cell and histogram bin (for the bg update) */
-  uint32_t *fc_cell, *fc_bin;
+  uint32_t *fc_cell, *fc_bin;     /* fc_bin: bin | (255 − posterior·255) << 24 */
   long fc_cap;
 
   double p_o;
@@ -100,6 +100,7 @@ cs_classifier_config_default (cs_classifier_config *cfg)
   cfg->bg_rate = 0.3;
   cfg->lut_bits = 6;
   cfg->use_chroma = true;
+  cfg->max_target_fraction = 0.5;
 }
 
 static bool
@@ -128,6 +129,8 @@ check_config (const cs_classifier_config *c)
   if (!in_range (c->bg_rate, 0, 1) || c->bg_rate <= 0)
     return CS_ERR_ARG;
   if (c->lut_bits < 4 || c->lut_bits > 7)
+    return CS_ERR_ARG;
+  if (!in_range (c->max_target_fraction, 0, 1) || c->max_target_fraction <= 0)
     return CS_ERR_ARG;
   return CS_OK;
 }
@@ -590,7 +593,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
     const uint8_t pq = (uint8_t) (int) (post * 255.0f + 0.5f);
     if (store_fc) {
       fcell[i] = (uint32_t) c;
-      fbin[i] = e->bin;
+      fbin[i] = e->bin | ((uint32_t) (255 - pq) << 24);  /* bin < 2^17 */
     }
     const int slot = c * n + bl;
     if (slot != vslot) {
@@ -739,14 +742,28 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
       cls->hist[i] *= a;
     return;
   }
-  long inside = find_zone (cls, roi);
+  /* A "target" covering most of the window is implausible: a broad model or a
+   * target-coloured scene, before any background was learned. Then every pixel
+   * teaches the background (the target's own share is small next to the scene's),
+   * instead of the scene being shielded as the target's zone. */
+  long inside = 0;
+  if ((double) fc->n_target <= cls->cfg.max_target_fraction * roi.width * roi.height)
+    inside = find_zone (cls, roi);
+  else
+    memset (cls->zone, 0, (size_t) cls->cols * cls->rows);
+  /* outside the zone each pixel teaches with weight 1 − posterior: confident
+   * detections away from the zone (a second target-like object) teach little,
+   * the mass of the scene teaches fully */
   double ftot = (double) roi.width * roi.height - (double) inside;
-  if (ftot < 1)
-    return;
   memset (cls->frame_hist, 0, (size_t) cls->n_bins * sizeof (float));
   for (long i = 0; i < fc->n_cand; i++)
-    if (!cls->zone[cls->fc_cell[i]])
-      cls->frame_hist[cls->fc_bin[i]] += 1.0f;
+    if (!cls->zone[cls->fc_cell[i]]) {
+      float wgt = (float) (cls->fc_bin[i] >> 24) * (1.0f / 255.0f);
+      cls->frame_hist[cls->fc_bin[i] & 0xffffff] += wgt;
+      ftot -= 1.0 - wgt;
+    }
+  if (ftot < 1)
+    return;
   float a = (float) (1.0 - lam), bsc = (float) (lam / ftot);
   for (int i = 0; i < cls->n_bins; i++)
     cls->hist[i] = a * cls->hist[i] + bsc * cls->frame_hist[i];

@@ -10,3 +10,9 @@ test('colour/l1l2l3', executable('test-colour-l1l2l3', 'test-l1l2l3.c', colour_h
 test('colour/classify', executable('test-colour-classify', 'test-classify.c',
     colour_helpers, dependencies : colour_test_deps, include_directories : unit_inc),
   env : test_env, suite : 'colour', timeout : 120)
+
+# Real light: learn on De Locht, detect in Bangkok and Bordeaux against HSV
+# (exits 77 — skipped — without $CS_SHARED_DATA/robocup_ml).
+test('colour/robocup', executable('test-colour-robocup', 'robocup.c', 'imgload.cpp',
+    dependencies : unit_deps + [opencv_dep], include_directories : unit_inc),
+  env : test_env, suite : 'colour', timeout : 300, should_fail : false)
