@@ -39,8 +39,13 @@
  * In #GstTargetServo:mode=static nothing is sent on the control pad.
  *
  * The "colorservo/head-pose" event arriving upstream on the control pad (pantiltsink
- * reports the head's position) is used as the head pose; without it the pose is the
- * integrated command. The identification needs the measured pose to learn the head's
+ * reports the head's position) is used as the head pose, moved on by its pan-rate and
+ * tilt-rate over its age (running-time of the frame minus that of the report, else
+ * the time since it arrived; at most 0.5 s), since heads are polled at a few Hz;
+ * without it the pose is the integrated command. The servo itself uses the reported
+ * pose (and can then identify the head and enter phase 2) only when reports come
+ * about once per frame (running mean ≥ 0.67 reports per frame; e.g. pantiltsink
+ * query-rate=30 at 30 fps): sparser reports serve the localisation only. The identification needs the measured pose to learn the head's
  * dynamics: without head-pose events the servo stays in phase 1 (PI), which measured
  * better than a state feedback designed for an ideal head (libcolorservo servo.h,
  * require_pose).
@@ -69,6 +74,8 @@
  * * `alpha`, `beta` (#gdouble): target angles off the optical axis, degrees (eq. 16–17)
  * * `pan`, `tilt` (#gdouble): head pose used, degrees (feedback or integrated command)
  * * `pose-feedback` (#gboolean): TRUE when the pose comes from head-pose events
+ * * `servo-feedback` (#gboolean): TRUE when the servo uses them too (reports about
+ *   once per frame)
  * * `pan-cmd`, `tilt-cmd` (#gdouble): command sent: deg/s (vel) or deg (abs)
  * * `pan-rate`, `tilt-rate` (#gdouble): commanded rates, deg/s
  * * `pan-a1`, `pan-a0`, `pan-c1`, `pan-c0`, `tilt-a1`, … (#gdouble): identified ARX
@@ -203,6 +210,8 @@ struct _GstTargetServo
   /* head pose feedback, under the object lock */
   gboolean have_pose;
   GstCsHeadPose pose;
+  gint64 pose_arrival_us;      /* g_get_monotonic_time () when it arrived */
+  guint reports_pending;       /* head-pose reports since the last frame */
 
   /* streaming state */
   gint width, height;          /* negotiated frame size */
@@ -221,6 +230,7 @@ struct _GstTargetServo
   guint64 frames;
   GstClockTime last_pts;
   gdouble last_alpha, last_beta;
+  gdouble reports_per_frame;   /* running mean (streaming thread) */
   gboolean control_ready;      /* sticky events sent on the control pad */
   GstSegment segment;
 
@@ -583,12 +593,14 @@ gst_target_servo_start (GstBaseTransform * trans)
   path = g_strdup (self->telemetry);
   self->dirty = TRUE;
   self->have_pose = FALSE;
+  self->reports_pending = 0;
   GST_OBJECT_UNLOCK (self);
 
   self->seq = 0;
   self->frames = 0;
   self->last_pts = GST_CLOCK_TIME_NONE;
   self->last_alpha = self->last_beta = 0.0;
+  self->reports_per_frame = 0.0;
   self->configured = FALSE;
   self->control_ready = FALSE;
   gst_segment_init (&self->segment, GST_FORMAT_UNDEFINED);
@@ -695,9 +707,12 @@ gst_target_servo_control_event (GstPad * pad, GstObject * parent, GstEvent * eve
 
   if (gst_cs_head_pose_event_parse (event, &pose)) {
     GST_LOG_OBJECT (self, "head pose pan %g tilt %g", pose.pan, pose.tilt);
+    const gint64 now = g_get_monotonic_time ();
     GST_OBJECT_LOCK (self);
+    self->reports_pending++;
     self->pose = pose;
     self->have_pose = TRUE;
+    self->pose_arrival_us = now;
     GST_OBJECT_UNLOCK (self);
     gst_event_unref (event);
     return TRUE;
@@ -722,6 +737,8 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   gint fw = self->width, fh = self->height;
   gboolean dirty, have_pose;
   GstCsHeadPose pose;
+  gint64 pose_arrival_us;
+  guint reports;
 
   /* full-frame size: from a search-window meta (crop mode), else the caps */
   if (gst_cs_buffer_get_window (buf, &win) && win.full_width > 0 && win.full_height > 0) {
@@ -732,7 +749,12 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   dirty = self->dirty;
   have_pose = self->have_pose;
   pose = self->pose;
+  pose_arrival_us = self->pose_arrival_us;
+  reports = self->reports_pending;
+  self->reports_pending = 0;
   GST_OBJECT_UNLOCK (self);
+  /* running mean of head-pose reports per frame */
+  self->reports_per_frame += 0.1 * (MIN (reports, 2) - self->reports_per_frame);
   if (dirty || !self->configured || fw != self->cam_w || fh != self->cam_h) {
     if (!gst_target_servo_configure (self, fw, fh))
       return GST_FLOW_ERROR;
@@ -753,6 +775,20 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   const gdouble T = dt > 0 ? dt : (self->fps_n > 0 && self->fps_d > 0 ?
       (gdouble) self->fps_d / self->fps_n : 1.0 / 30.0);
 
+  /* head pose now: the last report moved on by its rates over its age (heads are
+   * polled at a few Hz, frames come at 30). Age from running times when the report
+   * has one, else from its arrival. */
+  if (have_pose) {
+    gdouble age = (g_get_monotonic_time () - pose_arrival_us) / 1e6;
+    const GstClockTime rt = gst_segment_to_running_time (&self->segment, GST_FORMAT_TIME,
+        pts);
+    if (GST_CLOCK_TIME_IS_VALID (pose.running_time) && GST_CLOCK_TIME_IS_VALID (rt))
+      age = ((gdouble) rt - (gdouble) pose.running_time) / GST_SECOND;
+    age = CLAMP (age, 0.0, 0.5);
+    pose.pan += pose.pan_rate * age;
+    pose.tilt += pose.tilt_rate * age;
+  }
+
   /* angles off the optical axis (eq. 16–17) */
   gdouble alpha = self->last_alpha, beta = self->last_beta;
   gboolean valid = !t.lost &&
@@ -765,15 +801,22 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   const gboolean is_static = self->cur_mode == GST_TARGET_SERVO_MODE_STATIC;
   cs_servo_output op = { 0 }, ot = { 0 };
   gdouble pan_pose = have_pose ? pose.pan : 0.0, tilt_pose = have_pose ? pose.tilt : 0.0;
+  /* the servo identifies the head from the pose only when it comes about once a frame:
+   * a few-Hz poll extrapolated in between made the state feedback 3× worse than the PI
+   * on the simulated pass-by, so sparser feedback keeps the servo on the PI (and is
+   * used for localisation only) */
+  const gboolean servo_pose = have_pose && self->reports_per_frame >= 0.67;
   if (!is_static) {
-    cs_servo_input ip = { alpha, valid, pose.pan, have_pose, dt };
-    cs_servo_input it = { beta, valid, pose.tilt, have_pose, dt };
+    cs_servo_input ip = { alpha, valid, pose.pan, servo_pose, dt };
+    cs_servo_input it = { beta, valid, pose.tilt, servo_pose, dt };
     if (cs_servo_axis_step (self->pan, &ip, &op) != CS_OK)
       GST_DEBUG_OBJECT (self, "pan servo held (non-finite input)");
     if (cs_servo_axis_step (self->tilt, &it, &ot) != CS_OK)
       GST_DEBUG_OBJECT (self, "tilt servo held (non-finite input)");
-    pan_pose = op.pose;
-    tilt_pose = ot.pose;
+    if (!have_pose) {
+      pan_pose = op.pose;
+      tilt_pose = ot.pose;
+    }
   }
 
   /* localisation (3.6) from the pose of this frame */
@@ -878,6 +921,7 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
         "alpha", G_TYPE_DOUBLE, alpha, "beta", G_TYPE_DOUBLE, beta,
         "pan", G_TYPE_DOUBLE, pan_pose, "tilt", G_TYPE_DOUBLE, tilt_pose,
         "pose-feedback", G_TYPE_BOOLEAN, have_pose,
+        "servo-feedback", G_TYPE_BOOLEAN, servo_pose && !is_static,
         "pan-cmd", G_TYPE_DOUBLE, pan_cmd, "tilt-cmd", G_TYPE_DOUBLE, tilt_cmd,
         "pan-rate", G_TYPE_DOUBLE, op.rate, "tilt-rate", G_TYPE_DOUBLE, ot.rate,
         "pan-a1", G_TYPE_DOUBLE, mp.a1, "pan-a0", G_TYPE_DOUBLE, mp.a0,

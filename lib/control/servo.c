@@ -23,6 +23,7 @@ struct cs_servo_axis {
   double K[2];
   cs_arx model;
   double anchor;           /* reference angle of the identification output */
+  bool pose_measured;      /* pose_valid of the previous step */
   uint32_t lfsr;           /* probing sequence state */
   int prbs_hold;           /* frames the current probing level is held */
   double prbs;             /* current level, ±1 */
@@ -343,7 +344,13 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   ax->frames++;
 
   /* identification output: the camera's share of y, z = −(pose − anchor)
-   * (y = θ_t − pose: same input→output dynamics, without the target's motion) */
+   * (y = θ_t − pose: same input→output dynamics, without the target's motion).
+   * A change of pose source (measured ↔ integrated) is a gap, not a step. */
+  if (in->pose_valid != ax->pose_measured) {
+    cs_ident_gap (ax->id);
+    ax->anchor = pose;
+    ax->pose_measured = in->pose_valid;
+  }
   if (fabs (pose - ax->anchor) > 10.0) {
     cs_ident_shift (ax->id, pose - ax->anchor);
     ax->anchor = pose;

@@ -132,7 +132,7 @@ get_d (const GstStructure * s, const gchar * f)
 /* Closed loop: plant → target meta → element → command → head. */
 static double
 closed_loop (fixture * f, cs_plant * pl, const cs_camera * cam, int frames,
-    gboolean feedback, int *phase2_frames, double *rms_late)
+    int feedback_every, int *phase2_frames, double *rms_late)
 {
   double a = 0, b = 0, se = 0;
   int ne = 0;
@@ -141,7 +141,7 @@ closed_loop (fixture * f, cs_plant * pl, const cs_camera * cam, int frames,
     cs_target m;
     cs_plant_truth tr;
     cs_plant_observe (pl, &m, &tr);
-    if (feedback) {
+    if (feedback_every > 0 && k % feedback_every == 0) {
       GstCsHeadPose p = { tr.pose.pan, tr.pose.tilt, tr.pose.pan_rate, tr.pose.tilt_rate,
         GST_CLOCK_TIME_NONE };
       fail_unless (gst_harness_push_upstream_event (f->hc, gst_cs_head_pose_event_new (&p)));
@@ -211,7 +211,7 @@ GST_START_TEST (test_commands_center_target)
   cs_plant_truth tr0;
   cs_plant_observe (pl, &m0, &tr0);
   int p2;
-  const double err = closed_loop (&f, pl, &pc.camera, 60, FALSE, &p2, NULL);
+  const double err = closed_loop (&f, pl, &pc.camera, 60, 0, &p2, NULL);
   GST_INFO ("static target: %.2f deg off-centre at start, %.3f after 2 s", hypot (tr0.alpha,
           tr0.beta), err);
   fail_unless (hypot (tr0.alpha, tr0.beta) > 5.0);
@@ -256,12 +256,36 @@ GST_START_TEST (test_head_pose_feedback)
   fail_unless_equals_int (cs_plant_create (&pc, &pl), CS_OK);
   int p2;
   double rms;
-  const double err = closed_loop (&f, pl, &pc.camera, 150, TRUE, &p2, &rms);
+  const double err = closed_loop (&f, pl, &pc.camera, 150, 1, &p2, &rms);
   GST_INFO ("pass-by with feedback: %d frames in phase 2, final error %.3f deg, RMS of "
       "the second half %.3f deg", p2, err, rms);
   fail_unless (p2 > 20, "only %d frames in phase 2", p2);
   fail_unless (err < 0.5, "final error %.3f deg", err);
   fail_unless (rms < 0.5, "RMS %.3f deg", rms);
+  cs_plant_destroy (pl);
+  fixture_teardown (&f);
+
+  /* reports every 6th frame (a 5 Hz poll): used for localisation, not by the servo,
+   * which stays on the PI */
+  fixture_setup (&f, NULL);
+  fail_unless_equals_int (cs_plant_create (&pc, &pl), CS_OK);
+  closed_loop (&f, pl, &pc.camera, 120, 6, &p2, &rms);
+  fail_unless_equals_int (p2, 0);
+  fail_unless (rms < 1.5, "RMS %.3f deg on the PI", rms);
+  p = (GstCsHeadPose) { 33.0, 1.0, 0.0, 0.0, GST_CLOCK_TIME_NONE };
+  fail_unless (gst_harness_push_upstream_event (f.hc, gst_cs_head_pose_event_new (&p)));
+  cs_target tc = target_at (319.5, 239.5, 10);
+  gst_harness_push (f.h, frame_with_target (120, &tc));
+  gst_buffer_unref (gst_harness_pull (f.h));
+  pull_command (f.hc);
+  s = pop_message (f.bus);
+  fail_unless (s != NULL);
+  gboolean sfb = TRUE;
+  fail_unless (gst_structure_get_boolean (s, "servo-feedback", &sfb));
+  fail_if (sfb);
+  fail_unless (fabs (get_d (s, "pan") - 33.0) < 1e-9);
+  fail_unless (fabs (get_d (s, "azimuth") - 33.0) < 1e-6);
+  gst_structure_free (s);
   cs_plant_destroy (pl);
   fixture_teardown (&f);
 }
