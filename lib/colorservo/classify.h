@@ -53,11 +53,22 @@
  * Without shifts the decay makes a stale map fade instead of misleading.
  *
  * Speed. At create / set_model time the classifier tabulates, for every colour of
- * a (lut_bits)³ quantised RGB cube, whether it can be the target at all (within
- * Mahalanobis² `gate` of some condition and chromatic) and, for those candidates,
- * p(h|l) per condition and the histogram bin. Per frame a pixel costs one table
- * bit test; only candidates get the full evaluation. Colours outside the gate get
- * posterior 0 (their likelihood is below e^(−gate/2) of the peak).
+ * a (lut_bits)³ quantised RGB cube (evaluated at the cell centre), whether it can be
+ * the target at all (chromatic and within Mahalanobis² `gate` of some condition: a
+ * 1-bit table, 32 KiB at 6 bits) and, for those candidates, p(h|l) of its four most
+ * likely conditions and its histogram bin (32 bytes each). Conditions outside a
+ * colour's best four are not evaluated for it (exact for N_LS ≤ 4). Per frame, pass 1
+ * tests one table bit per pixel (8 pixels per AVX2 gather where the CPU has it;
+ * the scalar path gives identical results), pass 2 evaluates only the candidates.
+ * Colours outside the gate get posterior 0 (their likelihood is below e^(−gate/2) of
+ * the peak). Measured (bench/classify, 1920×1080, 10 conditions, one core): 0.85–0.93×
+ * the time of OpenCV cvtColor(RGB2HSV) + inRange when ~5 % of the frame is
+ * target-coloured, 1.75× when 27 % is; roughly 0.6 ns per pixel plus 10–17 ns per
+ * candidate pixel.
+ * Density scale. T is a density over (l1, l3, c); `bg_floor` is relative to the
+ * uniform density 2 of that domain. A broad model (e.g. learned from small, noisy
+ * real patches, peak density ~10²) needs a lower floor (~0.1), or its posterior stays
+ * below 0.5 wherever p(o) is small; a tight one (~10⁴) works with the default 1.
  * One classifier is not thread-safe; distinct classifiers are independent.
  */
 #ifndef COLORSERVO_CLASSIFY_H
