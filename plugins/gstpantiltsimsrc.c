@@ -39,8 +39,12 @@
  * frame: pts (ns), true_x, true_y, true_radius (px), x, y, z (world, m), pan, tilt
  * (deg), lighting, then visible, cam_x, cam_y, cam_z, lamp_intensity, time.
  *
+ * The head and its server exist from the NULL→READY change on (so the port answers
+ * before any sink of the pipeline starts) to READY→NULL; each READY→PAUSED starts a
+ * new run with the head at rest at pan = tilt = 0.
+ *
  * Element message "pantiltsimsrc-listening", posted when the server is bound (in the
- * READY→PAUSED change): port (gint), host (gchararray "127.0.0.1"), transport
+ * NULL→READY change): port (gint), host (gchararray "127.0.0.1"), transport
  * (gchararray "tcp" or "udp"), protocol (gchararray, as #GstPanTiltSimSrc:protocol).
  *
  * ## Example launch line
@@ -391,16 +395,116 @@ invalid_caps:
   return FALSE;
 }
 
+/* NULL→READY: the head and its server, so the port answers before any sink starts
+ * (in a pipeline, sinks go READY→PAUSED before sources). */
+static gboolean
+gst_pan_tilt_sim_src_open (GstPanTiltSimSrc * self)
+{
+  cs_head_config hcfg;
+  gint protocol, address, port;
+  cs_status st;
+
+  cs_head_config_default (&hcfg);
+  GST_OBJECT_LOCK (self);
+  hcfg.pan.max_rate = hcfg.tilt.max_rate = self->head_max_rate;
+  hcfg.latency = self->head_latency;
+  protocol = self->protocol;
+  address = self->address;
+  port = self->port;
+  GST_OBJECT_UNLOCK (self);
+  if (cs_head_create (&hcfg, &self->head) != CS_OK)
+    goto no_head;
+  if (protocol == GST_PAN_TILT_SIM_SRC_PROTOCOL_NONE)
+    return TRUE;
+
+  cs_ptz_config pcfg;
+  cs_ptz_serve_config scfg = { 0 };
+  cs_ptz_config_default ((cs_ptz_protocol) protocol, &pcfg);
+  pcfg.address = address;
+  st = cs_ptz_server_create (&pcfg, self->head, &self->server);
+  if (st != CS_OK)
+    goto bad_protocol;
+  scfg.transport = protocol == CS_PTZ_VISCA_IP ? CS_PTZ_SERVE_UDP : CS_PTZ_SERVE_TCP;
+  scfg.port = port;
+  scfg.step_head = false;     /* the streaming thread steps the head per frame */
+  st = cs_ptz_serve_create (&scfg, self->server, &self->serve);
+  if (st != CS_OK)
+    goto no_bind;
+  st = cs_ptz_serve_start (self->serve);
+  if (st != CS_OK)
+    goto no_bind;
+  GST_OBJECT_LOCK (self);
+  self->bound_port = cs_ptz_serve_port (self->serve);
+  GST_OBJECT_UNLOCK (self);
+  GST_INFO_OBJECT (self, "serving %s on 127.0.0.1:%d",
+      cs_ptz_protocol_name ((cs_ptz_protocol) protocol), self->bound_port);
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_element (GST_OBJECT (self),
+          gst_structure_new (GST_PAN_TILT_SIM_SRC_MSG_LISTENING,
+              "port", G_TYPE_INT, self->bound_port,
+              "host", G_TYPE_STRING, "127.0.0.1",
+              "transport", G_TYPE_STRING,
+              scfg.transport == CS_PTZ_SERVE_UDP ? "udp" : "tcp",
+              "protocol", G_TYPE_STRING,
+              cs_ptz_protocol_name ((cs_ptz_protocol) protocol), NULL)));
+  return TRUE;
+
+no_head:
+  GST_ELEMENT_ERROR (self, RESOURCE, FAILED, ("Could not create the simulated head"),
+      ("check head-max-rate and head-latency"));
+  return FALSE;
+bad_protocol:
+  GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Invalid protocol settings"),
+      ("cs_ptz_server_create: %s (address %d)", cs_strerror (st), address));
+  return FALSE;
+no_bind:
+  GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ_WRITE,
+      ("Could not serve the simulated head on 127.0.0.1:%d", port),
+      ("%s: %s", cs_strerror (st), g_strerror (errno)));
+  return FALSE;
+}
+
+/* READY→NULL (and after a failed open). */
+static void
+gst_pan_tilt_sim_src_close (GstPanTiltSimSrc * self)
+{
+  cs_ptz_serve_destroy (self->serve);
+  self->serve = NULL;
+  cs_ptz_server_destroy (self->server);
+  self->server = NULL;
+  cs_head_destroy (self->head);
+  self->head = NULL;
+  GST_OBJECT_LOCK (self);
+  self->bound_port = 0;
+  GST_OBJECT_UNLOCK (self);
+}
+
+static GstStateChangeReturn
+gst_pan_tilt_sim_src_change_state (GstElement * element, GstStateChange transition)
+{
+  GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (element);
+  GstStateChangeReturn ret;
+
+  if (transition == GST_STATE_CHANGE_NULL_TO_READY &&
+      !gst_pan_tilt_sim_src_open (self)) {
+    gst_pan_tilt_sim_src_close (self);
+    return GST_STATE_CHANGE_FAILURE;
+  }
+  ret = GST_ELEMENT_CLASS (parent_class)->change_state (element, transition);
+  if (transition == GST_STATE_CHANGE_READY_TO_NULL ||
+      (transition == GST_STATE_CHANGE_NULL_TO_READY && ret == GST_STATE_CHANGE_FAILURE))
+    gst_pan_tilt_sim_src_close (self);
+  return ret;
+}
+
 static gboolean gst_pan_tilt_sim_src_stop (GstBaseSrc * bsrc);
 
+/* READY→PAUSED: a fresh scene and run; the head starts at rest. */
 static gboolean
 gst_pan_tilt_sim_src_start (GstBaseSrc * bsrc)
 {
   GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (bsrc);
-  cs_head_config hcfg;
   gchar *path;
-  gint protocol, address, port;
-  cs_status st;
 
   gst_video_info_init (&self->info);
   self->n_frames = 0;
@@ -410,21 +514,17 @@ gst_pan_tilt_sim_src_start (GstBaseSrc * bsrc)
 
   if (!rebuild_scene (self))
     return FALSE;
-  cs_head_config_default (&hcfg);
-  GST_OBJECT_LOCK (self);
-  hcfg.pan.max_rate = hcfg.tilt.max_rate = self->head_max_rate;
-  hcfg.latency = self->head_latency;
-  GST_OBJECT_UNLOCK (self);
-  if (cs_head_create (&hcfg, &self->head) != CS_OK)
-    goto no_head;
+  if (self->serve)
+    cs_ptz_serve_lock (self->serve);
+  cs_head_reset (self->head);
+  if (self->server)
+    cs_ptz_server_reset (self->server);
+  if (self->serve)
+    cs_ptz_serve_unlock (self->serve);
 
   GST_OBJECT_LOCK (self);
   path = g_strdup (self->gt_path);
-  protocol = self->protocol;
-  address = self->address;
-  port = self->port;
   GST_OBJECT_UNLOCK (self);
-
   if (path && *path) {
     self->gt_file = fopen (path, "w");
     if (!self->gt_file)
@@ -432,64 +532,13 @@ gst_pan_tilt_sim_src_start (GstBaseSrc * bsrc)
     fputs ("pts,true_x,true_y,true_radius,x,y,z,pan,tilt,lighting,visible,cam_x,cam_y,"
         "cam_z,lamp_intensity,time\n", self->gt_file);
   }
-
-  if (protocol != GST_PAN_TILT_SIM_SRC_PROTOCOL_NONE) {
-    cs_ptz_config pcfg;
-    cs_ptz_serve_config scfg = { 0 };
-    cs_ptz_config_default ((cs_ptz_protocol) protocol, &pcfg);
-    pcfg.address = address;
-    st = cs_ptz_server_create (&pcfg, self->head, &self->server);
-    if (st != CS_OK)
-      goto bad_protocol;
-    scfg.transport = protocol == CS_PTZ_VISCA_IP ? CS_PTZ_SERVE_UDP : CS_PTZ_SERVE_TCP;
-    scfg.port = port;
-    scfg.step_head = false;     /* the streaming thread steps the head per frame */
-    st = cs_ptz_serve_create (&scfg, self->server, &self->serve);
-    if (st != CS_OK)
-      goto no_bind;
-    st = cs_ptz_serve_start (self->serve);
-    if (st != CS_OK)
-      goto no_bind;
-    GST_OBJECT_LOCK (self);
-    self->bound_port = cs_ptz_serve_port (self->serve);
-    GST_OBJECT_UNLOCK (self);
-    GST_INFO_OBJECT (self, "serving %s on 127.0.0.1:%d",
-        cs_ptz_protocol_name ((cs_ptz_protocol) protocol), self->bound_port);
-    gst_element_post_message (GST_ELEMENT (self),
-        gst_message_new_element (GST_OBJECT (self),
-            gst_structure_new (GST_PAN_TILT_SIM_SRC_MSG_LISTENING,
-                "port", G_TYPE_INT, self->bound_port,
-                "host", G_TYPE_STRING, "127.0.0.1",
-                "transport", G_TYPE_STRING,
-                scfg.transport == CS_PTZ_SERVE_UDP ? "udp" : "tcp",
-                "protocol", G_TYPE_STRING,
-                cs_ptz_protocol_name ((cs_ptz_protocol) protocol), NULL)));
-  }
   g_free (path);
   return TRUE;
 
-no_head:
-  GST_ELEMENT_ERROR (self, RESOURCE, FAILED, ("Could not create the simulated head"),
-      (NULL));
-  gst_pan_tilt_sim_src_stop (bsrc);   /* basesrc does not call stop after a failed start */
-  return FALSE;
 no_gt_file:
   GST_ELEMENT_ERROR (self, RESOURCE, OPEN_WRITE,
       ("Could not open ground-truth file \"%s\" for writing.", path),
       GST_ERROR_SYSTEM);
-  g_free (path);
-  gst_pan_tilt_sim_src_stop (bsrc);   /* basesrc does not call stop after a failed start */
-  return FALSE;
-bad_protocol:
-  GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Invalid protocol settings"),
-      ("cs_ptz_server_create: %s (address %d)", cs_strerror (st), address));
-  g_free (path);
-  gst_pan_tilt_sim_src_stop (bsrc);   /* basesrc does not call stop after a failed start */
-  return FALSE;
-no_bind:
-  GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ_WRITE,
-      ("Could not serve the simulated head on 127.0.0.1:%d", port),
-      ("%s: %s", cs_strerror (st), g_strerror (errno)));
   g_free (path);
   gst_pan_tilt_sim_src_stop (bsrc);   /* basesrc does not call stop after a failed start */
   return FALSE;
@@ -500,21 +549,12 @@ gst_pan_tilt_sim_src_stop (GstBaseSrc * bsrc)
 {
   GstPanTiltSimSrc *self = GST_PAN_TILT_SIM_SRC (bsrc);
 
-  cs_ptz_serve_destroy (self->serve);
-  self->serve = NULL;
-  cs_ptz_server_destroy (self->server);
-  self->server = NULL;
-  cs_head_destroy (self->head);
-  self->head = NULL;
   cs_scene_destroy (self->scene);
   self->scene = NULL;
   if (self->gt_file) {
     fclose (self->gt_file);
     self->gt_file = NULL;
   }
-  GST_OBJECT_LOCK (self);
-  self->bound_port = 0;
-  GST_OBJECT_UNLOCK (self);
   return TRUE;
 }
 
@@ -665,6 +705,7 @@ gst_pan_tilt_sim_src_class_init (GstPanTiltSimSrcClass * klass)
   gobject_class->set_property = gst_pan_tilt_sim_src_set_property;
   gobject_class->get_property = gst_pan_tilt_sim_src_get_property;
   gobject_class->finalize = gst_pan_tilt_sim_src_finalize;
+  element_class->change_state = GST_DEBUG_FUNCPTR (gst_pan_tilt_sim_src_change_state);
 
   g_object_class_install_property (gobject_class, PROP_WIDTH,
       g_param_spec_int ("width", "Width",
@@ -735,26 +776,25 @@ gst_pan_tilt_sim_src_class_init (GstPanTiltSimSrcClass * klass)
       g_param_spec_double ("head-max-rate", "Head maximum rate",
           "Top speed of each head axis in deg/s (1 .. 1000); the axes are 2nd-order "
           "servos (ω_n 12 rad/s, ζ 0.8, 600 deg/s², pan ±170°, tilt ±60°)",
-          1.0, 1000.0, DEFAULT_PROP_HEAD_MAX_RATE, rw | GST_PARAM_MUTABLE_READY));
+          1.0, 1000.0, DEFAULT_PROP_HEAD_MAX_RATE, rw));
   g_object_class_install_property (gobject_class, PROP_HEAD_LATENCY,
       g_param_spec_double ("head-latency", "Head latency",
           "Seconds between a command's arrival and its effect on the head (0 .. 1)",
-          0.0, 1.0, DEFAULT_PROP_HEAD_LATENCY, rw | GST_PARAM_MUTABLE_READY));
+          0.0, 1.0, DEFAULT_PROP_HEAD_LATENCY, rw));
   g_object_class_install_property (gobject_class, PROP_PROTOCOL,
       g_param_spec_enum ("protocol", "Protocol",
           "Pan-tilt protocol the simulated head is served with (visca-ip on UDP, the "
-          "others on TCP)", GST_TYPE_PAN_TILT_SIM_SRC_PROTOCOL, DEFAULT_PROP_PROTOCOL,
-          rw | GST_PARAM_MUTABLE_READY));
+          "others on TCP); bound in the NULL->READY change", GST_TYPE_PAN_TILT_SIM_SRC_PROTOCOL,
+          DEFAULT_PROP_PROTOCOL, rw));
   g_object_class_install_property (gobject_class, PROP_ADDRESS,
       g_param_spec_int ("address", "Address",
           "Device address the head answers to (Pelco-D 1..255, Pelco-P 1..32, VISCA "
-          "1..7; ignored by the others)", 1, 255, DEFAULT_PROP_ADDRESS,
-          rw | GST_PARAM_MUTABLE_READY));
+          "1..7; ignored by the others)", 1, 255, DEFAULT_PROP_ADDRESS, rw));
   g_object_class_install_property (gobject_class, PROP_PORT,
       g_param_spec_int ("port", "Port",
           "Loopback port (127.0.0.1) the head is served on; 0 = pick a free port (see "
-          "bound-port and the \"pantiltsimsrc-listening\" message)", 0, 65535,
-          DEFAULT_PROP_PORT, rw | GST_PARAM_MUTABLE_READY));
+          "bound-port and the \"pantiltsimsrc-listening\" message); bound in the "
+          "NULL->READY change", 0, 65535, DEFAULT_PROP_PORT, rw));
   g_object_class_install_property (gobject_class, PROP_BOUND_PORT,
       g_param_spec_int ("bound-port", "Bound port",
           "Port the head is actually served on (0 while not serving)", 0, 65535, 0,
