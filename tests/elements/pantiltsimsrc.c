@@ -356,6 +356,26 @@ START_TEST (test_served_port)
 }
 END_TEST
 
+/* The port answers from READY on, before any sink in a pipeline has started. */
+START_TEST (test_served_in_ready)
+{
+  GstElement *e = gst_element_factory_make ("pantiltsimsrc", NULL);
+  g_object_set (e, "is-live", FALSE, "port", 0, NULL);
+  fail_unless_equals_int (gst_element_set_state (e, GST_STATE_READY),
+      GST_STATE_CHANGE_SUCCESS);
+  gint port = 0;
+  g_object_get (e, "bound-port", &port, NULL);
+  fail_unless (port > 0);
+  int fd = connect_tcp (port);
+  close (fd);
+  fail_unless_equals_int (gst_element_set_state (e, GST_STATE_NULL),
+      GST_STATE_CHANGE_SUCCESS);
+  g_object_get (e, "bound-port", &port, NULL);
+  fail_unless_equals_int (port, 0);
+  gst_object_unref (e);
+}
+END_TEST
+
 /* VISCA over IP: the head is served on UDP; a datagram client drives and reads it. */
 START_TEST (test_served_udp_visca)
 {
@@ -634,6 +654,7 @@ pantiltsimsrc_suite (void)
   tcase_add_test (tc, test_determinism);
   tcase_add_test (tc, test_ground_truth);
   tcase_add_test (tc, test_served_port);
+  tcase_add_test (tc, test_served_in_ready);
   tcase_add_test (tc, test_served_udp_visca);
   tcase_add_test (tc, test_live);
   tcase_add_test (tc, test_driven_by_pantiltsink);
