@@ -1,12 +1,17 @@
-# Command-line programs. Each tool is tools/<name>.c (or .cpp) and is built when present.
+# Command-line programs: tools/<name>.c or .cpp, built when present; each executable is
+# kept in tool_exes[name] so tests can depend on it.
 tool_deps = [libcolorservo_dep, m_dep]
-foreach t : ['colorservo-learn', 'colorservo-ptu-sim', 'colorservo-ptz', 'colorservo-eval']
+tool_exes = {}
+foreach t : ['colorservo-learn', 'colorservo-ptu-sim', 'colorservo-ptz']
   foreach ext : ['.c', '.cpp']
     if fs.exists(t + ext)
-      executable(t, t + ext,
+      tool_exes += {t : executable(t, t + ext,
         include_directories : [config_inc],
         dependencies : tool_deps + [opencv_dep],
-        install : true)
+        install : true)}
     endif
   endforeach
 endforeach
+learn_tool = tool_exes.get('colorservo-learn')
+install_data('colorservo-report.py', install_dir : get_option('bindir'),
+  rename : 'colorservo-report', install_mode : 'rwxr-xr-x')
