@@ -54,7 +54,7 @@ gst-launch-1.0 -e pantiltsimsrc is-live="$LIVE" num-buffers="$FRAMES" scenario="
   ! videoconvert ! openh264enc bitrate=2000000 ! h264parse ! mp4mux \
   ! filesink location="$OUT/annotated.mp4" \
   servo.control ! queue max-size-buffers=2 leaky=downstream \
-  ! pantiltsink device="tcp://127.0.0.1:$PORT" protocol="$PROTOCOL"
+  ! pantiltsink device="tcp://127.0.0.1:$PORT" protocol="$PROTOCOL" query-rate=30
 
 echo "== report"
 $PY "$CS_TOOLS/colorservo-report.py" "$OUT/telemetry.csv" --truth "$OUT/truth.csv" \

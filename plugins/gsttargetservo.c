@@ -92,7 +92,9 @@
  * With #GstTargetServo:telemetry=PATH a CSV file is written: a header row, then one
  * row per frame: pts (s), target_x, target_y, radius (px), alpha, beta, pan, tilt
  * (deg), pan_cmd, tilt_cmd (deg/s or deg), command (vel/abs/none), phase,
- * azimuth, elevation (deg), distance, x, y, z (m), lost (0/1).
+ * azimuth, elevation (deg), distance, x, y, z (m), lost (0/1), pan_phase, tilt_phase
+ * (per-axis phase: 1 = PI + identification, 2 = state feedback, 0 = static; `phase`
+ * is the lower of the two).
  *
  * ## Example launch line
  * |[
@@ -578,7 +580,7 @@ static void
 write_telemetry_header (FILE * f)
 {
   fputs ("pts,target_x,target_y,radius,alpha,beta,pan,tilt,pan_cmd,tilt_cmd,command,"
-      "phase,azimuth,elevation,distance,x,y,z,lost\n", f);
+      "phase,azimuth,elevation,distance,x,y,z,lost,pan_phase,tilt_phase\n", f);
 }
 
 /* ---------------------------------------------------------------- vfuncs */
@@ -886,12 +888,12 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
 
   if (self->tele) {
     fprintf (self->tele, "%.6f,%.3f,%.3f,%.3f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%s,%d,"
-        "%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d\n",
+        "%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d,%d,%d\n",
         GST_CLOCK_TIME_IS_VALID (pts) ? (gdouble) pts / GST_SECOND : -1.0,
         valid ? t.cx : 0.0, valid ? t.cy : 0.0, valid ? t.radius : 0.0, alpha, beta,
         pan_pose, tilt_pose, pan_cmd, tilt_cmd,
         is_static ? "none" : (vel ? "vel" : "abs"), phase, loc.azimuth, loc.elevation,
-        loc.distance, loc.x, loc.y, loc.z, valid ? 0 : 1);
+        loc.distance, loc.x, loc.y, loc.z, valid ? 0 : 1, pan_phase, tilt_phase);
     if (self->frames % 30 == 29)        /* readable while running (tail -f, plots) */
       fflush (self->tele);
   }

@@ -107,7 +107,10 @@ def main():
         tilt.append(num(r, "tilt"))
         pan_cmd.append(num(r, "pan_cmd"))
         tilt_cmd.append(num(r, "tilt_cmd"))
-        phase.append(r.get("phase", ""))
+        # An axis that never moves (tilt on a horizontal pass-by) may stay in phase 1:
+        # the adaptive phase is engaged when either axis is in it.
+        axes = [r.get("pan_phase"), r.get("tilt_phase")]
+        phase.append(max(axes) if all(axes) else r.get("phase", ""))
 
     t0 = t[0]
     scored = [i for i in range(len(t)) if t[i] - t0 >= args.skip]
