@@ -357,7 +357,7 @@ GST_START_TEST (test_telemetry)
   fail_unless_equals_string (lines[nl - 1], "");
   const char *want[] = { "pts", "target_x", "target_y", "radius", "alpha", "beta", "pan",
     "tilt", "pan_cmd", "tilt_cmd", "command", "phase", "azimuth", "elevation", "distance",
-    "x", "y", "z", "lost" };
+    "x", "y", "z", "lost", "pan_phase", "tilt_phase" };
   gchar **head = g_strsplit (lines[0], ",", -1);
   fail_unless_equals_int (g_strv_length (head), G_N_ELEMENTS (want));
   for (guint i = 0; i < G_N_ELEMENTS (want); i++)
