@@ -5,6 +5,7 @@ clang = find_program('clang', required : false)
 fuzz_seconds = get_option('fuzz-seconds')
 fuzz_targets = {
   'ptcmd' : ['lib/ptcmd.c', 'lib/common.c'],
+  'model' : ['lib/model/modelfile.c', 'lib/model/update.c', 'lib/common.c'],
 }
 if clang.found()
   foreach name, srcs : fuzz_targets
