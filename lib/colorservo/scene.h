@@ -192,7 +192,7 @@ cs_status cs_scene_render (cs_scene *s, double t, double pan, double tilt,
 
 /* As cs_scene_render, for a head turning at pan_rate, tilt_rate (deg/s, |rate| ≤ 1e4)
  * during the exposure: the shutter is open over [t − exposure_time/2,
- * t + exposure_time/2] and the frame averages up to 4 sub-poses spread over it (motion
+ * t + exposure_time/2] and the frame averages up to 3 sub-poses spread over it (motion
  * blur; one sub-pose when the blur is under a pixel). Mask and ground truth are those
  * of the pose (pan, tilt) at t. cs_scene_render is this with both rates 0. */
 cs_status cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,

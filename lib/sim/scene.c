@@ -673,7 +673,7 @@ cs_scene_render (cs_scene *s, double t, double pan, double tilt,
       mask_stride, truth);
 }
 
-#define MAX_SUBPOSES 4
+#define MAX_SUBPOSES 3   /* keeps a slewing frame under ~3x a still one */
 
 cs_status
 cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
@@ -734,7 +734,7 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
    * (one when the blur is under a pixel). The ground truth and mask are the pose at t. */
   const double te = k->exposure_time;
   double blur_px = (fabs (pan_rate) * k->fx + fabs (tilt_rate) * k->fy) * te * DEG;
-  const int np = blur_px < 1.0 ? 1 : (blur_px < 3.0 ? 2 : (blur_px < 6.0 ? 3 : MAX_SUBPOSES));
+  const int np = blur_px < 1.0 ? 1 : (blur_px < 4.0 ? 2 : MAX_SUBPOSES);
   frame_axes axs[MAX_SUBPOSES];
   float Lcs[MAX_SUBPOSES][3], Cs[MAX_SUBPOSES][3], Ucs[MAX_SUBPOSES][3];
   int sbox[MAX_SUBPOSES][4];

@@ -645,19 +645,19 @@ START_TEST (test_motion_blur)
   ck_assert_double_eq_tol (gt2.u, gt.u, 1e-9);
   ck_assert_int_eq (gt2.pixels, gt.pixels);
   /* along the ball's centre row the blurred frame is the still frame averaged over
-   * the sub-poses (4 image shifts spread over the blur length, linear light) */
+   * the sub-poses (3 image shifts spread over the blur length, linear light) */
   int yc = (int) lround (gt.v);
   const uint8_t *rs = f.rgb + (size_t) yc * f.w * 3, *rb = g.rgb + (size_t) yc * f.w * 3;
   double e_pred = 0, e_still = 0;
   for (int x = (int) (gt.u - 50); x <= (int) (gt.u + 50); x++)
     for (int c = 0; c < 3; c++) {
       double pred = 0;
-      for (int q = 0; q < 4; q++) {
+      for (int q = 0; q < 3; q++) {
         /* turning right moves the image left: the sample at x saw x + shift */
-        double xs = x + blur * ((double) q / 3 - 0.5);
+        double xs = x + blur * ((double) q / 2 - 0.5);
         int xi = (int) floor (xs);
         double w = xs - xi;
-        pred += 0.25 * ((1 - w) * cs_spectra_decode (rs[xi * 3 + c]) +
+        pred += (1.0 / 3) * ((1 - w) * cs_spectra_decode (rs[xi * 3 + c]) +
             w * cs_spectra_decode (rs[(xi + 1) * 3 + c]));
       }
       double v = cs_spectra_decode (rb[x * 3 + c]);
