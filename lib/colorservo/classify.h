@@ -159,7 +159,7 @@ cs_status cs_classifier_set_model (cs_classifier *cls, const cs_model *model);
  * resets the scene state (as _reset) before it is processed.
  * CS_ERR_ARG for NULL cls/img, an invalid image (cs_image_validate), out_stride <
  * width while an output is given, or a roi that is empty or entirely outside the
- * frame. */
+ * frame. CS_ERR_UNSUPPORTED for images wider than 65535 pixels. */
 cs_status cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     uint8_t *prob, uint8_t *mask, int8_t *light, int out_stride,
     cs_classify_stats *stats);

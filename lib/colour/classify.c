@@ -800,6 +800,8 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     return CS_ERR_ARG;
   if ((prob || mask || light) && out_stride < img->width)
     return CS_ERR_ARG;
+  if (img->width > 65535)
+    return CS_ERR_UNSUPPORTED;   /* row scratch holds 16-bit columns */
   if (roi.width <= 0 || roi.height <= 0)
     return CS_ERR_ARG;
   roi = cs_rect_clip (roi, img->width, img->height);

@@ -705,6 +705,12 @@ START_TEST (test_bad_arguments)
       CS_ERR_ARG);
   ck_assert_int_eq (cs_classifier_run (cls, &img, full, f->prob, NULL, NULL, W - 1, NULL),
       CS_ERR_ARG);
+  bad = img;
+  bad.width = 70000;
+  bad.height = 1;
+  bad.stride = 3 * 70000;   /* never read: refused before */
+  ck_assert_int_eq (cs_classifier_run (cls, &bad, full, NULL, NULL, NULL, 0, NULL),
+      CS_ERR_UNSUPPORTED);
   ck_assert_int_eq (cs_classifier_run (cls, &img, (cs_rect) { 0, 0, 0, 10 }, f->prob,
           NULL, NULL, W, NULL), CS_ERR_ARG);
   ck_assert_int_eq (cs_classifier_run (cls, &img, (cs_rect) { 0, 0, 10, -1 }, f->prob,
