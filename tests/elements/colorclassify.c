@@ -607,6 +607,32 @@ GST_START_TEST (test_threshold_live)
 }
 GST_END_TEST;
 
+/* Blob settings applied live: min-area above the ball's area loses it, the fit
+ * choice shows in the record (circle only: axes = radius). */
+GST_START_TEST (test_blob_settings_live)
+{
+  GstHarness *h = harness_with ("RGB", NULL);
+  cs_target t;
+  GstBuffer *out = gst_harness_push_and_pull (h, ball_buffer ("RGB", 150, 110, 0, 0, NULL));
+  fail_unless (gst_cs_buffer_get_target (out, &t) && !t.lost);
+  fail_unless (fabs (t.major - t.radius) > 1e-9 || fabs (t.minor - t.radius) > 1e-9);
+  gst_buffer_unref (out);
+  g_object_set (h->element, "min-area", 10000, NULL);
+  out = gst_harness_push_and_pull (h, ball_buffer ("RGB", 150, 110, 0, 1, NULL));
+  fail_unless (gst_cs_buffer_get_target (out, &t) && t.lost);
+  gst_buffer_unref (out);
+  g_object_set (h->element, "min-area", 20, "morphology-radius", 3, NULL);
+  gst_util_set_object_arg (G_OBJECT (h->element), "fit", "circle");
+  out = gst_harness_push_and_pull (h, ball_buffer ("RGB", 150, 110, 0, 2, NULL));
+  fail_unless (gst_cs_buffer_get_target (out, &t) && !t.lost);
+  fail_unless (hypot (t.cx - 150, t.cy - 110) < 2.0);
+  fail_unless_equals_float (t.major, t.radius);
+  fail_unless_equals_float (t.minor, t.radius);
+  gst_buffer_unref (out);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
 GST_START_TEST (test_state_changes)
 {
   learn_model_once ();
@@ -895,6 +921,7 @@ colorclassify_suite (void)
   tcase_add_test (tc, test_feedback_event);
   tcase_add_test (tc, test_stress_properties);
   tcase_add_test (tc, test_threshold_live);
+  tcase_add_test (tc, test_blob_settings_live);
   tcase_add_test (tc, test_state_changes);
   tcase_add_test (tc, test_missing_and_corrupt_model);
   tcase_add_test (tc, test_learn_mode);
