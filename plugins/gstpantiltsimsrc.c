@@ -36,7 +36,7 @@
  *    "cct:4500K+D65"; lamp-on (gboolean); lamp-intensity, ambient-intensity (gdouble)
  *
  * #GstPanTiltSimSrc:ground-truth names a CSV file that receives the same, one row per
- * frame: pts (ns), true_x, true_y, true_radius (px), x, y, z (world, m), pan, tilt
+ * frame: pts (s, as targetservo's telemetry), true_x, true_y, true_radius (px), x, y, z (world, m), pan, tilt
  * (deg), lighting, then visible, cam_x, cam_y, cam_z, lamp_intensity, time.
  *
  * The head and its server exist from the NULL→READY change on (so the port answers
@@ -271,8 +271,9 @@ write_gt_row (GstPanTiltSimSrc * self, GstClockTime pts, const cs_scene_truth * 
   if (!self->gt_file)
     return;
   fprintf (self->gt_file,
-      "%" G_GUINT64_FORMAT ",%.4f,%.4f,%.4f,%.5f,%.5f,%.5f,%.4f,%.4f,%s,%d,%.5f,%.5f,"
-      "%.5f,%.4f,%.6f\n", (guint64) pts, gt->u, gt->v, gt->radius, gt->world[0],
+      "%.6f,%.4f,%.4f,%.4f,%.5f,%.5f,%.5f,%.4f,%.4f,%s,%d,%.5f,%.5f,"
+      "%.5f,%.4f,%.6f\n", GST_CLOCK_TIME_IS_VALID (pts) ? (gdouble) pts / GST_SECOND : -1.0,
+      gt->u, gt->v, gt->radius, gt->world[0],
       gt->world[1], gt->world[2], gt->pan, gt->tilt, gt->light.name, gt->visible ? 1 : 0,
       gt->cam[0], gt->cam[1], gt->cam[2], gt->light.lamp_intensity, gt->time);
 }

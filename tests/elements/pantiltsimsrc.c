@@ -217,7 +217,7 @@ START_TEST (test_ground_truth)
   for (gint i = 0; i < N; i++) {
     gchar **f = g_strsplit (lines[i + 1], ",", -1);
     fail_unless (g_strv_length (f) >= 10);
-    fail_unless_equals_uint64 (g_ascii_strtoull (f[0], NULL, 10), pts[i]);
+    fail_unless (fabs (g_ascii_strtod (f[0], NULL) - (gdouble) pts[i] / GST_SECOND) < 1e-6);
     fail_unless (fabs (g_ascii_strtod (f[1], NULL) - cxs[i]) < 1e-3);
     fail_unless_equals_string (f[9], i / 30.0 >= 0.2 ? "off:D65" : "FL2+D65");
     g_strfreev (f);
