@@ -477,7 +477,8 @@ typedef struct {
  * word idx>>5 on this little-endian target. */
 __attribute__ ((target ("avx2"))) static int
 phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
-    const uint32_t *bits32, uint16_t *xs, uint32_t *ids, int *done)
+    const uint32_t *bits32, const uint32_t *cidx, uint16_t *xs, uint32_t *ids,
+    int *done)
 {
   const int shift = 8 - bits;
   const __m128i cr = _mm_cvtsi32_si128 (8 * ro + shift);
@@ -512,7 +513,11 @@ phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
             _mm256_and_si256 (idx, m31)), one);
     int msk = _mm256_movemask_ps (_mm256_castsi256_ps (_mm256_slli_epi32 (bit, 31)));
     if (msk) {
-      _mm256_store_si256 ((__m256i *) tmp, idx);
+      /* the candidates' table entries, fetched together (one more gather) */
+      __m256i sel = _mm256_cmpeq_epi32 (bit, one);
+      __m256i ci = _mm256_mask_i32gather_epi32 (_mm256_setzero_si256 (),
+          (const int *) cidx, idx, sel, 4);
+      _mm256_store_si256 ((__m256i *) tmp, ci);
       while (msk) {
         int j = __builtin_ctz ((unsigned) msk);
         xs[m] = (uint16_t) (x + j);
@@ -541,11 +546,13 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   uint16_t *xs = cls->row_x;
   uint32_t *ids = cls->row_idx;
   const uint8_t *p = src + (size_t) x0 * bpp;
-  int m = 0, x = 0;
+  int m = 0, x = 0, m_vec = 0;   /* ids[0, m_vec) already hold candidate numbers */
 #if CS_HAVE_AVX2_PATH
   if (cls->avx2) {
-    m = phase1_avx2 (p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb, xs, ids, &x);
+    m = phase1_avx2 (p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb,
+        cls->cand_index, xs, ids, &x);
     p += (size_t) x * bpp;
+    m_vec = m;
   }
 #endif
   for (; x < w; x++, p += bpp) {
@@ -557,6 +564,8 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   }
   if (m == 0)
     return;
+  for (int i = m_vec; i < m; i++)
+    ids[i] = cls->cand_index[ids[i]];
   if (fc->n_cand + m > cls->fc_cap)
     fc->overflow = 1;
   /* everything the loop reads goes into locals: the byte stores below may alias
@@ -564,7 +573,6 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   const float p_o = fc->p_o, thr = fc->thr;
   const int store_fc = !fc->overflow;
   const cand_t *const cand = cls->cand;
-  const uint32_t *const cidx = cls->cand_index;
   const uint16_t *const xcell = cls->xcell + x0;
   const float *const rho_base = cls->rho;
   int32_t *const votes = cls->cell_votes;
@@ -574,7 +582,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   for (int i = 0; i < m; i++) {
     /* candidate: MAP over its conditions with the map prior ρ (eq. 10–11) */
     const int xi = xs[i];
-    const cand_t *e = &cand[cidx[ids[i]]];
+    const cand_t *e = &cand[ids[i]];
     const int c = cell_row + xcell[xi];
     const float *rho = rho_base + (size_t) c * n;
     /* branch-free max over the TOP_K (= 4) entries: which one wins varies from
