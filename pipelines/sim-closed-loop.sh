@@ -29,17 +29,25 @@ mkdir -p "$OUT"
 
 MODEL=${MODEL:-$OUT/model.csm}
 if [ ! -f "$MODEL" ]; then
-  echo "== learning the ball's colour model from the simulator (light sweeping 3000-7500 K)"
-  # The ball rests at the image centre; its centre patch is learned over 10 s of a
-  # lamp colour-temperature sweep, so the model holds several lighting conditions.
-  cx=$((WIDTH / 2 - 8)); cy=$((HEIGHT / 2 - 8))
-  gst-launch-1.0 -q pantiltsimsrc is-live=false num-buffers=300 scenario=static \
-      lighting=temperature-sweep event-time=0 protocol=none width="$WIDTH" height="$HEIGHT" \
-      hfov=$HFOV seed=7 \
-    ! colorclassify learn=true learn-region="$cx,$cy,16,16" learn-frames=240 \
-      model="$MODEL" message-interval=0 \
-    ! fakesink
-  [ -f "$MODEL" ] || { echo "learning did not write $MODEL" >&2; exit 1; }
+  echo "== learning the ball's colour model from the simulator"
+  # The ball rests at the image centre under the room's light (FL2 lamp + daylight
+  # ambient), then while the lamp's colour temperature sweeps 3000-7500 K; the frames
+  # go to PNG files and colorservo-learn learns from a patch at the centre (the 0.2 m
+  # ball 3 m away is 2r = WIDTH/17 px across: a WIDTH/40 px square stays inside it).
+  # The lights-off light itself is never shown while learning.
+  frames="$OUT/learn-frames"
+  rm -rf "$frames"; mkdir -p "$frames"
+  for pass in "steady 0 90" "temperature-sweep 90 240"; do
+    set -- $pass
+    gst-launch-1.0 -q pantiltsimsrc is-live=false num-buffers="$3" scenario=static \
+        lighting="$1" event-time=0 protocol=none width="$WIDTH" height="$HEIGHT" \
+        hfov=$HFOV seed=7 \
+      ! videoconvert ! pngenc compression-level=1 \
+      ! multifilesink location="$frames/%05d.png" index="$2"
+  done
+  side=$((WIDTH / 40)); x=$(((WIDTH - side) / 2)); y=$(((HEIGHT - side) / 2))
+  colorservo-learn --region "$x,$y,$side,$side" -o "$MODEL" "$frames/%05d.png"
+  rm -rf "$frames"
 fi
 
 PORT=${PORT:-$(free_port)}
@@ -48,7 +56,8 @@ gst-launch-1.0 -e pantiltsimsrc is-live="$LIVE" num-buffers="$FRAMES" scenario="
     lighting="$LIGHTING" event-time="$EVENT_TIME" protocol="$PROTOCOL" port="$PORT" \
     width="$WIDTH" height="$HEIGHT" hfov=$HFOV ground-truth="$OUT/truth.csv" \
   ! windowcrop \
-  ! colorclassify model="$MODEL" update=true display=overlay message-interval=0 \
+  ! colorclassify model="$MODEL" method="${CLASSIFIER:-bayes}" update=true display=overlay \
+      message-interval=0 \
   ! targetservo name=servo target-diameter=0.2 hfov=$HFOV telemetry="$OUT/telemetry.csv" \
       message-interval=0 \
   ! videoconvert ! openh264enc bitrate=2000000 ! h264parse ! mp4mux \

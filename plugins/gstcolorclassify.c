@@ -50,6 +50,13 @@
  * classifier's own target prior p(o) (eq. 11) is computed with the threshold the
  * element started with.
  *
+ * ## Baseline
+ *
+ * #GstColorClassify:method=gray-world replaces the classifier by a baseline for
+ * comparisons (the paper's Fig. 17): each processed region is corrected by
+ * gray-world and classified by a fixed HSV threshold, tuned once on the pixels the
+ * Bayes classifier finds in the first frame where it finds the target.
+ *
  * ## Search window
  *
  * If a buffer carries a "search-window" ROI meta (windowcrop), only that region is
@@ -139,6 +146,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_color_classify_debug);
 #define DEFAULT_PROP_DISPLAY GST_COLOR_CLASSIFY_DISPLAY_NONE
 #define DEFAULT_PROP_MESSAGE_INTERVAL 1
 #define DEFAULT_PROP_FIT GST_COLOR_CLASSIFY_FIT_BOTH
+#define DEFAULT_PROP_METHOD GST_COLOR_CLASSIFY_METHOD_BAYES
 #define DEFAULT_PROP_MIN_AREA 20
 #define DEFAULT_PROP_MORPHOLOGY_RADIUS 1
 
@@ -156,6 +164,7 @@ enum
   PROP_DISPLAY,
   PROP_MESSAGE_INTERVAL,
   PROP_FIT,
+  PROP_METHOD,
   PROP_MIN_AREA,
   PROP_MORPHOLOGY_RADIUS,
 };
@@ -186,6 +195,7 @@ struct _GstColorClassify
   GstColorClassifyDisplay display;
   guint message_interval;
   GstColorClassifyFit fit;
+  GstColorClassifyMethod method;
   gint min_area;
   gint morphology_radius;
   gboolean tuning_changed;      /* threshold/blob settings to apply */
@@ -211,6 +221,11 @@ struct _GstColorClassify
   guint updates;
   cs_target last;
   gdouble threshold_applied;
+  /* gray-world baseline (method=gray-world) */
+  gboolean hsv_tuned;
+  cs_hsv_range hsv;
+  guint8 *gw_rgb;               /* gray-world corrected processed region, packed RGB */
+  gsize gw_size;
 };
 
 #define gst_color_classify_parent_class parent_class
@@ -261,7 +276,67 @@ gst_color_classify_fit_get_type (void)
   return type;
 }
 
+#define GST_TYPE_COLOR_CLASSIFY_METHOD (gst_color_classify_method_get_type ())
+static GType
+gst_color_classify_method_get_type (void)
+{
+  static GType type = 0;
+  static const GEnumValue values[] = {
+    {GST_COLOR_CLASSIFY_METHOD_BAYES,
+        "Bayesian MAP over the learned lighting conditions (eq. 10-12)", "bayes"},
+    {GST_COLOR_CLASSIFY_METHOD_GRAY_WORLD,
+        "Baseline: gray-world correction + a fixed HSV threshold tuned on the first "
+          "detection", "gray-world"},
+    {0, NULL, NULL},
+  };
+  if (g_once_init_enter (&type)) {
+    GType t = g_enum_register_static ("GstColorClassifyMethod", values);
+    g_once_init_leave (&type, t);
+  }
+  return type;
+}
+
 /* ---- helpers ---------------------------------------------------------------- */
+
+/* Gray-world baseline: corrects the processed region pb of img (by the whole image's
+ * gray-world illuminant) into self->gw_rgb and
+ * writes the fixed HSV threshold's decision into mask and prob (0 or 255) there. */
+static cs_status
+classify_gray_world (GstColorClassify * self, const cs_image * img, cs_rect pb)
+{
+  double illum[3];
+  gsize need = (gsize) pb.width * pb.height * 3;
+  if (need > self->gw_size) {
+    g_free (self->gw_rgb);
+    self->gw_rgb = g_malloc (need);
+    self->gw_size = need;
+  }
+  /* The illuminant is the average of the whole image (the gray-world assumption),
+   * even when only the search window is classified. */
+  cs_status st = cs_illum_grayworld (img, (cs_rect) { 0, 0, img->width, img->height },
+      illum);
+  if (st == CS_ERR_NODATA) {            /* an all-black or clipped region: no target */
+    illum[0] = illum[1] = illum[2] = 1.0;
+  } else if (st != CS_OK) {
+    return st;
+  }
+  st = cs_illum_correct (img, pb, illum, self->gw_rgb, pb.width * 3);
+  if (st != CS_OK)
+    return st;
+  if (!self->hsv_tuned)
+    return CS_OK;                       /* tuning happens after the Bayes detection */
+  cs_image gimg = { self->gw_rgb, pb.width, pb.height, pb.width * 3, CS_PIX_RGB };
+  guint8 *m = self->mask + (gsize) pb.y * self->width + pb.x;
+  st = cs_hsv_classify (&self->hsv, &gimg, (cs_rect) { 0, 0, pb.width, pb.height }, m,
+      self->width, NULL);
+  if (st != CS_OK)
+    return st;
+  for (int y = 0; y < pb.height; y++)
+    memcpy (self->prob + (gsize) (pb.y + y) * self->width + pb.x,
+        m + (gsize) y * self->width, pb.width);
+  return CS_OK;
+}
+
 
 /* Parses "x,y,w,h" (integers, w, h > 0, x, y >= 0; spaces allowed). */
 static gboolean
@@ -778,6 +853,9 @@ gst_color_classify_stop (GstBaseTransform * trans)
   g_clear_pointer (&self->prob, g_free);
   g_clear_pointer (&self->mask, g_free);
   g_clear_pointer (&self->light, g_free);
+  g_clear_pointer (&self->gw_rgb, g_free);
+  self->gw_size = 0;
+  self->hsv_tuned = FALSE;
   self->learning = FALSE;
   return TRUE;
 }
@@ -797,6 +875,10 @@ gst_color_classify_set_info (GstVideoFilter * filter, GstCaps * incaps,
   g_free (self->prob);
   g_free (self->mask);
   g_free (self->light);
+  g_free (self->gw_rgb);
+  self->gw_rgb = NULL;
+  self->gw_size = 0;
+  self->hsv_tuned = FALSE;
   self->prob = g_malloc0 (n);
   self->mask = g_malloc0 (n);
   self->light = g_malloc0 (n);
@@ -844,8 +926,10 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   gdouble threshold, shift_x, shift_y;
   cs_rect learn_region;
   cs_blob_config bcfg;
+  GstColorClassifyMethod method;
 
   GST_OBJECT_LOCK (self);
+  method = self->method;
   display = self->display;
   message_interval = self->message_interval;
   update = self->update;
@@ -962,9 +1046,19 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   if (map_dx != 0 || map_dy != 0)
     cs_classifier_shift_map (self->cls, map_dx, map_dy);
 
-  cs_classify_stats stats;
-  st = cs_classifier_run (self->cls, &img, pb, self->prob, self->mask,
-      self->light, self->width, &stats);
+  cs_classify_stats stats = { 0 };
+  const gboolean baseline = method == GST_COLOR_CLASSIFY_METHOD_GRAY_WORLD;
+  if (baseline && self->hsv_tuned) {
+    st = classify_gray_world (self, &img, pb);
+    memset (self->light + (gsize) pb.y * self->width, -1, (gsize) pb.height * self->width);
+  } else {
+    /* The baseline is tuned on the first frame where the Bayes classifier finds the
+     * target: until then it runs, and the corrected region is kept for the tuning. */
+    st = cs_classifier_run (self->cls, &img, pb, self->prob, self->mask,
+        self->light, self->width, &stats);
+    if (st == CS_OK && baseline)
+      st = classify_gray_world (self, &img, pb);
+  }
   if (st != CS_OK)
     goto classify_failed;
 
@@ -1008,11 +1102,22 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   if (st != CS_OK)
     goto blob_failed;
   t.p_o = stats.p_o;
-  if (!t.lost)
+  if (!t.lost && !baseline)
     t.lighting = dominant_lighting (self, &t, off_x, off_y);
   self->last = t;
 
-  if (update && !t.lost && update_interval > 0 && self->frames % update_interval == 0)
+  if (baseline && !self->hsv_tuned && !t.lost) {
+    cs_image gimg = { self->gw_rgb, pb.width, pb.height, pb.width * 3, CS_PIX_RGB };
+    if (cs_hsv_tune (&gimg, self->mask + o, self->width,
+            (cs_rect) { 0, 0, pb.width, pb.height }, 0.98, 0.02, &self->hsv) == CS_OK) {
+      self->hsv_tuned = TRUE;
+      GST_INFO_OBJECT (self, "gray-world baseline tuned: H %.1f..%.1f S %.2f..%.2f "
+          "V %.2f..%.2f", self->hsv.h_lo, self->hsv.h_hi, self->hsv.s_lo, self->hsv.s_hi,
+          self->hsv.v_lo, self->hsv.v_hi);
+    }
+  }
+
+  if (update && !baseline && !t.lost && update_interval > 0 && self->frames % update_interval == 0)
     online_update (self, &img, &t, off_x, off_y, update_novelty);
 
   render_display (self, frame, display, &t, proc, off_x, off_y);
@@ -1123,6 +1228,13 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
           "Shape fit giving the target centre and radius",
           GST_TYPE_COLOR_CLASSIFY_FIT, DEFAULT_PROP_FIT,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_METHOD,
+      g_param_spec_enum ("method", "Method",
+          "Pixel classifier: the paper's Bayesian MAP (bayes), or the gray-world + fixed "
+          "HSV threshold baseline (gray-world; tuned once on the first frame where the "
+          "Bayes classifier finds the target, for comparisons as in the paper's Fig. 17)",
+          GST_TYPE_COLOR_CLASSIFY_METHOD, DEFAULT_PROP_METHOD,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_MIN_AREA,
       g_param_spec_int ("min-area", "Minimum area",
           "Smallest target component, pixels (after morphology)", 1, G_MAXINT,
@@ -1155,6 +1267,7 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
 
   gst_type_mark_as_plugin_api (GST_TYPE_COLOR_CLASSIFY_DISPLAY, 0);
   gst_type_mark_as_plugin_api (GST_TYPE_COLOR_CLASSIFY_FIT, 0);
+  gst_type_mark_as_plugin_api (GST_TYPE_COLOR_CLASSIFY_METHOD, 0);
 }
 
 static void
@@ -1171,6 +1284,7 @@ gst_color_classify_init (GstColorClassify * self)
   self->display = DEFAULT_PROP_DISPLAY;
   self->message_interval = DEFAULT_PROP_MESSAGE_INTERVAL;
   self->fit = DEFAULT_PROP_FIT;
+  self->method = DEFAULT_PROP_METHOD;
   self->min_area = DEFAULT_PROP_MIN_AREA;
   self->morphology_radius = DEFAULT_PROP_MORPHOLOGY_RADIUS;
   self->last = cs_target_lost ();
@@ -1239,6 +1353,9 @@ gst_color_classify_set_property (GObject * object, guint prop_id,
       self->fit = g_value_get_enum (value);
       self->tuning_changed = TRUE;
       break;
+    case PROP_METHOD:
+      self->method = g_value_get_enum (value);
+      break;
     case PROP_MIN_AREA:
       self->min_area = g_value_get_int (value);
       self->tuning_changed = TRUE;
@@ -1299,6 +1416,9 @@ gst_color_classify_get_property (GObject * object, guint prop_id, GValue * value
       break;
     case PROP_FIT:
       g_value_set_enum (value, self->fit);
+      break;
+    case PROP_METHOD:
+      g_value_set_enum (value, self->method);
       break;
     case PROP_MIN_AREA:
       g_value_set_int (value, self->min_area);

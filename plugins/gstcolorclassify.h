@@ -43,6 +43,18 @@ typedef enum {
   GST_COLOR_CLASSIFY_FIT_BOTH = 3,
 } GstColorClassifyFit;
 
+/**
+ * GstColorClassifyMethod:
+ * @GST_COLOR_CLASSIFY_METHOD_BAYES: the paper's per-pixel MAP over lighting conditions
+ * @GST_COLOR_CLASSIFY_METHOD_GRAY_WORLD: a baseline for comparisons: gray-world
+ *   correction of each processed region and a fixed HSV threshold, tuned once on the
+ *   first frame in which the Bayes classifier finds the target (Fig. 17 of the paper)
+ */
+typedef enum {
+  GST_COLOR_CLASSIFY_METHOD_BAYES = 0,
+  GST_COLOR_CLASSIFY_METHOD_GRAY_WORLD = 1,
+} GstColorClassifyMethod;
+
 GST_ELEMENT_REGISTER_DECLARE (colorclassify);
 
 G_END_DECLS

@@ -1,0 +1,12 @@
+# End-to-end tests: the pipelines users run, judged by colorservo-report against the
+# simulator's ground truth (or, for the real video, by what the CSV holds).
+if gst_dep.found()
+  e2e_env = test_env
+  e2e_env.set('BUILD', meson.project_build_root())
+  sim_loop = find_program('sim-loop.sh')
+  # The closed loop on the simulated camera through a lights-off event.
+  test('e2e/sim-loop', sim_loop, args : ['bayes'], env : e2e_env, suite : 'e2e',
+       timeout : 600, is_parallel : false, depends : [gstcolorservo])
+  test('e2e/offline-file', find_program('offline-file.sh'), env : e2e_env, suite : 'e2e',
+       timeout : 600, is_parallel : false, depends : [gstcolorservo])
+endif
