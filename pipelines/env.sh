@@ -1,7 +1,7 @@
 # Sourced by the pipeline scripts: use the plugin and tools of a build tree
 # (uninstalled) when one exists, else the installed ones.
 #   BUILD=build (default: <source>/build)
-CS_SRC=$(cd "$(dirname "$0")/.." && pwd)
+CS_SRC=${CS_SRC:-$(cd "$(dirname "$0")/.." && pwd)}
 CS_BUILD=${BUILD:-$CS_SRC/build}
 case "$CS_BUILD" in /*) ;; *) CS_BUILD=$CS_SRC/$CS_BUILD ;; esac
 if [ -d "$CS_BUILD/plugins" ]; then

@@ -6,7 +6,7 @@ if gst_dep.found()
   sim_loop = find_program('sim-loop.sh')
   # The closed loop on the simulated camera through a lights-off event.
   test('e2e/sim-loop', sim_loop, args : ['bayes'], env : e2e_env, suite : 'e2e',
-       timeout : 600, is_parallel : false, depends : [gstcolorservo])
+       timeout : 600, is_parallel : false, depends : [gstcolorservo, learn_tool])
   test('e2e/offline-file', find_program('offline-file.sh'), env : e2e_env, suite : 'e2e',
-       timeout : 600, is_parallel : false, depends : [gstcolorservo])
+       timeout : 600, is_parallel : false, depends : [gstcolorservo, learn_tool])
 endif

@@ -1,26 +1,58 @@
 #!/bin/sh
-# End-to-end: the offline pipeline over a real mp4 (a tennis ball thrown in front of a
-# dark board, from Debian's python3-mecavideo; skipped when it cannot be fetched).
-# The telemetry must have one row per decoded frame and the ball must be found in most
-# of the frames where it flies across the board.
+# End-to-end: the offline pipeline over a real mp4 — a tennis ball thrown in front of a
+# dark board (balle-jbart.mp4 from Debian's python3-mecavideo; skipped when it cannot
+# be fetched). The ball's path is marked in balle-jbart-track.txt:
+#  1. colorservo-learn learns the model from frames 9-30 with YOLO boxes of the track;
+#  2. pipelines/offline-file.sh runs over the whole video (static camera);
+#  3. the telemetry must have one row per frame and find the ball within 10 px of the
+#     marked track in at least 80 % of the frames 31-71 (not used for learning).
 set -eu
 src=${CS_SOURCE_ROOT:?}
 out=${CS_BUILD_ROOT:?}/e2e-offline
+CS_SRC=$src . "$src/pipelines/env.sh"
 samples=$("$src/scripts/fetch-samples.sh" 2>/dev/null) || { echo "no sample video: skip"; exit 77; }
+video="$src/$samples/balle-jbart.mp4"
 rm -rf "$out"
-"$src/pipelines/offline-file.sh" "$src/$samples/balle-jbart.mp4" "$out"
+mkdir -p "$out/learn" "$out/labels"
+track="$src/tests/e2e/balle-jbart-track.txt"
+
+# 1. frames 9..30 as PNG with a YOLO box (18 px square) around the marked centre
+gst-launch-1.0 -q filesrc location="$video" ! decodebin ! videoconvert \
+  ! video/x-raw,format=RGB ! identity eos-after=31 ! pngenc compression-level=1 \
+  ! multifilesink location="$out/learn/%03d.png"
+for f in "$out"/learn/*.png; do
+  n=$(basename "$f" .png)
+  k=$(echo "$n" | sed 's/^0*//'); k=${k:-0}
+  line=$(awk -v k="$k" '!/^#/ && $1 == k { print $2, $3 }' "$track")
+  if [ -z "$line" ] || [ "$k" -lt 9 ]; then rm "$f"; continue; fi
+  echo "$line" | awk '{ printf "0 %.6f %.6f %.6f %.6f\n", $1 / 720, $2 / 576, 18 / 720, 18 / 576 }' \
+    > "$out/labels/$n.txt"
+done
+colorservo-learn --labels "$out/labels" --min-frames 15 -o "$out/model.csm" "$out/learn"
+
+# 2. the offline pipeline
+MODEL="$out/model.csm" "$src/pipelines/offline-file.sh" "$video" "$out"
 test -s "$out/annotated.mp4" || { echo "FAIL: no annotated video"; exit 1; }
-/usr/bin/python3 - "$out/telemetry.csv" <<'PY'
-import csv, sys
+
+# 3. score against the marked track
+/usr/bin/python3 - "$out/telemetry.csv" "$track" <<'PY'
+import csv, math, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
-# Frames 10..45: the ball flies across the dark board, in full view (see the video).
-flight = rows[10:46]
-found = [r for r in flight if r["lost"] == "0"]
-print(f"rows {len(rows)}; ball found in {len(found)}/{len(flight)} flight frames")
-ok = len(rows) > 100 and len(found) >= 0.8 * len(flight)
-# Where found, the ball is where it flies: a band across the board (y 340..390 px).
-ys = [float(r["target_y"]) for r in found]
-ok = ok and all(330 <= y <= 400 for y in ys)
+track = {}
+for line in open(sys.argv[2]):
+    if line.startswith("#") or not line.strip():
+        continue
+    k, x, y = line.split()
+    track[int(k)] = (float(x), float(y))
+test = [k for k in sorted(track) if k >= 31 and k < len(rows)]
+hits = 0
+for k in test:
+    r = rows[k]
+    if r["lost"] == "0" and math.hypot(float(r["target_x"]) - track[k][0],
+                                       float(r["target_y"]) - track[k][1]) <= 10:
+        hits += 1
+print(f"rows {len(rows)}; ball found on its track in {hits}/{len(test)} held-out frames")
+ok = len(rows) > 200 and hits >= 0.8 * len(test)
 print("PASS" if ok else "FAIL")
 sys.exit(0 if ok else 1)
 PY
