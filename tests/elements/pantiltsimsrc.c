@@ -226,8 +226,8 @@ START_TEST (test_ground_truth)
   guint nl = g_strv_length (lines);
   fail_unless (nl >= (guint) N + 2 && lines[nl - 1][0] == '\0', "%u CSV lines", nl);
   for (guint i = N + 1; i + 1 < nl; i++)
-    fail_unless_equals_uint64 (g_ascii_strtoull (lines[i], NULL, 10),
-        gst_util_uint64_scale (i - 1, GST_SECOND, 30));
+    fail_unless (fabs (g_ascii_strtod (lines[i], NULL) - (i - 1) / 30.0) < 1e-6,
+        "row %u: %s", i, lines[i]);
   g_strfreev (lines);
   g_free (text);
   g_unlink (path);
