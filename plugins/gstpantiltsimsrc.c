@@ -84,6 +84,9 @@ GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sim_src_debug);
 #define DEFAULT_PROP_LAMP "FL2"
 #define DEFAULT_PROP_AMBIENT "D65"
 #define DEFAULT_PROP_OFF_DURATION 0.0
+#define DEFAULT_PROP_OFF_AMBIENT 1.0
+#define DEFAULT_PROP_WINDOW "D50"
+#define DEFAULT_PROP_WINDOW_INTENSITY 0.0
 #define DEFAULT_PROP_DISTRACTORS 4
 #define DEFAULT_PROP_NOISE 1.0
 #define DEFAULT_PROP_HEAD_MAX_RATE 120.0
@@ -110,6 +113,9 @@ enum
   PROP_LAMP,
   PROP_AMBIENT,
   PROP_OFF_DURATION,
+  PROP_OFF_AMBIENT,
+  PROP_WINDOW,
+  PROP_WINDOW_INTENSITY,
   PROP_DISTRACTORS,
   PROP_NOISE,
   PROP_HEAD_MAX_RATE,
@@ -232,6 +238,11 @@ build_scene_config (GstPanTiltSimSrc * self, cs_scene_config * cfg)
   g_strlcpy (cfg->lamp, self->lamp, sizeof cfg->lamp);
   g_strlcpy (cfg->ambient, self->ambient, sizeof cfg->ambient);
   cfg->off_duration = self->off_duration;
+  cfg->off_ambient = self->off_ambient;
+  if (!self->window || strlen (self->window) >= sizeof cfg->window)
+    return CS_ERR_ARG;
+  g_strlcpy (cfg->window, self->window, sizeof cfg->window);
+  cfg->window_intensity = self->window_intensity;
   cfg->n_distractors = self->distractors;
   cfg->noise_shot *= self->noise * self->noise;
   cfg->noise_read *= self->noise;
@@ -256,7 +267,7 @@ rebuild_scene (GstPanTiltSimSrc * self)
   if (st != CS_OK) {
     GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
         ("Invalid simulation settings"),
-        ("cs_scene_create: %s (check target-reflectance, lamp, ambient)",
+        ("cs_scene_create: %s (check target-reflectance, lamp, ambient, window)",
             cs_strerror (st)));
     return FALSE;
   }
@@ -765,6 +776,22 @@ gst_pan_tilt_sim_src_class_init (GstPanTiltSimSrcClass * klass)
       g_param_spec_double ("off-duration", "Off duration",
           "lights-off: seconds until the lamp comes back on (0 = stays off)",
           0.0, 1e6, DEFAULT_PROP_OFF_DURATION, live));
+  g_object_class_install_property (gobject_class, PROP_OFF_AMBIENT,
+      g_param_spec_double ("off-ambient", "Ambient while off",
+          "lights-off: factor on the ambient light while the lamp is off (0 .. 1; 1 = "
+          "unchanged). Much of a room's diffuse light is the lamp's own light "
+          "inter-reflected off walls and ceiling and goes with it: e.g. 0.3 leaves the "
+          "ball several times dimmer", 0.0, 1.0, DEFAULT_PROP_OFF_AMBIENT, live));
+  g_object_class_install_property (gobject_class, PROP_WINDOW,
+      g_param_spec_string ("window", "Window light",
+          "Embedded illuminant of the daylight beam through the window in the left wall "
+          "(see window-intensity)", DEFAULT_PROP_WINDOW, live));
+  g_object_class_install_property (gobject_class, PROP_WINDOW_INTENSITY,
+      g_param_spec_double ("window-intensity", "Window intensity",
+          "Intensity of a parallel daylight beam entering through a window in the left "
+          "wall that lights a patch of the floor and far wall (never the ball's paths) "
+          "and stays on through lights-off (0 = no window, .. 100)",
+          0.0, 100.0, DEFAULT_PROP_WINDOW_INTENSITY, live));
   g_object_class_install_property (gobject_class, PROP_DISTRACTORS,
       g_param_spec_int ("distractors", "Distractors",
           "Number of hue-alike patches (skin, orange, brown) on the far wall (0 .. 6)",
@@ -851,6 +878,9 @@ gst_pan_tilt_sim_src_init (GstPanTiltSimSrc * self)
   self->lamp = g_strdup (DEFAULT_PROP_LAMP);
   self->ambient = g_strdup (DEFAULT_PROP_AMBIENT);
   self->off_duration = DEFAULT_PROP_OFF_DURATION;
+  self->off_ambient = DEFAULT_PROP_OFF_AMBIENT;
+  self->window = g_strdup (DEFAULT_PROP_WINDOW);
+  self->window_intensity = DEFAULT_PROP_WINDOW_INTENSITY;
   self->distractors = DEFAULT_PROP_DISTRACTORS;
   self->noise = DEFAULT_PROP_NOISE;
   self->head_max_rate = DEFAULT_PROP_HEAD_MAX_RATE;
@@ -873,6 +903,7 @@ gst_pan_tilt_sim_src_finalize (GObject * object)
   g_free (self->target_reflectance);
   g_free (self->lamp);
   g_free (self->ambient);
+  g_free (self->window);
   g_free (self->gt_path);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
@@ -942,6 +973,19 @@ gst_pan_tilt_sim_src_set_property (GObject * object, guint prop_id,
       break;
     case PROP_OFF_DURATION:
       self->off_duration = g_value_get_double (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_OFF_AMBIENT:
+      self->off_ambient = g_value_get_double (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_WINDOW:
+      g_free (self->window);
+      self->window = g_value_dup_string (value);
+      self->scene_dirty = TRUE;
+      break;
+    case PROP_WINDOW_INTENSITY:
+      self->window_intensity = g_value_get_double (value);
       self->scene_dirty = TRUE;
       break;
     case PROP_DISTRACTORS:
@@ -1028,6 +1072,15 @@ gst_pan_tilt_sim_src_get_property (GObject * object, guint prop_id, GValue * val
       break;
     case PROP_OFF_DURATION:
       g_value_set_double (value, self->off_duration);
+      break;
+    case PROP_OFF_AMBIENT:
+      g_value_set_double (value, self->off_ambient);
+      break;
+    case PROP_WINDOW:
+      g_value_set_string (value, self->window);
+      break;
+    case PROP_WINDOW_INTENSITY:
+      g_value_set_double (value, self->window_intensity);
       break;
     case PROP_DISTRACTORS:
       g_value_set_int (value, self->distractors);

@@ -49,6 +49,9 @@ struct _GstPanTiltSimSrc {
   gchar *target_reflectance;
   gchar *lamp, *ambient;
   gdouble off_duration;
+  gdouble off_ambient;          /* ambient factor while the lamp is off */
+  gchar *window;                /* illuminant of the window's daylight beam */
+  gdouble window_intensity;     /* 0 = no window */
   gint distractors;
   gdouble noise;
   gdouble head_max_rate, head_latency;

@@ -35,9 +35,27 @@
  * (centre and four sub-pixel) that hit the ball; the mask and ground truth count
  * the pixels whose centre ray hits it.
  *
+ * Optional window (window_intensity > 0): direct daylight of its own spectrum (window,
+ * D50 by default: sunlight is warmer than the skylight ambient) entering through an
+ * opening in the left wall (x = −room_half_width; window_rect = z0, z1, y0, y1) as a
+ * parallel beam from window_dir (world direction towards the sun, x < 0). A point P
+ * of the room is in the beam when the ray P + s·window_dir (s > 0) leaves through the
+ * opening and does not pass the ball (the ball's shadow in the beam, hard-edged); it
+ * then receives window_intensity·max(0, n·window_dir) (body term only, no highlight;
+ * the ball too, with the same test at its surface point). The patch stays lit through
+ * a lights-off: the scene then holds a bright daylight patch on part of the room while
+ * the rest — and the ball, which with the default geometry never enters the beam —
+ * is left to the dim ambient, so the scene's mean colour and level no longer follow
+ * the light on the ball (a real room, not a uniform change a global von Kries or
+ * gray-world correction undoes exactly).
+ *
  * Illumination schedules (lighting): steady; lights-off (the lamp drops to
  * off_level at event_time — the room is left to the dimmer, differently coloured
- * ambient light, the paper's Fig. 8/17 — and comes back after off_duration if > 0);
+ * ambient light, the paper's Fig. 8/17 — and comes back after off_duration if > 0;
+ * while off the ambient is scaled by off_ambient: in a real room much of the diffuse
+ * light is the lamp's own light inter-reflected off walls and ceiling, which goes
+ * with it, so what remains on the ball can be several times dimmer; 1 keeps the
+ * ambient unchanged);
  * temperature sweep (the lamp's spectrum goes from cct_start to cct_end K between
  * event_time and event_time + sweep_duration, spectra from cs_spectra_cct_light);
  * flicker (lamp intensity · (1 + depth·sin 2π·flicker_hz·t) averaged over the
@@ -102,6 +120,14 @@ typedef struct {
   double event_time;          /* s: lights-off instant / sweep start */
   double off_duration;        /* s, lights-off: 0 = stays off */
   double off_level;           /* lamp intensity factor while off, 0 .. 1 */
+  double off_ambient;         /* ambient intensity factor while off, 0 .. 1 (1: unchanged) */
+  /* window: a spatially limited daylight beam through the left wall (see above) */
+  char window[CS_SCENE_NAME_LEN]; /* embedded illuminant name of the window's light */
+  double window_intensity;    /* 0 .. 100; 0 = no window */
+  double window_dir[3];       /* world direction towards the sun, x < 0 (normalised inside) */
+  double window_rect[4];      /* z0, z1, y0, y1 (m) of the opening in the left wall, inside
+                                 the wall (−room_back < z0 < z1 < room_front,
+                                 floor_y < y0 < y1 < ceiling_y) */
   double cct_start, cct_end;  /* K, 1000 .. 25000 */
   double sweep_duration;      /* s, > 0 */
   double flicker_hz;          /* > 0 */
@@ -119,7 +145,8 @@ typedef struct {
 /* The lighting in force at a time. */
 typedef struct {
   double lamp_intensity;      /* effective lamp intensity (schedule applied) */
-  double ambient_intensity;
+  double ambient_intensity;   /* effective (off_ambient applied while the lamp is off) */
+  double window_intensity;    /* the window's (constant; 0 without a window) */
   double cct;                 /* K of the lamp in a temperature sweep, 0 otherwise */
   bool lamp_on;               /* FALSE while a lights-off event holds */
   char name[80];              /* e.g. "FL2+D65", "off:D65", "cct:4500K+D65" */
@@ -144,8 +171,10 @@ typedef struct cs_scene cs_scene;
 /* Defaults: 640×480, 60° horizontal field of view, a 0.2 m "cc:red" ball passing by
  * 3 m away (amplitude 1 m, 8 s per way), a 6 m deep room, 4 distractors, an FL2 lamp
  * above-left behind the camera with a D65 ambient at 0.35, white balance at D65,
- * steady light (event at 4 s), colour correction on, noise_shot 1/3000,
- * noise_read 0.003, seed 1. */
+ * steady light (event at 4 s), off_ambient 1, no window (window_intensity 0; when
+ * enabled: "D50" through z 4.0..5.8 m, y 0.3..1.4 m, from (−0.7, 0.6, −0.3), which
+ * lights a patch of the floor and the far wall's lower left, away from the ball's
+ * paths), colour correction on, noise_shot 1/3000, noise_read 0.003, seed 1. */
 void cs_scene_config_default (cs_scene_config *cfg);
 
 /* Sets width, height and fx = fy = (width/2)/tan(hfov/2), cx = (width−1)/2,

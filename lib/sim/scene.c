@@ -75,10 +75,11 @@ enum { FACE_FRONT, FACE_BACK, FACE_LEFT, FACE_RIGHT, FACE_FLOOR, FACE_CEIL, N_FA
 struct cs_scene {
   cs_scene_config cfg;
   double refl[MAT_N][CS_SPECTRA_N];
-  double lamp_spd[CS_SPECTRA_N], amb_spd[CS_SPECTRA_N];
+  double lamp_spd[CS_SPECTRA_N], amb_spd[CS_SPECTRA_N], win_spd[CS_SPECTRA_N];
   double wb[3];
   double ccm[9];              /* colour-correction matrix (identity when off) */
   double light[3];            /* normalised world direction towards the lamp */
+  double sun[3];              /* normalised world direction towards the window's sun */
   double radius;              /* m */
   float *noise;               /* NOISE_TABLE standard normal deviates */
   uint8_t gamma[GAMMA_LUT];
@@ -175,6 +176,16 @@ cs_scene_config_default (cs_scene_config *cfg)
   cfg->event_time = 4.0;
   cfg->off_duration = 0.0;
   cfg->off_level = 0.0;
+  cfg->off_ambient = 1.0;
+  set_name (cfg->window, "D50");
+  cfg->window_intensity = 0.0;
+  cfg->window_dir[0] = -0.7;
+  cfg->window_dir[1] = 0.6;
+  cfg->window_dir[2] = -0.3;
+  cfg->window_rect[0] = 4.0;
+  cfg->window_rect[1] = 5.8;
+  cfg->window_rect[2] = 0.3;
+  cfg->window_rect[3] = 1.4;
   cfg->cct_start = 3000.0;
   cfg->cct_end = 7500.0;
   cfg->sweep_duration = 8.0;
@@ -269,12 +280,23 @@ cs_scene_config_validate (const cs_scene_config *c)
   if (!(c->event_time >= 0.0 && c->event_time < 1e6) ||
       !(c->off_duration >= 0.0 && c->off_duration < 1e6) ||
       !(c->off_level >= 0.0 && c->off_level <= 1.0) ||
+      !(c->off_ambient >= 0.0 && c->off_ambient <= 1.0) ||
       !(c->cct_start >= 1000.0 && c->cct_start <= 25000.0) ||
       !(c->cct_end >= 1000.0 && c->cct_end <= 25000.0) ||
       !(c->sweep_duration > 0.0 && c->sweep_duration < 1e6) ||
       !(c->flicker_hz > 0.0 && c->flicker_hz < 1e5) ||
       !(c->flicker_depth >= 0.0 && c->flicker_depth <= 1.0) ||
       !(c->exposure_time > 0.0 && c->exposure_time <= 1.0))
+    return CS_ERR_ARG;
+  if (!name_ok (c->window, CS_SPECTRA_ILLUMINANT) ||
+      !(c->window_intensity >= 0.0 && c->window_intensity <= 100.0))
+    return CS_ERR_ARG;
+  double wl = sqrt (c->window_dir[0] * c->window_dir[0] +
+      c->window_dir[1] * c->window_dir[1] + c->window_dir[2] * c->window_dir[2]);
+  const double *wr = c->window_rect;
+  if (!finite3 (c->window_dir) || !(wl > 1e-6) || !(c->window_dir[0] < -1e-3 * wl) ||
+      !(wr[0] > -c->room_back && wr[0] < wr[1] && wr[1] < c->room_front) ||
+      !(wr[2] > c->floor_y && wr[2] < wr[3] && wr[3] < c->ceiling_y))
     return CS_ERR_ARG;
   if (!(c->exposure > 0.0 && c->exposure <= 100.0) ||
       !(c->noise_shot >= 0.0 && c->noise_shot <= 0.1) ||
@@ -327,11 +349,16 @@ cs_scene_create (const cs_scene_config *cfg, cs_scene **out)
   }
   cs_spectra_get (CS_SPECTRA_ILLUMINANT, cfg->lamp, s->lamp_spd);
   cs_spectra_get (CS_SPECTRA_ILLUMINANT, cfg->ambient, s->amb_spd);
+  cs_spectra_get (CS_SPECTRA_ILLUMINANT, cfg->window, s->win_spd);
 
   double l = sqrt (cfg->light_dir[0] * cfg->light_dir[0] +
       cfg->light_dir[1] * cfg->light_dir[1] + cfg->light_dir[2] * cfg->light_dir[2]);
   for (int i = 0; i < 3; i++)
     s->light[i] = cfg->light_dir[i] / l;
+  double wn = sqrt (cfg->window_dir[0] * cfg->window_dir[0] +
+      cfg->window_dir[1] * cfg->window_dir[1] + cfg->window_dir[2] * cfg->window_dir[2]);
+  for (int i = 0; i < 3; i++)
+    s->sun[i] = cfg->window_dir[i] / wn;
 
   /* Normal deviates (Box-Muller) from a generator seeded by the scene seed. */
   uint64_t st = cfg->seed ^ 0x5CE4E5B9D1B54A32ull;
@@ -413,6 +440,7 @@ light_at (const cs_scene *s, double t, cs_scene_light *o)
   memset (o, 0, sizeof *o);
   o->lamp_intensity = c->lamp_intensity;
   o->ambient_intensity = c->ambient_intensity;
+  o->window_intensity = c->window_intensity;
   o->lamp_on = true;
   switch (c->lighting) {
     case CS_LIGHT_LIGHTS_OFF:
@@ -420,6 +448,7 @@ light_at (const cs_scene *s, double t, cs_scene_light *o)
               t < c->event_time + c->off_duration)) {
         o->lamp_on = false;
         o->lamp_intensity = c->off_level * c->lamp_intensity;
+        o->ambient_intensity = c->off_ambient * c->ambient_intensity;
       }
       break;
     case CS_LIGHT_TEMPERATURE_SWEEP: {
@@ -664,6 +693,26 @@ wall_material (int face, float a, float b)
 
 /* ---------------------------------------------------------------- render */
 
+/* Is the world point P in the window's beam? The ray P + s·D (D towards the sun,
+ * D[0] < 0) must leave the room through the opening wr = z0, z1, y0, y1 in the left
+ * wall x = −rw, and not pass the ball (centre S, radius R) on the way. */
+static inline bool
+in_window_beam (const float P[3], const float D[3], float rw, const float wr[4],
+    const float S[3], float R)
+{
+  float sd = (-rw - P[0]) / D[0];
+  if (!(sd > 0.0f))
+    return false;
+  float qz = P[2] + sd * D[2], qy = P[1] + sd * D[1];
+  if (qz < wr[0] || qz > wr[1] || qy < wr[2] || qy > wr[3])
+    return false;
+  float w[3] = {S[0] - P[0], S[1] - P[1], S[2] - P[2]};
+  float sl = w[0] * D[0] + w[1] * D[1] + w[2] * D[2];
+  if (sl > 0.0f && sl < sd && w[0] * w[0] + w[1] * w[1] + w[2] * w[2] - sl * sl < R * R)
+    return false;
+  return true;
+}
+
 cs_status
 cs_scene_render (cs_scene *s, double t, double pan, double tilt,
     uint8_t *out, int stride, cs_pixfmt format,
@@ -701,27 +750,35 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
     cs_spectra_cct_light (gt.light.cct, lamp);
   else
     memcpy (lamp, s->lamp_spd, sizeof lamp);
-  double wl[3], wa[3];
+  double wl[3], wa[3], ww[3];
   cs_spectra_camera_raw (NULL, lamp, wl);
   cs_spectra_camera_raw (NULL, s->amb_spd, wa);
+  cs_spectra_camera_raw (NULL, s->win_spd, ww);
   const double *M = s->ccm;
   /* output G of a white under each light at intensity 1 (after balance and matrix) */
   double gl = M[3] * s->wb[0] * wl[0] + M[4] * s->wb[1] * wl[1] + M[5] * s->wb[2] * wl[2];
   double ga = M[3] * s->wb[0] * wa[0] + M[4] * s->wb[1] * wa[1] + M[5] * s->wb[2] * wa[2];
+  double gw = M[3] * s->wb[0] * ww[0] + M[4] * s->wb[1] * ww[1] + M[5] * s->wb[2] * ww[2];
   double kl = gl > 0.0 ? k->exposure * gt.light.lamp_intensity / gl : 0.0;
   double ka = ga > 0.0 ? k->exposure * gt.light.ambient_intensity / ga : 0.0;
-  float body_l[MAT_N][3], body_a[MAT_N][3], spec[3];
+  double kw = gw > 0.0 ? k->exposure * gt.light.window_intensity / gw : 0.0;
+  const bool win = kw > 0.0;
+  float body_l[MAT_N][3], body_a[MAT_N][3], body_w[MAT_N][3], spec[3];
   for (int m = 0; m < MAT_N; m++) {
-    double rl[3], ra[3];
+    double rl[3], ra[3], rw[3] = {0, 0, 0};
     cs_spectra_camera_raw (s->refl[m], lamp, rl);
     cs_spectra_camera_raw (s->refl[m], s->amb_spd, ra);
+    if (win)
+      cs_spectra_camera_raw (s->refl[m], s->win_spd, rw);
     for (int c = 0; c < 3; c++) {
       rl[c] *= s->wb[c];
       ra[c] *= s->wb[c];
+      rw[c] *= s->wb[c];
     }
     for (int c = 0; c < 3; c++) {
       body_l[m][c] = (float) (kl * (M[3 * c] * rl[0] + M[3 * c + 1] * rl[1] + M[3 * c + 2] * rl[2]));
       body_a[m][c] = (float) (ka * (M[3 * c] * ra[0] + M[3 * c + 1] * ra[1] + M[3 * c + 2] * ra[2]));
+      body_w[m][c] = (float) (kw * (M[3 * c] * rw[0] + M[3 * c + 1] * rw[1] + M[3 * c + 2] * rw[2]));
     }
   }
   for (int c = 0; c < 3; c++) {
@@ -736,18 +793,20 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
   double blur_px = (fabs (pan_rate) * k->fx + fabs (tilt_rate) * k->fy) * te * DEG;
   const int np = blur_px < 1.0 ? 1 : (blur_px < 4.0 ? 2 : MAX_SUBPOSES);
   frame_axes axs[MAX_SUBPOSES];
-  float Lcs[MAX_SUBPOSES][3], Cs[MAX_SUBPOSES][3], Ucs[MAX_SUBPOSES][3];
+  float Lcs[MAX_SUBPOSES][3], Cs[MAX_SUBPOSES][3], Ucs[MAX_SUBPOSES][3], Wcs[MAX_SUBPOSES][3];
   int sbox[MAX_SUBPOSES][4];
   bool sphk[MAX_SUBPOSES];
   for (int kp = 0; kp < np; kp++) {
     double f = np == 1 ? 0.0 : (double) kp / (np - 1) - 0.5;
-    double cam[3], lc[3], uc[3];
+    double cam[3], lc[3], uc[3], wc[3];
     const double up[3] = {0.0, 1.0, 0.0};
     axes_for (pan + pan_rate * te * f, tilt + tilt_rate * te * f, &axs[kp]);
     to_cam (&axs[kp], s->light, lc);
     to_cam (&axs[kp], gt.world, cam);
     to_cam (&axs[kp], up, uc);
+    to_cam (&axs[kp], s->sun, wc);
     for (int i = 0; i < 3; i++) {
+      Wcs[kp][i] = (float) wc[i];
       Lcs[kp][i] = (float) lc[i];
       Cs[kp][i] = (float) cam[i];
       Ucs[kp][i] = (float) uc[i];
@@ -765,6 +824,18 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
   face_k[FACE_CEIL] = fmaxf (0.0f, -L[1]);
   /* hemispherical ambient, brighter from above: 0.75 + 0.25·(n·up) */
   float face_a[N_FACES] = {0.75f, 0.75f, 0.75f, 0.75f, 1.0f, 0.5f};
+  /* the window's beam: Lambertian factor per face (the left wall, which holds the
+   * opening, faces away from it) */
+  const float D[3] = {(float) s->sun[0], (float) s->sun[1], (float) s->sun[2]};
+  const float WR[4] = {(float) k->window_rect[0], (float) k->window_rect[1],
+    (float) k->window_rect[2], (float) k->window_rect[3]};
+  float face_w[N_FACES];
+  face_w[FACE_FRONT] = fmaxf (0.0f, -D[2]);
+  face_w[FACE_BACK] = fmaxf (0.0f, D[2]);
+  face_w[FACE_LEFT] = fmaxf (0.0f, D[0]);
+  face_w[FACE_RIGHT] = fmaxf (0.0f, -D[0]);
+  face_w[FACE_FLOOR] = fmaxf (0.0f, D[1]);
+  face_w[FACE_CEIL] = fmaxf (0.0f, -D[1]);
   const float RW = (float) k->room_half_width, RF = (float) k->room_front;
   const float RB = (float) k->room_back, FY = (float) k->floor_y, CY = (float) k->ceiling_y;
   const float S[3] = {(float) gt.world[0], (float) gt.world[1], (float) gt.world[2]};
@@ -834,6 +905,7 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
       }
       for (int kp = 0; kp < np; kp++) {
       const float *C = Cs[kp], *Lc = Lcs[kp], *Uc = Ucs[kp], *d0 = d0s[kp], *dd = dds[kp];
+      const float *Wc = Wcs[kp];
       float cov = 0.0f, scol[3] = {0, 0, 0}, pc[3];
       if (sph_rows[kp] && x >= sbox[kp][0] && x <= sbox[kp][2]) {
         /* centre ray decides the mask; the centre plus four sub-pixel rays give the
@@ -871,8 +943,21 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
             if (ndh > 0.0f)
               ks = powf (ndh, half_shin);
           }
+          float kwb = 0.0f;
+          if (win) {
+            float ndw = n[0] * Wc[0] + n[1] * Wc[1] + n[2] * Wc[2];
+            if (ndw > 0.0f) {
+              const frame_axes *ax = &axs[kp];
+              float P[3];
+              for (int i = 0; i < 3; i++)
+                P[i] = (float) (p[0] * ax->r[i] + p[1] * ax->u[i] + p[2] * ax->f[i]);
+              if (in_window_beam (P, D, RW, WR, S, R))
+                kwb = ndw;
+            }
+          }
           for (int c = 0; c < 3; c++)
-            scol[c] = kb * body_l[MAT_TARGET][c] + amb * body_a[MAT_TARGET][c] + ks * spec[c];
+            scol[c] = kb * body_l[MAT_TARGET][c] + amb * body_a[MAT_TARGET][c] + ks * spec[c]
+                + kwb * body_w[MAT_TARGET][c];
         }
       }
       if (cov >= 1.0f) {
@@ -930,8 +1015,15 @@ cs_scene_render_moving (cs_scene *s, double t, double pan, double tilt,
             }
           }
         }
+        float kwf = 0.0f;
+        if (win && face_w[face] > 0.0f) {
+          const float P[3] = {th * d[0], th * d[1], th * d[2]};
+          if (in_window_beam (P, D, RW, WR, S, R))
+            kwf = face_w[face];
+        }
         for (int c = 0; c < 3; c++)
-          pc[c] = cov * scol[c] + (1.0f - cov) * (kb * body_l[m][c] + ka_f * body_a[m][c]);
+          pc[c] = cov * scol[c] + (1.0f - cov) * (kb * body_l[m][c] + ka_f * body_a[m][c]
+              + kwf * body_w[m][c]);
       }
       for (int c = 0; c < 3; c++)
         col[c] += pc[c];
