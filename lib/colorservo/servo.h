@@ -33,9 +33,16 @@
  *     K(k)   = α − â(k) for the desired poles (eq. 37–45, control.h)
  *     u(k)   = −K(k)·x̂(k) + u_ff(k),  u_ff = ω̂_t·T  (target-rate feed-forward;
  *              disable with feedforward = false for plain eq. 37)
- * Back to phase 1 (PI integrator preloaded for a bumpless transfer) when the model
- *   DIVERGES, or the target has been lost for more than lost_frames frames, or (with
- *   require_pose) the pose stops being measured.
+ *   Phase 2 also needs persistent excitation (min_excitation) and gains within
+ *   gain_bound.
+ * Back to phase 1 when the model DIVERGES, its gains leave gain_bound, the target has
+ *   been lost for more than lost_frames frames, or (with require_pose) the pose stops
+ *   being measured. The PI integrator is then preconditioned on the estimated target
+ *   rate ω̂_t (the rate that keeps the target centred), not on the last phase-2
+ *   command, so an oscillating feedback does not hand its swing over to the PI.
+ * Samples whose command was clamped by a rate or angle limit are not used for the
+ *   identification (the head did not do what u says: the model would learn the
+ *   saturation; a one-frame spike at max_rate corrupted the tilt model that way).
  * Target lost: phase 1 commands rate 0 (integrator frozen); phase 2 coasts on u_ff for
  *   coast_frames frames, then rate 0.
  * Limits, always: |rate| ≤ max_rate, and the next commanded angle pose + u stays in
@@ -85,6 +92,18 @@ typedef struct {
                            added to the PI command in phase 1 so that closed-loop data
                            excite the plant (identifiability), 0..max_rate (default 0) */
   uint32_t seed;        /* seed of the probing sequence, ≠ 0 (default 1) */
+  double min_excitation; /* deg/s, ≥ 0: persistent excitation required for phase 2:
+                           over the last ~2 s (exponential window of 60 frames) at least
+                           a quarter of the frames must have a rate command that far or
+                           farther from its running mean (default 2; one spike is not
+                           persistent). An axis whose target hardly moves (tilt on a
+                           horizontal pass-by) identifies its model from noise alone;
+                           with that model a single bad detection set the state feedback
+                           oscillating (main job, t ≈ 13 s): such an axis stays on the
+                           PI. 0 disables the check */
+  double gain_bound;    /* bound on |K1|, |K2| (eq. 45), > 0 (default 3): a model whose
+                           pole-placement gains exceed it is not used for phase 2 (and
+                           phase 2 falls back to the PI) */
   bool require_pose;    /* phase 2 only with a measured pose (default true): from the
                            integrated command alone the head's lag cannot be identified
                            and the target-rate estimate θ̂_t = pose + y then feeds back

@@ -27,7 +27,14 @@ struct cs_servo_axis {
   uint32_t lfsr;           /* probing sequence state */
   int prbs_hold;           /* frames the current probing level is held */
   double prbs;             /* current level, ±1 */
+  double ex_mean;          /* running mean of the rate command, deg/s */
+  double ex_frac;          /* running fraction of frames whose rate is min_excitation
+                              or more off that mean */
+  bool limited_prev;       /* the previous command was clamped */
 };
+
+#define EXCITATION_WINDOW 60.0   /* frames */
+#define EXCITATION_FRAC 0.25     /* of them off the mean by min_excitation or more */
 
 void
 cs_servo_config_default (cs_servo_config *c)
@@ -60,6 +67,8 @@ cs_servo_config_default (cs_servo_config *c)
   c->excitation = 0.0;
   c->seed = 1;
   c->require_pose = true;
+  c->min_excitation = 2.0;
+  c->gain_bound = 3.0;
 }
 
 static bool
@@ -97,6 +106,8 @@ cs_servo_config_validate (const cs_servo_config *c)
     return CS_ERR_ARG;
   if (!isfinite (c->excitation) || c->excitation < 0 || c->excitation > c->max_rate ||
       c->seed == 0)
+    return CS_ERR_ARG;
+  if (!isfinite (c->min_excitation) || c->min_excitation < 0 || !pos_fin (c->gain_bound))
     return CS_ERR_ARG;
   if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
@@ -209,6 +220,8 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->lfsr = ax->cfg.seed;
   ax->prbs_hold = 0;
   ax->prbs = 1.0;
+  ax->ex_mean = ax->ex_frac = 0.0;
+  ax->limited_prev = false;
 }
 
 /* Pseudo-random binary level, each held for 1–4 frames (xorshift32). */
@@ -355,7 +368,10 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     cs_ident_shift (ax->id, pose - ax->anchor);
     ax->anchor = pose;
   }
-  cs_ident_update (ax->id, -(pose - ax->anchor), ax->u_prev, NULL);   /* eq. 28–31 */
+  if (ax->limited_prev)
+    cs_ident_gap (ax->id);     /* the head did not follow u: not a sample of the plant */
+  else
+    cs_ident_update (ax->id, -(pose - ax->anchor), ax->u_prev, NULL);   /* eq. 28–31 */
   cs_ident_get (ax->id, &ax->model);
 
   /* 1. estimators */
@@ -402,16 +418,24 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
 
   /* 3. phase logic */
   const cs_ident_state ist = cs_ident_get_state (ax->id);
+  const bool gains_ok = fabs (ax->K[0]) <= c->gain_bound && fabs (ax->K[1]) <= c->gain_bound;
+  const bool excited = ax->frames >= EXCITATION_WINDOW && ax->ex_frac >= EXCITATION_FRAC;
+  const double *xt0 = cs_kalman_state (ax->tgt);
   if (ax->phase == CS_SERVO_PHASE_FEEDBACK) {
-    if (ist != CS_IDENT_CONVERGED || !ax->obs_valid || ax->lost > c->lost_frames ||
-        (c->require_pose && !in->pose_valid)) {
+    if (ist != CS_IDENT_CONVERGED || !ax->obs_valid || !gains_ok ||
+        ax->lost > c->lost_frames || (c->require_pose && !in->pose_valid)) {
       ax->phase = CS_SERVO_PHASE_PI;
+      /* precondition the integrator on the target rate (the rate that keeps the
+       * target centred), not on the last feedback command, which may be swinging */
+      const double w0 = ax->tgt_init && isfinite (xt0[1]) ? xt0[1] : 0.0;
       if (in->valid)
-        cs_pi_preload (&ax->pi, in->y, ax->u_prev / T);     /* bumpless */
+        cs_pi_preload (&ax->pi, in->y, clampd (w0 + c->kp * in->y, -c->max_rate,
+                c->max_rate));
       else
         cs_pi_reset (&ax->pi);
     }
-  } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid &&
+  } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid && gains_ok &&
+      (excited || c->min_excitation == 0) &&
       ax->frames >= c->init_frames && (in->pose_valid || !c->require_pose)) {
     ax->phase = CS_SERVO_PHASE_FEEDBACK;
   }
@@ -462,6 +486,13 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     ax->setpoint = clampd (ax->setpoint, c->min_angle, c->max_angle);
   }
   ax->u_prev = u;
+  ax->limited_prev = limited;
+  /* persistent excitation: running variance of the rate command */
+  {
+    const double lam = 1.0 / EXCITATION_WINDOW, d = rate - ax->ex_mean;
+    ax->ex_frac += lam * ((fabs (d) >= c->min_excitation ? 1.0 : 0.0) - ax->ex_frac);
+    ax->ex_mean += lam * d;
+  }
   /* observer input: the share of u not spent following the target, in both phases
    * (so the observer is already consistent when phase 2 starts) */
   ax->ufb_prev = u - (c->feedforward && (in->valid || ax->lost <= c->coast_frames) ?

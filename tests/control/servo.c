@@ -298,6 +298,68 @@ START_TEST (test_lost_fallback)
 }
 END_TEST
 
+START_TEST (test_static_axis_spike)
+{
+  /* An axis whose target hardly moves (tilt on a horizontal pass-by) gives the
+   * identification almost no excitation: its model converges on noise. One bad
+   * detection (an 8° spike for one frame) then drove that model's state feedback
+   * into an oscillation, the divergence fall-back handed the oscillating command to
+   * the PI and the PI kept swinging (the main job: ±40 deg/s, ±8° at t ≈ 13 s). Now
+   * the axis stays on the PI without persistent excitation, and a fall-back does not
+   * carry the oscillation over. */
+  cs_plant_config pc;
+  cs_plant_config_default (&pc);
+  pc.traj.type = CS_TRAJ_STATIC;
+  pc.traj.p0[0] = 0.0;
+  pc.traj.p0[1] = 0.05;
+  pc.traj.p0[2] = 3.0;
+  pc.seed = 5;
+  cs_plant *pl;
+  ck_assert_int_eq (cs_plant_create (&pc, &pl), CS_OK);
+  cs_servo_config sc;
+  cs_servo_config_default (&sc);
+  sc.min_angle = -60;
+  sc.max_angle = 60;
+  cs_servo_axis *ax;
+  ck_assert_int_eq (cs_servo_axis_create (&sc, &ax), CS_OK);
+  cs_servo_axis_reset (ax, cs_head_get_pose (cs_plant_head (pl)).tilt);
+  const int n = 450, spike = 300;
+  int phase2 = 0;
+  double max_rate = 0, pmin = 1e9, pmax = -1e9;
+  for (int k = 0; k < n; k++) {
+    cs_target m;
+    cs_plant_truth tr;
+    ck_assert_int_eq (cs_plant_observe (pl, &m, &tr), CS_OK);
+    double a = 0, b = 0;
+    if (!m.lost)
+      cs_camera_pixel_to_angles (&pc.camera, m.cx, m.cy, &a, &b);
+    if (k == spike)
+      b += 8.0;                      /* one bad detection */
+    cs_servo_input in = { b, !m.lost, tr.pose.tilt, true, T };
+    cs_servo_output o;
+    ck_assert_int_eq (cs_servo_axis_step (ax, &in, &o), CS_OK);
+    ck_assert (isfinite (o.rate));
+    if (o.phase == CS_SERVO_PHASE_FEEDBACK)
+      phase2++;
+    if (k > spike)
+      ck_assert_msg (tr.visible && !m.lost, "frame %d: the target left the view", k);
+    if (k >= spike + 30) {           /* a second after the spike */
+      max_rate = fmax (max_rate, fabs (o.rate));
+      pmin = fmin (pmin, tr.pose.tilt);
+      pmax = fmax (pmax, tr.pose.tilt);
+    }
+    cs_head_move (cs_plant_head (pl), 0, o.rate);
+    ck_assert_int_eq (cs_plant_step (pl, T), CS_OK);
+  }
+  printf ("static axis + spike: %d frames in phase 2, from 1 s after the spike max |rate| "
+      "%.2f deg/s, pose swing %.3f deg\n", phase2, max_rate, pmax - pmin);
+  ck_assert_msg (max_rate < 5.0, "still moving at %.2f deg/s after the spike", max_rate);
+  ck_assert_msg (pmax - pmin < 0.5, "pose swings %.3f deg after the spike", pmax - pmin);
+  cs_servo_axis_destroy (ax);
+  cs_plant_destroy (pl);
+}
+END_TEST
+
 START_TEST (test_live_config)
 {
   cs_servo_config sc;
@@ -363,7 +425,7 @@ START_TEST (test_bad_config)
   ck_assert_int_eq (cs_servo_axis_create (NULL, &ax), CS_ERR_ARG);
   ck_assert_ptr_null (ax);
   ck_assert_int_eq (cs_servo_axis_create (&ok, NULL), CS_ERR_ARG);
-  for (int i = 0; i < 22; i++) {
+  for (int i = 0; i < 25; i++) {
     cs_servo_config c = ok;
     switch (i) {
       case 0: c.period = 0; break;
@@ -388,6 +450,9 @@ START_TEST (test_bad_config)
       case 19: c.target_r = 0; break;
       case 20: c.excitation = -1; break;
       case 21: c.seed = 0; break;
+      case 22: c.min_excitation = -1; break;
+      case 23: c.gain_bound = 0; break;
+      case 24: c.gain_bound = NAN; break;
     }
     ck_assert_msg (cs_servo_config_validate (&c) == CS_ERR_ARG, "case %d accepted", i);
     ck_assert_msg (cs_servo_axis_create (&c, &ax) == CS_ERR_ARG, "case %d created", i);
@@ -448,6 +513,7 @@ main (void)
   tcase_add_test (tc, test_limits_hold);
   tcase_add_test (tc, test_never_nan);
   tcase_add_test (tc, test_lost_fallback);
+  tcase_add_test (tc, test_static_axis_spike);
   tcase_add_test (tc, test_live_config);
   tcase_add_test (tc, test_bad_config);
   tcase_add_test (tc, test_trajectories);
