@@ -1141,6 +1141,25 @@ blob_failed:
   return GST_FLOW_ERROR;
 }
 
+/* GstVideoFilter only warns about a buffer it cannot map as a frame and lets it
+ * through (GST_FLOW_OK): a buffer shorter than the caps say is a stream error here. */
+static GstFlowReturn
+gst_color_classify_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
+{
+  GstVideoFilter *filter = GST_VIDEO_FILTER (trans);
+  const gsize need = GST_VIDEO_INFO_SIZE (&filter->in_info);
+  const gsize have = gst_buffer_get_size (buf);
+  if (filter->negotiated && !gst_buffer_get_video_meta (buf) && have < need) {
+    GST_ELEMENT_ERROR (trans, STREAM, FORMAT, ("Buffer too short for its caps"),
+        ("%" G_GSIZE_FORMAT " bytes, a %dx%d %s frame needs %" G_GSIZE_FORMAT, have,
+            GST_VIDEO_INFO_WIDTH (&filter->in_info),
+            GST_VIDEO_INFO_HEIGHT (&filter->in_info),
+            GST_VIDEO_INFO_NAME (&filter->in_info), need));
+    return GST_FLOW_ERROR;
+  }
+  return GST_BASE_TRANSFORM_CLASS (parent_class)->transform_ip (trans, buf);
+}
+
 /* ---- class ------------------------------------------------------------------------ */
 
 static void gst_color_classify_set_property (GObject * object, guint prop_id,
@@ -1261,6 +1280,7 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
   trans_class->start = GST_DEBUG_FUNCPTR (gst_color_classify_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_color_classify_stop);
   trans_class->src_event = GST_DEBUG_FUNCPTR (gst_color_classify_src_event);
+  trans_class->transform_ip = GST_DEBUG_FUNCPTR (gst_color_classify_transform_ip);
   vfilter_class->set_info = GST_DEBUG_FUNCPTR (gst_color_classify_set_info);
   vfilter_class->transform_frame_ip =
       GST_DEBUG_FUNCPTR (gst_color_classify_transform_frame_ip);

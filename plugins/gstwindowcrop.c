@@ -472,6 +472,25 @@ gst_window_crop_get_unit_size (GstBaseTransform * trans, GstCaps * caps, gsize *
   return TRUE;
 }
 
+/* Like the default (unit size = one frame), but a buffer shorter than its caps is
+ * refused without the default's g_warning: the frame would be read past its end. */
+static gboolean
+gst_window_crop_transform_size (GstBaseTransform * trans, GstPadDirection direction,
+    GstCaps * caps, gsize size, GstCaps * othercaps, gsize * othersize)
+{
+  GstVideoInfo info, other;
+  if (!gst_video_info_from_caps (&info, caps) ||
+      !gst_video_info_from_caps (&other, othercaps))
+    return FALSE;
+  if (size < GST_VIDEO_INFO_SIZE (&info)) {
+    GST_WARNING_OBJECT (trans, "%" G_GSIZE_FORMAT "-byte buffer, its caps say %"
+        G_GSIZE_FORMAT, size, GST_VIDEO_INFO_SIZE (&info));
+    return FALSE;
+  }
+  *othersize = GST_VIDEO_INFO_SIZE (&other);
+  return TRUE;
+}
+
 static gboolean
 gst_window_crop_transform_meta (GstBaseTransform * trans, GstBuffer * outbuf,
     GstMeta * meta, GstBuffer * inbuf)
@@ -502,6 +521,11 @@ gst_window_crop_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   if (!self->negotiated || !self->pred) {
     GST_OBJECT_UNLOCK (self);
     goto not_negotiated;
+  }
+  if (!gst_buffer_get_video_meta (buf) &&
+      gst_buffer_get_size (buf) < GST_VIDEO_INFO_SIZE (&self->in_info)) {
+    GST_OBJECT_UNLOCK (self);
+    goto too_short;
   }
   gst_window_crop_current_window_locked (self, &w);
   self->frames_since_feedback++;
@@ -535,6 +559,15 @@ not_negotiated:
 map_failed:
   {
     GST_ELEMENT_ERROR (self, STREAM, FAILED, (NULL), ("cannot map the frame to draw"));
+    return GST_FLOW_ERROR;
+  }
+too_short:
+  {
+    /* the window meta would describe pixels the buffer does not hold */
+    GST_ELEMENT_ERROR (self, STREAM, FORMAT, ("Buffer too short for its caps"),
+        ("%" G_GSIZE_FORMAT " bytes, a %dx%d frame needs %" G_GSIZE_FORMAT,
+            gst_buffer_get_size (buf), GST_VIDEO_INFO_WIDTH (&self->in_info),
+            GST_VIDEO_INFO_HEIGHT (&self->in_info), GST_VIDEO_INFO_SIZE (&self->in_info)));
     return GST_FLOW_ERROR;
   }
 }
@@ -834,6 +867,7 @@ gst_window_crop_class_init (GstWindowCropClass * klass)
   trans_class->transform_caps = GST_DEBUG_FUNCPTR (gst_window_crop_transform_caps);
   trans_class->set_caps = GST_DEBUG_FUNCPTR (gst_window_crop_set_caps);
   trans_class->get_unit_size = GST_DEBUG_FUNCPTR (gst_window_crop_get_unit_size);
+  trans_class->transform_size = GST_DEBUG_FUNCPTR (gst_window_crop_transform_size);
   trans_class->transform_meta = GST_DEBUG_FUNCPTR (gst_window_crop_transform_meta);
   trans_class->before_transform = GST_DEBUG_FUNCPTR (gst_window_crop_before_transform);
   trans_class->transform = GST_DEBUG_FUNCPTR (gst_window_crop_transform);

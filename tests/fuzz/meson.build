@@ -7,6 +7,7 @@ fuzz_targets = {
   'ptcmd' : ['lib/ptcmd.c', 'lib/common.c'],
   'model' : ['lib/model/modelfile.c', 'lib/model/update.c', 'lib/common.c'],
   'ptz' : ['lib/ptz/codec.c', 'lib/ptz/server.c', 'lib/head.c', 'lib/common.c'],
+  'camera' : ['lib/control/camera.cpp', 'lib/common.c'],
 }
 if clang.found()
   foreach name, srcs : fuzz_targets
