@@ -258,6 +258,9 @@ static const struct { gint w, h; } sizes[] = {
   {1, 1}, {2, 2}, {641, 479}, {1, 480}, {639, 1}, {3, 5}, {17, 13},
 };
 static const gchar *formats[] = { "RGB", "BGRx", "BGR", "xRGB" };
+static const gdouble bad_values[] = { NAN, INFINITY, -INFINITY, 1e308, -1e308, 1e20,
+  -1e20, 0.0, -0.0, 1e-300, DBL_MIN, 4.9e-324, 2147483648.0, -2147483649.0
+};
 
 /* ---- colorclassify ---------------------------------------------------------------- */
 
@@ -364,12 +367,40 @@ GST_START_TEST (test_classify_bad_window_meta)
 
 GST_END_TEST;
 
+/* Window feedback (upstream, from targetservo) with non-finite or huge shifts. */
+GST_START_TEST (test_classify_bad_feedback)
+{
+  GstHarness *h = classify_harness ("overlay");
+  g_object_set (h->element, "update", TRUE, "update-interval", 1, NULL);
+  set_caps (h, "RGB", 96, 72);
+  guint64 n = 0;
+  push_check (h, "RGB", 96, 72, FILL_BALL, n++);
+  for (guint v = 0; v < G_N_ELEMENTS (bad_values); v++) {
+    for (int k = 0; k < 2; k++) {
+      GstEvent *ev = gst_event_new_custom (GST_EVENT_CUSTOM_UPSTREAM,
+          gst_structure_new (GST_CS_EVENT_WINDOW_FEEDBACK,
+              "lost", G_TYPE_BOOLEAN, FALSE, "cx", G_TYPE_DOUBLE, bad_values[v],
+              "cy", G_TYPE_DOUBLE, 36.0, "sigma-x", G_TYPE_DOUBLE, bad_values[v],
+              "sigma-y", G_TYPE_DOUBLE, 3.0, "radius", G_TYPE_DOUBLE, bad_values[v],
+              "shift-x", G_TYPE_DOUBLE, k ? 1.0 : bad_values[v],
+              "shift-y", G_TYPE_DOUBLE, bad_values[v], NULL));
+      fail_unless (gst_harness_push_upstream_event (h, ev));
+      push_check (h, "RGB", 96, 72, FILL_BALL, n++);
+    }
+  }
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
 GST_START_TEST (test_classify_learn_tiny)
 {
   learn_model_once ();
   static const struct { gint w, h; const gchar *region; } cases[] = {
     {1, 1, NULL}, {2, 2, NULL}, {1, 480, NULL}, {639, 1, NULL},
     {40, 30, "1000,1000,10,10"}, {40, 30, "30,20,100,100"},
+    {40, 30, "2147483647,2147483647,2147483647,2147483647"},
+    {40, 30, "0,0,2147483647,2147483647"}, {40, 30, "39,29,1,1"},
   };
   for (guint c = 0; c < G_N_ELEMENTS (cases); c++) {
     gchar *path = g_build_filename (tmp_dir, "tiny.csm", NULL);
@@ -434,10 +465,6 @@ send_feedback (GstHarness * h, gboolean lost, gdouble cx, gdouble cy, gdouble si
   fail_unless (gst_harness_push_upstream_event (h, ev));
 }
 
-static const gdouble bad_values[] = { NAN, INFINITY, -INFINITY, 1e308, -1e308, 1e20,
-  -1e20, 0.0, -0.0, 1e-300, DBL_MIN, 4.9e-324, 2147483648.0, -2147483649.0
-};
-
 GST_START_TEST (test_crop_sizes)
 {
   const gboolean crop = __i__ & 1, draw = (__i__ >> 1) & 1;
@@ -480,6 +507,31 @@ GST_START_TEST (test_crop_caps_change)
       send_feedback (h, FALSE, 600, 450, 4, 0);
       push_check (h, seq[i].f, seq[i].w, seq[i].h, FILL_NOISE, n);
     }
+  }
+  gst_harness_teardown (h);
+}
+
+GST_END_TEST;
+
+/* Input ROI metas anywhere (crop mode translates them into the crop). */
+GST_START_TEST (test_crop_extreme_rois)
+{
+  GstHarness *h = crop_harness (__i__, FALSE);
+  set_caps (h, "RGB", 64, 48);
+  static const guint rois[][4] = {
+    {0, 0, 0, 0}, {G_MAXUINT, G_MAXUINT, G_MAXUINT, G_MAXUINT},
+    {G_MAXINT, 0, 10, 10}, {0x80000000u, 0x80000000u, 5, 5}, {10, 10, G_MAXINT, G_MAXINT},
+    {63, 47, 1, 1}, {64, 48, 1, 1}, {G_MAXUINT - 4, 3, 10, 10},
+  };
+  for (guint i = 0; i < G_N_ELEMENTS (rois); i++) {
+    GstBuffer *b = make_frame ("RGB", 64, 48, FILL_NOISE, i);
+    fail_unless (gst_buffer_add_video_region_of_interest_meta (b, "target", rois[i][0],
+            rois[i][1], rois[i][2], rois[i][3]) != NULL);
+    fail_unless_equals_int (gst_harness_push (h, b), GST_FLOW_OK);
+    GstBuffer *out = gst_harness_pull (h);
+    check_metas_finite (out);
+    check_out_size (h, out);
+    gst_buffer_unref (out);
   }
   gst_harness_teardown (h);
 }
@@ -680,8 +732,10 @@ GST_START_TEST (test_servo_bad_targets)
         t.cx = bad_values[v];
       else if (field == 1)
         t.cy = bad_values[v];
-      else
+      else {
         t.radius = t.major = t.minor = bad_values[v];
+        t.bbox = (cs_rect) { G_MININT, G_MAXINT, G_MAXINT, G_MAXINT };
+      }
       servo_step (&s, gst_buffer_new_allocate (NULL, 64, NULL), &t, k);
     }
   }
@@ -715,11 +769,13 @@ badinput_suite (void)
   tcase_add_loop_test (tc, test_classify_sizes_and_fills, 0, G_N_ELEMENTS (displays));
   tcase_add_loop_test (tc, test_classify_caps_change, 0, 2);
   tcase_add_test (tc, test_classify_bad_window_meta);
+  tcase_add_test (tc, test_classify_bad_feedback);
   tcase_add_test (tc, test_classify_learn_tiny);
   tcase_add_test (tc, test_classify_short_buffers);
   tcase_add_test (tc, test_classify_double_props);
   tcase_add_loop_test (tc, test_crop_sizes, 0, 4);
   tcase_add_loop_test (tc, test_crop_caps_change, 0, 2);
+  tcase_add_loop_test (tc, test_crop_extreme_rois, 0, 2);
   tcase_add_loop_test (tc, test_crop_short_buffers, 0, 4);
   tcase_add_loop_test (tc, test_crop_double_props, 0, 2);
   tcase_add_test (tc, test_servo_sizes_and_caps);
