@@ -55,6 +55,14 @@
  * - "pantiltsink-link", on connect and on loss:
  *     connected (gboolean), device (string), reason (string, the system's error text
  *     when connected is FALSE), reconnects (guint64)
+ * - "pantiltsink-link-down", once per outage (besides the warning), when the link
+ *     cannot be opened or is lost (peer closed, write timeout, read error):
+ *     device (string), reason (string, the system's error text), reconnects (guint64,
+ *     reconnections so far)
+ * - "pantiltsink-link-up", on every connect, the first one included:
+ *     device (string), reconnects (guint64, 0 on the first connect), down-time
+ *     (guint64, ns the link was down before this connect; 0 on a first connect that
+ *     never failed)
  *
  * ## Example launch line
  * |[
@@ -219,8 +227,12 @@ current_running_time (GstPanTiltSink * self)
   return rt;
 }
 
+/* "pantiltsink-link" (both directions) plus the explicit "pantiltsink-link-down" /
+ * "pantiltsink-link-up" messages; down_us: how long the link was down before this
+ * connect (0 for the first connect and for a loss). */
 static void
-post_link_message (GstPanTiltSink * self, gboolean connected, const gchar * reason)
+post_link_message (GstPanTiltSink * self, gboolean connected, const gchar * reason,
+    gint64 down_us)
 {
   guint64 n;
   g_mutex_lock (&self->lock);
@@ -232,6 +244,19 @@ post_link_message (GstPanTiltSink * self, gboolean connected, const gchar * reas
               "device", G_TYPE_STRING, self->link_cfg.device,
               "reason", G_TYPE_STRING, reason ? reason : "",
               "reconnects", G_TYPE_UINT64, n, NULL)));
+  GstStructure *s;
+  if (connected)
+    s = gst_structure_new ("pantiltsink-link-up",
+        "device", G_TYPE_STRING, self->link_cfg.device,
+        "reconnects", G_TYPE_UINT64, n,
+        "down-time", G_TYPE_UINT64, (guint64) MAX (down_us, 0) * GST_USECOND, NULL);
+  else
+    s = gst_structure_new ("pantiltsink-link-down",
+        "device", G_TYPE_STRING, self->link_cfg.device,
+        "reason", G_TYPE_STRING, reason ? reason : "",
+        "reconnects", G_TYPE_UINT64, n, NULL);
+  gst_element_post_message (GST_ELEMENT (self),
+      gst_message_new_element (GST_OBJECT (self), s));
 }
 
 /* Writes bytes; on a fault closes the link and returns FALSE. */
@@ -563,6 +588,7 @@ writer_thread (gpointer data)
   gint64 next_connect = 0;
   gboolean outage_reported = FALSE, ever_connected;
   gint64 connected_at = g_get_monotonic_time ();
+  gint64 down_at = 0;                          /* when the current outage began */
   Limits lim;
 
   g_mutex_lock (&self->lock);
@@ -621,7 +647,8 @@ writer_thread (gpointer data)
           GST_ELEMENT_WARNING (self, RESOURCE, OPEN_READ_WRITE,
               ("Could not open pan-tilt link %s, retrying", self->link_cfg.device),
               ("%s", fault));
-          post_link_message (self, FALSE, fault);
+          down_at = g_get_monotonic_time ();
+          post_link_message (self, FALSE, fault, 0);
         }
         GST_DEBUG_OBJECT (self, "connect failed: %s; next try in %d ms", fault, backoff);
         g_clear_pointer (&fault, g_free);
@@ -641,7 +668,9 @@ writer_thread (gpointer data)
       outage_reported = FALSE;
       connected_at = g_get_monotonic_time ();
       GST_INFO_OBJECT (self, "link %s up", self->link_cfg.device);
-      post_link_message (self, TRUE, NULL);
+      post_link_message (self, TRUE, NULL,
+          down_at ? g_get_monotonic_time () - down_at : 0);
+      down_at = 0;
       /* Re-send where the head should be (it may have been power-cycled). */
       if (self->have_sp && self->motion != GST_PAN_TILT_SINK_DIRECT &&
           !update_setpoint (self, &lim, g_get_monotonic_time (), TRUE, &fault))
@@ -699,7 +728,8 @@ writer_thread (gpointer data)
       outage_reported = TRUE;
       GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
           ("Pan-tilt link %s lost, reconnecting", self->link_cfg.device), ("%s", fault));
-      post_link_message (self, FALSE, fault);
+      down_at = g_get_monotonic_time ();
+      post_link_message (self, FALSE, fault, 0);
     }
     g_free (fault);
     /* A link that worked for a while retries fast; one that fails right after each
@@ -893,6 +923,8 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
       }
       GST_INFO_OBJECT (self, "initial open failed (%s); the writer retries", fault);
       g_free (fault);
+    } else {
+      post_link_message (self, TRUE, NULL, 0);
     }
   }
 

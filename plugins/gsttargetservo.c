@@ -35,7 +35,8 @@
  * take speed commands) the line is `mode=vel` with pan_rate/tilt_rate in deg/s (pan
  * and tilt carry the integrated setpoint for information); with command=abs it is
  * `mode=abs` with the setpoint in degrees and the rate limits as pan_rate/tilt_rate.
- * A lost target gives rate 0 (vel) or an unchanged setpoint (abs) after coasting.
+ * A lost target gives rate 0 (vel) or an unchanged setpoint (abs) after coasting, and
+ * is held so once declared lost (see "targetservo-lost" below).
  * In #GstTargetServo:mode=static nothing is sent on the control pad.
  *
  * The "colorservo/head-pose" event arriving upstream on the control pad (pantiltsink
@@ -86,6 +87,22 @@
  * * `distance` (#gdouble): filtered camera–target distance, m (0 until known)
  * * `x`, `y`, `z` (#gdouble): target position, m (x right, y up, z forward at pan =
  *   tilt = 0)
+ *
+ * Loop faults are posted whatever message-interval is:
+ *
+ * * "targetservo-lost", once, when the target has been missing for
+ *   #GstTargetServo:lost-frames consecutive frames: `timestamp`, `running-time`
+ *   (#guint64, ns, of that frame), `frame` (#guint64), `lost-frames` (#guint64, the
+ *   frames missing so far), `alpha`, `beta` (#gdouble, where it was last seen, deg),
+ *   `pan`, `tilt` (#gdouble, head pose, deg). From then on the head is held: the
+ *   command is rate 0 (command=vel) or the setpoint of that moment (command=abs)
+ *   until the target is back. (Before that, the servo itself sends rate 0 in phase 1,
+ *   and in phase 2 coasts on the target-rate feed-forward for 5 frames, then rate 0.)
+ * * "targetservo-reacquired", on the first frame with the target after a
+ *   "targetservo-lost": `timestamp`, `running-time`, `frame` (#guint64), `gap-frames`
+ *   (#guint64, frames the target was missing), `gap` (#guint64, ns from the first
+ *   missing frame to this one, by PTS; GST_CLOCK_TIME_NONE without PTS), `alpha`,
+ *   `beta`, `pan`, `tilt` (#gdouble, deg).
  *
  * ## Telemetry
  *
@@ -233,6 +250,10 @@ struct _GstTargetServo
   GstClockTime last_pts;
   gdouble last_alpha, last_beta;
   gdouble reports_per_frame;   /* running mean (streaming thread) */
+  guint64 lost_run;            /* consecutive frames without target */
+  gboolean lost_declared;      /* "targetservo-lost" posted, not reacquired yet */
+  GstClockTime lost_since;     /* PTS of the first frame of the current gap */
+  gdouble hold_pan, hold_tilt; /* setpoints held while lost (abs) */
   gboolean control_ready;      /* sticky events sent on the control pad */
   GstSegment segment;
 
@@ -603,6 +624,10 @@ gst_target_servo_start (GstBaseTransform * trans)
   self->last_pts = GST_CLOCK_TIME_NONE;
   self->last_alpha = self->last_beta = 0.0;
   self->reports_per_frame = 0.0;
+  self->lost_run = 0;
+  self->lost_declared = FALSE;
+  self->lost_since = GST_CLOCK_TIME_NONE;
+  self->hold_pan = self->hold_tilt = 0.0;
   self->configured = FALSE;
   self->control_ready = FALSE;
   gst_segment_init (&self->segment, GST_FORMAT_UNDEFINED);
@@ -754,6 +779,7 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   pose_arrival_us = self->pose_arrival_us;
   reports = self->reports_pending;
   self->reports_pending = 0;
+  const guint64 lost_frames = (guint64) MAX (self->lost_frames, 1);
   GST_OBJECT_UNLOCK (self);
   /* running mean of head-pose reports per frame */
   self->reports_per_frame += 0.1 * (MIN (reports, 2) - self->reports_per_frame);
@@ -819,6 +845,38 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
       pan_pose = op.pose;
       tilt_pose = ot.pose;
     }
+  }
+
+  /* loop faults: the target lost for lost-frames frames is declared lost (message);
+   * the head is then held (rate 0, or the setpoint of that moment in abs mode) until
+   * the target is back (message with the gap) */
+  gboolean post_lost = FALSE, post_back = FALSE;
+  guint64 gap = 0;
+  GstClockTime gap_ns = GST_CLOCK_TIME_NONE;
+  if (!valid) {
+    if (self->lost_run++ == 0)
+      self->lost_since = pts;
+    if (!self->lost_declared && self->lost_run >= lost_frames) {
+      self->lost_declared = post_lost = TRUE;
+      self->hold_pan = op.setpoint;
+      self->hold_tilt = ot.setpoint;
+    }
+  } else {
+    if (self->lost_declared) {
+      post_back = TRUE;
+      gap = self->lost_run;
+      if (GST_CLOCK_TIME_IS_VALID (pts) && GST_CLOCK_TIME_IS_VALID (self->lost_since) &&
+          pts >= self->lost_since)
+        gap_ns = pts - self->lost_since;
+    }
+    self->lost_declared = FALSE;
+    self->lost_run = 0;
+  }
+  if (self->lost_declared && !is_static) {
+    op.rate = ot.rate = 0.0;
+    op.u = ot.u = 0.0;
+    op.setpoint = self->hold_pan;
+    ot.setpoint = self->hold_tilt;
   }
 
   /* localisation (3.6) from the pose of this frame */
@@ -938,6 +996,31 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
         "distance", G_TYPE_DOUBLE, loc.distance,
         "x", G_TYPE_DOUBLE, loc.x, "y", G_TYPE_DOUBLE, loc.y, "z", G_TYPE_DOUBLE, loc.z,
         NULL);
+    gst_element_post_message (GST_ELEMENT (self),
+        gst_message_new_element (GST_OBJECT (self), s));
+  }
+  if (post_lost || post_back) {
+    GstClockTime running = gst_segment_to_running_time (&self->segment, GST_FORMAT_TIME,
+        pts);
+    GstStructure *s;
+    if (post_lost)
+      s = gst_structure_new ("targetservo-lost",
+          "timestamp", G_TYPE_UINT64, (guint64) pts,
+          "running-time", G_TYPE_UINT64, (guint64) running,
+          "frame", G_TYPE_UINT64, self->frames,
+          "lost-frames", G_TYPE_UINT64, self->lost_run,
+          "alpha", G_TYPE_DOUBLE, self->last_alpha, "beta", G_TYPE_DOUBLE, self->last_beta,
+          "pan", G_TYPE_DOUBLE, pan_pose, "tilt", G_TYPE_DOUBLE, tilt_pose, NULL);
+    else
+      s = gst_structure_new ("targetservo-reacquired",
+          "timestamp", G_TYPE_UINT64, (guint64) pts,
+          "running-time", G_TYPE_UINT64, (guint64) running,
+          "frame", G_TYPE_UINT64, self->frames,
+          "gap-frames", G_TYPE_UINT64, gap,
+          "gap", G_TYPE_UINT64, (guint64) gap_ns,
+          "alpha", G_TYPE_DOUBLE, alpha, "beta", G_TYPE_DOUBLE, beta,
+          "pan", G_TYPE_DOUBLE, pan_pose, "tilt", G_TYPE_DOUBLE, tilt_pose, NULL);
+    GST_INFO_OBJECT (self, "%" GST_PTR_FORMAT, s);
     gst_element_post_message (GST_ELEMENT (self),
         gst_message_new_element (GST_OBJECT (self), s));
   }

@@ -102,10 +102,11 @@ sink_harness (const gchar * extra, const gchar * scheme, int port, const gchar *
     g_strfreev (pair);
   }
   g_strfreev (kv);
+  /* the bus first: the harness starts the sink at once, and start() already posts */
+  *bus = gst_bus_new ();
+  gst_element_set_bus (e, *bus);
   GstHarness *h = gst_harness_new_with_element (e, "sink", NULL);
   gst_object_unref (e);
-  *bus = gst_bus_new ();
-  gst_element_set_bus (h->element, *bus);
   gst_harness_set_src_caps_str (h, GST_CS_PAN_TILT_CAPS);
   return h;
 }
@@ -135,6 +136,45 @@ count_messages (GstBus * bus, GstMessageType type, const gchar * name)
     gst_message_unref (m);
   }
   return n;
+}
+
+/* Pops every message: returns the element messages named `name`, *last (may be
+ * NULL) gets a copy of the last one, *warnings (may be NULL) the warnings. */
+static guint
+pop_named_w (GstBus * bus, const gchar * name, GstStructure ** last, guint * warnings)
+{
+  guint n = 0;
+  GstMessage *m;
+  while ((m = gst_bus_pop (bus))) {
+    const GstStructure *st = gst_message_get_structure (m);
+    if (warnings && GST_MESSAGE_TYPE (m) == GST_MESSAGE_WARNING)
+      (*warnings)++;
+    if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_ELEMENT && st &&
+        gst_structure_has_name (st, name)) {
+      n++;
+      if (last) {
+        if (*last)
+          gst_structure_free (*last);
+        *last = gst_structure_copy (st);
+      }
+    }
+    gst_message_unref (m);
+  }
+  return n;
+}
+
+static guint
+pop_named (GstBus * bus, const gchar * name, GstStructure ** last)
+{
+  return pop_named_w (bus, name, last, NULL);
+}
+
+static guint64
+field_u64 (const GstStructure * st, const gchar * f)
+{
+  guint64 v = 0;
+  fail_unless (gst_structure_get_uint64 (st, f, &v), "no field %s", f);
+  return v;
 }
 
 static guint64
@@ -243,6 +283,12 @@ GST_START_TEST (test_server_restart)
   fail_unless_equals_int (gst_harness_push (h, cmd_buffer (0, CS_PTCMD_ABS, 10, 5, 0, 0)),
       GST_FLOW_OK);
   fail_unless (wait_pose (&s, 10, 5, 0.1, 4.0));
+  /* the first connect: one link-up, no reconnect yet, no link-down */
+  GstStructure *up = NULL, *down = NULL;
+  fail_unless_equals_int (pop_named (bus, "pantiltsink-link-up", &up), 1);
+  fail_unless_equals_uint64 (field_u64 (up, "reconnects"), 0);
+  fail_unless_equals_uint64 (field_u64 (up, "down-time"), 0);
+  g_clear_pointer (&up, gst_structure_free);
   /* Kill the server; keep streaming 400 commands while it is gone. */
   sim_down (&s, FALSE);
   for (guint i = 0; i < 400; i++) {
@@ -251,8 +297,13 @@ GST_START_TEST (test_server_restart)
     g_usleep (1000);
   }
   g_usleep (300000);
-  fail_unless (count_messages (bus, GST_MESSAGE_WARNING, NULL) >= 1,
-      "no warning after the server died");
+  /* a warning and one link-down for the whole outage (however many reconnects fail) */
+  guint warnings = 0;
+  fail_unless_equals_int (pop_named_w (bus, "pantiltsink-link-down", &down, &warnings), 1);
+  fail_unless (warnings >= 1, "no warning after the server died");
+  fail_unless (strlen (gst_structure_get_string (down, "reason")) > 0);
+  fail_unless (g_str_has_prefix (gst_structure_get_string (down, "device"), "tcp://"));
+  g_clear_pointer (&down, gst_structure_free);
   fail_unless_equals_int (count_messages (bus, GST_MESSAGE_ERROR, NULL), 0);
   GstState state;
   gst_element_get_state (h->element, &state, NULL, 0);
@@ -263,6 +314,12 @@ GST_START_TEST (test_server_restart)
   fail_unless (wait_pose (&s, -20.0 + 399 * 0.1, -5.0, 0.1, 5.0),
       "after restart the head is at %.2f,%.2f", sim_pose (&s).pan, sim_pose (&s).tilt);
   fail_unless (stat_of (h->element, "reconnects") >= 1);
+  /* link-up on reconnect, with the time it was down (≥ the 300 ms + 400 commands) */
+  fail_unless_equals_int (pop_named (bus, "pantiltsink-link-up", &up), 1);
+  fail_unless (field_u64 (up, "reconnects") >= 1);
+  fail_unless (field_u64 (up, "down-time") >= 300 * GST_MSECOND,
+      "down for %" G_GUINT64_FORMAT " ns", field_u64 (up, "down-time"));
+  g_clear_pointer (&up, gst_structure_free);
   /* Nothing was queued up: 400 commands arrived while down, far fewer went out after
    * (slew steps at 20 Hz plus queries over the ~1 s it took). */
   guint64 writes_up = stat_of (h->element, "writes") - writes_down;

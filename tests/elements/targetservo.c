@@ -333,6 +333,117 @@ GST_START_TEST (test_window_feedback)
 }
 GST_END_TEST;
 
+/* Pops the element messages: counts those named "targetservo-lost" and
+ * "targetservo-reacquired", *lost / *back get a copy of the last of each. */
+static void
+pop_faults (GstBus * bus, guint * nl, GstStructure ** lost, guint * nb,
+    GstStructure ** back)
+{
+  GstMessage *m;
+  *nl = *nb = 0;
+  *lost = *back = NULL;
+  while ((m = gst_bus_pop_filtered (bus, GST_MESSAGE_ELEMENT))) {
+    const GstStructure *s = gst_message_get_structure (m);
+    GstStructure **dst = NULL;
+    if (s && gst_structure_has_name (s, "targetservo-lost")) {
+      (*nl)++;
+      dst = lost;
+    } else if (s && gst_structure_has_name (s, "targetservo-reacquired")) {
+      (*nb)++;
+      dst = back;
+    }
+    if (dst) {
+      if (*dst)
+        gst_structure_free (*dst);
+      *dst = gst_structure_copy (s);
+    }
+    gst_message_unref (m);
+  }
+}
+
+/* The target occluded for 2 s (60 frames): "targetservo-lost" once, after lost-frames
+ * frames; the head held while lost (rate 0 / setpoint unchanged); then
+ * "targetservo-reacquired" with the gap. Both command modes. */
+GST_START_TEST (test_lost_reacquired)
+{
+  for (int abs = 0; abs < 2; abs++) {
+    fixture f;
+    fixture_setup (&f, abs ? "lost-frames=10 command=abs message-interval=0" :
+        "lost-frames=10 message-interval=0");
+    const guint from = 90, gap = 60, n = 170;
+    const cs_target seen = target_at (330, 250, 12);   /* off-centre: the head moves */
+    const cs_target none = cs_target_lost ();
+    cs_ptcmd held = { 0 };
+    guint lost_msgs = 0, back_msgs = 0;
+    gboolean moved_after = FALSE;
+    for (guint k = 0; k < n; k++) {
+      const gboolean hidden = k >= from && k < from + gap;
+      fail_unless_equals_int (gst_harness_push (f.h, frame_with_target (k,
+                  hidden ? &none : &seen)), GST_FLOW_OK);
+      gst_buffer_unref (gst_harness_pull (f.h));
+      cs_ptcmd c = pull_command (f.hc);
+      fail_unless_equals_int (c.mode, abs ? CS_PTCMD_ABS : CS_PTCMD_VEL);
+      GstStructure *s, *sb;
+      guint nl, nb;
+      pop_faults (f.bus, &nl, &s, &nb, &sb);
+      /* lost on the 10th missing frame, never before */
+      if (k == from + 9) {
+        fail_unless_equals_int (nl, 1);
+        guint64 v = 0, fr = 0;
+        fail_unless (gst_structure_get_uint64 (s, "lost-frames", &v));
+        fail_unless_equals_uint64 (v, 10);
+        fail_unless (gst_structure_get_uint64 (s, "frame", &fr));
+        fail_unless_equals_uint64 (fr, k);
+        fail_unless (gst_structure_get_uint64 (s, "timestamp", &v));
+        fail_unless_equals_uint64 (v, k * T_NS);
+        fail_unless (get_d (s, "alpha") > 0 && get_d (s, "beta") < 0);
+        held = c;
+      } else {
+        fail_unless_equals_int (nl, 0);
+      }
+      lost_msgs += nl;
+      if (s)
+        gst_structure_free (s);
+      if (k > from + 9 && k < from + gap) {
+        /* held while lost */
+        if (abs) {
+          fail_unless (c.pan == held.pan && c.tilt == held.tilt,
+              "frame %u: setpoint %f,%f moved from %f,%f", k, c.pan, c.tilt, held.pan,
+              held.tilt);
+        } else {
+          fail_unless (c.pan_rate == 0 && c.tilt_rate == 0, "frame %u: rate %f,%f", k,
+              c.pan_rate, c.tilt_rate);
+        }
+      }
+      if (k < from && !abs)
+        fail_unless (c.pan_rate > 0 && c.tilt_rate < 0, "frame %u: no motion", k);
+      s = sb;
+      if (k == from + gap) {
+        fail_unless_equals_int (nb, 1);
+        guint64 v = 0;
+        fail_unless (gst_structure_get_uint64 (s, "gap-frames", &v));
+        fail_unless_equals_uint64 (v, gap);
+        fail_unless (gst_structure_get_uint64 (s, "gap", &v));
+        fail_unless_equals_uint64 (v, gap * T_NS);
+        fail_unless (gst_structure_get_uint64 (s, "frame", &v));
+        fail_unless_equals_uint64 (v, k);
+      } else {
+        fail_unless_equals_int (nb, 0);
+      }
+      back_msgs += nb;
+      if (s)
+        gst_structure_free (s);
+      if (k >= from + gap && (abs ? c.pan != held.pan : c.pan_rate != 0))
+        moved_after = TRUE;
+    }
+    fail_unless_equals_int (lost_msgs, 1);
+    fail_unless_equals_int (back_msgs, 1);
+    fail_unless (moved_after, "the servo did not resume after the target came back");
+    fixture_teardown (&f);
+  }
+}
+GST_END_TEST;
+
 GST_START_TEST (test_telemetry)
 {
   gchar *path = g_build_filename (g_get_tmp_dir (), "targetservo-telemetry-XXXXXX.csv", NULL);
@@ -539,6 +650,7 @@ targetservo_suite (void)
   tcase_add_test (tc, test_commands_center_target);
   tcase_add_test (tc, test_head_pose_feedback);
   tcase_add_test (tc, test_window_feedback);
+  tcase_add_test (tc, test_lost_reacquired);
   tcase_add_test (tc, test_telemetry);
   tcase_add_test (tc, test_static_mode);
   tcase_add_test (tc, test_properties_playing);
