@@ -33,9 +33,15 @@ typedef struct {
   float lik[TOP_K];   /* p(h|l) of its TOP_K most likely conditions, 0 = unused */
   uint8_t l[TOP_K];   /* those conditions */
   uint32_t bin;       /* background histogram bin */
-  float bg;           /* (1 − p(o))·B(h) for the current frame */
-  uint32_t pad;
+  uint32_t pad[2];
 } cand_t;
+
+/* The background histogram is kept as hist_true[b] = hist_scale · hist[b]: a decay
+ * multiplies the scale only, and a frame adds its pixels to the bins they fell in, so
+ * a call costs O(its pixels), not O(bins). The bins ever written since the last
+ * clear are listed (live) so that folding the scale back in (when it gets small) and
+ * clearing touch only those. */
+#define HIST_SCALE_MIN 1e-12
 
 struct cs_classifier {
   cs_classifier_config cfg;
@@ -61,8 +67,14 @@ struct cs_classifier {
 
   /* background histogram */
   int n_bins;
-  float *hist;                    /* running probability mass per bin */
-  float *frame_hist;              /* this frame's background pixel counts */
+  float *hist;                    /* running mass per bin, divided by hist_scale */
+  double hist_scale;
+  float *frame_hist;              /* this frame's background pixel counts (0 between
+                                     calls: only the touched bins are cleared) */
+  uint32_t *touched;              /* n_bins: bins of frame_hist this frame wrote */
+  uint32_t *live;                 /* n_bins: bins of hist written since the clear */
+  uint8_t *live_mark;             /* n_bins: bin is in live */
+  long n_live;
   double inv_binvol, floor_density;
   long frames;
 
@@ -361,6 +373,28 @@ alloc_map (cs_classifier *cls, int width, int height)
   return CS_OK;
 }
 
+/* Empties the background histogram (only the bins written since the last clear). */
+static void
+hist_clear (cs_classifier *cls)
+{
+  for (long i = 0; i < cls->n_live; i++) {
+    cls->hist[cls->live[i]] = 0.0f;
+    cls->live_mark[cls->live[i]] = 0;
+  }
+  cls->n_live = 0;
+  cls->hist_scale = 1.0;
+}
+
+/* Folds hist_scale into the stored bins (before it gets too small for them). */
+static void
+hist_fold_scale (cs_classifier *cls)
+{
+  const float s = (float) cls->hist_scale;
+  for (long i = 0; i < cls->n_live; i++)
+    cls->hist[cls->live[i]] *= s;
+  cls->hist_scale = 1.0;
+}
+
 void
 cs_classifier_reset (cs_classifier *cls)
 {
@@ -368,7 +402,7 @@ cs_classifier_reset (cs_classifier *cls)
     return;
   map_uniform (cls);
   cls->p_o = cls->cfg.p_o_initial;
-  memset (cls->hist, 0, (size_t) cls->n_bins * sizeof (float));
+  hist_clear (cls);
   cls->frames = 0;
 }
 
@@ -400,7 +434,11 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
   cls->n_bins = HB_L * HB_L * (cfg->use_chroma ? HB_C : 1);
   cls->hist = calloc ((size_t) cls->n_bins, sizeof (float));
   cls->frame_hist = calloc ((size_t) cls->n_bins, sizeof (float));
-  if (!cls->hist || !cls->frame_hist) {
+  cls->touched = malloc ((size_t) cls->n_bins * sizeof (uint32_t));
+  cls->live = malloc ((size_t) cls->n_bins * sizeof (uint32_t));
+  cls->live_mark = calloc ((size_t) cls->n_bins, 1);
+  cls->hist_scale = 1.0;
+  if (!cls->hist || !cls->frame_hist || !cls->touched || !cls->live || !cls->live_mark) {
     cs_classifier_destroy (cls);
     return CS_ERR_NOMEM;
   }
@@ -436,6 +474,9 @@ cs_classifier_destroy (cs_classifier *cls)
   free (cls->cand);
   free (cls->hist);
   free (cls->frame_hist);
+  free (cls->touched);
+  free (cls->live);
+  free (cls->live_mark);
   free_map (cls);
   free (cls);
 }
@@ -465,6 +506,7 @@ cs_classifier_set_model (cs_classifier *cls, const cs_model *model)
 
 typedef struct {
   float p_o, thr;
+  float bg_a, bg_b;  /* (1 − p(o))·B(h) = bg_a · hist[bin] + bg_b for this frame */
   long n_cand, n_target;
   int overflow;      /* the candidate buffer was too small: skip the bg update */
 } frame_ctx;
@@ -570,7 +612,8 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
     fc->overflow = 1;
   /* everything the loop reads goes into locals: the byte stores below may alias
    * anything, and would otherwise force reloads of the classifier's fields */
-  const float p_o = fc->p_o, thr = fc->thr;
+  const float p_o = fc->p_o, thr = fc->thr, bg_a = fc->bg_a, bg_b = fc->bg_b;
+  const float *const hist = cls->hist;
   const int store_fc = !fc->overflow;
   const cand_t *const cand = cls->cand;
   const uint16_t *const xcell = cls->xcell + x0;
@@ -596,7 +639,9 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
     const float best = g ? b23 : b01;
     const int bl = g ? l23 : l01;
     const float pt = p_o * best;
-    const float post = pt / (pt + e->bg);
+    /* (1 − p(o))·B(h), from the background histogram (classify.h) */
+    const float bg = bg_a * hist[e->bin] + bg_b;
+    const float post = pt / (pt + bg);
     const int is_t = post >= thr;
     const uint8_t pq = (uint8_t) (int) (post * 255.0f + 0.5f);
     if (store_fc) {
@@ -649,36 +694,70 @@ cell_total (const cs_classifier *cls, int k)
   return s;
 }
 
+/* The cells a call works on: those the roi touches, dilated by one cell (clipped
+ * to the map), inclusive bounds. Only their votes are cleared and counted, so the
+ * map work of a call is proportional to the roi, not to the frame. Cells outside
+ * have no vote this frame and lie farther than one cell from any that has. */
+typedef struct {
+  int r0, r1, c0, c1;
+} cell_range;
+
+static cell_range
+roi_cells (const cs_classifier *cls, cs_rect roi)
+{
+  const int cell = cls->cfg.map_cell;
+  cell_range g = { roi.y / cell - 1, (roi.y + roi.height - 1) / cell + 1,
+    roi.x / cell - 1, (roi.x + roi.width - 1) / cell + 1 };
+  if (g.r0 < 0) g.r0 = 0;
+  if (g.c0 < 0) g.c0 = 0;
+  if (g.r1 > cls->rows - 1) g.r1 = cls->rows - 1;
+  if (g.c1 > cls->cols - 1) g.c1 = cls->cols - 1;
+  return g;
+}
+
+static void
+clear_zone (cs_classifier *cls, cs_rect roi)
+{
+  const cell_range g = roi_cells (cls, roi);
+  for (int r = g.r0; r <= g.r1; r++)
+    memset (cls->zone + (size_t) r * cls->cols + g.c0, 0, (size_t) (g.c1 - g.c0 + 1));
+}
+
 /* The target zone, at cell resolution: seeded at the densest 3×3 block of target
  * votes, grown over 8-connected "strong" cells (target fraction ≥ half the largest
  * cell fraction, so a compact target is followed while speckled false detections
  * next to it are not), then dilated by one cell to cover the target's rim.
- * Marks cls->zone and returns the number of roi pixels inside it. */
+ * Marks cls->zone (valid inside roi_cells) and returns the number of roi pixels
+ * inside it. Works on roi_cells only: every cell outside has no votes and no roi
+ * pixel, so the result is the one a scan of the whole map would give. */
 static long
 find_zone (cs_classifier *cls, cs_rect roi)
 {
-  const int cols = cls->cols, rows = cls->rows, nc = cols * rows;
-  memset (cls->zone, 0, (size_t) nc);
+  const int cols = cls->cols;
+  const cell_range g = roi_cells (cls, roi);
+  clear_zone (cls, roi);
   /* per-cell target fraction, kept in the flood-fill stack's memory as floats
    * would alias; use the rho scratch instead (recomputed every frame) */
   float *frac = cls->rho;
   float fmax = 0;
-  for (int k = 0; k < nc; k++) {
-    long a = cell_area (cls, k, roi), v = cell_total (cls, k);
-    frac[k] = a > 0 ? (float) v / (float) a : 0.0f;
-    if (frac[k] > fmax)
-      fmax = frac[k];
-  }
+  for (int r = g.r0; r <= g.r1; r++)
+    for (int c = g.c0; c <= g.c1; c++) {
+      const int k = r * cols + c;
+      long a = cell_area (cls, k, roi), v = cell_total (cls, k);
+      frac[k] = a > 0 ? (float) v / (float) a : 0.0f;
+      if (frac[k] > fmax)
+        fmax = frac[k];
+    }
   if (fmax <= 0)
     return 0;
   long best = 0;
   int bc = -1;
-  for (int r = 0; r < rows; r++)
-    for (int c = 0; c < cols; c++) {
+  for (int r = g.r0; r <= g.r1; r++)
+    for (int c = g.c0; c <= g.c1; c++) {
       long s = 0;
       for (int rr = r - 1; rr <= r + 1; rr++)
         for (int cc = c - 1; cc <= c + 1; cc++)
-          if (rr >= 0 && rr < rows && cc >= 0 && cc < cols)
+          if (rr >= g.r0 && rr <= g.r1 && cc >= g.c0 && cc <= g.c1)
             s += cell_total (cls, rr * cols + cc);
       if (s > best) {
         best = s;
@@ -692,7 +771,7 @@ find_zone (cs_classifier *cls, cs_rect roi)
   /* seed: the voted cells of the densest block */
   for (int rr = bc / cols - 1; rr <= bc / cols + 1; rr++)
     for (int cc = bc % cols - 1; cc <= bc % cols + 1; cc++) {
-      if (rr < 0 || rr >= rows || cc < 0 || cc >= cols)
+      if (rr < g.r0 || rr > g.r1 || cc < g.c0 || cc > g.c1)
         continue;
       int k = rr * cols + cc;
       if (frac[k] > 0) {
@@ -705,7 +784,7 @@ find_zone (cs_classifier *cls, cs_rect roi)
     int k = cls->stack[--sp], r = k / cols, c = k % cols;
     for (int rr = r - 1; rr <= r + 1; rr++)
       for (int cc = c - 1; cc <= c + 1; cc++) {
-        if (rr < 0 || rr >= rows || cc < 0 || cc >= cols)
+        if (rr < g.r0 || rr > g.r1 || cc < g.c0 || cc > g.c1)
           continue;
         int q = rr * cols + cc;
         if (!cls->zone[q] && frac[q] >= strong) {
@@ -714,20 +793,23 @@ find_zone (cs_classifier *cls, cs_rect roi)
         }
       }
   }
-  /* dilate by one cell (value 1) */
-  for (int k = 0; k < nc; k++) {
-    if (cls->zone[k] != 2)
-      continue;
-    int r = k / cols, c = k % cols;
-    for (int rr = r - 1; rr <= r + 1; rr++)
-      for (int cc = c - 1; cc <= c + 1; cc++)
-        if (rr >= 0 && rr < rows && cc >= 0 && cc < cols && !cls->zone[rr * cols + cc])
-          cls->zone[rr * cols + cc] = 1;
-  }
+  /* dilate by one cell (value 1); cells marked 2 hold votes, so they are roi cells
+   * and their neighbours lie inside g */
+  for (int r = g.r0; r <= g.r1; r++)
+    for (int c = g.c0; c <= g.c1; c++) {
+      if (cls->zone[r * cols + c] != 2)
+        continue;
+      for (int rr = r - 1; rr <= r + 1; rr++)
+        for (int cc = c - 1; cc <= c + 1; cc++)
+          if (rr >= g.r0 && rr <= g.r1 && cc >= g.c0 && cc <= g.c1
+              && !cls->zone[rr * cols + cc])
+            cls->zone[rr * cols + cc] = 1;
+    }
   long inside = 0;
-  for (int k = 0; k < nc; k++)
-    if (cls->zone[k])
-      inside += cell_area (cls, k, roi);
+  for (int r = g.r0; r <= g.r1; r++)
+    for (int c = g.c0; c <= g.c1; c++)
+      if (cls->zone[r * cols + c])
+        inside += cell_area (cls, r * cols + c, roi);
   return inside;
 }
 
@@ -745,9 +827,10 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
     lam = 1.0 / (cls->frames + 1);
   cls->frames++;
   if (fc->n_target == 0 || fc->overflow) {
-    float a = (float) (1.0 - cls->cfg.bg_rate);
-    for (int i = 0; i < cls->n_bins; i++)
-      cls->hist[i] *= a;
+    /* H ← (1 − bg_rate)·H, on the scale alone */
+    cls->hist_scale *= 1.0 - cls->cfg.bg_rate;
+    if (cls->hist_scale < HIST_SCALE_MIN)
+      hist_fold_scale (cls);
     return;
   }
   /* A "target" covering most of the window is implausible: a broad model or a
@@ -758,23 +841,46 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
   if ((double) fc->n_target <= cls->cfg.max_target_fraction * roi.width * roi.height)
     inside = find_zone (cls, roi);
   else
-    memset (cls->zone, 0, (size_t) cls->cols * cls->rows);
+    clear_zone (cls, roi);
   /* outside the zone each pixel teaches with weight 1 − posterior: confident
    * detections away from the zone (a second target-like object) teach little,
    * the mass of the scene teaches fully */
   double ftot = (double) roi.width * roi.height - (double) inside;
-  memset (cls->frame_hist, 0, (size_t) cls->n_bins * sizeof (float));
+  float *const fh = cls->frame_hist;
+  uint32_t *const touched = cls->touched;
+  long nt = 0;
   for (long i = 0; i < fc->n_cand; i++)
     if (!cls->zone[cls->fc_cell[i]]) {
       float wgt = (float) (cls->fc_bin[i] >> 24) * (1.0f / 255.0f);
-      cls->frame_hist[cls->fc_bin[i] & 0xffffff] += wgt;
+      uint32_t b = cls->fc_bin[i] & 0xffffff;
+      if (fh[b] == 0.0f && wgt > 0.0f)
+        touched[nt++] = b;      /* fh[b] > 0 from here on: listed once */
+      fh[b] += wgt;
       ftot -= 1.0 - wgt;
     }
-  if (ftot < 1)
-    return;
-  float a = (float) (1.0 - lam), bsc = (float) (lam / ftot);
-  for (int i = 0; i < cls->n_bins; i++)
-    cls->hist[i] = a * cls->hist[i] + bsc * cls->frame_hist[i];
+  if (ftot >= 1) {
+    /* H ← (1−λ)·H + λ·F/|F|: the scale takes the (1−λ), the touched bins the rest */
+    double s = cls->hist_scale * (1.0 - lam);
+    if (1.0 - lam <= 0.0) {
+      hist_clear (cls);          /* λ = 1 (first frame): nothing of H is kept */
+      s = 1.0;
+    } else if (s < HIST_SCALE_MIN) {
+      hist_fold_scale (cls);
+      s = 1.0 - lam;
+    }
+    const float bsc = (float) (lam / ftot / s);
+    for (long i = 0; i < nt; i++) {
+      uint32_t b = touched[i];
+      cls->hist[b] += bsc * fh[b];
+      if (!cls->live_mark[b]) {
+        cls->live_mark[b] = 1;
+        cls->live[cls->n_live++] = b;
+      }
+    }
+    cls->hist_scale = s;
+  }
+  for (long i = 0; i < nt; i++)
+    fh[touched[i]] = 0.0f;
 }
 
 #define ROW_LOOP(BPP, RO, GO, BO, BITS)                                        \
@@ -822,30 +928,28 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     cs_classifier_reset (cls);
   }
   const int n = cls->n, ncells = cls->cols * cls->rows;
+  const cell_range g = roi_cells (cls, roi);
 
-  /* per-cell condition prior relative to its best: ρ_l = π_l / max π (eq. 11) */
-  for (int c = 0; c < ncells; c++) {
-    float *m = cls->map + (size_t) c * n, *r = cls->rho + (size_t) c * n;
-    float mx = 0;
-    for (int l = 0; l < n; l++) {
-      r[l] = (float) (cls->weight[l] * m[l]);
-      if (r[l] > mx)
-        mx = r[l];
+  /* per-cell condition prior relative to its best: ρ_l = π_l / max π (eq. 11), in
+   * the cells of the roi (only they are read); their votes start at 0 */
+  for (int row = g.r0; row <= g.r1; row++) {
+    for (int c = row * cls->cols + g.c0; c <= row * cls->cols + g.c1; c++) {
+      float *m = cls->map + (size_t) c * n, *r = cls->rho + (size_t) c * n;
+      float mx = 0;
+      for (int l = 0; l < n; l++) {
+        r[l] = (float) (cls->weight[l] * m[l]);
+        if (r[l] > mx)
+          mx = r[l];
+      }
+      for (int l = 0; l < n; l++)
+        r[l] = mx > 0 ? r[l] / mx : 1.0f;
     }
-    for (int l = 0; l < n; l++)
-      r[l] = mx > 0 ? r[l] / mx : 1.0f;
+    memset (cls->cell_votes + ((size_t) row * cls->cols + g.c0) * n, 0,
+        (size_t) (g.c1 - g.c0 + 1) * n * sizeof (int32_t));
   }
-  memset (cls->cell_votes, 0, (size_t) ncells * n * sizeof (int32_t));
-  /* this frame's background term per candidate colour: (1 − p(o))·B(h) */
-  {
-    float q = (float) (1.0 - cls->p_o), inv = (float) cls->inv_binvol;
-    float fl = (float) cls->floor_density;
-    for (long k = 0; k < cls->n_cand; k++) {
-      cand_t *e = &cls->cand[k];
-      e->bg = q * (cls->hist[e->bin] * inv + fl);
-    }
-  }
-  frame_ctx fc = { (float) cls->p_o, (float) cls->cfg.threshold, 0, 0, 0 };
+  frame_ctx fc = { (float) cls->p_o, (float) cls->cfg.threshold,
+    (float) ((1.0 - cls->p_o) * cls->hist_scale * cls->inv_binvol),
+    (float) ((1.0 - cls->p_o) * cls->floor_density), 0, 0, 0 };
   /* make room for every pixel of the roi as a candidate (grown once, kept) */
   long need = (long) roi.width * roi.height;
   if (need > cls->fc_cap) {
@@ -873,21 +977,25 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
   long votes[CS_MODEL_MAX_CONDITIONS] = { 0 };
   float eta = (float) cls->cfg.map_rate, dec = (float) cls->cfg.map_decay;
   float uni = 1.0f / n;
-  for (int c = 0; c < ncells; c++) {
-    float *m = cls->map + (size_t) c * n;
-    const int32_t *v = cls->cell_votes + (size_t) c * n;
-    long V = 0;
-    for (int l = 0; l < n; l++) {
-      V += v[l];
-      votes[l] += v[l];
+  for (int row = g.r0; row <= g.r1; row++)
+    for (int c = row * cls->cols + g.c0; c <= row * cls->cols + g.c1; c++) {
+      float *m = cls->map + (size_t) c * n;
+      const int32_t *v = cls->cell_votes + (size_t) c * n;
+      long V = 0;
+      for (int l = 0; l < n; l++) {
+        V += v[l];
+        votes[l] += v[l];
+      }
+      if (V > 0)
+        for (int l = 0; l < n; l++)
+          m[l] = (1 - eta) * m[l] + eta * (float) v[l] / (float) V;
     }
-    if (V > 0)
-      for (int l = 0; l < n; l++)
-        m[l] = (1 - eta) * m[l] + eta * (float) v[l] / (float) V;
-    if (dec > 0)
+  if (dec > 0)
+    for (int c = 0; c < ncells; c++) {
+      float *m = cls->map + (size_t) c * n;
       for (int l = 0; l < n; l++)
         m[l] = (1 - dec) * m[l] + dec * uni;
-  }
+    }
 
   /* target prior for the next frame, with its floor (never stuck at 0) */
   double frac = (double) fc.n_target / (double) npix, f = cls->cfg.p_o_floor;
