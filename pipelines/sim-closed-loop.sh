@@ -8,7 +8,13 @@
 # Environment (all optional): MODEL (learned model; learned from the simulator first
 # when absent), FRAMES (default 450 = 15 s at 30 fps), WIDTH/HEIGHT (640x480),
 # SCENARIO (pass-by | approach | figure-eight | static), LIGHTING (lights-off | steady |
-# temperature-sweep | flicker), EVENT_TIME (s, 6), PROTOCOL (pelco-d), LIVE (true),
+# temperature-sweep | flicker), EVENT_TIME (s, 6), OFF_AMBIENT (1: the share of the
+# room's diffuse light left on the ball once the lamp is off — in a real room part of
+# it was the lamp's light bounced off the room; 0.3 leaves the ball ~8x dimmer),
+# WINDOW_INTENSITY (0.8: a daylight beam through a window in the left wall lights a
+# patch of the floor and far wall, never the ball, and stays on, so the scene's mean
+# no longer follows the light on the ball; 0 = no window), WINDOW (its illuminant,
+# D50), NOISE (sensor noise scale, 1), PROTOCOL (pelco-d), LIVE (true),
 # CLASSIFIER (bayes, or a baseline: gray-world), REPORT_ARGS (extra colorservo-report
 # arguments, e.g. --check with bounds: the end-to-end test uses that).
 # Writes OUT_DIR (default out/sim): annotated.mp4, telemetry.csv, truth.csv,
@@ -22,6 +28,10 @@ HEIGHT=${HEIGHT:-480}
 SCENARIO=${SCENARIO:-pass-by}
 LIGHTING=${LIGHTING:-lights-off}
 EVENT_TIME=${EVENT_TIME:-6}
+OFF_AMBIENT=${OFF_AMBIENT:-1}
+WINDOW_INTENSITY=${WINDOW_INTENSITY:-0.8}
+WINDOW=${WINDOW:-D50}
+NOISE=${NOISE:-1}
 PROTOCOL=${PROTOCOL:-pelco-d}
 LIVE=${LIVE:-true}
 HFOV=60
@@ -41,7 +51,7 @@ if [ ! -f "$MODEL" ]; then
     set -- $pass
     gst-launch-1.0 -q pantiltsimsrc is-live=false num-buffers="$3" scenario=static \
         lighting="$1" event-time=0 protocol=none width="$WIDTH" height="$HEIGHT" \
-        hfov=$HFOV seed=7 \
+        hfov=$HFOV seed=7 window="$WINDOW" window-intensity="$WINDOW_INTENSITY" noise="$NOISE" \
       ! videoconvert ! pngenc compression-level=1 \
       ! multifilesink location="$frames/%05d.png" index="$2"
   done
@@ -51,9 +61,11 @@ if [ ! -f "$MODEL" ]; then
 fi
 
 PORT=${PORT:-$(free_port)}
-echo "== closed loop: $SCENARIO, lights $LIGHTING at ${EVENT_TIME}s, $PROTOCOL on 127.0.0.1:$PORT"
+echo "== closed loop: $SCENARIO, lights $LIGHTING at ${EVENT_TIME}s (ambient x$OFF_AMBIENT" \
+  "while off, window $WINDOW_INTENSITY), $PROTOCOL on 127.0.0.1:$PORT"
 gst-launch-1.0 -e pantiltsimsrc is-live="$LIVE" num-buffers="$FRAMES" scenario="$SCENARIO" \
-    lighting="$LIGHTING" event-time="$EVENT_TIME" protocol="$PROTOCOL" port="$PORT" \
+    lighting="$LIGHTING" event-time="$EVENT_TIME" off-ambient="$OFF_AMBIENT" \
+    window="$WINDOW" window-intensity="$WINDOW_INTENSITY" noise="$NOISE" protocol="$PROTOCOL" port="$PORT" \
     width="$WIDTH" height="$HEIGHT" hfov=$HFOV ground-truth="$OUT/truth.csv" \
   ! windowcrop \
   ! colorclassify model="$MODEL" method="${CLASSIFIER:-bayes}" update=true display=overlay \

@@ -7,6 +7,11 @@ if gst_dep.found()
   # The closed loop on the simulated camera through a lights-off event.
   test('e2e/sim-loop', sim_loop, args : ['bayes'], env : e2e_env, suite : 'e2e',
        timeout : 600, is_parallel : false, depends : [gstcolorservo, learn_tool])
+  # The same scenario with the gray-world + fixed HSV threshold baseline, which must
+  # lose the target after the lights go off (the paper's Fig. 17 comparison).
+  test('e2e/gray-world-baseline', sim_loop, args : ['gray-world'], env : e2e_env,
+       suite : 'e2e', timeout : 600, is_parallel : false,
+       depends : [gstcolorservo, learn_tool])
   test('e2e/offline-file', find_program('offline-file.sh'), env : e2e_env, suite : 'e2e',
        timeout : 600, is_parallel : false, depends : [gstcolorservo, learn_tool])
 endif
