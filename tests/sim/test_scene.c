@@ -745,6 +745,83 @@ END_TEST
 
 /* ------------------------------------------------------------------ errors */
 
+/* The window and off_ambient (scene.h): while the lamp is off the ambient is scaled
+ * by off_ambient; the window's beam adds window_intensity·(n·window_dir) to the room
+ * points it reaches — on the far wall (ambient share 0.75, n·D = 0.3/|D|) and on the
+ * floor (1, 0.6/|D|) — stays on through the lights-off and never reaches the ball. */
+START_TEST (test_window_and_off_ambient)
+{
+  cs_scene_config cfg;
+  cs_scene_config_default (&cfg);
+  quiet (&cfg);
+  cs_scene_config_set_camera (&cfg, 320, 240, 60.0);
+  cfg.trajectory = CS_TRAJ_STATIC;
+  cfg.lighting = CS_LIGHT_LIGHTS_OFF;
+  cfg.event_time = 1.0;
+  cfg.off_ambient = 0.3;
+  cs_scene *plain = make_scene (&cfg);
+  cfg.window_intensity = 0.8;
+  cs_scene *win = make_scene (&cfg);
+  cs_scene_light on, off;
+  ck_assert_int_eq (cs_scene_light_at (win, 0.5, &on), CS_OK);
+  ck_assert_int_eq (cs_scene_light_at (win, 1.5, &off), CS_OK);
+  ck_assert_double_eq_tol (on.ambient_intensity, cfg.ambient_intensity, 1e-12);
+  ck_assert_double_eq_tol (off.ambient_intensity, 0.3 * cfg.ambient_intensity, 1e-12);
+  ck_assert_double_eq_tol (off.window_intensity, 0.8, 1e-12);
+  ck_assert (!off.lamp_on);
+
+  frame a = frame_new (cfg.width, cfg.height), b = frame_new (cfg.width, cfg.height);
+  const double dn = sqrt (0.7 * 0.7 + 0.6 * 0.6 + 0.3 * 0.3);
+  const double amb = off.ambient_intensity;
+  const double r_wall = (0.75 * amb + 0.8 * 0.3 / dn) / (0.75 * amb);
+  const double r_floor = (amb + 0.8 * 0.6 / dn) / amb;
+  const double times[2] = {0.5, 1.5};
+  for (int k = 0; k < 2; k++) {
+    render (win, &a, times[k], 0, 0, NULL);
+    render (plain, &b, times[k], 0, 0, NULL);
+    int changed = 0, darker = 0, ball_diff = 0, n_wall = 0, n_floor = 0, n_other = 0;
+    for (int i = 0; i < a.w * a.h; i++) {
+      const uint8_t *pa = a.rgb + 3 * i, *pb = b.rgb + 3 * i;
+      bool diff = memcmp (pa, pb, 3) != 0;
+      if (a.mask[i]) {
+        ball_diff += diff;
+        continue;
+      }
+      if (!diff)
+        continue;
+      changed++;
+      darker += pa[1] < pb[1];
+      /* neutral tiles lit by the ambient alone (lights off): the ratio is exact */
+      if (k == 1 && abs (pb[0] - pb[1]) <= 2 && abs (pb[2] - pb[1]) <= 2 && pb[1] >= 40 &&
+          pa[1] < 250) {
+        double r = cs_spectra_decode (pa[1]) / cs_spectra_decode (pb[1]);
+        if (fabs (r - r_wall) < 0.06 * r_wall)
+          n_wall++;
+        else if (fabs (r - r_floor) < 0.06 * r_floor)
+          n_floor++;
+        else
+          n_other++;
+      }
+    }
+    printf ("window t=%.1f: %d px lit, ball px differing %d; neutral lights-off ratios: "
+        "%d wall (%.2f), %d floor (%.2f), %d other\n", times[k], changed, ball_diff, n_wall,
+        r_wall, n_floor, r_floor, n_other);
+    ck_assert_int_gt (changed, a.w * a.h / 50);     /* a patch, */
+    ck_assert_int_lt (changed, a.w * a.h / 4);      /* not the room */
+    ck_assert_int_eq (darker, 0);
+    ck_assert_int_eq (ball_diff, 0);
+    if (k == 1) {
+      ck_assert_int_gt (n_wall, 50);   /* the floor's lit tiles are wood or too dark */
+      ck_assert_int_le (n_other, (n_wall + n_floor) / 10);   /* edge pixels only */
+    }
+  }
+  frame_free (&a);
+  frame_free (&b);
+  cs_scene_destroy (win);
+  cs_scene_destroy (plain);
+}
+END_TEST
+
 START_TEST (test_bad_config)
 {
   cs_scene_config ok, c;
@@ -784,6 +861,12 @@ START_TEST (test_bad_config)
   BAD (c.specular = 11);
   BAD (c.shininess = 0.5);
   BAD (c.off_level = 1.5);
+  BAD (c.off_ambient = -0.1);
+  BAD (c.window_intensity = -1);
+  BAD (strcpy (c.window, "cc:red"));
+  BAD (c.window_dir[0] = 0.5);              /* the sun must shine in through the left wall */
+  BAD (c.window_rect[1] = 3.0);             /* z1 < z0 */
+  BAD (c.window_rect[3] = 2.0);             /* above the ceiling */
   BAD (c.cct_start = 500);
   BAD (c.sweep_duration = 0);
   BAD (c.flicker_hz = 0);
@@ -901,6 +984,7 @@ scene_suite (void)
   tcase_add_test (tc, test_motion_blur);
   tcase_add_test (tc, test_shot_noise);
   tcase_add_test (tc, test_formats);
+  tcase_add_test (tc, test_window_and_off_ambient);
   tcase_add_test (tc, test_bad_config);
   tcase_add_test (tc, test_speed);
   suite_add_tcase (s, tc);
