@@ -545,6 +545,7 @@ START_TEST (test_bad_settings)
     {"target-reflectance", ""},
     {"lamp", "cc:red"},
     {"ambient", "D99"},
+    {"window", "cc:red"},
   };
   for (guint i = 0; i < G_N_ELEMENTS (bad); i++) {
     GstElement *e = gst_element_factory_make ("pantiltsimsrc", NULL);
@@ -613,6 +614,44 @@ START_TEST (test_scene_properties)
 }
 END_TEST
 
+/* off-ambient scales the ambient once the lamp is off; window-intensity adds a lit
+ * patch (brighter pixels only, a small part of the frame) that stays through it. */
+START_TEST (test_window_properties)
+{
+  GstBuffer *b[2];
+  for (gint i = 0; i < 2; i++) {
+    GstHarness *h = sim_harness (160, 120, "RGB");
+    g_object_set (h->element, "noise", 0.0, "scenario", 0, "lighting", 1 /* off */,
+        "event-time", 0.0, "off-ambient", 0.3, "window-intensity", i ? 0.8 : 0.0, NULL);
+    gdouble oa, wi;
+    g_object_get (h->element, "off-ambient", &oa, "window-intensity", &wi, NULL);
+    fail_unless (oa == 0.3 && wi == (i ? 0.8 : 0.0));
+    gst_harness_play (h);
+    b[i] = gst_harness_pull (h);
+    const GstStructure *s = gt_of (b[i], NULL);
+    fail_unless (fabs (gt_double (s, "ambient-intensity") - 0.3 * 0.35) < 1e-9,
+        "ambient while off %g", gt_double (s, "ambient-intensity"));
+    gst_harness_teardown (h);
+  }
+  GstMapInfo m0, m1;
+  gst_buffer_map (b[0], &m0, GST_MAP_READ);
+  gst_buffer_map (b[1], &m1, GST_MAP_READ);
+  gsize brighter = 0, darker = 0;
+  for (gsize i = 0; i < m0.size; i += 3) {
+    brighter += m1.data[i + 1] > m0.data[i + 1];
+    darker += m1.data[i + 1] < m0.data[i + 1];
+  }
+  gsize n = m0.size / 3;
+  fail_unless (brighter > n / 50 && brighter < n / 4 && darker == 0,
+      "window patch: %" G_GSIZE_FORMAT " brighter, %" G_GSIZE_FORMAT " darker of %"
+      G_GSIZE_FORMAT, brighter, darker, n);
+  gst_buffer_unmap (b[0], &m0);
+  gst_buffer_unmap (b[1], &m1);
+  gst_buffer_unref (b[0]);
+  gst_buffer_unref (b[1]);
+}
+END_TEST
+
 /* Scene properties change while playing; buffers keep coming and follow them. */
 START_TEST (test_properties_while_playing)
 {
@@ -658,6 +697,7 @@ pantiltsimsrc_suite (void)
   tcase_add_test (tc, test_served_udp_visca);
   tcase_add_test (tc, test_live);
   tcase_add_test (tc, test_driven_by_pantiltsink);
+  tcase_add_test (tc, test_window_properties);
   tcase_add_test (tc, test_bad_settings);
   tcase_add_test (tc, test_scene_properties);
   tcase_add_test (tc, test_properties_while_playing);
