@@ -150,6 +150,13 @@ GST_DEBUG_CATEGORY_STATIC (gst_color_classify_debug);
 #define DEFAULT_PROP_MIN_AREA 20
 #define DEFAULT_PROP_MORPHOLOGY_RADIUS 1
 
+/* A crop's full frame larger than this per side is not believed (full-frame pixel
+ * coordinates must stay far from G_MAXINT for the blob and drawing arithmetic). */
+#define MAX_FULL_SIDE (1 << 20)
+/* Window-feedback shifts beyond this (px) mean "everything moved out": clamped so the
+ * illumination map shift and the predicted position stay finite and in range. */
+#define MAX_SHIFT 1e6
+
 enum
 {
   PROP_0,
@@ -437,16 +444,29 @@ draw_conic (const Canvas * c, double cx, double cy, double a, double b, double a
   }
 }
 
+/* The outline of rc, clipped to the frame; rc may lie anywhere (64-bit edges: a
+ * learn-region or window near G_MAXINT must not overflow). */
 static void
 draw_rect (const Canvas * c, cs_rect rc, guint8 r, guint8 g, guint8 b)
 {
-  for (int x = rc.x; x < rc.x + rc.width; x++) {
-    canvas_put (c, x, rc.y, r, g, b);
-    canvas_put (c, x, rc.y + rc.height - 1, r, g, b);
+  if (rc.width <= 0 || rc.height <= 0)
+    return;
+  const gint64 x0 = rc.x, y0 = rc.y, x1 = x0 + rc.width - 1, y1 = y0 + rc.height - 1;
+  if (x1 < 0 || y1 < 0 || x0 >= c->width || y0 >= c->height)
+    return;
+  const int xa = (int) MAX (x0, 0), xb = (int) MIN (x1, c->width - 1);
+  const int ya = (int) MAX (y0, 0), yb = (int) MIN (y1, c->height - 1);
+  for (int x = xa; x <= xb; x++) {
+    if (y0 >= 0)
+      canvas_put (c, x, (int) y0, r, g, b);
+    if (y1 < c->height)
+      canvas_put (c, x, (int) y1, r, g, b);
   }
-  for (int y = rc.y; y < rc.y + rc.height; y++) {
-    canvas_put (c, rc.x, y, r, g, b);
-    canvas_put (c, rc.x + rc.width - 1, y, r, g, b);
+  for (int y = ya; y <= yb; y++) {
+    if (x0 >= 0)
+      canvas_put (c, (int) x0, y, r, g, b);
+    if (x1 < c->width)
+      canvas_put (c, (int) x1, y, r, g, b);
   }
 }
 
@@ -904,8 +924,10 @@ gst_color_classify_src_event (GstBaseTransform * trans, GstEvent * event)
           fb.shift_y);
       if (isfinite (fb.shift_x) && isfinite (fb.shift_y)) {
         GST_OBJECT_LOCK (self);
-        self->pending_shift_x += fb.shift_x;
-        self->pending_shift_y += fb.shift_y;
+        self->pending_shift_x = CLAMP (self->pending_shift_x + fb.shift_x, -MAX_SHIFT,
+            MAX_SHIFT);
+        self->pending_shift_y = CLAMP (self->pending_shift_y + fb.shift_y, -MAX_SHIFT,
+            MAX_SHIFT);
         GST_OBJECT_UNLOCK (self);
       }
     }
@@ -967,8 +989,9 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
     if (mark) {
       proc = cs_rect_clip (win.rect, self->width, self->height);
     } else if (win.offset_x >= 0 && win.offset_y >= 0 &&
-        win.offset_x + self->width <= win.full_width &&
-        win.offset_y + self->height <= win.full_height) {
+        win.full_width <= MAX_FULL_SIDE && win.full_height <= MAX_FULL_SIDE &&
+        (gint64) win.offset_x + self->width <= win.full_width &&
+        (gint64) win.offset_y + self->height <= win.full_height) {
       off_x = win.offset_x;
       off_y = win.offset_y;
       full_w = win.full_width;
@@ -1043,6 +1066,8 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   self->last_off_x = off_x;
   self->last_off_y = off_y;
   self->have_off = TRUE;
+  map_dx = CLAMP (map_dx, -MAX_SHIFT, MAX_SHIFT);
+  map_dy = CLAMP (map_dy, -MAX_SHIFT, MAX_SHIFT);
   if (map_dx != 0 || map_dy != 0)
     cs_classifier_shift_map (self->cls, map_dx, map_dy);
 
