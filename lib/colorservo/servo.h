@@ -33,10 +33,11 @@
  *     K(k)   = α − â(k) for the desired poles (eq. 37–45, control.h)
  *     u(k)   = −K(k)·x̂(k) + u_ff(k),  u_ff = ω̂_t·T  (target-rate feed-forward;
  *              disable with feedforward = false for plain eq. 37)
- *   Phase 2 also needs persistent excitation (min_excitation) and gains within
- *   gain_bound.
- * Back to phase 1 when the model DIVERGES, its gains leave gain_bound, the target has
- *   been lost for more than lost_frames frames, or (with require_pose) the pose stops
+ *   Phase 2 also needs persistent excitation (min_excitation). (A bound on K, as an
+ *   entry condition or clamped in phase 2, was tried: on the simulated pass-by it let
+ *   the pan axis enter phase 2 at a bad moment and run away; not kept.)
+ * Back to phase 1 when the model DIVERGES, the target has been lost for more than
+ *   lost_frames frames, or (with require_pose) the pose stops
  *   being measured. The PI integrator is then preconditioned on the estimated target
  *   rate ω̂_t (the rate that keeps the target centred), not on the last phase-2
  *   command, so an oscillating feedback does not hand its swing over to the PI.
@@ -101,9 +102,6 @@ typedef struct {
                            with that model a single bad detection set the state feedback
                            oscillating (main job, t ≈ 13 s): such an axis stays on the
                            PI. 0 disables the check */
-  double gain_bound;    /* bound on |K1|, |K2| (eq. 45), > 0 (default 3): a model whose
-                           pole-placement gains exceed it is not used for phase 2 (and
-                           phase 2 falls back to the PI) */
   bool require_pose;    /* phase 2 only with a measured pose (default true): from the
                            integrated command alone the head's lag cannot be identified
                            and the target-rate estimate θ̂_t = pose + y then feeds back

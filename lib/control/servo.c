@@ -68,7 +68,6 @@ cs_servo_config_default (cs_servo_config *c)
   c->seed = 1;
   c->require_pose = true;
   c->min_excitation = 2.0;
-  c->gain_bound = 3.0;
 }
 
 static bool
@@ -107,7 +106,7 @@ cs_servo_config_validate (const cs_servo_config *c)
   if (!isfinite (c->excitation) || c->excitation < 0 || c->excitation > c->max_rate ||
       c->seed == 0)
     return CS_ERR_ARG;
-  if (!isfinite (c->min_excitation) || c->min_excitation < 0 || !pos_fin (c->gain_bound))
+  if (!isfinite (c->min_excitation) || c->min_excitation < 0)
     return CS_ERR_ARG;
   if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
@@ -418,12 +417,10 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
 
   /* 3. phase logic */
   const cs_ident_state ist = cs_ident_get_state (ax->id);
-  const bool gains_ok = fabs (ax->K[0]) <= c->gain_bound && fabs (ax->K[1]) <= c->gain_bound;
   const bool excited = ax->frames >= EXCITATION_WINDOW && ax->ex_frac >= EXCITATION_FRAC;
   const double *xt0 = cs_kalman_state (ax->tgt);
   if (ax->phase == CS_SERVO_PHASE_FEEDBACK) {
-    if (ist != CS_IDENT_CONVERGED || !ax->obs_valid || !gains_ok ||
-        ax->lost > c->lost_frames || (c->require_pose && !in->pose_valid)) {
+    if (ist != CS_IDENT_CONVERGED || !ax->obs_valid || ax->lost > c->lost_frames || (c->require_pose && !in->pose_valid)) {
       ax->phase = CS_SERVO_PHASE_PI;
       /* precondition the integrator on the target rate (the rate that keeps the
        * target centred), not on the last feedback command, which may be swinging */
@@ -434,7 +431,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       else
         cs_pi_reset (&ax->pi);
     }
-  } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid && gains_ok &&
+  } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid &&
       (excited || c->min_excitation == 0) &&
       ax->frames >= c->init_frames && (in->pose_valid || !c->require_pose)) {
     ax->phase = CS_SERVO_PHASE_FEEDBACK;
