@@ -538,6 +538,29 @@ GST_START_TEST (test_crop_extreme_rois)
 
 GST_END_TEST;
 
+/* Extreme settings: the smallest crop, the largest scales and margins, inverted
+ * window limits, on tiny and odd frames with feedback far away. */
+GST_START_TEST (test_crop_extreme_settings)
+{
+  static const struct { gint w, h; } fr[] = { {1, 1}, {15, 17}, {641, 479} };
+  for (guint i = 0; i < G_N_ELEMENTS (fr); i++) {
+    GstElement *e = gst_element_factory_make ("windowcrop", NULL);
+    gst_util_set_object_arg (G_OBJECT (e), "mode", __i__ ? "crop" : "mark");
+    g_object_set (e, "crop-width", 16, "crop-height", 16, "scale-x", 100.0,
+        "scale-y", 0.1, "tolerance", 1000.0, "error-margin", 20.0, "min-width", 8192,
+        "min-height", 8192, "max-width", 1, "max-height", 1, "draw", TRUE, NULL);
+    GstHarness *h = harness_for (e);
+    set_caps (h, "BGRx", fr[i].w, fr[i].h);
+    for (int k = 0; k < 8; k++) {
+      send_feedback (h, k == 5, k % 2 ? -1e9 : 1e9, 1e9, k * 1e6, k % 3 ? 0 : 1e9);
+      push_check (h, "BGRx", fr[i].w, fr[i].h, FILL_WHITE, k);
+    }
+    gst_harness_teardown (h);
+  }
+}
+
+GST_END_TEST;
+
 GST_START_TEST (test_crop_short_buffers)
 {
   const gboolean crop = __i__ & 1, draw = (__i__ >> 1) & 1;
@@ -776,6 +799,7 @@ badinput_suite (void)
   tcase_add_loop_test (tc, test_crop_sizes, 0, 4);
   tcase_add_loop_test (tc, test_crop_caps_change, 0, 2);
   tcase_add_loop_test (tc, test_crop_extreme_rois, 0, 2);
+  tcase_add_loop_test (tc, test_crop_extreme_settings, 0, 2);
   tcase_add_loop_test (tc, test_crop_short_buffers, 0, 4);
   tcase_add_loop_test (tc, test_crop_double_props, 0, 2);
   tcase_add_test (tc, test_servo_sizes_and_caps);
