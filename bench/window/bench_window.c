@@ -340,6 +340,9 @@ main (int argc, char **argv)
       ms[T_TINY]);
   printf ("  speed-up   : %8.1fx  (full / windowed, cold single pass)\n",
       ms[T_FULL] / ms[T_WIN]);
+  printf ("  classifier : %8.1fx  (full / windowed cs_classifier_run alone, cold; the "
+      "windowed figure above also pays the centroid + prediction)\n",
+      ms[T_FULL] / ms[T_WIN_CLS]);
   printf ("  warm       : full %.3f ms, window %.3f ms: %.1fx (same frame again, cached)\n",
       ms[T_WARM_FULL], ms[T_WARM_WIN], ms[T_WARM_FULL] / ms[T_WARM_WIN]);
 
