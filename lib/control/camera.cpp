@@ -1,12 +1,12 @@
 /* colorservo — pinhole camera and the angles α, β; see colorservo/camera.h. */
 #include "colorservo/camera.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <string>
 
-#include <opencv2/core.hpp>
 
 static const double kDeg = 180.0 / M_PI;
 
@@ -75,6 +75,75 @@ parse_numbers (const char *s, double k[9])
   return n == 9 ? CS_OK : CS_ERR_FORMAT;
 }
 
+/* Integer value of `<key>N</key>` (XML) or `key: N` (YAML) inside [node, end). */
+static bool
+storage_int (const char *node, const char *end, bool xml, const char *key, long *out)
+{
+  std::string pat = xml ? std::string ("<") + key + ">" : std::string (key) + ":";
+  const char *f = std::search (node, end, pat.begin (), pat.end ());
+  if (f == end)
+    return false;
+  char *stop = nullptr;
+  long v = std::strtol (f + pat.size (), &stop, 10);
+  if (stop == f + pat.size () || stop > end)
+    return false;
+  *out = v;
+  return true;
+}
+
+/* The cameraMatrix node of an OpenCV FileStorage document, XML:
+ *   <cameraMatrix type_id="opencv-matrix"><rows>3</rows><cols>3</cols><dt>d</dt>
+ *     <data> 9 numbers </data></cameraMatrix>
+ * or YAML:
+ *   cameraMatrix: !!opencv-matrix
+ *      rows: 3
+ *      cols: 3
+ *      dt: d
+ *      data: [ 9 numbers ]
+ * rows and cols must be 3 when present; the data must be exactly 9 finite numbers. */
+static cs_status
+parse_storage_matrix (const char *text, double k[9])
+{
+  const bool xml = text[0] == '<';
+  const char *node = std::strstr (text, xml ? "<cameraMatrix" : "cameraMatrix:");
+  if (!node)
+    return CS_ERR_FORMAT;
+  const char *end = xml ? std::strstr (node, "</cameraMatrix>") : nullptr;
+  if (xml && !end)
+    return CS_ERR_FORMAT;
+  const char *open = xml ? std::strstr (node, "<data>") : std::strstr (node, "data:");
+  if (!open || (end && open > end))
+    return CS_ERR_FORMAT;
+  open += xml ? 6 : 5;
+  const char *close;
+  if (xml) {
+    close = std::strstr (open, "</data>");
+  } else {
+    while (*open == ' ' || *open == '\t')
+      open++;
+    if (*open != '[')
+      return CS_ERR_FORMAT;
+    open++;
+    close = std::strchr (open, ']');
+  }
+  if (!close || (end && close > end))
+    return CS_ERR_FORMAT;
+  if (!end)
+    end = close;
+  long rows = 3, cols = 3;
+  const char *meta_end = open;
+  if ((storage_int (node, meta_end, xml, "rows", &rows) && rows != 3) ||
+      (storage_int (node, meta_end, xml, "cols", &cols) && cols != 3))
+    return CS_ERR_FORMAT;
+  if (close - open > 4096)
+    return CS_ERR_FORMAT;
+  std::string data (open, close);
+  for (char &c : data)
+    if (c == '\n' || c == '\r' || c == '\t')
+      c = ' ';
+  return parse_numbers (data.c_str (), k);
+}
+
 extern "C" cs_status
 cs_camera_parse_matrix (const char *text, cs_camera *cam)
 {
@@ -85,24 +154,12 @@ cs_camera_parse_matrix (const char *text, cs_camera *cam)
   while (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')
     p++;
   if (*p == '<' || *p == '%') {
-    /* OpenCV FileStorage text (cameracalibrate's `settings`). */
-    try {
-      cv::FileStorage fs (std::string (p), cv::FileStorage::READ | cv::FileStorage::MEMORY);
-      if (!fs.isOpened ())
-        return CS_ERR_FORMAT;
-      cv::Mat m;
-      fs["cameraMatrix"] >> m;
-      if (m.empty () || m.rows != 3 || m.cols != 3 || m.channels () != 1)
-        return CS_ERR_FORMAT;
-      cv::Mat md;
-      m.convertTo (md, CV_64F);
-      for (int i = 0; i < 9; i++)
-        k[i] = md.at<double> (i / 3, i % 3);
-    } catch (const cv::Exception &) {
-      return CS_ERR_FORMAT;
-    } catch (...) {
-      return CS_ERR_FORMAT;
-    }
+    /* OpenCV FileStorage text (cameracalibrate's `settings`), read by our own strict
+     * reader of the one node we need: cv::FileStorage itself crashes, hangs or tries
+     * multi-GB allocations on malformed text (found by tests/fuzz/fuzz_camera.c). */
+    cs_status st = parse_storage_matrix (p, k);
+    if (st != CS_OK)
+      return st;
   } else {
     cs_status st = parse_numbers (p, k);
     if (st != CS_OK)

@@ -32,26 +32,9 @@ LLVMFuzzerTestOneInput (const uint8_t *data, size_t size)
     return 0;
   memcpy (text, data, size);
   text[size] = '\0';            /* the API takes a NUL-terminated string */
-  /* Known crashes inside OpenCV 4.6's cv::FileStorage, which lib/control/camera.cpp
-   * hands any text starting with '<' or '%' to (reported, not fixed yet):
-   *  - "<?xml versoj=" (13 bytes): SIGSEGV, NULL dereference in the XML reader;
-   *  - "%YAML:1.!x\n   rows: 3\n :1.\n-: f 0., 1. ]\n": the YAML reader never returns;
-   *  - "rows: *3" (and any large rows/cols): the matrix is allocated before anything is
-   *    checked, tens of GB (see __asan_default_options above).
-   * Until the parser stops trusting cv::FileStorage with arbitrary text, the smoke run
-   * fuzzes the nine-number form and the pinhole checks only, so that it can still find
-   * anything there; FUZZ_CAMERA_OPENCV=1 fuzzes the FileStorage forms too (it fails
-   * within seconds today: use it to check a fix). */
-  static int opencv = -1;
-  if (opencv < 0)
-    opencv = getenv ("FUZZ_CAMERA_OPENCV") && atoi (getenv ("FUZZ_CAMERA_OPENCV")) > 0;
-  const char *p = text;
-  while (*p == ' ' || *p == '\t' || *p == '\n' || *p == '\r')
-    p++;
-  if ((*p == '<' || *p == '%') && !opencv) {
-    free (text);
-    return 0;
-  }
+  /* The FileStorage forms ('<' XML, '%' YAML) go through the library's own strict
+   * reader: cv::FileStorage crashed ("<?xml versoj="), hung and tried multi-GB
+   * allocations ("rows: *3") on such text, which this target found. */
   const cs_camera before = { 123.0, 456.0, 7.5, -8.5, 641, 479 };
   cs_camera cam = before;
   cs_status st = cs_camera_parse_matrix (text, &cam);
