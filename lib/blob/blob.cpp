@@ -416,7 +416,7 @@ cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *pro
   *out = cs_target_lost ();
   blob->detail = cs_blob_detail ();
   if (frame_w <= 0 || frame_h <= 0 || roi.width <= 0 || roi.height <= 0 || roi.x < 0 ||
-      roi.y < 0 || roi.x + roi.width > frame_w || roi.y + roi.height > frame_h ||
+      roi.y < 0 || roi.x > frame_w - roi.width || roi.y > frame_h - roi.height ||
       stride < roi.width)
     return CS_ERR_ARG;
   if (prefer_xy && (!std::isfinite (prefer_xy[0]) || !std::isfinite (prefer_xy[1])))
