@@ -51,9 +51,7 @@ struct cs_classifier {
   /* per condition: chart mean, inverse covariance (a b; b c), log normaliser */
   double mu[CS_MODEL_MAX_CONDITIONS][2];
   double icov[CS_MODEL_MAX_CONDITIONS][3];
-  double cov[CS_MODEL_MAX_CONDITIONS][3];   /* Σ_h: (1,1), (1,3), (3,3) */
   double cmu[CS_MODEL_MAX_CONDITIONS], cinv[CS_MODEL_MAX_CONDITIONS];
-  double cvar[CS_MODEL_MAX_CONDITIONS];
   double lognorm[CS_MODEL_MAX_CONDITIONS];
   double weight[CS_MODEL_MAX_CONDITIONS];  /* p(q_e|l), normalised */
 
@@ -104,7 +102,6 @@ cs_classifier_config_default (cs_classifier_config *cfg)
     return;
   cfg->threshold = 0.5;
   cfg->p_o_floor = 0.01;
-  cfg->noise = 2.0;
   cfg->p_o_initial = 0.05;
   cfg->map_cell = 32;
   cfg->map_rate = 0.2;
@@ -127,8 +124,6 @@ in_range (double v, double lo, double hi)
 static cs_status
 check_config (const cs_classifier_config *c)
 {
-  if (!in_range (c->noise, 0, 64))
-    return CS_ERR_ARG;
   if (!in_range (c->threshold, 0, 1) || c->threshold <= 0 || c->threshold >= 1)
     return CS_ERR_ARG;
   if (!in_range (c->p_o_floor, 0, 0.5) || c->p_o_floor <= 0)
@@ -190,20 +185,15 @@ prepare_model (cs_classifier *cls, const cs_model *m)
     cls->icov[l][0] = d / det;
     cls->icov[l][1] = -b / det;
     cls->icov[l][2] = a / det;
-    cls->cov[l][0] = a;
-    cls->cov[l][1] = b;
-    cls->cov[l][2] = d;
     cls->lognorm[l] = -log (2.0 * M_PI) - 0.5 * log (det);
     if (cls->cfg.use_chroma) {
       double v = c->chroma_var > VAR_FLOOR ? c->chroma_var : VAR_FLOOR;
       cls->cmu[l] = c->chroma_mean;
       cls->cinv[l] = 1.0 / v;
-      cls->cvar[l] = v;
       cls->lognorm[l] += -0.5 * log (2.0 * M_PI * v);
     } else {
       cls->cmu[l] = 0;
       cls->cinv[l] = 0;
-      cls->cvar[l] = 0;
     }
     cls->weight[l] = c->weight / wsum;
   }
@@ -224,40 +214,6 @@ hist_bin (const cs_classifier *cls, double l1, double l3, double c)
   return (k * HB_L + j) * HB_L + i;
 }
 
-/* Covariance of (l1, l3) and variance of c for a colour measured with per-channel
- * noise variance var_n (8-bit counts²): first-order propagation σ² J Jᵀ through eq. 2
- * and the chroma formula, J by central differences of one count. Writes
- * nz = {Σ11, Σ13, Σ33, var(c)}; false when a neighbour is achromatic (the colour is
- * then at the edge of the defined domain: the model's Σ_h alone is used). */
-static bool
-colour_noise (double r, double g, double b, double thr, double var_n, double nz[4])
-{
-  const double rgb[3] = { r, g, b };
-  double jac[3][3];             /* d(l1, l3, c) / d(R, G, B) */
-  for (int k = 0; k < 3; k++) {
-    double p[3] = { rgb[0], rgb[1], rgb[2] }, m[3] = { rgb[0], rgb[1], rgb[2] };
-    p[k] += 1.0;
-    m[k] -= 1.0;
-    double hp[3], hm[3], cp, cm;
-    if (!cs_l1l2l3 (p[0], p[1], p[2], thr > 0 ? thr : 1e-9, hp, &cp) ||
-        !cs_l1l2l3 (m[0], m[1], m[2], thr > 0 ? thr : 1e-9, hm, &cm))
-      return false;
-    jac[0][k] = (hp[0] - hm[0]) / 2.0;
-    jac[1][k] = (hp[2] - hm[2]) / 2.0;
-    jac[2][k] = (cp - cm) / 2.0;
-  }
-  nz[0] = nz[1] = nz[2] = nz[3] = 0;
-  for (int k = 0; k < 3; k++) {
-    nz[0] += jac[0][k] * jac[0][k];
-    nz[1] += jac[0][k] * jac[1][k];
-    nz[2] += jac[1][k] * jac[1][k];
-    nz[3] += jac[2][k] * jac[2][k];
-  }
-  for (int i = 0; i < 4; i++)
-    nz[i] *= var_n;
-  return true;
-}
-
 /* Builds the quantised-RGB table: candidates and their likelihoods. */
 static cs_status
 build_tables (cs_classifier *cls)
@@ -272,10 +228,6 @@ build_tables (cs_classifier *cls)
     goto nomem;
   long nc = 0;
   double half = ((1 << shift) - 1) / 2.0, gate = cls->cfg.gate;
-  /* per-channel measurement variance: sensor noise + the table cell's spread */
-  const double cell = (double) (1 << shift);
-  const double var_n = cls->cfg.noise > 0
-      ? cls->cfg.noise * cls->cfg.noise + cell * cell / 12.0 : 0.0;
   double thr = cls->cfg.achromatic;
   for (int qr = 0; qr < levels; qr++)
     for (int qg = 0; qg < levels; qg++)
@@ -286,31 +238,14 @@ build_tables (cs_classifier *cls)
         double h[3], c;
         if (!cs_l1l2l3 (r, g, b, thr > 0 ? thr : 1e-9, h, &c))
           continue;
-        double d2[CS_MODEL_MAX_CONDITIONS], ln[CS_MODEL_MAX_CONDITIONS], dmin = INFINITY;
-        double nz[4] = { 0, 0, 0, 0 };
-        const bool noisy = var_n > 0 && colour_noise (r, g, b, thr, var_n, nz);
+        double d2[CS_MODEL_MAX_CONDITIONS], dmin = INFINITY;
         for (int l = 0; l < cls->n; l++) {
-          double e0 = h[0] - cls->mu[l][0], e1 = h[2] - cls->mu[l][1], q;
-          ln[l] = cls->lognorm[l];
-          if (noisy) {
-            /* Σ = Σ_h(l) + Σ_noise(colour) (eq. 12 with the measurement's own
-             * covariance, propagated from the sensor noise through eq. 2) */
-            double A = cls->cov[l][0] + nz[0], B = cls->cov[l][1] + nz[1];
-            double D = cls->cov[l][2] + nz[2], det = A * D - B * B;
-            q = (D * e0 * e0 - 2 * B * e0 * e1 + A * e1 * e1) / det;
-            ln[l] = -log (2.0 * M_PI) - 0.5 * log (det);
-            if (cls->cfg.use_chroma) {
-              double v = cls->cvar[l] + nz[3], ec = c - cls->cmu[l];
-              q += ec * ec / v;
-              ln[l] += -0.5 * log (2.0 * M_PI * v);
-            }
-          } else {
-            q = cls->icov[l][0] * e0 * e0 + 2 * cls->icov[l][1] * e0 * e1
-                + cls->icov[l][2] * e1 * e1;
-            if (cls->cfg.use_chroma) {
-              double ec = c - cls->cmu[l];
-              q += ec * ec * cls->cinv[l];
-            }
+          double e0 = h[0] - cls->mu[l][0], e1 = h[2] - cls->mu[l][1];
+          double q = cls->icov[l][0] * e0 * e0 + 2 * cls->icov[l][1] * e0 * e1
+              + cls->icov[l][2] * e1 * e1;
+          if (cls->cfg.use_chroma) {
+            double ec = c - cls->cmu[l];
+            q += ec * ec * cls->cinv[l];
           }
           d2[l] = q;
           if (q < dmin)
@@ -331,7 +266,7 @@ build_tables (cs_classifier *cls)
         for (int l = 0; l < cls->n; l++) {
           if (!(d2[l] <= gate))
             continue;
-          float v = (float) exp (ln[l] - 0.5 * d2[l]);
+          float v = (float) exp (cls->lognorm[l] - 0.5 * d2[l]);
           for (int k = 0; k < TOP_K; k++) {
             if (v > e->lik[k]) {
               for (int j = TOP_K - 1; j > k; j--) {
