@@ -121,6 +121,7 @@
 
 #include "gstcolorclassify.h"
 #include "gstcsmeta.h"
+#include "gstcstext.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -248,7 +249,8 @@ gst_color_classify_display_get_type (void)
   static const GEnumValue values[] = {
     {GST_COLOR_CLASSIFY_DISPLAY_NONE, "Video passes unchanged", "none"},
     {GST_COLOR_CLASSIFY_DISPLAY_OVERLAY,
-        "Draw the fitted ellipse (blue), circle (green), centre and window (yellow)",
+        "Draw the fitted ellipse (blue), circle (green), centre, window (yellow) and a "
+        "status line (lighting condition, p(o), or LOST)",
         "overlay"},
     {GST_COLOR_CLASSIFY_DISPLAY_MASK,
         "Binary frame: pixels classified as target white, all else black", "mask"},
@@ -769,6 +771,18 @@ render_display (GstColorClassify * self, GstVideoFrame * frame,
           canvas_put (&c, (int) lround (cx) + d, (int) lround (cy), 255, 0, 0);
           canvas_put (&c, (int) lround (cx), (int) lround (cy) + d, 255, 0, 0);
         }
+      }
+      {
+        /* status line: lighting condition of the target (of the model's N), p(o) */
+        gchar line[64];
+        const gint n = self->model ? self->model->n_conditions : 0;
+        if (t->lost)
+          g_snprintf (line, sizeof line, "LOST  N=%d", n);
+        else
+          g_snprintf (line, sizeof line, "LIGHT %d/%d  PO %.3f", t->lighting, n, t->p_o);
+        const gint scale = c.height >= 360 ? 2 : 1;
+        gst_cs_draw_text (c.data, c.width, c.height, c.stride, &c.lay, 4, 4, scale, line,
+            t->lost ? 255 : 255, t->lost ? 64 : 255, t->lost ? 64 : 0);
       }
       break;
   }
