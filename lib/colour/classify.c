@@ -1070,6 +1070,11 @@ cs_classifier_shift_map (cs_classifier *cls, double dx, double dy)
   int cell = cls->cfg.map_cell, n = cls->n;
   cls->acc_dx += dx;
   cls->acc_dy += dy;
+  /* A shift beyond the map's size empties it all the same: bound the accumulators
+   * there so that huge values can neither overflow lround nor the cell arithmetic. */
+  const double lim_x = (double) (cls->cols + 1) * cell, lim_y = (double) (cls->rows + 1) * cell;
+  cls->acc_dx = cls->acc_dx > lim_x ? lim_x : cls->acc_dx < -lim_x ? -lim_x : cls->acc_dx;
+  cls->acc_dy = cls->acc_dy > lim_y ? lim_y : cls->acc_dy < -lim_y ? -lim_y : cls->acc_dy;
   /* whole cells, rounding to nearest so ±half a cell of error at most */
   long sx = lround (cls->acc_dx / cell), sy = lround (cls->acc_dy / cell);
   if (sx == 0 && sy == 0)

@@ -366,6 +366,13 @@ START_TEST (test_map_voting_decay_shift)
     double want = 1.0 / N_LIGHTS + (before[l] - 1.0 / N_LIGHTS) * kdec;
     ck_assert_msg (fabs (after[l] - want) < 1e-4, "l %d: %g vs %g", l, after[l], want);
   }
+  /* a huge shift (a bogus feedback event) empties the map, without the signed
+   * overflow it used to cause in the cell arithmetic (UBSan) */
+  ck_assert (fabs (after[0] - 1.0 / N_LIGHTS) > 1e-3);   /* not uniform yet */
+  ck_assert_int_eq (cs_classifier_shift_map (cls, 1e300, -1e300), CS_OK);
+  cs_classifier_map_at (cls, cx + cell, cy, after);
+  for (int l = 0; l < N_LIGHTS; l++)
+    ck_assert (fabs (after[l] - 1.0 / N_LIGHTS) < 1e-6);
   /* the whole map, for display */
   int cols, rows;
   cs_classifier_map_size (cls, &cols, &rows, NULL);
