@@ -92,6 +92,7 @@ struct cs_classifier {
   long fc_cap;
 
   double p_o;
+  long prev_target;               /* target pixels of the previous frame, −1 = none */
   bool avx2;                      /* phase 1 may use the AVX2 gather path */
 };
 
@@ -402,6 +403,7 @@ cs_classifier_reset (cs_classifier *cls)
     return;
   map_uniform (cls);
   cls->p_o = cls->cfg.p_o_initial;
+  cls->prev_target = -1;
   hist_clear (cls);
   cls->frames = 0;
 }
@@ -962,6 +964,16 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
   }
   const int n = cls->n, ncells = cls->cols * cls->rows;
   const cell_range g = roi_cells (cls, roi);
+  const long npix = (long) roi.width * roi.height;
+  const double f = cls->cfg.p_o_floor;
+
+  /* p(o): the target pixels found in the previous frame over the pixels of THIS
+   * frame's window (paper 2.2.2), so a window that shrinks around the target or
+   * grows back to the full frame does not carry a stale fraction; floored. */
+  if (cls->prev_target >= 0) {
+    double frac = (double) cls->prev_target / (double) npix;
+    cls->p_o = frac < f ? f : frac > 1 - f ? 1 - f : frac;
+  }
 
   /* per-cell condition prior relative to its best: ρ_l = π_l / max π (eq. 11), in
    * the cells of the roi (only they are read); their votes start at 0 */
@@ -1003,8 +1015,6 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     ROW_LOOP_FMT (bits)
   }
 
-  long npix = (long) roi.width * roi.height;
-
   update_background (cls, &fc, roi);
 
   /* illumination map: voting in cells with target pixels, then decay (sec. 2.2.2) */
@@ -1031,10 +1041,12 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
         m[l] = (1 - dec) * m[l] + dec * uni;
     }
 
-  /* target prior for the next frame, with its floor (never stuck at 0) */
-  double frac = (double) fc.n_target / (double) npix, f = cls->cfg.p_o_floor;
+  /* target prior for the next frame (for a window of this size; the next call
+   * rescales it to its own window), with its floor (never stuck at 0) */
+  double frac = (double) fc.n_target / (double) npix;
   double used = cls->p_o;
   cls->p_o = frac < f ? f : frac > 1 - f ? 1 - f : frac;
+  cls->prev_target = fc.n_target;
 
   if (stats) {
     memset (stats, 0, sizeof *stats);

@@ -298,6 +298,47 @@ END_TEST
 
 /* ---- illumination map ---------------------------------------------------------------- */
 
+/* p(o) of a frame is the previous frame's target pixels over THIS frame's window
+ * (paper 2.2.2): going from the full frame to a window around the ball must not carry
+ * the tiny full-frame fraction (which would sit at the floor) into the window. */
+START_TEST (test_p_o_follows_window)
+{
+  cs_model m;
+  model_init (&m);
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.light = light_of (L_NEUTRAL);
+  s.noise_seed = 3;
+  synth_render (&s, f->rgb, W * 3, f->truth, W);
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  cs_classify_stats st;
+  ck_assert (run_f1 (cls, f, &st) >= 0.9);
+  const long found = st.n_target;
+  ck_assert_int_gt (found, 0);
+  /* a window of 4x the ball's bounding box around the truth */
+  int x0 = W, y0 = H, x1 = 0, y1 = 0;
+  for (int y = 0; y < H; y++)
+    for (int x = 0; x < W; x++)
+      if (f->truth[y * W + x]) {
+        x0 = x < x0 ? x : x0; x1 = x > x1 ? x : x1;
+        y0 = y < y0 ? y : y0; y1 = y > y1 ? y : y1;
+      }
+  const int bw = x1 - x0 + 1, bh = y1 - y0 + 1;
+  const cs_rect win = cs_rect_clip ((cs_rect) { x0 - bw / 2, y0 - bh / 2, 2 * bw, 2 * bh },
+      W, H);
+  cs_image img = frame_image (f);
+  ck_assert_int_eq (cs_classifier_run (cls, &img, win, f->prob, f->mask, f->light, W, &st),
+      CS_OK);
+  const double want = (double) found / ((double) win.width * win.height);
+  ck_assert_msg (fabs (st.p_o - want) < 1e-9, "p(o) %g, want %g", st.p_o, want);
+  ck_assert (st.p_o > 0.1);                        /* far above the 0.01 floor */
+  cs_classifier_destroy (cls);
+  free (f);
+}
+END_TEST
+
 START_TEST (test_map_voting_decay_shift)
 {
   cs_model m;
@@ -763,6 +804,7 @@ classify_suite (void)
   tcase_add_test (tc, test_chroma_cue);
   tcase_add_test (tc, test_background_only);
   tcase_add_test (tc, test_p_o_floor_recovers);
+  tcase_add_test (tc, test_p_o_follows_window);
   tcase_add_test (tc, test_map_voting_decay_shift);
   tcase_add_test (tc, test_map_two_lamps);
   tcase_add_test (tc, test_roi_only);
