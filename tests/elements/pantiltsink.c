@@ -84,6 +84,15 @@ cmd_buffer (guint32 seq, cs_ptcmd_mode mode, double pan, double tilt, double pr,
   return gst_buffer_new_memdup (line, (gsize) n);
 }
 
+/* Queued messages hold a reference to their source element, and the element holds
+ * the bus: flush the bus before letting it go, or element and bus keep each other. */
+static void
+drop_bus (GstBus * bus)
+{
+  gst_bus_set_flushing (bus, TRUE);
+  gst_object_unref (bus);
+}
+
 static GstHarness *
 sink_harness (const gchar * extra, const gchar * scheme, int port, const gchar * proto,
     GstBus ** bus)
@@ -246,7 +255,7 @@ reach_angles (cs_ptz_protocol p, cs_ptz_serve_transport t, const gchar * scheme)
   fail_unless (fabs (settled.pan + 45.5) < 0.05 && fabs (settled.tilt - 25.0) < 0.05);
   fail_unless_equals_int (count_messages (bus, GST_MESSAGE_WARNING, NULL), 0);
   gst_harness_teardown (h);
-  gst_object_unref (bus);
+  drop_bus (bus);
   sim_down (&s, TRUE);
 }
 
@@ -328,7 +337,7 @@ GST_START_TEST (test_server_restart)
   gst_element_get_state (h->element, &state, NULL, 0);
   fail_unless_equals_int (state, GST_STATE_PLAYING);
   gst_harness_teardown (h);
-  gst_object_unref (bus);
+  drop_bus (bus);
   sim_down (&s, TRUE);
 }
 
@@ -413,7 +422,7 @@ GST_START_TEST (test_limits_hold_fuzz)
   fail_unless (count_messages (bus, GST_MESSAGE_ELEMENT, "pantiltsink-clamped") >= 1);
   fail_unless (stat_of (h->element, "clamped") > 100);
   gst_harness_teardown (h);
-  gst_object_unref (bus);
+  drop_bus (bus);
   sim_down (&s, TRUE);
 }
 
@@ -460,7 +469,7 @@ GST_START_TEST (test_flush_stuck_link)
   dt = g_get_monotonic_time () - t0;
   fail_unless (dt < 1500000, "stop took %" G_GINT64_FORMAT " us", dt);
   gst_harness_teardown (h);
-  gst_object_unref (bus);
+  drop_bus (bus);
   close (lfd);
 }
 
@@ -491,7 +500,7 @@ GST_START_TEST (test_stop_while_connect_hangs)
   gint64 dt = g_get_monotonic_time () - t0;
   fail_unless (dt < 2500000, "start+stop took %" G_GINT64_FORMAT " us", dt);
   gst_harness_teardown (h);
-  gst_object_unref (bus);
+  drop_bus (bus);
   for (int i = 0; i < 4; i++)
     close (fillers[i]);
   close (lfd);
@@ -533,7 +542,7 @@ GST_START_TEST (test_chunked_lines_and_junk)
   gst_harness_push (h, cmd_buffer (5, CS_PTCMD_ABS, 50.0, 0.0, 0, 0));
   fail_unless (wait_pose (&s, 5.0, 0.0, 0.1, 5.0), "head at %.2f", sim_pose (&s).pan);
   gst_harness_teardown (h);
-  gst_object_unref (bus);
+  drop_bus (bus);
   sim_down (&s, TRUE);
 }
 
@@ -558,7 +567,7 @@ GST_START_TEST (test_eos_drains)
   fail_unless (wait_pose (&s, 60.0, -10.0, 0.1, 1.0), "head at %.2f,%.2f",
       sim_pose (&s).pan, sim_pose (&s).tilt);
   gst_harness_teardown (h);
-  gst_object_unref (bus);
+  drop_bus (bus);
 
   /* A velocity then EOS: the head is stopped, not left turning. */
   h = sink_harness ("query-rate=20", "tcp", s.port, "pelco-d", &bus);
@@ -575,7 +584,7 @@ GST_START_TEST (test_eos_drains)
   fail_unless (fabs (b.pan - a.pan) < 0.05, "still turning after EOS: %.2f → %.2f", a.pan,
       b.pan);
   gst_harness_teardown (h);
-  gst_object_unref (bus);
+  drop_bus (bus);
   sim_down (&s, TRUE);
 }
 
@@ -604,7 +613,7 @@ GST_START_TEST (test_state_cycles)
   }
   fail_unless_equals_int (count_messages (bus, GST_MESSAGE_ERROR, NULL), 0);
   gst_harness_teardown (h);
-  gst_object_unref (bus);
+  drop_bus (bus);
   sim_down (&s, TRUE);
 }
 
@@ -638,7 +647,7 @@ GST_START_TEST (test_properties_while_playing)
       sim_pose (&s).pan, sim_pose (&s).tilt);
   fail_unless_equals_int (count_messages (bus, GST_MESSAGE_ERROR, NULL), 0);
   gst_harness_teardown (h);
-  gst_object_unref (bus);
+  drop_bus (bus);
   sim_down (&s, TRUE);
 }
 
@@ -697,7 +706,7 @@ GST_START_TEST (test_bad_settings)
   gst_element_set_state (e, GST_STATE_NULL);
   g_free (dev);
   gst_object_unref (e);
-  gst_object_unref (bus);
+  drop_bus (bus);
 }
 
 GST_END_TEST;
