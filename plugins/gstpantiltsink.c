@@ -316,6 +316,23 @@ send_setpoint (GstPanTiltSink * self, const Limits * lim, gchar ** fault)
   return send_request (self, &r, lim, fault);
 }
 
+/* Starts slewing or turning the setpoint: it starts from the head's pose if there is
+ * none yet. Resuming from rest, the setpoint moves from now on (no credit for the idle
+ * time, so the rate limit holds over any interval); between slewing and velocity the
+ * clock just runs on. */
+static void
+start_motion (GstPanTiltSink * self, GstPanTiltSinkMotion motion)
+{
+  if (!self->have_sp) {
+    self->sp_pan = self->pose_pan;
+    self->sp_tilt = self->pose_tilt;
+    self->have_sp = TRUE;
+  }
+  if (self->motion == GST_PAN_TILT_SINK_IDLE)
+    self->last_update_us = g_get_monotonic_time ();
+  self->motion = motion;
+}
+
 /* Turns a received command into the motion state (writer thread). Returns FALSE on a
  * link fault. */
 static gboolean
@@ -380,17 +397,7 @@ apply_command (GstPanTiltSink * self, const cs_ptcmd * c, const Limits * lim,
         self->last_update_us = g_get_monotonic_time ();
         return TRUE;             /* update_setpoint (force) sends it */
       }
-      if (!self->have_sp) {
-        self->sp_pan = self->pose_pan;
-        self->sp_tilt = self->pose_tilt;
-        self->have_sp = TRUE;
-      }
-      /* Resuming from rest: the setpoint moves from now on (no credit for the idle
-       * time, so the rate limit holds over any interval). Between slewing and
-       * velocity the clock just runs on. */
-      if (self->motion == GST_PAN_TILT_SINK_IDLE)
-        self->last_update_us = g_get_monotonic_time ();
-      self->motion = GST_PAN_TILT_SINK_SLEW;
+      start_motion (self, GST_PAN_TILT_SINK_SLEW);
       return TRUE;
     }
     case CS_PTCMD_VEL:
@@ -410,14 +417,7 @@ apply_command (GstPanTiltSink * self, const cs_ptcmd * c, const Limits * lim,
         self->motion = GST_PAN_TILT_SINK_DIRECT;
         return send_request (self, &r, lim, fault);
       }
-      if (!self->have_sp) {
-        self->sp_pan = self->pose_pan;
-        self->sp_tilt = self->pose_tilt;
-        self->have_sp = TRUE;
-      }
-      if (self->motion == GST_PAN_TILT_SINK_IDLE)
-        self->last_update_us = g_get_monotonic_time ();
-      self->motion = GST_PAN_TILT_SINK_VELOCITY;
+      start_motion (self, GST_PAN_TILT_SINK_VELOCITY);
       return TRUE;
     case CS_PTCMD_STOP:
     default:
