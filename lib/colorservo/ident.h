@@ -128,6 +128,16 @@ long cs_ident_updates (const cs_ident *id);
 /* Sanity of an ARX model as used by the criteria (finite, bounded, poles, gain). */
 bool cs_arx_sane (const cs_arx *m, double param_bound, double pole_bound, double min_gain);
 
+/* Ramp gain of model m over `horizon` samples: y(horizon)/horizon for the unit step
+ * u(k) = 1 (k ≥ 0) from rest, i.e. the mean output change per sample per unit input
+ * (eq. 23–24 run forward). For an integrating plant whose input is the commanded
+ * motion per sample it is the share of the commanded motion the model delivers (1 for
+ * an ideal actuator, less by the lag over the horizon); its sign is the actuator's.
+ * Unlike the DC gain (c1 + c0)/(1 + a1 + a0) it is finite and keeps its sign for the
+ * near-integrating estimates of a head (pole estimates just above or below 1).
+ * NAN for NULL, horizon < 1, or non-finite parameters or response. */
+double cs_arx_ramp_gain (const cs_arx *m, int horizon);
+
 #ifdef __cplusplus
 }
 #endif

@@ -36,11 +36,49 @@
  *   Phase 2 also needs persistent excitation (min_excitation). (A bound on K, as an
  *   entry condition or clamped in phase 2, was tried: on the simulated pass-by it let
  *   the pan axis enter phase 2 at a bad moment and run away; not kept.)
- * Back to phase 1 when the model DIVERGES, the target has been lost for more than
- *   lost_frames frames, or (with require_pose) the pose stops
- *   being measured. The PI integrator is then preconditioned on the estimated target
+ *
+ * Switch and fall-back (issue 3: in about 1 run of 4 of the main job the pan axis in
+ *   phase 2 commanded the wrong sign at the full rate limit and lost the ball; the
+ *   identification had jumped to a model with a tiny or inverted input gain — once by
+ *   a re-referencing artefact, once after a feed-forward kick — and the observer,
+ *   y = [c0 c1]·x̂, turned that gain into a huge or inverted state. The pole-placement
+ *   gain K = α − â (eq. 45) does not involve c, so nothing in K showed it, and the
+ *   identification's own divergence test could not fire: every clamped sample is a
+ *   gap, so at the rate limit the bad model was frozen while the head ran away).
+ *   Phase 2 is ENTERED when all of these hold:
+ *     - at least init_frames frames since reset, the target seen this frame;
+ *     - the identification CONVERGED (ident.h) and the observer runs on a sane model;
+ *     - the model is PLAUSIBLE: its ramp gain −cs_arx_ramp_gain(â, 10 frames) — the
+ *       share of a commanded motion the model says the head delivers, whose physical
+ *       value is known: u is the commanded axis motion, so ≈ 1 less the head's lag,
+ *       and positive (the actuator's sign) — lies in [min_ramp_gain, max_ramp_gain]
+ *       (main job: 0.9–1.2 while tracking well; the runaway models 0.05–0.4 or < 0);
+ *     - persistent excitation (min_excitation);
+ *     - with require_pose, the pose measured this frame and the 14 before it (a
+ *       change of pose source re-references the target estimator; see below);
+ *     - no hold-off running (after an IMPLAUSIBLE or RUNAWAY fall-back: init_frames
+ *       frames of PI first).
+ *   Phase 2 FALLS BACK to phase 1 at once, checked every frame (in this order):
+ *     LOST         the target lost for more than lost_frames frames;
+ *     POSE         (require_pose) the pose is not measured this frame;
+ *     MODEL        the identification is no longer CONVERGED or the model not sane;
+ *     IMPLAUSIBLE  the current model fails the ramp-gain check (re-validated every
+ *                  frame, since the identification keeps adapting in phase 2);
+ *     RUNAWAY      for diverge_frames consecutive frames |y| grew, |y| ≥ diverge_min,
+ *                  and the previous command was clamped or pointed away from the target
+ *                  (u·y < 0): the loop is diverging whatever the model says (3 frames =
+ *                  0.1 s; in the failing runs |y| then grew by ~1° a frame).
+ *   The PI integrator is then preconditioned on the estimated target
  *   rate ω̂_t (the rate that keeps the target centred), not on the last phase-2
  *   command, so an oscillating feedback does not hand its swing over to the PI.
+ * Identification output re-referencing: when the pose is more than 10° from the
+ *   anchor, the anchor moves to the pose and the identifier gets a gap (2 samples) — a
+ *   shift of the history (cs_ident_shift) is exact only for an exactly integrating
+ *   estimate and put (1 + â1 + â0)·10° of error into one NLMS update.
+ * Pose source: a change between measured and integrated pose is a gap for the
+ *   identification, and the target estimator keeps ω̂_t but takes θ_t afresh (the two
+ *   sources differ by the head's lag: the jump read as a target rate gave −37 deg/s
+ *   feed-forward kicks on entering phase 2).
  * Samples whose command was clamped by a rate or angle limit are not used for the
  *   identification (the head did not do what u says: the model would learn the
  *   saturation; a one-frame spike at max_rate corrupted the tilt model that way).
@@ -107,7 +145,21 @@ typedef struct {
                            and the target-rate estimate θ̂_t = pose + y then feeds back
                            through u_ff; measured on the pass-by of tests/control/servo.c
                            without feedback: 4.9× the PI's RMS error */
+  double min_ramp_gain; /* plausible range of the model's ramp gain (see "Switch and */
+  double max_ramp_gain; /* fall-back"), 0 < min < max (defaults 0.5, 3) */
+  int diverge_frames;   /* consecutive runaway frames that end phase 2, 1..1000 (3) */
+  double diverge_min;   /* deg, ≥ 0: |y| below this is never a runaway (default 1) */
 } cs_servo_config;
+
+/* Why phase 2 last ended (cs_servo_axis_get_fallbacks). */
+typedef enum {
+  CS_SERVO_FALLBACK_NONE = 0,
+  CS_SERVO_FALLBACK_LOST,         /* target lost for more than lost_frames */
+  CS_SERVO_FALLBACK_POSE,         /* pose no longer measured (require_pose) */
+  CS_SERVO_FALLBACK_MODEL,        /* identification not CONVERGED / model not sane */
+  CS_SERVO_FALLBACK_IMPLAUSIBLE,  /* ramp gain outside [min_ramp_gain, max_ramp_gain] */
+  CS_SERVO_FALLBACK_RUNAWAY,      /* error growing under a clamped or wrong-way command */
+} cs_servo_fallback;
 
 typedef struct {
   double y;             /* deg, target angle off the optical axis (α or β) */
@@ -161,6 +213,11 @@ double cs_servo_axis_get_npe (const cs_servo_axis *ax);
 void cs_servo_axis_get_gain (const cs_servo_axis *ax, double K[2]);
 /* Observer state x̂ (2 values). */
 void cs_servo_axis_get_state (const cs_servo_axis *ax, double x[2]);
+
+/* Number of phase 2 → 1 fall-backs since reset (0 for NULL); *last (may be NULL)
+ * receives the reason of the latest one (CS_SERVO_FALLBACK_NONE if none). */
+int cs_servo_axis_get_fallbacks (const cs_servo_axis *ax, cs_servo_fallback *last);
+const char *cs_servo_fallback_name (cs_servo_fallback f);
 
 const char *cs_servo_phase_name (cs_servo_phase p);
 

@@ -222,6 +222,23 @@ cs_arx_sane (const cs_arx *m, double param_bound, double pole_bound, double min_
   return true;
 }
 
+double
+cs_arx_ramp_gain (const cs_arx *m, int horizon)
+{
+  if (!m || horizon < 1 || !fin (m->a1) || !fin (m->a0) || !fin (m->c1) || !fin (m->c0))
+    return NAN;
+  /* y(k) = −a1·y(k−1) − a0·y(k−2) + c1·u(k−1) + c0·u(k−2), u(k) = 1 for k ≥ 0 */
+  double y1 = 0.0, y2 = 0.0;
+  for (int k = 1; k <= horizon; k++) {
+    const double yk = -m->a1 * y1 - m->a0 * y2 + m->c1 + (k >= 2 ? m->c0 : 0.0);
+    y2 = y1;
+    y1 = yk;
+    if (!fin (yk))
+      return NAN;
+  }
+  return y1 / horizon;
+}
+
 cs_status
 cs_ident_update (cs_ident *id, double y, double u_prev, double *err)
 {

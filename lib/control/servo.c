@@ -31,10 +31,20 @@ struct cs_servo_axis {
   double ex_frac;          /* running fraction of frames whose rate is min_excitation
                               or more off that mean */
   bool limited_prev;       /* the previous command was clamped */
+  bool tgt_rebase;         /* the pose source changed: re-reference the target angle */
+  int pose_run;            /* consecutive frames with a measured pose */
+  int diverge_run;         /* consecutive phase-2 frames judged as running away */
+  long holdoff;            /* phase 1 frames to go before phase 2 may be entered again */
+  double y_prev;           /* y of the previous valid frame */
+  bool y_prev_valid;
+  int fallbacks;           /* phase 2 → 1 switches since reset (introspection) */
+  cs_servo_fallback last_fallback;
 };
 
 #define EXCITATION_WINDOW 60.0   /* frames */
 #define EXCITATION_FRAC 0.25     /* of them off the mean by min_excitation or more */
+#define RAMP_HORIZON 10          /* frames of the model's ramp gain (cs_arx_ramp_gain) */
+#define POSE_SETTLE 15           /* measured-pose frames needed before phase 2 */
 
 void
 cs_servo_config_default (cs_servo_config *c)
@@ -68,6 +78,10 @@ cs_servo_config_default (cs_servo_config *c)
   c->seed = 1;
   c->require_pose = true;
   c->min_excitation = 2.0;
+  c->min_ramp_gain = 0.5;
+  c->max_ramp_gain = 3.0;
+  c->diverge_frames = 3;
+  c->diverge_min = 1.0;
 }
 
 static bool
@@ -107,6 +121,12 @@ cs_servo_config_validate (const cs_servo_config *c)
       c->seed == 0)
     return CS_ERR_ARG;
   if (!isfinite (c->min_excitation) || c->min_excitation < 0)
+    return CS_ERR_ARG;
+  if (!isfinite (c->min_ramp_gain) || !isfinite (c->max_ramp_gain) ||
+      c->min_ramp_gain <= 0 || c->max_ramp_gain <= c->min_ramp_gain)
+    return CS_ERR_ARG;
+  if (c->diverge_frames < 1 || c->diverge_frames > 1000 || !isfinite (c->diverge_min) ||
+      c->diverge_min < 0)
     return CS_ERR_ARG;
   if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
@@ -221,6 +241,14 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->prbs = 1.0;
   ax->ex_mean = ax->ex_frac = 0.0;
   ax->limited_prev = false;
+  ax->tgt_rebase = false;
+  ax->pose_run = 0;
+  ax->diverge_run = 0;
+  ax->holdoff = 0;
+  ax->y_prev = 0.0;
+  ax->y_prev_valid = false;
+  ax->fallbacks = 0;
+  ax->last_fallback = CS_SERVO_FALLBACK_NONE;
 }
 
 /* Pseudo-random binary level, each held for 1–4 frames (xorshift32). */
@@ -348,6 +376,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     ax->lost++;
     cs_ident_gap (ax->id);
     ax->u_prev = ax->ufb_prev = 0.0;
+    ax->y_prev_valid = false;
     fill_hold (ax, in->pose_valid ? in->pose : ax->setpoint, out);
     return CS_ERR_NUMERIC;
   }
@@ -362,9 +391,23 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     cs_ident_gap (ax->id);
     ax->anchor = pose;
     ax->pose_measured = in->pose_valid;
+    /* the two sources differ (the integrated command runs ahead of a lagging head):
+     * θ_t = pose + y jumps by that much, which the target estimator would read as a
+     * target rate (measured in the main job: ω̂_t spikes of −37…−50 deg/s, fed forward
+     * as a kick on entering phase 2); re-reference it at the next valid frame */
+    ax->tgt_rebase = true;
+    ax->pose_run = 0;
   }
+  ax->pose_run = in->pose_valid ? ax->pose_run + 1 : 0;
   if (fabs (pose - ax->anchor) > 10.0) {
-    cs_ident_shift (ax->id, pose - ax->anchor);
+    /* re-reference the identification output as a gap, not cs_ident_shift: shifting
+     * the history leaves the equation unchanged only for an exactly integrating
+     * estimate (1 + â1 + â0 = 0); the estimate is not (the head lags), so a 10° shift
+     * put (1 + â1 + â0)·10° of error into one NLMS update, and right after the shift
+     * the regressor is small, so that error moved the taps by tenths: measured in the
+     * main job (seed 3, frame 263) the model's ramp gain fell from 1.1 to 0.4 in one
+     * update and the state feedback ran away at the rate limit */
+    cs_ident_gap (ax->id);
     ax->anchor = pose;
   }
   if (ax->limited_prev)
@@ -382,6 +425,13 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       cs_kalman_reset (ax->tgt);
       cs_kalman_set_state (ax->tgt, x0);
       ax->tgt_init = true;
+      ax->tgt_rebase = false;
+    } else if (ax->tgt_rebase) {
+      /* new pose source: keep the rate, take the angle as measured now */
+      target_predict (ax, T);
+      const double x1[2] = { theta, cs_kalman_state (ax->tgt)[1] };
+      cs_kalman_set_state (ax->tgt, x1);
+      ax->tgt_rebase = false;
     } else {
       target_predict (ax, T);
       cs_kalman_correct (ax->tgt, theta, NULL);
@@ -415,13 +465,45 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   else
     ax->K[0] = ax->K[1] = 0.0;
 
-  /* 3. phase logic */
+  /* 3. phase logic (see "Switch and fall-back" in servo.h) */
   const cs_ident_state ist = cs_ident_get_state (ax->id);
   const bool excited = ax->frames >= EXCITATION_WINDOW && ax->ex_frac >= EXCITATION_FRAC;
   const double *xt0 = cs_kalman_state (ax->tgt);
+  /* the model must move the head as the actuator does: u degrees commanded move the
+   * axis by about u degrees, so z = −pose by −u (ramp gain −1, less the lag) */
+  const double ramp = -cs_arx_ramp_gain (&ax->model, RAMP_HORIZON);
+  const bool plausible = ax->obs_valid && isfinite (ramp) && ramp >= c->min_ramp_gain &&
+      ramp <= c->max_ramp_gain;
+  /* closed-loop divergence: the error grows while the command that produced it was
+   * clamped or pointed away from the target (u·y < 0; +u turns towards +y) */
+  if (ax->phase == CS_SERVO_PHASE_FEEDBACK && in->valid && ax->y_prev_valid) {
+    const bool growing = fabs (in->y) > fabs (ax->y_prev) && fabs (in->y) >= c->diverge_min;
+    const bool away = ax->limited_prev || ax->u_prev * in->y < 0.0;
+    ax->diverge_run = growing && away ? ax->diverge_run + 1 : 0;
+  } else if (ax->phase != CS_SERVO_PHASE_FEEDBACK) {
+    ax->diverge_run = 0;
+  }
   if (ax->phase == CS_SERVO_PHASE_FEEDBACK) {
-    if (ist != CS_IDENT_CONVERGED || !ax->obs_valid || ax->lost > c->lost_frames || (c->require_pose && !in->pose_valid)) {
+    cs_servo_fallback why = CS_SERVO_FALLBACK_NONE;
+    if (ax->lost > c->lost_frames)
+      why = CS_SERVO_FALLBACK_LOST;
+    else if (c->require_pose && !in->pose_valid)
+      why = CS_SERVO_FALLBACK_POSE;
+    else if (ist != CS_IDENT_CONVERGED || !ax->obs_valid)
+      why = CS_SERVO_FALLBACK_MODEL;
+    else if (!plausible)
+      why = CS_SERVO_FALLBACK_IMPLAUSIBLE;
+    else if (ax->diverge_run >= c->diverge_frames)
+      why = CS_SERVO_FALLBACK_RUNAWAY;
+    if (why != CS_SERVO_FALLBACK_NONE) {
       ax->phase = CS_SERVO_PHASE_PI;
+      ax->fallbacks++;
+      ax->last_fallback = why;
+      ax->diverge_run = 0;
+      /* a model that failed in the loop is not trusted again at once: phase 2 only
+       * after init_frames more frames of PI (and the entry checks again) */
+      if (why == CS_SERVO_FALLBACK_IMPLAUSIBLE || why == CS_SERVO_FALLBACK_RUNAWAY)
+        ax->holdoff = c->init_frames;
       /* precondition the integrator on the target rate (the rate that keeps the
        * target centred), not on the last feedback command, which may be swinging */
       const double w0 = ax->tgt_init && isfinite (xt0[1]) ? xt0[1] : 0.0;
@@ -431,10 +513,13 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       else
         cs_pi_reset (&ax->pi);
     }
-  } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid &&
-      (excited || c->min_excitation == 0) &&
-      ax->frames >= c->init_frames && (in->pose_valid || !c->require_pose)) {
+  } else if (ax->holdoff > 0) {
+    ax->holdoff--;
+  } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid && plausible &&
+      (excited || c->min_excitation == 0) && ax->frames >= c->init_frames &&
+      (!c->require_pose || (in->pose_valid && ax->pose_run >= POSE_SETTLE))) {
     ax->phase = CS_SERVO_PHASE_FEEDBACK;
+    ax->diverge_run = 0;
   }
 
   /* 4. command, limited */
@@ -484,6 +569,12 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   }
   ax->u_prev = u;
   ax->limited_prev = limited;
+  if (in->valid) {
+    ax->y_prev = in->y;
+    ax->y_prev_valid = true;
+  } else {
+    ax->y_prev_valid = false;
+  }
   /* persistent excitation: running variance of the rate command */
   {
     const double lam = 1.0 / EXCITATION_WINDOW, d = rate - ax->ex_mean;
@@ -541,6 +632,33 @@ cs_servo_axis_get_state (const cs_servo_axis *ax, double x[2])
   const double *s = cs_kalman_state (ax->obs);
   x[0] = s[0];
   x[1] = s[1];
+}
+
+int
+cs_servo_axis_get_fallbacks (const cs_servo_axis *ax, cs_servo_fallback *last)
+{
+  if (!ax) {
+    if (last)
+      *last = CS_SERVO_FALLBACK_NONE;
+    return 0;
+  }
+  if (last)
+    *last = ax->last_fallback;
+  return ax->fallbacks;
+}
+
+const char *
+cs_servo_fallback_name (cs_servo_fallback f)
+{
+  switch (f) {
+    case CS_SERVO_FALLBACK_NONE: return "none";
+    case CS_SERVO_FALLBACK_LOST: return "lost";
+    case CS_SERVO_FALLBACK_POSE: return "pose";
+    case CS_SERVO_FALLBACK_MODEL: return "model";
+    case CS_SERVO_FALLBACK_IMPLAUSIBLE: return "implausible";
+    case CS_SERVO_FALLBACK_RUNAWAY: return "runaway";
+    default: return "invalid";
+  }
 }
 
 const char *
