@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "colorservo/plant.h"
 #include "colorservo/servo.h"
@@ -499,6 +500,187 @@ START_TEST (test_trajectories)
 }
 END_TEST
 
+/* Issue 3 (the main job's pan runaway). One pass-by of plant_passby with the head pose
+ * fed back as the simulated loop sees it: pantiltsink's reports, extrapolated by their
+ * rate over their age, jitter by about 0.1° (a few ms of timing at 20–30 deg/s), and
+ * the pose source may drop out (reports sparser than one a frame). */
+typedef struct {
+  int lost;            /* frames the target was out of view / not detected */
+  int phase2;          /* frames in phase 2 (pan) */
+  int wrong_run;       /* longest run of pan commands at the rate limit pointing away
+                          from the target (the runaway's signature) */
+  double rms;          /* deg, true centring error over the run, 30° when out of view */
+  double max_rate_err; /* deg/s, worst |ω̂_t − true target rate| from frame 45 on */
+  int fallbacks;
+} noisy_result;
+
+static void
+run_noisy (uint64_t seed, double pose_noise, int drop_from, int drop_to, int n,
+    noisy_result *r)
+{
+  cs_plant_config pc;
+  plant_passby (&pc);
+  pc.seed = seed;
+  cs_plant *pl;
+  ck_assert_int_eq (cs_plant_create (&pc, &pl), CS_OK);
+  cs_servo_config sc, tc;
+  cs_servo_config_default (&sc);
+  tc = sc;
+  tc.min_angle = -60;
+  tc.max_angle = 60;
+  cs_servo_axis *pan, *tilt;
+  ck_assert_int_eq (cs_servo_axis_create (&sc, &pan), CS_OK);
+  ck_assert_int_eq (cs_servo_axis_create (&tc, &tilt), CS_OK);
+  cs_head_pose hp = cs_head_get_pose (cs_plant_head (pl));
+  cs_servo_axis_reset (pan, hp.pan);
+  cs_servo_axis_reset (tilt, hp.tilt);
+  uint64_t rng = seed * 7 + 1;
+  memset (r, 0, sizeof *r);
+  double e2 = 0, az_prev = NAN;
+  int wrong = 0;
+  for (int k = 0; k < n; k++) {
+    cs_target m;
+    cs_plant_truth tr;
+    ck_assert_int_eq (cs_plant_observe (pl, &m, &tr), CS_OK);
+    double a = 0, b = 0;
+    if (!m.lost)
+      ck_assert_int_eq (cs_camera_pixel_to_angles (&pc.camera, m.cx, m.cy, &a, &b), CS_OK);
+    const bool pv = k < drop_from || k >= drop_to;
+    const double np = pose_noise * cs_plant_gauss (&rng), nt = pose_noise * cs_plant_gauss (&rng);
+    cs_servo_input ip = { a, !m.lost, tr.pose.pan + np, pv, T };
+    cs_servo_input it = { b, !m.lost, tr.pose.tilt + nt, pv, T };
+    cs_servo_output op, ot;
+    ck_assert_int_eq (cs_servo_axis_step (pan, &ip, &op), CS_OK);
+    ck_assert_int_eq (cs_servo_axis_step (tilt, &it, &ot), CS_OK);
+    ck_assert (isfinite (op.rate) && isfinite (ot.rate));
+    cs_head_move (cs_plant_head (pl), op.rate, ot.rate);
+    r->lost += m.lost;
+    r->phase2 += op.phase == CS_SERVO_PHASE_FEEDBACK;
+    const bool w = !m.lost && fabs (op.rate) >= 0.99 * sc.max_rate && op.rate * a < 0;
+    wrong = w ? wrong + 1 : 0;
+    if (wrong > r->wrong_run)
+      r->wrong_run = wrong;
+    e2 += tr.visible ? tr.alpha * tr.alpha : 30.0 * 30.0;
+    if (k >= 45 && isfinite (az_prev) && !m.lost)
+      r->max_rate_err = fmax (r->max_rate_err, fabs (op.target_rate - (tr.azimuth - az_prev) / T));
+    az_prev = tr.azimuth;
+    ck_assert_int_eq (cs_plant_step (pl, T), CS_OK);
+  }
+  r->rms = sqrt (e2 / n);
+  r->fallbacks = cs_servo_axis_get_fallbacks (pan, NULL);
+  cs_servo_axis_destroy (pan);
+  cs_servo_axis_destroy (tilt);
+  cs_plant_destroy (pl);
+}
+
+START_TEST (test_noisy_pose_no_runaway)
+{
+  /* Before the fix, 4 of these 20 seeds ran away — about the main job's 1 run in 4
+   * (seeds 7, 15, 16, 19: the pan command at ±120 deg/s pointing away from the ball
+   * for 3 / 2 / 2 / 6 frames in a row, then the ball out of view for 121 / 40 / 73 / 15
+   * frames, RMS 16.7 / 11.5 / 13.3 / 6.1 deg; 4 more seeds had RMS 1.5–2.8 deg): the
+   * NLMS taps jumped to a model with a tiny or inverted input gain, and the state
+   * feedback, whose model is frozen at the rate limit (clamped samples are
+   * identification gaps), did not fall back until the ball had been lost for
+   * lost_frames. Now (measured): never lost, never at the limit the wrong way, RMS
+   * 0.97–1.16 deg on every seed, ≥ 139 frames in phase 2. */
+  double worst = 0, sum = 0;
+  int min_ph2 = 1 << 30, falls = 0;
+  for (uint64_t seed = 1; seed <= 20; seed++) {
+    noisy_result r;
+    run_noisy (seed, 0.1, -1, -1, 400, &r);
+    ck_assert_msg (r.lost == 0, "seed %d: target lost %d frames (RMS %.2f deg, runaway "
+        "run %d)", (int) seed, r.lost, r.rms, r.wrong_run);
+    ck_assert_msg (r.wrong_run == 0, "seed %d: %d frames at the rate limit away from "
+        "the target", (int) seed, r.wrong_run);
+    ck_assert_msg (r.rms <= 1.5, "seed %d: RMS %.2f deg", (int) seed, r.rms);
+    ck_assert_msg (r.phase2 >= 50, "seed %d: only %d frames in phase 2", (int) seed,
+        r.phase2);
+    worst = fmax (worst, r.rms);
+    sum += r.rms;
+    min_ph2 = r.phase2 < min_ph2 ? r.phase2 : min_ph2;
+    falls += r.fallbacks;
+  }
+  printf ("pass-by, pose noise 0.1 deg, 20 seeds: RMS mean %.2f worst %.2f deg, never "
+      "lost, >= %d frames in phase 2, %d fall-backs in all\n", sum / 20, worst, min_ph2,
+      falls);
+}
+END_TEST
+
+START_TEST (test_pose_dropout_no_kick)
+{
+  /* The pose source drops out for 1 s mid-pass (frames 100–129: integrated command
+   * instead) and comes back: the two sources differ by the head's lag, and before the
+   * fix that jump was read as a target rate (a 40–70 deg/s error of ω̂_t, fed forward),
+   * RMS 2.9 deg on each seed. Now the target estimator is re-referenced: RMS ≤ 1.5 deg
+   * and ω̂_t within 30 deg/s of the truth throughout (the ball turns at ≤ 29 deg/s). */
+  for (uint64_t seed = 1; seed <= 5; seed++) {
+    noisy_result r;
+    run_noisy (seed, 0.0, 100, 130, 400, &r);
+    printf ("pose dropout frames 100-129, seed %d: RMS %.2f deg, worst target-rate "
+        "error %.1f deg/s, %d frames in phase 2\n", (int) seed, r.rms, r.max_rate_err,
+        r.phase2);
+    ck_assert_int_eq (r.lost, 0);
+    ck_assert_msg (r.rms <= 1.5, "seed %d: RMS %.2f deg", (int) seed, r.rms);
+    ck_assert_msg (r.max_rate_err <= 30.0, "seed %d: target-rate error %.1f deg/s",
+        (int) seed, r.max_rate_err);
+    ck_assert_int_ge (r.phase2, 50);
+  }
+}
+END_TEST
+
+START_TEST (test_runaway_falls_back)
+{
+  /* The actuator's sign flips in phase 2 (a remounted head, a wiring fault): the
+   * identified model is now wrong and the state feedback drives the error up at the
+   * rate limit — the main job's failure, forced. Phase 2 must end within a few frames
+   * (the model re-validation or the runaway check); before the fix it ran on until the
+   * target had been out of view for lost_frames (frame 150 → 176, error 28 deg). */
+  cs_plant_config pc;
+  plant_passby (&pc);
+  cs_plant *pl;
+  ck_assert_int_eq (cs_plant_create (&pc, &pl), CS_OK);
+  cs_servo_config sc;
+  cs_servo_config_default (&sc);
+  cs_servo_axis *pan;
+  ck_assert_int_eq (cs_servo_axis_create (&sc, &pan), CS_OK);
+  cs_servo_axis_reset (pan, cs_head_get_pose (cs_plant_head (pl)).pan);
+  int flip_at = -1, back_at = -1;
+  double err_at_back = 0;
+  for (int k = 0; k < 400 && back_at < 0; k++) {
+    cs_target m;
+    cs_plant_truth tr;
+    ck_assert_int_eq (cs_plant_observe (pl, &m, &tr), CS_OK);
+    double a = 0, b = 0;
+    if (!m.lost)
+      ck_assert_int_eq (cs_camera_pixel_to_angles (&pc.camera, m.cx, m.cy, &a, &b), CS_OK);
+    cs_servo_input ip = { a, !m.lost, tr.pose.pan, true, T };
+    cs_servo_output op;
+    ck_assert_int_eq (cs_servo_axis_step (pan, &ip, &op), CS_OK);
+    if (flip_at < 0 && op.phase == CS_SERVO_PHASE_FEEDBACK && k >= 150)
+      flip_at = k;
+    if (flip_at >= 0 && k > flip_at && op.phase == CS_SERVO_PHASE_PI) {
+      back_at = k;
+      err_at_back = tr.alpha;
+    }
+    cs_head_move (cs_plant_head (pl), flip_at >= 0 ? -op.rate : op.rate, 0.0);
+    ck_assert_int_eq (cs_plant_step (pl, T), CS_OK);
+  }
+  cs_servo_fallback why;
+  const int falls = cs_servo_axis_get_fallbacks (pan, &why);
+  printf ("actuator sign flipped at frame %d: back to PI at frame %d (%s), error then "
+      "%.2f deg\n", flip_at, back_at, cs_servo_fallback_name (why), err_at_back);
+  ck_assert_int_ge (flip_at, 150);
+  ck_assert_int_ge (back_at, 0);
+  ck_assert_msg (back_at - flip_at <= 10, "phase 2 ran on %d frames", back_at - flip_at);
+  ck_assert_double_lt (fabs (err_at_back), 5.0);
+  ck_assert_int_ge (falls, 1);
+  ck_assert (why == CS_SERVO_FALLBACK_RUNAWAY || why == CS_SERVO_FALLBACK_IMPLAUSIBLE);
+  cs_servo_axis_destroy (pan);
+  cs_plant_destroy (pl);
+}
+END_TEST
+
 int
 main (void)
 {
@@ -515,6 +697,9 @@ main (void)
   tcase_add_test (tc, test_live_config);
   tcase_add_test (tc, test_bad_config);
   tcase_add_test (tc, test_trajectories);
+  tcase_add_test (tc, test_noisy_pose_no_runaway);
+  tcase_add_test (tc, test_pose_dropout_no_kick);
+  tcase_add_test (tc, test_runaway_falls_back);
   suite_add_tcase (s, tc);
   SRunner *sr = srunner_create (s);
   srunner_run_all (sr, CK_NORMAL);
