@@ -143,6 +143,37 @@ START_TEST (test_divergence)
 }
 END_TEST
 
+START_TEST (test_ramp_gain)
+{
+  /* the ideal head: z(k) = z(k−1) − u(k−1): exactly −1 per sample per unit input */
+  const cs_arx ideal = { .a1 = -1, .a0 = 0, .c1 = -1, .c0 = 0 };
+  ck_assert_double_eq_tol (cs_arx_ramp_gain (&ideal, 10), -1.0, 1e-12);
+  ck_assert_double_eq_tol (cs_arx_ramp_gain (&ideal, 1), -1.0, 1e-12);
+  /* one more sample of delay: (N − 1)/N of the commanded motion over N samples */
+  const cs_arx delayed = { .a1 = -1, .a0 = 0, .c1 = 0, .c0 = -1 };
+  ck_assert_double_eq_tol (cs_arx_ramp_gain (&delayed, 10), -0.9, 1e-12);
+  /* integrator with a lag pole p: z² − (1 + p)z + p, numerator (1 − p)·z: the ramp
+   * response lags by p/(1 − p) samples: gain 1 − p(1 − p^N)/((1 − p)N) */
+  const double p = 0.5;
+  const cs_arx lag = { .a1 = -(1 + p), .a0 = p, .c1 = 1 - p, .c0 = 0 };
+  ck_assert_double_eq_tol (cs_arx_ramp_gain (&lag, 10),
+      1.0 - p * (1 - pow (p, 10)) / ((1 - p) * 10), 1e-12);
+  /* a stable plant of DC gain 1 (no integrator) delivers ~1/N per sample: tiny */
+  const cs_arx stable = { .a1 = -0.5, .a0 = 0, .c1 = 0.5, .c0 = 0 };
+  ck_assert_double_eq_tol (cs_arx_ramp_gain (&stable, 10), (1 - pow (0.5, 10)) / 10, 1e-12);
+  /* the sign of the input taps is the sign of the gain */
+  const cs_arx inverted = { .a1 = -1, .a0 = 0, .c1 = 1, .c0 = 0 };
+  ck_assert_double_eq_tol (cs_arx_ramp_gain (&inverted, 10), 1.0, 1e-12);
+  /* bad input */
+  ck_assert (isnan (cs_arx_ramp_gain (NULL, 10)));
+  ck_assert (isnan (cs_arx_ramp_gain (&ideal, 0)));
+  const cs_arx nan_m = { .a1 = NAN, .a0 = 0, .c1 = 1, .c0 = 0 };
+  ck_assert (isnan (cs_arx_ramp_gain (&nan_m, 10)));
+  const cs_arx huge = { .a1 = -1e300, .a0 = 0, .c1 = 1e300, .c0 = 0 };
+  ck_assert (isnan (cs_arx_ramp_gain (&huge, 10)));
+}
+END_TEST
+
 START_TEST (test_bad_config)
 {
   cs_ident *id = (cs_ident *) 1;
@@ -187,6 +218,7 @@ main (void)
   tcase_add_test (tc, test_bias_absorbs_offset);
   tcase_add_test (tc, test_divergence);
   tcase_add_test (tc, test_bad_config);
+  tcase_add_test (tc, test_ramp_gain);
   suite_add_tcase (s, tc);
   SRunner *sr = srunner_create (s);
   srunner_run_all (sr, CK_NORMAL);

@@ -426,7 +426,7 @@ START_TEST (test_bad_config)
   ck_assert_int_eq (cs_servo_axis_create (NULL, &ax), CS_ERR_ARG);
   ck_assert_ptr_null (ax);
   ck_assert_int_eq (cs_servo_axis_create (&ok, NULL), CS_ERR_ARG);
-  for (int i = 0; i < 23; i++) {
+  for (int i = 0; i < 29; i++) {
     cs_servo_config c = ok;
     switch (i) {
       case 0: c.period = 0; break;
@@ -452,6 +452,12 @@ START_TEST (test_bad_config)
       case 20: c.excitation = -1; break;
       case 21: c.seed = 0; break;
       case 22: c.min_excitation = -1; break;
+      case 23: c.min_ramp_gain = 0; break;
+      case 24: c.max_ramp_gain = c.min_ramp_gain; break;
+      case 25: c.max_ramp_gain = NAN; break;
+      case 26: c.diverge_frames = 0; break;
+      case 27: c.diverge_min = -1; break;
+      case 28: c.diverge_min = INFINITY; break;
     }
     ck_assert_msg (cs_servo_config_validate (&c) == CS_ERR_ARG, "case %d accepted", i);
     ck_assert_msg (cs_servo_axis_create (&c, &ax) == CS_ERR_ARG, "case %d created", i);
