@@ -65,9 +65,10 @@
  *     IMPLAUSIBLE  the current model fails the ramp-gain check (re-validated every
  *                  frame, since the identification keeps adapting in phase 2);
  *     RUNAWAY      for diverge_frames consecutive frames |y| grew, |y| ≥ diverge_min,
- *                  and the previous command was clamped or pointed away from the target
- *                  (u·y < 0): the loop is diverging whatever the model says (3 frames =
- *                  0.1 s; in the failing runs |y| then grew by ~1° a frame).
+ *                  and the previous command was clamped or its feedback part u − u_ff
+ *                  pointed away from the target (u_fb·y < 0): the loop is diverging
+ *                  whatever the model says (3 frames = 0.1 s; in the failing runs |y|
+ *                  then grew by ~1° a frame).
  *   The PI integrator is then preconditioned on the estimated target
  *   rate ω̂_t (the rate that keeps the target centred), not on the last phase-2
  *   command, so an oscillating feedback does not hand its swing over to the PI.

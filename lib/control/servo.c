@@ -475,10 +475,13 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   const bool plausible = ax->obs_valid && isfinite (ramp) && ramp >= c->min_ramp_gain &&
       ramp <= c->max_ramp_gain;
   /* closed-loop divergence: the error grows while the command that produced it was
-   * clamped or pointed away from the target (u·y < 0; +u turns towards +y) */
+   * clamped or its feedback part pointed away from the target (u_fb·y < 0; +u turns
+   * towards +y). The feedback part, not the whole command: the feed-forward may still
+   * point the right way while the feedback holds the head back (main job, seed 5: y
+   * sagged to −5.8° under a feedback of +3…+9 deg/s against a −7 deg/s target) */
   if (ax->phase == CS_SERVO_PHASE_FEEDBACK && in->valid && ax->y_prev_valid) {
     const bool growing = fabs (in->y) > fabs (ax->y_prev) && fabs (in->y) >= c->diverge_min;
-    const bool away = ax->limited_prev || ax->u_prev * in->y < 0.0;
+    const bool away = ax->limited_prev || ax->ufb_prev * in->y < 0.0;
     ax->diverge_run = growing && away ? ax->diverge_run + 1 : 0;
   } else if (ax->phase != CS_SERVO_PHASE_FEEDBACK) {
     ax->diverge_run = 0;
