@@ -83,6 +83,10 @@
  *   parameters of each axis, y(k) = −a1·y(k−1) − a0·y(k−2) + c1·u(k−1) + c0·u(k−2)
  * * `pan-k1`, `pan-k2`, `tilt-k1`, `tilt-k2` (#gdouble): state-feedback gains (eq. 45)
  * * `pan-target-rate`, `tilt-target-rate` (#gdouble): estimated target rates, deg/s
+ * * `pan-fallbacks`, `tilt-fallbacks` (#gint): state-feedback → PI fall-backs so far
+ * * `pan-fallback`, `tilt-fallback` (#gchararray): reason of the latest one: none, lost,
+ *   pose, model, implausible (identified gain not that of the head), runaway (error
+ *   growing under a clamped or wrong-way command); see libcolorservo servo.h
  * * `azimuth`, `elevation` (#gdouble): target direction, degrees (world frame)
  * * `distance` (#gdouble): filtered camera–target distance, m (0 until known)
  * * `x`, `y`, `z` (#gdouble): target position, m (x right, y up, z forward at pan =
@@ -250,6 +254,7 @@ struct _GstTargetServo
   GstClockTime last_pts;
   gdouble last_alpha, last_beta;
   gdouble reports_per_frame;   /* running mean (streaming thread) */
+  gboolean servo_pose;         /* the servo takes the reported pose (hysteresis) */
   guint64 lost_run;            /* consecutive frames without target */
   gboolean lost_declared;      /* "targetservo-lost" posted, not reacquired yet */
   GstClockTime lost_since;     /* PTS of the first frame of the current gap */
@@ -624,6 +629,7 @@ gst_target_servo_start (GstBaseTransform * trans)
   self->last_pts = GST_CLOCK_TIME_NONE;
   self->last_alpha = self->last_beta = 0.0;
   self->reports_per_frame = 0.0;
+  self->servo_pose = FALSE;
   self->lost_run = 0;
   self->lost_declared = FALSE;
   self->lost_since = GST_CLOCK_TIME_NONE;
@@ -832,8 +838,17 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   /* the servo identifies the head from the pose only when it comes about once a frame:
    * a few-Hz poll extrapolated in between made the state feedback 3× worse than the PI
    * on the simulated pass-by, so sparser feedback keeps the servo on the PI (and is
-   * used for localisation only) */
-  const gboolean servo_pose = have_pose && self->reports_per_frame >= 0.67;
+   * used for localisation only). With hysteresis: on at 0.67 reports a frame, off below
+   * 0.4. Without it, a loaded machine that delays a few reports (0, 0, 2, 1, …) flipped
+   * the pose source 13–19 times in one run of the main job; every flip is an
+   * identification gap, a fall-back of phase 2 and a re-referenced target estimator.
+   * The extrapolation by rate over age covers a few late reports; a 5 Hz poll (0.17)
+   * still stays off. */
+  if (self->reports_per_frame >= 0.67)
+    self->servo_pose = TRUE;
+  else if (self->reports_per_frame < 0.4)
+    self->servo_pose = FALSE;
+  const gboolean servo_pose = have_pose && self->servo_pose;
   if (!is_static) {
     cs_servo_input ip = { alpha, valid, pose.pan, servo_pose, dt };
     cs_servo_input it = { beta, valid, pose.tilt, servo_pose, dt };
@@ -963,7 +978,11 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
         pts);
     cs_arx mp = { 0 }, mt = { 0 };
     gdouble kp[2] = { 0, 0 }, kt[2] = { 0, 0 };
+    cs_servo_fallback fp = CS_SERVO_FALLBACK_NONE, ft = CS_SERVO_FALLBACK_NONE;
+    gint np = 0, nt = 0;
     if (!is_static) {
+      np = cs_servo_axis_get_fallbacks (self->pan, &fp);
+      nt = cs_servo_axis_get_fallbacks (self->tilt, &ft);
       cs_servo_axis_get_model (self->pan, &mp);
       cs_servo_axis_get_model (self->tilt, &mt);
       cs_servo_axis_get_gain (self->pan, kp);
@@ -992,6 +1011,9 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
         "tilt-k1", G_TYPE_DOUBLE, kt[0], "tilt-k2", G_TYPE_DOUBLE, kt[1],
         "pan-target-rate", G_TYPE_DOUBLE, op.target_rate,
         "tilt-target-rate", G_TYPE_DOUBLE, ot.target_rate,
+        "pan-fallbacks", G_TYPE_INT, np, "tilt-fallbacks", G_TYPE_INT, nt,
+        "pan-fallback", G_TYPE_STRING, cs_servo_fallback_name (fp),
+        "tilt-fallback", G_TYPE_STRING, cs_servo_fallback_name (ft),
         "azimuth", G_TYPE_DOUBLE, loc.azimuth, "elevation", G_TYPE_DOUBLE, loc.elevation,
         "distance", G_TYPE_DOUBLE, loc.distance,
         "x", G_TYPE_DOUBLE, loc.x, "y", G_TYPE_DOUBLE, loc.y, "z", G_TYPE_DOUBLE, loc.z,
