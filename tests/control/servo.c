@@ -617,8 +617,8 @@ START_TEST (test_pose_dropout_no_kick)
 {
   /* The pose source drops out for 1 s mid-pass (frames 100–129: integrated command
    * instead) and comes back: the two sources differ by the head's lag, and before the
-   * fix that jump was read as a target rate (a 40–70 deg/s error of ω̂_t, fed forward),
-   * RMS 2.9 deg on each seed. Now the target estimator is re-referenced: RMS ≤ 1.5 deg
+   * fix that jump was read as a target rate (a 73–75 deg/s error of ω̂_t, fed forward),
+   * RMS 2.83–2.94 deg on these seeds (measured). Now the target estimator is re-referenced: RMS ≤ 1.5 deg
    * and ω̂_t within 30 deg/s of the truth throughout (the ball turns at ≤ 29 deg/s). */
   for (uint64_t seed = 1; seed <= 5; seed++) {
     noisy_result r;
@@ -640,8 +640,8 @@ START_TEST (test_runaway_falls_back)
   /* The actuator's sign flips in phase 2 (a remounted head, a wiring fault): the
    * identified model is now wrong and the state feedback drives the error up at the
    * rate limit — the main job's failure, forced. Phase 2 must end within a few frames
-   * (the model re-validation or the runaway check); before the fix it ran on until the
-   * target had been out of view for lost_frames (frame 150 → 176, error 28 deg). */
+   * (the model re-validation or the runaway check); before the fix it ran on for 79
+   * frames (back to PI at frame 229 with the error at −23 deg; measured). */
   cs_plant_config pc;
   plant_passby (&pc);
   cs_plant *pl;
