@@ -13,7 +13,7 @@
  * The plant seen by the servo (head servo + camera + target) is identified online as
  * the ARX model of ident.h (eq. 23–34). Since y = θ_t − pose, the input→output
  * dynamics u → y are those of u → −pose; the identifier is fed z(k) = −(pose(k) −
- * anchor) (anchor re-set every 10°, cs_ident_shift), which has the same ARX
+ * anchor) (anchor re-set every 10° as an identification gap, see below), which has the same ARX
  * parameters without the target's motion in the equation error — identifying on y in
  * closed loop was measured to wander (the PI makes u and y collinear and the target
  * motion biases â). Without head feedback the pose is the integrated command, and
@@ -52,7 +52,8 @@
  *       share of a commanded motion the model says the head delivers, whose physical
  *       value is known: u is the commanded axis motion, so ≈ 1 less the head's lag,
  *       and positive (the actuator's sign) — lies in [min_ramp_gain, max_ramp_gain]
- *       (main job: 0.9–1.2 while tracking well; the runaway models 0.05–0.4 or < 0);
+ *       (main job, phase 2 of the runs that kept the ball: median 1.0–1.4, 5–95 %
+ *       0.7–2.0; the models that ran away: 0.05–0.4, or < 0);
  *     - persistent excitation (min_excitation);
  *     - with require_pose, the pose measured this frame and the 14 before it (a
  *       change of pose source re-references the target estimator; see below);

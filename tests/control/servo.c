@@ -1,6 +1,7 @@
 /* control/servo: the two-phase servo closed around the simulated head (plant.h):
  * centring error vs PI alone on a pass-by, limits, NaN safety, lost-target fallback,
- * configuration errors. */
+ * configuration errors; issue 3's pan runaway (noisy pose feedback, pose-source
+ * dropout, an actuator whose sign flips in phase 2). */
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
