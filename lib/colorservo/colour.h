@@ -53,6 +53,23 @@ extern "C" {
 bool cs_l1l2l3 (double r, double g, double b, double achromatic_threshold,
     double h[3], double *chroma);
 
+/* Jacobian of (l1, l3, c) with respect to (R, G, B) at a colour: the first-order
+ * noise propagation of Gevers & Stokman through eq. 2 and the chroma formula.
+ * With d1 = |R−G|, d2 = |R−B|, d3 = |G−B|, D = d1 + d2 + d3, S = R + G + B and
+ * s1, s2, s3 the signs of R−G, R−B, G−B:
+ *   ∂D/∂(R,G,B)  = (s1 + s2, −s1 + s3, −s2 − s3)
+ *   ∂l1          = (∂d1 · D − d1 · ∂D) / D²,   ∂d1 = (s1, −s1, 0)
+ *   ∂l3          = (∂d3 · D − d3 · ∂D) / D²,   ∂d3 = (0, s3, −s3)
+ *   ∂c           = (∂D · S − D · (1, 1, 1)) / S²
+ * jac[i][k] (required) = ∂(l1, l3, c)_i / ∂(R, G, B)_k, in the inverse units of the
+ * input (per 8-bit count for 8-bit input). At a tie (two channels equal) |x| has no
+ * derivative: the sign is taken as 0 there, the mean of the two one-sided
+ * derivatives. Returns false (jac zeroed) where cs_l1l2l3 reports ACHROMATIC with
+ * the same threshold, or when R + G + B = 0. The derivative of the outcome "1/2"
+ * of the largest difference is exact (it is constant away from ties). */
+bool cs_l1l2l3_jacobian (double r, double g, double b, double achromatic_threshold,
+    double jac[3][3]);
+
 /* Chroma magnitude c = (|R−G| + |R−B| + |G−B|) / (R + G + B); 0 for black. */
 double cs_chroma (double r, double g, double b);
 

@@ -31,6 +31,36 @@ cs_l1l2l3 (double r, double g, double b, double achromatic_threshold, double h[3
   return true;
 }
 
+static double
+sgn (double x)
+{
+  return x > 0 ? 1.0 : x < 0 ? -1.0 : 0.0;
+}
+
+bool
+cs_l1l2l3_jacobian (double r, double g, double b, double achromatic_threshold,
+    double jac[3][3])
+{
+  memset (jac, 0, 9 * sizeof (double));
+  double h[3], c;
+  if (!cs_l1l2l3 (r, g, b, achromatic_threshold, h, &c))
+    return false;
+  double s = r + g + b;
+  if (!(s > 0))
+    return false;
+  const double s1 = sgn (r - g), s2 = sgn (r - b), s3 = sgn (g - b);
+  const double d1 = fabs (r - g), d3 = fabs (g - b);
+  const double d = d1 + fabs (r - b) + d3;
+  const double dd[3] = { s1 + s2, -s1 + s3, -s2 - s3 };      /* ∂D */
+  const double dd1[3] = { s1, -s1, 0 }, dd3[3] = { 0, s3, -s3 };
+  for (int k = 0; k < 3; k++) {
+    jac[0][k] = (dd1[k] * d - d1 * dd[k]) / (d * d);
+    jac[1][k] = (dd3[k] * d - d3 * dd[k]) / (d * d);
+    jac[2][k] = (dd[k] * s - d) / (s * s);
+  }
+  return true;
+}
+
 double
 cs_chroma (double r, double g, double b)
 {

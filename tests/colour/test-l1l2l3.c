@@ -141,6 +141,68 @@ START_TEST (test_quantised)
 }
 END_TEST
 
+/* The analytic Jacobian of (l1, l3, c) (cs_l1l2l3_jacobian) against central finite
+ * differences of cs_l1l2l3, at colours of every channel ordering and of several
+ * levels (away from ties, where |x| has no derivative). */
+START_TEST (test_jacobian)
+{
+  static const double cols[][3] = {
+    { 135, 50, 42 }, { 59, 14, 19 }, { 20, 200, 90 }, { 30, 60, 240 }, { 250, 10, 120 },
+    { 90, 91.5, 30 }, { 17, 40, 63 }, { 200, 180, 20 }, { 5.5, 1.5, 3 },
+  };
+  double worst = 0;
+  for (size_t i = 0; i < sizeof cols / sizeof cols[0]; i++) {
+    const double *c = cols[i];
+    double jac[3][3];
+    ck_assert (cs_l1l2l3_jacobian (c[0], c[1], c[2], 1.0, jac));
+    for (int k = 0; k < 3; k++) {
+      const double e = 1e-5;
+      double p[3] = { c[0], c[1], c[2] }, m[3] = { c[0], c[1], c[2] };
+      p[k] += e;
+      m[k] -= e;
+      double hp[3], hm[3], cp, cm;
+      ck_assert (cs_l1l2l3 (p[0], p[1], p[2], 1.0, hp, &cp));
+      ck_assert (cs_l1l2l3 (m[0], m[1], m[2], 1.0, hm, &cm));
+      const double fd[3] = { (hp[0] - hm[0]) / (2 * e), (hp[2] - hm[2]) / (2 * e),
+        (cp - cm) / (2 * e) };
+      for (int r = 0; r < 3; r++) {
+        double scale = fabs (fd[r]) > 1e-3 ? fabs (fd[r]) : 1e-3;
+        double rel = fabs (jac[r][k] - fd[r]) / scale;
+        if (rel > worst)
+          worst = rel;
+        ck_assert_msg (rel < 1e-5, "colour %zu d%d/dch%d: analytic %.9g, FD %.9g", i, r,
+            k, jac[r][k], fd[r]);
+      }
+    }
+    /* l1 + l2 + l3 = 1 and the 1/2 rule: scaling RGB leaves l1l2l3 and c unchanged,
+     * so the Jacobian is orthogonal to the colour itself (Euler: J·RGB = 0) */
+    for (int r = 0; r < 3; r++) {
+      double dot = jac[r][0] * c[0] + jac[r][1] * c[1] + jac[r][2] * c[2];
+      ck_assert_msg (fabs (dot) < 1e-12, "J·RGB row %d = %g", r, dot);
+    }
+  }
+  printf ("colour/l1l2l3: Jacobian vs finite differences: worst relative error %.2g\n",
+      worst);
+  /* achromatic, black, invalid: false and zeroed */
+  double jac[3][3];
+  ck_assert (!cs_l1l2l3_jacobian (100, 102, 101, 12.0, jac));
+  for (int r = 0; r < 3; r++)
+    for (int k = 0; k < 3; k++)
+      ck_assert (jac[r][k] == 0.0);
+  ck_assert (!cs_l1l2l3_jacobian (0, 0, 0, 0.0, jac));
+  ck_assert (!cs_l1l2l3_jacobian (-1, 50, 3, 1.0, jac));
+  ck_assert (!cs_l1l2l3_jacobian (NAN, 50, 3, 1.0, jac));
+  /* a tie: sign 0, the mean of the two one-sided derivatives */
+  double jp[3][3], jm[3][3];
+  ck_assert (cs_l1l2l3_jacobian (100, 40, 40, 1.0, jac));
+  ck_assert (cs_l1l2l3_jacobian (100, 40 + 1e-9, 40, 1.0, jp));
+  ck_assert (cs_l1l2l3_jacobian (100, 40 - 1e-9, 40, 1.0, jm));
+  for (int r = 0; r < 3; r++)
+    for (int k = 0; k < 3; k++)
+      ck_assert (fabs (jac[r][k] - 0.5 * (jp[r][k] + jm[r][k])) < 1e-9);
+}
+END_TEST
+
 START_TEST (test_achromatic)
 {
   double h[3] = { 9, 9, 9 }, c = 9;
@@ -445,6 +507,7 @@ l1l2l3_suite (void)
   tcase_add_test (tc, test_invariance);
   tcase_add_test (tc, test_quantised);
   tcase_add_test (tc, test_achromatic);
+  tcase_add_test (tc, test_jacobian);
   tcase_add_test (tc, test_region_formats);
   tcase_add_test (tc, test_illuminant_estimates);
   tcase_add_test (tc, test_hsv_baseline);
