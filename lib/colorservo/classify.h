@@ -10,6 +10,25 @@
  *       normalised Gaussian exp(−½ d²) / (2π √|Σ|); eq. 12 as printed drops the ½
  *       and writes the constant as (2π/|Σ|)^(−3/2), which is not a density in 2-D.
  *       The chroma factor is the chroma cue (config `use_chroma`).
+ *       Measurement noise (config `noise_sigma` > 0): the colour's own sensor
+ *       noise, propagated through eq. 2 to first order (Gevers & Stokman), widens
+ *       the likelihood: for a colour (R, G, B) with per-channel variance
+ *       σ²(x) = noise_sigma² · (x/128)^(−2·noise_exponent) + w²/12 (w = the RGB
+ *       table's bin width, its quantisation noise),
+ *         Σ_noise(RGB) = J · diag(σ²(R), σ²(G), σ²(B)) · Jᵀ,
+ *       J = ∂(l1, l3, c)/∂(R, G, B) (cs_l1l2l3_jacobian, colour.h). The learned
+ *       Σ_h (here ⊕ var_c(l) with the chroma cue) already holds the learning
+ *       frames' noise, so the noise widens it only where it exceeds it: with
+ *       Σ_h = L Lᵀ and L⁻¹ Σ_noise L⁻ᵀ = U diag(λ_k) Uᵀ,
+ *         Σ(RGB, l) = L U diag(max(1, λ_k)) Uᵀ Lᵀ     (Σ_h ≤ Σ ≤ Σ_h + Σ_noise)
+ *         p(h | l) = N((z, c); (z_N(l), c̄(l)), Σ(RGB, l))
+ *       (a 3-D Gaussian with the chroma cue, 2-D in z without), with its own
+ *       inverse and normaliser per colour. Dark colours, whose l1l2l3 is
+ *       noise-bound (σ_l ∝ σ/D), get broad likelihoods instead of being rejected
+ *       by a covariance learned at brighter levels, while colours at the learning
+ *       level keep (nearly) Σ_h; the gate below uses the same covariance. At a tie
+ *       of two channels (the sign of their difference is noise) the two one-sided
+ *       propagations are averaged.
  *   π_l(x)     ∝ p(q_e | l) · p(l | x)                                     (eq. 11)
  *       p(q_e|l) is the condition weight of the model, p(l|x) the illumination map.
  *   T(h, x)    = max_l  p(h | l) · π_l(x) / max_k π_k(x)                   (eq. 10)
@@ -19,7 +38,12 @@
  *       only *lower* conditions that are implausible at x. l̂(x) is the argmax.
  *   B(h)       = background density of z (and c) in the same chart: a running,
  *       quantised histogram (64×64 chart bins × 32 chroma bins) of the processed
- *       window of previous frames, plus a uniform floor (config `bg_floor`). Only
+ *       window of previous frames, plus a uniform floor: a prior pseudo-count for
+ *       background colours not seen yet, worth τ = 30 frames of histogram, so it
+ *       falls as the histogram fills: bg_floor · τ/(τ + k) on the k-th frame after
+ *       a reset, never below `bg_floor_min` (a broad, noise-widened likelihood
+ *       at a dark colour, peak ~10¹–10², can then beat the floor once the scene's
+ *       background is known, while a new look-alike on the first frames cannot). Only
  *       pixels outside the target zone teach it: the zone is the group of map cells
  *       holding the densest block of target pixels (grown over cells at least half
  *       as full as the fullest, dilated by one cell), so the target never learns
@@ -65,7 +89,7 @@
  * the time of OpenCV cvtColor(RGB2HSV) + inRange when ~5 % of the frame is
  * target-coloured, 1.75× when 27 % is; roughly 0.6 ns per pixel plus 10–17 ns per
  * candidate pixel.
- * Density scale. T is a density over (l1, l3, c); `bg_floor` is relative to the
+ * Density scale. T is a density over (l1, l3, c); `bg_floor`, `bg_floor_min` are relative to the
  * uniform density 2 of that domain. A broad model (e.g. learned from small, noisy
  * real patches, peak density ~10²) needs a lower floor (~0.1), or its posterior stays
  * below 0.5 wherever p(o) is small; a tight one (~10⁴) works with the default 1.
@@ -92,8 +116,9 @@ typedef struct {
                           0..510 (default CS_ACHROMATIC_DEFAULT = 12) */
   double gate;         /* Mahalanobis² beyond which a colour is never target,
                           1..400 (default 25) */
-  double bg_floor;     /* background density floor, as a multiple of the uniform
-                          density over the (l1, l3, c) domain, > 0 (default 1) */
+  double bg_floor;     /* background density floor on the first frame after a reset,
+                          as a multiple of the uniform density over the (l1, l3, c)
+                          domain, > 0 (default 1) */
   double bg_rate;      /* running background histogram update rate, 0 < r ≤ 1
                           (default 0.3) */
   int lut_bits;        /* bits per channel of the RGB table, 4..7 (default 6:
@@ -102,7 +127,27 @@ typedef struct {
   double max_target_fraction; /* a frame whose target pixels exceed this fraction of
                           the window is not trusted to locate the target: all its
                           pixels teach the background; 0 < f ≤ 1 (default 0.5) */
+  double bg_floor_min; /* the floor falls as the background histogram fills:
+                          bg_floor / (1 + k) on the k-th frame after a reset, never
+                          below this (same units; values above bg_floor act as
+                          bg_floor), > 0 (default 0.1) */
+  double noise_sigma;  /* sensor noise σ in 8-bit code values at mid-grey (code 128),
+                          per channel, 0..64; 0 = no noise propagation (p(h|l) uses
+                          Σ_h alone). Default CS_CLASSIFY_NOISE_SIGMA_DEFAULT = 2.4,
+                          the simulator's noise model (scene.h defaults) at code 128 */
+  double noise_exponent; /* how σ grows toward black in code values:
+                          σ(x) = noise_sigma · (max(x, 8) / 128)^(−noise_exponent)
+                          for a channel value x (8-bit); 0..2. 0 = the same σ at
+                          every level; a sensor whose noise is constant in linear
+                          light behind a gamma-γ encoding has γ − 1 (1.2 at 2.2),
+                          pure shot noise γ/2 − 1 (≈ 0). Default
+                          CS_CLASSIFY_NOISE_EXPONENT_DEFAULT = 0.7, the simulator's
+                          shot + read noise behind gamma 2.2 fitted over codes 16..128
+                          (σ 10 at code 16, 2.4 at code 128) */
 } cs_classifier_config;
+
+#define CS_CLASSIFY_NOISE_SIGMA_DEFAULT 2.4
+#define CS_CLASSIFY_NOISE_EXPONENT_DEFAULT 0.7
 
 /* Fills *cfg with the defaults above. */
 void cs_classifier_config_default (cs_classifier_config *cfg);

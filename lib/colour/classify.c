@@ -53,6 +53,8 @@ struct cs_classifier {
   double icov[CS_MODEL_MAX_CONDITIONS][3];
   double cmu[CS_MODEL_MAX_CONDITIONS], cinv[CS_MODEL_MAX_CONDITIONS];
   double lognorm[CS_MODEL_MAX_CONDITIONS];
+  double cov[CS_MODEL_MAX_CONDITIONS][3];  /* Σ_h(l): (1,1), (1,3), (3,3) */
+  double cvar[CS_MODEL_MAX_CONDITIONS];    /* var_c(l), floored (0 without chroma) */
   double weight[CS_MODEL_MAX_CONDITIONS];  /* p(q_e|l), normalised */
 
   /* RGB table */
@@ -75,7 +77,7 @@ struct cs_classifier {
   uint32_t *live;                 /* n_bins: bins of hist written since the clear */
   uint8_t *live_mark;             /* n_bins: bin is in live */
   long n_live;
-  double inv_binvol, floor_density;
+  double inv_binvol, floor_density, floor_min_density;
   long frames;
 
   /* illumination map */
@@ -114,6 +116,9 @@ cs_classifier_config_default (cs_classifier_config *cfg)
   cfg->lut_bits = 6;
   cfg->use_chroma = true;
   cfg->max_target_fraction = 0.5;
+  cfg->noise_sigma = CS_CLASSIFY_NOISE_SIGMA_DEFAULT;
+  cfg->noise_exponent = CS_CLASSIFY_NOISE_EXPONENT_DEFAULT;
+  cfg->bg_floor_min = 0.1;
 }
 
 static bool
@@ -139,11 +144,15 @@ check_config (const cs_classifier_config *c)
     return CS_ERR_ARG;
   if (!isfinite (c->bg_floor) || c->bg_floor <= 0)
     return CS_ERR_ARG;
+  if (!isfinite (c->bg_floor_min) || c->bg_floor_min <= 0)
+    return CS_ERR_ARG;
   if (!in_range (c->bg_rate, 0, 1) || c->bg_rate <= 0)
     return CS_ERR_ARG;
   if (c->lut_bits < 4 || c->lut_bits > 7)
     return CS_ERR_ARG;
   if (!in_range (c->max_target_fraction, 0, 1) || c->max_target_fraction <= 0)
+    return CS_ERR_ARG;
+  if (!in_range (c->noise_sigma, 0, 64) || !in_range (c->noise_exponent, 0, 2))
     return CS_ERR_ARG;
   return CS_OK;
 }
@@ -186,15 +195,20 @@ prepare_model (cs_classifier *cls, const cs_model *m)
     cls->icov[l][0] = d / det;
     cls->icov[l][1] = -b / det;
     cls->icov[l][2] = a / det;
+    cls->cov[l][0] = a;
+    cls->cov[l][1] = b;
+    cls->cov[l][2] = d;
     cls->lognorm[l] = -log (2.0 * M_PI) - 0.5 * log (det);
     if (cls->cfg.use_chroma) {
       double v = c->chroma_var > VAR_FLOOR ? c->chroma_var : VAR_FLOOR;
       cls->cmu[l] = c->chroma_mean;
       cls->cinv[l] = 1.0 / v;
+      cls->cvar[l] = v;
       cls->lognorm[l] += -0.5 * log (2.0 * M_PI * v);
     } else {
       cls->cmu[l] = 0;
       cls->cinv[l] = 0;
+      cls->cvar[l] = 0;
     }
     cls->weight[l] = c->weight / wsum;
   }
@@ -215,6 +229,202 @@ hist_bin (const cs_classifier *cls, double l1, double l3, double c)
   return (k * HB_L + j) * HB_L + i;
 }
 
+/* Per-channel measurement variance of an 8-bit value x (classify.h): the sensor's
+ * σ(x)² = noise_sigma² · (max(x, 8)/128)^(−2·noise_exponent), plus q = w²/12, the
+ * quantisation noise of a table bin of width w. */
+static double
+channel_var (const cs_classifier_config *cfg, double x, double q)
+{
+  double xs = x < 8.0 ? 8.0 : x;
+  double sd = cfg->noise_sigma * pow (xs / 128.0, -cfg->noise_exponent);
+  return sd * sd + q;
+}
+
+/* Σ_noise = J diag(var) Jᵀ over (l1, l3, c) (eq. 2 to first order) for one sign
+ * pattern of the channel differences, accumulated with weight w into out
+ * (row-major 3×3). False when the colour is achromatic. */
+static bool
+add_noise_cov (double r, double g, double b, double thr, const double var[3],
+    double w, double out[9])
+{
+  double jac[3][3];
+  if (!cs_l1l2l3_jacobian (r, g, b, thr, jac))
+    return false;
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      double acc = 0;
+      for (int k = 0; k < 3; k++)
+        acc += jac[i][k] * var[k] * jac[j][k];
+      out[i * 3 + j] += w * acc;
+    }
+  return true;
+}
+
+/* The noise covariance of (l1, l3, c) measured at the colour (r, g, b) (8-bit scale,
+ * the table bin's centre), see classify.h. At a tie of two channels the sign of
+ * their difference is the noise's: the propagations of the two orderings (the
+ * channels nudged by ±(0, 1, 2)·1e-6) are averaged. False when achromatic. */
+static bool
+colour_noise_cov (double r, double g, double b, double thr, const double var[3],
+    double out[9])
+{
+  memset (out, 0, 9 * sizeof (double));
+  if (r != g && r != b && g != b)
+    return add_noise_cov (r, g, b, thr, var, 1.0, out);
+  const double e = 1e-6;
+  return add_noise_cov (r, g + e, b + 2 * e, thr, var, 0.5, out)
+      && add_noise_cov (r, g - e, b - 2 * e, thr, var, 0.5, out);
+}
+
+/* Eigen-decomposition of a symmetric n×n matrix (n ≤ 3, row-major a, destroyed) by
+ * cyclic Jacobi rotations: lam[k] the eigenvalues, column k of v (row-major) the
+ * eigenvector. */
+static void
+jacobi_sym (int n, double a[9], double lam[3], double v[9])
+{
+  for (int i = 0; i < 9; i++)
+    v[i] = (i % 4 == 0) ? 1.0 : 0.0;
+  for (int sweep = 0; sweep < 12; sweep++) {
+    double off = 0, diag = 0;
+    for (int i = 0; i < n; i++) {
+      diag += fabs (a[i * 3 + i]);
+      for (int j = i + 1; j < n; j++)
+        off += fabs (a[i * 3 + j]);
+    }
+    if (off <= 1e-15 * diag)
+      break;
+    for (int p = 0; p < n; p++)
+      for (int q = p + 1; q < n; q++) {
+        double apq = a[p * 3 + q];
+        if (apq == 0.0)
+          continue;
+        double th = (a[q * 3 + q] - a[p * 3 + p]) / (2.0 * apq);
+        double t = (th >= 0 ? 1.0 : -1.0) / (fabs (th) + sqrt (th * th + 1.0));
+        double c = 1.0 / sqrt (t * t + 1.0), sn = t * c;
+        for (int k = 0; k < n; k++) {           /* A ← A·J */
+          double akp = a[k * 3 + p], akq = a[k * 3 + q];
+          a[k * 3 + p] = c * akp - sn * akq;
+          a[k * 3 + q] = sn * akp + c * akq;
+        }
+        for (int k = 0; k < n; k++) {           /* A ← Jᵀ·A */
+          double apk = a[p * 3 + k], aqk = a[q * 3 + k];
+          a[p * 3 + k] = c * apk - sn * aqk;
+          a[q * 3 + k] = sn * apk + c * aqk;
+        }
+        for (int k = 0; k < n; k++) {           /* V ← V·J */
+          double vkp = v[k * 3 + p], vkq = v[k * 3 + q];
+          v[k * 3 + p] = c * vkp - sn * vkq;
+          v[k * 3 + q] = sn * vkp + c * vkq;
+        }
+      }
+  }
+  for (int k = 0; k < n; k++)
+    lam[k] = a[k * 3 + k];
+}
+
+/* Lower bound of noisy_mahal's d² (below): the Mahalanobis² under Σ_h + Σ_noise,
+ * which is at least as wide as noisy_mahal's covariance. Lets the table skip the
+ * eigen-decomposition for the (many) conditions a colour is far from. */
+static double
+sum_mahal (const cs_classifier *cls, int l, double e0, double e1, double ec,
+    const double nz[9])
+{
+  double a = cls->cov[l][0] + nz[0], bb = cls->cov[l][1] + nz[1];
+  double d = cls->cov[l][2] + nz[4];
+  if (!cls->cfg.use_chroma) {
+    double det = a * d - bb * bb;
+    return det > 0 ? (d * e0 * e0 - 2 * bb * e0 * e1 + a * e1 * e1) / det : 0.0;
+  }
+  double x = nz[2], y = nz[5], v = cls->cvar[l] + nz[8];
+  double c00 = d * v - y * y, c01 = -(bb * v - y * x), c02 = bb * y - d * x;
+  double c11 = a * v - x * x, c12 = -(a * y - bb * x), c22 = a * d - bb * bb;
+  double det = a * c00 + bb * c01 + x * c02;
+  if (!(det > 0))
+    return 0.0;
+  return (c00 * e0 * e0 + c11 * e1 * e1 + c22 * ec * ec
+      + 2 * (c01 * e0 * e1 + c02 * e0 * ec + c12 * e1 * ec)) / det;
+}
+
+/* Mahalanobis² and log normaliser of the measurement e = (l1, l3[, c]) − mean under
+ * condition l with the noise nz (row-major 3×3 over (l1, l3, c)), classify.h:
+ *   Σ = Σ_h^½ · U · diag(max(1, λ_k)) · Uᵀ · Σ_h^½ᵀ,
+ * where Σ_h (⊕ var_c) = L Lᵀ (Cholesky) and U diag(λ) Uᵀ = L⁻¹ Σ_noise L⁻ᵀ: the
+ * learned covariance already holds the learning frames' noise, so the measurement
+ * noise widens the likelihood only along the directions, and by the amount, that it
+ * exceeds Σ_h (Σ_h ≤ Σ ≤ Σ_h + Σ_noise). Then
+ *   d² = Σ_k (u_kᵀ L⁻¹ e)² / max(1, λ_k),  log|Σ| = log|Σ_h| + Σ_k log max(1, λ_k).
+ * False if Σ_h is not positive definite (the caller then uses Σ_h alone). */
+static bool
+noisy_mahal (const cs_classifier *cls, int l, double e0, double e1, double ec,
+    const double nz[9], double *d2, double *lognorm)
+{
+  const int n = cls->cfg.use_chroma ? 3 : 2;
+  const double a = cls->cov[l][0], b = cls->cov[l][1], d = cls->cov[l][2];
+  if (!(a > 0))
+    return false;
+  const double l11 = sqrt (a), l21 = b / l11, r22 = d - l21 * l21;
+  if (!(r22 > 0))
+    return false;
+  const double l22 = sqrt (r22);
+  const double l33 = n == 3 ? sqrt (cls->cvar[l]) : 1.0;
+  /* Li = L⁻¹ (lower triangular, the chroma row diagonal) */
+  const double li[9] = { 1.0 / l11, 0, 0, -l21 / (l11 * l22), 1.0 / l22, 0, 0, 0,
+    1.0 / l33 };
+  const double e[3] = { e0, e1, ec };
+  double w[3], m[9], t[9];
+  for (int i = 0; i < n; i++) {
+    w[i] = 0;
+    for (int k = 0; k < n; k++)
+      w[i] += li[i * 3 + k] * e[k];
+  }
+  for (int i = 0; i < n; i++)                 /* t = Li · N */
+    for (int j = 0; j < n; j++) {
+      double acc = 0;
+      for (int k = 0; k < n; k++)
+        acc += li[i * 3 + k] * nz[k * 3 + j];
+      t[i * 3 + j] = acc;
+    }
+  for (int i = 0; i < n; i++)                 /* m = t · Liᵀ */
+    for (int j = 0; j < n; j++) {
+      double acc = 0;
+      for (int k = 0; k < n; k++)
+        acc += t[i * 3 + k] * li[j * 3 + k];
+      m[i * 3 + j] = acc;
+    }
+  for (int i = 0; i < n; i++)                 /* exact symmetry for the rotations */
+    for (int j = i + 1; j < n; j++)
+      m[i * 3 + j] = m[j * 3 + i] = 0.5 * (m[i * 3 + j] + m[j * 3 + i]);
+  double lam[3], v[9];
+  jacobi_sym (n, m, lam, v);
+  double q = 0, logdet = 2.0 * (log (l11) + log (l22) + (n == 3 ? log (l33) : 0.0));
+  for (int k = 0; k < n; k++) {
+    double s = lam[k] > 1.0 ? lam[k] : 1.0, u = 0;
+    for (int i = 0; i < n; i++)
+      u += v[i * 3 + k] * w[i];
+    q += u * u / s;
+    logdet += log (s);
+  }
+  *d2 = q;
+  *lognorm = -0.5 * n * log (2.0 * M_PI) - 0.5 * logdet;
+  return true;
+}
+
+/* The floor is a prior pseudo-count for background colours not seen yet, worth
+ * FLOOR_PRIOR_FRAMES frames of histogram: its weight falls as the histogram
+ * accumulates evidence. */
+#define FLOOR_PRIOR_FRAMES 30.0
+
+/* The background floor for this frame (classify.h): bg_floor on the first frame after
+ * a reset, bg_floor · τ / (τ + k) on the k-th (τ = FLOOR_PRIOR_FRAMES), never below
+ * bg_floor_min. */
+static double
+floor_now (const cs_classifier *cls)
+{
+  double f = cls->floor_density * FLOOR_PRIOR_FRAMES
+      / (FLOOR_PRIOR_FRAMES + (double) cls->frames);
+  return f > cls->floor_min_density ? f : cls->floor_min_density;
+}
+
 /* Builds the quantised-RGB table: candidates and their likelihoods. */
 static cs_status
 build_tables (cs_classifier *cls)
@@ -230,6 +440,12 @@ build_tables (cs_classifier *cls)
   long nc = 0;
   double half = ((1 << shift) - 1) / 2.0, gate = cls->cfg.gate;
   double thr = cls->cfg.achromatic;
+  /* per-level channel variance: sensor noise at the bin centre + the quantisation
+   * noise of a table bin (w = 2^shift counts wide: w²/12) */
+  const double qvar = (double) (1 << shift) * (double) (1 << shift) / 12.0;
+  double lvar[128];
+  for (int q = 0; q < levels; q++)
+    lvar[q] = channel_var (&cls->cfg, (q << shift) + half, qvar);
   for (int qr = 0; qr < levels; qr++)
     for (int qg = 0; qg < levels; qg++)
       for (int qb = 0; qb < levels; qb++) {
@@ -239,14 +455,23 @@ build_tables (cs_classifier *cls)
         double h[3], c;
         if (!cs_l1l2l3 (r, g, b, thr > 0 ? thr : 1e-9, h, &c))
           continue;
-        double d2[CS_MODEL_MAX_CONDITIONS], dmin = INFINITY;
+        double d2[CS_MODEL_MAX_CONDITIONS], ln[CS_MODEL_MAX_CONDITIONS], dmin = INFINITY;
+        double nz[9];
+        const double var[3] = { lvar[qr], lvar[qg], lvar[qb] };
+        const bool noisy = cls->cfg.noise_sigma > 0
+            && colour_noise_cov (r, g, b, thr > 0 ? thr : 1e-9, var, nz);
         for (int l = 0; l < cls->n; l++) {
           double e0 = h[0] - cls->mu[l][0], e1 = h[2] - cls->mu[l][1];
-          double q = cls->icov[l][0] * e0 * e0 + 2 * cls->icov[l][1] * e0 * e1
-              + cls->icov[l][2] * e1 * e1;
-          if (cls->cfg.use_chroma) {
-            double ec = c - cls->cmu[l];
-            q += ec * ec * cls->cinv[l];
+          double ec = cls->cfg.use_chroma ? c - cls->cmu[l] : 0.0, q;
+          if (noisy && sum_mahal (cls, l, e0, e1, ec, nz) > gate) {
+            d2[l] = INFINITY;          /* beyond the gate even with Σ_h + Σ_noise */
+            ln[l] = 0.0;
+            continue;
+          }
+          if (!noisy || !noisy_mahal (cls, l, e0, e1, ec, nz, &q, &ln[l])) {
+            q = cls->icov[l][0] * e0 * e0 + 2 * cls->icov[l][1] * e0 * e1
+                + cls->icov[l][2] * e1 * e1 + ec * ec * cls->cinv[l];
+            ln[l] = cls->lognorm[l];
           }
           d2[l] = q;
           if (q < dmin)
@@ -267,7 +492,7 @@ build_tables (cs_classifier *cls)
         for (int l = 0; l < cls->n; l++) {
           if (!(d2[l] <= gate))
             continue;
-          float v = (float) exp (cls->lognorm[l] - 0.5 * d2[l]);
+          float v = (float) exp (ln[l] - 0.5 * d2[l]);
           for (int k = 0; k < TOP_K; k++) {
             if (v > e->lik[k]) {
               for (int j = TOP_K - 1; j > k; j--) {
@@ -452,6 +677,8 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
   }
   cls->inv_binvol = 1.0 / binvol;
   cls->floor_density = cfg->bg_floor / volume;
+  cls->floor_min_density = (cfg->bg_floor_min < cfg->bg_floor ? cfg->bg_floor_min
+      : cfg->bg_floor) / volume;
   st = build_tables (cls);
   if (st != CS_OK) {
     cs_classifier_destroy (cls);
@@ -994,7 +1221,7 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
   }
   frame_ctx fc = { (float) cls->p_o, (float) cls->cfg.threshold,
     (float) ((1.0 - cls->p_o) * cls->hist_scale * cls->inv_binvol),
-    (float) ((1.0 - cls->p_o) * cls->floor_density), 0, 0, 0 };
+    (float) ((1.0 - cls->p_o) * floor_now (cls)), 0, 0, 0 };
   /* make room for every pixel of the roi as a candidate (grown once, kept) */
   long need = (long) roi.width * roi.height;
   if (need > cls->fc_cap) {

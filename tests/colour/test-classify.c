@@ -6,9 +6,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "colorservo/classify.h"
 #include "colorservo/colour.h"
+#include "colorservo/scene.h"
 #include "synth.h"
 #include "testmodel.h"
 
@@ -653,6 +655,148 @@ START_TEST (test_set_model)
 }
 END_TEST
 
+/* ---- dark, noisy ball: noise propagation (classify.h, Σ_noise) ------------------ */
+
+/* Recall on the ball and false-positive rate on the background over frames 11..20
+ * of a sequence of the ball lit `intensity` × the learning light, with config sigma
+ * `sigma` (0 = no noise propagation); *n_cand receives the table's candidate count,
+ * *build_ms its build time. */
+static void
+dark_run (const cs_model *m, double intensity, double sigma, double *recall,
+    double *fpr, long *n_cand, double *build_ms)
+{
+  cs_classifier_config cfg;
+  cs_classifier_config_default (&cfg);
+  cfg.noise_sigma = sigma;
+  cfg.noise_exponent = 0.0;     /* synth adds the same σ at every level */
+  struct timespec t0, t1;
+  clock_gettime (CLOCK_MONOTONIC, &t0);
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (m, &cfg, &cls), CS_OK);
+  clock_gettime (CLOCK_MONOTONIC, &t1);
+  *build_ms = (t1.tv_sec - t0.tv_sec) * 1e3 + (t1.tv_nsec - t0.tv_nsec) * 1e-6;
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.light = synth_light_neutral (intensity);
+  long tp = 0, pos = 0, fp = 0, neg = 0;
+  cs_classify_stats st;
+  for (int k = 0; k < 20; k++) {
+    s.noise_seed = 700 + k;
+    synth_render (&s, f->rgb, W * 3, f->truth, W);
+    run_f1 (cls, f, &st);
+    if (k < 10)
+      continue;
+    for (int i = 0; i < W * H; i++) {
+      if (f->truth[i]) {
+        pos++;
+        tp += f->mask[i] != 0;
+      } else {
+        neg++;
+        fp += f->mask[i] != 0;
+      }
+    }
+  }
+  *recall = (double) tp / (double) pos;
+  *fpr = (double) fp / (double) neg;
+  /* the table's size: candidates of a frame of every quantised colour would be
+   * costly to count here; the classifier reports its candidate pixels per frame */
+  *n_cand = st.n_candidates;
+  free (f);
+  cs_classifier_destroy (cls);
+}
+
+START_TEST (test_dark_noisy_ball)
+{
+  /* learned under bright light only (neutral and warm, full intensity) */
+  cs_model m;
+  synth_scene s;
+  scene_init (&s);
+  synth_light lights[2] = { synth_light_neutral (1.0), synth_light_warm (1.0) };
+  testmodel_build (&m, &s, lights, 2, 1e-4);
+  /* the same light: noise propagation must not cost recall nor add false positives */
+  double r_on, f_on, r_off, f_off, ms_on, ms_off;
+  long c_on, c_off;
+  dark_run (&m, 1.0, 2.0, &r_on, &f_on, &c_on, &ms_on);
+  dark_run (&m, 1.0, 0.0, &r_off, &f_off, &c_off, &ms_off);
+  printf ("colour/classify: bright ball, sigma 2: recall %.3f FP rate %.5f (candidate px "
+      "%ld, table %.1f ms); sigma 0: recall %.3f FP rate %.5f (%ld, %.1f ms)\n", r_on,
+      f_on, c_on, ms_on, r_off, f_off, c_off, ms_off);
+  ck_assert (r_on >= r_off - 0.02);
+  ck_assert (f_on <= 0.002);
+  /* 16x dimmer (the ball's weak channels fall to a few counts, σ = 2 of noise) */
+  const double dim = 0.0625;
+  dark_run (&m, dim, 2.0, &r_on, &f_on, &c_on, &ms_on);
+  dark_run (&m, dim, 0.0, &r_off, &f_off, &c_off, &ms_off);
+  printf ("colour/classify: 16x dimmer ball, sigma 2: recall %.3f FP rate %.5f (candidate "
+      "px %ld, table %.1f ms); sigma 0: recall %.3f FP rate %.5f (%ld, %.1f ms)\n", r_on,
+      f_on, c_on, ms_on, r_off, f_off, c_off, ms_off);
+  /* measured: recall 0.965 with, 0.637 without; FP rate 0 both (4 look-alike
+   * distractors in the frame) */
+  ck_assert_msg (r_on >= 0.9, "recall with noise propagation %.3f", r_on);
+  ck_assert_msg (r_on - r_off >= 0.2, "recall %.3f with vs %.3f without", r_on, r_off);
+  ck_assert_msg (f_on <= 0.001, "FP rate with noise propagation %.5f", f_on);
+  ck_assert_msg (c_on < 4 * c_off, "candidate pixels %ld vs %ld", c_on, c_off);
+}
+END_TEST
+
+/* The default noise model (noise_sigma 2.4 at code 128, exponent 0.7) is the
+ * simulator's: the same frame rendered with and without sensor noise (scene.h
+ * defaults), the per-channel noise σ measured in bands of the clean code value. */
+START_TEST (test_noise_default_is_the_simulator)
+{
+  cs_scene_config sc;
+  cs_scene_config_default (&sc);
+  ck_assert_int_eq (cs_scene_config_set_camera (&sc, W, H, 60.0), CS_OK);
+  sc.lighting = CS_LIGHT_LIGHTS_OFF;     /* the dark room too: off at 0.5 s */
+  sc.event_time = 0.5;
+  sc.off_ambient = 0.3;
+  cs_scene_config clean = sc;
+  clean.noise_shot = clean.noise_read = 0.0;
+  cs_scene *noisy_s = NULL, *clean_s = NULL;
+  ck_assert_int_eq (cs_scene_create (&sc, &noisy_s), CS_OK);
+  ck_assert_int_eq (cs_scene_create (&clean, &clean_s), CS_OK);
+  uint8_t *a = malloc ((size_t) W * H * 3), *b = malloc ((size_t) W * H * 3);
+  ck_assert (a && b);
+  static const int band[][2] = { { 12, 20 }, { 26, 36 }, { 50, 70 }, { 110, 146 },
+    { 180, 220 } };
+  enum { NB = sizeof band / sizeof band[0] };
+  double s2[NB] = { 0 }, sx[NB] = { 0 };
+  long nn[NB] = { 0 };
+  for (int k = 0; k < 4; k++) {
+    double t = k < 2 ? 0.1 + 0.1 * k : 1.0 + 0.1 * k;    /* lamp on, lamp off */
+    ck_assert_int_eq (cs_scene_render (noisy_s, t, 0, 0, a, W * 3, CS_PIX_RGB, NULL, 0,
+            NULL), CS_OK);
+    ck_assert_int_eq (cs_scene_render (clean_s, t, 0, 0, b, W * 3, CS_PIX_RGB, NULL, 0,
+            NULL), CS_OK);
+    for (int i = 0; i < W * H * 3; i++)
+      for (int j = 0; j < NB; j++)
+        if (b[i] >= band[j][0] && b[i] <= band[j][1]) {
+          double d = (double) a[i] - (double) b[i];
+          s2[j] += d * d;
+          sx[j] += b[i];
+          nn[j]++;
+        }
+  }
+  cs_classifier_config cfg;
+  cs_classifier_config_default (&cfg);
+  ck_assert (fabs (cfg.noise_sigma - CS_CLASSIFY_NOISE_SIGMA_DEFAULT) < 1e-12);
+  for (int j = 0; j < NB; j++) {
+    ck_assert_msg (nn[j] > 500, "band %d..%d: %ld samples", band[j][0], band[j][1], nn[j]);
+    double meas = sqrt (s2[j] / nn[j]), x = sx[j] / nn[j];
+    double model = cfg.noise_sigma * pow (x / 128.0, -cfg.noise_exponent);
+    printf ("colour/classify: simulator noise at code %.0f: sigma %.2f measured, %.2f "
+        "by the default model\n", x, meas, model);
+    ck_assert_msg (model / meas > 0.7 && model / meas < 1.4,
+        "code %.0f: model %.2f vs measured %.2f", x, model, meas);
+  }
+  free (a);
+  free (b);
+  cs_scene_destroy (noisy_s);
+  cs_scene_destroy (clean_s);
+}
+END_TEST
+
 /* ---- bad arguments ------------------------------------------------------------------- */
 
 START_TEST (test_bad_arguments)
@@ -665,7 +809,7 @@ START_TEST (test_bad_arguments)
   ck_assert_int_eq (cs_classifier_create (&m, NULL, NULL), CS_ERR_ARG);
 
   /* every configuration value out of range or NaN */
-  for (int which = 0; which < 24; which++) {
+  for (int which = 0; which < 32; which++) {
     cs_classifier_config c;
     cs_classifier_config_default (&c);
     switch (which) {
@@ -692,6 +836,14 @@ START_TEST (test_bad_arguments)
       case 20: c.bg_rate = 0; break;
       case 21: c.bg_rate = 2; break;
       case 22: c.lut_bits = 3; break;
+      case 23: c.noise_sigma = -0.5; break;
+      case 24: c.noise_sigma = 65; break;
+      case 25: c.noise_sigma = NAN; break;
+      case 26: c.noise_exponent = -0.1; break;
+      case 27: c.noise_exponent = 2.5; break;
+      case 28: c.noise_exponent = NAN; break;
+      case 29: c.bg_floor_min = 0; break;
+      case 30: c.bg_floor_min = NAN; break;
       default: c.lut_bits = 8; break;
     }
     cls = (cs_classifier *) 0x1;
@@ -810,6 +962,8 @@ classify_suite (void)
   tcase_add_test (tc, test_roi_only);
   tcase_add_test (tc, test_formats_and_paths);
   tcase_add_test (tc, test_set_model);
+  tcase_add_test (tc, test_dark_noisy_ball);
+  tcase_add_test (tc, test_noise_default_is_the_simulator);
   tcase_add_test (tc, test_bad_arguments);
   suite_add_tcase (s, tc);
   return s;
