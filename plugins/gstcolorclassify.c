@@ -150,6 +150,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_color_classify_debug);
 #define DEFAULT_PROP_METHOD GST_COLOR_CLASSIFY_METHOD_BAYES
 #define DEFAULT_PROP_MIN_AREA 20
 #define DEFAULT_PROP_MORPHOLOGY_RADIUS 1
+#define DEFAULT_PROP_NOISE_SIGMA CS_CLASSIFY_NOISE_SIGMA_DEFAULT
 
 /* A crop's full frame larger than this per side is not believed (full-frame pixel
  * coordinates must stay far from G_MAXINT for the blob and drawing arithmetic). */
@@ -175,6 +176,7 @@ enum
   PROP_METHOD,
   PROP_MIN_AREA,
   PROP_MORPHOLOGY_RADIUS,
+  PROP_NOISE_SIGMA,
 };
 
 #define VIDEO_CAPS GST_VIDEO_CAPS_MAKE ("{ RGB, BGR, RGBx, BGRx, xRGB, xBGR, RGBA, BGRA }")
@@ -206,6 +208,7 @@ struct _GstColorClassify
   GstColorClassifyMethod method;
   gint min_area;
   gint morphology_radius;
+  gdouble noise_sigma;
   gboolean tuning_changed;      /* threshold/blob settings to apply */
   gdouble pending_shift_x, pending_shift_y;     /* window feedback, not yet applied */
 
@@ -497,6 +500,9 @@ make_classifier (GstColorClassify * self, gdouble threshold)
   cs_classifier_config cfg;
   cs_classifier_config_default (&cfg);
   cfg.threshold = CLAMP (threshold, 0.001, 0.999);  /* the classifier wants 0 < t < 1 */
+  GST_OBJECT_LOCK (self);
+  cfg.noise_sigma = self->noise_sigma;
+  GST_OBJECT_UNLOCK (self);
   cs_classifier_destroy (self->cls);
   self->cls = NULL;
   cs_status st = cs_classifier_create (self->model, &cfg, &self->cls);
@@ -1305,6 +1311,17 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
           "(dilate, erode) the target mask; 0 = no morphology", 0, 32,
           DEFAULT_PROP_MORPHOLOGY_RADIUS,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_NOISE_SIGMA,
+      g_param_spec_double ("noise-sigma", "Sensor noise sigma",
+          "Camera noise standard deviation per channel, in 8-bit code values at "
+          "mid-grey (code 128); darker values are taken as noisier, "
+          "sigma(x) = noise-sigma * (x/128)^-0.7 (classify.h). It is propagated "
+          "into each colour's l1l2l3 likelihood, so dark, noise-bound colours get "
+          "broad likelihoods instead of being rejected. 0 = no noise propagation. "
+          "The default is the simulator's (pantiltsimsrc noise=1). Read when the "
+          "classifier is built (start, end of learning)", 0.0, 64.0,
+          DEFAULT_PROP_NOISE_SIGMA,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
 
   gst_element_class_set_static_metadata (element_class,
       "Colour target classifier", "Filter/Analyzer/Video",
@@ -1346,6 +1363,7 @@ gst_color_classify_init (GstColorClassify * self)
   self->method = DEFAULT_PROP_METHOD;
   self->min_area = DEFAULT_PROP_MIN_AREA;
   self->morphology_radius = DEFAULT_PROP_MORPHOLOGY_RADIUS;
+  self->noise_sigma = DEFAULT_PROP_NOISE_SIGMA;
   self->last = cs_target_lost ();
   /* in place, never passthrough: the meta is added to every buffer */
   gst_base_transform_set_in_place (GST_BASE_TRANSFORM (self), TRUE);
@@ -1401,6 +1419,9 @@ gst_color_classify_set_property (GObject * object, guint prop_id,
       break;
     case PROP_THRESHOLD:
       self->threshold = g_value_get_double (value);
+      break;
+    case PROP_NOISE_SIGMA:
+      self->noise_sigma = g_value_get_double (value);
       break;
     case PROP_DISPLAY:
       self->display = g_value_get_enum (value);
@@ -1466,6 +1487,9 @@ gst_color_classify_get_property (GObject * object, guint prop_id, GValue * value
       break;
     case PROP_THRESHOLD:
       g_value_set_double (value, self->threshold);
+      break;
+    case PROP_NOISE_SIGMA:
+      g_value_set_double (value, self->noise_sigma);
       break;
     case PROP_DISPLAY:
       g_value_set_enum (value, self->display);
