@@ -14,8 +14,11 @@
 # WINDOW_INTENSITY (0.8: a daylight beam through a window in the left wall lights a
 # patch of the floor and far wall, never the ball, and stays on, so the scene's mean
 # no longer follows the light on the ball; 0 = no window), WINDOW (its illuminant,
-# D50), NOISE (sensor noise scale, 1), PROTOCOL (pelco-d), LIVE (true),
-# CLASSIFIER (bayes, or a baseline: gray-world), REPORT_ARGS (extra colorservo-report
+# D50), NOISE (sensor noise scale, 1), SEED (the closed loop's sensor-noise seed, 1;
+# learning always uses seed 7), PROTOCOL (pelco-d), LIVE (true),
+# CLASSIFIER (bayes, or a baseline: gray-world), NOISE_SIGMA (colorclassify
+# noise-sigma: the sensor noise, 8-bit code values at mid-grey, propagated into the
+# colour likelihoods; default the element's, 2.4 = this simulator at NOISE=1), REPORT_ARGS (extra colorservo-report
 # arguments, e.g. --check with bounds: the end-to-end test uses that).
 # Writes OUT_DIR (default out/sim): annotated.mp4, telemetry.csv, truth.csv,
 # tracking-error.png, commands.png, distance.png, summary.txt, model.csm.
@@ -32,6 +35,7 @@ OFF_AMBIENT=${OFF_AMBIENT:-1}
 WINDOW_INTENSITY=${WINDOW_INTENSITY:-0.8}
 WINDOW=${WINDOW:-D50}
 NOISE=${NOISE:-1}
+SEED=${SEED:-1}
 PROTOCOL=${PROTOCOL:-pelco-d}
 LIVE=${LIVE:-true}
 HFOV=60
@@ -65,11 +69,11 @@ echo "== closed loop: $SCENARIO, lights $LIGHTING at ${EVENT_TIME}s (ambient x$O
   "while off, window $WINDOW_INTENSITY), $PROTOCOL on 127.0.0.1:$PORT"
 gst-launch-1.0 -e pantiltsimsrc is-live="$LIVE" num-buffers="$FRAMES" scenario="$SCENARIO" \
     lighting="$LIGHTING" event-time="$EVENT_TIME" off-ambient="$OFF_AMBIENT" \
-    window="$WINDOW" window-intensity="$WINDOW_INTENSITY" noise="$NOISE" protocol="$PROTOCOL" port="$PORT" \
-    width="$WIDTH" height="$HEIGHT" hfov=$HFOV ground-truth="$OUT/truth.csv" \
+    window="$WINDOW" window-intensity="$WINDOW_INTENSITY" noise="$NOISE" seed="$SEED" \
+    protocol="$PROTOCOL" port="$PORT" width="$WIDTH" height="$HEIGHT" hfov=$HFOV ground-truth="$OUT/truth.csv" \
   ! windowcrop \
   ! colorclassify model="$MODEL" method="${CLASSIFIER:-bayes}" update=true display=overlay \
-      message-interval=0 \
+      message-interval=0 ${NOISE_SIGMA:+noise-sigma=$NOISE_SIGMA} \
   ! targetservo name=servo target-diameter=0.2 hfov=$HFOV telemetry="$OUT/telemetry.csv" \
       message-interval=0 \
   ! videoconvert ! openh264enc bitrate=2000000 ! h264parse ! mp4mux \

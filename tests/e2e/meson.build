@@ -4,11 +4,13 @@ if gst_dep.found()
   e2e_env = test_env
   e2e_env.set('BUILD', meson.project_build_root())
   sim_loop = find_program('sim-loop.sh')
-  # The closed loop on the simulated camera through a lights-off event.
+  # The closed loop on the simulated camera through a lights-off event that leaves
+  # 30 % of the ambient: ours keeps the ball (or reacquires it within 15 frames).
   test('e2e/sim-loop', sim_loop, args : ['bayes'], env : e2e_env, suite : 'e2e',
        timeout : 600, is_parallel : false, depends : [gstcolorservo, learn_tool])
-  # The same scenario with the gray-world + fixed HSV threshold baseline, which must
-  # lose the target after the lights go off (the paper's Fig. 17 comparison).
+  # The same scenario (same lighting, off-ambient, noise, seed) with the gray-world +
+  # fixed HSV threshold baseline, which must lose the target in >= 60 % of the frames
+  # after the lights go off (the paper's Fig. 17 comparison).
   test('e2e/gray-world-baseline', sim_loop, args : ['gray-world'], env : e2e_env,
        suite : 'e2e', timeout : 600, is_parallel : false,
        depends : [gstcolorservo, learn_tool])
