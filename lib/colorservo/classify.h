@@ -62,7 +62,10 @@
  *   decision   mask = 255 where posterior ≥ threshold.
  *
  * Achromatic pixels (|R−G|+|R−B|+|G−B| < `achromatic` 8-bit counts) are never
- * target (posterior 0, light −1).
+ * target (posterior 0, light −1). With `noise_sigma` > 0 a colour is also
+ * achromatic when D is below 3 σ_D, its own noise (σ_D² = Σ_k (∂D/∂k)² σ²(k), the
+ * channel variances below): at dark levels the hue of a near-grey colour is noise
+ * (the fixed threshold of 12 counts is ~2.5 σ_D at σ = 2).
  *
  * Illumination map p(l | x). The frame is divided into cells of `map_cell` pixels;
  * each cell holds a distribution over the N_LS conditions, uniform at start.
@@ -88,7 +91,11 @@
  * the peak). Measured (bench/classify, 1920×1080, 10 conditions, one core): 0.85–0.93×
  * the time of OpenCV cvtColor(RGB2HSV) + inRange when ~5 % of the frame is
  * target-coloured, 1.75× when 27 % is; roughly 0.6 ns per pixel plus 10–17 ns per
- * candidate pixel.
+ * candidate pixel. Noise propagation (noise_sigma > 0) costs at table build time
+ * (measured, 10 conditions, 6 bits, same run: 10 ms → 60 ms, 5.9–6.5×; 2 conditions
+ * ~4 → 17–32 ms) and adds candidate colours near the learned ones (sim model: 28.5k
+ * → 35k table colours); per frame it is unchanged on lit scenes (0.89–0.93×) and
+ * 1.2× on a 10× dimmer 1080p frame (5 % more candidate pixels).
  * Density scale. T is a density over (l1, l3, c); `bg_floor`, `bg_floor_min` are relative to the
  * uniform density 2 of that domain. A broad model (e.g. learned from small, noisy
  * real patches, peak density ~10²) needs a lower floor (~0.1), or its posterior stays

@@ -55,6 +55,10 @@ struct cs_classifier {
   double lognorm[CS_MODEL_MAX_CONDITIONS];
   double cov[CS_MODEL_MAX_CONDITIONS][3];  /* Σ_h(l): (1,1), (1,3), (3,3) */
   double cvar[CS_MODEL_MAX_CONDITIONS];    /* var_c(l), floored (0 without chroma) */
+  double cmax[CS_MODEL_MAX_CONDITIONS];    /* largest eigenvalue of Σ_h(l) ⊕ var_c(l) */
+  double linv[CS_MODEL_MAX_CONDITIONS][4]; /* L⁻¹ of Σ_h(l) = L Lᵀ: (1,1), (2,1), (2,2),
+                                              and 1/√var_c(l) (1 without chroma) */
+  double logdet_h[CS_MODEL_MAX_CONDITIONS]; /* log |Σ_h(l) ⊕ var_c(l)| */
   double weight[CS_MODEL_MAX_CONDITIONS];  /* p(q_e|l), normalised */
 
   /* RGB table */
@@ -198,12 +202,25 @@ prepare_model (cs_classifier *cls, const cs_model *m)
     cls->cov[l][0] = a;
     cls->cov[l][1] = b;
     cls->cov[l][2] = d;
+    cls->cmax[l] = 0.5 * (a + d) + sqrt (0.25 * (a - d) * (a - d) + b * b);
+    {
+      const double l11 = sqrt (a), l21 = b / l11, l22 = sqrt (det) / l11;
+      cls->linv[l][0] = 1.0 / l11;
+      cls->linv[l][1] = -l21 / (l11 * l22);
+      cls->linv[l][2] = 1.0 / l22;
+      cls->linv[l][3] = 1.0;
+      cls->logdet_h[l] = log (det);
+    }
     cls->lognorm[l] = -log (2.0 * M_PI) - 0.5 * log (det);
     if (cls->cfg.use_chroma) {
       double v = c->chroma_var > VAR_FLOOR ? c->chroma_var : VAR_FLOOR;
       cls->cmu[l] = c->chroma_mean;
       cls->cinv[l] = 1.0 / v;
       cls->cvar[l] = v;
+      if (v > cls->cmax[l])
+        cls->cmax[l] = v;
+      cls->linv[l][3] = 1.0 / sqrt (v);
+      cls->logdet_h[l] += log (v);
       cls->lognorm[l] += -0.5 * log (2.0 * M_PI * v);
     } else {
       cls->cmu[l] = 0;
@@ -291,7 +308,7 @@ jacobi_sym (int n, double a[9], double lam[3], double v[9])
       for (int j = i + 1; j < n; j++)
         off += fabs (a[i * 3 + j]);
     }
-    if (off <= 1e-15 * diag)
+    if (off <= 1e-10 * diag)
       break;
     for (int p = 0; p < n; p++)
       for (int q = p + 1; q < n; q++) {
@@ -320,6 +337,23 @@ jacobi_sym (int n, double a[9], double lam[3], double v[9])
   }
   for (int k = 0; k < n; k++)
     lam[k] = a[k * 3 + k];
+}
+
+/* A colour whose D = |R−G| + |R−B| + |G−B| is within NOISE_ACHROMATIC_K of its own
+ * noise (σ_D from the channel variances) has a hue that is noise: it is treated as
+ * achromatic, as the fixed `achromatic` threshold (12 counts ≈ 2.5 σ_D at σ = 2)
+ * does for the default noise. */
+#define NOISE_ACHROMATIC_K 3.0
+
+static bool
+noise_achromatic (double r, double g, double b, const double var[3])
+{
+  const double s1 = r > g ? 1 : r < g ? -1 : 0, s2 = r > b ? 1 : r < b ? -1 : 0;
+  const double s3 = g > b ? 1 : g < b ? -1 : 0;
+  const double d = fabs (r - g) + fabs (r - b) + fabs (g - b);
+  const double k0 = s1 + s2, k1 = -s1 + s3, k2 = -s2 - s3;
+  const double var_d = k0 * k0 * var[0] + k1 * k1 * var[1] + k2 * k2 * var[2];
+  return d * d < NOISE_ACHROMATIC_K * NOISE_ACHROMATIC_K * var_d;
 }
 
 /* Lower bound of noisy_mahal's d² (below): the Mahalanobis² under Σ_h + Σ_noise,
@@ -359,17 +393,9 @@ noisy_mahal (const cs_classifier *cls, int l, double e0, double e1, double ec,
     const double nz[9], double *d2, double *lognorm)
 {
   const int n = cls->cfg.use_chroma ? 3 : 2;
-  const double a = cls->cov[l][0], b = cls->cov[l][1], d = cls->cov[l][2];
-  if (!(a > 0))
-    return false;
-  const double l11 = sqrt (a), l21 = b / l11, r22 = d - l21 * l21;
-  if (!(r22 > 0))
-    return false;
-  const double l22 = sqrt (r22);
-  const double l33 = n == 3 ? sqrt (cls->cvar[l]) : 1.0;
-  /* Li = L⁻¹ (lower triangular, the chroma row diagonal) */
-  const double li[9] = { 1.0 / l11, 0, 0, -l21 / (l11 * l22), 1.0 / l22, 0, 0, 0,
-    1.0 / l33 };
+  /* Li = L⁻¹ (lower triangular, the chroma row diagonal; prepare_model) */
+  const double *il = cls->linv[l];
+  const double li[9] = { il[0], 0, 0, il[1], il[2], 0, 0, 0, il[3] };
   const double e[3] = { e0, e1, ec };
   double w[3], m[9], t[9];
   for (int i = 0; i < n; i++) {
@@ -394,9 +420,41 @@ noisy_mahal (const cs_classifier *cls, int l, double e0, double e1, double ec,
   for (int i = 0; i < n; i++)                 /* exact symmetry for the rotations */
     for (int j = i + 1; j < n; j++)
       m[i * 3 + j] = m[j * 3 + i] = 0.5 * (m[i * 3 + j] + m[j * 3 + i]);
+  const double logdet0 = cls->logdet_h[l];
+  /* the two cases without a rotation: every λ ≤ 1 (trace ≤ 1: Σ = Σ_h), and every
+   * λ ≥ 1 (N' − I positive definite, leading minors: Σ = Σ_h^½ N' Σ_h^½ᵀ) */
+  double tr = m[0] + m[4] + (n == 3 ? m[8] : 0.0);
+  if (tr <= 1.0) {
+    *d2 = w[0] * w[0] + w[1] * w[1] + (n == 3 ? w[2] * w[2] : 0.0);
+    *lognorm = -0.5 * n * log (2.0 * M_PI) - 0.5 * logdet0;
+    return true;
+  }
+  {
+    double a0 = m[0] - 1, b0 = m[1], c0 = m[2], d0 = m[4] - 1, g0 = m[5], f0 = m[8] - 1;
+    double minor2 = a0 * d0 - b0 * b0;
+    double minor3 = n == 3 ? a0 * (d0 * f0 - g0 * g0) - b0 * (b0 * f0 - g0 * c0)
+        + c0 * (b0 * g0 - d0 * c0) : 1.0;
+    if (a0 > 0 && minor2 > 0 && minor3 > 0) {
+      /* solve N' x = w by the adjugate; det N' > 0 */
+      double A = m[0], B = m[1], C = m[2], D = m[4], E = m[5], F = n == 3 ? m[8] : 1.0;
+      if (n == 2) {
+        double det = A * D - B * B;
+        *d2 = (D * w[0] * w[0] - 2 * B * w[0] * w[1] + A * w[1] * w[1]) / det;
+        *lognorm = -log (2.0 * M_PI) - 0.5 * (logdet0 + log (det));
+        return true;
+      }
+      double c00 = D * F - E * E, c01 = -(B * F - E * C), c02 = B * E - D * C;
+      double c11 = A * F - C * C, c12 = -(A * E - B * C), c22 = A * D - B * B;
+      double det = A * c00 + B * c01 + C * c02;
+      *d2 = (c00 * w[0] * w[0] + c11 * w[1] * w[1] + c22 * w[2] * w[2]
+          + 2 * (c01 * w[0] * w[1] + c02 * w[0] * w[2] + c12 * w[1] * w[2])) / det;
+      *lognorm = -1.5 * log (2.0 * M_PI) - 0.5 * (logdet0 + log (det));
+      return true;
+    }
+  }
   double lam[3], v[9];
   jacobi_sym (n, m, lam, v);
-  double q = 0, logdet = 2.0 * (log (l11) + log (l22) + (n == 3 ? log (l33) : 0.0));
+  double q = 0, logdet = logdet0;
   for (int k = 0; k < n; k++) {
     double s = lam[k] > 1.0 ? lam[k] : 1.0, u = 0;
     for (int i = 0; i < n; i++)
@@ -458,12 +516,33 @@ build_tables (cs_classifier *cls)
         double d2[CS_MODEL_MAX_CONDITIONS], ln[CS_MODEL_MAX_CONDITIONS], dmin = INFINITY;
         double nz[9];
         const double var[3] = { lvar[qr], lvar[qg], lvar[qb] };
+        if (cls->cfg.noise_sigma > 0) {
+          if (noise_achromatic (r, g, b, var))
+            continue;
+          /* before any propagation: |∂l1|, |∂l3| ≤ 2/D and |∂c| ≤ 4/S per channel
+           * bound tr Σ_noise, so |e|² / (λmax(Σ_h) + bound) ≤ d²; a colour far from
+           * every condition even so is skipped (most of the cube) */
+          const double dd = fabs (r - g) + fabs (r - b) + fabs (g - b), ss = r + g + b;
+          const double tb = (var[0] + var[1] + var[2])
+              * (8.0 / (dd * dd) + (cls->cfg.use_chroma ? 16.0 / (ss * ss) : 0.0));
+          bool near = false;
+          for (int l = 0; l < cls->n && !near; l++) {
+            double e0 = h[0] - cls->mu[l][0], e1 = h[2] - cls->mu[l][1];
+            double ec = cls->cfg.use_chroma ? c - cls->cmu[l] : 0.0;
+            near = e0 * e0 + e1 * e1 + ec * ec <= gate * (cls->cmax[l] + tb);
+          }
+          if (!near)
+            continue;
+        }
         const bool noisy = cls->cfg.noise_sigma > 0
             && colour_noise_cov (r, g, b, thr > 0 ? thr : 1e-9, var, nz);
+        /* |e|² / (λmax(Σ_h) + tr Σ_noise) ≤ d² under Σ_h + Σ_noise: a cheap first test */
+        const double ntr = noisy ? nz[0] + nz[4] + (cls->cfg.use_chroma ? nz[8] : 0.0) : 0;
         for (int l = 0; l < cls->n; l++) {
           double e0 = h[0] - cls->mu[l][0], e1 = h[2] - cls->mu[l][1];
           double ec = cls->cfg.use_chroma ? c - cls->cmu[l] : 0.0, q;
-          if (noisy && sum_mahal (cls, l, e0, e1, ec, nz) > gate) {
+          if (noisy && ((e0 * e0 + e1 * e1 + ec * ec) > gate * (cls->cmax[l] + ntr)
+                  || sum_mahal (cls, l, e0, e1, ec, nz) > gate)) {
             d2[l] = INFINITY;          /* beyond the gate even with Σ_h + Σ_noise */
             ln[l] = 0.0;
             continue;
