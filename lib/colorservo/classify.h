@@ -93,8 +93,9 @@
  * target-coloured, 1.75× when 27 % is; roughly 0.6 ns per pixel plus 10–17 ns per
  * candidate pixel. Noise propagation (noise_sigma > 0) costs at table build time
  * (measured, 10 conditions, 6 bits, same run: 10 ms → 60 ms, 5.9–6.5×; 2 conditions
- * ~4 → 17–32 ms) and adds candidate colours near the learned ones (sim model: 28.5k
- * → 35k table colours); per frame it is unchanged on lit scenes (0.89–0.93×) and
+ * ~4 → 17–32 ms) and adds candidate colours near the learned ones (table colours:
+ * 10-condition synthetic model 28.5k → 35.0k, the simulator's 2-condition model
+ * 63.6k → 71.4k); per frame it is unchanged on lit scenes (0.89–0.93×) and
  * 1.2× on a 10× dimmer 1080p frame (5 % more candidate pixels).
  * Density scale. T is a density over (l1, l3, c); `bg_floor`, `bg_floor_min` are relative to the
  * uniform density 2 of that domain. A broad model (e.g. learned from small, noisy
