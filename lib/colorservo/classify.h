@@ -63,9 +63,12 @@
  *
  * Achromatic pixels (|R−G|+|R−B|+|G−B| < `achromatic` 8-bit counts) are never
  * target (posterior 0, light −1). With `noise_sigma` > 0 a colour is also
- * achromatic when D is below 3 σ_D, its own noise (σ_D² = Σ_k (∂D/∂k)² σ²(k), the
- * channel variances below): at dark levels the hue of a near-grey colour is noise
- * (the fixed threshold of 12 counts is ~2.5 σ_D at σ = 2).
+ * achromatic when D is below 2.5 σ_D, its own noise (σ_D² = Σ_k (∂D/∂k)² σ²(k),
+ * the channel variances below): at dark levels the hue of a near-grey colour is
+ * noise (the fixed threshold of 12 counts is the same 2.5 σ_D at σ = 2). Measured
+ * on the simulator after a lights-off to 30 % ambient: 3 σ_D instead cut the
+ * window's false positives 139 → 34 px but also the ball's dark rim, and the
+ * closed loop's distance error rose from 2.3–2.6 % to 7.5–9.4 %.
  *
  * Illumination map p(l | x). The frame is divided into cells of `map_cell` pixels;
  * each cell holds a distribution over the N_LS conditions, uniform at start.
@@ -92,11 +95,11 @@
  * the time of OpenCV cvtColor(RGB2HSV) + inRange when ~5 % of the frame is
  * target-coloured, 1.75× when 27 % is; roughly 0.6 ns per pixel plus 10–17 ns per
  * candidate pixel. Noise propagation (noise_sigma > 0) costs at table build time
- * (measured, 10 conditions, 6 bits, same run: 10 ms → 60 ms, 5.9–6.5×; 2 conditions
- * ~4 → 17–32 ms) and adds candidate colours near the learned ones (table colours:
- * 10-condition synthetic model 28.5k → 35.0k, the simulator's 2-condition model
- * 63.6k → 71.4k); per frame it is unchanged on lit scenes (0.89–0.93×) and
- * 1.2× on a 10× dimmer 1080p frame (5 % more candidate pixels).
+ * (measured, 10 conditions, 6 bits, same run: 10 ms → 63–66 ms, 5.9–6.3×; 2
+ * conditions ~4 → 17–32 ms) and adds candidate colours near the learned ones (table
+ * colours: 10-condition synthetic model 28.5k → 35.3k, the simulator's 2-condition
+ * model 63.6k → 72.1k); per frame it is unchanged on lit scenes (0.88–0.90×) and
+ * 1.9× on a 10× dimmer 1080p frame (108k → 195k candidate pixels).
  * Density scale. T is a density over (l1, l3, c); `bg_floor`, `bg_floor_min` are relative to the
  * uniform density 2 of that domain. A broad model (e.g. learned from small, noisy
  * real patches, peak density ~10²) needs a lower floor (~0.1), or its posterior stays

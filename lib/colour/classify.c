@@ -343,7 +343,7 @@ jacobi_sym (int n, double a[9], double lam[3], double v[9])
  * noise (σ_D from the channel variances) has a hue that is noise: it is treated as
  * achromatic, as the fixed `achromatic` threshold (12 counts ≈ 2.5 σ_D at σ = 2)
  * does for the default noise. */
-#define NOISE_ACHROMATIC_K 3.0
+#define NOISE_ACHROMATIC_K 2.5
 
 static bool
 noise_achromatic (double r, double g, double b, const double var[3])
