@@ -16,7 +16,7 @@
 #                           method=gray-world): must lose the ball in at least
 #                           M = 60 % of the frames from 5.5 s on (its HSV V range,
 #                           tuned in the lamp's light, no longer holds).
-# Measured (seeds 1, 2, 3): bayes 0 frames lost, RMS 1.9 px; gray-world 100 % lost
+# Measured (seeds 1, 2, 3): bayes 0 frames lost, RMS 1.9-2.0 px, distance 2.3-2.6 %; gray-world 100 % lost
 # after 5.5 s. Before the noise propagation ours lost 100 % too (and still does with
 # noise-sigma=0, i.e. NOISE_SIGMA=0).
 set -eu
