@@ -43,6 +43,21 @@ typedef struct {
  * clearing touch only those. */
 #define HIST_SCALE_MIN 1e-12
 
+/* Frame-to-frame prefetch. A windowed call touches few table entries (the target's
+ * few hundred colours) but each in a table far larger than the caches, through a
+ * dependent chain (bit table → index → candidate → histogram bin) that the CPU
+ * cannot overlap: from memory, that latency dominates a small window's cost. The
+ * colours a call used are listed (first occurrences, at most PF_MAX) and the next
+ * call starts by prefetching all their entries at once. Results do not depend on it;
+ * full-frame calls neither list (it would cost them for nothing) nor need it. */
+#define PF_MAX 2048
+
+typedef struct {
+  uint32_t colour;   /* quantised RGB index */
+  uint32_t id;       /* candidate number */
+  uint32_t bin;      /* its histogram bin */
+} pf_entry;
+
 struct cs_classifier {
   cs_classifier_config cfg;
   cs_model model;
@@ -60,10 +75,17 @@ struct cs_classifier {
   uint64_t *cand_bits;            /* 1 bit per quantised colour: candidate? */
   uint32_t *cand_index;           /* quantised colour → candidate number */
   cand_t *cand;                   /* n_cand candidate colours */
-  uint16_t *xcell;                /* width: map column of each image column */
-  uint16_t *row_x;                /* width: candidate columns of the current row */
-  uint32_t *row_idx;              /* width: their table indices (phase 1 scratch) */
+  uint32_t *xcell;                /* width: map column of each image column (32-bit:
+                                     phase 2 gathers it) */
+  uint16_t *row_x;                /* width + 8: candidate columns of the current row */
+  uint32_t *row_idx;              /* width + 8: their table indices (phase 1 scratch;
+                                     the AVX2 phase 1 stores 8 at a time) */
   long n_cand;
+  uint32_t *cand_colour;          /* n_cand: candidate number → quantised colour */
+  uint8_t *seen;                  /* n_cand: == seen_mark if listed this call */
+  uint8_t seen_mark;
+  pf_entry *pf;                   /* PF_MAX: the colours of the last small call */
+  int n_pf;
 
   /* background histogram */
   int n_bins;
@@ -93,7 +115,11 @@ struct cs_classifier {
 
   double p_o;
   long prev_target;               /* target pixels of the previous frame, −1 = none */
-  bool avx2;                      /* phase 1 may use the AVX2 gather path */
+  bool avx2;                      /* phases 1 and 2 may use the AVX2 gather paths
+                                     (off when the CPU lacks AVX2 or the environment
+                                     variable CS_NO_AVX2 is set at create time) */
+  uint32_t pack_lut[256];         /* AVX2 phase 1: for an 8-bit candidate mask, the
+                                     lanes of its set bits, 3 bits each, lowest first */
 };
 
 void
@@ -225,6 +251,8 @@ build_tables (cs_classifier *cls)
   uint32_t *ci = malloc (ncol * sizeof *ci);
   size_t cap = 4096;
   cand_t *cand = malloc (cap * sizeof *cand);
+  uint32_t *colour = NULL;
+  uint8_t *seen = NULL;
   if (!cb || !ci || !cand)
     goto nomem;
   long nc = 0;
@@ -285,12 +313,26 @@ build_tables (cs_classifier *cls)
         cb[idx >> 6] |= (uint64_t) 1 << (idx & 63);
         nc++;
       }
+  /* the reverse map (for the frame-to-frame prefetch) and its marks */
+  colour = malloc ((size_t) (nc > 0 ? nc : 1) * sizeof *colour);
+  seen = calloc ((size_t) (nc > 0 ? nc : 1), 1);
+  if (!colour || !seen)
+    goto nomem;
+  for (size_t idx = 0; idx < ncol; idx++)
+    if ((cb[idx >> 6] >> (idx & 63)) & 1)
+      colour[ci[idx]] = (uint32_t) idx;
   free (cls->cand_bits);
   free (cls->cand_index);
   free (cls->cand);
+  free (cls->cand_colour);
+  free (cls->seen);
   cls->cand_bits = cb;
   cls->cand_index = ci;
   cls->cand = cand;
+  cls->cand_colour = colour;
+  cls->seen = seen;
+  cls->seen_mark = 0;
+  cls->n_pf = 0;                 /* its entries named the old tables */
   cls->n_cand = nc;
   cls->bits = bits;
   cls->shift = shift;
@@ -300,6 +342,8 @@ nomem:
   free (cb);
   free (ci);
   free (cand);
+  free (colour);
+  free (seen);
   return CS_ERR_NOMEM;
 }
 
@@ -356,16 +400,16 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->fc_cap = (long) width * height / 16 + 1024;
   cls->fc_cell = malloc ((size_t) cls->fc_cap * sizeof (uint32_t));
   cls->fc_bin = malloc ((size_t) cls->fc_cap * sizeof (uint32_t));
-  cls->xcell = malloc ((size_t) width * sizeof (uint16_t));
-  cls->row_x = malloc ((size_t) width * sizeof (uint16_t));
-  cls->row_idx = malloc ((size_t) width * sizeof (uint32_t));
+  cls->xcell = malloc ((size_t) width * sizeof (uint32_t));
+  cls->row_x = malloc (((size_t) width + 8) * sizeof (uint16_t));
+  cls->row_idx = malloc (((size_t) width + 8) * sizeof (uint32_t));
   if (!cls->map || !cls->rho || !cls->cell_votes || !cls->zone || !cls->stack
       || !cls->fc_cell || !cls->fc_bin || !cls->xcell || !cls->row_x || !cls->row_idx) {
     free_map (cls);
     return CS_ERR_NOMEM;
   }
   for (int x = 0; x < width; x++)
-    cls->xcell[x] = (uint16_t) (x / cell);
+    cls->xcell[x] = (uint32_t) (x / cell);
   cls->width = width;
   cls->height = height;
   cls->cols = cols;
@@ -439,8 +483,10 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
   cls->touched = malloc ((size_t) cls->n_bins * sizeof (uint32_t));
   cls->live = malloc ((size_t) cls->n_bins * sizeof (uint32_t));
   cls->live_mark = calloc ((size_t) cls->n_bins, 1);
+  cls->pf = malloc (PF_MAX * sizeof *cls->pf);
   cls->hist_scale = 1.0;
-  if (!cls->hist || !cls->frame_hist || !cls->touched || !cls->live || !cls->live_mark) {
+  if (!cls->hist || !cls->frame_hist || !cls->touched || !cls->live || !cls->live_mark
+      || !cls->pf) {
     cs_classifier_destroy (cls);
     return CS_ERR_NOMEM;
   }
@@ -458,6 +504,14 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
     return st;
   }
   cs_classifier_reset (cls);
+  for (int msk = 0; msk < 256; msk++) {
+    uint32_t v = 0;
+    int k = 0;
+    for (int j = 0; j < 8; j++)
+      if (msk & (1 << j))
+        v |= (uint32_t) j << (3 * k++);
+    cls->pack_lut[msk] = v;
+  }
 #if CS_HAVE_AVX2_PATH
   __builtin_cpu_init ();
   cls->avx2 = __builtin_cpu_supports ("avx2") && getenv ("CS_NO_AVX2") == NULL;
@@ -474,6 +528,9 @@ cs_classifier_destroy (cs_classifier *cls)
   free (cls->cand_bits);
   free (cls->cand_index);
   free (cls->cand);
+  free (cls->cand_colour);
+  free (cls->seen);
+  free (cls->pf);
   free (cls->hist);
   free (cls->frame_hist);
   free (cls->touched);
@@ -511,6 +568,7 @@ typedef struct {
   float bg_a, bg_b;  /* (1 − p(o))·B(h) = bg_a · hist[bin] + bg_b for this frame */
   long n_cand, n_target;
   int overflow;      /* the candidate buffer was too small: skip the bg update */
+  int collect;       /* list this call's colours for the next call's prefetch */
 } frame_ctx;
 
 #if CS_HAVE_AVX2_PATH
@@ -521,8 +579,8 @@ typedef struct {
  * word idx>>5 on this little-endian target. */
 __attribute__ ((target ("avx2"))) static int
 phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
-    const uint32_t *bits32, const uint32_t *cidx, uint16_t *xs, uint32_t *ids,
-    int *done)
+    const uint32_t *bits32, const uint32_t *cidx, const uint32_t *pack_lut,
+    uint16_t *xs, uint32_t *ids, int *done)
 {
   const int shift = 8 - bits;
   const __m128i cr = _mm_cvtsi32_si128 (8 * ro + shift);
@@ -533,7 +591,9 @@ phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
   const __m256i m31 = _mm256_set1_epi32 (31), one = _mm256_set1_epi32 (1);
   const __m128i shuf = _mm_setr_epi8 (0, 1, 2, -1, 3, 4, 5, -1, 6, 7, 8, -1, 9, 10, 11,
       -1);
-  uint32_t tmp[8] __attribute__ ((aligned (32)));
+  const __m256i iota = _mm256_setr_epi32 (0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i lut_sh = _mm256_setr_epi32 (0, 3, 6, 9, 12, 15, 18, 21);
+  const __m256i seven = _mm256_set1_epi32 (7);
   int m = 0, x = 0;
   /* bpp 3 reads 16 bytes at 3x + 12: stay 10 pixels from the row end */
   const int lim = bpp == 3 ? w - 10 : w - 8;
@@ -561,18 +621,187 @@ phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
       __m256i sel = _mm256_cmpeq_epi32 (bit, one);
       __m256i ci = _mm256_mask_i32gather_epi32 (_mm256_setzero_si256 (),
           (const int *) cidx, idx, sel, 4);
-      _mm256_store_si256 ((__m256i *) tmp, ci);
-      while (msk) {
-        int j = __builtin_ctz ((unsigned) msk);
-        xs[m] = (uint16_t) (x + j);
-        ids[m] = tmp[j];
-        m++;
-        msk &= msk - 1;
-      }
+      /* left-pack the candidate lanes (no branch on which lanes they are: the
+       * bit gather may miss the cache, and a mispredicted per-lane loop would
+       * wait for it) and store 8; only popcount(msk) of them are kept */
+      const __m256i perm = _mm256_and_si256 (_mm256_srlv_epi32 (_mm256_set1_epi32 (
+                  (int) pack_lut[msk]), lut_sh), seven);
+      _mm256_storeu_si256 ((__m256i *) (ids + m), _mm256_permutevar8x32_epi32 (ci, perm));
+      const __m256i xv = _mm256_permutevar8x32_epi32 (_mm256_add_epi32 (
+              _mm256_set1_epi32 (x), iota), perm);
+      _mm_storeu_si128 ((__m128i *) (xs + m), _mm_packus_epi32 (
+              _mm256_castsi256_si128 (xv), _mm256_extracti128_si256 (xv, 1)));
+      m += __builtin_popcount ((unsigned) msk);
     }
   }
   *done = x < 0 ? 0 : x;
   return m;
+}
+
+/* Everything phase 2 reads and writes for one row (classify_row fills it). */
+typedef struct {
+  const cand_t *cand;
+  const uint32_t *ids;       /* candidate numbers, m of them */
+  const uint16_t *xs;        /* their columns in the row (relative to x0) */
+  const uint32_t *xcell;     /* map column of each row column (relative to x0) */
+  const float *rho, *hist;
+  int32_t *votes;
+  uint32_t *fcell, *fbin;    /* this row's part of fc_cell / fc_bin */
+  uint8_t *prob, *mask;
+  int8_t *light;
+  int cell_row, n, store_fc;
+  float p_o, thr, bg_a, bg_b;
+} row_ctx;
+
+/* 8 int32 lanes (each 0..255 or −1) → 8 bytes, lane order kept. */
+__attribute__ ((target ("avx2"))) static inline uint64_t
+lanes_to_bytes (__m256i v)
+{
+  const __m256i pick = _mm256_setr_epi8 (0, 4, 8, 12, -1, -1, -1, -1, -1, -1, -1, -1,
+      -1, -1, -1, -1, 0, 4, 8, 12, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1);
+  const __m256i b = _mm256_permutevar8x32_epi32 (_mm256_shuffle_epi8 (v, pick),
+      _mm256_setr_epi32 (0, 4, 1, 1, 1, 1, 1, 1));
+  return (uint64_t) _mm_cvtsi128_si64 (_mm256_castsi256_si128 (b));
+}
+
+/* Phase 2 with AVX2: the candidates of a row 8 at a time (eq. 10–11 and the
+ * posterior of classify.h), with gathers for the table entries (cand_t is 8 words:
+ * lik[0..3], l[0..3] packed, bin), the map prior ρ and the background histogram.
+ * Every operation is the scalar loop's own, in the same order and precision (mul,
+ * add, div, compare; no FMA), so the results are bit-identical to it. K is the
+ * number of table slots that can be non-zero (min(N_LS, TOP_K), 2 or 4): with K = 2
+ * slots 2 and 3 are zero and could never win the max, so they are not evaluated.
+ * Returns the number of candidates done (a multiple of 8, the caller finishes the
+ * rest) and adds the target pixels to *nt. */
+__attribute__ ((target ("avx2"))) static inline __attribute__ ((always_inline)) int
+phase2_avx2_k (const row_ctx *rc, int m, long *nt, const int K)
+{
+  const int *const cw = (const int *) rc->cand;
+  const __m256 p_o = _mm256_set1_ps (rc->p_o), thr = _mm256_set1_ps (rc->thr);
+  const __m256 bg_a = _mm256_set1_ps (rc->bg_a), bg_b = _mm256_set1_ps (rc->bg_b);
+  const __m256 c255 = _mm256_set1_ps (255.0f), half = _mm256_set1_ps (0.5f);
+  const __m256i nv = _mm256_set1_epi32 (rc->n), crow = _mm256_set1_epi32 (rc->cell_row);
+  const __m256i ff = _mm256_set1_epi32 (0xff), i255 = _mm256_set1_epi32 (255);
+  const __m256i minus1 = _mm256_set1_epi32 (-1);
+  int32_t *const votes = rc->votes;
+  const int n = rc->n;
+  long ntl = 0;
+  int i = 0;
+  for (; i + 8 <= m; i += 8) {
+    const __m256i id8 = _mm256_slli_epi32 (_mm256_loadu_si256 ((const __m256i *) (rc->ids
+                + i)), 3);
+    const __m128i x16 = _mm_loadu_si128 ((const __m128i *) (rc->xs + i));
+    const __m256i xv = _mm256_cvtepu16_epi32 (x16);
+    const __m256i cell = _mm256_add_epi32 (crow, _mm256_i32gather_epi32 ((const int *)
+            rc->xcell, xv, 4));
+    const __m256i rbase = _mm256_mullo_epi32 (cell, nv);
+    const __m256i lpk = _mm256_i32gather_epi32 (cw, _mm256_add_epi32 (id8,
+            _mm256_set1_epi32 (4)), 4);
+    const __m256i bin = _mm256_i32gather_epi32 (cw, _mm256_add_epi32 (id8,
+            _mm256_set1_epi32 (5)), 4);
+    const __m256 h = _mm256_i32gather_ps (rc->hist, bin, 4);
+    const __m256i l0 = _mm256_and_si256 (lpk, ff);
+    const __m256i l1 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 8), ff);
+    const __m256 t0 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw, id8, 4),
+        _mm256_i32gather_ps (rc->rho, _mm256_add_epi32 (rbase, l0), 4));
+    const __m256 t1 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
+            _mm256_add_epi32 (id8, _mm256_set1_epi32 (1)), 4),
+        _mm256_i32gather_ps (rc->rho, _mm256_add_epi32 (rbase, l1), 4));
+    /* branch-free max, ties to the lower slot, as the scalar loop */
+    const __m256 g01 = _mm256_cmp_ps (t1, t0, _CMP_GT_OQ);
+    __m256 best = _mm256_blendv_ps (t0, t1, g01);
+    __m256i bl = _mm256_castps_si256 (_mm256_blendv_ps (_mm256_castsi256_ps (l0),
+            _mm256_castsi256_ps (l1), g01));
+    if (K > 2) {
+      const __m256i l2 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 16), ff);
+      const __m256i l3 = _mm256_srli_epi32 (lpk, 24);
+      const __m256 t2 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
+              _mm256_add_epi32 (id8, _mm256_set1_epi32 (2)), 4),
+          _mm256_i32gather_ps (rc->rho, _mm256_add_epi32 (rbase, l2), 4));
+      const __m256 t3 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
+              _mm256_add_epi32 (id8, _mm256_set1_epi32 (3)), 4),
+          _mm256_i32gather_ps (rc->rho, _mm256_add_epi32 (rbase, l3), 4));
+      const __m256 g23 = _mm256_cmp_ps (t3, t2, _CMP_GT_OQ);
+      const __m256 b23 = _mm256_blendv_ps (t2, t3, g23);
+      const __m256 l23 = _mm256_blendv_ps (_mm256_castsi256_ps (l2),
+          _mm256_castsi256_ps (l3), g23);
+      const __m256 g = _mm256_cmp_ps (b23, best, _CMP_GT_OQ);
+      best = _mm256_blendv_ps (best, b23, g);
+      bl = _mm256_castps_si256 (_mm256_blendv_ps (_mm256_castsi256_ps (bl), l23, g));
+    }
+    const __m256 pt = _mm256_mul_ps (p_o, best);
+    const __m256 bg = _mm256_add_ps (_mm256_mul_ps (bg_a, h), bg_b);
+    const __m256 post = _mm256_div_ps (pt, _mm256_add_ps (pt, bg));
+    const __m256 ist = _mm256_cmp_ps (post, thr, _CMP_GE_OQ);
+    const __m256i pq = _mm256_cvttps_epi32 (_mm256_add_ps (_mm256_mul_ps (post, c255),
+            half));
+    if (rc->store_fc) {
+      _mm256_storeu_si256 ((__m256i *) (rc->fcell + i), cell);
+      _mm256_storeu_si256 ((__m256i *) (rc->fbin + i), _mm256_or_si256 (bin,
+              _mm256_slli_epi32 (_mm256_sub_epi32 (i255, pq), 24)));
+    }
+    const int tm = _mm256_movemask_ps (ist);
+    ntl += __builtin_popcount ((unsigned) tm);
+    /* votes of the target lanes into their (cell, l̂) slots */
+    const __m256i blt = _mm256_blendv_epi8 (minus1, bl, _mm256_castps_si256 (ist));
+    const int c0 = _mm256_extract_epi32 (cell, 0), c7 = _mm256_extract_epi32 (cell, 7);
+    if (tm && c0 == c7) {
+      /* one cell (the common case): count the target lanes per condition */
+      int32_t *vc = votes + (size_t) c0 * n;
+      int left = tm;
+      for (int l = 0; l < n && left; l++) {
+        const int ml = _mm256_movemask_ps (_mm256_castsi256_ps (_mm256_cmpeq_epi32 (blt,
+                    _mm256_set1_epi32 (l))));
+        vc[l] += __builtin_popcount ((unsigned) ml);
+        left &= ~ml;
+      }
+    } else if (tm) {
+      int32_t cs[8], ls[8];
+      _mm256_storeu_si256 ((__m256i *) cs, cell);
+      _mm256_storeu_si256 ((__m256i *) ls, blt);
+      for (int j = 0; j < 8; j++)
+        if (tm & (1 << j))
+          votes[cs[j] * n + ls[j]]++;
+    }
+    /* outputs: one 8-byte store per plane when the 8 columns are consecutive */
+    const int xa = rc->xs[i];
+    if (rc->xs[i + 7] - xa == 7) {
+      if (rc->prob) {
+        const uint64_t v = lanes_to_bytes (pq);
+        memcpy (rc->prob + xa, &v, 8);
+      }
+      if (rc->mask) {
+        const uint64_t v = lanes_to_bytes (_mm256_and_si256 (_mm256_castps_si256 (ist),
+                ff));
+        memcpy (rc->mask + xa, &v, 8);
+      }
+      if (rc->light) {
+        const uint64_t v = lanes_to_bytes (blt);
+        memcpy (rc->light + xa, &v, 8);
+      }
+    } else {
+      int32_t pqs[8], lts[8];
+      _mm256_storeu_si256 ((__m256i *) pqs, pq);
+      _mm256_storeu_si256 ((__m256i *) lts, blt);
+      for (int j = 0; j < 8; j++) {
+        const int xi = rc->xs[i + j];
+        if (rc->prob)
+          rc->prob[xi] = (uint8_t) pqs[j];
+        if (rc->mask)
+          rc->mask[xi] = (uint8_t) (((tm >> j) & 1) ? 255 : 0);
+        if (rc->light)
+          rc->light[xi] = (int8_t) lts[j];
+      }
+    }
+  }
+  *nt += ntl;
+  return i;
+}
+
+__attribute__ ((target ("avx2"))) static int
+phase2_avx2 (const row_ctx *rc, int m, long *nt)
+{
+  return rc->n <= 2 ? phase2_avx2_k (rc, m, nt, 2) : phase2_avx2_k (rc, m, nt, TOP_K);
 }
 #endif
 
@@ -594,7 +823,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
 #if CS_HAVE_AVX2_PATH
   if (cls->avx2) {
     m = phase1_avx2 (p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb,
-        cls->cand_index, xs, ids, &x);
+        cls->cand_index, cls->pack_lut, xs, ids, &x);
     p += (size_t) x * bpp;
     m_vec = m;
   }
@@ -618,13 +847,21 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   const float *const hist = cls->hist;
   const int store_fc = !fc->overflow;
   const cand_t *const cand = cls->cand;
-  const uint16_t *const xcell = cls->xcell + x0;
+  const uint32_t *const xcell = cls->xcell + x0;
   const float *const rho_base = cls->rho;
   int32_t *const votes = cls->cell_votes;
   uint32_t *const fcell = cls->fc_cell + fc->n_cand, *const fbin = cls->fc_bin + fc->n_cand;
   long nt = 0;
+  int i0 = 0;                  /* candidates done by the AVX2 phase 2 */
+#if CS_HAVE_AVX2_PATH
+  if (cls->avx2 && m >= 8) {
+    const row_ctx rc = { cand, ids, xs, xcell, rho_base, hist, votes, fcell, fbin, prob,
+      mask, light, cell_row, n, store_fc, p_o, thr, bg_a, bg_b };
+    i0 = phase2_avx2 (&rc, m, &nt);
+  }
+#endif
   int vslot = -1, vrun = 0;    /* run-length of votes into one (cell, l) slot */
-  for (int i = 0; i < m; i++) {
+  for (int i = i0; i < m; i++) {
     /* candidate: MAP over its conditions with the map prior ρ (eq. 10–11) */
     const int xi = xs[i];
     const cand_t *e = &cand[ids[i]];
@@ -668,6 +905,21 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   }
   if (vslot >= 0)
     votes[vslot] += vrun;
+  if (fc->collect) {
+    /* first occurrences of this call's colours, for the next call's prefetch */
+    uint8_t *const seen = cls->seen;
+    const uint8_t mark = cls->seen_mark;
+    for (int i = 0; i < m && cls->n_pf < PF_MAX; i++) {
+      const uint32_t id = ids[i];
+      if (seen[id] != mark) {
+        seen[id] = mark;
+        pf_entry *q = &cls->pf[cls->n_pf++];
+        q->colour = cls->cand_colour[id];
+        q->id = id;
+        q->bin = cand[id].bin;
+      }
+    }
+  }
   fc->n_cand += m;
   fc->n_target += nt;
 }
@@ -994,7 +1246,23 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
   }
   frame_ctx fc = { (float) cls->p_o, (float) cls->cfg.threshold,
     (float) ((1.0 - cls->p_o) * cls->hist_scale * cls->inv_binvol),
-    (float) ((1.0 - cls->p_o) * cls->floor_density), 0, 0, 0 };
+    (float) ((1.0 - cls->p_o) * cls->floor_density), 0, 0, 0, 0 };
+  /* frame-to-frame prefetch (PF_MAX): the last small call's colours, all at once */
+  for (int k = 0; k < cls->n_pf; k++) {
+    const pf_entry *q = &cls->pf[k];
+    __builtin_prefetch (&cls->cand_bits[q->colour >> 6]);
+    __builtin_prefetch (&cls->cand_index[q->colour]);
+    __builtin_prefetch (&cls->cand[q->id]);
+    __builtin_prefetch (&cls->hist[q->bin]);
+    __builtin_prefetch (&cls->seen[q->id]);
+  }
+  cls->n_pf = 0;
+  /* a window of at most a quarter of the frame lists its colours for the next call */
+  fc.collect = 4 * npix <= (long) img->width * img->height;
+  if (fc.collect && ++cls->seen_mark == 0) {
+    memset (cls->seen, 0, (size_t) (cls->n_cand > 0 ? cls->n_cand : 1));
+    cls->seen_mark = 1;
+  }
   /* make room for every pixel of the roi as a candidate (grown once, kept) */
   long need = (long) roi.width * roi.height;
   if (need > cls->fc_cap) {
