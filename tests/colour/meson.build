@@ -16,3 +16,9 @@ test('colour/classify', executable('test-colour-classify', 'test-classify.c',
 test('colour/robocup', executable('test-colour-robocup', 'robocup.c', 'imgload.cpp',
     dependencies : unit_deps + [opencv_dep], include_directories : unit_inc),
   env : test_env, suite : 'colour', timeout : 300, should_fail : false)
+
+# The optimised classifier (tables, AVX2 phases 1 and 2, prefetch) against a plain
+# scalar evaluation of eq. 10–12, and its AVX2 path against its scalar path.
+test('colour/classify-ref', executable('test-colour-classify-ref', 'test-classify-ref.c',
+    colour_helpers, dependencies : colour_test_deps, include_directories : unit_inc),
+  env : test_env, suite : 'colour', timeout : 60)
