@@ -51,6 +51,10 @@ typedef struct {
  * call starts by prefetching all their entries at once. Results do not depend on it;
  * full-frame calls neither list (it would cost them for nothing) nor need it. */
 #define PF_MAX 2048
+/* Only every PF_STEP-th candidate of a row is looked at for the list: a target's
+ * colours recur (each ~10–20 times in a 100 px ball), so the list still holds
+ * nearly all of them, at a quarter of the cost. */
+#define PF_STEP 4
 
 typedef struct {
   uint32_t colour;   /* quantised RGB index */
@@ -80,10 +84,9 @@ struct cs_classifier {
   uint16_t *row_x;                /* width + 8: candidate columns of the current row */
   uint32_t *row_idx;              /* width + 8: their table indices (phase 1 scratch;
                                      the AVX2 phase 1 stores 8 at a time) */
+  uint32_t *row_col;              /* width + 8: their quantised colours */
   long n_cand;
-  uint32_t *cand_colour;          /* n_cand: candidate number → quantised colour */
-  uint8_t *seen;                  /* n_cand: == seen_mark if listed this call */
-  uint8_t seen_mark;
+  uint64_t *seen;                 /* n_cand bits: candidate is in pf (listed) */
   pf_entry *pf;                   /* PF_MAX: the colours of the last small call */
   int n_pf;
 
@@ -251,8 +254,7 @@ build_tables (cs_classifier *cls)
   uint32_t *ci = malloc (ncol * sizeof *ci);
   size_t cap = 4096;
   cand_t *cand = malloc (cap * sizeof *cand);
-  uint32_t *colour = NULL;
-  uint8_t *seen = NULL;
+  uint64_t *seen = NULL;
   if (!cb || !ci || !cand)
     goto nomem;
   long nc = 0;
@@ -313,25 +315,18 @@ build_tables (cs_classifier *cls)
         cb[idx >> 6] |= (uint64_t) 1 << (idx & 63);
         nc++;
       }
-  /* the reverse map (for the frame-to-frame prefetch) and its marks */
-  colour = malloc ((size_t) (nc > 0 ? nc : 1) * sizeof *colour);
-  seen = calloc ((size_t) (nc > 0 ? nc : 1), 1);
-  if (!colour || !seen)
+  /* the marks of the frame-to-frame prefetch list */
+  seen = calloc ((size_t) nc / 64 + 1, sizeof *seen);
+  if (!seen)
     goto nomem;
-  for (size_t idx = 0; idx < ncol; idx++)
-    if ((cb[idx >> 6] >> (idx & 63)) & 1)
-      colour[ci[idx]] = (uint32_t) idx;
   free (cls->cand_bits);
   free (cls->cand_index);
   free (cls->cand);
-  free (cls->cand_colour);
   free (cls->seen);
   cls->cand_bits = cb;
   cls->cand_index = ci;
   cls->cand = cand;
-  cls->cand_colour = colour;
   cls->seen = seen;
-  cls->seen_mark = 0;
   cls->n_pf = 0;                 /* its entries named the old tables */
   cls->n_cand = nc;
   cls->bits = bits;
@@ -342,7 +337,6 @@ nomem:
   free (cb);
   free (ci);
   free (cand);
-  free (colour);
   free (seen);
   return CS_ERR_NOMEM;
 }
@@ -372,6 +366,8 @@ free_map (cs_classifier *cls)
   free (cls->xcell);
   free (cls->row_x);
   free (cls->row_idx);
+  free (cls->row_col);
+  cls->row_col = NULL;
   cls->xcell = NULL;
   cls->row_x = NULL;
   cls->row_idx = NULL;
@@ -403,8 +399,10 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->xcell = malloc ((size_t) width * sizeof (uint32_t));
   cls->row_x = malloc (((size_t) width + 8) * sizeof (uint16_t));
   cls->row_idx = malloc (((size_t) width + 8) * sizeof (uint32_t));
+  cls->row_col = malloc (((size_t) width + 8) * sizeof (uint32_t));
   if (!cls->map || !cls->rho || !cls->cell_votes || !cls->zone || !cls->stack
-      || !cls->fc_cell || !cls->fc_bin || !cls->xcell || !cls->row_x || !cls->row_idx) {
+      || !cls->fc_cell || !cls->fc_bin || !cls->xcell || !cls->row_x || !cls->row_idx
+      || !cls->row_col) {
     free_map (cls);
     return CS_ERR_NOMEM;
   }
@@ -528,7 +526,6 @@ cs_classifier_destroy (cs_classifier *cls)
   free (cls->cand_bits);
   free (cls->cand_index);
   free (cls->cand);
-  free (cls->cand_colour);
   free (cls->seen);
   free (cls->pf);
   free (cls->hist);
@@ -580,7 +577,7 @@ typedef struct {
 __attribute__ ((target ("avx2"))) static int
 phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
     const uint32_t *bits32, const uint32_t *cidx, const uint32_t *pack_lut,
-    uint16_t *xs, uint32_t *ids, int *done)
+    uint16_t *xs, uint32_t *ids, uint32_t *cols, int *done)
 {
   const int shift = 8 - bits;
   const __m128i cr = _mm_cvtsi32_si128 (8 * ro + shift);
@@ -627,6 +624,7 @@ phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
       const __m256i perm = _mm256_and_si256 (_mm256_srlv_epi32 (_mm256_set1_epi32 (
                   (int) pack_lut[msk]), lut_sh), seven);
       _mm256_storeu_si256 ((__m256i *) (ids + m), _mm256_permutevar8x32_epi32 (ci, perm));
+      _mm256_storeu_si256 ((__m256i *) (cols + m), _mm256_permutevar8x32_epi32 (idx, perm));
       const __m256i xv = _mm256_permutevar8x32_epi32 (_mm256_add_epi32 (
               _mm256_set1_epi32 (x), iota), perm);
       _mm_storeu_si128 ((__m128i *) (xs + m), _mm_packus_epi32 (
@@ -823,7 +821,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
 #if CS_HAVE_AVX2_PATH
   if (cls->avx2) {
     m = phase1_avx2 (p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb,
-        cls->cand_index, cls->pack_lut, xs, ids, &x);
+        cls->cand_index, cls->pack_lut, xs, ids, cls->row_col, &x);
     p += (size_t) x * bpp;
     m_vec = m;
   }
@@ -837,8 +835,10 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   }
   if (m == 0)
     return;
-  for (int i = m_vec; i < m; i++)
+  for (int i = m_vec; i < m; i++) {
+    cls->row_col[i] = ids[i];
     ids[i] = cls->cand_index[ids[i]];
+  }
   if (fc->n_cand + m > cls->fc_cap)
     fc->overflow = 1;
   /* everything the loop reads goes into locals: the byte stores below may alias
@@ -907,18 +907,21 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
     votes[vslot] += vrun;
   if (fc->collect) {
     /* first occurrences of this call's colours, for the next call's prefetch */
-    uint8_t *const seen = cls->seen;
-    const uint8_t mark = cls->seen_mark;
-    for (int i = 0; i < m && cls->n_pf < PF_MAX; i++) {
+    uint64_t *const seen = cls->seen;
+    const uint32_t *const cols = cls->row_col;
+    int np = cls->n_pf;
+    for (int i = 0; i < m && np < PF_MAX; i += PF_STEP) {
       const uint32_t id = ids[i];
-      if (seen[id] != mark) {
-        seen[id] = mark;
-        pf_entry *q = &cls->pf[cls->n_pf++];
-        q->colour = cls->cand_colour[id];
+      const uint64_t bit = (uint64_t) 1 << (id & 63);
+      if (!(seen[id >> 6] & bit)) {
+        seen[id >> 6] |= bit;
+        pf_entry *q = &cls->pf[np++];
+        q->colour = cols[i];
         q->id = id;
         q->bin = cand[id].bin;
       }
     }
+    cls->n_pf = np;
   }
   fc->n_cand += m;
   fc->n_target += nt;
@@ -1254,15 +1257,11 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     __builtin_prefetch (&cls->cand_index[q->colour]);
     __builtin_prefetch (&cls->cand[q->id]);
     __builtin_prefetch (&cls->hist[q->bin]);
-    __builtin_prefetch (&cls->seen[q->id]);
+    cls->seen[q->id >> 6] &= ~((uint64_t) 1 << (q->id & 63));  /* the list empties */
   }
   cls->n_pf = 0;
   /* a window of at most a quarter of the frame lists its colours for the next call */
   fc.collect = 4 * npix <= (long) img->width * img->height;
-  if (fc.collect && ++cls->seen_mark == 0) {
-    memset (cls->seen, 0, (size_t) (cls->n_cand > 0 ? cls->n_cand : 1));
-    cls->seen_mark = 1;
-  }
   /* make room for every pixel of the roi as a candidate (grown once, kept) */
   long need = (long) roi.width * roi.height;
   if (need > cls->fc_cap) {
