@@ -58,13 +58,20 @@
  * 1-bit table, 32 KiB at 6 bits) and, for those candidates, p(h|l) of its four most
  * likely conditions and its histogram bin (32 bytes each). Conditions outside a
  * colour's best four are not evaluated for it (exact for N_LS ≤ 4). Per frame, pass 1
- * tests one table bit per pixel (8 pixels per AVX2 gather where the CPU has it;
- * the scalar path gives identical results), pass 2 evaluates only the candidates.
+ * tests one table bit per pixel (8 pixels per AVX2 gather where the CPU has it),
+ * pass 2 evaluates only the candidates (8 per step with AVX2 gathers of the table,
+ * the map and the histogram). The AVX2 paths give bit-identical results to the
+ * scalar ones (tests/colour/test-classify-ref.c); setting the environment variable
+ * CS_NO_AVX2 (any value) before cs_classifier_create forces the scalar paths for
+ * that classifier. A call on at most a quarter of the frame (a search window) lists
+ * the target colours it met, and the next call prefetches their table entries at
+ * once: from memory, a window's cost is the latency of those few hundred scattered
+ * entries, not their number (bench/window).
  * Colours outside the gate get posterior 0 (their likelihood is below e^(−gate/2) of
- * the peak). Measured (bench/classify, 1920×1080, 10 conditions, one core): 0.85–0.93×
- * the time of OpenCV cvtColor(RGB2HSV) + inRange when ~5 % of the frame is
- * target-coloured, 1.75× when 27 % is; roughly 0.6 ns per pixel plus 10–17 ns per
- * candidate pixel.
+ * the peak). Measured (bench/classify, 1920×1080, 10 conditions, one core, a shared
+ * machine): with the AVX2 paths 0.6× the time of OpenCV cvtColor(RGB2HSV) + inRange
+ * when ~5 % of the frame is target-coloured, 1.3× when 27 % is (before the AVX2
+ * phase 2, in the same runs: 0.65× and 1.4×).
  * Density scale. T is a density over (l1, l3, c); `bg_floor` is relative to the
  * uniform density 2 of that domain. A broad model (e.g. learned from small, noisy
  * real patches, peak density ~10²) needs a lower floor (~0.1), or its posterior stays
