@@ -169,21 +169,28 @@ START_TEST (test_first_frame_matches_reference)
 {
   static uint8_t rgb[NPIX * 3];
   static outputs o;
+  static double ref_post[NPIX];
+  static int ref_l[NPIX];
   const int n_cond[3] = { 2, 3, 6 };
   /* full frame, and a window with an odd origin and width (row tails of 1..7) */
   const cs_rect rois[2] = { { 0, 0, W, H }, { 37, 21, 203, 187 } };
+  const int slow = getenv ("CS_UNDER_VALGRIND") != NULL;  /* memcheck: fewer cases */
   for (int ci = 0; ci < 3; ci++)
-    for (int chroma = 0; chroma < 2; chroma++)
+    for (int chroma = 0; chroma < 2; chroma++) {
+      if (slow && (ci == 1 || !chroma))
+        continue;
+      cs_model m;
+      build_model (&m, n_cond[ci]);
+      cs_classifier_config cfg;
+      cs_classifier_config_default (&cfg);
+      cfg.use_chroma = chroma;
+      cfg.bg_floor = 0.05;   /* posteriors spread over (0, 1), not all ≈ 1 */
+      render_frame (rgb, ci, synth_light_warm (0.8));
+      for (int i = 0; i < NPIX; i++)
+        ref_post[i] = ref_pixel (&m, &cfg, rgb + 3 * (size_t) i, &ref_l[i]);
       for (int scalar = 0; scalar < 2; scalar++)
         for (int ri = 0; ri < 2; ri++) {
-          cs_model m;
-          build_model (&m, n_cond[ci]);
-          cs_classifier_config cfg;
-          cs_classifier_config_default (&cfg);
-          cfg.use_chroma = chroma;
-          cfg.bg_floor = 0.05;   /* posteriors spread over (0, 1), not all ≈ 1 */
           cs_classifier *cls = make (&m, &cfg, scalar);
-          render_frame (rgb, ci, synth_light_warm (0.8));
           const cs_image img = { rgb, W, H, 3 * W, CS_PIX_RGB };
           memset (&o, 0x5a, sizeof o);
           cs_classify_stats st;
@@ -194,8 +201,8 @@ START_TEST (test_first_frame_matches_reference)
           for (int y = r.y; y < r.y + r.height; y++)
             for (int x = r.x; x < r.x + r.width; x++) {
               const int i = y * W + x;
-              int bl;
-              const double post = ref_pixel (&m, &cfg, rgb + 3 * (size_t) i, &bl);
+              const int bl = ref_l[i];
+              const double post = ref_post[i];
               const double p = post < 0 ? 0.0 : post;
               const long d = labs ((long) o.prob[i] - lround (p * 255.0));
               if (d > worst)
@@ -234,6 +241,7 @@ START_TEST (test_first_frame_matches_reference)
                 target, worst);
           cs_classifier_destroy (cls);
         }
+    }
 }
 END_TEST
 
@@ -254,7 +262,8 @@ START_TEST (test_avx2_and_scalar_paths_identical)
     cfg.bg_floor = 0.2;
     cs_classifier *va = make (&m, &cfg, 0), *sc = make (&m, &cfg, 1);
     long total_target = 0;
-    for (int k = 0; k < 14; k++) {
+    const int frames = getenv ("CS_UNDER_VALGRIND") ? 6 : 14;
+    for (int k = 0; k < frames; k++) {
       const synth_light lt = k < 7 ? synth_light_neutral (1.0) : synth_light_warm (0.7);
       render_frame (rgb, k, lt);
       const cs_image img = { rgb, W, H, 3 * W, CS_PIX_RGB };
@@ -285,7 +294,7 @@ START_TEST (test_avx2_and_scalar_paths_identical)
         ck_assert_int_eq (cs_classifier_shift_map (sc, -20.0, 9.0), CS_OK);
       }
     }
-    ck_assert_msg (total_target > 5000, "only %ld target pixels", total_target);
+    ck_assert_msg (total_target > 400 * frames, "only %ld target pixels", total_target);
     /* after a model change the prefetch list is dropped: still identical */
     cs_model m2;
     build_model (&m2, n_cond[ci] == 2 ? 3 : 2);
