@@ -79,8 +79,7 @@ struct cs_classifier {
   uint64_t *cand_bits;            /* 1 bit per quantised colour: candidate? */
   uint32_t *cand_index;           /* quantised colour → candidate number */
   cand_t *cand;                   /* n_cand candidate colours */
-  uint32_t *xcell;                /* width: map column of each image column (32-bit:
-                                     phase 2 gathers it) */
+  uint16_t *xcell;                /* width: map column of each image column */
   uint16_t *row_x;                /* width + 8: candidate columns of the current row */
   uint32_t *row_idx;              /* width + 8: their table indices (phase 1 scratch;
                                      the AVX2 phase 1 stores 8 at a time) */
@@ -396,7 +395,7 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->fc_cap = (long) width * height / 16 + 1024;
   cls->fc_cell = malloc ((size_t) cls->fc_cap * sizeof (uint32_t));
   cls->fc_bin = malloc ((size_t) cls->fc_cap * sizeof (uint32_t));
-  cls->xcell = malloc ((size_t) width * sizeof (uint32_t));
+  cls->xcell = malloc ((size_t) width * sizeof (uint16_t));
   cls->row_x = malloc (((size_t) width + 8) * sizeof (uint16_t));
   cls->row_idx = malloc (((size_t) width + 8) * sizeof (uint32_t));
   cls->row_col = malloc (((size_t) width + 8) * sizeof (uint32_t));
@@ -407,7 +406,7 @@ alloc_map (cs_classifier *cls, int width, int height)
     return CS_ERR_NOMEM;
   }
   for (int x = 0; x < width; x++)
-    cls->xcell[x] = (uint32_t) (x / cell);
+    cls->xcell[x] = (uint16_t) (x / cell);
   cls->width = width;
   cls->height = height;
   cls->cols = cols;
@@ -641,7 +640,6 @@ typedef struct {
   const cand_t *cand;
   const uint32_t *ids;       /* candidate numbers, m of them */
   const uint16_t *xs;        /* their columns in the row (relative to x0) */
-  const uint32_t *xcell;     /* map column of each row column (relative to x0) */
   const float *rho, *hist;
   int32_t *votes;
   uint32_t *fcell, *fbin;    /* this row's part of fc_cell / fc_bin */
@@ -649,6 +647,8 @@ typedef struct {
   int8_t *light;
   int cell_row, n, store_fc;
   float p_o, thr, bg_a, bg_b;
+  int x0;                    /* the row's first column in the frame */
+  float inv_cell;            /* 1 / map_cell */
 } row_ctx;
 
 /* 8 int32 lanes (each 0..255 or −1) → 8 bytes, lane order kept. */
@@ -681,6 +681,8 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, const int K)
   const __m256i nv = _mm256_set1_epi32 (rc->n), crow = _mm256_set1_epi32 (rc->cell_row);
   const __m256i ff = _mm256_set1_epi32 (0xff), i255 = _mm256_set1_epi32 (255);
   const __m256i minus1 = _mm256_set1_epi32 (-1);
+  const __m256i x0v = _mm256_set1_epi32 (rc->x0);
+  const __m256 inv_cell = _mm256_set1_ps (rc->inv_cell);
   int32_t *const votes = rc->votes;
   const int n = rc->n;
   long ntl = 0;
@@ -690,8 +692,12 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, const int K)
                 + i)), 3);
     const __m128i x16 = _mm_loadu_si128 ((const __m128i *) (rc->xs + i));
     const __m256i xv = _mm256_cvtepu16_epi32 (x16);
-    const __m256i cell = _mm256_add_epi32 (crow, _mm256_i32gather_epi32 ((const int *)
-            rc->xcell, xv, 4));
+    /* map column (x0 + x) / map_cell, as floor((x0 + x + ½) · (1/map_cell)) in float:
+     * exact for columns < 2^21 (the error, ≤ (x0+x+½)/cell · 2^−23, stays below the
+     * ½/cell margin to the next column boundary); images are < 2^16 wide */
+    const __m256i cell = _mm256_add_epi32 (crow, _mm256_cvttps_epi32 (_mm256_mul_ps (
+                _mm256_add_ps (_mm256_cvtepi32_ps (_mm256_add_epi32 (xv, x0v)), half),
+                inv_cell)));
     const __m256i rbase = _mm256_mullo_epi32 (cell, nv);
     const __m256i lpk = _mm256_i32gather_epi32 (cw, _mm256_add_epi32 (id8,
             _mm256_set1_epi32 (4)), 4);
@@ -847,7 +853,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   const float *const hist = cls->hist;
   const int store_fc = !fc->overflow;
   const cand_t *const cand = cls->cand;
-  const uint32_t *const xcell = cls->xcell + x0;
+  const uint16_t *const xcell = cls->xcell + x0;
   const float *const rho_base = cls->rho;
   int32_t *const votes = cls->cell_votes;
   uint32_t *const fcell = cls->fc_cell + fc->n_cand, *const fbin = cls->fc_bin + fc->n_cand;
@@ -855,8 +861,9 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   int i0 = 0;                  /* candidates done by the AVX2 phase 2 */
 #if CS_HAVE_AVX2_PATH
   if (cls->avx2 && m >= 8) {
-    const row_ctx rc = { cand, ids, xs, xcell, rho_base, hist, votes, fcell, fbin, prob,
-      mask, light, cell_row, n, store_fc, p_o, thr, bg_a, bg_b };
+    const row_ctx rc = { cand, ids, xs, rho_base, hist, votes, fcell, fbin, prob,
+      mask, light, cell_row, n, store_fc, p_o, thr, bg_a, bg_b, x0,
+      1.0f / (float) cls->cfg.map_cell };
     i0 = phase2_avx2 (&rc, m, &nt);
   }
 #endif
