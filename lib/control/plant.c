@@ -143,13 +143,15 @@ cs_plant_reset (cs_plant *p)
   if (!p)
     return;
   cs_head_reset (p->head);
-  /* bring the head to the initial pose and let it settle (at most 10 s) */
+  /* bring the head to the initial pose and let it settle (at most 10 s; not before
+   * the command's latency has passed: with a latency over 0.1 s the head had not
+   * started when this loop saw it at rest, and a run began at pan 0) */
   if (p->cfg.initial_pan != 0.0 || p->cfg.initial_tilt != 0.0) {
     cs_head_goto (p->head, p->cfg.initial_pan, p->cfg.initial_tilt);
     for (int i = 0; i < 1000; i++) {
       cs_head_step (p->head, 0.01);
       cs_head_pose hp = cs_head_get_pose (p->head);
-      if (i > 10 && !hp.moving)
+      if (i > 10 && (i - 10) * 0.01 > p->cfg.head.latency && !hp.moving)
         break;
     }
   }
