@@ -57,6 +57,7 @@
  *     - persistent excitation (min_excitation);
  *     - with require_pose, the pose measured this frame and the 14 before it (a
  *       change of pose source re-references the target estimator; see below);
+ *     - the loop delay in use ≤ max_phase2_delay (see "Loop delay");
  *     - no hold-off running (after an IMPLAUSIBLE or RUNAWAY fall-back: init_frames
  *       frames of PI first).
  *   Phase 2 FALLS BACK to phase 1 at once, checked every frame (in this order):
@@ -65,6 +66,7 @@
  *     MODEL        the identification is no longer CONVERGED or the model not sane;
  *     IMPLAUSIBLE  the current model fails the ramp-gain check (re-validated every
  *                  frame, since the identification keeps adapting in phase 2);
+ *     DELAY        the delay in use exceeds max_phase2_delay + 1 (see "Loop delay");
  *     RUNAWAY      for diverge_frames consecutive frames |y| grew, |y| ≥ diverge_min,
  *                  and the previous command was clamped or its feedback part u − u_ff
  *                  pointed away from the target (u_fb·y < 0): the loop is diverging
@@ -73,6 +75,36 @@
  *   The PI integrator is then preconditioned on the estimated target
  *   rate ω̂_t (the rate that keeps the target centred), not on the last phase-2
  *   command, so an oscillating feedback does not hand its swing over to the PI.
+ * Loop delay (phase 1; delay.h). Under load the delay from a command to its measured
+ *   effect grew to ~6 frames in the main job and the PI (kp 5, ki 6) swung: for a
+ *   rate-commanded (integrating) head L(s) = (kp·s + ki)·e^(−sθ)/s², crossover
+ *   ω_c ≈ kp, phase margin
+ *     PM = 90° − atan(ki/(kp·ω_c)) − ω_c·θ ≈ 90° − atan(ki/kp²) − kp·θ
+ *   (θ in s, the angle in rad): with θ = 6/30 s, PM ≈ 90 − 13.5 − 57 = 19.5°.
+ *   Per axis, d̂ = the dead time estimated from the commands and the measured pose
+ *   (delay.h; taken as the delay in use once its confidence ≥ delay_min_conf, before
+ *   that nominal_delay; without a measured pose the estimator gets a gap). Then:
+ *   - Smith-predictor error (delay_comp): the PI regulates the error expected when
+ *     the command given now takes effect,
+ *       e = y + ω̂_t·d̂·T − Σ_{j=1}^{d̂} u(k−j)
+ *     (the target's own motion over d̂ frames, less the commanded motion still in
+ *     flight, the last term fractional for a fractional d̂): for an integrating head
+ *     whose pose follows the commands d̂ frames late this removes e^(−sθ) from the
+ *     characteristic equation. Without the ω̂_t term the loop would settle on a lag of
+ *     ω_t·d̂·T behind a moving target.
+ *   - Gain schedule (pi_phase_margin > 0): the PI runs on kp' = s·kp, ki' = s²·ki
+ *     (the PI zero ki'/kp' moves with ω_c ≈ kp', so atan(ki/kp²) is unchanged) with
+ *       s = min(1, (90° − atan(ki/kp²) − PM_min) / (kp·θ)),   θ = (d_u + 1)·T
+ *     in rad/s·s, where d_u is the delay the compensation leaves: d̂ without it, at
+ *     most 1 frame with it (its ±1-frame error), +1 for the sampling. So the
+ *     configured kp, ki are the maximum; the defaults are reduced only when the
+ *     uncompensated delay exceeds 2.3 frames (s = 1 up to θ = 0.55 rad / kp).
+ *   Measured on the plant (tests/control/servo.c, pass-by, latency 1/3/6/8 frames):
+ *   fixed gains RMS 1.07/1.04/5.24 deg/lost the ball; with both: 1.11/1.10/1.57/4.24.
+ *   Phase 2's model has one frame of dead time (the c0 tap of ident.h); its state
+ *   feedback swung at 4 frames of latency. Phase 2 is entered only with the delay in
+ *   use ≤ max_phase2_delay (d̂ reads ~0.5 frame late, see delay.h: 4 admits latency
+ *   3, not 4) and falls back (DELAY) when it exceeds max_phase2_delay + 1.
  * Identification output re-referencing: when the pose is more than 10° from the
  *   anchor, the anchor moves to the pose and the identifier gets a gap (2 samples) — a
  *   shift of the history (cs_ident_shift) is exact only for an exactly integrating
@@ -98,6 +130,7 @@
 #include "colorservo/common.h"
 #include "colorservo/control.h"
 #include "colorservo/ident.h"
+#include "colorservo/delay.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -151,6 +184,16 @@ typedef struct {
   double max_ramp_gain; /* fall-back"), 0 < min < max (defaults 0.5, 3) */
   int diverge_frames;   /* consecutive runaway frames that end phase 2, 1..1000 (3) */
   double diverge_min;   /* deg, ≥ 0: |y| below this is never a runaway (default 1) */
+  cs_delay_config delay; /* loop-delay estimator (delay.h defaults) */
+  double delay_min_conf; /* confidence (delay.h) from which an estimate is taken, [0, 1]
+                           (default 0.05); until then nominal_delay */
+  double nominal_delay; /* frames, 0..delay.max_delay: the delay assumed before a
+                           confident estimate (default 1: the default head's 40 ms) */
+  bool delay_comp;      /* phase 1 Smith-predictor compensation (default true) */
+  double pi_phase_margin; /* deg, [0, 89]: PI gain schedule target, 0 = fixed gains
+                           (default 45) */
+  double max_phase2_delay; /* frames, ≥ 0: phase 2 only with the delay in use ≤ this,
+                           fall-back above this + 1 (default 4) */
 } cs_servo_config;
 
 /* Why phase 2 last ended (cs_servo_axis_get_fallbacks). */
@@ -161,6 +204,7 @@ typedef enum {
   CS_SERVO_FALLBACK_MODEL,        /* identification not CONVERGED / model not sane */
   CS_SERVO_FALLBACK_IMPLAUSIBLE,  /* ramp gain outside [min_ramp_gain, max_ramp_gain] */
   CS_SERVO_FALLBACK_RUNAWAY,      /* error growing under a clamped or wrong-way command */
+  CS_SERVO_FALLBACK_DELAY,        /* loop delay beyond max_phase2_delay */
 } cs_servo_fallback;
 
 typedef struct {
@@ -220,6 +264,18 @@ void cs_servo_axis_get_state (const cs_servo_axis *ax, double x[2]);
  * receives the reason of the latest one (CS_SERVO_FALLBACK_NONE if none). */
 int cs_servo_axis_get_fallbacks (const cs_servo_axis *ax, cs_servo_fallback *last);
 const char *cs_servo_fallback_name (cs_servo_fallback f);
+
+/* Loop-delay state of an axis (telemetry, tests); see "Loop delay" above. */
+typedef struct {
+  double delay;         /* frames, the delay in use (accepted estimate or nominal) */
+  double estimate;      /* frames, the estimator's latest d̂ (delay.h) */
+  double confidence;    /* its confidence, [0, 1] */
+  double pi_scale;      /* s ∈ (0, 1]: the PI runs on s·kp, s²·ki */
+  double ramp_gain;     /* −cs_arx_ramp_gain of the current model (plausibility check) */
+} cs_servo_loop_info;
+
+/* Fills *out (zeros for NULL ax; nothing for NULL out). */
+void cs_servo_axis_get_loop (const cs_servo_axis *ax, cs_servo_loop_info *out);
 
 const char *cs_servo_phase_name (cs_servo_phase p);
 

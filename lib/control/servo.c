@@ -39,6 +39,10 @@ struct cs_servo_axis {
   bool y_prev_valid;
   int fallbacks;           /* phase 2 → 1 switches since reset (introspection) */
   cs_servo_fallback last_fallback;
+  cs_delay *dly;           /* loop-delay estimator */
+  double delay;            /* frames, in use */
+  double pi_scale;
+  double uh[CS_DELAY_MAX + 2];   /* uh[j] = u(k−1−j), the commands in flight */
 };
 
 #define EXCITATION_WINDOW 60.0   /* frames */
@@ -82,6 +86,12 @@ cs_servo_config_default (cs_servo_config *c)
   c->max_ramp_gain = 3.0;
   c->diverge_frames = 3;
   c->diverge_min = 1.0;
+  cs_delay_config_default (&c->delay);
+  c->delay_min_conf = 0.05;
+  c->nominal_delay = 1.0;
+  c->delay_comp = true;
+  c->pi_phase_margin = 45.0;
+  c->max_phase2_delay = 4.0;
 }
 
 static bool
@@ -128,6 +138,13 @@ cs_servo_config_validate (const cs_servo_config *c)
   if (c->diverge_frames < 1 || c->diverge_frames > 1000 || !isfinite (c->diverge_min) ||
       c->diverge_min < 0)
     return CS_ERR_ARG;
+  if (cs_delay_config_validate (&c->delay) != CS_OK || !isfinite (c->delay_min_conf) ||
+      c->delay_min_conf < 0 || c->delay_min_conf > 1 || !isfinite (c->nominal_delay) ||
+      c->nominal_delay < 0 || c->nominal_delay > c->delay.max_delay ||
+      !isfinite (c->pi_phase_margin) || c->pi_phase_margin < 0 ||
+      c->pi_phase_margin > 89 || !isfinite (c->max_phase2_delay) ||
+      c->max_phase2_delay < 0)
+    return CS_ERR_ARG;
   if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
     return CS_ERR_ARG;
@@ -141,7 +158,10 @@ make_filters (cs_servo_axis *ax)
   cs_status st;
   cs_ident *id = NULL;
   cs_kalman *obs = NULL, *tgt = NULL;
+  cs_delay *dly = NULL;
   if ((st = cs_ident_create (&c->ident, &id)) != CS_OK)
+    goto fail;
+  if ((st = cs_delay_create (&c->delay, &dly)) != CS_OK)
     goto fail;
   const double Qo[4] = { c->obs_q, 0, 0, c->obs_q };
   const double P0[4] = { 10.0, 0, 0, 10.0 };
@@ -156,11 +176,14 @@ make_filters (cs_servo_axis *ax)
   cs_ident_destroy (ax->id);
   cs_kalman_destroy (ax->obs);
   cs_kalman_destroy (ax->tgt);
+  cs_delay_destroy (ax->dly);
   ax->id = id;
   ax->obs = obs;
   ax->tgt = tgt;
+  ax->dly = dly;
   return CS_OK;
 fail:
+  cs_delay_destroy (dly);
   cs_ident_destroy (id);
   cs_kalman_destroy (obs);
   cs_kalman_destroy (tgt);
@@ -212,6 +235,7 @@ cs_servo_axis_destroy (cs_servo_axis *ax)
   cs_ident_destroy (ax->id);
   cs_kalman_destroy (ax->obs);
   cs_kalman_destroy (ax->tgt);
+  cs_delay_destroy (ax->dly);
   free (ax);
 }
 
@@ -249,6 +273,43 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->y_prev_valid = false;
   ax->fallbacks = 0;
   ax->last_fallback = CS_SERVO_FALLBACK_NONE;
+  cs_delay_reset (ax->dly);
+  ax->delay = ax->cfg.nominal_delay;
+  ax->pi_scale = 1.0;
+  memset (ax->uh, 0, sizeof ax->uh);
+}
+
+/* PI gain scale for loop delay d frames (see "Loop delay" in servo.h): the largest
+ * s ≤ 1 with 90° − atan(ki/kp²) − s·kp·θ ≥ phase margin, θ = (d_u + 1)·T, d_u = the
+ * delay the compensation leaves (d without it, ≤ 1 frame with it); at least 0.05. */
+static double
+pi_schedule (const cs_servo_config *c, double d)
+{
+  if (c->pi_phase_margin <= 0 || c->kp <= 0)
+    return 1.0;
+  const double du = c->delay_comp ? fmin (d, 1.0) : d;
+  const double theta = (du + 1.0) * c->period;
+  const double room = M_PI / 2 - atan (c->ki / (c->kp * c->kp)) -
+      c->pi_phase_margin * M_PI / 180.0;
+  if (room <= 0)
+    return 0.05;
+  return fmax (0.05, fmin (1.0, room / (c->kp * theta)));
+}
+
+/* Smith-predictor error (see "Loop delay"): the error expected when the command
+ * given now takes effect, y + ω̂_t·d·T − Σ_{j=1}^{d} u(k−j) (motion still in flight;
+ * uh[0] = u(k−1); the last term weighted by the fraction of d). */
+static double
+smith_error (const cs_servo_axis *ax, double y, double w_t, double T)
+{
+  const double d = ax->delay;
+  const int n = (int) floor (d);
+  double inflight = 0.0;
+  for (int j = 0; j < n && j <= CS_DELAY_MAX; j++)
+    inflight += ax->uh[j];
+  if (n <= CS_DELAY_MAX)
+    inflight += (d - n) * ax->uh[n];
+  return y + w_t * d * T - inflight;
 }
 
 /* Pseudo-random binary level, each held for 1–4 frames (xorshift32). */
@@ -289,7 +350,9 @@ cs_servo_axis_set_config (cs_servo_axis *ax, const cs_servo_config *cfg)
   cs_servo_config c = *cfg;
   c.ident.initial = NULL;
   const bool rebuild = !ident_config_equal (&old.ident, &c.ident) ||
-      old.obs_q != c.obs_q || old.obs_r != c.obs_r || old.target_r != c.target_r;
+      old.obs_q != c.obs_q || old.obs_r != c.obs_r || old.target_r != c.target_r ||
+      old.delay.max_delay != c.delay.max_delay || old.delay.window != c.delay.window ||
+      old.delay.min_motion != c.delay.min_motion;
   ax->cfg = c;
   if (rebuild) {
     cs_status st = make_filters (ax);
@@ -301,6 +364,7 @@ cs_servo_axis_set_config (cs_servo_axis *ax, const cs_servo_config *cfg)
     ax->frames = 0;
     ax->tgt_init = false;
     ax->obs_valid = false;
+    ax->delay = c.nominal_delay;
   }
   if (init_pi (ax) != CS_OK) {
     ax->cfg = old;
@@ -375,7 +439,10 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     /* refuse: hold, count as lost, keep every filter as it was */
     ax->lost++;
     cs_ident_gap (ax->id);
+    cs_delay_gap (ax->dly);
     ax->u_prev = ax->ufb_prev = 0.0;
+    memmove (ax->uh + 1, ax->uh, (CS_DELAY_MAX + 1) * sizeof ax->uh[0]);
+    ax->uh[0] = 0.0;
     ax->y_prev_valid = false;
     fill_hold (ax, in->pose_valid ? in->pose : ax->setpoint, out);
     return CS_ERR_NUMERIC;
@@ -415,6 +482,20 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   else
     cs_ident_update (ax->id, -(pose - ax->anchor), ax->u_prev, NULL);   /* eq. 28–31 */
   cs_ident_get (ax->id, &ax->model);
+  /* loop delay (delay.h): from the commands and the measured pose only */
+  if (in->pose_valid)
+    cs_delay_update (ax->dly, ax->u_prev, pose);
+  else
+    cs_delay_gap (ax->dly);
+  {
+    double conf;
+    const double est = cs_delay_estimate (ax->dly, &conf);
+    if (conf >= c->delay_min_conf && conf > 0)
+      ax->delay = est;
+  }
+  ax->pi_scale = pi_schedule (c, ax->delay);
+  ax->pi.cfg.kp = ax->pi_scale * c->kp;
+  ax->pi.cfg.ki = ax->pi_scale * ax->pi_scale * c->ki;
 
   /* 1. estimators */
   if (in->valid) {
@@ -496,6 +577,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       why = CS_SERVO_FALLBACK_MODEL;
     else if (!plausible)
       why = CS_SERVO_FALLBACK_IMPLAUSIBLE;
+    else if (ax->delay > c->max_phase2_delay + 1.0)
+      why = CS_SERVO_FALLBACK_DELAY;
     else if (ax->diverge_run >= c->diverge_frames)
       why = CS_SERVO_FALLBACK_RUNAWAY;
     if (why != CS_SERVO_FALLBACK_NONE) {
@@ -511,7 +594,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
        * target centred), not on the last feedback command, which may be swinging */
       const double w0 = ax->tgt_init && isfinite (xt0[1]) ? xt0[1] : 0.0;
       if (in->valid)
-        cs_pi_preload (&ax->pi, in->y, clampd (w0 + c->kp * in->y, -c->max_rate,
+        cs_pi_preload (&ax->pi, in->y, clampd (w0 + ax->pi.cfg.kp * in->y, -c->max_rate,
                 c->max_rate));
       else
         cs_pi_reset (&ax->pi);
@@ -519,6 +602,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   } else if (ax->holdoff > 0) {
     ax->holdoff--;
   } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid && plausible &&
+      ax->delay <= c->max_phase2_delay &&
       (excited || c->min_excitation == 0) && ax->frames >= c->init_frames &&
       (!c->require_pose || (in->pose_valid && ax->pose_run >= POSE_SETTLE))) {
     ax->phase = CS_SERVO_PHASE_FEEDBACK;
@@ -536,7 +620,10 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   double u_ff = 0.0, rate = 0.0;
   if (ax->phase == CS_SERVO_PHASE_PI) {
     if (in->valid) {
-      rate = cs_pi_step (&ax->pi, in->y, T, lo, hi);
+      double e = in->y;
+      if (c->delay_comp)
+        e = smith_error (ax, in->y, w_t, T);
+      rate = cs_pi_step (&ax->pi, e, T, lo, hi);
       if (c->excitation > 0)
         rate += c->excitation * probe (ax);
     } else {
@@ -571,6 +658,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     ax->setpoint = clampd (ax->setpoint, c->min_angle, c->max_angle);
   }
   ax->u_prev = u;
+  memmove (ax->uh + 1, ax->uh, (CS_DELAY_MAX + 1) * sizeof ax->uh[0]);
+  ax->uh[0] = u;
   ax->limited_prev = limited;
   if (in->valid) {
     ax->y_prev = in->y;
@@ -650,6 +739,20 @@ cs_servo_axis_get_fallbacks (const cs_servo_axis *ax, cs_servo_fallback *last)
   return ax->fallbacks;
 }
 
+void
+cs_servo_axis_get_loop (const cs_servo_axis *ax, cs_servo_loop_info *out)
+{
+  if (!out)
+    return;
+  memset (out, 0, sizeof *out);
+  if (!ax)
+    return;
+  out->delay = ax->delay;
+  out->estimate = cs_delay_estimate (ax->dly, &out->confidence);
+  out->pi_scale = ax->pi_scale;
+  out->ramp_gain = -cs_arx_ramp_gain (&ax->model, RAMP_HORIZON);
+}
+
 const char *
 cs_servo_fallback_name (cs_servo_fallback f)
 {
@@ -660,6 +763,7 @@ cs_servo_fallback_name (cs_servo_fallback f)
     case CS_SERVO_FALLBACK_MODEL: return "model";
     case CS_SERVO_FALLBACK_IMPLAUSIBLE: return "implausible";
     case CS_SERVO_FALLBACK_RUNAWAY: return "runaway";
+    case CS_SERVO_FALLBACK_DELAY: return "delay";
     default: return "invalid";
   }
 }

@@ -427,7 +427,7 @@ START_TEST (test_bad_config)
   ck_assert_int_eq (cs_servo_axis_create (NULL, &ax), CS_ERR_ARG);
   ck_assert_ptr_null (ax);
   ck_assert_int_eq (cs_servo_axis_create (&ok, NULL), CS_ERR_ARG);
-  for (int i = 0; i < 29; i++) {
+  for (int i = 0; i < 37; i++) {
     cs_servo_config c = ok;
     switch (i) {
       case 0: c.period = 0; break;
@@ -459,6 +459,14 @@ START_TEST (test_bad_config)
       case 26: c.diverge_frames = 0; break;
       case 27: c.diverge_min = -1; break;
       case 28: c.diverge_min = INFINITY; break;
+      case 29: c.delay.max_delay = 0; break;
+      case 30: c.delay.window = 5; break;
+      case 31: c.delay_min_conf = 1.5; break;
+      case 32: c.nominal_delay = -1; break;
+      case 33: c.nominal_delay = c.delay.max_delay + 1; break;
+      case 34: c.pi_phase_margin = 90; break;
+      case 35: c.pi_phase_margin = NAN; break;
+      case 36: c.max_phase2_delay = -1; break;
     }
     ck_assert_msg (cs_servo_config_validate (&c) == CS_ERR_ARG, "case %d accepted", i);
     ck_assert_msg (cs_servo_axis_create (&c, &ax) == CS_ERR_ARG, "case %d created", i);
@@ -688,6 +696,182 @@ START_TEST (test_runaway_falls_back)
 }
 END_TEST
 
+/* Loop delay (servo.h "Loop delay"): the pass-by of plant_passby with the head's
+ * command latency set to `delay` frames, PI only (phase 1), pose fed back. */
+typedef struct {
+  double rms, peak;     /* deg, true pan centring error (frames 30..n−1) */
+  int crossings;        /* sign changes of the true pan error in the last 90 frames */
+  double tail_amp;      /* deg, (max − min)/2 of the pan error in the last 90 frames */
+  double est, conf;     /* the pan delay in use at the end, its confidence */
+  double scale;         /* PI gain scale at the end */
+  int lost;
+} delay_result;
+
+static void
+run_delay (int delay, const cs_servo_config *sc0, bool phase1_only, delay_result *r)
+{
+  cs_plant_config pc;
+  plant_passby (&pc);
+  pc.head.latency = delay * T;
+  cs_plant *pl;
+  ck_assert_int_eq (cs_plant_create (&pc, &pl), CS_OK);
+  cs_servo_config sc = *sc0, tc;
+  if (phase1_only)
+    sc.init_frames = 100000;
+  tc = sc;
+  tc.min_angle = -60;
+  tc.max_angle = 60;
+  cs_servo_axis *pan, *tilt;
+  ck_assert_int_eq (cs_servo_axis_create (&sc, &pan), CS_OK);
+  ck_assert_int_eq (cs_servo_axis_create (&tc, &tilt), CS_OK);
+  cs_head_pose hp = cs_head_get_pose (cs_plant_head (pl));
+  cs_servo_axis_reset (pan, hp.pan);
+  cs_servo_axis_reset (tilt, hp.tilt);
+  const int n = 240, tail = 90;
+  double e2 = 0, emin = 1e9, emax = -1e9, prev = 0;
+  memset (r, 0, sizeof *r);
+  int cnt = 0;
+  for (int k = 0; k < n; k++) {
+    cs_target m;
+    cs_plant_truth tr;
+    ck_assert_int_eq (cs_plant_observe (pl, &m, &tr), CS_OK);
+    double a = 0, b = 0;
+    if (!m.lost)
+      ck_assert_int_eq (cs_camera_pixel_to_angles (&pc.camera, m.cx, m.cy, &a, &b), CS_OK);
+    cs_servo_input ip = { a, !m.lost, tr.pose.pan, true, T };
+    cs_servo_input it = { b, !m.lost, tr.pose.tilt, true, T };
+    cs_servo_output op, ot;
+    ck_assert_int_eq (cs_servo_axis_step (pan, &ip, &op), CS_OK);
+    ck_assert_int_eq (cs_servo_axis_step (tilt, &it, &ot), CS_OK);
+    cs_head_move (cs_plant_head (pl), op.rate, ot.rate);
+    r->lost += m.lost;
+    const double e = tr.visible ? tr.alpha : 30.0;
+    if (k >= 30) {
+      e2 += e * e;
+      cnt++;
+      r->peak = fmax (r->peak, fabs (e));
+    }
+    if (k >= n - tail) {
+      /* a swing: the error crosses from beyond +0.5° to beyond −0.5° or back */
+      if (fabs (e) > 0.5) {
+        if (prev != 0 && e * prev < 0)
+          r->crossings++;
+        prev = e;
+      }
+      emin = fmin (emin, e);
+      emax = fmax (emax, e);
+    }
+    ck_assert_int_eq (cs_plant_step (pl, T), CS_OK);
+  }
+  r->rms = sqrt (e2 / cnt);
+  r->tail_amp = (emax - emin) / 2;
+  cs_servo_loop_info li;
+  cs_servo_axis_get_loop (pan, &li);
+  r->est = li.delay;
+  r->conf = li.confidence;
+  r->scale = li.pi_scale;
+  cs_servo_axis_destroy (pan);
+  cs_servo_axis_destroy (tilt);
+  cs_plant_destroy (pl);
+}
+
+START_TEST (test_delay_passby)
+{
+  /* Phase 1 (PI) on the pass-by with the head's command latency at 1, 3, 6, 8 frames.
+   * The old fixed-gain PI (delay_comp off, no schedule: the servo before this change)
+   * swings at 6 frames and loses the ball at 8 (measured: RMS 5.24 deg, tail swing
+   * ±7.8 deg with 5 crossings; 8 frames: out of view 153 frames). With the delay
+   * estimate and the Smith-predictor error (measured): RMS 1.11 / 1.10 / 1.57 /
+   * 4.24 deg, tail swing ≤ ±0.67 deg, never lost; the estimate within 0.6 frame. */
+  cs_servo_config nw, old;
+  cs_servo_config_default (&nw);
+  old = nw;
+  old.delay_comp = false;
+  old.pi_phase_margin = 0;
+  const int ds[] = { 1, 3, 6, 8 };
+  const double rms_max[] = { 1.5, 1.5, 2.5, 6.0 }, peak_max[] = { 3.0, 3.0, 7.0, 15.0 };
+  for (int i = 0; i < 4; i++) {
+    delay_result a, b;
+    run_delay (ds[i], &old, true, &a);
+    run_delay (ds[i], &nw, true, &b);
+    printf ("latency %d frames, PI: fixed gains RMS %.2f peak %.2f deg, tail %d swings "
+        "±%.2f deg, lost %d | delay-aware RMS %.2f peak %.2f deg, tail %d swings ±%.2f "
+        "deg, lost %d, d^ %.2f (confidence %.2f), gain scale %.2f\n", ds[i], a.rms,
+        a.peak, a.crossings, a.tail_amp, a.lost, b.rms, b.peak, b.crossings, b.tail_amp,
+        b.lost, b.est, b.conf, b.scale);
+    ck_assert_int_eq (b.lost, 0);
+    ck_assert_msg (b.rms <= rms_max[i], "latency %d: RMS %.2f deg", ds[i], b.rms);
+    ck_assert_msg (b.peak <= peak_max[i], "latency %d: peak %.2f deg", ds[i], b.peak);
+    ck_assert_msg (b.crossings <= 2 && b.tail_amp <= 1.0, "latency %d: the last 3 s "
+        "swing ±%.2f deg, %d crossings", ds[i], b.tail_amp, b.crossings);
+    ck_assert_msg (fabs (b.est - ds[i]) <= 1.0 && b.conf >= 0.3, "latency %d: d^ %.2f "
+        "(confidence %.2f)", ds[i], b.est, b.conf);
+    if (ds[i] == 1)   /* the unloaded case: not worse than the fixed gains by > 10 % */
+      ck_assert_msg (b.rms <= 1.10 * a.rms, "latency 1: RMS %.3f vs %.3f", b.rms, a.rms);
+    if (ds[i] >= 6)   /* the old PI fails the same bounds: it swings or loses the ball */
+      ck_assert_msg (a.lost > 0 || (a.rms > rms_max[i] && a.tail_amp > 3.0),
+          "latency %d: fixed gains did not fail (RMS %.2f, swing %.2f)", ds[i], a.rms,
+          a.tail_amp);
+  }
+}
+END_TEST
+
+START_TEST (test_delay_schedule_only)
+{
+  /* Without the compensation the gain schedule alone keeps the phase margin: slower,
+   * but no sustained swing at 3 and 6 frames (fixed gains at 6: ±7.8 deg; measured
+   * with the schedule: RMS 1.70 / 4.31 deg, tail ±0.79 / ±0.93 deg, scale 0.66 / 0.43) */
+  cs_servo_config sc;
+  cs_servo_config_default (&sc);
+  sc.delay_comp = false;
+  const int ds[] = { 1, 3, 6 };
+  const double smax[] = { 1.0, 0.8, 0.55 }, smin[] = { 0.99, 0.5, 0.3 };
+  for (int i = 0; i < 3; i++) {
+    delay_result r;
+    run_delay (ds[i], &sc, true, &r);
+    printf ("latency %d frames, schedule only: RMS %.2f peak %.2f deg, tail ±%.2f deg, "
+        "d^ %.2f, gain scale %.2f\n", ds[i], r.rms, r.peak, r.tail_amp, r.est, r.scale);
+    ck_assert_int_eq (r.lost, 0);
+    ck_assert_msg (r.tail_amp <= 1.5 && r.crossings <= 2, "latency %d: swing ±%.2f deg",
+        ds[i], r.tail_amp);
+    ck_assert_msg (r.scale <= smax[i] && r.scale >= smin[i], "latency %d: scale %.2f",
+        ds[i], r.scale);
+    ck_assert_double_le (r.rms, 5.0);
+  }
+}
+END_TEST
+
+START_TEST (test_delay_phase2_gate)
+{
+  /* The 2nd-order ARX model has one frame of dead time (the c0 tap); fed a longer
+   * delay its state feedback swings (old servo, latency 4: tail ±0.89 deg; 6: the
+   * model is implausible anyway). Phase 2 only with d^ ≤ max_phase2_delay (4): the
+   * two-phase servo keeps phase 2 at 1 and 3 frames and stays on the PI at 6 and 8. */
+  cs_servo_config sc;
+  cs_servo_config_default (&sc);
+  const int ds[] = { 1, 3, 6, 8 };
+  for (int i = 0; i < 4; i++) {
+    cs_plant_config pc;
+    plant_passby (&pc);
+    pc.head.latency = ds[i] * T;
+    run_result r;
+    run_loop (&pc, &sc, 240, &r);
+    delay_result d;
+    run_delay (ds[i], &sc, false, &d);
+    printf ("latency %d frames, two-phase: phase 2 from frame %d, RMS %.2f deg, tail "
+        "±%.2f deg, d^ %.2f\n", ds[i], r.switch_frame, d.rms, d.tail_amp, d.est);
+    if (ds[i] <= 3)
+      ck_assert_msg (r.switch_frame >= 0 && r.switch_frame < 150, "latency %d: phase 2 "
+          "at %d", ds[i], r.switch_frame);
+    else
+      ck_assert_int_eq (r.switch_frame, -1);
+    ck_assert_int_eq (d.lost, 0);
+    ck_assert_double_le (d.tail_amp, 1.0);
+    ck_assert_double_le (d.rms, ds[i] <= 3 ? 1.2 : 6.0);
+  }
+}
+END_TEST
+
 int
 main (void)
 {
@@ -708,6 +892,12 @@ main (void)
   tcase_add_test (tc, test_pose_dropout_no_kick);
   tcase_add_test (tc, test_runaway_falls_back);
   suite_add_tcase (s, tc);
+  TCase *td = tcase_create ("delay");
+  tcase_set_timeout (td, 100);
+  tcase_add_test (td, test_delay_passby);
+  tcase_add_test (td, test_delay_schedule_only);
+  tcase_add_test (td, test_delay_phase2_gate);
+  suite_add_tcase (s, td);
   SRunner *sr = srunner_create (s);
   srunner_run_all (sr, CK_NORMAL);
   int failed = srunner_ntests_failed (sr);
