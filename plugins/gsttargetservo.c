@@ -115,7 +115,12 @@
  * (deg), pan_cmd, tilt_cmd (deg/s or deg), command (vel/abs/none), phase,
  * azimuth, elevation (deg), distance, x, y, z (m), lost (0/1), pan_phase, tilt_phase
  * (per-axis phase: 1 = PI + identification, 2 = state feedback, 0 = static; `phase`
- * is the lower of the two).
+ * is the lower of the two), then per axis (pan, tilt) pan_delay, tilt_delay (loop delay
+ * in use, frames; colorservo/servo.h "Loop delay"), pan_delay_conf, tilt_delay_conf
+ * (the estimate's confidence, 0–1), pan_pi_scale, tilt_pi_scale (phase-1 PI gain
+ * scale s: kp·s, ki·s²), pan_fallbacks, tilt_fallbacks (phase 2 → 1 fall-backs so
+ * far), pan_ramp_gain, tilt_ramp_gain (the model's ramp gain of the plausibility check;
+ * 0 while undefined). Readers go by column name: new columns are appended.
  *
  * ## Example launch line
  * |[
@@ -606,7 +611,9 @@ static void
 write_telemetry_header (FILE * f)
 {
   fputs ("pts,target_x,target_y,radius,alpha,beta,pan,tilt,pan_cmd,tilt_cmd,command,"
-      "phase,azimuth,elevation,distance,x,y,z,lost,pan_phase,tilt_phase\n", f);
+      "phase,azimuth,elevation,distance,x,y,z,lost,pan_phase,tilt_phase,"
+      "pan_delay,tilt_delay,pan_delay_conf,tilt_delay_conf,pan_pi_scale,tilt_pi_scale,"
+      "pan_fallbacks,tilt_fallbacks,pan_ramp_gain,tilt_ramp_gain\n", f);
 }
 
 /* ---------------------------------------------------------------- vfuncs */
@@ -961,12 +968,25 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
 
   if (self->tele) {
     fprintf (self->tele, "%.6f,%.3f,%.3f,%.3f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%s,%d,"
-        "%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d,%d,%d\n",
+        "%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d,%d,%d",
         GST_CLOCK_TIME_IS_VALID (pts) ? (gdouble) pts / GST_SECOND : -1.0,
         valid ? t.cx : 0.0, valid ? t.cy : 0.0, valid ? t.radius : 0.0, alpha, beta,
         pan_pose, tilt_pose, pan_cmd, tilt_cmd,
         is_static ? "none" : (vel ? "vel" : "abs"), phase, loc.azimuth, loc.elevation,
         loc.distance, loc.x, loc.y, loc.z, valid ? 0 : 1, pan_phase, tilt_phase);
+    /* loop-delay columns, appended (readers go by name) */
+    cs_servo_loop_info lp = { 0 }, lt = { 0 };
+    gint fbp = 0, fbt = 0;
+    if (!is_static) {
+      cs_servo_axis_get_loop (self->pan, &lp);
+      cs_servo_axis_get_loop (self->tilt, &lt);
+      fbp = cs_servo_axis_get_fallbacks (self->pan, NULL);
+      fbt = cs_servo_axis_get_fallbacks (self->tilt, NULL);
+    }
+    fprintf (self->tele, ",%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%d,%d,%.4f,%.4f\n",
+        lp.delay, lt.delay, lp.confidence, lt.confidence, lp.pi_scale, lt.pi_scale,
+        fbp, fbt, isfinite (lp.ramp_gain) ? lp.ramp_gain : 0.0,
+        isfinite (lt.ramp_gain) ? lt.ramp_gain : 0.0);
     if (self->frames % 30 == 29)        /* readable while running (tail -f, plots) */
       fflush (self->tele);
   }

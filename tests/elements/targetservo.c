@@ -468,7 +468,9 @@ GST_START_TEST (test_telemetry)
   fail_unless_equals_string (lines[nl - 1], "");
   const char *want[] = { "pts", "target_x", "target_y", "radius", "alpha", "beta", "pan",
     "tilt", "pan_cmd", "tilt_cmd", "command", "phase", "azimuth", "elevation", "distance",
-    "x", "y", "z", "lost", "pan_phase", "tilt_phase" };
+    "x", "y", "z", "lost", "pan_phase", "tilt_phase", "pan_delay", "tilt_delay",
+    "pan_delay_conf", "tilt_delay_conf", "pan_pi_scale", "tilt_pi_scale",
+    "pan_fallbacks", "tilt_fallbacks", "pan_ramp_gain", "tilt_ramp_gain" };
   gchar **head = g_strsplit (lines[0], ",", -1);
   fail_unless_equals_int (g_strv_length (head), G_N_ELEMENTS (want));
   for (guint i = 0; i < G_N_ELEMENTS (want); i++)
@@ -485,6 +487,21 @@ GST_START_TEST (test_telemetry)
     /* distance f·D/(2r) = 800·0.2/20 = 8 m */
     if (k < 10)
       fail_unless (fabs (g_ascii_strtod (v[14], NULL) - 8.0) < 0.01, "distance %s", v[14]);
+    /* loop-delay columns: the nominal 1-frame delay until a confident estimate (25
+     * frames are fewer than the estimator's window/3 = 30), full PI gains, no
+     * fall-back yet, confidence in [0, 1] */
+    fail_unless (fabs (g_ascii_strtod (v[21], NULL) - 1.0) < 1e-9, "pan_delay %s", v[21]);
+    fail_unless (fabs (g_ascii_strtod (v[22], NULL) - 1.0) < 1e-9, "tilt_delay %s", v[22]);
+    for (int c = 23; c <= 24; c++) {
+      const double conf = g_ascii_strtod (v[c], NULL);
+      fail_unless (conf >= 0 && conf <= 1, "confidence %s", v[c]);
+    }
+    fail_unless (fabs (g_ascii_strtod (v[25], NULL) - 1.0) < 1e-9, "pan_pi_scale %s", v[25]);
+    fail_unless (fabs (g_ascii_strtod (v[26], NULL) - 1.0) < 1e-9, "tilt_pi_scale %s", v[26]);
+    fail_unless_equals_string (v[27], "0");
+    fail_unless_equals_string (v[28], "0");
+    fail_unless (isfinite (g_ascii_strtod (v[29], NULL)) && isfinite (g_ascii_strtod (v[30],
+                NULL)));
     g_strfreev (v);
   }
   g_strfreev (lines);
