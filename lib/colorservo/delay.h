@@ -25,7 +25,10 @@
  * is compared over d:
  *   estimate   d̂ = argmin_d J_d, refined to a fraction of a frame by the parabola
  *              through J at d̂ − 1, d̂, d̂ + 1 (at most ±0.5). Measured on the simulated
- *              head in closed loop it reads up to ~0.5 frame late (the lag);
+ *              head in closed loop it reads up to ~0.5 frame late (the lag); open
+ *              loop within ±0.3 frame for velocity commands, but 0.9–2.1 frames late
+ *              for position commands (the position servo's slow start looks like dead
+ *              time to 3 taps; tests/control/delay.c);
  *   confidence c = 1 − J_d̂ / min_{|d − d̂| ≥ 2} J_d ∈ [0, 1]: how much better the best
  *              dead time explains the pose than any 2 or more frames away (0 until
  *              window/3 samples, or when the commands carry too little motion:

@@ -1,10 +1,10 @@
 # Unit tests of lib/control: camera, identification, Kalman, pole placement + PI,
-# the two-phase servo on the simulated plant, localisation.
+# the two-phase servo on the simulated plant, localisation, the loop-delay estimate.
 control_c_args = []
 if fs.exists(meson.project_source_root() / 'lib' / 'blob' / 'blob.cpp')
   control_c_args += ['-DCS_HAVE_BLOB=1']   # distance test measures the radius with blob.h
 endif
-foreach t : ['camera', 'ident', 'kalman', 'placement', 'servo', 'locate']
+foreach t : ['camera', 'ident', 'kalman', 'placement', 'servo', 'locate', 'delay']
   test('control/' + t, executable('control_' + t, t + '.c',
       c_args : control_c_args,
       dependencies : unit_deps, include_directories : unit_inc),
