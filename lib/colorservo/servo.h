@@ -100,7 +100,7 @@
  *     configured kp, ki are the maximum; the defaults are reduced only when the
  *     uncompensated delay exceeds 2.3 frames (s = 1 up to θ = 0.55 rad / kp).
  *   Measured on the plant (tests/control/servo.c, pass-by, latency 1/3/6/8 frames):
- *   fixed gains RMS 1.07/1.04/5.24 deg/lost the ball; with both: 1.11/1.10/1.57/4.24.
+ *   fixed gains RMS 1.07/1.04/5.24 deg/lost the ball; with both: 1.12/1.13/1.25/1.64.
  *   Phase 2's model has one frame of dead time (the c0 tap of ident.h); its state
  *   feedback swung at 4 frames of latency. Phase 2 is entered only with the delay in
  *   use ≤ max_phase2_delay (d̂ reads ~0.5 frame late, see delay.h: 4 admits latency

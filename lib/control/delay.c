@@ -192,7 +192,7 @@ cs_delay_estimate (const cs_delay *d, double *confidence)
     if (den > 0)
       est += fmax (-0.5, fmin (0.5, 0.5 * (J[best - 1] - J[best + 1]) / den));
   }
-  if (confidence && d->samples >= d->cfg.window &&
+  if (confidence && d->samples >= (d->cfg.window + 2) / 3 &&
       d->su >= d->cfg.min_motion * d->cfg.min_motion * d->wu) {
     double other = INFINITY;
     for (int j = 0; j <= D; j++)

@@ -781,15 +781,17 @@ START_TEST (test_delay_passby)
    * The old fixed-gain PI (delay_comp off, no schedule: the servo before this change)
    * swings at 6 frames and loses the ball at 8 (measured: RMS 5.24 deg, tail swing
    * ±7.8 deg with 5 crossings; 8 frames: out of view 153 frames). With the delay
-   * estimate and the Smith-predictor error (measured): RMS 1.11 / 1.10 / 1.57 /
-   * 4.24 deg, tail swing ≤ ±0.67 deg, never lost; the estimate within 0.6 frame. */
+   * estimate and the Smith-predictor error (measured): RMS 1.12 / 1.13 / 1.25 /
+   * 1.64 deg, peak 1.97 / 1.66 / 3.03 / 7.26 deg, tail swing ≤ ±0.68 deg, never lost;
+   * d^ 1.58 / 3.49 / 6.36 / 8.50 (within 0.6 frame, late by the head's lag). The
+   * fixed-gain arm is the old control law exactly (the estimator only observes). */
   cs_servo_config nw, old;
   cs_servo_config_default (&nw);
   old = nw;
   old.delay_comp = false;
   old.pi_phase_margin = 0;
   const int ds[] = { 1, 3, 6, 8 };
-  const double rms_max[] = { 1.5, 1.5, 2.5, 6.0 }, peak_max[] = { 3.0, 3.0, 7.0, 15.0 };
+  const double rms_max[] = { 1.5, 1.5, 2.0, 2.5 }, peak_max[] = { 3.0, 3.0, 5.0, 10.0 };
   for (int i = 0; i < 4; i++) {
     delay_result a, b;
     run_delay (ds[i], &old, true, &a);
@@ -820,7 +822,7 @@ START_TEST (test_delay_schedule_only)
 {
   /* Without the compensation the gain schedule alone keeps the phase margin: slower,
    * but no sustained swing at 3 and 6 frames (fixed gains at 6: ±7.8 deg; measured
-   * with the schedule: RMS 1.70 / 4.31 deg, tail ±0.79 / ±0.93 deg, scale 0.66 / 0.43) */
+   * with the schedule: RMS 2.22 / 4.02 deg, tail ±0.76 / ±0.92 deg, scale 0.65 / 0.42) */
   cs_servo_config sc;
   cs_servo_config_default (&sc);
   sc.delay_comp = false;
