@@ -857,8 +857,12 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
     self->servo_pose = FALSE;
   const gboolean servo_pose = have_pose && self->servo_pose;
   if (!is_static) {
-    cs_servo_input ip = { alpha, valid, pose.pan, servo_pose, dt };
-    cs_servo_input it = { beta, valid, pose.tilt, servo_pose, dt };
+    /* no report since the previous frame: the pose is the old one moved on by its
+     * rate, not a measurement of what the commands did (the servo's delay estimate
+     * skips it) */
+    const gboolean stale = reports == 0;
+    cs_servo_input ip = { alpha, valid, pose.pan, servo_pose, dt, stale };
+    cs_servo_input it = { beta, valid, pose.tilt, servo_pose, dt, stale };
     if (cs_servo_axis_step (self->pan, &ip, &op) != CS_OK)
       GST_DEBUG_OBJECT (self, "pan servo held (non-finite input)");
     if (cs_servo_axis_step (self->tilt, &it, &ot) != CS_OK)

@@ -67,6 +67,11 @@ void cs_delay_reset (cs_delay *d);
  * pose measured now (deg). CS_ERR_NUMERIC (and a gap) for non-finite input; CS_ERR_ARG
  * for NULL. */
 cs_status cs_delay_update (cs_delay *d, double u_prev, double pose);
+/* A frame whose pose is not a fresh measurement (e.g. a stale head report moved on by
+ * its rate): u_prev enters the command history, no regression sample is taken and the
+ * pose increments restart at the next update (the command history survives, unlike a
+ * gap). CS_ERR_NUMERIC (and a gap) for non-finite u_prev; CS_ERR_ARG for NULL. */
+cs_status cs_delay_push (cs_delay *d, double u_prev);
 /* A missing sample: the next update only refills the history. */
 void cs_delay_gap (cs_delay *d);
 /* Current estimate d̂, frames (fractional, 0 … max_delay), and its confidence

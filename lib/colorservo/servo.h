@@ -83,7 +83,10 @@
  *   (θ in s, the angle in rad): with θ = 6/30 s, PM ≈ 90 − 13.5 − 57 = 19.5°.
  *   Per axis, d̂ = the dead time estimated from the commands and the measured pose
  *   (delay.h; taken as the delay in use once its confidence ≥ delay_min_conf, before
- *   that nominal_delay; without a measured pose the estimator gets a gap). Then:
+ *   that nominal_delay; without a measured pose the estimator gets a gap; a stale
+ *   pose (pose_stale) or a clamped command gives it no sample, cs_delay_push — an
+ *   extrapolated report moves on at its old rate whatever is commanded, and under
+ *   load it read as a confident 0-frame delay in the main job). Then:
  *   - Smith-predictor error (delay_comp): the PI regulates the error expected when
  *     the command given now takes effect,
  *       e = y + ω̂_t·d̂·T − Σ_{j=1}^{d̂} u(k−j)
@@ -213,6 +216,10 @@ typedef struct {
   double pose;          /* deg, measured axis angle */
   bool pose_valid;      /* false: use the integrated command as the pose */
   double dt;            /* s since the previous step; ≤ 0 means cfg.period */
+  bool pose_stale;      /* true: pose is valid but no new measurement came this frame
+                           (an older report moved on by its rate): used for control,
+                           not for the delay estimate (false = fresh; zero-initialised
+                           inputs keep the old meaning) */
 } cs_servo_input;
 
 typedef struct {

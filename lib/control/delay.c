@@ -18,8 +18,8 @@ struct cs_delay {
   double lam;
   double uh[CS_DELAY_MAX + NT];   /* uh[j] = u(k−1−j) */
   int nu;                        /* valid entries of uh since the last gap */
-  double p_prev, dp_prev;
-  bool have_p, have_dp;
+  double p_prev;
+  bool have_p;
   double su, wu;                 /* Σλ u², Σλ 1 over the pushed commands */
   long samples;                  /* regression samples since reset */
   cand c[CS_DELAY_MAX + 1];
@@ -74,7 +74,7 @@ cs_delay_gap (cs_delay *d)
   if (!d)
     return;
   d->nu = 0;
-  d->have_p = d->have_dp = false;
+  d->have_p = false;
 }
 
 void
@@ -108,7 +108,7 @@ cs_delay_update (cs_delay *d, double u_prev, double pose)
   d->wu = lam * d->wu + 1.0;
   if (d->have_p) {
     const double dp = pose - d->p_prev;
-    if (d->have_dp) {
+    {
       bool any = false;
       for (int j = 0; j <= D && j + NT - 1 < d->nu; j++) {
         cand *c = &d->c[j];
@@ -124,11 +124,29 @@ cs_delay_update (cs_delay *d, double u_prev, double pose)
       if (any)
         d->samples++;
     }
-    d->dp_prev = dp;
-    d->have_dp = true;
   }
   d->p_prev = pose;
   d->have_p = true;
+  return CS_OK;
+}
+
+cs_status
+cs_delay_push (cs_delay *d, double u_prev)
+{
+  if (!d)
+    return CS_ERR_ARG;
+  if (!isfinite (u_prev)) {
+    cs_delay_gap (d);
+    return CS_ERR_NUMERIC;
+  }
+  const int D = d->cfg.max_delay;
+  memmove (d->uh + 1, d->uh, (D + NT - 1) * sizeof d->uh[0]);
+  d->uh[0] = u_prev;
+  if (d->nu <= D + NT - 1)
+    d->nu++;
+  d->su = d->lam * d->su + u_prev * u_prev;
+  d->wu = d->lam * d->wu + 1.0;
+  d->have_p = false;
   return CS_OK;
 }
 

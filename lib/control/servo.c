@@ -483,10 +483,12 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     cs_ident_update (ax->id, -(pose - ax->anchor), ax->u_prev, NULL);   /* eq. 28–31 */
   cs_ident_get (ax->id, &ax->model);
   /* loop delay (delay.h): from the commands and the measured pose only */
-  if (in->pose_valid)
-    cs_delay_update (ax->dly, ax->u_prev, pose);
-  else
+  if (!in->pose_valid)
     cs_delay_gap (ax->dly);
+  else if (in->pose_stale || ax->limited_prev)
+    cs_delay_push (ax->dly, ax->u_prev);   /* no measurement of what u did */
+  else
+    cs_delay_update (ax->dly, ax->u_prev, pose);
   {
     double conf;
     const double est = cs_delay_estimate (ax->dly, &conf);

@@ -1,7 +1,7 @@
 /* control/delay: the loop-delay estimator (delay.h) on the simulated head driven open
  * loop by a pseudo-random rate command: the estimate within a frame of the head's
  * latency for 0–8 frames with velocity commands, with and without pose noise (and
- * 1–2 frames late with position commands, a known bias), no confidence without motion, gaps, bad input and configuration. */
+ * 1–2 frames late with position commands, a known bias), stale frames, no confidence without motion, gaps, bad input and configuration. */
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
@@ -16,8 +16,8 @@
 /* n frames of a ±amp deg/s binary command held 1–4 frames (xorshift); the estimator
  * sees u(k−1) = rate·T and the pan pose (+ noise). Returns d̂, *conf. */
 static double
-run_head (int latency, bool position, double noise, double amp, int n, int gap_at,
-    double *conf)
+run_head_stale (int latency, bool position, double noise, double amp, int n, int gap_at,
+    int stale_every, double *conf)
 {
   cs_head_config hc;
   cs_head_config_default (&hc);
@@ -36,6 +36,8 @@ run_head (int latency, bool position, double noise, double amp, int n, int gap_a
     const double pose = cs_head_get_pose (h).pan + noise * cs_plant_gauss (&rng);
     if (k == gap_at)
       cs_delay_gap (d);
+    else if (stale_every > 0 && k % stale_every == 1)
+      ck_assert_int_eq (cs_delay_push (d, u_prev), CS_OK);   /* no report this frame */
     else
       ck_assert_int_eq (cs_delay_update (d, u_prev, pose), CS_OK);
     if (hold-- <= 0) {
@@ -61,6 +63,13 @@ run_head (int latency, bool position, double noise, double amp, int n, int gap_a
   cs_delay_destroy (d);
   cs_head_destroy (h);
   return est;
+}
+
+static double
+run_head (int latency, bool position, double noise, double amp, int n, int gap_at,
+    double *conf)
+{
+  return run_head_stale (latency, position, noise, amp, n, gap_at, 0, conf);
 }
 
 START_TEST (test_latencies)
@@ -125,6 +134,27 @@ START_TEST (test_gap_and_bad_input)
 }
 END_TEST
 
+START_TEST (test_stale_frames)
+{
+  /* every 3rd frame without a fresh pose (cs_delay_push): still within a frame */
+  for (int lat = 1; lat <= 8; lat += 3) {
+    double conf;
+    const double est = run_head_stale (lat, false, 0.0, 10.0, 300, -1, 3, &conf);
+    printf ("latency %d frames, every 3rd pose stale: d^ %.2f, confidence %.2f\n", lat,
+        est, conf);
+    ck_assert_msg (fabs (est - lat) <= 1.0 && conf >= 0.3, "latency %d: d^ %.2f (%.2f)",
+        lat, est, conf);
+  }
+  cs_delay_config dc;
+  cs_delay_config_default (&dc);
+  cs_delay *d;
+  ck_assert_int_eq (cs_delay_create (&dc, &d), CS_OK);
+  ck_assert_int_eq (cs_delay_push (d, NAN), CS_ERR_NUMERIC);
+  ck_assert_int_eq (cs_delay_push (NULL, 0), CS_ERR_ARG);
+  cs_delay_destroy (d);
+}
+END_TEST
+
 START_TEST (test_bad_config)
 {
   cs_delay_config ok;
@@ -159,6 +189,7 @@ main (void)
   tcase_add_test (tc, test_latencies);
   tcase_add_test (tc, test_no_motion_no_confidence);
   tcase_add_test (tc, test_gap_and_bad_input);
+  tcase_add_test (tc, test_stale_frames);
   tcase_add_test (tc, test_bad_config);
   suite_add_tcase (s, tc);
   SRunner *sr = srunner_create (s);
