@@ -104,6 +104,10 @@
  *     uncompensated delay exceeds 2.3 frames (s = 1 up to θ = 0.55 rad / kp).
  *   Measured on the plant (tests/control/servo.c, pass-by, latency 1/3/6/8 frames):
  *   fixed gains RMS 1.07/1.04/5.24 deg/lost the ball; with both: 1.12/1.13/1.25/1.64.
+ *   Main job (8 seeds, two runs at a time, the old and this servo side by side): RMS
+ *   4.1–17.8 px before, 3.7–7.0 px after, never lost; under heavier load (load
+ *   average 8–9 on 2 cores) the old servo lost the ball in 7 of 8 runs. There d̂ read
+ *   4–6 frames for pan, so phase 2 is entered less often than before.
  *   Phase 2's model has one frame of dead time (the c0 tap of ident.h); its state
  *   feedback swung at 4 frames of latency. Phase 2 is entered only with the delay in
  *   use ≤ max_phase2_delay (d̂ reads ~0.5 frame late, see delay.h: 4 admits latency
