@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <new>
 #include <vector>
 
@@ -98,7 +99,12 @@ cs_blob_config_validate (const cs_blob_config *cfg)
     return CS_ERR_ARG;
   if (cfg->min_area < 1 || cfg->max_components < 1 || cfg->max_components > 1024)
     return CS_ERR_ARG;
-  if ((cfg->fit & CS_BLOB_FIT_BOTH) == 0 || (cfg->fit & ~CS_BLOB_FIT_BOTH) != 0)
+  /* A C caller may store any int in the enum, but in C++ loading a value outside the
+   * enumerators' bit range (0..3) is undefined: read the stored bits as an integer. */
+  unsigned fit;
+  static_assert (sizeof fit == sizeof cfg->fit, "cs_blob_fit is int-sized");
+  std::memcpy (&fit, &cfg->fit, sizeof fit);
+  if ((fit & CS_BLOB_FIT_BOTH) == 0 || (fit & ~(unsigned) CS_BLOB_FIT_BOTH) != 0)
     return CS_ERR_ARG;
   if (!std::isfinite (cfg->prefer_gate) || cfg->prefer_gate < 0.0)
     return CS_ERR_ARG;
