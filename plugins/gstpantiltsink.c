@@ -774,10 +774,14 @@ take_lines (GstPanTiltSink * self, cs_ptcmd * out)
         *out = c;
         have = TRUE;
       } else {
-        if (self->n_bad_lines++ == 0)
+        if (self->n_bad_lines++ == 0) {
+          /* A bounded copy: GStreamer's printf runs strlen() on a "%.*s" argument, and
+           * the line is not NUL-terminated (ASan: heap-buffer-overflow). */
+          gchar *shown = g_strndup (l, MIN (len, 80));
           GST_ELEMENT_WARNING (self, STREAM, DECODE, ("Invalid pan-tilt command line"),
-              ("'%.*s': %s (further bad lines are only logged)", (int) MIN (len, 80), l,
-                  cs_strerror (st)));
+              ("'%s': %s (further bad lines are only logged)", shown, cs_strerror (st)));
+          g_free (shown);
+        }
         GST_DEBUG_OBJECT (self, "bad line: %s", cs_strerror (st));
       }
     }
