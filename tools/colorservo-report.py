@@ -11,6 +11,7 @@ writes PNG plots (the paper's Fig. 18 and 19 for this run):
 
 With --check the run is also judged against bounds (used by the end-to-end test):
 the exit status is 1 when any bound is exceeded, and each verdict is printed.
+Corrupt input (see read_csv) is a one-line error on stderr and exit status 2.
 """
 import argparse
 import csv
@@ -24,11 +25,72 @@ import sys
 ADAPTIVE_PHASES = ("adaptive", "feedback", "state-feedback", "2")
 
 
-def read_csv(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+# Columns the report reads (required), and the columns that must hold numbers when
+# present. Corrupt input — unreadable, not UTF-8, a row with the wrong number of fields,
+# a missing column, a field that is not a finite number within +-1e9, a lost/visible
+# flag other than 0/1, no rows — is a one-line error and exit status 2.
+TELEMETRY_REQUIRED = ("pts", "target_x", "target_y", "lost", "distance",
+                      "pan", "tilt", "pan_cmd", "tilt_cmd")
+TELEMETRY_NUMERIC = TELEMETRY_REQUIRED + ("radius", "alpha", "beta", "azimuth",
+                                          "elevation", "x", "y", "z")
+TRUTH_REQUIRED = ("pts", "true_x", "true_y", "x", "y", "z")
+TRUTH_NUMERIC = TRUTH_REQUIRED + ("true_radius", "pan", "tilt", "visible", "cam_x",
+                                  "cam_y", "cam_z", "lamp_intensity", "time")
+FLAGS = ("lost", "visible")
+MAX_ABS = 1e9
+
+
+class InputError(Exception):
+    """Corrupt or unusable input: the message names the file (and line)."""
+
+
+def read_csv(path, what, required, numeric):
+    rows = []
+    line = 0
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            reader = csv.reader(f)
+            try:
+                header = [h.strip() for h in next(reader)]
+            except StopIteration:
+                raise InputError(f"{path}: empty file (no {what} header)") from None
+            missing = [c for c in required if c not in header]
+            if missing:
+                raise InputError(f"{path}: not a {what} CSV: missing column(s) "
+                                 f"{', '.join(missing)}")
+            if len(set(header)) != len(header):
+                raise InputError(f"{path}: line 1: a column name appears twice")
+            check = [c for c in header if c in numeric]
+            for fields in reader:
+                line = reader.line_num
+                if not fields:
+                    continue                      # blank line
+                if len(fields) != len(header):
+                    raise InputError(f"{path}: line {line}: {len(fields)} fields, the "
+                                     f"header has {len(header)}")
+                r = dict(zip(header, fields))
+                for c in check:
+                    try:
+                        v = float(r[c])
+                    except ValueError:
+                        raise InputError(f"{path}: line {line}: {c} = {r[c][:40]!r} is "
+                                         f"not a number") from None
+                    if not math.isfinite(v) or abs(v) > MAX_ABS:
+                        raise InputError(f"{path}: line {line}: {c} = {r[c][:40]!r} is "
+                                         f"not a finite number within +-{MAX_ABS:g}")
+                    if c in FLAGS and v not in (0.0, 1.0):
+                        raise InputError(f"{path}: line {line}: {c} = {r[c][:40]!r} is "
+                                         f"neither 0 nor 1")
+                    r[c] = v
+                rows.append(r)
+    except UnicodeDecodeError as e:
+        raise InputError(f"{path}: not UTF-8 text (byte {e.start})") from None
+    except csv.Error as e:
+        raise InputError(f"{path}: line {line + 1}: {e}") from None
+    except OSError as e:
+        raise InputError(f"{path}: {e.strerror or e}") from None
     if not rows:
-        sys.exit(f"colorservo-report: {path}: no rows")
+        raise InputError(f"{path}: no {what} rows")
     return rows
 
 
@@ -53,7 +115,15 @@ def median(values):
     return values[n // 2] if n % 2 else 0.5 * (values[n // 2 - 1] + values[n // 2])
 
 
-def main():
+def main(argv=None):
+    try:
+        return run(argv)
+    except InputError as e:
+        print(f"colorservo-report: {e}", file=sys.stderr)
+        return 2
+
+
+def run(argv):
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("telemetry", help="telemetry CSV from targetservo")
@@ -76,12 +146,14 @@ def main():
     ap.add_argument("--check-lost-after", type=float, default=None,
                     help="judge that at least this fraction of the frames after "
                          "--lost-after is lost (for baselines expected to fail)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
+    if args.width <= 0 or args.height <= 0 or args.skip < 0 or not math.isfinite(args.skip):
+        ap.error("--width and --height must be positive, --skip finite and >= 0")
 
-    tel = read_csv(args.telemetry)
+    tel = read_csv(args.telemetry, "telemetry", TELEMETRY_REQUIRED, TELEMETRY_NUMERIC)
     truth = {}
     if args.truth:
-        for r in read_csv(args.truth):
+        for r in read_csv(args.truth, "ground-truth", TRUTH_REQUIRED, TRUTH_NUMERIC):
             truth[round(num(r, "pts") * 1000)] = r
 
     cx0, cy0 = args.width / 2.0, args.height / 2.0
