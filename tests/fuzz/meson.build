@@ -17,3 +17,17 @@ if clang.found()
       env : test_env, suite : 'fuzz', timeout : fuzz_seconds + 240)
   endforeach
 endif
+
+# The telemetry / ground-truth CSV input of tools/colorservo-report.py: a deterministic
+# mutation fuzzer (fixed seed) over excerpts of real runs (corpus/telemetry/). No C code
+# reads these CSVs (targetservo and pantiltsimsrc only write them), so no libFuzzer
+# target. Long run: tests/fuzz/fuzz_telemetry.py tools/colorservo-report.py \
+#   tests/fuzz/corpus/telemetry --iterations 1000000 --seed N --out crashes
+sys_python3 = find_program('/usr/bin/python3', required : false)
+if sys_python3.found()
+  test('fuzz/telemetry', sys_python3,
+    args : [files('fuzz_telemetry.py'), meson.project_source_root() / 'tools' / 'colorservo-report.py',
+            meson.current_source_dir() / 'corpus' / 'telemetry',
+            '--iterations', '4000', '--out', meson.current_build_dir() / 'telemetry-crashes'],
+    env : test_env, suite : 'fuzz', timeout : 240)
+endif
