@@ -43,13 +43,21 @@ endforeach
 # Memory checking: `meson test -C build --setup valgrind` runs every test under
 # memcheck (Check's fork off, GLib's slice allocator off, our suppressions for the
 # one-time allocations of GLib's type system, GStreamer's registry and OpenCV).
+# GLib's own suppressions are used when installed (Debian: libglib2.0-dev); Debian does
+# not install GStreamer's (gstreamer.supp stays in its source tree), so valgrind.supp
+# covers GStreamer's process-lifetime allocations itself.
+# Whole suite: scripts/valgrind.sh (fuzz and e2e excluded, see there).
 valgrind = find_program('valgrind', required : false)
+valgrind_supps = ['--suppressions=' + meson.current_source_dir() / 'valgrind.supp']
+glib_supp = '/usr/share/glib-2.0/valgrind/glib.supp'
+if fs.exists(glib_supp)
+  valgrind_supps += ['--suppressions=' + glib_supp]
+endif
 if valgrind.found()
   add_test_setup('valgrind',
     exe_wrapper : [valgrind, '--tool=memcheck', '--error-exitcode=1', '--leak-check=full',
                    '--show-leak-kinds=definite', '--errors-for-leak-kinds=definite',
-                   '--num-callers=30', '--trace-children=no',
-                   '--suppressions=' + meson.current_source_dir() / 'valgrind.supp'],
+                   '--num-callers=30', '--trace-children=no'] + valgrind_supps,
     env : {'CK_FORK' : 'no', 'G_SLICE' : 'always-malloc', 'G_DEBUG' : 'gc-friendly',
            'GST_REGISTRY_FORK' : 'no', 'CS_UNDER_VALGRIND' : '1'},
     timeout_multiplier : 20)
