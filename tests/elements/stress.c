@@ -718,7 +718,6 @@ stress_suite (void)
 {
   Suite *s = suite_create ("stress");
   TCase *tc = tcase_create ("properties-while-playing");
-  tcase_set_timeout (tc, 120);
   tcase_add_test (tc, test_colorclassify);
   tcase_add_test (tc, test_windowcrop);
   tcase_add_test (tc, test_targetservo);
