@@ -25,17 +25,34 @@ Babs=$(cd "$B" && pwd)
 asan_rt=$(${CC:-cc} -print-file-name=libasan.so)
 wrap="$Babs/sanitize-bin"
 mkdir -p "$wrap"
-cat > "$wrap/gst-launch-1.0" <<EOF
+for tool in gst-launch-1.0 gst-inspect-1.0; do
+  cat > "$wrap/$tool" <<EOF
 #!/bin/sh
-# Written by scripts/sanitize.sh: the system's gst-launch-1.0 with the ASan runtime
+# Written by scripts/sanitize.sh: the system's $tool with the ASan runtime
 # preloaded, so that it can load the ASan-built plugin.
 export GST_REGISTRY=\${GST_REGISTRY:-$Babs/registry-e2e.bin}
-LD_PRELOAD="$asan_rt\${LD_PRELOAD:+ \$LD_PRELOAD}" exec /usr/bin/gst-launch-1.0 "\$@"
+LD_PRELOAD="$asan_rt\${LD_PRELOAD:+ \$LD_PRELOAD}" exec /usr/bin/$tool "\$@"
 EOF
-chmod +x "$wrap/gst-launch-1.0"
+  chmod +x "$wrap/$tool"
+done
 export PATH="$wrap:$PATH"
 
 export GST_REGISTRY_FORK=no
+# Scan every test registry first, in a process of its own: a scan in-process loads all
+# of the system's plugins into the test, and one of them takes over GLib's log handler,
+# so gst-check's ASSERT_WARNING saw no warning (elements/badinput, first run only).
+/usr/bin/python3 - "$B" "$Babs/registry-e2e.bin" <<'PY'
+import json, os, subprocess, sys
+tests = json.loads(subprocess.check_output(["meson", "introspect", sys.argv[1], "--tests"]))
+envs = {t["env"]["GST_REGISTRY"]: t["env"] for t in tests if "GST_REGISTRY" in t["env"]}
+e2e = [t["env"] for t in tests if t["suite"] and "e2e" in t["suite"][0]]
+if e2e:
+    envs[sys.argv[2]] = dict(e2e[0], GST_REGISTRY=sys.argv[2])
+for reg, env in sorted(envs.items()):      # quick when the registry is up to date
+    e = dict(os.environ, **env, ASAN_OPTIONS="detect_leaks=0")
+    subprocess.run(["gst-inspect-1.0", "colorservo"], env=e, check=True,
+                   stdout=subprocess.DEVNULL)
+PY
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$(pwd)/tests/lsan.supp}
