@@ -22,6 +22,7 @@
 
 /* tests/elements/meson.build does not link synth_dep: build the renderer in. */
 #include "../common/synth.c"
+#include "elemtest.c"
 
 #define CAPS_FMT "video/x-raw,format=%s,width=%d,height=%d,framerate=30/1"
 
@@ -91,63 +92,36 @@ make_frame (const gchar * format, gint w, gint h, int fill, guint64 n)
 
 /* ---- the model fixture (learned with the library, saved with cs_model_save) ----- */
 
+#define LEARN_W 160
+#define LEARN_H 120
+
+static void
+learn_scene (synth_scene * s, int k, void *user)
+{
+  (void) user;
+  synth_scene_default (s, LEARN_W, LEARN_H);
+  s->cx = LEARN_W / 2.0;
+  s->cy = LEARN_H / 2.0;
+  s->radius = 30;
+  s->seed = 500u + k;
+  s->light = (k % 3 == 0) ? synth_light_neutral (0.85) : (k % 3 == 1) ?
+      synth_light_warm (0.9) : synth_light_cool (0.8);
+}
+
 static void
 learn_model_once (void)
 {
   if (model_path)
     return;
-  const int W = 160, H = 120;
   tmp_dir = g_dir_make_tmp ("badinput-XXXXXX", NULL);
   g_assert_true (tmp_dir != NULL);
-  model_path = g_build_filename (tmp_dir, "ball.csm", NULL);
-  cs_learn_config cfg;
-  cs_learn_config_default (&cfg);
-  cfg.seed = 7;
-  cs_learner *lr = NULL;
-  g_assert_cmpint (cs_learner_create (&cfg, &lr), ==, CS_OK);
-  guint8 *rgb = g_malloc (3 * W * H);
-  for (int k = 0; k < 32; k++) {
-    synth_scene s;
-    synth_scene_default (&s, W, H);
-    s.cx = W / 2.0;
-    s.cy = H / 2.0;
-    s.radius = 30;
-    s.seed = 500u + k;
-    s.light = (k % 3 == 0) ? synth_light_neutral (0.85) : (k % 3 == 1) ?
-        synth_light_warm (0.9) : synth_light_cool (0.8);
-    s.light.intensity *= 0.8 + 0.4 * ((k * 37) % 11) / 10.0;
-    g_assert_true (synth_render (&s, rgb, 3 * W, NULL, 0) == 0);
-    cs_image img = { rgb, W, H, 3 * W, CS_PIX_RGB };
-    cs_rect r = { W / 2 - 15, H / 2 - 15, 30, 30 };
-    cs_status st = cs_learner_add_frame (lr, &img, r);
-    g_assert_true (st == CS_OK || st == CS_ERR_NODATA);
-  }
-  cs_model *m = g_new0 (cs_model, 1);
-  g_assert_cmpint (cs_learner_finish (lr, m), ==, CS_OK);
-  char *err = NULL;
-  g_assert_cmpint (cs_model_save (m, model_path, &err), ==, CS_OK);
-  free (err);
-  cs_learner_destroy (lr);
-  g_free (m);
-  g_free (rgb);
+  model_path = elemtest_learn_model (tmp_dir, LEARN_W, LEARN_H, 32, 30, learn_scene, NULL);
 }
 
 static void
 cleanup_tmp (void)
 {
-  if (!tmp_dir)
-    return;
-  GDir *d = g_dir_open (tmp_dir, 0, NULL);
-  const gchar *name;
-  while (d && (name = g_dir_read_name (d))) {
-    gchar *p = g_build_filename (tmp_dir, name, NULL);
-    g_unlink (p);
-    g_free (p);
-  }
-  if (d)
-    g_dir_close (d);
-  g_rmdir (tmp_dir);
-  g_clear_pointer (&tmp_dir, g_free);
+  elemtest_remove_dir (&tmp_dir);
   g_clear_pointer (&model_path, g_free);
 }
 

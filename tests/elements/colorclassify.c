@@ -22,6 +22,7 @@
 
 /* tests/elements/meson.build does not link synth_dep (yet): build the renderer in. */
 #include "../common/synth.c"
+#include "elemtest.c"
 
 #define FW 320
 #define FH 240
@@ -100,53 +101,27 @@ ball_buffer (const gchar * format, double cx, double cy, int light, guint64 n,
 /* ---- the model fixture ---------------------------------------------------------- */
 
 static void
+learn_scene (synth_scene * s, int k, void *user)
+{
+  (void) user;
+  scene_for (s, FW, FH, FW / 2.0, FH / 2.0, k % 4, 500u + k);
+}
+
+static void
 learn_model_once (void)
 {
   if (model_path)
     return;
   tmp_dir = g_dir_make_tmp ("colorclassify-XXXXXX", NULL);
-  fail_unless (tmp_dir != NULL);
-  model_path = g_build_filename (tmp_dir, "ball.csm", NULL);
-  cs_learn_config cfg;
-  cs_learn_config_default (&cfg);
-  cfg.seed = 7;
-  cs_learner *lr = NULL;
-  fail_unless_equals_int (cs_learner_create (&cfg, &lr), CS_OK);
-  guint8 *rgb = g_malloc (3 * FW * FH);
-  for (int k = 0; k < 48; k++) {
-    synth_scene s;
-    scene_for (&s, FW, FH, FW / 2.0, FH / 2.0, k % 4, 500u + k);
-    s.light.intensity *= 0.8 + 0.4 * ((k * 37) % 11) / 10.0;
-    fail_unless (synth_render (&s, rgb, 3 * FW, NULL, 0) == 0);
-    cs_image img = { rgb, FW, FH, 3 * FW, CS_PIX_RGB };
-    cs_rect r = { FW / 2 - 20, FH / 2 - 20, 40, 40 };
-    cs_status st = cs_learner_add_frame (lr, &img, r);
-    fail_unless (st == CS_OK || st == CS_ERR_NODATA);
-  }
-  cs_model *m = g_new0 (cs_model, 1);
-  fail_unless_equals_int (cs_learner_finish (lr, m), CS_OK);
-  char *err = NULL;
-  fail_unless_equals_int (cs_model_save (m, model_path, &err), CS_OK);
-  cs_learner_destroy (lr);
-  g_free (m);
-  g_free (rgb);
+  g_assert_true (tmp_dir != NULL);
+  model_path = elemtest_learn_model (tmp_dir, FW, FH, 48, 40, learn_scene, NULL);
 }
 
 static void
 cleanup_tmp (void)
 {
-  if (!tmp_dir)
-    return;
-  GDir *d = g_dir_open (tmp_dir, 0, NULL);
-  const gchar *name;
-  while (d && (name = g_dir_read_name (d))) {
-    gchar *p = g_build_filename (tmp_dir, name, NULL);
-    g_unlink (p);
-    g_free (p);
-  }
-  if (d)
-    g_dir_close (d);
-  g_rmdir (tmp_dir);
+  elemtest_remove_dir (&tmp_dir);
+  g_clear_pointer (&model_path, g_free);
 }
 
 static GstHarness *

@@ -29,6 +29,7 @@
 
 /* the shared synthetic renderer (tests/common/synth), as elements/colorclassify does */
 #include "../common/synth.c"
+#include "elemtest.c"
 
 #define FW 320
 #define FH 240
@@ -210,47 +211,27 @@ ball_buffer (double cx, double cy, guint64 n)
 static gchar *tmp_dir, *model_path;
 
 static void
+learn_scene (synth_scene * s, int k, void *user)
+{
+  (void) user;
+  ball_scene (s, FW / 2.0, FH / 2.0, k % 2, 500u + k);
+}
+
+static void
 learn_model_once (void)
 {
   if (model_path)
     return;
   tmp_dir = g_dir_make_tmp ("cs-stress-XXXXXX", NULL);
-  fail_unless (tmp_dir != NULL);
-  model_path = g_build_filename (tmp_dir, "ball.csm", NULL);
-  cs_learn_config cfg;
-  cs_learn_config_default (&cfg);
-  cfg.seed = 7;
-  cs_learner *lr = NULL;
-  fail_unless_equals_int (cs_learner_create (&cfg, &lr), CS_OK);
-  guint8 *rgb = g_malloc (3 * FW * FH);
-  for (int k = 0; k < 32; k++) {
-    synth_scene s;
-    ball_scene (&s, FW / 2.0, FH / 2.0, k % 2, 500u + k);
-    s.light.intensity *= 0.8 + 0.4 * ((k * 37) % 11) / 10.0;
-    fail_unless (synth_render (&s, rgb, 3 * FW, NULL, 0) == 0);
-    cs_image img = { rgb, FW, FH, 3 * FW, CS_PIX_RGB };
-    cs_rect r = { FW / 2 - 20, FH / 2 - 20, 40, 40 };
-    cs_status st = cs_learner_add_frame (lr, &img, r);
-    fail_unless (st == CS_OK || st == CS_ERR_NODATA);
-  }
-  cs_model *m = g_new0 (cs_model, 1);
-  fail_unless_equals_int (cs_learner_finish (lr, m), CS_OK);
-  char *err = NULL;
-  fail_unless_equals_int (cs_model_save (m, model_path, &err), CS_OK);
-  cs_learner_destroy (lr);
-  g_free (m);
-  g_free (rgb);
+  g_assert_true (tmp_dir != NULL);
+  model_path = elemtest_learn_model (tmp_dir, FW, FH, 32, 40, learn_scene, NULL);
 }
 
 static void
 cleanup_tmp (void)
 {
-  if (!tmp_dir)
-    return;
-  g_unlink (model_path);
-  g_rmdir (tmp_dir);
+  elemtest_remove_dir (&tmp_dir);
   g_clear_pointer (&model_path, g_free);
-  g_clear_pointer (&tmp_dir, g_free);
 }
 
 #define RGB_CAPS "video/x-raw,format=RGB,width=320,height=240,framerate=30/1"
