@@ -18,12 +18,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "colorservo/model.h"
+#include "labels.h"
 
 namespace {
 
@@ -47,7 +46,10 @@ usage (FILE *out)
       "  --region X,Y,W,H   the same rectangle in every frame (pixels, full frame;\n"
       "                     clipped to the frame, must overlap it)\n"
       "  --labels DIR       per-image YOLO label files DIR/<image name>.txt with lines\n"
-      "                     'class cx cy w h' (relative); image inputs only\n"
+      "                     'class cx cy w h' (relative; blank and '#' lines skipped);\n"
+      "                     the largest box of the class is used; an image without a\n"
+      "                     label file or such a box is skipped, a malformed label\n"
+      "                     file is an error; image inputs only\n"
       "  --class C          the label class of the target (default 0)\n"
       "  --shrink F         use the central fraction F of each label box (0 < F <= 1,\n"
       "                     default 0.6: inside a ball's circle, off the background)\n"
@@ -147,47 +149,6 @@ stem_of (const std::string &p)
   std::string b = s == std::string::npos ? p : p.substr (s + 1);
   size_t d = b.find_last_of ('.');
   return d == std::string::npos ? b : b.substr (0, d);
-}
-
-/* Largest box of class `cls` in a YOLO label file, as a pixel rectangle shrunk to
- * its central fraction. Returns false when the file or the class is absent. */
-bool
-label_region (const std::string &file, int cls, double shrink, int w, int h,
-    cs_rect *out, std::string *why)
-{
-  std::ifstream in (file);
-  if (!in) {
-    *why = "no label file " + file;
-    return false;
-  }
-  std::string line;
-  double best = -1;
-  int ln = 0;
-  while (std::getline (in, line)) {
-    ln++;
-    std::istringstream ss (line);
-    int c;
-    double cx, cy, bw, bh;
-    if (!(ss >> c))
-      continue;
-    if (!(ss >> cx >> cy >> bw >> bh) || bw <= 0 || bh <= 0) {
-      *why = file + ":" + std::to_string (ln) + ": malformed label line";
-      return false;
-    }
-    if (c != cls || bw * bh <= best)
-      continue;
-    best = bw * bh;
-    double rw = bw * shrink * w, rh = bh * shrink * h;
-    out->x = (int) std::lround (cx * w - rw / 2);
-    out->y = (int) std::lround (cy * h - rh / 2);
-    out->width = std::max (1, (int) std::lround (rw));
-    out->height = std::max (1, (int) std::lround (rh));
-  }
-  if (best < 0) {
-    *why = "no class " + std::to_string (cls) + " box in " + file;
-    return false;
-  }
-  return true;
 }
 
 int
@@ -443,14 +404,29 @@ main (int argc, char **argv)
     }
     cs_rect r = region;
     if (!labels.empty ()) {
-      std::string why;
-      if (!label_region (labels + "/" + stem_of (src.current) + ".txt", cls, shrink,
-              frame.cols, frame.rows, &r, &why)) {
+      /* no label file: an image without objects; a malformed one: bad input */
+      std::string lf = labels + "/" + stem_of (src.current) + ".txt";
+      yolo_labels yl;
+      char why[512];
+      if (!exists (lf)) {
         unlabelled++;
         if (verbosity >= 2)
-          fprintf (stderr, "skip %s: %s\n", src.current.c_str (), why.c_str ());
+          fprintf (stderr, "skip %s: no label file %s\n", src.current.c_str (), lf.c_str ());
         continue;
       }
+      if (yolo_labels_load (lf.c_str (), cls, &yl, why, sizeof why) != CS_OK) {
+        fprintf (stderr, "%s%s: bad label file %s\n", tty ? "\n" : "", prog, why);
+        cs_learner_destroy (lr);
+        return 2;
+      }
+      if (yl.n_class == 0) {
+        unlabelled++;
+        if (verbosity >= 2)
+          fprintf (stderr, "skip %s: no class %d box in %s\n", src.current.c_str (), cls,
+              lf.c_str ());
+        continue;
+      }
+      r = yolo_box_rect (&yl.best, shrink, frame.cols, frame.rows);
     }
     cs_rect clip = cs_rect_clip (r, frame.cols, frame.rows);
     if (clip.width <= 0) {

@@ -113,6 +113,16 @@ def main():
         # Labels of a class that is not there: every frame unlabelled.
         expect_fail([tool, "--labels", labels, "--class", "3", "--min-frames", "20",
                      "-o", model2, frames], "too few usable frames", 1)
+        # A malformed label file is bad input, named with its line (tools/labels.c).
+        with open(os.path.join(labels, "00003.txt"), "w") as f:
+            f.write("0 0.5 0.5 0.1 0.1\n0 nan 0.5 0.1 0.1\n")
+        expect_fail([tool, "--labels", labels, "--min-frames", "20", "-o", model2, frames],
+                    "00003.txt: line 2: cx 'nan' is not a finite decimal number", 2)
+        # A missing label file is an image without objects: skipped.
+        os.remove(os.path.join(labels, "00003.txt"))
+        p = run([tool, "--labels", labels, "--min-frames", "20", "-o", model2, frames])
+        if p.returncode != 0 or "unlabelled 1" not in p.stderr:
+            sys.exit("FAIL: a missing label file is not skipped:\n" + p.stdout + p.stderr)
 
         # Bad input.
         expect_fail([tool, "--region", "25,17,14,14", "-o", model, os.path.join(tmp, "none.mp4")],

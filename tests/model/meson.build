@@ -23,3 +23,9 @@ if python3.found() and (fs.exists('../../tools/colorservo-learn.cpp') or fs.exis
     args : [files('learn_robocup.py'), meson.project_build_root() / 'tools' / 'colorservo-learn'],
     env : test_env, suite : 'model', timeout : 120, should_fail : false)
 endif
+
+# The YOLO label parser of colorservo-learn --labels (tools/labels.c, tool-private).
+test('model/labels', executable('test_model_labels', 'labels.c',
+    meson.project_source_root() / 'tools' / 'labels.c',
+    dependencies : unit_deps, include_directories : unit_inc),
+  env : test_env, suite : 'model', timeout : 120)
