@@ -8,6 +8,7 @@ fuzz_targets = {
   'model' : ['lib/model/modelfile.c', 'lib/model/update.c', 'lib/common.c'],
   'ptz' : ['lib/ptz/codec.c', 'lib/ptz/server.c', 'lib/head.c', 'lib/common.c'],
   'camera' : ['lib/control/camera.cpp', 'lib/common.c'],
+  'labels' : ['tools/labels.c'],
 }
 if clang.found()
   foreach name, srcs : fuzz_targets
