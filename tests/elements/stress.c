@@ -35,6 +35,21 @@
 #define FH 240
 #define STRESS_MIN_US (300 * G_TIME_SPAN_MILLISECOND)
 #define STRESS_MIN_BUFFERS 30
+/* The writers' sleeps between two sets, µs (different, so the two interleave). */
+#define STRESS_PERIOD_A_US 100
+#define STRESS_PERIOD_B_US 170
+
+/* Under memcheck (CS_UNDER_VALGRIND) the threads run one at a time, each ~30x slower:
+ * writers sleeping 100 µs spend the run in the property setters (colorclassify:
+ * 280000 sets in 2 min for its 30 buffers) and starve the streaming thread when the
+ * machine is busy. 20x longer sleeps keep about the ratio of sets to buffers of a
+ * native run: each writer still sets its value about 100 times or more during the
+ * stress, every buffer still sees values change. */
+static guint
+period_scale (void)
+{
+  return g_getenv ("CS_UNDER_VALGRIND") ? 20 : 1;
+}
 
 /* ---- the generic part ----------------------------------------------------------- */
 
@@ -77,6 +92,10 @@ check_table_covers (GstElement * e, const StressProp * t, guint n)
   fail_unless_equals_int (mutable, n);
 }
 
+/* The stress running, for a teardown after a failed assertion (stress_abort): a copy,
+ * the test's own Stress is on a stack a failure longjmps out of. */
+static Stress active_stress;
+
 static void
 stress_start (Stress * s, GstHarness * h, const StressProp * t, guint n)
 {
@@ -85,6 +104,7 @@ stress_start (Stress * s, GstHarness * h, const StressProp * t, guint n)
   s->n = n;
   s->values = g_new0 (GValue, 2 * n);
   s->threads = g_new0 (GstHarnessThread *, 2 * n);
+  active_stress = *s;
   for (guint i = 0; i < n; i++) {
     GParamSpec *ps = g_object_class_find_property (k, t[i].name);
     for (guint j = 0; j < 2; j++) {
@@ -94,7 +114,7 @@ stress_start (Stress * s, GstHarness * h, const StressProp * t, guint n)
           "%s=%s", t[i].name, j ? t[i].b : t[i].a);
       /* different periods, so the two writers interleave */
       s->threads[2 * i + j] = gst_harness_stress_property_start_full (h, t[i].name, v,
-          j ? 170 : 100);
+          (j ? STRESS_PERIOD_B_US : STRESS_PERIOD_A_US) * period_scale ());
     }
   }
 }
@@ -107,6 +127,7 @@ stress_stop (Stress * s, GstElement * e, const StressProp * t)
   guint sets = 0;
   for (guint i = 0; i < 2 * s->n; i++)
     sets += gst_harness_stress_thread_stop (s->threads[i]);
+  active_stress.n = 0;
   for (guint i = 0; i < s->n; i++) {
     GValue got = G_VALUE_INIT;
     GParamSpec *ps = g_object_class_find_property (G_OBJECT_GET_CLASS (e), t[i].name);
@@ -129,6 +150,25 @@ stress_stop (Stress * s, GstElement * e, const StressProp * t)
   GST_INFO ("stress: %u property sets", sets);
   fail_unless (sets > 2 * s->n, "only %u property sets", sets);
   return sets;
+}
+
+/* After a failed assertion: stop the writers (gst_harness_teardown frees them but does
+ * not stop them) without checking anything. */
+static void
+stress_abort (void)
+{
+  Stress *s = &active_stress;
+  if (!s->n)
+    return;
+  for (guint i = 0; i < 2 * s->n; i++)
+    if (s->threads[i])
+      gst_harness_stress_thread_stop (s->threads[i]);
+  for (guint i = 0; i < 2 * s->n; i++)
+    if (G_IS_VALUE (&s->values[i]))
+      g_value_unset (&s->values[i]);
+  g_free (s->values);
+  g_free (s->threads);
+  s->n = 0;
 }
 
 /* Until the stress has run long enough and enough buffers went through. */
@@ -651,10 +691,27 @@ ground_truth (GstBuffer * b)
   return NULL;
 }
 
+/* pantiltsimsrc pushes from its own thread into the harness's unbounded queue: a
+ * failed assertion (Check without fork longjmps out of the test) must not leave it
+ * running, or the process fills its memory and never ends (valgrind: killed after
+ * 22 min). The checked teardown stops the writers and the source. */
+static GstHarness *sim_harness;
+static GstBus *sim_bus;
+
+static void
+sim_teardown (void)
+{
+  stress_abort ();
+  g_clear_pointer (&sim_harness, gst_harness_teardown);
+  if (sim_bus)
+    drop_bus (sim_bus);
+  sim_bus = NULL;
+}
+
 GST_START_TEST (test_pantiltsimsrc)
 {
-  GstHarness *h = gst_harness_new ("pantiltsimsrc");
-  GstBus *bus = attach_bus (h->element);
+  GstHarness *h = sim_harness = gst_harness_new ("pantiltsimsrc");
+  GstBus *bus = sim_bus = attach_bus (h->element);
   g_object_set (h->element, "is-live", FALSE, "width", 160, "height", 120,
       "protocol", -1 /* none */ , NULL);
   gst_harness_set_sink_caps_str (h, "video/x-raw,format=RGB");
@@ -674,9 +731,12 @@ GST_START_TEST (test_pantiltsimsrc)
     gst_buffer_unref (b);
   }
   stress_stop (&s, h->element, sim_props);
-  /* settled: a static ball 3 m in front of the camera, within a few frames (those
-   * already queued in the harness were rendered before) */
+  /* settled: a static ball 3 m in front of the camera, within a few frames. Those
+   * already queued in the harness were rendered before: the source runs ahead of this
+   * thread, under memcheck by more than 40 frames, so they are dropped first. */
   g_object_set (h->element, "scenario", 0 /* static */ , NULL);
+  for (guint q = gst_harness_buffers_in_queue (h); q > 0; q--)
+    gst_buffer_unref (gst_harness_pull (h));
   gboolean settled = FALSE;
   for (guint k = 0; k < 40 && !settled; k++) {
     GstBuffer *b = gst_harness_pull (h);
@@ -689,8 +749,7 @@ GST_START_TEST (test_pantiltsimsrc)
   }
   fail_unless (settled, "scenario=static not applied after the stress");
   fail_unless_equals_int (count_messages (bus, GST_MESSAGE_ERROR), 0);
-  gst_harness_teardown (h);
-  drop_bus (bus);
+  sim_teardown ();
 }
 GST_END_TEST;
 
@@ -703,8 +762,11 @@ stress_suite (void)
   tcase_add_test (tc, test_windowcrop);
   tcase_add_test (tc, test_targetservo);
   tcase_add_test (tc, test_pantiltsink);
-  tcase_add_test (tc, test_pantiltsimsrc);
   suite_add_tcase (s, tc);
+  TCase *sim = tcase_create ("source-while-playing");
+  tcase_add_checked_fixture (sim, NULL, sim_teardown);
+  tcase_add_test (sim, test_pantiltsimsrc);
+  suite_add_tcase (s, sim);
   return s;
 }
 
