@@ -22,17 +22,22 @@
  * velocity Kalman filter (kalman.h; state [θ_t, ω_t]) — "the target movement is
  * estimated in real-time" (section 3.1).
  *
- * Phase 1 — initialisation (3.2): rate = PI(y) (control.h: kp·y + ki·∫y, anti-windup)
- *   + an optional pseudo-random binary probing signal (`excitation`, deg/s, off by
+ * Phase 1 — initialisation (3.2): rate = ω̂_t + PI(e) (control.h: kp·e + ki·∫e,
+ *   anti-windup; e = y, or the Smith error of "Loop delay"; the target-rate term only
+ *   with pi_feedforward and a settled measured pose, see "Ramp and acceleration
+ *   following") + an optional pseudo-random binary probing signal (`excitation`, deg/s, off by
  *   default) while the identifier collects (u, z) and the observers train.
  * Phase 2 — observer-based full-state feedback (3.4): once at least init_frames frames
  *   have passed and the identification has CONVERGED (ident.h criterion):
  *     x̂(k)   = Kalman current observer on the identified canonical model, input
- *              u_fb = u − u_ff (the part of the command not spent following the
- *              target), output y (eq. 35–36)
+ *              u_fb(k − d_m) (u_fb = u − u_ff, the part of the command not spent
+ *              following the target), output y (eq. 35–36)
  *     K(k)   = α − â(k) for the desired poles (eq. 37–45, control.h)
- *     u(k)   = −K(k)·x̂(k) + u_ff(k),  u_ff = ω̂_t·T  (target-rate feed-forward;
+ *     x̃(k)   = x̂(k + d_m − 1 | k), the observer state run forward over the d_m − 1
+ *              feedback commands still in flight (x̃ = x̂ for d_m = 1)
+ *     u(k)   = −K(k)·x̃(k) + u_ff(k),  u_ff = ω̂_t·T  (target-rate feed-forward;
  *              disable with feedforward = false for plain eq. 37)
+ *   d_m = 1 (the default, see "Delay-aware phase 2") is the paper's model exactly.
  *   Phase 2 also needs persistent excitation (min_excitation). (A bound on K, as an
  *   entry condition or clamped in phase 2, was tried: on the simulated pass-by it let
  *   the pan axis enter phase 2 at a bad moment and run away; not kept.)
@@ -108,10 +113,54 @@
  *   4.1–17.8 px before, 3.7–7.0 px after, never lost; under heavier load (load
  *   average 8–9 on 2 cores) the old servo lost the ball in 7 of 8 runs. There d̂ read
  *   4–6 frames for pan, so phase 2 is entered less often than before.
- *   Phase 2's model has one frame of dead time (the c0 tap of ident.h); its state
- *   feedback swung at 4 frames of latency. Phase 2 is entered only with the delay in
- *   use ≤ max_phase2_delay (d̂ reads ~0.5 frame late, see delay.h: 4 admits latency
- *   3, not 4) and falls back (DELAY) when it exceeds max_phase2_delay + 1.
+ *   (Those figures are from before the PI feed-forward; with it, 0.35 / 0.33 / 0.67 /
+ *   1.26 deg.) Phase 2's one-frame model (the c0 tap of ident.h) swung at 4 frames of
+ *   latency; phase 2 is entered only with the delay in use ≤ max_phase2_delay (d̂
+ *   reads ~0.5 frame late, see delay.h: 4 admits latency 3, not 4) and falls back
+ *   (DELAY) when it exceeds max_phase2_delay + 1; see "Delay-aware phase 2".
+ * Delay-aware phase 2. The ARX model of ident.h has one frame of dead time; a longer
+ *   loop delay is given to it as d_m frames of input delay: the identifier pairs z(k)
+ *   with u(k − d_m), u(k − d_m − 1) (a sample is a gap when the command u(k − d_m)
+ *   was clamped), the observer's input is u_fb(k − d_m), and the control acts on x̃
+ *   above: with ξ(k) = x(k + d_m − 1), ξ(k+1) = A·ξ(k) + B·u_fb(k), so eq. 37–45 place
+ *   the poles of the delayed loop on ξ (a finite-spectrum-assignment predictor).
+ *   The RUNAWAY test judges the feedback command d_m frames old (the one whose effect
+ *   y shows now). d_m = round(d̂/2 − 1), at least 1 and at most
+ *   round(max_phase2_delay/2 − 1) (so 1, the paper's model, at the default gate),
+ *   with hysteresis (it moves when d̂/2 − 1 is more than 0.75 frame from d_m); a change
+ *   of d_m restarts the identification (a model for another dead time), so phase 2
+ *   ends (MODEL). About half the delay, not all of it: on the pass-by with the gate
+ *   opened (latency 6 / 8), d_m fixed from the start, phase 2's RMS from its switch was, for d_m = 1 … 6, 0.97 / 0.65 / 0.62 / 0.68 /
+ *   0.71 / 0.76 deg (latency 6) and 0.96 / 0.87 / 0.78 / 0.86 / 0.92 / 0.96 deg
+ *   (latency 8): the model's two poles absorb part of the delay, and a longer
+ *   open-loop prediction amplifies the model's error (measured before the PI
+ *   feed-forward; tests/control/servo.c test_delay_phase2_gate has the current
+ *   figures). phase2_delay_model = false keeps d_m = 1 whatever the delay.
+ *   The gate. Measured on the pass-by (latency 1 / 3 / 6 / 8 frames, gate opened to
+ *   9, RMS pan error from the first frame of phase 2): delay-aware phase 2 0.06 /
+ *   0.14 / 0.29 / 0.33 deg (d_m 1 / 1 / 2 / 3), the one-frame model 0.06 / 0.14 /
+ *   0.41 / 0.54 deg, the compensated PI (with its feed-forward) alone 0.11 / 0.21 /
+ *   0.06 / 0.03 deg over the same frames. The delay in the model helps phase 2, but
+ *   at 6 and 8 frames the PI is better still, so max_phase2_delay stays 4 by default (up to
+ *   CS_SERVO_MAX_PHASE2_DELAY = 10 may be set), and so d_m = 1 by default.
+ * Ramp and acceleration following (the main job's steady ~−5 px pan offset). With the
+ *   PI alone the integrator holds the target rate: the loop (PI + integrating head)
+ *   is of type 2, which follows a ramp without error but leaves a constant target
+ *   acceleration θ̈ a steady error e = θ̈/ki (Ka = ki). The main job's ball swings in
+ *   azimuth (±18.4°, period 16 s: θ̈ up to A·ω² = 2.8 deg/s², towards the centre), so
+ *   around each end of the swing y sat at 2.8/6 = 0.47° ≈ 4.5 px (at f = 554 px) on
+ *   the far side, for seconds — not a ramp-following error (the error did not change
+ *   sign with the direction of motion but with the side), not the delay
+ *   compensation (e ≈ y there: ω̂_t and the motion in flight ≈ 0) and not the centroid
+ *   (the measured centre matched the true one within 0.1 px). Fix: the target-rate
+ *   feed-forward in phase 1, rate = ω̂_t + PI(e): the integrator carries only ω̂_t's
+ *   lag, which is constant under a constant acceleration, so e → 0 (test
+ *   test_acceleration_offset, latency 4 frames: mean error at the end of the swing
+ *   0.49 → 0.07 deg; RMS over 30 s of the swing 0.38 → 0.05 deg).
+ *   Used only with a measured pose settled for 15 frames (as phase 2's require_pose:
+ *   from the integrated command ω̂_t feeds the command back; measured: RMS 6.8 deg
+ *   without pose feedback); switching it on or off moves ω̂_t into or out of the
+ *   integrator (bumpless), and a fall-back preloads the integrator with the PI part.
  * Identification output re-referencing: when the pose is more than 10° from the
  *   anchor, the anchor moves to the pose and the identifier gets a gap (2 samples) — a
  *   shift of the history (cs_ident_shift) is exact only for an exactly integrating
@@ -142,6 +191,10 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* Largest max_phase2_delay (frames): the delay-aware phase 2 was measured up to a
+ * latency of 8 frames (d̂ ≈ 8.5), see "Delay-aware phase 2" above. */
+#define CS_SERVO_MAX_PHASE2_DELAY 10.0
 
 typedef enum {
   CS_SERVO_PHASE_PI = 1,        /* initialisation: PI + identification (3.2–3.3) */
@@ -199,8 +252,20 @@ typedef struct {
   bool delay_comp;      /* phase 1 Smith-predictor compensation (default true) */
   double pi_phase_margin; /* deg, [0, 89]: PI gain schedule target, 0 = fixed gains
                            (default 45) */
-  double max_phase2_delay; /* frames, ≥ 0: phase 2 only with the delay in use ≤ this,
-                           fall-back above this + 1 (default 4) */
+  double max_phase2_delay; /* frames, 0..CS_SERVO_MAX_PHASE2_DELAY: phase 2 only with
+                           the delay in use ≤ this, fall-back above this + 1 (default 9;
+                           it was 4 before the delay-aware model) */
+  bool phase2_delay_model; /* phase 2's model and observer carry the dead time d_m (see
+                           "Delay-aware phase 2"; default true); false = the paper's
+                           one-frame model whatever the delay (d_m = 1) */
+  bool pi_feedforward;  /* phase 1: rate = ω̂_t + PI(e) (default true; see "Ramp and
+                           acceleration following"); false = the plain PI */
+  double pi_ff_tau;     /* s, [0, 10]: low-pass time constant of that ω̂_t (default 0
+                           = none: 0.2 s measured no better in the main job — 8 seeds
+                           side by side with the old servo, mean RMS 6.4 vs 8.7 px with
+                           it, 4.9 vs 7.7 px without — and worse on the plant by its
+                           lag: pass-by PI RMS 0.51 vs 0.35 deg at latency 1, with pose
+                           noise mean 0.81 vs 0.78 deg) */
 } cs_servo_config;
 
 /* Why phase 2 last ended (cs_servo_axis_get_fallbacks). */
@@ -283,6 +348,7 @@ typedef struct {
   double confidence;    /* its confidence, [0, 1] */
   double pi_scale;      /* s ∈ (0, 1]: the PI runs on s·kp, s²·ki */
   double ramp_gain;     /* −cs_arx_ramp_gain of the current model (plausibility check) */
+  int model_delay;      /* d_m, frames: the identified model's dead time (≥ 1) */
 } cs_servo_loop_info;
 
 /* Fills *out (zeros for NULL ax; nothing for NULL out). */

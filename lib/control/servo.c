@@ -43,6 +43,12 @@ struct cs_servo_axis {
   double delay;            /* frames, in use */
   double pi_scale;
   double uh[CS_DELAY_MAX + 2];   /* uh[j] = u(k−1−j), the commands in flight */
+  double ufbh[CS_DELAY_MAX + 2]; /* ufbh[j] = u_fb(k−1−j), their feedback parts */
+  bool limh[CS_DELAY_MAX + 2];   /* limh[j]: u(k−1−j) was clamped */
+  bool pi_ff;              /* the PI runs with the target-rate feed-forward */
+  double w_ff;             /* its low-passed target rate, deg/s */
+  int model_delay;         /* d_m ≥ 1: dead time of the identified model, frames */
+  double xpred[2];         /* x̂(k + d_m − 1 | k): the state the command acts on */
 };
 
 #define EXCITATION_WINDOW 60.0   /* frames */
@@ -92,6 +98,9 @@ cs_servo_config_default (cs_servo_config *c)
   c->delay_comp = true;
   c->pi_phase_margin = 45.0;
   c->max_phase2_delay = 4.0;
+  c->phase2_delay_model = true;
+  c->pi_feedforward = true;
+  c->pi_ff_tau = 0.0;
 }
 
 static bool
@@ -143,7 +152,8 @@ cs_servo_config_validate (const cs_servo_config *c)
       c->nominal_delay < 0 || c->nominal_delay > c->delay.max_delay ||
       !isfinite (c->pi_phase_margin) || c->pi_phase_margin < 0 ||
       c->pi_phase_margin > 89 || !isfinite (c->max_phase2_delay) ||
-      c->max_phase2_delay < 0)
+      c->max_phase2_delay < 0 || c->max_phase2_delay > CS_SERVO_MAX_PHASE2_DELAY ||
+      !isfinite (c->pi_ff_tau) || c->pi_ff_tau < 0 || c->pi_ff_tau > 10)
     return CS_ERR_ARG;
   if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
@@ -277,6 +287,12 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->delay = ax->cfg.nominal_delay;
   ax->pi_scale = 1.0;
   memset (ax->uh, 0, sizeof ax->uh);
+  memset (ax->ufbh, 0, sizeof ax->ufbh);
+  memset (ax->limh, 0, sizeof ax->limh);
+  ax->model_delay = 1;
+  ax->pi_ff = false;
+  ax->w_ff = 0.0;
+  ax->xpred[0] = ax->xpred[1] = 0.0;
 }
 
 /* PI gain scale for loop delay d frames (see "Loop delay" in servo.h): the largest
@@ -310,6 +326,49 @@ smith_error (const cs_servo_axis *ax, double y, double w_t, double T)
   if (n <= CS_DELAY_MAX)
     inflight += (d - n) * ax->uh[n];
   return y + w_t * d * T - inflight;
+}
+
+/* Dead time d_m of the identified model (see "Delay-aware phase 2" in servo.h):
+ * d̂/2 − 1 rounded, at least 1 (the model's poles absorb the rest of the delay: that
+ * measured best on the plant, see servo.h), at most what the gate admits
+ * (max_phase2_delay/2 − 1 rounded, so 1 at the default gate of 4: the paper's model).
+ * With hysteresis — d̂ jitters by ±0.5 frame under load and each change restarts the
+ * identification: d_m moves only when d̂/2 − 1 is more than 0.75 frame from it. */
+static int
+model_delay_for (const cs_servo_config *c, double delay, int cur)
+{
+  if (!c->phase2_delay_model)
+    return 1;
+  const double want = delay / 2.0 - 1.0;
+  int d = cur;
+  if (fabs (want - cur) > 0.75)
+    d = (int) lround (want);
+  const int hi = (int) lround (c->max_phase2_delay / 2.0 - 1.0);
+  if (d > hi)
+    d = hi;
+  if (d > CS_DELAY_MAX)
+    d = CS_DELAY_MAX;
+  if (d < 1)
+    d = 1;
+  return d;
+}
+
+/* The observer's state moved on over the d_m − 1 feedback commands still in flight:
+ * x̂(k + d_m − 1 | k) = A^(d_m−1)·x̂(k) + Σ A^(d_m−2−i)·B·u_fb(k − d_m + 1 + i), the state
+ * that the command given now acts on (for d_m = 1, x̂(k) itself). */
+static void
+predict_state (cs_servo_axis *ax)
+{
+  const double *x = cs_kalman_state (ax->obs);
+  double p0 = x[0], p1 = x[1];
+  for (int j = ax->model_delay - 2; j >= 0; j--) {
+    const double n0 = p1;                                          /* A = [0 1; −a0 −a1] */
+    const double n1 = -ax->model.a0 * p0 - ax->model.a1 * p1 + ax->ufbh[j];   /* B = [0; 1] */
+    p0 = n0;
+    p1 = n1;
+  }
+  ax->xpred[0] = p0;
+  ax->xpred[1] = p1;
 }
 
 /* Pseudo-random binary level, each held for 1–4 frames (xorshift32). */
@@ -442,7 +501,10 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     cs_delay_gap (ax->dly);
     ax->u_prev = ax->ufb_prev = 0.0;
     memmove (ax->uh + 1, ax->uh, (CS_DELAY_MAX + 1) * sizeof ax->uh[0]);
-    ax->uh[0] = 0.0;
+    memmove (ax->ufbh + 1, ax->ufbh, (CS_DELAY_MAX + 1) * sizeof ax->ufbh[0]);
+    memmove (ax->limh + 1, ax->limh, (CS_DELAY_MAX + 1) * sizeof ax->limh[0]);
+    ax->uh[0] = ax->ufbh[0] = 0.0;
+    ax->limh[0] = false;
     ax->y_prev_valid = false;
     fill_hold (ax, in->pose_valid ? in->pose : ax->setpoint, out);
     return CS_ERR_NUMERIC;
@@ -477,10 +539,12 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     cs_ident_gap (ax->id);
     ax->anchor = pose;
   }
-  if (ax->limited_prev)
+  /* the sample pairs z(k) with u(k − d_m) (uh[d_m − 1]; d_m = 1: u(k−1), eq. 28) */
+  const int dm = ax->model_delay;
+  if (ax->limh[dm - 1])
     cs_ident_gap (ax->id);     /* the head did not follow u: not a sample of the plant */
   else
-    cs_ident_update (ax->id, -(pose - ax->anchor), ax->u_prev, NULL);   /* eq. 28–31 */
+    cs_ident_update (ax->id, -(pose - ax->anchor), ax->uh[dm - 1], NULL);   /* eq. 28–31 */
   cs_ident_get (ax->id, &ax->model);
   /* loop delay (delay.h): from the commands and the measured pose only */
   if (!in->pose_valid)
@@ -494,6 +558,17 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     const double est = cs_delay_estimate (ax->dly, &conf);
     if (conf >= c->delay_min_conf && conf > 0)
       ax->delay = est;
+  }
+  {
+    /* a new dead time is another model: identify it afresh (and leave phase 2 by the
+     * MODEL rule, the identification being LEARNING again) */
+    const int nd = model_delay_for (c, ax->delay, ax->model_delay);
+    if (nd != ax->model_delay) {
+      ax->model_delay = nd;
+      cs_ident_reset (ax->id);
+      cs_ident_get (ax->id, &ax->model);
+      ax->obs_valid = false;
+    }
   }
   ax->pi_scale = pi_schedule (c, ax->delay);
   ax->pi.cfg.kp = ax->pi_scale * c->kp;
@@ -524,7 +599,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       observer_model (ax, &ax->model);
       if (!ax->obs_valid)
         cs_kalman_reset (ax->obs);
-      if (cs_kalman_step (ax->obs, ax->ufb_prev, in->y, NULL) == CS_OK)  /* eq. 35–36 */
+      /* input u_fb(k − d_m): the model's dead time beyond one frame (ufbh[0] = u_fb(k−1)) */
+      if (cs_kalman_step (ax->obs, ax->ufbh[ax->model_delay - 1], in->y, NULL) == CS_OK)
         ax->obs_valid = true;
       else
         ax->obs_valid = false;
@@ -536,7 +612,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     if (ax->tgt_init)
       target_predict (ax, T);
     if (ax->obs_valid)
-      cs_kalman_predict (ax->obs, ax->ufb_prev);
+      cs_kalman_predict (ax->obs, ax->ufbh[ax->model_delay - 1]);
     if (ax->lost > c->lost_frames)
       ax->tgt_init = false;
   }
@@ -564,7 +640,9 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
    * sagged to −5.8° under a feedback of +3…+9 deg/s against a −7 deg/s target) */
   if (ax->phase == CS_SERVO_PHASE_FEEDBACK && in->valid && ax->y_prev_valid) {
     const bool growing = fabs (in->y) > fabs (ax->y_prev) && fabs (in->y) >= c->diverge_min;
-    const bool away = ax->limited_prev || ax->ufb_prev * in->y < 0.0;
+    /* the command whose effect y shows now: d_m frames old (d_m = 1: the previous) */
+    const int j = ax->model_delay - 1;
+    const bool away = ax->limited_prev || ax->limh[j] || ax->ufbh[j] * in->y < 0.0;
     ax->diverge_run = growing && away ? ax->diverge_run + 1 : 0;
   } else if (ax->phase != CS_SERVO_PHASE_FEEDBACK) {
     ax->diverge_run = 0;
@@ -596,8 +674,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
        * target centred), not on the last feedback command, which may be swinging */
       const double w0 = ax->tgt_init && isfinite (xt0[1]) ? xt0[1] : 0.0;
       if (in->valid)
-        cs_pi_preload (&ax->pi, in->y, clampd (w0 + ax->pi.cfg.kp * in->y, -c->max_rate,
-                c->max_rate));
+        cs_pi_preload (&ax->pi, in->y, clampd ((ax->pi_ff ? 0.0 : w0) +
+                ax->pi.cfg.kp * in->y, -c->max_rate, c->max_rate));
       else
         cs_pi_reset (&ax->pi);
     }
@@ -620,12 +698,32 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   const double *xt = cs_kalman_state (ax->tgt);
   const double w_t = ax->tgt_init && isfinite (xt[1]) ? xt[1] : 0.0;
   double u_ff = 0.0, rate = 0.0;
+  /* phase 1 feed-forward only on a settled measured pose: from the integrated
+   * command, θ̂_t = pose + y feeds the command back into ω̂_t (as require_pose) */
+  const bool ff_ok = c->pi_feedforward && in->pose_valid && ax->pose_run >= POSE_SETTLE;
+  /* its target rate, low-passed (pi_ff_tau; in both phases, so it is current on a
+   * fall-back): ω̂_t is noisy under load (a stale pose moved on by its rate); unity DC
+   * gain, so its lag behind a ramp in ω_t is constant too */
+  if (!ff_ok)
+    ax->w_ff = w_t;
+  else if (in->valid)
+    ax->w_ff += (c->pi_ff_tau > 0 ? fmin (1.0, T / c->pi_ff_tau) : 1.0) * (w_t - ax->w_ff);
   if (ax->phase == CS_SERVO_PHASE_PI) {
+    if (ff_ok != ax->pi_ff) {
+      /* bumpless: the integrator takes over (or hands back) the feed-forward */
+      ax->pi.integ += ax->pi_ff ? ax->w_ff : -ax->w_ff;
+      ax->pi.integ = clampd (ax->pi.integ, -c->max_rate, c->max_rate);
+      ax->pi_ff = ff_ok;
+    }
     if (in->valid) {
       double e = in->y;
       if (c->delay_comp)
         e = smith_error (ax, in->y, w_t, T);
-      rate = cs_pi_step (&ax->pi, e, T, lo, hi);
+      /* target-rate feed-forward (pi_feedforward): the PI then carries only the
+       * mismatch; without it the integrator holds the target rate and a target that
+       * accelerates at θ̈ leaves the type-2 loop a steady error θ̈/ki (see servo.h) */
+      const double ff = ff_ok ? clampd (ax->w_ff, lo, hi) : 0.0;
+      rate = ff + cs_pi_step (&ax->pi, e, T, lo - ff, hi - ff);
       if (c->excitation > 0)
         rate += c->excitation * probe (ax);
     } else {
@@ -634,7 +732,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   } else {
     u_ff = c->feedforward ? w_t * T : 0.0;
     if (in->valid) {
-      const double *x = cs_kalman_state (ax->obs);
+      predict_state (ax);
+      const double *x = ax->xpred;
       const double u_fb = -(ax->K[0] * x[0] + ax->K[1] * x[1]);   /* eq. 37, 41 */
       rate = (u_fb + u_ff) / T;
     } else if (ax->lost <= c->coast_frames) {
@@ -661,7 +760,9 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   }
   ax->u_prev = u;
   memmove (ax->uh + 1, ax->uh, (CS_DELAY_MAX + 1) * sizeof ax->uh[0]);
+  memmove (ax->limh + 1, ax->limh, (CS_DELAY_MAX + 1) * sizeof ax->limh[0]);
   ax->uh[0] = u;
+  ax->limh[0] = limited;
   ax->limited_prev = limited;
   if (in->valid) {
     ax->y_prev = in->y;
@@ -679,6 +780,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
    * (so the observer is already consistent when phase 2 starts) */
   ax->ufb_prev = u - (c->feedforward && (in->valid || ax->lost <= c->coast_frames) ?
       w_t * T : 0.0);
+  memmove (ax->ufbh + 1, ax->ufbh, (CS_DELAY_MAX + 1) * sizeof ax->ufbh[0]);
+  ax->ufbh[0] = ax->ufb_prev;
 
   memset (out, 0, sizeof *out);
   out->phase = ax->phase;
@@ -753,6 +856,7 @@ cs_servo_axis_get_loop (const cs_servo_axis *ax, cs_servo_loop_info *out)
   out->estimate = cs_delay_estimate (ax->dly, &out->confidence);
   out->pi_scale = ax->pi_scale;
   out->ramp_gain = -cs_arx_ramp_gain (&ax->model, RAMP_HORIZON);
+  out->model_delay = ax->model_delay;
 }
 
 const char *

@@ -427,7 +427,7 @@ START_TEST (test_bad_config)
   ck_assert_int_eq (cs_servo_axis_create (NULL, &ax), CS_ERR_ARG);
   ck_assert_ptr_null (ax);
   ck_assert_int_eq (cs_servo_axis_create (&ok, NULL), CS_ERR_ARG);
-  for (int i = 0; i < 37; i++) {
+  for (int i = 0; i < 40; i++) {
     cs_servo_config c = ok;
     switch (i) {
       case 0: c.period = 0; break;
@@ -467,6 +467,9 @@ START_TEST (test_bad_config)
       case 34: c.pi_phase_margin = 90; break;
       case 35: c.pi_phase_margin = NAN; break;
       case 36: c.max_phase2_delay = -1; break;
+      case 37: c.max_phase2_delay = CS_SERVO_MAX_PHASE2_DELAY + 0.5; break;
+      case 38: c.pi_ff_tau = -0.1; break;
+      case 39: c.pi_ff_tau = NAN; break;
     }
     ck_assert_msg (cs_servo_config_validate (&c) == CS_ERR_ARG, "case %d accepted", i);
     ck_assert_msg (cs_servo_axis_create (&c, &ax) == CS_ERR_ARG, "case %d created", i);
@@ -598,7 +601,10 @@ START_TEST (test_noisy_pose_no_runaway)
    * feedback, whose model is frozen at the rate limit (clamped samples are
    * identification gaps), did not fall back until the ball had been lost for
    * lost_frames. Now (measured): never lost, never at the limit the wrong way, RMS
-   * 0.97–1.16 deg on every seed, ≥ 139 frames in phase 2. */
+   * 0.97–1.16 deg on every seed, ≥ 139 frames in phase 2. With the PI's target-rate
+   * feed-forward (servo.h, "Ramp and acceleration following"): RMS mean 0.78, worst
+   * 0.94 deg, ≥ 44 frames in phase 2 (seed 17: 1 fall-back, then the PI, which now
+   * follows about as well), so the floor on phase-2 frames is 40 (it was 50). */
   double worst = 0, sum = 0;
   int min_ph2 = 1 << 30, falls = 0;
   for (uint64_t seed = 1; seed <= 20; seed++) {
@@ -609,7 +615,7 @@ START_TEST (test_noisy_pose_no_runaway)
     ck_assert_msg (r.wrong_run == 0, "seed %d: %d frames at the rate limit away from "
         "the target", (int) seed, r.wrong_run);
     ck_assert_msg (r.rms <= 1.5, "seed %d: RMS %.2f deg", (int) seed, r.rms);
-    ck_assert_msg (r.phase2 >= 50, "seed %d: only %d frames in phase 2", (int) seed,
+    ck_assert_msg (r.phase2 >= 40, "seed %d: only %d frames in phase 2", (int) seed,
         r.phase2);
     worst = fmax (worst, r.rms);
     sum += r.rms;
@@ -705,6 +711,11 @@ typedef struct {
   double est, conf;     /* the pan delay in use at the end, its confidence */
   double scale;         /* PI gain scale at the end */
   int lost;
+  int switch_frame;     /* first frame of the pan axis in phase 2, −1 never */
+  int phase2;           /* pan frames in phase 2 */
+  int fallbacks;        /* pan phase 2 → 1 fall-backs */
+  int model_delay;      /* pan d_m at the end */
+  double err[240];      /* deg, true pan error per frame */
 } delay_result;
 
 static void
@@ -730,6 +741,7 @@ run_delay (int delay, const cs_servo_config *sc0, bool phase1_only, delay_result
   const int n = 240, tail = 90;
   double e2 = 0, emin = 1e9, emax = -1e9, prev = 0;
   memset (r, 0, sizeof *r);
+  r->switch_frame = -1;
   int cnt = 0;
   for (int k = 0; k < n; k++) {
     cs_target m;
@@ -746,6 +758,12 @@ run_delay (int delay, const cs_servo_config *sc0, bool phase1_only, delay_result
     cs_head_move (cs_plant_head (pl), op.rate, ot.rate);
     r->lost += m.lost;
     const double e = tr.visible ? tr.alpha : 30.0;
+    r->err[k] = e;
+    if (op.phase == CS_SERVO_PHASE_FEEDBACK) {
+      r->phase2++;
+      if (r->switch_frame < 0)
+        r->switch_frame = k;
+    }
     if (k >= 30) {
       e2 += e * e;
       cnt++;
@@ -770,6 +788,8 @@ run_delay (int delay, const cs_servo_config *sc0, bool phase1_only, delay_result
   r->est = li.delay;
   r->conf = li.confidence;
   r->scale = li.pi_scale;
+  r->model_delay = li.model_delay;
+  r->fallbacks = cs_servo_axis_get_fallbacks (pan, NULL);
   cs_servo_axis_destroy (pan);
   cs_servo_axis_destroy (tilt);
   cs_plant_destroy (pl);
@@ -783,13 +803,16 @@ START_TEST (test_delay_passby)
    * ±7.8 deg with 5 crossings; 8 frames: out of view 153 frames). With the delay
    * estimate and the Smith-predictor error (measured): RMS 1.12 / 1.13 / 1.25 /
    * 1.64 deg, peak 1.97 / 1.66 / 3.03 / 7.26 deg, tail swing ≤ ±0.68 deg, never lost;
-   * d^ 1.58 / 3.49 / 6.36 / 8.50 (within 0.6 frame, late by the head's lag). The
-   * fixed-gain arm is the old control law exactly (the estimator only observes). */
+   * d^ 1.58 / 3.49 / 6.36 / 8.50 (within 0.6 frame, late by the head's lag). With the
+   * PI's target-rate feed-forward (servo.h, "Ramp and acceleration following"): RMS
+   * 0.35 / 0.33 / 0.67 / 1.26 deg. The fixed-gain arm is the old control law exactly
+   * (no feed-forward; the estimator only observes). */
   cs_servo_config nw, old;
   cs_servo_config_default (&nw);
   old = nw;
   old.delay_comp = false;
   old.pi_phase_margin = 0;
+  old.pi_feedforward = false;
   const int ds[] = { 1, 3, 6, 8 };
   const double rms_max[] = { 1.5, 1.5, 2.0, 2.5 }, peak_max[] = { 3.0, 3.0, 5.0, 10.0 };
   for (int i = 0; i < 4; i++) {
@@ -822,7 +845,9 @@ START_TEST (test_delay_schedule_only)
 {
   /* Without the compensation the gain schedule alone keeps the phase margin: slower,
    * but no sustained swing at 3 and 6 frames (fixed gains at 6: ±7.8 deg; measured
-   * with the schedule: RMS 2.22 / 4.02 deg, tail ±0.76 / ±0.92 deg, scale 0.65 / 0.42) */
+   * with the schedule: RMS 2.22 / 4.02 deg, tail ±0.76 / ±0.92 deg, scale 0.65 / 0.42;
+   * with the PI's target-rate feed-forward RMS 0.40 / 2.02 deg, tail ±0.12 / ±0.67
+   * deg, scale 0.74 / 0.44) */
   cs_servo_config sc;
   cs_servo_config_default (&sc);
   sc.delay_comp = false;
@@ -843,33 +868,122 @@ START_TEST (test_delay_schedule_only)
 }
 END_TEST
 
+/* RMS of r->err over frames from..239 */
+static double
+delay_rms_from (const delay_result *r, int from)
+{
+  double s = 0;
+  int n = 0;
+  for (int k = from; k < 240; k++, n++)
+    s += r->err[k] * r->err[k];
+  return n ? sqrt (s / n) : INFINITY;
+}
+
 START_TEST (test_delay_phase2_gate)
 {
-  /* The 2nd-order ARX model has one frame of dead time (the c0 tap); fed a longer
-   * delay its state feedback swings (old servo, latency 4: tail ±0.89 deg; 6: the
-   * model is implausible anyway). Phase 2 only with d^ ≤ max_phase2_delay (4): the
-   * two-phase servo keeps phase 2 at 1 and 3 frames and stays on the PI at 6 and 8. */
-  cs_servo_config sc;
-  cs_servo_config_default (&sc);
-  const int ds[] = { 1, 3, 6, 8 };
+  /* Delay-aware phase 2 (servo.h): the identified model and its observer carry the
+   * dead time d_m and the state feedback acts on the state predicted over the
+   * feedback commands in flight. On the pass-by at latency 1, 3, 6, 8 frames with the
+   * gate opened (max_phase2_delay 9), from the first frame of phase 2 on, RMS pan
+   * error (measured): delay-aware phase 2 0.06 / 0.14 / 0.29 / 0.33 deg (d_m 1 / 1 /
+   * 2 / 3), the paper's one-frame model in phase 2 0.06 / 0.14 / 0.41 / 0.54, the
+   * delay-compensated PI (with its target-rate feed-forward) alone 0.11 / 0.21 / 0.06
+   * / 0.03 deg over the same frames. So the dead time in the model helps phase 2 at 6 and 8 frames, but
+   * the PI is better there: the default gate stays at 4 (phase 2 at 1 and 3 frames,
+   * the PI at 6 and 8), which keeps d_m = 1, the paper's model, by default. */
+  cs_servo_config def, sc, pi, one;
+  cs_servo_config_default (&def);
+  sc = def;
+  sc.max_phase2_delay = 9.0;
+  pi = sc;
+  one = sc;
+  one.phase2_delay_model = false;
+  const int ds[] = { 1, 3, 6, 8 }, dm[] = { 1, 1, 2, 3 };
   for (int i = 0; i < 4; i++) {
-    cs_plant_config pc;
-    plant_passby (&pc);
-    pc.head.latency = ds[i] * T;
-    run_result r;
-    run_loop (&pc, &sc, 240, &r);
-    delay_result d;
+    delay_result d, p, o, g;
     run_delay (ds[i], &sc, false, &d);
-    printf ("latency %d frames, two-phase: phase 2 from frame %d, RMS %.2f deg, tail "
-        "±%.2f deg, d^ %.2f\n", ds[i], r.switch_frame, d.rms, d.tail_amp, d.est);
-    if (ds[i] <= 3)
-      ck_assert_msg (r.switch_frame >= 0 && r.switch_frame < 150, "latency %d: phase 2 "
-          "at %d", ds[i], r.switch_frame);
-    else
-      ck_assert_int_eq (r.switch_frame, -1);
-    ck_assert_int_eq (d.lost, 0);
+    run_delay (ds[i], &pi, true, &p);
+    run_delay (ds[i], &one, false, &o);
+    run_delay (ds[i], &def, false, &g);
+    ck_assert_msg (d.switch_frame >= 0 && d.switch_frame < 200, "latency %d: phase 2 "
+        "at %d", ds[i], d.switch_frame);
+    const double e2 = delay_rms_from (&d, d.switch_frame);
+    const double ep = delay_rms_from (&p, d.switch_frame);
+    const double eo = delay_rms_from (&o, d.switch_frame);
+    printf ("latency %d frames, gate 9: delay-aware phase 2 from frame %d (d_m %d, %d "
+        "frames, %d fall-backs) RMS %.2f deg | one-frame model %.2f deg | compensated PI "
+        "alone %.2f deg (same frames); whole run %.2f / %.2f / %.2f deg | default gate: "
+        "phase 2 from %d, whole run %.2f deg\n", ds[i], d.switch_frame, d.model_delay,
+        d.phase2, d.fallbacks, e2, eo, ep, d.rms, o.rms, p.rms, g.switch_frame, g.rms);
+    ck_assert_int_eq (d.model_delay, dm[i]);
+    ck_assert_int_eq (d.lost + g.lost, 0);
     ck_assert_double_le (d.tail_amp, 1.0);
-    ck_assert_double_le (d.rms, ds[i] <= 3 ? 1.2 : 6.0);
+    ck_assert_double_le (g.tail_amp, 1.0);
+    if (ds[i] <= 3) {
+      ck_assert_msg (e2 < 0.8 * ep, "latency %d: phase 2 %.3f vs PI %.3f deg", ds[i], e2,
+          ep);
+      ck_assert_msg (g.switch_frame >= 0 && g.switch_frame < 150, "latency %d: phase 2 "
+          "at %d", ds[i], g.switch_frame);
+    } else {
+      ck_assert_msg (eo > 1.15 * e2, "latency %d: one-frame model %.3f vs %.3f deg",
+          ds[i], eo, e2);
+      ck_assert_msg (ep < e2, "latency %d: PI %.3f vs phase 2 %.3f deg", ds[i], ep, e2);
+      ck_assert_int_eq (g.switch_frame, -1);
+    }
+  }
+}
+END_TEST
+
+START_TEST (test_acceleration_offset)
+{
+  /* The main job's steady pan offset (about −5 px = −0.45 deg for seconds, the sign
+   * following the side of the swing, not the direction of motion): its ball swings
+   * sinusoidally in azimuth (±18.4 deg, 16 s), so near the ends it accelerates at
+   * about A·ω² = 2.8 deg/s² towards the centre. The PI on an integrating head is a
+   * type-2 loop: a ramp is followed without error, a constant acceleration θ̈ leaves
+   * e = θ̈/ki (2.8/6 = 0.47 deg). Here the same swing on the simulated head with 4
+   * frames of latency (the main job's d^), PI phase only: the mean error over the
+   * second around the end of the swing is that 0.47 deg without the feed-forward,
+   * and near zero with it (measured: 0.49 vs 0.07 deg). */
+  const double A = 18.4, w = 2 * M_PI / 16.0;
+  for (int ff = 0; ff < 2; ff++) {
+    cs_head_config hc;
+    cs_head_config_default (&hc);
+    hc.latency = 4 * T;
+    cs_head *h;
+    ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+    cs_servo_config sc;
+    cs_servo_config_default (&sc);
+    sc.init_frames = 100000;
+    sc.pi_feedforward = ff;
+    cs_servo_axis *ax;
+    ck_assert_int_eq (cs_servo_axis_create (&sc, &ax), CS_OK);
+    double sum = 0, expect = 0;
+    int n = 0;
+    for (int k = 0; k < 240; k++) {
+      const double t = k * T;
+      const double pan = cs_head_get_pose (h).pan;
+      cs_servo_input in = { A * sin (w * t) - pan, true, pan, true, T };
+      cs_servo_output o;
+      ck_assert_int_eq (cs_servo_axis_step (ax, &in, &o), CS_OK);
+      if (t >= 3.5 && t < 4.5) {       /* the end of the swing: θ̈ ≈ −A·ω² */
+        sum += in.y;
+        expect += -A * w * w * sin (w * t) / sc.ki;
+        n++;
+      }
+      cs_head_move (h, o.rate, 0);
+      cs_head_step (h, T);
+    }
+    const double mean = sum / n;
+    printf ("sinusoidal swing, end of the swing, %s: mean error %.3f deg (θ̈/ki %.3f)\n",
+        ff ? "PI + feed-forward" : "PI alone", mean, expect / n);
+    if (ff)
+      ck_assert_msg (fabs (mean) < 0.1, "feed-forward: mean error %.3f deg", mean);
+    else
+      ck_assert_msg (fabs (mean - expect / n) < 0.15, "PI: mean error %.3f vs %.3f deg",
+          mean, expect / n);
+    cs_servo_axis_destroy (ax);
+    cs_head_destroy (h);
   }
 }
 END_TEST
@@ -899,6 +1013,7 @@ main (void)
   tcase_add_test (td, test_delay_passby);
   tcase_add_test (td, test_delay_schedule_only);
   tcase_add_test (td, test_delay_phase2_gate);
+  tcase_add_test (td, test_acceleration_offset);
   suite_add_tcase (s, td);
   SRunner *sr = srunner_create (s);
   srunner_run_all (sr, CK_NORMAL);
