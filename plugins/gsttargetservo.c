@@ -120,7 +120,9 @@
  * (the estimate's confidence, 0–1), pan_pi_scale, tilt_pi_scale (phase-1 PI gain
  * scale s: kp·s, ki·s²), pan_fallbacks, tilt_fallbacks (phase 2 → 1 fall-backs so
  * far), pan_ramp_gain, tilt_ramp_gain (the model's ramp gain of the plausibility check;
- * 0 while undefined). Readers go by column name: new columns are appended.
+ * 0 while undefined), pan_model_delay, tilt_model_delay (d_m, frames: the dead time
+ * of the identified model, colorservo/servo.h "Delay-aware phase 2"; 1 = the paper's
+ * one-frame model; 0 in static mode). Readers go by column name: new columns are appended.
  *
  * ## Example launch line
  * |[
@@ -613,7 +615,8 @@ write_telemetry_header (FILE * f)
   fputs ("pts,target_x,target_y,radius,alpha,beta,pan,tilt,pan_cmd,tilt_cmd,command,"
       "phase,azimuth,elevation,distance,x,y,z,lost,pan_phase,tilt_phase,"
       "pan_delay,tilt_delay,pan_delay_conf,tilt_delay_conf,pan_pi_scale,tilt_pi_scale,"
-      "pan_fallbacks,tilt_fallbacks,pan_ramp_gain,tilt_ramp_gain\n", f);
+      "pan_fallbacks,tilt_fallbacks,pan_ramp_gain,tilt_ramp_gain,"
+      "pan_model_delay,tilt_model_delay\n", f);
 }
 
 /* ---------------------------------------------------------------- vfuncs */
@@ -987,10 +990,10 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
       fbp = cs_servo_axis_get_fallbacks (self->pan, NULL);
       fbt = cs_servo_axis_get_fallbacks (self->tilt, NULL);
     }
-    fprintf (self->tele, ",%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%d,%d,%.4f,%.4f\n",
+    fprintf (self->tele, ",%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%d,%d,%.4f,%.4f,%d,%d\n",
         lp.delay, lt.delay, lp.confidence, lt.confidence, lp.pi_scale, lt.pi_scale,
         fbp, fbt, isfinite (lp.ramp_gain) ? lp.ramp_gain : 0.0,
-        isfinite (lt.ramp_gain) ? lt.ramp_gain : 0.0);
+        isfinite (lt.ramp_gain) ? lt.ramp_gain : 0.0, lp.model_delay, lt.model_delay);
     if (self->frames % 30 == 29)        /* readable while running (tail -f, plots) */
       fflush (self->tele);
   }

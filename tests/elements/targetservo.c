@@ -470,7 +470,8 @@ GST_START_TEST (test_telemetry)
     "tilt", "pan_cmd", "tilt_cmd", "command", "phase", "azimuth", "elevation", "distance",
     "x", "y", "z", "lost", "pan_phase", "tilt_phase", "pan_delay", "tilt_delay",
     "pan_delay_conf", "tilt_delay_conf", "pan_pi_scale", "tilt_pi_scale",
-    "pan_fallbacks", "tilt_fallbacks", "pan_ramp_gain", "tilt_ramp_gain" };
+    "pan_fallbacks", "tilt_fallbacks", "pan_ramp_gain", "tilt_ramp_gain",
+    "pan_model_delay", "tilt_model_delay" };
   gchar **head = g_strsplit (lines[0], ",", -1);
   fail_unless_equals_int (g_strv_length (head), G_N_ELEMENTS (want));
   for (guint i = 0; i < G_N_ELEMENTS (want); i++)
@@ -502,6 +503,9 @@ GST_START_TEST (test_telemetry)
     fail_unless_equals_string (v[28], "0");
     fail_unless (isfinite (g_ascii_strtod (v[29], NULL)) && isfinite (g_ascii_strtod (v[30],
                 NULL)));
+    /* the model's dead time: the paper's one frame at the nominal delay */
+    fail_unless_equals_string (v[31], "1");
+    fail_unless_equals_string (v[32], "1");
     g_strfreev (v);
   }
   g_strfreev (lines);
