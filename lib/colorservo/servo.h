@@ -161,6 +161,13 @@
  *   from the integrated command ω̂_t feeds the command back; measured: RMS 6.8 deg
  *   without pose feedback); switching it on or off moves ω̂_t into or out of the
  *   integrator (bumpless), and a fall-back preloads the integrator with the PI part.
+ *   Main job, 8 seeds side by side with the old servo (the mean true pan error at
+ *   the ends of the swing, |azimuth| > 15°): −2.1…−5.1 px before, −0.2…+1.6 px after.
+ *   Not fixed: phase 2 has no integrator and its u_ff = ω̂_t·T acts a loop delay late,
+ *   so it keeps a smaller offset of the same kind (seed 1: +2…+4 px around the end of
+ *   a swing while in phase 2); the overall RMS of the main job under load moved within
+ *   its run-to-run spread (mean of 8 seeds 6.4 → 6.8 px in one paired round, 8.7 →
+ *   6.4 and 7.7 → 4.9 px in two others, never lost).
  * Identification output re-referencing: when the pose is more than 10° from the
  *   anchor, the anchor moves to the pose and the identifier gets a gap (2 samples) — a
  *   shift of the history (cs_ident_shift) is exact only for an exactly integrating
