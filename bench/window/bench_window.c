@@ -7,8 +7,10 @@
  *  - the LMS-predicted window (lib/window, eq. 46–49), fed back each frame with the
  *    centroid and spread of the mask inside the window.
  * The model is built by filling cs_model from patches of the ball under two lights.
- * Only cs_classifier_run (+ the window's own work: centroid and prediction) is timed;
- * rendering is not. Prints ms/frame for both and the ratio, and how often the
+ * Both runs write the full-frame mask and measure the target the same way: the
+ * classifier's own moments (cs_classify_stats, centroid and spread). Timed are
+ * cs_classifier_run, plus the window's prediction for the windowed run; rendering
+ * is not. Prints ms/frame for both and the ratio, and how often the
  * windowed run found the ball (a fast window that loses the target is worthless).
  *
  * Also measured: the classifier's fixed cost per call (a 16×16 roi), which bounds
@@ -114,25 +116,17 @@ build_model (cs_model *model)
   return 0;
 }
 
-/* Centroid and spread of the mask inside r; false when (almost) empty. */
+/* The target's centre and spread from the classifier's moments; false when
+ * (almost) nothing was found. */
 static bool
-mask_moments (const uint8_t *mask, int stride, cs_rect r, double *cx, double *cy,
-    double *sx, double *sy)
+target_of (const cs_classify_stats *st, double *cx, double *cy, double *sx, double *sy)
 {
-  double n = 0, mx = 0, my = 0, mxx = 0, myy = 0;
-  for (int y = r.y; y < r.y + r.height; y++) {
-    const uint8_t *row = mask + (size_t) y * stride;
-    for (int x = r.x; x < r.x + r.width; x++)
-      if (row[x]) {
-        n++; mx += x; my += y; mxx += (double) x * x; myy += (double) y * y;
-      }
-  }
-  if (n < 20)
+  if (st->n_target < 20)
     return false;
-  *cx = mx / n;
-  *cy = my / n;
-  *sx = sqrt (fmax (mxx / n - *cx * *cx, 0.0));
-  *sy = sqrt (fmax (myy / n - *cy * *cy, 0.0));
+  *cx = st->target_cx;
+  *cy = st->target_cy;
+  *sx = sqrt (st->target_var_x);
+  *sy = sqrt (st->target_var_y);
   return true;
 }
 
@@ -222,17 +216,18 @@ main (int argc, char **argv)
       return 1;
     const cs_image img = { rgb, W, H, stride, CS_PIX_RGB };
     const cs_rect all = { 0, 0, W, H };
-    double cx, cy, sx, sy;
+    double cx = 0, cy = 0, sx = 0, sy = 0;
 
     /* windowed: classify the predicted window, measure, predict the next one */
     cs_window w;
     cs_window_predictor_current (pred, &w);
     evict_caches (scratch);
     const double t0 = now_s ();
-    st = cs_classifier_run (win, &img, w.rect, NULL, mask_win, NULL, W, NULL);
+    cs_classify_stats sw0;
+    st = cs_classifier_run (win, &img, w.rect, NULL, mask_win, NULL, W, &sw0);
     const double t1 = now_s ();
     cs_window_obs obs = { .lost = true };
-    if (st == CS_OK && mask_moments (mask_win, W, w.rect, &cx, &cy, &sx, &sy)) {
+    if (st == CS_OK && target_of (&sw0, &cx, &cy, &sx, &sy)) {
       obs.lost = false;
       obs.cx = cx; obs.cy = cy; obs.sigma_x = sx; obs.sigma_y = sy;
     }
@@ -248,20 +243,18 @@ main (int argc, char **argv)
     }
     if (w.fallback)
       n_fallback++;
-    /* clear what this frame wrote so the next frame's moments only see new pixels */
-    for (int y = w.rect.y; y < w.rect.y + w.rect.height; y++)
-      memset (mask_win + (size_t) y * W + w.rect.x, 0, w.rect.width);
 
     /* full frame, same image, same (cold) start */
     evict_caches (scratch);
     const double t3 = now_s ();
-    st = cs_classifier_run (full, &img, all, NULL, mask_full, NULL, W, NULL);
+    cs_classify_stats sf0;
+    st = cs_classifier_run (full, &img, all, NULL, mask_full, NULL, W, &sf0);
     const double t4 = now_s ();
     if (st != CS_OK) {
       fprintf (stderr, "bench_window: full-frame run: %s\n", cs_strerror (st));
       return 1;
     }
-    if (mask_moments (mask_full, W, all, &cx, &cy, &sx, &sy)) {
+    if (target_of (&sf0, &cx, &cy, &sx, &sy)) {
       found_full++;
       err_full += hypot (cx - s.cx, cy - s.cy);
     }
@@ -329,7 +322,7 @@ main (int argc, char **argv)
       found_full ? err_full / found_full : NAN, cand_full / n_timed);
   printf ("  windowed   : %8.3f ms/frame  found %d/%d  mean centre error %.2f px  "
       "%.0f candidates/frame\n               mean window %.2f%% of the frame, "
-      "%d fallback frames; %.3f ms in cs_classifier_run, the rest centroid + "
+      "%d fallback frames; %.3f ms in cs_classifier_run, the rest the window "
       "prediction\n", ms[T_WIN], found_win, frames,
       found_win ? err_win / found_win : NAN, cand_win / n_timed, 100.0 * area / n_timed,
       n_fallback, ms[T_WIN_CLS]);
@@ -341,7 +334,7 @@ main (int argc, char **argv)
   printf ("  speed-up   : %8.1fx  (full / windowed, cold single pass)\n",
       ms[T_FULL] / ms[T_WIN]);
   printf ("  classifier : %8.1fx  (full / windowed cs_classifier_run alone, cold; the "
-      "windowed figure above also pays the centroid + prediction)\n",
+      "windowed figure above also pays the prediction)\n",
       ms[T_FULL] / ms[T_WIN_CLS]);
   printf ("  warm       : full %.3f ms, window %.3f ms: %.1fx (same frame again, cached)\n",
       ms[T_WARM_FULL], ms[T_WARM_WIN], ms[T_WARM_FULL] / ms[T_WARM_WIN]);

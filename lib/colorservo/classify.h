@@ -182,6 +182,12 @@ typedef struct {
   long votes[CS_MODEL_MAX_CONDITIONS]; /* target pixels per most likely condition */
   int best_condition;    /* condition with most votes, −1 if no target pixel */
   cs_rect roi;           /* the region actually processed (roi clipped) */
+  /* Moments of the target pixels, in frame coordinates (computed as they are
+   * classified, at no extra pass): centroid, and central second moments (px²:
+   * variances along x and y, covariance). NaN when n_target is 0. A window
+   * predictor needs no more (lib/window: centre and spread σ = √var). */
+  double target_cx, target_cy;
+  double target_var_x, target_var_y, target_cov_xy;
 } cs_classify_stats;
 
 typedef struct cs_classifier cs_classifier;

@@ -43,6 +43,12 @@ typedef struct {
  * clearing touch only those. */
 #define HIST_SCALE_MIN 1e-12
 
+/* The map's decay toward uniform (every cell, every call) is applied lazily: a cell
+ * is brought up to date when it is read, k pending steps at once, since k steps of
+ * m ← (1−d)·m + d/N are m ← 1/N + (1−d)^k·(m − 1/N). A windowed call then costs its
+ * own cells, not the whole map's. (1−d)^k is tabled up to DECAY_POW_N − 1. */
+#define DECAY_POW_N 64
+
 /* Frame-to-frame prefetch. A windowed call touches few table entries (the target's
  * few hundred colours) but each in a table far larger than the caches, through a
  * dependent chain (bit table → index → candidate → histogram bin) that the CPU
@@ -83,7 +89,7 @@ struct cs_classifier {
   /* RGB table */
   int bits, shift;
   uint64_t *cand_bits;            /* 1 bit per quantised colour: candidate? */
-  uint32_t *cand_index;           /* quantised colour → candidate number */
+  uint32_t *cand_rank;            /* per 32 colours: candidates before them (rank) */
   cand_t *cand;                   /* n_cand candidate colours */
   uint16_t *xcell;                /* width: map column of each image column */
   uint16_t *row_x;                /* width + 8: candidate columns of the current row */
@@ -110,7 +116,10 @@ struct cs_classifier {
 
   /* illumination map */
   int width, height, cols, rows;
-  float *map;                     /* cols·rows·n, p(l|cell) */
+  float *map;                     /* cols·rows·n, p(l|cell), as of the cell's stamp */
+  uint64_t *map_stamp;            /* cols·rows: decay steps applied to the cell */
+  uint64_t map_clock;             /* decay steps so far (one per call) */
+  float decay_pow[DECAY_POW_N];   /* (1 − map_decay)^k */
   float *rho;                     /* cols·rows·n, π_l / max π for this frame */
   int32_t *cell_votes;            /* cols·rows·n, this frame's votes */
   double acc_dx, acc_dy;
@@ -512,13 +521,33 @@ floor_now (const cs_classifier *cls)
 }
 
 /* Builds the quantised-RGB table: candidates and their likelihoods. */
+/* The candidate table is indexed by rank: the candidate colours are numbered in
+ * colour order, and colour idx's number is cand_rank[idx / 32] (the candidates
+ * before its 32-colour word) plus the set bits of that word below it. Instead of a
+ * 4-byte number per colour of the cube (1 MiB at 6 bits, 8 MiB at 7, nearly all of
+ * it for colours that are no candidate), 4 bytes per 32 colours, next to the bit
+ * table every pixel reads anyway: a small window's candidates no longer wait for a
+ * cold line of a table far larger than the caches before their entry. */
+static inline uint32_t
+rank_word (const uint64_t *cb, size_t w)
+{
+  return (uint32_t) (cb[w >> 1] >> (32 * (w & 1)));
+}
+
+static inline uint32_t
+cand_id (const uint64_t *cb, const uint32_t *rank, uint32_t idx)
+{
+  const uint32_t below = rank_word (cb, idx >> 5) & ((1u << (idx & 31)) - 1u);
+  return rank[idx >> 5] + (uint32_t) __builtin_popcount (below);
+}
+
 static cs_status
 build_tables (cs_classifier *cls)
 {
   int bits = cls->cfg.lut_bits, levels = 1 << bits, shift = 8 - bits;
   size_t ncol = (size_t) 1 << (3 * bits);
   uint64_t *cb = calloc ((ncol + 63) / 64, sizeof *cb);
-  uint32_t *ci = malloc (ncol * sizeof *ci);
+  uint32_t *ci = malloc ((ncol + 31) / 32 * sizeof *ci);
   size_t cap = 4096;
   cand_t *cand = malloc (cap * sizeof *cand);
   uint64_t *seen = NULL;
@@ -537,7 +566,6 @@ build_tables (cs_classifier *cls)
     for (int qg = 0; qg < levels; qg++)
       for (int qb = 0; qb < levels; qb++) {
         size_t idx = ((size_t) qr << (2 * bits)) | ((size_t) qg << bits) | (size_t) qb;
-        ci[idx] = 0;
         double r = (qr << shift) + half, g = (qg << shift) + half, b = (qb << shift) + half;
         double h[3], c;
         if (!cs_l1l2l3 (r, g, b, thr > 0 ? thr : 1e-9, h, &c))
@@ -614,20 +642,26 @@ build_tables (cs_classifier *cls)
           }
         }
         e->bin = (uint32_t) hist_bin (cls, h[0], h[2], c);
-        ci[idx] = (uint32_t) nc;
         cb[idx >> 6] |= (uint64_t) 1 << (idx & 63);
         nc++;
       }
+  /* candidates are numbered in colour order, so a colour's number is its rank among
+   * the set bits: the count before its 32-colour word plus the set bits below it */
+  uint32_t before = 0;
+  for (size_t w = 0; w < (ncol + 31) / 32; w++) {
+    ci[w] = before;
+    before += (uint32_t) __builtin_popcount (rank_word (cb, w));
+  }
   /* the marks of the frame-to-frame prefetch list */
   seen = calloc ((size_t) nc / 64 + 1, sizeof *seen);
   if (!seen)
     goto nomem;
   free (cls->cand_bits);
-  free (cls->cand_index);
+  free (cls->cand_rank);
   free (cls->cand);
   free (cls->seen);
   cls->cand_bits = cb;
-  cls->cand_index = ci;
+  cls->cand_rank = ci;
   cls->cand = cand;
   cls->seen = seen;
   cls->n_pf = 0;                 /* its entries named the old tables */
@@ -653,13 +687,46 @@ map_uniform (cs_classifier *cls)
   float u = 1.0f / cls->n;
   for (size_t i = 0; i < n; i++)
     cls->map[i] = u;
+  for (size_t c = 0; c < (size_t) cls->cols * cls->rows; c++)
+    cls->map_stamp[c] = cls->map_clock;
   cls->acc_dx = cls->acc_dy = 0;
+}
+
+/* (1 − map_decay)^k, the factor of k pending decay steps. */
+static float
+decay_factor (const cs_classifier *cls, uint64_t k)
+{
+  return k < DECAY_POW_N ? cls->decay_pow[k]
+      : (float) pow (1.0 - cls->cfg.map_decay, (double) k);
+}
+
+/* Cell c's map entries as of now, into out[n] (may be the map itself). */
+static void
+map_cell_now (const cs_classifier *cls, int c, float *out)
+{
+  const float *m = cls->map + (size_t) c * cls->n;
+  const uint64_t k = cls->map_clock - cls->map_stamp[c];
+  const float uni = 1.0f / cls->n, f = k ? decay_factor (cls, k) : 1.0f;
+  for (int l = 0; l < cls->n; l++)
+    out[l] = k ? uni + f * (m[l] - uni) : m[l];
+}
+
+/* Brings cell c up to date (its pending decay steps applied). */
+static inline void
+map_cell_update (cs_classifier *cls, int c)
+{
+  if (cls->map_stamp[c] != cls->map_clock) {
+    map_cell_now (cls, c, cls->map + (size_t) c * cls->n);
+    cls->map_stamp[c] = cls->map_clock;
+  }
 }
 
 static void
 free_map (cs_classifier *cls)
 {
   free (cls->map);
+  free (cls->map_stamp);
+  cls->map_stamp = NULL;
   free (cls->rho);
   free (cls->cell_votes);
   free (cls->zone);
@@ -692,6 +759,7 @@ alloc_map (cs_classifier *cls, int width, int height)
   int cols = (width + cell - 1) / cell, rows = (height + cell - 1) / cell;
   size_t n = (size_t) cols * rows * CS_MODEL_MAX_CONDITIONS;
   cls->map = malloc (n * sizeof (float));
+  cls->map_stamp = malloc ((size_t) cols * rows * sizeof (uint64_t));
   cls->rho = malloc (n * sizeof (float));
   cls->cell_votes = malloc (n * sizeof (int32_t));
   cls->zone = malloc ((size_t) cols * rows);
@@ -703,7 +771,7 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->row_x = malloc (((size_t) width + 8) * sizeof (uint16_t));
   cls->row_idx = malloc (((size_t) width + 8) * sizeof (uint32_t));
   cls->row_col = malloc (((size_t) width + 8) * sizeof (uint32_t));
-  if (!cls->map || !cls->rho || !cls->cell_votes || !cls->zone || !cls->stack
+  if (!cls->map || !cls->map_stamp || !cls->rho || !cls->cell_votes || !cls->zone || !cls->stack
       || !cls->fc_cell || !cls->fc_bin || !cls->xcell || !cls->row_x || !cls->row_idx
       || !cls->row_col) {
     free_map (cls);
@@ -772,6 +840,8 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
   if (!cls)
     return CS_ERR_NOMEM;
   cls->cfg = *cfg;
+  for (int k = 0; k < DECAY_POW_N; k++)
+    cls->decay_pow[k] = (float) pow (1.0 - cfg->map_decay, k);
   cs_status st = prepare_model (cls, model);
   if (st != CS_OK) {
     free (cls);
@@ -829,7 +899,7 @@ cs_classifier_destroy (cs_classifier *cls)
   if (!cls)
     return;
   free (cls->cand_bits);
-  free (cls->cand_index);
+  free (cls->cand_rank);
   free (cls->cand);
   free (cls->seen);
   free (cls->pf);
@@ -871,6 +941,7 @@ typedef struct {
   long n_cand, n_target;
   int overflow;      /* the candidate buffer was too small: skip the bg update */
   int collect;       /* list this call's colours for the next call's prefetch */
+  double sx, sy, sxx, syy, sxy;  /* sums over the target pixels (frame coordinates) */
 } frame_ctx;
 
 #if CS_HAVE_AVX2_PATH
@@ -881,7 +952,7 @@ typedef struct {
  * word idx>>5 on this little-endian target. */
 __attribute__ ((target ("avx2"))) static int
 phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
-    const uint32_t *bits32, const uint32_t *cidx, const uint32_t *pack_lut,
+    const uint32_t *bits32, const uint32_t *rank, const uint32_t *pack_lut,
     uint16_t *xs, uint32_t *ids, uint32_t *cols, int *done)
 {
   const int shift = 8 - bits;
@@ -896,6 +967,11 @@ phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
   const __m256i iota = _mm256_setr_epi32 (0, 1, 2, 3, 4, 5, 6, 7);
   const __m256i lut_sh = _mm256_setr_epi32 (0, 3, 6, 9, 12, 15, 18, 21);
   const __m256i seven = _mm256_set1_epi32 (7);
+  /* per-byte popcount of a nibble, for the rank's popcount of 32-bit lanes */
+  const __m256i nib = _mm256_setr_epi8 (0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4,
+      0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4);
+  const __m256i low4 = _mm256_set1_epi8 (0x0f);
+  const __m256i ones8 = _mm256_set1_epi8 (1), ones16 = _mm256_set1_epi16 (1);
   int m = 0, x = 0;
   /* bpp 3 reads 16 bytes at 3x + 12: stay 10 pixels from the row end */
   const int lim = bpp == 3 ? w - 10 : w - 8;
@@ -913,16 +989,22 @@ phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
     __m256i b = _mm256_and_si256 (_mm256_srl_epi32 (v, cbb), lm);
     __m256i idx = _mm256_or_si256 (_mm256_or_si256 (_mm256_sll_epi32 (r, sr),
             _mm256_sll_epi32 (g, sg)), b);
-    __m256i word = _mm256_i32gather_epi32 ((const int *) bits32,
-        _mm256_srli_epi32 (idx, 5), 4);
-    __m256i bit = _mm256_and_si256 (_mm256_srlv_epi32 (word,
-            _mm256_and_si256 (idx, m31)), one);
+    const __m256i wi = _mm256_srli_epi32 (idx, 5), sh = _mm256_and_si256 (idx, m31);
+    __m256i word = _mm256_i32gather_epi32 ((const int *) bits32, wi, 4);
+    __m256i bit = _mm256_and_si256 (_mm256_srlv_epi32 (word, sh), one);
     int msk = _mm256_movemask_ps (_mm256_castsi256_ps (_mm256_slli_epi32 (bit, 31)));
     if (msk) {
-      /* the candidates' table entries, fetched together (one more gather) */
+      /* the candidates' numbers: rank of their word (one more gather, from a table
+       * as small as the bit table) plus the popcount of the bits below them */
       __m256i sel = _mm256_cmpeq_epi32 (bit, one);
-      __m256i ci = _mm256_mask_i32gather_epi32 (_mm256_setzero_si256 (),
-          (const int *) cidx, idx, sel, 4);
+      const __m256i below = _mm256_and_si256 (word, _mm256_sub_epi32 (_mm256_sllv_epi32 (
+                  one, sh), one));
+      const __m256i pc8 = _mm256_add_epi8 (_mm256_shuffle_epi8 (nib, _mm256_and_si256 (
+                  below, low4)), _mm256_shuffle_epi8 (nib, _mm256_and_si256 (
+                  _mm256_srli_epi16 (below, 4), low4)));
+      const __m256i pc = _mm256_madd_epi16 (_mm256_maddubs_epi16 (pc8, ones8), ones16);
+      __m256i ci = _mm256_add_epi32 (_mm256_mask_i32gather_epi32 (_mm256_setzero_si256 (),
+              (const int *) rank, wi, sel, 4), pc);
       /* left-pack the candidate lanes (no branch on which lanes they are: the
        * bit gather may miss the cache, and a mispredicted per-lane loop would
        * wait for it) and store 8; only popcount(msk) of them are kept */
@@ -978,14 +1060,17 @@ lanes_to_bytes (__m256i v)
  * Returns the number of candidates done (a multiple of 8, the caller finishes the
  * rest) and adds the target pixels to *nt. */
 __attribute__ ((target ("avx2"))) static inline __attribute__ ((always_inline)) int
-phase2_avx2_k (const row_ctx *rc, int m, long *nt, const int K)
+phase2_avx2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, const int K)
 {
+  __m256i acc_x = _mm256_setzero_si256 ();           /* Σ x of target lanes, per lane */
+  __m256i acc_xx0 = _mm256_setzero_si256 (), acc_xx1 = _mm256_setzero_si256 ();
   const int *const cw = (const int *) rc->cand;
   const __m256 p_o = _mm256_set1_ps (rc->p_o), thr = _mm256_set1_ps (rc->thr);
   const __m256 bg_a = _mm256_set1_ps (rc->bg_a), bg_b = _mm256_set1_ps (rc->bg_b);
   const __m256 c255 = _mm256_set1_ps (255.0f), half = _mm256_set1_ps (0.5f);
   const __m256i nv = _mm256_set1_epi32 (rc->n), crow = _mm256_set1_epi32 (rc->cell_row);
   const __m256i ff = _mm256_set1_epi32 (0xff), i255 = _mm256_set1_epi32 (255);
+  const __m256i seven = _mm256_set1_epi32 (7);
   const __m256i minus1 = _mm256_set1_epi32 (-1);
   const __m256i x0v = _mm256_set1_epi32 (rc->x0);
   const __m256 inv_cell = _mm256_set1_ps (rc->inv_cell);
@@ -1007,16 +1092,31 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, const int K)
     const __m256i rbase = _mm256_mullo_epi32 (cell, nv);
     const __m256i lpk = _mm256_i32gather_epi32 (cw, _mm256_add_epi32 (id8,
             _mm256_set1_epi32 (4)), 4);
+    /* ρ of the lanes' conditions: when the 8 columns share one map cell (columns
+     * rise along the row, so the first and the last decide) and N_LS ≤ 16, the
+     * cell's ρ row is one or two registers and a lane's value a permute of them;
+     * otherwise a gather. The same float either way. */
+    const int c0 = _mm256_extract_epi32 (cell, 0), c7 = _mm256_extract_epi32 (cell, 7);
+    const int one_cell = c0 == c7 && n <= 16;
+    __m256 rlo = _mm256_setzero_ps (), rhi = _mm256_setzero_ps ();
+    if (one_cell) {
+      rlo = _mm256_loadu_ps (rc->rho + (size_t) c0 * n);
+      if (n > 8)
+        rhi = _mm256_loadu_ps (rc->rho + (size_t) c0 * n + 8);
+    }
+#define RHO_OF(L) (one_cell ? (n > 8 ? _mm256_blendv_ps (_mm256_permutevar8x32_ps (rlo, (L)), \
+            _mm256_permutevar8x32_ps (rhi, (L)), _mm256_castsi256_ps (_mm256_cmpgt_epi32 ((L), \
+                    seven))) : _mm256_permutevar8x32_ps (rlo, (L))) \
+    : _mm256_i32gather_ps (rc->rho, _mm256_add_epi32 (rbase, (L)), 4))
     const __m256i bin = _mm256_i32gather_epi32 (cw, _mm256_add_epi32 (id8,
             _mm256_set1_epi32 (5)), 4);
     const __m256 h = _mm256_i32gather_ps (rc->hist, bin, 4);
     const __m256i l0 = _mm256_and_si256 (lpk, ff);
     const __m256i l1 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 8), ff);
     const __m256 t0 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw, id8, 4),
-        _mm256_i32gather_ps (rc->rho, _mm256_add_epi32 (rbase, l0), 4));
+        RHO_OF (l0));
     const __m256 t1 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
-            _mm256_add_epi32 (id8, _mm256_set1_epi32 (1)), 4),
-        _mm256_i32gather_ps (rc->rho, _mm256_add_epi32 (rbase, l1), 4));
+            _mm256_add_epi32 (id8, _mm256_set1_epi32 (1)), 4), RHO_OF (l1));
     /* branch-free max, ties to the lower slot, as the scalar loop */
     const __m256 g01 = _mm256_cmp_ps (t1, t0, _CMP_GT_OQ);
     __m256 best = _mm256_blendv_ps (t0, t1, g01);
@@ -1026,11 +1126,9 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, const int K)
       const __m256i l2 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 16), ff);
       const __m256i l3 = _mm256_srli_epi32 (lpk, 24);
       const __m256 t2 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
-              _mm256_add_epi32 (id8, _mm256_set1_epi32 (2)), 4),
-          _mm256_i32gather_ps (rc->rho, _mm256_add_epi32 (rbase, l2), 4));
+              _mm256_add_epi32 (id8, _mm256_set1_epi32 (2)), 4), RHO_OF (l2));
       const __m256 t3 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
-              _mm256_add_epi32 (id8, _mm256_set1_epi32 (3)), 4),
-          _mm256_i32gather_ps (rc->rho, _mm256_add_epi32 (rbase, l3), 4));
+              _mm256_add_epi32 (id8, _mm256_set1_epi32 (3)), 4), RHO_OF (l3));
       const __m256 g23 = _mm256_cmp_ps (t3, t2, _CMP_GT_OQ);
       const __m256 b23 = _mm256_blendv_ps (t2, t3, g23);
       const __m256 l23 = _mm256_blendv_ps (_mm256_castsi256_ps (l2),
@@ -1052,9 +1150,15 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, const int K)
     }
     const int tm = _mm256_movemask_ps (ist);
     ntl += __builtin_popcount ((unsigned) tm);
+    /* moments: the target lanes' columns (row-relative, < 2^16: the per-lane Σx of a
+     * row stays below 2^31) and their squares in 64 bits */
+    const __m256i xt = _mm256_and_si256 (xv, _mm256_castps_si256 (ist));
+    acc_x = _mm256_add_epi32 (acc_x, xt);
+    acc_xx0 = _mm256_add_epi64 (acc_xx0, _mm256_mul_epu32 (xt, xt));
+    const __m256i xo = _mm256_srli_epi64 (xt, 32);
+    acc_xx1 = _mm256_add_epi64 (acc_xx1, _mm256_mul_epu32 (xo, xo));
     /* votes of the target lanes into their (cell, l̂) slots */
     const __m256i blt = _mm256_blendv_epi8 (minus1, bl, _mm256_castps_si256 (ist));
-    const int c0 = _mm256_extract_epi32 (cell, 0), c7 = _mm256_extract_epi32 (cell, 7);
     if (tm && c0 == c7) {
       /* one cell (the common case): count the target lanes per condition */
       int32_t *vc = votes + (size_t) c0 * n;
@@ -1104,14 +1208,25 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, const int K)
       }
     }
   }
+#undef RHO_OF
   *nt += ntl;
+  int32_t lx[8];
+  int64_t lxx[8];
+  _mm256_storeu_si256 ((__m256i *) lx, acc_x);
+  _mm256_storeu_si256 ((__m256i *) lxx, acc_xx0);
+  _mm256_storeu_si256 ((__m256i *) (lxx + 4), acc_xx1);
+  for (int j = 0; j < 8; j++) {
+    *sx += lx[j];
+    *sxx += lxx[j];
+  }
   return i;
 }
 
 __attribute__ ((target ("avx2"))) static int
-phase2_avx2 (const row_ctx *rc, int m, long *nt)
+phase2_avx2 (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx)
 {
-  return rc->n <= 2 ? phase2_avx2_k (rc, m, nt, 2) : phase2_avx2_k (rc, m, nt, TOP_K);
+  return rc->n <= 2 ? phase2_avx2_k (rc, m, nt, sx, sxx, 2)
+      : phase2_avx2_k (rc, m, nt, sx, sxx, TOP_K);
 }
 #endif
 
@@ -1133,7 +1248,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
 #if CS_HAVE_AVX2_PATH
   if (cls->avx2) {
     m = phase1_avx2 (p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb,
-        cls->cand_index, cls->pack_lut, xs, ids, cls->row_col, &x);
+        cls->cand_rank, cls->pack_lut, xs, ids, cls->row_col, &x);
     p += (size_t) x * bpp;
     m_vec = m;
   }
@@ -1149,7 +1264,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
     return;
   for (int i = m_vec; i < m; i++) {
     cls->row_col[i] = ids[i];
-    ids[i] = cls->cand_index[ids[i]];
+    ids[i] = cand_id (cb, cls->cand_rank, ids[i]);
   }
   if (fc->n_cand + m > cls->fc_cap)
     fc->overflow = 1;
@@ -1164,13 +1279,14 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   int32_t *const votes = cls->cell_votes;
   uint32_t *const fcell = cls->fc_cell + fc->n_cand, *const fbin = cls->fc_bin + fc->n_cand;
   long nt = 0;
+  int64_t sx = 0, sxx = 0;     /* Σ x, Σ x² of the row's target pixels (row-relative) */
   int i0 = 0;                  /* candidates done by the AVX2 phase 2 */
 #if CS_HAVE_AVX2_PATH
   if (cls->avx2 && m >= 8) {
     const row_ctx rc = { cand, ids, xs, rho_base, hist, votes, fcell, fbin, prob,
       mask, light, cell_row, n, store_fc, p_o, thr, bg_a, bg_b, x0,
       1.0f / (float) cls->cfg.map_cell };
-    i0 = phase2_avx2 (&rc, m, &nt);
+    i0 = phase2_avx2 (&rc, m, &nt, &sx, &sxx);
   }
 #endif
   int vslot = -1, vrun = 0;    /* run-length of votes into one (cell, l) slot */
@@ -1209,6 +1325,8 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
     }
     vrun += is_t;
     nt += is_t;
+    sx += xi & -is_t;
+    sxx += (int64_t) (xi & -is_t) * xi;
     if (prob)
       prob[xi] = pq;
     if (mask)
@@ -1238,6 +1356,15 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   }
   fc->n_cand += m;
   fc->n_target += nt;
+  if (nt) {
+    /* to frame coordinates: x = x0 + xr */
+    const double n_t = (double) nt, fx = (double) sx + n_t * x0;
+    fc->sx += fx;
+    fc->sxx += (double) sxx + 2.0 * x0 * (double) sx + n_t * x0 * (double) x0;
+    fc->sy += n_t * y;
+    fc->syy += n_t * y * (double) y;
+    fc->sxy += fx * y;
+  }
 }
 
 /* Pixels of cell k inside roi. */
@@ -1530,7 +1657,7 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
       return st;
     cs_classifier_reset (cls);
   }
-  const int n = cls->n, ncells = cls->cols * cls->rows;
+  const int n = cls->n;
   const cell_range g = roi_cells (cls, roi);
   const long npix = (long) roi.width * roi.height;
   const double f = cls->cfg.p_o_floor;
@@ -1547,6 +1674,7 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
    * the cells of the roi (only they are read); their votes start at 0 */
   for (int row = g.r0; row <= g.r1; row++) {
     for (int c = row * cls->cols + g.c0; c <= row * cls->cols + g.c1; c++) {
+      map_cell_update (cls, c);
       float *m = cls->map + (size_t) c * n, *r = cls->rho + (size_t) c * n;
       float mx = 0;
       for (int l = 0; l < n; l++) {
@@ -1567,7 +1695,7 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
   for (int k = 0; k < cls->n_pf; k++) {
     const pf_entry *q = &cls->pf[k];
     __builtin_prefetch (&cls->cand_bits[q->colour >> 6]);
-    __builtin_prefetch (&cls->cand_index[q->colour]);
+    __builtin_prefetch (&cls->cand_rank[q->colour >> 5]);
     __builtin_prefetch (&cls->cand[q->id]);
     __builtin_prefetch (&cls->hist[q->bin]);
     cls->seen[q->id >> 6] &= ~((uint64_t) 1 << (q->id & 63));  /* the list empties */
@@ -1597,10 +1725,11 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
 
   update_background (cls, &fc, roi);
 
-  /* illumination map: voting in cells with target pixels, then decay (sec. 2.2.2) */
+  /* illumination map: voting in cells with target pixels, then decay (sec. 2.2.2);
+   * the roi's cells are current (updated above), the decay is one more step of the
+   * clock for every cell (map_cell_now) */
   long votes[CS_MODEL_MAX_CONDITIONS] = { 0 };
-  float eta = (float) cls->cfg.map_rate, dec = (float) cls->cfg.map_decay;
-  float uni = 1.0f / n;
+  float eta = (float) cls->cfg.map_rate;
   for (int row = g.r0; row <= g.r1; row++)
     for (int c = row * cls->cols + g.c0; c <= row * cls->cols + g.c1; c++) {
       float *m = cls->map + (size_t) c * n;
@@ -1614,12 +1743,8 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
         for (int l = 0; l < n; l++)
           m[l] = (1 - eta) * m[l] + eta * (float) v[l] / (float) V;
     }
-  if (dec > 0)
-    for (int c = 0; c < ncells; c++) {
-      float *m = cls->map + (size_t) c * n;
-      for (int l = 0; l < n; l++)
-        m[l] = (1 - dec) * m[l] + dec * uni;
-    }
+  if (cls->cfg.map_decay > 0)
+    cls->map_clock++;
 
   /* target prior for the next frame (for a window of this size; the next call
    * rescales it to its own window), with its floor (never stuck at 0) */
@@ -1646,6 +1771,17 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
       }
     }
     stats->roi = roi;
+    stats->target_cx = stats->target_cy = NAN;
+    stats->target_var_x = stats->target_var_y = stats->target_cov_xy = NAN;
+    if (fc.n_target > 0) {
+      const double nt = (double) fc.n_target;
+      const double cx = fc.sx / nt, cy = fc.sy / nt;
+      stats->target_cx = cx;
+      stats->target_cy = cy;
+      stats->target_var_x = fmax (fc.sxx / nt - cx * cx, 0.0);
+      stats->target_var_y = fmax (fc.syy / nt - cy * cy, 0.0);
+      stats->target_cov_xy = fc.sxy / nt - cx * cy;
+    }
   }
   return CS_OK;
 }
@@ -1674,6 +1810,8 @@ cs_classifier_shift_map (cs_classifier *cls, double dx, double dy)
   cls->acc_dx -= (double) sx * cell;
   cls->acc_dy -= (double) sy * cell;
   int cols = cls->cols, rows = cls->rows;
+  for (int c = 0; c < cols * rows; c++)
+    map_cell_update (cls, c);   /* all current: the cells move, their stamps do not */
   float *tmp = cls->rho;   /* scratch: ρ is recomputed at every run */
   float uni = 1.0f / n;
   for (int r = 0; r < rows; r++)
@@ -1714,7 +1852,8 @@ cs_classifier_get_map (const cs_classifier *cls, float *out, size_t n_out)
   size_t need = (size_t) cls->cols * cls->rows * cls->n;
   if (!out || n_out < need)
     return CS_ERR_ARG;
-  memcpy (out, cls->map, need * sizeof (float));
+  for (int c = 0; c < cls->cols * cls->rows; c++)
+    map_cell_now (cls, c, out + (size_t) c * cls->n);
   return CS_OK;
 }
 
@@ -1728,7 +1867,7 @@ cs_classifier_map_at (const cs_classifier *cls, int x, int y, float *p)
   x = x < 0 ? 0 : x >= cls->width ? cls->width - 1 : x;
   y = y < 0 ? 0 : y >= cls->height ? cls->height - 1 : y;
   int c = (y / cls->cfg.map_cell) * cls->cols + x / cls->cfg.map_cell;
-  memcpy (p, cls->map + (size_t) c * cls->n, (size_t) cls->n * sizeof (float));
+  map_cell_now (cls, c, p);
   return CS_OK;
 }
 

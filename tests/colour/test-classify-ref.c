@@ -250,6 +250,31 @@ START_TEST (test_first_frame_matches_reference)
 }
 END_TEST
 
+/* The target moments of the statistics are those of the mask (computed here in
+ * a second pass, in doubles): centroid and central second moments. */
+static void
+check_moments (const cs_classify_stats *st, const uint8_t *mask, int stride)
+{
+  double n = 0, sx = 0, sy = 0, sxx = 0, syy = 0, sxy = 0;
+  for (int y = st->roi.y; y < st->roi.y + st->roi.height; y++)
+    for (int x = st->roi.x; x < st->roi.x + st->roi.width; x++)
+      if (mask[(size_t) y * stride + x]) {
+        n++; sx += x; sy += y; sxx += (double) x * x; syy += (double) y * y;
+        sxy += (double) x * y;
+      }
+  ck_assert_int_eq ((long) n, st->n_target);
+  if (n == 0) {
+    ck_assert (isnan (st->target_cx) && isnan (st->target_var_x));
+    return;
+  }
+  const double cx = sx / n, cy = sy / n;
+  ck_assert_msg (fabs (st->target_cx - cx) < 1e-9 && fabs (st->target_cy - cy) < 1e-9,
+      "centroid (%.6f, %.6f) vs mask (%.6f, %.6f)", st->target_cx, st->target_cy, cx, cy);
+  ck_assert (fabs (st->target_var_x - (sxx / n - cx * cx)) < 1e-6);
+  ck_assert (fabs (st->target_var_y - (syy / n - cy * cy)) < 1e-6);
+  ck_assert (fabs (st->target_cov_xy - (sxy / n - cx * cy)) < 1e-6);
+}
+
 /* A sequence (background learning, map voting and shifts, p(o) from the previous
  * frame, windows that move and change size, the frame-to-frame prefetch list): the
  * AVX2 and the scalar path give identical outputs, statistics and maps. */
@@ -286,6 +311,7 @@ START_TEST (test_avx2_and_scalar_paths_identical)
       ck_assert_msg (memcmp (&a, &b, sizeof a) == 0, "n=%d frame %d: outputs differ",
           n_cond[ci], k);
       ck_assert (memcmp (&sa, &sb, sizeof sa) == 0);
+      check_moments (&sa, a.mask, W);
       total_target += sa.n_target;
       float ma[(W / 16) * (H / 16) * CS_MODEL_MAX_CONDITIONS];
       float mb[(W / 16) * (H / 16) * CS_MODEL_MAX_CONDITIONS];

@@ -409,6 +409,28 @@ START_TEST (test_map_voting_decay_shift)
     double want = 1.0 / N_LIGHTS + (before[l] - 1.0 / N_LIGHTS) * kdec;
     ck_assert_msg (fabs (after[l] - want) < 1e-4, "l %d: %g vs %g", l, after[l], want);
   }
+  /* cells outside a call's roi decay all the same, as if every cell decayed every
+   * call (the classifier brings a cell up to date when it is read): 30 windowed calls
+   * on a corner, then one full frame that reads the cell itself */
+  cs_classifier_map_at (cls, cx + cell, cy, before);
+  const cs_image blank = frame_image (f);
+  const cs_rect corner = { 0, 0, cell, cell };
+  for (int k = 0; k < 30; k++)
+    ck_assert_int_eq (cs_classifier_run (cls, &blank, corner, NULL, NULL, NULL, W, NULL),
+        CS_OK);
+  cs_classifier_map_at (cls, cx + cell, cy, after);
+  for (int l = 0; l < N_LIGHTS; l++) {
+    double want = 1.0 / N_LIGHTS + (before[l] - 1.0 / N_LIGHTS) * pow (1.0 - cfg.map_decay,
+        30);
+    ck_assert_msg (fabs (after[l] - want) < 1e-5, "roi: l %d: %g vs %g", l, after[l], want);
+  }
+  run_f1 (cls, f, NULL);
+  cs_classifier_map_at (cls, cx + cell, cy, after);
+  for (int l = 0; l < N_LIGHTS; l++) {
+    double want = 1.0 / N_LIGHTS + (before[l] - 1.0 / N_LIGHTS) * pow (1.0 - cfg.map_decay,
+        31);
+    ck_assert_msg (fabs (after[l] - want) < 1e-5, "full: l %d: %g vs %g", l, after[l], want);
+  }
   /* a huge shift (a bogus feedback event) empties the map, without the signed
    * overflow it used to cause in the cell arithmetic (UBSan) */
   ck_assert (fabs (after[0] - 1.0 / N_LIGHTS) > 1e-3);   /* not uniform yet */
