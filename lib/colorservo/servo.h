@@ -80,6 +80,10 @@
  *   The PI integrator is then preconditioned on the estimated target
  *   rate ω̂_t (the rate that keeps the target centred), not on the last phase-2
  *   command, so an oscillating feedback does not hand its swing over to the PI.
+ *   In either phase, a loss longer than lost_frames starts the loop over from rest:
+ *   the target estimator re-initialises and the PI integrator is cleared (it held
+ *   the target rate of before the loss; wound up against a limit it would turn the
+ *   head away from a target found again on the other side).
  * Loop delay (phase 1; delay.h). Under load the delay from a command to its measured
  *   effect grew to ~6 frames in the main job and the PI (kp 5, ki 6) swung: for a
  *   rate-commanded (integrating) head L(s) = (kp·s + ki)·e^(−sθ)/s², crossover

@@ -613,8 +613,14 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       target_predict (ax, T);
     if (ax->obs_valid)
       cs_kalman_predict (ax->obs, ax->ufbh[ax->model_delay - 1]);
-    if (ax->lost > c->lost_frames)
+    if (ax->lost > c->lost_frames) {
+      /* a loss this long starts the loop over from rest: the target filter, and the
+       * PI's integrator, which holds the target rate of before the loss (a stale
+       * rate, wound up against the limits, would drive the head away from a target
+       * found again on the other side: elements/stress caught it) */
       ax->tgt_init = false;
+      cs_pi_reset (&ax->pi);
+    }
   }
 
   /* 2. gain for the current model and period (eq. 39–45) */

@@ -300,6 +300,50 @@ START_TEST (test_lost_fallback)
 }
 END_TEST
 
+/* After a loss longer than lost_frames the PI starts from rest: its integrator,
+ * wound up by a target far on one side with the head unable to follow (no plant:
+ * the target never moves in the image), must not drive the head the wrong way when
+ * the target is found again on the other side. */
+START_TEST (test_lost_resets_integrator)
+{
+  cs_servo_config sc;
+  cs_servo_config_default (&sc);
+  cs_servo_axis *ax;
+  ck_assert_int_eq (cs_servo_axis_create (&sc, &ax), CS_OK);
+  cs_servo_output o;
+  int k = 0;
+  for (; k < 120; k++) {            /* far right, the head "stuck": winds up */
+    cs_servo_input in = { 20.0, true, 0.0, true, T };
+    ck_assert_int_eq (cs_servo_axis_step (ax, &in, &o), CS_OK);
+  }
+  ck_assert (o.rate > 0);
+  for (int j = 0; j <= sc.lost_frames; j++, k++) {
+    cs_servo_input in = { 0.0, false, 0.0, true, T };
+    ck_assert_int_eq (cs_servo_axis_step (ax, &in, &o), CS_OK);
+  }
+  /* found again, a little to the left: every command turns left */
+  for (int j = 0; j < 10; j++, k++) {
+    cs_servo_input in = { -3.0, true, 0.0, true, T };
+    ck_assert_int_eq (cs_servo_axis_step (ax, &in, &o), CS_OK);
+    ck_assert_msg (o.rate < 0, "frame %d after the loss: rate %+.2f deg/s", j, o.rate);
+  }
+  /* a loss shorter than lost_frames keeps it (the target may reappear where it went) */
+  for (int j = 0; j < 60; j++, k++) {
+    cs_servo_input in = { 20.0, true, 0.0, true, T };
+    ck_assert_int_eq (cs_servo_axis_step (ax, &in, &o), CS_OK);
+  }
+  const double before = o.rate;
+  for (int j = 0; j < sc.lost_frames - 1; j++, k++) {
+    cs_servo_input in = { 0.0, false, 0.0, true, T };
+    ck_assert_int_eq (cs_servo_axis_step (ax, &in, &o), CS_OK);
+  }
+  cs_servo_input in = { 20.0, true, 0.0, true, T };
+  ck_assert_int_eq (cs_servo_axis_step (ax, &in, &o), CS_OK);
+  ck_assert_msg (o.rate > 0.5 * before, "short loss: %+.2f, before %+.2f", o.rate, before);
+  cs_servo_axis_destroy (ax);
+}
+END_TEST
+
 START_TEST (test_static_axis_spike)
 {
   /* An axis whose target hardly moves (tilt on a horizontal pass-by) gives the
@@ -1000,6 +1044,7 @@ main (void)
   tcase_add_test (tc, test_limits_hold);
   tcase_add_test (tc, test_never_nan);
   tcase_add_test (tc, test_lost_fallback);
+  tcase_add_test (tc, test_lost_resets_integrator);
   tcase_add_test (tc, test_static_axis_spike);
   tcase_add_test (tc, test_live_config);
   tcase_add_test (tc, test_bad_config);

@@ -486,6 +486,34 @@ drain_commands (GstHarness * hc, cs_ptcmd * last)
   return n;
 }
 
+/* Pulls (waits for) the command of the frame with this pts, dropping older ones: the
+ * control pad's task may still hold commands of the stress when the check starts
+ * (under load they arrive after any drain), and taking those for this frame's would
+ * test the wrong frames. */
+static void
+pull_command_for (GstHarness * hc, GstClockTime pts, cs_ptcmd * c)
+{
+  for (guint i = 0; i < 100000; i++) {
+    GstBuffer *b = gst_harness_pull (hc);
+    fail_unless (b != NULL, "no command for the frame at %" GST_TIME_FORMAT,
+        GST_TIME_ARGS (pts));
+    const GstClockTime bp = GST_BUFFER_PTS (b);
+    if (bp == pts) {
+      GstMapInfo map;
+      fail_unless (gst_buffer_map (b, &map, GST_MAP_READ));
+      fail_unless_equals_int (cs_ptcmd_parse ((const char *) map.data, map.size, c), CS_OK);
+      gst_buffer_unmap (b, &map);
+      gst_buffer_unref (b);
+      return;
+    }
+    fail_unless (!GST_CLOCK_TIME_IS_VALID (bp) || bp < pts,
+        "command at %" GST_TIME_FORMAT " after the frame at %" GST_TIME_FORMAT,
+        GST_TIME_ARGS (bp), GST_TIME_ARGS (pts));
+    gst_buffer_unref (b);
+  }
+  fail ("the command of the frame at %" GST_TIME_FORMAT " never came", GST_TIME_ARGS (pts));
+}
+
 GST_START_TEST (test_targetservo)
 {
   GstElement *e = gst_element_factory_make ("targetservo", NULL);
@@ -519,27 +547,19 @@ GST_START_TEST (test_targetservo)
    * (init-frames >= 10), where a target far right makes the head pan right */
   g_object_set (h->element, "mode", 0, "command", 0, "lost-frames", 5, "init-frames", 45,
       NULL);
-  /* commands leave from the control pad's own task: let it send what is queued, then
-   * pull (wait for) the one command of each frame */
-  g_usleep (100 * 1000);
-  drain_commands (hc, &c);
+  /* commands leave from the control pad's own task, which may still hold some of the
+   * stress: each frame's command is found by its pts */
   for (guint k = 0; k < 8; k++, n++) {
     gst_harness_push (h, frame_with_target (n, 0, 0, TRUE));
     gst_buffer_unref (gst_harness_pull (h));
-    gst_buffer_unref (gst_harness_pull (hc));
+    pull_command_for (hc, n * GST_SECOND / 30, &c);
   }
   guint right = 0;
   for (guint k = 0; k < 10; k++, n++) {
     gst_harness_push (h, frame_with_target (n, 600, 240, FALSE));
     gst_buffer_unref (gst_harness_pull (h));
-    GstBuffer *b = gst_harness_pull (hc);
-    fail_unless (b != NULL);
-    GstMapInfo map;
-    fail_unless (gst_buffer_map (b, &map, GST_MAP_READ));
-    fail_unless_equals_int (cs_ptcmd_parse ((const char *) map.data, map.size, &c), CS_OK);
-    gst_buffer_unmap (b, &map);
-    gst_buffer_unref (b);
-    GST_INFO ("after the stress: mode %d pan rate %.2f", c.mode, c.pan_rate);
+    pull_command_for (hc, n * GST_SECOND / 30, &c);
+    GST_INFO ("after the stress: mode %d pan %.2f rate %.2f", c.mode, c.pan, c.pan_rate);
     if (k >= 5)
       right += c.mode == CS_PTCMD_VEL && c.pan_rate > 0;
   }
