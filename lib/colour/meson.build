@@ -3,5 +3,8 @@
 #              fixed HSV-threshold baseline
 # classify.c — per-pixel MAP over lighting conditions (eq. 10–12), illumination map,
 #              target prior, background histogram, quantised-RGB candidate table
-lib_sources += files('colour.c', 'classify.c')
-lib_headers += files('../colorservo/colour.h', '../colorservo/classify.h')
+# noise.c    — sensor-noise estimate (σ at code 128, exponent) from flat areas, for
+#              the classifier's noise_sigma / noise_exponent
+lib_sources += files('colour.c', 'classify.c', 'noise.c')
+lib_headers += files('../colorservo/colour.h', '../colorservo/classify.h',
+  '../colorservo/noise.h')

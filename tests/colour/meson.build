@@ -22,3 +22,9 @@ test('colour/robocup', executable('test-colour-robocup', 'robocup.c', 'imgload.c
 test('colour/classify-ref', executable('test-colour-classify-ref', 'test-classify-ref.c',
     colour_helpers, dependencies : colour_test_deps, include_directories : unit_inc),
   env : test_env, suite : 'colour', timeout : 60)
+
+# The sensor-noise estimate (noise.h) on synth scenes with known noise, its refusals
+# and its cost on a 640×480 frame.
+test('colour/noise', executable('test-colour-noise', 'test-noise.c',
+    dependencies : colour_test_deps, include_directories : unit_inc),
+  env : test_env, suite : 'colour', timeout : 120)
