@@ -20,7 +20,8 @@
  *     from a first, unselected pass over the same frame (per level bin, robust).
  *   - The level of a sample is the mean of the two test pixels beside its centre
  *     (again not its own pixels). Samples whose 3×3 neighbourhood touches 0 or 255
- *     (clipped) are skipped, and so are bins whose level lies within 3 σ of either.
+ *     (clipped) are skipped, and so are bins whose level lies within 3 σ of either
+ *     or outside [fit_lo, fit_hi].
  *   - Per level bin (`bin_width` codes wide, the three channels pooled), a robust
  *     spread σ_b = 1.4826 · median|s| / √6 (MAD about 0; the median of the integer
  *     histogram interpolated within its unit cells).
@@ -58,6 +59,10 @@ typedef struct {
                           it the exponent is not determined */
   double flat_k;       /* flatness threshold in noise standard deviations of each
                           test statistic, > 0 (default 2.5) */
+  double fit_lo, fit_hi; /* levels a fitted bin's mean must lie in, 0 ≤ fit_lo <
+                          fit_hi ≤ 255 (default 16, 240): a camera's black-level
+                          offset and highlight knee bend the extremes even where
+                          the codes are not clipped */
 } cs_noise_config;
 
 void cs_noise_config_default (cs_noise_config *cfg);

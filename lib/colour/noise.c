@@ -36,6 +36,8 @@ cs_noise_config_default (cs_noise_config *cfg)
   cfg->min_bins = 3;
   cfg->min_span = 2.0;
   cfg->flat_k = 2.5;
+  cfg->fit_lo = 16;
+  cfg->fit_hi = 240;
 }
 
 static bool
@@ -44,7 +46,8 @@ config_ok (const cs_noise_config *c)
   return c->bin_width >= 4 && c->bin_width <= 64 && c->min_bin_count >= 10
       && c->min_bins >= 3 && c->min_bins <= CS_NOISE_MAX_BINS
       && isfinite (c->min_span) && c->min_span >= 1.0
-      && isfinite (c->flat_k) && c->flat_k > 0.0;
+      && isfinite (c->flat_k) && c->flat_k > 0.0
+      && c->fit_lo >= 0 && c->fit_lo < c->fit_hi && c->fit_hi <= 255;
 }
 
 cs_status
@@ -248,6 +251,7 @@ cs_noise_estimate (const cs_noise_est *e, cs_noise_result *out)
     /* enough samples, and the level far enough from 0 and 255 for the noise not to
      * be clipped (the clipped neighbourhoods were skipped, which truncates there) */
     if (n >= e->cfg.min_bin_count && bin->sigma > 0
+        && bin->level >= e->cfg.fit_lo && bin->level <= e->cfg.fit_hi
         && bin->level - 3 * bin->sigma > 0 && bin->level + 3 * bin->sigma < 255) {
       bin->used = true;
       u[m] = log (bin->level / 128.0);

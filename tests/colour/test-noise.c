@@ -303,8 +303,8 @@ START_TEST (test_bad_args)
   cs_noise_config c;
   cs_noise_config_default (&c);
   ck_assert_int_eq (cs_noise_create (&c, NULL), CS_ERR_ARG);
-  cs_noise_config bad[6];
-  for (int i = 0; i < 6; i++)
+  cs_noise_config bad[9];
+  for (int i = 0; i < 9; i++)
     bad[i] = c;
   bad[0].bin_width = 3;
   bad[1].bin_width = 65;
@@ -312,7 +312,10 @@ START_TEST (test_bad_args)
   bad[3].min_bins = 2;
   bad[4].min_span = NAN;
   bad[5].flat_k = 0;
-  for (int i = 0; i < 6; i++) {
+  bad[6].fit_lo = -1;
+  bad[7].fit_hi = 256;
+  bad[8].fit_lo = bad[8].fit_hi = 100;
+  for (int i = 0; i < 9; i++) {
     ck_assert_int_eq (cs_noise_create (&bad[i], &e), CS_ERR_ARG);
     ck_assert_ptr_null (e);
   }
