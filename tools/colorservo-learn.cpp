@@ -3,7 +3,8 @@
  * it as a .csm model file (lib/model/FORMAT.md).
  *
  * C++ only for OpenCV's VideoCapture/imread/glob; the learning is libcolorservo's
- * C API (colorservo/model.h).
+ * C API (colorservo/model.h). It also estimates the camera's sensor noise from the
+ * same frames (colorservo/noise.h) and suggests colorclassify's noise-sigma.
  */
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -13,6 +14,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <memory>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -22,6 +24,7 @@
 #include <vector>
 
 #include "colorservo/model.h"
+#include "colorservo/noise.h"
 #include "labels.h"
 
 namespace {
@@ -68,6 +71,11 @@ usage (FILE *out)
       "  --min-chroma C     skip pixels less saturated than C (0..2, default 0.05)\n"
       "  --seed S           sampling/EM seed (default 1)\n"
       "  --name TEXT        description stored in the model\n"
+      "  --noise-frames N   estimate the camera noise sigma(x) = s * (x/128)^-p from\n"
+      "                     the flat areas of the first N frames (after --step, whole\n"
+      "                     frames, labelled or not; default 50, 0 = off) and print\n"
+      "                     s for colorclassify's noise-sigma (p: classify.h\n"
+      "                     noise_exponent)\n"
       "\n"
       "Output:\n"
       "  -o, --output MODEL the model file to write\n"
@@ -82,6 +90,34 @@ usage (FILE *out)
 }
 
 int verbosity = 1;
+
+/* The camera-noise estimate and the classifier settings it suggests (stdout). */
+void
+print_noise (const cs_noise_est *est)
+{
+  cs_noise_result r;
+  cs_status st = cs_noise_estimate (est, &r);
+  if (st == CS_OK) {
+    printf ("noise: sigma %.2f at code 128, exponent %.2f +- %.2f (from %ld px in %d bins "
+        "of %ld frames, fit rms %.0f %%); use colorclassify noise-sigma=%.2f "
+        "(classify.h noise_exponent=%.2f)\n", r.sigma128, r.exponent, r.exponent_se,
+        r.n_samples, r.n_bins, r.n_frames, 100 * r.rms_log_residual, r.sigma128,
+        r.exponent);
+    if (r.rms_log_residual > 0.2)
+      printf ("noise: warning: the power law fits poorly (fit rms %.0f %% > 20 %%); "
+          "compressed or denoised frames (JPEG, camera noise reduction) hide part of "
+          "the noise: take it as a rough, low figure\n", 100 * r.rms_log_residual);
+  } else {
+    printf ("noise: not estimated (%s: %d level bins of %ld frames with enough flat, "
+        "unclipped area; need 3 spanning a factor 2 in level)\n", cs_strerror (st),
+        r.n_bins, r.n_frames);
+  }
+  if (verbosity >= 2)
+    for (int b = 0; b < r.n_level_bins; b++)
+      if (r.bin[b].count > 0)
+        printf ("  noise bin level %6.1f: sigma %.3f from %ld px%s\n", r.bin[b].level,
+            r.bin[b].sigma, r.bin[b].count, r.bin[b].used ? "" : " (not fitted)");
+}
 
 void
 log_cb (cs_log_level lvl, const char *msg, void *)
@@ -262,7 +298,7 @@ main (int argc, char **argv)
   cs_rect region = {0, 0, 0, 0};
   bool have_region = false;
   std::string labels, output, input, name;
-  int cls = 0, max_frames = 0, step = 1;
+  int cls = 0, max_frames = 0, step = 1, noise_frames = 50;
   double shrink = 0.6;
 
   for (int i = 1; i < argc; i++) {
@@ -301,6 +337,9 @@ main (int argc, char **argv)
     } else if (a == "--frames") {
       const char *v = need ("a count");
       if (!parse_int (v, 1, 100000000, &max_frames)) bad (v);
+    } else if (a == "--noise-frames") {
+      const char *v = need ("N");
+      if (!parse_int (v, 0, 100000000, &noise_frames)) bad (v);
     } else if (a == "--step") {
       const char *v = need ("a count");
       if (!parse_int (v, 1, 100000, &step)) bad (v);
@@ -390,6 +429,15 @@ main (int argc, char **argv)
     fprintf (stderr, "%s: cannot create the learner\n", prog);
     return 1;
   }
+  cs_noise_est *noise_raw = NULL;
+  if (noise_frames > 0 && cs_noise_create (NULL, &noise_raw) != CS_OK) {
+    fprintf (stderr, "%s: cannot create the noise estimator\n", prog);
+    cs_learner_destroy (lr);
+    return 1;
+  }
+  std::unique_ptr<cs_noise_est, void (*) (cs_noise_est *)> noise (noise_raw,
+      cs_noise_destroy);
+  long noise_fed = 0;
   long read = 0, used = 0, skipped = 0, unlabelled = 0;
   bool tty = isatty (STDERR_FILENO) && verbosity == 1;
   cv::Mat frame;
@@ -401,6 +449,11 @@ main (int argc, char **argv)
       fprintf (stderr, "%s: frame %ld is not 8-bit colour\n", prog, read);
       cs_learner_destroy (lr);
       return 2;
+    }
+    if (noise && noise_fed < noise_frames) {
+      cs_image whole = {frame.data, frame.cols, frame.rows, (int) frame.step, CS_PIX_BGR};
+      if (cs_noise_add_frame (noise.get (), &whole) == CS_OK)
+        noise_fed++;
     }
     cs_rect r = region;
     if (!labels.empty ()) {
@@ -474,6 +527,8 @@ main (int argc, char **argv)
     cs_learner_destroy (lr);
     return 2;
   }
+  if (noise && verbosity >= 1)
+    print_noise (noise.get ());
   if (used < cfg.min_frames) {
     fprintf (stderr, "%s: too few usable frames: %ld of the %d needed (--min-frames); "
         "is the region on the target?\n", prog, used, cfg.min_frames);

@@ -4,13 +4,15 @@
 Writes a PNG sequence (an orange ball under two lights, sensor noise, fixed seed)
 and YOLO label files into a temporary directory, runs the tool on it with
 --region and with --labels, checks that the written model loads (--info) with the
-two lighting conditions, and that bad input fails with a clear message.
+two lighting conditions, that the camera-noise estimate matches the frames' noise
+(or is refused with too little data), and that bad input fails with a clear message.
 
 usage: learn_tool.py PATH/TO/colorservo-learn
 """
 import math
 import os
 import random
+import re
 import struct
 import subprocess
 import sys
@@ -103,6 +105,21 @@ def main():
         print(info)
         if "2 lighting conditions" not in info or '"test ball"' not in info:
             sys.exit("FAIL: --info does not show the learned model")
+        # The frames' noise is N(0, 2) after gamma plus the rounding: sigma(x) = 2.02, p = 0.
+        m = re.search(r"noise: sigma ([0-9.]+) at code 128, exponent (-?[0-9.]+).*"
+                      r"use colorclassify noise-sigma=([0-9.]+)", p.stdout)
+        if not m or abs(float(m.group(1)) / math.sqrt(4 + 1 / 12) - 1) > 0.15 \
+                or abs(float(m.group(2))) > 0.2 or m.group(3) != m.group(1):
+            sys.exit("FAIL: noise estimate (true sigma 2.02, exponent 0):\n" + p.stdout)
+        p = run([tool, "--region", "25,17,14,14", "--min-frames", "20", "--noise-frames", "0",
+                 "-o", model, pattern])
+        if "noise:" in p.stdout:
+            sys.exit("FAIL: --noise-frames 0 still estimates the noise:\n" + p.stdout)
+        # One frame of 64x48 is too little: the tool says so instead of guessing.
+        p = run([tool, "--region", "25,17,14,14", "--min-frames", "20", "--noise-frames", "1",
+                 "-o", model, pattern])
+        if "noise: not estimated (not enough data" not in p.stdout:
+            sys.exit("FAIL: one small frame should not give a noise estimate:\n" + p.stdout)
 
         # Directory input + YOLO labels (central 60 % of each box).
         model2 = os.path.join(tmp, "ball2.csm")
@@ -132,6 +149,8 @@ def main():
                     "too few usable frames: 10 of the 30", 1)
         expect_fail([tool, "--region", "25,17,-4,14", "-o", model, pattern], "bad value", 2)
         expect_fail([tool, "--region", "25,17,14,14", "--basis", "0", "-o", model, pattern], "bad value", 2)
+        expect_fail([tool, "--region", "25,17,14,14", "--noise-frames", "-1", "-o", model, pattern],
+                    "bad value", 2)
         expect_fail([tool, "-o", model, pattern], "exactly one of --region and --labels", 2)
         expect_fail([tool, "--region", "1,1,4,4", pattern], "need -o MODEL", 2)
         expect_fail([tool, "--region", "1,1,4,4", "--min-frames", "20", "-o",
