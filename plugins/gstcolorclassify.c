@@ -151,6 +151,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_color_classify_debug);
 #define DEFAULT_PROP_MIN_AREA 20
 #define DEFAULT_PROP_MORPHOLOGY_RADIUS 1
 #define DEFAULT_PROP_NOISE_SIGMA CS_CLASSIFY_NOISE_SIGMA_DEFAULT
+#define DEFAULT_PROP_NOISE_EXPONENT CS_CLASSIFY_NOISE_EXPONENT_DEFAULT
 
 /* A crop's full frame larger than this per side is not believed (full-frame pixel
  * coordinates must stay far from G_MAXINT for the blob and drawing arithmetic). */
@@ -177,6 +178,7 @@ enum
   PROP_MIN_AREA,
   PROP_MORPHOLOGY_RADIUS,
   PROP_NOISE_SIGMA,
+  PROP_NOISE_EXPONENT,
 };
 
 #define VIDEO_CAPS GST_VIDEO_CAPS_MAKE ("{ RGB, BGR, RGBx, BGRx, xRGB, xBGR, RGBA, BGRA }")
@@ -209,6 +211,7 @@ struct _GstColorClassify
   gint min_area;
   gint morphology_radius;
   gdouble noise_sigma;
+  gdouble noise_exponent;
   gboolean tuning_changed;      /* threshold/blob settings to apply */
   gdouble pending_shift_x, pending_shift_y;     /* window feedback, not yet applied */
 
@@ -502,6 +505,7 @@ make_classifier (GstColorClassify * self, gdouble threshold)
   cfg.threshold = CLAMP (threshold, 0.001, 0.999);  /* the classifier wants 0 < t < 1 */
   GST_OBJECT_LOCK (self);
   cfg.noise_sigma = self->noise_sigma;
+  cfg.noise_exponent = self->noise_exponent;
   GST_OBJECT_UNLOCK (self);
   cs_classifier_destroy (self->cls);
   self->cls = NULL;
@@ -1315,12 +1319,22 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
       g_param_spec_double ("noise-sigma", "Sensor noise sigma",
           "Camera noise standard deviation per channel, in 8-bit code values at "
           "mid-grey (code 128); darker values are taken as noisier, "
-          "sigma(x) = noise-sigma * (x/128)^-0.7 (classify.h). It is propagated "
+          "sigma(x) = noise-sigma * (x/128)^-noise-exponent (classify.h). It is propagated "
           "into each colour's l1l2l3 likelihood, so dark, noise-bound colours get "
           "broad likelihoods instead of being rejected. 0 = no noise propagation. "
-          "The default is the simulator's (pantiltsimsrc noise=1). Read when the "
-          "classifier is built (start, end of learning)", 0.0, 64.0,
+          "The default is the simulator's (pantiltsimsrc noise=1); colorservo-learn "
+          "measures a camera's. Read when the classifier is built (start, end of "
+          "learning)", 0.0, 64.0,
           DEFAULT_PROP_NOISE_SIGMA,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_NOISE_EXPONENT,
+      g_param_spec_double ("noise-exponent", "Sensor noise exponent",
+          "How fast the noise grows toward dark codes: sigma(x) = noise-sigma * "
+          "(x/128)^-noise-exponent. A sensor whose noise is constant in linear light "
+          "behind a gamma-2.2 encoding has 1.2, pure shot noise about 0; the default "
+          "0.7 is the simulator's. colorservo-learn measures a camera's (with "
+          "noise-sigma). Read when the classifier is built", 0.0, 2.0,
+          DEFAULT_PROP_NOISE_EXPONENT,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
 
   gst_element_class_set_static_metadata (element_class,
@@ -1364,6 +1378,7 @@ gst_color_classify_init (GstColorClassify * self)
   self->min_area = DEFAULT_PROP_MIN_AREA;
   self->morphology_radius = DEFAULT_PROP_MORPHOLOGY_RADIUS;
   self->noise_sigma = DEFAULT_PROP_NOISE_SIGMA;
+  self->noise_exponent = DEFAULT_PROP_NOISE_EXPONENT;
   self->last = cs_target_lost ();
   /* in place, never passthrough: the meta is added to every buffer */
   gst_base_transform_set_in_place (GST_BASE_TRANSFORM (self), TRUE);
@@ -1422,6 +1437,9 @@ gst_color_classify_set_property (GObject * object, guint prop_id,
       break;
     case PROP_NOISE_SIGMA:
       self->noise_sigma = g_value_get_double (value);
+      break;
+    case PROP_NOISE_EXPONENT:
+      self->noise_exponent = g_value_get_double (value);
       break;
     case PROP_DISPLAY:
       self->display = g_value_get_enum (value);
@@ -1490,6 +1508,9 @@ gst_color_classify_get_property (GObject * object, guint prop_id, GValue * value
       break;
     case PROP_NOISE_SIGMA:
       g_value_set_double (value, self->noise_sigma);
+      break;
+    case PROP_NOISE_EXPONENT:
+      g_value_set_double (value, self->noise_exponent);
       break;
     case PROP_DISPLAY:
       g_value_set_enum (value, self->display);

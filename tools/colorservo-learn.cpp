@@ -74,8 +74,8 @@ usage (FILE *out)
       "  --noise-frames N   estimate the camera noise sigma(x) = s * (x/128)^-p from\n"
       "                     the flat areas of the first N frames (after --step, whole\n"
       "                     frames, labelled or not; default 50, 0 = off) and print\n"
-      "                     s for colorclassify's noise-sigma (p: classify.h\n"
-      "                     noise_exponent)\n"
+      "                     s and p for colorclassify's noise-sigma and\n"
+      "                     noise-exponent\n"
       "\n"
       "Output:\n"
       "  -o, --output MODEL the model file to write\n"
@@ -100,7 +100,7 @@ print_noise (const cs_noise_est *est)
   if (st == CS_OK) {
     printf ("noise: sigma %.2f at code 128, exponent %.2f +- %.2f (from %ld px in %d bins "
         "of %ld frames, fit rms %.0f %%); use colorclassify noise-sigma=%.2f "
-        "(classify.h noise_exponent=%.2f)\n", r.sigma128, r.exponent, r.exponent_se,
+        "noise-exponent=%.2f\n", r.sigma128, r.exponent, r.exponent_se,
         r.n_samples, r.n_bins, r.n_frames, 100 * r.rms_log_residual, r.sigma128,
         r.exponent);
     if (r.rms_log_residual > 0.2)

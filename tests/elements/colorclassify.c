@@ -314,6 +314,64 @@ GST_START_TEST (test_display_probability)
 }
 GST_END_TEST;
 
+/* Mean probability (display=probability, grey levels) over the ball's pixels, for one
+ * pair of noise settings; the ball still found. */
+static double
+ball_probability (double sigma, double exponent)
+{
+  GstHarness *h = harness_with ("RGBx", "display", 3, "noise-sigma", sigma,
+      "noise-exponent", exponent, NULL);
+  double v = 0;
+  g_object_get (h->element, "noise-exponent", &v, NULL);
+  fail_unless (v == exponent);
+  guint8 *truth = g_malloc (FW * FH);
+  GstBuffer *out = NULL;
+  for (guint64 n = 0; n < 3; n++) {
+    if (out)
+      gst_buffer_unref (out);
+    out = gst_harness_push_and_pull (h, ball_buffer ("RGBx", 150, 120, 2, n, truth));
+  }
+  cs_target t;
+  fail_unless (gst_cs_buffer_get_target (out, &t) && !t.lost);
+  GstVideoFrame f;
+  map_out (out, "RGBx", &f);
+  double in = 0;
+  long nin = 0;
+  for (gint y = 0; y < FH; y++)
+    for (gint x = 0; x < FW; x++)
+      if (truth[y * FW + x]) {
+        guint8 c[3];
+        frame_rgb (&f, x, y, c);
+        in += c[0];
+        nin++;
+      }
+  gst_video_frame_unmap (&f);
+  gst_buffer_unref (out);
+  g_free (truth);
+  gst_harness_teardown (h);
+  return in / MAX (nin, 1);
+}
+
+/* noise-sigma and noise-exponent reach the classifier: the ball's probabilities
+ * change with them (a steeper exponent widens the dark channel's likelihood). */
+GST_START_TEST (test_noise_properties)
+{
+  const double flat = ball_probability (2.4, 0.0), def = ball_probability (2.4, 0.7),
+      steep = ball_probability (2.4, 2.0), none = ball_probability (0.0, 0.7);
+  GST_INFO ("mean ball probability: exponent 0 %.2f, 0.7 %.2f, 2 %.2f; no noise %.2f",
+      flat, def, steep, none);
+  fail_unless (flat != def && def != steep, "noise-exponent has no effect (%.3f %.3f %.3f)",
+      flat, def, steep);
+  fail_unless (none != def);
+  /* out of range is refused (GLib warns, the value stays) */
+  GstElement *e = gst_element_factory_make ("colorclassify", NULL);
+  GParamSpecDouble *ps = G_PARAM_SPEC_DOUBLE (g_object_class_find_property (
+          G_OBJECT_GET_CLASS (e), "noise-exponent"));
+  fail_unless (ps->minimum == 0.0 && ps->maximum == 2.0 && ps->default_value == 0.7);
+  gst_object_unref (e);
+}
+GST_END_TEST;
+
 GST_START_TEST (test_display_lighting_and_overlay)
 {
   /* lighting: ball pixels coloured (not black), background black */
@@ -890,6 +948,7 @@ colorclassify_suite (void)
   tcase_add_test (tc, test_caps_rejected);
   tcase_add_loop_test (tc, test_display_mask, 0, 2);
   tcase_add_test (tc, test_display_probability);
+  tcase_add_test (tc, test_noise_properties);
   tcase_add_test (tc, test_display_lighting_and_overlay);
   tcase_add_test (tc, test_messages);
   tcase_add_test (tc, test_search_window);
