@@ -27,28 +27,8 @@
 static const double intensities[] = { 0.15, 0.4, 1.0, 2.0 };
 #define N_INT ((int) (sizeof intensities / sizeof intensities[0]))
 
-typedef struct {
-  uint64_t s;
-} rng_t;
-
-static double
-rng_uniform (rng_t *r)
-{
-  uint64_t z = (r->s += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  z ^= z >> 31;
-  return (double) (z >> 11) * (1.0 / 9007199254740992.0);
-}
-
-static double
-rng_gauss (rng_t *r)
-{
-  double u1 = rng_uniform (r), u2 = rng_uniform (r);
-  if (u1 < 1e-300)
-    u1 = 1e-300;
-  return sqrt (-2.0 * log (u1)) * cos (6.283185307179586 * u2);
-}
+/* the renderer's own generator (synth.h) */
+typedef synth_rng rng_t;
 
 /* Adds N(0, σ(x)²), σ(x) = s128 · (max(x, 8)/128)^(−p) at the clean code x, rounds
  * and clamps. */
@@ -58,7 +38,7 @@ add_noise (uint8_t *rgb, size_t n, double s128, double p, uint64_t seed)
   rng_t r = { seed * 0x2545F4914F6CDD1DULL + 5 };
   for (size_t i = 0; i < n; i++) {
     double x = rgb[i], sx = s128 * pow (fmax (x, 8.0) / 128.0, -p);
-    double v = floor (x + sx * rng_gauss (&r) + 0.5);
+    double v = floor (x + sx * synth_rng_gauss (&r) + 0.5);
     rgb[i] = (uint8_t) (v < 0 ? 0 : v > 255 ? 255 : v);
   }
 }

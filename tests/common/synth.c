@@ -5,11 +5,9 @@
 #include <stddef.h>
 #include <string.h>
 
-/* ---- small deterministic RNG (splitmix64) ---------------------------------- */
+/* ---- small deterministic RNG (splitmix64; synth.h) -------------------------- */
 
-typedef struct {
-  uint64_t s;
-} rng_t;
+typedef synth_rng rng_t;
 
 static uint64_t
 rng_next (rng_t *r)
@@ -20,16 +18,16 @@ rng_next (rng_t *r)
   return z ^ (z >> 31);
 }
 
-static double
-rng_uniform (rng_t *r)
+double
+synth_rng_uniform (synth_rng *r)
 {
   return (double) (rng_next (r) >> 11) * (1.0 / 9007199254740992.0);
 }
 
-static double
-rng_gauss (rng_t *r)
+double
+synth_rng_gauss (synth_rng *r)
 {
-  double u1 = rng_uniform (r), u2 = rng_uniform (r);
+  double u1 = synth_rng_uniform (r), u2 = synth_rng_uniform (r);
   if (u1 < 1e-300)
     u1 = 1e-300;
   return sqrt (-2.0 * log (u1)) * cos (6.283185307179586 * u2);
@@ -42,7 +40,7 @@ lattice (unsigned seed, int ix, int iy, int ch)
   rng_t r = { ((uint64_t) seed << 32) ^ ((uint64_t) (uint32_t) ix * 73856093u)
       ^ ((uint64_t) (uint32_t) iy * 19349663u) ^ ((uint64_t) ch * 83492791u) };
   rng_next (&r);
-  return rng_uniform (&r);
+  return synth_rng_uniform (&r);
 }
 
 static double
@@ -224,16 +222,16 @@ synth_render (const synth_scene *s, uint8_t *rgb, int stride, uint8_t *mask,
   for (int k = 0; k < s->n_distractors; k++) {
     for (int tries = 0; tries < 200; tries++) {
       double x = s->distractor_radius
-          + rng_uniform (&pr) * (s->width - 2 * s->distractor_radius);
+          + synth_rng_uniform (&pr) * (s->width - 2 * s->distractor_radius);
       double y = s->distractor_radius
-          + rng_uniform (&pr) * (s->height - 2 * s->distractor_radius);
+          + synth_rng_uniform (&pr) * (s->height - 2 * s->distractor_radius);
       double ddx = x - s->cx, ddy = y - s->cy;
       double minsep = s->radius + s->distractor_radius + 2;
       if (ddx * ddx + ddy * ddy < minsep * minsep)
         continue;
       dx[nd] = x; dy[nd] = y;
       for (int c = 0; c < 3; c++) {
-        double j = 1.0 + s->distractor_jitter * (2 * rng_uniform (&pr) - 1);
+        double j = 1.0 + s->distractor_jitter * (2 * synth_rng_uniform (&pr) - 1);
         double v = s->distractor_body[c] * j;
         dbody[nd][c] = v > 1 ? 1 : v;
       }
@@ -299,7 +297,7 @@ synth_render (const synth_scene *s, uint8_t *rgb, int stride, uint8_t *mask,
       }
       for (int c = 0; c < 3; c++)
         row[3 * x + c] = quantise (lin[c], s->gamma,
-            s->noise_sigma > 0 ? s->noise_sigma * rng_gauss (&nr) : 0);
+            s->noise_sigma > 0 ? s->noise_sigma * synth_rng_gauss (&nr) : 0);
       if (mrow)
         mrow[x] = on_ball ? 255 : 0;
     }
@@ -318,7 +316,7 @@ synth_patch (const synth_scene *s, int n, unsigned seed, uint8_t *rgb)
   for (int i = 0; i < n; i++) {
     double lin[3];
     for (;;) {
-      double u = 2 * rng_uniform (&r) - 1, v = 2 * rng_uniform (&r) - 1;
+      double u = 2 * synth_rng_uniform (&r) - 1, v = 2 * synth_rng_uniform (&r) - 1;
       if (u * u + v * v > 1.0)
         continue;
       ball_colour (s, L, s->cx + u * s->radius, s->cy + v * s->radius, lin);
@@ -326,7 +324,7 @@ synth_patch (const synth_scene *s, int n, unsigned seed, uint8_t *rgb)
     }
     for (int c = 0; c < 3; c++)
       rgb[3 * i + c] = quantise (lin[c], s->gamma,
-          s->noise_sigma > 0 ? s->noise_sigma * rng_gauss (&r) : 0);
+          s->noise_sigma > 0 ? s->noise_sigma * synth_rng_gauss (&r) : 0);
   }
   return 0;
 }

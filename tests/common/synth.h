@@ -97,6 +97,14 @@ double synth_f1 (const uint8_t *mask, int mask_stride, const uint8_t *truth,
     int truth_stride, int width, int height, int rx, int ry, int rw, int rh,
     double *precision, double *recall);
 
+/* The renderer's deterministic generator (splitmix64), for tests that add noise of
+ * their own: state s is the seed; uniform in [0, 1), standard normal (Box–Muller). */
+typedef struct {
+  uint64_t s;
+} synth_rng;
+double synth_rng_uniform (synth_rng *r);
+double synth_rng_gauss (synth_rng *r);
+
 #ifdef __cplusplus
 }
 #endif
