@@ -706,9 +706,13 @@ map_cell_now (const cs_classifier *cls, int c, float *out)
 {
   const float *m = cls->map + (size_t) c * cls->n;
   const uint64_t k = cls->map_clock - cls->map_stamp[c];
-  const float uni = 1.0f / cls->n, f = k ? decay_factor (cls, k) : 1.0f;
+  if (k == 0) {
+    memmove (out, m, (size_t) cls->n * sizeof (float));
+    return;
+  }
+  const float uni = 1.0f / cls->n, f = decay_factor (cls, k);
   for (int l = 0; l < cls->n; l++)
-    out[l] = k ? uni + f * (m[l] - uni) : m[l];
+    out[l] = uni + f * (m[l] - uni);
 }
 
 /* Brings cell c up to date (its pending decay steps applied). */

@@ -89,6 +89,19 @@ cs_delay_reset (cs_delay *d)
   d->lam = lam;
 }
 
+/* Appends the command to the history and to the motion statistics (both calls). */
+static void
+push_command (cs_delay *d, double u_prev)
+{
+  const int D = d->cfg.max_delay;
+  memmove (d->uh + 1, d->uh, (D + NT - 1) * sizeof d->uh[0]);
+  d->uh[0] = u_prev;
+  if (d->nu <= D + NT - 1)
+    d->nu++;
+  d->su = d->lam * d->su + u_prev * u_prev;
+  d->wu = d->lam * d->wu + 1.0;
+}
+
 cs_status
 cs_delay_update (cs_delay *d, double u_prev, double pose)
 {
@@ -98,32 +111,23 @@ cs_delay_update (cs_delay *d, double u_prev, double pose)
     cs_delay_gap (d);
     return CS_ERR_NUMERIC;
   }
-  const int D = d->cfg.max_delay;
-  memmove (d->uh + 1, d->uh, (D + NT - 1) * sizeof d->uh[0]);
-  d->uh[0] = u_prev;
-  if (d->nu <= D + NT - 1)
-    d->nu++;
-  const double lam = d->lam;
-  d->su = lam * d->su + u_prev * u_prev;
-  d->wu = lam * d->wu + 1.0;
+  push_command (d, u_prev);
   if (d->have_p) {
-    const double dp = pose - d->p_prev;
-    {
-      bool any = false;
-      for (int j = 0; j <= D && j + NT - 1 < d->nu; j++) {
-        cand *c = &d->c[j];
-        for (int a = 0; a < NT; a++) {
-          for (int b = 0; b < NT; b++)
-            c->sxx[a][b] = lam * c->sxx[a][b] + d->uh[j + a] * d->uh[j + b];
-          c->sxy[a] = lam * c->sxy[a] + d->uh[j + a] * dp;
-        }
-        c->syy = lam * c->syy + dp * dp;
-        c->w = lam * c->w + 1.0;
-        any = true;
+    const double lam = d->lam, dp = pose - d->p_prev;
+    bool any = false;
+    for (int j = 0; j <= d->cfg.max_delay && j + NT - 1 < d->nu; j++) {
+      cand *c = &d->c[j];
+      for (int a = 0; a < NT; a++) {
+        for (int b = 0; b < NT; b++)
+          c->sxx[a][b] = lam * c->sxx[a][b] + d->uh[j + a] * d->uh[j + b];
+        c->sxy[a] = lam * c->sxy[a] + d->uh[j + a] * dp;
       }
-      if (any)
-        d->samples++;
+      c->syy = lam * c->syy + dp * dp;
+      c->w = lam * c->w + 1.0;
+      any = true;
     }
+    if (any)
+      d->samples++;
   }
   d->p_prev = pose;
   d->have_p = true;
@@ -139,13 +143,7 @@ cs_delay_push (cs_delay *d, double u_prev)
     cs_delay_gap (d);
     return CS_ERR_NUMERIC;
   }
-  const int D = d->cfg.max_delay;
-  memmove (d->uh + 1, d->uh, (D + NT - 1) * sizeof d->uh[0]);
-  d->uh[0] = u_prev;
-  if (d->nu <= D + NT - 1)
-    d->nu++;
-  d->su = d->lam * d->su + u_prev * u_prev;
-  d->wu = d->lam * d->wu + 1.0;
+  push_command (d, u_prev);
   d->have_p = false;
   return CS_OK;
 }

@@ -23,6 +23,7 @@
 /* tests/elements/meson.build does not link synth_dep: build the renderer in. */
 #include "../common/synth.c"
 #include "elemtest.c"
+#include "elemgst.c"
 
 #define CAPS_FMT "video/x-raw,format=%s,width=%d,height=%d,framerate=30/1"
 
@@ -673,21 +674,6 @@ servo_step (servo * s, GstBuffer * b, const cs_target * t, guint64 k)
     gst_buffer_unref (cb);
   }
   fail_unless (ncmd >= 1, "no command for frame %" G_GUINT64_FORMAT, k);
-}
-
-static cs_target
-target_at (double cx, double cy, double r)
-{
-  cs_target t = cs_target_lost ();
-  t.lost = FALSE;
-  t.cx = cx;
-  t.cy = cy;
-  t.radius = t.major = t.minor = r;
-  t.sigma_x = t.sigma_y = r / 2;
-  t.area = M_PI * r * r;
-  t.bbox = (cs_rect) { 0, 0, 1, 1 };
-  t.confidence = 1;
-  return t;
 }
 
 GST_START_TEST (test_servo_sizes_and_caps)

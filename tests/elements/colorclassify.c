@@ -276,9 +276,12 @@ GST_START_TEST (test_display_mask)
 }
 GST_END_TEST;
 
-GST_START_TEST (test_display_probability)
+/* Pushes three frames of the ball through a display=probability harness: the mean
+ * grey level of the last output over the ball's pixels and over the rest (every
+ * output pixel checked grey), and the target found in it. */
+static void
+probability_means (GstHarness * h, double *in, double *outside, cs_target * t)
 {
-  GstHarness *h = harness_with ("RGBx", "display", 3, NULL);
   guint8 *truth = g_malloc (FW * FH);
   GstBuffer *out = NULL;
   for (guint64 n = 0; n < 3; n++) {
@@ -286,9 +289,10 @@ GST_START_TEST (test_display_probability)
       gst_buffer_unref (out);
     out = gst_harness_push_and_pull (h, ball_buffer ("RGBx", 150, 120, 2, n, truth));
   }
+  fail_unless (gst_cs_buffer_get_target (out, t));
   GstVideoFrame f;
   map_out (out, "RGBx", &f);
-  double in = 0, outside = 0;
+  double sin = 0, sout = 0;
   long nin = 0, nout = 0;
   for (gint y = 0; y < FH; y++)
     for (gint x = 0; x < FW; x++) {
@@ -296,20 +300,28 @@ GST_START_TEST (test_display_probability)
       frame_rgb (&f, x, y, c);
       fail_unless (c[0] == c[1] && c[1] == c[2], "not grey at %d,%d", x, y);
       if (truth[y * FW + x]) {
-        in += c[0];
+        sin += c[0];
         nin++;
       } else {
-        outside += c[0];
+        sout += c[0];
         nout++;
       }
     }
   gst_video_frame_unmap (&f);
-  in /= nin;
-  outside /= nout;
-  GST_INFO ("probability display: mean grey inside %.1f, outside %.1f", in, outside);
-  fail_unless (in > 150 && outside < 30, "inside %.1f outside %.1f", in, outside);
   gst_buffer_unref (out);
   g_free (truth);
+  *in = sin / MAX (nin, 1);
+  *outside = sout / MAX (nout, 1);
+}
+
+GST_START_TEST (test_display_probability)
+{
+  GstHarness *h = harness_with ("RGBx", "display", 3, NULL);
+  double in, outside;
+  cs_target t;
+  probability_means (h, &in, &outside, &t);
+  GST_INFO ("probability display: mean grey inside %.1f, outside %.1f", in, outside);
+  fail_unless (in > 150 && outside < 30, "inside %.1f outside %.1f", in, outside);
   gst_harness_teardown (h);
 }
 GST_END_TEST;
@@ -324,32 +336,12 @@ ball_probability (double sigma, double exponent)
   double v = 0;
   g_object_get (h->element, "noise-exponent", &v, NULL);
   fail_unless (v == exponent);
-  guint8 *truth = g_malloc (FW * FH);
-  GstBuffer *out = NULL;
-  for (guint64 n = 0; n < 3; n++) {
-    if (out)
-      gst_buffer_unref (out);
-    out = gst_harness_push_and_pull (h, ball_buffer ("RGBx", 150, 120, 2, n, truth));
-  }
+  double in, outside;
   cs_target t;
-  fail_unless (gst_cs_buffer_get_target (out, &t) && !t.lost);
-  GstVideoFrame f;
-  map_out (out, "RGBx", &f);
-  double in = 0;
-  long nin = 0;
-  for (gint y = 0; y < FH; y++)
-    for (gint x = 0; x < FW; x++)
-      if (truth[y * FW + x]) {
-        guint8 c[3];
-        frame_rgb (&f, x, y, c);
-        in += c[0];
-        nin++;
-      }
-  gst_video_frame_unmap (&f);
-  gst_buffer_unref (out);
-  g_free (truth);
+  probability_means (h, &in, &outside, &t);
+  fail_unless (!t.lost);
   gst_harness_teardown (h);
-  return in / MAX (nin, 1);
+  return in;
 }
 
 /* noise-sigma and noise-exponent reach the classifier: the ball's probabilities

@@ -16,6 +16,7 @@
 #include "colorservo/ptcmd.h"
 #include "colorservo/ptzserver.h"
 #include "gstcsmeta.h"
+#include "elemgst.c"
 
 typedef struct {
   cs_head *head;
@@ -70,27 +71,6 @@ sim_pose (Sim * s)
   cs_head_pose p = cs_head_get_pose (s->head);
   cs_ptz_serve_unlock (s->sv);
   return p;
-}
-
-static GstBuffer *
-cmd_buffer (guint32 seq, cs_ptcmd_mode mode, double pan, double tilt, double pr, double tr)
-{
-  cs_ptcmd c = {.seq = seq,.t = -1,.mode = mode,.pan = pan,.tilt = tilt,
-    .pan_rate = pr,.tilt_rate = tr
-  };
-  char line[CS_PTCMD_MAX_LINE];
-  int n = cs_ptcmd_format (&c, line, sizeof line);
-  fail_unless (n > 0);
-  return gst_buffer_new_memdup (line, (gsize) n);
-}
-
-/* Queued messages hold a reference to their source element, and the element holds
- * the bus: flush the bus before letting it go, or element and bus keep each other. */
-static void
-drop_bus (GstBus * bus)
-{
-  gst_bus_set_flushing (bus, TRUE);
-  gst_object_unref (bus);
 }
 
 static GstHarness *

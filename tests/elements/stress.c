@@ -30,6 +30,7 @@
 /* the shared synthetic renderer (tests/common/synth), as elements/colorclassify does */
 #include "../common/synth.c"
 #include "elemtest.c"
+#include "elemgst.c"
 
 #define FW 320
 #define FH 240
@@ -196,14 +197,6 @@ count_messages (GstBus * bus, GstMessageType type)
     gst_message_unref (m);
   }
   return n;
-}
-
-/* Queued messages hold their source element and it holds the bus: flush first. */
-static void
-drop_bus (GstBus * bus)
-{
-  gst_bus_set_flushing (bus, TRUE);
-  gst_object_unref (bus);
 }
 
 static GstBus *
@@ -440,17 +433,7 @@ static const StressProp servo_props[] = {
 static GstBuffer *
 frame_with_target (guint64 k, double cx, double cy, gboolean lost)
 {
-  cs_target t = cs_target_lost ();
-  if (!lost) {
-    t.lost = FALSE;
-    t.cx = cx;
-    t.cy = cy;
-    t.radius = t.major = t.minor = 10;
-    t.sigma_x = t.sigma_y = 5;
-    t.area = M_PI * 100;
-    t.bbox = (cs_rect) { (int) cx - 10, (int) cy - 10, 21, 21 };
-    t.confidence = 1;
-  }
+  const cs_target t = lost ? cs_target_lost () : target_at (cx, cy, 10);
   GstBuffer *b = gst_buffer_new_allocate (NULL, 64, NULL);
   GST_BUFFER_PTS (b) = k * GST_SECOND / 30;
   GST_BUFFER_DURATION (b) = GST_SECOND / 30;
@@ -594,18 +577,6 @@ pose_of (cs_ptz_serve * sv, cs_head * head)
   cs_head_pose p = cs_head_get_pose (head);
   cs_ptz_serve_unlock (sv);
   return p;
-}
-
-static GstBuffer *
-cmd_buffer (guint32 seq, cs_ptcmd_mode mode, double pan, double tilt, double pr, double tr)
-{
-  cs_ptcmd c = {.seq = seq,.t = -1,.mode = mode,.pan = pan,.tilt = tilt,
-    .pan_rate = pr,.tilt_rate = tr
-  };
-  char line[CS_PTCMD_MAX_LINE];
-  int n = cs_ptcmd_format (&c, line, sizeof line);
-  fail_unless (n > 0);
-  return gst_buffer_new_memdup (line, (gsize) n);
 }
 
 GST_START_TEST (test_pantiltsink)

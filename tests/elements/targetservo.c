@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "gstcsmeta.h"
+#include "elemgst.c"
 #include "colorservo/camera.h"
 #include "colorservo/plant.h"
 #include "colorservo/ptcmd.h"
@@ -74,20 +75,6 @@ frame_with_target (guint k, const cs_target * t)
   return b;
 }
 
-static cs_target
-target_at (double cx, double cy, double r)
-{
-  cs_target t = cs_target_lost ();
-  t.lost = FALSE;
-  t.cx = cx;
-  t.cy = cy;
-  t.radius = t.major = t.minor = r;
-  t.sigma_x = t.sigma_y = r / 2;
-  t.area = M_PI * r * r;
-  t.bbox = (cs_rect) { (int) (cx - r), (int) (cy - r), (int) (2 * r + 1), (int) (2 * r + 1) };
-  t.confidence = 1;
-  return t;
-}
 
 static cs_ptcmd
 pull_command (GstHarness * hc)
