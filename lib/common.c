@@ -1,6 +1,12 @@
 /* colorservo — status strings and small shared helpers. */
 #include "colorservo/common.h"
 
+#include <stdlib.h>
+#include <string.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 const char *
 cs_strerror (int status)
 {
@@ -67,4 +73,39 @@ cs_rect_clip (cs_rect r, int width, int height)
     out.width = (int) (x1 - x0); out.height = (int) (y1 - y0);
   }
   return out;
+}
+
+size_t
+cs_frame_alloc_size (size_t size)
+{
+  if (size < CS_FRAME_HUGE_MIN)
+    return (size + 63) & ~(size_t) 63;
+  return (size + CS_FRAME_HUGE_PAGE - 1) & ~(CS_FRAME_HUGE_PAGE - 1);
+}
+
+void *
+cs_frame_alloc (size_t size, bool *huge)
+{
+  if (huge)
+    *huge = false;
+  const size_t n = cs_frame_alloc_size (size);
+  if (size == 0 || n < size)
+    return NULL;
+  const size_t align = size < CS_FRAME_HUGE_MIN ? 64 : CS_FRAME_HUGE_PAGE;
+  void *p = NULL;
+  if (posix_memalign (&p, align, n) != 0)
+    return NULL;
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  /* before the first touch, so that the faults below take huge pages */
+  if (align == CS_FRAME_HUGE_PAGE && madvise (p, n, MADV_HUGEPAGE) == 0 && huge)
+    *huge = true;
+#endif
+  memset (p, 0, n);
+  return p;
+}
+
+void
+cs_frame_free (void *p)
+{
+  free (p);
 }

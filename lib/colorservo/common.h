@@ -82,6 +82,28 @@ typedef struct {
 /* Checks that an image view is usable: non-NULL data, positive size, stride >= row. */
 cs_status cs_image_validate (const cs_image *img);
 
+/* Frame memory: image and mask buffers on transparent huge pages where the system
+ * has them (Linux, /sys/kernel/mm/transparent_hugepage/enabled "always" or
+ * "madvise"). A search window touches a few hundred bytes of each of ~200 rows, each
+ * row on another 4 KiB page, so after other work (a decoder writing the next frame)
+ * its cost is dominated by TLB misses, not by its pixels (bench/window: the cold
+ * windowed pass is ~25 % faster on huge-page frames; the full frame, which streams,
+ * is not). Blocks of at least CS_FRAME_HUGE_MIN bytes are 2 MiB-aligned, rounded up to
+ * whole 2 MiB pages and advised MADV_HUGEPAGE; smaller ones are 64-byte aligned. The
+ * memory is zeroed (and so already faulted in). The colorclassify element gives
+ * upstream a buffer pool of such memory and keeps its own masks in it. */
+#define CS_FRAME_HUGE_PAGE ((size_t) 2 << 20)
+#define CS_FRAME_HUGE_MIN ((size_t) 1 << 20)
+
+/* Allocates size (> 0) bytes of zeroed frame memory; NULL when out of memory or for
+ * size 0. *huge (may be NULL) is set to true when the huge-page advice was taken
+ * (the kernel may still back parts with small pages). Free with cs_frame_free. */
+void *cs_frame_alloc (size_t size, bool *huge);
+/* The size cs_frame_alloc really reserves for a request of size bytes (≥ size). */
+size_t cs_frame_alloc_size (size_t size);
+/* Frees memory from cs_frame_alloc; NULL is a no-op. */
+void cs_frame_free (void *p);
+
 /* Integer rectangle in full-frame pixels. */
 typedef struct {
   int x, y, width, height;
