@@ -13,12 +13,21 @@
  * is not. Prints ms/frame for both and the ratio, and how often the
  * windowed run found the ball (a fast window that loses the target is worthless).
  *
+ * Frame and masks are cs_frame_alloc memory (2 MiB pages where the system has
+ * transparent huge pages), as colorclassify's buffer pool gives upstream and its
+ * own masks use; the same cold passes are repeated on malloc'd frame and masks
+ * (4 KiB pages, what an element gets from an upstream that ignores the pool).
+ * A window's ~200 short rows each sit on another 4 KiB page, so there the cold
+ * window pays a TLB miss and page walk per row; the streaming full frame hardly
+ * (measured in-process, same code, frame and masks on 2 MiB against 4 KiB pages:
+ * the cold window 9–15 % faster, the full frame unchanged within ±3 %).
+ *
  * Also measured: the classifier's fixed cost per call (a 16×16 roi), which bounds
  * the speed-up whatever the window size.
  * Times are CPU time of the benchmark thread (the machine may be shared), medians
- * over the frames; "cold" is one pass over a freshly rendered frame (as a pipeline
- * sees a new capture; caches evicted before each pass), "warm" the minimum of
- * repeats on the same frame.
+ * over the frames; "cold" is one pass over a new frame (copied into the pass's
+ * buffer, as upstream writes a capture, then the caches evicted), "warm" the minimum
+ * of repeats on the same frame.
  *
  * Usage: bench_window [frames]   (default 24)
  */
@@ -145,11 +154,14 @@ median (double *v, int n)
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-/* Both timed passes start from the same cold state, as in a pipeline where a new
- * capture arrives and other elements ran in between: 16 MiB (> L2) of unrelated
- * memory is written and read first, evicting the image and the classifier's tables.
- * Without it the pass timed second would find the tables warmed by the first. */
-#define EVICT_BYTES (16u << 20)
+/* Every timed pass starts from the same cold state, as in a pipeline where a new
+ * capture arrives and other elements ran in between: 256 MiB of unrelated memory is
+ * written and read first, evicting the image, the classifier's tables and the page
+ * tables from every cache level. (16 MiB, more than L2, was used before: on the
+ * shared VMs we measure on, the last-level cache is larger, and what survived in it
+ * depended on what ran just before the pass.) Without it the pass timed second
+ * would find the tables warmed by the first. */
+#define EVICT_BYTES (256u << 20)
 
 static void
 evict_caches (uint8_t *scratch)
@@ -162,7 +174,24 @@ evict_caches (uint8_t *scratch)
   (void) acc;
 }
 
-enum { T_FULL, T_WIN, T_WIN_CLS, T_BBOX, T_TINY, T_WARM_WIN, T_WARM_FULL, N_T };
+/* One cold pass: the new frame arrives in dst (copied from src, as upstream writes a
+ * capture into the buffer), other work evicts the caches, then the call is timed
+ * (*dt, s). */
+static cs_status
+cold_pass (cs_classifier *cls, uint8_t *dst, const uint8_t *src, const cs_image *img,
+    cs_rect roi, uint8_t *mask, uint8_t *scratch, cs_classify_stats *stats, double *dt)
+{
+  memcpy (dst, src, (size_t) img->stride * img->height);
+  evict_caches (scratch);
+  const double t0 = now_s ();
+  const cs_status st = cs_classifier_run (cls, img, roi, NULL, mask, NULL, img->width,
+      stats);
+  *dt = now_s () - t0;
+  return st;
+}
+
+enum { T_FULL, T_WIN, T_WIN_CLS, T_BBOX, T_TINY, T_WARM_WIN, T_WARM_FULL, T_FULL_4K,
+  T_WIN_4K, N_T };
 
 int
 main (int argc, char **argv)
@@ -177,12 +206,17 @@ main (int argc, char **argv)
     fprintf (stderr, "bench_window: could not build the model\n");
     return 1;
   }
-  cs_classifier *full = NULL, *win = NULL, *probe = NULL;
+  /* one classifier per timed series (their states must not disturb each other) */
+  cs_classifier *full = NULL, *win = NULL, *probe = NULL, *full_4k = NULL, *win_4k = NULL;
   cs_status st = cs_classifier_create (&model, NULL, &full);
   if (st == CS_OK)
     st = cs_classifier_create (&model, NULL, &win);
   if (st == CS_OK)
     st = cs_classifier_create (&model, NULL, &probe);
+  if (st == CS_OK)
+    st = cs_classifier_create (&model, NULL, &full_4k);
+  if (st == CS_OK)
+    st = cs_classifier_create (&model, NULL, &win_4k);
   if (st != CS_OK) {
     fprintf (stderr, "bench_window: classifier: %s\n", cs_strerror (st));
     return 1;
@@ -196,14 +230,20 @@ main (int argc, char **argv)
   }
 
   const int stride = 3 * W;
-  uint8_t *rgb = malloc ((size_t) stride * H);
-  uint8_t *mask_full = calloc ((size_t) W * H, 1);
-  uint8_t *mask_win = calloc ((size_t) W * H, 1);
+  bool huge = false, huge_m = false, huge_w = false;
+  uint8_t *rgb = cs_frame_alloc ((size_t) stride * H, &huge);
+  uint8_t *mask_full = cs_frame_alloc ((size_t) W * H, &huge_m);
+  uint8_t *mask_win = cs_frame_alloc ((size_t) W * H, &huge_w);
+  uint8_t *rgb_4k = malloc ((size_t) stride * H);
+  uint8_t *mask_full_4k = calloc ((size_t) W * H, 1);
+  uint8_t *mask_win_4k = calloc ((size_t) W * H, 1);
+  uint8_t *src = malloc ((size_t) stride * H);
   uint8_t *scratch = malloc (EVICT_BYTES);
   double *t[N_T];
   for (int i = 0; i < N_T; i++)
     t[i] = calloc (frames, sizeof (double));
-  if (!rgb || !mask_full || !mask_win || !scratch || !t[N_T - 1])
+  if (!rgb || !mask_full || !mask_win || !rgb_4k || !mask_full_4k || !mask_win_4k
+      || !src || !scratch || !t[N_T - 1])
     return 1;
 
   double area = 0, err_full = 0, err_win = 0;
@@ -212,48 +252,49 @@ main (int argc, char **argv)
   for (int k = 0; k < frames; k++) {
     synth_scene s;
     scene_at (&s, k);
-    if (synth_render (&s, rgb, stride, NULL, 0) != 0)
+    if (synth_render (&s, src, stride, NULL, 0) != 0)
       return 1;
     const cs_image img = { rgb, W, H, stride, CS_PIX_RGB };
+    const cs_image img_4k = { rgb_4k, W, H, stride, CS_PIX_RGB };
     const cs_rect all = { 0, 0, W, H };
     double cx = 0, cy = 0, sx = 0, sy = 0;
-
-    /* windowed: classify the predicted window, measure, predict the next one */
     cs_window w;
     cs_window_predictor_current (pred, &w);
-    evict_caches (scratch);
-    const double t0 = now_s ();
-    cs_classify_stats sw0;
-    st = cs_classifier_run (win, &img, w.rect, NULL, mask_win, NULL, W, &sw0);
+
+    /* four cold passes: windowed and full, on huge-page and on 4 KiB-page memory;
+     * which memory goes first alternates (whatever ran before the first pass then
+     * weighs on both alike) */
+    cs_classify_stats sw0, sf0;
+    double dt[4];
+    for (int j = 0; j < 2 && st == CS_OK; j++) {
+      const int small = (j + k) & 1;
+      uint8_t *dst = small ? rgb_4k : rgb;
+      const cs_image *im = small ? &img_4k : &img;
+      st = cold_pass (small ? win_4k : win, dst, src, im, w.rect, small ? mask_win_4k
+          : mask_win, scratch, small ? NULL : &sw0, &dt[2 * small]);
+      if (st == CS_OK)
+        st = cold_pass (small ? full_4k : full, dst, src, im, all, small ? mask_full_4k
+            : mask_full, scratch, small ? NULL : &sf0, &dt[2 * small + 1]);
+    }
+    if (st != CS_OK) {
+      fprintf (stderr, "bench_window: classification: %s\n", cs_strerror (st));
+      return 1;
+    }
+    /* the window's prediction from the windowed pass's detection, timed too */
     const double t1 = now_s ();
     cs_window_obs obs = { .lost = true };
-    if (st == CS_OK && target_of (&sw0, &cx, &cy, &sx, &sy)) {
+    if (target_of (&sw0, &cx, &cy, &sx, &sy)) {
       obs.lost = false;
       obs.cx = cx; obs.cy = cy; obs.sigma_x = sx; obs.sigma_y = sy;
     }
     cs_window_predictor_update (pred, &obs, NULL);
     const double t2 = now_s ();
-    if (st != CS_OK) {
-      fprintf (stderr, "bench_window: windowed run: %s\n", cs_strerror (st));
-      return 1;
-    }
     if (!obs.lost) {
       found_win++;
       err_win += hypot (cx - s.cx, cy - s.cy);
     }
     if (w.fallback)
       n_fallback++;
-
-    /* full frame, same image, same (cold) start */
-    evict_caches (scratch);
-    const double t3 = now_s ();
-    cs_classify_stats sf0;
-    st = cs_classifier_run (full, &img, all, NULL, mask_full, NULL, W, &sf0);
-    const double t4 = now_s ();
-    if (st != CS_OK) {
-      fprintf (stderr, "bench_window: full-frame run: %s\n", cs_strerror (st));
-      return 1;
-    }
     if (target_of (&sf0, &cx, &cy, &sx, &sy)) {
       found_full++;
       err_full += hypot (cx - s.cx, cy - s.cy);
@@ -297,13 +338,15 @@ main (int argc, char **argv)
       return 1;
 
     if (k >= 2) {               /* skip the first frames: warm-up, fallback */
-      t[T_WIN][n_timed] = t2 - t0;
-      t[T_WIN_CLS][n_timed] = t1 - t0;
-      t[T_FULL][n_timed] = t4 - t3;
+      t[T_WIN][n_timed] = dt[0] + (t2 - t1);
+      t[T_WIN_CLS][n_timed] = dt[0];
+      t[T_FULL][n_timed] = dt[1];
       t[T_BBOX][n_timed] = t6 - t5;
       t[T_TINY][n_timed] = t7 - t6;
       t[T_WARM_WIN][n_timed] = warm_win;
       t[T_WARM_FULL][n_timed] = warm_full;
+      t[T_WIN_4K][n_timed] = dt[2];
+      t[T_FULL_4K][n_timed] = dt[3];
       cand_full += sf.n_candidates;
       cand_win += sw.n_candidates;
       cand_bbox += sb.n_candidates;
@@ -317,6 +360,9 @@ main (int argc, char **argv)
     ms[i] = 1e3 * median (t[i], n_timed);
   printf ("bench/window: %d frames of %dx%d, ball radius %.0f px, %d timed "
       "(median CPU ms per frame)\n", frames, W, H, RADIUS, n_timed);
+  printf ("  memory     : frame and masks from cs_frame_alloc, huge pages %s "
+      "(as colorclassify's pool provides)\n", huge && huge_m && huge_w ? "advised"
+      : "unavailable (4 KiB pages)");
   printf ("  full frame : %8.3f ms/frame  found %d/%d  mean centre error %.2f px  "
       "%.0f candidates/frame\n", ms[T_FULL], found_full, frames,
       found_full ? err_full / found_full : NAN, cand_full / n_timed);
@@ -338,16 +384,25 @@ main (int argc, char **argv)
       ms[T_FULL] / ms[T_WIN_CLS]);
   printf ("  warm       : full %.3f ms, window %.3f ms: %.1fx (same frame again, cached)\n",
       ms[T_WARM_FULL], ms[T_WARM_WIN], ms[T_WARM_FULL] / ms[T_WARM_WIN]);
+  printf ("  4 KiB pages: full %.3f ms, window %.3f ms: %.1fx (cs_classifier_run alone, "
+      "cold, frame and masks from malloc)\n", ms[T_FULL_4K], ms[T_WIN_4K],
+      ms[T_FULL_4K] / ms[T_WIN_4K]);
 
   for (int i = 0; i < N_T; i++)
     free (t[i]);
-  free (rgb);
+  cs_frame_free (rgb);
+  cs_frame_free (mask_full);
+  cs_frame_free (mask_win);
+  free (rgb_4k);
+  free (mask_full_4k);
+  free (mask_win_4k);
+  free (src);
   free (scratch);
-  free (mask_full);
-  free (mask_win);
   cs_window_predictor_destroy (pred);
   cs_classifier_destroy (full);
   cs_classifier_destroy (win);
   cs_classifier_destroy (probe);
+  cs_classifier_destroy (full_4k);
+  cs_classifier_destroy (win_4k);
   return 0;
 }

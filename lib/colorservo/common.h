@@ -86,9 +86,9 @@ cs_status cs_image_validate (const cs_image *img);
  * has them (Linux, /sys/kernel/mm/transparent_hugepage/enabled "always" or
  * "madvise"). A search window touches a few hundred bytes of each of ~200 rows, each
  * row on another 4 KiB page, so after other work (a decoder writing the next frame)
- * its cost is dominated by TLB misses, not by its pixels (bench/window: the cold
- * windowed pass is ~25 % faster on huge-page frames; the full frame, which streams,
- * is not). Blocks of at least CS_FRAME_HUGE_MIN bytes are 2 MiB-aligned, rounded up to
+ * much of its cost is TLB misses and page walks, not its pixels (bench/window,
+ * in-process A/B, the same code on 2 MiB against 4 KiB pages: the cold windowed
+ * pass 9–15 % faster; the full frame, which streams, unchanged). Blocks of at least CS_FRAME_HUGE_MIN bytes are 2 MiB-aligned, rounded up to
  * whole 2 MiB pages and advised MADV_HUGEPAGE; smaller ones are 64-byte aligned. The
  * memory is zeroed (and so already faulted in). The colorclassify element gives
  * upstream a buffer pool of such memory and keeps its own masks in it. */
