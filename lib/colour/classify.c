@@ -1628,16 +1628,67 @@ prefetch_span (const void *p, size_t n, int write)
         mask ? mask + o : NULL, light ? light + o : NULL);                     \
   }
 
-#define ROW_LOOP_FMT(BITS)                                                     \
-  switch (img->format) {                                                       \
-    case CS_PIX_RGB: ROW_LOOP (3, 0, 1, 2, BITS); break;                       \
-    case CS_PIX_BGR: ROW_LOOP (3, 2, 1, 0, BITS); break;                       \
-    case CS_PIX_RGBX: case CS_PIX_RGBA: ROW_LOOP (4, 0, 1, 2, BITS); break;    \
-    case CS_PIX_BGRX: case CS_PIX_BGRA: ROW_LOOP (4, 2, 1, 0, BITS); break;    \
-    case CS_PIX_XRGB: ROW_LOOP (4, 1, 2, 3, BITS); break;                      \
-    case CS_PIX_XBGR: ROW_LOOP (4, 3, 2, 1, BITS); break;                      \
-    default: return CS_ERR_ARG;                                                \
+/* The row loop of one pixel layout and table size, as a function of its own (the
+ * offsets and shifts constant inside): a call runs one of them, and its code can be
+ * prefetched (see prefetch_code). BITS 0 = the table's own (cls->bits). */
+typedef void (*rows_fn) (cs_classifier *cls, frame_ctx *fcp, const cs_image *img,
+    cs_rect roi, uint8_t *prob, uint8_t *mask, int8_t *light, int out_stride, int pf);
+
+#define ROWS_FN(NAME, BPP, RO, GO, BO, BITS)                                   \
+  static void                                                                  \
+  NAME (cs_classifier *cls, frame_ctx *fcp, const cs_image *img, cs_rect roi,  \
+      uint8_t *prob, uint8_t *mask, int8_t *light, int out_stride, int pf)     \
+  {                                                                            \
+    frame_ctx fc = *fcp;                                                       \
+    const int bits = (BITS) ? (BITS) : cls->bits;                              \
+    ROW_LOOP (BPP, RO, GO, BO, bits);                                          \
+    *fcp = fc;                                                                 \
   }
+
+#define ROWS_FNS(SUF, BITS)                                                    \
+  ROWS_FN (rows_rgb##SUF, 3, 0, 1, 2, BITS)                                    \
+  ROWS_FN (rows_bgr##SUF, 3, 2, 1, 0, BITS)                                    \
+  ROWS_FN (rows_rgbx##SUF, 4, 0, 1, 2, BITS)                                   \
+  ROWS_FN (rows_bgrx##SUF, 4, 2, 1, 0, BITS)                                   \
+  ROWS_FN (rows_xrgb##SUF, 4, 1, 2, 3, BITS)                                   \
+  ROWS_FN (rows_xbgr##SUF, 4, 3, 2, 1, BITS)
+ROWS_FNS (6, 6)
+ROWS_FNS (_n, 0)
+
+static rows_fn
+pick_rows (cs_pixfmt f, int bits)
+{
+  static const rows_fn six[] = { rows_rgb6, rows_bgr6, rows_rgbx6, rows_bgrx6,
+    rows_xrgb6, rows_xbgr6 };
+  static const rows_fn any[] = { rows_rgb_n, rows_bgr_n, rows_rgbx_n, rows_bgrx_n,
+    rows_xrgb_n, rows_xbgr_n };
+  int k;
+  switch (f) {
+    case CS_PIX_RGB: k = 0; break;
+    case CS_PIX_BGR: k = 1; break;
+    case CS_PIX_RGBX: case CS_PIX_RGBA: k = 2; break;
+    case CS_PIX_BGRX: case CS_PIX_BGRA: k = 3; break;
+    case CS_PIX_XRGB: k = 4; break;
+    case CS_PIX_XBGR: k = 5; break;
+    default: return NULL;
+  }
+  return bits == 6 ? six[k] : any[k];
+}
+
+/* Code prefetch. A small window's call is short (~0.1 ms) and, after the rest of a
+ * pipeline ran, its code is no longer cached: instruction fetch misses one line at a
+ * time (the front end cannot run ahead of a miss), ~200 lines of them. The data
+ * prefetches below bring the hot functions' lines into L2 at the start, all at once
+ * (in-process A/B on the bench scene: the cold window 5–13 % faster, the full frame
+ * unchanged). The lengths are upper bounds of the functions' sizes at -O2 on x86-64
+ * (a longer span only fetches neighbouring code); full-frame calls do not need it
+ * (their loops run long). */
+static void
+prefetch_code (const void *fn, size_t len)
+{
+  for (size_t i = 0; i < len; i += 64)
+    __builtin_prefetch ((const char *) fn + i, 0, 2);
+}
 
 cs_status
 cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
@@ -1720,12 +1771,22 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
       cls->fc_cap = need;
   }
   const int pf = roi.width < img->width;
-  if (cls->bits == 6) {
-    ROW_LOOP_FMT (6)
-  } else {
-    const int bits = cls->bits;
-    ROW_LOOP_FMT (bits)
+  const rows_fn rows = pick_rows (img->format, cls->bits);
+  if (!rows)
+    return CS_ERR_ARG;
+  if (pf) {
+    prefetch_code ((const void *) rows, 4160);
+#if CS_HAVE_AVX2_PATH
+    if (cls->avx2) {
+      prefetch_code ((const void *) phase1_avx2, 704);
+      prefetch_code ((const void *) phase2_avx2, 3712);
+    }
+#endif
+    prefetch_code ((const void *) update_background, 1088);
+    prefetch_code ((const void *) find_zone, 2368);
+    prefetch_code ((const void *) cs_classifier_run, 3584);
   }
+  rows (cls, &fc, img, roi, prob, mask, light, out_stride, pf);
 
   update_background (cls, &fc, roi);
 
