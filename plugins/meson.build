@@ -1,7 +1,7 @@
 # The GStreamer plugin "colorservo": one gst<element>.c/.h per element.
 plugin_elements = ['colorclassify', 'windowcrop', 'targetservo', 'pantiltsink', 'pantiltsimsrc']
 
-plugin_sources = files('plugin.c', 'gstcsmeta.c', 'gstcstext.c')
+plugin_sources = files('plugin.c', 'gstcsmeta.c', 'gstcsmemory.c', 'gstcstext.c')
 plugin_have = []
 foreach e : plugin_elements
   if fs.exists('gst' + e + '.c')
