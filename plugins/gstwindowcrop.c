@@ -51,6 +51,12 @@
  * the video for debugging; in mark mode this makes the frame writable (one copy if
  * it is shared).
  *
+ * Allocation: in mark mode upstream's allocation query passes through to downstream
+ * (GstBaseTransform does so for an in-place element), so upstream fills
+ * colorclassify's pool of huge-page frames (#GstColorClassify:huge-pages); in crop
+ * mode the element allocates its crops from downstream's pool and upstream uses its
+ * own. Changing the mode asks upstream to query again.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 pantiltsimsrc port=4000 ! windowcrop draw=true ! colorclassify model=ball.csm \
@@ -910,12 +916,13 @@ gst_window_crop_set_property (GObject * object, guint prop_id, const GValue * va
     GParamSpec * pspec)
 {
   GstWindowCrop *self = GST_WINDOW_CROP (object);
-  gboolean reconfigure = FALSE;
+  gboolean reconfigure = FALSE, mode_changed = FALSE;
 
   GST_OBJECT_LOCK (self);
   switch (prop_id) {
     case PROP_MODE:
-      reconfigure = self->mode != (GstWindowCropMode) g_value_get_enum (value);
+      reconfigure = mode_changed =
+          self->mode != (GstWindowCropMode) g_value_get_enum (value);
       self->mode = g_value_get_enum (value);
       break;
     case PROP_CROP_WIDTH:
@@ -974,6 +981,11 @@ gst_window_crop_set_property (GObject * object, guint prop_id, const GValue * va
 
   if (reconfigure)
     gst_base_transform_reconfigure_src (GST_BASE_TRANSFORM (self));
+  /* upstream's allocation depends on the mode (in mark mode the query passes through
+   * to downstream, e.g. colorclassify's huge-page pool; in crop mode this element
+   * answers for its own input): let upstream ask again */
+  if (mode_changed)
+    gst_base_transform_reconfigure_sink (GST_BASE_TRANSFORM (self));
 }
 
 static void
