@@ -23,6 +23,7 @@
 /* tests/elements/meson.build does not link synth_dep (yet): build the renderer in. */
 #include "../common/synth.c"
 #include "elemtest.c"
+#include "elemgst.c"
 
 #define FW 320
 #define FH 240
@@ -929,6 +930,362 @@ GST_START_TEST (test_throughput)
 }
 GST_END_TEST;
 
+/* ---- the frame pool (huge-pages) ----------------------------------------------- */
+
+#define HUGE_PAGE ((guintptr) 2 << 20)
+
+/* An upstream's allocation query for caps_str, sent from the harness into its element
+ * (which must answer it). */
+static GstQuery *
+query_allocation (GstHarness * h, const gchar * caps_str)
+{
+  GstCaps *caps = gst_caps_from_string (caps_str);
+  GstQuery *q = gst_query_new_allocation (caps, TRUE);
+  gst_caps_unref (caps);
+  fail_unless (gst_pad_peer_query (h->srcpad, q), "allocation query not answered");
+  return q;
+}
+
+/* Checks that the first pool of q is a video pool of frame memory configured for
+ * size-byte buffers, that its buffers' memory is ours, aligned to `align` (+1) bytes,
+ * and that the first allocation param is our allocator. */
+static void
+check_frame_pool (GstQuery * q, gsize size, guintptr align)
+{
+  fail_unless (gst_query_get_n_allocation_pools (q) >= 1);
+  GstBufferPool *pool = NULL;
+  guint psize, min, max;
+  gst_query_parse_nth_allocation_pool (q, 0, &pool, &psize, &min, &max);
+  fail_unless (pool != NULL);
+  fail_unless (GST_IS_VIDEO_BUFFER_POOL (pool));
+  fail_unless_equals_int (psize, size);
+  GstStructure *config = gst_buffer_pool_get_config (pool);
+  GstAllocator *alloc = NULL;         /* transfer none */
+  fail_unless (gst_buffer_pool_config_get_allocator (config, &alloc, NULL));
+  GstAllocator *ours = gst_allocator_find ("colorservo-frame");
+  fail_unless (ours != NULL, "colorservo-frame allocator not registered");
+  fail_unless (alloc == ours, "pool allocator is %s", alloc ? GST_OBJECT_NAME (alloc) : "NULL");
+  gst_structure_free (config);
+
+  fail_unless (gst_query_get_n_allocation_params (q) >= 1);
+  GstAllocator *palloc = NULL;
+  gst_query_parse_nth_allocation_param (q, 0, &palloc, NULL);
+  fail_unless (palloc == ours);
+  gst_object_unref (palloc);
+
+  fail_unless (gst_buffer_pool_set_active (pool, TRUE));
+  GstBuffer *bufs[3];
+  for (int i = 0; i < 3; i++) {
+    fail_unless_equals_int (gst_buffer_pool_acquire_buffer (pool, &bufs[i], NULL),
+        GST_FLOW_OK);
+    fail_unless_equals_int (gst_buffer_n_memory (bufs[i]), 1);
+    GstMemory *mem = gst_buffer_peek_memory (bufs[i], 0);
+    fail_unless (is_frame_memory (mem));
+    fail_unless_equals_string (mem->allocator->mem_type, "CsFrameMemory");
+    GstMapInfo map;
+    fail_unless (gst_buffer_map (bufs[i], &map, GST_MAP_READWRITE));
+    fail_unless (map.size == size);
+    fail_unless (((guintptr) map.data & (align - 1)) == 0, "%p not %#" G_GINTPTR_MODIFIER
+        "x-aligned", map.data, align);
+    /* plain memory: writable everywhere, zeroed by the allocator */
+    fail_unless (map.data[0] == 0 && map.data[size - 1] == 0);
+    memset (map.data, 0xa5, size);
+    gst_buffer_unmap (bufs[i], &map);
+  }
+  /* copies (make_writable on a shared frame) and shares stay frame memory */
+  GstBuffer *copy = gst_buffer_copy_deep (bufs[0]);
+  GstMemory *cm = gst_buffer_peek_memory (copy, 0);
+  fail_unless (is_frame_memory (cm));
+  fail_unless (gst_memory_get_sizes (cm, NULL, NULL) == size);
+  GstMapInfo map;
+  fail_unless (gst_buffer_map (copy, &map, GST_MAP_READ));
+  fail_unless (map.data[0] == 0xa5 && map.data[size - 1] == 0xa5);
+  gst_buffer_unmap (copy, &map);
+  GstMemory *sub = gst_memory_share (gst_buffer_peek_memory (bufs[1], 0), 16, 64);
+  fail_unless (is_frame_memory (sub));
+  fail_unless (gst_memory_map (sub, &map, GST_MAP_READ));
+  fail_unless (map.size == 64 && map.data[0] == 0xa5);
+  gst_memory_unmap (sub, &map);
+  gst_memory_unref (sub);
+  gst_buffer_unref (copy);
+  for (int i = 0; i < 3; i++)
+    gst_buffer_unref (bufs[i]);
+  fail_unless (gst_buffer_pool_set_active (pool, FALSE));
+  gst_object_unref (pool);
+  gst_object_unref (ours);
+}
+
+/* No pool in q is of frame memory, nor is the first allocation param's allocator. */
+static void
+check_no_frame_pool (GstQuery * q)
+{
+  GstAllocator *ours = gst_allocator_find ("colorservo-frame");
+  for (guint i = 0; i < gst_query_get_n_allocation_pools (q); i++) {
+    GstBufferPool *pool = NULL;
+    gst_query_parse_nth_allocation_pool (q, i, &pool, NULL, NULL, NULL);
+    if (!pool)
+      continue;
+    GstStructure *config = gst_buffer_pool_get_config (pool);
+    GstAllocator *alloc = NULL;       /* transfer none */
+    gst_buffer_pool_config_get_allocator (config, &alloc, NULL);
+    fail_if (ours && alloc == ours, "pool %u is of frame memory", i);
+    gst_structure_free (config);
+    gst_object_unref (pool);
+  }
+  for (guint i = 0; i < gst_query_get_n_allocation_params (q); i++) {
+    GstAllocator *alloc = NULL;
+    gst_query_parse_nth_allocation_param (q, i, &alloc, NULL);
+    fail_if (ours && alloc == ours, "allocation param %u is the frame allocator", i);
+    if (alloc)
+      gst_object_unref (alloc);
+  }
+  if (ours)
+    gst_object_unref (ours);
+}
+
+/* A negotiated colorclassify harness for caps; with meta, the harness (downstream)
+ * says it reads the video meta. */
+static GstHarness *
+pool_harness (const gchar * caps, gboolean huge_pages, gboolean meta)
+{
+  learn_model_once ();
+  GstElement *e = gst_element_factory_make ("colorclassify", NULL);
+  fail_unless (e != NULL);
+  g_object_set (e, "model", model_path, "huge-pages", huge_pages, NULL);
+  GstHarness *h = gst_harness_new_with_element (e, "sink", "src");
+  gst_object_unref (e);
+  if (meta)
+    gst_harness_add_propose_allocation_meta (h, GST_VIDEO_META_API_TYPE, NULL);
+  gst_harness_set_src_caps_str (h, caps);
+  return h;
+}
+
+/* colorclassify answers upstream's allocation query with a pool of frame memory:
+ * 2 MiB-aligned for a 1.2 MB 640x480 RGBx frame (huge pages), 64-byte aligned for a
+ * 300 KB 320x240 one; downstream's answer (its param, a meta it reads) is kept after
+ * ours. huge-pages=false restores the plain in-place answer. */
+GST_START_TEST (test_frame_pool)
+{
+  static const struct
+  {
+    gint w, h;
+    guintptr align;
+  } sizes[] = { {640, 480, HUGE_PAGE}, {320, 240, 64} };
+  GstElement *e = gst_element_factory_make ("colorclassify", NULL);
+  gboolean huge = FALSE;
+  g_object_get (e, "huge-pages", &huge, NULL);
+  fail_unless (huge, "huge-pages defaults to true");
+  gst_object_unref (e);
+  for (guint k = 0; k < G_N_ELEMENTS (sizes); k++) {
+    gchar *caps = g_strdup_printf (CAPS_FMT, "RGBx", sizes[k].w, sizes[k].h);
+    const gsize size = (gsize) sizes[k].w * sizes[k].h * 4;
+    GstHarness *h = pool_harness (caps, TRUE, TRUE);
+    GstQuery *q = query_allocation (h, caps);
+    check_frame_pool (q, size, sizes[k].align);
+    fail_unless (gst_query_find_allocation_meta (q, GST_VIDEO_META_API_TYPE, NULL));
+    /* the harness's own param (NULL allocator: system memory) comes after ours */
+    fail_unless_equals_int (gst_query_get_n_allocation_params (q), 2);
+    gst_query_unref (q);
+    gst_harness_teardown (h);
+
+    /* a downstream that does not read the video meta: none is proposed upstream */
+    h = pool_harness (caps, TRUE, FALSE);
+    q = query_allocation (h, caps);
+    check_frame_pool (q, size, sizes[k].align);
+    fail_if (gst_query_find_allocation_meta (q, GST_VIDEO_META_API_TYPE, NULL));
+    gst_query_unref (q);
+    gst_harness_teardown (h);
+
+    h = pool_harness (caps, FALSE, TRUE);
+    q = query_allocation (h, caps);
+    check_no_frame_pool (q);
+    fail_unless_equals_int (gst_query_get_n_allocation_pools (q), 0);
+    fail_unless (gst_query_find_allocation_meta (q, GST_VIDEO_META_API_TYPE, NULL));
+    gst_query_unref (q);
+    gst_harness_teardown (h);
+    g_free (caps);
+  }
+}
+GST_END_TEST;
+
+/* The allocation query passes windowcrop in mark mode (in place) and reaches
+ * colorclassify; in crop mode windowcrop answers for its own full-frame input, and
+ * colorclassify's pool (for the crop) is not offered upstream. */
+GST_START_TEST (test_frame_pool_through_windowcrop)
+{
+  learn_model_once ();
+  gchar *caps = g_strdup_printf (CAPS_FMT, "RGBx", 640, 480);
+  gchar *desc = g_strdup_printf ("windowcrop mode=mark ! colorclassify model=\"%s\"",
+      model_path);
+  GstHarness *h = gst_harness_new_parse (desc);
+  g_free (desc);
+  gst_harness_set_src_caps_str (h, caps);
+  GstQuery *q = query_allocation (h, caps);
+  check_frame_pool (q, 640 * 480 * 4, HUGE_PAGE);
+  gst_query_unref (q);
+  gst_harness_teardown (h);
+
+  desc = g_strdup_printf ("windowcrop mode=mark ! colorclassify huge-pages=false "
+      "model=\"%s\"", model_path);
+  h = gst_harness_new_parse (desc);
+  g_free (desc);
+  gst_harness_set_src_caps_str (h, caps);
+  q = query_allocation (h, caps);
+  check_no_frame_pool (q);
+  gst_query_unref (q);
+  gst_harness_teardown (h);
+
+  desc = g_strdup_printf ("windowcrop mode=crop crop-width=320 crop-height=240 ! "
+      "colorclassify model=\"%s\"", model_path);
+  h = gst_harness_new_parse (desc);
+  g_free (desc);
+  gst_harness_set_src_caps_str (h, caps);
+  /* windowcrop answers itself (GstBaseTransform: the metas only, no pool) */
+  q = query_allocation (h, caps);
+  check_no_frame_pool (q);
+  fail_unless_equals_int (gst_query_get_n_allocation_pools (q), 0);
+  gst_query_unref (q);
+  gst_harness_teardown (h);
+  g_free (caps);
+}
+GST_END_TEST;
+
+static GstPadProbeReturn
+count_frame_buffers (GstPad * pad, GstPadProbeInfo * info, gpointer user)
+{
+  guint *n = user;              /* [buffers, of frame memory, huge-page aligned] */
+  GstBuffer *b = GST_PAD_PROBE_INFO_BUFFER (info);
+  (void) pad;
+  n[0]++;
+  if (gst_buffer_n_memory (b) == 1 && is_frame_memory (gst_buffer_peek_memory (b, 0))) {
+    n[1]++;
+    GstMapInfo map;
+    if (gst_buffer_map (b, &map, GST_MAP_READ)) {
+      if (((guintptr) map.data & (HUGE_PAGE - 1)) == 0)
+        n[2]++;
+      gst_buffer_unmap (b, &map);
+    }
+  }
+  return GST_PAD_PROBE_OK;
+}
+
+/* videotestsrc ! windowcrop ! colorclassify ! fakesink: the source fills
+ * colorclassify's pool, so every frame colorclassify gets is frame memory (huge-page
+ * aligned for 640x480 RGBx); with huge-pages=false none is. */
+GST_START_TEST (test_frame_pool_pipeline)
+{
+  static const struct
+  {
+    gint w, h;
+    gboolean huge_pages, aligned;
+  } runs[] = { {320, 240, TRUE, FALSE}, {640, 480, TRUE, TRUE}, {320, 240, FALSE, FALSE} };
+  learn_model_once ();
+  const guint frames = 10;
+  for (guint k = 0; k < G_N_ELEMENTS (runs); k++) {
+    gchar *desc = g_strdup_printf ("videotestsrc num-buffers=%u ! "
+        "video/x-raw,format=RGBx,width=%d,height=%d ! windowcrop ! "
+        "colorclassify name=cc huge-pages=%s message-interval=0 model=\"%s\" ! "
+        "fakesink", frames, runs[k].w, runs[k].h, runs[k].huge_pages ? "true" : "false",
+        model_path);
+    GError *err = NULL;
+    GstElement *p = gst_parse_launch (desc, &err);
+    fail_unless (p != NULL && err == NULL, "%s: %s", desc, err ? err->message : "");
+    g_free (desc);
+    GstElement *cc = gst_bin_get_by_name (GST_BIN (p), "cc");
+    GstPad *sink = gst_element_get_static_pad (cc, "sink");
+    guint n[3] = { 0, 0, 0 };
+    gst_pad_add_probe (sink, GST_PAD_PROBE_TYPE_BUFFER, count_frame_buffers, n, NULL);
+    gst_object_unref (sink);
+    gst_object_unref (cc);
+    run_to_eos (p, 30 * GST_SECOND);
+    gst_object_unref (p);
+    fail_unless_equals_int (n[0], frames);
+    fail_unless_equals_int (n[1], runs[k].huge_pages ? frames : 0);
+    if (runs[k].aligned)
+      fail_unless_equals_int (n[2], frames);
+  }
+}
+GST_END_TEST;
+
+typedef struct
+{
+  GstElement *windowcrop;
+  guint n, switch_at;
+  gboolean frame[64];           /* per upstream buffer: frame memory */
+  guint cc_n;
+  gboolean cc_frame[64];        /* per buffer colorclassify got: frame memory */
+} ModeSwitch;
+
+static GstPadProbeReturn
+upstream_buffer (GstPad * pad, GstPadProbeInfo * info, gpointer user)
+{
+  ModeSwitch *m = user;
+  GstBuffer *b = GST_PAD_PROBE_INFO_BUFFER (info);
+  (void) pad;
+  if (m->n < G_N_ELEMENTS (m->frame))
+    m->frame[m->n] = is_frame_memory (gst_buffer_peek_memory (b, 0));
+  if (++m->n == m->switch_at)
+    g_object_set (m->windowcrop, "mode", 0 /* mark */ , NULL);
+  return GST_PAD_PROBE_OK;
+}
+
+static GstPadProbeReturn
+cc_buffer (GstPad * pad, GstPadProbeInfo * info, gpointer user)
+{
+  ModeSwitch *m = user;
+  (void) pad;
+  if (m->cc_n < G_N_ELEMENTS (m->cc_frame))
+    m->cc_frame[m->cc_n] =
+        is_frame_memory (gst_buffer_peek_memory (GST_PAD_PROBE_INFO_BUFFER (info), 0));
+  m->cc_n++;
+  return GST_PAD_PROBE_OK;
+}
+
+/* windowcrop mode=crop allocates its crops from colorclassify's pool while upstream
+ * keeps its own; switching to mark mode makes upstream ask again and fill
+ * colorclassify's pool. */
+GST_START_TEST (test_frame_pool_mode_switch)
+{
+  learn_model_once ();
+  const guint frames = 16;
+  gchar *desc = g_strdup_printf ("videotestsrc num-buffers=%u ! "
+      "video/x-raw,format=RGBx,width=640,height=480 ! windowcrop name=wc mode=crop "
+      "crop-width=320 crop-height=240 ! colorclassify name=cc message-interval=0 "
+      "model=\"%s\" ! fakesink", frames, model_path);
+  GstElement *p = gst_parse_launch (desc, NULL);
+  g_free (desc);
+  fail_unless (p != NULL);
+  ModeSwitch m = { 0 };
+  m.windowcrop = gst_bin_get_by_name (GST_BIN (p), "wc");
+  m.switch_at = 6;
+  GstPad *pad = gst_element_get_static_pad (m.windowcrop, "sink");
+  gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER, upstream_buffer, &m, NULL);
+  gst_object_unref (pad);
+  GstElement *cc = gst_bin_get_by_name (GST_BIN (p), "cc");
+  pad = gst_element_get_static_pad (cc, "sink");
+  gst_pad_add_probe (pad, GST_PAD_PROBE_TYPE_BUFFER, cc_buffer, &m, NULL);
+  gst_object_unref (pad);
+  gst_object_unref (cc);
+  run_to_eos (p, 30 * GST_SECOND);
+  gst_object_unref (m.windowcrop);
+  gst_object_unref (p);
+  fail_unless_equals_int (m.n, frames);
+  /* crop mode: upstream's own memory, colorclassify's crops from its pool */
+  fail_unless_equals_int (m.cc_n, frames);
+  /* (buffer switch_at - 1, during which the mode changes, is already processed in
+   * mark mode) */
+  for (guint i = 0; i + 1 < m.switch_at; i++) {
+    fail_if (m.frame[i], "crop mode: upstream buffer %u is frame memory", i);
+    fail_unless (m.cc_frame[i], "crop mode: crop %u is not frame memory", i);
+  }
+  /* mark mode: a couple of frames for upstream to renegotiate, then frame memory */
+  for (guint i = m.switch_at + 3; i < frames; i++) {
+    fail_unless (m.frame[i], "mark mode: upstream buffer %u is not frame memory", i);
+    fail_unless (m.cc_frame[i]);
+  }
+}
+GST_END_TEST;
+
 static Suite *
 colorclassify_suite (void)
 {
@@ -953,6 +1310,10 @@ colorclassify_suite (void)
   tcase_add_test (tc, test_learn_mode);
   tcase_add_test (tc, test_online_update);
   tcase_add_test (tc, test_throughput);
+  tcase_add_test (tc, test_frame_pool);
+  tcase_add_test (tc, test_frame_pool_through_windowcrop);
+  tcase_add_test (tc, test_frame_pool_pipeline);
+  tcase_add_test (tc, test_frame_pool_mode_switch);
   return s;
 }
 

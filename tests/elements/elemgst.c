@@ -39,3 +39,38 @@ drop_bus (GstBus * bus)
   gst_bus_set_flushing (bus, TRUE);
   gst_object_unref (bus);
 }
+
+gboolean
+is_frame_memory (GstMemory * mem)
+{
+  GstAllocator *ours = gst_allocator_find ("colorservo-frame");
+  const gboolean yes = ours && mem && mem->allocator == ours;
+  if (ours)
+    gst_object_unref (ours);
+  return yes;
+}
+
+void
+run_to_eos (GstElement * pipeline, GstClockTime timeout)
+{
+  GstBus *bus = gst_element_get_bus (pipeline);
+  fail_unless (gst_element_set_state (pipeline, GST_STATE_PLAYING) !=
+      GST_STATE_CHANGE_FAILURE);
+  GstMessage *m = gst_bus_timed_pop_filtered (bus, timeout,
+      GST_MESSAGE_EOS | GST_MESSAGE_ERROR);
+  gchar *why = NULL;
+  if (m && GST_MESSAGE_TYPE (m) == GST_MESSAGE_ERROR) {
+    GError *err = NULL;
+    gst_message_parse_error (m, &err, &why);
+    g_free (why);
+    why = g_strdup_printf ("%s: %s", GST_MESSAGE_SRC_NAME (m), err->message);
+    g_error_free (err);
+  } else if (!m) {
+    why = g_strdup ("no EOS in time");
+  }
+  if (m)
+    gst_message_unref (m);
+  gst_element_set_state (pipeline, GST_STATE_NULL);
+  drop_bus (bus);
+  fail_if (why != NULL, "%s", why);
+}

@@ -22,4 +22,12 @@ cs_target target_at (double cx, double cy, double r);
  * each other. */
 void drop_bus (GstBus * bus);
 
+/* TRUE when mem comes from colorclassify's frame allocator (plugins/gstcsmemory.h,
+ * registered as "colorservo-frame"; the tests do not link the plugin's code). */
+gboolean is_frame_memory (GstMemory * mem);
+
+/* Sets pipeline PLAYING, waits (at most timeout) for EOS, fails the test on an error
+ * message or the timeout; leaves the pipeline in NULL. */
+void run_to_eos (GstElement * pipeline, GstClockTime timeout);
+
 #endif
