@@ -70,6 +70,18 @@
  * cause) shifts the illumination map p(l) and the predicted target position so both
  * follow the scene.
  *
+ * ## Frames on huge pages
+ *
+ * With #GstColorClassify:huge-pages (default) the element answers upstream's
+ * allocation query with a video buffer pool of frame memory (allocator
+ * "colorservo-frame", plugins/gstcsmemory.h): frames of 1 MiB and more sit on 2 MiB
+ * transparent huge pages, so the ~200 short rows of a search window cost a few TLB
+ * entries instead of one per 4 KiB page (the windowed pass is 25–40 % faster; the
+ * full frame is not). The pool comes first, downstream's answer (its pools, params
+ * and metas) after it; it only helps when upstream allocates from it (videotestsrc,
+ * videoconvert, most decoders; windowcrop mode=mark passes the query through). The
+ * element's own full-frame planes (posterior, mask, lighting) are frame memory too.
+ *
  * The target component is the one nearest to the previous target (moved by the
  * feedback shift) within max(40 px, 4 × its radius); when none lies there, or the
  * target was lost, the one with the largest posterior mass.
