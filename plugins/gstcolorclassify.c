@@ -76,9 +76,12 @@
  * allocation query with a video buffer pool of frame memory (allocator
  * "colorservo-frame", plugins/gstcsmemory.h): frames of 1 MiB and more sit on 2 MiB
  * transparent huge pages, so the ~200 short rows of a search window cost a few TLB
- * entries instead of one per 4 KiB page (the windowed pass is 25–40 % faster; the
- * full frame is not). The pool comes first, downstream's answer (its pools, params
- * and metas) after it; it only helps when upstream allocates from it (videotestsrc,
+ * entries instead of one per 4 KiB page (bench/window, in-process A/B: the cold
+ * windowed pass 9–15 % faster; the full frame is not). The pool comes first,
+ * downstream's answer (its pools, params and metas) after it — unless downstream
+ * offers memory of its own kind (a display sink's zero-copy pool, GL or dmabuf
+ * memory), which then stays first: copying every frame into it would cost more than
+ * the pages save. It only helps when upstream allocates from it (videotestsrc,
  * videoconvert, most decoders; windowcrop mode=mark passes the query through). The
  * element's own full-frame planes (posterior, mask, lighting) are frame memory too.
  *
@@ -1261,6 +1264,39 @@ prepend_allocation_pool (GstQuery * query, GstBufferPool * pool, guint size, gui
   }
 }
 
+/* TRUE when downstream's answer offers memory of its own kind: an allocator that is
+ * not plain system memory, or a pool that is not a plain (video) buffer pool — a
+ * display sink's zero-copy pool, GL or dmabuf memory. */
+static gboolean
+downstream_has_own_memory (GstQuery * query)
+{
+  gboolean own = FALSE;
+  for (guint i = 0; i < gst_query_get_n_allocation_params (query) && !own; i++) {
+    GstAllocator *a = NULL;
+    gst_query_parse_nth_allocation_param (query, i, &a, NULL);
+    own = a && g_strcmp0 (a->mem_type, GST_ALLOCATOR_SYSMEM) != 0;
+    if (a)
+      gst_object_unref (a);
+  }
+  for (guint i = 0; i < gst_query_get_n_allocation_pools (query) && !own; i++) {
+    GstBufferPool *pool = NULL;
+    gst_query_parse_nth_allocation_pool (query, i, &pool, NULL, NULL, NULL);
+    if (!pool)
+      continue;
+    const GType t = G_OBJECT_TYPE (pool);
+    own = t != GST_TYPE_BUFFER_POOL && t != GST_TYPE_VIDEO_BUFFER_POOL;
+    if (!own) {
+      GstStructure *config = gst_buffer_pool_get_config (pool);
+      GstAllocator *a = NULL;
+      if (gst_buffer_pool_config_get_allocator (config, &a, NULL))
+        own = a && g_strcmp0 (a->mem_type, GST_ALLOCATOR_SYSMEM) != 0;
+      gst_structure_free (config);
+    }
+    gst_object_unref (pool);
+  }
+  return own;
+}
+
 /* huge-pages=true: proposes upstream a GstVideoBufferPool of frame memory
  * (gstcsmemory.h, 2 MiB pages), first among the pools and allocation params.
  *
@@ -1285,6 +1321,10 @@ gst_color_classify_propose_allocation (GstBaseTransform * trans,
   GST_OBJECT_UNLOCK (self);
   if (!huge || gst_base_transform_is_passthrough (trans))
     return ret;
+  if (downstream_has_own_memory (query)) {
+    GST_DEBUG_OBJECT (self, "downstream offers memory of its own: its answer is kept");
+    return ret;
+  }
 
   GstCaps *caps = NULL;
   GstVideoInfo info;
@@ -1483,10 +1523,12 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
           "pages (allocator \"" GST_CS_FRAME_ALLOCATOR_NAME "\"; frames of 1 MiB and "
           "more, e.g. 640x480 RGBx). A search window (windowcrop mode=mark) makes the "
           "classifier visit ~200 short rows, each on another 4 KiB page: on huge pages "
-          "that windowed pass is ~25-40 % faster (TLB misses), the full frame is not. "
-          "Only helps when upstream allocates from the proposed pool (videotestsrc, "
-          "videoconvert, most decoders do; v4l2src with its own mmap buffers does "
-          "not). The pool is proposed ahead of any pool downstream offers. false: the "
+          "that windowed pass is 9-15 % faster when cold (TLB misses), the full frame "
+          "is not. Only helps when upstream allocates from the proposed pool "
+          "(videotestsrc, videoconvert, most decoders do; v4l2src with its own mmap "
+          "buffers does not). The pool is proposed ahead of downstream's plain pools; "
+          "when downstream offers memory of its own kind (a display sink's zero-copy "
+          "pool, GL, dmabuf) that answer is kept as it is. false: the "
           "allocation query is answered as by any in-place filter (downstream's answer "
           "only) and the frames come from upstream's or downstream's plain pool",
           DEFAULT_PROP_HUGE_PAGES,

@@ -1108,6 +1108,41 @@ GST_START_TEST (test_frame_pool)
 }
 GST_END_TEST;
 
+/* A downstream offering memory of its own kind (here: an allocator whose memory is
+ * not system memory, as a display sink's zero-copy pool or GL memory) keeps its
+ * answer first: colorclassify adds no pool of its own in front of it. */
+GST_START_TEST (test_frame_pool_keeps_special_downstream)
+{
+  gchar *caps = g_strdup_printf (CAPS_FMT, "RGBx", 640, 480);
+  GstHarness *h = pool_harness (caps, TRUE, TRUE);
+  GstAllocator *special = gst_allocator_find ("colorservo-frame");
+  fail_unless (special != NULL);
+  fail_if (g_strcmp0 (special->mem_type, GST_ALLOCATOR_SYSMEM) == 0);
+  GstAllocationParams params;
+  gst_allocation_params_init (&params);
+  gst_harness_set_propose_allocator (h, special, &params);   /* takes the ref */
+  GstQuery *q = query_allocation (h, caps);
+  fail_unless_equals_int (gst_query_get_n_allocation_pools (q), 0);
+  fail_unless_equals_int (gst_query_get_n_allocation_params (q), 1);
+  GstAllocator *down0 = NULL;
+  gst_query_parse_nth_allocation_param (q, 0, &down0, NULL);
+  fail_unless (down0 != NULL && g_strcmp0 (down0->mem_type, special->mem_type) == 0);
+  gst_object_unref (down0);
+  gst_query_unref (q);
+  gst_harness_teardown (h);
+
+  /* a plain system-memory allocator downstream: ours goes in front of it */
+  h = pool_harness (caps, TRUE, TRUE);
+  gst_harness_set_propose_allocator (h, gst_allocator_find (NULL), &params);
+  q = query_allocation (h, caps);
+  check_frame_pool (q, (gsize) 640 * 480 * 4, HUGE_PAGE);
+  fail_unless_equals_int (gst_query_get_n_allocation_params (q), 2);
+  gst_query_unref (q);
+  gst_harness_teardown (h);
+  g_free (caps);
+}
+GST_END_TEST;
+
 /* The allocation query passes windowcrop in mark mode (in place) and reaches
  * colorclassify; in crop mode windowcrop answers for its own full-frame input, and
  * colorclassify's pool (for the crop) is not offered upstream. */
@@ -1311,6 +1346,7 @@ colorclassify_suite (void)
   tcase_add_test (tc, test_online_update);
   tcase_add_test (tc, test_throughput);
   tcase_add_test (tc, test_frame_pool);
+  tcase_add_test (tc, test_frame_pool_keeps_special_downstream);
   tcase_add_test (tc, test_frame_pool_through_windowcrop);
   tcase_add_test (tc, test_frame_pool_pipeline);
   tcase_add_test (tc, test_frame_pool_mode_switch);
