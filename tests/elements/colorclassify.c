@@ -1143,6 +1143,21 @@ GST_START_TEST (test_frame_pool_keeps_special_downstream)
 }
 GST_END_TEST;
 
+/* The answer to an allocation query for caps sent into "before ! colorclassify
+ * props model=…" (a parsed harness, torn down again). */
+static GstQuery *
+chain_query (const gchar * before, const gchar * props, const gchar * caps)
+{
+  gchar *desc = g_strdup_printf ("%s ! colorclassify %s model=\"%s\"", before, props,
+      model_path);
+  GstHarness *h = gst_harness_new_parse (desc);
+  g_free (desc);
+  gst_harness_set_src_caps_str (h, caps);
+  GstQuery *q = query_allocation (h, caps);
+  gst_harness_teardown (h);
+  return q;
+}
+
 /* The allocation query passes windowcrop in mark mode (in place) and reaches
  * colorclassify; in crop mode windowcrop answers for its own full-frame input, and
  * colorclassify's pool (for the crop) is not offered upstream. */
@@ -1150,37 +1165,19 @@ GST_START_TEST (test_frame_pool_through_windowcrop)
 {
   learn_model_once ();
   gchar *caps = g_strdup_printf (CAPS_FMT, "RGBx", 640, 480);
-  gchar *desc = g_strdup_printf ("windowcrop mode=mark ! colorclassify model=\"%s\"",
-      model_path);
-  GstHarness *h = gst_harness_new_parse (desc);
-  g_free (desc);
-  gst_harness_set_src_caps_str (h, caps);
-  GstQuery *q = query_allocation (h, caps);
+  GstQuery *q = chain_query ("windowcrop mode=mark", "", caps);
   check_frame_pool (q, 640 * 480 * 4, HUGE_PAGE);
   gst_query_unref (q);
-  gst_harness_teardown (h);
 
-  desc = g_strdup_printf ("windowcrop mode=mark ! colorclassify huge-pages=false "
-      "model=\"%s\"", model_path);
-  h = gst_harness_new_parse (desc);
-  g_free (desc);
-  gst_harness_set_src_caps_str (h, caps);
-  q = query_allocation (h, caps);
+  q = chain_query ("windowcrop mode=mark", "huge-pages=false", caps);
   check_no_frame_pool (q);
   gst_query_unref (q);
-  gst_harness_teardown (h);
 
-  desc = g_strdup_printf ("windowcrop mode=crop crop-width=320 crop-height=240 ! "
-      "colorclassify model=\"%s\"", model_path);
-  h = gst_harness_new_parse (desc);
-  g_free (desc);
-  gst_harness_set_src_caps_str (h, caps);
   /* windowcrop answers itself (GstBaseTransform: the metas only, no pool) */
-  q = query_allocation (h, caps);
+  q = chain_query ("windowcrop mode=crop crop-width=320 crop-height=240", "", caps);
   check_no_frame_pool (q);
   fail_unless_equals_int (gst_query_get_n_allocation_pools (q), 0);
   gst_query_unref (q);
-  gst_harness_teardown (h);
   g_free (caps);
 }
 GST_END_TEST;
