@@ -36,6 +36,16 @@ typedef struct {
   uint32_t pad[2];
 } cand_t;
 
+/* The same in 16 bytes, for models of at most two conditions (a candidate then has
+ * at most two): a small window's ~1500 target colours touch half as many cold
+ * lines (in-process A/B on the bench scene: the cold window 7–11 % faster, the full
+ * frame unchanged). Words: lik[0], lik[1], l[0] | l[1] << 8, bin. */
+typedef struct {
+  float lik[2];
+  uint32_t lpk;
+  uint32_t bin;
+} cand2_t;
+
 /* The background histogram is kept as hist_true[b] = hist_scale · hist[b]: a decay
  * multiplies the scale only, and a frame adds its pixels to the bins they fell in, so
  * a call costs O(its pixels), not O(bins). The bins ever written since the last
@@ -90,7 +100,8 @@ struct cs_classifier {
   int bits, shift;
   uint64_t *cand_bits;            /* 1 bit per quantised colour: candidate? */
   uint32_t *cand_rank;            /* per 32 colours: candidates before them (rank) */
-  cand_t *cand;                   /* n_cand candidate colours */
+  cand_t *cand;                   /* n_cand candidate colours (NULL when cand2) */
+  cand2_t *cand2;                 /* the same, compact, when n ≤ 2 (else NULL) */
   uint16_t *xcell;                /* width: map column of each image column */
   uint16_t *row_x;                /* width + 8: candidate columns of the current row */
   uint32_t *row_idx;              /* width + 8: their table indices (phase 1 scratch;
@@ -551,6 +562,7 @@ build_tables (cs_classifier *cls)
   size_t cap = 4096;
   cand_t *cand = malloc (cap * sizeof *cand);
   uint64_t *seen = NULL;
+  cand2_t *c2 = NULL;
   if (!cb || !ci || !cand)
     goto nomem;
   long nc = 0;
@@ -656,10 +668,26 @@ build_tables (cs_classifier *cls)
   seen = calloc ((size_t) nc / 64 + 1, sizeof *seen);
   if (!seen)
     goto nomem;
+  /* at most two conditions: the compact table (cand2_t) replaces cand_t */
+  if (cls->n <= 2) {
+    c2 = malloc (((size_t) nc + 1) * sizeof *c2);
+    if (!c2)
+      goto nomem;
+    for (long k = 0; k < nc; k++) {
+      c2[k].lik[0] = cand[k].lik[0];
+      c2[k].lik[1] = cand[k].lik[1];
+      c2[k].lpk = (uint32_t) cand[k].l[0] | (uint32_t) cand[k].l[1] << 8;
+      c2[k].bin = cand[k].bin;
+    }
+    free (cand);
+    cand = NULL;
+  }
   free (cls->cand_bits);
   free (cls->cand_rank);
   free (cls->cand);
+  free (cls->cand2);
   free (cls->seen);
+  cls->cand2 = c2;
   cls->cand_bits = cb;
   cls->cand_rank = ci;
   cls->cand = cand;
@@ -674,6 +702,7 @@ nomem:
   free (cb);
   free (ci);
   free (cand);
+  free (c2);
   free (seen);
   return CS_ERR_NOMEM;
 }
@@ -905,6 +934,7 @@ cs_classifier_destroy (cs_classifier *cls)
   free (cls->cand_bits);
   free (cls->cand_rank);
   free (cls->cand);
+  free (cls->cand2);
   free (cls->seen);
   free (cls->pf);
   free (cls->hist);
@@ -1029,7 +1059,8 @@ phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
 
 /* Everything phase 2 reads and writes for one row (classify_row fills it). */
 typedef struct {
-  const cand_t *cand;
+  const int *cw;             /* the candidate table as words (cand_t, or cand2_t when
+                                only two slots can be non-zero) */
   const uint32_t *ids;       /* candidate numbers, m of them */
   const uint16_t *xs;        /* their columns in the row (relative to x0) */
   const float *rho, *hist;
@@ -1068,7 +1099,10 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, co
 {
   __m256i acc_x = _mm256_setzero_si256 ();           /* Σ x of target lanes, per lane */
   __m256i acc_xx0 = _mm256_setzero_si256 (), acc_xx1 = _mm256_setzero_si256 ();
-  const int *const cw = (const int *) rc->cand;
+  /* entry layout: cand_t (8 words: lik[0..3], l packed, bin) for K = 4, cand2_t (4
+   * words: lik[0..1], l packed, bin) for K = 2 */
+  const int *const cw = rc->cw;
+  const int id_shift = K == 2 ? 2 : 3, l_word = K == 2 ? 2 : 4, bin_word = K == 2 ? 3 : 5;
   const __m256 p_o = _mm256_set1_ps (rc->p_o), thr = _mm256_set1_ps (rc->thr);
   const __m256 bg_a = _mm256_set1_ps (rc->bg_a), bg_b = _mm256_set1_ps (rc->bg_b);
   const __m256 c255 = _mm256_set1_ps (255.0f), half = _mm256_set1_ps (0.5f);
@@ -1084,7 +1118,7 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, co
   int i = 0;
   for (; i + 8 <= m; i += 8) {
     const __m256i id8 = _mm256_slli_epi32 (_mm256_loadu_si256 ((const __m256i *) (rc->ids
-                + i)), 3);
+                + i)), id_shift);
     const __m128i x16 = _mm_loadu_si128 ((const __m128i *) (rc->xs + i));
     const __m256i xv = _mm256_cvtepu16_epi32 (x16);
     /* map column (x0 + x) / map_cell, as floor((x0 + x + ½) · (1/map_cell)) in float:
@@ -1095,7 +1129,7 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, co
                 inv_cell)));
     const __m256i rbase = _mm256_mullo_epi32 (cell, nv);
     const __m256i lpk = _mm256_i32gather_epi32 (cw, _mm256_add_epi32 (id8,
-            _mm256_set1_epi32 (4)), 4);
+            _mm256_set1_epi32 (l_word)), 4);
     /* ρ of the lanes' conditions: when the 8 columns share one map cell (columns
      * rise along the row, so the first and the last decide) and N_LS ≤ 16, the
      * cell's ρ row is one or two registers and a lane's value a permute of them;
@@ -1113,7 +1147,7 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, co
                     seven))) : _mm256_permutevar8x32_ps (rlo, (L))) \
     : _mm256_i32gather_ps (rc->rho, _mm256_add_epi32 (rbase, (L)), 4))
     const __m256i bin = _mm256_i32gather_epi32 (cw, _mm256_add_epi32 (id8,
-            _mm256_set1_epi32 (5)), 4);
+            _mm256_set1_epi32 (bin_word)), 4);
     const __m256 h = _mm256_i32gather_ps (rc->hist, bin, 4);
     const __m256i l0 = _mm256_and_si256 (lpk, ff);
     const __m256i l1 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 8), ff);
@@ -1278,6 +1312,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   const float *const hist = cls->hist;
   const int store_fc = !fc->overflow;
   const cand_t *const cand = cls->cand;
+  const cand2_t *const cand2 = cls->cand2;
   const uint16_t *const xcell = cls->xcell + x0;
   const float *const rho_base = cls->rho;
   int32_t *const votes = cls->cell_votes;
@@ -1287,7 +1322,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   int i0 = 0;                  /* candidates done by the AVX2 phase 2 */
 #if CS_HAVE_AVX2_PATH
   if (cls->avx2 && m >= 8) {
-    const row_ctx rc = { cand, ids, xs, rho_base, hist, votes, fcell, fbin, prob,
+    const row_ctx rc = { cand2 ? (const int *) cand2 : (const int *) cand, ids, xs, rho_base, hist, votes, fcell, fbin, prob,
       mask, light, cell_row, n, store_fc, p_o, thr, bg_a, bg_b, x0,
       1.0f / (float) cls->cfg.map_cell };
     i0 = phase2_avx2 (&rc, m, &nt, &sx, &sxx);
@@ -1297,28 +1332,43 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   for (int i = i0; i < m; i++) {
     /* candidate: MAP over its conditions with the map prior ρ (eq. 10–11) */
     const int xi = xs[i];
-    const cand_t *e = &cand[ids[i]];
     const int c = cell_row + xcell[xi];
     const float *rho = rho_base + (size_t) c * n;
     /* branch-free max over the TOP_K (= 4) entries: which one wins varies from
-     * pixel to pixel, so a branch here mispredicts */
-    const float t0 = e->lik[0] * rho[e->l[0]], t1 = e->lik[1] * rho[e->l[1]];
-    const float t2 = e->lik[2] * rho[e->l[2]], t3 = e->lik[3] * rho[e->l[3]];
-    const int g01 = t1 > t0, g23 = t3 > t2;
-    const float b01 = g01 ? t1 : t0, b23 = g23 ? t3 : t2;
-    const int l01 = e->l[g01], l23 = e->l[2 + g23];
-    const int g = b23 > b01;
-    const float best = g ? b23 : b01;
-    const int bl = g ? l23 : l01;
+     * pixel to pixel, so a branch here mispredicts. The compact table has two (the
+     * other two would be 0 · ρ and never win: ties go to the lower slot). */
+    float best;
+    int bl;
+    uint32_t ebin;
+    if (cand2) {
+      const cand2_t *e = &cand2[ids[i]];
+      const int la = (int) (e->lpk & 0xff), lb = (int) (e->lpk >> 8);
+      const float t0 = e->lik[0] * rho[la], t1 = e->lik[1] * rho[lb];
+      const int g01 = t1 > t0;
+      best = g01 ? t1 : t0;
+      bl = g01 ? lb : la;
+      ebin = e->bin;
+    } else {
+      const cand_t *e = &cand[ids[i]];
+      const float t0 = e->lik[0] * rho[e->l[0]], t1 = e->lik[1] * rho[e->l[1]];
+      const float t2 = e->lik[2] * rho[e->l[2]], t3 = e->lik[3] * rho[e->l[3]];
+      const int g01 = t1 > t0, g23 = t3 > t2;
+      const float b01 = g01 ? t1 : t0, b23 = g23 ? t3 : t2;
+      const int l01 = e->l[g01], l23 = e->l[2 + g23];
+      const int g = b23 > b01;
+      best = g ? b23 : b01;
+      bl = g ? l23 : l01;
+      ebin = e->bin;
+    }
     const float pt = p_o * best;
     /* (1 − p(o))·B(h), from the background histogram (classify.h) */
-    const float bg = bg_a * hist[e->bin] + bg_b;
+    const float bg = bg_a * hist[ebin] + bg_b;
     const float post = pt / (pt + bg);
     const int is_t = post >= thr;
     const uint8_t pq = (uint8_t) (int) (post * 255.0f + 0.5f);
     if (store_fc) {
       fcell[i] = (uint32_t) c;
-      fbin[i] = e->bin | ((uint32_t) (255 - pq) << 24);  /* bin < 2^17 */
+      fbin[i] = ebin | ((uint32_t) (255 - pq) << 24);  /* bin < 2^17 */
     }
     const int slot = c * n + bl;
     if (slot != vslot) {
@@ -1353,7 +1403,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
         pf_entry *q = &cls->pf[np++];
         q->colour = cols[i];
         q->id = id;
-        q->bin = cand[id].bin;
+        q->bin = cand2 ? cand2[id].bin : cand[id].bin;
       }
     }
     cls->n_pf = np;
@@ -1751,7 +1801,8 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     const pf_entry *q = &cls->pf[k];
     __builtin_prefetch (&cls->cand_bits[q->colour >> 6]);
     __builtin_prefetch (&cls->cand_rank[q->colour >> 5]);
-    __builtin_prefetch (&cls->cand[q->id]);
+    __builtin_prefetch (cls->cand2 ? (const void *) &cls->cand2[q->id]
+        : (const void *) &cls->cand[q->id]);
     __builtin_prefetch (&cls->hist[q->bin]);
     cls->seen[q->id >> 6] &= ~((uint64_t) 1 << (q->id & 63));  /* the list empties */
   }
