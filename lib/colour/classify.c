@@ -25,7 +25,8 @@
 /* Conditions kept per candidate colour: its TOP_K most likely ones. With N_LS ≤
  * TOP_K the MAP is exact; beyond, a condition outside a colour's four best would
  * need a ρ ratio above their likelihood ratio to win, which the map's decay toward
- * uniform keeps from happening in practice. Keeps one candidate in 32 bytes. */
+ * uniform keeps from happening in practice. Keeps one candidate in 32 bytes (16 with
+ * at most two conditions, cand2_t). */
 #define TOP_K 4   /* the evaluation below is unrolled for exactly 4 */
 
 /* One candidate colour of the quantised RGB cube. */
@@ -1086,12 +1087,13 @@ lanes_to_bytes (__m256i v)
 }
 
 /* Phase 2 with AVX2: the candidates of a row 8 at a time (eq. 10–11 and the
- * posterior of classify.h), with gathers for the table entries (cand_t is 8 words:
- * lik[0..3], l[0..3] packed, bin), the map prior ρ and the background histogram.
+ * posterior of classify.h), with gathers for the table entries (rc->cw: cand_t, or
+ * cand2_t when K = 2), the map prior ρ and the background histogram.
  * Every operation is the scalar loop's own, in the same order and precision (mul,
  * add, div, compare; no FMA), so the results are bit-identical to it. K is the
  * number of table slots that can be non-zero (min(N_LS, TOP_K), 2 or 4): with K = 2
- * slots 2 and 3 are zero and could never win the max, so they are not evaluated.
+ * the table is the compact one, without slots 2 and 3 (they would be zero and could
+ * never win the max).
  * Returns the number of candidates done (a multiple of 8, the caller finishes the
  * rest) and adds the target pixels to *nt. */
 __attribute__ ((target ("avx2"))) static inline __attribute__ ((always_inline)) int
