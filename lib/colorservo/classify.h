@@ -55,11 +55,29 @@
  *       assumed: a second object of the target's colour outside the zone is learned
  *       as background and lowers the posterior of that colour, which is what its
  *       presence means for a single-target tracker.
+ *       Except the model's core: pixels whose histogram bin lies within
+ *       Mahalanobis² `core_gate` of a principal condition never teach it (below).
  *   p(o)       = target prior: the previous frame's target fraction in the processed
  *       window, never below `p_o_floor` (so one all-miss frame cannot stop the
  *       detection for good) and never above 1 − p_o_floor.
  *   posterior  p(target | h, x) = p(o)·T / (p(o)·T + (1 − p(o))·B)
  *   decision   mask = 255 where posterior ≥ threshold.
+ *
+ * Stability. The posterior feeds back through p(o) (next frame's prior) and B (what
+ * the background histogram learns), and on its own that loop collapses: a partly
+ * missed target (a ring, a small target away from the densest cells) teaches its
+ * own colours as background, so the next frame misses more. Two rules bound it:
+ *   - the model's core — the bins within Mahalanobis² core_gate of a principal
+ *     condition (weight ≥ 0.1 of the largest) — never teaches the background, so
+ *     B at a core colour is the floor alone;
+ *   - the floor never exceeds p_o_floor/(1 − p_o_floor) · (1 − t)/t · T_core, T_core
+ *     the least T on the core boundary (uniform map), so at any p(o) ≥ p_o_floor a
+ *     core colour has posterior ≥ t.
+ * So a target whose colours lie in the core is found in every frame it is visible,
+ * whatever earlier frames did; the feedback acts on the rest of the likelihood (rim,
+ * shading, blended colours), where look-alikes are lowered as before. The price: a
+ * look-alike of the core colour is not suppressed by B — the blob stage (shape,
+ * size) and the search window pick the target among such components.
  *
  * Achromatic pixels (|R−G|+|R−B|+|G−B| < `achromatic` 8-bit counts) are never
  * target (posterior 0, light −1). With `noise_sigma` > 0 a colour is also
@@ -163,8 +181,14 @@ typedef struct {
                           CS_CLASSIFY_NOISE_EXPONENT_DEFAULT = 0.7, the simulator's
                           shot + read noise behind gamma 2.2 fitted over codes 16..128
                           (σ 10 at code 16, 2.4 at code 128) */
+  double core_gate;    /* the model's core (see "Stability"): Mahalanobis² under
+                          a principal condition within which a colour never teaches
+                          the background and the floor keeps it target at p_o_floor;
+                          0 ≤ core_gate ≤ gate, 0 = no core (default
+                          CS_CLASSIFY_CORE_GATE_DEFAULT = 4, i.e. 2 σ) */
 } cs_classifier_config;
 
+#define CS_CLASSIFY_CORE_GATE_DEFAULT 4.0
 #define CS_CLASSIFY_NOISE_SIGMA_DEFAULT 2.4
 #define CS_CLASSIFY_NOISE_EXPONENT_DEFAULT 0.7
 

@@ -124,6 +124,10 @@ struct cs_classifier {
   uint8_t *live_mark;             /* n_bins: bin is in live */
   long n_live;
   double inv_binvol, floor_density, floor_min_density;
+  uint8_t *core_bin;              /* n_bins: the bin's colour is in the model's core
+                                     (classify.h "Stability"): it never teaches */
+  double core_floor_cap;          /* the floor's ceiling that keeps core colours
+                                     target at p(o) = p_o_floor (INFINITY: no core) */
   long frames;
 
   /* illumination map */
@@ -172,6 +176,7 @@ cs_classifier_config_default (cs_classifier_config *cfg)
   cfg->noise_sigma = CS_CLASSIFY_NOISE_SIGMA_DEFAULT;
   cfg->noise_exponent = CS_CLASSIFY_NOISE_EXPONENT_DEFAULT;
   cfg->bg_floor_min = 0.1;
+  cfg->core_gate = CS_CLASSIFY_CORE_GATE_DEFAULT;
 }
 
 static bool
@@ -206,6 +211,8 @@ check_config (const cs_classifier_config *c)
   if (!in_range (c->max_target_fraction, 0, 1) || c->max_target_fraction <= 0)
     return CS_ERR_ARG;
   if (!in_range (c->noise_sigma, 0, 64) || !in_range (c->noise_exponent, 0, 2))
+    return CS_ERR_ARG;
+  if (!in_range (c->core_gate, 0, c->gate))
     return CS_ERR_ARG;
   return CS_OK;
 }
@@ -529,7 +536,63 @@ floor_now (const cs_classifier *cls)
 {
   double f = cls->floor_density * FLOOR_PRIOR_FRAMES
       / (FLOOR_PRIOR_FRAMES + (double) cls->frames);
-  return f > cls->floor_min_density ? f : cls->floor_min_density;
+  f = f > cls->floor_min_density ? f : cls->floor_min_density;
+  return f < cls->core_floor_cap ? f : cls->core_floor_cap;
+}
+
+/* The model's core (classify.h "Stability"): the histogram bins whose centre lies
+ * within Mahalanobis² core_gate of a principal condition (weight ≥ CORE_WEIGHT of the
+ * largest), and the floor's ceiling
+ *   cap = p_o_floor / (1 − p_o_floor) · (1 − t) / t · min_l e^(−core_gate/2) N_l(peak) ·
+ *         w_l / w_max
+ * under which a core colour's posterior stays ≥ t at the least prior. */
+#define CORE_WEIGHT 0.1
+
+static void
+build_core (cs_classifier *cls)
+{
+  const double cg = cls->cfg.core_gate;
+  memset (cls->core_bin, 0, (size_t) cls->n_bins);
+  cls->core_floor_cap = INFINITY;
+  if (!(cg > 0))
+    return;
+  double wmax = 0;
+  for (int l = 0; l < cls->n; l++)
+    wmax = cls->weight[l] > wmax ? cls->weight[l] : wmax;
+  bool principal[CS_MODEL_MAX_CONDITIONS];
+  double tmin = INFINITY;
+  for (int l = 0; l < cls->n; l++) {
+    principal[l] = cls->weight[l] >= CORE_WEIGHT * wmax;
+    if (principal[l]) {
+      double t = exp (cls->lognorm[l] - 0.5 * cg) * cls->weight[l] / wmax;
+      tmin = t < tmin ? t : tmin;
+    }
+  }
+  const double f = cls->cfg.p_o_floor, thr = cls->cfg.threshold;
+  cls->core_floor_cap = f / (1.0 - f) * (1.0 - thr) / thr * tmin;
+  const int nk = cls->cfg.use_chroma ? HB_C : 1;
+  for (int k = 0; k < nk; k++)
+    for (int j = 0; j < HB_L; j++)
+      for (int i = 0; i < HB_L; i++) {
+        const double l1 = (i + 0.5) * CHART_MAX / HB_L, l3 = (j + 0.5) * CHART_MAX / HB_L;
+        const double c = (k + 0.5) * CHROMA_MAX / HB_C;
+        for (int l = 0; l < cls->n; l++) {
+          if (!principal[l])
+            continue;
+          const double e0 = l1 - cls->mu[l][0], e1 = l3 - cls->mu[l][1];
+          const double ec = cls->cfg.use_chroma ? c - cls->cmu[l] : 0.0;
+          const double q = cls->icov[l][0] * e0 * e0 + 2 * cls->icov[l][1] * e0 * e1
+              + cls->icov[l][2] * e1 * e1 + ec * ec * cls->cinv[l];
+          if (q <= cg) {
+            cls->core_bin[(k * HB_L + j) * HB_L + i] = 1;
+            break;
+          }
+        }
+      }
+  /* a new model's core forgets what the histogram held there */
+  for (long i = 0; i < cls->n_live; i++)
+    if (cls->core_bin[cls->live[i]])
+      cls->hist[cls->live[i]] = 0.0f;
 }
 
 /* Builds the quantised-RGB table: candidates and their likelihoods. */
@@ -888,10 +951,11 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
   cls->touched = malloc ((size_t) cls->n_bins * sizeof (uint32_t));
   cls->live = malloc ((size_t) cls->n_bins * sizeof (uint32_t));
   cls->live_mark = calloc ((size_t) cls->n_bins, 1);
+  cls->core_bin = calloc ((size_t) cls->n_bins, 1);
   cls->pf = malloc (PF_MAX * sizeof *cls->pf);
   cls->hist_scale = 1.0;
   if (!cls->hist || !cls->frame_hist || !cls->touched || !cls->live || !cls->live_mark
-      || !cls->pf) {
+      || !cls->pf || !cls->core_bin) {
     cs_classifier_destroy (cls);
     return CS_ERR_NOMEM;
   }
@@ -910,6 +974,7 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
     cs_classifier_destroy (cls);
     return st;
   }
+  build_core (cls);
   cs_classifier_reset (cls);
   for (int msk = 0; msk < 256; msk++) {
     uint32_t v = 0;
@@ -943,6 +1008,7 @@ cs_classifier_destroy (cs_classifier *cls)
   free (cls->touched);
   free (cls->live);
   free (cls->live_mark);
+  free (cls->core_bin);
   free_map (cls);
   free (cls);
 }
@@ -963,6 +1029,7 @@ cs_classifier_set_model (cs_classifier *cls, const cs_model *model)
   int old_n = cls->n;
   tmp.model = *model;
   *cls = tmp;
+  build_core (cls);
   if (cls->n != old_n)
     map_uniform (cls);
   return CS_OK;
@@ -1606,6 +1673,10 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
     if (!cls->zone[cls->fc_cell[i]]) {
       float wgt = (float) (cls->fc_bin[i] >> 24) * (1.0f / 255.0f);
       uint32_t b = cls->fc_bin[i] & 0xffffff;
+      if (cls->core_bin[b]) {
+        ftot -= 1.0;            /* the model's core never teaches (Stability) */
+        continue;
+      }
       if (fh[b] == 0.0f && wgt > 0.0f)
         touched[nt++] = b;      /* fh[b] > 0 from here on: listed once */
       fh[b] += wgt;

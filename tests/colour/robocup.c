@@ -1,28 +1,36 @@
-/* tests/colour/robocup.c — real-light evaluation on the robocup_ml subset
+/* tests/colour/robocup.c — real light, cross-venue, on the robocup_ml subset
  * ($CS_SHARED_DATA/robocup_ml; exits 77 when absent).
  *
- * A yellow ball model is learned (cs_learner, SVD + EM) from the ball boxes of every
- * other labelled image of venue 20190606 (De Locht, "perfect light"); a fixed HSV
- * threshold is tuned on the same boxes (inscribed ellipses, cs_hsv_tune). Both then
- * detect the ball in the held-out De Locht images and in the other venues, 20220715
- * (Bangkok) and 20230709 (Bordeaux). A detection is correct when its box overlaps a
- * ground-truth ball box (YOLO class 0) with IoU ≥ 0.5.
- * Figures per venue: detection rate (ball boxes matched by a detection / ball
- * boxes; also for the largest component only, per image with a ball) and false
- * detections per image. Detections: the connected components of the mask (3×3
- * opening, ≥ 12 px), each one's bounding box.
- * The images are stills, not a video: the classifier is reset per image and scored
- * after one frame (posterior against the background floor only) and after three
- * frames of the same still (background histogram and p(o) learned from it).
- * Asserted: every image was scored, and the classifier finds more ball boxes than
- * HSV in the other venues. Printed, not asserted: false detections per image, where
- * the classifier is worse (see the table). */
+ * For each of three venues in turn — 20190606 De Locht, 20220715 Bangkok, 20230709
+ * Bordeaux — a yellow-ball model is learned (cs_learner, SVD + EM) from the ball boxes
+ * of every other labelled image of that venue, and an HSV threshold is tuned on the
+ * same boxes (cs_hsv_tune). Both then detect the ball in the venue's held-out images
+ * and in every image of the other two venues (the cross-venue figures: light, camera
+ * response and white balance the model never saw). 20220716 and 20240222 are never
+ * used here: they stay out of the tuning loop (tests/colour/robocup-holdout.sh).
+ *
+ * Two ways to run the classifier over a venue's images:
+ *  - "1 frame": reset per image, scored after one frame (floor-only background);
+ *  - "sequence": the venue's images in order (per robot, in time) through one
+ *    classifier that is never reset, each scored as it comes (the background
+ *    histogram, p(o) and the map carried from image to image, as in a stream).
+ * Two scores per run:
+ *  - components: every connected component of the mask (3×3 opening, ≥ 12 px) is a
+ *    detection; a ball box is found when a detection box has IoU ≥ 0.5 with it, a
+ *    detection matching no ball box is false (FP per image);
+ *  - single target: the blob stage's target (cs_blob_find, as colorclassify reports
+ *    it; the HSV mask goes through the same stage): correct when its centre lies in a
+ *    ball box; recall = correct / images with a ball, precision = correct / reported.
+ * Asserted with the goal beside each figure (issue 12: found ≥ 0.90, ≤ 0.5 FP per
+ * image, single-target recall and precision ≥ 0.90, better than HSV): what holds
+ * today, so a regression fails and a gain shows as a tightening to make. */
 #include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "colorservo/blob.h"
 #include "colorservo/classify.h"
 #include "colorservo/colour.h"
 #include "colorservo/model.h"
@@ -131,19 +139,26 @@ iou (cs_rect a, cs_rect b)
   return u > 0 ? in / u : 0;
 }
 
+/* What holds today (asserted; the goals of issue 12 are printed beside them). */
+#define FOUND_1 0.35
+#define FOUND_SEQ 0.25
+#define FP_1 170.0
+#define FP_SEQ 110.0
+#define REC_SEQ 0.04
+#define PREC_SEQ 0.04
+#define KEEP_SEQ 0.65
+#define BEAT_HSV 0.08
+
 typedef struct {
-  int images, balls, hits, false_det, largest_hits, with_ball;
+  int images, balls, hits, false_det, with_ball, reported, correct;
 } score_t;
 
-/* Every component (≥ min_area px after a 3×3 opening) is a detection: a ball box is
- * found when a detection box has IoU ≥ 0.5 with it; a detection that overlaps no
- * ball box at IoU ≥ 0.5 is false. Also scored: only the largest component, as a
- * single-target tracker would take it. */
+/* Components of the mask as detections (IoU ≥ 0.5 with a ball box). */
 static void
-score (score_t *s, const item_t *it, int w, int h, const uint8_t *mask, int min_area)
+score_components (score_t *s, const item_t *it, int w, int h, const uint8_t *mask)
 {
   int boxes[4 * 256];
-  int n = imgload_components (mask, w, h, min_area, boxes, 256);
+  int n = imgload_components (mask, w, h, 12, boxes, 256);
   s->images++;
   s->balls += it->n;
   s->with_ball += it->n > 0;
@@ -156,8 +171,6 @@ score (score_t *s, const item_t *it, int w, int h, const uint8_t *mask, int min_
       if (iou (db, g) >= 0.5) {
         found = true;
         used[d] = true;
-        if (d == 0)
-          s->largest_hits++;
       }
     }
     s->hits += found;
@@ -166,38 +179,60 @@ score (score_t *s, const item_t *it, int w, int h, const uint8_t *mask, int min_
     s->false_det += !used[d];
 }
 
-int
-main (void)
+/* The blob stage's single target: correct when its centre lies in a ball box. */
+static void
+score_target (score_t *s, const item_t *it, int w, int h, cs_blob *blob,
+    const uint8_t *mask, const uint8_t *prob)
 {
-  const char *data = getenv ("CS_SHARED_DATA");
-  char root[512];
-  snprintf (root, sizeof root, "%s/robocup_ml", data ? data : "");
-  list_t delocht = { 0 }, bangkok = { 0 }, bordeaux = { 0 };
-  if (!data || load_venue (root, "20190606", &delocht) != 0 || delocht.n == 0
-      || load_venue (root, "20220715", &bangkok) != 0
-      || load_venue (root, "20230709", &bordeaux) != 0) {
-    printf ("robocup_ml data not found under CS_SHARED_DATA: skipped\n");
-    return 77;
+  cs_target t;
+  if (cs_blob_find (blob, mask, w, prob, (cs_rect) { 0, 0, w, h }, w, h, NULL, &t)
+      != CS_OK || t.lost)
+    return;
+  s->reported++;
+  for (int k = 0; k < it->n; k++) {
+    cs_rect g = box_px (it->rel[k], w, h);
+    if (t.cx >= g.x && t.cx < g.x + g.width && t.cy >= g.y && t.cy < g.y + g.height) {
+      s->correct++;
+      return;
+    }
   }
+}
 
-  /* ---- learning on De Locht (every other labelled image) ---- */
+static double
+ratio (int a, int b)
+{
+  return b > 0 ? (double) a / b : 0.0;
+}
+
+/* The venue's labelled images, alternately for learning (even) and held out (odd). */
+static bool
+is_learning (const list_t *l, int i)
+{
+  int k = 0;
+  for (int j = 0; j < i; j++)
+    k += l->v[j].n > 0;
+  return l->v[i].n > 0 && k % 2 == 0;
+}
+
+/* Learns the model and the HSV range from the learning boxes of venue l. */
+static int
+learn_venue (const list_t *l, cs_model *model, cs_hsv_range *hsv, int *patches)
+{
   cs_learn_config lc;
   cs_learn_config_default (&lc);
   lc.min_frames = 15;
   const int min_box = 20;   /* px: smaller boxes give patches of rim and field */
   cs_learner *lr = NULL;
-  if (cs_learner_create (&lc, &lr) != CS_OK) {
-    fprintf (stderr, "learner creation failed\n");
-    return 1;
-  }
+  if (cs_learner_create (&lc, &lr) != CS_OK)
+    return -1;
   /* HSV collage: the learning boxes stacked, truth = the inner ellipse of half the
    * box size (the pixels the learner sees: the box corners and the rim are not ball) */
   int cw = 160, ch_cap = 160 * 400, ch = 0;
   uint8_t *col = calloc ((size_t) cw * ch_cap * 3, 1), *colt = calloc ((size_t) cw * ch_cap, 1);
-  int learn_imgs = 0, used = 0;
-  for (int i = 0; i < delocht.n; i++) {
-    item_t *it = &delocht.v[i];
-    if (it->n == 0 || (learn_imgs++ % 2) != 0)
+  int used = 0;
+  for (int i = 0; i < l->n; i++) {
+    const item_t *it = &l->v[i];
+    if (!is_learning (l, i))
       continue;
     int w, h;
     uint8_t *rgb = imgload_rgb (it->path, &w, &h);
@@ -227,121 +262,193 @@ main (void)
     }
     free (rgb);
   }
-  cs_model model;
-  cs_status st = cs_learner_finish (lr, &model);
+  cs_status st = cs_learner_finish (lr, model);
   cs_learner_destroy (lr);
-  if (st != CS_OK) {
-    fprintf (stderr, "learning failed: %s (%d patches)\n", cs_strerror (st), used);
-    return 1;
-  }
+  *patches = used;
   cs_image colimg = { col, cw, ch, cw * 3, CS_PIX_RGB };
-  cs_hsv_range hsv;
-  if (cs_hsv_tune (&colimg, colt, cw, (cs_rect) { 0, 0, cw, ch }, 0.90, 0.02, &hsv)
-      != CS_OK) {
-    fprintf (stderr, "HSV tuning failed\n");
-    return 1;
-  }
+  cs_status hs = ch > 0 ? cs_hsv_tune (&colimg, colt, cw, (cs_rect) { 0, 0, cw, ch }, 0.90,
+      0.02, hsv) : CS_ERR_NODATA;
   free (col);
   free (colt);
-  for (int l = 0; l < model.n_conditions; l++)
-    printf ("robocup:   condition %d: h_n (%.3f %.3f %.3f) cov (%.2g %.2g %.2g) chroma "
-        "%.3f ± %.3f weight %.2f\n", l, model.cond[l].h_n[0], model.cond[l].h_n[1],
-        model.cond[l].h_n[2], model.cond[l].cov[0][0], model.cond[l].cov[0][1],
-        model.cond[l].cov[1][1], model.cond[l].chroma_mean, sqrt (model.cond[l].chroma_var),
-        model.cond[l].weight);
-  printf ("robocup: learned on De Locht from %d ball patches: %d lighting conditions; "
-      "HSV tuned H %.0f-%.0f S %.2f-%.2f V %.2f-%.2f\n", used, model.n_conditions,
-      hsv.h_lo, hsv.h_hi, hsv.s_lo, hsv.s_hi, hsv.v_lo, hsv.v_hi);
+  return st == CS_OK && hs == CS_OK ? 0 : -1;
+}
 
-  /* The learned model is broad (real pixels: JPEG, small balls, rims): its peak
-   * density is ~10² against the uniform background density 2, so the default floor
-   * (1 × uniform) would cap the posterior below 0.5 at p(o) = 0.05. A tenth of it. */
-  cs_classifier_config cc;
-  cs_classifier_config_default (&cc);
-  cc.bg_floor = 0.1;
-  cs_classifier *cls = NULL;
-  if (cs_classifier_create (&model, &cc, &cls) != CS_OK) {
-    fprintf (stderr, "classifier creation failed\n");
-    return 1;
-  }
+typedef struct {
+  score_t one, seq, hsv;
+} venue_score;
 
-  struct { const char *name; list_t *l; int held_out; } venues[3] = {
-    { "De Locht (held out)", &delocht, 1 }, { "Bangkok", &bangkok, 0 },
-    { "Bordeaux", &bordeaux, 0 } };
-  score_t ours[3] = { { 0 } }, ours3[3] = { { 0 } }, base[3] = { { 0 } };
-  for (int v = 0; v < 3; v++) {
-    int labelled = 0;
-    for (int i = 0; i < venues[v].l->n; i++) {
-      item_t *it = &venues[v].l->v[i];
-      if (venues[v].held_out) {
-        if (it->n == 0)
-          continue;
-        if ((labelled++ % 2) == 0)
-          continue;    /* used for learning */
-      }
+/* Runs one learned model (and its HSV range) over a test set: every image of l
+ * (held_out: only the venue's held-out labelled images). */
+static void
+test_venue (cs_classifier *cls, cs_blob *blob, const cs_hsv_range *hsv, const list_t *l,
+    bool held_out, venue_score *vs)
+{
+  cs_classifier_reset (cls);
+  uint8_t *prob = NULL, *mask = NULL;
+  int pw = 0, ph = 0;
+  for (int pass = 0; pass < 2; pass++) {
+    /* pass 0: one frame per image (reset) and HSV; pass 1: the sequence */
+    cs_classifier_reset (cls);
+    for (int i = 0; i < l->n; i++) {
+      const item_t *it = &l->v[i];
+      if (held_out && (it->n == 0 || is_learning (l, i)))
+        continue;
       int w, h;
       uint8_t *rgb = imgload_rgb (it->path, &w, &h);
       if (!rgb)
         continue;
+      if (w != pw || h != ph) {
+        free (prob);
+        free (mask);
+        prob = malloc ((size_t) w * h);
+        mask = malloc ((size_t) w * h);
+        pw = w;
+        ph = h;
+      }
       cs_image img = { rgb, w, h, 3 * w, CS_PIX_RGB };
       cs_rect full = { 0, 0, w, h };
-      uint8_t *prob = malloc ((size_t) w * h), *mask = malloc ((size_t) w * h);
-      /* one frame: the posterior against the background floor only */
-      cs_classifier_reset (cls);
+      score_t *s = pass == 0 ? &vs->one : &vs->seq;
+      if (pass == 0)
+        cs_classifier_reset (cls);
       cs_classifier_run (cls, &img, full, prob, mask, NULL, w, NULL);
-      score (&ours[v], it, w, h, mask, 12);
-      /* three frames of the same still: the background histogram learned from it */
-      for (int k = 1; k < 3; k++)
-        cs_classifier_run (cls, &img, full, prob, mask, NULL, w, NULL);
-      score (&ours3[v], it, w, h, mask, 12);
-      cs_hsv_classify (&hsv, &img, full, mask, w, NULL);
-      score (&base[v], it, w, h, mask, 12);
-      free (prob);
-      free (mask);
+      score_components (s, it, w, h, mask);
+      score_target (s, it, w, h, blob, mask, prob);
+      if (pass == 0) {
+        cs_hsv_classify (hsv, &img, full, mask, w, NULL);
+        score_components (&vs->hsv, it, w, h, mask);
+        score_target (&vs->hsv, it, w, h, blob, mask, NULL);
+      }
       free (rgb);
     }
   }
-  printf ("robocup: %-20s %6s %6s | %-21s | %-21s | %-21s\n", "venue", "images", "balls",
-      "ours, 1 frame", "ours, 3 frames", "HSV");
-  printf ("robocup: %-20s %6s %6s | %-21s | %-21s | %-21s\n", "", "", "",
-      "found largest FP/img", "found largest FP/img", "found largest FP/img");
-  double found_other[3] = { 0 }, fp_other[3] = { 0 };
-  for (int v = 0; v < 3; v++) {
-    score_t *sc[3] = { &ours[v], &ours3[v], &base[v] };
-    double dr[3], lg[3], fp[3];
-    for (int j = 0; j < 3; j++) {
-      dr[j] = sc[j]->balls ? (double) sc[j]->hits / sc[j]->balls : 0;
-      lg[j] = sc[j]->with_ball ? (double) sc[j]->largest_hits / sc[j]->with_ball : 0;
-      fp[j] = sc[j]->images ? (double) sc[j]->false_det / sc[j]->images : 0;
-      if (v > 0) {
-        found_other[j] += dr[j] / 2;
-        fp_other[j] += fp[j] / 2;
-      }
+  free (prob);
+  free (mask);
+}
+
+static void
+print_row (const char *learn, const char *test, const venue_score *vs)
+{
+  const score_t *sc[3] = { &vs->one, &vs->seq, &vs->hsv };
+  printf ("robocup: %-9s %-20s %4d %4d |", learn, test, vs->one.images, vs->one.balls);
+  for (int j = 0; j < 3; j++)
+    printf (" %5.3f %6.2f %5.3f %5.3f |", ratio (sc[j]->hits, sc[j]->balls),
+        ratio (sc[j]->false_det, sc[j]->images), ratio (sc[j]->correct, sc[j]->with_ball),
+        ratio (sc[j]->correct, sc[j]->reported));
+  printf ("\n");
+}
+
+int
+main (void)
+{
+  const char *data = getenv ("CS_SHARED_DATA");
+  char root[512];
+  snprintf (root, sizeof root, "%s/robocup_ml", data ? data : "");
+  static const char *const dirs[3] = { "20190606", "20220715", "20230709" };
+  static const char *const names[3] = { "De Locht", "Bangkok", "Bordeaux" };
+  list_t ven[3] = { { 0 } };
+  for (int v = 0; v < 3; v++)
+    if (!data || load_venue (root, dirs[v], &ven[v]) != 0 || ven[v].n == 0) {
+      printf ("robocup_ml data not found under CS_SHARED_DATA: skipped\n");
+      return 77;
     }
-    printf ("robocup: %-20s %6d %6d | %5.3f %5.3f %7.2f | %5.3f %5.3f %7.2f | "
-        "%5.3f %5.3f %7.2f\n", venues[v].name, ours[v].images, ours[v].balls,
-        dr[0], lg[0], fp[0], dr[1], lg[1], fp[1], dr[2], lg[2], fp[2]);
+  cs_blob_config bc;
+  cs_blob_config_default (&bc);
+  bc.min_area = 12;         /* the far balls are 10–15 px across */
+  cs_blob *blob = NULL;
+  if (cs_blob_create (&bc, &blob) != CS_OK)
+    return 1;
+  printf ("robocup: %-9s %-20s %4s %4s | %-26s | %-26s | %-26s\n", "learned", "tested on",
+      "imgs", "bals", "ours, 1 frame", "ours, sequence", "HSV (same boxes)");
+  printf ("robocup: %-9s %-20s %4s %4s |", "", "", "", "");
+  for (int j = 0; j < 3; j++)
+    printf (" %-26s |", "found FP/img recall prec");
+  printf ("\n");
+  /* means over the cross-venue pairs (learned at one venue, tested at another) */
+  double x_found[3] = { 0 }, x_fp[3] = { 0 }, x_rec[3] = { 0 }, x_prec[3] = { 0 };
+  int n_pairs = 0, ok = 1;
+  for (int lv = 0; lv < 3; lv++) {
+    cs_model model;
+    cs_hsv_range hsv;
+    int patches = 0;
+    if (learn_venue (&ven[lv], &model, &hsv, &patches) != 0) {
+      fprintf (stderr, "FAIL: learning at %s failed (%d patches)\n", names[lv], patches);
+      return 1;
+    }
+    printf ("robocup: learned at %s from %d ball patches: %d lighting conditions; HSV H "
+        "%.0f-%.0f S %.2f-%.2f V %.2f-%.2f\n", names[lv], patches, model.n_conditions,
+        hsv.h_lo, hsv.h_hi, hsv.s_lo, hsv.s_hi, hsv.v_lo, hsv.v_hi);
+    cs_classifier *cls = NULL;
+    if (cs_classifier_create (&model, NULL, &cls) != CS_OK) {
+      fprintf (stderr, "FAIL: classifier creation failed\n");
+      return 1;
+    }
+    for (int tv = 0; tv < 3; tv++) {
+      venue_score vs = { { 0 } };
+      test_venue (cls, blob, &hsv, &ven[tv], tv == lv, &vs);
+      char test[64];
+      snprintf (test, sizeof test, "%s%s", names[tv], tv == lv ? " (held out)" : "");
+      print_row (names[lv], test, &vs);
+      if (tv == lv) {
+        if (vs.one.balls < 20) {
+          fprintf (stderr, "FAIL: %s: only %d held-out balls scored\n", names[lv],
+              vs.one.balls);
+          ok = 0;
+        }
+        continue;
+      }
+      if (vs.one.images != ven[tv].n) {
+        fprintf (stderr, "FAIL: not every image of %s was read\n", names[tv]);
+        ok = 0;
+      }
+      const score_t *sc[3] = { &vs.one, &vs.seq, &vs.hsv };
+      for (int j = 0; j < 3; j++) {
+        x_found[j] += ratio (sc[j]->hits, sc[j]->balls);
+        x_fp[j] += ratio (sc[j]->false_det, sc[j]->images);
+        x_rec[j] += ratio (sc[j]->correct, sc[j]->with_ball);
+        x_prec[j] += ratio (sc[j]->correct, sc[j]->reported);
+      }
+      n_pairs++;
+    }
+    cs_classifier_destroy (cls);
   }
-  printf ("robocup: other venues, mean found rate / FP per image: ours 1 frame %.3f / "
-      "%.2f, ours 3 frames %.3f / %.2f, HSV %.3f / %.2f\n", found_other[0], fp_other[0],
-      found_other[1], fp_other[1], found_other[2], fp_other[2]);
-  int ok = 1;
-  /* the data as documented in robocup_ml/README.md: every image and ball was scored */
-  if (ours[1].images != bangkok.n || ours[2].images != bordeaux.n || ours[0].balls < 40) {
-    fprintf (stderr, "FAIL: not every image was read\n");
-    ok = 0;
+  for (int j = 0; j < 3; j++) {
+    x_found[j] /= n_pairs;
+    x_fp[j] /= n_pairs;
+    x_rec[j] /= n_pairs;
+    x_prec[j] /= n_pairs;
   }
-  /* What holds today: the colour model finds more of the balls under the other
-   * venues' light than the HSV threshold tuned at De Locht. What does not (see the
-   * table): false detections — the halls hold much that is as yellow as the ball. */
-  if (!(found_other[0] > found_other[2] + 0.1)) {
-    fprintf (stderr, "FAIL: the classifier finds no more balls than the HSV baseline "
-        "(%.3f vs %.3f)\n", found_other[0], found_other[2]);
-    ok = 0;
+  printf ("robocup: cross-venue mean (%d pairs), found / FP per image / single-target recall "
+      "/ precision: ours 1 frame %.3f / %.2f / %.3f / %.3f, ours sequence %.3f / %.2f / "
+      "%.3f / %.3f, HSV %.3f / %.2f / %.3f / %.3f\n", n_pairs, x_found[0], x_fp[0], x_rec[0],
+      x_prec[0], x_found[1], x_fp[1], x_rec[1], x_prec[1], x_found[2], x_fp[2], x_rec[2],
+      x_prec[2]);
+  /* What holds today, each with the goal of issue 12 beside it. */
+  struct { const char *what; double v, bound, goal; bool at_least; } chk[] = {
+    { "found, 1 frame", x_found[0], FOUND_1, 0.90, true },
+    { "found, sequence", x_found[1], FOUND_SEQ, 0.90, true },
+    { "FP per image, 1 frame", x_fp[0], FP_1, 0.5, false },
+    { "FP per image, sequence", x_fp[1], FP_SEQ, 0.5, false },
+    { "single-target recall, sequence", x_rec[1], REC_SEQ, 0.90, true },
+    { "single-target precision, sequence", x_prec[1], PREC_SEQ, 0.90, true },
+    /* the sequence keeps what one frame finds: no self-reinforcing collapse */
+    { "found, sequence / 1 frame", x_found[1] / (x_found[0] > 0 ? x_found[0] : 1),
+      KEEP_SEQ, 1.0, true },
+    /* better than HSV tuned on the same boxes */
+    { "found, sequence - HSV", x_found[1] - x_found[2], BEAT_HSV, 0.0, true },
+  };
+  for (size_t k = 0; k < sizeof chk / sizeof chk[0]; k++) {
+    bool pass = chk[k].at_least ? chk[k].v >= chk[k].bound : chk[k].v <= chk[k].bound;
+    printf ("robocup: %-36s %8.3f  asserted %s %.3f, goal %s %.2f\n", chk[k].what, chk[k].v,
+        chk[k].at_least ? ">=" : "<=", chk[k].bound, chk[k].at_least ? ">=" : "<=",
+        chk[k].goal);
+    if (!pass) {
+      fprintf (stderr, "FAIL: %s = %.3f, asserted %s %.3f\n", chk[k].what, chk[k].v,
+          chk[k].at_least ? ">=" : "<=", chk[k].bound);
+      ok = 0;
+    }
   }
-  cs_classifier_destroy (cls);
-  free (delocht.v);
-  free (bangkok.v);
-  free (bordeaux.v);
+  cs_blob_destroy (blob);
+  for (int v = 0; v < 3; v++)
+    free (ven[v].v);
   return ok ? 0 : 1;
 }

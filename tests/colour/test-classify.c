@@ -292,8 +292,48 @@ START_TEST (test_p_o_floor_recovers)
   }
   printf ("colour/classify: F1 right after an all-miss frame: floor 1e-7 %.3f, "
       "floor 0.01 %.3f\n", f1_after[0], f1_after[1]);
+  /* the floor's ceiling follows p_o_floor (classify.h "Stability"), so even a
+   * vanishing prior keeps the model's core colours target: no collapse */
   ck_assert (f1_after[1] >= 0.9);
-  ck_assert (f1_after[0] < 0.5);   /* without a real floor p(o) stays collapsed */
+  ck_assert (f1_after[0] >= 0.9);
+  free (f);
+}
+END_TEST
+
+/* A found target keeps being found while look-alikes fill the frame (classify.h
+ * "Stability"): the warm-lit distractors take the ball's colours and are detected
+ * with it; whatever the zone and the histogram make of them, the ball's own pixels
+ * stay target frame after frame (no self-reinforcing collapse, no ring). */
+START_TEST (test_target_never_erased)
+{
+  cs_model m;
+  model_init (&m);
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.light = light_of (L_WARM);
+  s.n_distractors = 6;
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  double worst = 1.0;
+  for (int k = 0; k < 20; k++) {
+    s.noise_seed = 300 + k;
+    synth_render (&s, f->rgb, W * 3, f->truth, W);
+    run_f1 (cls, f, NULL);
+    long in = 0, hit = 0;
+    for (int i = 0; i < W * H; i++)
+      if (f->truth[i]) {
+        in++;
+        hit += f->mask[i] != 0;
+      }
+    ck_assert (in > 0);
+    double rec = (double) hit / in;
+    worst = rec < worst ? rec : worst;
+  }
+  printf ("colour/classify: ball among warm look-alikes, 20 frames: worst recall %.3f\n",
+      worst);
+  ck_assert (worst >= 0.9);
+  cs_classifier_destroy (cls);
   free (f);
 }
 END_TEST
@@ -978,6 +1018,7 @@ classify_suite (void)
   tcase_add_test (tc, test_chroma_cue);
   tcase_add_test (tc, test_background_only);
   tcase_add_test (tc, test_p_o_floor_recovers);
+  tcase_add_test (tc, test_target_never_erased);
   tcase_add_test (tc, test_p_o_follows_window);
   tcase_add_test (tc, test_map_voting_decay_shift);
   tcase_add_test (tc, test_map_two_lamps);
