@@ -36,7 +36,24 @@ struct Candidate {
   int area;
   double cx, cy;
   double mass;
+  double score;           /* how much it looks like one target (blob.h, step 3) */
 };
+
+/* Step 3's score of a component (blob.h): mean posterior × (aspect × fill)² ×
+ * ln(1 + area), from its second moments (px², pixel extent 1/12 included). */
+double
+target_score (int area, double mass, double vxx, double vyy, double vxy)
+{
+  vxx += 1.0 / 12;
+  vyy += 1.0 / 12;
+  const double tr = vxx + vyy, det = std::max (vxx * vyy - vxy * vxy, 1e-12);
+  const double disc = std::sqrt (std::max (0.25 * tr * tr - det, 0.0));
+  const double lmax = 0.5 * tr + disc, lmin = std::max (0.5 * tr - disc, 1e-12);
+  const double aspect = std::sqrt (lmin / lmax);
+  const double fill = std::min (1.0, area / (4.0 * M_PI * std::sqrt (det)));
+  const double q = aspect * fill;
+  return mass / area * q * q * std::log1p ((double) area);
+}
 
 bool
 circle_through (double x1, double y1, double x2, double y2, double x3, double y3,
@@ -68,6 +85,7 @@ struct cs_blob {
   cs_blob_detail detail;
   cv::Mat bin, work, labels, stats, centroids, comp;
   std::vector<double> mass;
+  std::vector<double> mom;        /* per label: Σx², Σy², Σxy (roi coordinates) */
   std::vector<Candidate> cands;
   std::vector<double> pts;
 };
@@ -421,6 +439,7 @@ cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *pro
     return CS_ERR_ARG;
   *out = cs_target_lost ();
   blob->detail = cs_blob_detail ();
+  blob->cands.clear ();
   if (frame_w <= 0 || frame_h <= 0 || roi.width <= 0 || roi.height <= 0 || roi.x < 0 ||
       roi.y < 0 || roi.x > frame_w - roi.width || roi.y > frame_h - roi.height ||
       stride < roi.width)
@@ -456,14 +475,19 @@ cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *pro
     int nl = cv::connectedComponentsWithStats (blob->bin, blob->labels, blob->stats,
         blob->centroids, 8, CV_32S);
     blob->mass.assign (nl, 0.0);
-    if (prob) {
-      for (int y = 0; y < H; y++) {
-        const int *lab = blob->labels.ptr<int> (y);
-        const uint8_t *p = prob + (size_t) y * stride;
-        for (int x = 0; x < W; x++)
-          if (lab[x] > 0)
+    blob->mom.assign ((size_t) nl * 3, 0.0);
+    for (int y = 0; y < H; y++) {
+      const int *lab = blob->labels.ptr<int> (y);
+      const uint8_t *p = prob ? prob + (size_t) y * stride : nullptr;
+      for (int x = 0; x < W; x++)
+        if (lab[x] > 0) {
+          if (p)
             blob->mass[lab[x]] += p[x] / 255.0;
-      }
+          double *m = &blob->mom[(size_t) lab[x] * 3];
+          m[0] += (double) x * x;
+          m[1] += (double) y * y;
+          m[2] += (double) x * y;
+        }
     }
     blob->cands.clear ();
     for (int l = 1; l < nl; l++) {
@@ -476,6 +500,13 @@ cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *pro
       c.cx = blob->centroids.at<double> (l, 0) + roi.x;
       c.cy = blob->centroids.at<double> (l, 1) + roi.y;
       c.mass = prob ? blob->mass[l] : (double) area;
+      {
+        const double mx = blob->centroids.at<double> (l, 0);
+        const double my = blob->centroids.at<double> (l, 1);
+        const double *m = &blob->mom[(size_t) l * 3];
+        c.score = target_score (area, c.mass, m[0] / area - mx * mx, m[1] / area - my * my,
+            m[2] / area - mx * my);
+      }
       blob->cands.push_back (c);
     }
     blob->detail.n_components = (int) blob->cands.size ();
@@ -503,7 +534,7 @@ cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *pro
       }
     } else {
       for (const Candidate &c : blob->cands)
-        if (!pick || c.mass > pick->mass)
+        if (!pick || c.score > pick->score)
           pick = &c;
     }
     if (!pick)

@@ -12,9 +12,14 @@
  *     fills pin holes), both with a disc of the configured radius;
  *  2. 8-connected components; those smaller than min_area are dropped, the
  *     max_components largest are considered;
- *  3. the target component is the one with the largest posterior mass Σ p(o|x)
- *     (its area when no posterior is given) or, when a predicted point is given, the
- *     one whose centroid is nearest to it (within the gate);
+ *  3. the target component is the one that looks most like one target:
+ *       score = mean posterior × (aspect · fill)² × ln(1 + area)
+ *     with aspect = √(λmin/λmax) of its pixel covariance and fill = min(1, area /
+ *     (4π √det Σ)) (1 for a filled disc or ellipse, less for ragged or hollow
+ *     shapes): a round, well-filled, confident blob beats a larger irregular region
+ *     of target-like colour (a lit wall, a shirt), and ln(area) prefers a ball to
+ *     the speckle around it; or, when a predicted point is given, the one whose
+ *     centroid is nearest to it (within the gate);
  *  4. moments of the component: area m00, centroid (m10/m00, m01/m00), standard
  *     deviations sigma_x = sqrt(mu20/m00), sigma_y = sqrt(mu02/m00), bounding box;
  *  5. boundary: the crack-edge points (midpoints between a pixel of the hole-filled

@@ -284,6 +284,46 @@ START_TEST (test_posterior_mass)
 }
 END_TEST
 
+/* Step 3's score (blob.h): a round, filled disc beats larger components of the same
+ * posterior that are ragged (a speckled wall), hollow (a ring) or elongated (a
+ * line); and the same disc beats its own speckle. */
+START_TEST (test_target_shape_wins)
+{
+  uint8_t *m = calloc (W * H, 1), *p = calloc (W * H, 1);
+  draw_ellipse (m, W, W, H, 200, 40, 12, 12, 0);          /* the ball: 450 px */
+  for (int y = 100; y < 190; y++)                          /* a wall: 100×90, half of */
+    for (int x = 10; x < 110; x++)                         /* it lit in ragged rows */
+      if (((x / 3) + (y / 5)) % 2 == 0 || y % 7 == 0)
+        m[y * W + x] = 255;
+  draw_ellipse (m, W, W, H, 60, 50, 40, 40, 0);            /* a ring, r 40 − 30 */
+  for (int y = 0; y < H; y++)
+    for (int x = 0; x < W; x++)
+      if (hypot (x - 60, y - 50) < 30)
+        m[y * W + x] = 0;
+  for (int x = 120; x < 236; x++)                          /* a line: 116×4 */
+    for (int y = 192; y < 196; y++)
+      m[y * W + x] = 255;
+  for (int i = 0; i < W * H; i++)
+    p[i] = m[i] ? 200 : 0;
+  cs_blob_config c;
+  cs_blob_config_default (&c);
+  c.open_radius = 0;
+  c.close_radius = 0;
+  cs_blob *b = NULL;
+  ck_assert_int_eq (cs_blob_create (&c, &b), CS_OK);
+  cs_target t;
+  ck_assert_int_eq (cs_blob_find (b, m, W, p, full, W, H, NULL, &t), CS_OK);
+  ck_assert (!t.lost);
+  ck_assert_msg (hypot (t.cx - 200, t.cy - 40) < 1.5, "picked (%.1f, %.1f)", t.cx, t.cy);
+  /* without a posterior the area stands in for the mass: the same choice */
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+  ck_assert (hypot (t.cx - 200, t.cy - 40) < 1.5);
+  cs_blob_destroy (b);
+  free (m);
+  free (p);
+}
+END_TEST
+
 START_TEST (test_roi_offset)
 {
   /* The mask covers a 100×80 window at (90, 70) of a 320×240 frame. */
@@ -553,6 +593,7 @@ blob_suite (void)
   TCase *tc2 = tcase_create ("choice");
   tcase_add_test (tc2, test_prefer_nearest);
   tcase_add_test (tc2, test_posterior_mass);
+  tcase_add_test (tc2, test_target_shape_wins);
   tcase_add_test (tc2, test_roi_offset);
   tcase_add_test (tc2, test_empty_and_specks);
   tcase_add_test (tc2, test_degenerate_shapes);

@@ -39,7 +39,7 @@
 #define MAX_BOX 16
 
 typedef struct {
-  char path[1100];
+  char path[1200];
   int n;
   double rel[MAX_BOX][4];   /* YOLO cx cy w h, relative */
 } item_t;
@@ -58,7 +58,7 @@ cmp_item (const void *a, const void *b)
 static void
 read_labels (const char *jpg, item_t *it)
 {
-  char txt[1100];
+  char txt[1200];
   snprintf (txt, sizeof txt, "%s", jpg);
   char *dot = strrchr (txt, '.');
   if (!dot)
@@ -85,7 +85,7 @@ read_labels (const char *jpg, item_t *it)
 static int
 load_venue (const char *root, const char *venue, list_t *out)
 {
-  char dir[512];
+  char dir[600];
   snprintf (dir, sizeof dir, "%s/%s", root, venue);
   DIR *d = opendir (dir);
   if (!d)
@@ -94,7 +94,7 @@ load_venue (const char *root, const char *venue, list_t *out)
   while ((e = readdir (d))) {
     if (e->d_name[0] == '.')
       continue;
-    char sub[800];
+    char sub[900];
     snprintf (sub, sizeof sub, "%s/%s", dir, e->d_name);
     DIR *s = opendir (sub);
     if (!s)
@@ -144,8 +144,8 @@ iou (cs_rect a, cs_rect b)
 #define FOUND_SEQ 0.25
 #define FP_1 170.0
 #define FP_SEQ 110.0
-#define REC_SEQ 0.04
-#define PREC_SEQ 0.04
+#define REC_SEQ 0.25
+#define PREC_SEQ 0.20
 #define KEEP_SEQ 0.65
 #define BEAT_HSV 0.08
 
@@ -377,6 +377,11 @@ main (void)
     printf ("robocup: learned at %s from %d ball patches: %d lighting conditions; HSV H "
         "%.0f-%.0f S %.2f-%.2f V %.2f-%.2f\n", names[lv], patches, model.n_conditions,
         hsv.h_lo, hsv.h_hi, hsv.s_lo, hsv.s_hi, hsv.v_lo, hsv.v_hi);
+    for (int l = 0; l < model.n_conditions; l++)
+      printf ("robocup:   condition %d: h_n (%.3f %.3f %.3f) sd (%.3f %.3f) chroma %.3f ± %.3f "
+          "weight %.2f\n", l, model.cond[l].h_n[0], model.cond[l].h_n[1], model.cond[l].h_n[2],
+          sqrt (model.cond[l].cov[0][0]), sqrt (model.cond[l].cov[1][1]),
+          model.cond[l].chroma_mean, sqrt (model.cond[l].chroma_var), model.cond[l].weight);
     cs_classifier *cls = NULL;
     if (cs_classifier_create (&model, NULL, &cls) != CS_OK) {
       fprintf (stderr, "FAIL: classifier creation failed\n");
