@@ -1,14 +1,15 @@
 /* colorservo-ptu-sim — a simulated pan-tilt head on a loopback port.
  *
  *   colorservo-ptu-sim --protocol P (--tcp PORT | --udp PORT) [--address N]
- *                      [--log FILE] [--duration S] [--quiet]
+ *                      [--host 127.X.Y.Z] [--log FILE] [--duration S] [--quiet]
  *
- * Serves the head model of colorservo/head.h on 127.0.0.1:PORT speaking protocol P
+ * Serves the head model of colorservo/head.h on 127.0.0.1:PORT (or another loopback
+ * address given by --host) speaking protocol P
  * (pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro), answers position queries,
  * logs every decoded command (to FILE, or stderr) with the simulated time, prints the
  * pose once a second, and exits cleanly on SIGINT/SIGTERM or after --duration seconds.
  * PORT 0 picks a free port; the port in use is printed on the first line of stdout:
- *   listening tcp 127.0.0.1:PORT protocol P
+ *   listening tcp HOST:PORT protocol P
  */
 #include <errno.h>
 #include <signal.h>
@@ -47,9 +48,11 @@ usage (FILE *f)
 {
   fprintf (f,
       "usage: colorservo-ptu-sim --protocol P (--tcp PORT | --udp PORT) [--address N]\n"
+      "                          [--host 127.X.Y.Z]\n"
       "                          [--log FILE] [--duration S] [--quiet]\n"
       "  P: pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro\n"
-      "  PORT: 0..65535 on 127.0.0.1 (0 = any free port, printed)\n");
+      "  PORT: 0..65535 on HOST, a loopback address (default 127.0.0.1; 0 = any free\n"
+      "        port, printed)\n");
 }
 
 static int
@@ -67,7 +70,7 @@ parse_int (const char *s, long lo, long hi, long *out)
 int
 main (int argc, char **argv)
 {
-  const char *proto_name = NULL, *log_path = NULL;
+  const char *proto_name = NULL, *log_path = NULL, *host = "127.0.0.1";
   long port = -1, address = 1;
   double duration = 0;
   int transport = -1;
@@ -102,6 +105,8 @@ main (int argc, char **argv)
         fprintf (stderr, "colorservo-ptu-sim: bad address '%s'\n", v);
         return 2;
       }
+    } else if (!strcmp (a, "--host")) {
+      host = v;
     } else if (!strcmp (a, "--log")) {
       log_path = v;
     } else if (!strcmp (a, "--duration")) {
@@ -159,14 +164,14 @@ main (int argc, char **argv)
   log_ctx lc = { logf, head };
   cs_ptz_server_set_log (srv, log_line, &lc);
   cs_ptz_serve_config sc = { .transport = (cs_ptz_serve_transport) transport,
-    .port = (int) port, .step_head = true };
+    .port = (int) port, .step_head = true, .host = host };
   if ((st = cs_ptz_serve_create (&sc, srv, &sv)) != CS_OK) {
-    fprintf (stderr, "colorservo-ptu-sim: cannot listen on 127.0.0.1:%ld: %s\n", port,
-        strerror (errno));
+    fprintf (stderr, "colorservo-ptu-sim: cannot listen on %s:%ld: %s\n", host, port,
+        st == CS_ERR_ARG ? "not a 127.x.y.z address" : strerror (errno));
     goto out;
   }
-  printf ("listening %s 127.0.0.1:%d protocol %s\n", transport == CS_PTZ_SERVE_TCP ? "tcp" :
-      "udp", cs_ptz_serve_port (sv), proto_name);
+  printf ("listening %s %s:%d protocol %s\n", transport == CS_PTZ_SERVE_TCP ? "tcp" :
+      "udp", host, cs_ptz_serve_port (sv), proto_name);
   fflush (stdout);
 
   struct sigaction sa;

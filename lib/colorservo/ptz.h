@@ -135,6 +135,12 @@ void cs_visca_units (const cs_ptz_config *cfg, double *pan_units, double *tilt_u
 #define CS_PELCO_LEFT 0x04
 #define CS_PELCO_UP 0x08
 #define CS_PELCO_DOWN 0x10
+#define CS_PELCO_SET_PRESET 0x03
+#define CS_PELCO_CLEAR_PRESET 0x05
+#define CS_PELCO_GO_PRESET 0x07
+#define CS_PELCO_SET_AUX 0x09
+#define CS_PELCO_CLEAR_AUX 0x0B
+#define CS_PELCO_BROADCAST 0xFF
 #define CS_PELCO_SET_PAN 0x4B
 #define CS_PELCO_SET_TILT 0x4D
 #define CS_PELCO_QUERY_PAN 0x51

@@ -11,21 +11,41 @@
  *    its own thread (cs_ptz_serve_start). This is what the `pantiltsimsrc` element and
  *    the `colorservo-ptu-sim` tool embed, so `pantiltsink` drives them as hardware.
  *
- * What each protocol's server answers (wire formats: colorservo/ptz.h)
+ * What each protocol's server answers (wire formats and where the simulated heads
+ * differ from the documents: colorservo/ptz.h, "Specifications and the field")
  *   Pelco-D/P: 0x4B/0x4D set pan/tilt (each applied with the other axis' current
- *     setpoint), cmd2 direction bits + speeds → velocity (speed code · max_rate / 0x3F),
- *     all-zero → stop, 0x51/0x53 → 0x59/0x5B replies. Frames for another address and
- *     frames with a bad checksum are dropped (counted in n_bad; resync on the next sync
- *     byte). No reply to set commands (as common receivers).
- *   VISCA (and VISCA over IP, one packet per datagram/header): absolute, relative,
- *     drive, home → y0 41 FF then y0 51 FF; inquiry 09 06 12 → position reply;
- *     anything else well-formed → y0 60 02 FF (syntax error). VISCA-IP replies carry the
- *     request's sequence number with payload type 0x0111.
- *   FLIR PTU: PP/TP/PO/TO/PS/TS/H/HP/HT/CI/CV/R/PR/TR and queries PP/TP/PS/TS; each
- *     command answered with "*\r\n" or "* <value>\r\n", unknown ones with "! <text>\r\n".
- *     Positions in PS/TS speed mode CV are velocities (counts/s).
- *   Maestro: 0x84 targets (per configured channel), 0x87/0x89 speed/accel (logged; the simulated
- *     head keeps its own rate limits), 0xA2 home (0°), 0x90 → 2-byte position in quarter-µs.
+ *     setpoint), cmd2 direction bits + speeds → velocity (speed code · max_rate / 0x3F;
+ *     left+right or up+down together: that axis still), no pan-tilt bit → stop,
+ *     0x51/0x53 → 0x59/0x5B replies; presets 0x03 set / 0x05 clear / 0x07 go to
+ *     (data2 = preset 0..255, the head's pose at "set"; an unset preset does nothing);
+ *     auxiliaries 0x09/0x0B and other extended commands are logged and ignored.
+ *     Pelco-D address 0xFF is a broadcast: executed, queries not answered. Frames for
+ *     another address are ignored, frames with a bad checksum dropped (counted in
+ *     n_bad; resync on the next sync byte). No reply to set commands.
+ *   VISCA (and VISCA over IP): absolute, relative, drive, home/reset, IF_Clear, power
+ *     on/off, memory (preset) set/recall/reset 04 3F; commands → y0 41 FF then y0 51 FF
+ *     (executed at once, so always socket 1), IF_Clear → y0 50 FF, cancel 2s → y0 6s 05
+ *     (no socket); inquiries 09 06 12 position, 09 06 11 top speeds, 09 04 00 power (on),
+ *     09 04 47 zoom (0: no lens); other camera commands 01 04 … → y0 61 41 FF (not
+ *     executable); anything else well-formed → y0 60 02 FF (syntax error). Broadcasts:
+ *     address set 88 30 0w → 88 30 0(w+1), IF_Clear 88 01 00 01 passed on.
+ *     Over IP: payload types 0x0100 and 0x0110 both carry commands and inquiries
+ *     (the packet says which), replies under 0x0111 with the request's sequence number;
+ *     control 0x0200 01 (sequence reset) → 0x0201 01; a bare VISCA packet (no header)
+ *     is answered bare; replies sent to the head are dropped; other payload types →
+ *     0x0201 0F 02 (abnormality in message). Sequence numbers are not checked.
+ *   FLIR PTU: PP/TP/PO/TO/PS/TS/H/HP/HT/CI/CV/R/PR/TR/PN/PX/TN/TX/EE/ED/FT/FV/E/A/I/S/V
+ *     and queries PP/TP/PS/TS; each command answered with "*" or "* <value>", unknown
+ *     ones with "! Illegal command", positions beyond the head's range with
+ *     "! Maximum allowable Pan position is N" (not executed). With echo on (EE) each
+ *     reply line starts with its command; verbose (FV) query replies are in words
+ *     ("* Current Pan position is 1234"). Lines end "\r\n". Positions in PS/TS speed
+ *     mode CV are velocities (counts/s).
+ *   Maestro: compact protocol and Pololu protocol (AA 0C cmd&7F …; other device numbers
+ *     ignored): 0x84 targets (per configured channel; target 0 = pulses off: the axis
+ *     holds), 0x9F multiple targets, 0x87/0x89 speed/accel (logged; the simulated head
+ *     keeps its own rate limits), 0xA2 home (0°), 0x90 → 2-byte position in quarter-µs,
+ *     0x93 moving state, 0xA1 errors (none).
  *
  * Thread-safety: a cs_ptz_server and its head are not locked. When a cs_ptz_serve
  * thread runs (cs_ptz_serve_start), touch the head only between cs_ptz_serve_lock()
@@ -91,15 +111,21 @@ typedef enum {
 
 typedef struct {
   cs_ptz_serve_transport transport;
-  int port;              /* 0..65535 on 127.0.0.1; 0 = any free port (cs_ptz_serve_port) */
+  int port;              /* 0..65535; 0 = any free port (cs_ptz_serve_port) */
   bool step_head;        /* advance the head by the monotonic clock on each step/loop */
+  /* A loopback address "127.x.y.z" to bind, NULL = "127.0.0.1". Another one lets a
+   * client on this machine bind the head's port for itself (visca-over-ip binds its
+   * inquiry socket to the camera's port, 52381) and still reach the head. */
+  const char *host;
 } cs_ptz_serve_config;
 
 typedef struct cs_ptz_serve cs_ptz_serve;
 
-/* Binds 127.0.0.1:port (SO_REUSEADDR, so a restarted server gets its port back).
- * `server` is borrowed. CS_ERR_ARG for bad arguments, CS_ERR_IO when the socket cannot
- * be created or bound (errno kept). */
+/* Binds host:port (SO_REUSEADDR, so a restarted server gets its port back).
+ * `server` is borrowed. CS_ERR_ARG for bad arguments (host not an IPv4 loopback
+ * address), CS_ERR_IO when the socket cannot be created or bound (errno kept).
+ * UDP datagrams whose source is the endpoint's own address are dropped: they are its
+ * own replies, looped back to it because their destination port is bound by both. */
 cs_status cs_ptz_serve_create (const cs_ptz_serve_config *cfg, cs_ptz_server *server,
     cs_ptz_serve **out);
 /* Stops the thread if running, closes sockets. NULL is a no-op. */

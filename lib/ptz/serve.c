@@ -22,6 +22,7 @@ struct cs_ptz_serve {
   int fd;                   /* listening TCP socket or the UDP socket */
   int client;               /* accepted TCP client, −1 none */
   int port;
+  struct sockaddr_in self;  /* bound address */
   struct sockaddr_in peer;  /* UDP: last sender */
   bool have_peer;
   unsigned n_conn;
@@ -57,10 +58,15 @@ cs_ptz_serve_create (const cs_ptz_serve_config *cfg, cs_ptz_server *server,
   if (!cfg || !server || cfg->port < 0 || cfg->port > 65535 ||
       (cfg->transport != CS_PTZ_SERVE_TCP && cfg->transport != CS_PTZ_SERVE_UDP))
     return CS_ERR_ARG;
+  struct in_addr host = { .s_addr = htonl (INADDR_LOOPBACK) };
+  if (cfg->host && (inet_pton (AF_INET, cfg->host, &host) != 1 ||
+          (ntohl (host.s_addr) >> 24) != 127))
+    return CS_ERR_ARG;
   cs_ptz_serve *sv = calloc (1, sizeof *sv);
   if (!sv)
     return CS_ERR_NOMEM;
   sv->cfg = *cfg;
+  sv->cfg.host = NULL;                     /* not kept: the caller's string */
   sv->server = server;
   sv->client = -1;
   pthread_mutex_init (&sv->lock, NULL);
@@ -72,7 +78,7 @@ cs_ptz_serve_create (const cs_ptz_serve_config *cfg, cs_ptz_server *server,
   setsockopt (sv->fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
   struct sockaddr_in a = { 0 };
   a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl (INADDR_LOOPBACK);
+  a.sin_addr = host;
   a.sin_port = htons ((uint16_t) cfg->port);
   if (bind (sv->fd, (struct sockaddr *) &a, sizeof a) < 0)
     goto io_error;
@@ -84,6 +90,7 @@ cs_ptz_serve_create (const cs_ptz_serve_config *cfg, cs_ptz_server *server,
   if (getsockname (sv->fd, (struct sockaddr *) &a, &al) < 0)
     goto io_error;
   sv->port = ntohs (a.sin_port);
+  sv->self = a;
   sv->last_t = now_s ();
   *out = sv;
   return CS_OK;
@@ -239,7 +246,9 @@ serve_round (cs_ptz_serve *sv, int timeout_ms)
     struct sockaddr_in from;
     socklen_t fl = sizeof from;
     ssize_t n = recvfrom (sv->fd, buf, sizeof buf, MSG_DONTWAIT, (struct sockaddr *) &from, &fl);
-    if (n > 0) {
+    bool own = n > 0 && from.sin_port == sv->self.sin_port &&
+        from.sin_addr.s_addr == sv->self.sin_addr.s_addr;
+    if (n > 0 && !own) {
       if (!sv->have_peer || from.sin_port != sv->peer.sin_port ||
           from.sin_addr.s_addr != sv->peer.sin_addr.s_addr) {
         sv->n_conn++;
