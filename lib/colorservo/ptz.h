@@ -260,9 +260,22 @@ typedef struct {
   double pan, tilt;       /* deg, valid when have_pan / have_tilt */
   bool have_pan, have_tilt;
   unsigned n_acks;        /* command acknowledgements seen (VISCA ack/completion, PTU '*') */
-  unsigned n_errors;      /* error replies (VISCA y0 6s, PTU '!') */
+  unsigned n_errors;      /* error replies (VISCA y0 6s, VISCA-IP 0x0201 0F xx, PTU '!') */
   unsigned n_bad;         /* bytes or frames rejected as malformed */
+  /* Position queries sent minus complete poses received, never below 0: a head that
+   * answers late brings it back down, one that never answers lets it grow. */
+  unsigned n_unanswered;
+  /* The latest error reply: VISCA's error code EE (y0 6s EE FF), 0x0F01/0x0F02 for
+   * VISCA-IP control errors, 0 for PTU '!' lines; and its meaning in English
+   * ("syntax error", "PTU: Illegal command", …). Empty before the first error. */
+  int last_error;
+  char last_error_text[64];
 } cs_ptz_feedback;
+
+/* Meaning of a VISCA error code (01 message length, 02 syntax, 03 command buffer full,
+ * 04 command canceled, 05 no socket, 41 command not executable); "unknown error"
+ * for others. */
+const char *cs_visca_error_name (int code);
 
 /* The client copies cfg. */
 cs_status cs_ptz_client_create (const cs_ptz_config *cfg, cs_ptz_client **out);
@@ -277,6 +290,11 @@ int cs_ptz_client_encode (cs_ptz_client *c, const cs_ptz_request *req, uint8_t *
  * over IP resets the sequence number (0x0200 / 0x01, answered 0x0201); 0 bytes for
  * the others. Returns the length or a negative cs_status. */
 int cs_ptz_client_encode_init (cs_ptz_client *c, uint8_t *buf, size_t cap);
+/* Bytes to send before the next request, 0 when none: after a VISCA-over-IP camera
+ * reported a sequence-number error (control reply 0x0201 0F 01) this is the sequence
+ * reset of cs_ptz_client_encode_init, and the counter restarts at 1. Returns the
+ * length or a negative cs_status. */
+int cs_ptz_client_encode_resync (cs_ptz_client *c, uint8_t *buf, size_t cap);
 /* Feeds received bytes (any chunking) and updates the feedback read by
  * cs_ptz_client_feedback (cumulative since create: have_pan/have_tilt stay true once a
  * value arrived; the position is the latest). Returns CS_OK, or CS_ERR_ARG for NULL

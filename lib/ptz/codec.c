@@ -1,6 +1,7 @@
 /* colorservo — pan-tilt protocol byte codecs; see colorservo/ptz.h. */
 #include "colorservo/ptz.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -362,6 +363,20 @@ cs_visca_parse_pos_reply (int address, const uint8_t *p, size_t len, int pan_nib
   if (tilt)
     *tilt = sign_extend (ut, 16);
   return CS_OK;
+}
+
+const char *
+cs_visca_error_name (int code)
+{
+  switch (code) {
+    case 0x01: return "message length error";
+    case 0x02: return "syntax error";
+    case 0x03: return "command buffer full";
+    case 0x04: return "command canceled";
+    case 0x05: return "no socket (nothing to cancel)";
+    case 0x41: return "command not executable";
+    default: return "unknown error";
+  }
 }
 
 static bool
@@ -865,6 +880,7 @@ struct cs_ptz_client {
   cs_ptz_feedback fb;
   bool new_pan, new_tilt;
   uint32_t pose_seq;
+  bool want_resync;        /* VISCA-IP: the camera reported a sequence-number error */
 };
 
 cs_status
@@ -897,6 +913,8 @@ cs_ptz_client_reset (cs_ptz_client *c)
   c->len = 0;
   c->e_head = c->e_len = 0;
   c->new_pan = c->new_tilt = false;
+  c->want_resync = false;
+  c->fb.n_unanswered = 0;
 }
 
 static void
@@ -931,6 +949,8 @@ cs_ptz_client_encode (cs_ptz_client *c, const cs_ptz_request *req, uint8_t *buf,
   if (n < 0)
     return n;
   c->seq++;
+  if (req->type == CS_PTZ_REQ_QUERY && c->fb.n_unanswered < UINT_MAX)
+    c->fb.n_unanswered++;
   if (c->cfg.protocol == CS_PTZ_FLIR_PTU) {
     if (req->type == CS_PTZ_REQ_QUERY) {
       expect_push (c, EXP_PAN);
@@ -971,6 +991,27 @@ cs_ptz_client_encode_init (cs_ptz_client *c, uint8_t *buf, size_t cap)
   return (int) (sizeof q - 1);
 }
 
+int
+cs_ptz_client_encode_resync (cs_ptz_client *c, uint8_t *buf, size_t cap)
+{
+  if (!c || !buf)
+    return CS_ERR_ARG;
+  if (!c->want_resync)
+    return 0;
+  int n = cs_ptz_client_encode_init (c, buf, cap);
+  if (n > 0)
+    c->want_resync = false;
+  return n;
+}
+
+static void
+set_error (cs_ptz_client *c, int code, const char *text)
+{
+  c->fb.n_errors++;
+  c->fb.last_error = code;
+  snprintf (c->fb.last_error_text, sizeof c->fb.last_error_text, "%s", text);
+}
+
 static void
 got_axis (cs_ptz_client *c, int axis, double deg)
 {
@@ -986,6 +1027,8 @@ got_axis (cs_ptz_client *c, int axis, double deg)
   if (c->new_pan && c->new_tilt) {
     c->pose_seq++;
     c->new_pan = c->new_tilt = false;
+    if (c->fb.n_unanswered > 0)
+      c->fb.n_unanswered--;
   }
 }
 
@@ -1017,11 +1060,23 @@ parse_pelco (cs_ptz_client *c)
     consume (c, i);
     return true;
   }
-  if (c->len < flen)
+  /* Pelco-D's 4-byte general response FF addr alarms sum (sum = addr + alarms), sent
+   * by some receivers after every command: taken as an acknowledgement when no valid
+   * 7-byte frame starts here and the next byte, if any, is a sync byte. */
+  bool general = d && c->len >= 4 && c->buf[1] == c->cfg.address &&
+      (uint8_t) (c->buf[1] + c->buf[2]) == c->buf[3] && (c->len == 4 || c->buf[4] == sync) &&
+      (c->len > 4 || (c->buf[3] != CS_PELCO_REPLY_PAN && c->buf[3] != CS_PELCO_REPLY_TILT));
+  if (c->len < flen && !general)
     return false;
   int addr;
   uint8_t c1, c2, d1, d2;
-  if (cs_pelco_parse_frame (c->cfg.protocol, c->buf, flen, &addr, &c1, &c2, &d1, &d2) != CS_OK) {
+  if (c->len < flen || cs_pelco_parse_frame (c->cfg.protocol, c->buf, flen, &addr, &c1,
+          &c2, &d1, &d2) != CS_OK) {
+    if (general) {
+      c->fb.n_acks++;
+      consume (c, 4);
+      return true;
+    }
     c->fb.n_bad++;
     consume (c, 1);                        /* resync on the next sync byte */
     return true;
@@ -1044,7 +1099,13 @@ static void
 visca_packet (cs_ptz_client *c, const uint8_t *p, size_t n)
 {
   int addr = c->cfg.protocol == CS_PTZ_VISCA_IP ? 1 : c->cfg.address;
-  if (n < 3 || (p[0] & 0x8F) != 0x80 || p[n - 1] != 0xFF) {
+  if (n < 3 || (p[0] & 0x80) != 0x80 || p[n - 1] != 0xFF) {
+    c->fb.n_bad++;
+    return;
+  }
+  if (p[0] == 0x88)
+    return;          /* broadcasts coming round the chain: address set, IF_Clear */
+  if ((p[0] & 0x8F) != 0x80) {
     c->fb.n_bad++;
     return;
   }
@@ -1052,11 +1113,15 @@ visca_packet (cs_ptz_client *c, const uint8_t *p, size_t n)
     return;                                /* another camera on the daisy chain */
   uint8_t k = p[1] & 0xF0;
   if (n == 3 && (k == 0x40 || k == 0x50)) {
-    c->fb.n_acks++;
+    c->fb.n_acks++;                        /* any socket, in any order with replies */
     return;
   }
+  if (n == 3 && p[1] == 0x38)
+    return;                                /* network change: the chain was re-plugged */
   if (n == 4 && k == 0x60) {
-    c->fb.n_errors++;
+    char t[64];
+    snprintf (t, sizeof t, "VISCA: %s", cs_visca_error_name (p[2]));
+    set_error (c, p[2], t);
     return;
   }
   if (p[1] == 0x50 && n > 3) {
@@ -1099,6 +1164,8 @@ parse_visca (cs_ptz_client *c)
 static bool
 parse_visca_ip (cs_ptz_client *c)
 {
+  if (c->len > 0 && (c->buf[0] & 0xF0) == 0x90)
+    return parse_visca (c);                /* a bare VISCA reply, without the header */
   if (c->len < CS_VISCA_IP_HEADER)
     return false;
   uint16_t t = (uint16_t) ((c->buf[0] << 8) | c->buf[1]);
@@ -1110,12 +1177,21 @@ parse_visca_ip (cs_ptz_client *c)
   }
   if (c->len < CS_VISCA_IP_HEADER + l)
     return false;
-  if (t == CS_VISCA_IP_REPLY)
-    visca_packet (c, c->buf + CS_VISCA_IP_HEADER, l);
-  else if (t == 0x0201)
+  const uint8_t *pl = c->buf + CS_VISCA_IP_HEADER;
+  if (t == 0x0201 && l == 2 && pl[0] == 0x0F && (pl[1] == 0x01 || pl[1] == 0x02)) {
+    /* Control errors: the camera expected another sequence number (send a reset,
+     * cs_ptz_client_encode_resync), or could not make sense of the message. */
+    set_error (c, 0x0F00 | pl[1], pl[1] == 0x01 ? "VISCA-IP: sequence number error" :
+        "VISCA-IP: message error");
+    if (pl[1] == 0x01)
+      c->want_resync = true;
+  } else if (t == 0x0201) {
     c->fb.n_acks++;                        /* control reply (sequence reset) */
-  else
+  } else if ((pl[0] & 0xF0) == 0x90 || pl[0] == 0x88) {
+    visca_packet (c, pl, l);               /* a reply, whatever type the camera put */
+  } else {
     c->fb.n_bad++;
+  }
   consume (c, CS_VISCA_IP_HEADER + l);
   return true;
 }
@@ -1145,7 +1221,13 @@ parse_flir (cs_ptz_client *c)
       expect_kind k;
       bool have = expect_pop (c, &k);
       if (!ok) {
-        c->fb.n_errors++;
+        const char *m = memchr (c->buf, '!', l);
+        size_t off = m ? (size_t) (m - (const char *) c->buf) + 1 : l;
+        while (off < l && c->buf[off] == ' ')
+          off++;
+        char t[64];
+        snprintf (t, sizeof t, "PTU: %.*s", (int) (l - off), (const char *) c->buf + off);
+        set_error (c, 0, t);
       } else if (!have || k == EXP_ACK) {
         c->fb.n_acks++;
       } else if (!hv) {

@@ -396,6 +396,171 @@ START_TEST (test_client_flir_maestro_replies)
 }
 END_TEST
 
+/* ---- replies as real heads send them (see the table in colorservo/ptz.h) ---------- */
+
+/* Feeds s in chunks of 1, 2, 3… bytes. */
+static void
+feed_chunked (cs_ptz_client *c, const uint8_t *s, size_t n)
+{
+  size_t k = 1;
+  for (size_t o = 0; o < n; o += k, k = k % 5 + 1)
+    cs_ptz_client_feed (c, s + o, o + k > n ? n - o : k);
+}
+
+START_TEST (test_client_visca_lenient)
+{
+  cs_ptz_client *c = client_for (CS_PTZ_VISCA);
+  query (c);
+  /* A camera that completes after the motion: the ACK of a move, the position reply of
+   * an inquiry sent meanwhile, the completion on socket 2, a network-change notice,
+   * broadcasts coming round the chain, and an error with its code. */
+  static const uint8_t s[] = {
+    0x90, 0x42, 0xFF,
+    0x90, 0x50, 0x00, 0x01, 0x00, 0x00, 0x0F, 0x0F, 0x0B, 0x00, 0xFF,
+    0x90, 0x52, 0xFF,
+    0x90, 0x38, 0xFF,
+    0x88, 0x30, 0x02, 0xFF, 0x88, 0x01, 0x00, 0x01, 0xFF,
+    0x90, 0x50, 0xFF,                       /* IF_Clear's completion */
+    0x90, 0x61, 0x41, 0xFF,
+  };
+  feed_chunked (c, s, sizeof s);
+  cs_ptz_feedback fb;
+  uint32_t seq;
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert_msg (seq == 1 && fb.n_acks == 3 && fb.n_errors == 1 && fb.n_bad == 0,
+      "seq %u acks %u errors %u bad %u", seq, fb.n_acks, fb.n_errors, fb.n_bad);
+  ck_assert (fabs (fb.pan - 256.0 / 14.4) < 1e-9 && fabs (fb.tilt + 80.0 / 14.4) < 1e-9);
+  ck_assert_int_eq (fb.last_error, 0x41);
+  ck_assert_str_eq (fb.last_error_text, "VISCA: command not executable");
+  ck_assert_uint_eq (fb.n_unanswered, 0);
+  static const uint8_t syn[] = { 0x90, 0x60, 0x02, 0xFF };
+  cs_ptz_client_feed (c, syn, sizeof syn);
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert_str_eq (fb.last_error_text, "VISCA: syntax error");
+  ck_assert_str_eq (cs_visca_error_name (0x03), "command buffer full");
+  ck_assert_str_eq (cs_visca_error_name (0x77), "unknown error");
+  cs_ptz_client_destroy (c);
+}
+END_TEST
+
+START_TEST (test_client_visca_ip_lenient)
+{
+  cs_ptz_client *c = client_for (CS_PTZ_VISCA_IP);
+  uint8_t b[CS_PTZ_MAX_ENCODED];
+  ck_assert_int_eq (cs_ptz_client_encode_resync (c, b, sizeof b), 0);   /* none due */
+  ck_assert_int_eq (cs_ptz_client_encode_init (c, b, sizeof b), 9);
+  /* Reset reply, an ACK whose sequence number the camera restarted (0), and a
+   * position reply under the command type 0x0100 instead of 0x0111. */
+  static const uint8_t d1[] = { 0x02, 0x01, 0x00, 0x01, 0x00, 0x00, 0x00, 0x00, 0x01 };
+  static const uint8_t d2[] = { 0x01, 0x11, 0x00, 0x03, 0x00, 0x00, 0x00, 0x00, 0x90, 0x41,
+    0xFF };
+  static const uint8_t d3[] = { 0x01, 0x00, 0x00, 0x0B, 0x00, 0x00, 0x00, 0x07, 0x90, 0x50,
+    0x00, 0x01, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0xFF };
+  query (c);
+  cs_ptz_client_feed (c, d1, sizeof d1);
+  cs_ptz_client_feed (c, d2, sizeof d2);
+  cs_ptz_client_feed (c, d3, sizeof d3);
+  cs_ptz_feedback fb;
+  uint32_t seq;
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert_msg (seq == 1 && fb.n_acks == 2 && fb.n_bad == 0 && fb.n_errors == 0,
+      "seq %u acks %u bad %u errors %u", seq, fb.n_acks, fb.n_bad, fb.n_errors);
+  ck_assert (fabs (fb.pan - 256.0 / 14.4) < 1e-9);
+  /* A bare VISCA reply (a camera answering without the header). */
+  static const uint8_t bare[] = { 0x90, 0x51, 0xFF };
+  cs_ptz_client_feed (c, bare, sizeof bare);
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert_uint_eq (fb.n_acks, 3);
+  /* Sequence-number error: reported, and the next request is preceded by a reset
+   * (sequence 0), after which commands count from 1 again. */
+  static const uint8_t seqerr[] = { 0x02, 0x01, 0x00, 0x02, 0x00, 0x00, 0x00, 0x05, 0x0F, 0x01 };
+  cs_ptz_client_feed (c, seqerr, sizeof seqerr);
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert (fb.n_errors == 1 && fb.last_error == 0x0F01);
+  ck_assert_str_eq (fb.last_error_text, "VISCA-IP: sequence number error");
+  int n = cs_ptz_client_encode_resync (c, b, sizeof b);
+  static const uint8_t reset[] = { 0x02, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x00, 0x01 };
+  expect_bytes (b, n, reset, 9, "resync");
+  ck_assert_int_eq (cs_ptz_client_encode_resync (c, b, sizeof b), 0);   /* once */
+  cs_ptz_request stop = { .type = CS_PTZ_REQ_STOP };
+  n = cs_ptz_client_encode (c, &stop, b, sizeof b);
+  ck_assert (n == 17 && b[7] == 0x01 && b[4] == 0 && b[5] == 0 && b[6] == 0);
+  /* Message error: reported, no reset asked for. */
+  static const uint8_t msgerr[] = { 0x02, 0x01, 0x00, 0x02, 0x00, 0x00, 0x00, 0x06, 0x0F, 0x02 };
+  cs_ptz_client_feed (c, msgerr, sizeof msgerr);
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert_str_eq (fb.last_error_text, "VISCA-IP: message error");
+  ck_assert_int_eq (cs_ptz_client_encode_resync (c, b, sizeof b), 0);
+  cs_ptz_client_destroy (c);
+}
+END_TEST
+
+START_TEST (test_client_pelco_lenient)
+{
+  cs_ptz_client *c = client_for (CS_PTZ_PELCO_D);
+  uint8_t pan[7], tilt[7];
+  cs_pelco_d_frame (1, 0, CS_PELCO_REPLY_PAN, 0x0B, 0xB8, pan);    /* 30.00 */
+  cs_pelco_d_frame (1, 0, CS_PELCO_REPLY_TILT, 0x01, 0xF4, tilt);  /* 5.00 */
+  /* A head that never answers: the unanswered count grows, nothing else happens. */
+  for (int k = 0; k < 3; k++)
+    query (c);
+  cs_ptz_feedback fb;
+  uint32_t seq;
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert (!fb.have_pan && seq == 0 && fb.n_unanswered == 3);
+  /* Late answers, after general responses (FF addr alarms sum) to other commands,
+   * interleaved: taken, and the count comes down. */
+  uint8_t s[64];
+  size_t n = 0;
+  static const uint8_t general[] = { 0xFF, 0x01, 0x00, 0x01 };
+  memcpy (s + n, general, 4), n += 4;
+  memcpy (s + n, pan, 7), n += 7;
+  memcpy (s + n, general, 4), n += 4;
+  memcpy (s + n, tilt, 7), n += 7;
+  memcpy (s + n, general, 4), n += 4;
+  feed_chunked (c, s, n);
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert_msg (seq == 1 && fb.n_bad == 0 && fb.n_acks == 3 && fb.n_unanswered == 2,
+      "seq %u bad %u acks %u unanswered %u", seq, fb.n_bad, fb.n_acks, fb.n_unanswered);
+  ck_assert (fabs (fb.pan - 30.0) < 1e-9 && fabs (fb.tilt - 5.0) < 1e-9);
+  /* A general response with a bad sum is junk, not an acknowledgement. */
+  static const uint8_t badgen[] = { 0xFF, 0x01, 0x00, 0x02, 0xFF, 0x01, 0x00, 0x01 };
+  cs_ptz_client_feed (c, badgen, sizeof badgen);
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert (fb.n_acks == 4 && fb.n_bad >= 1);
+  /* Replies of another head on the bus (address 2) are not ours. */
+  cs_pelco_d_frame (2, 0, CS_PELCO_REPLY_PAN, 0x00, 0x64, pan);
+  cs_ptz_client_feed (c, pan, 7);
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert (fabs (fb.pan - 30.0) < 1e-9);
+  cs_ptz_client_destroy (c);
+}
+END_TEST
+
+START_TEST (test_client_flir_lenient)
+{
+  cs_ptz_client *c = client_for (CS_PTZ_FLIR_PTU);
+  /* Echo on, verbose: each line starts with the command; a limit error names the
+   * limit and keeps the following replies in step. */
+  cs_ptz_request g = { .type = CS_PTZ_REQ_GOTO, .pan = 200.0, .tilt = 0.0 };
+  uint8_t b[CS_PTZ_MAX_ENCODED];
+  ck_assert_int_gt (cs_ptz_client_encode (c, &g, b, sizeof b), 0);   /* CI PP TP */
+  query (c);
+  const char *in = "CI *\r\nPP3889 ! Maximum allowable Pan position is 3306\r\nTP0 *\r\n"
+      "PP * Current Pan position is 1000\r\nTP * Current Tilt position is -200\r\n";
+  feed_chunked (c, (const uint8_t *) in, strlen (in));
+  cs_ptz_feedback fb;
+  uint32_t seq;
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert_msg (seq == 1 && fb.n_acks == 2 && fb.n_errors == 1 && fb.n_bad == 0,
+      "seq %u acks %u errors %u bad %u", seq, fb.n_acks, fb.n_errors, fb.n_bad);
+  ck_assert (fabs (fb.pan - 1000 * 185.1428 / 3600) < 1e-9);
+  ck_assert (fabs (fb.tilt + 200 * 185.1428 / 3600) < 1e-9);
+  ck_assert_str_eq (fb.last_error_text, "PTU: Maximum allowable Pan position is 3306");
+  cs_ptz_client_destroy (c);
+}
+END_TEST
+
 START_TEST (test_bad_configs)
 {
   cs_ptz_config cfg;
@@ -486,6 +651,10 @@ codec_suite (void)
   tcase_add_test (tc, test_client_pelco_replies);
   tcase_add_test (tc, test_client_visca_replies);
   tcase_add_test (tc, test_client_flir_maestro_replies);
+  tcase_add_test (tc, test_client_visca_lenient);
+  tcase_add_test (tc, test_client_visca_ip_lenient);
+  tcase_add_test (tc, test_client_pelco_lenient);
+  tcase_add_test (tc, test_client_flir_lenient);
   tcase_add_test (tc, test_bad_configs);
   tcase_add_test (tc, test_client_fuzz);
   suite_add_tcase (s, tc);
