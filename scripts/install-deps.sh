@@ -9,7 +9,7 @@ PACKAGES="
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good
   gstreamer1.0-plugins-bad gstreamer1.0-libav
   libopencv-dev libeigen3-dev libserialport-dev check
-  python3-numpy python3-matplotlib
+  python3-numpy python3-matplotlib python3-venv
   clang libclang-rt-14-dev valgrind
 "
 
