@@ -62,6 +62,51 @@
  *   generic (PTZOptics/Minrray class, 0.0694° per unit: 170° = 0x0990, 90° = 0x0510)
  *                      14.40          14.40           4            ±170° / −30…+90°
  *   custom             cfg values     cfg values      4 or 5
+ *
+ * Specifications and the field: where the protocol documents and the devices or
+ * client libraries differ, what the simulated heads (S, colorservo/ptzserver.h) and
+ * this client (C) do. "visca-over-ip" is the PyPI library, 0.5.2 (tests/interop).
+ *   case                    document says                field does               we do
+ *   VISCA-IP inquiry type   0x0110                       visca-over-ip: 0x0100    S: both; C: 0x0110
+ *   VISCA-IP reply type     0x0111 for every reply       —                        C: any type, the reply
+ *                                                                                 told by its 9x byte
+ *   VISCA-IP header         always                       raw-UDP ports: none      S, C: both
+ *   VISCA-IP sequence       reset 0x0200 01 → 0x0201 01; visca-over-ip resets    S: never checked;
+ *                           0x0201 0F 01 when it is off  with seq 1, ignores lower C: resets after 0F 01
+ *                                                        seqs in replies          (encode_resync)
+ *   VISCA IF_Clear          8x 01 00 01 FF → z0 50 FF    visca-over-ip sends it   S: answered; C: an ack
+ *                                                        first, under 0x0100
+ *   drive speed of an axis  01..18 / 01..14              visca-over-ip: 00 when   S: 00 ok when that axis'
+ *     whose dir is stop                                  dir 03 (00 00 03 03 =    dir is 03, else syntax
+ *                                                        stop); tilt up to 0x18   error; tilt > 14 → 14
+ *   position-move speed     01..18 / 01..14              visca-over-ip passes 00  S: 00 taken as 01
+ *   tilt direction 02       down                         visca-over-ip: speed > 0 S: down (document)
+ *                                                        → 02, documented "up"
+ *   completion of a move    when the motion ends         —                        S: right after the ACK
+ *                                                                                 (the head takes the
+ *                                                                                 target at once); C: counts
+ *                                                                                 ACK/completion of any
+ *                                                                                 socket, in any order
+ *   lens/exposure commands  camera commands              cameras execute them     S: y0 61 41 (not
+ *                                                                                 executable): no lens
+ *   Pelco-D address 0xFF    a receiver address           used as "all receivers"  S: broadcast, acts, never
+ *                                                                                 answers (unless address
+ *                                                                                 255 is configured)
+ *   Pelco-D replies         4-byte general response      most receivers send      C: takes FF addr alarms
+ *                           FF addr alarms sum optional  nothing but 0x59/0x5B    sum as an ack; S: sends
+ *                                                                                 none
+ *   Pelco-D queries         answered                     heads without position   C: n_unanswered counts
+ *                                                        feedback never answer;   them, late replies taken
+ *                                                        others answer late
+ *   Pelco presets / aux     03/05/07, 09/0B              keyboards send them      S: presets kept, aux
+ *                                                                                 logged and ignored
+ *   PTU echo / verbose      EE/ED, FT/FV selectable      units configured either  S: ED FT at start, both
+ *                                                        way                      modes; C: reply at the
+ *                                                                                 first '*' or '!'
+ *   PTU out-of-range PP     "! Maximum allowable …"      —                        S: same, not executed
+ *   Maestro framing         compact (84 …) or Pololu     Python maestro libraries S: both (device 12);
+ *                           (AA dev 04 …)                use Pololu, device 12    C: compact
+ *   Maestro target 0        pulses off                   servo goes limp          S: that axis holds
  */
 #ifndef COLORSERVO_PTZ_H
 #define COLORSERVO_PTZ_H
