@@ -104,6 +104,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sink_debug);
 #define DEFAULT_PROP_FAULT_IS_ERROR FALSE
 
 #define RECONNECT_MIN_MS 100
+#define UNANSWERED_WARN 10      /* position queries without a pose before a warning */
 #define EOS_DRAIN_S 10
 #define MAX_LINE_BYTES (4 * CS_PTCMD_MAX_LINE)
 
@@ -291,6 +292,10 @@ send_request (GstPanTiltSink * self, const cs_ptz_request * r, const Limits * li
     gchar ** fault)
 {
   uint8_t b[CS_PTZ_MAX_ENCODED];
+  /* A VISCA-IP camera that reported a sequence-number error gets a reset first. */
+  int m = cs_ptz_client_encode_resync (self->client, b, sizeof b);
+  if (m > 0 && !link_send (self, b, (size_t) m, lim, fault))
+    return FALSE;
   int n = cs_ptz_client_encode (self->client, r, b, sizeof b);
   if (n < 0) {
     GST_WARNING_OBJECT (self, "cannot encode request %d for %s: %s", r->type,
@@ -496,6 +501,11 @@ handle_replies (GstPanTiltSink * self, const uint8_t * b, size_t n)
   cs_ptz_feedback fb;
   guint32 seq;
   cs_ptz_client_feedback (self->client, &fb, &seq);
+  if (fb.n_errors != self->n_head_errors) {
+    GST_WARNING_OBJECT (self, "head replied with an error (%u so far): %s", fb.n_errors,
+        fb.last_error_text);
+    self->n_head_errors = fb.n_errors;
+  }
   if (seq == self->pose_seq)
     return;
   self->pose_seq = seq;
@@ -688,6 +698,13 @@ writer_thread (gpointer data)
       self->next_query_us = now + (gint64) (1e6 / lim.query_rate);
       if (!send_request (self, &q, &lim, &fault))
         goto link_fault;
+      cs_ptz_feedback qfb;
+      cs_ptz_client_feedback (self->client, &qfb, NULL);
+      if (qfb.n_unanswered >= UNANSWERED_WARN && !self->warned_unanswered) {
+        GST_WARNING_OBJECT (self, "%u position queries unanswered: the head gives no "
+            "pose feedback (late replies are still taken)", qfb.n_unanswered);
+        self->warned_unanswered = TRUE;
+      }
     }
 
     /* Wait for replies until the next thing to do (≤ 50 ms; new commands, flushes and

@@ -77,6 +77,8 @@ struct _GstPanTiltSink {
   gint64 await_pose_until_us;  /* after (re)connecting: hold setpoints until the head
                                 * reports where it is (0 = not waiting) */
   gboolean warned_direct;
+  guint n_head_errors;         /* error replies already logged */
+  gboolean warned_unanswered;  /* "the head does not answer its queries" logged */
 };
 
 GST_ELEMENT_REGISTER_DECLARE (pantiltsink);
