@@ -124,8 +124,9 @@ typedef struct cs_ptz_serve cs_ptz_serve;
 /* Binds host:port (SO_REUSEADDR, so a restarted server gets its port back).
  * `server` is borrowed. CS_ERR_ARG for bad arguments (host not an IPv4 loopback
  * address), CS_ERR_IO when the socket cannot be created or bound (errno kept).
- * UDP datagrams whose source is the endpoint's own address are dropped: they are its
- * own replies, looped back to it because their destination port is bound by both. */
+ * UDP datagrams whose source is the endpoint's own address (a client bound to the
+ * head's port on this machine sends from it, and the replies to such a client come
+ * back to the endpoint) are decoded but never answered, so no reply loops. */
 cs_status cs_ptz_serve_create (const cs_ptz_serve_config *cfg, cs_ptz_server *server,
     cs_ptz_serve **out);
 /* Stops the thread if running, closes sockets. NULL is a no-op. */

@@ -246,9 +246,20 @@ serve_round (cs_ptz_serve *sv, int timeout_ms)
     struct sockaddr_in from;
     socklen_t fl = sizeof from;
     ssize_t n = recvfrom (sv->fd, buf, sizeof buf, MSG_DONTWAIT, (struct sockaddr *) &from, &fl);
+    /* From our own address: a client bound to our port on this machine, or one of our
+     * replies coming back. Decoded, never answered: the answer would come back here. */
     bool own = n > 0 && from.sin_port == sv->self.sin_port &&
         from.sin_addr.s_addr == sv->self.sin_addr.s_addr;
-    if (n > 0 && !own) {
+    if (own) {
+      uint8_t sink[512];
+      size_t rl;
+      advance_head (sv);
+      cs_ptz_server_feed (sv->server, buf, (size_t) n, NULL, 0, &rl);
+      do
+        cs_ptz_server_take_reply (sv->server, sink, sizeof sink, &rl);
+      while (rl > 0);
+      cs_ptz_server_reset (sv->server);
+    } else if (n > 0) {
       if (!sv->have_peer || from.sin_port != sv->peer.sin_port ||
           from.sin_addr.s_addr != sv->peer.sin_addr.s_addr) {
         sv->n_conn++;

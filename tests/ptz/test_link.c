@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <sys/time.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -385,6 +386,90 @@ START_TEST (test_serve_errors)
 }
 END_TEST
 
+/* A client that binds the head's own port on the wildcard address, as visca-over-ip
+ * does for its inquiry socket: with the head on 127.0.0.2 its replies reach the client;
+ * with both on 127.0.0.1 they come back to the head, which drops them silently. */
+static int
+udp_bound_any (int port)
+{
+  int fd = socket (AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  ck_assert_int_ge (fd, 0);
+  int one = 1;
+  setsockopt (fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  struct sockaddr_in a = { .sin_family = AF_INET, .sin_port = htons ((uint16_t) port),
+    .sin_addr.s_addr = htonl (INADDR_ANY) };
+  ck_assert_int_eq (bind (fd, (struct sockaddr *) &a, sizeof a), 0);
+  struct timeval tv = { .tv_sec = 0, .tv_usec = 300000 };
+  setsockopt (fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  return fd;
+}
+
+static ssize_t
+inquire (int fd, const char *host, int port, uint8_t *rep, size_t cap)
+{
+  static const uint8_t inq[] = { 0x01, 0x00, 0x00, 0x05, 0x00, 0x00, 0x00, 0x02,
+    0x81, 0x09, 0x06, 0x12, 0xFF };
+  struct sockaddr_in to = { .sin_family = AF_INET, .sin_port = htons ((uint16_t) port) };
+  inet_pton (AF_INET, host, &to.sin_addr);
+  ck_assert_int_eq (sendto (fd, inq, sizeof inq, 0, (struct sockaddr *) &to, sizeof to),
+      (ssize_t) sizeof inq);
+  return recv (fd, rep, cap, 0);
+}
+
+START_TEST (test_serve_host_shared_port)
+{
+  cs_head_config hc;
+  cs_head_config_default (&hc);
+  cs_head *h;
+  ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+  cs_ptz_config pc;
+  cs_ptz_config_default (CS_PTZ_VISCA_IP, &pc);
+  cs_ptz_server *srv;
+  ck_assert_int_eq (cs_ptz_server_create (&pc, h, &srv), CS_OK);
+  cs_ptz_serve_config sc = { .transport = CS_PTZ_SERVE_UDP, .host = "10.0.0.1" };
+  cs_ptz_serve *sv = (cs_ptz_serve *) 1;
+  ck_assert_int_eq (cs_ptz_serve_create (&sc, srv, &sv), CS_ERR_ARG);   /* not loopback */
+  ck_assert_ptr_null (sv);
+  sc.host = "127.0.0.x";
+  ck_assert_int_eq (cs_ptz_serve_create (&sc, srv, &sv), CS_ERR_ARG);
+  /* Head on 127.0.0.2: the reply reaches the client bound to *:port. */
+  sc.host = "127.0.0.2";
+  ck_assert_int_eq (cs_ptz_serve_create (&sc, srv, &sv), CS_OK);
+  ck_assert_int_eq (cs_ptz_serve_start (sv), CS_OK);
+  int port = cs_ptz_serve_port (sv);
+  int fd = udp_bound_any (port);
+  uint8_t rep[64];
+  ssize_t n = inquire (fd, "127.0.0.2", port, rep, sizeof rep);
+  ck_assert_int_eq (n, 19);
+  ck_assert (rep[0] == 0x01 && rep[1] == 0x11 && rep[7] == 0x02 && rep[8] == 0x90 &&
+      rep[9] == 0x50);
+  close (fd);
+  cs_ptz_serve_destroy (sv);
+  /* Head on 127.0.0.1: the client sends from the head's own address; the request is
+   * decoded but not answered (the answer would come back to the head). */
+  sc.host = NULL;
+  ck_assert_int_eq (cs_ptz_serve_create (&sc, srv, &sv), CS_OK);
+  ck_assert_int_eq (cs_ptz_serve_start (sv), CS_OK);
+  port = cs_ptz_serve_port (sv);
+  fd = udp_bound_any (port);
+  cs_ptz_server_stats st0, st1;
+  cs_ptz_serve_lock (sv);
+  cs_ptz_server_get_stats (srv, &st0);
+  cs_ptz_serve_unlock (sv);
+  n = inquire (fd, "127.0.0.1", port, rep, sizeof rep);
+  ck_assert_int_lt (n, 0);                 /* the client never sees the reply */
+  cs_ptz_serve_lock (sv);
+  cs_ptz_server_get_stats (srv, &st1);
+  cs_ptz_serve_unlock (sv);
+  ck_assert_uint_eq (st1.n_queries, st0.n_queries + 1);
+  ck_assert_uint_eq (st1.n_bad, st0.n_bad);
+  close (fd);
+  cs_ptz_serve_destroy (sv);
+  cs_ptz_server_destroy (srv);
+  cs_head_destroy (h);
+}
+END_TEST
+
 static Suite *
 link_suite (void)
 {
@@ -399,6 +484,7 @@ link_suite (void)
   tcase_add_test (tc, test_timeouts_interrupt_reconnect);
   tcase_add_test (tc, test_stuck_peer_write_timeout);
   tcase_add_test (tc, test_serve_errors);
+  tcase_add_test (tc, test_serve_host_shared_port);
   suite_add_tcase (s, tc);
   return s;
 }
