@@ -325,7 +325,8 @@ const char *cs_visca_error_name (int code);
 /* The client copies cfg. */
 cs_status cs_ptz_client_create (const cs_ptz_config *cfg, cs_ptz_client **out);
 void cs_ptz_client_destroy (cs_ptz_client *c);
-/* Forgets partial replies and expectations (after a reconnect). */
+/* Forgets partial replies, expectations, a pending VISCA-IP resync and the
+ * unanswered-query count (after a reconnect); the other feedback stays. */
 void cs_ptz_client_reset (cs_ptz_client *c);
 /* As cs_ptz_encode, with the client's own VISCA-IP sequence counter; records the
  * replies to expect (needed by FLIR and Maestro, whose replies carry no tag). */
