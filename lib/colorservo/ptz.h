@@ -17,7 +17,8 @@
  *   cmd2 bits: 0x02 right, 0x04 left, 0x08 up, 0x10 down; data1 pan speed, data2 tilt
  *   speed, 0x00..0x3F (0x40 = turbo, not used). Extended commands (cmd1 = 0):
  *     0x4B set pan position, 0x4D set tilt position  (data = hundredths of a degree,
- *          0..35999, big-endian; negative angles are sent as 36000 + value)
+ *          0..35999, big-endian; negative angles are sent as 36000 + value; 36000 is
+ *          read as 0)
  *     0x51 query pan, 0x53 query tilt → replies 0x59 pan, 0x5B tilt (same frame).
  *   Address 1..255 (0 is not a receiver address).
  * Pelco-P: 8 bytes  A0 addr data1 data2 data3 data4 AF xor,  xor of the 7 bytes before.
@@ -65,7 +66,8 @@
  *
  * Specifications and the field: where the protocol documents and the devices or
  * client libraries differ, what the simulated heads (S, colorservo/ptzserver.h) and
- * this client (C) do. "visca-over-ip" is the PyPI library, 0.5.2 (tests/interop).
+ * this client (C) do. visca-over-ip 0.5.2 and pyptzcontroller 0.1.2 are PyPI client
+ * libraries, run against the simulated heads by tests/interop.
  *   case                    document says                field does               we do
  *   VISCA-IP inquiry type   0x0110                       visca-over-ip: 0x0100    S: both; C: 0x0110
  *   VISCA-IP reply type     0x0111 for every reply       —                        C: any type, the reply
@@ -98,6 +100,11 @@
  *   Pelco-D queries         answered                     heads without position   C: n_unanswered counts
  *                                                        feedback never answer;   them, late replies taken
  *                                                        others answer late
+ *   Pelco position 36000    0..35999                     pyptzcontroller 0.1.2    S, C: 36000 = 0° (a full
+ *                                                        sends tilt 0 as 36000    turn); above: rejected
+ *   Pelco tilt sign         not defined                  pyptzcontroller: up as   ours: up = 0..18000;
+ *                                                        36000 − 100·t (its head) its round trip still
+ *                                                                                 holds (sign: the caller's)
  *   Pelco presets / aux     03/05/07, 09/0B              keyboards send them      S: presets kept, aux
  *                                                                                 logged and ignored
  *   PTU echo / verbose      EE/ED, FT/FV selectable      units configured either  S: ED FT at start, both

@@ -1086,10 +1086,11 @@ parse_pelco (cs_ptz_client *c)
     return true;                           /* other receivers, general responses */
   if (c2 == CS_PELCO_REPLY_PAN || c2 == CS_PELCO_REPLY_TILT) {
     uint16_t v = (uint16_t) ((d1 << 8) | d2);
-    if (v >= 36000) {
+    if (v > 36000) {                       /* 36000 = 360.00°, a full turn: 0 */
       c->fb.n_bad++;
       return true;
     }
+    v %= 36000;
     got_axis (c, c2 == CS_PELCO_REPLY_PAN ? 0 : 1, cs_pelco_wire_to_deg (v));
   }
   return true;

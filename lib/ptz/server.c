@@ -283,10 +283,11 @@ pelco_frame (cs_ptz_server *s, uint8_t c1, uint8_t c2, uint8_t d1, uint8_t d2,
     switch (c2) {
       case CS_PELCO_SET_PAN:
       case CS_PELCO_SET_TILT:
-        if (v >= 36000) {
+        if (v > 36000) {                   /* 36000 = 360.00°, a full turn: 0 */
           bad (s, "pelco position out of range");
           return;
         }
+        v %= 36000;
         if (c2 == CS_PELCO_SET_PAN)
           do_goto_pan (s, cs_pelco_wire_to_deg (v));
         else

@@ -320,9 +320,9 @@ START_TEST (test_client_pelco_replies)
   ck_assert (fb.have_pan && fb.have_tilt && seq == 1);
   ck_assert (fabs (fb.pan - 90.0) < 1e-9 && fabs (fb.tilt + 10.0) < 1e-9);
   ck_assert_uint_ge (fb.n_bad, 1);
-  /* Out-of-range position (≥ 36000) and another address are never taken. */
+  /* Out-of-range position (> 36000) and another address are never taken. */
   uint8_t oor[7], other[7];
-  cs_pelco_d_frame (1, 0, CS_PELCO_REPLY_PAN, 0x8C, 0xA0, oor);   /* 36000 */
+  cs_pelco_d_frame (1, 0, CS_PELCO_REPLY_PAN, 0x8C, 0xA1, oor);   /* 36001 */
   cs_pelco_d_frame (2, 0, CS_PELCO_REPLY_PAN, 0x00, 0x64, other);
   cs_ptz_client_feed (c, oor, 7);
   cs_ptz_client_feed (c, other, 7);
@@ -528,6 +528,12 @@ START_TEST (test_client_pelco_lenient)
   cs_ptz_client_feed (c, badgen, sizeof badgen);
   cs_ptz_client_feedback (c, &fb, &seq);
   ck_assert (fb.n_acks == 4 && fb.n_bad >= 1);
+  /* 36000 is a full turn: 0°. */
+  unsigned bad0 = fb.n_bad;
+  cs_pelco_d_frame (1, 0, CS_PELCO_REPLY_TILT, 0x8C, 0xA0, tilt);
+  cs_ptz_client_feed (c, tilt, 7);
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert (fabs (fb.tilt) < 1e-12 && fb.n_bad == bad0);
   /* Replies of another head on the bus (address 2) are not ours. */
   cs_pelco_d_frame (2, 0, CS_PELCO_REPLY_PAN, 0x00, 0x64, pan);
   cs_ptz_client_feed (c, pan, 7);

@@ -199,7 +199,7 @@ START_TEST (test_rejects)
   cs_ptz_server_feed (r.srv, f, 7, rep, sizeof rep, &rl);
   cs_pelco_d_frame (2, 0, CS_PELCO_SET_PAN, 0x23, 0x28, f);
   cs_ptz_server_feed (r.srv, f, 7, rep, sizeof rep, &rl);
-  cs_pelco_d_frame (1, 0, CS_PELCO_SET_PAN, 0x8C, 0xA0, f);   /* 36000: out of range */
+  cs_pelco_d_frame (1, 0, CS_PELCO_SET_PAN, 0x8C, 0xA1, f);   /* 36001: out of range */
   cs_ptz_server_feed (r.srv, f, 7, rep, sizeof rep, &rl);
   run (&r, 1.0);
   cs_head_pose hp = cs_head_get_pose (r.head);
@@ -481,6 +481,15 @@ START_TEST (test_lenient_pelco)
   ck_assert_uint_eq (st1.n_commands, st0.n_commands + 1);
   run (&r, 1.0);
   ck_assert (fabs (cs_head_get_pose (r.head).pan) < 0.05);
+  /* 36000 (360.00°, pyptzcontroller's tilt 0) is a full turn: 0°. */
+  cs_pelco_d_frame (1, 0, CS_PELCO_SET_TILT, 0x03, 0xE8, f);      /* 10.00 */
+  feed1 (&r, f, 7, &rl);
+  run (&r, 2.0);
+  ck_assert (fabs (cs_head_get_pose (r.head).tilt - 10.0) < 0.05);
+  cs_pelco_d_frame (1, 0, CS_PELCO_SET_TILT, 0x8C, 0xA0, f);
+  feed1 (&r, f, 7, &rl);
+  run (&r, 2.0);
+  ck_assert (fabs (cs_head_get_pose (r.head).tilt) < 0.05);
   /* Left and right at once: no pan. */
   cs_pelco_d_frame (1, 0, CS_PELCO_LEFT | CS_PELCO_RIGHT, 0x3F, 0, f);
   feed1 (&r, f, 7, &rl);
