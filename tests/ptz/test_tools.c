@@ -137,6 +137,24 @@ START_TEST (test_tools_errors)
   snprintf (cmd, sizeof cmd, "%s --protocol visca --tcp 99999 >/dev/null 2>&1", sim_path);
   int st = system (cmd);
   ck_assert_int_eq (WEXITSTATUS (st), 2);
+  /* --host: another loopback address is served and printed; others are refused. */
+  snprintf (cmd, sizeof cmd, "%s --protocol visca --tcp 0 --host 127.0.0.3 --duration 0.2 "
+      "--quiet 2>&1", sim_path);
+  FILE *f = popen (cmd, "r");
+  ck_assert_ptr_nonnull (f);
+  size_t n = fread (out, 1, sizeof out - 1, f);
+  out[n] = '\0';
+  st = pclose (f);
+  ck_assert_msg (WIFEXITED (st) && WEXITSTATUS (st) == 0 &&
+      strncmp (out, "listening tcp 127.0.0.3:", 24) == 0, "--host 127.0.0.3: '%s'", out);
+  snprintf (cmd, sizeof cmd, "%s --protocol visca --tcp 0 --host 10.0.0.1 2>&1", sim_path);
+  f = popen (cmd, "r");
+  ck_assert_ptr_nonnull (f);
+  n = fread (out, 1, sizeof out - 1, f);
+  out[n] = '\0';
+  st = pclose (f);
+  ck_assert_msg (WIFEXITED (st) && WEXITSTATUS (st) == 1 &&
+      strstr (out, "not a 127.x.y.z address") != NULL, "--host 10.0.0.1: '%s'", out);
 }
 END_TEST
 
