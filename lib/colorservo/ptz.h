@@ -94,25 +94,25 @@
  *   Pelco-D address 0xFF    a receiver address           used as "all receivers"  S: broadcast, acts, never
  *                                                                                 answers (unless address
  *                                                                                 255 is configured)
- *   Pelco-D replies         4-byte general response      most receivers send      C: takes FF addr alarms
- *                           FF addr alarms sum optional  nothing but 0x59/0x5B    sum as an ack; S: sends
- *                                                                                 none
- *   Pelco-D queries         answered                     heads without position   C: n_unanswered counts
- *                                                        feedback never answer;   them, late replies taken
- *                                                        others answer late
+ *   Pelco-D replies         4-byte general response      some receivers send it   C: takes FF addr alarms
+ *                           FF addr alarms sum optional  after commands, others   sum as an ack; S: sends
+ *                                                        never                    none
+ *   Pelco-D queries         answered                     a head without position  C: n_unanswered counts
+ *                                                        feedback never answers;  them, late replies taken
+ *                                                        a busy one answers late
  *   Pelco position 36000    0..35999                     pyptzcontroller 0.1.2    S, C: 36000 = 0° (a full
  *                                                        sends tilt 0 as 36000    turn); above: rejected
  *   Pelco tilt sign         not defined                  pyptzcontroller: up as   ours: up = 0..18000;
  *                                                        36000 − 100·t (its head) its round trip still
  *                                                                                 holds (sign: the caller's)
- *   Pelco presets / aux     03/05/07, 09/0B              keyboards send them      S: presets kept, aux
+ *   Pelco presets / aux     03/05/07, 09/0B              pyptzcontroller sends    S: presets kept, aux
  *                                                                                 logged and ignored
  *   PTU echo / verbose      EE/ED, FT/FV selectable      units configured either  S: ED FT at start, both
  *                                                        way                      modes; C: reply at the
  *                                                                                 first '*' or '!'
  *   PTU out-of-range PP     "! Maximum allowable …"      —                        S: same, not executed
- *   Maestro framing         compact (84 …) or Pololu     Python maestro libraries S: both (device 12);
- *                           (AA dev 04 …)                use Pololu, device 12    C: compact
+ *   Maestro framing         compact (84 …) or Pololu     the common maestro.py    S: both (device 12);
+ *                           (AA dev 04 …)                uses Pololu, device 12   C: compact
  *   Maestro target 0        pulses off                   servo goes limp          S: that axis holds
  */
 #ifndef COLORSERVO_PTZ_H
