@@ -17,7 +17,8 @@
  *   cmd2 bits: 0x02 right, 0x04 left, 0x08 up, 0x10 down; data1 pan speed, data2 tilt
  *   speed, 0x00..0x3F (0x40 = turbo, not used). Extended commands (cmd1 = 0):
  *     0x4B set pan position, 0x4D set tilt position  (data = hundredths of a degree,
- *          0..35999, big-endian; negative angles are sent as 36000 + value)
+ *          0..35999, big-endian; negative angles are sent as 36000 + value; 36000 is
+ *          read as 0)
  *     0x51 query pan, 0x53 query tilt → replies 0x59 pan, 0x5B tilt (same frame).
  *   Address 1..255 (0 is not a receiver address).
  * Pelco-P: 8 bytes  A0 addr data1 data2 data3 data4 AF xor,  xor of the 7 bytes before.
@@ -62,6 +63,57 @@
  *   generic (PTZOptics/Minrray class, 0.0694° per unit: 170° = 0x0990, 90° = 0x0510)
  *                      14.40          14.40           4            ±170° / −30…+90°
  *   custom             cfg values     cfg values      4 or 5
+ *
+ * Specifications and the field: where the protocol documents and the devices or
+ * client libraries differ, what the simulated heads (S, colorservo/ptzserver.h) and
+ * this client (C) do. visca-over-ip 0.5.2 and pyptzcontroller 0.1.2 are PyPI client
+ * libraries, run against the simulated heads by tests/interop.
+ *   case                    document says                field does               we do
+ *   VISCA-IP inquiry type   0x0110                       visca-over-ip: 0x0100    S: both; C: 0x0110
+ *   VISCA-IP reply type     0x0111 for every reply       —                        C: any type, the reply
+ *                                                                                 told by its 9x byte
+ *   VISCA-IP header         always                       raw-UDP ports: none      S, C: both
+ *   VISCA-IP sequence       reset 0x0200 01 → 0x0201 01; visca-over-ip resets    S: never checked;
+ *                           0x0201 0F 01 when it is off  with seq 1, ignores lower C: resets after 0F 01
+ *                                                        seqs in replies          (encode_resync)
+ *   VISCA IF_Clear          8x 01 00 01 FF → z0 50 FF    visca-over-ip sends it   S: answered; C: an ack
+ *                                                        first, under 0x0100
+ *   drive speed of an axis  01..18 / 01..14              visca-over-ip: 00 when   S: 00 ok when that axis'
+ *     whose dir is stop                                  dir 03 (00 00 03 03 =    dir is 03, else syntax
+ *                                                        stop); tilt up to 0x18   error; tilt > 14 → 14
+ *   position-move speed     01..18 / 01..14              visca-over-ip passes 00  S: 00 taken as 01
+ *   tilt direction 02       down                         visca-over-ip: speed > 0 S: down (document)
+ *                                                        → 02, documented "up"
+ *   completion of a move    when the motion ends         —                        S: right after the ACK
+ *                                                                                 (the head takes the
+ *                                                                                 target at once); C: counts
+ *                                                                                 ACK/completion of any
+ *                                                                                 socket, in any order
+ *   lens/exposure commands  camera commands              cameras execute them     S: y0 61 41 (not
+ *                                                                                 executable): no lens
+ *   Pelco-D address 0xFF    a receiver address           used as "all receivers"  S: broadcast, acts, never
+ *                                                                                 answers (unless address
+ *                                                                                 255 is configured)
+ *   Pelco-D replies         4-byte general response      some receivers send it   C: takes FF addr alarms
+ *                           FF addr alarms sum optional  after commands, others   sum as an ack; S: sends
+ *                                                        never                    none
+ *   Pelco-D queries         answered                     a head without position  C: n_unanswered counts
+ *                                                        feedback never answers;  them, late replies taken
+ *                                                        a busy one answers late
+ *   Pelco position 36000    0..35999                     pyptzcontroller 0.1.2    S, C: 36000 = 0° (a full
+ *                                                        sends tilt 0 as 36000    turn); above: rejected
+ *   Pelco tilt sign         not defined                  pyptzcontroller: up as   ours: up = 0..18000;
+ *                                                        36000 − 100·t (its head) its round trip still
+ *                                                                                 holds (sign: the caller's)
+ *   Pelco presets / aux     03/05/07, 09/0B              pyptzcontroller sends    S: presets kept, aux
+ *                                                                                 logged and ignored
+ *   PTU echo / verbose      EE/ED, FT/FV selectable      units configured either  S: ED FT at start, both
+ *                                                        way                      modes; C: reply at the
+ *                                                                                 first '*' or '!'
+ *   PTU out-of-range PP     "! Maximum allowable …"      —                        S: same, not executed
+ *   Maestro framing         compact (84 …) or Pololu     the common maestro.py    S: both (device 12);
+ *                           (AA dev 04 …)                uses Pololu, device 12   C: compact
+ *   Maestro target 0        pulses off                   servo goes limp          S: that axis holds
  */
 #ifndef COLORSERVO_PTZ_H
 #define COLORSERVO_PTZ_H
@@ -135,6 +187,12 @@ void cs_visca_units (const cs_ptz_config *cfg, double *pan_units, double *tilt_u
 #define CS_PELCO_LEFT 0x04
 #define CS_PELCO_UP 0x08
 #define CS_PELCO_DOWN 0x10
+#define CS_PELCO_SET_PRESET 0x03
+#define CS_PELCO_CLEAR_PRESET 0x05
+#define CS_PELCO_GO_PRESET 0x07
+#define CS_PELCO_SET_AUX 0x09
+#define CS_PELCO_CLEAR_AUX 0x0B
+#define CS_PELCO_BROADCAST 0xFF
 #define CS_PELCO_SET_PAN 0x4B
 #define CS_PELCO_SET_TILT 0x4D
 #define CS_PELCO_QUERY_PAN 0x51
@@ -254,14 +312,28 @@ typedef struct {
   double pan, tilt;       /* deg, valid when have_pan / have_tilt */
   bool have_pan, have_tilt;
   unsigned n_acks;        /* command acknowledgements seen (VISCA ack/completion, PTU '*') */
-  unsigned n_errors;      /* error replies (VISCA y0 6s, PTU '!') */
+  unsigned n_errors;      /* error replies (VISCA y0 6s, VISCA-IP 0x0201 0F xx, PTU '!') */
   unsigned n_bad;         /* bytes or frames rejected as malformed */
+  /* Position queries sent minus complete poses received, never below 0: a head that
+   * answers late brings it back down, one that never answers lets it grow. */
+  unsigned n_unanswered;
+  /* The latest error reply: VISCA's error code EE (y0 6s EE FF), 0x0F01/0x0F02 for
+   * VISCA-IP control errors, 0 for PTU '!' lines; and its meaning in English
+   * ("syntax error", "PTU: Illegal command", …). Empty before the first error. */
+  int last_error;
+  char last_error_text[64];
 } cs_ptz_feedback;
+
+/* Meaning of a VISCA error code (01 message length, 02 syntax, 03 command buffer full,
+ * 04 command canceled, 05 no socket, 41 command not executable); "unknown error"
+ * for others. */
+const char *cs_visca_error_name (int code);
 
 /* The client copies cfg. */
 cs_status cs_ptz_client_create (const cs_ptz_config *cfg, cs_ptz_client **out);
 void cs_ptz_client_destroy (cs_ptz_client *c);
-/* Forgets partial replies and expectations (after a reconnect). */
+/* Forgets partial replies, expectations, a pending VISCA-IP resync and the
+ * unanswered-query count (after a reconnect); the other feedback stays. */
 void cs_ptz_client_reset (cs_ptz_client *c);
 /* As cs_ptz_encode, with the client's own VISCA-IP sequence counter; records the
  * replies to expect (needed by FLIR and Maestro, whose replies carry no tag). */
@@ -271,6 +343,11 @@ int cs_ptz_client_encode (cs_ptz_client *c, const cs_ptz_request *req, uint8_t *
  * over IP resets the sequence number (0x0200 / 0x01, answered 0x0201); 0 bytes for
  * the others. Returns the length or a negative cs_status. */
 int cs_ptz_client_encode_init (cs_ptz_client *c, uint8_t *buf, size_t cap);
+/* Bytes to send before the next request, 0 when none: after a VISCA-over-IP camera
+ * reported a sequence-number error (control reply 0x0201 0F 01) this is the sequence
+ * reset of cs_ptz_client_encode_init, and the counter restarts at 1. Returns the
+ * length or a negative cs_status. */
+int cs_ptz_client_encode_resync (cs_ptz_client *c, uint8_t *buf, size_t cap);
 /* Feeds received bytes (any chunking) and updates the feedback read by
  * cs_ptz_client_feedback (cumulative since create: have_pan/have_tilt stay true once a
  * value arrived; the position is the latest). Returns CS_OK, or CS_ERR_ARG for NULL
