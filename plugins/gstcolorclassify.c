@@ -1103,7 +1103,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
     render_display (self, frame, display, &t, learn_region, off_x, off_y);
     if (message_interval > 0 && self->frames % message_interval == 0)
       post_frame_message (self, buf, &t, learn_region, 0);
-    gst_cs_buffer_add_target_meta (buf, &t);
+    gst_cs_buffer_add_target_meta_full (buf, &t, full_w, full_h);
     if (self->learned >= self->learn_frames_target && !finish_learning (self))
       return GST_FLOW_ERROR;
     return GST_FLOW_OK;
@@ -1199,7 +1199,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
     online_update (self, &img, &t, off_x, off_y, update_novelty);
 
   render_display (self, frame, display, &t, proc, off_x, off_y);
-  gst_cs_buffer_add_target_meta (buf, &t);
+  gst_cs_buffer_add_target_meta_full (buf, &t, full_w, full_h);
   if (message_interval > 0 && self->frames % message_interval == 0)
     post_frame_message (self, buf, &t, proc, target_pixels);
   return GST_FLOW_OK;

@@ -6,6 +6,205 @@
 
 #include <math.h>
 
+/* ---- the colorservo implementation of the ROI meta API ---------------------------- */
+
+static gboolean
+cs_roi_init (GstMeta *meta, gpointer params, GstBuffer *buffer)
+{
+  GstVideoRegionOfInterestMeta *roi = (GstVideoRegionOfInterestMeta *) meta;
+  roi->roi_type = 0;
+  roi->id = 0;
+  roi->parent_id = 0;
+  roi->x = roi->y = roi->w = roi->h = 0;
+  roi->params = NULL;
+  return TRUE;
+}
+
+static void
+cs_roi_free (GstMeta *meta, GstBuffer *buffer)
+{
+  GstVideoRegionOfInterestMeta *roi = (GstVideoRegionOfInterestMeta *) meta;
+  g_list_free_full (roi->params, (GDestroyNotify) gst_structure_free);
+  roi->params = NULL;
+}
+
+static void
+scale_field (GstStructure *s, const gchar *f, gdouble k)
+{
+  gdouble v;
+  if (gst_structure_get_double (s, f, &v) && isfinite (v))
+    gst_structure_set (s, f, G_TYPE_DOUBLE, v * k, NULL);
+}
+
+static void
+scale_int_field (GstStructure *s, const gchar *f, gdouble k)
+{
+  gint v;
+  if (gst_structure_get_int (s, f, &v))
+    gst_structure_set (s, f, G_TYPE_INT, (gint) CLAMP (lround (v * k), G_MININT, G_MAXINT),
+        NULL);
+}
+
+/* Ellipse (a, b, θ) under S = diag(sx, sy): M' = S R diag(a², b²) Rᵀ S. */
+static void
+scale_ellipse (GstStructure *s, gdouble sx, gdouble sy)
+{
+  gdouble a, b, th;
+  if (!gst_structure_get_double (s, "major", &a) ||
+      !gst_structure_get_double (s, "minor", &b) ||
+      !gst_structure_get_double (s, "angle", &th) || !isfinite (a) || !isfinite (b) ||
+      !isfinite (th))
+    return;
+  const gdouble r = th * G_PI / 180.0, c = cos (r), sn = sin (r);
+  const gdouble a2 = a * a, b2 = b * b;
+  const gdouble m11 = (c * c * a2 + sn * sn * b2) * sx * sx;
+  const gdouble m22 = (sn * sn * a2 + c * c * b2) * sy * sy;
+  const gdouble m12 = c * sn * (a2 - b2) * sx * sy;
+  const gdouble mean = 0.5 * (m11 + m22), d = hypot (0.5 * (m11 - m22), m12);
+  const gdouble l1 = mean + d, l2 = MAX (mean - d, 0.0);
+  gdouble na = 0.5 * atan2 (2.0 * m12, m11 - m22) * 180.0 / G_PI;
+  if (d == 0.0)
+    na = th;                    /* a circle: keep the angle given */
+  gst_structure_set (s, "major", G_TYPE_DOUBLE, sqrt (l1), "minor", G_TYPE_DOUBLE,
+      sqrt (l2), "angle", G_TYPE_DOUBLE, na, NULL);
+}
+
+GstStructure *
+gst_cs_roi_params_scale (const GstStructure *in, gdouble sx, gdouble sy)
+{
+  g_return_val_if_fail (in, NULL);
+  GstStructure *s = gst_structure_copy (in);
+  if (!isfinite (sx) || !isfinite (sy) || sx <= 0.0 || sy <= 0.0)
+    return s;
+  const gdouble sr = sqrt (sx * sy);
+  if (gst_structure_has_name (s, GST_CS_TARGET_PARAMS)) {
+    scale_field (s, "cx", sx);
+    scale_field (s, "cy", sy);
+    scale_field (s, "sigma-x", sx);
+    scale_field (s, "sigma-y", sy);
+    scale_field (s, "radius", sr);
+    scale_field (s, "area", sx * sy);
+    scale_ellipse (s, sx, sy);
+  } else if (gst_structure_has_name (s, GST_CS_WINDOW_PARAMS)) {
+    scale_int_field (s, "offset-x", sx);
+    scale_int_field (s, "offset-y", sy);
+    scale_int_field (s, "full-width", sx);
+    scale_int_field (s, "full-height", sy);
+  } else if (gst_structure_has_name (s, GST_CS_GROUND_TRUTH_PARAMS)) {
+    scale_field (s, "cx", sx);
+    scale_field (s, "cy", sy);
+    scale_field (s, "radius", sr);
+    scale_int_field (s, "pixels", sx * sy);
+  }
+  return s;
+}
+
+static gboolean
+cs_roi_transform (GstBuffer *dest, GstMeta *meta, GstBuffer *buffer, GQuark type,
+    gpointer data)
+{
+  const GstVideoRegionOfInterestMeta *src = (const GstVideoRegionOfInterestMeta *) meta;
+  GstVideoRegionOfInterestMeta *dst;
+  gdouble sx = 1.0, sy = 1.0;
+  guint x = src->x, y = src->y, w = src->w, h = src->h;
+
+  if (GST_VIDEO_META_TRANSFORM_IS_SCALE (type)) {
+    const GstVideoMetaTransform *tr = data;
+    const gint ow = GST_VIDEO_INFO_WIDTH (tr->in_info);
+    const gint oh = GST_VIDEO_INFO_HEIGHT (tr->in_info);
+    const gint nw = GST_VIDEO_INFO_WIDTH (tr->out_info);
+    const gint nh = GST_VIDEO_INFO_HEIGHT (tr->out_info);
+    if (ow <= 0 || oh <= 0 || nw <= 0 || nh <= 0)
+      return FALSE;
+    sx = (gdouble) nw / ow;
+    sy = (gdouble) nh / oh;
+    x = (guint) (((guint64) src->x * nw) / ow);
+    y = (guint) (((guint64) src->y * nh) / oh);
+    w = (guint) (((guint64) src->w * nw) / ow);
+    h = (guint) (((guint64) src->h * nh) / oh);
+  } else if (!GST_META_TRANSFORM_IS_COPY (type)) {
+    return FALSE;
+  }
+  dst = (GstVideoRegionOfInterestMeta *) gst_buffer_add_meta (dest,
+      gst_cs_roi_meta_get_info (), NULL);
+  if (!dst)
+    return FALSE;
+  dst->roi_type = src->roi_type;
+  dst->id = src->id;
+  dst->parent_id = src->parent_id;
+  dst->x = x;
+  dst->y = y;
+  dst->w = w;
+  dst->h = h;
+  for (GList *l = src->params; l; l = l->next)
+    dst->params = g_list_append (dst->params, sx == 1.0 && sy == 1.0 ?
+        gst_structure_copy (l->data) : gst_cs_roi_params_scale (l->data, sx, sy));
+  return TRUE;
+}
+
+const GstMetaInfo *
+gst_cs_roi_meta_get_info (void)
+{
+  static gsize once = 0;
+  static const GstMetaInfo *info = NULL;
+  if (g_once_init_enter (&once)) {
+    /* the plugin and a program linking this file may both register it: one wins */
+    const GstMetaInfo *mi = gst_meta_get_info ("GstCsRegionOfInterestMeta");
+    if (!mi)
+      mi = gst_meta_register (GST_VIDEO_REGION_OF_INTEREST_META_API_TYPE,
+          "GstCsRegionOfInterestMeta", sizeof (GstVideoRegionOfInterestMeta),
+          cs_roi_init, cs_roi_free, cs_roi_transform);
+    info = mi;
+    g_once_init_leave (&once, 1);
+  }
+  return info;
+}
+
+GstVideoRegionOfInterestMeta *
+gst_cs_buffer_add_roi (GstBuffer *buf, const gchar *type, gint id, guint x, guint y,
+    guint w, guint h, GstStructure *params)
+{
+  g_return_val_if_fail (GST_IS_BUFFER (buf) && type, NULL);
+  if (!gst_buffer_is_writable (buf)) {
+    if (params)
+      gst_structure_free (params);
+    g_return_val_if_reached (NULL);
+  }
+  GstVideoRegionOfInterestMeta *roi = (GstVideoRegionOfInterestMeta *)
+      gst_buffer_add_meta (buf, gst_cs_roi_meta_get_info (), NULL);
+  if (!roi) {
+    if (params)
+      gst_structure_free (params);
+    return NULL;
+  }
+  roi->roi_type = g_quark_from_string (type);
+  roi->id = id;
+  roi->parent_id = -1;
+  roi->x = x;
+  roi->y = y;
+  roi->w = w;
+  roi->h = h;
+  if (params)
+    gst_video_region_of_interest_meta_add_param (roi, params);
+  return roi;
+}
+
+static const GstMetaInfo *
+target_custom_info (void)
+{
+  static gsize once = 0;
+  static const GstMetaInfo *info = NULL;
+  if (g_once_init_enter (&once)) {
+    const gchar *tags[] = { NULL };
+    const GstMetaInfo *mi = gst_meta_get_info (GST_CS_TARGET_CUSTOM_META);
+    if (!mi)
+      mi = gst_meta_register_custom (GST_CS_TARGET_CUSTOM_META, tags, NULL, NULL, NULL);
+    info = mi;
+    g_once_init_leave (&once, 1);
+  }
+  return info;
+}
+
 static GstVideoRegionOfInterestMeta *
 find_roi (GstBuffer *buf, const gchar *type)
 {
@@ -33,6 +232,13 @@ finite_target (const cs_target *t)
 GstVideoRegionOfInterestMeta *
 gst_cs_buffer_add_target_meta (GstBuffer *buf, const cs_target *t)
 {
+  return gst_cs_buffer_add_target_meta_full (buf, t, 0, 0);
+}
+
+GstVideoRegionOfInterestMeta *
+gst_cs_buffer_add_target_meta_full (GstBuffer *buf, const cs_target *t, gint frame_w,
+    gint frame_h)
+{
   g_return_val_if_fail (GST_IS_BUFFER (buf) && t, NULL);
   cs_target v = *t;
   if (!finite_target (&v)) {
@@ -45,10 +251,6 @@ gst_cs_buffer_add_target_meta (GstBuffer *buf, const cs_target *t)
     w = v.bbox.width;
     h = v.bbox.height;
   }
-  GstVideoRegionOfInterestMeta *roi =
-      gst_buffer_add_video_region_of_interest_meta (buf, GST_CS_ROI_TARGET, x, y, w, h);
-  if (!roi)
-    return NULL;
   GstStructure *s = gst_structure_new (GST_CS_TARGET_PARAMS,
       "cx", G_TYPE_DOUBLE, v.cx, "cy", G_TYPE_DOUBLE, v.cy,
       "major", G_TYPE_DOUBLE, v.major, "minor", G_TYPE_DOUBLE, v.minor,
@@ -58,8 +260,20 @@ gst_cs_buffer_add_target_meta (GstBuffer *buf, const cs_target *t)
       "p-o", G_TYPE_DOUBLE, v.p_o, "confidence", G_TYPE_DOUBLE, v.confidence,
       "lighting", G_TYPE_INT, v.lighting, "lost", G_TYPE_BOOLEAN, (gboolean) v.lost,
       NULL);
-  gst_video_region_of_interest_meta_add_param (roi, s);
-  return roi;
+  GstCustomMeta *cm = target_custom_info () ?
+      gst_buffer_add_custom_meta (buf, GST_CS_TARGET_CUSTOM_META) : NULL;
+  if (cm) {
+    GstStructure *cs = gst_custom_meta_get_structure (cm);
+    const gchar *field;
+    for (guint i = 0; (field = i < (guint) gst_structure_n_fields (s) ?
+            gst_structure_nth_field_name (s, i) : NULL); i++)
+      gst_structure_set_value (cs, field, gst_structure_get_value (s, field));
+    gst_structure_set (cs, "x", G_TYPE_UINT, x, "y", G_TYPE_UINT, y, "w", G_TYPE_UINT, w,
+        "h", G_TYPE_UINT, h, "frame-width", G_TYPE_INT, MAX (frame_w, 0),
+        "frame-height", G_TYPE_INT, MAX (frame_h, 0), NULL);
+  }
+  return gst_cs_buffer_add_roi (buf, GST_CS_ROI_TARGET, GST_CS_ROI_ID_TARGET, x, y, w, h,
+      s);
 }
 
 static gdouble
@@ -110,16 +324,12 @@ GstVideoRegionOfInterestMeta *
 gst_cs_buffer_add_window_meta (GstBuffer *buf, const GstCsWindow *w)
 {
   g_return_val_if_fail (GST_IS_BUFFER (buf) && w, NULL);
-  GstVideoRegionOfInterestMeta *roi = gst_buffer_add_video_region_of_interest_meta (buf,
-      GST_CS_ROI_WINDOW, MAX (w->rect.x, 0), MAX (w->rect.y, 0),
-      MAX (w->rect.width, 0), MAX (w->rect.height, 0));
-  if (!roi)
-    return NULL;
-  gst_video_region_of_interest_meta_add_param (roi, gst_structure_new (GST_CS_WINDOW_PARAMS,
+  return gst_cs_buffer_add_roi (buf, GST_CS_ROI_WINDOW, GST_CS_ROI_ID_WINDOW,
+      MAX (w->rect.x, 0), MAX (w->rect.y, 0), MAX (w->rect.width, 0),
+      MAX (w->rect.height, 0), gst_structure_new (GST_CS_WINDOW_PARAMS,
           "offset-x", G_TYPE_INT, w->offset_x, "offset-y", G_TYPE_INT, w->offset_y,
           "full-width", G_TYPE_INT, w->full_width, "full-height", G_TYPE_INT, w->full_height,
           "fallback", G_TYPE_BOOLEAN, w->fallback, NULL));
-  return roi;
 }
 
 gboolean

@@ -12,12 +12,35 @@
  *      confidence (gdouble, 0..1)
  *      lighting (gint)            most likely lighting condition, −1 unknown
  *      lost (gboolean)            TRUE: no target in this frame (rect is 0×0)
+ *    id GST_CS_ROI_ID_TARGET.
  *  - roi_type "search-window" (windowcrop): rect = the window processed, full-frame;
+ *    id GST_CS_ROI_ID_WINDOW;
  *    param structure "colorservo/window" with fields
  *      offset-x, offset-y (gint)  where the buffer's (0,0) lies in the full frame
  *                                 (0,0 in mark mode, the crop origin in crop mode)
  *      full-width, full-height (gint)  size of the full frame
  *      fallback (gboolean)        TRUE: the window is the full frame (target lost)
+ *  - roi_type "ground-truth" (pantiltsimsrc): id GST_CS_ROI_ID_GROUND_TRUTH, param
+ *    structure "colorservo/ground-truth" (fields: see gstpantiltsimsrc.c).
+ *
+ * The ids are distinct so that an application reaches each ROI with
+ * gst_buffer_get_video_region_of_interest_meta_id() (from Python/GI:
+ * GstVideo.buffer_get_video_region_of_interest_meta_id(buf, 0x43530001)).
+ * These ROI metas are of the GstVideoRegionOfInterestMeta API (every ROI consumer
+ * sees them) with a colorservo implementation whose transform keeps the params:
+ *  - copy: rect, id, parent_id and every param structure are copied;
+ *  - scale (videoscale, videoconvertscale; sx = out width / in width, sy likewise):
+ *    rect as GStreamer scales it (x·sx, y·sy, w·sx, h·sy, truncated), and in our
+ *    param structures every length: cx, cy, sigma-x, offset-x, full-width… by sx
+ *    (y-ones by sy), radius by √(sx·sy), area and pixels by sx·sy, and the ellipse
+ *    exactly: its shape matrix M = R(angle) diag(major², minor²) R(angle)ᵀ becomes
+ *    S M S with S = diag(sx, sy), whose eigen-decomposition gives major, minor, angle.
+ * GStreamer 1.22's videocrop drops every size-tagged meta, ROIs included; for that the
+ * target is also carried by the custom meta "colorservo-target" (GstCustomMeta, no
+ * tags, so every element copies it): its structure holds the "colorservo/target"
+ * fields plus x, y, w, h (the rect) and frame-width, frame-height (the size of the
+ * frame these coordinates refer to, 0 unknown); it is never rescaled or translated.
+ * From Python: buf.get_custom_meta("colorservo-target").get_structure().
  *
  * Upstream, as GST_EVENT_CUSTOM_UPSTREAM with a named structure:
  *  - "colorservo/window-feedback" (targetservo → windowcrop, colorclassify):
@@ -42,6 +65,12 @@
 G_BEGIN_DECLS
 
 #define GST_CS_ROI_TARGET "target"
+#define GST_CS_ROI_GROUND_TRUTH "ground-truth"
+#define GST_CS_ROI_ID_TARGET 0x43530001       /* "CS" 1 */
+#define GST_CS_ROI_ID_WINDOW 0x43530002
+#define GST_CS_ROI_ID_GROUND_TRUTH 0x43530003
+#define GST_CS_TARGET_CUSTOM_META "colorservo-target"
+#define GST_CS_GROUND_TRUTH_PARAMS "colorservo/ground-truth"
 #define GST_CS_ROI_WINDOW "search-window"
 #define GST_CS_TARGET_PARAMS "colorservo/target"
 #define GST_CS_WINDOW_PARAMS "colorservo/window"
@@ -49,9 +78,23 @@ G_BEGIN_DECLS
 #define GST_CS_EVENT_HEAD_POSE "colorservo/head-pose"
 #define GST_CS_PAN_TILT_CAPS "application/x-pan-tilt, format=(string)ptc1"
 
-/* Target meta: attach / read (FALSE when the buffer carries none). */
+/* A colorservo ROI meta (the transform above) of roi_type `type` and id `id` on buf,
+ * taking ownership of `params` (NULL: none). NULL if buf is not writable. */
+GstVideoRegionOfInterestMeta *gst_cs_buffer_add_roi (GstBuffer *buf, const gchar *type,
+    gint id, guint x, guint y, guint w, guint h, GstStructure *params);
+/* The GstMetaInfo of that implementation (API GST_VIDEO_REGION_OF_INTEREST_META_API_TYPE). */
+const GstMetaInfo *gst_cs_roi_meta_get_info (void);
+/* Scales a copy of one of our param structures by (sx, sy) as described above;
+ * structures of other names are copied unchanged. */
+GstStructure *gst_cs_roi_params_scale (const GstStructure *s, gdouble sx, gdouble sy);
+
+/* Target meta: attach / read (FALSE when the buffer carries none). The ROI and the
+ * "colorservo-target" custom meta; frame_w × frame_h is the full frame the target's
+ * coordinates refer to (0 × 0 unknown). */
 GstVideoRegionOfInterestMeta *gst_cs_buffer_add_target_meta (GstBuffer *buf,
     const cs_target *t);
+GstVideoRegionOfInterestMeta *gst_cs_buffer_add_target_meta_full (GstBuffer *buf,
+    const cs_target *t, gint frame_w, gint frame_h);
 gboolean gst_cs_buffer_get_target (GstBuffer *buf, cs_target *t);
 
 /* Search-window meta. */

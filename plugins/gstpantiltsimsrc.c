@@ -22,7 +22,8 @@
  * offline tests use. The scene is deterministic for a #GstPanTiltSimSrc:seed.
  *
  * Ground truth travels with every buffer as a #GstVideoRegionOfInterestMeta of type
- * "ground-truth" (rect: bounding box of the ball's pixels, clipped; 0×0 when it is not
+ * "ground-truth", id 0x43530003 (GST_CS_ROI_ID_GROUND_TRUTH in gstcsmeta.h), (rect:
+ * bounding box of the ball's pixels, clipped; 0×0 when it is not
  * in view) with a param structure "colorservo/ground-truth":
  *  - time (gdouble, s): simulated capture time
  *  - cx, cy (gdouble, px): projection of the ball's centre (NaN when behind the camera)
@@ -62,6 +63,7 @@
 #endif
 
 #include "gstpantiltsimsrc.h"
+#include "gstcsmeta.h"
 
 #include <errno.h>
 #include <math.h>
@@ -301,12 +303,8 @@ attach_gt_meta (GstBuffer * buf, const cs_scene_truth * gt)
     w = gt->bbox.width;
     h = gt->bbox.height;
   }
-  roi = gst_buffer_add_video_region_of_interest_meta (buf,
-      GST_PAN_TILT_SIM_SRC_ROI_TYPE, x, y, w, h);
-  if (!roi)
-    return;
-  gst_video_region_of_interest_meta_add_param (roi,
-      gst_structure_new (GST_PAN_TILT_SIM_SRC_GT_PARAMS,
+  roi = gst_cs_buffer_add_roi (buf, GST_PAN_TILT_SIM_SRC_ROI_TYPE,
+      GST_CS_ROI_ID_GROUND_TRUTH, x, y, w, h, gst_structure_new (GST_PAN_TILT_SIM_SRC_GT_PARAMS,
           "time", G_TYPE_DOUBLE, gt->time,
           "cx", G_TYPE_DOUBLE, gt->u, "cy", G_TYPE_DOUBLE, gt->v,
           "radius", G_TYPE_DOUBLE, gt->radius,
@@ -321,6 +319,7 @@ attach_gt_meta (GstBuffer * buf, const cs_scene_truth * gt)
           "lamp-on", G_TYPE_BOOLEAN, (gboolean) gt->light.lamp_on,
           "lamp-intensity", G_TYPE_DOUBLE, gt->light.lamp_intensity,
           "ambient-intensity", G_TYPE_DOUBLE, gt->light.ambient_intensity, NULL));
+  (void) roi;
 }
 
 /* Waits on the clock until running time `rt`. FALSE when unlocked (flushing). */

@@ -353,12 +353,10 @@ translate_rois (GstWindowCrop * self, GstBuffer * inbuf, GstBuffer * outbuf, gin
           g_quark_to_string (roi->roi_type));
       continue;
     }
-    GstVideoRegionOfInterestMeta *nr =
-        gst_buffer_add_video_region_of_interest_meta_id (outbuf, roi->roi_type, c.x,
-        c.y, c.width, c.height);
+    GstVideoRegionOfInterestMeta *nr = gst_cs_buffer_add_roi (outbuf,
+        g_quark_to_string (roi->roi_type), roi->id, c.x, c.y, c.width, c.height, NULL);
     if (!nr)
       continue;
-    nr->id = roi->id;
     nr->parent_id = roi->parent_id;
     for (GList * l = roi->params; l; l = l->next)
       gst_video_region_of_interest_meta_add_param (nr,
