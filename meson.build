@@ -43,10 +43,12 @@ cdata.set_quoted('GST_LICENSE', 'LGPL')
 cdata.set10('HAVE_LIBSERIALPORT', serialport_dep.found())
 configure_file(output : 'config.h', configuration : cdata)
 config_inc = include_directories('.')
+cs_docdir = get_option('datadir') / 'doc' / 'colorservo'
 
 subdir('lib')
 if gst_dep.found() and gstbase_dep.found() and gstvideo_dep.found()
   subdir('plugins')
+  subdir('examples')
 endif
 subdir('tools')
 if check_dep.found()

@@ -10,6 +10,7 @@ PACKAGES="
   gstreamer1.0-plugins-bad gstreamer1.0-libav
   libopencv-dev libeigen3-dev libserialport-dev check
   python3-numpy python3-matplotlib
+  python3-gi gir1.2-gstreamer-1.0 gir1.2-gst-plugins-base-1.0
   clang libclang-rt-14-dev valgrind
 "
 
