@@ -38,12 +38,14 @@ cdata.set_quoted('PACKAGE', 'colorservo')
 cdata.set_quoted('VERSION', cs_version)
 cdata.set_quoted('PACKAGE_VERSION', cs_version)
 cdata.set_quoted('GST_PACKAGE_NAME', 'colorservo')
-cdata.set_quoted('GST_PACKAGE_ORIGIN', 'https://colorservo.invalid')
+cdata.set_quoted('GST_PACKAGE_ORIGIN', get_option('package-origin'))
 cdata.set_quoted('GST_LICENSE', 'LGPL')
 cdata.set10('HAVE_LIBSERIALPORT', serialport_dep.found())
+# The installed reference (docs/): element messages, metas, control pad, model format.
+cs_docdir = get_option('datadir') / 'doc' / 'colorservo'
+cdata.set_quoted('CS_DOCDIR', get_option('prefix') / cs_docdir)
 configure_file(output : 'config.h', configuration : cdata)
 config_inc = include_directories('.')
-cs_docdir = get_option('datadir') / 'doc' / 'colorservo'
 
 subdir('lib')
 if gst_dep.found() and gstbase_dep.found() and gstvideo_dep.found()
@@ -51,6 +53,7 @@ if gst_dep.found() and gstbase_dep.found() and gstvideo_dep.found()
   subdir('examples')
 endif
 subdir('tools')
+subdir('docs')
 if check_dep.found()
   subdir('tests')
 endif

@@ -1537,8 +1537,9 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
   gst_element_class_set_static_metadata (element_class,
       "Colour target classifier", "Filter/Analyzer/Video",
       "Finds a coloured target under varying light (Bayesian pixel classification, "
-      "ellipse/circle fit) and attaches it as a \"target\" ROI meta",
-      "colorservo team <https://colorservo.invalid>");
+      "ellipse/circle fit) and attaches it as a \"target\" ROI meta. Messages, metas: "
+      CS_DOCDIR "/messages.md, metas.md",
+      "colorservo developers");
   gst_element_class_add_static_pad_template (element_class,
       &gst_color_classify_sink_template);
   gst_element_class_add_static_pad_template (element_class,

@@ -839,7 +839,8 @@ gst_pan_tilt_sim_src_class_init (GstPanTiltSimSrcClass * klass)
   gst_element_class_set_static_metadata (element_class,
       "Simulated pan-tilt camera", "Source/Video",
       "Renders a ball under changing light as seen by a simulated pan-tilt head "
-      "served on a loopback port with a real pan-tilt protocol",
+      "served on a loopback port with a real pan-tilt protocol. Ground-truth meta, "
+      "messages: " CS_DOCDIR "/metas.md, messages.md",
       "colorservo developers");
   gst_element_class_add_static_pad_template (element_class, &src_template);
 

@@ -1209,8 +1209,9 @@ gst_pan_tilt_sink_class_init (GstPanTiltSinkClass * klass)
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_set_static_metadata (element_class, "Pan-tilt head sink",
       "Sink/Device", "Drives a pan-tilt head (Pelco-D/P, VISCA, VISCA over IP, FLIR PTU, "
-      "Pololu Maestro) over serial, TCP or UDP from application/x-pan-tilt commands",
-      "colorservo team");
+      "Pololu Maestro) over serial, TCP or UDP from application/x-pan-tilt commands. "
+      "Line format, messages: " CS_DOCDIR "/control-pad.md, messages.md",
+      "colorservo developers");
 
   bsink_class->start = GST_DEBUG_FUNCPTR (gst_pan_tilt_sink_start);
   bsink_class->stop = GST_DEBUG_FUNCPTR (gst_pan_tilt_sink_stop);

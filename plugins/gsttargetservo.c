@@ -1209,8 +1209,9 @@ gst_target_servo_class_init (GstTargetServoClass * klass)
   gst_element_class_set_static_metadata (element_class, "Target servo",
       "Filter/Analyzer/Video",
       "Two-phase pan-tilt visual servo (PI + identification, then Kalman observer "
-      "and pole placement) and 3D target localisation from the target ROI meta",
-      "colorservo team");
+      "and pole placement) and 3D target localisation from the target ROI meta. "
+      "Messages, control pad: " CS_DOCDIR "/messages.md, control-pad.md",
+      "colorservo developers");
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_target_servo_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_target_servo_stop);

@@ -863,8 +863,9 @@ gst_window_crop_class_init (GstWindowCropClass * klass)
   gst_element_class_set_static_metadata (element_class, "LMS search window",
       "Filter/Effect/Video",
       "Predicts the target's search window with NLMS filters (Color-based visual "
-      "servoing, eq. 46-49) and marks or crops it",
-      "colorservo team");
+      "servoing, eq. 46-49) and marks or crops it. Search-window meta: "
+      CS_DOCDIR "/metas.md",
+      "colorservo developers");
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
 

@@ -34,7 +34,7 @@ endforeach
 if gst_dep.found() and gstcheck_dep.found()
   subdir('elements')
 endif
-foreach extra : ['e2e', 'fuzz', 'examples']
+foreach extra : ['e2e', 'fuzz', 'examples', 'install']
   if fs.exists(extra / 'meson.build')
     subdir(extra)
   endif
