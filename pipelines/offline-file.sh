@@ -4,38 +4,97 @@
 #
 #   pipelines/offline-file.sh VIDEO [OUT_DIR]
 #
-# Environment (optional): MODEL (a learned model; default: learned from the simulator
-# for a yellow ball, REFLECTANCE=cc:yellow), DIAMETER (target diameter, m; 0.066 for a
-# tennis ball), HFOV (horizontal field of view of the camera, deg; 60).
-# Writes OUT_DIR (default out/offline): annotated.mp4, telemetry.csv.
+# Where the ball's colour model comes from — exactly one of (else an error, exit 2):
+#   MODEL=PATH              an existing model (colorservo-learn); never written
+#   LEARN_REGION=X,Y,W,H    learn from VIDEO itself, the ball inside that rectangle
+#                           (full-frame px) in every frame used
+#   LEARN_LABELS=DIR LEARN_IMAGES=DIR   learn from images of your footage with YOLO
+#                           label files (colorservo-learn --labels)
+#   LEARN_SIM=REFLECTANCE   learn from the simulator (e.g. cc:yellow): only for a ball
+#                           of that reflectance under the simulator's lights
+# Learning writes OUT_DIR/model.csm; LEARN_ARGS adds colorservo-learn options
+# (e.g. "--step 5 --frames 200"). The noise colorservo-learn recommends (its "use
+# colorclassify noise-sigma=S noise-exponent=P" line) is passed to colorclassify;
+# NOISE_SIGMA / NOISE_EXPONENT override it (or set it with MODEL).
+# Other settings (optional): DIAMETER (target diameter, m; 0.066 for a tennis ball),
+# HFOV (horizontal field of view of the camera, deg; 60), ENCODER (see env.sh).
+# Writes OUT_DIR (default out/offline): annotated.mp4, telemetry.csv (and model.csm,
+# learn.txt when it learned). On any error nothing of this run is left in OUT_DIR. Progress (frames, fps, time left) goes
+# to stderr once a second.
 set -eu
 . "$(dirname "$0")/env.sh"
-VIDEO=${1:?usage: offline-file.sh VIDEO [OUT_DIR]}
+usage="usage: offline-file.sh VIDEO [OUT_DIR] (with MODEL, LEARN_REGION, LEARN_LABELS+LEARN_IMAGES or LEARN_SIM set)"
+VIDEO=${1:?$usage}
 OUT=${2:-$CS_SRC/out/offline}
 DIAMETER=${DIAMETER:-0.066}
 HFOV=${HFOV:-60}
-REFLECTANCE=${REFLECTANCE:-cc:yellow}
-mkdir -p "$OUT"
+die () { echo "offline-file.sh: $*" >&2; exit 2; }
 
-MODEL=${MODEL:-$OUT/model.csm}
-if [ ! -f "$MODEL" ]; then
-  echo "== learning a $REFLECTANCE ball's colour model from the simulator"
-  gst-launch-1.0 -q pantiltsimsrc is-live=false num-buffers=300 scenario=static \
-      lighting=temperature-sweep event-time=0 protocol=none width=640 height=480 \
-      target-reflectance="$REFLECTANCE" seed=7 \
-    ! colorclassify learn=true learn-region=312,232,16,16 learn-frames=240 \
-      model="$MODEL" message-interval=0 \
-    ! fakesink
+[ -f "$VIDEO" ] && [ -r "$VIDEO" ] || die "cannot read the video $VIDEO"
+sources=0
+for v in "${MODEL:-}" "${LEARN_REGION:-}" "${LEARN_LABELS:-}${LEARN_IMAGES:-}" "${LEARN_SIM:-}"; do
+  [ -n "$v" ] && sources=$((sources + 1))
+done
+[ "$sources" = 1 ] || die "set exactly one of MODEL, LEARN_REGION, LEARN_LABELS+LEARN_IMAGES, LEARN_SIM ($usage)"
+if [ -n "${MODEL:-}" ]; then
+  [ -f "$MODEL" ] || die "MODEL=$MODEL does not exist (learn one with colorservo-learn, or set LEARN_REGION)"
+fi
+if [ -n "${LEARN_LABELS:-}${LEARN_IMAGES:-}" ]; then
+  [ -d "${LEARN_LABELS:-}" ] && [ -d "${LEARN_IMAGES:-}" ] || die "LEARN_LABELS and LEARN_IMAGES must both be directories"
 fi
 
-echo "== processing $VIDEO"
-gst-launch-1.0 -e filesrc location="$VIDEO" ! decodebin ! videoconvert \
+# Everything is made in a scratch folder and moved into OUT only at the end.
+mkdir -p "$OUT"
+work=$(mktemp -d "$OUT/.offline.XXXXXX")
+trap 'cs_progress_stop; rm -rf "$work"' EXIT
+trap 'exit 130' INT TERM
+
+if [ -z "${MODEL:-}" ]; then
+  model="$work/model.csm"
+  if [ -n "${LEARN_SIM:-}" ]; then
+    echo "== learning a $LEARN_SIM ball's colour model from the simulator (LEARN_SIM)"
+    gst-launch-1.0 -q pantiltsimsrc is-live=false num-buffers=300 scenario=static \
+        lighting=temperature-sweep event-time=0 protocol=none width=640 height=480 \
+        target-reflectance="$LEARN_SIM" seed=7 \
+      ! colorclassify learn=true learn-region=312,232,16,16 learn-frames=240 \
+        model="$model" message-interval=0 \
+      ! fakesink
+  else
+    if [ -n "${LEARN_REGION:-}" ]; then
+      echo "== learning the ball's colour model from $VIDEO, region $LEARN_REGION"
+      set -- --region "$LEARN_REGION" "$VIDEO"
+    else
+      echo "== learning the ball's colour model from $LEARN_IMAGES, labels $LEARN_LABELS"
+      set -- --labels "$LEARN_LABELS" "$LEARN_IMAGES"
+    fi
+    # shellcheck disable=SC2086
+    colorservo-learn ${LEARN_ARGS:-} -o "$model" "$@" | tee "$work/learn.txt"
+    rec=$(sed -n 's/.*use colorclassify noise-sigma=\([0-9.]*\) noise-exponent=\([0-9.]*\).*/\1 \2/p' "$work/learn.txt")
+    if [ -n "$rec" ]; then
+      NOISE_SIGMA=${NOISE_SIGMA:-${rec% *}}
+      NOISE_EXPONENT=${NOISE_EXPONENT:-${rec#* }}
+    fi
+  fi
+  [ -s "$model" ] || die "learning wrote no model"
+else
+  model=$MODEL
+fi
+
+echo "== processing $VIDEO${NOISE_SIGMA:+ (noise-sigma=$NOISE_SIGMA${NOISE_EXPONENT:+ noise-exponent=$NOISE_EXPONENT})}"
+cs_progress_start "$work/telemetry.csv" "$(cs_video_frames "$VIDEO")"
+gst-launch-1.0 -q -e filesrc location="$VIDEO" ! decodebin ! videoconvert \
   ! video/x-raw,format=RGBx \
-  ! colorclassify model="$MODEL" display=overlay message-interval=0 \
+  ! colorclassify model="$model" display=overlay message-interval=0 \
+      ${NOISE_SIGMA:+noise-sigma=$NOISE_SIGMA} ${NOISE_EXPONENT:+noise-exponent=$NOISE_EXPONENT} \
   ! targetservo mode=static target-diameter="$DIAMETER" hfov="$HFOV" \
-      telemetry="$OUT/telemetry.csv" message-interval=0 \
-  ! videoconvert ! openh264enc ! h264parse ! mp4mux ! filesink location="$OUT/annotated.mp4"
-rows=$(($(wc -l < "$OUT/telemetry.csv") - 1))
+      telemetry="$work/telemetry.csv" message-interval=0 \
+  ! videoconvert ! $CS_ENCODER ! mp4mux ! filesink location="$work/annotated.mp4"
+cs_progress_stop
+[ -s "$work/telemetry.csv" ] && [ -s "$work/annotated.mp4" ] || die "the pipeline wrote no results"
+rows=$(($(wc -l < "$work/telemetry.csv") - 1))
 found=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "lost") c = i; next }
-                 $c == 0 { n++ } END { print n + 0 }' "$OUT/telemetry.csv")
+                 $c == 0 { n++ } END { print n + 0 }' "$work/telemetry.csv")
+for f in annotated.mp4 telemetry.csv model.csm learn.txt; do
+  [ -f "$work/$f" ] && mv -f "$work/$f" "$OUT/$f"
+done
 echo "== $rows frames, target found in $found; results in $OUT: annotated.mp4, telemetry.csv"

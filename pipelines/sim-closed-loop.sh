@@ -65,6 +65,9 @@ if [ ! -f "$MODEL" ]; then
 fi
 
 PORT=${PORT:-$(free_port)}
+rm -f "$OUT/telemetry.csv"
+trap cs_progress_stop EXIT
+cs_progress_start "$OUT/telemetry.csv" "$FRAMES"
 echo "== closed loop: $SCENARIO, lights $LIGHTING at ${EVENT_TIME}s (ambient x$OFF_AMBIENT" \
   "while off, window $WINDOW_INTENSITY), $PROTOCOL on 127.0.0.1:$PORT"
 gst-launch-1.0 -e pantiltsimsrc is-live="$LIVE" num-buffers="$FRAMES" scenario="$SCENARIO" \
@@ -76,11 +79,12 @@ gst-launch-1.0 -e pantiltsimsrc is-live="$LIVE" num-buffers="$FRAMES" scenario="
       message-interval=0 ${NOISE_SIGMA:+noise-sigma=$NOISE_SIGMA} \
   ! targetservo name=servo target-diameter=0.2 hfov=$HFOV telemetry="$OUT/telemetry.csv" \
       message-interval=0 \
-  ! videoconvert ! openh264enc bitrate=2000000 ! h264parse ! mp4mux \
+  ! videoconvert ! $CS_ENCODER ! mp4mux \
   ! filesink location="$OUT/annotated.mp4" \
   servo.control ! queue max-size-buffers=2 leaky=downstream \
   ! pantiltsink device="tcp://127.0.0.1:$PORT" protocol="$PROTOCOL" query-rate=30
 
+cs_progress_stop
 echo "== report"
 $PY "$CS_TOOLS/colorservo-report.py" "$OUT/telemetry.csv" --truth "$OUT/truth.csv" \
     --width "$WIDTH" --height "$HEIGHT" --skip 2 --out "$OUT" ${REPORT_ARGS:-} \

@@ -16,4 +16,6 @@ if gst_dep.found()
        depends : [gstcolorservo, learn_tool])
   test('e2e/offline-file', find_program('offline-file.sh'), env : e2e_env, suite : 'e2e',
        timeout : 600, is_parallel : false, depends : [gstcolorservo, learn_tool])
+  test('e2e/offline-file-errors', find_program('offline-file-errors.sh'), env : e2e_env,
+       suite : 'e2e', timeout : 120, depends : [gstcolorservo, learn_tool])
 endif
