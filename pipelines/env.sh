@@ -30,8 +30,9 @@ else
   CS_ENCODER="openh264enc bitrate=4000000 ! h264parse"
 fi
 
-# Frames in a video file (duration × frame rate), empty when it cannot be told.
-cs_video_frames () {
+# "FRAMES WIDTH HEIGHT" of a video file (frames = duration × frame rate), empty when
+# it cannot be told.
+cs_video_info () {
   $PY - "$1" 2>/dev/null <<'PY' || true
 import sys
 import gi
@@ -42,7 +43,7 @@ info = GstPbutils.Discoverer.new(10 * Gst.SECOND).discover_uri(Gst.filename_to_u
 v = info.get_video_streams()
 if v and info.get_duration() > 0 and v[0].get_framerate_num() > 0:
     print(round(info.get_duration() / Gst.SECOND * v[0].get_framerate_num()
-                / v[0].get_framerate_denom()))
+                / v[0].get_framerate_denom()), v[0].get_width(), v[0].get_height())
 PY
 }
 

@@ -18,8 +18,9 @@
 # NOISE_SIGMA / NOISE_EXPONENT override it (or set it with MODEL).
 # Other settings (optional): DIAMETER (target diameter, m; 0.066 for a tennis ball),
 # HFOV (horizontal field of view of the camera, deg; 60), ENCODER (see env.sh).
-# Writes OUT_DIR (default out/offline): annotated.mp4, telemetry.csv (and model.csm,
-# learn.txt when it learned). On any error nothing of this run is left in OUT_DIR. Progress (frames, fps, time left) goes
+# Writes OUT_DIR (default out/offline): annotated.mp4, telemetry.csv, summary.txt
+# (colorservo-report: detection rate, position jitter, distance), and model.csm,
+# learn.txt when it learned. On any error nothing of this run is left in OUT_DIR. Progress (frames, fps, time left) goes
 # to stderr once a second.
 set -eu
 . "$(dirname "$0")/env.sh"
@@ -81,7 +82,8 @@ else
 fi
 
 echo "== processing $VIDEO${NOISE_SIGMA:+ (noise-sigma=$NOISE_SIGMA${NOISE_EXPONENT:+ noise-exponent=$NOISE_EXPONENT})}"
-cs_progress_start "$work/telemetry.csv" "$(cs_video_frames "$VIDEO")"
+info=$(cs_video_info "$VIDEO")
+cs_progress_start "$work/telemetry.csv" "${info%% *}"
 gst-launch-1.0 -q -e filesrc location="$VIDEO" ! decodebin ! videoconvert \
   ! video/x-raw,format=RGBx \
   ! colorclassify model="$model" display=overlay message-interval=0 \
@@ -94,7 +96,12 @@ cs_progress_stop
 rows=$(($(wc -l < "$work/telemetry.csv") - 1))
 found=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "lost") c = i; next }
                  $c == 0 { n++ } END { print n + 0 }' "$work/telemetry.csv")
-for f in annotated.mp4 telemetry.csv model.csm learn.txt; do
+# shellcheck disable=SC2086
+set -- $info
+$PY "$CS_TOOLS/colorservo-report.py" "$work/telemetry.csv" --static --width "${2:-1}" \
+    --height "${3:-1}" > "$work/summary.txt"
+cat "$work/summary.txt"
+for f in annotated.mp4 telemetry.csv summary.txt model.csm learn.txt; do
   [ -f "$work/$f" ] && mv -f "$work/$f" "$OUT/$f"
 done
-echo "== $rows frames, target found in $found; results in $OUT: annotated.mp4, telemetry.csv"
+echo "== $rows frames, target found in $found; results in $OUT: annotated.mp4, telemetry.csv, summary.txt"

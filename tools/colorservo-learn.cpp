@@ -14,12 +14,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <memory>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -220,6 +222,14 @@ struct source {
   cv::VideoCapture cap;
   bool video = false;
   std::string current;
+
+  /* frames the source holds, 0 unknown */
+  long total () {
+    if (!video)
+      return (long) files.size ();
+    double n = cap.get (cv::CAP_PROP_FRAME_COUNT);
+    return n >= 1 && n < 1e9 ? (long) n : 0;
+  }
 
   bool read (cv::Mat &frame, std::string *err) {
     if (video) {
@@ -441,8 +451,39 @@ main (int argc, char **argv)
   long read = 0, used = 0, skipped = 0, unlabelled = 0;
   bool tty = isatty (STDERR_FILENO) && verbosity == 1;
   cv::Mat frame;
+  /* Progress on stderr: frames read of the source's total, the percentage, fps and the
+   * time left at that rate (an upper bound when --frames stops earlier); on a terminal
+   * rewritten in place 5 times a second, else one line a second and every 100 frames. */
+  const long total = src.total ();
+  const auto t0 = std::chrono::steady_clock::now ();
+  double last_print = 0.0;
+  auto progress = [&] (bool final) {
+    const double t = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0)
+        .count ();
+    if (verbosity < 1 || (!final && t - last_print < (tty ? 0.2 : 1.0) &&
+            (tty || read % 100 != 0)))
+      return;
+    last_print = t;
+    const double fps = t > 0 ? read / t : 0.0;
+    if (final) {
+      fprintf (stderr, "%sframes read %ld, used %ld, grey/unusable %ld, unlabelled %ld, "
+          "%.1f fps\n", tty ? "\r" : "", read, used, skipped, unlabelled, fps);
+      return;
+    }
+    fprintf (stderr, "%sprogress: read %ld", tty ? "\r" : "", read);
+    if (total > 0)
+      fprintf (stderr, " of %ld frames (%.0f %%)", total, 100.0 * read / total);
+    else
+      fputs (" frames", stderr);
+    fprintf (stderr, ", used %ld, grey/unusable %ld, unlabelled %ld, %.1f fps", used, skipped,
+        unlabelled, fps);
+    if (total > 0 && fps > 0)
+      fprintf (stderr, ", %.0f s left", std::max (total - read, 0L) / fps);
+    fputs (tty ? "\033[K" : "\n", stderr);
+  };
   while ((max_frames == 0 || used < max_frames) && src.read (frame, &err)) {
     read++;
+    progress (false);
     if ((read - 1) % step)
       continue;
     if (frame.depth () != CV_8U || frame.channels () != 3) {
@@ -507,21 +548,13 @@ main (int argc, char **argv)
       cs_learner_destroy (lr);
       return 2;
     }
-    if (verbosity >= 1 && (tty || read % 100 == 0))
-      fprintf (stderr, "%sframes read %ld, used %ld, grey/unusable %ld%s%s", tty ? "\r" : "",
-          read, used, skipped, unlabelled ? ", unlabelled " : "",
-          unlabelled ? std::to_string (unlabelled).c_str () : "");
-    if (verbosity >= 1 && !tty && read % 100 == 0)
-      fputc ('\n', stderr);
   }
   if (!err.empty ()) {
     fprintf (stderr, "%s%s: %s\n", tty ? "\n" : "", prog, err.c_str ());
     cs_learner_destroy (lr);
     return 2;
   }
-  if (verbosity >= 1)
-    fprintf (stderr, "%sframes read %ld, used %ld, grey/unusable %ld, unlabelled %ld\n",
-        tty ? "\r" : "", read, used, skipped, unlabelled);
+  progress (true);
   if (read == 0) {
     fprintf (stderr, "%s: %s holds no frames\n", prog, input.c_str ());
     cs_learner_destroy (lr);

@@ -139,6 +139,11 @@ def run(argv):
                     help="bound on the longest run of lost frames after --skip")
     ap.add_argument("--max-dist-err", type=float, default=0.15,
                     help="bound on the median relative distance error")
+    ap.add_argument("--static", action="store_true",
+                    help="score as a static-camera run (default: when every telemetry "
+                         "row has phase 0, targetservo mode=static)")
+    ap.add_argument("--min-detection", type=float, default=0.0,
+                    help="static run: bound on the detection rate (0..1) for --check")
     ap.add_argument("--require-adaptive", action="store_true",
                     help="require the adaptive (state-feedback) phase to be engaged")
     ap.add_argument("--lost-after", type=float, default=None,
@@ -155,6 +160,9 @@ def run(argv):
     if args.truth:
         for r in read_csv(args.truth, "ground-truth", TRUTH_REQUIRED, TRUTH_NUMERIC):
             truth[round(num(r, "pts") * 1000)] = r
+
+    if args.static or all(r.get("phase", "") == "0" for r in tel):
+        return static_report(args, tel, truth)
 
     cx0, cy0 = args.width / 2.0, args.height / 2.0
     t, ex, ey, lost, dist, tdist = [], [], [], [], [], []
@@ -230,6 +238,66 @@ def run(argv):
             verdicts = [(lost_after >= args.check_lost_after,
                          f"lost {100 * lost_after:.0f} % >= {100 * args.check_lost_after:.0f} %"
                          f" of the frames after {args.lost_after:.1f} s")]
+        ok = True
+        for good, text in verdicts:
+            print(("PASS " if good else "FAIL ") + text)
+            ok = ok and bool(good)
+        return 0 if ok else 1
+    return 0
+
+
+def jitter(values):
+    """Frame-to-frame noise of a track, robust to constant-velocity motion: the RMS of
+    v[i] - (v[i-1] + v[i+1]) / 2 over runs of three found frames, / sqrt(1.5) so that
+    white noise of standard deviation s gives s. NaN with fewer than 3 such frames."""
+    d = [values[i] - 0.5 * (values[i - 1] + values[i + 1]) for i in range(1, len(values) - 1)
+         if not any(math.isnan(v) for v in values[i - 1:i + 2])]
+    return rms(d) / math.sqrt(1.5) if len(d) >= 3 else math.nan
+
+
+def static_report(args, tel, truth):
+    """A static camera (no servo): detection rate, position jitter and distance; the
+    centring error and the adaptive phase mean nothing there."""
+    t0 = num(tel[0], "pts")
+    rows = [r for r in tel if num(r, "pts") - t0 >= args.skip]
+    found = [r for r in rows if num(r, "lost", 1.0) == 0.0]
+    rate = len(found) / max(1, len(rows))
+    longest, run = 0, 0
+    for r in rows:
+        run = run + 1 if num(r, "lost", 1.0) != 0.0 else 0
+        longest = max(longest, run)
+
+    def track(key):
+        return [num(r, key) if num(r, "lost", 1.0) == 0.0 else math.nan for r in rows]
+
+    jx, jy = jitter(track("target_x")), jitter(track("target_y"))
+    jxyz = [jitter(track(k)) for k in ("x", "y", "z")]
+    dist = sorted(num(r, "distance") for r in found
+                  if math.isfinite(num(r, "distance")) and num(r, "distance") > 0)
+    print(f"frames: {len(tel)} ({len(rows)} scored after {args.skip:.1f} s), static camera")
+    print(f"detection rate: {100 * rate:.1f} % ({len(found)} of {len(rows)} frames; "
+          f"longest lost run {longest})")
+    print(f"position jitter: x {jx:.2f} px, y {jy:.2f} px; 3D x {100 * jxyz[0]:.1f} cm, "
+          f"y {100 * jxyz[1]:.1f} cm, z {100 * jxyz[2]:.1f} cm")
+    if dist:
+        q1, q3 = dist[len(dist) // 4], dist[(3 * len(dist)) // 4]
+        print(f"distance: median {median(dist):.3f} m, interquartile {q1:.3f}..{q3:.3f} m")
+    else:
+        print("distance: none (target never found)")
+    verdicts = [(longest <= args.max_lost_run, f"longest lost run {longest} <= {args.max_lost_run}"),
+                (rate >= args.min_detection,
+                 f"detection rate {100 * rate:.1f} % >= {100 * args.min_detection:.0f} %")]
+    if truth:
+        errs = []
+        for r in found:
+            g = truth.get(round(num(r, "pts") * 1000))
+            if g is not None and num(g, "visible", 1.0) != 0.0:
+                errs.append(math.hypot(num(r, "target_x") - num(g, "true_x"),
+                                       num(r, "target_y") - num(g, "true_y")))
+        if errs:
+            print(f"position error against the truth: RMS {rms(errs):.2f} px, "
+                  f"median {median(errs):.2f} px")
+    if args.check:
         ok = True
         for good, text in verdicts:
             print(("PASS " if good else "FAIL ") + text)

@@ -16,6 +16,10 @@ if gst_dep.found()
        depends : [gstcolorservo, learn_tool])
   test('e2e/offline-file', find_program('offline-file.sh'), env : e2e_env, suite : 'e2e',
        timeout : 600, is_parallel : false, depends : [gstcolorservo, learn_tool])
+  test('e2e/learn-progress', find_program('learn-progress.sh'), env : e2e_env,
+       suite : 'e2e', timeout : 120, depends : [learn_tool])
+  test('e2e/report-static', find_program('/usr/bin/python3', 'python3'),
+       args : [files('report-static.py')], env : e2e_env, suite : 'e2e', timeout : 60)
   test('e2e/offline-file-errors', find_program('offline-file-errors.sh'), env : e2e_env,
        suite : 'e2e', timeout : 120, depends : [gstcolorservo, learn_tool])
 endif
