@@ -70,7 +70,7 @@ trap cs_progress_stop EXIT
 cs_progress_start "$OUT/telemetry.csv" "$FRAMES"
 echo "== closed loop: $SCENARIO, lights $LIGHTING at ${EVENT_TIME}s (ambient x$OFF_AMBIENT" \
   "while off, window $WINDOW_INTENSITY), $PROTOCOL on 127.0.0.1:$PORT"
-gst-launch-1.0 -e pantiltsimsrc is-live="$LIVE" num-buffers="$FRAMES" scenario="$SCENARIO" \
+gst-launch-1.0 -q -e pantiltsimsrc is-live="$LIVE" num-buffers="$FRAMES" scenario="$SCENARIO" \
     lighting="$LIGHTING" event-time="$EVENT_TIME" off-ambient="$OFF_AMBIENT" \
     window="$WINDOW" window-intensity="$WINDOW_INTENSITY" noise="$NOISE" seed="$SEED" \
     protocol="$PROTOCOL" port="$PORT" width="$WIDTH" height="$HEIGHT" hfov=$HFOV ground-truth="$OUT/truth.csv" \

@@ -35,7 +35,8 @@
  *    (y-ones by sy), radius by √(sx·sy), area and pixels by sx·sy, and the ellipse
  *    exactly: its shape matrix M = R(angle) diag(major², minor²) R(angle)ᵀ becomes
  *    S M S with S = diag(sx, sy), whose eigen-decomposition gives major, minor, angle.
- * GStreamer 1.22's videocrop drops every size-tagged meta, ROIs included; for that the
+ * videocrop drops them (1.22 drops every size-tagged meta; the matrix transform of later
+ * versions is not implemented here, so they are dropped there too); for that the
  * target is also carried by the custom meta "colorservo-target" (GstCustomMeta, no
  * tags, so every element copies it): its structure holds the "colorservo/target"
  * fields plus x, y, w, h (the rect) and frame-width, frame-height (the size of the
