@@ -1103,7 +1103,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
     render_display (self, frame, display, &t, learn_region, off_x, off_y);
     if (message_interval > 0 && self->frames % message_interval == 0)
       post_frame_message (self, buf, &t, learn_region, 0);
-    gst_cs_buffer_add_target_meta (buf, &t);
+    gst_cs_buffer_add_target_meta_full (buf, &t, full_w, full_h);
     if (self->learned >= self->learn_frames_target && !finish_learning (self))
       return GST_FLOW_ERROR;
     return GST_FLOW_OK;
@@ -1199,7 +1199,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
     online_update (self, &img, &t, off_x, off_y, update_novelty);
 
   render_display (self, frame, display, &t, proc, off_x, off_y);
-  gst_cs_buffer_add_target_meta (buf, &t);
+  gst_cs_buffer_add_target_meta_full (buf, &t, full_w, full_h);
   if (message_interval > 0 && self->frames % message_interval == 0)
     post_frame_message (self, buf, &t, proc, target_pixels);
   return GST_FLOW_OK;
@@ -1537,8 +1537,9 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
   gst_element_class_set_static_metadata (element_class,
       "Colour target classifier", "Filter/Analyzer/Video",
       "Finds a coloured target under varying light (Bayesian pixel classification, "
-      "ellipse/circle fit) and attaches it as a \"target\" ROI meta",
-      "colorservo team <https://colorservo.invalid>");
+      "ellipse/circle fit) and attaches it as a \"target\" ROI meta. Messages, metas: "
+      CS_DOCDIR "/messages.md, metas.md",
+      "colorservo developers");
   gst_element_class_add_static_pad_template (element_class,
       &gst_color_classify_sink_template);
   gst_element_class_add_static_pad_template (element_class,

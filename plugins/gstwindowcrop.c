@@ -353,12 +353,10 @@ translate_rois (GstWindowCrop * self, GstBuffer * inbuf, GstBuffer * outbuf, gin
           g_quark_to_string (roi->roi_type));
       continue;
     }
-    GstVideoRegionOfInterestMeta *nr =
-        gst_buffer_add_video_region_of_interest_meta_id (outbuf, roi->roi_type, c.x,
-        c.y, c.width, c.height);
+    GstVideoRegionOfInterestMeta *nr = gst_cs_buffer_add_roi (outbuf,
+        g_quark_to_string (roi->roi_type), roi->id, c.x, c.y, c.width, c.height, NULL);
     if (!nr)
       continue;
-    nr->id = roi->id;
     nr->parent_id = roi->parent_id;
     for (GList * l = roi->params; l; l = l->next)
       gst_video_region_of_interest_meta_add_param (nr,
@@ -865,8 +863,9 @@ gst_window_crop_class_init (GstWindowCropClass * klass)
   gst_element_class_set_static_metadata (element_class, "LMS search window",
       "Filter/Effect/Video",
       "Predicts the target's search window with NLMS filters (Color-based visual "
-      "servoing, eq. 46-49) and marks or crops it",
-      "colorservo team");
+      "servoing, eq. 46-49) and marks or crops it. Search-window meta: "
+      CS_DOCDIR "/metas.md",
+      "colorservo developers");
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
 

@@ -34,7 +34,7 @@ endforeach
 if gst_dep.found() and gstcheck_dep.found()
   subdir('elements')
 endif
-foreach extra : ['e2e', 'fuzz', 'interop']
+foreach extra : ['e2e', 'fuzz', 'interop', 'examples', 'install']
   if fs.exists(extra / 'meson.build')
     subdir(extra)
   endif
