@@ -31,11 +31,42 @@ struct Rng {
   int below (int n) { return (int) (next () % (uint64_t) n); }
 };
 
+/* ---- run-length masks ----------------------------------------------------------
+ * A binary image as, per row, its maximal runs of foreground pixels [x0, x1) in
+ * increasing x (two runs of a row never touch). row[y] .. row[y + 1] index the runs of
+ * row y. Morphology and components below work on the runs only, so their cost grows
+ * with the number of runs (the outline of the candidates), not with the image area. */
+struct Run {
+  int x0, x1;
+};
+
+struct Runs {
+  std::vector<Run> r;
+  std::vector<int> row;  /* H + 1 entries */
+};
+
+/* One row of a structuring element: offsets dx in [lo, hi] at row offset dy. */
+struct KRow {
+  int dy, lo, hi;
+};
+
+/* Per component: area, bbox, centroid and posterior mass, as
+ * cv::connectedComponentsWithStats gives them plus the mass; `order` is the raster
+ * index of the component's first pixel (the tie-break of equal areas). */
+struct CompStat {
+  long area;
+  int x0, y0, x1, y1;     /* inclusive bbox */
+  double sx, sy;          /* Σ x, Σ y */
+  double mass;
+  long order;
+};
+
 struct Candidate {
   int label;
   int area;
   double cx, cy;
   double mass;
+  long order;             /* raster index of the first pixel: tie-break of areas */
 };
 
 bool
@@ -66,8 +97,12 @@ circle_tol (double r)
 struct cs_blob {
   cs_blob_config cfg;
   cs_blob_detail detail;
-  cv::Mat bin, work, labels, stats, centroids, comp;
-  std::vector<double> mass;
+  cv::Mat bin, work, labels, stats, centroids, comp;  /* comp: also the sparse path */
+  Runs ra, rb;                  /* sparse path: the mask's runs, morphology scratch */
+  std::vector<Run> s1, s2;
+  std::vector<KRow> kernel;
+  std::vector<int> parent, run_label;
+  std::vector<CompStat> cstats; /* per label, [0] unused */
   std::vector<Candidate> cands;
   std::vector<double> pts;
 };
@@ -87,6 +122,7 @@ cs_blob_config_default (cs_blob_config *cfg)
   cfg->prefer_gate = 0.0;
   cfg->ransac_iterations = 200;
   cfg->seed = 1;
+  cfg->dense = false;
 }
 
 cs_status
@@ -413,9 +449,358 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
   return CS_OK;
 }
 
+} // extern "C"
+
+namespace {
+
+inline bool
+has_zero_byte (uint64_t v)
+{
+  return ((v - 0x0101010101010101ULL) & ~v & 0x8080808080808080ULL) != 0;
+}
+
+/* The runs of the non-zero bytes of a W×H mask (row pitch stride) inside sup (the
+ * rest is taken as zero and not read). Zero bytes are skipped 32 at a time,
+ * foreground 8 at a time. */
+void
+runs_from_mask (const uint8_t *mask, int stride, int H, cs_rect sup, Runs &out)
+{
+  out.r.clear ();
+  out.row.resize ((size_t) H + 1);
+  const int xe = sup.x + sup.width;
+  for (int y = 0; y < H; y++) {
+    out.row[y] = (int) out.r.size ();
+    if (y < sup.y || y >= sup.y + sup.height)
+      continue;
+    const uint8_t *m = mask + (size_t) y * stride;
+    int x = sup.x;
+    while (x < xe) {
+      while (x + 32 <= xe) {
+        uint64_t a, b, c, d;
+        std::memcpy (&a, m + x, 8);
+        std::memcpy (&b, m + x + 8, 8);
+        std::memcpy (&c, m + x + 16, 8);
+        std::memcpy (&d, m + x + 24, 8);
+        if (a | b | c | d)
+          break;
+        x += 32;
+      }
+      while (x < xe && !m[x])
+        x++;
+      if (x >= xe)
+        break;
+      const int x0 = x;
+      while (x + 8 <= xe) {
+        uint64_t v;
+        std::memcpy (&v, m + x, 8);
+        if (has_zero_byte (v))
+          break;
+        x += 8;
+      }
+      while (x < xe && m[x])
+        x++;
+      out.r.push_back (Run { x0, x });
+    }
+  }
+  out.row[H] = (int) out.r.size ();
+}
+
+/* The rows of cv::getStructuringElement (MORPH_ELLIPSE, 2r+1): each row of that
+ * element is one interval (empty rows are left out). */
+void
+disc_rows (int r, std::vector<KRow> &k)
+{
+  k.clear ();
+  cv::Mat e = cv::getStructuringElement (cv::MORPH_ELLIPSE, cv::Size (2 * r + 1, 2 * r + 1));
+  for (int i = 0; i < e.rows; i++) {
+    const uint8_t *p = e.ptr<uint8_t> (i);
+    int lo = -1, hi = -1;
+    for (int j = 0; j < e.cols; j++)
+      if (p[j]) {
+        if (lo < 0)
+          lo = j;
+        hi = j;
+      }
+    if (lo >= 0)
+      k.push_back (KRow { i - r, lo - r, hi - r });
+  }
+}
+
+/* Erosion as cv::erode with its default border (outside the image counts as
+ * foreground): x is kept in row y iff for every element row (dy, lo, hi) with y + dy
+ * inside the image, [x + lo, x + hi] ∩ [0, W) lies in one run of row y + dy. */
+void
+erode_runs (const Runs &in, const std::vector<KRow> &k, int W, int H, Runs &out,
+    std::vector<Run> &a, std::vector<Run> &b)
+{
+  out.r.clear ();
+  out.row.resize ((size_t) H + 1);
+  for (int y = 0; y < H; y++) {
+    out.row[y] = (int) out.r.size ();
+    bool empty = false, first = true;
+    for (const KRow &kr : k) {
+      const int yy = y + kr.dy;
+      if (yy < 0 || yy >= H)
+        continue;
+      if (in.row[yy] == in.row[yy + 1]) {
+        empty = true;
+        break;
+      }
+    }
+    if (empty)
+      continue;
+    for (const KRow &kr : k) {
+      const int yy = y + kr.dy;
+      if (yy < 0 || yy >= H)
+        continue;
+      /* the row's runs eroded horizontally */
+      b.clear ();
+      for (int i = in.row[yy]; i < in.row[yy + 1]; i++) {
+        const Run &q = in.r[i];
+        const int x0 = q.x0 == 0 ? 0 : q.x0 - kr.lo;
+        const int x1 = q.x1 == W ? W : q.x1 - kr.hi;
+        if (x0 < x1)
+          b.push_back (Run { x0, x1 });
+      }
+      if (first) {
+        a.swap (b);
+        first = false;
+      } else {
+        /* a ∩= b */
+        std::vector<Run> &c = out.r;  /* scratch at the end of out */
+        const size_t base = c.size ();
+        size_t i = 0, j = 0;
+        while (i < a.size () && j < b.size ()) {
+          const int lo = std::max (a[i].x0, b[j].x0), hi = std::min (a[i].x1, b[j].x1);
+          if (lo < hi)
+            c.push_back (Run { lo, hi });
+          if (a[i].x1 < b[j].x1)
+            i++;
+          else
+            j++;
+        }
+        a.assign (c.begin () + (std::ptrdiff_t) base, c.end ());
+        c.resize (base);
+      }
+      if (a.empty ())
+        break;
+    }
+    out.r.insert (out.r.end (), a.begin (), a.end ());
+  }
+  out.row[H] = (int) out.r.size ();
+}
+
+/* Dilation as cv::dilate with its default border (outside is background): x is in
+ * row y iff some element row (dy, lo, hi) has a foreground pixel of row y + dy in
+ * [x + lo, x + hi]. */
+void
+dilate_runs (const Runs &in, const std::vector<KRow> &k, int W, int H, Runs &out,
+    std::vector<Run> &a)
+{
+  out.r.clear ();
+  out.row.resize ((size_t) H + 1);
+  for (int y = 0; y < H; y++) {
+    out.row[y] = (int) out.r.size ();
+    a.clear ();
+    for (const KRow &kr : k) {
+      const int yy = y + kr.dy;
+      if (yy < 0 || yy >= H)
+        continue;
+      for (int i = in.row[yy]; i < in.row[yy + 1]; i++) {
+        const Run &q = in.r[i];
+        a.push_back (Run { std::max (0, q.x0 - kr.hi), std::min (W, q.x1 - kr.lo) });
+      }
+    }
+    if (a.empty ())
+      continue;
+    std::sort (a.begin (), a.end (), [] (const Run &p, const Run &q) { return p.x0 < q.x0; });
+    Run cur = a[0];
+    for (size_t i = 1; i < a.size (); i++) {
+      if (a[i].x0 <= cur.x1) {
+        cur.x1 = std::max (cur.x1, a[i].x1);
+      } else {
+        out.r.push_back (cur);
+        cur = a[i];
+      }
+    }
+    out.r.push_back (cur);
+  }
+  out.row[H] = (int) out.r.size ();
+}
+
+/* p / 255.0 for every byte p (the same doubles as the division). */
+struct Byte255 {
+  double v[256];
+  Byte255 () { for (int i = 0; i < 256; i++) v[i] = i / 255.0; }
+  double operator[] (int i) const { return v[i]; }
+};
+const Byte255 kByte255;
+
+int
+uf_find (std::vector<int> &parent, int i)
+{
+  while (parent[i] != i) {
+    parent[i] = parent[parent[i]];
+    i = parent[i];
+  }
+  return i;
+}
+
+} // namespace
+
+/* 1–2 on runs: morphology, 8-connected components and their statistics. The labels
+ * are 1.. in raster order of the components' first pixels; run_label[i] is the label
+ * of run i of blob->ra (the final runs). */
+static void
+components_sparse (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
+    int W, int H, cs_rect sup)
+{
+  const cs_blob_config &cfg = blob->cfg;
+  runs_from_mask (mask, stride, H, sup, blob->ra);
+  if (cfg.open_radius > 0 && !blob->ra.r.empty ()) {
+    disc_rows (cfg.open_radius, blob->kernel);
+    erode_runs (blob->ra, blob->kernel, W, H, blob->rb, blob->s1, blob->s2);
+    dilate_runs (blob->rb, blob->kernel, W, H, blob->ra, blob->s1);
+  }
+  if (cfg.close_radius > 0 && !blob->ra.r.empty ()) {
+    disc_rows (cfg.close_radius, blob->kernel);
+    dilate_runs (blob->ra, blob->kernel, W, H, blob->rb, blob->s1);
+    erode_runs (blob->rb, blob->kernel, W, H, blob->ra, blob->s1, blob->s2);
+  }
+  const Runs &R = blob->ra;
+  const int n = (int) R.r.size ();
+  std::vector<int> &parent = blob->parent;
+  parent.resize (n);
+  for (int i = 0; i < n; i++)
+    parent[i] = i;
+  for (int y = 1; y < H; y++) {
+    int j = R.row[y - 1];
+    const int je = R.row[y];
+    for (int i = R.row[y]; i < R.row[y + 1]; i++) {
+      const Run &q = R.r[i];
+      /* 8-connected: previous-row run [c, d) touches [a, b) iff c <= b and a <= d */
+      while (j < je && R.r[j].x1 < q.x0)
+        j++;
+      for (int k = j; k < je && R.r[k].x0 <= q.x1; k++) {
+        int ra = uf_find (parent, i), rb = uf_find (parent, k);
+        if (ra != rb) {
+          if (ra < rb)
+            parent[rb] = ra;
+          else
+            parent[ra] = rb;
+        }
+      }
+    }
+  }
+  std::vector<int> &lab = blob->run_label;
+  lab.assign (n, 0);
+  std::vector<CompStat> &cs = blob->cstats;
+  cs.assign (1, CompStat ());  /* label 0: background */
+  for (int y = 0; y < H; y++) {
+    const uint8_t *p = prob ? prob + (size_t) y * stride : nullptr;
+    for (int i = R.row[y]; i < R.row[y + 1]; i++) {
+      const int root = uf_find (parent, i);
+      int L = lab[root];
+      if (L == 0) {
+        L = lab[root] = (int) cs.size ();
+        CompStat c;
+        c.area = 0;
+        c.x0 = R.r[i].x0;
+        c.x1 = R.r[i].x1 - 1;
+        c.y0 = c.y1 = y;
+        c.sx = c.sy = 0;
+        c.mass = 0;
+        c.order = (long) y * W + R.r[i].x0;
+        cs.push_back (c);
+      }
+      lab[i] = L;
+      CompStat &c = cs[L];
+      const Run &q = R.r[i];
+      const long len = q.x1 - q.x0;
+      c.area += len;
+      c.x0 = std::min (c.x0, q.x0);
+      c.x1 = std::max (c.x1, q.x1 - 1);
+      c.y1 = y;
+      c.sx += (double) (((long) q.x0 + q.x1 - 1) * len / 2);
+      c.sy += (double) ((long) y * len);
+      if (p)
+        for (int x = q.x0; x < q.x1; x++)
+          c.mass += kByte255[p[x]];
+    }
+  }
+}
+
+/* The same with OpenCV over the whole roi (the reference path, cfg.dense). */
+static void
+components_dense (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
+    int W, int H, cs_rect sup)
+{
+  const cs_blob_config &cfg = blob->cfg;
+  blob->bin.create (H, W, CV_8UC1);
+  blob->bin.setTo (0);
+  for (int y = sup.y; y < sup.y + sup.height; y++) {
+    const uint8_t *src = mask + (size_t) y * stride;
+    uint8_t *dst = blob->bin.ptr<uint8_t> (y);
+    for (int x = sup.x; x < sup.x + sup.width; x++)
+      dst[x] = src[x] ? 255 : 0;
+  }
+  if (cfg.open_radius > 0) {
+    cv::Mat k = cv::getStructuringElement (cv::MORPH_ELLIPSE,
+        cv::Size (2 * cfg.open_radius + 1, 2 * cfg.open_radius + 1));
+    cv::morphologyEx (blob->bin, blob->work, cv::MORPH_OPEN, k);
+    std::swap (blob->bin, blob->work);
+  }
+  if (cfg.close_radius > 0) {
+    cv::Mat k = cv::getStructuringElement (cv::MORPH_ELLIPSE,
+        cv::Size (2 * cfg.close_radius + 1, 2 * cfg.close_radius + 1));
+    cv::morphologyEx (blob->bin, blob->work, cv::MORPH_CLOSE, k);
+    std::swap (blob->bin, blob->work);
+  }
+  int nl = cv::connectedComponentsWithStats (blob->bin, blob->labels, blob->stats,
+      blob->centroids, 8, CV_32S);
+  std::vector<CompStat> &cs = blob->cstats;
+  cs.assign (nl, CompStat ());
+  for (int l = 1; l < nl; l++) {
+    CompStat &c = cs[l];
+    c.area = blob->stats.at<int> (l, cv::CC_STAT_AREA);
+    c.x0 = blob->stats.at<int> (l, cv::CC_STAT_LEFT);
+    c.y0 = blob->stats.at<int> (l, cv::CC_STAT_TOP);
+    c.x1 = c.x0 + blob->stats.at<int> (l, cv::CC_STAT_WIDTH) - 1;
+    c.y1 = c.y0 + blob->stats.at<int> (l, cv::CC_STAT_HEIGHT) - 1;
+    c.sx = blob->centroids.at<double> (l, 0) * c.area;
+    c.sy = blob->centroids.at<double> (l, 1) * c.area;
+    c.mass = 0;
+    c.order = -1;
+  }
+  for (int y = 0; y < H; y++) {
+    const int *lab = blob->labels.ptr<int> (y);
+    const uint8_t *p = prob ? prob + (size_t) y * stride : nullptr;
+    for (int x = 0; x < W; x++) {
+      const int l = lab[x];
+      if (l <= 0)
+        continue;
+      if (cs[l].order < 0)
+        cs[l].order = (long) y * W + x;
+      if (p)
+        cs[l].mass += kByte255[p[x]];
+    }
+  }
+}
+
+extern "C" {
+
 cs_status
 cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
     cs_rect roi, int frame_w, int frame_h, const double *prefer_xy, cs_target *out)
+{
+  return cs_blob_find_within (blob, mask, stride, prob, roi, roi, frame_w, frame_h,
+      prefer_xy, out);
+}
+
+cs_status
+cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
+    cs_rect roi, cs_rect support, int frame_w, int frame_h, const double *prefer_xy,
+    cs_target *out)
 {
   if (!blob || !mask || !out)
     return CS_ERR_ARG;
@@ -427,61 +812,41 @@ cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *pro
     return CS_ERR_ARG;
   if (prefer_xy && (!std::isfinite (prefer_xy[0]) || !std::isfinite (prefer_xy[1])))
     return CS_ERR_ARG;
+  if (support.width < 0 || support.height < 0)
+    return CS_ERR_ARG;
   const cs_blob_config &cfg = blob->cfg;
   const int W = roi.width, H = roi.height;
+  /* the support in mask coordinates, clipped to the roi */
+  cs_rect sup = { support.x - roi.x, support.y - roi.y, support.width, support.height };
+  sup = cs_rect_clip (sup, W, H);
+  if (sup.width <= 0 || sup.height <= 0)
+    return CS_OK;
 
   try {
-    /* 1. Binarise, open (erode, dilate), close (dilate, erode). */
-    blob->bin.create (H, W, CV_8UC1);
-    for (int y = 0; y < H; y++) {
-      const uint8_t *src = mask + (size_t) y * stride;
-      uint8_t *dst = blob->bin.ptr<uint8_t> (y);
-      for (int x = 0; x < W; x++)
-        dst[x] = src[x] ? 255 : 0;
-    }
-    if (cfg.open_radius > 0) {
-      cv::Mat k = cv::getStructuringElement (cv::MORPH_ELLIPSE,
-          cv::Size (2 * cfg.open_radius + 1, 2 * cfg.open_radius + 1));
-      cv::morphologyEx (blob->bin, blob->work, cv::MORPH_OPEN, k);
-      std::swap (blob->bin, blob->work);
-    }
-    if (cfg.close_radius > 0) {
-      cv::Mat k = cv::getStructuringElement (cv::MORPH_ELLIPSE,
-          cv::Size (2 * cfg.close_radius + 1, 2 * cfg.close_radius + 1));
-      cv::morphologyEx (blob->bin, blob->work, cv::MORPH_CLOSE, k);
-      std::swap (blob->bin, blob->work);
-    }
-
-    /* 2. Components. */
-    int nl = cv::connectedComponentsWithStats (blob->bin, blob->labels, blob->stats,
-        blob->centroids, 8, CV_32S);
-    blob->mass.assign (nl, 0.0);
-    if (prob) {
-      for (int y = 0; y < H; y++) {
-        const int *lab = blob->labels.ptr<int> (y);
-        const uint8_t *p = prob + (size_t) y * stride;
-        for (int x = 0; x < W; x++)
-          if (lab[x] > 0)
-            blob->mass[lab[x]] += p[x] / 255.0;
-      }
-    }
+    /* 1–2. Morphology, components. */
+    if (cfg.dense)
+      components_dense (blob, mask, stride, prob, W, H, sup);
+    else
+      components_sparse (blob, mask, stride, prob, W, H, sup);
+    const std::vector<CompStat> &cs = blob->cstats;
     blob->cands.clear ();
-    for (int l = 1; l < nl; l++) {
-      int area = blob->stats.at<int> (l, cv::CC_STAT_AREA);
-      if (area < cfg.min_area)
+    for (int l = 1; l < (int) cs.size (); l++) {
+      const CompStat &s = cs[l];
+      if (s.area < cfg.min_area)
         continue;
       Candidate c;
       c.label = l;
-      c.area = area;
-      c.cx = blob->centroids.at<double> (l, 0) + roi.x;
-      c.cy = blob->centroids.at<double> (l, 1) + roi.y;
-      c.mass = prob ? blob->mass[l] : (double) area;
+      c.area = (int) s.area;
+      c.cx = s.sx / (double) s.area + roi.x;
+      c.cy = s.sy / (double) s.area + roi.y;
+      c.mass = prob ? s.mass : (double) s.area;
+      c.order = s.order;
       blob->cands.push_back (c);
     }
     blob->detail.n_components = (int) blob->cands.size ();
     std::sort (blob->cands.begin (), blob->cands.end (),
         [] (const Candidate &p, const Candidate &q) {
-          return p.area != q.area ? p.area > q.area : p.label < q.label;
+          return p.area != q.area ? p.area > q.area : p.order < q.order;
         });
     if ((int) blob->cands.size () > cfg.max_components)
       blob->cands.resize (cfg.max_components);
@@ -509,32 +874,70 @@ cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *pro
     if (!pick)
       return CS_OK;
 
-    /* 4. Moments over the component's pixels. */
+    /* 4. The component in its bbox padded by one background pixel (comp), then its
+     * moments over those pixels. */
     const int L = pick->label;
-    const int bx = blob->stats.at<int> (L, cv::CC_STAT_LEFT);
-    const int by = blob->stats.at<int> (L, cv::CC_STAT_TOP);
-    const int bw = blob->stats.at<int> (L, cv::CC_STAT_WIDTH);
-    const int bh = blob->stats.at<int> (L, cv::CC_STAT_HEIGHT);
-    double m00 = 0, m10 = 0, m01 = 0, m20 = 0, m02 = 0, psum = 0;
-    /* comp: the component in its bbox padded by one background pixel. */
+    const CompStat &ps = cs[L];
+    const int bx = ps.x0, by = ps.y0, bw = ps.x1 - ps.x0 + 1, bh = ps.y1 - ps.y0 + 1;
     blob->comp.create (bh + 2, bw + 2, CV_8UC1);
     blob->comp.setTo (0);
-    for (int y = 0; y < bh; y++) {
-      const int *lab = blob->labels.ptr<int> (by + y) + bx;
-      const uint8_t *p = prob ? prob + (size_t) (by + y) * stride + bx : nullptr;
-      uint8_t *cr = blob->comp.ptr<uint8_t> (y + 1) + 1;
-      for (int x = 0; x < bw; x++) {
-        if (lab[x] != L)
-          continue;
-        cr[x] = 255;
-        m00 += 1;
-        m10 += x;
-        m01 += y;
-        m20 += (double) x * x;
-        m02 += (double) y * y;
-        if (p)
-          psum += p[x] / 255.0;
+    if (cfg.dense) {
+      for (int y = 0; y < bh; y++) {
+        const int *lab = blob->labels.ptr<int> (by + y) + bx;
+        uint8_t *cr = blob->comp.ptr<uint8_t> (y + 1) + 1;
+        for (int x = 0; x < bw; x++)
+          if (lab[x] == L)
+            cr[x] = 255;
       }
+    } else {
+      const Runs &R = blob->ra;
+      for (int y = by; y <= ps.y1; y++) {
+        uint8_t *cr = blob->comp.ptr<uint8_t> (y - by + 1) + 1 - bx;
+        for (int i = R.row[y]; i < R.row[y + 1]; i++)
+          if (blob->run_label[i] == L)
+            std::memset (cr + R.r[i].x0, 255, (size_t) (R.r[i].x1 - R.r[i].x0));
+      }
+    }
+    /* Moments in bbox coordinates. Sums of integers: exact in doubles, so the runs'
+     * closed forms equal the per-pixel sums; the posterior sum is the component's
+     * mass, accumulated pixel by pixel in raster order by both paths. */
+    double m00 = 0, m10 = 0, m01 = 0, m20 = 0, m02 = 0;
+    const double psum = prob ? ps.mass : 0.0;
+    if (cfg.dense) {
+      for (int y = 0; y < bh; y++) {
+        const uint8_t *cr = blob->comp.ptr<uint8_t> (y + 1) + 1;
+        for (int x = 0; x < bw; x++) {
+          if (!cr[x])
+            continue;
+          m00 += 1;
+          m10 += x;
+          m01 += y;
+          m20 += (double) x * x;
+          m02 += (double) y * y;
+        }
+      }
+    } else {
+      const Runs &R = blob->ra;
+      int64_t s0 = 0, s1 = 0, s2 = 0, t1 = 0, t2 = 0;
+      for (int y = by; y <= ps.y1; y++)
+        for (int i = R.row[y]; i < R.row[y + 1]; i++) {
+          if (blob->run_label[i] != L)
+            continue;
+          /* x = a .. b − 1 relative to bx: Σx = (a + b − 1)·n/2, Σx² = S(b − 1) − S(a − 1)
+           * with S(k) = k(k + 1)(2k + 1)/6 */
+          const int64_t a = R.r[i].x0 - bx, b = R.r[i].x1 - bx, n = b - a, yy = y - by;
+          auto sq = [] (int64_t k) { return k * (k + 1) * (2 * k + 1) / 6; };
+          s0 += n;
+          s1 += (a + b - 1) * n / 2;
+          s2 += sq (b - 1) - sq (a - 1);
+          t1 += yy * n;
+          t2 += yy * yy * n;
+        }
+      m00 = (double) s0;
+      m10 = (double) s1;
+      m20 = (double) s2;
+      m01 = (double) t1;
+      m02 = (double) t2;
     }
     double mxl = m10 / m00, myl = m01 / m00;
     double varx = std::max (0.0, m20 / m00 - mxl * mxl);
@@ -650,6 +1053,7 @@ cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *pro
   }
   return CS_OK;
 }
+
 
 cs_status
 cs_blob_random_patch (const cs_target *t, unsigned seed, int patch_w, cs_rect *out)

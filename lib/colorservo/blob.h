@@ -11,7 +11,8 @@
  *     dilation, removes isolated false positives) then closing (dilation then erosion,
  *     fills pin holes), both with a disc of the configured radius;
  *  2. 8-connected components; those smaller than min_area are dropped, the
- *     max_components largest are considered;
+ *     max_components largest are considered (equal areas: the component whose first
+ *     pixel comes first in raster order);
  *  3. the target component is the one with the largest posterior mass Σ p(o|x)
  *     (its area when no posterior is given) or, when a predicted point is given, the
  *     one whose centroid is nearest to it (within the gate);
@@ -34,6 +35,18 @@
  *     more precise" option. A whole cs_blob_find() on a 240×200 mask with a r = 50
  *     disc takes ≈ 0.36 ms with the ellipse only, ≈ 0.66 ms with the circle (the
  *     morphology and components dominate the rest).
+ *
+ * Cost. Steps 1–2 run on the mask's runs of non-zero pixels (per row, maximal
+ * [x0, x1) intervals): one read of the mask skipping zero bytes 32 at a time, then
+ * erosion, dilation (per output row the 2r+1 neighbouring rows' runs, shrunk or
+ * grown by the disc's row half-widths, intersected or merged) and components (runs
+ * of neighbouring rows that overlap with one pixel of slack are 8-connected,
+ * union-find) whose cost is proportional to the number of runs, i.e. to the
+ * candidates' outline, not to the roi's area. The results are those of OpenCV's
+ * morphologyEx (MORPH_ELLIPSE disc, default borders: outside counts as foreground
+ * for erosion, background for dilation) and connectedComponentsWithStats over the
+ * whole roi, which cfg.dense runs instead (tests/blob checks both agree on random
+ * masks). Steps 4–5 work in the chosen component's bounding box only.
  *
  * Coordinates: the mask (and posterior) passed in covers `roi` of a frame_w×frame_h
  * frame: mask[0] is full-frame pixel (roi.x, roi.y). The target record is always in
@@ -67,6 +80,10 @@ typedef struct {
   int ransac_iterations; /* circle RANSAC triples, 1..100000 (default 200) */
   unsigned seed;         /* RANSAC seed; each call reseeds, so results are
                             reproducible frame by frame (default 1) */
+  bool dense;            /* reference path: OpenCV morphology and components over
+                            every pixel of the roi; the same results as the default
+                            run-length path, slower (for tests and benchmarks;
+                            default false) */
 } cs_blob_config;
 
 /* Fills *cfg with the defaults above. */
@@ -123,6 +140,17 @@ void cs_blob_get_config (const cs_blob *blob, cs_blob_config *cfg);
  * CS_ERR_NOMEM. */
 cs_status cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride,
     const uint8_t *prob, cs_rect roi, int frame_w, int frame_h,
+    const double *prefer_xy, cs_target *out);
+
+/* cs_blob_find() when every non-zero mask pixel of roi is known to lie in `support`
+ * (full-frame; e.g. cs_classify_stats.target_bbox): the pixels of roi outside it are
+ * taken as zero and not read, so the cost no longer depends on the roi's area. The
+ * result is that of cs_blob_find() on the mask with those pixels zeroed; an empty
+ * support (or one outside roi) gives *out = cs_target_lost () and CS_OK.
+ * cs_blob_find() is this call with support = roi. Same errors, and CS_ERR_ARG for a
+ * support of negative width or height. */
+cs_status cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride,
+    const uint8_t *prob, cs_rect roi, cs_rect support, int frame_w, int frame_h,
     const double *prefer_xy, cs_target *out);
 
 /* Copies the details of the last cs_blob_find() call (zeros before the first). */

@@ -12,6 +12,7 @@
 #include "colorservo/blob.h"
 
 #define W 240
+#define MIN(a, b) ((a) < (b) ? (a) : (b))
 #define H 200
 
 static uint32_t
@@ -479,6 +480,240 @@ START_TEST (test_random_patch)
 }
 END_TEST
 
+/* ---- run-length path against the full-frame OpenCV path (cfg.dense) ------------- */
+
+static int
+same_double (double a, double b)
+{
+  return (isnan (a) && isnan (b)) || a == b;
+}
+
+/* Every field of the target and of the detail is identical (bit for bit: both paths
+ * sum the same integers and the same posterior values in the same order). */
+static void
+assert_same_result (const cs_target *a, const cs_target *b, const cs_blob_detail *da,
+    const cs_blob_detail *db, int k)
+{
+  ck_assert_msg (a->lost == b->lost, "case %d: lost %d vs %d", k, a->lost, b->lost);
+  const double ta[] = { a->cx, a->cy, a->major, a->minor, a->angle, a->radius, a->area,
+    a->sigma_x, a->sigma_y, a->confidence, a->p_o };
+  const double tb[] = { b->cx, b->cy, b->major, b->minor, b->angle, b->radius, b->area,
+    b->sigma_x, b->sigma_y, b->confidence, b->p_o };
+  for (size_t i = 0; i < sizeof ta / sizeof ta[0]; i++)
+    ck_assert_msg (same_double (ta[i], tb[i]), "case %d: target field %zu: %.17g vs %.17g",
+        k, i, ta[i], tb[i]);
+  ck_assert_msg (a->bbox.x == b->bbox.x && a->bbox.y == b->bbox.y &&
+      a->bbox.width == b->bbox.width && a->bbox.height == b->bbox.height,
+      "case %d: bbox differs", k);
+  ck_assert_int_eq (a->lighting, b->lighting);
+  ck_assert_msg (da->n_components == db->n_components, "case %d: %d vs %d components", k,
+      da->n_components, db->n_components);
+  ck_assert_int_eq (da->n_boundary, db->n_boundary);
+  ck_assert (da->ellipse_ok == db->ellipse_ok && da->circle_ok == db->circle_ok);
+  const double xa[] = { da->centroid_x, da->centroid_y, da->ellipse_cx, da->ellipse_cy,
+    da->ellipse_major, da->ellipse_minor, da->ellipse_angle, da->circle_cx, da->circle_cy,
+    da->circle_r, da->circle_inlier_ratio, da->circle_rms, da->mean_posterior, da->fill };
+  const double xb[] = { db->centroid_x, db->centroid_y, db->ellipse_cx, db->ellipse_cy,
+    db->ellipse_major, db->ellipse_minor, db->ellipse_angle, db->circle_cx, db->circle_cy,
+    db->circle_r, db->circle_inlier_ratio, db->circle_rms, db->mean_posterior, db->fill };
+  for (size_t i = 0; i < sizeof xa / sizeof xa[0]; i++)
+    ck_assert_msg (same_double (xa[i], xb[i]), "case %d: detail field %zu: %.17g vs %.17g",
+        k, i, xa[i], xb[i]);
+}
+
+/* Random masks: discs and rectangles (some across the roi's border), salt and pepper
+ * from sparse to half the pixels, stripes and checkerboards (diagonal 8-neighbours),
+ * all-foreground rows and columns at the border; morphology radii 0..3, with and
+ * without posterior and predicted point, in a roi of a larger frame with padding. */
+START_TEST (test_sparse_equals_dense)
+{
+  const int FW = 320, FH = 260, PAD = 7;
+  uint8_t *m = malloc ((size_t) (FW + PAD) * FH), *p = malloc ((size_t) (FW + PAD) * FH);
+  uint32_t seed = 12345u + 977u * (uint32_t) _i;
+  int n_found = 0, n_multi = 0;
+  const int cases = 60;
+  for (int k = 0; k < cases; k++) {
+    const int stride = FW + PAD;
+    memset (m, 0, (size_t) stride * FH);
+    const int kind = (int) (lcg (&seed) % 6);
+    const int rw = 40 + (int) (lcg (&seed) % (FW - 40)), rh = 30 + (int) (lcg (&seed) % (FH - 30));
+    const cs_rect roi = { (int) (lcg (&seed) % (FW - rw + 1)), (int) (lcg (&seed) % (FH - rh + 1)),
+      rw, rh };
+    uint8_t *rm = m + (size_t) roi.y * stride + roi.x;
+    const int nd = 1 + (int) (lcg (&seed) % 6);
+    for (int d = 0; d < nd; d++) {
+      double cx = (double) (lcg (&seed) % (rw + 20)) - 10, cy = (double) (lcg (&seed) % (rh + 20)) - 10;
+      double a = 2 + lcg (&seed) % 40, b = 2 + lcg (&seed) % 40;
+      draw_ellipse (rm, stride, rw, rh, cx, cy, a, b, (double) (lcg (&seed) % 180));
+      if (lcg (&seed) % 3 == 0) {
+        int x0 = (int) (lcg (&seed) % rw), y0 = (int) (lcg (&seed) % rh);
+        int x1 = MIN (rw, x0 + 1 + (int) (lcg (&seed) % 60)), y1 = MIN (rh, y0 + 1 + (int) (lcg (&seed) % 60));
+        for (int y = y0; y < y1; y++)
+          memset (rm + (size_t) y * stride + x0, 200, (size_t) (x1 - x0));
+      }
+    }
+    if (kind == 1) {
+      salt_pepper (rm, stride, rw, rh, 0.02 + (lcg (&seed) % 100) / 200.0, seed);
+    } else if (kind == 2) {
+      for (int y = 0; y < rh; y++)
+        for (int x = 0; x < rw; x++)
+          if (((x + y) & 1) == 0 && (x / 16 + y / 16) % 3 == 0)
+            rm[(size_t) y * stride + x] = 255;
+    } else if (kind == 3) {
+      for (int y = 0; y < rh; y++)
+        for (int x = 0; x < rw; x++)
+          if (((x / 2) + (y / 3)) % 4 == 0)
+            rm[(size_t) y * stride + x] = 1;
+    } else if (kind == 4) {
+      for (int y = 0; y < rh; y++)
+        rm[(size_t) y * stride] = rm[(size_t) y * stride + rw - 1] = 255;
+      memset (rm, 255, (size_t) rw);
+      salt_pepper (rm, stride, rw, rh, 0.01, seed);
+    } else if (kind == 5) {
+      for (int y = 0; y < rh; y++)
+        memset (rm + (size_t) y * stride, 255, (size_t) rw);
+      salt_pepper (rm, stride, rw, rh, 0.1, seed);
+    }
+    /* bytes outside the roi must not be read as mask: fill the padding */
+    for (int y = 0; y < FH; y++)
+      for (int x = 0; x < stride; x++)
+        if (x < roi.x || x >= roi.x + rw || y < roi.y || y >= roi.y + rh)
+          m[(size_t) y * stride + x] = (uint8_t) (lcg (&seed) | 1);
+    for (size_t i = 0; i < (size_t) stride * FH; i++)
+      p[i] = (uint8_t) lcg (&seed);
+    const uint8_t *prob = lcg (&seed) % 2 ? p + (size_t) roi.y * stride + roi.x : NULL;
+    cs_blob_config cfg;
+    cs_blob_config_default (&cfg);
+    cfg.open_radius = (int) (lcg (&seed) % 4);
+    cfg.close_radius = (int) (lcg (&seed) % 4);
+    cfg.min_area = 1 + (int) (lcg (&seed) % 30);
+    cfg.max_components = 1 + (int) (lcg (&seed) % 20);
+    cfg.fit = (cs_blob_fit) (1 + lcg (&seed) % 3);
+    cfg.ransac_iterations = 50;
+    double pred[2] = { roi.x + (double) (lcg (&seed) % rw), roi.y + (double) (lcg (&seed) % rh) };
+    const double *prefer = lcg (&seed) % 2 ? pred : NULL;
+    cfg.prefer_gate = prefer && lcg (&seed) % 2 ? 30.0 : 0.0;
+    cs_blob *bs = NULL, *bd = NULL;
+    ck_assert_int_eq (cs_blob_create (&cfg, &bs), CS_OK);
+    cfg.dense = true;
+    ck_assert_int_eq (cs_blob_create (&cfg, &bd), CS_OK);
+    cs_target ts, td;
+    cs_blob_detail ds, dd;
+    /* twice: the second call reuses the first one's buffers */
+    for (int rep = 0; rep < 2; rep++) {
+      ck_assert_int_eq (cs_blob_find (bs, rm, stride, prob, roi, FW, FH, prefer, &ts), CS_OK);
+      ck_assert_int_eq (cs_blob_find (bd, rm, stride, prob, roi, FW, FH, prefer, &td), CS_OK);
+      cs_blob_get_detail (bs, &ds);
+      cs_blob_get_detail (bd, &dd);
+      assert_same_result (&ts, &td, &ds, &dd, k);
+    }
+    n_found += !ts.lost;
+    n_multi += ds.n_components > 1;
+    cs_blob_destroy (bs);
+    cs_blob_destroy (bd);
+  }
+  /* the cases are not all trivial */
+  ck_assert_int_ge (n_found, cases / 2);
+  ck_assert_int_ge (n_multi, cases / 4);
+  free (m);
+  free (p);
+}
+END_TEST
+
+/* Equal areas: the component whose first pixel comes first in raster order wins,
+ * on both paths (two 5×5 squares, the right one starting a row higher). */
+START_TEST (test_equal_area_tie)
+{
+  uint8_t *m = calloc (W * H, 1);
+  for (int y = 0; y < 5; y++) {
+    memset (m + (size_t) (50 + y) * W + 20, 255, 5);
+    memset (m + (size_t) (49 + y) * W + 150, 255, 5);
+  }
+  for (int dense = 0; dense < 2; dense++) {
+    cs_blob_config cfg;
+    cs_blob_config_default (&cfg);
+    cfg.open_radius = cfg.close_radius = 0;
+    cfg.min_area = 5;
+    cfg.dense = dense;
+    cs_blob *b = NULL;
+    ck_assert_int_eq (cs_blob_create (&cfg, &b), CS_OK);
+    cs_target t;
+    ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+    ck_assert (!t.lost);
+    ck_assert_int_eq (t.bbox.x, 150);
+    ck_assert_int_eq (t.bbox.y, 49);
+    cs_blob_destroy (b);
+  }
+  free (m);
+}
+END_TEST
+
+/* cs_blob_find_within: the same result as cs_blob_find on the mask with the pixels
+ * outside the support zeroed (both paths), whatever lies outside; an empty support or
+ * one outside the roi finds nothing. */
+START_TEST (test_find_within)
+{
+  const int FW = 300, FH = 220;
+  uint8_t *m = malloc ((size_t) FW * FH), *z = malloc ((size_t) FW * FH);
+  uint32_t seed = 777u;
+  for (int k = 0; k < 40; k++) {
+    memset (m, 0, (size_t) FW * FH);
+    for (int d = 0; d < 5; d++)
+      draw_ellipse (m, FW, FW, FH, lcg (&seed) % FW, lcg (&seed) % FH, 3 + lcg (&seed) % 30,
+          3 + lcg (&seed) % 30, lcg (&seed) % 180);
+    if (k % 2)
+      salt_pepper (m, FW, FW, FH, 0.05, seed);
+    const cs_rect roi = { (int) (lcg (&seed) % 40), (int) (lcg (&seed) % 30), FW - 40, FH - 30 };
+    cs_rect sup = { (int) (lcg (&seed) % FW) - 20, (int) (lcg (&seed) % FH) - 20,
+      (int) (lcg (&seed) % FW), (int) (lcg (&seed) % FH) };
+    if (k == 0)
+      sup = roi;
+    memcpy (z, m, (size_t) FW * FH);
+    for (int y = 0; y < FH; y++)
+      for (int x = 0; x < FW; x++)
+        if (x < sup.x || x >= sup.x + sup.width || y < sup.y || y >= sup.y + sup.height)
+          z[(size_t) y * FW + x] = 0;
+    const uint8_t *mm = m + (size_t) roi.y * FW + roi.x, *zz = z + (size_t) roi.y * FW + roi.x;
+    for (int dense = 0; dense < 2; dense++) {
+      cs_blob_config cfg;
+      cs_blob_config_default (&cfg);
+      cfg.ransac_iterations = 50;
+      cfg.dense = dense;
+      cs_blob *b = NULL;
+      ck_assert_int_eq (cs_blob_create (&cfg, &b), CS_OK);
+      cs_target tw, tz;
+      cs_blob_detail dw, dz;
+      ck_assert_int_eq (cs_blob_find_within (b, mm, FW, NULL, roi, sup, FW, FH, NULL, &tw),
+          CS_OK);
+      cs_blob_get_detail (b, &dw);
+      ck_assert_int_eq (cs_blob_find (b, zz, FW, NULL, roi, FW, FH, NULL, &tz), CS_OK);
+      cs_blob_get_detail (b, &dz);
+      assert_same_result (&tw, &tz, &dw, &dz, k);
+      cs_blob_destroy (b);
+    }
+  }
+  cs_blob *b = make_blob (CS_BLOB_FIT_BOTH);
+  memset (m, 255, (size_t) FW * FH);
+  cs_target t;
+  const cs_rect roi = { 0, 0, FW, FH };
+  ck_assert_int_eq (cs_blob_find_within (b, m, FW, NULL, roi, (cs_rect) { 10, 10, 0, 50 },
+          FW, FH, NULL, &t), CS_OK);
+  ck_assert (t.lost);
+  ck_assert_int_eq (cs_blob_find_within (b, m, FW, NULL, roi, (cs_rect) { FW, 0, 10, 10 },
+          FW, FH, NULL, &t), CS_OK);
+  ck_assert (t.lost);
+  ck_assert_int_eq (cs_blob_find_within (b, m, FW, NULL, roi, (cs_rect) { 0, 0, -1, 10 },
+          FW, FH, NULL, &t), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_find_within (b, m, FW, NULL, roi, (cs_rect) { 5, 5, 50, 40 },
+          FW, FH, NULL, &t), CS_OK);
+  ck_assert (!t.lost);
+  ck_assert (t.bbox.x == 5 && t.bbox.y == 5 && t.bbox.width == 50 && t.bbox.height == 40);
+  cs_blob_destroy (b);
+  free (m);
+  free (z);
+}
+END_TEST
+
 /* ---- cost of the fits (figures only; the paper: circle slower) ------------------- */
 
 static double
@@ -560,6 +795,12 @@ blob_suite (void)
   tcase_add_test (tc2, test_random_patch);
   tcase_add_test (tc2, test_fit_cost);
   suite_add_tcase (s, tc2);
+  TCase *tc3 = tcase_create ("sparse");
+  tcase_set_timeout (tc3, 60);
+  tcase_add_loop_test (tc3, test_sparse_equals_dense, 0, 4);
+  tcase_add_test (tc3, test_equal_area_tie);
+  tcase_add_test (tc3, test_find_within);
+  suite_add_tcase (s, tc3);
   return s;
 }
 
