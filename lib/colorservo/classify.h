@@ -182,6 +182,10 @@ typedef struct {
   long votes[CS_MODEL_MAX_CONDITIONS]; /* target pixels per most likely condition */
   int best_condition;    /* condition with most votes, −1 if no target pixel */
   cs_rect roi;           /* the region actually processed (roi clipped) */
+  cs_rect target_bbox;   /* bounding box of the target pixels, frame coordinates
+                            ({0, 0, 0, 0} when n_target is 0): where the mask can be
+                            non-zero (tight when mask is written; without a mask its
+                            width spans those rows' candidates) */
   /* Moments of the target pixels, in frame coordinates (computed as they are
    * classified, at no extra pass): centroid, and central second moments (px²:
    * variances along x and y, covariance). NaN when n_target is 0. A window

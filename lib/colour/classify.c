@@ -4,6 +4,7 @@
 #include "colorservo/classify.h"
 #include "colorservo/colour.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -977,6 +978,7 @@ typedef struct {
   int overflow;      /* the candidate buffer was too small: skip the bg update */
   int collect;       /* list this call's colours for the next call's prefetch */
   double sx, sy, sxx, syy, sxy;  /* sums over the target pixels (frame coordinates) */
+  int tx0, ty0, tx1, ty1;        /* bounding box of the target pixels (inclusive) */
 } frame_ctx;
 
 #if CS_HAVE_AVX2_PATH
@@ -1413,6 +1415,21 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   fc->n_cand += m;
   fc->n_target += nt;
   if (nt) {
+    /* the row's first and last target pixel (any candidate's without a mask) */
+    int ia = 0, ib = m - 1;
+    if (mask) {
+      while (!mask[xs[ia]])
+        ia++;
+      while (!mask[xs[ib]])
+        ib--;
+    }
+    if (x0 + xs[ia] < fc->tx0)
+      fc->tx0 = x0 + xs[ia];
+    if (x0 + xs[ib] > fc->tx1)
+      fc->tx1 = x0 + xs[ib];
+    if (y < fc->ty0)
+      fc->ty0 = y;
+    fc->ty1 = y;
     /* to frame coordinates: x = x0 + xr */
     const double n_t = (double) nt, fx = (double) sx + n_t * x0;
     fc->sx += fx;
@@ -1798,6 +1815,8 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
   frame_ctx fc = { (float) cls->p_o, (float) cls->cfg.threshold,
     (float) ((1.0 - cls->p_o) * cls->hist_scale * cls->inv_binvol),
     (float) ((1.0 - cls->p_o) * floor_now (cls)), 0, 0, 0, 0 };
+  fc.tx0 = fc.ty0 = INT_MAX;
+  fc.tx1 = fc.ty1 = -1;
   /* frame-to-frame prefetch (PF_MAX): the last small call's colours, all at once */
   for (int k = 0; k < cls->n_pf; k++) {
     const pf_entry *q = &cls->pf[k];
@@ -1889,6 +1908,9 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
       }
     }
     stats->roi = roi;
+    if (fc.n_target > 0)
+      stats->target_bbox = (cs_rect) { fc.tx0, fc.ty0, fc.tx1 - fc.tx0 + 1,
+        fc.ty1 - fc.ty0 + 1 };
     stats->target_cx = stats->target_cy = NAN;
     stats->target_var_x = stats->target_var_y = stats->target_cov_xy = NAN;
     if (fc.n_target > 0) {

@@ -10,6 +10,9 @@
 #include <time.h>
 
 #include "colorservo/blob.h"
+#include "colorservo/classify.h"
+#include "colorservo/colour.h"
+#include "colorservo/model.h"
 
 #define W 240
 #define MIN(a, b) ((a) < (b) ? (a) : (b))
@@ -714,6 +717,106 @@ START_TEST (test_find_within)
 }
 END_TEST
 
+/* The support the element passes: cs_classify_stats.target_bbox is the bounding box of
+ * the mask's non-zero pixels (tight with a mask, containing them without), and the
+ * blob stage within it gives cs_blob_find's result. An orange disc and orange
+ * speckles on grey noise, a one-condition model of that orange. */
+START_TEST (test_classifier_support)
+{
+  const int FW = 400, FH = 300;
+  uint8_t *rgb = malloc ((size_t) 3 * FW * FH), *mask = malloc ((size_t) FW * FH);
+  uint8_t *prob = malloc ((size_t) FW * FH);
+  uint32_t seed = 99u;
+  cs_model model;
+  memset (&model, 0, sizeof model);
+  model.version = CS_MODEL_VERSION;
+  model.n_e = 10;
+  model.n_conditions = 1;
+  double h[3], c;
+  ck_assert (cs_l1l2l3 (230, 110, 30, CS_ACHROMATIC_DEFAULT, h, &c));
+  cs_condition *cd = &model.cond[0];
+  for (int j = 0; j < 3; j++)
+    cd->h_n[j] = h[j];
+  cd->cov[0][0] = cd->cov[1][1] = 4e-4;
+  cd->chroma_mean = c;
+  cd->chroma_var = 1e-3;
+  cd->weight = 1.0;
+  cd->learned = true;
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&model, NULL, &cls), CS_OK);
+  cs_blob *b = make_blob (CS_BLOB_FIT_BOTH);
+  for (int k = 0; k < 12; k++) {
+    for (int i = 0; i < FW * FH; i++) {
+      uint8_t g = (uint8_t) (100 + lcg (&seed) % 20);
+      rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = g;
+    }
+    const double cx = 30 + lcg (&seed) % (FW - 60), cy = 30 + lcg (&seed) % (FH - 60);
+    for (int y = 0; y < FH; y++)
+      for (int x = 0; x < FW; x++)
+        if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= 20 * 20 ||
+            (k % 3 == 0 && lcg (&seed) % 997 == 0)) {
+          rgb[3 * (y * FW + x)] = (uint8_t) (225 + lcg (&seed) % 10);
+          rgb[3 * (y * FW + x) + 1] = (uint8_t) (105 + lcg (&seed) % 10);
+          rgb[3 * (y * FW + x) + 2] = (uint8_t) (25 + lcg (&seed) % 10);
+        }
+    const cs_image img = { rgb, FW, FH, 3 * FW, CS_PIX_RGB };
+    const cs_rect roi = k % 2 ? (cs_rect) { 0, 0, FW, FH } : (cs_rect) { 20, 10, FW - 60, FH - 30 };
+    cs_classify_stats st;
+    ck_assert_int_eq (cs_classifier_run (cls, &img, roi, prob, mask, NULL, FW, &st), CS_OK);
+    int x0 = FW, y0 = FH, x1 = -1, y1 = -1;
+    for (int y = roi.y; y < roi.y + roi.height; y++)
+      for (int x = roi.x; x < roi.x + roi.width; x++)
+        if (mask[y * FW + x]) {
+          x0 = MIN (x0, x);
+          x1 = x > x1 ? x : x1;
+          y0 = MIN (y0, y);
+          y1 = y;
+        }
+    ck_assert_int_gt (st.n_target, 0);
+    ck_assert_int_eq (st.target_bbox.x, x0);
+    ck_assert_int_eq (st.target_bbox.y, y0);
+    ck_assert_int_eq (st.target_bbox.width, x1 - x0 + 1);
+    ck_assert_int_eq (st.target_bbox.height, y1 - y0 + 1);
+    const uint8_t *mm = mask + (size_t) roi.y * FW + roi.x, *pp = prob + (size_t) roi.y * FW + roi.x;
+    cs_target tw, tf;
+    cs_blob_detail dw, df;
+    ck_assert_int_eq (cs_blob_find_within (b, mm, FW, pp, roi, st.target_bbox, FW, FH, NULL,
+            &tw), CS_OK);
+    cs_blob_get_detail (b, &dw);
+    ck_assert_int_eq (cs_blob_find (b, mm, FW, pp, roi, FW, FH, NULL, &tf), CS_OK);
+    cs_blob_get_detail (b, &df);
+    assert_same_result (&tw, &tf, &dw, &df, k);
+    ck_assert (!tf.lost);
+    /* without a mask the box still holds every target pixel */
+    cs_classify_stats s2;
+    cs_classifier_reset (cls);
+    ck_assert_int_eq (cs_classifier_run (cls, &img, roi, NULL, NULL, NULL, FW, &s2), CS_OK);
+    cs_classifier_reset (cls);
+    cs_classify_stats s3;
+    ck_assert_int_eq (cs_classifier_run (cls, &img, roi, NULL, mask, NULL, FW, &s3), CS_OK);
+    ck_assert_int_eq (s2.n_target, s3.n_target);
+    ck_assert_int_le (s2.target_bbox.x, s3.target_bbox.x);
+    ck_assert_int_ge (s2.target_bbox.x + s2.target_bbox.width,
+        s3.target_bbox.x + s3.target_bbox.width);
+    ck_assert_int_eq (s2.target_bbox.y, s3.target_bbox.y);
+    ck_assert_int_eq (s2.target_bbox.height, s3.target_bbox.height);
+  }
+  /* no target: an empty box */
+  memset (rgb, 110, (size_t) 3 * FW * FH);
+  const cs_image grey = { rgb, FW, FH, 3 * FW, CS_PIX_RGB };
+  cs_classify_stats st;
+  ck_assert_int_eq (cs_classifier_run (cls, &grey, (cs_rect) { 0, 0, FW, FH }, prob, mask,
+          NULL, FW, &st), CS_OK);
+  ck_assert_int_eq (st.n_target, 0);
+  ck_assert (st.target_bbox.width == 0 && st.target_bbox.height == 0);
+  cs_blob_destroy (b);
+  cs_classifier_destroy (cls);
+  free (rgb);
+  free (mask);
+  free (prob);
+}
+END_TEST
+
 /* ---- cost of the fits (figures only; the paper: circle slower) ------------------- */
 
 static double
@@ -800,6 +903,7 @@ blob_suite (void)
   tcase_add_loop_test (tc3, test_sparse_equals_dense, 0, 4);
   tcase_add_test (tc3, test_equal_area_tie);
   tcase_add_test (tc3, test_find_within);
+  tcase_add_test (tc3, test_classifier_support);
   suite_add_tcase (s, tc3);
   return s;
 }
