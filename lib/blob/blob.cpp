@@ -92,6 +92,52 @@ circle_tol (double r)
   return std::max (1.0, 0.03 * r);
 }
 
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define CS_BLOB_AVX2 1
+#include <immintrin.h>
+/* |‖p_i − (a, b)‖ − r| for the points of xy (interleaved x, y), 4 at a time; returns
+ * how many were done (the caller does the rest). No FMA: the products and sums are
+ * rounded as the scalar code rounds them. */
+__attribute__ ((target ("avx2"))) static int
+residuals_avx2 (const double *xy, int n, double a, double b, double r, double *e)
+{
+  const __m256d va = _mm256_set1_pd (a), vb = _mm256_set1_pd (b), vr = _mm256_set1_pd (r);
+  const __m256d sign = _mm256_set1_pd (-0.0);
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const __m256d p0 = _mm256_loadu_pd (xy + 2 * i);      /* x0 y0 x1 y1 */
+    const __m256d p1 = _mm256_loadu_pd (xy + 2 * i + 4);  /* x2 y2 x3 y3 */
+    /* x0 x2 x1 x3 / y0 y2 y1 y3, then back to point order */
+    const __m256d xs = _mm256_permute4x64_pd (_mm256_unpacklo_pd (p0, p1), 0xD8);
+    const __m256d ys = _mm256_permute4x64_pd (_mm256_unpackhi_pd (p0, p1), 0xD8);
+    const __m256d dx = _mm256_sub_pd (xs, va), dy = _mm256_sub_pd (ys, vb);
+    const __m256d d2 = _mm256_add_pd (_mm256_mul_pd (dx, dx), _mm256_mul_pd (dy, dy));
+    const __m256d d = _mm256_sub_pd (_mm256_sqrt_pd (d2), vr);
+    _mm256_storeu_pd (e + i, _mm256_andnot_pd (sign, d));
+  }
+  return i;
+}
+#endif
+
+bool
+cpu_has_avx2 ()
+{
+#if CS_BLOB_AVX2
+  static const bool has = __builtin_cpu_supports ("avx2");
+  return has;
+#else
+  return false;
+#endif
+}
+
+std::vector<double> &
+tls_residuals ()
+{
+  static thread_local std::vector<double> v;
+  return v;
+}
+
 } // namespace
 
 struct cs_blob {
@@ -355,17 +401,30 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
   double extent = std::max (maxx - minx, maxy - miny);
   double rmax = 4.0 * extent + 1.0;
 
+  /* Score of a circle: inliers within circle_tol and their summed residual. The
+   * residuals are computed 4 at a time where the CPU has AVX2 (the same IEEE
+   * operations, so the same values), then summed in point order. */
+  std::vector<double> &E = tls_residuals ();
+  E.resize ((size_t) n);
+  const bool vec = cpu_has_avx2 ();
   auto score = [&] (double a, double b, double rr, double *sum) {
     double tol = circle_tol (rr);
+    int i0 = 0;
+#if CS_BLOB_AVX2
+    if (vec)
+      i0 = residuals_avx2 (xy, n, a, b, rr, E.data ());
+#endif
+    for (int i = i0; i < n; i++) {
+      double dx = xy[2 * i] - a, dy = xy[2 * i + 1] - b;
+      E[i] = std::fabs (std::sqrt (dx * dx + dy * dy) - rr);
+    }
     int cnt = 0;
     double acc = 0;
     for (int i = 0; i < n; i++) {
-      double dx = xy[2 * i] - a, dy = xy[2 * i + 1] - b;
-      double e = std::fabs (std::sqrt (dx * dx + dy * dy) - rr);
-      if (e < tol) {
-        cnt++;
-        acc += e;
-      }
+      const double e = E[i];
+      const bool in = e < tol;
+      cnt += in;
+      acc += in ? e : 0.0;
     }
     *sum = acc;
     return cnt;
@@ -410,8 +469,9 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
   double ssq = 0;
   for (int iter = 0; iter < 20; iter++) {
     double tol = circle_tol (rr);
-    Eigen::Matrix3d JtJ = Eigen::Matrix3d::Zero ();
-    Eigen::Vector3d Jtr = Eigen::Vector3d::Zero ();
+    /* JᵀJ and Jᵀr entry by entry (the products J_j·J_k and their sums in point
+     * order, as the 3×3 outer products would give them) */
+    double j00 = 0, j01 = 0, j02 = 0, j11 = 0, j12 = 0, j22 = 0, r0 = 0, r1 = 0, r2 = 0;
     inl = 0;
     ssq = 0;
     for (int i = 0; i < n; i++) {
@@ -420,12 +480,22 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
       double e = d - rr;
       if (std::fabs (e) >= tol || d < 1e-9)
         continue;
-      Eigen::Vector3d J (-dx / d, -dy / d, -1.0);
-      JtJ += J * J.transpose ();
-      Jtr += J * e;
+      const double J0 = -dx / d, J1 = -dy / d, J2 = -1.0;
+      j00 += J0 * J0;
+      j01 += J0 * J1;
+      j02 += J0 * J2;
+      j11 += J1 * J1;
+      j12 += J1 * J2;
+      j22 += J2 * J2;
+      r0 += J0 * e;
+      r1 += J1 * e;
+      r2 += J2 * e;
       ssq += e * e;
       inl++;
     }
+    Eigen::Matrix3d JtJ;
+    JtJ << j00, j01, j02, j01, j11, j12, j02, j12, j22;
+    const Eigen::Vector3d Jtr (r0, r1, r2);
     if (inl < 3)
       return CS_ERR_NUMERIC;
     Eigen::Vector3d step = JtJ.ldlt ().solve (-Jtr);
