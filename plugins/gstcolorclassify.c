@@ -1140,20 +1140,32 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   if (st != CS_OK)
     goto classify_failed;
 
+  /* Where the mask can be non-zero (full-frame): the classifier's box of its target
+   * pixels, so the blob stage reads only that; the whole region when the mask comes
+   * from elsewhere (the baseline) or is re-decided below. */
+  cs_rect support = proc;
   /* The decision threshold is live: re-decide from the posterior. */
   if (threshold != self->threshold_applied) {
     int thr = (int) ceil (threshold * 255.0 - 1e-9);
     for (int y = pb.y; y < pb.y + pb.height; y++) {
       const guint8 *p = self->prob + (gsize) y * self->width;
       guint8 *m = self->mask + (gsize) y * self->width;
-      for (int x = pb.x; x < pb.x + pb.width; x++)
+      for (int x = pb.x; x < pb.x + pb.width; x++) {
         m[x] = p[x] >= thr ? 255 : 0;
+        target_pixels += p[x] >= thr;
+      }
     }
-  }
-  for (int y = pb.y; y < pb.y + pb.height; y++) {
-    const guint8 *m = self->mask + (gsize) y * self->width;
-    for (int x = pb.x; x < pb.x + pb.width; x++)
-      target_pixels += m[x] != 0;
+  } else if (baseline) {
+    for (int y = pb.y; y < pb.y + pb.height; y++) {
+      const guint8 *m = self->mask + (gsize) y * self->width;
+      for (int x = pb.x; x < pb.x + pb.width; x++)
+        target_pixels += m[x] != 0;
+    }
+  } else {
+    target_pixels = (gint) MIN (stats.n_target, (long) G_MAXINT);
+    support = stats.target_bbox;   /* buffer coordinates, as the classifier saw it */
+    support.x += off_x;
+    support.y += off_y;
   }
 
   /* Blob: prefer the previous target moved by the commanded image motion. */
@@ -1171,12 +1183,12 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
     cs_blob_get_config (self->blob, &cur);
     cur.prefer_gate = MAX (40.0, 4.0 * self->last.radius);
     cs_blob_set_config (self->blob, &cur);
-    st = cs_blob_find (self->blob, self->mask + o, self->width, self->prob + o, proc,
-        full_w, full_h, prefer, &t);
+    st = cs_blob_find_within (self->blob, self->mask + o, self->width, self->prob + o,
+        proc, support, full_w, full_h, prefer, &t);
   }
   if (st == CS_OK && (!prefer || t.lost))
-    st = cs_blob_find (self->blob, self->mask + o, self->width, self->prob + o, proc,
-        full_w, full_h, NULL, &t);
+    st = cs_blob_find_within (self->blob, self->mask + o, self->width, self->prob + o,
+        proc, support, full_w, full_h, NULL, &t);
   if (st != CS_OK)
     goto blob_failed;
   t.p_o = stats.p_o;
