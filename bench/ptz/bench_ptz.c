@@ -111,6 +111,15 @@ int
 main (int argc, char **argv)
 {
   gst_init (&argc, &argv);
+  /* Refuse to run without what is measured: the element (the plugin from the build
+   * tree, GST_PLUGIN_PATH_1_0 as `meson test --benchmark` sets it). */
+  GstElementFactory *f = gst_element_factory_find ("pantiltsink");
+  if (!f) {
+    fprintf (stderr, "bench_ptz: no pantiltsink element: run it with "
+        "GST_PLUGIN_PATH_1_0=<build>/plugins (meson test -C build --benchmark ptz)\n");
+    return 2;
+  }
+  gst_object_unref (f);
   Listener L = {.quit = 0 };
   pthread_mutex_init (&L.m, NULL);
   pthread_cond_init (&L.c, NULL);
@@ -166,7 +175,7 @@ main (int argc, char **argv)
   GError *gerr = NULL;
   GstElement *pipe = gst_parse_launch (desc, &gerr);
   g_free (desc);
-  if (!pipe) {
+  if (!pipe || gerr) {
     fprintf (stderr, "bench_ptz: %s (is the plugin on GST_PLUGIN_PATH_1_0?)\n",
         gerr ? gerr->message : "pipeline");
     return 1;
@@ -200,5 +209,10 @@ main (int argc, char **argv)
   shutdown (L.lfd, SHUT_RDWR);
   close (L.lfd);
   pthread_join (th, NULL);
+  if (n_lib < N_CMDS / 2 || n_sink < N_CMDS / 2) {
+    fprintf (stderr, "bench_ptz: too few commands arrived (library %d, element %d of %d)\n",
+        n_lib, n_sink, N_CMDS);
+    return 1;
+  }
   return 0;
 }
