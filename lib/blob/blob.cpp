@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <new>
 #include <vector>
@@ -57,7 +58,7 @@ struct CompStat {
   long area;
   int x0, y0, x1, y1;     /* inclusive bbox */
   double sx, sy;          /* Σ x, Σ y */
-  double mass;
+  int64_t psum;           /* Σ of the posterior bytes; mass = psum / 255 */
   long order;
 };
 
@@ -96,15 +97,18 @@ circle_tol (double r)
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define CS_BLOB_AVX2 1
 #include <immintrin.h>
-/* |‖p_i − (a, b)‖ − r| for the points of xy (interleaved x, y), 4 at a time; returns
- * how many were done (the caller does the rest). No FMA: the products and sums are
- * rounded as the scalar code rounds them. */
-__attribute__ ((target ("avx2"))) static int
-residuals_avx2 (const double *xy, int n, double a, double b, double r, double *e)
+/* For the points of xy (interleaved x, y), 4 at a time: e_i = |‖p_i − (a, b)‖ − r|,
+ * *count = #{e_i < tol} and lane[k] = Σ e_i over the inliers with i ≡ k (mod 4);
+ * returns how many points were done (the caller does the rest). No FMA: the
+ * products and sums are rounded as the scalar code rounds them. */
+__attribute__ ((target ("avx2,popcnt"))) static int
+residuals_avx2 (const double *xy, int n, double a, double b, double r, double tol,
+    double lane[4], int *count)
 {
   const __m256d va = _mm256_set1_pd (a), vb = _mm256_set1_pd (b), vr = _mm256_set1_pd (r);
-  const __m256d sign = _mm256_set1_pd (-0.0);
-  int i = 0;
+  const __m256d sign = _mm256_set1_pd (-0.0), vt = _mm256_set1_pd (tol);
+  __m256d acc = _mm256_setzero_pd ();
+  int i = 0, cnt = 0;
   for (; i + 4 <= n; i += 4) {
     const __m256d p0 = _mm256_loadu_pd (xy + 2 * i);      /* x0 y0 x1 y1 */
     const __m256d p1 = _mm256_loadu_pd (xy + 2 * i + 4);  /* x2 y2 x3 y3 */
@@ -113,9 +117,13 @@ residuals_avx2 (const double *xy, int n, double a, double b, double r, double *e
     const __m256d ys = _mm256_permute4x64_pd (_mm256_unpackhi_pd (p0, p1), 0xD8);
     const __m256d dx = _mm256_sub_pd (xs, va), dy = _mm256_sub_pd (ys, vb);
     const __m256d d2 = _mm256_add_pd (_mm256_mul_pd (dx, dx), _mm256_mul_pd (dy, dy));
-    const __m256d d = _mm256_sub_pd (_mm256_sqrt_pd (d2), vr);
-    _mm256_storeu_pd (e + i, _mm256_andnot_pd (sign, d));
+    const __m256d e = _mm256_andnot_pd (sign, _mm256_sub_pd (_mm256_sqrt_pd (d2), vr));
+    const __m256d in = _mm256_cmp_pd (e, vt, _CMP_LT_OQ);
+    acc = _mm256_add_pd (acc, _mm256_and_pd (in, e));
+    cnt += __builtin_popcount ((unsigned) _mm256_movemask_pd (in));
   }
+  _mm256_storeu_pd (lane, acc);
+  *count = cnt;
   return i;
 }
 #endif
@@ -131,12 +139,6 @@ cpu_has_avx2 ()
 #endif
 }
 
-std::vector<double> &
-tls_residuals ()
-{
-  static thread_local std::vector<double> v;
-  return v;
-}
 
 } // namespace
 
@@ -281,13 +283,25 @@ cs_fit_ellipse_direct (const double *xy, int n, double *cx, double *cy, double *
     return CS_ERR_NUMERIC;
   Eigen::Matrix3d S1 = Eigen::Matrix3d::Zero (), S2 = Eigen::Matrix3d::Zero (),
       S3 = Eigen::Matrix3d::Zero ();
+  /* S1 = Σ d1 d1ᵀ, S2 = Σ d1 d2ᵀ, S3 = Σ d2 d2ᵀ with d1 = (x², xy, y²), d2 = (x, y, 1),
+   * entry by entry (the same products and sums as the outer products) */
+  double a[3][3] = {}, b[3][3] = {}, c[3][3] = {};
   for (int i = 0; i < n; i++) {
     double x = (xy[2 * i] - mx) / s, y = (xy[2 * i + 1] - my) / s;
-    Eigen::Vector3d d1 (x * x, x * y, y * y), d2 (x, y, 1.0);
-    S1 += d1 * d1.transpose ();
-    S2 += d1 * d2.transpose ();
-    S3 += d2 * d2.transpose ();
+    const double d1[3] = { x * x, x * y, y * y }, d2[3] = { x, y, 1.0 };
+    for (int r = 0; r < 3; r++)
+      for (int q = 0; q < 3; q++) {
+        a[r][q] += d1[r] * d1[q];
+        b[r][q] += d1[r] * d2[q];
+        c[r][q] += d2[r] * d2[q];
+      }
   }
+  for (int r = 0; r < 3; r++)
+    for (int q = 0; q < 3; q++) {
+      S1 (r, q) = a[r][q];
+      S2 (r, q) = b[r][q];
+      S3 (r, q) = c[r][q];
+    }
   Eigen::FullPivLU<Eigen::Matrix3d> lu (S3);
   if (!lu.isInvertible ())
     return CS_ERR_NUMERIC;
@@ -401,30 +415,36 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
   double extent = std::max (maxx - minx, maxy - miny);
   double rmax = 4.0 * extent + 1.0;
 
-  /* Score of a circle: inliers within circle_tol and their summed residual. The
-   * residuals are computed 4 at a time where the CPU has AVX2 (the same IEEE
-   * operations, so the same values), then summed in point order. */
-  std::vector<double> &E = tls_residuals ();
-  E.resize ((size_t) n);
-  const bool vec = cpu_has_avx2 ();
+  /* Score of a circle: inliers within circle_tol and their summed residual (the
+   * tie-break of equal counts), 4 at a time where the CPU has AVX2: lane k sums the
+   * points i ≡ k (mod 4), then the lanes are added; the scalar path sums in the
+   * same order, so both give the same values. CS_NO_AVX2 set (any value): the
+   * scalar path (as for the classifier, colorservo/classify.h). */
+  const bool vec = cpu_has_avx2 () && !std::getenv ("CS_NO_AVX2");
   auto score = [&] (double a, double b, double rr, double *sum) {
-    double tol = circle_tol (rr);
-    int i0 = 0;
+    const double tol = circle_tol (rr);
+    int i0 = 0, cnt = 0;
+    double lane[4] = { 0, 0, 0, 0 };
 #if CS_BLOB_AVX2
     if (vec)
-      i0 = residuals_avx2 (xy, n, a, b, rr, E.data ());
+      i0 = residuals_avx2 (xy, n, a, b, rr, tol, lane, &cnt);
 #endif
+    if (i0 == 0) {
+      for (; i0 + 4 <= n; i0 += 4)
+        for (int k = 0; k < 4; k++) {
+          const int i = i0 + k;
+          double dx = xy[2 * i] - a, dy = xy[2 * i + 1] - b;
+          const double e = std::fabs (std::sqrt (dx * dx + dy * dy) - rr);
+          cnt += e < tol;
+          lane[k] += e < tol ? e : 0.0;
+        }
+    }
+    double acc = (lane[0] + lane[1]) + (lane[2] + lane[3]);
     for (int i = i0; i < n; i++) {
       double dx = xy[2 * i] - a, dy = xy[2 * i + 1] - b;
-      E[i] = std::fabs (std::sqrt (dx * dx + dy * dy) - rr);
-    }
-    int cnt = 0;
-    double acc = 0;
-    for (int i = 0; i < n; i++) {
-      const double e = E[i];
-      const bool in = e < tol;
-      cnt += in;
-      acc += in ? e : 0.0;
+      const double e = std::fabs (std::sqrt (dx * dx + dy * dy) - rr);
+      cnt += e < tol;
+      acc += e < tol ? e : 0.0;
     }
     *sum = acc;
     return cnt;
@@ -450,7 +470,7 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
     if (!circle_through (xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1], xy[2 * k],
             xy[2 * k + 1], &a, &b, &rr) || rr > rmax || rr < 0.5)
       continue;
-    double sum;
+    double sum = 0;
     int cnt = score (a, b, rr, &sum);
     if (cnt > bcnt || (cnt == bcnt && sum < bsum)) {
       bcnt = cnt;
@@ -698,14 +718,6 @@ dilate_runs (const Runs &in, const std::vector<KRow> &k, int W, int H, Runs &out
   out.row[H] = (int) out.r.size ();
 }
 
-/* p / 255.0 for every byte p (the same doubles as the division). */
-struct Byte255 {
-  double v[256];
-  Byte255 () { for (int i = 0; i < 256; i++) v[i] = i / 255.0; }
-  double operator[] (int i) const { return v[i]; }
-};
-const Byte255 kByte255;
-
 int
 uf_find (std::vector<int> &parent, int i)
 {
@@ -779,7 +791,7 @@ components_sparse (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t
         c.x1 = R.r[i].x1 - 1;
         c.y0 = c.y1 = y;
         c.sx = c.sy = 0;
-        c.mass = 0;
+        c.psum = 0;
         c.order = (long) y * W + R.r[i].x0;
         cs.push_back (c);
       }
@@ -793,9 +805,12 @@ components_sparse (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t
       c.y1 = y;
       c.sx += (double) (((long) q.x0 + q.x1 - 1) * len / 2);
       c.sy += (double) ((long) y * len);
-      if (p)
+      if (p) {
+        int64_t acc = 0;
         for (int x = q.x0; x < q.x1; x++)
-          c.mass += kByte255[p[x]];
+          acc += p[x];
+        c.psum += acc;
+      }
     }
   }
 }
@@ -839,7 +854,7 @@ components_dense (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t 
     c.y1 = c.y0 + blob->stats.at<int> (l, cv::CC_STAT_HEIGHT) - 1;
     c.sx = blob->centroids.at<double> (l, 0) * c.area;
     c.sy = blob->centroids.at<double> (l, 1) * c.area;
-    c.mass = 0;
+    c.psum = 0;
     c.order = -1;
   }
   for (int y = 0; y < H; y++) {
@@ -852,7 +867,7 @@ components_dense (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t 
       if (cs[l].order < 0)
         cs[l].order = (long) y * W + x;
       if (p)
-        cs[l].mass += kByte255[p[x]];
+        cs[l].psum += p[x];
     }
   }
 }
@@ -909,7 +924,7 @@ cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride, const uint8
       c.area = (int) s.area;
       c.cx = s.sx / (double) s.area + roi.x;
       c.cy = s.sy / (double) s.area + roi.y;
-      c.mass = prob ? s.mass : (double) s.area;
+      c.mass = prob ? (double) s.psum / 255.0 : (double) s.area;
       c.order = s.order;
       blob->cands.push_back (c);
     }
@@ -970,9 +985,9 @@ cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride, const uint8
     }
     /* Moments in bbox coordinates. Sums of integers: exact in doubles, so the runs'
      * closed forms equal the per-pixel sums; the posterior sum is the component's
-     * mass, accumulated pixel by pixel in raster order by both paths. */
+     * mass (an exact byte sum / 255). */
     double m00 = 0, m10 = 0, m01 = 0, m20 = 0, m02 = 0;
-    const double psum = prob ? ps.mass : 0.0;
+    const double psum = prob ? (double) ps.psum / 255.0 : 0.0;
     if (cfg.dense) {
       for (int y = 0; y < bh; y++) {
         const uint8_t *cr = blob->comp.ptr<uint8_t> (y + 1) + 1;

@@ -25,16 +25,19 @@
  *     aᵀ C a = 4ac − b² = 1 for the conic a x² + b xy + c y² + d x + e y + f = 0,
  *     solved as the generalised eigenproblem S a = λ C a (S = DᵀD), numerically
  *     stabilised as Halíř & Flusser (1998). Cost O(n) in boundary points n, one 3×3
- *     eigenproblem: ≈ 17 µs for 400 points (measured by tests/blob, this machine);
+ *     eigenproblem: ≈ 7 µs for 400 points (measured by tests/blob, a shared machine);
  *  7. circle fit: algebraic Kåsa fit (x² + y² + D x + E y + F = 0, linear LS) for a
  *     start, RANSAC over random point triples (circle through three points, inliers
- *     within max(1 px, 3 % of r)), then a geometric fit (Gauss–Newton on
- *     Σ (‖p_i − c‖ − r)² over the inliers, re-trimmed each iteration). Robust to
- *     occlusions and boundary clutter, cost O(iterations · n): ≈ 0.18 ms for 400
- *     points and 200 RANSAC iterations, ~10× the ellipse fit — the paper's "slower,
- *     more precise" option. A whole cs_blob_find() on a 240×200 mask with a r = 50
- *     disc takes ≈ 0.36 ms with the ellipse only, ≈ 0.66 ms with the circle (the
- *     morphology and components dominate the rest).
+ *     within max(1 px, 3 % of r); equal inlier counts: the smaller residual sum),
+ *     then a geometric fit (Gauss–Newton on Σ (‖p_i − c‖ − r)² over the inliers,
+ *     re-trimmed each iteration). Robust to occlusions and boundary clutter, cost
+ *     O(iterations · n): ≈ 0.08–0.11 ms for 400 points and 200 RANSAC iterations
+ *     (residuals 4 at a time with AVX2; CS_NO_AVX2 set: the scalar path, same
+ *     results), ~12× the ellipse fit — the paper's "slower, more precise" option. A
+ *     whole cs_blob_find() on a 240×200 mask with a r = 50 disc and 5 % salt and
+ *     pepper takes ≈ 0.24–0.37 ms with the ellipse only, ≈ 0.31–0.38 ms with both
+ *     fits (tests/blob); a r = 180 ball on a 1920×1080 mask, within the classifier's
+ *     box, ≈ 0.7–0.8 ms with both (its outline's 1 440 points).
  *
  * Cost. Steps 1–2 run on the mask's runs of non-zero pixels (per row, maximal
  * [x0, x1) intervals): one read of the mask skipping zero bytes 32 at a time, then

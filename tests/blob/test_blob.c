@@ -817,6 +817,42 @@ START_TEST (test_classifier_support)
 }
 END_TEST
 
+/* The circle fit's AVX2 and scalar paths (CS_NO_AVX2) give the same bits: noisy
+ * arcs and full circles, point counts not a multiple of 4, outliers. */
+START_TEST (test_circle_scalar_path)
+{
+  uint32_t seed = 4242u;
+  double *xy = malloc (sizeof (double) * 2 * 1203);
+  for (int k = 0; k < 30; k++) {
+    const int n = 3 + (int) (lcg (&seed) % 1200);
+    const double cx = lcg (&seed) % 500, cy = lcg (&seed) % 400, r = 3 + lcg (&seed) % 200;
+    const double span = (k % 3 == 0 ? 1.0 : 0.3 + (lcg (&seed) % 70) / 100.0) * 2 * M_PI;
+    for (int i = 0; i < n; i++) {
+      const double a = span * i / n;
+      const double noise = ((lcg (&seed) % 2001) / 1000.0 - 1.0) * (k % 4);
+      const int outlier = lcg (&seed) % 10 == 0;
+      xy[2 * i] = cx + (r + noise + (outlier ? r / 3 : 0)) * cos (a);
+      xy[2 * i + 1] = cy + (r + noise) * sin (a);
+    }
+    double v[2][5];
+    cs_status st[2];
+    for (int scalar = 0; scalar < 2; scalar++) {
+      if (scalar)
+        setenv ("CS_NO_AVX2", "1", 1);
+      st[scalar] = cs_fit_circle_robust (xy, n, 100, (unsigned) k, &v[scalar][0],
+          &v[scalar][1], &v[scalar][2], &v[scalar][3], &v[scalar][4]);
+      unsetenv ("CS_NO_AVX2");
+    }
+    ck_assert_int_eq (st[0], st[1]);
+    if (st[0] == CS_OK)
+      for (int j = 0; j < 5; j++)
+        ck_assert_msg (v[0][j] == v[1][j], "case %d (n %d): value %d %.17g vs %.17g", k, n,
+            j, v[0][j], v[1][j]);
+  }
+  free (xy);
+}
+END_TEST
+
 /* ---- cost of the fits (figures only; the paper: circle slower) ------------------- */
 
 static double
@@ -904,6 +940,7 @@ blob_suite (void)
   tcase_add_test (tc3, test_equal_area_tie);
   tcase_add_test (tc3, test_find_within);
   tcase_add_test (tc3, test_classifier_support);
+  tcase_add_test (tc3, test_circle_scalar_path);
   suite_add_tcase (s, tc3);
   return s;
 }
