@@ -462,12 +462,22 @@ draw_conic (const Canvas * c, double cx, double cy, double a, double b, double a
     return;
   double t = ang_deg * G_PI / 180.0, ct = cos (t), st = sin (t);
   int n = CLAMP ((int) (8 * a), 32, 4096);
+  /* (cos u, sin u) for u = 2π i / n by rotation, re-anchored every 64 steps (no
+   * trigonometry per point: at r = 180 px, 1 440 points) */
+  const double du = 2 * G_PI / n, cd = cos (du), sd = sin (du);
+  double cu = 1.0, su = 0.0;
   for (int i = 0; i < n; i++) {
-    double u = 2 * G_PI * i / n;
-    double ex = a * cos (u), ey = b * sin (u);
+    if ((i & 63) == 0) {
+      cu = cos (du * i);
+      su = sin (du * i);
+    }
+    double ex = a * cu, ey = b * su;
     int x = (int) lround (cx + ex * ct - ey * st);
     int y = (int) lround (cy + ex * st + ey * ct);
     canvas_put (c, x, y, r, g, bl);
+    const double nc = cu * cd - su * sd;
+    su = su * cd + cu * sd;
+    cu = nc;
   }
 }
 
