@@ -7,16 +7,19 @@
 //
 // Prints, each over several rounds:
 //  - scene "ball": videotestsrc pattern=ball (an orange ball on black), display=none;
-//  - scenes "clutter 5 %" / "clutter 27 %": a rendered ball with skin- and wood-like
-//    distractors (tests/common/synth), 5 % and 27 % of the pixels candidates;
+//  - two cluttered scenes: a rendered ball with skin- and wood-like
+//    distractors (tests/common/synth), 5 % and 28 % of the pixels candidates;
 //  - display=overlay against display=none (the overlay's extra cost);
+//  - per scene, the library alone on the same frames: the classifier, the blob stage
+//    within the classifier's target box and its full-frame OpenCV path (cfg.dense);
 //  - the search window: colorclassify behind windowcrop against the full frame;
 //  - streams per core: N pipelines 640×480@30 `windowcrop ! colorclassify !
 //    targetservo` in this process, the chain's CPU time per frame;
 //  - frame in (colorclassify's sink pad) → command bytes out (pantiltsink over TCP
 //    loopback), median.
 // Exit status 2 when an element is missing (the plugin is not on GST_PLUGIN_PATH_1_0),
-// 1 when a run produced no figure (no frame, target never found, no command).
+// 1 when a run produced no figure (no frame timed, target lost in most frames, the
+// two blob paths disagreeing, too few commands).
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
