@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <new>
 #include <vector>
@@ -31,18 +32,50 @@ struct Rng {
   int below (int n) { return (int) (next () % (uint64_t) n); }
 };
 
+/* ---- run-length masks ----------------------------------------------------------
+ * A binary image as, per row, its maximal runs of foreground pixels [x0, x1) in
+ * increasing x (two runs of a row never touch). row[y] .. row[y + 1] index the runs of
+ * row y. Morphology and components below work on the runs only, so their cost grows
+ * with the number of runs (the outline of the candidates), not with the image area. */
+struct Run {
+  int x0, x1;
+};
+
+struct Runs {
+  std::vector<Run> r;
+  std::vector<int> row;  /* H + 1 entries */
+};
+
+/* One row of a structuring element: offsets dx in [lo, hi] at row offset dy. */
+struct KRow {
+  int dy, lo, hi;
+};
+
+/* Per component: area, bbox, centroid and posterior mass, as
+ * cv::connectedComponentsWithStats gives them plus the mass; `order` is the raster
+ * index of the component's first pixel (the tie-break of equal areas). */
+struct CompStat {
+  long area;
+  int x0, y0, x1, y1;     /* inclusive bbox */
+  double sx, sy;          /* Σ x, Σ y */
+  double sxx, syy, sxy;   /* Σ x², Σ y², Σ xy (step 3's shape) */
+  int64_t psum;           /* Σ of the posterior bytes; mass = psum / 255 */
+  long order;
+};
+
 struct Candidate {
   int label;
   int area;
   double cx, cy;
   double mass;
+  long order;             /* raster index of the first pixel: tie-break of areas */
   double score;           /* how much it looks like one target (blob.h, step 3) */
 };
 
 /* Step 3's score of a component (blob.h): mean posterior × (aspect × fill)² ×
  * ln(1 + area), from its second moments (px², pixel extent 1/12 included). */
-double
-target_score (int area, double mass, double vxx, double vyy, double vxy)
+static double
+target_score (long area, double mass, double vxx, double vyy, double vxy)
 {
   vxx += 1.0 / 12;
   vyy += 1.0 / 12;
@@ -50,9 +83,9 @@ target_score (int area, double mass, double vxx, double vyy, double vxy)
   const double disc = std::sqrt (std::max (0.25 * tr * tr - det, 0.0));
   const double lmax = 0.5 * tr + disc, lmin = std::max (0.5 * tr - disc, 1e-12);
   const double aspect = std::sqrt (lmin / lmax);
-  const double fill = std::min (1.0, area / (4.0 * M_PI * std::sqrt (det)));
+  const double fill = std::min (1.0, (double) area / (4.0 * M_PI * std::sqrt (det)));
   const double q = aspect * fill;
-  return mass / area * q * q * std::log1p ((double) area);
+  return mass / (double) area * q * q * std::log1p ((double) area);
 }
 
 bool
@@ -78,14 +111,64 @@ circle_tol (double r)
   return std::max (1.0, 0.03 * r);
 }
 
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define CS_BLOB_AVX2 1
+#include <immintrin.h>
+/* For the points of xy (interleaved x, y), 4 at a time: e_i = |‖p_i − (a, b)‖ − r|,
+ * *count = #{e_i < tol} and lane[k] = Σ e_i over the inliers with i ≡ k (mod 4);
+ * returns how many points were done (the caller does the rest). No FMA: the
+ * products and sums are rounded as the scalar code rounds them. */
+__attribute__ ((target ("avx2,popcnt"))) static int
+residuals_avx2 (const double *xy, int n, double a, double b, double r, double tol,
+    double lane[4], int *count)
+{
+  const __m256d va = _mm256_set1_pd (a), vb = _mm256_set1_pd (b), vr = _mm256_set1_pd (r);
+  const __m256d sign = _mm256_set1_pd (-0.0), vt = _mm256_set1_pd (tol);
+  __m256d acc = _mm256_setzero_pd ();
+  int i = 0, cnt = 0;
+  for (; i + 4 <= n; i += 4) {
+    const __m256d p0 = _mm256_loadu_pd (xy + 2 * i);      /* x0 y0 x1 y1 */
+    const __m256d p1 = _mm256_loadu_pd (xy + 2 * i + 4);  /* x2 y2 x3 y3 */
+    /* x0 x2 x1 x3 / y0 y2 y1 y3, then back to point order */
+    const __m256d xs = _mm256_permute4x64_pd (_mm256_unpacklo_pd (p0, p1), 0xD8);
+    const __m256d ys = _mm256_permute4x64_pd (_mm256_unpackhi_pd (p0, p1), 0xD8);
+    const __m256d dx = _mm256_sub_pd (xs, va), dy = _mm256_sub_pd (ys, vb);
+    const __m256d d2 = _mm256_add_pd (_mm256_mul_pd (dx, dx), _mm256_mul_pd (dy, dy));
+    const __m256d e = _mm256_andnot_pd (sign, _mm256_sub_pd (_mm256_sqrt_pd (d2), vr));
+    const __m256d in = _mm256_cmp_pd (e, vt, _CMP_LT_OQ);
+    acc = _mm256_add_pd (acc, _mm256_and_pd (in, e));
+    cnt += __builtin_popcount ((unsigned) _mm256_movemask_pd (in));
+  }
+  _mm256_storeu_pd (lane, acc);
+  *count = cnt;
+  return i;
+}
+#endif
+
+bool
+cpu_has_avx2 ()
+{
+#if CS_BLOB_AVX2
+  static const bool has = __builtin_cpu_supports ("avx2");
+  return has;
+#else
+  return false;
+#endif
+}
+
+
 } // namespace
 
 struct cs_blob {
   cs_blob_config cfg;
   cs_blob_detail detail;
-  cv::Mat bin, work, labels, stats, centroids, comp;
-  std::vector<double> mass;
-  std::vector<double> mom;        /* per label: Σx², Σy², Σxy (roi coordinates) */
+  cv::Mat bin, work, labels, stats, centroids, comp;  /* comp: also the sparse path */
+  Runs ra, rb;                  /* sparse path: the mask's runs, morphology scratch */
+  std::vector<Run> s1, s2;
+  std::vector<KRow> kernel;
+  std::vector<int> parent, run_label;
+  std::vector<CompStat> cstats; /* per label, [0] unused */
   std::vector<Candidate> cands;
   std::vector<double> pts;
 };
@@ -105,6 +188,7 @@ cs_blob_config_default (cs_blob_config *cfg)
   cfg->prefer_gate = 0.0;
   cfg->ransac_iterations = 200;
   cfg->seed = 1;
+  cfg->dense = false;
 }
 
 cs_status
@@ -217,13 +301,25 @@ cs_fit_ellipse_direct (const double *xy, int n, double *cx, double *cy, double *
     return CS_ERR_NUMERIC;
   Eigen::Matrix3d S1 = Eigen::Matrix3d::Zero (), S2 = Eigen::Matrix3d::Zero (),
       S3 = Eigen::Matrix3d::Zero ();
+  /* S1 = Σ d1 d1ᵀ, S2 = Σ d1 d2ᵀ, S3 = Σ d2 d2ᵀ with d1 = (x², xy, y²), d2 = (x, y, 1),
+   * entry by entry (the same products and sums as the outer products) */
+  double a[3][3] = {}, b[3][3] = {}, c[3][3] = {};
   for (int i = 0; i < n; i++) {
     double x = (xy[2 * i] - mx) / s, y = (xy[2 * i + 1] - my) / s;
-    Eigen::Vector3d d1 (x * x, x * y, y * y), d2 (x, y, 1.0);
-    S1 += d1 * d1.transpose ();
-    S2 += d1 * d2.transpose ();
-    S3 += d2 * d2.transpose ();
+    const double d1[3] = { x * x, x * y, y * y }, d2[3] = { x, y, 1.0 };
+    for (int r = 0; r < 3; r++)
+      for (int q = 0; q < 3; q++) {
+        a[r][q] += d1[r] * d1[q];
+        b[r][q] += d1[r] * d2[q];
+        c[r][q] += d2[r] * d2[q];
+      }
   }
+  for (int r = 0; r < 3; r++)
+    for (int q = 0; q < 3; q++) {
+      S1 (r, q) = a[r][q];
+      S2 (r, q) = b[r][q];
+      S3 (r, q) = c[r][q];
+    }
   Eigen::FullPivLU<Eigen::Matrix3d> lu (S3);
   if (!lu.isInvertible ())
     return CS_ERR_NUMERIC;
@@ -337,17 +433,36 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
   double extent = std::max (maxx - minx, maxy - miny);
   double rmax = 4.0 * extent + 1.0;
 
+  /* Score of a circle: inliers within circle_tol and their summed residual (the
+   * tie-break of equal counts), 4 at a time where the CPU has AVX2: lane k sums the
+   * points i ≡ k (mod 4), then the lanes are added; the scalar path sums in the
+   * same order, so both give the same values. CS_NO_AVX2 set (any value): the
+   * scalar path (as for the classifier, colorservo/classify.h). */
+  const bool vec = cpu_has_avx2 () && !std::getenv ("CS_NO_AVX2");
   auto score = [&] (double a, double b, double rr, double *sum) {
-    double tol = circle_tol (rr);
-    int cnt = 0;
-    double acc = 0;
-    for (int i = 0; i < n; i++) {
+    const double tol = circle_tol (rr);
+    int i0 = 0, cnt = 0;
+    double lane[4] = { 0, 0, 0, 0 };
+#if CS_BLOB_AVX2
+    if (vec)
+      i0 = residuals_avx2 (xy, n, a, b, rr, tol, lane, &cnt);
+#endif
+    if (i0 == 0) {
+      for (; i0 + 4 <= n; i0 += 4)
+        for (int k = 0; k < 4; k++) {
+          const int i = i0 + k;
+          double dx = xy[2 * i] - a, dy = xy[2 * i + 1] - b;
+          const double e = std::fabs (std::sqrt (dx * dx + dy * dy) - rr);
+          cnt += e < tol;
+          lane[k] += e < tol ? e : 0.0;
+        }
+    }
+    double acc = (lane[0] + lane[1]) + (lane[2] + lane[3]);
+    for (int i = i0; i < n; i++) {
       double dx = xy[2 * i] - a, dy = xy[2 * i + 1] - b;
-      double e = std::fabs (std::sqrt (dx * dx + dy * dy) - rr);
-      if (e < tol) {
-        cnt++;
-        acc += e;
-      }
+      const double e = std::fabs (std::sqrt (dx * dx + dy * dy) - rr);
+      cnt += e < tol;
+      acc += e < tol ? e : 0.0;
     }
     *sum = acc;
     return cnt;
@@ -373,7 +488,7 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
     if (!circle_through (xy[2 * i], xy[2 * i + 1], xy[2 * j], xy[2 * j + 1], xy[2 * k],
             xy[2 * k + 1], &a, &b, &rr) || rr > rmax || rr < 0.5)
       continue;
-    double sum;
+    double sum = 0;
     int cnt = score (a, b, rr, &sum);
     if (cnt > bcnt || (cnt == bcnt && sum < bsum)) {
       bcnt = cnt;
@@ -392,8 +507,9 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
   double ssq = 0;
   for (int iter = 0; iter < 20; iter++) {
     double tol = circle_tol (rr);
-    Eigen::Matrix3d JtJ = Eigen::Matrix3d::Zero ();
-    Eigen::Vector3d Jtr = Eigen::Vector3d::Zero ();
+    /* JᵀJ and Jᵀr entry by entry (the products J_j·J_k and their sums in point
+     * order, as the 3×3 outer products would give them) */
+    double j00 = 0, j01 = 0, j02 = 0, j11 = 0, j12 = 0, j22 = 0, r0 = 0, r1 = 0, r2 = 0;
     inl = 0;
     ssq = 0;
     for (int i = 0; i < n; i++) {
@@ -402,12 +518,22 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
       double e = d - rr;
       if (std::fabs (e) >= tol || d < 1e-9)
         continue;
-      Eigen::Vector3d J (-dx / d, -dy / d, -1.0);
-      JtJ += J * J.transpose ();
-      Jtr += J * e;
+      const double J0 = -dx / d, J1 = -dy / d, J2 = -1.0;
+      j00 += J0 * J0;
+      j01 += J0 * J1;
+      j02 += J0 * J2;
+      j11 += J1 * J1;
+      j12 += J1 * J2;
+      j22 += J2 * J2;
+      r0 += J0 * e;
+      r1 += J1 * e;
+      r2 += J2 * e;
       ssq += e * e;
       inl++;
     }
+    Eigen::Matrix3d JtJ;
+    JtJ << j00, j01, j02, j01, j11, j12, j02, j12, j22;
+    const Eigen::Vector3d Jtr (r0, r1, r2);
     if (inl < 3)
       return CS_ERR_NUMERIC;
     Eigen::Vector3d step = JtJ.ldlt ().solve (-Jtr);
@@ -431,88 +557,415 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
   return CS_OK;
 }
 
+} // extern "C"
+
+namespace {
+
+inline bool
+has_zero_byte (uint64_t v)
+{
+  return ((v - 0x0101010101010101ULL) & ~v & 0x8080808080808080ULL) != 0;
+}
+
+/* The runs of the non-zero bytes of a W×H mask (row pitch stride) inside sup (the
+ * rest is taken as zero and not read). Zero bytes are skipped 32 at a time,
+ * foreground 8 at a time. */
+void
+runs_from_mask (const uint8_t *mask, int stride, int H, cs_rect sup, Runs &out)
+{
+  out.r.clear ();
+  out.row.resize ((size_t) H + 1);
+  const int xe = sup.x + sup.width;
+  for (int y = 0; y < H; y++) {
+    out.row[y] = (int) out.r.size ();
+    if (y < sup.y || y >= sup.y + sup.height)
+      continue;
+    const uint8_t *m = mask + (size_t) y * stride;
+    int x = sup.x;
+    while (x < xe) {
+      while (x + 32 <= xe) {
+        uint64_t a, b, c, d;
+        std::memcpy (&a, m + x, 8);
+        std::memcpy (&b, m + x + 8, 8);
+        std::memcpy (&c, m + x + 16, 8);
+        std::memcpy (&d, m + x + 24, 8);
+        if (a | b | c | d)
+          break;
+        x += 32;
+      }
+      while (x < xe && !m[x])
+        x++;
+      if (x >= xe)
+        break;
+      const int x0 = x;
+      while (x + 8 <= xe) {
+        uint64_t v;
+        std::memcpy (&v, m + x, 8);
+        if (has_zero_byte (v))
+          break;
+        x += 8;
+      }
+      while (x < xe && m[x])
+        x++;
+      out.r.push_back (Run { x0, x });
+    }
+  }
+  out.row[H] = (int) out.r.size ();
+}
+
+/* The rows of cv::getStructuringElement (MORPH_ELLIPSE, 2r+1): each row of that
+ * element is one interval (empty rows are left out). */
+void
+disc_rows (int r, std::vector<KRow> &k)
+{
+  k.clear ();
+  cv::Mat e = cv::getStructuringElement (cv::MORPH_ELLIPSE, cv::Size (2 * r + 1, 2 * r + 1));
+  for (int i = 0; i < e.rows; i++) {
+    const uint8_t *p = e.ptr<uint8_t> (i);
+    int lo = -1, hi = -1;
+    for (int j = 0; j < e.cols; j++)
+      if (p[j]) {
+        if (lo < 0)
+          lo = j;
+        hi = j;
+      }
+    if (lo >= 0)
+      k.push_back (KRow { i - r, lo - r, hi - r });
+  }
+}
+
+/* Erosion as cv::erode with its default border (outside the image counts as
+ * foreground): x is kept in row y iff for every element row (dy, lo, hi) with y + dy
+ * inside the image, [x + lo, x + hi] ∩ [0, W) lies in one run of row y + dy. */
+void
+erode_runs (const Runs &in, const std::vector<KRow> &k, int W, int H, Runs &out,
+    std::vector<Run> &a, std::vector<Run> &b)
+{
+  out.r.clear ();
+  out.row.resize ((size_t) H + 1);
+  for (int y = 0; y < H; y++) {
+    out.row[y] = (int) out.r.size ();
+    bool empty = false, first = true;
+    for (const KRow &kr : k) {
+      const int yy = y + kr.dy;
+      if (yy < 0 || yy >= H)
+        continue;
+      if (in.row[yy] == in.row[yy + 1]) {
+        empty = true;
+        break;
+      }
+    }
+    if (empty)
+      continue;
+    for (const KRow &kr : k) {
+      const int yy = y + kr.dy;
+      if (yy < 0 || yy >= H)
+        continue;
+      /* the row's runs eroded horizontally */
+      b.clear ();
+      for (int i = in.row[yy]; i < in.row[yy + 1]; i++) {
+        const Run &q = in.r[i];
+        const int x0 = q.x0 == 0 ? 0 : q.x0 - kr.lo;
+        const int x1 = q.x1 == W ? W : q.x1 - kr.hi;
+        if (x0 < x1)
+          b.push_back (Run { x0, x1 });
+      }
+      if (first) {
+        a.swap (b);
+        first = false;
+      } else {
+        /* a ∩= b */
+        std::vector<Run> &c = out.r;  /* scratch at the end of out */
+        const size_t base = c.size ();
+        size_t i = 0, j = 0;
+        while (i < a.size () && j < b.size ()) {
+          const int lo = std::max (a[i].x0, b[j].x0), hi = std::min (a[i].x1, b[j].x1);
+          if (lo < hi)
+            c.push_back (Run { lo, hi });
+          if (a[i].x1 < b[j].x1)
+            i++;
+          else
+            j++;
+        }
+        a.assign (c.begin () + (std::ptrdiff_t) base, c.end ());
+        c.resize (base);
+      }
+      if (a.empty ())
+        break;
+    }
+    out.r.insert (out.r.end (), a.begin (), a.end ());
+  }
+  out.row[H] = (int) out.r.size ();
+}
+
+/* Dilation as cv::dilate with its default border (outside is background): x is in
+ * row y iff some element row (dy, lo, hi) has a foreground pixel of row y + dy in
+ * [x + lo, x + hi]. */
+void
+dilate_runs (const Runs &in, const std::vector<KRow> &k, int W, int H, Runs &out,
+    std::vector<Run> &a)
+{
+  out.r.clear ();
+  out.row.resize ((size_t) H + 1);
+  for (int y = 0; y < H; y++) {
+    out.row[y] = (int) out.r.size ();
+    a.clear ();
+    for (const KRow &kr : k) {
+      const int yy = y + kr.dy;
+      if (yy < 0 || yy >= H)
+        continue;
+      for (int i = in.row[yy]; i < in.row[yy + 1]; i++) {
+        const Run &q = in.r[i];
+        a.push_back (Run { std::max (0, q.x0 - kr.hi), std::min (W, q.x1 - kr.lo) });
+      }
+    }
+    if (a.empty ())
+      continue;
+    std::sort (a.begin (), a.end (), [] (const Run &p, const Run &q) { return p.x0 < q.x0; });
+    Run cur = a[0];
+    for (size_t i = 1; i < a.size (); i++) {
+      if (a[i].x0 <= cur.x1) {
+        cur.x1 = std::max (cur.x1, a[i].x1);
+      } else {
+        out.r.push_back (cur);
+        cur = a[i];
+      }
+    }
+    out.r.push_back (cur);
+  }
+  out.row[H] = (int) out.r.size ();
+}
+
+int
+uf_find (std::vector<int> &parent, int i)
+{
+  while (parent[i] != i) {
+    parent[i] = parent[parent[i]];
+    i = parent[i];
+  }
+  return i;
+}
+
+} // namespace
+
+/* 1–2 on runs: morphology, 8-connected components and their statistics. The labels
+ * are 1.. in raster order of the components' first pixels; run_label[i] is the label
+ * of run i of blob->ra (the final runs). */
+static void
+components_sparse (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
+    int W, int H, cs_rect sup)
+{
+  const cs_blob_config &cfg = blob->cfg;
+  runs_from_mask (mask, stride, H, sup, blob->ra);
+  if (cfg.open_radius > 0 && !blob->ra.r.empty ()) {
+    disc_rows (cfg.open_radius, blob->kernel);
+    erode_runs (blob->ra, blob->kernel, W, H, blob->rb, blob->s1, blob->s2);
+    dilate_runs (blob->rb, blob->kernel, W, H, blob->ra, blob->s1);
+  }
+  if (cfg.close_radius > 0 && !blob->ra.r.empty ()) {
+    disc_rows (cfg.close_radius, blob->kernel);
+    dilate_runs (blob->ra, blob->kernel, W, H, blob->rb, blob->s1);
+    erode_runs (blob->rb, blob->kernel, W, H, blob->ra, blob->s1, blob->s2);
+  }
+  const Runs &R = blob->ra;
+  const int n = (int) R.r.size ();
+  std::vector<int> &parent = blob->parent;
+  parent.resize (n);
+  for (int i = 0; i < n; i++)
+    parent[i] = i;
+  for (int y = 1; y < H; y++) {
+    int j = R.row[y - 1];
+    const int je = R.row[y];
+    for (int i = R.row[y]; i < R.row[y + 1]; i++) {
+      const Run &q = R.r[i];
+      /* 8-connected: previous-row run [c, d) touches [a, b) iff c <= b and a <= d */
+      while (j < je && R.r[j].x1 < q.x0)
+        j++;
+      for (int k = j; k < je && R.r[k].x0 <= q.x1; k++) {
+        int ra = uf_find (parent, i), rb = uf_find (parent, k);
+        if (ra != rb) {
+          if (ra < rb)
+            parent[rb] = ra;
+          else
+            parent[ra] = rb;
+        }
+      }
+    }
+  }
+  std::vector<int> &lab = blob->run_label;
+  lab.assign (n, 0);
+  std::vector<CompStat> &cs = blob->cstats;
+  cs.assign (1, CompStat ());  /* label 0: background */
+  for (int y = 0; y < H; y++) {
+    const uint8_t *p = prob ? prob + (size_t) y * stride : nullptr;
+    for (int i = R.row[y]; i < R.row[y + 1]; i++) {
+      const int root = uf_find (parent, i);
+      int L = lab[root];
+      if (L == 0) {
+        L = lab[root] = (int) cs.size ();
+        CompStat c;
+        c.area = 0;
+        c.x0 = R.r[i].x0;
+        c.x1 = R.r[i].x1 - 1;
+        c.y0 = c.y1 = y;
+        c.sx = c.sy = 0;
+        c.sxx = c.syy = c.sxy = 0;
+        c.psum = 0;
+        c.order = (long) y * W + R.r[i].x0;
+        cs.push_back (c);
+      }
+      lab[i] = L;
+      CompStat &c = cs[L];
+      const Run &q = R.r[i];
+      const long len = q.x1 - q.x0;
+      c.area += len;
+      c.x0 = std::min (c.x0, q.x0);
+      c.x1 = std::max (c.x1, q.x1 - 1);
+      c.y1 = y;
+      const double rx = (double) (((long) q.x0 + q.x1 - 1) * len / 2);
+      c.sx += rx;
+      c.sy += (double) ((long) y * len);
+      /* Σ x² over [x0, x1): S(x1 − 1) − S(x0 − 1), S(k) = k(k+1)(2k+1)/6 */
+      const long a = q.x0 - 1, b = q.x1 - 1;
+      c.sxx += (double) (b * (b + 1) * (2 * b + 1) / 6 - a * (a + 1) * (2 * a + 1) / 6);
+      c.syy += (double) ((long) y * y * len);
+      c.sxy += (double) y * rx;
+      if (p) {
+        int64_t acc = 0;
+        for (int x = q.x0; x < q.x1; x++)
+          acc += p[x];
+        c.psum += acc;
+      }
+    }
+  }
+}
+
+/* The same with OpenCV over the whole roi (the reference path, cfg.dense). */
+static void
+components_dense (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
+    int W, int H, cs_rect sup)
+{
+  const cs_blob_config &cfg = blob->cfg;
+  blob->bin.create (H, W, CV_8UC1);
+  blob->bin.setTo (0);
+  for (int y = sup.y; y < sup.y + sup.height; y++) {
+    const uint8_t *src = mask + (size_t) y * stride;
+    uint8_t *dst = blob->bin.ptr<uint8_t> (y);
+    for (int x = sup.x; x < sup.x + sup.width; x++)
+      dst[x] = src[x] ? 255 : 0;
+  }
+  if (cfg.open_radius > 0) {
+    cv::Mat k = cv::getStructuringElement (cv::MORPH_ELLIPSE,
+        cv::Size (2 * cfg.open_radius + 1, 2 * cfg.open_radius + 1));
+    cv::morphologyEx (blob->bin, blob->work, cv::MORPH_OPEN, k);
+    std::swap (blob->bin, blob->work);
+  }
+  if (cfg.close_radius > 0) {
+    cv::Mat k = cv::getStructuringElement (cv::MORPH_ELLIPSE,
+        cv::Size (2 * cfg.close_radius + 1, 2 * cfg.close_radius + 1));
+    cv::morphologyEx (blob->bin, blob->work, cv::MORPH_CLOSE, k);
+    std::swap (blob->bin, blob->work);
+  }
+  int nl = cv::connectedComponentsWithStats (blob->bin, blob->labels, blob->stats,
+      blob->centroids, 8, CV_32S);
+  std::vector<CompStat> &cs = blob->cstats;
+  cs.assign (nl, CompStat ());
+  for (int l = 1; l < nl; l++) {
+    CompStat &c = cs[l];
+    c.area = blob->stats.at<int> (l, cv::CC_STAT_AREA);
+    c.x0 = blob->stats.at<int> (l, cv::CC_STAT_LEFT);
+    c.y0 = blob->stats.at<int> (l, cv::CC_STAT_TOP);
+    c.x1 = c.x0 + blob->stats.at<int> (l, cv::CC_STAT_WIDTH) - 1;
+    c.y1 = c.y0 + blob->stats.at<int> (l, cv::CC_STAT_HEIGHT) - 1;
+    c.sx = blob->centroids.at<double> (l, 0) * c.area;
+    c.sy = blob->centroids.at<double> (l, 1) * c.area;
+    c.psum = 0;
+    c.sxx = c.syy = c.sxy = 0;
+    c.order = -1;
+  }
+  for (int y = 0; y < H; y++) {
+    const int *lab = blob->labels.ptr<int> (y);
+    const uint8_t *p = prob ? prob + (size_t) y * stride : nullptr;
+    for (int x = 0; x < W; x++) {
+      const int l = lab[x];
+      if (l <= 0)
+        continue;
+      if (cs[l].order < 0)
+        cs[l].order = (long) y * W + x;
+      cs[l].sxx += (double) x * x;
+      cs[l].syy += (double) y * y;
+      cs[l].sxy += (double) x * y;
+      if (p)
+        cs[l].psum += p[x];
+    }
+  }
+}
+
+extern "C" {
+
 cs_status
 cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
     cs_rect roi, int frame_w, int frame_h, const double *prefer_xy, cs_target *out)
+{
+  return cs_blob_find_within (blob, mask, stride, prob, roi, roi, frame_w, frame_h,
+      prefer_xy, out);
+}
+
+cs_status
+cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
+    cs_rect roi, cs_rect support, int frame_w, int frame_h, const double *prefer_xy,
+    cs_target *out)
 {
   if (!blob || !mask || !out)
     return CS_ERR_ARG;
   *out = cs_target_lost ();
   blob->detail = cs_blob_detail ();
-  blob->cands.clear ();
   if (frame_w <= 0 || frame_h <= 0 || roi.width <= 0 || roi.height <= 0 || roi.x < 0 ||
       roi.y < 0 || roi.x > frame_w - roi.width || roi.y > frame_h - roi.height ||
       stride < roi.width)
     return CS_ERR_ARG;
   if (prefer_xy && (!std::isfinite (prefer_xy[0]) || !std::isfinite (prefer_xy[1])))
     return CS_ERR_ARG;
+  if (support.width < 0 || support.height < 0)
+    return CS_ERR_ARG;
   const cs_blob_config &cfg = blob->cfg;
   const int W = roi.width, H = roi.height;
+  /* the support in mask coordinates, clipped to the roi */
+  cs_rect sup = { support.x - roi.x, support.y - roi.y, support.width, support.height };
+  sup = cs_rect_clip (sup, W, H);
+  if (sup.width <= 0 || sup.height <= 0)
+    return CS_OK;
 
   try {
-    /* 1. Binarise, open (erode, dilate), close (dilate, erode). */
-    blob->bin.create (H, W, CV_8UC1);
-    for (int y = 0; y < H; y++) {
-      const uint8_t *src = mask + (size_t) y * stride;
-      uint8_t *dst = blob->bin.ptr<uint8_t> (y);
-      for (int x = 0; x < W; x++)
-        dst[x] = src[x] ? 255 : 0;
-    }
-    if (cfg.open_radius > 0) {
-      cv::Mat k = cv::getStructuringElement (cv::MORPH_ELLIPSE,
-          cv::Size (2 * cfg.open_radius + 1, 2 * cfg.open_radius + 1));
-      cv::morphologyEx (blob->bin, blob->work, cv::MORPH_OPEN, k);
-      std::swap (blob->bin, blob->work);
-    }
-    if (cfg.close_radius > 0) {
-      cv::Mat k = cv::getStructuringElement (cv::MORPH_ELLIPSE,
-          cv::Size (2 * cfg.close_radius + 1, 2 * cfg.close_radius + 1));
-      cv::morphologyEx (blob->bin, blob->work, cv::MORPH_CLOSE, k);
-      std::swap (blob->bin, blob->work);
-    }
-
-    /* 2. Components. */
-    int nl = cv::connectedComponentsWithStats (blob->bin, blob->labels, blob->stats,
-        blob->centroids, 8, CV_32S);
-    blob->mass.assign (nl, 0.0);
-    blob->mom.assign ((size_t) nl * 3, 0.0);
-    for (int y = 0; y < H; y++) {
-      const int *lab = blob->labels.ptr<int> (y);
-      const uint8_t *p = prob ? prob + (size_t) y * stride : nullptr;
-      for (int x = 0; x < W; x++)
-        if (lab[x] > 0) {
-          if (p)
-            blob->mass[lab[x]] += p[x] / 255.0;
-          double *m = &blob->mom[(size_t) lab[x] * 3];
-          m[0] += (double) x * x;
-          m[1] += (double) y * y;
-          m[2] += (double) x * y;
-        }
-    }
+    /* 1–2. Morphology, components. */
+    if (cfg.dense)
+      components_dense (blob, mask, stride, prob, W, H, sup);
+    else
+      components_sparse (blob, mask, stride, prob, W, H, sup);
+    const std::vector<CompStat> &cs = blob->cstats;
     blob->cands.clear ();
-    for (int l = 1; l < nl; l++) {
-      int area = blob->stats.at<int> (l, cv::CC_STAT_AREA);
-      if (area < cfg.min_area)
+    for (int l = 1; l < (int) cs.size (); l++) {
+      const CompStat &s = cs[l];
+      if (s.area < cfg.min_area)
         continue;
       Candidate c;
       c.label = l;
-      c.area = area;
-      c.cx = blob->centroids.at<double> (l, 0) + roi.x;
-      c.cy = blob->centroids.at<double> (l, 1) + roi.y;
-      c.mass = prob ? blob->mass[l] : (double) area;
+      c.area = (int) s.area;
+      c.cx = s.sx / (double) s.area + roi.x;
+      c.cy = s.sy / (double) s.area + roi.y;
+      c.mass = prob ? (double) s.psum / 255.0 : (double) s.area;
+      c.order = s.order;
       {
-        const double mx = blob->centroids.at<double> (l, 0);
-        const double my = blob->centroids.at<double> (l, 1);
-        const double *m = &blob->mom[(size_t) l * 3];
-        c.score = target_score (area, c.mass, m[0] / area - mx * mx, m[1] / area - my * my,
-            m[2] / area - mx * my);
+        const double n = (double) s.area, mx = s.sx / n, my = s.sy / n;
+        c.score = target_score (s.area, c.mass, s.sxx / n - mx * mx, s.syy / n - my * my,
+            s.sxy / n - mx * my);
       }
       blob->cands.push_back (c);
     }
     blob->detail.n_components = (int) blob->cands.size ();
     std::sort (blob->cands.begin (), blob->cands.end (),
         [] (const Candidate &p, const Candidate &q) {
-          return p.area != q.area ? p.area > q.area : p.label < q.label;
+          return p.area != q.area ? p.area > q.area : p.order < q.order;
         });
     if ((int) blob->cands.size () > cfg.max_components)
       blob->cands.resize (cfg.max_components);
@@ -540,32 +993,70 @@ cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *pro
     if (!pick)
       return CS_OK;
 
-    /* 4. Moments over the component's pixels. */
+    /* 4. The component in its bbox padded by one background pixel (comp), then its
+     * moments over those pixels. */
     const int L = pick->label;
-    const int bx = blob->stats.at<int> (L, cv::CC_STAT_LEFT);
-    const int by = blob->stats.at<int> (L, cv::CC_STAT_TOP);
-    const int bw = blob->stats.at<int> (L, cv::CC_STAT_WIDTH);
-    const int bh = blob->stats.at<int> (L, cv::CC_STAT_HEIGHT);
-    double m00 = 0, m10 = 0, m01 = 0, m20 = 0, m02 = 0, psum = 0;
-    /* comp: the component in its bbox padded by one background pixel. */
+    const CompStat &ps = cs[L];
+    const int bx = ps.x0, by = ps.y0, bw = ps.x1 - ps.x0 + 1, bh = ps.y1 - ps.y0 + 1;
     blob->comp.create (bh + 2, bw + 2, CV_8UC1);
     blob->comp.setTo (0);
-    for (int y = 0; y < bh; y++) {
-      const int *lab = blob->labels.ptr<int> (by + y) + bx;
-      const uint8_t *p = prob ? prob + (size_t) (by + y) * stride + bx : nullptr;
-      uint8_t *cr = blob->comp.ptr<uint8_t> (y + 1) + 1;
-      for (int x = 0; x < bw; x++) {
-        if (lab[x] != L)
-          continue;
-        cr[x] = 255;
-        m00 += 1;
-        m10 += x;
-        m01 += y;
-        m20 += (double) x * x;
-        m02 += (double) y * y;
-        if (p)
-          psum += p[x] / 255.0;
+    if (cfg.dense) {
+      for (int y = 0; y < bh; y++) {
+        const int *lab = blob->labels.ptr<int> (by + y) + bx;
+        uint8_t *cr = blob->comp.ptr<uint8_t> (y + 1) + 1;
+        for (int x = 0; x < bw; x++)
+          if (lab[x] == L)
+            cr[x] = 255;
       }
+    } else {
+      const Runs &R = blob->ra;
+      for (int y = by; y <= ps.y1; y++) {
+        uint8_t *cr = blob->comp.ptr<uint8_t> (y - by + 1) + 1 - bx;
+        for (int i = R.row[y]; i < R.row[y + 1]; i++)
+          if (blob->run_label[i] == L)
+            std::memset (cr + R.r[i].x0, 255, (size_t) (R.r[i].x1 - R.r[i].x0));
+      }
+    }
+    /* Moments in bbox coordinates. Sums of integers: exact in doubles, so the runs'
+     * closed forms equal the per-pixel sums; the posterior sum is the component's
+     * mass (an exact byte sum / 255). */
+    double m00 = 0, m10 = 0, m01 = 0, m20 = 0, m02 = 0;
+    const double psum = prob ? (double) ps.psum / 255.0 : 0.0;
+    if (cfg.dense) {
+      for (int y = 0; y < bh; y++) {
+        const uint8_t *cr = blob->comp.ptr<uint8_t> (y + 1) + 1;
+        for (int x = 0; x < bw; x++) {
+          if (!cr[x])
+            continue;
+          m00 += 1;
+          m10 += x;
+          m01 += y;
+          m20 += (double) x * x;
+          m02 += (double) y * y;
+        }
+      }
+    } else {
+      const Runs &R = blob->ra;
+      int64_t s0 = 0, s1 = 0, s2 = 0, t1 = 0, t2 = 0;
+      for (int y = by; y <= ps.y1; y++)
+        for (int i = R.row[y]; i < R.row[y + 1]; i++) {
+          if (blob->run_label[i] != L)
+            continue;
+          /* x = a .. b − 1 relative to bx: Σx = (a + b − 1)·n/2, Σx² = S(b − 1) − S(a − 1)
+           * with S(k) = k(k + 1)(2k + 1)/6 */
+          const int64_t a = R.r[i].x0 - bx, b = R.r[i].x1 - bx, n = b - a, yy = y - by;
+          auto sq = [] (int64_t k) { return k * (k + 1) * (2 * k + 1) / 6; };
+          s0 += n;
+          s1 += (a + b - 1) * n / 2;
+          s2 += sq (b - 1) - sq (a - 1);
+          t1 += yy * n;
+          t2 += yy * yy * n;
+        }
+      m00 = (double) s0;
+      m10 = (double) s1;
+      m20 = (double) s2;
+      m01 = (double) t1;
+      m02 = (double) t2;
     }
     double mxl = m10 / m00, myl = m01 / m00;
     double varx = std::max (0.0, m20 / m00 - mxl * mxl);
@@ -681,6 +1172,7 @@ cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *pro
   }
   return CS_OK;
 }
+
 
 cs_status
 cs_blob_random_patch (const cs_target *t, unsigned seed, int patch_w, cs_rect *out)

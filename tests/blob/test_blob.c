@@ -10,8 +10,12 @@
 #include <time.h>
 
 #include "colorservo/blob.h"
+#include "colorservo/classify.h"
+#include "colorservo/colour.h"
+#include "colorservo/model.h"
 
 #define W 240
+#define MIN(a, b) ((a) < (b) ? (a) : (b))
 #define H 200
 
 static uint32_t
@@ -519,6 +523,376 @@ START_TEST (test_random_patch)
 }
 END_TEST
 
+/* ---- run-length path against the full-frame OpenCV path (cfg.dense) ------------- */
+
+static int
+same_double (double a, double b)
+{
+  return (isnan (a) && isnan (b)) || a == b;
+}
+
+/* Every field of the target and of the detail is identical (bit for bit: both paths
+ * sum the same integers and the same posterior values in the same order). */
+static void
+assert_same_result (const cs_target *a, const cs_target *b, const cs_blob_detail *da,
+    const cs_blob_detail *db, int k)
+{
+  ck_assert_msg (a->lost == b->lost, "case %d: lost %d vs %d", k, a->lost, b->lost);
+  const double ta[] = { a->cx, a->cy, a->major, a->minor, a->angle, a->radius, a->area,
+    a->sigma_x, a->sigma_y, a->confidence, a->p_o };
+  const double tb[] = { b->cx, b->cy, b->major, b->minor, b->angle, b->radius, b->area,
+    b->sigma_x, b->sigma_y, b->confidence, b->p_o };
+  for (size_t i = 0; i < sizeof ta / sizeof ta[0]; i++)
+    ck_assert_msg (same_double (ta[i], tb[i]), "case %d: target field %zu: %.17g vs %.17g",
+        k, i, ta[i], tb[i]);
+  ck_assert_msg (a->bbox.x == b->bbox.x && a->bbox.y == b->bbox.y &&
+      a->bbox.width == b->bbox.width && a->bbox.height == b->bbox.height,
+      "case %d: bbox differs", k);
+  ck_assert_int_eq (a->lighting, b->lighting);
+  ck_assert_msg (da->n_components == db->n_components, "case %d: %d vs %d components", k,
+      da->n_components, db->n_components);
+  ck_assert_int_eq (da->n_boundary, db->n_boundary);
+  ck_assert (da->ellipse_ok == db->ellipse_ok && da->circle_ok == db->circle_ok);
+  const double xa[] = { da->centroid_x, da->centroid_y, da->ellipse_cx, da->ellipse_cy,
+    da->ellipse_major, da->ellipse_minor, da->ellipse_angle, da->circle_cx, da->circle_cy,
+    da->circle_r, da->circle_inlier_ratio, da->circle_rms, da->mean_posterior, da->fill };
+  const double xb[] = { db->centroid_x, db->centroid_y, db->ellipse_cx, db->ellipse_cy,
+    db->ellipse_major, db->ellipse_minor, db->ellipse_angle, db->circle_cx, db->circle_cy,
+    db->circle_r, db->circle_inlier_ratio, db->circle_rms, db->mean_posterior, db->fill };
+  for (size_t i = 0; i < sizeof xa / sizeof xa[0]; i++)
+    ck_assert_msg (same_double (xa[i], xb[i]), "case %d: detail field %zu: %.17g vs %.17g",
+        k, i, xa[i], xb[i]);
+}
+
+/* Random masks: discs and rectangles (some across the roi's border), salt and pepper
+ * from sparse to half the pixels, stripes and checkerboards (diagonal 8-neighbours),
+ * all-foreground rows and columns at the border; morphology radii 0..3, with and
+ * without posterior and predicted point, in a roi of a larger frame with padding. */
+START_TEST (test_sparse_equals_dense)
+{
+  const int FW = 320, FH = 260, PAD = 7;
+  uint8_t *m = malloc ((size_t) (FW + PAD) * FH), *p = malloc ((size_t) (FW + PAD) * FH);
+  uint32_t seed = 12345u + 977u * (uint32_t) _i;
+  int n_found = 0, n_multi = 0;
+  const int cases = 60;
+  for (int k = 0; k < cases; k++) {
+    const int stride = FW + PAD;
+    memset (m, 0, (size_t) stride * FH);
+    const int kind = (int) (lcg (&seed) % 6);
+    const int rw = 40 + (int) (lcg (&seed) % (FW - 40)), rh = 30 + (int) (lcg (&seed) % (FH - 30));
+    const cs_rect roi = { (int) (lcg (&seed) % (FW - rw + 1)), (int) (lcg (&seed) % (FH - rh + 1)),
+      rw, rh };
+    uint8_t *rm = m + (size_t) roi.y * stride + roi.x;
+    const int nd = 1 + (int) (lcg (&seed) % 6);
+    for (int d = 0; d < nd; d++) {
+      double cx = (double) (lcg (&seed) % (rw + 20)) - 10, cy = (double) (lcg (&seed) % (rh + 20)) - 10;
+      double a = 2 + lcg (&seed) % 40, b = 2 + lcg (&seed) % 40;
+      draw_ellipse (rm, stride, rw, rh, cx, cy, a, b, (double) (lcg (&seed) % 180));
+      if (lcg (&seed) % 3 == 0) {
+        int x0 = (int) (lcg (&seed) % rw), y0 = (int) (lcg (&seed) % rh);
+        int x1 = MIN (rw, x0 + 1 + (int) (lcg (&seed) % 60)), y1 = MIN (rh, y0 + 1 + (int) (lcg (&seed) % 60));
+        for (int y = y0; y < y1; y++)
+          memset (rm + (size_t) y * stride + x0, 200, (size_t) (x1 - x0));
+      }
+    }
+    if (kind == 1) {
+      salt_pepper (rm, stride, rw, rh, 0.02 + (lcg (&seed) % 100) / 200.0, seed);
+    } else if (kind == 2) {
+      for (int y = 0; y < rh; y++)
+        for (int x = 0; x < rw; x++)
+          if (((x + y) & 1) == 0 && (x / 16 + y / 16) % 3 == 0)
+            rm[(size_t) y * stride + x] = 255;
+    } else if (kind == 3) {
+      for (int y = 0; y < rh; y++)
+        for (int x = 0; x < rw; x++)
+          if (((x / 2) + (y / 3)) % 4 == 0)
+            rm[(size_t) y * stride + x] = 1;
+    } else if (kind == 4) {
+      for (int y = 0; y < rh; y++)
+        rm[(size_t) y * stride] = rm[(size_t) y * stride + rw - 1] = 255;
+      memset (rm, 255, (size_t) rw);
+      salt_pepper (rm, stride, rw, rh, 0.01, seed);
+    } else if (kind == 5) {
+      for (int y = 0; y < rh; y++)
+        memset (rm + (size_t) y * stride, 255, (size_t) rw);
+      salt_pepper (rm, stride, rw, rh, 0.1, seed);
+    }
+    /* bytes outside the roi must not be read as mask: fill the padding */
+    for (int y = 0; y < FH; y++)
+      for (int x = 0; x < stride; x++)
+        if (x < roi.x || x >= roi.x + rw || y < roi.y || y >= roi.y + rh)
+          m[(size_t) y * stride + x] = (uint8_t) (lcg (&seed) | 1);
+    for (size_t i = 0; i < (size_t) stride * FH; i++)
+      p[i] = (uint8_t) lcg (&seed);
+    const uint8_t *prob = lcg (&seed) % 2 ? p + (size_t) roi.y * stride + roi.x : NULL;
+    cs_blob_config cfg;
+    cs_blob_config_default (&cfg);
+    cfg.open_radius = (int) (lcg (&seed) % 4);
+    cfg.close_radius = (int) (lcg (&seed) % 4);
+    cfg.min_area = 1 + (int) (lcg (&seed) % 30);
+    cfg.max_components = 1 + (int) (lcg (&seed) % 20);
+    cfg.fit = (cs_blob_fit) (1 + lcg (&seed) % 3);
+    cfg.ransac_iterations = 50;
+    double pred[2] = { roi.x + (double) (lcg (&seed) % rw), roi.y + (double) (lcg (&seed) % rh) };
+    const double *prefer = lcg (&seed) % 2 ? pred : NULL;
+    cfg.prefer_gate = prefer && lcg (&seed) % 2 ? 30.0 : 0.0;
+    cs_blob *bs = NULL, *bd = NULL;
+    ck_assert_int_eq (cs_blob_create (&cfg, &bs), CS_OK);
+    cfg.dense = true;
+    ck_assert_int_eq (cs_blob_create (&cfg, &bd), CS_OK);
+    cs_target ts, td;
+    cs_blob_detail ds, dd;
+    /* twice: the second call reuses the first one's buffers */
+    for (int rep = 0; rep < 2; rep++) {
+      ck_assert_int_eq (cs_blob_find (bs, rm, stride, prob, roi, FW, FH, prefer, &ts), CS_OK);
+      ck_assert_int_eq (cs_blob_find (bd, rm, stride, prob, roi, FW, FH, prefer, &td), CS_OK);
+      cs_blob_get_detail (bs, &ds);
+      cs_blob_get_detail (bd, &dd);
+      assert_same_result (&ts, &td, &ds, &dd, k);
+    }
+    n_found += !ts.lost;
+    n_multi += ds.n_components > 1;
+    cs_blob_destroy (bs);
+    cs_blob_destroy (bd);
+  }
+  /* the cases are not all trivial */
+  ck_assert_int_ge (n_found, cases / 2);
+  ck_assert_int_ge (n_multi, cases / 4);
+  free (m);
+  free (p);
+}
+END_TEST
+
+/* Equal areas: the component whose first pixel comes first in raster order wins,
+ * on both paths (two 5×5 squares, the right one starting a row higher). */
+START_TEST (test_equal_area_tie)
+{
+  uint8_t *m = calloc (W * H, 1);
+  for (int y = 0; y < 5; y++) {
+    memset (m + (size_t) (50 + y) * W + 20, 255, 5);
+    memset (m + (size_t) (49 + y) * W + 150, 255, 5);
+  }
+  for (int dense = 0; dense < 2; dense++) {
+    cs_blob_config cfg;
+    cs_blob_config_default (&cfg);
+    cfg.open_radius = cfg.close_radius = 0;
+    cfg.min_area = 5;
+    cfg.dense = dense;
+    cs_blob *b = NULL;
+    ck_assert_int_eq (cs_blob_create (&cfg, &b), CS_OK);
+    cs_target t;
+    ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+    ck_assert (!t.lost);
+    ck_assert_int_eq (t.bbox.x, 150);
+    ck_assert_int_eq (t.bbox.y, 49);
+    cs_blob_destroy (b);
+  }
+  free (m);
+}
+END_TEST
+
+/* cs_blob_find_within: the same result as cs_blob_find on the mask with the pixels
+ * outside the support zeroed (both paths), whatever lies outside; an empty support or
+ * one outside the roi finds nothing. */
+START_TEST (test_find_within)
+{
+  const int FW = 300, FH = 220;
+  uint8_t *m = malloc ((size_t) FW * FH), *z = malloc ((size_t) FW * FH);
+  uint32_t seed = 777u;
+  for (int k = 0; k < 40; k++) {
+    memset (m, 0, (size_t) FW * FH);
+    for (int d = 0; d < 5; d++)
+      draw_ellipse (m, FW, FW, FH, lcg (&seed) % FW, lcg (&seed) % FH, 3 + lcg (&seed) % 30,
+          3 + lcg (&seed) % 30, lcg (&seed) % 180);
+    if (k % 2)
+      salt_pepper (m, FW, FW, FH, 0.05, seed);
+    const cs_rect roi = { (int) (lcg (&seed) % 40), (int) (lcg (&seed) % 30), FW - 40, FH - 30 };
+    cs_rect sup = { (int) (lcg (&seed) % FW) - 20, (int) (lcg (&seed) % FH) - 20,
+      (int) (lcg (&seed) % FW), (int) (lcg (&seed) % FH) };
+    if (k == 0)
+      sup = roi;
+    memcpy (z, m, (size_t) FW * FH);
+    for (int y = 0; y < FH; y++)
+      for (int x = 0; x < FW; x++)
+        if (x < sup.x || x >= sup.x + sup.width || y < sup.y || y >= sup.y + sup.height)
+          z[(size_t) y * FW + x] = 0;
+    const uint8_t *mm = m + (size_t) roi.y * FW + roi.x, *zz = z + (size_t) roi.y * FW + roi.x;
+    for (int dense = 0; dense < 2; dense++) {
+      cs_blob_config cfg;
+      cs_blob_config_default (&cfg);
+      cfg.ransac_iterations = 50;
+      cfg.dense = dense;
+      cs_blob *b = NULL;
+      ck_assert_int_eq (cs_blob_create (&cfg, &b), CS_OK);
+      cs_target tw, tz;
+      cs_blob_detail dw, dz;
+      ck_assert_int_eq (cs_blob_find_within (b, mm, FW, NULL, roi, sup, FW, FH, NULL, &tw),
+          CS_OK);
+      cs_blob_get_detail (b, &dw);
+      ck_assert_int_eq (cs_blob_find (b, zz, FW, NULL, roi, FW, FH, NULL, &tz), CS_OK);
+      cs_blob_get_detail (b, &dz);
+      assert_same_result (&tw, &tz, &dw, &dz, k);
+      cs_blob_destroy (b);
+    }
+  }
+  cs_blob *b = make_blob (CS_BLOB_FIT_BOTH);
+  memset (m, 255, (size_t) FW * FH);
+  cs_target t;
+  const cs_rect roi = { 0, 0, FW, FH };
+  ck_assert_int_eq (cs_blob_find_within (b, m, FW, NULL, roi, (cs_rect) { 10, 10, 0, 50 },
+          FW, FH, NULL, &t), CS_OK);
+  ck_assert (t.lost);
+  ck_assert_int_eq (cs_blob_find_within (b, m, FW, NULL, roi, (cs_rect) { FW, 0, 10, 10 },
+          FW, FH, NULL, &t), CS_OK);
+  ck_assert (t.lost);
+  ck_assert_int_eq (cs_blob_find_within (b, m, FW, NULL, roi, (cs_rect) { 0, 0, -1, 10 },
+          FW, FH, NULL, &t), CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_find_within (b, m, FW, NULL, roi, (cs_rect) { 5, 5, 50, 40 },
+          FW, FH, NULL, &t), CS_OK);
+  ck_assert (!t.lost);
+  ck_assert (t.bbox.x == 5 && t.bbox.y == 5 && t.bbox.width == 50 && t.bbox.height == 40);
+  cs_blob_destroy (b);
+  free (m);
+  free (z);
+}
+END_TEST
+
+/* The support the element passes: cs_classify_stats.target_bbox is the bounding box of
+ * the mask's non-zero pixels (tight with a mask, containing them without), and the
+ * blob stage within it gives cs_blob_find's result. An orange disc and orange
+ * speckles on grey noise, a one-condition model of that orange. */
+START_TEST (test_classifier_support)
+{
+  const int FW = 400, FH = 300;
+  uint8_t *rgb = malloc ((size_t) 3 * FW * FH), *mask = malloc ((size_t) FW * FH);
+  uint8_t *prob = malloc ((size_t) FW * FH);
+  uint32_t seed = 99u;
+  cs_model model;
+  memset (&model, 0, sizeof model);
+  model.version = CS_MODEL_VERSION;
+  model.n_e = 10;
+  model.n_conditions = 1;
+  double h[3], c;
+  ck_assert (cs_l1l2l3 (230, 110, 30, CS_ACHROMATIC_DEFAULT, h, &c));
+  cs_condition *cd = &model.cond[0];
+  for (int j = 0; j < 3; j++)
+    cd->h_n[j] = h[j];
+  cd->cov[0][0] = cd->cov[1][1] = 4e-4;
+  cd->chroma_mean = c;
+  cd->chroma_var = 1e-3;
+  cd->weight = 1.0;
+  cd->learned = true;
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&model, NULL, &cls), CS_OK);
+  cs_blob *b = make_blob (CS_BLOB_FIT_BOTH);
+  for (int k = 0; k < 12; k++) {
+    for (int i = 0; i < FW * FH; i++) {
+      uint8_t g = (uint8_t) (100 + lcg (&seed) % 20);
+      rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = g;
+    }
+    const double cx = 30 + lcg (&seed) % (FW - 60), cy = 30 + lcg (&seed) % (FH - 60);
+    for (int y = 0; y < FH; y++)
+      for (int x = 0; x < FW; x++)
+        if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= 20 * 20 ||
+            (k % 3 == 0 && lcg (&seed) % 997 == 0)) {
+          rgb[3 * (y * FW + x)] = (uint8_t) (225 + lcg (&seed) % 10);
+          rgb[3 * (y * FW + x) + 1] = (uint8_t) (105 + lcg (&seed) % 10);
+          rgb[3 * (y * FW + x) + 2] = (uint8_t) (25 + lcg (&seed) % 10);
+        }
+    const cs_image img = { rgb, FW, FH, 3 * FW, CS_PIX_RGB };
+    const cs_rect roi = k % 2 ? (cs_rect) { 0, 0, FW, FH } : (cs_rect) { 20, 10, FW - 60, FH - 30 };
+    cs_classify_stats st;
+    ck_assert_int_eq (cs_classifier_run (cls, &img, roi, prob, mask, NULL, FW, &st), CS_OK);
+    int x0 = FW, y0 = FH, x1 = -1, y1 = -1;
+    for (int y = roi.y; y < roi.y + roi.height; y++)
+      for (int x = roi.x; x < roi.x + roi.width; x++)
+        if (mask[y * FW + x]) {
+          x0 = MIN (x0, x);
+          x1 = x > x1 ? x : x1;
+          y0 = MIN (y0, y);
+          y1 = y;
+        }
+    ck_assert_int_gt (st.n_target, 0);
+    ck_assert_int_eq (st.target_bbox.x, x0);
+    ck_assert_int_eq (st.target_bbox.y, y0);
+    ck_assert_int_eq (st.target_bbox.width, x1 - x0 + 1);
+    ck_assert_int_eq (st.target_bbox.height, y1 - y0 + 1);
+    const uint8_t *mm = mask + (size_t) roi.y * FW + roi.x, *pp = prob + (size_t) roi.y * FW + roi.x;
+    cs_target tw, tf;
+    cs_blob_detail dw, df;
+    ck_assert_int_eq (cs_blob_find_within (b, mm, FW, pp, roi, st.target_bbox, FW, FH, NULL,
+            &tw), CS_OK);
+    cs_blob_get_detail (b, &dw);
+    ck_assert_int_eq (cs_blob_find (b, mm, FW, pp, roi, FW, FH, NULL, &tf), CS_OK);
+    cs_blob_get_detail (b, &df);
+    assert_same_result (&tw, &tf, &dw, &df, k);
+    ck_assert (!tf.lost);
+    /* without a mask the box still holds every target pixel */
+    cs_classify_stats s2;
+    cs_classifier_reset (cls);
+    ck_assert_int_eq (cs_classifier_run (cls, &img, roi, NULL, NULL, NULL, FW, &s2), CS_OK);
+    cs_classifier_reset (cls);
+    cs_classify_stats s3;
+    ck_assert_int_eq (cs_classifier_run (cls, &img, roi, NULL, mask, NULL, FW, &s3), CS_OK);
+    ck_assert_int_eq (s2.n_target, s3.n_target);
+    ck_assert_int_le (s2.target_bbox.x, s3.target_bbox.x);
+    ck_assert_int_ge (s2.target_bbox.x + s2.target_bbox.width,
+        s3.target_bbox.x + s3.target_bbox.width);
+    ck_assert_int_eq (s2.target_bbox.y, s3.target_bbox.y);
+    ck_assert_int_eq (s2.target_bbox.height, s3.target_bbox.height);
+  }
+  /* no target: an empty box */
+  memset (rgb, 110, (size_t) 3 * FW * FH);
+  const cs_image grey = { rgb, FW, FH, 3 * FW, CS_PIX_RGB };
+  cs_classify_stats st;
+  ck_assert_int_eq (cs_classifier_run (cls, &grey, (cs_rect) { 0, 0, FW, FH }, prob, mask,
+          NULL, FW, &st), CS_OK);
+  ck_assert_int_eq (st.n_target, 0);
+  ck_assert (st.target_bbox.width == 0 && st.target_bbox.height == 0);
+  cs_blob_destroy (b);
+  cs_classifier_destroy (cls);
+  free (rgb);
+  free (mask);
+  free (prob);
+}
+END_TEST
+
+/* The circle fit's AVX2 and scalar paths (CS_NO_AVX2) give the same bits: noisy
+ * arcs and full circles, point counts not a multiple of 4, outliers. */
+START_TEST (test_circle_scalar_path)
+{
+  uint32_t seed = 4242u;
+  double *xy = malloc (sizeof (double) * 2 * 1203);
+  for (int k = 0; k < 30; k++) {
+    const int n = 3 + (int) (lcg (&seed) % 1200);
+    const double cx = lcg (&seed) % 500, cy = lcg (&seed) % 400, r = 3 + lcg (&seed) % 200;
+    const double span = (k % 3 == 0 ? 1.0 : 0.3 + (lcg (&seed) % 70) / 100.0) * 2 * M_PI;
+    for (int i = 0; i < n; i++) {
+      const double a = span * i / n;
+      const double noise = ((lcg (&seed) % 2001) / 1000.0 - 1.0) * (k % 4);
+      const int outlier = lcg (&seed) % 10 == 0;
+      xy[2 * i] = cx + (r + noise + (outlier ? r / 3 : 0)) * cos (a);
+      xy[2 * i + 1] = cy + (r + noise) * sin (a);
+    }
+    double v[2][5];
+    cs_status st[2];
+    for (int scalar = 0; scalar < 2; scalar++) {
+      if (scalar)
+        setenv ("CS_NO_AVX2", "1", 1);
+      st[scalar] = cs_fit_circle_robust (xy, n, 100, (unsigned) k, &v[scalar][0],
+          &v[scalar][1], &v[scalar][2], &v[scalar][3], &v[scalar][4]);
+      unsetenv ("CS_NO_AVX2");
+    }
+    ck_assert_int_eq (st[0], st[1]);
+    if (st[0] == CS_OK)
+      for (int j = 0; j < 5; j++)
+        ck_assert_msg (v[0][j] == v[1][j], "case %d (n %d): value %d %.17g vs %.17g", k, n,
+            j, v[0][j], v[1][j]);
+  }
+  free (xy);
+}
+END_TEST
+
 /* ---- cost of the fits (figures only; the paper: circle slower) ------------------- */
 
 static double
@@ -601,6 +975,14 @@ blob_suite (void)
   tcase_add_test (tc2, test_random_patch);
   tcase_add_test (tc2, test_fit_cost);
   suite_add_tcase (s, tc2);
+  TCase *tc3 = tcase_create ("sparse");
+  tcase_set_timeout (tc3, 60);
+  tcase_add_loop_test (tc3, test_sparse_equals_dense, 0, 4);
+  tcase_add_test (tc3, test_equal_area_tie);
+  tcase_add_test (tc3, test_find_within);
+  tcase_add_test (tc3, test_classifier_support);
+  tcase_add_test (tc3, test_circle_scalar_path);
+  suite_add_tcase (s, tc3);
   return s;
 }
 
