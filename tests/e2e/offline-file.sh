@@ -5,7 +5,8 @@
 #  1. colorservo-learn learns the model from frames 9-30 with YOLO boxes of the track;
 #  2. pipelines/offline-file.sh runs over the whole video (static camera);
 #  3. the telemetry must have one row per frame and find the ball within 10 px of the
-#     marked track in at least 80 % of the frames 31-71 (not used for learning).
+#     marked track in at least 95 % of the frames 31-71 (not used for learning; the
+#     goal of issue 12).
 set -eu
 src=${CS_SOURCE_ROOT:?}
 out=${CS_BUILD_ROOT:?}/e2e-offline
@@ -51,8 +52,9 @@ for k in test:
     if r["lost"] == "0" and math.hypot(float(r["target_x"]) - track[k][0],
                                        float(r["target_y"]) - track[k][1]) <= 10:
         hits += 1
-print(f"rows {len(rows)}; ball found on its track in {hits}/{len(test)} held-out frames")
-ok = len(rows) > 200 and hits >= 0.8 * len(test)
+print(f"rows {len(rows)}; ball found within 10 px of its track in {hits}/{len(test)} "
+      f"held-out frames ({100.0 * hits / len(test):.1f} %, goal >= 95 %)")
+ok = len(rows) > 200 and hits >= 0.95 * len(test)
 print("PASS" if ok else "FAIL")
 sys.exit(0 if ok else 1)
 PY
