@@ -1,12 +1,18 @@
-/* colorservo — simulated pan-tilt head; see colorservo/head.h for the model. */
+/* colorservo — simulated pan-tilt head; see colorservo/head.h for the models. */
 #include "colorservo/head.h"
 
+#include <ctype.h>
+#include <errno.h>
 #include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #define HEAD_SUBSTEP 0.001
 #define HEAD_QUEUE 64
+#define HEAD_HISTORY 512          /* sub-steps of pose history: ≥ 0.5 s of reports */
+#define MAX_REPORT_AGE 0.5
 
 typedef enum { MODE_POSITION, MODE_VELOCITY } axis_mode;
 
@@ -24,12 +30,19 @@ typedef struct {
   double pos, vel;
 } axis_state;
 
+typedef struct {
+  double time, pos[2], vel[2];
+} history_entry;
+
 struct cs_head {
   cs_head_config cfg;
   axis_state ax[2];
   double time;
   pending_cmd queue[HEAD_QUEUE];
   int q_head, q_len;
+  history_entry hist[HEAD_HISTORY];   /* ring of the poses at the end of each sub-step */
+  int h_next, h_len;
+  uint32_t rng;
 };
 
 void
@@ -37,21 +50,49 @@ cs_head_config_default (cs_head_config *cfg)
 {
   memset (cfg, 0, sizeof *cfg);
   cs_head_axis_config a = { .wn = 12.0, .zeta = 0.8, .max_rate = 120.0,
-    .max_accel = 600.0, .min_angle = -170.0, .max_angle = 170.0 };
+    .max_accel = 600.0, .min_angle = -170.0, .max_angle = 170.0, .tau = 0.08 };
   cfg->pan = a;
   a.min_angle = -60.0;
   a.max_angle = 60.0;
   cfg->tilt = a;
   cfg->latency = 0.04;
+  cfg->dynamics = CS_HEAD_SECOND_ORDER;
+  cfg->speed_table = CS_HEAD_TABLE_LINEAR;
+  cfg->seed = 1;
 }
 
 static bool
-axis_config_ok (const cs_head_axis_config *a)
+axis_config_ok (const cs_head_axis_config *a, cs_head_dynamics d)
 {
-  return isfinite (a->wn) && a->wn > 0 && isfinite (a->zeta) && a->zeta > 0 &&
-      isfinite (a->max_rate) && a->max_rate > 0 && isfinite (a->max_accel) &&
-      a->max_accel > 0 && isfinite (a->min_angle) && isfinite (a->max_angle) &&
-      a->max_angle > a->min_angle;
+  if (!(isfinite (a->wn) && a->wn > 0 && isfinite (a->zeta) && a->zeta > 0 &&
+          isfinite (a->max_rate) && a->max_rate > 0 && isfinite (a->max_accel) &&
+          a->max_accel >= 0 && isfinite (a->min_angle) && isfinite (a->max_angle) &&
+          a->max_angle > a->min_angle && isfinite (a->tau) && a->tau >= 0 &&
+          a->tau <= 10.0))
+    return false;
+  return d != CS_HEAD_FIRST_ORDER || a->tau > 0;
+}
+
+cs_status
+cs_head_config_validate (const cs_head_config *cfg)
+{
+  if (!cfg)
+    return CS_ERR_ARG;
+  if (cfg->dynamics != CS_HEAD_SECOND_ORDER && cfg->dynamics != CS_HEAD_FIRST_ORDER &&
+      cfg->dynamics != CS_HEAD_INTEGRATOR)
+    return CS_ERR_ARG;
+  if (cfg->speed_table != CS_HEAD_TABLE_LINEAR && cfg->speed_table != CS_HEAD_TABLE_PELCO)
+    return CS_ERR_ARG;
+  if (!axis_config_ok (&cfg->pan, cfg->dynamics) ||
+      !axis_config_ok (&cfg->tilt, cfg->dynamics) ||
+      !isfinite (cfg->latency) || cfg->latency < 0 || cfg->latency > 1.0)
+    return CS_ERR_ARG;
+  if (!isfinite (cfg->quantum) || cfg->quantum < 0 || cfg->quantum > 1.0 ||
+      !isfinite (cfg->report_delay) || cfg->report_delay < 0 ||
+      !isfinite (cfg->report_jitter) || cfg->report_jitter < 0 ||
+      cfg->report_delay + cfg->report_jitter > MAX_REPORT_AGE)
+    return CS_ERR_ARG;
+  return CS_OK;
 }
 
 cs_status
@@ -60,8 +101,7 @@ cs_head_create (const cs_head_config *cfg, cs_head **out)
   if (!cfg || !out)
     return CS_ERR_ARG;
   *out = NULL;
-  if (!axis_config_ok (&cfg->pan) || !axis_config_ok (&cfg->tilt) ||
-      !isfinite (cfg->latency) || cfg->latency < 0 || cfg->latency > 1.0)
+  if (cs_head_config_validate (cfg) != CS_OK)
     return CS_ERR_ARG;
   cs_head *h = calloc (1, sizeof *h);
   if (!h)
@@ -90,6 +130,20 @@ clampd (double v, double lo, double hi)
   return v < lo ? lo : (v > hi ? hi : v);
 }
 
+static void
+record (cs_head *h)
+{
+  history_entry *e = &h->hist[h->h_next];
+  e->time = h->time;
+  for (int i = 0; i < 2; i++) {
+    e->pos[i] = h->ax[i].pos;
+    e->vel[i] = h->ax[i].vel;
+  }
+  h->h_next = (h->h_next + 1) % HEAD_HISTORY;
+  if (h->h_len < HEAD_HISTORY)
+    h->h_len++;
+}
+
 void
 cs_head_reset (cs_head *h)
 {
@@ -101,6 +155,9 @@ cs_head_reset (cs_head *h)
   }
   h->time = 0.0;
   h->q_head = h->q_len = 0;
+  h->h_next = h->h_len = 0;
+  h->rng = h->cfg.seed ? h->cfg.seed : 1u;
+  record (h);
 }
 
 static cs_status
@@ -140,19 +197,35 @@ cs_head_goto_rate (cs_head *h, double pan, double tilt, double pan_rate, double 
       clampd (tilt, h->cfg.tilt.min_angle, h->cfg.tilt.max_angle), pan_rate, tilt_rate);
 }
 
+/* The rate the head delivers for a commanded rate (clamped to ±max): the speed table
+ * of head.h. */
+static double
+table_rate (const cs_head *h, double r, double max)
+{
+  r = clampd (r, -max, max);
+  if (h->cfg.speed_table != CS_HEAD_TABLE_PELCO)
+    return r;
+  const double f = round (63.0 * fabs (r) / max) / 63.0;
+  return copysign (max * f * (1.0 + 3.0 * f) / 4.0, r);
+}
+
 cs_status
 cs_head_move (cs_head *h, double pan_rate, double tilt_rate)
 {
   if (!h || !isfinite (pan_rate) || !isfinite (tilt_rate))
     return CS_ERR_ARG;
+  if (h->cfg.position_only)
+    return CS_ERR_STATE;
   return enqueue (h, MODE_VELOCITY,
-      clampd (pan_rate, -h->cfg.pan.max_rate, h->cfg.pan.max_rate),
-      clampd (tilt_rate, -h->cfg.tilt.max_rate, h->cfg.tilt.max_rate), 0.0, 0.0);
+      table_rate (h, pan_rate, h->cfg.pan.max_rate),
+      table_rate (h, tilt_rate, h->cfg.tilt.max_rate), 0.0, 0.0);
 }
 
 cs_status
 cs_head_stop (cs_head *h)
 {
+  if (h && h->cfg.position_only)
+    return cs_head_goto (h, h->ax[CS_AXIS_PAN].pos, h->ax[CS_AXIS_TILT].pos);
   return cs_head_move (h, 0.0, 0.0);
 }
 
@@ -171,19 +244,42 @@ apply_due (cs_head *h)
   }
 }
 
-static void
-axis_substep (axis_state *s, const cs_head_axis_config *a, double dt)
+/* The rate the axis wants at the end of this sub-step, before the limits. */
+static double
+desired_vel (const axis_state *s, const cs_head_axis_config *a, cs_head_dynamics d,
+    double dt)
 {
-  double acc;
-  if (s->mode == MODE_POSITION)
-    acc = a->wn * a->wn * (s->sp - s->pos) - 2.0 * a->zeta * a->wn * s->vel;
-  else
-    acc = 2.0 * a->zeta * a->wn * (s->sp - s->vel);
-  acc = clampd (acc, -a->max_accel, a->max_accel);
+  switch (d) {
+    case CS_HEAD_FIRST_ORDER:
+      if (s->mode == MODE_POSITION)
+        return (s->sp - s->pos) / a->tau;
+      return s->vel + (s->sp - s->vel) * fmin (1.0, dt / a->tau);
+    case CS_HEAD_INTEGRATOR:
+      if (s->mode == MODE_POSITION)
+        return (s->sp - s->pos) / fmax (a->tau, dt);
+      return s->sp;
+    case CS_HEAD_SECOND_ORDER:
+    default:{
+      double acc;
+      if (s->mode == MODE_POSITION)
+        acc = a->wn * a->wn * (s->sp - s->pos) - 2.0 * a->zeta * a->wn * s->vel;
+      else
+        acc = 2.0 * a->zeta * a->wn * (s->sp - s->vel);
+      return s->vel + acc * dt;
+    }
+  }
+}
+
+static void
+axis_substep (axis_state *s, const cs_head_axis_config *a, cs_head_dynamics d, double dt)
+{
+  double v = desired_vel (s, a, d, dt);
+  if (a->max_accel > 0)
+    v = clampd (v, s->vel - a->max_accel * dt, s->vel + a->max_accel * dt);
   double vmax = a->max_rate;
   if (s->mode == MODE_POSITION && s->rate_cap > 0.0 && s->rate_cap < vmax)
     vmax = s->rate_cap;
-  s->vel = clampd (s->vel + acc * dt, -vmax, vmax);
+  s->vel = clampd (v, -vmax, vmax);
   s->pos += s->vel * dt;
   if (s->pos <= a->min_angle || s->pos >= a->max_angle) {
     s->pos = clampd (s->pos, a->min_angle, a->max_angle);
@@ -201,9 +297,10 @@ cs_head_step (cs_head *h, double dt)
     double sub = remaining < HEAD_SUBSTEP ? remaining : HEAD_SUBSTEP;
     apply_due (h);
     for (int i = 0; i < 2; i++)
-      axis_substep (&h->ax[i], axis_cfg (h, i), sub);
+      axis_substep (&h->ax[i], axis_cfg (h, i), h->cfg.dynamics, sub);
     h->time += sub;
     remaining -= sub;
+    record (h);
   }
   apply_due (h);
   return CS_OK;
@@ -222,8 +319,240 @@ cs_head_get_pose (const cs_head *h)
   return p;
 }
 
+static double
+quantise (double v, double q)
+{
+  return q > 0 ? q * round (v / q) : v;
+}
+
+cs_head_pose
+cs_head_get_report (cs_head *h)
+{
+  double age = h->cfg.report_delay;
+  if (h->cfg.report_jitter > 0) {
+    uint32_t x = h->rng;              /* xorshift32 */
+    x ^= x << 13;
+    x ^= x >> 17;
+    x ^= x << 5;
+    h->rng = x;
+    age += h->cfg.report_jitter * (x / 4294967296.0);
+  }
+  cs_head_pose p = cs_head_get_pose (h);
+  if (age > 0) {
+    /* the newest recorded sub-step at or before time − age (or the oldest kept) */
+    const double when = h->time - age;
+    for (int n = 1; n <= h->h_len; n++) {
+      const history_entry *e = &h->hist[(h->h_next - n + HEAD_HISTORY) % HEAD_HISTORY];
+      if (e->time <= when + 1e-12 || n == h->h_len) {
+        p.pan = e->pos[0];
+        p.tilt = e->pos[1];
+        p.pan_rate = e->vel[0];
+        p.tilt_rate = e->vel[1];
+        p.time = e->time;
+        break;
+      }
+    }
+  }
+  p.pan = quantise (p.pan, h->cfg.quantum);
+  p.tilt = quantise (p.tilt, h->cfg.quantum);
+  p.moving = fabs (p.pan_rate) > 1e-3 || fabs (p.tilt_rate) > 1e-3;
+  return p;
+}
+
 const cs_head_config *
 cs_head_get_config (const cs_head *h)
 {
   return &h->cfg;
+}
+
+/* ---- head-model strings ------------------------------------------------------------ */
+
+static void
+seterr (char *err, size_t len, const char *fmt, ...)
+{
+  if (!err || !len)
+    return;
+  va_list ap;
+  va_start (ap, fmt);
+  vsnprintf (err, len, fmt, ap);
+  va_end (ap);
+}
+
+static bool
+parse_num (const char *v, double *out)
+{
+  char *end = NULL;
+  errno = 0;
+  double d = strtod (v, &end);
+  if (end == v || *end || errno || !isfinite (d))
+    return false;
+  *out = d;
+  return true;
+}
+
+/* Sets an axis field by name (wn, zeta, tau, rate, accel, min, max). */
+static bool
+set_axis (cs_head_axis_config *a, const char *name, double d)
+{
+  if (!strcmp (name, "wn"))
+    a->wn = d;
+  else if (!strcmp (name, "zeta"))
+    a->zeta = d;
+  else if (!strcmp (name, "tau"))
+    a->tau = d;
+  else if (!strcmp (name, "rate"))
+    a->max_rate = d;
+  else if (!strcmp (name, "accel"))
+    a->max_accel = d;
+  else if (!strcmp (name, "min"))
+    a->min_angle = d;
+  else if (!strcmp (name, "max"))
+    a->max_angle = d;
+  else
+    return false;
+  return true;
+}
+
+static char *
+trim (char *s)
+{
+  while (isspace ((unsigned char) *s))
+    s++;
+  char *e = s + strlen (s);
+  while (e > s && isspace ((unsigned char) e[-1]))
+    *--e = '\0';
+  return s;
+}
+
+/* One key=value pair onto *c; false with the reason in err. */
+static bool
+apply_pair (cs_head_config *c, char *key, char *val, char *err, size_t errlen)
+{
+  double d = 0;
+  const bool num = parse_num (val, &d);
+  if (!strcmp (key, "dynamics") || !strcmp (key, "model")) {
+    if (!strcmp (val, "second-order"))
+      c->dynamics = CS_HEAD_SECOND_ORDER;
+    else if (!strcmp (val, "first-order"))
+      c->dynamics = CS_HEAD_FIRST_ORDER;
+    else if (!strcmp (val, "integrator"))
+      c->dynamics = CS_HEAD_INTEGRATOR;
+    else
+      goto bad_value;
+    return true;
+  }
+  if (!strcmp (key, "table")) {
+    if (!strcmp (val, "linear"))
+      c->speed_table = CS_HEAD_TABLE_LINEAR;
+    else if (!strcmp (val, "pelco"))
+      c->speed_table = CS_HEAD_TABLE_PELCO;
+    else
+      goto bad_value;
+    return true;
+  }
+  if (!strcmp (key, "command")) {
+    if (!strcmp (val, "abs"))
+      c->position_only = true;
+    else if (!strcmp (val, "vel"))
+      c->position_only = false;
+    else
+      goto bad_value;
+    return true;
+  }
+  if (!strcmp (key, "position-only")) {
+    if (!strcmp (val, "1") || !strcmp (val, "true"))
+      c->position_only = true;
+    else if (!strcmp (val, "0") || !strcmp (val, "false"))
+      c->position_only = false;
+    else
+      goto bad_value;
+    return true;
+  }
+  const char *axis = NULL;
+  if (!strncmp (key, "pan-", 4))
+    axis = "pan";
+  else if (!strncmp (key, "tilt-", 5))
+    axis = "tilt";
+  const char *field = axis ? key + strlen (axis) + 1 : key;
+  if ((!strcmp (field, "accel")) && !strcmp (val, "off")) {
+    d = 0;
+  } else if (!num) {
+    goto bad_value;
+  }
+  {
+    cs_head_axis_config tmp = c->pan;
+    if (set_axis (&tmp, field, d)) {
+      if (!axis || !strcmp (axis, "pan"))
+        set_axis (&c->pan, field, d);
+      if (!axis || !strcmp (axis, "tilt"))
+        set_axis (&c->tilt, field, d);
+      return true;
+    }
+  }
+  if (axis)
+    goto bad_key;
+  if (!strcmp (key, "latency") || !strcmp (key, "dead-time"))
+    c->latency = d;
+  else if (!strcmp (key, "quantum"))
+    c->quantum = d;
+  else if (!strcmp (key, "report-delay"))
+    c->report_delay = d;
+  else if (!strcmp (key, "jitter"))
+    c->report_jitter = d;
+  else if (!strcmp (key, "seed")) {
+    if (d < 0 || d > 4294967295.0 || d != floor (d))
+      goto bad_value;
+    c->seed = (uint32_t) d;
+  } else
+    goto bad_key;
+  return true;
+
+bad_key:
+  seterr (err, errlen, "unknown head-model key '%s'", key);
+  return false;
+bad_value:
+  seterr (err, errlen, "bad value '%s' for head-model key '%s'", val, key);
+  return false;
+}
+
+cs_status
+cs_head_config_parse (cs_head_config *cfg, const char *spec, char *err, size_t errlen)
+{
+  if (!cfg)
+    return CS_ERR_ARG;
+  if (err && errlen)
+    err[0] = '\0';
+  if (!spec)
+    return CS_OK;
+  char *buf = strdup (spec);
+  if (!buf)
+    return CS_ERR_NOMEM;
+  cs_head_config c = *cfg;
+  cs_status st = CS_OK;
+  char *save = NULL;
+  for (char *tok = strtok_r (buf, ",", &save); tok; tok = strtok_r (NULL, ",", &save)) {
+    char *pair = trim (tok);
+    if (!*pair)
+      continue;
+    char *eq = strchr (pair, '=');
+    if (!eq) {
+      seterr (err, errlen, "head-model pair '%s' is not key=value", pair);
+      st = CS_ERR_FORMAT;
+      break;
+    }
+    *eq = '\0';
+    char *key = trim (pair), *val = trim (eq + 1);
+    if (!apply_pair (&c, key, val, err, errlen)) {
+      st = CS_ERR_FORMAT;
+      break;
+    }
+  }
+  free (buf);
+  if (st == CS_OK && cs_head_config_validate (&c) != CS_OK) {
+    seterr (err, errlen, "head model out of range (see colorservo/head.h): '%s'", spec);
+    st = CS_ERR_FORMAT;
+  }
+  if (st == CS_OK)
+    *cfg = c;
+  return st;
 }

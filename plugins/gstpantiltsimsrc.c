@@ -8,7 +8,10 @@
  * a scripted trajectory, dichromatic shading with a highlight and a cast shadow, real
  * illuminant spectra and camera sensitivities, white balance, gamma, sensor noise) as
  * seen from a simulated pan-tilt head (cs_head: 2nd-order servo axes with rate,
- * acceleration and latency limits). The head is served on 127.0.0.1:#GstPanTiltSimSrc:port
+ * acceleration and latency limits by default; #GstPanTiltSimSrc:head-model picks
+ * another model of colorservo/head.h: first-order lag, integrator, no acceleration
+ * limit, differing pan/tilt top speeds, a Pelco speed table, quantised and delayed,
+ * jittered position replies, a position-only head). The head is served on 127.0.0.1:#GstPanTiltSimSrc:port
  * speaking a real protocol (#GstPanTiltSimSrc:protocol: Pelco-D/P, VISCA, VISCA over
  * IP (UDP), FLIR PTU, Maestro), so `pantiltsink` drives it exactly as hardware.
  *
@@ -91,6 +94,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sim_src_debug);
 #define DEFAULT_PROP_NOISE 1.0
 #define DEFAULT_PROP_HEAD_MAX_RATE 120.0
 #define DEFAULT_PROP_HEAD_LATENCY 0.04
+#define DEFAULT_PROP_HEAD_MODEL NULL
 #define DEFAULT_PROP_PROTOCOL CS_PTZ_PELCO_D
 #define DEFAULT_PROP_ADDRESS 1
 #define DEFAULT_PROP_PORT 0
@@ -120,6 +124,7 @@ enum
   PROP_NOISE,
   PROP_HEAD_MAX_RATE,
   PROP_HEAD_LATENCY,
+  PROP_HEAD_MODEL,
   PROP_PROTOCOL,
   PROP_ADDRESS,
   PROP_PORT,
@@ -414,16 +419,23 @@ gst_pan_tilt_sim_src_open (GstPanTiltSimSrc * self)
 {
   cs_head_config hcfg;
   gint protocol, address, port;
+  gchar *model;
+  char err[256] = "";
   cs_status st;
 
   cs_head_config_default (&hcfg);
   GST_OBJECT_LOCK (self);
   hcfg.pan.max_rate = hcfg.tilt.max_rate = self->head_max_rate;
   hcfg.latency = self->head_latency;
+  model = g_strdup (self->head_model);
   protocol = self->protocol;
   address = self->address;
   port = self->port;
   GST_OBJECT_UNLOCK (self);
+  st = cs_head_config_parse (&hcfg, model, err, sizeof err);
+  g_free (model);
+  if (st != CS_OK)
+    goto bad_model;
   if (cs_head_create (&hcfg, &self->head) != CS_OK)
     goto no_head;
   if (protocol == GST_PAN_TILT_SIM_SRC_PROTOCOL_NONE)
@@ -461,6 +473,9 @@ gst_pan_tilt_sim_src_open (GstPanTiltSimSrc * self)
               cs_ptz_protocol_name ((cs_ptz_protocol) protocol), NULL)));
   return TRUE;
 
+bad_model:
+  GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Invalid head-model"), ("%s", err));
+  return FALSE;
 no_head:
   GST_ELEMENT_ERROR (self, RESOURCE, FAILED, ("Could not create the simulated head"),
       ("check head-max-rate and head-latency"));
@@ -809,6 +824,26 @@ gst_pan_tilt_sim_src_class_init (GstPanTiltSimSrcClass * klass)
       g_param_spec_double ("head-latency", "Head latency",
           "Seconds between a command's arrival and its effect on the head (0 .. 1)",
           0.0, 1.0, DEFAULT_PROP_HEAD_LATENCY, rw));
+  /**
+   * GstPanTiltSimSrc:head-model:
+   *
+   * The simulated head's model as comma-separated key=value pairs applied on top of
+   * #GstPanTiltSimSrc:head-max-rate and #GstPanTiltSimSrc:head-latency (which set
+   * rate= and latency= first): dynamics=second-order|first-order|integrator; per
+   * axis or, with a pan- or tilt- prefix, for one: wn= (rad/s), zeta=, tau= (s,
+   * first-order lag), rate= (deg/s), accel= (deg/s², 0 or off = no limit), min=,
+   * max= (deg); latency= (s, dead time); table=linear|pelco (64 speed codes on a
+   * non-linear curve); quantum= (deg, reply resolution); report-delay=, jitter= (s,
+   * age of a reply's pose: delay + U(0, jitter)); position-only=1 (velocity commands
+   * refused); seed=. Example: "dynamics=integrator,pan-rate=90,tilt-rate=60,
+   * accel=off,table=pelco,jitter=0.02". Colorservo/head.h has the equations. Applied
+   * at the NULL→READY change; an invalid string fails it with a settings error.
+   */
+  g_object_class_install_property (gobject_class, PROP_HEAD_MODEL,
+      g_param_spec_string ("head-model", "Head model",
+          "Head dynamics, speed table and reply timing as key=value pairs, e.g. "
+          "\"dynamics=integrator,pan-rate=90,tilt-rate=60,accel=off,table=pelco\"",
+          DEFAULT_PROP_HEAD_MODEL, rw));
   g_object_class_install_property (gobject_class, PROP_PROTOCOL,
       g_param_spec_enum ("protocol", "Protocol",
           "Pan-tilt protocol the simulated head is served with (visca-ip on UDP, the "
@@ -885,6 +920,7 @@ gst_pan_tilt_sim_src_init (GstPanTiltSimSrc * self)
   self->noise = DEFAULT_PROP_NOISE;
   self->head_max_rate = DEFAULT_PROP_HEAD_MAX_RATE;
   self->head_latency = DEFAULT_PROP_HEAD_LATENCY;
+  self->head_model = g_strdup (DEFAULT_PROP_HEAD_MODEL);
   self->protocol = DEFAULT_PROP_PROTOCOL;
   self->address = DEFAULT_PROP_ADDRESS;
   self->port = DEFAULT_PROP_PORT;
@@ -905,6 +941,7 @@ gst_pan_tilt_sim_src_finalize (GObject * object)
   g_free (self->ambient);
   g_free (self->window);
   g_free (self->gt_path);
+  g_free (self->head_model);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
 
@@ -1002,6 +1039,10 @@ gst_pan_tilt_sim_src_set_property (GObject * object, guint prop_id,
     case PROP_HEAD_LATENCY:
       self->head_latency = g_value_get_double (value);
       break;
+    case PROP_HEAD_MODEL:
+      g_free (self->head_model);
+      self->head_model = g_value_dup_string (value);
+      break;
     case PROP_PROTOCOL:
       self->protocol = g_value_get_enum (value);
       break;
@@ -1093,6 +1134,9 @@ gst_pan_tilt_sim_src_get_property (GObject * object, guint prop_id, GValue * val
       break;
     case PROP_HEAD_LATENCY:
       g_value_set_double (value, self->head_latency);
+      break;
+    case PROP_HEAD_MODEL:
+      g_value_set_string (value, self->head_model);
       break;
     case PROP_PROTOCOL:
       g_value_set_enum (value, self->protocol);

@@ -55,6 +55,7 @@ struct _GstPanTiltSimSrc {
   gint distractors;
   gdouble noise;
   gdouble head_max_rate, head_latency;
+  gchar *head_model;            /* cs_head_config_parse spec, applied last */
   gint protocol;
   gint address;
   gint port;

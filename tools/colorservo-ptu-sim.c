@@ -1,9 +1,12 @@
 /* colorservo-ptu-sim — a simulated pan-tilt head on a loopback port.
  *
  *   colorservo-ptu-sim --protocol P (--tcp PORT | --udp PORT) [--address N]
- *                      [--log FILE] [--duration S] [--quiet]
+ *                      [--head SPEC] [--log FILE] [--duration S] [--quiet]
  *
  * Serves the head model of colorservo/head.h on 127.0.0.1:PORT speaking protocol P
+ * (--head SPEC: the head model as key=value pairs on the defaults, e.g.
+ * "dynamics=integrator,pan-rate=90,tilt-rate=60,accel=off,table=pelco,quantum=0.01,
+ * jitter=0.02"; the keys are those of cs_head_config_parse in colorservo/head.h)
  * (pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro), answers position queries,
  * logs every decoded command (to FILE, or stderr) with the simulated time, prints the
  * pose once a second, and exits cleanly on SIGINT/SIGTERM or after --duration seconds.
@@ -47,8 +50,12 @@ usage (FILE *f)
 {
   fprintf (f,
       "usage: colorservo-ptu-sim --protocol P (--tcp PORT | --udp PORT) [--address N]\n"
-      "                          [--log FILE] [--duration S] [--quiet]\n"
+      "                          [--head SPEC] [--log FILE] [--duration S] [--quiet]\n"
       "  P: pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro\n"
+      "  SPEC: head model, key=value,... : dynamics=second-order|first-order|integrator,\n"
+      "        wn=, zeta=, tau=, rate=, accel= (0|off = none), min=, max= (pan-/tilt-\n"
+      "        prefixed for one axis), latency=, table=linear|pelco, quantum=,\n"
+      "        report-delay=, jitter=, position-only=0|1, seed=\n"
       "  PORT: 0..65535 on 127.0.0.1 (0 = any free port, printed)\n");
 }
 
@@ -67,7 +74,7 @@ parse_int (const char *s, long lo, long hi, long *out)
 int
 main (int argc, char **argv)
 {
-  const char *proto_name = NULL, *log_path = NULL;
+  const char *proto_name = NULL, *log_path = NULL, *head_spec = NULL;
   long port = -1, address = 1;
   double duration = 0;
   int transport = -1;
@@ -102,6 +109,8 @@ main (int argc, char **argv)
         fprintf (stderr, "colorservo-ptu-sim: bad address '%s'\n", v);
         return 2;
       }
+    } else if (!strcmp (a, "--head")) {
+      head_spec = v;
     } else if (!strcmp (a, "--log")) {
       log_path = v;
     } else if (!strcmp (a, "--duration")) {
@@ -130,6 +139,13 @@ main (int argc, char **argv)
 
   cs_head_config hc;
   cs_head_config_default (&hc);
+  {
+    char err[256];
+    if (cs_head_config_parse (&hc, head_spec, err, sizeof err) != CS_OK) {
+      fprintf (stderr, "colorservo-ptu-sim: --head: %s\n", err);
+      return 2;
+    }
+  }
   cs_head *head = NULL;
   cs_ptz_config pc;
   cs_ptz_config_default (proto, &pc);

@@ -242,7 +242,7 @@ pelco_frame (cs_ptz_server *s, uint8_t c1, uint8_t c2, uint8_t d1, uint8_t d2)
 {
   if (c2 & 0x01) {                         /* extended command */
     uint16_t v = (uint16_t) ((d1 << 8) | d2);
-    cs_head_pose p = cs_head_get_pose (s->head);
+    cs_head_pose p = cs_head_get_report (s->head);
     switch (c2) {
       case CS_PELCO_SET_PAN:
       case CS_PELCO_SET_TILT:
@@ -371,7 +371,7 @@ visca_packet (cs_ptz_server *s, const uint8_t *p, size_t n, bool ip, uint32_t se
   int nib;
   cs_visca_units (&s->cfg, &pu, &tu, &nib);
   if (n == 5 && p[1] == 0x09 && p[2] == 0x06 && p[3] == 0x12) {
-    cs_head_pose pose = cs_head_get_pose (s->head);
+    cs_head_pose pose = cs_head_get_report (s->head);
     uint8_t r[CS_VISCA_MAX_PACKET];
     int32_t up = (int32_t) lround (pose.pan * pu), ut = (int32_t) lround (pose.tilt * tu);
     uint32_t a = (uint32_t) up, b = (uint32_t) ut;
@@ -522,7 +522,7 @@ flir_token (cs_ptz_server *s, const char *tok, size_t n)
       return;
     }
   }
-  cs_head_pose pose = cs_head_get_pose (s->head);
+  cs_head_pose pose = cs_head_get_report (s->head);
   double pres = s->cfg.flir_pan_res, tres = s->cfg.flir_tilt_res;
   bool pan = cmd[0] == 'P';
   double res = pan ? pres : tres;
@@ -656,7 +656,7 @@ parse_maestro (cs_ptz_server *s)
   const cs_maestro_channel *cp = &s->cfg.maestro_pan, *ct = &s->cfg.maestro_tilt;
   int ch = need >= 2 ? s->in[1] : -1;
   uint16_t v = need == 4 ? (uint16_t) (s->in[2] | (s->in[3] << 7)) : 0;
-  cs_head_pose pose = cs_head_get_pose (s->head);
+  cs_head_pose pose = cs_head_get_report (s->head);
   switch (op) {
     case 0x84:
       if (ch == cp->channel)
