@@ -4,7 +4,7 @@ control_c_args = []
 if fs.exists(meson.project_source_root() / 'lib' / 'blob' / 'blob.cpp')
   control_c_args += ['-DCS_HAVE_BLOB=1']   # distance test measures the radius with blob.h
 endif
-foreach t : ['camera', 'ident', 'kalman', 'placement', 'servo', 'locate', 'delay']
+foreach t : ['camera', 'ident', 'kalman', 'placement', 'servo', 'locate', 'delay', 'pose']
   test('control/' + t, executable('control_' + t, t + '.c',
       c_args : control_c_args,
       dependencies : unit_deps, include_directories : unit_inc),

@@ -1,0 +1,267 @@
+/* colorservo — head pose of one axis from timestamped reports; see colorservo/pose.h. */
+#include "colorservo/pose.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct {
+  double t, v;
+  bool rate;             /* velocity command (else a setpoint) */
+} command;
+
+struct cs_pose {
+  cs_pose_config cfg;
+  double rt[CS_POSE_MAX_REPORTS], ra[CS_POSE_MAX_REPORTS];   /* ring, oldest first */
+  int r_head, r_len;
+  command cmd[CS_POSE_MAX_COMMANDS];
+  int c_head, c_len;
+  int fresh;
+};
+
+void
+cs_pose_config_default (cs_pose_config *cfg)
+{
+  memset (cfg, 0, sizeof *cfg);
+  cfg->max_rate = 120.0;
+  cfg->window = 0.3;
+  cfg->max_age = 0.5;
+  cfg->min_dt = 0.004;
+}
+
+cs_status
+cs_pose_config_validate (const cs_pose_config *c)
+{
+  if (!c || !isfinite (c->max_rate) || c->max_rate <= 0 || !isfinite (c->window) ||
+      c->window <= 0 || c->window > 5 || !isfinite (c->max_age) || c->max_age <= 0 ||
+      c->max_age > 10 || !isfinite (c->min_dt) || c->min_dt < 0 || c->min_dt > 0.1)
+    return CS_ERR_ARG;
+  return CS_OK;
+}
+
+cs_status
+cs_pose_create (const cs_pose_config *cfg, cs_pose **out)
+{
+  if (!out)
+    return CS_ERR_ARG;
+  *out = NULL;
+  if (cs_pose_config_validate (cfg) != CS_OK)
+    return CS_ERR_ARG;
+  cs_pose *p = calloc (1, sizeof *p);
+  if (!p)
+    return CS_ERR_NOMEM;
+  p->cfg = *cfg;
+  *out = p;
+  return CS_OK;
+}
+
+void
+cs_pose_destroy (cs_pose *p)
+{
+  free (p);
+}
+
+void
+cs_pose_reset (cs_pose *p)
+{
+  if (!p)
+    return;
+  p->r_head = p->r_len = 0;
+  p->c_head = p->c_len = 0;
+  p->fresh = 0;
+}
+
+static int
+ridx (const cs_pose *p, int i)   /* i-th report, 0 = oldest */
+{
+  return (p->r_head + i) % CS_POSE_MAX_REPORTS;
+}
+
+cs_status
+cs_pose_report (cs_pose *p, double t, double angle)
+{
+  if (!p)
+    return CS_ERR_ARG;
+  if (!isfinite (t) || !isfinite (angle))
+    return CS_ERR_NUMERIC;
+  if (p->r_len > 0) {
+    const int last = ridx (p, p->r_len - 1);
+    if (t < p->rt[last])
+      return CS_ERR_STATE;
+    if (t == p->rt[last]) {           /* same arrival: a batch, the last is the newest */
+      p->ra[last] = angle;
+      p->fresh++;
+      return CS_OK;
+    }
+  }
+  if (p->r_len == CS_POSE_MAX_REPORTS) {
+    p->r_head = (p->r_head + 1) % CS_POSE_MAX_REPORTS;
+    p->r_len--;
+  }
+  const int i = ridx (p, p->r_len++);
+  p->rt[i] = t;
+  p->ra[i] = angle;
+  p->fresh++;
+  return CS_OK;
+}
+
+static cs_status
+push_command (cs_pose *p, double t, double v, bool rate)
+{
+  if (!p)
+    return CS_ERR_ARG;
+  if (!isfinite (t) || !isfinite (v))
+    return CS_ERR_NUMERIC;
+  if (p->c_len > 0) {
+    command *last = &p->cmd[(p->c_head + p->c_len - 1) % CS_POSE_MAX_COMMANDS];
+    if (t < last->t)
+      return CS_ERR_STATE;
+  }
+  if (p->c_len == CS_POSE_MAX_COMMANDS) {
+    p->c_head = (p->c_head + 1) % CS_POSE_MAX_COMMANDS;
+    p->c_len--;
+  }
+  command *c = &p->cmd[(p->c_head + p->c_len++) % CS_POSE_MAX_COMMANDS];
+  c->t = t;
+  c->v = v;
+  c->rate = rate;
+  return CS_OK;
+}
+
+cs_status
+cs_pose_command_rate (cs_pose *p, double t, double rate)
+{
+  return push_command (p, t, rate, true);
+}
+
+cs_status
+cs_pose_command_position (cs_pose *p, double t, double setpoint)
+{
+  return push_command (p, t, setpoint, false);
+}
+
+static int
+cmp_double (const void *a, const void *b)
+{
+  const double x = *(const double *) a, y = *(const double *) b;
+  return x < y ? -1 : x > y;
+}
+
+/* Theil–Sen slope of the reports in [t_r − window, t_r]; false with < 1 usable pair. */
+static bool
+fit_rate (const cs_pose *p, double *rate)
+{
+  const double tr = p->rt[ridx (p, p->r_len - 1)];
+  int first = p->r_len - 1;
+  while (first > 0 && p->rt[ridx (p, first - 1)] >= tr - p->cfg.window)
+    first--;
+  static const int max_pairs = CS_POSE_MAX_REPORTS * (CS_POSE_MAX_REPORTS - 1) / 2;
+  double slopes[CS_POSE_MAX_REPORTS * (CS_POSE_MAX_REPORTS - 1) / 2];
+  int n = 0;
+  for (int i = first; i < p->r_len; i++)
+    for (int j = i + 1; j < p->r_len && n < max_pairs; j++) {
+      const double dt = p->rt[ridx (p, j)] - p->rt[ridx (p, i)];
+      if (dt < p->cfg.min_dt || dt <= 0)
+        continue;
+      slopes[n++] = (p->ra[ridx (p, j)] - p->ra[ridx (p, i)]) / dt;
+    }
+  if (n == 0)
+    return false;
+  qsort (slopes, n, sizeof slopes[0], cmp_double);
+  *rate = n % 2 ? slopes[n / 2] : 0.5 * (slopes[n / 2 - 1] + slopes[n / 2]);
+  return true;
+}
+
+static double
+clampd (double v, double lo, double hi)
+{
+  return v < lo ? lo : (v > hi ? hi : v);
+}
+
+cs_status
+cs_pose_get (cs_pose *p, double t, cs_pose_estimate *out)
+{
+  if (!p || !out)
+    return CS_ERR_ARG;
+  memset (out, 0, sizeof *out);
+  out->fresh = p->fresh;
+  p->fresh = 0;
+  if (p->r_len == 0)
+    return isfinite (t) ? CS_OK : CS_ERR_NUMERIC;
+  const int last = ridx (p, p->r_len - 1);
+  const double tr = p->rt[last], ar = p->ra[last];
+  out->angle = out->report = ar;
+  if (!isfinite (t))
+    return CS_ERR_NUMERIC;
+  out->age = t - tr;
+  if (out->age > p->cfg.max_age)
+    return CS_OK;                     /* too old: the report itself, not valid */
+  out->valid = true;
+  const double h = clampd (t - tr, 0.0, p->cfg.max_age);
+  const double vmax = p->cfg.max_rate;
+
+  /* commands in effect during [t_r − window, t]: the last one given at or before
+   * t_r − window, and every later one up to t */
+  const double from = tr - p->cfg.window;
+  int c0 = 0;
+  for (int i = p->c_len - 1; i >= 0; i--) {
+    if (p->cmd[(p->c_head + i) % CS_POSE_MAX_COMMANDS].t <= from) {
+      c0 = i;
+      break;
+    }
+  }
+  bool have_cmd = false, rate_mode = false;
+  double r_lo = 0, r_hi = 0, d_lo = -vmax * h, d_hi = vmax * h, at_tr = 0;
+  bool have_at_tr = false;
+  if (p->c_len > 0) {
+    /* the mode of the latest command given up to t decides the kind of bound */
+    int latest = -1;
+    for (int i = p->c_len - 1; i >= c0; i--)
+      if (p->cmd[(p->c_head + i) % CS_POSE_MAX_COMMANDS].t <= t) {
+        latest = i;
+        break;
+      }
+    if (latest >= 0) {
+      rate_mode = p->cmd[(p->c_head + latest) % CS_POSE_MAX_COMMANDS].rate;
+      double s_lo = 0, s_hi = 0;
+      for (int i = c0; i <= latest; i++) {
+        const command *c = &p->cmd[(p->c_head + i) % CS_POSE_MAX_COMMANDS];
+        if (c->rate != rate_mode)
+          continue;
+        if (c->t <= tr) {
+          at_tr = c->v;
+          have_at_tr = true;
+        }
+        const double v = rate_mode ? clampd (c->v, -vmax, vmax) : c->v - ar;
+        if (!have_cmd) {
+          r_lo = r_hi = v;
+          s_lo = fmin (0.0, v);
+          s_hi = fmax (0.0, v);
+          have_cmd = true;
+        } else {
+          r_lo = fmin (r_lo, v);
+          r_hi = fmax (r_hi, v);
+          s_lo = fmin (s_lo, v);
+          s_hi = fmax (s_hi, v);
+        }
+      }
+      if (have_cmd) {
+        if (rate_mode) {
+          d_lo = r_lo * h;
+          d_hi = r_hi * h;
+        } else {
+          d_lo = fmax (d_lo, s_lo);
+          d_hi = fmin (d_hi, s_hi);
+        }
+      }
+    }
+  }
+  double w;
+  if (!fit_rate (p, &w))
+    w = have_at_tr && rate_mode ? at_tr : 0.0;
+  w = clampd (w, -vmax, vmax);
+  const double d = clampd (w * h, d_lo, d_hi);
+  out->angle = ar + d;
+  out->rate = h > 0 ? d / h : (have_cmd && rate_mode ? clampd (w, r_lo, r_hi) : w);
+  return CS_OK;
+}

@@ -1,0 +1,216 @@
+/* control/pose: the head pose of one axis from timestamped reports (pose.h), against
+ * simulated heads (head.h) polled with batched, jittered and sparse replies: the error
+ * of the estimate at each frame's time must stay below top speed × one frame period. */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "colorservo/head.h"
+#include "colorservo/pose.h"
+
+typedef struct {
+  const char *head;     /* cs_head_config_parse spec */
+  double query_rate;    /* Hz */
+  int batch;            /* replies delivered together (one arrival time) */
+  double fps;
+} scenario;
+
+/* Drives the head with a swinging velocity command (changed every frame), polls it,
+ * feeds the estimate and returns the largest |estimate − true pose| at the frames. */
+static double
+run (const scenario *sc, double *rms)
+{
+  cs_head_config hc;
+  cs_head_config_default (&hc);
+  char err[200];
+  ck_assert_msg (cs_head_config_parse (&hc, sc->head, err, sizeof err) == CS_OK, "%s", err);
+  cs_head *h;
+  ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+  cs_pose_config pc;
+  cs_pose_config_default (&pc);
+  pc.max_rate = hc.pan.max_rate;
+  cs_pose *p;
+  ck_assert_int_eq (cs_pose_create (&pc, &p), CS_OK);
+  const double T = 1.0 / sc->fps, dq = 1.0 / sc->query_rate;
+  double t = 0, next_q = 0, worst = 0, s2 = 0;
+  double held[16];
+  int nheld = 0, n = 0;
+  for (int k = 0; k < (int) (12.0 * sc->fps); k++) {
+    const double tk = k * T;
+    while (t < tk - 1e-9) {
+      const double step = fmin (0.001, tk - t);
+      cs_head_step (h, step);
+      t += step;
+      if (t >= next_q - 1e-9) {
+        next_q += dq;
+        held[nheld++] = cs_head_get_report (h).pan;
+        if (nheld >= sc->batch) {
+          for (int i = 0; i < nheld; i++)
+            ck_assert_int_eq (cs_pose_report (p, t + 0.005, held[i]), CS_OK);
+          nheld = 0;
+        }
+      }
+    }
+    cs_pose_estimate e;
+    ck_assert_int_eq (cs_pose_get (p, tk, &e), CS_OK);
+    if (tk > 1.0) {
+      ck_assert (e.valid);
+      const double d = fabs (e.angle - cs_head_get_pose (h).pan);
+      worst = fmax (worst, d);
+      s2 += d * d;
+      n++;
+    }
+    /* a swinging command: 0.6 of the top speed, period 3 s, plus a step every 2 s */
+    const double rate = 0.6 * hc.pan.max_rate * sin (2 * M_PI * tk / 3.0) +
+        ((k / (int) (2 * sc->fps)) % 2 ? 0.2 : -0.2) * hc.pan.max_rate;
+    cs_head_move (h, rate, 0);
+    cs_pose_command_rate (p, tk, rate);
+  }
+  *rms = sqrt (s2 / n);
+  cs_pose_destroy (p);
+  cs_head_destroy (h);
+  return worst;
+}
+
+static const scenario cases[] = {
+  /* every frame, exact */
+  { "", 30, 1, 30 },
+  /* the issue's Pelco head: integrator, no accel limit, 90 deg/s, Pelco table */
+  { "dynamics=integrator,pan-rate=90,accel=off,table=pelco,quantum=0.01", 15, 1, 10 },
+  /* batched: 3 replies per read */
+  { "dynamics=first-order,tau=0.08,latency=0.03", 30, 3, 15 },
+  /* jittered replies 0–50 ms, quantised 0.1° */
+  { "wn=10,zeta=0.5,quantum=0.1,jitter=0.05", 20, 1, 10 },
+  /* sparse: 2 Hz polls */
+  { "dynamics=integrator,rate=60,accel=200,latency=0.05", 2, 1, 10 },
+  /* sparse and jittered at 5 fps */
+  { "dynamics=first-order,tau=0.05,jitter=0.03", 3, 1, 5 },
+};
+
+START_TEST (test_error_below_rate_times_period)
+{
+  const scenario *sc = &cases[_i];
+  double rms;
+  const double worst = run (sc, &rms);
+  cs_head_config hc;
+  cs_head_config_default (&hc);
+  cs_head_config_parse (&hc, sc->head, NULL, 0);
+  const double bound = hc.pan.max_rate / sc->fps;
+  printf ("pose case %d (%s, %.0f Hz, batch %d, %.0f fps): max error %.3f deg, RMS %.3f, "
+      "bound %.2f\n", _i, sc->head, sc->query_rate, sc->batch, sc->fps, worst, rms, bound);
+  ck_assert_msg (worst < bound, "case %d: %.3f ≥ %.3f", _i, worst, bound);
+}
+END_TEST
+
+/* A report older than the newest is ignored; a batch keeps its last; no reports: not
+ * valid; too old: not valid, the report itself. */
+START_TEST (test_ordering_and_age)
+{
+  cs_pose_config pc;
+  cs_pose_config_default (&pc);
+  cs_pose *p;
+  ck_assert_int_eq (cs_pose_create (&pc, &p), CS_OK);
+  cs_pose_estimate e;
+  ck_assert_int_eq (cs_pose_get (p, 0.0, &e), CS_OK);
+  ck_assert (!e.valid);
+  ck_assert_int_eq (cs_pose_report (p, 1.0, 10.0), CS_OK);
+  ck_assert_int_eq (cs_pose_report (p, 1.0, 11.0), CS_OK);    /* batch */
+  ck_assert_int_eq (cs_pose_report (p, 0.5, 50.0), CS_ERR_STATE);
+  ck_assert_int_eq (cs_pose_get (p, 1.0, &e), CS_OK);
+  ck_assert (e.valid);
+  ck_assert_int_eq (e.fresh, 2);
+  ck_assert_double_eq_tol (e.angle, 11.0, 1e-12);
+  ck_assert_int_eq (cs_pose_get (p, 1.0, &e), CS_OK);
+  ck_assert_int_eq (e.fresh, 0);
+  ck_assert_int_eq (cs_pose_get (p, 2.0, &e), CS_OK);
+  ck_assert (!e.valid);
+  ck_assert_double_eq_tol (e.angle, 11.0, 1e-12);
+  ck_assert_int_eq (cs_pose_get (p, NAN, &e), CS_ERR_NUMERIC);
+  ck_assert (!e.valid);
+  ck_assert_int_eq (cs_pose_report (p, NAN, 0), CS_ERR_NUMERIC);
+  ck_assert_int_eq (cs_pose_command_rate (p, 1, INFINITY), CS_ERR_NUMERIC);
+  cs_pose_destroy (p);
+}
+END_TEST
+
+/* The extrapolation never goes beyond what the commands could have done: reports say
+ * +25 deg/s, the head was told −90 then 0: the estimate moves between those rates, not
+ * on at +25 deg/s (issue 13: believed pan +55° against the head's −22°). Position
+ * commands: never past the setpoint. */
+START_TEST (test_bounded_by_commands)
+{
+  cs_pose_config pc;
+  cs_pose_config_default (&pc);
+  pc.max_rate = 90;
+  cs_pose *p;
+  ck_assert_int_eq (cs_pose_create (&pc, &p), CS_OK);
+  for (int i = 0; i <= 10; i++)
+    cs_pose_report (p, i * 0.03, 25.0 * i * 0.03);
+  cs_pose_command_rate (p, 0.0, -90);
+  cs_pose_command_rate (p, 0.2, 0);
+  cs_pose_estimate e;
+  cs_pose_get (p, 0.3 + 0.4, &e);
+  ck_assert (e.valid);
+  ck_assert_msg (e.angle <= 7.5 + 1e-9 && e.angle >= 7.5 - 90 * 0.4, "%g", e.angle);
+  ck_assert_double_le (e.rate, 0.0);
+  cs_pose_reset (p);
+  for (int i = 0; i <= 10; i++)
+    cs_pose_report (p, i * 0.03, 60.0 * i * 0.03);    /* at 18°, running at 60 deg/s */
+  cs_pose_command_position (p, 0.0, 20.0);
+  cs_pose_get (p, 0.3 + 0.2, &e);
+  ck_assert_double_le (e.angle, 20.0 + 1e-9);
+  ck_assert_double_ge (e.angle, 18.0);
+  /* top speed bounds the fit */
+  cs_pose_reset (p);
+  for (int i = 0; i <= 10; i++)
+    cs_pose_report (p, i * 0.03, 500.0 * i * 0.03);
+  cs_pose_get (p, 0.4, &e);
+  ck_assert_double_le (e.rate, 90.0 + 1e-9);
+  cs_pose_destroy (p);
+}
+END_TEST
+
+START_TEST (test_bad_config)
+{
+  cs_pose_config pc;
+  cs_pose *p = (cs_pose *) 1;
+  cs_pose_config_default (&pc);
+  pc.max_rate = 0;
+  ck_assert_int_eq (cs_pose_create (&pc, &p), CS_ERR_ARG);
+  ck_assert_ptr_null (p);
+  cs_pose_config_default (&pc);
+  pc.window = NAN;
+  ck_assert_int_eq (cs_pose_create (&pc, &p), CS_ERR_ARG);
+  cs_pose_config_default (&pc);
+  pc.max_age = 0;
+  ck_assert_int_eq (cs_pose_create (&pc, &p), CS_ERR_ARG);
+  cs_pose_config_default (&pc);
+  pc.min_dt = -1;
+  ck_assert_int_eq (cs_pose_create (&pc, &p), CS_ERR_ARG);
+  ck_assert_int_eq (cs_pose_create (NULL, &p), CS_ERR_ARG);
+  ck_assert_int_eq (cs_pose_create (&pc, NULL), CS_ERR_ARG);
+  ck_assert_int_eq (cs_pose_report (NULL, 0, 0), CS_ERR_ARG);
+  cs_pose_estimate e;
+  ck_assert_int_eq (cs_pose_get (NULL, 0, &e), CS_ERR_ARG);
+}
+END_TEST
+
+int
+main (void)
+{
+  Suite *s = suite_create ("pose");
+  TCase *tc = tcase_create ("core");
+  tcase_set_timeout (tc, 60);
+  tcase_add_loop_test (tc, test_error_below_rate_times_period, 0,
+      (int) (sizeof cases / sizeof cases[0]));
+  tcase_add_test (tc, test_ordering_and_age);
+  tcase_add_test (tc, test_bounded_by_commands);
+  tcase_add_test (tc, test_bad_config);
+  suite_add_tcase (s, tc);
+  SRunner *sr = srunner_create (s);
+  srunner_run_all (sr, CK_NORMAL);
+  int nf = srunner_ntests_failed (sr);
+  srunner_free (sr);
+  return nf ? 1 : 0;
+}
