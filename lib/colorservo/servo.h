@@ -185,6 +185,22 @@
  *   saturation; a one-frame spike at max_rate corrupted the tilt model that way).
  * Target lost: phase 1 commands rate 0 (integrator frozen); phase 2 coasts on u_ff for
  *   coast_frames frames, then rate 0.
+ * Limit-cycle guard (cycle_guard). A head whose gain or delay is not what the servo
+ *   assumes (a non-linear speed table, a top speed below head-max-rate, a dead time
+ *   the delay estimate misses) can hold the loop in a limit cycle: the rate command
+ *   swings from one side to the other, often at the rate limit, while the error
+ *   grows — with the Smith predictor subtracting in-flight motion the head never
+ *   delivered, the command then points away from the target every other frame. The
+ *   swing s(k) = rate(k) − r̄(k) (r̄: the rate low-passed over 0.5 s) is watched;
+ *   cycle_crossings sign changes of s with |s| ≥ cycle_amp·max_rate within
+ *   cycle_window seconds are a limit cycle. Then (an event): the guard level rises by
+ *   one (at most 3), the Smith compensation is off while the level is ≥ 1 (the PI
+ *   regulates y itself: it no longer subtracts motion the head may not have made),
+ *   from level 2 the PI runs on cycle_gain^(level − 1) of its scheduled gains (s ×
+ *   that factor; default 1), phase 2 falls back (CS_SERVO_FALLBACK_CYCLE) and is held
+ *   off for init_frames frames.
+ *   After cycle_recover seconds without an event a level is given back. The swing
+ *   window is in seconds, so the guard means the same at 5 and at 60 fps.
  * Limits, always: |rate| ≤ max_rate, and the next commanded angle pose + u stays in
  *   [min_angle, max_angle] (rate limited accordingly); the setpoint is clamped too.
  * Never NaN: a non-finite y, pose or dt is refused (CS_ERR_NUMERIC) with a valid hold
@@ -277,6 +293,14 @@ typedef struct {
                            it, 4.9 vs 7.7 px without — and worse on the plant by its
                            lag: pass-by PI RMS 0.51 vs 0.35 deg at latency 1, with pose
                            noise mean 0.81 vs 0.78 deg) */
+  bool cycle_guard;     /* the limit-cycle guard (default true; see "Limit-cycle guard") */
+  double cycle_amp;     /* (0, 1]: a swing counts from cycle_amp·max_rate (0.25) */
+  int cycle_crossings;  /* 2..16: sign changes of the swing that make a cycle (5) */
+  double cycle_window;  /* s, (0, 10]: within this long (1) */
+  double cycle_recover; /* s, ≥ 0: one guard level is given back after this long
+                           without a cycle (20; 0 = never) */
+  double cycle_gain;    /* (0, 1]: PI gain factor per guard level beyond 1 (default 1:
+                           bench/loop measured lower gains worse on a fast target) */
 } cs_servo_config;
 
 /* Why phase 2 last ended (cs_servo_axis_get_fallbacks). */
@@ -288,6 +312,7 @@ typedef enum {
   CS_SERVO_FALLBACK_IMPLAUSIBLE,  /* ramp gain outside [min_ramp_gain, max_ramp_gain] */
   CS_SERVO_FALLBACK_RUNAWAY,      /* error growing under a clamped or wrong-way command */
   CS_SERVO_FALLBACK_DELAY,        /* loop delay beyond max_phase2_delay */
+  CS_SERVO_FALLBACK_CYCLE,        /* the limit-cycle guard fired */
 } cs_servo_fallback;
 
 typedef struct {
@@ -360,6 +385,8 @@ typedef struct {
   double pi_scale;      /* s ∈ (0, 1]: the PI runs on s·kp, s²·ki */
   double ramp_gain;     /* −cs_arx_ramp_gain of the current model (plausibility check) */
   int model_delay;      /* d_m, frames: the identified model's dead time (≥ 1) */
+  int guard_level;      /* limit-cycle guard: gains × 0.5^level (0 = off) */
+  int guard_events;     /* limit cycles detected since reset */
 } cs_servo_loop_info;
 
 /* Fills *out (zeros for NULL ax; nothing for NULL out). */

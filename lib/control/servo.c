@@ -49,6 +49,14 @@ struct cs_servo_axis {
   double w_ff;             /* its low-passed target rate, deg/s */
   int model_delay;         /* d_m ≥ 1: dead time of the identified model, frames */
   double xpred[2];         /* x̂(k + d_m − 1 | k): the state the command acts on */
+  double rate_lp;          /* low-passed rate command (limit-cycle guard), deg/s */
+  int swing_sign;          /* sign of the last large swing of rate − rate_lp */
+  double cross_t[16];      /* times of its last sign changes, s (ring) */
+  int n_cross, i_cross;
+  double clock;            /* s since reset (Σ dt) */
+  double quiet_since;      /* time of the latest guard event */
+  int guard_level;         /* gains × 0.5^level, Smith compensation off when ≥ 1 */
+  int guard_events;
 };
 
 #define EXCITATION_WINDOW 60.0   /* frames */
@@ -101,6 +109,12 @@ cs_servo_config_default (cs_servo_config *c)
   c->phase2_delay_model = true;
   c->pi_feedforward = true;
   c->pi_ff_tau = 0.0;
+  c->cycle_guard = true;
+  c->cycle_amp = 0.25;
+  c->cycle_crossings = 5;
+  c->cycle_window = 1.0;
+  c->cycle_recover = 20.0;
+  c->cycle_gain = 1.0;
 }
 
 static bool
@@ -154,6 +168,12 @@ cs_servo_config_validate (const cs_servo_config *c)
       c->pi_phase_margin > 89 || !isfinite (c->max_phase2_delay) ||
       c->max_phase2_delay < 0 || c->max_phase2_delay > CS_SERVO_MAX_PHASE2_DELAY ||
       !isfinite (c->pi_ff_tau) || c->pi_ff_tau < 0 || c->pi_ff_tau > 10)
+    return CS_ERR_ARG;
+  if (!isfinite (c->cycle_amp) || c->cycle_amp <= 0 || c->cycle_amp > 1 ||
+      c->cycle_crossings < 2 || c->cycle_crossings > 16 || !isfinite (c->cycle_window) ||
+      c->cycle_window <= 0 || c->cycle_window > 10 || !isfinite (c->cycle_recover) ||
+      c->cycle_recover < 0 || !isfinite (c->cycle_gain) || c->cycle_gain <= 0 ||
+      c->cycle_gain > 1)
     return CS_ERR_ARG;
   if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
@@ -293,17 +313,65 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->pi_ff = false;
   ax->w_ff = 0.0;
   ax->xpred[0] = ax->xpred[1] = 0.0;
+  ax->rate_lp = 0.0;
+  ax->swing_sign = 0;
+  ax->n_cross = ax->i_cross = 0;
+  ax->clock = 0.0;
+  ax->quiet_since = 0.0;
+  ax->guard_level = 0;
+  ax->guard_events = 0;
+}
+
+/* Limit-cycle guard (see "Limit-cycle guard" in servo.h): counts the sign changes of
+ * the swing rate − rate_lp larger than cycle_amp·max_rate; cycle_crossings of them
+ * within cycle_window seconds is an event. Returns true on an event. */
+static bool
+cycle_check (cs_servo_axis *ax, double rate, double T)
+{
+  const cs_servo_config *c = &ax->cfg;
+  ax->clock += T;
+  ax->rate_lp += fmin (1.0, T / 0.5) * (rate - ax->rate_lp);
+  if (!c->cycle_guard)
+    return false;
+  if (ax->guard_level > 0 && c->cycle_recover > 0 &&
+      ax->clock - ax->quiet_since >= c->cycle_recover) {
+    ax->guard_level--;               /* quiet for long: one step back up */
+    ax->quiet_since = ax->clock;
+  }
+  const double sw = rate - ax->rate_lp;
+  if (fabs (sw) < c->cycle_amp * c->max_rate)
+    return false;
+  const int sg = sw > 0 ? 1 : -1;
+  if (sg == ax->swing_sign)
+    return false;
+  ax->swing_sign = sg;
+  ax->cross_t[ax->i_cross] = ax->clock;
+  ax->i_cross = (ax->i_cross + 1) % 16;
+  if (ax->n_cross < 16)
+    ax->n_cross++;
+  int recent = 0;
+  for (int i = 0; i < ax->n_cross; i++)
+    if (ax->clock - ax->cross_t[i] <= c->cycle_window + 1e-9)
+      recent++;
+  if (recent < c->cycle_crossings)
+    return false;
+  ax->n_cross = 0;
+  if (ax->guard_level < 3)
+    ax->guard_level++;
+  ax->guard_events++;
+  ax->quiet_since = ax->clock;
+  return true;
 }
 
 /* PI gain scale for loop delay d frames (see "Loop delay" in servo.h): the largest
  * s ≤ 1 with 90° − atan(ki/kp²) − s·kp·θ ≥ phase margin, θ = (d_u + 1)·T, d_u = the
  * delay the compensation leaves (d without it, ≤ 1 frame with it); at least 0.05. */
 static double
-pi_schedule (const cs_servo_config *c, double d)
+pi_schedule (const cs_servo_config *c, double d, bool comp)
 {
   if (c->pi_phase_margin <= 0 || c->kp <= 0)
     return 1.0;
-  const double du = c->delay_comp ? fmin (d, 1.0) : d;
+  const double du = comp ? fmin (d, 1.0) : d;
   const double theta = (du + 1.0) * c->period;
   const double room = M_PI / 2 - atan (c->ki / (c->kp * c->kp)) -
       c->pi_phase_margin * M_PI / 180.0;
@@ -570,7 +638,10 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       ax->obs_valid = false;
     }
   }
-  ax->pi_scale = pi_schedule (c, ax->delay);
+  /* the limit-cycle guard: no Smith compensation from level 1, and from level 2 on
+   * cycle_gain per level (see "Limit-cycle guard") */
+  ax->pi_scale = pi_schedule (c, ax->delay, c->delay_comp) *
+      (ax->guard_level > 1 ? pow (c->cycle_gain, ax->guard_level - 1) : 1.0);
   ax->pi.cfg.kp = ax->pi_scale * c->kp;
   ax->pi.cfg.ki = ax->pi_scale * ax->pi_scale * c->ki;
 
@@ -723,7 +794,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     }
     if (in->valid) {
       double e = in->y;
-      if (c->delay_comp)
+      if (c->delay_comp && ax->guard_level == 0)
         e = smith_error (ax, in->y, w_t, T);
       /* target-rate feed-forward (pi_feedforward): the PI then carries only the
        * mismatch; without it the integrator holds the target rate and a target that
@@ -756,6 +827,18 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   if (r2 != rate)
     limited = true;
   rate = r2;
+  if (cycle_check (ax, rate, T)) {
+    /* a limit cycle: gentler gains from the next frame, the state feedback left, and
+     * a hold-off before it may be entered again */
+    if (ax->phase == CS_SERVO_PHASE_FEEDBACK) {
+      ax->phase = CS_SERVO_PHASE_PI;
+      ax->fallbacks++;
+      ax->last_fallback = CS_SERVO_FALLBACK_CYCLE;
+      const double w0 = ax->tgt_init && isfinite (xt[1]) ? xt[1] : 0.0;
+      cs_pi_preload (&ax->pi, in->valid ? in->y : 0.0, ax->pi_ff ? 0.0 : w0);
+    }
+    ax->holdoff = c->init_frames;
+  }
   const double u = rate * T;
   ax->setpoint = clampd (ax->setpoint + u, c->min_angle, c->max_angle);
   if (in->pose_valid) {
@@ -863,6 +946,8 @@ cs_servo_axis_get_loop (const cs_servo_axis *ax, cs_servo_loop_info *out)
   out->pi_scale = ax->pi_scale;
   out->ramp_gain = -cs_arx_ramp_gain (&ax->model, RAMP_HORIZON);
   out->model_delay = ax->model_delay;
+  out->guard_level = ax->guard_level;
+  out->guard_events = ax->guard_events;
 }
 
 const char *
@@ -876,6 +961,7 @@ cs_servo_fallback_name (cs_servo_fallback f)
     case CS_SERVO_FALLBACK_IMPLAUSIBLE: return "implausible";
     case CS_SERVO_FALLBACK_RUNAWAY: return "runaway";
     case CS_SERVO_FALLBACK_DELAY: return "delay";
+    case CS_SERVO_FALLBACK_CYCLE: return "limit-cycle";
     default: return "invalid";
   }
 }

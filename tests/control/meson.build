@@ -10,3 +10,9 @@ foreach t : ['camera', 'ident', 'kalman', 'placement', 'servo', 'locate', 'delay
       dependencies : unit_deps, include_directories : unit_inc),
     env : test_env, suite : 'control', timeout : 120)
 endforeach
+# the closed loop over the head-model family (bench/loop's simulation)
+test('control/loop', executable('control_loop', 'loop.c',
+    files('../../bench/loop/loopsim.c'),
+    dependencies : unit_deps,
+    include_directories : [unit_inc, include_directories('../../bench/loop')]),
+  env : test_env, suite : 'control', timeout : 120)

@@ -1,0 +1,102 @@
+/* bench/loop: the servo closed around a family of simulated heads at 5–60 fps.
+ *
+ * Library level (no GStreamer): per frame the camera sees the target's angle off the
+ * axis (true head pose at the capture time, centroid noise 0.3 px), the servo
+ * (servo.h) computes a command a processing delay later, the head (head.h) takes it
+ * after its dead time; the head is polled at a query rate and its replies (quantised,
+ * aged by the reply delay and jitter) reach the pose estimate that gives the servo its
+ * pose at the frame's capture time. The target swings across the room at 3 m (±34°
+ * azimuth, period 10 s, up to 24 deg/s) and bobs ±4° in elevation (period 6 s), 20 s.
+ *
+ * Per (head, fps) cell it prints the RMS centring error (% of the image width, 320 px,
+ * hfov 60°), the frames with the target out of view, the frames with pan in phase 2,
+ * and the same loop with phase 2 disabled (PI only); with --old, also the pose policy
+ * targetservo used before (last report + finite-difference rate × age, a pose source
+ * switched by reports per frame). Heads marked "held out" were not used for tuning.
+ *
+ * --true-pose gives the servo the true head pose (the floor the pose estimate is
+ * measured against), --no-guard turns the limit-cycle guard off (servo.h).
+ * Usage: bench_loop [--old] [--true-pose] [--no-guard] [--cell NAME] [--fps N]
+ *                   [--trace FILE]
+ * Exit status 0 always: figures, not a pass/fail (tests/control/loop.c asserts). */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "loopsim.h"
+
+int
+main (int argc, char **argv)
+{
+  bool old = false, true_pose = false, no_guard = false;
+  const char *only = NULL, *trace = NULL;
+  int only_fps = 0;
+  for (int i = 1; i < argc; i++) {
+    if (!strcmp (argv[i], "--old"))
+      old = true;
+    else if (!strcmp (argv[i], "--true-pose"))
+      true_pose = true;
+    else if (!strcmp (argv[i], "--no-guard"))
+      no_guard = true;
+    else if (!strcmp (argv[i], "--cell") && i + 1 < argc)
+      only = argv[++i];
+    else if (!strcmp (argv[i], "--fps") && i + 1 < argc)
+      only_fps = atoi (argv[++i]);
+    else if (!strcmp (argv[i], "--trace") && i + 1 < argc)
+      trace = argv[++i];
+    else {
+      fprintf (stderr, "usage: bench_loop [--old] [--true-pose] [--no-guard] [--cell NAME] "
+          "[--fps N] [--trace FILE]\n");
+      return 2;
+    }
+  }
+  static const int fps[] = { 5, 10, 15, 30, 60 };
+  printf ("cell: RMS centring error %% of width (PI only) / frames out of view / %% frames "
+      "pan in phase 2%s\n", old ? " | old pose policy RMS % / out" : "");
+  printf ("%-14s %-5s", "head", "set");
+  for (size_t f = 0; f < sizeof fps / sizeof fps[0]; f++)
+    printf (" | %6d fps %17s", fps[f], "");
+  printf ("\n");
+  double worst[2] = { 0, 0 };
+  int worst_out[2] = { 0, 0 };
+  for (int c = 0; c < cs_loopsim_n_cells (); c++) {
+    const cs_loopsim_cell *cell = cs_loopsim_cell_get (c);
+    if (only && strcmp (only, cell->name))
+      continue;
+    printf ("%-14s %-5s", cell->name, cell->held_out ? "held" : "tune");
+    for (size_t f = 0; f < sizeof fps / sizeof fps[0]; f++) {
+      if (only_fps && fps[f] != only_fps) {
+        printf (" | %27s", "");
+        continue;
+      }
+      cs_loopsim_result full, pi, po;
+      cs_loopsim_options o;
+      cs_loopsim_options_default (&o);
+      o.fps = fps[f];
+      o.trace = trace;
+      o.true_pose = true_pose;
+      o.no_guard = no_guard;
+      cs_loopsim_run (cell, &o, &full);
+      o.trace = NULL;
+      o.pi_only = true;
+      cs_loopsim_run (cell, &o, &pi);
+      printf (" | %5.2f (%5.2f) %4d %3.0f%%", full.rms_pct, pi.rms_pct, full.out_of_view,
+          100.0 * full.phase2_frames / full.frames);
+      if (old) {
+        o.pi_only = false;
+        o.old_pose = true;
+        o.true_pose = false;
+        cs_loopsim_run (cell, &o, &po);
+        printf (" [%6.2f %4d]", po.rms_pct, po.out_of_view);
+      }
+      const int s = cell->held_out ? 1 : 0;
+      worst[s] = fmax (worst[s], fmax (full.rms_pct, pi.rms_pct));
+      worst_out[s] += full.out_of_view + pi.out_of_view;
+    }
+    printf ("\n");
+  }
+  printf ("worst RMS: tuning heads %.2f %% (%d frames out of view), held-out heads %.2f %% "
+      "(%d)\n", worst[0], worst_out[0], worst[1], worst_out[1]);
+  return 0;
+}

@@ -1,0 +1,49 @@
+/* bench/loop: the closed loop of servo (servo.h) + pose estimate (pose.h) + simulated
+ * head (head.h) at library level, shared by bench/loop and tests/control/loop.c.
+ * Not part of libcolorservo. See bench_loop.c for the scene and the timeline. */
+#ifndef CS_LOOPSIM_H
+#define CS_LOOPSIM_H
+
+#include <stdbool.h>
+#include "colorservo/head.h"
+
+typedef struct {
+  const char *name;
+  bool held_out;        /* not used to tune the servo */
+  const char *head;     /* cs_head_config_parse spec on the defaults */
+  double query_rate;    /* Hz, position polls */
+  double told_rate;     /* deg/s, the max rate the servo is told (head-max-rate); 0 =
+                           the head's pan top speed */
+  bool abs;             /* position commands (command=abs) */
+} cs_loopsim_cell;
+
+typedef struct {
+  int fps;
+  double duration;      /* s (default 20) */
+  bool pi_only;         /* phase 2 disabled */
+  bool old_pose;        /* targetservo's former pose policy */
+  bool true_pose;       /* the servo gets the true head pose (a floor to compare to) */
+  bool no_guard;        /* the limit-cycle guard off */
+  unsigned seed;
+  const char *trace;    /* CSV per frame, or NULL */
+} cs_loopsim_options;
+
+typedef struct {
+  double rms_pct;       /* RMS centring error, % of the image width */
+  double max_pct;
+  int out_of_view;      /* frames with the target outside the image */
+  int phase2_frames;    /* frames with pan in phase 2 */
+  int frames;
+  double pose_err_max;  /* deg, largest |pose used − true pose at capture| (pan) */
+  int guard_events;     /* limit-cycle guard activations (both axes) */
+} cs_loopsim_result;
+
+int cs_loopsim_n_cells (void);
+const cs_loopsim_cell *cs_loopsim_cell_get (int i);
+const cs_loopsim_cell *cs_loopsim_cell_find (const char *name);
+void cs_loopsim_options_default (cs_loopsim_options *o);
+/* 0 or −1 (bad cell spec: message on stderr). */
+int cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
+    cs_loopsim_result *r);
+
+#endif

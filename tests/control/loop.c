@@ -1,0 +1,97 @@
+/* control/loop: the servo closed around the head-model family (bench/loop's
+ * simulation, library level). Asserts what holds today; the issue's goal (every cell
+ * ≤ 2 % of the width, phase 2 no worse than PI alone everywhere) is written beside. */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+
+#include "loopsim.h"
+
+static cs_loopsim_result
+run (const char *cell, int fps, bool pi_only, bool no_guard)
+{
+  const cs_loopsim_cell *c = cs_loopsim_cell_find (cell);
+  ck_assert_ptr_nonnull (c);
+  cs_loopsim_options o;
+  cs_loopsim_options_default (&o);
+  o.fps = fps;
+  o.pi_only = pi_only;
+  o.no_guard = no_guard;
+  cs_loopsim_result r;
+  ck_assert_int_eq (cs_loopsim_run (c, &o, &r), 0);
+  return r;
+}
+
+/* The tuning heads at 15 and 30 fps: never out of view, RMS ≤ 6 % (goal 2 %), and
+ * phase 2 within 10 % (+0.05) of PI alone (goal: no worse). */
+START_TEST (test_tuning_cells)
+{
+  static const int fps[2] = { 15, 30 };
+  for (int i = 0; i < cs_loopsim_n_cells (); i++) {
+    const cs_loopsim_cell *c = cs_loopsim_cell_get (i);
+    if (c->held_out)
+      continue;
+    for (int f = 0; f < 2; f++) {
+      cs_loopsim_result full = run (c->name, fps[f], false, false);
+      cs_loopsim_result pi = run (c->name, fps[f], true, false);
+      printf ("%-12s %2d fps: RMS %.2f %% (PI %.2f %%), out %d, phase 2 %d frames\n",
+          c->name, fps[f], full.rms_pct, pi.rms_pct, full.out_of_view,
+          full.phase2_frames);
+      ck_assert_int_eq (full.out_of_view, 0);
+      ck_assert_msg (full.rms_pct <= 6.0, "%s %d fps: %.2f %%", c->name, fps[f],
+          full.rms_pct);
+      ck_assert_msg (full.rms_pct <= 1.1 * pi.rms_pct + 0.05, "%s %d fps: phase 2 %.2f %% "
+          "vs PI %.2f %%", c->name, fps[f], full.rms_pct, pi.rms_pct);
+    }
+  }
+}
+END_TEST
+
+/* The simulator's own head at 30 fps: the accuracy the main job had. */
+START_TEST (test_default_head)
+{
+  cs_loopsim_result r = run ("sim-default", 30, false, false);
+  ck_assert_double_le (r.rms_pct, 1.3);
+  ck_assert_int_gt (r.phase2_frames, 300);       /* phase 2 reached */
+}
+END_TEST
+
+/* Issue 13's failure: a Pelco-table integrator without acceleration limit (and a head
+ * slower than head-max-rate) at 10–15 fps holds the loop in a limit cycle; the guard
+ * detects it and the loop settles at a much smaller error. */
+START_TEST (test_limit_cycle_guard)
+{
+  static const char *cells[2] = { "pelco-int", "rate+50" };
+  static const int fps[2] = { 10, 15 };
+  for (int i = 0; i < 2; i++)
+    for (int f = 0; f < 2; f++) {
+      cs_loopsim_result on = run (cells[i], fps[f], false, false);
+      cs_loopsim_result off = run (cells[i], fps[f], false, true);
+      printf ("%-10s %2d fps: guard on RMS %.2f %% (%d events), off %.2f %%\n", cells[i],
+          fps[f], on.rms_pct, on.guard_events, off.rms_pct);
+      ck_assert_int_ge (on.guard_events, 1);
+      ck_assert_int_eq (on.out_of_view, 0);
+      ck_assert_msg (on.rms_pct * 1.2 < off.rms_pct, "%s %d fps: %.2f vs %.2f", cells[i],
+          fps[f], on.rms_pct, off.rms_pct);
+    }
+  /* and it stays quiet on a head the servo models well */
+  ck_assert_int_eq (run ("sim-default", 30, false, false).guard_events, 0);
+}
+END_TEST
+
+int
+main (void)
+{
+  Suite *s = suite_create ("loop");
+  TCase *tc = tcase_create ("core");
+  tcase_set_timeout (tc, 60);
+  tcase_add_test (tc, test_tuning_cells);
+  tcase_add_test (tc, test_default_head);
+  tcase_add_test (tc, test_limit_cycle_guard);
+  suite_add_tcase (s, tc);
+  SRunner *sr = srunner_create (s);
+  srunner_run_all (sr, CK_NORMAL);
+  int nf = srunner_ntests_failed (sr);
+  srunner_free (sr);
+  return nf ? 1 : 0;
+}
