@@ -106,11 +106,16 @@
  *     ω_t·d̂·T behind a moving target.
  *   - Gain schedule (pi_phase_margin > 0): the PI runs on kp' = s·kp, ki' = s²·ki
  *     (the PI zero ki'/kp' moves with ω_c ≈ kp', so atan(ki/kp²) is unchanged) with
- *       s = min(1, (90° − atan(ki/kp²) − PM_min) / (kp·θ)),   θ = (d_u + 1)·T
+ *       s = min(1, (90° − atan(ki/kp²) − PM_min) / (kp·θ)),   θ = (d_u + ½)·T
  *     in rad/s·s, where d_u is the delay the compensation leaves: d̂ without it, at
- *     most 1 frame with it (its ±1-frame error), +1 for the sampling. So the
- *     configured kp, ki are the maximum; the defaults are reduced only when the
- *     uncompensated delay exceeds 2.3 frames (s = 1 up to θ = 0.55 rad / kp).
+ *     most 1 frame with it (its ±1-frame error), + ½ frame for the zero-order hold
+ *     (a command held over the frame acts, on average, half a frame late). So the
+ *     configured kp, ki are the maximum; at 30 fps the defaults are reduced only when
+ *     the uncompensated delay exceeds 2.8 frames (s = 1 up to θ = 0.55 rad / kp);
+ *     θ is in seconds, so at 10 fps the same delay in frames is 3× the time and s
+ *     smaller. (The hold was reckoned a whole frame before; bench/loop at 5 / 10 /
+ *     15 fps on the simulator's head, RMS % of width: 6.52 / 2.59 / 1.54 → 4.74 /
+ *     1.88 / 1.28.)
  *   Measured on the plant (tests/control/servo.c, pass-by, latency 1/3/6/8 frames):
  *   fixed gains RMS 1.07/1.04/5.24 deg/lost the ball; with both: 1.12/1.13/1.25/1.64.
  *   Main job (8 seeds, two runs at a time, the old and this servo side by side): RMS

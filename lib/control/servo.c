@@ -59,10 +59,19 @@ struct cs_servo_axis {
   int guard_events;
 };
 
-#define EXCITATION_WINDOW 60.0   /* frames */
+#define EXCITATION_WINDOW 2.0    /* s (60 frames at 30 fps) */
 #define EXCITATION_FRAC 0.25     /* of them off the mean by min_excitation or more */
 #define RAMP_HORIZON 10          /* frames of the model's ramp gain (cs_arx_ramp_gain) */
-#define POSE_SETTLE 15           /* measured-pose frames needed before phase 2 */
+#define POSE_SETTLE 0.5          /* s of measured pose needed before phase 2 and the
+                                    PI feed-forward (15 frames at 30 fps) */
+
+/* a duration in seconds as whole frames of the nominal period, at least `min` */
+static long
+frames_for (const cs_servo_config *c, double seconds, long min)
+{
+  const long n = lround (seconds / c->period);
+  return n > min ? n : min;
+}
 
 void
 cs_servo_config_default (cs_servo_config *c)
@@ -372,7 +381,7 @@ pi_schedule (const cs_servo_config *c, double d, bool comp)
   if (c->pi_phase_margin <= 0 || c->kp <= 0)
     return 1.0;
   const double du = comp ? fmin (d, 1.0) : d;
-  const double theta = (du + 1.0) * c->period;
+  const double theta = (du + 0.5) * c->period;
   const double room = M_PI / 2 - atan (c->ki / (c->kp * c->kp)) -
       c->pi_phase_margin * M_PI / 180.0;
   if (room <= 0)
@@ -703,7 +712,9 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
 
   /* 3. phase logic (see "Switch and fall-back" in servo.h) */
   const cs_ident_state ist = cs_ident_get_state (ax->id);
-  const bool excited = ax->frames >= EXCITATION_WINDOW && ax->ex_frac >= EXCITATION_FRAC;
+  const long settle = frames_for (c, POSE_SETTLE, 3);
+  const bool excited = ax->frames >= frames_for (c, EXCITATION_WINDOW, 10) &&
+      ax->ex_frac >= EXCITATION_FRAC;
   const double *xt0 = cs_kalman_state (ax->tgt);
   /* the model must move the head as the actuator does: u degrees commanded move the
    * axis by about u degrees, so z = −pose by −u (ramp gain −1, less the lag) */
@@ -761,7 +772,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid && plausible &&
       ax->delay <= c->max_phase2_delay &&
       (excited || c->min_excitation == 0) && ax->frames >= c->init_frames &&
-      (!c->require_pose || (in->pose_valid && ax->pose_run >= POSE_SETTLE))) {
+      (!c->require_pose || (in->pose_valid && ax->pose_run >= settle))) {
     ax->phase = CS_SERVO_PHASE_FEEDBACK;
     ax->diverge_run = 0;
   }
@@ -777,7 +788,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   double u_ff = 0.0, rate = 0.0;
   /* phase 1 feed-forward only on a settled measured pose: from the integrated
    * command, θ̂_t = pose + y feeds the command back into ω̂_t (as require_pose) */
-  const bool ff_ok = c->pi_feedforward && in->pose_valid && ax->pose_run >= POSE_SETTLE;
+  const bool ff_ok = c->pi_feedforward && in->pose_valid && ax->pose_run >= settle;
   /* its target rate, low-passed (pi_ff_tau; in both phases, so it is current on a
    * fall-back): ω̂_t is noisy under load (a stale pose moved on by its rate); unity DC
    * gain, so its lag behind a ramp in ω_t is constant too */
@@ -861,7 +872,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   }
   /* persistent excitation: running variance of the rate command */
   {
-    const double lam = 1.0 / EXCITATION_WINDOW, d = rate - ax->ex_mean;
+    const double lam = 1.0 / (double) frames_for (c, EXCITATION_WINDOW, 10),
+        d = rate - ax->ex_mean;
     ax->ex_frac += lam * ((fabs (d) >= c->min_excitation ? 1.0 : 0.0) - ax->ex_frac);
     ax->ex_mean += lam * d;
   }

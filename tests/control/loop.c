@@ -57,12 +57,13 @@ START_TEST (test_default_head)
 END_TEST
 
 /* Issue 13's failure: a Pelco-table integrator without acceleration limit (and a head
- * slower than head-max-rate) at 10–15 fps holds the loop in a limit cycle; the guard
- * detects it and the loop settles at a much smaller error. */
+ * slower than head-max-rate) holds the loop in a limit cycle; the guard detects it and
+ * the loop settles at a smaller error (measured at 10 / 30 fps: pelco-int 4.6 / 3.0 %
+ * against 13.9 / 4.3 % without; rate+50 6.5 / 3.1 % against 12.3 / 7.4 %). */
 START_TEST (test_limit_cycle_guard)
 {
   static const char *cells[2] = { "pelco-int", "rate+50" };
-  static const int fps[2] = { 10, 15 };
+  static const int fps[2] = { 10, 30 };
   for (int i = 0; i < 2; i++)
     for (int f = 0; f < 2; f++) {
       cs_loopsim_result on = run (cells[i], fps[f], false, false);

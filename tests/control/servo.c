@@ -891,12 +891,15 @@ START_TEST (test_delay_schedule_only)
    * but no sustained swing at 3 and 6 frames (fixed gains at 6: ±7.8 deg; measured
    * with the schedule: RMS 2.22 / 4.02 deg, tail ±0.76 / ±0.92 deg, scale 0.65 / 0.42;
    * with the PI's target-rate feed-forward RMS 0.40 / 2.02 deg, tail ±0.12 / ±0.67
-   * deg, scale 0.74 / 0.44) */
+   * deg, scale 0.74 / 0.44; with the hold as half a frame 0.34 / 1.95 deg, tail
+   * ±0.09 / ±0.56 deg, scale 0.83 / 0.47) */
   cs_servo_config sc;
   cs_servo_config_default (&sc);
   sc.delay_comp = false;
   const int ds[] = { 1, 3, 6 };
-  const double smax[] = { 1.0, 0.8, 0.55 }, smin[] = { 0.99, 0.5, 0.3 };
+  /* the schedule reckons the zero-order hold as half a frame of delay (θ = (d + ½)·T;
+   * it took a whole frame before, scale 0.65 / 0.42) */
+  const double smax[] = { 1.0, 0.95, 0.65 }, smin[] = { 0.99, 0.6, 0.35 };
   for (int i = 0; i < 3; i++) {
     delay_result r;
     run_delay (ds[i], &sc, true, &r);
