@@ -39,11 +39,13 @@
  * is held so once declared lost (see "targetservo-lost" below).
  * In #GstTargetServo:mode=static nothing is sent on the control pad.
  *
- * The "colorservo/head-pose" event arriving upstream on the control pad (pantiltsink
- * reports the head's position) is used as the head pose, moved on by its pan-rate and
- * tilt-rate over its age (running-time of the frame minus that of the report, else
- * the time since it arrived; at most 0.5 s), since heads are polled at a few Hz;
- * without it the pose is the integrated command. The servo itself uses the reported
+ * The "colorservo/head-pose" events arriving upstream on the control pad (pantiltsink
+ * reports the head's position) feed, per axis, a pose estimate (libcolorservo pose.h)
+ * stamped with their arrival time, together with the commands sent: the pose at the
+ * frame's capture is the newest report moved on by a robust rate fit of the reports
+ * of the last 0.3 s, never further than the commands of that time could have moved
+ * the head and never faster than max-pan-rate / max-tilt-rate; a report older than
+ * 0.5 s is no estimate. Without reports the pose is the integrated command. The servo itself uses the reported
  * pose (and can then identify the head and enter phase 2) only when reports come
  * about once per frame (running mean ≥ 0.67 reports per frame; e.g. pantiltsink
  * query-rate=30 at 30 fps): sparser reports serve the localisation only. The identification needs the measured pose to learn the head's
@@ -93,6 +95,12 @@
  *   tilt = 0)
  *
  * Loop faults are posted whatever message-interval is:
+ *
+ * * "targetservo-limit-cycle", when an axis' limit-cycle guard (libcolorservo servo.h
+ *   "Limit-cycle guard": the rate command swinging from side to side) rises a level:
+ *   `timestamp`, `running-time`, `frame` (#guint64), `axis` (#gchararray, pan or
+ *   tilt), `level` (#gint, 1..3: from 1 the Smith compensation is off), `events`
+ *   (#gint, limit cycles so far), `pi-scale` (#gdouble, the PI gain scale now).
  *
  * * "targetservo-lost", once, when the target has been missing for
  *   #GstTargetServo:lost-frames consecutive frames: `timestamp`, `running-time`
@@ -153,6 +161,7 @@
 #include "colorservo/locate.h"
 #include "colorservo/ptcmd.h"
 #include "colorservo/servo.h"
+#include "colorservo/pose.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_target_servo_debug);
 #define GST_CAT_DEFAULT gst_target_servo_debug
@@ -238,9 +247,9 @@ struct _GstTargetServo
   gdouble distance_tau;
   gboolean dirty;
   /* head pose feedback, under the object lock */
-  gboolean have_pose;
-  GstCsHeadPose pose;
-  gint64 pose_arrival_us;      /* g_get_monotonic_time () when it arrived */
+  gboolean have_pose;          /* a head-pose report has come */
+  cs_pose *pose_pan, *pose_tilt; /* per-axis pose estimates (colorservo/pose.h), fed
+                                  with reports and commands on the monotonic clock */
   guint reports_pending;       /* head-pose reports since the last frame */
 
   /* streaming state */
@@ -262,6 +271,7 @@ struct _GstTargetServo
   gdouble last_alpha, last_beta;
   gdouble reports_per_frame;   /* running mean (streaming thread) */
   gboolean servo_pose;         /* the servo takes the reported pose (hysteresis) */
+  gint guard_pan, guard_tilt;  /* limit-cycle guard levels last seen */
   guint64 lost_run;            /* consecutive frames without target */
   gboolean lost_declared;      /* "targetservo-lost" posted, not reacquired yet */
   GstClockTime lost_since;     /* PTS of the first frame of the current gap */
@@ -359,6 +369,29 @@ parse_s_poles (const gchar * s, gdouble re[2], gdouble im[2])
 
 /* Builds camera, servo and locate configurations from the properties for a
  * frame_w × frame_h frame and applies them. Called from the streaming thread. */
+/* Creates the per-axis pose estimates for the rate limits set (the estimate's top
+ * speed; updated by configure); called with the object lock held. */
+static void
+gst_target_servo_make_pose (GstTargetServo * self)
+{
+  cs_pose_config pc;
+  cs_pose *a = NULL, *b = NULL;
+  cs_pose_config_default (&pc);
+  pc.max_rate = self->max_pan_rate;
+  if (cs_pose_create (&pc, &a) != CS_OK)
+    return;
+  pc.max_rate = self->max_tilt_rate;
+  if (cs_pose_create (&pc, &b) != CS_OK) {
+    cs_pose_destroy (a);
+    return;
+  }
+  cs_pose_destroy (self->pose_pan);
+  cs_pose_destroy (self->pose_tilt);
+  self->pose_pan = a;
+  self->pose_tilt = b;
+  self->have_pose = FALSE;
+}
+
 static gboolean
 gst_target_servo_configure (GstTargetServo * self, gint frame_w, gint frame_h)
 {
@@ -403,6 +436,12 @@ gst_target_servo_configure (GstTargetServo * self, gint frame_w, gint frame_h)
   self->cur_mode = self->mode;
   self->cur_command = self->command;
   self->cur_interval = self->message_interval;
+  if (!self->pose_pan)
+    gst_target_servo_make_pose (self);
+  if (self->pose_pan) {
+    cs_pose_set_max_rate (self->pose_pan, self->max_pan_rate);
+    cs_pose_set_max_rate (self->pose_tilt, self->max_tilt_rate);
+  }
   self->cur_max_pan_rate = self->max_pan_rate;
   self->cur_max_tilt_rate = self->max_tilt_rate;
   self->dirty = FALSE;
@@ -632,7 +671,10 @@ gst_target_servo_start (GstBaseTransform * trans)
   self->dirty = TRUE;
   self->have_pose = FALSE;
   self->reports_pending = 0;
+  cs_pose_reset (self->pose_pan);
+  cs_pose_reset (self->pose_tilt);
   GST_OBJECT_UNLOCK (self);
+  self->guard_pan = self->guard_tilt = 0;
 
   self->seq = 0;
   self->frames = 0;
@@ -750,12 +792,13 @@ gst_target_servo_control_event (GstPad * pad, GstObject * parent, GstEvent * eve
 
   if (gst_cs_head_pose_event_parse (event, &pose)) {
     GST_LOG_OBJECT (self, "head pose pan %g tilt %g", pose.pan, pose.tilt);
-    const gint64 now = g_get_monotonic_time ();
+    const gdouble now = g_get_monotonic_time () / 1e6;
     GST_OBJECT_LOCK (self);
-    self->reports_pending++;
-    self->pose = pose;
-    self->have_pose = TRUE;
-    self->pose_arrival_us = now;
+    if (self->pose_pan && cs_pose_report (self->pose_pan, now, pose.pan) == CS_OK &&
+        cs_pose_report (self->pose_tilt, now, pose.tilt) == CS_OK) {
+      self->reports_pending++;
+      self->have_pose = TRUE;
+    }
     GST_OBJECT_UNLOCK (self);
     gst_event_unref (event);
     return TRUE;
@@ -779,8 +822,6 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   GstCsWindow win;
   gint fw = self->width, fh = self->height;
   gboolean dirty, have_pose;
-  GstCsHeadPose pose;
-  gint64 pose_arrival_us;
   guint reports;
 
   /* full-frame size: from a search-window meta (crop mode), else the caps */
@@ -790,19 +831,16 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   }
   GST_OBJECT_LOCK (self);
   dirty = self->dirty;
-  have_pose = self->have_pose;
-  pose = self->pose;
-  pose_arrival_us = self->pose_arrival_us;
   reports = self->reports_pending;
   self->reports_pending = 0;
   const guint64 lost_frames = (guint64) MAX (self->lost_frames, 1);
   GST_OBJECT_UNLOCK (self);
-  /* running mean of head-pose reports per frame */
-  self->reports_per_frame += 0.1 * (MIN (reports, 2) - self->reports_per_frame);
   if (dirty || !self->configured || fw != self->cam_w || fh != self->cam_h) {
     if (!gst_target_servo_configure (self, fw, fh))
       return GST_FLOW_ERROR;
   }
+  /* running mean of head-pose reports per frame */
+  self->reports_per_frame += 0.1 * (MIN (reports, 2) - self->reports_per_frame);
 
   if (!gst_cs_buffer_get_target (buf, &t))
     t = cs_target_lost ();
@@ -819,19 +857,35 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   const gdouble T = dt > 0 ? dt : (self->fps_n > 0 && self->fps_d > 0 ?
       (gdouble) self->fps_d / self->fps_n : 1.0 / 30.0);
 
-  /* head pose now: the last report moved on by its rates over its age (heads are
-   * polled at a few Hz, frames come at 30). Age from running times when the report
-   * has one, else from its arrival. */
-  if (have_pose) {
-    gdouble age = (g_get_monotonic_time () - pose_arrival_us) / 1e6;
+  /* head pose at the frame's capture (colorservo/pose.h): reports and commands are on
+   * the monotonic clock; the capture is `now` less the frame's age on the pipeline
+   * clock, when that is plausible (live sources: 0..0.2 s), else now */
+  const gdouble now_s = g_get_monotonic_time () / 1e6;
+  gdouble t_frame = now_s;
+  {
     const GstClockTime rt = gst_segment_to_running_time (&self->segment, GST_FORMAT_TIME,
         pts);
-    if (GST_CLOCK_TIME_IS_VALID (pose.running_time) && GST_CLOCK_TIME_IS_VALID (rt))
-      age = ((gdouble) rt - (gdouble) pose.running_time) / GST_SECOND;
-    age = CLAMP (age, 0.0, 0.5);
-    pose.pan += pose.pan_rate * age;
-    pose.tilt += pose.tilt_rate * age;
+    GstClock *clock = gst_element_get_clock (GST_ELEMENT (self));
+    if (clock && GST_CLOCK_TIME_IS_VALID (rt)) {
+      const GstClockTime cnow = gst_clock_get_time (clock);
+      const GstClockTime base = gst_element_get_base_time (GST_ELEMENT (self));
+      if (cnow >= base) {
+        const gdouble lag = ((gdouble) (cnow - base) - (gdouble) rt) / GST_SECOND;
+        if (lag > 0.0 && lag <= 0.2)
+          t_frame = now_s - lag;
+      }
+    }
+    if (clock)
+      gst_object_unref (clock);
   }
+  cs_pose_estimate ep = { 0 }, et = { 0 };
+  GST_OBJECT_LOCK (self);
+  have_pose = self->have_pose;
+  if (have_pose) {
+    cs_pose_get (self->pose_pan, t_frame, &ep);
+    cs_pose_get (self->pose_tilt, t_frame, &et);
+  }
+  GST_OBJECT_UNLOCK (self);
 
   /* angles off the optical axis (eq. 16–17) */
   gdouble alpha = self->last_alpha, beta = self->last_beta;
@@ -844,7 +898,7 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
 
   const gboolean is_static = self->cur_mode == GST_TARGET_SERVO_MODE_STATIC;
   cs_servo_output op = { 0 }, ot = { 0 };
-  gdouble pan_pose = have_pose ? pose.pan : 0.0, tilt_pose = have_pose ? pose.tilt : 0.0;
+  gdouble pan_pose = have_pose ? ep.angle : 0.0, tilt_pose = have_pose ? et.angle : 0.0;
   /* the servo identifies the head from the pose only when it comes about once a frame:
    * a few-Hz poll extrapolated in between made the state feedback 3× worse than the PI
    * on the simulated pass-by, so sparser feedback keeps the servo on the PI (and is
@@ -852,20 +906,20 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
    * 0.4. Without it, a loaded machine that delays a few reports (0, 0, 2, 1, …) flipped
    * the pose source 13–19 times in one run of the main job; every flip is an
    * identification gap, a fall-back of phase 2 and a re-referenced target estimator.
-   * The extrapolation by rate over age covers a few late reports; a 5 Hz poll (0.17)
-   * still stays off. */
+   * The pose estimate covers a few late reports; a 5 Hz poll (0.17) still stays off,
+   * and so does a report older than the estimate's max_age (0.5 s). */
   if (self->reports_per_frame >= 0.67)
     self->servo_pose = TRUE;
   else if (self->reports_per_frame < 0.4)
     self->servo_pose = FALSE;
-  const gboolean servo_pose = have_pose && self->servo_pose;
+  const gboolean servo_pose = have_pose && ep.valid && et.valid && self->servo_pose;
   if (!is_static) {
     /* no report since the previous frame: the pose is the old one moved on by its
      * rate, not a measurement of what the commands did (the servo's delay estimate
      * skips it) */
     const gboolean stale = reports == 0;
-    cs_servo_input ip = { alpha, valid, pose.pan, servo_pose, dt, stale };
-    cs_servo_input it = { beta, valid, pose.tilt, servo_pose, dt, stale };
+    cs_servo_input ip = { alpha, valid, ep.angle, servo_pose, dt, stale };
+    cs_servo_input it = { beta, valid, et.angle, servo_pose, dt, stale };
     if (cs_servo_axis_step (self->pan, &ip, &op) != CS_OK)
       GST_DEBUG_OBJECT (self, "pan servo held (non-finite input)");
     if (cs_servo_axis_step (self->tilt, &it, &ot) != CS_OK)
@@ -874,6 +928,19 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
       pan_pose = op.pose;
       tilt_pose = ot.pose;
     }
+  }
+  /* the limit-cycle guard (servo.h): a message when an axis' level rises */
+  gint guard_rise = 0;
+  cs_servo_loop_info gp = { 0 }, gt = { 0 };
+  if (!is_static) {
+    cs_servo_axis_get_loop (self->pan, &gp);
+    cs_servo_axis_get_loop (self->tilt, &gt);
+    if (gp.guard_level > self->guard_pan)
+      guard_rise |= 1;
+    if (gt.guard_level > self->guard_tilt)
+      guard_rise |= 2;
+    self->guard_pan = gp.guard_level;
+    self->guard_tilt = gt.guard_level;
   }
 
   /* loop faults: the target lost for lost-frames frames is declared lost (message);
@@ -938,6 +1005,15 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
       pan_cmd = op.setpoint;
       tilt_cmd = ot.setpoint;
     }
+    GST_OBJECT_LOCK (self);
+    if (vel) {
+      cs_pose_command_rate (self->pose_pan, now_s, cmd.pan_rate);
+      cs_pose_command_rate (self->pose_tilt, now_s, cmd.tilt_rate);
+    } else {
+      cs_pose_command_position (self->pose_pan, now_s, cmd.pan);
+      cs_pose_command_position (self->pose_tilt, now_s, cmd.tilt);
+    }
+    GST_OBJECT_UNLOCK (self);
     int n = cs_ptcmd_format (&cmd, line, sizeof line);
     if (n > 0) {
       gst_target_servo_ensure_control_events (self);
@@ -1045,6 +1121,23 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
         "distance", G_TYPE_DOUBLE, loc.distance,
         "x", G_TYPE_DOUBLE, loc.x, "y", G_TYPE_DOUBLE, loc.y, "z", G_TYPE_DOUBLE, loc.z,
         NULL);
+    gst_element_post_message (GST_ELEMENT (self),
+        gst_message_new_element (GST_OBJECT (self), s));
+  }
+  for (gint a = 0; a < 2; a++) {
+    if (!(guard_rise & (1 << a)))
+      continue;
+    const cs_servo_loop_info *li = a == 0 ? &gp : &gt;
+    GstStructure *s = gst_structure_new ("targetservo-limit-cycle",
+        "timestamp", G_TYPE_UINT64, (guint64) pts,
+        "running-time", G_TYPE_UINT64, (guint64) gst_segment_to_running_time (&self->segment,
+            GST_FORMAT_TIME, pts),
+        "frame", G_TYPE_UINT64, self->frames,
+        "axis", G_TYPE_STRING, a == 0 ? "pan" : "tilt",
+        "level", G_TYPE_INT, li->guard_level,
+        "events", G_TYPE_INT, li->guard_events,
+        "pi-scale", G_TYPE_DOUBLE, li->pi_scale, NULL);
+    GST_INFO_OBJECT (self, "%" GST_PTR_FORMAT, s);
     gst_element_post_message (GST_ELEMENT (self),
         gst_message_new_element (GST_OBJECT (self), s));
   }
@@ -1237,6 +1330,9 @@ gst_target_servo_init (GstTargetServo * self)
   g_mutex_init (&self->qlock);
   g_cond_init (&self->qcond);
   g_queue_init (&self->queue);
+  self->max_pan_rate = DEFAULT_PROP_MAX_PAN_RATE;
+  self->max_tilt_rate = DEFAULT_PROP_MAX_TILT_RATE;
+  gst_target_servo_make_pose (self);
   self->q_flushing = TRUE;
 
   self->fx = DEFAULT_PROP_FX;
@@ -1284,6 +1380,8 @@ gst_target_servo_finalize (GObject * object)
   cs_servo_axis_destroy (self->pan);
   cs_servo_axis_destroy (self->tilt);
   cs_locate_destroy (self->loc);
+  cs_pose_destroy (self->pose_pan);
+  cs_pose_destroy (self->pose_tilt);
   gst_target_servo_clear_queue (self);
   g_mutex_clear (&self->qlock);
   g_cond_clear (&self->qcond);

@@ -14,6 +14,7 @@
 #include "colorservo/camera.h"
 #include "colorservo/plant.h"
 #include "colorservo/ptcmd.h"
+#include "colorservo/ptzserver.h"
 
 #define T_NS (GST_SECOND / 30)
 #define CAPS "video/x-raw,format=RGB,width=640,height=480,framerate=30/1"
@@ -167,6 +168,138 @@ closed_loop (fixture * f, cs_plant * pl, const cs_camera * cam, int frames,
   return hypot (a, b);
 }
 
+/* Closed loop through pantiltsink over TCP (Pelco-D) to a simulated head of the model
+ * `spec` (head.h), as colorservo-ptu-sim serves it: the head runs on the wall clock
+ * in the server's thread, frames come at `fps` in real time with the target's angle
+ * off the axis from the head's true pose, pantiltsink's head-pose events are handed
+ * back to targetservo's control pad. The target moves at 6 deg/s from 8° right.
+ * Returns the RMS |α| of the second half (deg); *worst gets the largest |α| then. */
+static double
+loop_through_sink (const char *spec, int fps, double seconds, double *worst)
+{
+  cs_head_config hc;
+  cs_head_config_default (&hc);
+  char err[200];
+  fail_unless (cs_head_config_parse (&hc, spec, err, sizeof err) == CS_OK, "%s", err);
+  cs_head *head;
+  fail_unless_equals_int (cs_head_create (&hc, &head), CS_OK);
+  cs_ptz_config pc;
+  cs_ptz_config_default (CS_PTZ_PELCO_D, &pc);
+  cs_ptz_server *srv;
+  fail_unless_equals_int (cs_ptz_server_create (&pc, head, &srv), CS_OK);
+  cs_ptz_serve_config sc = {.transport = CS_PTZ_SERVE_TCP,.port = 0,.step_head = TRUE };
+  cs_ptz_serve *sv;
+  fail_unless_equals_int (cs_ptz_serve_create (&sc, srv, &sv), CS_OK);
+  fail_unless_equals_int (cs_ptz_serve_start (sv), CS_OK);
+
+  fixture f;
+  gchar *props = g_strdup_printf ("message-interval=0 max-pan-rate=%g max-tilt-rate=%g",
+      hc.pan.max_rate, hc.tilt.max_rate);
+  GstElement *e = gst_element_factory_make ("targetservo", NULL);
+  g_object_set (e, "camera-matrix", MATRIX, NULL);
+  set_props (e, props);
+  g_free (props);
+  f.h = gst_harness_new_with_element (e, "sink", "src");
+  gst_object_unref (e);
+  f.hc = gst_harness_new_with_element (f.h->element, NULL, "control");
+  f.bus = gst_bus_new ();
+  gst_element_set_bus (f.h->element, f.bus);
+  gchar *caps = g_strdup_printf ("video/x-raw,format=RGB,width=640,height=480,"
+      "framerate=%d/1", fps);
+  gst_harness_set_src_caps_str (f.h, caps);
+  g_free (caps);
+  gst_harness_play (f.hc);
+
+  GstElement *sink = gst_element_factory_make ("pantiltsink", NULL);
+  fail_unless (sink != NULL);
+  gchar *dev = g_strdup_printf ("tcp://127.0.0.1:%d", cs_ptz_serve_port (sv));
+  g_object_set (sink, "device", dev, "query-rate", 30.0, "head-max-rate", hc.pan.max_rate,
+      NULL);
+  gst_util_set_object_arg (G_OBJECT (sink), "protocol", "pelco-d");
+  g_free (dev);
+  GstBus *sbus = gst_bus_new ();
+  gst_element_set_bus (sink, sbus);
+  GstHarness *hs = gst_harness_new_with_element (sink, "sink", NULL);
+  gst_object_unref (sink);
+  gst_harness_set_src_caps_str (hs, GST_CS_PAN_TILT_CAPS);
+
+  const GstClockTime T = GST_SECOND / fps;
+  const int frames = (int) (seconds * fps);
+  const double fx = 800.0;
+  double se = 0, w = 0;
+  int ne = 0;
+  const gint64 t0 = g_get_monotonic_time ();
+  for (int k = 0; k < frames; k++) {
+    /* real time: frame k at t0 + k·T */
+    const gint64 due = t0 + (gint64) (k * (1e6 / fps));
+    const gint64 now = g_get_monotonic_time ();
+    if (due > now)
+      g_usleep (due - now);
+    cs_ptz_serve_lock (sv);
+    cs_head_pose hp = cs_head_get_pose (head);
+    cs_ptz_serve_unlock (sv);
+    const double tk = (g_get_monotonic_time () - t0) / 1e6;
+    const double az = 8.0 + 6.0 * tk, alpha = az - hp.pan, beta = 2.0 - hp.tilt;
+    cs_target m = target_at (319.5 + fx * tan (alpha * M_PI / 180),
+        239.5 - fx * tan (beta * M_PI / 180), 10);
+    if (fabs (alpha) > 21.0 || fabs (beta) > 16.0)
+      m = cs_target_lost ();
+    if (k >= frames / 2) {
+      se += alpha * alpha + beta * beta;
+      ne++;
+      w = fmax (w, hypot (alpha, beta));
+    }
+    /* head-pose events from the sink back to targetservo */
+    GstEvent *ev;
+    while ((ev = gst_harness_try_pull_upstream_event (hs)))
+      fail_unless (gst_harness_push_upstream_event (f.hc, ev));
+    GstBuffer *b = gst_buffer_new_allocate (NULL, 64, NULL);
+    GST_BUFFER_PTS (b) = k * T;
+    GST_BUFFER_DURATION (b) = T;
+    gst_cs_buffer_add_target_meta (b, &m);
+    fail_unless_equals_int (gst_harness_push (f.h, b), GST_FLOW_OK);
+    gst_buffer_unref (gst_harness_pull (f.h));
+    GstBuffer *cmd = gst_harness_pull (f.hc);
+    fail_unless (cmd != NULL);
+    fail_unless_equals_int (gst_harness_push (hs, cmd), GST_FLOW_OK);
+  }
+  gst_harness_teardown (hs);
+  gst_bus_set_flushing (sbus, TRUE);
+  gst_object_unref (sbus);
+  fixture_teardown (&f);
+  cs_ptz_serve_destroy (sv);
+  cs_ptz_server_destroy (srv);
+  cs_head_destroy (head);
+  *worst = w;
+  return ne ? sqrt (se / ne) : 0;
+}
+
+/* Two kinds of ptu-sim head at 10 and 15 fps through pantiltsink: the issue's Pelco-
+ * table integrator (90/60 deg/s, no acceleration limit, replies quantised to 0.01°)
+ * and a first-order lag head with 30 ms dead time. The target never leaves the view
+ * and stays near the centre (bounds hold today on a loaded machine; goal: 2 % of the
+ * width = 0.9° here). */
+GST_START_TEST (test_closed_loop_through_sink)
+{
+  static const char *heads[2] = {
+    "dynamics=integrator,pan-rate=90,tilt-rate=60,accel=off,table=pelco,quantum=0.01",
+    "dynamics=first-order,tau=0.08,latency=0.03",
+  };
+  static const int fps[2] = { 10, 15 };
+  for (int i = 0; i < 2; i++)
+    for (int j = 0; j < 2; j++) {
+      double worst;
+      const double rms = loop_through_sink (heads[i], fps[j], 3.0, &worst);
+      GST_INFO ("head %d at %d fps: RMS %.3f deg, worst %.3f deg", i, fps[j], rms, worst);
+      g_printerr ("through pantiltsink: head %d at %d fps: RMS %.3f deg, worst %.3f "
+          "deg\n", i, fps[j], rms, worst);
+      /* 2 % of the 640 px width at fx 800: 0.92° (measured 0.17–0.34° RMS) */
+      fail_unless (rms < 0.92, "head %d %d fps: RMS %.3f deg", i, fps[j], rms);
+      fail_unless (worst < 3.0, "head %d %d fps: worst %.3f deg", i, fps[j], worst);
+    }
+}
+GST_END_TEST;
+
 GST_START_TEST (test_commands_center_target)
 {
   fixture f;
@@ -270,8 +403,9 @@ GST_START_TEST (test_head_pose_feedback)
   gboolean sfb = TRUE;
   fail_unless (gst_structure_get_boolean (s, "servo-feedback", &sfb));
   fail_if (sfb);
-  fail_unless (fabs (get_d (s, "pan") - 33.0) < 1e-9);
-  fail_unless (fabs (get_d (s, "azimuth") - 33.0) < 1e-6);
+  /* the report moved on over the time to this frame (pose.h: ≤ top speed × age) */
+  fail_unless (fabs (get_d (s, "pan") - 33.0) < 0.1, "pan %f", get_d (s, "pan"));
+  fail_unless (fabs (get_d (s, "azimuth") - get_d (s, "pan")) < 1e-6);
   gst_structure_free (s);
   cs_plant_destroy (pl);
   fixture_teardown (&f);
@@ -657,6 +791,7 @@ targetservo_suite (void)
   tcase_set_timeout (tc, 120);
   tcase_add_test (tc, test_commands_center_target);
   tcase_add_test (tc, test_head_pose_feedback);
+  tcase_add_test (tc, test_closed_loop_through_sink);
   tcase_add_test (tc, test_window_feedback);
   tcase_add_test (tc, test_lost_reacquired);
   tcase_add_test (tc, test_telemetry);
