@@ -45,13 +45,13 @@
  * frame's capture is the newest report moved on by a robust rate fit of the reports
  * of the last 0.3 s, never further than the commands of that time could have moved
  * the head and never faster than max-pan-rate / max-tilt-rate; a report older than
- * 0.5 s is no estimate. Without reports the pose is the integrated command. The servo itself uses the reported
- * pose (and can then identify the head and enter phase 2) only when reports come
- * about once per frame (running mean ≥ 0.67 reports per frame; e.g. pantiltsink
- * query-rate=30 at 30 fps): sparser reports serve the localisation only. The identification needs the measured pose to learn the head's
- * dynamics: without head-pose events the servo stays in phase 1 (PI), which measured
- * better than a state feedback designed for an ideal head (libcolorservo servo.h,
- * require_pose).
+ * 0.5 s is no estimate. Without reports (or none in the last 0.5 s) the pose is the
+ * integrated command. The servo takes the estimate whenever there is one, and
+ * enters phase 2 only while about every frame brings a fresh report (libcolorservo
+ * servo.h phase2_min_fresh: two thirds of the frames of the last second; e.g.
+ * pantiltsink query-rate=30 at up to 30 fps): with sparser reports it stays on the
+ * PI, which measured better than a state feedback identified on an extrapolated pose
+ * (servo.h require_pose).
  *
  * ## Window feedback
  *
@@ -77,7 +77,7 @@
  * * `alpha`, `beta` (#gdouble): target angles off the optical axis, degrees (eq. 16–17)
  * * `pan`, `tilt` (#gdouble): head pose used, degrees (feedback or integrated command)
  * * `pose-feedback` (#gboolean): TRUE when the pose comes from head-pose events
- * * `servo-feedback` (#gboolean): TRUE when the servo uses them too (reports about
+ * * `servo-feedback` (#gboolean): TRUE when the servo uses them too (a pose estimate
  *   once per frame)
  * * `pan-cmd`, `tilt-cmd` (#gdouble): command sent: deg/s (vel) or deg (abs)
  * * `pan-rate`, `tilt-rate` (#gdouble): commanded rates, deg/s
@@ -269,8 +269,6 @@ struct _GstTargetServo
   guint64 frames;
   GstClockTime last_pts;
   gdouble last_alpha, last_beta;
-  gdouble reports_per_frame;   /* running mean (streaming thread) */
-  gboolean servo_pose;         /* the servo takes the reported pose (hysteresis) */
   gint guard_pan, guard_tilt;  /* limit-cycle guard levels last seen */
   guint64 lost_run;            /* consecutive frames without target */
   gboolean lost_declared;      /* "targetservo-lost" posted, not reacquired yet */
@@ -680,8 +678,6 @@ gst_target_servo_start (GstBaseTransform * trans)
   self->frames = 0;
   self->last_pts = GST_CLOCK_TIME_NONE;
   self->last_alpha = self->last_beta = 0.0;
-  self->reports_per_frame = 0.0;
-  self->servo_pose = FALSE;
   self->lost_run = 0;
   self->lost_declared = FALSE;
   self->lost_since = GST_CLOCK_TIME_NONE;
@@ -839,8 +835,6 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
     if (!gst_target_servo_configure (self, fw, fh))
       return GST_FLOW_ERROR;
   }
-  /* running mean of head-pose reports per frame */
-  self->reports_per_frame += 0.1 * (MIN (reports, 2) - self->reports_per_frame);
 
   if (!gst_cs_buffer_get_target (buf, &t))
     t = cs_target_lost ();
@@ -899,20 +893,11 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   const gboolean is_static = self->cur_mode == GST_TARGET_SERVO_MODE_STATIC;
   cs_servo_output op = { 0 }, ot = { 0 };
   gdouble pan_pose = have_pose ? ep.angle : 0.0, tilt_pose = have_pose ? et.angle : 0.0;
-  /* the servo identifies the head from the pose only when it comes about once a frame:
-   * a few-Hz poll extrapolated in between made the state feedback 3× worse than the PI
-   * on the simulated pass-by, so sparser feedback keeps the servo on the PI (and is
-   * used for localisation only). With hysteresis: on at 0.67 reports a frame, off below
-   * 0.4. Without it, a loaded machine that delays a few reports (0, 0, 2, 1, …) flipped
-   * the pose source 13–19 times in one run of the main job; every flip is an
-   * identification gap, a fall-back of phase 2 and a re-referenced target estimator.
-   * The pose estimate covers a few late reports; a 5 Hz poll (0.17) still stays off,
-   * and so does a report older than the estimate's max_age (0.5 s). */
-  if (self->reports_per_frame >= 0.67)
-    self->servo_pose = TRUE;
-  else if (self->reports_per_frame < 0.4)
-    self->servo_pose = FALSE;
-  const gboolean servo_pose = have_pose && ep.valid && et.valid && self->servo_pose;
+  /* the servo takes the estimate while it is valid (a report in the last 0.5 s: late
+   * or sparse reports do not switch the pose source, each switch being an
+   * identification gap and a re-referenced target estimator); whether frames bring
+   * fresh reports often enough for phase 2 is the servo's decision (pose_stale) */
+  const gboolean servo_pose = have_pose && ep.valid && et.valid;
   if (!is_static) {
     /* no report since the previous frame: the pose is the old one moved on by its
      * rate, not a measurement of what the commands did (the servo's delay estimate

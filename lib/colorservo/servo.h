@@ -306,6 +306,12 @@ typedef struct {
                            without a cycle (20; 0 = never) */
   double cycle_gain;    /* (0, 1]: PI gain factor per guard level beyond 1 (default 1:
                            bench/loop measured lower gains worse on a fast target) */
+  double phase2_min_fresh; /* [0, 1]: with require_pose, phase 2 is entered only while
+                           at least this share of the frames of the last second had a
+                           fresh measured pose (pose_valid, not pose_stale), and falls
+                           back (POSE) below 0.6 × this (default 0.67: a report about
+                           every frame; an extrapolated pose identifies the
+                           extrapolation, not the head) */
 } cs_servo_config;
 
 /* Why phase 2 last ended (cs_servo_axis_get_fallbacks). */

@@ -33,6 +33,7 @@ struct cs_servo_axis {
   bool limited_prev;       /* the previous command was clamped */
   bool tgt_rebase;         /* the pose source changed: re-reference the target angle */
   int pose_run;            /* consecutive frames with a measured pose */
+  double fresh_frac;       /* running share of frames with a fresh measured pose */
   int diverge_run;         /* consecutive phase-2 frames judged as running away */
   long holdoff;            /* phase 1 frames to go before phase 2 may be entered again */
   double y_prev;           /* y of the previous valid frame */
@@ -62,6 +63,8 @@ struct cs_servo_axis {
 #define EXCITATION_WINDOW 2.0    /* s (60 frames at 30 fps) */
 #define EXCITATION_FRAC 0.25     /* of them off the mean by min_excitation or more */
 #define RAMP_HORIZON 10          /* frames of the model's ramp gain (cs_arx_ramp_gain) */
+#define FRESH_WINDOW 1.0         /* s, window of the fresh-pose share */
+#define FRESH_HYSTERESIS 0.6     /* phase 2 falls back below this × phase2_min_fresh */
 #define POSE_SETTLE 0.5          /* s of measured pose needed before phase 2 and the
                                     PI feed-forward (15 frames at 30 fps) */
 
@@ -124,6 +127,7 @@ cs_servo_config_default (cs_servo_config *c)
   c->cycle_window = 1.0;
   c->cycle_recover = 20.0;
   c->cycle_gain = 1.0;
+  c->phase2_min_fresh = 0.67;
 }
 
 static bool
@@ -182,7 +186,8 @@ cs_servo_config_validate (const cs_servo_config *c)
       c->cycle_crossings < 2 || c->cycle_crossings > 16 || !isfinite (c->cycle_window) ||
       c->cycle_window <= 0 || c->cycle_window > 10 || !isfinite (c->cycle_recover) ||
       c->cycle_recover < 0 || !isfinite (c->cycle_gain) || c->cycle_gain <= 0 ||
-      c->cycle_gain > 1)
+      c->cycle_gain > 1 || !isfinite (c->phase2_min_fresh) || c->phase2_min_fresh < 0 ||
+      c->phase2_min_fresh > 1)
     return CS_ERR_ARG;
   if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
@@ -306,6 +311,7 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->limited_prev = false;
   ax->tgt_rebase = false;
   ax->pose_run = 0;
+  ax->fresh_frac = 0.0;
   ax->diverge_run = 0;
   ax->holdoff = 0;
   ax->y_prev = 0.0;
@@ -605,6 +611,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     ax->pose_run = 0;
   }
   ax->pose_run = in->pose_valid ? ax->pose_run + 1 : 0;
+  ax->fresh_frac += (1.0 / (double) frames_for (c, FRESH_WINDOW, 5)) *
+      ((in->pose_valid && !in->pose_stale ? 1.0 : 0.0) - ax->fresh_frac);
   if (fabs (pose - ax->anchor) > 10.0) {
     /* re-reference the identification output as a gap, not cs_ident_shift: shifting
      * the history leaves the equation unchanged only for an exactly integrating
@@ -672,7 +680,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       ax->tgt_rebase = false;
     } else {
       target_predict (ax, T);
-      cs_kalman_correct (ax->tgt, theta, NULL);
+      if (!(in->pose_valid && in->pose_stale))
+        cs_kalman_correct (ax->tgt, theta, NULL);
     }
     const cs_ident_config *ic = &c->ident;
     if (cs_arx_sane (&ax->model, ic->param_bound, ic->pole_bound, ic->min_gain)) {
@@ -739,7 +748,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     cs_servo_fallback why = CS_SERVO_FALLBACK_NONE;
     if (ax->lost > c->lost_frames)
       why = CS_SERVO_FALLBACK_LOST;
-    else if (c->require_pose && !in->pose_valid)
+    else if (c->require_pose && (!in->pose_valid || ax->fresh_frac < c->phase2_min_fresh *
+            FRESH_HYSTERESIS))
       why = CS_SERVO_FALLBACK_POSE;
     else if (ist != CS_IDENT_CONVERGED || !ax->obs_valid)
       why = CS_SERVO_FALLBACK_MODEL;
@@ -772,7 +782,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid && plausible &&
       ax->delay <= c->max_phase2_delay &&
       (excited || c->min_excitation == 0) && ax->frames >= c->init_frames &&
-      (!c->require_pose || (in->pose_valid && ax->pose_run >= settle))) {
+      (!c->require_pose || (in->pose_valid && ax->pose_run >= settle &&
+              ax->fresh_frac >= c->phase2_min_fresh))) {
     ax->phase = CS_SERVO_PHASE_FEEDBACK;
     ax->diverge_run = 0;
   }

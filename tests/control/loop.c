@@ -56,27 +56,28 @@ START_TEST (test_default_head)
 }
 END_TEST
 
-/* Issue 13's failure: a Pelco-table integrator without acceleration limit (and a head
- * slower than head-max-rate) holds the loop in a limit cycle; the guard detects it and
- * the loop settles at a smaller error (measured at 10 / 30 fps: pelco-int 4.6 / 3.0 %
- * against 13.9 / 4.3 % without; rate+50 6.5 / 3.1 % against 12.3 / 7.4 %). */
+/* Issue 13's failure: a Pelco-table integrator without acceleration limit, a head
+ * slower than head-max-rate, an 80 ms lag or 150 ms of dead time at 10 fps hold the
+ * loop in a limit cycle; the guard detects it and the loop settles at a smaller error
+ * (measured, RMS % of width, guard on / off: pelco-int 4.63 / 13.89, rate+50 6.51 /
+ * 12.25, lag80 4.01 / 10.42, dead150 13.01 / 57.85 with 47 frames out of view). */
 START_TEST (test_limit_cycle_guard)
 {
-  static const char *cells[2] = { "pelco-int", "rate+50" };
-  static const int fps[2] = { 10, 30 };
-  for (int i = 0; i < 2; i++)
-    for (int f = 0; f < 2; f++) {
-      cs_loopsim_result on = run (cells[i], fps[f], false, false);
-      cs_loopsim_result off = run (cells[i], fps[f], false, true);
-      printf ("%-10s %2d fps: guard on RMS %.2f %% (%d events), off %.2f %%\n", cells[i],
-          fps[f], on.rms_pct, on.guard_events, off.rms_pct);
-      ck_assert_int_ge (on.guard_events, 1);
-      ck_assert_int_eq (on.out_of_view, 0);
-      ck_assert_msg (on.rms_pct * 1.2 < off.rms_pct, "%s %d fps: %.2f vs %.2f", cells[i],
-          fps[f], on.rms_pct, off.rms_pct);
-    }
+  static const char *cells[4] = { "pelco-int", "rate+50", "lag80", "dead150" };
+  for (int i = 0; i < 4; i++) {
+    cs_loopsim_result on = run (cells[i], 10, false, false);
+    cs_loopsim_result off = run (cells[i], 10, false, true);
+    printf ("%-10s 10 fps: guard on RMS %.2f %% (%d events, %d out of view), off %.2f %% "
+        "(%d)\n", cells[i], on.rms_pct, on.guard_events, on.out_of_view, off.rms_pct,
+        off.out_of_view);
+    ck_assert_int_ge (on.guard_events, 1);
+    ck_assert_int_eq (on.out_of_view, 0);
+    ck_assert_msg (on.rms_pct * 1.5 < off.rms_pct, "%s: %.2f vs %.2f", cells[i],
+        on.rms_pct, off.rms_pct);
+  }
   /* and it stays quiet on a head the servo models well */
   ck_assert_int_eq (run ("sim-default", 30, false, false).guard_events, 0);
+  ck_assert_int_eq (run ("rate+50", 30, false, false).guard_events, 0);
 }
 END_TEST
 

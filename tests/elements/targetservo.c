@@ -385,8 +385,8 @@ GST_START_TEST (test_head_pose_feedback)
   cs_plant_destroy (pl);
   fixture_teardown (&f);
 
-  /* reports every 6th frame (a 5 Hz poll): used for localisation, not by the servo,
-   * which stays on the PI */
+  /* reports every 6th frame (a 5 Hz poll): the servo takes the pose estimate but,
+   * with a fresh report in one frame of six, stays on the PI */
   fixture_setup (&f, NULL);
   fail_unless_equals_int (cs_plant_create (&pc, &pl), CS_OK);
   closed_loop (&f, pl, &pc.camera, 120, 6, &p2, &rms);
@@ -400,9 +400,9 @@ GST_START_TEST (test_head_pose_feedback)
   pull_command (f.hc);
   s = pop_message (f.bus);
   fail_unless (s != NULL);
-  gboolean sfb = TRUE;
+  gboolean sfb = FALSE;
   fail_unless (gst_structure_get_boolean (s, "servo-feedback", &sfb));
-  fail_if (sfb);
+  fail_unless (sfb);
   /* the report moved on over the time to this frame (pose.h: ≤ top speed × age) */
   fail_unless (fabs (get_d (s, "pan") - 33.0) < 0.1, "pan %f", get_d (s, "pan"));
   fail_unless (fabs (get_d (s, "azimuth") - get_d (s, "pan")) < 1e-6);
