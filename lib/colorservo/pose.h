@@ -73,6 +73,9 @@ cs_status cs_pose_config_validate (const cs_pose_config *cfg);
 /* *out owned by the caller (cs_pose_destroy). CS_ERR_ARG, CS_ERR_NOMEM. */
 cs_status cs_pose_create (const cs_pose_config *cfg, cs_pose **out);
 void cs_pose_destroy (cs_pose *p);
+/* Replaces the top speed (> 0, finite; else CS_ERR_ARG and no change), keeping the
+ * reports and commands. */
+cs_status cs_pose_set_max_rate (cs_pose *p, double max_rate);
 /* Forget every report and command. */
 void cs_pose_reset (cs_pose *p);
 /* A position report received at time t. A report earlier than the newest one is

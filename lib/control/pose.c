@@ -61,6 +61,15 @@ cs_pose_destroy (cs_pose *p)
   free (p);
 }
 
+cs_status
+cs_pose_set_max_rate (cs_pose *p, double max_rate)
+{
+  if (!p || !isfinite (max_rate) || max_rate <= 0)
+    return CS_ERR_ARG;
+  p->cfg.max_rate = max_rate;
+  return CS_OK;
+}
+
 void
 cs_pose_reset (cs_pose *p)
 {

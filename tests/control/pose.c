@@ -167,6 +167,12 @@ START_TEST (test_bounded_by_commands)
     cs_pose_report (p, i * 0.03, 500.0 * i * 0.03);
   cs_pose_get (p, 0.4, &e);
   ck_assert_double_le (e.rate, 90.0 + 1e-9);
+  ck_assert_int_eq (cs_pose_set_max_rate (p, 30.0), CS_OK);   /* keeps the reports */
+  cs_pose_get (p, 0.4, &e);
+  ck_assert (e.valid);
+  ck_assert_double_le (e.rate, 30.0 + 1e-9);
+  ck_assert_int_eq (cs_pose_set_max_rate (p, 0.0), CS_ERR_ARG);
+  ck_assert_int_eq (cs_pose_set_max_rate (p, NAN), CS_ERR_ARG);
   cs_pose_destroy (p);
 }
 END_TEST
