@@ -43,7 +43,7 @@
  * reports the head's position) feed, per axis, a pose estimate (libcolorservo pose.h)
  * stamped with their arrival time, together with the commands sent: the pose at the
  * frame's capture is the newest report moved on by a robust rate fit of the reports
- * of the last 0.3 s, never further than the commands of that time could have moved
+ * of the last 0.5 s, never further than the commands of that time could have moved
  * the head and never faster than max-pan-rate / max-tilt-rate; a report older than
  * 0.5 s is no estimate. Without reports (or none in the last 0.5 s) the pose is the
  * integrated command. The servo takes the estimate whenever there is one, and

@@ -12,8 +12,9 @@
  *                   (a_j − a_i)/(t_j − t_i)) of the reports with t_i ∈ [t_r − window,
  *                   t_r], pairs closer than min_dt left out (a batch has no time
  *                   spread), |ω̂| ≤ max_rate (the head's top speed); robust to a
- *                   minority of late or batched reports. With fewer than two usable
- *                   reports ω̂ = the rate commanded at t_r (velocity commands), else 0;
+ *                   minority of late or batched reports. With fewer than three
+ *                   reports in the window (or no usable pair) ω̂ = the rate commanded
+ *                   at t_r (velocity commands), else 0;
  *   extrapolation   over h = min(t − t_r, max_age) (t < t_r: h = 0),
  *                     â(t) = a_r + clamp(ω̂·h, D_lo, D_hi)
  *                   where [D_lo, D_hi] is what the commands could have done:
@@ -48,7 +49,7 @@ extern "C" {
 
 typedef struct {
   double max_rate;      /* deg/s, > 0: the axis' top speed (bounds ω̂ and D) */
-  double window;        /* s, (0, 5]: span of the rate fit (default 0.3) */
+  double window;        /* s, (0, 5]: span of the rate fit (default 0.5) */
   double max_age;       /* s, (0, 10]: a newest report older than this is no estimate
                            (default 0.5) */
   double min_dt;        /* s, [0, 0.1]: report pairs closer than this give no slope

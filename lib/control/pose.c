@@ -5,6 +5,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#define POSE_MIN_FIT 3           /* reports in the window for a fitted rate */
+
 typedef struct {
   double t, v;
   bool rate;             /* velocity command (else a setpoint) */
@@ -24,7 +26,7 @@ cs_pose_config_default (cs_pose_config *cfg)
 {
   memset (cfg, 0, sizeof *cfg);
   cfg->max_rate = 120.0;
-  cfg->window = 0.3;
+  cfg->window = 0.5;
   cfg->max_age = 0.5;
   cfg->min_dt = 0.004;
 }
@@ -156,7 +158,8 @@ cmp_double (const void *a, const void *b)
   return x < y ? -1 : x > y;
 }
 
-/* Theil–Sen slope of the reports in [t_r − window, t_r]; false with < 1 usable pair. */
+/* Theil–Sen slope of the reports in [t_r − window, t_r]; false with no usable pair or
+ * fewer than POSE_MIN_FIT reports there. */
 static bool
 fit_rate (const cs_pose *p, double *rate)
 {
@@ -174,7 +177,9 @@ fit_rate (const cs_pose *p, double *rate)
         continue;
       slopes[n++] = (p->ra[ridx (p, j)] - p->ra[ridx (p, i)]) / dt;
     }
-  if (n == 0)
+  /* fewer than three reports span too little of the window for a rate: the commands
+   * say more (a sparse poll) */
+  if (n == 0 || p->r_len - first < POSE_MIN_FIT)
     return false;
   qsort (slopes, n, sizeof slopes[0], cmp_double);
   *rate = n % 2 ? slopes[n / 2] : 0.5 * (slopes[n / 2 - 1] + slopes[n / 2]);

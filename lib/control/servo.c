@@ -657,7 +657,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   }
   /* the limit-cycle guard: no Smith compensation from level 1, and from level 2 on
    * cycle_gain per level (see "Limit-cycle guard") */
-  ax->pi_scale = pi_schedule (c, ax->delay, c->delay_comp) *
+  ax->pi_scale = pi_schedule (c, ax->delay, c->delay_comp && ax->guard_level == 0) *
       (ax->guard_level > 1 ? pow (c->cycle_gain, ax->guard_level - 1) : 1.0);
   ax->pi.cfg.kp = ax->pi_scale * c->kp;
   ax->pi.cfg.ki = ax->pi_scale * ax->pi_scale * c->ki;

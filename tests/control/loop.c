@@ -59,8 +59,8 @@ END_TEST
 /* Issue 13's failure: a Pelco-table integrator without acceleration limit, a head
  * slower than head-max-rate, an 80 ms lag or 150 ms of dead time at 10 fps hold the
  * loop in a limit cycle; the guard detects it and the loop settles at a smaller error
- * (measured, RMS % of width, guard on / off: pelco-int 4.63 / 13.89, rate+50 6.51 /
- * 12.25, lag80 4.01 / 10.42, dead150 13.01 / 57.85 with 47 frames out of view). */
+ * (measured, RMS % of width, guard on / off: pelco-int 4.09 / 10.74, rate+50 5.50 /
+ * 11.17, lag80 2.22 / 13.20, dead150 7.63 / diverging, 92 frames out of view). */
 START_TEST (test_limit_cycle_guard)
 {
   static const char *cells[4] = { "pelco-int", "rate+50", "lag80", "dead150" };
