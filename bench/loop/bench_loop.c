@@ -9,7 +9,9 @@
  * azimuth, period 10 s, up to 24 deg/s) and bobs ±4° in elevation (period 6 s), 20 s.
  *
  * Per (head, fps) cell it prints the RMS centring error (% of the image width, 320 px,
- * hfov 60°), the frames with the target out of view, the frames with pan in phase 2,
+ * hfov 60°; from 2 s on: the acquisition from rest of a target already moving at
+ * 24 deg/s is left out, as the e2e report scores from 2 s), the frames with the target
+ * out of view (from the start), the frames with pan in phase 2,
  * and the same loop with phase 2 disabled (PI only); with --old, also the pose policy
  * targetservo used before (last report + finite-difference rate × age, a pose source
  * switched by reports per frame). Heads marked "held out" were not used for tuning.
@@ -52,8 +54,8 @@ main (int argc, char **argv)
     }
   }
   static const int fps[] = { 5, 10, 15, 30, 60 };
-  printf ("cell: RMS centring error %% of width (PI only) / frames out of view / %% frames "
-      "pan in phase 2%s\n", old ? " | old pose policy RMS % / out" : "");
+  printf ("cell: RMS centring error from 2 s on, %% of width (PI only) / frames out of "
+      "view / %% frames pan in phase 2%s\n", old ? " | old pose policy RMS % / out" : "");
   printf ("%-14s %-5s", "head", "set");
   for (size_t f = 0; f < sizeof fps / sizeof fps[0]; f++)
     printf (" | %6d fps %17s", fps[f], "");

@@ -66,6 +66,7 @@ cs_loopsim_options_default (cs_loopsim_options *o)
   o->fps = 30;
   o->duration = 20.0;
   o->seed = 7;
+  o->score_from = 2.0;
 }
 
 /* target direction at time t: azimuth, elevation, deg */
@@ -161,6 +162,7 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
   const double proc = fmin (0.015, 0.5 * T);
   const int frames = (int) lround (o->duration * o->fps);
   double sum2 = 0;
+  int scored = 0;
   double t = 0.0;
   int reports_frame = 0;
   /* the command is given `proc` after the capture: keep it until then */
@@ -216,8 +218,11 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
     const double ya = az - hp.pan, yb = el - hp.tilt;
     const bool in_view = fabs (ya) < hhalf && fabs (yb) < vhalf;
     const double ex = f * tan (ya * DEG), ey = f * tan (yb * DEG);
-    sum2 += ex * ex + ey * ey;
-    r->max_pct = fmax (r->max_pct, 100.0 * sqrt (ex * ex + ey * ey) / WIDTH);
+    if (tk >= o->score_from - 1e-9) {
+      sum2 += ex * ex + ey * ey;
+      scored++;
+      r->max_pct = fmax (r->max_pct, 100.0 * sqrt (ex * ex + ey * ey) / WIDTH);
+    }
     if (!in_view)
       r->out_of_view++;
     /* measured angles: centroid noise */
@@ -285,7 +290,7 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
           oa.phase, ob.phase, (int) !stale, la.guard_level, lb.guard_level);
   }
   r->frames = frames;
-  r->rms_pct = 100.0 * sqrt (sum2 / frames) / WIDTH;
+  r->rms_pct = scored ? 100.0 * sqrt (sum2 / scored) / WIDTH : 0.0;
   if (tf)
     fclose (tf);
   cs_pose_destroy (pp);

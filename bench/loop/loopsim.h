@@ -20,6 +20,9 @@ typedef struct {
 typedef struct {
   int fps;
   double duration;      /* s (default 20) */
+  double score_from;    /* s: the RMS and max error count from here (default 2: the
+                           acquisition is left out, as the e2e report does; frames out
+                           of view count from the start) */
   bool pi_only;         /* phase 2 disabled */
   bool old_pose;        /* targetservo's former pose policy */
   bool true_pose;       /* the servo gets the true head pose (a floor to compare to) */
@@ -29,7 +32,7 @@ typedef struct {
 } cs_loopsim_options;
 
 typedef struct {
-  double rms_pct;       /* RMS centring error, % of the image width */
+  double rms_pct;       /* RMS centring error from score_from on, % of the width */
   double max_pct;
   int out_of_view;      /* frames with the target outside the image */
   int phase2_frames;    /* frames with pan in phase 2 */
