@@ -177,6 +177,15 @@
  *   a swing while in phase 2); the overall RMS of the main job under load moved within
  *   its run-to-run spread (mean of 8 seeds 6.4 → 6.8 px in one paired round, 8.7 →
  *   6.4 and 7.7 → 4.9 px in two others, never lost).
+ * Phase 2 integral (p2_ki). The state feedback has no integrator and its feed-forward
+ *   u_ff = ω̂_t·T acts a loop delay late, so a target that accelerates (the end of a
+ *   swing) leaves phase 2 a steady offset the PI's integrator removes; phase 2 then
+ *   measured worse than PI alone. So phase 2 adds rate += p2_ki·∫y dt (from its
+ *   entry, at most half max_rate), in per-second units: the same at any frame rate.
+ *   bench/loop, sim-default at 10 / 15 / 30 fps, RMS % of width from 2 s: without
+ *   0.66 / 0.49 / 0.38, p2_ki 2: 0.53 / 0.45 / 0.27, p2_ki 3: 0.49 / 0.43 / 0.30 (PI
+ *   alone 0.42 / 0.39 / 0.36); p2_ki 6 swung at 30 fps (0.83), and 3 cost the
+ *   pass-by of tests/control/servo.c at 3 frames of latency (0.13 → 0.18 deg).
  * Identification output re-referencing: when the pose is more than 10° from the
  *   anchor, the anchor moves to the pose and the identifier gets a gap (2 samples) — a
  *   shift of the history (cs_ident_shift) is exact only for an exactly integrating
@@ -312,6 +321,8 @@ typedef struct {
                            back (POSE) below 0.6 × this (default 0.67: a report about
                            every frame; an extrapolated pose identifies the
                            extrapolation, not the head) */
+  double p2_ki;         /* (deg/s)/(deg·s), [0, 100]: phase 2 integral gain (see "Phase 2
+                           integral"; default 2, 0 = the paper's eq. 37 alone) */
 } cs_servo_config;
 
 /* Why phase 2 last ended (cs_servo_axis_get_fallbacks). */

@@ -34,6 +34,7 @@ struct cs_servo_axis {
   bool tgt_rebase;         /* the pose source changed: re-reference the target angle */
   int pose_run;            /* consecutive frames with a measured pose */
   double fresh_frac;       /* running share of frames with a fresh measured pose */
+  double p2_int;           /* phase 2: ∫y dt since entry, deg·s */
   int diverge_run;         /* consecutive phase-2 frames judged as running away */
   long holdoff;            /* phase 1 frames to go before phase 2 may be entered again */
   double y_prev;           /* y of the previous valid frame */
@@ -128,6 +129,7 @@ cs_servo_config_default (cs_servo_config *c)
   c->cycle_recover = 20.0;
   c->cycle_gain = 1.0;
   c->phase2_min_fresh = 0.67;
+  c->p2_ki = 2.0;
 }
 
 static bool
@@ -187,7 +189,7 @@ cs_servo_config_validate (const cs_servo_config *c)
       c->cycle_window <= 0 || c->cycle_window > 10 || !isfinite (c->cycle_recover) ||
       c->cycle_recover < 0 || !isfinite (c->cycle_gain) || c->cycle_gain <= 0 ||
       c->cycle_gain > 1 || !isfinite (c->phase2_min_fresh) || c->phase2_min_fresh < 0 ||
-      c->phase2_min_fresh > 1)
+      c->phase2_min_fresh > 1 || !isfinite (c->p2_ki) || c->p2_ki < 0 || c->p2_ki > 100)
     return CS_ERR_ARG;
   if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
@@ -785,6 +787,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       (!c->require_pose || (in->pose_valid && ax->pose_run >= settle &&
               ax->fresh_frac >= c->phase2_min_fresh))) {
     ax->phase = CS_SERVO_PHASE_FEEDBACK;
+    ax->p2_int = 0.0;
     ax->diverge_run = 0;
   }
 
@@ -835,6 +838,14 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       const double *x = ax->xpred;
       const double u_fb = -(ax->K[0] * x[0] + ax->K[1] * x[1]);   /* eq. 37, 41 */
       rate = (u_fb + u_ff) / T;
+      if (c->p2_ki > 0) {
+        /* integral action on y (see "Phase 2 integral" in servo.h), its share of the
+         * rate at most half the rate limit */
+        ax->p2_int += in->y * T;
+        const double lim = 0.5 * c->max_rate / c->p2_ki;
+        ax->p2_int = clampd (ax->p2_int, -lim, lim);
+        rate += c->p2_ki * ax->p2_int;
+      }
     } else if (ax->lost <= c->coast_frames) {
       rate = u_ff / T;
     } else {

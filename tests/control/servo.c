@@ -942,6 +942,9 @@ START_TEST (test_delay_phase2_gate)
   cs_servo_config_default (&def);
   sc = def;
   sc.max_phase2_delay = 9.0;
+  /* the delay model compared on its own: without the phase-2 integral (servo.h
+   * p2_ki), which narrows the one-frame model's gap at 8 frames (0.54 → 0.34 deg) */
+  sc.p2_ki = 0.0;
   pi = sc;
   one = sc;
   one.phase2_delay_model = false;
