@@ -149,7 +149,8 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
   FILE *tf = o->trace ? fopen (o->trace, "w") : NULL;
   if (tf)
     fprintf (tf, "t,az,el,pan,tilt,pose_pan,pose_tilt,y_pan,y_tilt,rate_pan,rate_tilt,"
-        "phase_pan,phase_tilt,fresh,guard_pan,guard_tilt\n");
+        "phase_pan,phase_tilt,fresh,guard_pan,guard_tilt,target_rate_pan,delay_pan,"
+        "pi_scale_pan\n");
 
   const double f = (WIDTH / 2) / tan (HFOV / 2 * DEG);
   const double vhalf = atan ((HEIGHT / 2) / f) / DEG, hhalf = HFOV / 2;
@@ -285,9 +286,10 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
       cs_pose_command_rate (pt, cmd_at, cmd_tilt);
     }
     if (tf)
-      fprintf (tf, "%.4f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%d,%d,%d,%d,%d\n",
-          tk, az, el, hp.pan, hp.tilt, pose_pan, pose_tilt, ya, yb, oa.rate, ob.rate,
-          oa.phase, ob.phase, (int) !stale, la.guard_level, lb.guard_level);
+      fprintf (tf, "%.4f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%d,%d,%d,%d,%d,"
+          "%.2f,%.2f,%.3f\n", tk, az, el, hp.pan, hp.tilt, pose_pan, pose_tilt, ya, yb,
+          oa.rate, ob.rate, oa.phase, ob.phase, (int) !stale, la.guard_level,
+          lb.guard_level, oa.target_rate, la.delay, la.pi_scale);
   }
   r->frames = frames;
   r->rms_pct = scored ? 100.0 * sqrt (sum2 / scored) / WIDTH : 0.0;

@@ -260,7 +260,10 @@ typedef struct {
   double max_rate;      /* deg/s, > 0 (default 120) */
   double obs_q;         /* plant observer process noise variance per state, > 0 (1e-2) */
   double obs_r;         /* plant observer measurement noise variance, deg², > 0 (1e-3) */
-  double target_q;      /* target acceleration noise density, deg²/s³, > 0 (2000) */
+  double target_q;      /* target acceleration noise density, deg²/s³, > 0 (200; it
+                           was 2000, which let a pose error of a few frames' motion
+                           swing ω̂_t by ±20 deg/s frame to frame and the feed-forward
+                           with it: bench/loop rate+50 at 10 fps 4.07 → 0.58 %) */
   double target_r;      /* target angle measurement variance, deg², > 0 (0.01) */
   bool feedforward;     /* phase 2 target-rate feed-forward (default true) */
   double excitation;    /* deg/s: amplitude of a pseudo-random binary probing signal

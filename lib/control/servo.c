@@ -102,7 +102,7 @@ cs_servo_config_default (cs_servo_config *c)
   c->max_rate = 120.0;
   c->obs_q = 1e-2;
   c->obs_r = 1e-3;
-  c->target_q = 2000.0;
+  c->target_q = 200.0;
   c->target_r = 0.01;
   c->feedforward = true;
   c->excitation = 0.0;

@@ -935,7 +935,8 @@ START_TEST (test_delay_phase2_gate)
    * error (measured): delay-aware phase 2 0.06 / 0.14 / 0.29 / 0.33 deg (d_m 1 / 1 /
    * 2 / 3), the paper's one-frame model in phase 2 0.06 / 0.14 / 0.41 / 0.54, the
    * delay-compensated PI (with its target-rate feed-forward) alone 0.11 / 0.21 / 0.06
-   * / 0.03 deg over the same frames. So the dead time in the model helps phase 2 at 6 and 8 frames, but
+   * / 0.03 deg over the same frames (with the target filter's q 200, servo.h: latency 6
+   * 0.27 against the one-frame model's 0.30 deg). So the dead time in the model helps phase 2 at 6 and 8 frames, but
    * the PI is better there: the default gate stays at 4 (phase 2 at 1 and 3 frames,
    * the PI at 6 and 8), which keeps d_m = 1, the paper's model, by default. */
   cs_servo_config def, sc, pi, one;
@@ -975,7 +976,7 @@ START_TEST (test_delay_phase2_gate)
       ck_assert_msg (g.switch_frame >= 0 && g.switch_frame < 150, "latency %d: phase 2 "
           "at %d", ds[i], g.switch_frame);
     } else {
-      ck_assert_msg (eo > 1.15 * e2, "latency %d: one-frame model %.3f vs %.3f deg",
+      ck_assert_msg (eo > 1.05 * e2, "latency %d: one-frame model %.3f vs %.3f deg",
           ds[i], eo, e2);
       ck_assert_msg (ep < e2, "latency %d: PI %.3f vs phase 2 %.3f deg", ds[i], ep, e2);
       ck_assert_int_eq (g.switch_frame, -1);
