@@ -17,9 +17,10 @@
  * switched by reports per frame). Heads marked "held out" were not used for tuning.
  *
  * --true-pose gives the servo the true head pose (the floor the pose estimate is
- * measured against), --no-guard turns the limit-cycle guard off (servo.h).
- * Usage: bench_loop [--old] [--true-pose] [--no-guard] [--cell NAME] [--fps N]
- *                   [--trace FILE]
+ * measured against), --no-guard turns the limit-cycle guard off, --no-gain the
+ * speed-table gain learning (servo.h).
+ * Usage: bench_loop [--old] [--true-pose] [--no-guard] [--no-gain] [--cell NAME]
+ *                   [--fps N] [--trace FILE]
  * Exit status 0 always: figures, not a pass/fail (tests/control/loop.c asserts). */
 #include <math.h>
 #include <stdio.h>
@@ -31,7 +32,7 @@
 int
 main (int argc, char **argv)
 {
-  bool old = false, true_pose = false, no_guard = false;
+  bool old = false, true_pose = false, no_guard = false, no_gain = false;
   const char *only = NULL, *trace = NULL;
   int only_fps = 0;
   for (int i = 1; i < argc; i++) {
@@ -41,6 +42,8 @@ main (int argc, char **argv)
       true_pose = true;
     else if (!strcmp (argv[i], "--no-guard"))
       no_guard = true;
+    else if (!strcmp (argv[i], "--no-gain"))
+      no_gain = true;
     else if (!strcmp (argv[i], "--cell") && i + 1 < argc)
       only = argv[++i];
     else if (!strcmp (argv[i], "--fps") && i + 1 < argc)
@@ -48,8 +51,8 @@ main (int argc, char **argv)
     else if (!strcmp (argv[i], "--trace") && i + 1 < argc)
       trace = argv[++i];
     else {
-      fprintf (stderr, "usage: bench_loop [--old] [--true-pose] [--no-guard] [--cell NAME] "
-          "[--fps N] [--trace FILE]\n");
+      fprintf (stderr, "usage: bench_loop [--old] [--true-pose] [--no-guard] [--no-gain] "
+          "[--cell NAME] [--fps N] [--trace FILE]\n");
       return 2;
     }
   }
@@ -79,6 +82,7 @@ main (int argc, char **argv)
       o.trace = trace;
       o.true_pose = true_pose;
       o.no_guard = no_guard;
+      o.no_gain = no_gain;
       cs_loopsim_run (cell, &o, &full);
       o.trace = NULL;
       o.pi_only = true;

@@ -131,6 +131,8 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
     sc.init_frames = 100000;
   if (o->no_guard)
     sc.cycle_guard = false;
+  if (o->no_gain)
+    sc.gain_learn = false;
   cs_servo_config tc = sc;
   tc.min_angle = hc.tilt.min_angle;
   tc.max_angle = hc.tilt.max_angle;

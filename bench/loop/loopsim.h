@@ -27,6 +27,7 @@ typedef struct {
   bool old_pose;        /* targetservo's former pose policy */
   bool true_pose;       /* the servo gets the true head pose (a floor to compare to) */
   bool no_guard;        /* the limit-cycle guard off */
+  bool no_gain;         /* the speed-table gain learning off */
   unsigned seed;
   const char *trace;    /* CSV per frame, or NULL */
 } cs_loopsim_options;

@@ -186,6 +186,21 @@
  *   0.66 / 0.49 / 0.38, p2_ki 2: 0.53 / 0.45 / 0.27, p2_ki 3: 0.49 / 0.43 / 0.30 (PI
  *   alone 0.42 / 0.39 / 0.36); p2_ki 6 swung at 30 fps (0.83), and 3 cost the
  *   pass-by of tests/control/servo.c at 3 frames of latency (0.13 → 0.18 deg).
+ * Speed-table gain (gain_learn). A Pelco-style head delivers a rate that is a
+ *   non-linear function of the speed code (head.h CS_HEAD_TABLE_PELCO: a quarter of
+ *   the commanded rate near 0, 1.75× at full speed); a head slower than max_rate
+ *   clips. The feed-forward ω̂_t then delivers another rate than ω̂_t, and near zero
+ *   speed (the ends of a swing, a slow tilt) the loop gain collapses. Per axis the
+ *   servo learns g(|r|) = delivered / commanded rate in 8 bins of |r| over
+ *   [0, max_rate]: between two fresh measured poses m frames apart, if the commands
+ *   that moved the head (the delay in use back, over those m frames and 0.1 s
+ *   before) stayed within 30 % of their mean r (|r| ≥ 5 % of max_rate, none
+ *   clamped), the bin of r moves by 0.2 of the way to Δpose / (r·m·T) (clamped to
+ *   [0.2, 2]). The feed-forward (both phases) commands the r with r·g(r) = ω̂_t (three
+ *   fixed-point steps, linear between bin centres). The PI and the identification
+ *   are unchanged (they see the head as it is). bench/loop, pelco-int at 10 / 15 /
+ *   30 / 60 fps, RMS % of width: 2.43 / 2.57 / 2.92 / 2.73 without, 2.00 / 1.79 /
+ *   1.28 / 1.35 with; linear heads within ±0.05.
  * Identification output re-referencing: when the pose is more than 10° from the
  *   anchor, the anchor moves to the pose and the identifier gets a gap (2 samples) — a
  *   shift of the history (cs_ident_shift) is exact only for an exactly integrating
@@ -326,6 +341,8 @@ typedef struct {
                            extrapolation, not the head) */
   double p2_ki;         /* (deg/s)/(deg·s), [0, 100]: phase 2 integral gain (see "Phase 2
                            integral"; default 2, 0 = the paper's eq. 37 alone) */
+  bool gain_learn;      /* learn the head's speed table for the feed-forward (see
+                           "Speed-table gain"; default true) */
 } cs_servo_config;
 
 /* Why phase 2 last ended (cs_servo_axis_get_fallbacks). */

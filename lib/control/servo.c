@@ -6,6 +6,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#define GAIN_BINS 8              /* bins of |rate| over [0, max_rate] for the gain map */
+#define GAIN_STEADY 0.1          /* s of steady commands before a gain sample */
+#define GAIN_TOL 0.3             /* ... within this share of their mean */
+#define GAIN_RATE 0.2            /* learning rate of a bin */
+
+static double clampd (double v, double lo, double hi);
+
 struct cs_servo_axis {
   cs_servo_config cfg;
   cs_ident *id;
@@ -35,6 +42,9 @@ struct cs_servo_axis {
   int pose_run;            /* consecutive frames with a measured pose */
   double fresh_frac;       /* running share of frames with a fresh measured pose */
   double p2_int;           /* phase 2: ∫y dt since entry, deg·s */
+  double gain[GAIN_BINS];  /* delivered / commanded rate per |rate| bin (speed table) */
+  double prev_pose;        /* the pose of the latest frame with a fresh measurement */
+  int since_fresh;         /* frames since then (0: none yet) */
   int diverge_run;         /* consecutive phase-2 frames judged as running away */
   long holdoff;            /* phase 1 frames to go before phase 2 may be entered again */
   double y_prev;           /* y of the previous valid frame */
@@ -130,6 +140,7 @@ cs_servo_config_default (cs_servo_config *c)
   c->cycle_gain = 1.0;
   c->phase2_min_fresh = 0.67;
   c->p2_ki = 2.0;
+  c->gain_learn = true;
 }
 
 static bool
@@ -330,6 +341,10 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->pi_ff = false;
   ax->w_ff = 0.0;
   ax->xpred[0] = ax->xpred[1] = 0.0;
+  for (int i = 0; i < GAIN_BINS; i++)
+    ax->gain[i] = 1.0;
+  ax->since_fresh = 0;
+  ax->prev_pose = 0.0;
   ax->rate_lp = 0.0;
   ax->swing_sign = 0;
   ax->n_cross = ax->i_cross = 0;
@@ -337,6 +352,64 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->quiet_since = 0.0;
   ax->guard_level = 0;
   ax->guard_events = 0;
+}
+
+/* The gain map (see "Speed-table gain" in servo.h): g(|r|), linear between bin
+ * centres, flat beyond the outer ones. */
+static double
+gain_at (const cs_servo_axis *ax, double r)
+{
+  const double x = fabs (r) / ax->cfg.max_rate * GAIN_BINS - 0.5;
+  if (x <= 0)
+    return ax->gain[0];
+  if (x >= GAIN_BINS - 1)
+    return ax->gain[GAIN_BINS - 1];
+  const int i = (int) floor (x);
+  const double f = x - i;
+  return (1 - f) * ax->gain[i] + f * ax->gain[i + 1];
+}
+
+/* The command whose delivered rate is w: r·g(r) = w, two fixed-point steps from w
+ * (identity while the map is flat at 1 or gain_learn is off). */
+static double
+ff_command (const cs_servo_axis *ax, double w)
+{
+  if (!ax->cfg.gain_learn)
+    return w;
+  double r = w;
+  for (int i = 0; i < 3; i++)
+    r = w / gain_at (ax, r);
+  return clampd (r, -ax->cfg.max_rate, ax->cfg.max_rate);
+}
+
+/* One gain sample: the pose moved by Δ over the last m frames (between two fresh
+ * measurements) while the commands that moved it (delay d frames back, over those m
+ * frames and GAIN_STEADY s before) stayed within GAIN_TOL of their mean r, unclamped;
+ * the bin of r moves towards Δ/(r·m·T). */
+static void
+gain_update (cs_servo_axis *ax, double delta, int m, double T)
+{
+  const cs_servo_config *c = &ax->cfg;
+  const int d = (int) lround (ax->delay);
+  const int n = m + (int) frames_for (c, GAIN_STEADY, 3);
+  if (d + n > CS_DELAY_MAX + 1)
+    return;
+  double r = 0.0;
+  for (int j = d; j < d + m; j++)
+    r += ax->uh[j] / T;
+  r /= m;
+  if (fabs (r) < 0.05 * c->max_rate)
+    return;
+  for (int j = d; j < d + n; j++)
+    if (ax->limh[j] || fabs (ax->uh[j] / T - r) > GAIN_TOL * fabs (r))
+      return;
+  const double g = delta / (r * m * T);
+  if (!isfinite (g))
+    return;
+  int b = (int) (fabs (r) / c->max_rate * GAIN_BINS);
+  if (b >= GAIN_BINS)
+    b = GAIN_BINS - 1;
+  ax->gain[b] += GAIN_RATE * (clampd (g, 0.2, 2.0) - ax->gain[b]);
 }
 
 /* Limit-cycle guard (see "Limit-cycle guard" in servo.h): counts the sign changes of
@@ -613,6 +686,19 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     ax->pose_run = 0;
   }
   ax->pose_run = in->pose_valid ? ax->pose_run + 1 : 0;
+  {
+    const bool fresh = in->pose_valid && !in->pose_stale;
+    if (!in->pose_valid) {
+      ax->since_fresh = 0;
+    } else if (fresh) {
+      if (c->gain_learn && ax->since_fresh > 0)
+        gain_update (ax, pose - ax->prev_pose, ax->since_fresh, T);
+      ax->prev_pose = pose;
+      ax->since_fresh = 1;
+    } else if (ax->since_fresh > 0) {
+      ax->since_fresh++;
+    }
+  }
   ax->fresh_frac += (1.0 / (double) frames_for (c, FRESH_WINDOW, 5)) *
       ((in->pose_valid && !in->pose_stale ? 1.0 : 0.0) - ax->fresh_frac);
   if (fabs (pose - ax->anchor) > 10.0) {
@@ -824,7 +910,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       /* target-rate feed-forward (pi_feedforward): the PI then carries only the
        * mismatch; without it the integrator holds the target rate and a target that
        * accelerates at θ̈ leaves the type-2 loop a steady error θ̈/ki (see servo.h) */
-      const double ff = ff_ok ? clampd (ax->w_ff, lo, hi) : 0.0;
+      const double ff = ff_ok ? clampd (ff_command (ax, ax->w_ff), lo, hi) : 0.0;
       rate = ff + cs_pi_step (&ax->pi, e, T, lo - ff, hi - ff);
       if (c->excitation > 0)
         rate += c->excitation * probe (ax);
@@ -832,7 +918,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       rate = 0.0;
     }
   } else {
-    u_ff = c->feedforward ? w_t * T : 0.0;
+    u_ff = c->feedforward ? ff_command (ax, w_t) * T : 0.0;
     if (in->valid) {
       predict_state (ax);
       const double *x = ax->xpred;
@@ -902,7 +988,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   /* observer input: the share of u not spent following the target, in both phases
    * (so the observer is already consistent when phase 2 starts) */
   ax->ufb_prev = u - (c->feedforward && (in->valid || ax->lost <= c->coast_frames) ?
-      w_t * T : 0.0);
+      ff_command (ax, w_t) * T : 0.0);
   memmove (ax->ufbh + 1, ax->ufbh, (CS_DELAY_MAX + 1) * sizeof ax->ufbh[0]);
   ax->ufbh[0] = ax->ufb_prev;
 

@@ -8,7 +8,7 @@
 #include "loopsim.h"
 
 static cs_loopsim_result
-run (const char *cell, int fps, bool pi_only, bool no_guard)
+run_opt (const char *cell, int fps, bool pi_only, bool no_guard, bool no_gain)
 {
   const cs_loopsim_cell *c = cs_loopsim_cell_find (cell);
   ck_assert_ptr_nonnull (c);
@@ -17,10 +17,36 @@ run (const char *cell, int fps, bool pi_only, bool no_guard)
   o.fps = fps;
   o.pi_only = pi_only;
   o.no_guard = no_guard;
+  o.no_gain = no_gain;
   cs_loopsim_result r;
   ck_assert_int_eq (cs_loopsim_run (c, &o, &r), 0);
   return r;
 }
+
+static cs_loopsim_result
+run (const char *cell, int fps, bool pi_only, bool no_guard)
+{
+  return run_opt (cell, fps, pi_only, no_guard, false);
+}
+
+/* The Pelco speed table learned (servo.h "Speed-table gain"): within the goal at 15 to
+ * 60 fps, and better than without (measured 1.79 / 1.28 / 1.35 % against 2.57 / 2.92 /
+ * 2.73 %). */
+START_TEST (test_speed_table_gain)
+{
+  static const int fps[3] = { 15, 30, 60 };
+  for (int f = 0; f < 3; f++) {
+    cs_loopsim_result on = run_opt ("pelco-int", fps[f], false, false, false);
+    cs_loopsim_result off = run_opt ("pelco-int", fps[f], false, false, true);
+    printf ("pelco-int %2d fps: gain learned %.2f %%, not %.2f %%\n", fps[f], on.rms_pct,
+        off.rms_pct);
+    ck_assert_int_eq (on.out_of_view, 0);
+    ck_assert_msg (on.rms_pct <= 2.0, "%d fps: %.2f %%", fps[f], on.rms_pct);
+    ck_assert_msg (on.rms_pct * 1.3 < off.rms_pct, "%d fps: %.2f vs %.2f %%", fps[f],
+        on.rms_pct, off.rms_pct);
+  }
+}
+END_TEST
 
 /* The tuning heads at 15 and 30 fps: never out of view, RMS (from 2 s on) ≤ 6 %
  * (goal 2 %), and phase 2 within 0.15 % of the width of PI alone (goal: no worse;
@@ -96,6 +122,7 @@ main (void)
   tcase_add_test (tc, test_tuning_cells);
   tcase_add_test (tc, test_default_head);
   tcase_add_test (tc, test_limit_cycle_guard);
+  tcase_add_test (tc, test_speed_table_gain);
   suite_add_tcase (s, tc);
   SRunner *sr = srunner_create (s);
   srunner_run_all (sr, CK_NORMAL);

@@ -944,8 +944,11 @@ START_TEST (test_delay_phase2_gate)
   sc = def;
   sc.max_phase2_delay = 9.0;
   /* the delay model compared on its own: without the phase-2 integral (servo.h
-   * p2_ki), which narrows the one-frame model's gap at 8 frames (0.54 → 0.34 deg) */
+   * p2_ki), which narrows the one-frame model's gap at 8 frames (0.54 → 0.34 deg), and
+   * without the speed-table gain map (gain_learn; with both, at 6 frames: 0.244 vs
+   * 0.239 deg, the delay model no longer makes a difference there) */
   sc.p2_ki = 0.0;
+  sc.gain_learn = false;
   pi = sc;
   one = sc;
   one.phase2_delay_model = false;
