@@ -308,6 +308,11 @@ typedef struct {
                            (default 0.05); until then nominal_delay */
   double nominal_delay; /* frames, 0..delay.max_delay: the delay assumed before a
                            confident estimate (default 1: the default head's 40 ms) */
+  double nominal_delay_time; /* s, [0, 1]: when > 0, nominal_delay is at most this long
+                           (in frames of `period`; default 0.1: 1 frame up to 10 fps,
+                           half a frame at 5 fps, where a whole frame was 4× the head's
+                           latency and scheduled the PI to 0.37 of its gains for the
+                           6 s the estimate took) */
   bool delay_comp;      /* phase 1 Smith-predictor compensation (default true) */
   double pi_phase_margin; /* deg, [0, 89]: PI gain schedule target, 0 = fixed gains
                            (default 45) */

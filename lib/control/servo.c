@@ -126,6 +126,7 @@ cs_servo_config_default (cs_servo_config *c)
   cs_delay_config_default (&c->delay);
   c->delay_min_conf = 0.05;
   c->nominal_delay = 1.0;
+  c->nominal_delay_time = 0.1;
   c->delay_comp = true;
   c->pi_phase_margin = 45.0;
   c->max_phase2_delay = 4.0;
@@ -190,6 +191,8 @@ cs_servo_config_validate (const cs_servo_config *c)
   if (cs_delay_config_validate (&c->delay) != CS_OK || !isfinite (c->delay_min_conf) ||
       c->delay_min_conf < 0 || c->delay_min_conf > 1 || !isfinite (c->nominal_delay) ||
       c->nominal_delay < 0 || c->nominal_delay > c->delay.max_delay ||
+      !isfinite (c->nominal_delay_time) || c->nominal_delay_time < 0 ||
+      c->nominal_delay_time > 1 ||
       !isfinite (c->pi_phase_margin) || c->pi_phase_margin < 0 ||
       c->pi_phase_margin > 89 || !isfinite (c->max_phase2_delay) ||
       c->max_phase2_delay < 0 || c->max_phase2_delay > CS_SERVO_MAX_PHASE2_DELAY ||
@@ -206,6 +209,17 @@ cs_servo_config_validate (const cs_servo_config *c)
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
     return CS_ERR_ARG;
   return CS_OK;
+}
+
+/* The delay assumed before a confident estimate, frames: nominal_delay, but no more
+ * than nominal_delay_time in frames of the nominal period when that is set. */
+static double
+nominal_delay (const cs_servo_config *c)
+{
+  if (c->nominal_delay_time <= 0)
+    return c->nominal_delay;
+  const double d = c->nominal_delay_time / c->period;
+  return d < c->nominal_delay ? d : c->nominal_delay;
 }
 
 static cs_status
@@ -332,7 +346,7 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->fallbacks = 0;
   ax->last_fallback = CS_SERVO_FALLBACK_NONE;
   cs_delay_reset (ax->dly);
-  ax->delay = ax->cfg.nominal_delay;
+  ax->delay = nominal_delay (&ax->cfg);
   ax->pi_scale = 1.0;
   memset (ax->uh, 0, sizeof ax->uh);
   memset (ax->ufbh, 0, sizeof ax->ufbh);
@@ -581,7 +595,7 @@ cs_servo_axis_set_config (cs_servo_axis *ax, const cs_servo_config *cfg)
     ax->frames = 0;
     ax->tgt_init = false;
     ax->obs_valid = false;
-    ax->delay = c.nominal_delay;
+    ax->delay = nominal_delay (&c);
   }
   if (init_pi (ax) != CS_OK) {
     ax->cfg = old;

@@ -82,6 +82,15 @@ START_TEST (test_default_head)
     ck_assert_msg (r.rms_pct <= 1.0 && r.out_of_view == 0, "%d fps: %.2f %%", fps,
         r.rms_pct);
   }
+  /* at 5 fps too, with the nominal delay capped at 0.1 s (servo.h nominal_delay_time;
+   * measured 0.98 %, 2.33 % with a whole frame) */
+  static const char *slow[3] = { "sim-default", "so-z0.3", "lag80" };
+  for (int i = 0; i < 3; i++) {
+    cs_loopsim_result q = run (slow[i], 5, false, false);
+    printf ("%-12s  5 fps: RMS %.2f %%, out %d\n", slow[i], q.rms_pct, q.out_of_view);
+    ck_assert_msg (q.rms_pct <= 2.0 && q.out_of_view == 0, "%s 5 fps: %.2f %%", slow[i],
+        q.rms_pct);
+  }
   cs_loopsim_result r = run ("sim-default", 30, false, false);
   ck_assert_int_gt (r.phase2_frames, 300);       /* phase 2 reached */
 }
