@@ -26,6 +26,14 @@
  *                     no command known: |D| ≤ h·max_rate.
  *   validity        valid while a report exists and t − t_r ≤ max_age; beyond that the
  *                   estimate is the newest report itself and valid = false.
+ * Position heads (the latest command a setpoint, position_lag > 0): the extrapolation
+ *   is a model of the head instead of the fitted rate: from a_r at t_r the head closes
+ *   on each setpoint, in effect L seconds after it was given, as a first-order lag τ
+ *   (at most max_rate), â(t) the model's angle at t (still clamped as above). (L, τ)
+ *   is learned: every report predicted from the one before it under each candidate
+ *   pair, L ∈ {0, 0.04, …, 0.16} s × τ ∈ 0.02·1.4^i s (i = 0 … 11, up to 0.81 s), the
+ *   pair with the least exponentially weighted (0.95) squared error is used, after
+ *   5 reports; before that (0, position_lag).
  * Errors bound: for a head that follows its commands within its top speed, |â − a| ≤
  * |a_r − a(t_r)| + h·(spread of the commanded rates) — with reports every frame and
  * a steady command, a few quantisation steps; the unit tests
@@ -54,6 +62,9 @@ typedef struct {
                            (default 0.5) */
   double min_dt;        /* s, [0, 0.1]: report pairs closer than this give no slope
                            (default 0.004) */
+  double position_lag;  /* s, [0, 10]: with position commands, the lag assumed until one
+                           is learned (see "Position heads"; default 0.1; 0 = no model:
+                           the fitted rate, as for rate commands) */
 } cs_pose_config;
 
 typedef struct {
@@ -87,6 +98,9 @@ cs_status cs_pose_report (cs_pose *p, double t, double angle);
 cs_status cs_pose_command_rate (cs_pose *p, double t, double rate);
 /* The position command (setpoint, deg) given at time t. */
 cs_status cs_pose_command_position (cs_pose *p, double t, double setpoint);
+/* The dead time and lag in use for position heads, s (see "Position heads"; either
+ * pointer may be NULL; 0, 0 for NULL p). */
+void cs_pose_get_lag (const cs_pose *p, double *dead, double *tau);
 /* The estimate at time t into *out (see above; not NULL). CS_ERR_ARG for NULL,
  * CS_ERR_NUMERIC for a non-finite t (*out: the newest report, valid = false). */
 cs_status cs_pose_get (cs_pose *p, double t, cs_pose_estimate *out);

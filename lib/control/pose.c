@@ -6,6 +6,13 @@
 #include <string.h>
 
 #define POSE_MIN_FIT 3           /* reports in the window for a fitted rate */
+#define LAG_N 12                 /* candidate lags LAG_MIN·LAG_STEP^i, 0.02 .. 0.81 s */
+#define DEAD_N 5                 /* candidate dead times DEAD_STEP·j, 0 .. 0.16 s */
+#define DEAD_STEP 0.04
+#define LAG_MIN 0.02
+#define LAG_STEP 1.4
+#define LAG_FORGET 0.95
+#define LAG_MIN_SAMPLES 5
 
 typedef struct {
   double t, v;
@@ -19,6 +26,9 @@ struct cs_pose {
   command cmd[CS_POSE_MAX_COMMANDS];
   int c_head, c_len;
   int fresh;
+  double lag_err[DEAD_N][LAG_N]; /* exponentially weighted squared prediction error
+                              per candidate dead time and lag (position commands) */
+  int lag_n;               /* samples so far */
 };
 
 void
@@ -29,6 +39,7 @@ cs_pose_config_default (cs_pose_config *cfg)
   cfg->window = 0.5;
   cfg->max_age = 0.5;
   cfg->min_dt = 0.004;
+  cfg->position_lag = 0.1;
 }
 
 cs_status
@@ -36,7 +47,8 @@ cs_pose_config_validate (const cs_pose_config *c)
 {
   if (!c || !isfinite (c->max_rate) || c->max_rate <= 0 || !isfinite (c->window) ||
       c->window <= 0 || c->window > 5 || !isfinite (c->max_age) || c->max_age <= 0 ||
-      c->max_age > 10 || !isfinite (c->min_dt) || c->min_dt < 0 || c->min_dt > 0.1)
+      c->max_age > 10 || !isfinite (c->min_dt) || c->min_dt < 0 || c->min_dt > 0.1 ||
+      !isfinite (c->position_lag) || c->position_lag < 0 || c->position_lag > 10)
     return CS_ERR_ARG;
   return CS_OK;
 }
@@ -80,12 +92,98 @@ cs_pose_reset (cs_pose *p)
   p->r_head = p->r_len = 0;
   p->c_head = p->c_len = 0;
   p->fresh = 0;
+  memset (p->lag_err, 0, sizeof p->lag_err);
+  p->lag_n = 0;
 }
 
 static int
 ridx (const cs_pose *p, int i)   /* i-th report, 0 = oldest */
 {
   return (p->r_head + i) % CS_POSE_MAX_REPORTS;
+}
+
+static const command *
+cmd_at (const cs_pose *p, int i)
+{
+  return &p->cmd[(p->c_head + i) % CS_POSE_MAX_COMMANDS];
+}
+
+/* The angle at t1 of a position head that was at a0 at t0 and closes on each setpoint
+ * (in effect `dead` s after it was given) as a first-order lag tau, at most max_rate. */
+static double
+simulate_position (const cs_pose *p, double a0, double t0, double t1, double dead,
+    double tau)
+{
+  int i = 0;
+  double sp = NAN;
+  while (i < p->c_len && cmd_at (p, i)->t + dead <= t0) {
+    if (!cmd_at (p, i)->rate)
+      sp = cmd_at (p, i)->v;
+    i++;
+  }
+  double a = a0, t = t0;
+  for (;; i++) {
+    const double until = i < p->c_len && cmd_at (p, i)->t + dead < t1 ?
+        cmd_at (p, i)->t + dead : t1;
+    if (isfinite (sp) && until > t) {
+      const double step = (sp - a) * (1.0 - exp (-(until - t) / tau));
+      const double cap = p->cfg.max_rate * (until - t);
+      a += step > cap ? cap : (step < -cap ? -cap : step);
+    }
+    t = until;
+    if (until >= t1 || i >= p->c_len)
+      break;
+    if (!cmd_at (p, i)->rate)
+      sp = cmd_at (p, i)->v;
+  }
+  return a;
+}
+
+static double
+lag_candidate (int i)
+{
+  return LAG_MIN * pow (LAG_STEP, i);
+}
+
+/* The dead time and lag in use: the candidate pair that predicted the reports best,
+ * or (0, position_lag) until LAG_MIN_SAMPLES reports were predicted. */
+static void
+lag_in_use (const cs_pose *p, double *dead, double *tau)
+{
+  *dead = 0.0;
+  *tau = p->cfg.position_lag;
+  if (p->lag_n < LAG_MIN_SAMPLES)
+    return;
+  int bj = 0, bi = 0;
+  for (int j = 0; j < DEAD_N; j++)
+    for (int i = 0; i < LAG_N; i++)
+      if (p->lag_err[j][i] < p->lag_err[bj][bi]) {
+        bj = j;
+        bi = i;
+      }
+  *dead = DEAD_STEP * bj;
+  *tau = lag_candidate (bi);
+}
+
+/* A new report (t2, a2) after (t1, a1) under position commands: score each lag. */
+static void
+lag_update (cs_pose *p, double t1, double a1, double t2, double a2)
+{
+  bool position = false;
+  for (int i = p->c_len - 1; i >= 0; i--)
+    if (cmd_at (p, i)->t <= t2) {
+      position = !cmd_at (p, i)->rate;
+      break;
+    }
+  if (!position)
+    return;
+  for (int j = 0; j < DEAD_N; j++)
+    for (int i = 0; i < LAG_N; i++) {
+      const double e = a2 - simulate_position (p, a1, t1, t2, DEAD_STEP * j,
+          lag_candidate (i));
+      p->lag_err[j][i] = LAG_FORGET * p->lag_err[j][i] + e * e;
+    }
+  p->lag_n++;
 }
 
 cs_status
@@ -108,6 +206,10 @@ cs_pose_report (cs_pose *p, double t, double angle)
   if (p->r_len == CS_POSE_MAX_REPORTS) {
     p->r_head = (p->r_head + 1) % CS_POSE_MAX_REPORTS;
     p->r_len--;
+  }
+  if (p->r_len > 0 && p->cfg.position_lag > 0) {
+    const int last = ridx (p, p->r_len - 1);
+    lag_update (p, p->rt[last], p->ra[last], t, angle);
   }
   const int i = ridx (p, p->r_len++);
   p->rt[i] = t;
@@ -274,8 +376,26 @@ cs_pose_get (cs_pose *p, double t, cs_pose_estimate *out)
   if (!fit_rate (p, &w))
     w = have_at_tr && rate_mode ? at_tr : 0.0;
   w = clampd (w, -vmax, vmax);
-  const double d = clampd (w * h, d_lo, d_hi);
+  double d = w * h;
+  if (have_cmd && !rate_mode && p->cfg.position_lag > 0) {
+    double dead, tau;
+    lag_in_use (p, &dead, &tau);
+    d = simulate_position (p, ar, tr, tr + h, dead, tau) - ar;
+  }
+  d = clampd (d, d_lo, d_hi);
   out->angle = ar + d;
   out->rate = h > 0 ? d / h : (have_cmd && rate_mode ? clampd (w, r_lo, r_hi) : w);
   return CS_OK;
+}
+
+void
+cs_pose_get_lag (const cs_pose *p, double *dead, double *tau)
+{
+  double d = 0.0, t = 0.0;
+  if (p)
+    lag_in_use (p, &d, &t);
+  if (dead)
+    *dead = d;
+  if (tau)
+    *tau = t;
 }

@@ -194,11 +194,70 @@ START_TEST (test_bad_config)
   cs_pose_config_default (&pc);
   pc.min_dt = -1;
   ck_assert_int_eq (cs_pose_create (&pc, &p), CS_ERR_ARG);
+  cs_pose_config_default (&pc);
+  pc.position_lag = NAN;
+  ck_assert_int_eq (cs_pose_create (&pc, &p), CS_ERR_ARG);
   ck_assert_int_eq (cs_pose_create (NULL, &p), CS_ERR_ARG);
   ck_assert_int_eq (cs_pose_create (&pc, NULL), CS_ERR_ARG);
   ck_assert_int_eq (cs_pose_report (NULL, 0, 0), CS_ERR_ARG);
   cs_pose_estimate e;
   ck_assert_int_eq (cs_pose_get (NULL, 0, &e), CS_ERR_ARG);
+}
+END_TEST
+
+
+/* A position-only head (first-order 80 ms lag, 40 ms dead time) given a new setpoint
+ * every frame at 10 fps and polled at 5 Hz: the learned model (pose.h "Position
+ * heads") finds the lag and predicts the pose between the replies far better than the
+ * fitted rate does. */
+START_TEST (test_position_head_model)
+{
+  double worst[2];
+  double tau = 0, dead = 0;
+  for (int m = 0; m < 2; m++) {
+    cs_head_config hc;
+    cs_head_config_default (&hc);
+    ck_assert_int_eq (cs_head_config_parse (&hc, "dynamics=first-order,tau=0.08,"
+            "latency=0.04,position-only=1", NULL, 0), CS_OK);
+    cs_head *h;
+    ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+    cs_pose_config pc;
+    cs_pose_config_default (&pc);
+    pc.position_lag = m == 0 ? 0.0 : 0.1;
+    cs_pose *p;
+    ck_assert_int_eq (cs_pose_create (&pc, &p), CS_OK);
+    double t = 0, next_q = 0;
+    worst[m] = 0;
+    for (int k = 0; k < 100; k++) {
+      const double tk = k * 0.1;
+      while (t < tk - 1e-9) {
+        cs_head_step (h, 0.001);
+        t += 0.001;
+        if (t >= next_q - 1e-9) {
+          next_q += 0.2;
+          cs_pose_report (p, t, cs_head_get_report (h).pan);
+        }
+      }
+      cs_pose_estimate e;
+      cs_pose_get (p, tk, &e);
+      if (tk > 3.0)
+        worst[m] = fmax (worst[m], fabs (e.angle - cs_head_get_pose (h).pan));
+      const double sp = 20.0 * sin (2 * M_PI * tk / 4.0);
+      cs_head_goto (h, sp, 0);
+      cs_pose_command_position (p, tk, sp);
+    }
+    if (m == 1)
+      cs_pose_get_lag (p, &dead, &tau);
+    cs_pose_destroy (p);
+    cs_head_destroy (h);
+  }
+  printf ("position head at 5 Hz polls: max error %.3f deg with the learned model "
+      "(dead %.2f s, lag %.3f s), %.3f deg with the fitted rate\n", worst[1], dead, tau,
+      worst[0]);
+  ck_assert_double_le (worst[1], 0.5);
+  ck_assert_double_le (worst[1] * 3, worst[0]);
+  ck_assert (tau >= 0.05 && tau <= 0.12);
+  ck_assert (dead <= 0.08);
 }
 END_TEST
 
@@ -212,6 +271,7 @@ main (void)
       (int) (sizeof cases / sizeof cases[0]));
   tcase_add_test (tc, test_ordering_and_age);
   tcase_add_test (tc, test_bounded_by_commands);
+  tcase_add_test (tc, test_position_head_model);
   tcase_add_test (tc, test_bad_config);
   suite_add_tcase (s, tc);
   SRunner *sr = srunner_create (s);
