@@ -18,9 +18,10 @@
  *
  * --true-pose gives the servo the true head pose (the floor the pose estimate is
  * measured against), --no-guard turns the limit-cycle guard off, --no-gain the
- * speed-table gain learning (servo.h).
- * Usage: bench_loop [--old] [--true-pose] [--no-guard] [--no-gain] [--cell NAME]
- *                   [--fps N] [--trace FILE]
+ * speed-table gain learning (servo.h), --plain-pose the pose estimate's head models
+ * (pose.h: the fitted rate only).
+ * Usage: bench_loop [--old] [--true-pose] [--no-guard] [--no-gain] [--plain-pose]
+ *                   [--cell NAME] [--fps N] [--trace FILE]
  * Exit status 0 always: figures, not a pass/fail (tests/control/loop.c asserts). */
 #include <math.h>
 #include <stdio.h>
@@ -32,7 +33,8 @@
 int
 main (int argc, char **argv)
 {
-  bool old = false, true_pose = false, no_guard = false, no_gain = false;
+  bool old = false, true_pose = false, no_guard = false, no_gain = false,
+      plain_pose = false;
   const char *only = NULL, *trace = NULL;
   int only_fps = 0;
   for (int i = 1; i < argc; i++) {
@@ -44,6 +46,8 @@ main (int argc, char **argv)
       no_guard = true;
     else if (!strcmp (argv[i], "--no-gain"))
       no_gain = true;
+    else if (!strcmp (argv[i], "--plain-pose"))
+      plain_pose = true;
     else if (!strcmp (argv[i], "--cell") && i + 1 < argc)
       only = argv[++i];
     else if (!strcmp (argv[i], "--fps") && i + 1 < argc)
@@ -52,7 +56,7 @@ main (int argc, char **argv)
       trace = argv[++i];
     else {
       fprintf (stderr, "usage: bench_loop [--old] [--true-pose] [--no-guard] [--no-gain] "
-          "[--cell NAME] [--fps N] [--trace FILE]\n");
+          "[--plain-pose] [--cell NAME] [--fps N] [--trace FILE]\n");
       return 2;
     }
   }
@@ -83,6 +87,7 @@ main (int argc, char **argv)
       o.true_pose = true_pose;
       o.no_guard = no_guard;
       o.no_gain = no_gain;
+      o.plain_pose = plain_pose;
       cs_loopsim_run (cell, &o, &full);
       o.trace = NULL;
       o.pi_only = true;

@@ -144,6 +144,10 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
   cs_pose_config pcfg;
   cs_pose_config_default (&pcfg);
   pcfg.max_rate = told;
+  if (o->plain_pose) {
+    pcfg.rate_model = false;
+    pcfg.position_lag = 0.0;
+  }
   cs_pose *pp = NULL, *pt = NULL;
   cs_pose_create (&pcfg, &pp);
   pcfg.max_rate = told_tilt;

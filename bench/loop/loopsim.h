@@ -28,6 +28,7 @@ typedef struct {
   bool true_pose;       /* the servo gets the true head pose (a floor to compare to) */
   bool no_guard;        /* the limit-cycle guard off */
   bool no_gain;         /* the speed-table gain learning off */
+  bool plain_pose;      /* the pose estimate without its head models (fitted rate) */
   unsigned seed;
   const char *trace;    /* CSV per frame, or NULL */
 } cs_loopsim_options;

@@ -31,9 +31,16 @@
  *   on each setpoint, in effect L seconds after it was given, as a first-order lag τ
  *   (at most max_rate), â(t) the model's angle at t (still clamped as above). (L, τ)
  *   is learned: every report predicted from the one before it under each candidate
- *   pair, L ∈ {0, 0.04, …, 0.16} s × τ ∈ 0.02·1.4^i s (i = 0 … 11, up to 0.81 s), the
+ *   pair, L ∈ {0, 0.04, …, 0.24} s × τ ∈ 0.02·1.4^i s (i = 0 … 11, up to 0.81 s), the
  *   pair with the least exponentially weighted (0.95) squared error is used, after
  *   5 reports; before that (0, position_lag).
+ * Velocity heads (the latest command a rate, rate_model): the same for the rate: from
+ *   a_r moving at ω̂, the head's rate closes on each rate command (in effect L s after
+ *   it was given, at most max_rate) as a first-order lag τ (τ = 0: at once), â(t) the
+ *   integral. Candidates L ∈ {0, 0.04, …, 0.24} s × τ ∈ {0, 0.02, 0.04, 0.08, 0.12,
+ *   0.16, 0.24, 0.32} s, scored like the position model; the fitted-rate extrapolation
+ *   (ω̂·h) is scored too, and used while it predicts the reports at least as well as
+ *   the best model (a head that does not follow its rate commands).
  * Errors bound: for a head that follows its commands within its top speed, |â − a| ≤
  * |a_r − a(t_r)| + h·(spread of the commanded rates) — with reports every frame and
  * a steady command, a few quantisation steps; the unit tests
@@ -65,6 +72,8 @@ typedef struct {
   double position_lag;  /* s, [0, 10]: with position commands, the lag assumed until one
                            is learned (see "Position heads"; default 0.1; 0 = no model:
                            the fitted rate, as for rate commands) */
+  bool rate_model;      /* with rate commands, learn a head model too (see "Velocity
+                           heads"; default true) */
 } cs_pose_config;
 
 typedef struct {

@@ -7,8 +7,10 @@
 
 #define POSE_MIN_FIT 3           /* reports in the window for a fitted rate */
 #define LAG_N 12                 /* candidate lags LAG_MIN·LAG_STEP^i, 0.02 .. 0.81 s */
-#define DEAD_N 5                 /* candidate dead times DEAD_STEP·j, 0 .. 0.16 s */
+#define DEAD_N 7                 /* candidate dead times DEAD_STEP·j, 0 .. 0.24 s */
 #define DEAD_STEP 0.04
+#define TAUR_N 8                 /* candidate rate lags for rate commands, s */
+static const double taur[TAUR_N] = { 0.0, 0.02, 0.04, 0.08, 0.12, 0.16, 0.24, 0.32 };
 #define LAG_MIN 0.02
 #define LAG_STEP 1.4
 #define LAG_FORGET 0.95
@@ -29,7 +31,13 @@ struct cs_pose {
   double lag_err[DEAD_N][LAG_N]; /* exponentially weighted squared prediction error
                               per candidate dead time and lag (position commands) */
   int lag_n;               /* samples so far */
+  double rate_err[DEAD_N][TAUR_N]; /* the same for rate commands */
+  double base_err;         /* ... and for the fitted-rate extrapolation */
+  int rate_n;
 };
+
+static bool fit_rate_upto (const cs_pose *p, int last, double *rate);
+static double clampd (double v, double lo, double hi);
 
 void
 cs_pose_config_default (cs_pose_config *cfg)
@@ -40,6 +48,7 @@ cs_pose_config_default (cs_pose_config *cfg)
   cfg->max_age = 0.5;
   cfg->min_dt = 0.004;
   cfg->position_lag = 0.1;
+  cfg->rate_model = true;
 }
 
 cs_status
@@ -94,6 +103,9 @@ cs_pose_reset (cs_pose *p)
   p->fresh = 0;
   memset (p->lag_err, 0, sizeof p->lag_err);
   p->lag_n = 0;
+  memset (p->rate_err, 0, sizeof p->rate_err);
+  p->base_err = 0.0;
+  p->rate_n = 0;
 }
 
 static int
@@ -186,6 +198,93 @@ lag_update (cs_pose *p, double t1, double a1, double t2, double a2)
   p->lag_n++;
 }
 
+/* The angle at t1 of a velocity head that was at a0 moving at r0 at t0, whose rate
+ * closes on each rate command (in effect `dead` s after it was given, at most
+ * max_rate) as a first-order lag tau (0: at once). */
+static double
+simulate_rate (const cs_pose *p, double a0, double r0, double t0, double t1, double dead,
+    double tau)
+{
+  const double vmax = p->cfg.max_rate;
+  int i = 0;
+  double c = NAN;
+  while (i < p->c_len && cmd_at (p, i)->t + dead <= t0) {
+    if (cmd_at (p, i)->rate)
+      c = clampd (cmd_at (p, i)->v, -vmax, vmax);
+    i++;
+  }
+  double a = a0, r = clampd (r0, -vmax, vmax), t = t0;
+  for (;; i++) {
+    const double until = i < p->c_len && cmd_at (p, i)->t + dead < t1 ?
+        cmd_at (p, i)->t + dead : t1;
+    const double dt = until - t;
+    if (dt > 0) {
+      const double cc = isfinite (c) ? c : r;
+      if (tau <= 0) {
+        a += cc * dt;
+        r = cc;
+      } else {
+        const double e = exp (-dt / tau);
+        a += cc * dt + (r - cc) * tau * (1.0 - e);
+        r = cc + (r - cc) * e;
+      }
+    }
+    t = until;
+    if (until >= t1 || i >= p->c_len)
+      break;
+    if (cmd_at (p, i)->rate)
+      c = clampd (cmd_at (p, i)->v, -vmax, vmax);
+  }
+  return a;
+}
+
+/* The rate-head model in use (see "Velocity heads"): false while the fitted rate
+ * predicts the reports at least as well as the best (dead, tau) candidate. */
+static bool
+rate_model_in_use (const cs_pose *p, double *dead, double *tau)
+{
+  if (!p->cfg.rate_model || p->rate_n < LAG_MIN_SAMPLES)
+    return false;
+  int bj = 0, bi = 0;
+  for (int j = 0; j < DEAD_N; j++)
+    for (int i = 0; i < TAUR_N; i++)
+      if (p->rate_err[j][i] < p->rate_err[bj][bi]) {
+        bj = j;
+        bi = i;
+      }
+  if (p->rate_err[bj][bi] >= p->base_err)
+    return false;
+  *dead = DEAD_STEP * bj;
+  *tau = taur[bi];
+  return true;
+}
+
+/* A new report (t2, a2) after the newest one under rate commands: score each model. */
+static void
+rate_update (cs_pose *p, double t2, double a2)
+{
+  const int last = p->r_len - 1;
+  const double t1 = p->rt[ridx (p, last)], a1 = p->ra[ridx (p, last)];
+  double r1;
+  if (!fit_rate_upto (p, last, &r1)) {
+    r1 = 0.0;
+    for (int i = p->c_len - 1; i >= 0; i--)
+      if (cmd_at (p, i)->t <= t1) {
+        r1 = cmd_at (p, i)->v;
+        break;
+      }
+  }
+  r1 = clampd (r1, -p->cfg.max_rate, p->cfg.max_rate);
+  const double eb = a2 - (a1 + r1 * (t2 - t1));
+  p->base_err = LAG_FORGET * p->base_err + eb * eb;
+  for (int j = 0; j < DEAD_N; j++)
+    for (int i = 0; i < TAUR_N; i++) {
+      const double e = a2 - simulate_rate (p, a1, r1, t1, t2, DEAD_STEP * j, taur[i]);
+      p->rate_err[j][i] = LAG_FORGET * p->rate_err[j][i] + e * e;
+    }
+  p->rate_n++;
+}
+
 cs_status
 cs_pose_report (cs_pose *p, double t, double angle)
 {
@@ -207,9 +306,19 @@ cs_pose_report (cs_pose *p, double t, double angle)
     p->r_head = (p->r_head + 1) % CS_POSE_MAX_REPORTS;
     p->r_len--;
   }
-  if (p->r_len > 0 && p->cfg.position_lag > 0) {
+  if (p->r_len > 0) {
     const int last = ridx (p, p->r_len - 1);
-    lag_update (p, p->rt[last], p->ra[last], t, angle);
+    bool rate = false, any = false;
+    for (int k = p->c_len - 1; k >= 0; k--)
+      if (cmd_at (p, k)->t <= t) {
+        rate = cmd_at (p, k)->rate;
+        any = true;
+        break;
+      }
+    if (any && !rate && p->cfg.position_lag > 0)
+      lag_update (p, p->rt[last], p->ra[last], t, angle);
+    else if (any && rate && p->cfg.rate_model)
+      rate_update (p, t, angle);
   }
   const int i = ridx (p, p->r_len++);
   p->rt[i] = t;
@@ -260,20 +369,21 @@ cmp_double (const void *a, const void *b)
   return x < y ? -1 : x > y;
 }
 
-/* Theil–Sen slope of the reports in [t_r − window, t_r]; false with no usable pair or
- * fewer than POSE_MIN_FIT reports there. */
+/* Theil–Sen slope of the reports in [t_last − window, t_last] (`last`: index of the
+ * window's newest report); false with no usable pair or fewer than POSE_MIN_FIT
+ * reports there. */
 static bool
-fit_rate (const cs_pose *p, double *rate)
+fit_rate_upto (const cs_pose *p, int last, double *rate)
 {
-  const double tr = p->rt[ridx (p, p->r_len - 1)];
-  int first = p->r_len - 1;
+  const double tr = p->rt[ridx (p, last)];
+  int first = last;
   while (first > 0 && p->rt[ridx (p, first - 1)] >= tr - p->cfg.window)
     first--;
   static const int max_pairs = CS_POSE_MAX_REPORTS * (CS_POSE_MAX_REPORTS - 1) / 2;
   double slopes[CS_POSE_MAX_REPORTS * (CS_POSE_MAX_REPORTS - 1) / 2];
   int n = 0;
-  for (int i = first; i < p->r_len; i++)
-    for (int j = i + 1; j < p->r_len && n < max_pairs; j++) {
+  for (int i = first; i <= last; i++)
+    for (int j = i + 1; j <= last && n < max_pairs; j++) {
       const double dt = p->rt[ridx (p, j)] - p->rt[ridx (p, i)];
       if (dt < p->cfg.min_dt || dt <= 0)
         continue;
@@ -281,7 +391,7 @@ fit_rate (const cs_pose *p, double *rate)
     }
   /* fewer than three reports span too little of the window for a rate: the commands
    * say more (a sparse poll) */
-  if (n == 0 || p->r_len - first < POSE_MIN_FIT)
+  if (n == 0 || last + 1 - first < POSE_MIN_FIT)
     return false;
   qsort (slopes, n, sizeof slopes[0], cmp_double);
   *rate = n % 2 ? slopes[n / 2] : 0.5 * (slopes[n / 2 - 1] + slopes[n / 2]);
@@ -373,7 +483,7 @@ cs_pose_get (cs_pose *p, double t, cs_pose_estimate *out)
     }
   }
   double w;
-  if (!fit_rate (p, &w))
+  if (!fit_rate_upto (p, p->r_len - 1, &w))
     w = have_at_tr && rate_mode ? at_tr : 0.0;
   w = clampd (w, -vmax, vmax);
   double d = w * h;
@@ -381,6 +491,10 @@ cs_pose_get (cs_pose *p, double t, cs_pose_estimate *out)
     double dead, tau;
     lag_in_use (p, &dead, &tau);
     d = simulate_position (p, ar, tr, tr + h, dead, tau) - ar;
+  } else if (have_cmd && rate_mode) {
+    double dead, tau;
+    if (rate_model_in_use (p, &dead, &tau))
+      d = simulate_rate (p, ar, w, tr, tr + h, dead, tau) - ar;
   }
   d = clampd (d, d_lo, d_hi);
   out->angle = ar + d;

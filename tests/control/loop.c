@@ -48,24 +48,25 @@ START_TEST (test_speed_table_gain)
 }
 END_TEST
 
-/* The tuning heads at 15 and 30 fps: never out of view, RMS (from 2 s on) ≤ 6 %
- * (goal 2 %), and phase 2 within 0.15 % of the width of PI alone (goal: no worse;
- * measured 0.49 vs 0.39 % on sim-default at 15 fps, 0.52 vs 0.40 % on so-z0.3). */
+/* The tuning heads at 10, 15, 30 and 60 fps: never out of view, RMS (from 2 s on)
+ * within the goal, 2 % of the width (the largest: pelco-int at 10 fps, 1.96 %), and
+ * phase 2 within 0.15 % of the width of PI alone (goal: no worse; measured at 10 fps
+ * 0.49 vs 0.40 % on sim-default, 0.53 vs 0.42 % on so-z0.3, 0.46 vs 0.35 % abs-lag). */
 START_TEST (test_tuning_cells)
 {
-  static const int fps[2] = { 15, 30 };
+  static const int fps[4] = { 10, 15, 30, 60 };
   for (int i = 0; i < cs_loopsim_n_cells (); i++) {
     const cs_loopsim_cell *c = cs_loopsim_cell_get (i);
     if (c->held_out)
       continue;
-    for (int f = 0; f < 2; f++) {
+    for (int f = 0; f < 4; f++) {
       cs_loopsim_result full = run (c->name, fps[f], false, false);
       cs_loopsim_result pi = run (c->name, fps[f], true, false);
       printf ("%-12s %2d fps: RMS %.2f %% (PI %.2f %%), out %d, phase 2 %d frames\n",
           c->name, fps[f], full.rms_pct, pi.rms_pct, full.out_of_view,
           full.phase2_frames);
       ck_assert_int_eq (full.out_of_view, 0);
-      ck_assert_msg (full.rms_pct <= 6.0, "%s %d fps: %.2f %%", c->name, fps[f],
+      ck_assert_msg (full.rms_pct <= 2.0, "%s %d fps: %.2f %%", c->name, fps[f],
           full.rms_pct);
       ck_assert_msg (full.rms_pct <= pi.rms_pct + 0.15, "%s %d fps: phase 2 %.2f %% "
           "vs PI %.2f %%", c->name, fps[f], full.rms_pct, pi.rms_pct);
@@ -96,21 +97,31 @@ START_TEST (test_default_head)
 }
 END_TEST
 
-/* Issue 13's failure: a Pelco-table integrator without acceleration limit, a head
- * slower than head-max-rate, an 80 ms lag or 150 ms of dead time at 10 fps hold the
- * loop in a limit cycle; the guard detects it and the loop settles at a smaller error
- * (measured, RMS % of width, guard on / off: pelco-int 2.37 / 3.09, rate+50 0.58 /
- * 6.54, lag80 0.77 / 2.98, dead150 3.63 / 7.02). */
+/* Issue 13's failure, the limit cycle: with a pose estimate that cannot follow the
+ * head (the fitted rate alone, pose.h without its head models: what this servo had
+ * before them), a Pelco-table integrator without acceleration limit, a head slower
+ * than head-max-rate, an 80 ms lag or 150 ms of dead time at 10 fps hold the loop in
+ * a limit cycle; the guard detects it and the loop settles at a smaller error
+ * (measured, RMS % of width, guard on / off: pelco-int 2.00 / 2.90, rate+50 0.58 /
+ * 6.54, lag80 0.77 / 2.98, dead150 4.09 / 7.28). With the head models no cell of the
+ * bench limit-cycles any more; the guard is the safety net. */
 START_TEST (test_limit_cycle_guard)
 {
   static const char *cells[4] = { "pelco-int", "rate+50", "lag80", "dead150" };
-  static const double gain[4] = { 1.1, 1.5, 1.5, 1.5 };
+  static const double gain[4] = { 1.3, 1.5, 1.5, 1.5 };
   for (int i = 0; i < 4; i++) {
-    cs_loopsim_result on = run (cells[i], 10, false, false);
-    cs_loopsim_result off = run (cells[i], 10, false, true);
-    printf ("%-10s 10 fps: guard on RMS %.2f %% (%d events, %d out of view), off %.2f %% "
-        "(%d)\n", cells[i], on.rms_pct, on.guard_events, on.out_of_view, off.rms_pct,
-        off.out_of_view);
+    const cs_loopsim_cell *c = cs_loopsim_cell_find (cells[i]);
+    cs_loopsim_options o;
+    cs_loopsim_options_default (&o);
+    o.fps = 10;
+    o.plain_pose = true;
+    cs_loopsim_result on, off;
+    ck_assert_int_eq (cs_loopsim_run (c, &o, &on), 0);
+    o.no_guard = true;
+    ck_assert_int_eq (cs_loopsim_run (c, &o, &off), 0);
+    printf ("%-10s 10 fps, plain pose: guard on RMS %.2f %% (%d events, %d out of view), "
+        "off %.2f %% (%d)\n", cells[i], on.rms_pct, on.guard_events, on.out_of_view,
+        off.rms_pct, off.out_of_view);
     ck_assert_int_ge (on.guard_events, 1);
     ck_assert_int_eq (on.out_of_view, 0);
     ck_assert_msg (on.rms_pct * gain[i] < off.rms_pct, "%s: %.2f vs %.2f", cells[i],

@@ -261,6 +261,57 @@ START_TEST (test_position_head_model)
 }
 END_TEST
 
+
+/* A velocity head that follows its commands at once (integrator, no acceleration
+ * limit, 60 deg/s, 30 ms dead time) driven by commands that reverse every 200 ms (a 5
+ * fps loop in a limit cycle), polled at 7 Hz: the learned rate model (pose.h
+ * "Velocity heads") follows the reversals the fitted rate of the last 0.5 s misses. */
+START_TEST (test_rate_head_model)
+{
+  double worst[2];
+  for (int m = 0; m < 2; m++) {
+    cs_head_config hc;
+    cs_head_config_default (&hc);
+    ck_assert_int_eq (cs_head_config_parse (&hc, "dynamics=integrator,rate=60,accel=off,"
+            "latency=0.03", NULL, 0), CS_OK);
+    cs_head *h;
+    ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+    cs_pose_config pc;
+    cs_pose_config_default (&pc);
+    pc.max_rate = 60;
+    pc.rate_model = m == 1;
+    cs_pose *p;
+    ck_assert_int_eq (cs_pose_create (&pc, &p), CS_OK);
+    double t = 0, next_q = 0.013;
+    worst[m] = 0;
+    for (int k = 0; k < 60; k++) {
+      const double tk = k * 0.2;
+      while (t < tk - 1e-9) {
+        cs_head_step (h, 0.001);
+        t += 0.001;
+        if (t >= next_q - 1e-9) {
+          next_q += 1.0 / 7;
+          cs_pose_report (p, t + 0.01, cs_head_get_report (h).pan);
+        }
+      }
+      cs_pose_estimate e;
+      cs_pose_get (p, tk, &e);
+      if (tk > 3.0)
+        worst[m] = fmax (worst[m], fabs (e.angle - cs_head_get_pose (h).pan));
+      const double r = (k % 2 ? -50.0 : 50.0) + 5.0 * sin (tk);
+      cs_head_move (h, r, 0);
+      cs_pose_command_rate (p, tk, r);
+    }
+    cs_pose_destroy (p);
+    cs_head_destroy (h);
+  }
+  printf ("velocity head reversing every 200 ms, 7 Hz polls: max error %.3f deg with "
+      "the learned model, %.3f deg with the fitted rate\n", worst[1], worst[0]);
+  ck_assert_double_le (worst[1], 1.0);
+  ck_assert_double_le (worst[1] * 2, worst[0]);
+}
+END_TEST
+
 int
 main (void)
 {
@@ -272,6 +323,7 @@ main (void)
   tcase_add_test (tc, test_ordering_and_age);
   tcase_add_test (tc, test_bounded_by_commands);
   tcase_add_test (tc, test_position_head_model);
+  tcase_add_test (tc, test_rate_head_model);
   tcase_add_test (tc, test_bad_config);
   suite_add_tcase (s, tc);
   SRunner *sr = srunner_create (s);
