@@ -365,8 +365,6 @@ parse_s_poles (const gchar * s, gdouble re[2], gdouble im[2])
   return ok;
 }
 
-/* Builds camera, servo and locate configurations from the properties for a
- * frame_w × frame_h frame and applies them. Called from the streaming thread. */
 /* Creates the per-axis pose estimates for the rate limits set (the estimate's top
  * speed; updated by configure); called with the object lock held. */
 static void
@@ -390,6 +388,8 @@ gst_target_servo_make_pose (GstTargetServo * self)
   self->have_pose = FALSE;
 }
 
+/* Builds camera, servo and locate configurations from the properties for a
+ * frame_w × frame_h frame and applies them. Called from the streaming thread. */
 static gboolean
 gst_target_servo_configure (GstTargetServo * self, gint frame_w, gint frame_h)
 {
