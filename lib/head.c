@@ -64,11 +64,12 @@ cs_head_config_default (cs_head_config *cfg)
 static bool
 axis_config_ok (const cs_head_axis_config *a, cs_head_dynamics d)
 {
-  if (!(isfinite (a->wn) && a->wn > 0 && isfinite (a->zeta) && a->zeta > 0 &&
-          isfinite (a->max_rate) && a->max_rate > 0 && isfinite (a->max_accel) &&
-          a->max_accel >= 0 && isfinite (a->min_angle) && isfinite (a->max_angle) &&
-          a->max_angle > a->min_angle && isfinite (a->tau) && a->tau >= 0 &&
-          a->tau <= 10.0))
+  if (!(isfinite (a->wn) && a->wn > 0 && a->wn <= 1000 && isfinite (a->zeta) &&
+          a->zeta > 0 && a->zeta <= 100 && isfinite (a->max_rate) && a->max_rate > 0 &&
+          a->max_rate <= 1e4 && isfinite (a->max_accel) && a->max_accel >= 0 &&
+          a->max_accel <= 1e7 && isfinite (a->min_angle) && isfinite (a->max_angle) &&
+          a->min_angle >= -1e4 && a->max_angle <= 1e4 && a->max_angle > a->min_angle &&
+          isfinite (a->tau) && a->tau >= 0 && a->tau <= 10.0))
     return false;
   return d != CS_HEAD_FIRST_ORDER || a->tau > 0;
 }

@@ -61,12 +61,12 @@ typedef enum {
 } cs_head_speed_table;
 
 typedef struct {
-  double wn;          /* natural frequency, rad/s (> 0; SECOND_ORDER) */
-  double zeta;        /* damping ratio (> 0; SECOND_ORDER) */
-  double max_rate;    /* deg/s (> 0) */
-  double max_accel;   /* deg/s² (≥ 0; 0 = no acceleration limit) */
-  double min_angle;   /* deg */
-  double max_angle;   /* deg (> min_angle) */
+  double wn;          /* natural frequency, rad/s (0 .. 1000; SECOND_ORDER) */
+  double zeta;        /* damping ratio (0 .. 100; SECOND_ORDER) */
+  double max_rate;    /* deg/s (0 .. 10⁴) */
+  double max_accel;   /* deg/s² (0 .. 10⁷; 0 = no acceleration limit) */
+  double min_angle;   /* deg (≥ −10⁴) */
+  double max_angle;   /* deg (> min_angle, ≤ 10⁴) */
   double tau;         /* s, lag of FIRST_ORDER (> 0) and of INTEGRATOR's position mode
                          (≥ 0); 0 .. 10 */
 } cs_head_axis_config;

@@ -9,6 +9,7 @@ fuzz_targets = {
   'ptz' : ['lib/ptz/codec.c', 'lib/ptz/server.c', 'lib/head.c', 'lib/common.c'],
   'camera' : ['lib/control/camera.cpp', 'lib/common.c'],
   'labels' : ['tools/labels.c'],
+  'head' : ['lib/head.c', 'lib/common.c'],
 }
 if clang.found()
   foreach name, srcs : fuzz_targets
