@@ -300,6 +300,48 @@ GST_START_TEST (test_closed_loop_through_sink)
 }
 GST_END_TEST;
 
+/* The limit-cycle guard's message: a target that jumps from one side to the other every
+ * frame makes the pan command swing at the rate limit; targetservo posts
+ * "targetservo-limit-cycle" (axis pan, level 1) once the guard fires. */
+GST_START_TEST (test_limit_cycle_message)
+{
+  fixture f;
+  fixture_setup (&f, "message-interval=0");
+  const double dx = 800.0 * tan (8.0 * M_PI / 180);
+  for (int k = 0; k < 60; k++) {
+    cs_target t = target_at (319.5 + (k % 2 ? dx : -dx), 239.5, 10);
+    fail_unless_equals_int (gst_harness_push (f.h, frame_with_target (k, &t)), GST_FLOW_OK);
+    gst_buffer_unref (gst_harness_pull (f.h));
+    pull_command (f.hc);
+  }
+  GstMessage *m;
+  int found = 0;
+  while ((m = gst_bus_pop_filtered (f.bus, GST_MESSAGE_ELEMENT))) {
+    const GstStructure *s = gst_message_get_structure (m);
+    if (s && gst_structure_has_name (s, "targetservo-limit-cycle")) {
+      const gchar *axis = gst_structure_get_string (s, "axis");
+      gint level = 0, events = 0;
+      guint64 frame = 0;
+      fail_unless (gst_structure_get_int (s, "level", &level));
+      fail_unless (gst_structure_get_int (s, "events", &events));
+      fail_unless (gst_structure_get_uint64 (s, "frame", &frame));
+      fail_unless (gst_structure_has_field (s, "pi-scale"));
+      fail_unless (gst_structure_has_field (s, "running-time"));
+      if (found == 0) {
+        fail_unless_equals_string (axis, "pan");
+        fail_unless_equals_int (level, 1);
+        fail_unless_equals_int (events, 1);
+        fail_unless (frame >= 4 && frame < 40, "frame %" G_GUINT64_FORMAT, frame);
+      }
+      found++;
+    }
+    gst_message_unref (m);
+  }
+  fail_unless (found >= 1 && found <= 3, "%d limit-cycle messages", found);
+  fixture_teardown (&f);
+}
+GST_END_TEST;
+
 GST_START_TEST (test_commands_center_target)
 {
   fixture f;
@@ -792,6 +834,7 @@ targetservo_suite (void)
   tcase_add_test (tc, test_commands_center_target);
   tcase_add_test (tc, test_head_pose_feedback);
   tcase_add_test (tc, test_closed_loop_through_sink);
+  tcase_add_test (tc, test_limit_cycle_message);
   tcase_add_test (tc, test_window_feedback);
   tcase_add_test (tc, test_lost_reacquired);
   tcase_add_test (tc, test_telemetry);
