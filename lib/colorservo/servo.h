@@ -369,9 +369,11 @@ typedef struct {
   bool pose_valid;      /* false: use the integrated command as the pose */
   double dt;            /* s since the previous step; ≤ 0 means cfg.period */
   bool pose_stale;      /* true: pose is valid but no new measurement came this frame
-                           (an older report moved on by its rate): used for control,
-                           not for the delay estimate (false = fresh; zero-initialised
-                           inputs keep the old meaning) */
+                           (an estimate moved on from an older report, pose.h): used for
+                           control, not for the delay estimate, the target estimator
+                           (θ_t = pose + y is only corrected on fresh poses) or the gain
+                           map, and it counts against phase2_min_fresh (false = fresh;
+                           zero-initialised inputs keep the old meaning) */
 } cs_servo_input;
 
 typedef struct {

@@ -286,10 +286,16 @@ GST_START_TEST (test_closed_loop_through_sink)
     "dynamics=first-order,tau=0.08,latency=0.03",
   };
   static const int fps[2] = { 10, 15 };
-  for (int i = 0; i < 2; i++)
-    for (int j = 0; j < 2; j++) {
+  /* under memcheck (20-50x slower) the frames no longer come in real time relative to
+   * the head: one short run exercises the code, the accuracy is not measured (as
+   * elements/colorclassify's light ramp) */
+  const gboolean vg = g_getenv ("CS_UNDER_VALGRIND") != NULL;
+  for (int i = 0; i < (vg ? 1 : 2); i++)
+    for (int j = 0; j < (vg ? 1 : 2); j++) {
       double worst;
-      const double rms = loop_through_sink (heads[i], fps[j], 3.0, &worst);
+      const double rms = loop_through_sink (heads[i], fps[j], vg ? 1.0 : 3.0, &worst);
+      if (vg)
+        continue;
       GST_INFO ("head %d at %d fps: RMS %.3f deg, worst %.3f deg", i, fps[j], rms, worst);
       g_printerr ("through pantiltsink: head %d at %d fps: RMS %.3f deg, worst %.3f "
           "deg\n", i, fps[j], rms, worst);
