@@ -1,10 +1,14 @@
 /* colorservo-ptu-sim — a simulated pan-tilt head on a loopback port.
  *
  *   colorservo-ptu-sim --protocol P (--tcp PORT | --udp PORT) [--address N]
- *                      [--host 127.X.Y.Z] [--log FILE] [--duration S] [--quiet]
+ *                      [--host 127.X.Y.Z] [--head SPEC] [--log FILE] [--duration S]
+ *                      [--quiet]
  *
  * Serves the head model of colorservo/head.h on 127.0.0.1:PORT (or another loopback
  * address given by --host) speaking protocol P
+ * (--head SPEC: the head model as key=value pairs on the defaults, e.g.
+ * "dynamics=integrator,pan-rate=90,tilt-rate=60,accel=off,table=pelco,quantum=0.01,
+ * jitter=0.02"; the keys are those of cs_head_config_parse in colorservo/head.h)
  * (pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro), answers position queries,
  * logs every decoded command (to FILE, or stderr) with the simulated time, prints the
  * pose once a second, and exits cleanly on SIGINT/SIGTERM or after --duration seconds.
@@ -48,9 +52,13 @@ usage (FILE *f)
 {
   fprintf (f,
       "usage: colorservo-ptu-sim --protocol P (--tcp PORT | --udp PORT) [--address N]\n"
-      "                          [--host 127.X.Y.Z]\n"
+      "                          [--host 127.X.Y.Z] [--head SPEC]\n"
       "                          [--log FILE] [--duration S] [--quiet]\n"
       "  P: pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro\n"
+      "  SPEC: head model, key=value,... : dynamics=second-order|first-order|integrator,\n"
+      "        wn=, zeta=, tau=, rate=, accel= (0|off = none), min=, max= (pan-/tilt-\n"
+      "        prefixed for one axis), latency=, table=linear|pelco, quantum=,\n"
+      "        report-delay=, jitter=, position-only=0|1, seed=\n"
       "  PORT: 0..65535 on HOST, a loopback address (default 127.0.0.1; 0 = any free\n"
       "        port, printed)\n");
 }
@@ -71,6 +79,7 @@ int
 main (int argc, char **argv)
 {
   const char *proto_name = NULL, *log_path = NULL, *host = "127.0.0.1";
+  const char *head_spec = NULL;
   long port = -1, address = 1;
   double duration = 0;
   int transport = -1;
@@ -107,6 +116,8 @@ main (int argc, char **argv)
       }
     } else if (!strcmp (a, "--host")) {
       host = v;
+    } else if (!strcmp (a, "--head")) {
+      head_spec = v;
     } else if (!strcmp (a, "--log")) {
       log_path = v;
     } else if (!strcmp (a, "--duration")) {
@@ -135,6 +146,13 @@ main (int argc, char **argv)
 
   cs_head_config hc;
   cs_head_config_default (&hc);
+  {
+    char err[256];
+    if (cs_head_config_parse (&hc, head_spec, err, sizeof err) != CS_OK) {
+      fprintf (stderr, "colorservo-ptu-sim: --head: %s\n", err);
+      return 2;
+    }
+  }
   cs_head *head = NULL;
   cs_ptz_config pc;
   cs_ptz_config_default (proto, &pc);

@@ -106,11 +106,16 @@
  *     ω_t·d̂·T behind a moving target.
  *   - Gain schedule (pi_phase_margin > 0): the PI runs on kp' = s·kp, ki' = s²·ki
  *     (the PI zero ki'/kp' moves with ω_c ≈ kp', so atan(ki/kp²) is unchanged) with
- *       s = min(1, (90° − atan(ki/kp²) − PM_min) / (kp·θ)),   θ = (d_u + 1)·T
+ *       s = min(1, (90° − atan(ki/kp²) − PM_min) / (kp·θ)),   θ = (d_u + ½)·T
  *     in rad/s·s, where d_u is the delay the compensation leaves: d̂ without it, at
- *     most 1 frame with it (its ±1-frame error), +1 for the sampling. So the
- *     configured kp, ki are the maximum; the defaults are reduced only when the
- *     uncompensated delay exceeds 2.3 frames (s = 1 up to θ = 0.55 rad / kp).
+ *     most 1 frame with it (its ±1-frame error), + ½ frame for the zero-order hold
+ *     (a command held over the frame acts, on average, half a frame late). So the
+ *     configured kp, ki are the maximum; at 30 fps the defaults are reduced only when
+ *     the uncompensated delay exceeds 2.8 frames (s = 1 up to θ = 0.55 rad / kp);
+ *     θ is in seconds, so at 10 fps the same delay in frames is 3× the time and s
+ *     smaller. (The hold was reckoned a whole frame before; bench/loop at 5 / 10 /
+ *     15 fps on the simulator's head, RMS % of width: 6.52 / 2.59 / 1.54 → 4.74 /
+ *     1.88 / 1.28.)
  *   Measured on the plant (tests/control/servo.c, pass-by, latency 1/3/6/8 frames):
  *   fixed gains RMS 1.07/1.04/5.24 deg/lost the ball; with both: 1.12/1.13/1.25/1.64.
  *   Main job (8 seeds, two runs at a time, the old and this servo side by side): RMS
@@ -172,6 +177,30 @@
  *   a swing while in phase 2); the overall RMS of the main job under load moved within
  *   its run-to-run spread (mean of 8 seeds 6.4 → 6.8 px in one paired round, 8.7 →
  *   6.4 and 7.7 → 4.9 px in two others, never lost).
+ * Phase 2 integral (p2_ki). The state feedback has no integrator and its feed-forward
+ *   u_ff = ω̂_t·T acts a loop delay late, so a target that accelerates (the end of a
+ *   swing) leaves phase 2 a steady offset the PI's integrator removes; phase 2 then
+ *   measured worse than PI alone. So phase 2 adds rate += p2_ki·∫y dt (from its
+ *   entry, at most half max_rate), in per-second units: the same at any frame rate.
+ *   bench/loop, sim-default at 10 / 15 / 30 fps, RMS % of width from 2 s: without
+ *   0.66 / 0.49 / 0.38, p2_ki 2: 0.53 / 0.45 / 0.27, p2_ki 3: 0.49 / 0.43 / 0.30 (PI
+ *   alone 0.42 / 0.39 / 0.36); p2_ki 6 swung at 30 fps (0.83), and 3 cost the
+ *   pass-by of tests/control/servo.c at 3 frames of latency (0.13 → 0.18 deg).
+ * Speed-table gain (gain_learn). A Pelco-style head delivers a rate that is a
+ *   non-linear function of the speed code (head.h CS_HEAD_TABLE_PELCO: a quarter of
+ *   the commanded rate near 0, 1.75× at full speed); a head slower than max_rate
+ *   clips. The feed-forward ω̂_t then delivers another rate than ω̂_t, and near zero
+ *   speed (the ends of a swing, a slow tilt) the loop gain collapses. Per axis the
+ *   servo learns g(|r|) = delivered / commanded rate in 8 bins of |r| over
+ *   [0, max_rate]: between two fresh measured poses m frames apart, if the commands
+ *   that moved the head (the delay in use back, over those m frames and 0.1 s
+ *   before) stayed within 30 % of their mean r (|r| ≥ 5 % of max_rate, none
+ *   clamped), the bin of r moves by 0.2 of the way to Δpose / (r·m·T) (clamped to
+ *   [0.2, 2]). The feed-forward (both phases) commands the r with r·g(r) = ω̂_t (three
+ *   fixed-point steps, linear between bin centres). The PI and the identification
+ *   are unchanged (they see the head as it is). bench/loop, pelco-int at 10 / 15 /
+ *   30 / 60 fps, RMS % of width: 2.43 / 2.57 / 2.92 / 2.73 without, 2.00 / 1.79 /
+ *   1.28 / 1.35 with; linear heads within ±0.05.
  * Identification output re-referencing: when the pose is more than 10° from the
  *   anchor, the anchor moves to the pose and the identifier gets a gap (2 samples) — a
  *   shift of the history (cs_ident_shift) is exact only for an exactly integrating
@@ -185,6 +214,22 @@
  *   saturation; a one-frame spike at max_rate corrupted the tilt model that way).
  * Target lost: phase 1 commands rate 0 (integrator frozen); phase 2 coasts on u_ff for
  *   coast_frames frames, then rate 0.
+ * Limit-cycle guard (cycle_guard). A head whose gain or delay is not what the servo
+ *   assumes (a non-linear speed table, a top speed below head-max-rate, a dead time
+ *   the delay estimate misses) can hold the loop in a limit cycle: the rate command
+ *   swings from one side to the other, often at the rate limit, while the error
+ *   grows — with the Smith predictor subtracting in-flight motion the head never
+ *   delivered, the command then points away from the target every other frame. The
+ *   swing s(k) = rate(k) − r̄(k) (r̄: the rate low-passed over 0.5 s) is watched;
+ *   cycle_crossings sign changes of s with |s| ≥ cycle_amp·max_rate within
+ *   cycle_window seconds are a limit cycle. Then (an event): the guard level rises by
+ *   one (at most 3), the Smith compensation is off while the level is ≥ 1 (the PI
+ *   regulates y itself: it no longer subtracts motion the head may not have made),
+ *   from level 2 the PI runs on cycle_gain^(level − 1) of its scheduled gains (s ×
+ *   that factor; default 1), phase 2 falls back (CS_SERVO_FALLBACK_CYCLE) and is held
+ *   off for init_frames frames.
+ *   After cycle_recover seconds without an event a level is given back. The swing
+ *   window is in seconds, so the guard means the same at 5 and at 60 fps.
  * Limits, always: |rate| ≤ max_rate, and the next commanded angle pose + u stays in
  *   [min_angle, max_angle] (rate limited accordingly); the setpoint is clamped too.
  * Never NaN: a non-finite y, pose or dt is refused (CS_ERR_NUMERIC) with a valid hold
@@ -230,7 +275,10 @@ typedef struct {
   double max_rate;      /* deg/s, > 0 (default 120) */
   double obs_q;         /* plant observer process noise variance per state, > 0 (1e-2) */
   double obs_r;         /* plant observer measurement noise variance, deg², > 0 (1e-3) */
-  double target_q;      /* target acceleration noise density, deg²/s³, > 0 (2000) */
+  double target_q;      /* target acceleration noise density, deg²/s³, > 0 (200; it
+                           was 2000, which let a pose error of a few frames' motion
+                           swing ω̂_t by ±20 deg/s frame to frame and the feed-forward
+                           with it: bench/loop rate+50 at 10 fps 4.07 → 0.58 %) */
   double target_r;      /* target angle measurement variance, deg², > 0 (0.01) */
   bool feedforward;     /* phase 2 target-rate feed-forward (default true) */
   double excitation;    /* deg/s: amplitude of a pseudo-random binary probing signal
@@ -260,6 +308,11 @@ typedef struct {
                            (default 0.05); until then nominal_delay */
   double nominal_delay; /* frames, 0..delay.max_delay: the delay assumed before a
                            confident estimate (default 1: the default head's 40 ms) */
+  double nominal_delay_time; /* s, [0, 1]: when > 0, nominal_delay is at most this long
+                           (in frames of `period`; default 0.1: 1 frame up to 10 fps,
+                           half a frame at 5 fps, where a whole frame was 4× the head's
+                           latency and scheduled the PI to 0.37 of its gains for the
+                           6 s the estimate took) */
   bool delay_comp;      /* phase 1 Smith-predictor compensation (default true) */
   double pi_phase_margin; /* deg, [0, 89]: PI gain schedule target, 0 = fixed gains
                            (default 45) */
@@ -277,6 +330,24 @@ typedef struct {
                            it, 4.9 vs 7.7 px without — and worse on the plant by its
                            lag: pass-by PI RMS 0.51 vs 0.35 deg at latency 1, with pose
                            noise mean 0.81 vs 0.78 deg) */
+  bool cycle_guard;     /* the limit-cycle guard (default true; see "Limit-cycle guard") */
+  double cycle_amp;     /* (0, 1]: a swing counts from cycle_amp·max_rate (0.25) */
+  int cycle_crossings;  /* 2..16: sign changes of the swing that make a cycle (5) */
+  double cycle_window;  /* s, (0, 10]: within this long (1) */
+  double cycle_recover; /* s, ≥ 0: one guard level is given back after this long
+                           without a cycle (20; 0 = never) */
+  double cycle_gain;    /* (0, 1]: PI gain factor per guard level beyond 1 (default 1:
+                           bench/loop measured lower gains worse on a fast target) */
+  double phase2_min_fresh; /* [0, 1]: with require_pose, phase 2 is entered only while
+                           at least this share of the frames of the last second had a
+                           fresh measured pose (pose_valid, not pose_stale), and falls
+                           back (POSE) below 0.6 × this (default 0.67: a report about
+                           every frame; an extrapolated pose identifies the
+                           extrapolation, not the head) */
+  double p2_ki;         /* (deg/s)/(deg·s), [0, 100]: phase 2 integral gain (see "Phase 2
+                           integral"; default 2, 0 = the paper's eq. 37 alone) */
+  bool gain_learn;      /* learn the head's speed table for the feed-forward (see
+                           "Speed-table gain"; default true) */
 } cs_servo_config;
 
 /* Why phase 2 last ended (cs_servo_axis_get_fallbacks). */
@@ -288,6 +359,7 @@ typedef enum {
   CS_SERVO_FALLBACK_IMPLAUSIBLE,  /* ramp gain outside [min_ramp_gain, max_ramp_gain] */
   CS_SERVO_FALLBACK_RUNAWAY,      /* error growing under a clamped or wrong-way command */
   CS_SERVO_FALLBACK_DELAY,        /* loop delay beyond max_phase2_delay */
+  CS_SERVO_FALLBACK_CYCLE,        /* the limit-cycle guard fired */
 } cs_servo_fallback;
 
 typedef struct {
@@ -297,9 +369,11 @@ typedef struct {
   bool pose_valid;      /* false: use the integrated command as the pose */
   double dt;            /* s since the previous step; ≤ 0 means cfg.period */
   bool pose_stale;      /* true: pose is valid but no new measurement came this frame
-                           (an older report moved on by its rate): used for control,
-                           not for the delay estimate (false = fresh; zero-initialised
-                           inputs keep the old meaning) */
+                           (an estimate moved on from an older report, pose.h): used for
+                           control, not for the delay estimate, the target estimator
+                           (θ_t = pose + y is only corrected on fresh poses) or the gain
+                           map, and it counts against phase2_min_fresh (false = fresh;
+                           zero-initialised inputs keep the old meaning) */
 } cs_servo_input;
 
 typedef struct {
@@ -360,6 +434,8 @@ typedef struct {
   double pi_scale;      /* s ∈ (0, 1]: the PI runs on s·kp, s²·ki */
   double ramp_gain;     /* −cs_arx_ramp_gain of the current model (plausibility check) */
   int model_delay;      /* d_m, frames: the identified model's dead time (≥ 1) */
+  int guard_level;      /* limit-cycle guard: gains × 0.5^level (0 = off) */
+  int guard_events;     /* limit cycles detected since reset */
 } cs_servo_loop_info;
 
 /* Fills *out (zeros for NULL ax; nothing for NULL out). */

@@ -6,6 +6,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#define GAIN_BINS 8              /* bins of |rate| over [0, max_rate] for the gain map */
+#define GAIN_STEADY 0.1          /* s of steady commands before a gain sample */
+#define GAIN_TOL 0.3             /* ... within this share of their mean */
+#define GAIN_RATE 0.2            /* learning rate of a bin */
+
+static double clampd (double v, double lo, double hi);
+
 struct cs_servo_axis {
   cs_servo_config cfg;
   cs_ident *id;
@@ -33,6 +40,11 @@ struct cs_servo_axis {
   bool limited_prev;       /* the previous command was clamped */
   bool tgt_rebase;         /* the pose source changed: re-reference the target angle */
   int pose_run;            /* consecutive frames with a measured pose */
+  double fresh_frac;       /* running share of frames with a fresh measured pose */
+  double p2_int;           /* phase 2: ∫y dt since entry, deg·s */
+  double gain[GAIN_BINS];  /* delivered / commanded rate per |rate| bin (speed table) */
+  double prev_pose;        /* the pose of the latest frame with a fresh measurement */
+  int since_fresh;         /* frames since then (0: none yet) */
   int diverge_run;         /* consecutive phase-2 frames judged as running away */
   long holdoff;            /* phase 1 frames to go before phase 2 may be entered again */
   double y_prev;           /* y of the previous valid frame */
@@ -49,12 +61,31 @@ struct cs_servo_axis {
   double w_ff;             /* its low-passed target rate, deg/s */
   int model_delay;         /* d_m ≥ 1: dead time of the identified model, frames */
   double xpred[2];         /* x̂(k + d_m − 1 | k): the state the command acts on */
+  double rate_lp;          /* low-passed rate command (limit-cycle guard), deg/s */
+  int swing_sign;          /* sign of the last large swing of rate − rate_lp */
+  double cross_t[16];      /* times of its last sign changes, s (ring) */
+  int n_cross, i_cross;
+  double clock;            /* s since reset (Σ dt) */
+  double quiet_since;      /* time of the latest guard event */
+  int guard_level;         /* gains × 0.5^level, Smith compensation off when ≥ 1 */
+  int guard_events;
 };
 
-#define EXCITATION_WINDOW 60.0   /* frames */
+#define EXCITATION_WINDOW 2.0    /* s (60 frames at 30 fps) */
 #define EXCITATION_FRAC 0.25     /* of them off the mean by min_excitation or more */
 #define RAMP_HORIZON 10          /* frames of the model's ramp gain (cs_arx_ramp_gain) */
-#define POSE_SETTLE 15           /* measured-pose frames needed before phase 2 */
+#define FRESH_WINDOW 1.0         /* s, window of the fresh-pose share */
+#define FRESH_HYSTERESIS 0.6     /* phase 2 falls back below this × phase2_min_fresh */
+#define POSE_SETTLE 0.5          /* s of measured pose needed before phase 2 and the
+                                    PI feed-forward (15 frames at 30 fps) */
+
+/* a duration in seconds as whole frames of the nominal period, at least `min` */
+static long
+frames_for (const cs_servo_config *c, double seconds, long min)
+{
+  const long n = lround (seconds / c->period);
+  return n > min ? n : min;
+}
 
 void
 cs_servo_config_default (cs_servo_config *c)
@@ -81,7 +112,7 @@ cs_servo_config_default (cs_servo_config *c)
   c->max_rate = 120.0;
   c->obs_q = 1e-2;
   c->obs_r = 1e-3;
-  c->target_q = 2000.0;
+  c->target_q = 200.0;
   c->target_r = 0.01;
   c->feedforward = true;
   c->excitation = 0.0;
@@ -95,12 +126,22 @@ cs_servo_config_default (cs_servo_config *c)
   cs_delay_config_default (&c->delay);
   c->delay_min_conf = 0.05;
   c->nominal_delay = 1.0;
+  c->nominal_delay_time = 0.1;
   c->delay_comp = true;
   c->pi_phase_margin = 45.0;
   c->max_phase2_delay = 4.0;
   c->phase2_delay_model = true;
   c->pi_feedforward = true;
   c->pi_ff_tau = 0.0;
+  c->cycle_guard = true;
+  c->cycle_amp = 0.25;
+  c->cycle_crossings = 5;
+  c->cycle_window = 1.0;
+  c->cycle_recover = 20.0;
+  c->cycle_gain = 1.0;
+  c->phase2_min_fresh = 0.67;
+  c->p2_ki = 2.0;
+  c->gain_learn = true;
 }
 
 static bool
@@ -150,15 +191,35 @@ cs_servo_config_validate (const cs_servo_config *c)
   if (cs_delay_config_validate (&c->delay) != CS_OK || !isfinite (c->delay_min_conf) ||
       c->delay_min_conf < 0 || c->delay_min_conf > 1 || !isfinite (c->nominal_delay) ||
       c->nominal_delay < 0 || c->nominal_delay > c->delay.max_delay ||
+      !isfinite (c->nominal_delay_time) || c->nominal_delay_time < 0 ||
+      c->nominal_delay_time > 1 ||
       !isfinite (c->pi_phase_margin) || c->pi_phase_margin < 0 ||
       c->pi_phase_margin > 89 || !isfinite (c->max_phase2_delay) ||
       c->max_phase2_delay < 0 || c->max_phase2_delay > CS_SERVO_MAX_PHASE2_DELAY ||
       !isfinite (c->pi_ff_tau) || c->pi_ff_tau < 0 || c->pi_ff_tau > 10)
     return CS_ERR_ARG;
+  if (!isfinite (c->cycle_amp) || c->cycle_amp <= 0 || c->cycle_amp > 1 ||
+      c->cycle_crossings < 2 || c->cycle_crossings > 16 || !isfinite (c->cycle_window) ||
+      c->cycle_window <= 0 || c->cycle_window > 10 || !isfinite (c->cycle_recover) ||
+      c->cycle_recover < 0 || !isfinite (c->cycle_gain) || c->cycle_gain <= 0 ||
+      c->cycle_gain > 1 || !isfinite (c->phase2_min_fresh) || c->phase2_min_fresh < 0 ||
+      c->phase2_min_fresh > 1 || !isfinite (c->p2_ki) || c->p2_ki < 0 || c->p2_ki > 100)
+    return CS_ERR_ARG;
   if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
     return CS_ERR_ARG;
   return CS_OK;
+}
+
+/* The delay assumed before a confident estimate, frames: nominal_delay, but no more
+ * than nominal_delay_time in frames of the nominal period when that is set. */
+static double
+nominal_delay (const cs_servo_config *c)
+{
+  if (c->nominal_delay_time <= 0)
+    return c->nominal_delay;
+  const double d = c->nominal_delay_time / c->period;
+  return d < c->nominal_delay ? d : c->nominal_delay;
 }
 
 static cs_status
@@ -277,6 +338,7 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->limited_prev = false;
   ax->tgt_rebase = false;
   ax->pose_run = 0;
+  ax->fresh_frac = 0.0;
   ax->diverge_run = 0;
   ax->holdoff = 0;
   ax->y_prev = 0.0;
@@ -284,7 +346,7 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->fallbacks = 0;
   ax->last_fallback = CS_SERVO_FALLBACK_NONE;
   cs_delay_reset (ax->dly);
-  ax->delay = ax->cfg.nominal_delay;
+  ax->delay = nominal_delay (&ax->cfg);
   ax->pi_scale = 1.0;
   memset (ax->uh, 0, sizeof ax->uh);
   memset (ax->ufbh, 0, sizeof ax->ufbh);
@@ -293,18 +355,128 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->pi_ff = false;
   ax->w_ff = 0.0;
   ax->xpred[0] = ax->xpred[1] = 0.0;
+  for (int i = 0; i < GAIN_BINS; i++)
+    ax->gain[i] = 1.0;
+  ax->since_fresh = 0;
+  ax->prev_pose = 0.0;
+  ax->rate_lp = 0.0;
+  ax->swing_sign = 0;
+  ax->n_cross = ax->i_cross = 0;
+  ax->clock = 0.0;
+  ax->quiet_since = 0.0;
+  ax->guard_level = 0;
+  ax->guard_events = 0;
+}
+
+/* The gain map (see "Speed-table gain" in servo.h): g(|r|), linear between bin
+ * centres, flat beyond the outer ones. */
+static double
+gain_at (const cs_servo_axis *ax, double r)
+{
+  const double x = fabs (r) / ax->cfg.max_rate * GAIN_BINS - 0.5;
+  if (x <= 0)
+    return ax->gain[0];
+  if (x >= GAIN_BINS - 1)
+    return ax->gain[GAIN_BINS - 1];
+  const int i = (int) floor (x);
+  const double f = x - i;
+  return (1 - f) * ax->gain[i] + f * ax->gain[i + 1];
+}
+
+/* The command whose delivered rate is w: r·g(r) = w, two fixed-point steps from w
+ * (identity while the map is flat at 1 or gain_learn is off). */
+static double
+ff_command (const cs_servo_axis *ax, double w)
+{
+  if (!ax->cfg.gain_learn)
+    return w;
+  double r = w;
+  for (int i = 0; i < 3; i++)
+    r = w / gain_at (ax, r);
+  return clampd (r, -ax->cfg.max_rate, ax->cfg.max_rate);
+}
+
+/* One gain sample: the pose moved by Δ over the last m frames (between two fresh
+ * measurements) while the commands that moved it (delay d frames back, over those m
+ * frames and GAIN_STEADY s before) stayed within GAIN_TOL of their mean r, unclamped;
+ * the bin of r moves towards Δ/(r·m·T). */
+static void
+gain_update (cs_servo_axis *ax, double delta, int m, double T)
+{
+  const cs_servo_config *c = &ax->cfg;
+  const int d = (int) lround (ax->delay);
+  const int n = m + (int) frames_for (c, GAIN_STEADY, 3);
+  if (d + n > CS_DELAY_MAX + 1)
+    return;
+  double r = 0.0;
+  for (int j = d; j < d + m; j++)
+    r += ax->uh[j] / T;
+  r /= m;
+  if (fabs (r) < 0.05 * c->max_rate)
+    return;
+  for (int j = d; j < d + n; j++)
+    if (ax->limh[j] || fabs (ax->uh[j] / T - r) > GAIN_TOL * fabs (r))
+      return;
+  const double g = delta / (r * m * T);
+  if (!isfinite (g))
+    return;
+  int b = (int) (fabs (r) / c->max_rate * GAIN_BINS);
+  if (b >= GAIN_BINS)
+    b = GAIN_BINS - 1;
+  ax->gain[b] += GAIN_RATE * (clampd (g, 0.2, 2.0) - ax->gain[b]);
+}
+
+/* Limit-cycle guard (see "Limit-cycle guard" in servo.h): counts the sign changes of
+ * the swing rate − rate_lp larger than cycle_amp·max_rate; cycle_crossings of them
+ * within cycle_window seconds is an event. Returns true on an event. */
+static bool
+cycle_check (cs_servo_axis *ax, double rate, double T)
+{
+  const cs_servo_config *c = &ax->cfg;
+  ax->clock += T;
+  ax->rate_lp += fmin (1.0, T / 0.5) * (rate - ax->rate_lp);
+  if (!c->cycle_guard)
+    return false;
+  if (ax->guard_level > 0 && c->cycle_recover > 0 &&
+      ax->clock - ax->quiet_since >= c->cycle_recover) {
+    ax->guard_level--;               /* quiet for long: one step back up */
+    ax->quiet_since = ax->clock;
+  }
+  const double sw = rate - ax->rate_lp;
+  if (fabs (sw) < c->cycle_amp * c->max_rate)
+    return false;
+  const int sg = sw > 0 ? 1 : -1;
+  if (sg == ax->swing_sign)
+    return false;
+  ax->swing_sign = sg;
+  ax->cross_t[ax->i_cross] = ax->clock;
+  ax->i_cross = (ax->i_cross + 1) % 16;
+  if (ax->n_cross < 16)
+    ax->n_cross++;
+  int recent = 0;
+  for (int i = 0; i < ax->n_cross; i++)
+    if (ax->clock - ax->cross_t[i] <= c->cycle_window + 1e-9)
+      recent++;
+  if (recent < c->cycle_crossings)
+    return false;
+  ax->n_cross = 0;
+  if (ax->guard_level < 3)
+    ax->guard_level++;
+  ax->guard_events++;
+  ax->quiet_since = ax->clock;
+  return true;
 }
 
 /* PI gain scale for loop delay d frames (see "Loop delay" in servo.h): the largest
  * s ≤ 1 with 90° − atan(ki/kp²) − s·kp·θ ≥ phase margin, θ = (d_u + 1)·T, d_u = the
  * delay the compensation leaves (d without it, ≤ 1 frame with it); at least 0.05. */
 static double
-pi_schedule (const cs_servo_config *c, double d)
+pi_schedule (const cs_servo_config *c, double d, bool comp)
 {
   if (c->pi_phase_margin <= 0 || c->kp <= 0)
     return 1.0;
-  const double du = c->delay_comp ? fmin (d, 1.0) : d;
-  const double theta = (du + 1.0) * c->period;
+  const double du = comp ? fmin (d, 1.0) : d;
+  const double theta = (du + 0.5) * c->period;
   const double room = M_PI / 2 - atan (c->ki / (c->kp * c->kp)) -
       c->pi_phase_margin * M_PI / 180.0;
   if (room <= 0)
@@ -423,7 +595,7 @@ cs_servo_axis_set_config (cs_servo_axis *ax, const cs_servo_config *cfg)
     ax->frames = 0;
     ax->tgt_init = false;
     ax->obs_valid = false;
-    ax->delay = c.nominal_delay;
+    ax->delay = nominal_delay (&c);
   }
   if (init_pi (ax) != CS_OK) {
     ax->cfg = old;
@@ -528,6 +700,21 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     ax->pose_run = 0;
   }
   ax->pose_run = in->pose_valid ? ax->pose_run + 1 : 0;
+  {
+    const bool fresh = in->pose_valid && !in->pose_stale;
+    if (!in->pose_valid) {
+      ax->since_fresh = 0;
+    } else if (fresh) {
+      if (c->gain_learn && ax->since_fresh > 0)
+        gain_update (ax, pose - ax->prev_pose, ax->since_fresh, T);
+      ax->prev_pose = pose;
+      ax->since_fresh = 1;
+    } else if (ax->since_fresh > 0) {
+      ax->since_fresh++;
+    }
+  }
+  ax->fresh_frac += (1.0 / (double) frames_for (c, FRESH_WINDOW, 5)) *
+      ((in->pose_valid && !in->pose_stale ? 1.0 : 0.0) - ax->fresh_frac);
   if (fabs (pose - ax->anchor) > 10.0) {
     /* re-reference the identification output as a gap, not cs_ident_shift: shifting
      * the history leaves the equation unchanged only for an exactly integrating
@@ -570,7 +757,10 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       ax->obs_valid = false;
     }
   }
-  ax->pi_scale = pi_schedule (c, ax->delay);
+  /* the limit-cycle guard: no Smith compensation from level 1, and from level 2 on
+   * cycle_gain per level (see "Limit-cycle guard") */
+  ax->pi_scale = pi_schedule (c, ax->delay, c->delay_comp && ax->guard_level == 0) *
+      (ax->guard_level > 1 ? pow (c->cycle_gain, ax->guard_level - 1) : 1.0);
   ax->pi.cfg.kp = ax->pi_scale * c->kp;
   ax->pi.cfg.ki = ax->pi_scale * ax->pi_scale * c->ki;
 
@@ -592,7 +782,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       ax->tgt_rebase = false;
     } else {
       target_predict (ax, T);
-      cs_kalman_correct (ax->tgt, theta, NULL);
+      if (!(in->pose_valid && in->pose_stale))
+        cs_kalman_correct (ax->tgt, theta, NULL);
     }
     const cs_ident_config *ic = &c->ident;
     if (cs_arx_sane (&ax->model, ic->param_bound, ic->pole_bound, ic->min_gain)) {
@@ -632,7 +823,9 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
 
   /* 3. phase logic (see "Switch and fall-back" in servo.h) */
   const cs_ident_state ist = cs_ident_get_state (ax->id);
-  const bool excited = ax->frames >= EXCITATION_WINDOW && ax->ex_frac >= EXCITATION_FRAC;
+  const long settle = frames_for (c, POSE_SETTLE, 3);
+  const bool excited = ax->frames >= frames_for (c, EXCITATION_WINDOW, 10) &&
+      ax->ex_frac >= EXCITATION_FRAC;
   const double *xt0 = cs_kalman_state (ax->tgt);
   /* the model must move the head as the actuator does: u degrees commanded move the
    * axis by about u degrees, so z = −pose by −u (ramp gain −1, less the lag) */
@@ -657,7 +850,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     cs_servo_fallback why = CS_SERVO_FALLBACK_NONE;
     if (ax->lost > c->lost_frames)
       why = CS_SERVO_FALLBACK_LOST;
-    else if (c->require_pose && !in->pose_valid)
+    else if (c->require_pose && (!in->pose_valid || ax->fresh_frac < c->phase2_min_fresh *
+            FRESH_HYSTERESIS))
       why = CS_SERVO_FALLBACK_POSE;
     else if (ist != CS_IDENT_CONVERGED || !ax->obs_valid)
       why = CS_SERVO_FALLBACK_MODEL;
@@ -690,8 +884,10 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid && plausible &&
       ax->delay <= c->max_phase2_delay &&
       (excited || c->min_excitation == 0) && ax->frames >= c->init_frames &&
-      (!c->require_pose || (in->pose_valid && ax->pose_run >= POSE_SETTLE))) {
+      (!c->require_pose || (in->pose_valid && ax->pose_run >= settle &&
+              ax->fresh_frac >= c->phase2_min_fresh))) {
     ax->phase = CS_SERVO_PHASE_FEEDBACK;
+    ax->p2_int = 0.0;
     ax->diverge_run = 0;
   }
 
@@ -706,7 +902,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   double u_ff = 0.0, rate = 0.0;
   /* phase 1 feed-forward only on a settled measured pose: from the integrated
    * command, θ̂_t = pose + y feeds the command back into ω̂_t (as require_pose) */
-  const bool ff_ok = c->pi_feedforward && in->pose_valid && ax->pose_run >= POSE_SETTLE;
+  const bool ff_ok = c->pi_feedforward && in->pose_valid && ax->pose_run >= settle;
   /* its target rate, low-passed (pi_ff_tau; in both phases, so it is current on a
    * fall-back): ω̂_t is noisy under load (a stale pose moved on by its rate); unity DC
    * gain, so its lag behind a ramp in ω_t is constant too */
@@ -723,12 +919,12 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     }
     if (in->valid) {
       double e = in->y;
-      if (c->delay_comp)
+      if (c->delay_comp && ax->guard_level == 0)
         e = smith_error (ax, in->y, w_t, T);
       /* target-rate feed-forward (pi_feedforward): the PI then carries only the
        * mismatch; without it the integrator holds the target rate and a target that
        * accelerates at θ̈ leaves the type-2 loop a steady error θ̈/ki (see servo.h) */
-      const double ff = ff_ok ? clampd (ax->w_ff, lo, hi) : 0.0;
+      const double ff = ff_ok ? clampd (ff_command (ax, ax->w_ff), lo, hi) : 0.0;
       rate = ff + cs_pi_step (&ax->pi, e, T, lo - ff, hi - ff);
       if (c->excitation > 0)
         rate += c->excitation * probe (ax);
@@ -736,12 +932,20 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       rate = 0.0;
     }
   } else {
-    u_ff = c->feedforward ? w_t * T : 0.0;
+    u_ff = c->feedforward ? ff_command (ax, w_t) * T : 0.0;
     if (in->valid) {
       predict_state (ax);
       const double *x = ax->xpred;
       const double u_fb = -(ax->K[0] * x[0] + ax->K[1] * x[1]);   /* eq. 37, 41 */
       rate = (u_fb + u_ff) / T;
+      if (c->p2_ki > 0) {
+        /* integral action on y (see "Phase 2 integral" in servo.h), its share of the
+         * rate at most half the rate limit */
+        ax->p2_int += in->y * T;
+        const double lim = 0.5 * c->max_rate / c->p2_ki;
+        ax->p2_int = clampd (ax->p2_int, -lim, lim);
+        rate += c->p2_ki * ax->p2_int;
+      }
     } else if (ax->lost <= c->coast_frames) {
       rate = u_ff / T;
     } else {
@@ -756,6 +960,18 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   if (r2 != rate)
     limited = true;
   rate = r2;
+  if (cycle_check (ax, rate, T)) {
+    /* a limit cycle: gentler gains from the next frame, the state feedback left, and
+     * a hold-off before it may be entered again */
+    if (ax->phase == CS_SERVO_PHASE_FEEDBACK) {
+      ax->phase = CS_SERVO_PHASE_PI;
+      ax->fallbacks++;
+      ax->last_fallback = CS_SERVO_FALLBACK_CYCLE;
+      const double w0 = ax->tgt_init && isfinite (xt[1]) ? xt[1] : 0.0;
+      cs_pi_preload (&ax->pi, in->valid ? in->y : 0.0, ax->pi_ff ? 0.0 : w0);
+    }
+    ax->holdoff = c->init_frames;
+  }
   const double u = rate * T;
   ax->setpoint = clampd (ax->setpoint + u, c->min_angle, c->max_angle);
   if (in->pose_valid) {
@@ -778,14 +994,15 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   }
   /* persistent excitation: running variance of the rate command */
   {
-    const double lam = 1.0 / EXCITATION_WINDOW, d = rate - ax->ex_mean;
+    const double lam = 1.0 / (double) frames_for (c, EXCITATION_WINDOW, 10),
+        d = rate - ax->ex_mean;
     ax->ex_frac += lam * ((fabs (d) >= c->min_excitation ? 1.0 : 0.0) - ax->ex_frac);
     ax->ex_mean += lam * d;
   }
   /* observer input: the share of u not spent following the target, in both phases
    * (so the observer is already consistent when phase 2 starts) */
   ax->ufb_prev = u - (c->feedforward && (in->valid || ax->lost <= c->coast_frames) ?
-      w_t * T : 0.0);
+      ff_command (ax, w_t) * T : 0.0);
   memmove (ax->ufbh + 1, ax->ufbh, (CS_DELAY_MAX + 1) * sizeof ax->ufbh[0]);
   ax->ufbh[0] = ax->ufb_prev;
 
@@ -863,6 +1080,8 @@ cs_servo_axis_get_loop (const cs_servo_axis *ax, cs_servo_loop_info *out)
   out->pi_scale = ax->pi_scale;
   out->ramp_gain = -cs_arx_ramp_gain (&ax->model, RAMP_HORIZON);
   out->model_delay = ax->model_delay;
+  out->guard_level = ax->guard_level;
+  out->guard_events = ax->guard_events;
 }
 
 const char *
@@ -876,6 +1095,7 @@ cs_servo_fallback_name (cs_servo_fallback f)
     case CS_SERVO_FALLBACK_IMPLAUSIBLE: return "implausible";
     case CS_SERVO_FALLBACK_RUNAWAY: return "runaway";
     case CS_SERVO_FALLBACK_DELAY: return "delay";
+    case CS_SERVO_FALLBACK_CYCLE: return "limit-cycle";
     default: return "invalid";
   }
 }

@@ -891,12 +891,15 @@ START_TEST (test_delay_schedule_only)
    * but no sustained swing at 3 and 6 frames (fixed gains at 6: ±7.8 deg; measured
    * with the schedule: RMS 2.22 / 4.02 deg, tail ±0.76 / ±0.92 deg, scale 0.65 / 0.42;
    * with the PI's target-rate feed-forward RMS 0.40 / 2.02 deg, tail ±0.12 / ±0.67
-   * deg, scale 0.74 / 0.44) */
+   * deg, scale 0.74 / 0.44; with the hold as half a frame 0.34 / 1.95 deg, tail
+   * ±0.09 / ±0.56 deg, scale 0.83 / 0.47) */
   cs_servo_config sc;
   cs_servo_config_default (&sc);
   sc.delay_comp = false;
   const int ds[] = { 1, 3, 6 };
-  const double smax[] = { 1.0, 0.8, 0.55 }, smin[] = { 0.99, 0.5, 0.3 };
+  /* the schedule reckons the zero-order hold as half a frame of delay (θ = (d + ½)·T;
+   * it took a whole frame before, scale 0.65 / 0.42) */
+  const double smax[] = { 1.0, 0.95, 0.65 }, smin[] = { 0.99, 0.6, 0.35 };
   for (int i = 0; i < 3; i++) {
     delay_result r;
     run_delay (ds[i], &sc, true, &r);
@@ -932,13 +935,20 @@ START_TEST (test_delay_phase2_gate)
    * error (measured): delay-aware phase 2 0.06 / 0.14 / 0.29 / 0.33 deg (d_m 1 / 1 /
    * 2 / 3), the paper's one-frame model in phase 2 0.06 / 0.14 / 0.41 / 0.54, the
    * delay-compensated PI (with its target-rate feed-forward) alone 0.11 / 0.21 / 0.06
-   * / 0.03 deg over the same frames. So the dead time in the model helps phase 2 at 6 and 8 frames, but
+   * / 0.03 deg over the same frames (with the target filter's q 200, servo.h: latency 6
+   * 0.27 against the one-frame model's 0.30 deg). So the dead time in the model helps phase 2 at 6 and 8 frames, but
    * the PI is better there: the default gate stays at 4 (phase 2 at 1 and 3 frames,
    * the PI at 6 and 8), which keeps d_m = 1, the paper's model, by default. */
   cs_servo_config def, sc, pi, one;
   cs_servo_config_default (&def);
   sc = def;
   sc.max_phase2_delay = 9.0;
+  /* the delay model compared on its own: without the phase-2 integral (servo.h
+   * p2_ki), which narrows the one-frame model's gap at 8 frames (0.54 → 0.34 deg), and
+   * without the speed-table gain map (gain_learn; with both, at 6 frames: 0.244 vs
+   * 0.239 deg, the delay model no longer makes a difference there) */
+  sc.p2_ki = 0.0;
+  sc.gain_learn = false;
   pi = sc;
   one = sc;
   one.phase2_delay_model = false;
@@ -969,7 +979,7 @@ START_TEST (test_delay_phase2_gate)
       ck_assert_msg (g.switch_frame >= 0 && g.switch_frame < 150, "latency %d: phase 2 "
           "at %d", ds[i], g.switch_frame);
     } else {
-      ck_assert_msg (eo > 1.15 * e2, "latency %d: one-frame model %.3f vs %.3f deg",
+      ck_assert_msg (eo > 1.05 * e2, "latency %d: one-frame model %.3f vs %.3f deg",
           ds[i], eo, e2);
       ck_assert_msg (ep < e2, "latency %d: PI %.3f vs phase 2 %.3f deg", ds[i], ep, e2);
       ck_assert_int_eq (g.switch_frame, -1);

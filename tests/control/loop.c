@@ -1,0 +1,152 @@
+/* control/loop: the servo closed around the head-model family (bench/loop's
+ * simulation, library level). Asserts what holds today; the issue's goal (every cell
+ * ≤ 2 % of the width, phase 2 no worse than PI alone everywhere) is written beside. */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+
+#include "loopsim.h"
+
+static cs_loopsim_result
+run_opt (const char *cell, int fps, bool pi_only, bool no_guard, bool no_gain)
+{
+  const cs_loopsim_cell *c = cs_loopsim_cell_find (cell);
+  ck_assert_ptr_nonnull (c);
+  cs_loopsim_options o;
+  cs_loopsim_options_default (&o);
+  o.fps = fps;
+  o.pi_only = pi_only;
+  o.no_guard = no_guard;
+  o.no_gain = no_gain;
+  cs_loopsim_result r;
+  ck_assert_int_eq (cs_loopsim_run (c, &o, &r), 0);
+  return r;
+}
+
+static cs_loopsim_result
+run (const char *cell, int fps, bool pi_only, bool no_guard)
+{
+  return run_opt (cell, fps, pi_only, no_guard, false);
+}
+
+/* The Pelco speed table learned (servo.h "Speed-table gain"): within the goal at 15 to
+ * 60 fps, and better than without (measured 1.79 / 1.28 / 1.35 % against 2.57 / 2.92 /
+ * 2.73 %). */
+START_TEST (test_speed_table_gain)
+{
+  static const int fps[3] = { 15, 30, 60 };
+  for (int f = 0; f < 3; f++) {
+    cs_loopsim_result on = run_opt ("pelco-int", fps[f], false, false, false);
+    cs_loopsim_result off = run_opt ("pelco-int", fps[f], false, false, true);
+    printf ("pelco-int %2d fps: gain learned %.2f %%, not %.2f %%\n", fps[f], on.rms_pct,
+        off.rms_pct);
+    ck_assert_int_eq (on.out_of_view, 0);
+    ck_assert_msg (on.rms_pct <= 2.0, "%d fps: %.2f %%", fps[f], on.rms_pct);
+    ck_assert_msg (on.rms_pct * 1.3 < off.rms_pct, "%d fps: %.2f vs %.2f %%", fps[f],
+        on.rms_pct, off.rms_pct);
+  }
+}
+END_TEST
+
+/* The tuning heads at 10, 15, 30 and 60 fps: never out of view, RMS (from 2 s on)
+ * within the goal, 2 % of the width (the largest: pelco-int at 10 fps, 1.96 %), and
+ * phase 2 within 0.15 % of the width of PI alone (goal: no worse; measured at 10 fps
+ * 0.49 vs 0.40 % on sim-default, 0.53 vs 0.42 % on so-z0.3, 0.46 vs 0.35 % abs-lag). */
+START_TEST (test_tuning_cells)
+{
+  static const int fps[4] = { 10, 15, 30, 60 };
+  for (int i = 0; i < cs_loopsim_n_cells (); i++) {
+    const cs_loopsim_cell *c = cs_loopsim_cell_get (i);
+    if (c->held_out)
+      continue;
+    for (int f = 0; f < 4; f++) {
+      cs_loopsim_result full = run (c->name, fps[f], false, false);
+      cs_loopsim_result pi = run (c->name, fps[f], true, false);
+      printf ("%-12s %2d fps: RMS %.2f %% (PI %.2f %%), out %d, phase 2 %d frames\n",
+          c->name, fps[f], full.rms_pct, pi.rms_pct, full.out_of_view,
+          full.phase2_frames);
+      ck_assert_int_eq (full.out_of_view, 0);
+      ck_assert_msg (full.rms_pct <= 2.0, "%s %d fps: %.2f %%", c->name, fps[f],
+          full.rms_pct);
+      ck_assert_msg (full.rms_pct <= pi.rms_pct + 0.15, "%s %d fps: phase 2 %.2f %% "
+          "vs PI %.2f %%", c->name, fps[f], full.rms_pct, pi.rms_pct);
+    }
+  }
+}
+END_TEST
+
+/* The simulator's own head at 10–30 fps: within the goal (2 % of the width). */
+START_TEST (test_default_head)
+{
+  for (int fps = 10; fps <= 30; fps += 5) {
+    cs_loopsim_result r = run ("sim-default", fps, false, false);
+    ck_assert_msg (r.rms_pct <= 1.0 && r.out_of_view == 0, "%d fps: %.2f %%", fps,
+        r.rms_pct);
+  }
+  /* at 5 fps too, with the nominal delay capped at 0.1 s (servo.h nominal_delay_time;
+   * measured 0.98 %, 2.33 % with a whole frame) */
+  static const char *slow[3] = { "sim-default", "so-z0.3", "lag80" };
+  for (int i = 0; i < 3; i++) {
+    cs_loopsim_result q = run (slow[i], 5, false, false);
+    printf ("%-12s  5 fps: RMS %.2f %%, out %d\n", slow[i], q.rms_pct, q.out_of_view);
+    ck_assert_msg (q.rms_pct <= 2.0 && q.out_of_view == 0, "%s 5 fps: %.2f %%", slow[i],
+        q.rms_pct);
+  }
+  cs_loopsim_result r = run ("sim-default", 30, false, false);
+  ck_assert_int_gt (r.phase2_frames, 300);       /* phase 2 reached */
+}
+END_TEST
+
+/* Issue 13's failure, the limit cycle: with a pose estimate that cannot follow the
+ * head (the fitted rate alone, pose.h without its head models: what this servo had
+ * before them), a Pelco-table integrator without acceleration limit, a head slower
+ * than head-max-rate, an 80 ms lag or 150 ms of dead time at 10 fps hold the loop in
+ * a limit cycle; the guard detects it and the loop settles at a smaller error
+ * (measured, RMS % of width, guard on / off: pelco-int 2.00 / 2.90, rate+50 0.58 /
+ * 6.54, lag80 0.77 / 2.98, dead150 4.09 / 7.28). With the head models no cell of the
+ * bench limit-cycles any more; the guard is the safety net. */
+START_TEST (test_limit_cycle_guard)
+{
+  static const char *cells[4] = { "pelco-int", "rate+50", "lag80", "dead150" };
+  static const double gain[4] = { 1.3, 1.5, 1.5, 1.5 };
+  for (int i = 0; i < 4; i++) {
+    const cs_loopsim_cell *c = cs_loopsim_cell_find (cells[i]);
+    cs_loopsim_options o;
+    cs_loopsim_options_default (&o);
+    o.fps = 10;
+    o.plain_pose = true;
+    cs_loopsim_result on, off;
+    ck_assert_int_eq (cs_loopsim_run (c, &o, &on), 0);
+    o.no_guard = true;
+    ck_assert_int_eq (cs_loopsim_run (c, &o, &off), 0);
+    printf ("%-10s 10 fps, plain pose: guard on RMS %.2f %% (%d events, %d out of view), "
+        "off %.2f %% (%d)\n", cells[i], on.rms_pct, on.guard_events, on.out_of_view,
+        off.rms_pct, off.out_of_view);
+    ck_assert_int_ge (on.guard_events, 1);
+    ck_assert_int_eq (on.out_of_view, 0);
+    ck_assert_msg (on.rms_pct * gain[i] < off.rms_pct, "%s: %.2f vs %.2f", cells[i],
+        on.rms_pct, off.rms_pct);
+  }
+  /* and it stays quiet on a head the servo models well */
+  ck_assert_int_eq (run ("sim-default", 30, false, false).guard_events, 0);
+  ck_assert_int_eq (run ("rate+50", 30, false, false).guard_events, 0);
+}
+END_TEST
+
+int
+main (void)
+{
+  Suite *s = suite_create ("loop");
+  TCase *tc = tcase_create ("core");
+  tcase_set_timeout (tc, 60);
+  tcase_add_test (tc, test_tuning_cells);
+  tcase_add_test (tc, test_default_head);
+  tcase_add_test (tc, test_limit_cycle_guard);
+  tcase_add_test (tc, test_speed_table_gain);
+  suite_add_tcase (s, tc);
+  SRunner *sr = srunner_create (s);
+  srunner_run_all (sr, CK_NORMAL);
+  int nf = srunner_ntests_failed (sr);
+  srunner_free (sr);
+  return nf ? 1 : 0;
+}
