@@ -28,6 +28,8 @@
 #include "colorservo/model.h"
 #include "colorservo/noise.h"
 #include "labels.h"
+#include "validate.h"
+#include "colorservo/classify.h"
 
 namespace {
 
@@ -38,7 +40,7 @@ usage (FILE *out)
 {
   fprintf (out,
       "Usage: %s [OPTIONS] -o MODEL INPUT\n"
-      "       %s --info MODEL\n"
+      "       %s --info MODEL [--validate DIR]\n"
       "\n"
       "Learns the colour model of a target seen under varying light (H = Q.S by SVD,\n"
       "EM over the illuminant coefficients, eq. 7-9 of the paper) and writes MODEL\n"
@@ -56,6 +58,10 @@ usage (FILE *out)
       "                     label file or such a box is skipped, a malformed label\n"
       "                     file is an error; image inputs only\n"
       "  --class C          the label class of the target (default 0)\n"
+      "  --min-box PX       skip label boxes whose shorter side is below PX pixels\n"
+      "                     (default 16: a smaller target's box holds mostly its blurred\n"
+      "                     rim and the background, which would teach the model the\n"
+      "                     background's colour)\n"
       "  --shrink F         use the central fraction F of each label box (0 < F <= 1,\n"
       "                     default 0.6: inside a ball's circle, off the background)\n"
       "\n"
@@ -84,7 +90,15 @@ usage (FILE *out)
       "  -v, --verbose      also print every accepted/skipped frame\n"
       "  -q, --quiet        print only errors\n"
       "  --info MODEL       load MODEL, check it and print what it holds\n"
+      "  --validate DIR     after learning (or with --info), run the model as\n"
+      "                     colorclassify does over the labelled images of DIR (and\n"
+      "                     of its sub-folders; YOLO label files beside the images,\n"
+      "                     --class) and print boxes found, false detections per\n"
+      "                     image and the single target's recall and precision\n"
       "  -h, --help         this text\n"
+      "\n"
+      "After learning, warnings name what makes a model weak: a near-grey target, a\n"
+      "condition too narrow to hold under other light, a region on the background.\n"
       "\n"
       "Exit status: 0 success, 1 learning failed (too few usable frames, numeric\n"
       "failure, cannot write), 2 bad command line or unreadable input.\n",
@@ -189,8 +203,39 @@ stem_of (const std::string &p)
   return d == std::string::npos ? b : b.substr (0, d);
 }
 
+/* --validate: the model over the labelled images of dir (validate.h). */
 int
-info (const char *path)
+run_validation (const cs_model *m, const std::string &dir, int cls)
+{
+  std::vector<std::string> images;
+  std::string err;
+  cs_validation v;
+  if (!cs_validation_list (dir, &images, &err)
+      || !cs_validate (m, images, cls, verbosity >= 1, &v, &err)) {
+    fprintf (stderr, "%s: --validate: %s\n", prog, err.c_str ());
+    return 2;
+  }
+  auto ratio = [] (long a, long b) { return b > 0 ? (double) a / b : 0.0; };
+  printf ("validate: %ld images of %s, %ld with class %d (%ld boxes): boxes found %.3f "
+      "(IoU >= 0.5), false detections %.2f per image; single target: recall %.3f, "
+      "precision %.3f\n", v.images, dir.c_str (), v.with_target, cls, v.boxes,
+      ratio (v.found, v.boxes), ratio (v.false_det, v.images), ratio (v.correct,
+          v.with_target), ratio (v.correct, v.reported));
+  if (v.with_target == 0)
+    printf ("validate: warning: no image of %s has a class %d box: nothing to find\n",
+        dir.c_str (), cls);
+  return 0;
+}
+
+void
+print_warnings (const cs_model *m, double claimed)
+{
+  for (const std::string &w : cs_model_warnings (m, claimed))
+    printf ("warning: %s\n", w.c_str ());
+}
+
+int
+info (const char *path, const std::string &validate, int cls)
 {
   cs_model m;
   char *err = NULL;
@@ -212,7 +257,8 @@ info (const char *path)
         "  weight %.3f  %s\n", n, c->h_n[0], c->h_n[1], c->h_n[2], sqrt (c->cov[0][0]),
         sqrt (c->cov[1][1]), c->chroma_mean, c->weight, c->learned ? "learned" : "update");
   }
-  return 0;
+  print_warnings (&m, -1);
+  return validate.empty () ? 0 : run_validation (&m, validate, cls);
 }
 
 /* A source of frames: a list of image files, or a VideoCapture. */
@@ -307,9 +353,10 @@ main (int argc, char **argv)
   cfg.log = log_cb;
   cs_rect region = {0, 0, 0, 0};
   bool have_region = false;
-  std::string labels, output, input, name;
+  std::string labels, output, input, name, validate, info_path;
   int cls = 0, max_frames = 0, step = 1, noise_frames = 50;
   double shrink = 0.6;
+  int min_box = 16;
 
   for (int i = 1; i < argc; i++) {
     std::string a = argv[i];
@@ -328,7 +375,13 @@ main (int argc, char **argv)
       usage (stdout);
       return 0;
     } else if (a == "--info") {
-      return info (need ("a model file"));
+      info_path = need ("a model file");
+    } else if (a == "--validate") {
+      validate = need ("a directory");
+      if (!is_dir (validate)) {
+        fprintf (stderr, "%s: --validate %s is not a directory\n", prog, validate.c_str ());
+        return 2;
+      }
     } else if (a == "--region") {
       const char *v = need ("X,Y,W,H");
       char tail;
@@ -341,6 +394,9 @@ main (int argc, char **argv)
     } else if (a == "--class") {
       const char *v = need ("a class number");
       if (!parse_int (v, 0, 1000000, &cls)) bad (v);
+    } else if (a == "--min-box") {
+      const char *v = need ("pixels");
+      if (!parse_int (v, 1, 100000, &min_box)) bad (v);
     } else if (a == "--shrink") {
       const char *v = need ("a fraction");
       if (!parse_double (v, &shrink) || shrink <= 0 || shrink > 1) bad (v);
@@ -402,6 +458,8 @@ main (int argc, char **argv)
       return 2;
     }
   }
+  if (!info_path.empty ())
+    return info (info_path.c_str (), validate, cls);
   if (input.empty () || output.empty ()) {
     fprintf (stderr, "%s: need -o MODEL and an INPUT (see --help)\n", prog);
     return 2;
@@ -448,9 +506,10 @@ main (int argc, char **argv)
   std::unique_ptr<cs_noise_est, void (*) (cs_noise_est *)> noise (noise_raw,
       cs_noise_destroy);
   long noise_fed = 0;
-  long read = 0, used = 0, skipped = 0, unlabelled = 0;
+  long read = 0, used = 0, skipped = 0, unlabelled = 0, small = 0;
   bool tty = isatty (STDERR_FILENO) && verbosity == 1;
-  cv::Mat frame;
+  cv::Mat frame, first;
+  cs_rect first_region = {0, 0, 0, 0};
   /* Progress on stderr: frames read of the source's total, the percentage, fps and the
    * time left at that rate (an upper bound when --frames stops earlier); on a terminal
    * rewritten in place 5 times a second, else one line a second and every 100 frames. */
@@ -466,8 +525,11 @@ main (int argc, char **argv)
     last_print = t;
     const double fps = t > 0 ? read / t : 0.0;
     if (final) {
-      fprintf (stderr, "%sframes read %ld, used %ld, grey/unusable %ld, unlabelled %ld, "
-          "%.1f fps\n", tty ? "\r" : "", read, used, skipped, unlabelled, fps);
+      fprintf (stderr, "%sframes read %ld, used %ld, grey/unusable %ld, unlabelled %ld, ",
+          tty ? "\r" : "", read, used, skipped, unlabelled);
+      if (small > 0)
+        fprintf (stderr, "box below --min-box %ld, ", small);
+      fprintf (stderr, "%.1f fps\n", fps);
       return;
     }
     fprintf (stderr, "%sprogress: read %ld", tty ? "\r" : "", read);
@@ -520,6 +582,14 @@ main (int argc, char **argv)
               lf.c_str ());
         continue;
       }
+      const cs_rect whole = yolo_box_rect (&yl.best, 1.0, frame.cols, frame.rows);
+      if (std::min (whole.width, whole.height) < min_box) {
+        small++;
+        if (verbosity >= 2)
+          fprintf (stderr, "skip %s: box %dx%d below --min-box %d\n", src.current.c_str (),
+              whole.width, whole.height, min_box);
+        continue;
+      }
       r = yolo_box_rect (&yl.best, shrink, frame.cols, frame.rows);
     }
     cs_rect clip = cs_rect_clip (r, frame.cols, frame.rows);
@@ -539,6 +609,10 @@ main (int argc, char **argv)
           prog, clip.x, clip.y, clip.width, clip.height, frame.cols, frame.rows);
     cs_image img = {frame.data, frame.cols, frame.rows, (int) frame.step, CS_PIX_BGR};
     cs_status st = cs_learner_add_frame (lr, &img, r);
+    if (st == CS_OK && used == 0) {
+      first = frame.clone ();     /* for the "on the background" check */
+      first_region = r;
+    }
     if (st == CS_OK)
       used++;
     else if (st == CS_ERR_NODATA)
@@ -594,5 +668,32 @@ main (int argc, char **argv)
           n, m.cond[n].h_n[0], m.cond[n].h_n[1], m.cond[n].h_n[2], m.cond[n].weight);
     printf ("wrote %s\n", output.c_str ());
   }
-  return 0;
+  /* how much of the first learning frame outside its region (grown by its size each
+   * way: the region may be a patch inside the target) the model claims (validate.h
+   * "on the background") */
+  double claimed = -1;
+  cs_classifier *c = NULL;
+  if (!first.empty () && cs_classifier_create (&m, NULL, &c) == CS_OK) {
+    cs_image img = {first.data, first.cols, first.rows, (int) first.step, CS_PIX_BGR};
+    cv::Mat mask (first.rows, first.cols, CV_8UC1);
+    if (cs_classifier_run (c, &img, (cs_rect) {0, 0, first.cols, first.rows}, NULL,
+            mask.data, NULL, (int) mask.step, NULL) == CS_OK) {
+      const cs_rect g = cs_rect_clip ((cs_rect) {first_region.x - first_region.width,
+          first_region.y - first_region.height, 3 * first_region.width,
+          3 * first_region.height}, first.cols, first.rows);
+      long out = 0, hit = 0;
+      for (int y = 0; y < first.rows; y++)
+        for (int x = 0; x < first.cols; x++) {
+          if (x >= g.x && x < g.x + g.width && y >= g.y && y < g.y + g.height)
+            continue;
+          out++;
+          hit += mask.at<uint8_t> (y, x) != 0;
+        }
+      claimed = out > 0 ? (double) hit / (double) out : 0.0;
+    }
+    cs_classifier_destroy (c);
+  }
+  if (verbosity >= 1)
+    print_warnings (&m, claimed);
+  return validate.empty () ? 0 : run_validation (&m, validate, cls);
 }

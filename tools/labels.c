@@ -205,6 +205,8 @@ yolo_labels_parse (const char *text, size_t len, int cls, yolo_labels *out, char
     if (r > 0) {
       out->n_boxes++;
       if (b.cls == cls) {
+        if (out->n_class < YOLO_LABELS_MAX_KEEP)
+          out->box[out->n_class] = b;
         out->n_class++;
         if (b.w * b.h > best) {
           best = b.w * b.h;

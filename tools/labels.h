@@ -29,6 +29,7 @@ extern "C" {
 #define YOLO_LABELS_MAX_FILE (16 * 1024 * 1024) /* bytes */
 #define YOLO_LABELS_MAX_NUMBER 64               /* characters in one field */
 #define YOLO_LABELS_MAX_CLASS 999999999         /* 9 digits */
+#define YOLO_LABELS_MAX_KEEP 32                 /* boxes of the class kept */
 
 typedef struct {
   int cls;
@@ -40,6 +41,8 @@ typedef struct {
   int n_class;                  /* boxes of the class asked for */
   yolo_box best;                /* the largest of those (w * h; the first of equal
                                  * ones); meaningful when n_class > 0 */
+  yolo_box box[YOLO_LABELS_MAX_KEEP]; /* the first min(n_class, YOLO_LABELS_MAX_KEEP)
+                                 * of those, in file order */
 } yolo_labels;
 
 /* Parses len bytes of label text (no NUL terminator needed; a NUL byte is an error)

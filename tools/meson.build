@@ -3,7 +3,7 @@
 tool_deps = [libcolorservo_dep, m_dep]
 tool_exes = {}
 # Tool-private units (C, so the unit tests and fuzz targets use them as the tool does).
-tool_extra_sources = {'colorservo-learn' : files('labels.c')}
+tool_extra_sources = {'colorservo-learn' : files('labels.c', 'validate.cpp')}
 foreach t : ['colorservo-learn', 'colorservo-ptu-sim', 'colorservo-ptz']
   foreach ext : ['.c', '.cpp']
     if fs.exists(t + ext)

@@ -5,7 +5,10 @@ Exits 77 (skip) when the data is absent.
 
 Checks: the tool learns a model from the labelled images, it loads, it has between 1
 and 10 lighting conditions, and every nominal colour is yellow-like in l1l2l3
-(R ≈ G > B puts |R−B| and |G−B| first: l2 + l3 > 0.75, l1 < 0.3).
+(R ≈ G > B puts |R−B| and |G−B| first: l2 + l3 > 0.75, l1 < 0.3). Then --validate
+runs it as colorclassify does over images it never saw: the venue's other robot
+(20190606/r2) and two other venues (20220715 Bangkok, 20230709 Bordeaux); the
+figures are asserted at what holds today, issue 12's goals printed beside them.
 
 usage: learn_robocup.py PATH/TO/colorservo-learn
 """
@@ -29,8 +32,8 @@ with tempfile.TemporaryDirectory(prefix="cs-learn-robocup-") as tmp:
     if p.returncode != 0:
         sys.exit("FAIL: tool exit %d" % p.returncode)
     m = re.search(r"frames read (\d+), used (\d+)", p.stderr)
-    if not m or int(m.group(2)) < 50:
-        sys.exit("FAIL: expected at least 50 labelled frames used")
+    if not m or int(m.group(2)) < 30:
+        sys.exit("FAIL: expected at least 30 labelled frames used")
     info = subprocess.run([tool, "--info", model], capture_output=True, text=True, timeout=60)
     if info.returncode != 0:
         sys.exit("FAIL: model does not load: " + info.stderr)
@@ -42,4 +45,26 @@ with tempfile.TemporaryDirectory(prefix="cs-learn-robocup-") as tmp:
     for l1, l2, l3 in cols:
         if not (l2 + l3 > 0.75 and l1 < 0.3):
             sys.exit("FAIL: nominal colour (%.3f %.3f %.3f) is not yellow-like" % (l1, l2, l3))
-    print("PASS: %d conditions, nominal colours %s" % (n, cols))
+    print("learned: %d conditions, nominal colours %s" % (n, cols))
+    # held out: (folder, least boxes found, most false detections per image, least
+    # single-target recall); goals: 0.90, 0.5, 0.90
+    held = [("20190606/r2", 0.60, 200.0, 0.15), ("20220715", 0.65, 290.0, 0.35),
+            ("20230709", 0.50, 140.0, 0.20)]
+    bad = []
+    for folder, found_min, fp_max, rec_min in held:
+        v = subprocess.run([tool, "-q", "--info", model, "--validate",
+                            os.path.join(data, "robocup_ml", folder)],
+                           capture_output=True, text=True, timeout=300)
+        m = re.search(r"boxes found ([0-9.]+) .*false detections ([0-9.]+) per image; "
+                      r"single target: recall ([0-9.]+), precision ([0-9.]+)", v.stdout)
+        if v.returncode != 0 or not m:
+            sys.exit("FAIL: --validate %s: %s%s" % (folder, v.stdout, v.stderr))
+        found, fp, rec, prec = (float(g) for g in m.groups())
+        print("validate %-12s found %.3f (asserted >= %.2f, goal >= 0.90), FP/img %.2f "
+              "(<= %.0f, goal <= 0.5), single-target recall %.3f (>= %.2f, goal >= 0.90), "
+              "precision %.3f" % (folder, found, found_min, fp, fp_max, rec, rec_min, prec))
+        if found < found_min or fp > fp_max or rec < rec_min:
+            bad.append(folder)
+    if bad:
+        sys.exit("FAIL: --validate below what held: " + ", ".join(bad))
+    print("PASS")

@@ -121,6 +121,34 @@ def main():
         if "noise: not estimated (not enough data" not in p.stdout:
             sys.exit("FAIL: one small frame should not give a noise estimate:\n" + p.stdout)
 
+        # No warning for a well-placed region; --validate on labelled images held out
+        # (frames 30-39 with their labels beside them): the synthetic ball is found.
+        if "warning: on the background" in p.stdout or "warning: low chroma" in p.stdout:
+            sys.exit("FAIL: a warning for a region on the ball:\n" + p.stdout)
+        held = os.path.join(tmp, "held")
+        os.mkdir(held)
+        for k in range(30, 40):
+            for ext, src in ((".png", frames), (".txt", labels)):
+                with open(os.path.join(src, "%05d%s" % (k, ext)), "rb") as fi, \
+                        open(os.path.join(held, "%05d%s" % (k, ext)), "wb") as fo:
+                    fo.write(fi.read())
+        v = run([tool, "--info", model, "--validate", held]).stdout
+        print(v)
+        m = re.search(r"validate: 10 images of .*, 10 with class 0 \(10 boxes\): boxes found "
+                      r"([0-9.]+) .*false detections ([0-9.]+) per image; single target: recall "
+                      r"([0-9.]+), precision ([0-9.]+)", v)
+        if not m or float(m.group(1)) < 0.9 or float(m.group(2)) > 0.5 \
+                or float(m.group(3)) < 0.9 or float(m.group(4)) < 0.9:
+            sys.exit("FAIL: --validate on the held-out synthetic frames:\n" + v)
+        expect_fail([tool, "--info", model, "--validate", os.path.join(tmp, "none")],
+                    "is not a directory", 2)
+        # A region on the background (the lit floor in the corner): the model then takes
+        # most of the frame outside it as target, and the tool says so.
+        p = run([tool, "--region", "0,0,8,8", "--min-frames", "20", "--noise-frames", "0",
+                 "-o", os.path.join(tmp, "bg.csm"), pattern])
+        if "warning: on the background?" not in p.stdout:
+            sys.exit("FAIL: no warning for a region on the background:\n" + p.stdout)
+
         # Directory input + YOLO labels (central 60 % of each box).
         model2 = os.path.join(tmp, "ball2.csm")
         p = run([tool, "--labels", labels, "--class", "0", "--min-frames", "20", "-o", model2, frames])

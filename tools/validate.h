@@ -1,0 +1,56 @@
+/* tools/validate.h — how well a colour model finds its target in labelled images
+ * (colorservo-learn --validate), and what makes a model weak.
+ *
+ * Validation runs what colorclassify runs on every image of a set: the classifier
+ * (default configuration, reset per image: the images are stills) and the blob stage,
+ * and scores them against the images' YOLO boxes of one class:
+ *  - boxes found: a box is found when a connected component of the mask (3×3
+ *    opening, ≥ 12 px) has a bounding box with IoU ≥ 0.5 with it; a component that
+ *    matches no box is a false detection;
+ *  - single target: the blob stage's target is correct when its centre lies in a box;
+ *    recall = correct / images with a box, precision = correct / images with a target.
+ */
+#ifndef CS_TOOLS_VALIDATE_H
+#define CS_TOOLS_VALIDATE_H
+
+#include <string>
+#include <vector>
+
+#include "colorservo/model.h"
+
+struct cs_validation {
+  long images = 0;          /* images scored */
+  long with_target = 0;     /* images with at least one box of the class */
+  long boxes = 0;           /* boxes of the class */
+  long found = 0;           /* boxes matched by a component (IoU ≥ 0.5) */
+  long false_det = 0;       /* components matching no box */
+  long reported = 0;        /* images where the blob stage reported a target */
+  long correct = 0;         /* ...whose centre lies in a box */
+};
+
+/* The images of dir (its image files and those of its sub-folders, one level down,
+ * sorted), each with its label file beside it (same stem, .txt; an image without one
+ * has no target). Returns false with *err set when dir holds no image or a label
+ * file is malformed. */
+bool cs_validation_list (const std::string &dir, std::vector<std::string> *images,
+    std::string *err);
+
+/* Scores model m on the images (labels class cls); progress once a second on stderr
+ * when progress is true. Returns false with *err set when an image cannot be read
+ * or the model is refused by the classifier. */
+bool cs_validate (const cs_model *m, const std::vector<std::string> &images, int cls,
+    bool progress, cs_validation *v, std::string *err);
+
+/* Warnings about a learned model, one line each (empty: none):
+ *  - low chroma: every condition's mean chroma below 0.15 (a near-grey target, whose
+ *    l1l2l3 is noise-bound);
+ *  - too narrow: a principal condition (weight ≥ 0.1) whose (l1, l3) spread is below
+ *    0.01 on both axes or whose chroma spread is below 0.03 (it will miss the target
+ *    under another light, camera or white balance: learn from more varied frames);
+ *  - on the background: claimed, the fraction of a learning frame outside the target's
+ *    region (grown by its size each way) that the classifier takes as target,
+ *    above 0.1 (the region may be on the background, or the target's colour is all
+ *    over the scene). claimed < 0 skips that check. */
+std::vector<std::string> cs_model_warnings (const cs_model *m, double claimed);
+
+#endif
