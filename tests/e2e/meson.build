@@ -16,6 +16,12 @@ if gst_dep.found()
        depends : [gstcolorservo, learn_tool])
   test('e2e/offline-file', find_program('offline-file.sh'), env : e2e_env, suite : 'e2e',
        timeout : 600, is_parallel : false, depends : [gstcolorservo, learn_tool])
+  # The RoboCup stills as a stream through colorclassify ! targetservo mode=static,
+  # learned at one venue, scored at its other robot and two other venues (skipped
+  # without $CS_SHARED_DATA/robocup_ml).
+  test('e2e/robocup-elements', find_program('/usr/bin/python3', 'python3'),
+       args : [files('robocup-elements.py')], env : e2e_env, suite : 'e2e', timeout : 300,
+       depends : [gstcolorservo, learn_tool])
   test('e2e/learn-progress', find_program('learn-progress.sh'), env : e2e_env,
        suite : 'e2e', timeout : 120, depends : [learn_tool])
   test('e2e/report-static', find_program('/usr/bin/python3', 'python3'),
