@@ -7,7 +7,8 @@
  * same boxes (cs_hsv_tune). Both then detect the ball in the venue's held-out images
  * and in every image of the other two venues (the cross-venue figures: light, camera
  * response and white balance the model never saw). 20220716 and 20240222 are never
- * used here: they stay out of the tuning loop (tests/colour/robocup-holdout.sh).
+ * used here: they stayed out of the tuning loop (tests/model/learn_robocup.py scores
+ * them once, with colorservo-learn --validate).
  *
  * Two ways to run the classifier over a venue's images:
  *  - "1 frame": reset per image, scored after one frame (floor-only background);

@@ -9,6 +9,7 @@ and 10 lighting conditions, and every nominal colour is yellow-like in l1l2l3
 runs it as colorclassify does over images it never saw: the venue's other robot
 (20190606/r2) and two other venues (20220715 Bangkok, 20230709 Bordeaux); the
 figures are asserted at what holds today, issue 12's goals printed beside them.
+20220716 and 20240222 were never used while tuning (reported apart in the notes).
 
 usage: learn_robocup.py PATH/TO/colorservo-learn
 """
@@ -48,8 +49,11 @@ with tempfile.TemporaryDirectory(prefix="cs-learn-robocup-") as tmp:
     print("learned: %d conditions, nominal colours %s" % (n, cols))
     # held out: (folder, least boxes found, most false detections per image, least
     # single-target recall); goals: 0.90, 0.5, 0.90
+    # 20220716 (Bangkok, next day) and 20240222 (De Locht, five years later) were kept
+    # out of every tuning run of issue 12: measured once with the finished code.
     held = [("20190606/r2", 0.60, 200.0, 0.15), ("20220715", 0.65, 290.0, 0.35),
-            ("20230709", 0.50, 140.0, 0.20)]
+            ("20230709", 0.50, 140.0, 0.20),
+            ("20220716", 0.38, 125.0, 0.14), ("20240222", 0.53, 200.0, 0.20)]
     bad = []
     for folder, found_min, fp_max, rec_min in held:
         v = subprocess.run([tool, "-q", "--info", model, "--validate",
