@@ -974,12 +974,23 @@ cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride, const uint8
 
     /* 3. Choose. */
     const Candidate *pick = nullptr;
-    if (prefer_xy) {
+    if (prefer_xy && cfg.prefer_gate > 0) {
+      /* within the gate: score × exp(−2 (d / gate)²) (blob.h, step 3) */
+      double best = -1;
+      for (const Candidate &c : blob->cands) {
+        const double d = std::hypot (c.cx - prefer_xy[0], c.cy - prefer_xy[1]);
+        if (d > cfg.prefer_gate)
+          continue;
+        const double u = d / cfg.prefer_gate, v = c.score * std::exp (-2.0 * u * u);
+        if (v > best) {
+          best = v;
+          pick = &c;
+        }
+      }
+    } else if (prefer_xy) {
       double bestd = INFINITY;
       for (const Candidate &c : blob->cands) {
         double d = std::hypot (c.cx - prefer_xy[0], c.cy - prefer_xy[1]);
-        if (cfg.prefer_gate > 0 && d > cfg.prefer_gate)
-          continue;
         if (d < bestd) {
           bestd = d;
           pick = &c;

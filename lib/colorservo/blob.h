@@ -19,8 +19,10 @@
  *     (4π √det Σ)) (1 for a filled disc or ellipse, less for ragged or hollow
  *     shapes): a round, well-filled, confident blob beats a larger irregular region
  *     of target-like colour (a lit wall, a shirt), and ln(area) prefers a ball to
- *     the speckle around it; or, when a predicted point is given, the one whose
- *     centroid is nearest to it (within the gate);
+ *     the speckle around it. When a predicted point is given: with a gate, the
+ *     component within it of the largest score × exp(−2 (d / gate)²), d its
+ *     centroid's distance to the point (so a speck next to the prediction does not
+ *     beat the target a little farther off); without a gate, the nearest;
  *  4. moments of the component: area m00, centroid (m10/m00, m01/m00), standard
  *     deviations sigma_x = sqrt(mu20/m00), sigma_y = sqrt(mu02/m00), bounding box;
  *  5. boundary: the crack-edge points (midpoints between a pixel of the hole-filled

@@ -255,6 +255,18 @@ START_TEST (test_prefer_nearest)
   /* ... and the gate still admits the near one. */
   ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, pred, &t), CS_OK);
   ck_assert (!t.lost && hypot (t.cx - 190, t.cy - 60) < 1.0);
+  /* With a gate a speck right at the prediction does not beat the target a little
+   * farther off (the ball rebounding while the prediction runs on). */
+  for (int y = 58; y < 63; y++)
+    for (int x = 218; x < 223; x++)
+      m[y * W + x] = 255;
+  cfg.prefer_gate = 60;
+  cfg.min_area = 12;
+  ck_assert_int_eq (cs_blob_set_config (b, &cfg), CS_OK);
+  double at_speck[2] = {221, 60};
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, at_speck, &t), CS_OK);
+  ck_assert_msg (!t.lost && hypot (t.cx - 190, t.cy - 60) < 1.0, "picked (%.1f, %.1f)",
+      t.cx, t.cy);
   cs_blob_destroy (b);
   free (m);
 }

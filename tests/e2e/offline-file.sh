@@ -6,7 +6,7 @@
 #  2. pipelines/offline-file.sh runs over the whole video (static camera);
 #  3. the telemetry must have one row per frame and find the ball within 10 px of the
 #     marked track in at least 95 % of the frames 31-71 (not used for learning; the
-#     goal of issue 12).
+#     goal of issue 12), on the full frame and in windowcrop's search window.
 set -eu
 src=${CS_SOURCE_ROOT:?}
 out=${CS_BUILD_ROOT:?}/e2e-offline
@@ -35,26 +35,32 @@ colorservo-learn --labels "$out/labels" --min-frames 15 -o "$out/model.csm" "$ou
 MODEL="$out/model.csm" "$src/pipelines/offline-file.sh" "$video" "$out"
 test -s "$out/annotated.mp4" || { echo "FAIL: no annotated video"; exit 1; }
 
-# 3. score against the marked track
-/usr/bin/python3 - "$out/telemetry.csv" "$track" <<'PY'
+# 3. score against the marked track: the offline pipeline (full frame), then the same
+#    frames through windowcrop's LMS search window (mark mode)
+gst-launch-1.0 -q filesrc location="$video" ! decodebin ! videoconvert \
+  ! video/x-raw,format=RGBx ! windowcrop ! colorclassify model="$out/model.csm" \
+  ! targetservo mode=static telemetry="$out/windowed.csv" ! fakesink
+/usr/bin/python3 - "$track" "$out/telemetry.csv" "$out/windowed.csv" <<'PY'
 import csv, math, sys
-rows = list(csv.DictReader(open(sys.argv[1])))
 track = {}
-for line in open(sys.argv[2]):
+for line in open(sys.argv[1]):
     if line.startswith("#") or not line.strip():
         continue
     k, x, y = line.split()
     track[int(k)] = (float(x), float(y))
-test = [k for k in sorted(track) if k >= 31 and k < len(rows)]
-hits = 0
-for k in test:
-    r = rows[k]
-    if r["lost"] == "0" and math.hypot(float(r["target_x"]) - track[k][0],
-                                       float(r["target_y"]) - track[k][1]) <= 10:
-        hits += 1
-print(f"rows {len(rows)}; ball found within 10 px of its track in {hits}/{len(test)} "
-      f"held-out frames ({100.0 * hits / len(test):.1f} %, goal >= 95 %)")
-ok = len(rows) > 200 and hits >= 0.95 * len(test)
+ok = True
+for name, path in (("full frame", sys.argv[2]), ("search window", sys.argv[3])):
+    rows = list(csv.DictReader(open(path)))
+    test = [k for k in sorted(track) if k >= 31 and k < len(rows)]
+    hits = 0
+    for k in test:
+        r = rows[k]
+        if r["lost"] == "0" and math.hypot(float(r["target_x"]) - track[k][0],
+                                           float(r["target_y"]) - track[k][1]) <= 10:
+            hits += 1
+    print(f"{name}: rows {len(rows)}; ball found within 10 px of its track in "
+          f"{hits}/{len(test)} held-out frames ({100.0 * hits / len(test):.1f} %, goal >= 95 %)")
+    ok = ok and len(rows) > 200 and hits >= 0.95 * len(test)
 print("PASS" if ok else "FAIL")
 sys.exit(0 if ok else 1)
 PY
