@@ -13,16 +13,17 @@
  * - Latest command wins: render() only stores the newest command and returns; a writer
  *   thread sends it. A command that arrives before the previous one was sent replaces
  *   it (counted as overwritten), so there is never a growing queue.
- * - Soft limits and rate limits always hold: every command becomes a setpoint
- *   trajectory computed here — absolute/relative/home targets are clamped to
- *   [pan-min, pan-max] × [tilt-min, tilt-max] and approached at no more than
+ * - Soft limits and rate limits always hold, on every request ever sent: every command
+ *   becomes a setpoint trajectory computed here — absolute/relative/home targets are
+ *   clamped to [pan-min, pan-max] × [tilt-min, tilt-max] and approached at no more than
  *   max-pan-rate / max-tilt-rate; velocity commands are clamped to the rate limits and
  *   integrated into a setpoint that stops at the soft limits. The setpoint goes to the
- *   head as absolute positions at update-rate. While the head's position is not known
- *   yet (no position reply so far, or query-rate = 0) a velocity command is passed to
- *   the head as a velocity (rate-clamped; the angle limits cannot be enforced without
- *   knowing where the head is, a warning says so) and the first absolute target is sent
- *   as is (clamped).
+ *   head as absolute positions at update-rate; no velocity is ever sent. While the
+ *   head's position is not known (no position reply yet, query-rate = 0, a head that
+ *   does not answer) the setpoint starts from the pose dead-reckoned from the commands
+ *   sent at no more than head-max-rate (colorservo/ptguard.h): the pose commanded last,
+ *   or home (0, 0) clamped to the limits before any. Every request passes that guard
+ *   last, which clamps it again.
  * - After connecting and after every reconnection the setpoints are held until the
  *   head's first position reply (at most 1 s; query-rate > 0), so the head moves on from
  *   where it really is within the rate limits, even if it was power-cycled or moved.
@@ -32,7 +33,12 @@
  *   fault-is-error=true the fault is a GST_ELEMENT_ERROR (RESOURCE) instead.
  * - Position queries at query-rate: replies are posted as element messages and sent
  *   upstream as the "colorservo/head-pose" custom event (plugins/gstcsmeta.h) on the
- *   sink pad, for targetservo.
+ *   sink pad, for targetservo. Queries left unanswered for reply-timeout (3 s by
+ *   default; a silent or mute peer, replies that never parse) are a link fault.
+ * - A head that stops reading: when more than 128 bytes wait unsent in the OS (TCP
+ *   send queue, serial output queue), setpoints and queries are dropped instead of
+ *   queued (counted in stats "stale"; a warning and "pantiltsink-stale" once per
+ *   episode), and the latest setpoint goes when the head reads again.
  * - Every wait is bounded (timeout for connect and write, ≤ 50 ms polls); flushing
  *   and state changes interrupt the writer (unlock/unlock_stop).
  * - EOS: a velocity is stopped; EOS is held (at most 10 s, interrupted by flushes)
@@ -56,9 +62,12 @@
  *     connected (gboolean), device (string), reason (string, the system's error text
  *     when connected is FALSE), reconnects (guint64)
  * - "pantiltsink-link-down", once per outage (besides the warning), when the link
- *     cannot be opened or is lost (peer closed, write timeout, read error):
+ *     cannot be opened or is lost (peer closed, write timeout, read error, queries
+ *     unanswered for reply-timeout):
  *     device (string), reason (string, the system's error text), reconnects (guint64,
  *     reconnections so far)
+ * - "pantiltsink-stale", once per episode of a head that does not read:
+ *     device (string), pending (guint64, bytes not sent yet)
  * - "pantiltsink-link-up", on every connect, the first one included:
  *     device (string), reconnects (guint64, 0 on the first connect), down-time
  *     (guint64, ns the link was down before this connect; 0 on a first connect that
@@ -102,10 +111,14 @@ GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sink_debug);
 #define DEFAULT_PROP_TIMEOUT 500
 #define DEFAULT_PROP_RECONNECT_MAX 2000
 #define DEFAULT_PROP_FAULT_IS_ERROR FALSE
+#define DEFAULT_PROP_REPLY_TIMEOUT 3000
 
 #define RECONNECT_MIN_MS 100
 #define EOS_DRAIN_S 10
 #define MAX_LINE_BYTES (4 * CS_PTCMD_MAX_LINE)
+/* More than this many bytes not yet sent: the head is not reading, and a setpoint or
+ * query is dropped instead of queued behind stale ones (latest wins). */
+#define STALE_BYTES (2 * CS_PTZ_MAX_ENCODED)
 
 enum
 {
@@ -127,6 +140,7 @@ enum
   PROP_TIMEOUT,
   PROP_RECONNECT_MAX,
   PROP_FAULT_IS_ERROR,
+  PROP_REPLY_TIMEOUT,
   PROP_STATS,
 };
 
@@ -184,7 +198,8 @@ typedef struct {
   gdouble pan_min, pan_max, tilt_min, tilt_max;
   gdouble max_pan_rate, max_tilt_rate;
   gdouble query_rate, update_rate;
-  gint timeout_ms, reconnect_max_ms;
+  gint timeout_ms, reconnect_max_ms, reply_timeout_ms;
+  gdouble head_max_rate;
   gboolean fault_is_error;
 } Limits;
 
@@ -202,6 +217,8 @@ snapshot (GstPanTiltSink * self, Limits * l)
   l->update_rate = self->update_rate;
   l->timeout_ms = self->timeout_ms;
   l->reconnect_max_ms = self->reconnect_max_ms;
+  l->reply_timeout_ms = self->reply_timeout_ms;
+  l->head_max_rate = self->head_max_rate;
   l->fault_is_error = self->fault_is_error;
   GST_OBJECT_UNLOCK (self);
 }
@@ -210,6 +227,33 @@ static gdouble
 clampd (gdouble v, gdouble lo, gdouble hi)
 {
   return v < lo ? lo : (v > hi ? hi : v);
+}
+
+static gdouble
+now_s (void)
+{
+  return g_get_monotonic_time () * 1e-6;
+}
+
+static void
+guard_config (const Limits * l, cs_ptguard_config * c)
+{
+  cs_ptguard_config_default (c);
+  c->pan_min = l->pan_min;
+  c->pan_max = l->pan_max;
+  c->tilt_min = l->tilt_min;
+  c->tilt_max = l->tilt_max;
+  c->pan_top_rate = c->tilt_top_rate = l->head_max_rate;
+  c->reply_timeout = l->reply_timeout_ms * 1e-3;
+}
+
+/* The limits of this iteration, for every request that goes out. */
+static void
+guard_sync (GstPanTiltSink * self, const Limits * l)
+{
+  cs_ptguard_config c;
+  guard_config (l, &c);
+  cs_ptguard_configure (self->guard, &c);
 }
 
 static GstClockTime
@@ -286,18 +330,74 @@ link_send (GstPanTiltSink * self, const uint8_t * b, size_t n, const Limits * li
   return TRUE;
 }
 
+/* TRUE when more than STALE_BYTES wait unsent: the head is not reading. The first
+ * time in an episode posts a warning and "pantiltsink-stale". */
+static gboolean
+link_backlogged (GstPanTiltSink * self)
+{
+  size_t pending = 0;
+  if (!self->link || cs_link_pending (self->link, &pending) != CS_OK ||
+      pending <= STALE_BYTES) {
+    if (self->backlogged)
+      GST_INFO_OBJECT (self, "the head reads its commands again");
+    self->backlogged = FALSE;
+    return FALSE;
+  }
+  if (!self->backlogged) {
+    self->backlogged = TRUE;
+    GST_ELEMENT_WARNING (self, RESOURCE, WRITE,
+        ("Pan-tilt head on %s is not reading its commands: stale commands are dropped",
+            self->link_cfg.device), ("%zu bytes not sent yet; only the latest "
+            "setpoint will go once the head reads again", pending));
+    gst_element_post_message (GST_ELEMENT (self),
+        gst_message_new_element (GST_OBJECT (self),
+            gst_structure_new ("pantiltsink-stale", "device", G_TYPE_STRING,
+                self->link_cfg.device, "pending", G_TYPE_UINT64, (guint64) pending,
+                NULL)));
+  }
+  return TRUE;
+}
+
+/* Sends a request through the guard (every request, so the soft limits hold on all of
+ * them). A droppable one (setpoint, query) is not sent while the link is backlogged:
+ * counted as stale, and the next setpoint is sent even if unchanged. */
+static gboolean
+send_request_full (GstPanTiltSink * self, const cs_ptz_request * r, gboolean droppable,
+    const Limits * lim, gchar ** fault)
+{
+  uint8_t b[CS_PTZ_MAX_ENCODED];
+  if (droppable && link_backlogged (self)) {
+    if (r->type != CS_PTZ_REQ_QUERY) {
+      g_mutex_lock (&self->lock);
+      self->n_stale++;
+      g_mutex_unlock (&self->lock);
+      self->resend = TRUE;
+    }
+    return TRUE;
+  }
+  cs_ptz_request q = *r;
+  cs_status st = cs_ptguard_filter (self->guard, now_s (), &q);
+  if (st != CS_OK) {
+    GST_WARNING_OBJECT (self, "request %d refused by the guard: %s", r->type,
+        cs_strerror (st));
+    return TRUE;
+  }
+  int n = cs_ptz_client_encode (self->client, &q, b, sizeof b);
+  if (n < 0) {
+    GST_WARNING_OBJECT (self, "cannot encode request %d for %s: %s", q.type,
+        cs_ptz_protocol_name (self->ptz_cfg.protocol), cs_strerror (n));
+    return TRUE;
+  }
+  if (q.type == CS_PTZ_REQ_GOTO)
+    self->resend = FALSE;
+  return link_send (self, b, (size_t) n, lim, fault);
+}
+
 static gboolean
 send_request (GstPanTiltSink * self, const cs_ptz_request * r, const Limits * lim,
     gchar ** fault)
 {
-  uint8_t b[CS_PTZ_MAX_ENCODED];
-  int n = cs_ptz_client_encode (self->client, r, b, sizeof b);
-  if (n < 0) {
-    GST_WARNING_OBJECT (self, "cannot encode request %d for %s: %s", r->type,
-        cs_ptz_protocol_name (self->ptz_cfg.protocol), cs_strerror (n));
-    return TRUE;
-  }
-  return link_send (self, b, (size_t) n, lim, fault);
+  return send_request_full (self, r, FALSE, lim, fault);
 }
 
 static gboolean
@@ -313,7 +413,19 @@ send_setpoint (GstPanTiltSink * self, const Limits * lim, gchar ** fault)
     r.pan_rate = lim->max_pan_rate;
   if (r.tilt_rate <= 0)
     r.tilt_rate = lim->max_tilt_rate;
-  return send_request (self, &r, lim, fault);
+  return send_request_full (self, &r, TRUE, lim, fault);
+}
+
+/* The head has not said where it is: the setpoint starts at the guard's dead-reckoned
+ * pose (the pose commanded last, or home clamped to the limits). */
+static void
+sp_from_guard (GstPanTiltSink * self, const Limits * lim)
+{
+  cs_ptguard_pose gp;
+  cs_ptguard_get_pose (self->guard, now_s (), &gp);
+  self->sp_pan = clampd (gp.pan, lim->pan_min, lim->pan_max);
+  self->sp_tilt = clampd (gp.tilt, lim->tilt_min, lim->tilt_max);
+  self->have_sp = TRUE;
 }
 
 /* Starts slewing or turning the setpoint: it starts from the head's pose if there is
@@ -339,9 +451,12 @@ static gboolean
 apply_command (GstPanTiltSink * self, const cs_ptcmd * c, const Limits * lim,
     gchar ** fault)
 {
-  gdouble base_pan = self->have_sp ? self->sp_pan : self->pose_pan;
-  gdouble base_tilt = self->have_sp ? self->sp_tilt : self->pose_tilt;
   gboolean known = self->have_sp || self->have_pose;
+  cs_ptguard_pose gp;
+  cs_ptguard_get_pose (self->guard, now_s (), &gp);
+  gdouble base_pan = self->have_sp ? self->sp_pan : known ? self->pose_pan : gp.cmd_pan;
+  gdouble base_tilt = self->have_sp ? self->sp_tilt : known ? self->pose_tilt :
+      gp.cmd_tilt;
   if (self->await_pose_until_us) {
     /* Waiting for the head's position: remember the command, send nothing yet. */
     switch (c->mode) {
@@ -388,47 +503,27 @@ apply_command (GstPanTiltSink * self, const cs_ptcmd * c, const Limits * lim,
           MIN (c->pan_rate, lim->max_pan_rate) : lim->max_pan_rate;
       self->rate_tilt = c->tilt_rate > 0 && c->mode == CS_PTCMD_ABS ?
           MIN (c->tilt_rate, lim->max_tilt_rate) : lim->max_tilt_rate;
-      if (!known) {
-        /* Where the head is is unknown: the first target goes as is (clamped). */
-        self->sp_pan = self->tgt_pan;
-        self->sp_tilt = self->tgt_tilt;
-        self->have_sp = TRUE;
-        self->motion = GST_PAN_TILT_SINK_IDLE;
-        self->last_update_us = g_get_monotonic_time ();
-        return TRUE;             /* update_setpoint (force) sends it */
-      }
+      if (!known)
+        sp_from_guard (self, lim);
       start_motion (self, GST_PAN_TILT_SINK_SLEW);
       return TRUE;
     }
     case CS_PTCMD_VEL:
       self->rate_pan = clampd (c->pan_rate, -lim->max_pan_rate, lim->max_pan_rate);
       self->rate_tilt = clampd (c->tilt_rate, -lim->max_tilt_rate, lim->max_tilt_rate);
-      if (!known) {
-        cs_ptz_request r = {.type = CS_PTZ_REQ_MOVE,.pan_rate = self->rate_pan,
-          .tilt_rate = self->rate_tilt
-        };
-        if (!self->warned_direct) {
-          self->warned_direct = TRUE;
-          GST_ELEMENT_WARNING (self, RESOURCE, SETTINGS,
-              ("Head position unknown: angle limits are not enforced yet"),
-              ("velocity commands go to the head as velocities until it reports its "
-                  "position (query-rate > 0 and a protocol with position replies)"));
-        }
-        self->motion = GST_PAN_TILT_SINK_DIRECT;
-        return send_request (self, &r, lim, fault);
-      }
+      if (!known)
+        sp_from_guard (self, lim);
       start_motion (self, GST_PAN_TILT_SINK_VELOCITY);
       return TRUE;
     case CS_PTCMD_STOP:
     default:
-      if (self->motion == GST_PAN_TILT_SINK_DIRECT || !known) {
-        cs_ptz_request r = {.type = CS_PTZ_REQ_STOP,.pan = self->pose_pan,
-          .tilt = self->pose_tilt
-        };
-        self->motion = GST_PAN_TILT_SINK_IDLE;
+      self->motion = GST_PAN_TILT_SINK_IDLE;
+      if (!self->have_sp) {
+        /* Nothing commanded yet: stop where the head is (the guard's pose). */
+        cs_ptz_request r = {.type = CS_PTZ_REQ_STOP };
         return send_request (self, &r, lim, fault);
       }
-      self->motion = GST_PAN_TILT_SINK_IDLE;      /* the setpoint holds */
+      /* the setpoint holds */
       return TRUE;
   }
 }
@@ -441,25 +536,18 @@ update_setpoint (GstPanTiltSink * self, const Limits * lim, gint64 now, gboolean
   if (self->await_pose_until_us) {
     if (now < self->await_pose_until_us)
       return TRUE;               /* hold until the head says where it is */
-    /* No position reply in time: fall back to sending without knowing it. */
-    GST_INFO_OBJECT (self, "no position reply after connecting; sending blind");
+    /* No position reply in time: go on from the guard's dead-reckoned pose. */
+    GST_INFO_OBJECT (self, "no position reply after connecting; dead-reckoning");
     self->await_pose_until_us = 0;
     force = TRUE;
-    if (!self->have_sp && self->motion == GST_PAN_TILT_SINK_SLEW) {
-      self->sp_pan = self->tgt_pan;
-      self->sp_tilt = self->tgt_tilt;
-      self->have_sp = TRUE;
-      self->motion = GST_PAN_TILT_SINK_IDLE;
-    } else if (!self->have_sp && self->motion == GST_PAN_TILT_SINK_VELOCITY) {
-      cs_ptz_request r = {.type = CS_PTZ_REQ_MOVE,.pan_rate = self->rate_pan,
-        .tilt_rate = self->rate_tilt
-      };
-      self->motion = GST_PAN_TILT_SINK_DIRECT;
-      return send_request (self, &r, lim, fault);
+    if (!self->have_sp && self->motion != GST_PAN_TILT_SINK_IDLE) {
+      sp_from_guard (self, lim);
+      self->last_update_us = now;
     }
   }
-  if (!self->have_sp || self->motion == GST_PAN_TILT_SINK_DIRECT)
+  if (!self->have_sp)
     return TRUE;
+  force |= self->resend;
   gdouble period = 1.0 / MAX (lim->update_rate, 0.1);
   gdouble dt = (now - self->last_update_us) * 1e-6;
   if (!force && self->motion == GST_PAN_TILT_SINK_IDLE)
@@ -509,6 +597,7 @@ handle_replies (GstPanTiltSink * self, const uint8_t * b, size_t n)
   self->pose_pan = fb.pan;
   self->pose_tilt = fb.tilt;
   self->pose_time_us = now;
+  cs_ptguard_report (self->guard, now * 1e-6, fb.pan, fb.tilt);
   if (self->await_pose_until_us) {
     /* The head's position after (re)connecting: move on from there, within the rate
      * limits, to the target (or back to the setpoint it had before). */
@@ -522,12 +611,13 @@ handle_replies (GstPanTiltSink * self, const uint8_t * b, size_t n)
     self->sp_tilt = fb.tilt;
     self->have_sp = TRUE;
     self->last_update_us = now;
-  } else if (!self->have_pose && self->motion == GST_PAN_TILT_SINK_DIRECT) {
-    /* Now known: continue the velocity as a limited setpoint trajectory. */
-    self->sp_pan = fb.pan;
-    self->sp_tilt = fb.tilt;
+  } else if (!self->have_pose && self->motion == GST_PAN_TILT_SINK_VELOCITY) {
+    /* Now known: the velocity goes on from where the head really is. */
+    Limits lim;
+    snapshot (self, &lim);
+    self->sp_pan = clampd (fb.pan, lim.pan_min, lim.pan_max);
+    self->sp_tilt = clampd (fb.tilt, lim.tilt_min, lim.tilt_max);
     self->have_sp = TRUE;
-    self->motion = GST_PAN_TILT_SINK_VELOCITY;
     self->last_update_us = now;
   }
   self->have_pose = TRUE;
@@ -559,6 +649,8 @@ try_connect (GstPanTiltSink * self, const Limits * lim, gchar ** fault)
     cs_link_interrupt (l);
   g_mutex_unlock (&self->lock);
   cs_ptz_client_reset (self->client);
+  cs_ptguard_relink (self->guard, now_s ());
+  self->backlogged = FALSE;
   self->have_pose = FALSE;
   self->next_query_us = 0;
   self->await_pose_until_us = lim->query_rate > 0 ?
@@ -600,6 +692,7 @@ writer_thread (gpointer data)
     gboolean have_cmd = FALSE;
     gchar *fault = NULL;
     snapshot (self, &lim);
+    guard_sync (self, &lim);
     gint64 now = g_get_monotonic_time ();
 
     g_mutex_lock (&self->lock);
@@ -672,8 +765,7 @@ writer_thread (gpointer data)
           down_at ? g_get_monotonic_time () - down_at : 0);
       down_at = 0;
       /* Re-send where the head should be (it may have been power-cycled). */
-      if (self->have_sp && self->motion != GST_PAN_TILT_SINK_DIRECT &&
-          !update_setpoint (self, &lim, g_get_monotonic_time (), TRUE, &fault))
+      if (self->have_sp && !update_setpoint (self, &lim, g_get_monotonic_time (), TRUE, &fault))
         goto link_fault;
       continue;
     }
@@ -686,8 +778,14 @@ writer_thread (gpointer data)
     if (!flushing && lim.query_rate > 0 && now >= self->next_query_us) {
       cs_ptz_request q = {.type = CS_PTZ_REQ_QUERY };
       self->next_query_us = now + (gint64) (1e6 / lim.query_rate);
-      if (!send_request (self, &q, &lim, &fault))
+      if (!send_request_full (self, &q, TRUE, &lim, &fault))
         goto link_fault;
+    }
+    /* Queries unanswered for reply-timeout: a head that is not there any more. */
+    if (!flushing && cs_ptguard_check (self->guard, now_s ()) == CS_ERR_TIMEOUT) {
+      fault = g_strdup_printf ("no reply to position queries for %d ms (reply-timeout)",
+          lim.reply_timeout_ms);
+      goto link_fault;
     }
 
     /* Wait for replies until the next thing to do (≤ 50 ms; new commands, flushes and
@@ -740,16 +838,7 @@ writer_thread (gpointer data)
     backoff = MIN (backoff * 2, MAX (lim.reconnect_max_ms, RECONNECT_MIN_MS));
   }
 
-  /* Leaving: a head driven by a raw velocity must not keep turning. */
-  if (self->link && self->motion == GST_PAN_TILT_SINK_DIRECT) {
-    gchar *fault = NULL;
-    cs_ptz_request r = {.type = CS_PTZ_REQ_STOP,.pan = self->pose_pan,.tilt = self->pose_tilt };
-    cs_link_clear_interrupt (self->link);
-    snapshot (self, &lim);
-    lim.timeout_ms = MIN (lim.timeout_ms, 100);
-    send_request (self, &r, &lim, &fault);
-    g_free (fault);
-  }
+  /* Leaving: nothing to stop, every request sent was a position within the limits. */
   return NULL;
 }
 
@@ -896,11 +985,22 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   self->ptz_cfg.visca_model = visca_model;
   if (cs_ptz_client_create (&self->ptz_cfg, &self->client) != CS_OK)
     goto bad_protocol;
+  {
+    Limits lim;
+    cs_ptguard_config gc;
+    snapshot (self, &lim);
+    guard_config (&lim, &gc);
+    if (cs_ptguard_create (&gc, &self->guard) != CS_OK) {
+      GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Invalid soft limits or rates"),
+          (NULL));
+      goto open_failed;
+    }
+  }
 
   self->motion = GST_PAN_TILT_SINK_IDLE;
   self->have_sp = self->have_pose = FALSE;
   self->pose_seq = 0;
-  self->warned_direct = FALSE;
+  self->resend = self->backlogged = FALSE;
   self->next_query_us = 0;
   self->await_pose_until_us = 0;
   self->n_bad_lines = self->n_clamped = 0;
@@ -910,6 +1010,7 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   self->quit = self->flushing = self->have_cmd = self->busy = FALSE;
   self->last_mode = CS_PTCMD_STOP;
   self->n_commands = self->n_overwritten = self->n_writes = self->n_reconnects = 0;
+  self->n_stale = 0;
 
   /* Open now; a head that is not there yet (a simulator that starts after us, a
    * cable) is retried by the writer unless fault-is-error. */
@@ -955,12 +1056,16 @@ bad_protocol:
 open_failed:
   cs_ptz_client_destroy (self->client);
   self->client = NULL;
+  cs_ptguard_destroy (self->guard);
+  self->guard = NULL;
   return FALSE;
 no_thread:
   GST_ELEMENT_ERROR (self, RESOURCE, FAILED, ("Could not start the writer thread"), (NULL));
   drop_link (self);
   cs_ptz_client_destroy (self->client);
   self->client = NULL;
+  cs_ptguard_destroy (self->guard);
+  self->guard = NULL;
   return FALSE;
 }
 
@@ -981,6 +1086,8 @@ gst_pan_tilt_sink_stop (GstBaseSink * bsink)
   drop_link (self);
   cs_ptz_client_destroy (self->client);
   self->client = NULL;
+  cs_ptguard_destroy (self->guard);
+  self->guard = NULL;
   GST_DEBUG_OBJECT (self, "stopped: %" G_GUINT64_FORMAT " commands, %" G_GUINT64_FORMAT
       " overwritten, %" G_GUINT64_FORMAT " writes", self->n_commands, self->n_overwritten,
       self->n_writes);
@@ -1200,10 +1307,16 @@ gst_pan_tilt_sink_class_init (GstPanTiltSinkClass * klass)
       g_param_spec_boolean ("fault-is-error", "Fault is error",
           "A link fault is an error that stops the pipeline instead of a warning and a "
           "reconnection", DEFAULT_PROP_FAULT_IS_ERROR, live));
+  g_object_class_install_property (gobject_class, PROP_REPLY_TIMEOUT,
+      g_param_spec_int ("reply-timeout", "Reply timeout",
+          "Position queries unanswered this long are a link fault, milliseconds (0 = "
+          "never; with query-rate = 0 nothing is asked)", 0, 600000,
+          DEFAULT_PROP_REPLY_TIMEOUT, live));
   g_object_class_install_property (gobject_class, PROP_STATS,
       g_param_spec_boxed ("stats", "Statistics",
           "Counters: commands (received), overwritten (replaced before sending: latest "
-          "wins), writes, reconnects, bad-lines, clamped (all guint64)",
+          "wins), writes, reconnects, bad-lines, clamped, stale (setpoints dropped while the "
+          "head was not reading) (all guint64)",
           GST_TYPE_STRUCTURE, G_PARAM_READABLE | G_PARAM_STATIC_STRINGS));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
@@ -1243,6 +1356,7 @@ gst_pan_tilt_sink_init (GstPanTiltSink * self)
   self->timeout_ms = DEFAULT_PROP_TIMEOUT;
   self->reconnect_max_ms = DEFAULT_PROP_RECONNECT_MAX;
   self->fault_is_error = DEFAULT_PROP_FAULT_IS_ERROR;
+  self->reply_timeout_ms = DEFAULT_PROP_REPLY_TIMEOUT;
   self->line = g_byte_array_new ();
   self->last_clamp_msg = GST_CLOCK_TIME_NONE;
   g_mutex_init (&self->lock);
@@ -1313,6 +1427,9 @@ gst_pan_tilt_sink_set_property (GObject * object, guint prop_id, const GValue * 
     case PROP_FAULT_IS_ERROR:
       self->fault_is_error = g_value_get_boolean (value);
       break;
+    case PROP_REPLY_TIMEOUT:
+      self->reply_timeout_ms = g_value_get_int (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -1334,7 +1451,8 @@ gst_pan_tilt_sink_get_property (GObject * object, guint prop_id, GValue * value,
         "writes", G_TYPE_UINT64, self->n_writes,
         "reconnects", G_TYPE_UINT64, self->n_reconnects,
         "bad-lines", G_TYPE_UINT64, self->n_bad_lines,
-        "clamped", G_TYPE_UINT64, self->n_clamped, NULL);
+        "clamped", G_TYPE_UINT64, self->n_clamped,
+        "stale", G_TYPE_UINT64, self->n_stale, NULL);
     g_mutex_unlock (&self->lock);
     g_value_take_boxed (value, s);
     return;
@@ -1391,6 +1509,9 @@ gst_pan_tilt_sink_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_FAULT_IS_ERROR:
       g_value_set_boolean (value, self->fault_is_error);
+      break;
+    case PROP_REPLY_TIMEOUT:
+      g_value_set_int (value, self->reply_timeout_ms);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);

@@ -7,6 +7,7 @@
 
 #include "colorservo/link.h"
 #include "colorservo/ptcmd.h"
+#include "colorservo/ptguard.h"
 #include "colorservo/ptz.h"
 
 G_BEGIN_DECLS
@@ -24,7 +25,6 @@ typedef enum {
   GST_PAN_TILT_SINK_IDLE = 0,  /* setpoint holds */
   GST_PAN_TILT_SINK_SLEW,      /* setpoint slews to a target at ≤ the rate limits */
   GST_PAN_TILT_SINK_VELOCITY,  /* setpoint integrates a velocity, clamped to the limits */
-  GST_PAN_TILT_SINK_DIRECT,    /* head position unknown: velocity sent as is */
 } GstPanTiltSinkMotion;
 
 struct _GstPanTiltSink {
@@ -40,7 +40,7 @@ struct _GstPanTiltSink {
   gdouble max_pan_rate, max_tilt_rate;
   gdouble head_max_rate;
   gdouble query_rate, update_rate;
-  gint timeout_ms, reconnect_max_ms;
+  gint timeout_ms, reconnect_max_ms, reply_timeout_ms;
   gboolean fault_is_error;
 
   /* streaming thread: line reassembly */
@@ -61,12 +61,13 @@ struct _GstPanTiltSink {
   cs_ptcmd cmd;
   gint64 cmd_time_us;          /* g_get_monotonic_time () when it arrived */
   cs_link *link;               /* replaced by the writer only, under lock */
-  guint64 n_commands, n_overwritten, n_writes, n_reconnects;
+  guint64 n_commands, n_overwritten, n_writes, n_reconnects, n_stale;
 
   /* writer thread only */
   cs_link_config link_cfg;
   cs_ptz_config ptz_cfg;
   cs_ptz_client *client;
+  cs_ptguard *guard;           /* every request on the wire passes it (soft limits) */
   GstPanTiltSinkMotion motion;
   gboolean have_sp, have_pose;
   gdouble sp_pan, sp_tilt, tgt_pan, tgt_tilt, rate_pan, rate_tilt;
@@ -76,7 +77,8 @@ struct _GstPanTiltSink {
   gint64 last_update_us, next_query_us;
   gint64 await_pose_until_us;  /* after (re)connecting: hold setpoints until the head
                                 * reports where it is (0 = not waiting) */
-  gboolean warned_direct;
+  gboolean resend;             /* a setpoint was dropped as stale: send the next one */
+  gboolean backlogged;         /* in a stale episode (the head is not reading) */
 };
 
 GST_ELEMENT_REGISTER_DECLARE (pantiltsink);

@@ -74,6 +74,11 @@ cs_status cs_link_write (cs_link *l, const uint8_t *buf, size_t n, int timeout_m
  * closed; CS_ERR_STATE if interrupted. UDP: one datagram per call (truncated to cap). */
 cs_status cs_link_read (cs_link *l, uint8_t *buf, size_t cap, size_t *got,
     int timeout_ms);
+/* Bytes written but not yet on their way to the peer: TCP, what the socket has not
+ * sent yet (SIOCOUTQNSD: it grows when the peer stops reading and its window closes);
+ * serial, the OS output queue; UDP, 0 (a datagram goes at once or not at all).
+ * CS_ERR_LINK when closed, CS_ERR_UNSUPPORTED when the system cannot tell. */
+cs_status cs_link_pending (cs_link *l, size_t *bytes);
 /* Discards unread input (serial: flushes the OS buffer too). */
 void cs_link_drain (cs_link *l);
 /* Wakes a wait in cs_link_write/read in another thread, which returns CS_ERR_STATE;

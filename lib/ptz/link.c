@@ -14,7 +14,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <linux/sockios.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -556,6 +558,41 @@ cs_link_read (cs_link *l, uint8_t *buf, size_t cap, size_t *got, int timeout_ms)
     return CS_ERR_TIMEOUT;
   set_err (l, "read %s: %s", l->device, strerror (errno));
   return is_down_errno (errno) ? CS_ERR_LINK : CS_ERR_IO;
+}
+
+cs_status
+cs_link_pending (cs_link *l, size_t *bytes)
+{
+  if (bytes)
+    *bytes = 0;
+  if (!l || !bytes)
+    return CS_ERR_ARG;
+  if (l->fd < 0)
+    return CS_ERR_LINK;
+#if HAVE_LIBSERIALPORT
+  if (l->sp) {
+    enum sp_return n = sp_output_waiting (l->sp);
+    if (n < 0)
+      return sp_status (l, n, "output queue of") == CS_ERR_UNSUPPORTED ?
+          CS_ERR_UNSUPPORTED : CS_ERR_IO;
+    *bytes = (size_t) n;
+    return CS_OK;
+  }
+#endif
+  if (l->kind == CS_LINK_UDP)
+    return CS_OK;
+  int n = 0;
+#ifdef SIOCOUTQNSD
+  if (ioctl (l->fd, SIOCOUTQNSD, &n) == 0) {
+    *bytes = n > 0 ? (size_t) n : 0;
+    return CS_OK;
+  }
+#endif
+  if (ioctl (l->fd, SIOCOUTQ, &n) == 0) {
+    *bytes = n > 0 ? (size_t) n : 0;
+    return CS_OK;
+  }
+  return CS_ERR_UNSUPPORTED;
 }
 
 void

@@ -564,6 +564,7 @@ static const StressProp sink_props[] = {
   {"pan-min", "-40", "-25"},
   {"query-rate", "5", "30"},
   {"reconnect-max", "200", "2000"},
+  {"reply-timeout", "2000", "3000"},
   {"tilt-max", "20", "30"},
   {"tilt-min", "-30", "-20"},
   {"timeout", "200", "500"},
