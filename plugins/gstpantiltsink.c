@@ -25,7 +25,7 @@
  *   or home (0, 0) clamped to the limits before any. Every request passes that guard
  *   last, which clamps it again.
  * - After connecting and after every reconnection the setpoints are held until the
- *   head's first position reply (at most 1 s; query-rate > 0), so the head moves on from
+ *   head's first position reply (at most 1 s or half reply-timeout; query-rate > 0), so the head moves on from
  *   where it really is within the rate limits, even if it was power-cycled or moved.
  * - A link fault (cannot connect, peer closed, write timeout) posts a
  *   GST_ELEMENT_WARNING once per outage and reconnects with exponential backoff
@@ -653,8 +653,11 @@ try_connect (GstPanTiltSink * self, const Limits * lim, gchar ** fault)
   self->backlogged = FALSE;
   self->have_pose = FALSE;
   self->next_query_us = 0;
-  self->await_pose_until_us = lim->query_rate > 0 ?
-      g_get_monotonic_time () + G_USEC_PER_SEC : 0;
+  /* hold for the first reply at most 1 s, and well within reply-timeout */
+  gint64 hold_us = G_USEC_PER_SEC;
+  if (lim->reply_timeout_ms > 0)
+    hold_us = MIN (hold_us, (gint64) lim->reply_timeout_ms * 500);
+  self->await_pose_until_us = lim->query_rate > 0 ? g_get_monotonic_time () + hold_us : 0;
   uint8_t b[CS_PTZ_MAX_ENCODED];
   int n = cs_ptz_client_encode_init (self->client, b, sizeof b);
   if (n > 0 && !link_send (self, b, (size_t) n, lim, fault))
