@@ -338,6 +338,10 @@ START_TEST (test_stuck_peer_write_timeout)
   ck_assert_int_eq (st, CS_ERR_TIMEOUT);
   ck_assert_msg (dt < 1.5, "write timeout took %.3f s", dt);
   ck_assert (written > 0 && written < big);
+  /* What the peer did not take waits unsent: cs_link_pending says so. */
+  size_t pending = 0;
+  ck_assert_int_eq (cs_link_pending (l, &pending), CS_OK);
+  ck_assert_msg (pending > 1024, "pending %zu", pending);
   /* A write blocked on that peer is cut short by an interrupt. */
   pthread_t th;
   pthread_create (&th, NULL, interrupter, l);
@@ -348,6 +352,22 @@ START_TEST (test_stuck_peer_write_timeout)
   ck_assert_int_eq (st, CS_ERR_STATE);
   ck_assert_msg (dt < 1.0, "interrupted write took %.3f s", dt);
   free (buf);
+  cs_link_close (l);
+  /* A peer that reads: nothing waits. */
+  close (accept (lfd, NULL, NULL));      /* the stuck connection */
+  ck_assert_int_eq (cs_link_open (&lc, &l, NULL, 0), CS_OK);
+  int afd = accept (lfd, NULL, NULL);
+  ck_assert_int_ge (afd, 0);
+  uint8_t small[64];
+  memset (small, 0x5A, sizeof small);
+  ck_assert_int_eq (cs_link_write (l, small, sizeof small, 200, NULL), CS_OK);
+  uint8_t in[64];
+  ck_assert_int_eq (recv (afd, in, sizeof in, MSG_WAITALL), (ssize_t) sizeof in);
+  ck_assert_int_eq (in[0], 0x5A);
+  ck_assert_int_eq (cs_link_pending (l, &pending), CS_OK);
+  ck_assert_uint_eq (pending, 0);
+  ck_assert_int_eq (cs_link_pending (NULL, &pending), CS_ERR_ARG);
+  close (afd);
   cs_link_close (l);
   close (lfd);
 }
