@@ -1,10 +1,10 @@
 # libcolorservo: the algorithms, no GStreamer.
 # Each area appends its sources to lib_sources and its public headers (which live in
 # colorservo/) to lib_headers from its own meson.build, so areas grow independently.
-lib_sources = files('common.c', 'lms.c', 'head.c', 'ptcmd.c')
+lib_sources = files('common.c', 'lms.c', 'head.c', 'ptcmd.c', 'rowfile.c')
 lib_headers = files('colorservo/common.h', 'colorservo/target.h',
                     'colorservo/lms.h', 'colorservo/head.h',
-                    'colorservo/ptcmd.h')
+                    'colorservo/ptcmd.h', 'colorservo/rowfile.h')
 lib_deps = [m_dep, thread_dep, opencv_dep, eigen_dep]
 
 subdir('colour')   # RGB -> l1l2l3, colour-constancy baselines, pixel classification

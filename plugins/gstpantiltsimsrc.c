@@ -37,7 +37,10 @@
  *
  * #GstPanTiltSimSrc:ground-truth names a CSV file that receives the same, one row per
  * frame: pts (s, as targetservo's telemetry), true_x, true_y, true_radius (px), x, y, z (world, m), pan, tilt
- * (deg), lighting, then visible, cam_x, cam_y, cam_z, lamp_intensity, time.
+ * (deg), lighting, then visible, cam_x, cam_y, cam_z, lamp_intensity, time. Each row
+ * goes to the file in one write with its frame (a killed pipeline leaves whole rows);
+ * the path must be a regular file unless
+ * #GstPanTiltSimSrc:ground-truth-special-files; a write error is an element error.
  *
  * The head and its server exist from the NULL→READY change on (so the port answers
  * before any sink of the pipeline starts) to READY→NULL; each READY→PAUSED starts a
@@ -62,6 +65,7 @@
 #endif
 
 #include "gstpantiltsimsrc.h"
+#include "colorservo/rowfile.h"
 
 #include <errno.h>
 #include <math.h>
@@ -95,6 +99,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sim_src_debug);
 #define DEFAULT_PROP_ADDRESS 1
 #define DEFAULT_PROP_PORT 0
 #define DEFAULT_PROP_GROUND_TRUTH NULL
+#define DEFAULT_PROP_GROUND_TRUTH_SPECIAL FALSE
 #define DEFAULT_PROP_IS_LIVE TRUE
 
 enum
@@ -125,6 +130,7 @@ enum
   PROP_PORT,
   PROP_BOUND_PORT,
   PROP_GROUND_TRUTH,
+  PROP_GROUND_TRUTH_SPECIAL,
   PROP_IS_LIVE,
 };
 
@@ -276,17 +282,26 @@ rebuild_scene (GstPanTiltSimSrc * self)
   return TRUE;
 }
 
+/* One row per frame in one write (a kill leaves whole rows); a write error is an
+ * element error naming the file, and no row is written after it. */
 static void
 write_gt_row (GstPanTiltSimSrc * self, GstClockTime pts, const cs_scene_truth * gt)
 {
   if (!self->gt_file)
     return;
-  fprintf (self->gt_file,
+  cs_rowfile_printf (self->gt_file,
       "%.6f,%.4f,%.4f,%.4f,%.5f,%.5f,%.5f,%.4f,%.4f,%s,%d,%.5f,%.5f,"
       "%.5f,%.4f,%.6f\n", GST_CLOCK_TIME_IS_VALID (pts) ? (gdouble) pts / GST_SECOND : -1.0,
       gt->u, gt->v, gt->radius, gt->world[0],
       gt->world[1], gt->world[2], gt->pan, gt->tilt, gt->light.name, gt->visible ? 1 : 0,
       gt->cam[0], gt->cam[1], gt->cam[2], gt->light.lamp_intensity, gt->time);
+  if (cs_rowfile_commit (self->gt_file) == CS_OK)
+    return;
+  GST_ELEMENT_ERROR (self, RESOURCE, WRITE,
+      ("Could not write ground-truth file \"%s\".", self->gt_open_path),
+      ("%s", cs_rowfile_error (self->gt_file)));
+  cs_rowfile_close (self->gt_file);
+  self->gt_file = NULL;
 }
 
 static void
@@ -536,13 +551,24 @@ gst_pan_tilt_sim_src_start (GstBaseSrc * bsrc)
 
   GST_OBJECT_LOCK (self);
   path = g_strdup (self->gt_path);
+  gboolean special = self->gt_special;
   GST_OBJECT_UNLOCK (self);
+  char err[512] = "";
   if (path && *path) {
-    self->gt_file = fopen (path, "w");
-    if (!self->gt_file)
+    cs_rowfile_config rc = {.path = path,.allow_special = special };
+    if (cs_rowfile_open (&rc, &self->gt_file, err, sizeof err) != CS_OK)
       goto no_gt_file;
-    fputs ("pts,true_x,true_y,true_radius,x,y,z,pan,tilt,lighting,visible,cam_x,cam_y,"
-        "cam_z,lamp_intensity,time\n", self->gt_file);
+    cs_rowfile_printf (self->gt_file, "%s", "pts,true_x,true_y,true_radius,x,y,z,pan,"
+        "tilt,lighting,visible,cam_x,cam_y,cam_z,lamp_intensity,time\n");
+    if (cs_rowfile_commit (self->gt_file) != CS_OK) {
+      g_strlcpy (err, cs_rowfile_error (self->gt_file), sizeof err);
+      cs_rowfile_close (self->gt_file);
+      self->gt_file = NULL;
+      goto no_gt_file;
+    }
+    g_free (self->gt_open_path);
+    self->gt_open_path = path;
+    return TRUE;
   }
   g_free (path);
   return TRUE;
@@ -550,7 +576,8 @@ gst_pan_tilt_sim_src_start (GstBaseSrc * bsrc)
 no_gt_file:
   GST_ELEMENT_ERROR (self, RESOURCE, OPEN_WRITE,
       ("Could not open ground-truth file \"%s\" for writing.", path),
-      GST_ERROR_SYSTEM);
+      ("%s%s", err, strstr (err, "refused") ?
+          "; ground-truth-special-files=true allows it" : ""));
   g_free (path);
   gst_pan_tilt_sim_src_stop (bsrc);   /* basesrc does not call stop after a failed start */
   return FALSE;
@@ -563,10 +590,8 @@ gst_pan_tilt_sim_src_stop (GstBaseSrc * bsrc)
 
   cs_scene_destroy (self->scene);
   self->scene = NULL;
-  if (self->gt_file) {
-    fclose (self->gt_file);
-    self->gt_file = NULL;
-  }
+  cs_rowfile_close (self->gt_file);
+  self->gt_file = NULL;
   return TRUE;
 }
 
@@ -831,6 +856,11 @@ gst_pan_tilt_sim_src_class_init (GstPanTiltSimSrcClass * klass)
       g_param_spec_string ("ground-truth", "Ground-truth file",
           "Path of a CSV file receiving one row of ground truth per frame (NULL: none)",
           DEFAULT_PROP_GROUND_TRUTH, rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_GROUND_TRUTH_SPECIAL,
+      g_param_spec_boolean ("ground-truth-special-files", "Ground truth to special files",
+          "Let ground-truth be a device, FIFO or symlink (FALSE: only a regular file, "
+          "never following a symlink)", DEFAULT_PROP_GROUND_TRUTH_SPECIAL,
+          rw | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_IS_LIVE,
       g_param_spec_boolean ("is-live", "Is live",
           "Live: wait on the clock until each frame's capture time; not live: "
@@ -905,6 +935,7 @@ gst_pan_tilt_sim_src_finalize (GObject * object)
   g_free (self->ambient);
   g_free (self->window);
   g_free (self->gt_path);
+  g_free (self->gt_open_path);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
 
@@ -1015,6 +1046,9 @@ gst_pan_tilt_sim_src_set_property (GObject * object, guint prop_id,
       g_free (self->gt_path);
       self->gt_path = g_value_dup_string (value);
       break;
+    case PROP_GROUND_TRUTH_SPECIAL:
+      self->gt_special = g_value_get_boolean (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -1108,6 +1142,9 @@ gst_pan_tilt_sim_src_get_property (GObject * object, guint prop_id, GValue * val
       break;
     case PROP_GROUND_TRUTH:
       g_value_set_string (value, self->gt_path);
+      break;
+    case PROP_GROUND_TRUTH_SPECIAL:
+      g_value_set_boolean (value, self->gt_special);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);

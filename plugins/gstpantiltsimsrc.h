@@ -60,6 +60,7 @@ struct _GstPanTiltSimSrc {
   gint port;
   gint bound_port;
   gchar *gt_path;
+  gboolean gt_special;          /* ground-truth may be a device, FIFO or symlink */
   gboolean scene_dirty;        /* a scene property changed: rebuild before next frame */
 
   /* streaming state */
@@ -69,7 +70,8 @@ struct _GstPanTiltSimSrc {
   cs_head *head;
   cs_ptz_server *server;
   cs_ptz_serve *serve;
-  FILE *gt_file;
+  struct cs_rowfile *gt_file;  /* one write per row (colorservo/rowfile.h) */
+  gchar *gt_open_path;
   guint64 n_frames;
   GstClockTime start_offset;   /* running time of frame 0 (live), 0 otherwise */
   gboolean have_start;

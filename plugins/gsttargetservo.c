@@ -123,6 +123,10 @@
  * 0 while undefined), pan_model_delay, tilt_model_delay (d_m, frames: the dead time
  * of the identified model, colorservo/servo.h "Delay-aware phase 2"; 1 = the paper's
  * one-frame model; 0 in static mode). Readers go by column name: new columns are appended.
+ * Each row goes to the file in one write as its frame is done, so a killed pipeline
+ * leaves whole rows only. The path must be a regular file (a symlink, device or FIFO
+ * is refused unless #GstTargetServo:telemetry-special-files); a write error (disk
+ * full) is an element error naming the file, and no row is written after it.
  *
  * ## Example launch line
  * |[
@@ -152,6 +156,7 @@
 #include "colorservo/camera.h"
 #include "colorservo/locate.h"
 #include "colorservo/ptcmd.h"
+#include "colorservo/rowfile.h"
 #include "colorservo/servo.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_target_servo_debug);
@@ -181,6 +186,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_target_servo_debug);
 #define DEFAULT_PROP_MODE GST_TARGET_SERVO_MODE_PAN_TILT
 #define DEFAULT_PROP_COMMAND GST_TARGET_SERVO_COMMAND_VEL
 #define DEFAULT_PROP_TELEMETRY NULL
+#define DEFAULT_PROP_TELEMETRY_SPECIAL FALSE
 #define DEFAULT_PROP_MESSAGE_INTERVAL 1
 #define DEFAULT_PROP_DISTANCE_TAU 0.2
 
@@ -211,6 +217,7 @@ enum
   PROP_MODE,
   PROP_COMMAND,
   PROP_TELEMETRY,
+  PROP_TELEMETRY_SPECIAL,
   PROP_MESSAGE_INTERVAL,
   PROP_DISTANCE_TAU,
 };
@@ -234,6 +241,7 @@ struct _GstTargetServo
   GstTargetServoMode mode;
   GstTargetServoCommand command;
   gchar *telemetry;
+  gboolean telemetry_special;
   guint message_interval;
   gdouble distance_tau;
   gboolean dirty;
@@ -255,7 +263,8 @@ struct _GstTargetServo
   GstTargetServoCommand cur_command;
   guint cur_interval;
   gdouble cur_max_pan_rate, cur_max_tilt_rate;
-  FILE *tele;
+  cs_rowfile *tele;            /* one write per row (colorservo/rowfile.h) */
+  gchar *tele_path;
   guint32 seq;
   guint64 frames;
   GstClockTime last_pts;
@@ -610,13 +619,27 @@ gst_target_servo_ensure_control_events (GstTargetServo * self)
 }
 
 static void
-write_telemetry_header (FILE * f)
+write_telemetry_header (cs_rowfile * f)
 {
-  fputs ("pts,target_x,target_y,radius,alpha,beta,pan,tilt,pan_cmd,tilt_cmd,command,"
+  cs_rowfile_printf (f, "%s", "pts,target_x,target_y,radius,alpha,beta,pan,tilt,pan_cmd,tilt_cmd,command,"
       "phase,azimuth,elevation,distance,x,y,z,lost,pan_phase,tilt_phase,"
       "pan_delay,tilt_delay,pan_delay_conf,tilt_delay_conf,pan_pi_scale,tilt_pi_scale,"
       "pan_fallbacks,tilt_fallbacks,pan_ramp_gain,tilt_ramp_gain,"
-      "pan_model_delay,tilt_model_delay\n", f);
+      "pan_model_delay,tilt_model_delay\n");
+}
+
+/* Commits the pending row; a write error is an element error naming the file, and no
+ * further rows are written. */
+static void
+commit_telemetry (GstTargetServo * self)
+{
+  if (cs_rowfile_commit (self->tele) == CS_OK)
+    return;
+  GST_ELEMENT_ERROR (self, RESOURCE, WRITE,
+      ("Could not write telemetry file \"%s\".", self->tele_path),
+      ("%s", cs_rowfile_error (self->tele)));
+  cs_rowfile_close (self->tele);
+  self->tele = NULL;
 }
 
 /* ---------------------------------------------------------------- vfuncs */
@@ -629,6 +652,7 @@ gst_target_servo_start (GstBaseTransform * trans)
 
   GST_OBJECT_LOCK (self);
   path = g_strdup (self->telemetry);
+  gboolean special = self->telemetry_special;
   self->dirty = TRUE;
   self->have_pose = FALSE;
   self->reports_pending = 0;
@@ -647,18 +671,24 @@ gst_target_servo_start (GstBaseTransform * trans)
   self->configured = FALSE;
   self->control_ready = FALSE;
   gst_segment_init (&self->segment, GST_FORMAT_UNDEFINED);
+  char err[512] = "";
   if (path && *path) {
-    self->tele = fopen (path, "w");
-    if (!self->tele)
+    cs_rowfile_config rc = {.path = path,.allow_special = special };
+    if (cs_rowfile_open (&rc, &self->tele, err, sizeof err) != CS_OK)
       goto open_failed;
+    g_free (self->tele_path);
+    self->tele_path = path;
     write_telemetry_header (self->tele);
+    commit_telemetry (self);
+    return self->tele != NULL;
   }
   g_free (path);
   return TRUE;
 
 open_failed:
   GST_ELEMENT_ERROR (self, RESOURCE, OPEN_WRITE,
-      ("Could not open telemetry file \"%s\" for writing.", path), GST_ERROR_SYSTEM);
+      ("Could not open telemetry file \"%s\" for writing.", path), ("%s%s", err,
+          strstr (err, "refused") ? "; telemetry-special-files=true allows it" : ""));
   g_free (path);
   return FALSE;
 }
@@ -667,10 +697,8 @@ static gboolean
 gst_target_servo_stop (GstBaseTransform * trans)
 {
   GstTargetServo *self = GST_TARGET_SERVO (trans);
-  if (self->tele) {
-    fclose (self->tele);
-    self->tele = NULL;
-  }
+  cs_rowfile_close (self->tele);
+  self->tele = NULL;
   cs_servo_axis_destroy (self->pan);
   cs_servo_axis_destroy (self->tilt);
   cs_locate_destroy (self->loc);
@@ -974,7 +1002,7 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   const gint phase = is_static ? 0 : MIN (pan_phase, tilt_phase);
 
   if (self->tele) {
-    fprintf (self->tele, "%.6f,%.3f,%.3f,%.3f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%s,%d,"
+    cs_rowfile_printf (self->tele, "%.6f,%.3f,%.3f,%.3f,%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%s,%d,"
         "%.5f,%.5f,%.5f,%.5f,%.5f,%.5f,%d,%d,%d",
         GST_CLOCK_TIME_IS_VALID (pts) ? (gdouble) pts / GST_SECOND : -1.0,
         valid ? t.cx : 0.0, valid ? t.cy : 0.0, valid ? t.radius : 0.0, alpha, beta,
@@ -990,12 +1018,11 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
       fbp = cs_servo_axis_get_fallbacks (self->pan, NULL);
       fbt = cs_servo_axis_get_fallbacks (self->tilt, NULL);
     }
-    fprintf (self->tele, ",%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%d,%d,%.4f,%.4f,%d,%d\n",
+    cs_rowfile_printf (self->tele, ",%.3f,%.3f,%.3f,%.3f,%.4f,%.4f,%d,%d,%.4f,%.4f,%d,%d\n",
         lp.delay, lt.delay, lp.confidence, lt.confidence, lp.pi_scale, lt.pi_scale,
         fbp, fbt, isfinite (lp.ramp_gain) ? lp.ramp_gain : 0.0,
         isfinite (lt.ramp_gain) ? lt.ramp_gain : 0.0, lp.model_delay, lt.model_delay);
-    if (self->frames % 30 == 29)        /* readable while running (tail -f, plots) */
-      fflush (self->tele);
+    commit_telemetry (self);    /* one write per frame: a kill leaves whole rows */
   }
 
   if (self->cur_interval > 0 && self->frames % self->cur_interval == 0) {
@@ -1194,6 +1221,11 @@ gst_target_servo_class_init (GstTargetServoClass * klass)
           "Path of a CSV file written with one row per frame (header first); empty = "
           "none. Opened when the element starts", DEFAULT_PROP_TELEMETRY,
           rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_TELEMETRY_SPECIAL,
+      g_param_spec_boolean ("telemetry-special-files", "Telemetry to special files",
+          "Let telemetry be a device, FIFO or symlink (FALSE: only a regular file, "
+          "never following a symlink)", DEFAULT_PROP_TELEMETRY_SPECIAL,
+          rw | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_MESSAGE_INTERVAL,
       g_param_spec_uint ("message-interval", "Message interval",
           "Post a \"targetservo\" element message every N frames (0 = never)",
@@ -1279,8 +1311,8 @@ gst_target_servo_finalize (GObject * object)
   g_free (self->camera_matrix);
   g_free (self->s_poles);
   g_free (self->telemetry);
-  if (self->tele)
-    fclose (self->tele);
+  g_free (self->tele_path);
+  cs_rowfile_close (self->tele);
   cs_servo_axis_destroy (self->pan);
   cs_servo_axis_destroy (self->tilt);
   cs_locate_destroy (self->loc);
@@ -1372,6 +1404,9 @@ gst_target_servo_set_property (GObject * object, guint prop_id,
     case PROP_TELEMETRY:
       g_free (self->telemetry);
       self->telemetry = g_value_dup_string (value);
+      break;
+    case PROP_TELEMETRY_SPECIAL:
+      self->telemetry_special = g_value_get_boolean (value);
       break;
     case PROP_MESSAGE_INTERVAL:
       self->message_interval = g_value_get_uint (value);
@@ -1466,6 +1501,9 @@ gst_target_servo_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_TELEMETRY:
       g_value_set_string (value, self->telemetry);
+      break;
+    case PROP_TELEMETRY_SPECIAL:
+      g_value_set_boolean (value, self->telemetry_special);
       break;
     case PROP_MESSAGE_INTERVAL:
       g_value_set_uint (value, self->message_interval);

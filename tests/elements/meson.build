@@ -1,6 +1,6 @@
 # GstHarness tests, one file per element: tests/elements/<element>.c
 element_test_deps = [gst_dep, gstbase_dep, gstvideo_dep, gstcheck_dep, libcolorservo_dep, m_dep]
-foreach e : plugin_elements + ['generic', 'badinput', 'stress', 'pantiltsink_faults']
+foreach e : plugin_elements + ['generic', 'badinput', 'stress', 'pantiltsink_faults', 'outputs']
   if fs.exists(e + '.c')
     exe = executable('elements_' + e, e + '.c', files('../../plugins/gstcsmeta.c'),
       c_args : ['-DGST_USE_UNSTABLE_API'],
