@@ -12,6 +12,12 @@ fi
 CS_TOOLS=$CS_SRC/tools
 PY=/usr/bin/python3
 
+# The mp4 output of the scripts, followed by location=FILE: fragmented (a fragment
+# every second) and written unbuffered, so a pipeline that is killed (SIGTERM, SIGKILL,
+# a crash) leaves a playable file up to its last fragment. To stop cleanly instead,
+# press Ctrl-C or send SIGINT: gst-launch -e then sends EOS and finishes the file.
+CS_MP4OUT="mp4mux fragment-duration=1000 ! filesink buffer-mode=unbuffered"
+
 # A free TCP port on 127.0.0.1 (the kernel picks it).
 free_port () {
   $PY -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'

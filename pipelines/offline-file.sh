@@ -7,7 +7,8 @@
 # Environment (optional): MODEL (a learned model; default: learned from the simulator
 # for a yellow ball, REFLECTANCE=cc:yellow), DIAMETER (target diameter, m; 0.066 for a
 # tennis ball), HFOV (horizontal field of view of the camera, deg; 60).
-# Writes OUT_DIR (default out/offline): annotated.mp4, telemetry.csv.
+# Writes OUT_DIR (default out/offline): annotated.mp4, telemetry.csv. Both survive a
+# kill (whole CSV rows, fragmented mp4); Ctrl-C stops cleanly.
 set -eu
 . "$(dirname "$0")/env.sh"
 VIDEO=${1:?usage: offline-file.sh VIDEO [OUT_DIR]}
@@ -34,7 +35,7 @@ gst-launch-1.0 -e filesrc location="$VIDEO" ! decodebin ! videoconvert \
   ! colorclassify model="$MODEL" display=overlay message-interval=0 \
   ! targetservo mode=static target-diameter="$DIAMETER" hfov="$HFOV" \
       telemetry="$OUT/telemetry.csv" message-interval=0 \
-  ! videoconvert ! openh264enc ! h264parse ! mp4mux ! filesink location="$OUT/annotated.mp4"
+  ! videoconvert ! openh264enc ! h264parse ! $CS_MP4OUT location="$OUT/annotated.mp4"
 rows=$(($(wc -l < "$OUT/telemetry.csv") - 1))
 found=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "lost") c = i; next }
                  $c == 0 { n++ } END { print n + 0 }' "$OUT/telemetry.csv")

@@ -21,7 +21,8 @@
 # colour likelihoods; default the element's, 2.4 = this simulator at NOISE=1), REPORT_ARGS (extra colorservo-report
 # arguments, e.g. --check with bounds: the end-to-end test uses that).
 # Writes OUT_DIR (default out/sim): annotated.mp4, telemetry.csv, truth.csv,
-# tracking-error.png, commands.png, distance.png, summary.txt, model.csm.
+# tracking-error.png, commands.png, distance.png, summary.txt, model.csm. The CSVs and
+# the (fragmented) mp4 survive a kill; Ctrl-C (SIGINT) stops cleanly.
 set -eu
 . "$(dirname "$0")/env.sh"
 OUT=${1:-$CS_SRC/out/sim}
@@ -76,8 +77,8 @@ gst-launch-1.0 -e pantiltsimsrc is-live="$LIVE" num-buffers="$FRAMES" scenario="
       message-interval=0 ${NOISE_SIGMA:+noise-sigma=$NOISE_SIGMA} \
   ! targetservo name=servo target-diameter=0.2 hfov=$HFOV telemetry="$OUT/telemetry.csv" \
       message-interval=0 \
-  ! videoconvert ! openh264enc bitrate=2000000 ! h264parse ! mp4mux \
-  ! filesink location="$OUT/annotated.mp4" \
+  ! videoconvert ! openh264enc bitrate=2000000 ! h264parse ! $CS_MP4OUT \
+      location="$OUT/annotated.mp4" \
   servo.control ! queue max-size-buffers=2 leaky=downstream \
   ! pantiltsink device="tcp://127.0.0.1:$PORT" protocol="$PROTOCOL" query-rate=30
 

@@ -14,6 +14,9 @@ if gst_dep.found()
   test('e2e/gray-world-baseline', sim_loop, args : ['gray-world'], env : e2e_env,
        suite : 'e2e', timeout : 600, is_parallel : false,
        depends : [gstcolorservo, learn_tool])
+  # A running pipeline killed (SIGTERM, SIGKILL): the CSVs parse, the mp4 decodes.
+  test('e2e/kill-mid-run', find_program('kill-mid-run.sh'), env : e2e_env, suite : 'e2e',
+       timeout : 120, is_parallel : false, depends : [gstcolorservo])
   test('e2e/offline-file', find_program('offline-file.sh'), env : e2e_env, suite : 'e2e',
        timeout : 600, is_parallel : false, depends : [gstcolorservo, learn_tool])
 endif
