@@ -1,6 +1,7 @@
 /* colorservo-ptz — send one command to a pan-tilt head and print its reply.
  *
  *   colorservo-ptz --device DEV --protocol P [--address N] [--baud B] [--timeout MS]
+ *                  [--pan-range LO:HI] [--tilt-range LO:HI]
  *                  goto PAN TILT | rel PAN TILT | move PAN_SPEED TILT_SPEED | stop |
  *                  home | query
  *
@@ -8,6 +9,14 @@
  * in deg/s. "query" prints "pan=<deg> tilt=<deg>"; other commands print what the head
  * answered (VISCA ack/completion, PTU "*"/"!", nothing for Pelco/Maestro, which do not
  * acknowledge). Exit status: 0 done, 1 link/protocol failure, 2 usage.
+ *
+ * A goto or rel the protocol cannot express as given is refused (exit 2) rather than
+ * sent wrapped or clamped: Pelco-D/P pan and tilt −180…180° (the wire wraps at 360°),
+ * VISCA the model's range (colorservo/ptz.h: generic and EVI-D70 pan ±170°, tilt
+ * −30…+90°; EVI-D30 ±100° / ±25°), Maestro the calibrated channel range (−90…+90°),
+ * FLIR PTU pan ±180°, tilt ±90°, and Pelco tilt ±90°; --pan-range/--tilt-range narrow
+ * that to the head's own limits (a head clamps silently). rel moves by at most the
+ * width of the range. Speeds are at most 1000 deg/s.
  */
 #include <errno.h>
 #include <math.h>
@@ -25,21 +34,66 @@ usage (FILE *f)
   fprintf (f,
       "usage: colorservo-ptz --device DEV --protocol P [--address N] [--baud B] "
       "[--timeout MS]\n"
+      "                      [--pan-range LO:HI] [--tilt-range LO:HI]\n"
       "                      goto PAN TILT | rel PAN TILT | move PAN_SPEED TILT_SPEED |\n"
       "                      stop | home | query\n"
       "  DEV: /dev/ttyUSB0, tcp://host:port or udp://host:port\n"
-      "  P:   pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro\n");
+      "  P:   pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro\n"
+      "  --pan-range/--tilt-range: the head's limits, deg; goto/rel outside them (or\n"
+      "  outside what P can express) is refused\n");
 }
 
+/* A number, or -1 (not one, or not finite). */
 static int
 num (const char *s, double *out)
 {
   char *end = NULL;
   double v = strtod (s, &end);
-  if (!s[0] || *end || !isfinite (v) || fabs (v) > 1e6)
+  if (!s[0] || *end || !isfinite (v))
     return -1;
   *out = v;
   return 0;
+}
+
+/* The angles the protocol can express as given (see the comment at the top). */
+static void
+angle_range (const cs_ptz_config *pc, double pan[2], double tilt[2])
+{
+  switch (pc->protocol) {
+    case CS_PTZ_VISCA:
+    case CS_PTZ_VISCA_IP:
+      if (pc->visca_model == CS_VISCA_EVI_D30) {
+        pan[0] = -100, pan[1] = 100, tilt[0] = -25, tilt[1] = 25;
+      } else {
+        pan[0] = -170, pan[1] = 170, tilt[0] = -30, tilt[1] = 90;
+      }
+      break;
+    case CS_PTZ_MAESTRO:
+      pan[0] = fmin (pc->maestro_pan.deg_min, pc->maestro_pan.deg_max);
+      pan[1] = fmax (pc->maestro_pan.deg_min, pc->maestro_pan.deg_max);
+      tilt[0] = fmin (pc->maestro_tilt.deg_min, pc->maestro_tilt.deg_max);
+      tilt[1] = fmax (pc->maestro_tilt.deg_min, pc->maestro_tilt.deg_max);
+      break;
+    case CS_PTZ_FLIR_PTU:
+      pan[0] = -180, pan[1] = 180, tilt[0] = -90, tilt[1] = 90;
+      break;
+    default:                                 /* Pelco-D/P: hundredths 0..35999 */
+      pan[0] = -180, pan[1] = 180, tilt[0] = -90, tilt[1] = 90;
+      break;
+  }
+}
+
+/* 0 when v (an absolute angle, or a relative move when rel) fits [lo, hi]. */
+static int
+check_angle (const char *what, double v, const double r[2], bool rel,
+    const char *proto)
+{
+  double lo = rel ? -(r[1] - r[0]) : r[0], hi = rel ? r[1] - r[0] : r[1];
+  if (v >= lo && v <= hi)
+    return 0;
+  fprintf (stderr, "colorservo-ptz: %s %g is outside %g..%g deg%s (%s and the given "
+      "ranges); refused, nothing sent\n", what, v, lo, hi, rel ? " of move" : "", proto);
+  return -1;
 }
 
 static double
@@ -55,6 +109,7 @@ main (int argc, char **argv)
 {
   const char *device = NULL, *proto_name = NULL;
   long address = 1, baud = 9600, timeout = 1000;
+  double user_pan[2] = { -INFINITY, INFINITY }, user_tilt[2] = { -INFINITY, INFINITY };
   int i = 1;
   for (; i < argc; i++) {
     const char *a = argv[i];
@@ -72,6 +127,20 @@ main (int argc, char **argv)
     char *end = NULL;
     if (!strcmp (a, "--device")) {
       device = v;
+    } else if (!strcmp (a, "--pan-range") || !strcmp (a, "--tilt-range")) {
+      double *r = a[2] == 'p' ? user_pan : user_tilt;
+      const char *colon = strchr (v, ':');
+      char lo[64];
+      if (!colon || (size_t) (colon - v) >= sizeof lo) {
+        fprintf (stderr, "colorservo-ptz: %s wants LO:HI, not '%s'\n", a, v);
+        return 2;
+      }
+      memcpy (lo, v, (size_t) (colon - v));
+      lo[colon - v] = '\0';
+      if (num (lo, &r[0]) < 0 || num (colon + 1, &r[1]) < 0 || r[0] >= r[1]) {
+        fprintf (stderr, "colorservo-ptz: %s wants LO:HI with LO < HI, not '%s'\n", a, v);
+        return 2;
+      }
     } else if (!strcmp (a, "--protocol")) {
       proto_name = v;
     } else if (!strcmp (a, "--address") || !strcmp (a, "--baud") || !strcmp (a, "--timeout")) {
@@ -127,10 +196,17 @@ main (int argc, char **argv)
     usage (stderr);
     return 2;
   }
-  if (nargs != want || (want == 2 && (num (argv[i], &a1) < 0 || num (argv[i + 1], &a2) < 0))) {
-    fprintf (stderr, "colorservo-ptz: '%s' takes %d numeric argument%s\n", verb, want,
-        want == 1 ? "" : "s");
+  if (nargs != want) {
+    fprintf (stderr, "colorservo-ptz: '%s' takes %d numeric argument%s, %d given\n", verb,
+        want, want == 1 ? "" : "s", nargs);
     return 2;
+  }
+  for (int k = 0; k < want; k++) {
+    if (num (argv[i + k], k == 0 ? &a1 : &a2) < 0) {
+      fprintf (stderr, "colorservo-ptz: '%s' is not a finite number (%s %s)\n",
+          argv[i + k], verb, k == 0 ? "pan" : "tilt");
+      return 2;
+    }
   }
   if (req.type == CS_PTZ_REQ_MOVE) {
     req.pan_rate = a1;
@@ -143,6 +219,27 @@ main (int argc, char **argv)
   cs_ptz_config pc;
   cs_ptz_config_default (proto, &pc);
   pc.address = (int) address;
+  if (req.type == CS_PTZ_REQ_GOTO || req.type == CS_PTZ_REQ_REL) {
+    double pr[2], tr[2];
+    angle_range (&pc, pr, tr);
+    pr[0] = fmax (pr[0], user_pan[0]);
+    pr[1] = fmin (pr[1], user_pan[1]);
+    tr[0] = fmax (tr[0], user_tilt[0]);
+    tr[1] = fmin (tr[1], user_tilt[1]);
+    if (pr[0] >= pr[1] || tr[0] >= tr[1]) {
+      fprintf (stderr, "colorservo-ptz: --pan-range/--tilt-range do not overlap what %s "
+          "can express\n", proto_name);
+      return 2;
+    }
+    bool rel = req.type == CS_PTZ_REQ_REL;
+    if (check_angle ("pan", a1, pr, rel, proto_name) < 0 ||
+        check_angle ("tilt", a2, tr, rel, proto_name) < 0)
+      return 2;
+  } else if (req.type == CS_PTZ_REQ_MOVE && (fabs (a1) > 1000 || fabs (a2) > 1000)) {
+    fprintf (stderr, "colorservo-ptz: speed %g deg/s is beyond 1000 deg/s; refused\n",
+        fabs (a1) > 1000 ? a1 : a2);
+    return 2;
+  }
   cs_ptz_client *cli = NULL;
   if (cs_ptz_client_create (&pc, &cli) != CS_OK) {
     fprintf (stderr, "colorservo-ptz: address %ld is not valid for %s\n", address,

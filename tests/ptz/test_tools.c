@@ -140,6 +140,49 @@ START_TEST (test_tools_errors)
 }
 END_TEST
 
+/* Issue 15 item 7: a goto the protocol (or the given head range) cannot express is
+ * refused with exit 2 and nothing is sent: the head stays where it is. */
+START_TEST (test_tools_goto_out_of_range)
+{
+  Proc p;
+  char logpath[] = "/tmp/cs-ptu-sim-log-XXXXXX";
+  int lfd = mkstemp (logpath);
+  ck_assert_int_ge (lfd, 0);
+  close (lfd);
+  sim_start (&p, "pelco-d", "--tcp", logpath);
+  char args[256], out[2048];
+  const char *bad[] = { "goto 400 100", "goto 1e308 0", "goto 0 100",
+    "--tilt-range -60:60 goto 0 80", "--pan-range -10:10 goto 20 0" };
+  for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+    snprintf (args, sizeof args, "--device tcp://127.0.0.1:%d --protocol pelco-d %s",
+        p.port, bad[k]);
+    ck_assert_msg (run_ptz (out, sizeof out, args) == 2, "%s: %s", bad[k], out);
+    ck_assert_msg (strstr (out, "refused") && strstr (out, "outside"), "%s: '%s'", bad[k],
+        out);
+  }
+  snprintf (args, sizeof args, "--device tcp://127.0.0.1:%d --protocol pelco-d goto abc 0",
+      p.port);
+  ck_assert_int_eq (run_ptz (out, sizeof out, args), 2);
+  ck_assert_msg (strstr (out, "'abc' is not a finite number"), "'%s'", out);
+  /* nothing was sent: the head is still at home */
+  usleep (300000);
+  snprintf (args, sizeof args, "--device tcp://127.0.0.1:%d --protocol pelco-d query",
+      p.port);
+  ck_assert_int_eq (run_ptz (out, sizeof out, args), 0);
+  double pan = 99, tilt = 99;
+  ck_assert_msg (sscanf (out, "pan=%lf tilt=%lf", &pan, &tilt) == 2, "'%s'", out);
+  ck_assert_msg (fabs (pan) < 0.01 && fabs (tilt) < 0.01, "head moved to %.2f,%.2f", pan,
+      tilt);
+  /* within range it goes */
+  snprintf (args, sizeof args, "--device tcp://127.0.0.1:%d --protocol pelco-d "
+      "--tilt-range -60:60 goto 170 -59", p.port);
+  ck_assert_msg (run_ptz (out, sizeof out, args) == 0, "%s", out);
+  char summary[256];
+  sim_stop (&p, summary, sizeof summary);
+  unlink (logpath);
+}
+END_TEST
+
 int
 main (void)
 {
@@ -155,6 +198,7 @@ main (void)
   tcase_set_timeout (tc, 60);
   tcase_add_test (tc, test_tools_tcp_udp);
   tcase_add_test (tc, test_tools_errors);
+  tcase_add_test (tc, test_tools_goto_out_of_range);
   suite_add_tcase (s, tc);
   SRunner *sr = srunner_create (s);
   srunner_run_all (sr, CK_NORMAL);
