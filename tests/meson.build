@@ -26,7 +26,7 @@ if fs.exists('common' / 'meson.build')
   subdir('common')
 endif
 
-foreach area : ['core', 'colour', 'model', 'blob', 'control', 'window', 'ptz', 'sim']
+foreach area : ['core', 'colour', 'model', 'blob', 'control', 'window', 'ptz', 'sim', 'tools']
   if fs.exists(area / 'meson.build')
     subdir(area)
   endif

@@ -11,13 +11,19 @@ writes PNG plots (the paper's Fig. 18 and 19 for this run):
 
 With --check the run is also judged against bounds (used by the end-to-end test):
 the exit status is 1 when any bound is exceeded, and each verdict is printed.
-Corrupt input (see read_csv) is a one-line error on stderr and exit status 2.
+Corrupt input (see read_csv) is a one-line error on stderr and exit status 2, and so
+is an --out that is not a folder or a plot path that is a symlink or not a regular
+file (plots replace regular files only, never following a symlink). A UTF-8 byte-order
+mark is accepted. Ground truth whose pts match none (or only some) of the telemetry
+frames is said so instead of leaving the distance line out.
 """
 import argparse
 import csv
 import math
 import os
+import stat
 import sys
+import tempfile
 
 
 # targetservo's telemetry `phase` column: the names (or numbers) of the state-feedback
@@ -48,7 +54,7 @@ def read_csv(path, what, required, numeric):
     rows = []
     line = 0
     try:
-        with open(path, newline="", encoding="utf-8") as f:
+        with open(path, newline="", encoding="utf-8-sig") as f:
             reader = csv.reader(f)
             try:
                 header = [h.strip() for h in next(reader)]
@@ -150,6 +156,8 @@ def run(argv):
     if args.width <= 0 or args.height <= 0 or args.skip < 0 or not math.isfinite(args.skip):
         ap.error("--width and --height must be positive, --skip finite and >= 0")
 
+    if args.out:
+        check_out(args.out)
     tel = read_csv(args.telemetry, "telemetry", TELEMETRY_REQUIRED, TELEMETRY_NUMERIC)
     truth = {}
     if args.truth:
@@ -159,12 +167,14 @@ def run(argv):
     cx0, cy0 = args.width / 2.0, args.height / 2.0
     t, ex, ey, lost, dist, tdist = [], [], [], [], [], []
     pan, tilt, pan_cmd, tilt_cmd, phase = [], [], [], [], []
+    matched = 0
     for r in tel:
         pts = num(r, "pts")
         t.append(pts)
         is_lost = num(r, "lost", 1.0) != 0.0
         lost.append(is_lost)
         g = truth.get(round(pts * 1000))
+        matched += g is not None
         if g is not None and num(g, "visible", 1.0) != 0.0:
             # Centring error is about where the target really is, not where we think.
             ex.append(num(g, "true_x") - cx0)
@@ -205,9 +215,21 @@ def run(argv):
     print(f"frames: {len(t)} ({len(scored)} scored after {args.skip:.1f} s)")
     print(f"RMS centring error: {rms_err:.1f} px")
     print(f"frames lost: {n_lost} (longest run {longest})")
+    if args.truth and matched < len(t):
+        span = sorted(truth)
+        print(f"ground truth matched {matched} of {len(t)} telemetry frames (truth pts "
+              f"{span[0] / 1000:.3f}..{span[-1] / 1000:.3f} s, telemetry "
+              f"{min(t):.3f}..{max(t):.3f} s)")
+        if matched == 0:
+            print(f"colorservo-report: warning: {args.truth} does not overlap "
+                  f"{args.telemetry} (no common pts): no distance or true-centring "
+                  f"score", file=sys.stderr)
     if rel:
         print(f"distance error: median {100 * med_rel:.1f} %, "
               f"RMS {rms([d * 100 for d in rel]):.1f} %")
+    elif args.truth:
+        print("distance error: none (no frame with both a distance estimate and a "
+              "matching visible ground truth)")
     print(f"adaptive phase frames: {adaptive}")
     if lost_after is not None:
         print(f"frames lost after {args.lost_after:.1f} s: {100 * lost_after:.0f} %")
@@ -238,11 +260,50 @@ def run(argv):
     return 0
 
 
+PLOTS = ("tracking-error.png", "commands.png", "distance.png")
+
+
+def check_out(out):
+    """--out must be a folder (created when missing) whose plot paths are absent or
+    regular files: a symlink, FIFO or device there is refused, not written through."""
+    if os.path.lexists(out) and not os.path.isdir(out):
+        raise InputError(f"--out {out}: exists and is not a folder")
+    try:
+        os.makedirs(out, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"--out {out}: {e.strerror or e}") from None
+    for name in PLOTS:
+        p = os.path.join(out, name)
+        try:
+            m = os.lstat(p).st_mode
+        except FileNotFoundError:
+            continue
+        if not stat.S_ISREG(m):
+            kind = "a symbolic link" if stat.S_ISLNK(m) else "not a regular file"
+            raise InputError(f"{p}: {kind}; refused (remove it or choose another --out)")
+
+
+def save(fig, out, name):
+    """Writes the figure to a new file beside its path, then renames it over the path:
+    a regular file is replaced, nothing is ever written through a link."""
+    fd, tmp = tempfile.mkstemp(prefix="." + name, suffix=".png", dir=out)
+    mask = os.umask(0)
+    os.umask(mask)
+    os.fchmod(fd, 0o666 & ~mask)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            fig.savefig(f, dpi=110, format="png")
+        os.replace(tmp, os.path.join(out, name))
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
 def plot(out, t, ex, ey, lost, pan, tilt, pan_cmd, tilt_cmd, dist, tdist, phase):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    os.makedirs(out, exist_ok=True)
+    check_out(out)
     t0 = t[0]
     tt = [x - t0 for x in t]
 
@@ -259,7 +320,7 @@ def plot(out, t, ex, ey, lost, pan, tilt, pan_cmd, tilt_cmd, dist, tdist, phase)
     ax.legend(loc="upper right")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(os.path.join(out, "tracking-error.png"), dpi=110)
+    save(fig, out, "tracking-error.png")
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(9, 3.5))
@@ -273,7 +334,7 @@ def plot(out, t, ex, ey, lost, pan, tilt, pan_cmd, tilt_cmd, dist, tdist, phase)
     ax.legend(loc="upper right", ncol=2)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(os.path.join(out, "commands.png"), dpi=110)
+    save(fig, out, "commands.png")
     plt.close(fig)
 
     fig, ax = plt.subplots(figsize=(9, 3.5))
@@ -286,7 +347,7 @@ def plot(out, t, ex, ey, lost, pan, tilt, pan_cmd, tilt_cmd, dist, tdist, phase)
     ax.legend(loc="upper right")
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(os.path.join(out, "distance.png"), dpi=110)
+    save(fig, out, "distance.png")
     plt.close(fig)
 
 

@@ -1,0 +1,7 @@
+# The Python tools against awkward input.
+python3_tools = find_program('python3', required : false)
+if python3_tools.found()
+  test('tools/report', python3_tools,
+    args : [files('report.py'), meson.project_source_root() / 'tools' / 'colorservo-report.py'],
+    env : test_env, suite : 'tools', timeout : 120)
+endif
