@@ -29,6 +29,12 @@
  * #GstColorClassify:model, posts a "colorservo-learned" element message and switches
  * to classifying with the new model (the learn property then reads back false).
  * The target should fill the region and the light should vary while learning.
+ * What would only fail after learning fails at start: a learn-region that is not
+ * "x,y,w,h" (refused when set; an error at start unless a valid region was set
+ * before it, which is then used with a warning), a model path in a folder that cannot be written or that is something
+ * other than a regular file (a device node or FIFO is never replaced); a region not
+ * inside the frame fails at the first frame, and a stream that ends before
+ * learn-frames frames were learned is an error saying nothing was written.
  *
  * ## Online model update
  *
@@ -139,10 +145,14 @@
 #include "gstcsmeta.h"
 #include "gstcstext.h"
 
+#include <errno.h>
+#include <glib/gstdio.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "colorservo/blob.h"
 #include "colorservo/classify.h"
@@ -217,6 +227,7 @@ struct _GstColorClassify
   gchar *model_path;
   gboolean learn;
   cs_rect learn_region;         /* width 0: not set (centre square) */
+  gchar *learn_region_bad;      /* the last learn-region that did not parse, or NULL */
   gint learn_frames;
   gboolean update;
   guint update_interval;
@@ -817,9 +828,74 @@ render_display (GstColorClassify * self, GstVideoFrame * frame,
   }
 }
 
+/* learn=true: everything that would only fail after learning fails now — a
+ * learn-region that did not parse, a model path that cannot be written (no such
+ * folder, not writable, or something other than a regular file there: a device node
+ * or FIFO is never replaced). */
+static gboolean
+learn_settings_ok (GstColorClassify * self, const gchar * path)
+{
+  gchar *bad;
+  cs_rect kept;
+  GST_OBJECT_LOCK (self);
+  bad = g_strdup (self->learn_region_bad);
+  kept = self->learn_region;
+  GST_OBJECT_UNLOCK (self);
+  if (bad && kept.width <= 0) {
+    GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Invalid learn-region \"%s\"", bad),
+        ("expected \"x,y,w,h\" in full-frame pixels with x, y >= 0 and w, h > 0"));
+    g_free (bad);
+    return FALSE;
+  }
+  if (bad)
+    GST_ELEMENT_WARNING (self, RESOURCE, SETTINGS, ("Invalid learn-region \"%s\" "
+            "refused", bad), ("learning from the region set before it, %d,%d,%d,%d",
+            kept.x, kept.y, kept.width, kept.height));
+  g_free (bad);
+  GStatBuf st;
+  if (g_lstat (path, &st) == 0 && !S_ISREG (st.st_mode)) {
+    GST_ELEMENT_ERROR (self, RESOURCE, OPEN_WRITE,
+        ("Could not write the model file \"%s\"", path),
+        ("it exists and is not a regular file (%s): refused before learning",
+            S_ISLNK (st.st_mode) ? "a symbolic link" : S_ISFIFO (st.st_mode) ? "a FIFO" :
+            S_ISDIR (st.st_mode) ? "a folder" : "a device or socket"));
+    return FALSE;
+  }
+  gchar *dir = g_path_get_dirname (path);
+  gboolean ok = g_access (dir, W_OK | X_OK) == 0 &&
+      (g_access (path, F_OK) != 0 || g_access (path, W_OK) == 0);
+  int e = errno;
+  if (!ok)
+    GST_ELEMENT_ERROR (self, RESOURCE, OPEN_WRITE,
+        ("Could not write the model file \"%s\"", path),
+        ("%s: %s (checked before learning)", dir, g_strerror (e)));
+  g_free (dir);
+  return ok;
+}
+
 /* ---- vfuncs ------------------------------------------------------------------- */
 
 static gboolean gst_color_classify_stop (GstBaseTransform * trans);
+
+/* EOS while still learning: nothing was written, and the user is told. */
+static gboolean
+gst_color_classify_sink_event (GstBaseTransform * trans, GstEvent * event)
+{
+  GstColorClassify *self = GST_COLOR_CLASSIFY (trans);
+  if (GST_EVENT_TYPE (event) == GST_EVENT_EOS && self->learning) {
+    gchar *path;
+    GST_OBJECT_LOCK (self);
+    path = g_strdup (self->model_path);
+    GST_OBJECT_UNLOCK (self);
+    GST_ELEMENT_ERROR (self, STREAM, FAILED,
+        ("The stream ended while learning: no model written to \"%s\"", path),
+        ("%d of learn-frames=%d frames learned (%d rejected: too few coloured pixels "
+            "in learn-region)", self->learned, self->learn_frames_target,
+            self->learn_rejected));
+    g_free (path);
+  }
+  return GST_BASE_TRANSFORM_CLASS (parent_class)->sink_event (trans, event);
+}
 
 static gboolean
 gst_color_classify_start (GstBaseTransform * trans)
@@ -855,6 +931,8 @@ gst_color_classify_start (GstBaseTransform * trans)
     goto no_path;
 
   if (learn) {
+    if (!learn_settings_ok (self, path))
+      goto failed;
     cs_learn_config lcfg;
     cs_learn_config_default (&lcfg);
     lcfg.min_frames = learn_frames;
@@ -867,6 +945,14 @@ gst_color_classify_start (GstBaseTransform * trans)
     self->learning = TRUE;
   } else {
     char *err = NULL;
+    GStatBuf mst;
+    if (g_stat (path, &mst) == 0 && !S_ISREG (mst.st_mode)) {
+      /* a FIFO would block the start, a device is not a model */
+      GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
+          ("Could not load the colour model \"%s\"", path),
+          ("not a regular file (a FIFO, device or folder)"));
+      goto failed;
+    }
     cs_status st = cs_model_load (path, self->model, &err);
     if (st != CS_OK) {
       GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
@@ -1076,6 +1162,12 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
       learn_region.x = (full_w - side) / 2;
       learn_region.y = (full_h - side) / 2;
       learn_region.width = learn_region.height = side;
+    } else if ((gint64) learn_region.x + learn_region.width > full_w ||
+        (gint64) learn_region.y + learn_region.height > full_h) {
+      GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("learn-region %d,%d,%d,%d is not "
+              "inside the %dx%d frame", learn_region.x, learn_region.y,
+              learn_region.width, learn_region.height, full_w, full_h), (NULL));
+      return GST_FLOW_ERROR;
     }
     cs_rect lr = { learn_region.x - off_x, learn_region.y - off_y,
       learn_region.width, learn_region.height
@@ -1546,6 +1638,7 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
 
   trans_class->start = GST_DEBUG_FUNCPTR (gst_color_classify_start);
   trans_class->stop = GST_DEBUG_FUNCPTR (gst_color_classify_stop);
+  trans_class->sink_event = GST_DEBUG_FUNCPTR (gst_color_classify_sink_event);
   trans_class->src_event = GST_DEBUG_FUNCPTR (gst_color_classify_src_event);
   trans_class->propose_allocation =
       GST_DEBUG_FUNCPTR (gst_color_classify_propose_allocation);
@@ -1588,6 +1681,7 @@ static void
 gst_color_classify_finalize (GObject * object)
 {
   GstColorClassify *self = GST_COLOR_CLASSIFY (object);
+  g_free (self->learn_region_bad);
   g_free (self->model_path);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
@@ -1610,13 +1704,15 @@ gst_color_classify_set_property (GObject * object, guint prop_id,
     case PROP_LEARN_REGION:{
       const gchar *s = g_value_get_string (value);
       cs_rect r;
+      g_clear_pointer (&self->learn_region_bad, g_free);
       if (!s || !*s) {
         self->learn_region.width = self->learn_region.height = 0;
       } else if (parse_region (s, &r)) {
         self->learn_region = r;
       } else {
-        GST_WARNING_OBJECT (self, "learn-region \"%s\" is not \"x,y,w,h\" with "
-            "x,y >= 0 and w,h > 0; keeping the previous region", s);
+        /* refused, the previous region kept; said when learning starts (an error
+         * when there is no previous region: never a silent default square) */
+        self->learn_region_bad = g_strdup (s);
       }
       break;
     }

@@ -4,7 +4,12 @@
  *    file, and the file keeps whole rows only;
  *  - item 3: kill -9 mid-run, then both CSV files parse (header, whole rows);
  *  - item 6: a symlink, a device or a FIFO as the path is refused (the symlink's target
- *    untouched, the FIFO never hangs the start) unless *-special-files=true. */
+ *    untouched, the FIFO never hangs the start) unless *-special-files=true; the same
+ *    for colorclassify's model= (learning never replaces a device node, reading a FIFO
+ *    never hangs);
+ *  - item 5: colorclassify learn=true never fails in silence: a stream that ends
+ *    before learn-frames, an invalid or out-of-frame learn-region, a model path that
+ *    cannot be written are errors (the last two before any frame is learned). */
 #define _GNU_SOURCE
 #include <gst/check/gstcheck.h>
 #include <glib/gstdio.h>
@@ -157,6 +162,8 @@ GST_START_TEST (test_kill9_mid_run)
   gchar *desc = g_strdup_printf (SRC "ground-truth=%s ! targetservo telemetry=%s ! "
       "fakesink sync=false", gt, tele);
   for (int round = 0; round < 3; round++) {
+    g_unlink (tele);
+    g_unlink (gt);
     pid_t pid = fork ();
     fail_unless (pid >= 0);
     if (pid == 0) {
@@ -245,6 +252,120 @@ GST_START_TEST (test_outputs_refuse_special)
 
 GST_END_TEST;
 
+#define LEARN_SRC "pantiltsimsrc is-live=false protocol=none width=160 height=120 " \
+    "scenario=static lighting=temperature-sweep event-time=0 seed=7 "
+
+GST_START_TEST (test_learn_fails_loudly)
+{
+  gchar *d = tmp_dir ();
+  gchar *model = g_build_filename (d, "m.csm", NULL);
+  gchar *dbg = NULL;
+  /* the stream ends after 10 frames of the 50 asked for */
+  gchar *desc = g_strdup_printf (LEARN_SRC "num-buffers=10 ! colorclassify learn=true "
+      "learn-frames=50 model=%s ! fakesink", model);
+  GError *e = run (desc, &dbg);
+  fail_unless (e != NULL, "a stream shorter than learn-frames was silent");
+  fail_unless (strstr (e->message, "no model written") && strstr (e->message, model),
+      "%s", e->message);
+  fail_unless (dbg && strstr (dbg, "of learn-frames=50"), "%s", dbg);
+  fail_if (g_file_test (model, G_FILE_TEST_EXISTS));
+  g_clear_error (&e);
+  g_free (dbg);
+  g_free (desc);
+  /* an invalid learn-region: refused at start, not replaced by the default square */
+  desc = g_strdup_printf (LEARN_SRC "num-buffers=60 ! colorclassify learn=true "
+      "learn-frames=20 learn-region=10,10,0,5 model=%s ! fakesink", model);
+  gint64 t0 = g_get_monotonic_time ();
+  e = run (desc, &dbg);
+  fail_unless (e != NULL && strstr (e->message, "Invalid learn-region"), "%s",
+      e ? e->message : "accepted");
+  fail_unless (g_get_monotonic_time () - t0 < 3 * G_USEC_PER_SEC);
+  g_clear_error (&e);
+  g_free (dbg);
+  g_free (desc);
+  /* a region outside the frame: at the first frame */
+  desc = g_strdup_printf (LEARN_SRC "num-buffers=60 ! colorclassify learn=true "
+      "learn-frames=20 learn-region=150,100,40,40 model=%s ! fakesink", model);
+  e = run (desc, &dbg);
+  fail_unless (e != NULL && strstr (e->message, "not inside the 160x120 frame"), "%s",
+      e ? e->message : "accepted");
+  g_clear_error (&e);
+  g_free (dbg);
+  g_free (desc);
+  /* a model path that cannot be written: before learning */
+  desc = g_strdup_printf (LEARN_SRC "num-buffers=60 ! colorclassify learn=true "
+      "learn-frames=20 model=%s/no-such-dir/m.csm ! fakesink", d);
+  e = run (desc, &dbg);
+  fail_unless (e != NULL && strstr (e->message, "Could not write the model file"), "%s",
+      e ? e->message : "accepted");
+  fail_unless (dbg && strstr (dbg, "before learning"), "%s", dbg);
+  g_clear_error (&e);
+  g_free (dbg);
+  g_free (desc);
+  /* and a good run still learns and writes the model */
+  desc = g_strdup_printf (LEARN_SRC "num-buffers=30 ! colorclassify learn=true "
+      "learn-frames=20 learn-region=74,54,12,12 model=%s ! fakesink", model);
+  e = run (desc, &dbg);
+  fail_unless (e == NULL, "%s: %s", e ? e->message : "", dbg ? dbg : "");
+  fail_unless (g_file_test (model, G_FILE_TEST_IS_REGULAR));
+  g_free (desc);
+  g_unlink (model);
+  g_free (model);
+  rm_dir (d);
+  g_free (d);
+}
+
+GST_END_TEST;
+
+GST_START_TEST (test_model_path_special)
+{
+  gchar *d = tmp_dir ();
+  gchar *fifo = g_build_filename (d, "fifo.csm", NULL);
+  gchar *link = g_build_filename (d, "link.csm", NULL);
+  gchar *target = g_build_filename (d, "precious.txt", NULL);
+  fail_unless (mkfifo (fifo, 0600) == 0);
+  fail_unless (g_file_set_contents (target, "keep me\n", -1, NULL));
+  fail_unless (symlink (target, link) == 0);
+  const gchar *paths[] = { fifo, link, "/dev/null" };
+  for (guint i = 0; i < G_N_ELEMENTS (paths); i++) {
+    gchar *desc = g_strdup_printf (LEARN_SRC "num-buffers=30 ! colorclassify learn=true "
+        "learn-frames=20 model=%s ! fakesink", paths[i]);
+    gchar *dbg = NULL;
+    GError *e = run (desc, &dbg);
+    fail_unless (e != NULL && strstr (dbg, "not a regular file"), "%s: %s", paths[i],
+        dbg ? dbg : "accepted");
+    g_clear_error (&e);
+    g_free (dbg);
+    g_free (desc);
+  }
+  struct stat st;
+  fail_unless (lstat ("/dev/null", &st) == 0 && S_ISCHR (st.st_mode));
+  gchar *text = NULL;
+  fail_unless (g_file_get_contents (target, &text, NULL, NULL));
+  fail_unless_equals_string (text, "keep me\n");
+  g_free (text);
+  /* reading: a FIFO as model= does not hang the start */
+  gchar *desc = g_strdup_printf (LEARN_SRC "num-buffers=3 ! colorclassify model=%s ! "
+      "fakesink", fifo);
+  gchar *dbg = NULL;
+  gint64 t0 = g_get_monotonic_time ();
+  GError *e = run (desc, &dbg);
+  fail_unless (e != NULL && g_get_monotonic_time () - t0 < 5 * G_USEC_PER_SEC);
+  fail_unless (strstr (dbg, "not a regular file"), "%s", dbg);
+  g_clear_error (&e);
+  g_free (dbg);
+  g_free (desc);
+  g_unlink (fifo);
+  g_unlink (link);
+  g_free (fifo);
+  g_free (link);
+  g_free (target);
+  rm_dir (d);
+  g_free (d);
+}
+
+GST_END_TEST;
+
 static Suite *
 outputs_suite (void)
 {
@@ -255,6 +376,8 @@ outputs_suite (void)
   tcase_add_test (tc, test_write_error_full_disk);
   tcase_add_test (tc, test_kill9_mid_run);
   tcase_add_test (tc, test_outputs_refuse_special);
+  tcase_add_test (tc, test_learn_fails_loudly);
+  tcase_add_test (tc, test_model_path_special);
   suite_add_tcase (s, tc);
   return s;
 }
