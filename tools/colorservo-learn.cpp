@@ -15,7 +15,9 @@
 
 #include <algorithm>
 #include <memory>
+#include <cctype>
 #include <cerrno>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -221,10 +223,22 @@ struct source {
   bool video = false;
   std::string current;
 
+  long video_read = 0;
+
   bool read (cv::Mat &frame, std::string *err) {
     if (video) {
       current.clear ();
-      return cap.read (frame) && !frame.empty ();
+      if (cap.read (frame) && !frame.empty ()) {
+        video_read++;
+        return true;
+      }
+      /* The end, or a decoding failure before it: a video that says how many frames
+       * it has and stops well short of that is corrupt, not finished. */
+      double n = cap.get (cv::CAP_PROP_FRAME_COUNT);
+      if (std::isfinite (n) && n > 0 && video_read + 1 < (long) n)
+        *err = "cannot decode frame " + std::to_string (video_read + 1) + " of " +
+            std::to_string ((long) n) + " (corrupt or truncated video)";
+      return false;
     }
     while (next_file < files.size ()) {
       current = files[next_file++];
@@ -238,10 +252,63 @@ struct source {
   }
 };
 
+/* A printf-style numbered sequence ("shots/%05d.png"): exactly one %d conversion
+ * (optionally 0-padded with a width), and an image extension. */
+bool
+is_sequence (const std::string &input)
+{
+  size_t pc = input.find ('%');
+  if (pc == std::string::npos || !has_image_ext (input))
+    return false;
+  size_t i = pc + 1;
+  while (i < input.size () && isdigit ((unsigned char) input[i]))
+    i++;
+  return i < input.size () && input[i] == 'd' && i - pc <= 4 &&
+      input.find ('%', i) == std::string::npos;
+}
+
+/* The files of a sequence: from the first index in 0..999 that exists, on while they
+ * exist (as OpenCV reads them), each then read and checked like any image. */
+std::string
+sequence_name (const std::string &input, long k)
+{
+  size_t pc = input.find ('%'), d = input.find ('d', pc);
+  std::string spec = input.substr (pc + 1, d - pc - 1);
+  size_t width = spec.empty () ? 0 : (size_t) atoi (spec.c_str ());
+  char pad = !spec.empty () && spec[0] == '0' ? '0' : ' ';
+  std::string num = std::to_string (k);
+  if (num.size () < width)
+    num.insert (0, width - num.size (), pad);
+  return input.substr (0, pc) + num + input.substr (d + 1);
+}
+
+void
+expand_sequence (const std::string &input, std::vector<std::string> &files)
+{
+  long first = -1;
+  for (long k = 0; k < 1000 && first < 0; k++)
+    if (exists (sequence_name (input, k)))
+      first = k;
+  for (long k = first; first >= 0 && k < INT_MAX; k++) {
+    std::string f = sequence_name (input, k);
+    if (!exists (f))
+      break;
+    files.push_back (f);
+  }
+}
+
 bool
 open_source (const std::string &input, source &src, std::string *err)
 {
   std::vector<cv::String> found;
+  if (is_sequence (input)) {
+    expand_sequence (input, src.files);
+    if (src.files.empty ()) {
+      *err = "no file of the sequence " + input + " exists";
+      return false;
+    }
+    return true;
+  }
   if (is_dir (input)) {
     cv::glob (input, found, false);
     for (const cv::String &f : found)
@@ -371,6 +438,13 @@ main (int argc, char **argv)
       cfg.seed = (unsigned) s;
     } else if (a == "--name") {
       name = need ("text");
+      for (unsigned char c : name) {
+        if (c < 0x20 || c == 0x7f) {
+          fprintf (stderr, "%s: --name holds a control character (0x%02X: a tab, newline "
+              "...), which the model file cannot store\n", prog, c);
+          return 2;
+        }
+      }
       if (name.size () >= sizeof ((cs_model *) 0)->name) {
         fprintf (stderr, "%s: --name is longer than %zu characters\n", prog,
             sizeof ((cs_model *) 0)->name - 1);
