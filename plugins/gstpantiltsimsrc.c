@@ -282,6 +282,18 @@ rebuild_scene (GstPanTiltSimSrc * self)
   return TRUE;
 }
 
+/* The server refused a second controller: a warning (from the serving thread). */
+static void
+serve_log (cs_log_level level, const char *msg, void *user_data)
+{
+  GstPanTiltSimSrc *self = user_data;
+  if (level <= CS_LOG_WARNING)
+    GST_ELEMENT_WARNING (self, RESOURCE, BUSY, ("Simulated head: %s", msg),
+        ("one controller at a time (colorservo/ptzserver.h)"));
+  else
+    GST_INFO_OBJECT (self, "%s", msg);
+}
+
 /* One row per frame in one write (a kill leaves whole rows); a write error is an
  * element error naming the file, and no row is written after it. */
 static void
@@ -457,6 +469,7 @@ gst_pan_tilt_sim_src_open (GstPanTiltSimSrc * self)
   st = cs_ptz_serve_create (&scfg, self->server, &self->serve);
   if (st != CS_OK)
     goto no_bind;
+  cs_ptz_serve_set_log (self->serve, serve_log, self);
   st = cs_ptz_serve_start (self->serve);
   if (st != CS_OK)
     goto no_bind;

@@ -9,6 +9,9 @@
  * pose once a second, and exits cleanly on SIGINT/SIGTERM or after --duration seconds.
  * PORT 0 picks a free port; the port in use is printed on the first line of stdout:
  *   listening tcp 127.0.0.1:PORT protocol P
+ * One controller at a time: a second one while the first is active is refused and
+ * logged as WARN (colorservo/ptzserver.h). FILE must be a regular file: a symlink,
+ * device or FIFO is refused (exit 2; omit --log for stderr); each line is one write.
  */
 #include <errno.h>
 #include <signal.h>
@@ -18,6 +21,7 @@
 #include <time.h>
 
 #include "colorservo/ptzserver.h"
+#include "colorservo/rowfile.h"
 
 static volatile sig_atomic_t stop_requested = 0;
 
@@ -29,8 +33,9 @@ on_signal (int sig)
 }
 
 typedef struct {
-  FILE *f;
+  cs_rowfile *rf;          /* --log FILE, one write per line; NULL: stderr */
   cs_head *head;
+  bool failed;
 } log_ctx;
 
 static void
@@ -38,8 +43,16 @@ log_line (cs_log_level level, const char *msg, void *ud)
 {
   log_ctx *c = ud;
   cs_head_pose p = cs_head_get_pose (c->head);
-  fprintf (c->f, "%10.3f %s %s\n", p.time, level == CS_LOG_WARNING ? "WARN" : "recv", msg);
-  fflush (c->f);
+  const char *tag = level == CS_LOG_WARNING ? "WARN" : "recv";
+  if (!c->rf) {
+    fprintf (stderr, "%10.3f %s %s\n", p.time, tag, msg);
+    return;
+  }
+  cs_rowfile_printf (c->rf, "%10.3f %s %s\n", p.time, tag, msg);
+  if (!c->failed && cs_rowfile_commit (c->rf) != CS_OK) {
+    fprintf (stderr, "colorservo-ptu-sim: %s (logging stopped)\n", cs_rowfile_error (c->rf));
+    c->failed = true;
+  }
 }
 
 static void
@@ -136,7 +149,7 @@ main (int argc, char **argv)
   pc.address = (int) address;
   cs_ptz_server *srv = NULL;
   cs_ptz_serve *sv = NULL;
-  FILE *logf = stderr;
+  cs_rowfile *logf = NULL;
   int rc = 1;
   cs_status st;
 
@@ -150,13 +163,18 @@ main (int argc, char **argv)
     rc = 2;
     goto out;
   }
-  if (log_path && !(logf = fopen (log_path, "w"))) {
-    fprintf (stderr, "colorservo-ptu-sim: cannot open log %s: %s\n", log_path,
-        strerror (errno));
-    logf = stderr;
-    goto out;
+  if (log_path) {
+    /* a regular file only: never through a symlink, never a device or FIFO (omit
+     * --log for stderr) */
+    char err[512];
+    cs_rowfile_config rc_cfg = { .path = log_path, .allow_special = false };
+    if (cs_rowfile_open (&rc_cfg, &logf, err, sizeof err) != CS_OK) {
+      fprintf (stderr, "colorservo-ptu-sim: cannot open log: %s\n", err);
+      rc = 2;
+      goto out;
+    }
   }
-  log_ctx lc = { logf, head };
+  log_ctx lc = { logf, head, false };
   cs_ptz_server_set_log (srv, log_line, &lc);
   cs_ptz_serve_config sc = { .transport = (cs_ptz_serve_transport) transport,
     .port = (int) port, .step_head = true };
@@ -165,6 +183,7 @@ main (int argc, char **argv)
         strerror (errno));
     goto out;
   }
+  cs_ptz_serve_set_log (sv, log_line, &lc);
   printf ("listening %s 127.0.0.1:%d protocol %s\n", transport == CS_PTZ_SERVE_TCP ? "tcp" :
       "udp", cs_ptz_serve_port (sv), proto_name);
   fflush (stdout);
@@ -205,7 +224,6 @@ out:
   cs_ptz_serve_destroy (sv);
   cs_ptz_server_destroy (srv);
   cs_head_destroy (head);
-  if (logf && logf != stderr)
-    fclose (logf);
+  cs_rowfile_close (logf);
   return rc;
 }

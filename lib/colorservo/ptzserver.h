@@ -84,9 +84,18 @@ const cs_ptz_config *cs_ptz_server_config (const cs_ptz_server *s);
 
 /* ---- loopback serving helper ------------------------------------------------------ */
 
+/* One controller at a time. While the current one is active — it has sent at least
+ * twice (a stream of commands or queries, not a one-shot tool), the last time within
+ * CS_PTZ_SERVE_TAKEOVER_S seconds — a second one is refused: a new TCP connection is
+ * closed at once, a datagram from another sender is dropped unanswered; each refusal
+ * is counted and said through the log callback (once per refused sender for UDP). A
+ * controller that has gone quiet that long (or closed, or sent only once) is replaced
+ * by the new one, so a controller that reconnects after a fault takes over. */
+#define CS_PTZ_SERVE_TAKEOVER_S 2.0
+
 typedef enum {
-  CS_PTZ_SERVE_TCP = 0,  /* one client at a time; a new connection replaces the old */
-  CS_PTZ_SERVE_UDP,      /* replies go to the sender of the datagram being answered */
+  CS_PTZ_SERVE_TCP = 0,  /* one client at a time (see above) */
+  CS_PTZ_SERVE_UDP,      /* replies go to the current controller */
 } cs_ptz_serve_transport;
 
 typedef struct {
@@ -121,6 +130,11 @@ void cs_ptz_serve_unlock (cs_ptz_serve *sv);
 void cs_ptz_serve_drop_client (cs_ptz_serve *sv);
 /* Number of TCP connections accepted so far (UDP: distinct sender changes). */
 unsigned cs_ptz_serve_n_connections (const cs_ptz_serve *sv);
+/* Second controllers refused so far (TCP connections closed, UDP datagrams dropped). */
+unsigned cs_ptz_serve_n_refused (const cs_ptz_serve *sv);
+/* Where refusals are said (CS_LOG_WARNING, from the serving thread); NULL: nowhere.
+ * Set before cs_ptz_serve_start. */
+void cs_ptz_serve_set_log (cs_ptz_serve *sv, cs_log_fn fn, void *user_data);
 
 #ifdef __cplusplus
 }

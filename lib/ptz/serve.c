@@ -10,6 +10,7 @@
 #include <poll.h>
 #include <pthread.h>
 #include <stdatomic.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
@@ -24,7 +25,12 @@ struct cs_ptz_serve {
   int port;
   struct sockaddr_in peer;  /* UDP: last sender */
   bool have_peer;
-  unsigned n_conn;
+  unsigned n_conn, n_refused;
+  double last_rx;           /* monotonic time the current controller last sent */
+  unsigned n_rx;            /* reads / datagrams from the current controller */
+  struct sockaddr_in refused_peer;  /* UDP: the last refused sender (said once) */
+  cs_log_fn log;
+  void *log_ud;
   double last_t;            /* monotonic time of the last head step */
   pthread_mutex_t lock;
   pthread_t thread;
@@ -134,6 +140,44 @@ cs_ptz_serve_n_connections (const cs_ptz_serve *sv)
   return sv ? sv->n_conn : 0;
 }
 
+unsigned
+cs_ptz_serve_n_refused (const cs_ptz_serve *sv)
+{
+  return sv ? sv->n_refused : 0;
+}
+
+void
+cs_ptz_serve_set_log (cs_ptz_serve *sv, cs_log_fn fn, void *user_data)
+{
+  if (!sv)
+    return;
+  sv->log = fn;
+  sv->log_ud = user_data;
+}
+
+/* The current controller is still active: a second one must be refused. */
+static bool
+controller_active (const cs_ptz_serve *sv, double now)
+{
+  bool have = sv->cfg.transport == CS_PTZ_SERVE_TCP ? sv->client >= 0 : sv->have_peer;
+  return have && sv->n_rx >= 2 && now - sv->last_rx < CS_PTZ_SERVE_TAKEOVER_S;
+}
+
+static void
+say_refused (cs_ptz_serve *sv, const struct sockaddr_in *from)
+{
+  sv->n_refused++;
+  if (!sv->log)
+    return;
+  char msg[200], a[INET_ADDRSTRLEN] = "?";
+  if (from)
+    inet_ntop (AF_INET, &from->sin_addr, a, sizeof a);
+  snprintf (msg, sizeof msg, "refused a second controller (%s %s:%u): another one is "
+      "connected and active on port %d", sv->cfg.transport == CS_PTZ_SERVE_TCP ? "tcp" :
+      "udp", a, from ? (unsigned) ntohs (from->sin_port) : 0u, sv->port);
+  sv->log (CS_LOG_WARNING, msg, sv->log_ud);
+}
+
 void
 cs_ptz_serve_lock (cs_ptz_serve *sv)
 {
@@ -219,15 +263,25 @@ serve_round (cs_ptz_serve *sv, int timeout_ms)
   if (tcp) {
     if (np == 2 && client == sv->client && (pfd[1].revents & (POLLIN | POLLHUP | POLLERR))) {
       ssize_t n = recv (sv->client, buf, sizeof buf, MSG_DONTWAIT);
-      if (n > 0)
+      if (n > 0) {
+        sv->last_rx = now_s ();
+        sv->n_rx++;
         handle_bytes (sv, buf, (size_t) n, false);
+      }
       else if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR))
         drop_client (sv);
     }
     if (pfd[0].revents & POLLIN) {
-      int c = accept4 (sv->fd, NULL, NULL, SOCK_NONBLOCK | SOCK_CLOEXEC);
-      if (c >= 0) {
-        drop_client (sv);                  /* the newest connection wins */
+      struct sockaddr_in from;
+      socklen_t fl = sizeof from;
+      int c = accept4 (sv->fd, (struct sockaddr *) &from, &fl, SOCK_NONBLOCK | SOCK_CLOEXEC);
+      if (c >= 0 && controller_active (sv, now_s ())) {
+        close (c);
+        say_refused (sv, &from);
+      } else if (c >= 0) {
+        drop_client (sv);                  /* a quiet or closed controller is replaced */
+        sv->last_rx = now_s ();
+        sv->n_rx = 0;
         int one = 1;
         setsockopt (c, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
         sv->client = c;
@@ -239,12 +293,26 @@ serve_round (cs_ptz_serve *sv, int timeout_ms)
     struct sockaddr_in from;
     socklen_t fl = sizeof from;
     ssize_t n = recvfrom (sv->fd, buf, sizeof buf, MSG_DONTWAIT, (struct sockaddr *) &from, &fl);
+    bool other = n > 0 && (!sv->have_peer || from.sin_port != sv->peer.sin_port ||
+        from.sin_addr.s_addr != sv->peer.sin_addr.s_addr);
+    if (other && controller_active (sv, now_s ())) {
+      bool again = from.sin_port == sv->refused_peer.sin_port &&
+          from.sin_addr.s_addr == sv->refused_peer.sin_addr.s_addr;
+      sv->refused_peer = from;
+      if (again)
+        sv->n_refused++;
+      else
+        say_refused (sv, &from);
+      n = 0;
+    }
     if (n > 0) {
-      if (!sv->have_peer || from.sin_port != sv->peer.sin_port ||
-          from.sin_addr.s_addr != sv->peer.sin_addr.s_addr) {
+      if (other) {
         sv->n_conn++;
+        sv->n_rx = 0;
         cs_ptz_server_reset (sv->server);
       }
+      sv->last_rx = now_s ();
+      sv->n_rx++;
       sv->peer = from;
       sv->have_peer = true;
       handle_bytes (sv, buf, (size_t) n, true);

@@ -373,6 +373,115 @@ START_TEST (test_stuck_peer_write_timeout)
 }
 END_TEST
 
+/* Issue 15 item 10: one controller at a time, a second one refused and said. */
+typedef struct {
+  int n;
+  char last[256];
+} log_seen;
+
+static void
+log_catch (cs_log_level level, const char *msg, void *ud)
+{
+  log_seen *l = ud;
+  if (level == CS_LOG_WARNING) {
+    l->n++;
+    snprintf (l->last, sizeof l->last, "%s", msg);
+  }
+}
+
+static cs_link *
+controller (int port, const char *scheme)
+{
+  char dev[64];
+  snprintf (dev, sizeof dev, "%s://127.0.0.1:%d", scheme, port);
+  cs_link_config lc = cfg_for (dev);
+  cs_link *l = NULL;
+  ck_assert_int_eq (cs_link_open (&lc, &l, NULL, 0), CS_OK);
+  return l;
+}
+
+/* A query answered within timeout_s (a refused TCP controller sees its link closed). */
+static bool
+answered (cs_link *l, cs_ptz_client *c, double timeout_s)
+{
+  uint8_t b[CS_PTZ_MAX_ENCODED];
+  uint32_t seq0;
+  cs_ptz_client_feedback (c, NULL, &seq0);
+  cs_ptz_request r = { .type = CS_PTZ_REQ_QUERY };
+  int n = cs_ptz_client_encode (c, &r, b, sizeof b);
+  if (cs_link_write (l, b, (size_t) n, 200, NULL) != CS_OK)
+    return false;
+  double t0 = now_s ();
+  while (now_s () - t0 < timeout_s) {
+    uint8_t in[256];
+    size_t got;
+    cs_status st = cs_link_read (l, in, sizeof in, &got, 50);
+    if (st == CS_OK)
+      cs_ptz_client_feed (c, in, got);
+    else if (st != CS_ERR_TIMEOUT)
+      return false;
+    uint32_t seq;
+    cs_ptz_client_feedback (c, NULL, &seq);
+    if (seq != seq0)
+      return true;
+  }
+  return false;
+}
+
+static void
+second_controller (cs_ptz_serve_transport t, const char *scheme)
+{
+  served s;
+  cs_head_config hc;
+  cs_head_config_default (&hc);
+  ck_assert_int_eq (cs_head_create (&hc, &s.head), CS_OK);
+  cs_ptz_config pc;
+  cs_ptz_config_default (CS_PTZ_PELCO_D, &pc);
+  ck_assert_int_eq (cs_ptz_server_create (&pc, s.head, &s.srv), CS_OK);
+  cs_ptz_serve_config sc = { .transport = t, .port = 0, .step_head = true };
+  ck_assert_int_eq (cs_ptz_serve_create (&sc, s.srv, &s.sv), CS_OK);
+  log_seen seen = { 0 };
+  cs_ptz_serve_set_log (s.sv, log_catch, &seen);
+  ck_assert_int_eq (cs_ptz_serve_start (s.sv), CS_OK);
+  int port = cs_ptz_serve_port (s.sv);
+  cs_ptz_client *ca, *cb;
+  cs_ptz_client_create (&pc, &ca);
+  cs_ptz_client_create (&pc, &cb);
+  /* A streams queries: the controller. */
+  cs_link *a = controller (port, scheme);
+  ck_assert (answered (a, ca, 1.0));
+  ck_assert (answered (a, ca, 1.0));
+  /* B is refused (twice: said once for UDP, counted each time); A keeps working. */
+  cs_link *b = controller (port, scheme);
+  ck_assert_msg (!answered (b, cb, 0.4), "second controller answered");
+  if (t == CS_PTZ_SERVE_UDP)
+    ck_assert (!answered (b, cb, 0.4));
+  ck_assert (answered (a, ca, 1.0));
+  ck_assert_uint_ge (cs_ptz_serve_n_refused (s.sv), 1);
+  ck_assert_int_eq (seen.n, 1);
+  ck_assert_msg (strstr (seen.last, "refused a second controller") &&
+      strstr (seen.last, scheme), "log '%s'", seen.last);
+  /* A goes quiet for the takeover time: B takes over. */
+  usleep ((useconds_t) (CS_PTZ_SERVE_TAKEOVER_S * 1e6 + 200000));
+  if (t == CS_PTZ_SERVE_TCP) {
+    cs_link_close (b);
+    b = controller (port, scheme);
+  }
+  ck_assert_msg (answered (b, cb, 1.0), "no takeover after A went quiet");
+  cs_link_close (a);
+  cs_link_close (b);
+  cs_ptz_client_destroy (ca);
+  cs_ptz_client_destroy (cb);
+  serve_down (&s);
+}
+
+START_TEST (test_second_controller_refused)
+{
+  second_controller (CS_PTZ_SERVE_TCP, "tcp");
+  second_controller (CS_PTZ_SERVE_UDP, "udp");
+}
+END_TEST
+
 START_TEST (test_serve_errors)
 {
   cs_head_config hc;
@@ -419,6 +528,7 @@ link_suite (void)
   tcase_add_test (tc, test_timeouts_interrupt_reconnect);
   tcase_add_test (tc, test_stuck_peer_write_timeout);
   tcase_add_test (tc, test_serve_errors);
+  tcase_add_test (tc, test_second_controller_refused);
   suite_add_tcase (s, tc);
   return s;
 }

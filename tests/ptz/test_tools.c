@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -137,6 +138,33 @@ START_TEST (test_tools_errors)
   snprintf (cmd, sizeof cmd, "%s --protocol visca --tcp 99999 >/dev/null 2>&1", sim_path);
   int st = system (cmd);
   ck_assert_int_eq (WEXITSTATUS (st), 2);
+  /* --log on a symlink or a FIFO: refused (exit 2), the link's target untouched */
+  char target[] = "/tmp/cs-ptu-sim-target-XXXXXX";
+  int tfd = mkstemp (target);
+  ck_assert_int_ge (tfd, 0);
+  ck_assert_int_eq (write (tfd, "keep\n", 5), 5);
+  close (tfd);
+  char link[64], fifo[64];
+  snprintf (link, sizeof link, "%s.lnk", target);
+  snprintf (fifo, sizeof fifo, "%s.fifo", target);
+  ck_assert_int_eq (symlink (target, link), 0);
+  ck_assert_int_eq (mkfifo (fifo, 0600), 0);
+  const char *bad_logs[] = { link, fifo };
+  for (int k = 0; k < 2; k++) {
+    snprintf (cmd, sizeof cmd, "%s --protocol pelco-d --tcp 0 --duration 1 --log %s "
+        ">/dev/null 2>&1", sim_path, bad_logs[k]);
+    st = system (cmd);
+    ck_assert_msg (WEXITSTATUS (st) == 2, "--log %s: exit %d", bad_logs[k],
+        WEXITSTATUS (st));
+  }
+  FILE *tf = fopen (target, "r");
+  char kept[16] = "";
+  ck_assert_ptr_nonnull (fgets (kept, sizeof kept, tf));
+  fclose (tf);
+  ck_assert_str_eq (kept, "keep\n");
+  unlink (link);
+  unlink (fifo);
+  unlink (target);
 }
 END_TEST
 
