@@ -470,6 +470,17 @@ main (int argc, char **argv)
     fprintf (stderr, "%s: need -o MODEL and an INPUT (see --help)\n", prog);
     return 2;
   }
+  {
+    /* the model file replaces a regular file only: never a device node, FIFO or link */
+    struct stat ost;
+    if (lstat (output.c_str (), &ost) == 0 && !S_ISREG (ost.st_mode)) {
+      fprintf (stderr, "%s: -o %s exists and is not a regular file (%s); refused\n", prog,
+          output.c_str (), S_ISLNK (ost.st_mode) ? "a symbolic link" :
+          S_ISFIFO (ost.st_mode) ? "a FIFO" : S_ISDIR (ost.st_mode) ? "a folder" :
+          "a device or socket");
+      return 2;
+    }
+  }
   if (have_region == !labels.empty ()) {
     fprintf (stderr, "%s: give exactly one of --region and --labels\n", prog);
     return 2;

@@ -56,6 +56,17 @@ with tempfile.TemporaryDirectory(prefix="cs-learn-input-") as tmp:
     p = run("--name", "a\tb", *args, os.path.join(tmp, "does-not-exist.mp4"))
     check(p.returncode == 2 and "control character" in p.stderr,
           f"--name with a tab: exit {p.returncode}, {p.stderr.strip()!r}")
+    # -o on a FIFO, a symlink, a device: refused, nothing replaced
+    fifo, link = os.path.join(tmp, "fifo.csm"), os.path.join(tmp, "link.csm")
+    os.mkfifo(fifo)
+    os.symlink(os.path.join(tmp, "elsewhere"), link)
+    for out in (fifo, link, "/dev/null"):
+        p = run("--region", "25,17,14,14", "--min-frames", "20", "-o", out,
+                os.path.join(tmp, "frames", "00000.png"))
+        check(p.returncode == 2 and "not a regular file" in p.stderr,
+              f"-o {out}: exit {p.returncode}, {p.stderr.strip()[-120:]!r}")
+    check(os.path.islink(link) and os.path.exists("/dev/null") and
+          not os.path.isfile("/dev/null"), "FIFO, link and /dev/null left alone")
     # a truncated mp4 (made with GStreamer when it can)
     mp4 = os.path.join(tmp, "v.mp4")
     gst = shutil.which("gst-launch-1.0")
