@@ -15,6 +15,7 @@
 #include <glib/gstdio.h>
 
 #include <errno.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
 #include <string.h>
@@ -164,16 +165,21 @@ GST_START_TEST (test_kill9_mid_run)
   for (int round = 0; round < 3; round++) {
     g_unlink (tele);
     g_unlink (gt);
+    /* a real gst-launch-1.0 (as the pipelines/ scripts run it), killed -9 */
+    gchar *cmd = g_strdup_printf ("gst-launch-1.0 -q %s", desc);
+    gchar **argv = NULL;
+    fail_unless (g_shell_parse_argv (cmd, NULL, &argv, NULL));
+    g_free (cmd);
     pid_t pid = fork ();
     fail_unless (pid >= 0);
     if (pid == 0) {
-      GstElement *p = gst_parse_launch (desc, NULL);
-      if (!p)
-        _exit (3);
-      gst_element_set_state (p, GST_STATE_PLAYING);
-      for (;;)
-        g_usleep (G_USEC_PER_SEC);
+      int devnull = open ("/dev/null", O_WRONLY);
+      dup2 (devnull, 1);
+      dup2 (devnull, 2);
+      execvp (argv[0], argv);
+      _exit (127);
     }
+    g_strfreev (argv);
     /* wait for some rows, then kill at a different moment each round */
     gint64 end = g_get_monotonic_time () + 10 * G_USEC_PER_SEC;
     GStatBuf st;
@@ -187,7 +193,7 @@ GST_START_TEST (test_kill9_mid_run)
     gint rt = csv_rows (tele), rg = csv_rows (gt);
     g_print ("kill -9 round %d: telemetry %d rows, truth %d rows, all whole\n", round, rt,
         rg);
-    fail_unless (rt > 5 && rg > 5);
+    fail_unless (rt > 5 && rg > 5, "round %d: %d telemetry rows, %d truth rows", round, rt, rg);
   }
   g_free (desc);
   g_free (tele);
