@@ -28,7 +28,8 @@
  *   head's first position reply (at most 1 s or half reply-timeout; query-rate > 0), so the head moves on from
  *   where it really is within the rate limits, even if it was power-cycled or moved.
  * - A link fault (cannot connect, peer closed, write timeout) posts a
- *   GST_ELEMENT_WARNING once per outage and reconnects with exponential backoff
+ *   GST_ELEMENT_WARNING once per outage (the very first connection is retried quietly
+ *   every 100 ms for 1 s first: a simulator or ser2net starting beside the pipeline) and reconnects with exponential backoff
  *   (100 ms doubling to reconnect-max); the pipeline keeps PLAYING. With
  *   fault-is-error=true the fault is a GST_ELEMENT_ERROR (RESOURCE) instead.
  * - Position queries at query-rate: replies are posted as element messages and sent
@@ -114,6 +115,9 @@ GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sink_debug);
 #define DEFAULT_PROP_REPLY_TIMEOUT 3000
 
 #define RECONNECT_MIN_MS 100
+/* The first connection is retried quietly (every 100 ms) this long before it is an
+ * outage: a simulator or ser2net starting beside the pipeline. */
+#define FIRST_CONNECT_GRACE_US (1 * G_USEC_PER_SEC)
 #define EOS_DRAIN_S 10
 #define MAX_LINE_BYTES (4 * CS_PTCMD_MAX_LINE)
 /* More than this many bytes not yet sent: the head is not reading, and a setpoint or
@@ -683,6 +687,7 @@ writer_thread (gpointer data)
   gint64 next_connect = 0;
   gboolean outage_reported = FALSE, ever_connected;
   gint64 connected_at = g_get_monotonic_time ();
+  const gint64 started_at = connected_at;
   gint64 down_at = 0;                          /* when the current outage began */
   Limits lim;
 
@@ -738,7 +743,9 @@ writer_thread (gpointer data)
           g_free (fault);
           break;
         }
-        if (!outage_reported) {
+        gboolean grace = !ever_connected &&
+            g_get_monotonic_time () - started_at < FIRST_CONNECT_GRACE_US;
+        if (!outage_reported && !grace) {
           outage_reported = TRUE;
           GST_ELEMENT_WARNING (self, RESOURCE, OPEN_READ_WRITE,
               ("Could not open pan-tilt link %s, retrying", self->link_cfg.device),
@@ -746,6 +753,8 @@ writer_thread (gpointer data)
           down_at = g_get_monotonic_time ();
           post_link_message (self, FALSE, fault, 0);
         }
+        if (grace)
+          backoff = RECONNECT_MIN_MS;
         GST_DEBUG_OBJECT (self, "connect failed: %s; next try in %d ms", fault, backoff);
         g_clear_pointer (&fault, g_free);
         next_connect = g_get_monotonic_time () + (gint64) backoff * 1000;

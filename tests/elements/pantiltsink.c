@@ -666,7 +666,9 @@ GST_START_TEST (test_bad_settings)
   g_object_set (e, "device", dev, "protocol", CS_PTZ_PELCO_D, "address", 1, NULL);
   fail_unless_equals_int (gst_element_set_state (e, GST_STATE_PAUSED),
       GST_STATE_CHANGE_SUCCESS);
-  g_usleep (300000);
+  g_usleep (300000);             /* within the first connection's 1-s grace: quiet */
+  fail_unless_equals_int (count_messages (bus, GST_MESSAGE_WARNING, NULL), 0);
+  g_usleep (1000000);
   fail_unless (count_messages (bus, GST_MESSAGE_WARNING, NULL) >= 1);
   gst_element_set_state (e, GST_STATE_NULL);
   /* … and an error with fault-is-error, with the system's text. */

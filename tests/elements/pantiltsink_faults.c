@@ -198,7 +198,7 @@ peer_thread (gpointer data)
 }
 
 static void
-peer_start (Peer * p, PeerMode mode)
+peer_start_on (Peer * p, PeerMode mode, int port)
 {
   memset (p, 0, sizeof *p);
   p->mode = mode;
@@ -207,7 +207,11 @@ peer_start (Peer * p, PeerMode mode)
   p->t0 = p->last_t = mono_s ();
   gboolean udp = mode == PEER_MUTE_UDP;
   p->lfd = socket (AF_INET, udp ? SOCK_DGRAM : SOCK_STREAM, 0);
-  struct sockaddr_in a = {.sin_family = AF_INET,.sin_addr.s_addr = htonl (INADDR_LOOPBACK) };
+  struct sockaddr_in a = {.sin_family = AF_INET,.sin_addr.s_addr = htonl (INADDR_LOOPBACK),
+    .sin_port = htons ((guint16) port)
+  };
+  int one = 1;
+  setsockopt (p->lfd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
   if (mode == PEER_STALL) {
     int small = 1024;           /* inherited by the accepted socket */
     setsockopt (p->lfd, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
@@ -219,6 +223,12 @@ peer_start (Peer * p, PeerMode mode)
   getsockname (p->lfd, (struct sockaddr *) &a, &l);
   p->port = ntohs (a.sin_port);
   p->thread = g_thread_new ("peer", peer_thread, p);
+}
+
+static void
+peer_start (Peer * p, PeerMode mode)
+{
+  peer_start_on (p, mode, 0);
 }
 
 static void
@@ -400,6 +410,51 @@ GST_START_TEST (test_head_stops_reading)
 
 GST_END_TEST;
 
+/* Item 10: a head that comes up 400 ms after the sink started (a simulator beside
+ * the pipeline) is connected without a warning or a link-down. */
+GST_START_TEST (test_head_starts_late)
+{
+  int fd = socket (AF_INET, SOCK_STREAM, 0);
+  struct sockaddr_in a = {.sin_family = AF_INET,.sin_addr.s_addr = htonl (INADDR_LOOPBACK) };
+  fail_unless (bind (fd, (struct sockaddr *) &a, sizeof a) == 0);
+  socklen_t l = sizeof a;
+  getsockname (fd, (struct sockaddr *) &a, &l);
+  int port = ntohs (a.sin_port);
+  close (fd);
+  GstBus *bus;
+  GstHarness *h = faults_harness ("tcp", port, "query-rate=10", &bus);
+  gst_harness_play (h);
+  g_usleep (400000);
+  Peer p;
+  peer_start_on (&p, PEER_SILENT, port);
+  gint64 end = g_get_monotonic_time () + G_USEC_PER_SEC;
+  while (g_atomic_int_get ((gint *) & p.n_conns) == 0 && g_get_monotonic_time () < end)
+    g_usleep (20000);
+  guint conns = g_atomic_int_get ((gint *) & p.n_conns);
+  guint warnings = 0, downs = 0, ups = 0;
+  GstMessage *m;
+  while ((m = gst_bus_pop (bus))) {
+    const GstStructure *st = gst_message_get_structure (m);
+    warnings += GST_MESSAGE_TYPE (m) == GST_MESSAGE_WARNING;
+    if (GST_MESSAGE_TYPE (m) == GST_MESSAGE_ELEMENT && st) {
+      downs += gst_structure_has_name (st, "pantiltsink-link-down");
+      ups += gst_structure_has_name (st, "pantiltsink-link-up");
+    }
+    gst_message_unref (m);
+  }
+  gst_harness_teardown (h);
+  drop_bus (bus);
+  peer_stop (&p);
+  g_print ("head up 400 ms late: %u connection(s), %u warnings, %u link-down, %u link-up\n",
+      conns, warnings, downs, ups);
+  fail_unless (conns >= 1, "never connected");
+  fail_unless_equals_int (warnings, 0);
+  fail_unless_equals_int (downs, 0);
+  fail_unless_equals_int (ups, 1);
+}
+
+GST_END_TEST;
+
 static Suite *
 faults_suite (void)
 {
@@ -411,6 +466,7 @@ faults_suite (void)
   tcase_add_test (tc, test_limits_mute_udp);
   tcase_add_test (tc, test_limits_reconnecting_link);
   tcase_add_test (tc, test_head_stops_reading);
+  tcase_add_test (tc, test_head_starts_late);
   suite_add_tcase (s, tc);
   return s;
 }
