@@ -25,11 +25,13 @@
  *   or home (0, 0) clamped to the limits before any. Every request passes that guard
  *   last, which clamps it again.
  * - After connecting and after every reconnection the setpoints are held until the
- *   head's first position reply (at most 1 s or half reply-timeout; query-rate > 0), so the head moves on from
- *   where it really is within the rate limits, even if it was power-cycled or moved.
+ *   head's first position reply (at most 1 s or half reply-timeout; query-rate > 0),
+ *   so the head moves on from where it really is within the rate limits, even if it
+ *   was power-cycled or moved.
  * - A link fault (cannot connect, peer closed, write timeout) posts a
  *   GST_ELEMENT_WARNING once per outage (the very first connection is retried quietly
- *   every 100 ms for 1 s first: a simulator or ser2net starting beside the pipeline) and reconnects with exponential backoff
+ *   every 100 ms for 1 s first: a simulator or ser2net starting beside the pipeline)
+ *   and reconnects with exponential backoff
  *   (100 ms doubling to reconnect-max); the pipeline keeps PLAYING. With
  *   fault-is-error=true the fault is a GST_ELEMENT_ERROR (RESOURCE) instead.
  * - Position queries at query-rate: replies are posted as element messages and sent
