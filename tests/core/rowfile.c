@@ -149,11 +149,17 @@ START_TEST (test_kill9_mid_run)
     pid_t pid = fork ();
     ck_assert_int_ge (pid, 0);
     if (pid == 0) {
-      cs_rowfile *f = open_ok (path, false);
+      /* no ck_assert here: Check's assertions write to its pipe, shared with the
+       * parent, and a kill mid-message would corrupt it */
+      cs_rowfile_config c0 = {.path = path };
+      cs_rowfile *f = NULL;
+      if (cs_rowfile_open (&c0, &f, NULL, 0) != CS_OK)
+        _exit (2);
       char c = 1;
       for (long i = 0;; i++) {
-        write_row (f, i);
-        if (cs_rowfile_commit (f) != CS_OK)
+        if (cs_rowfile_printf (f, "%ld,%.6f,%s", i, i * 0.5, "abs") != CS_OK ||
+            cs_rowfile_printf (f, ",%d,%.3f\n", (int) (i % 7), 1.0 / (i + 1)) != CS_OK ||
+            cs_rowfile_commit (f) != CS_OK)
           _exit (3);
         if (i == 100 && write (ready[1], &c, 1) != 1)
           _exit (4);
