@@ -20,8 +20,9 @@
 # HFOV (horizontal field of view of the camera, deg; 60), ENCODER (see env.sh).
 # Writes OUT_DIR (default out/offline): annotated.mp4, telemetry.csv, summary.txt
 # (colorservo-report: detection rate, position jitter, distance), and model.csm,
-# learn.txt when it learned. On any error nothing of this run is left in OUT_DIR. Progress (frames, fps, time left) goes
-# to stderr once a second.
+# learn.txt when it learned. On any error nothing of this run is left in OUT_DIR.
+# Progress (frames, fps, time left) goes to stderr once a second. The CSV and the
+# mp4 survive a kill (whole CSV rows, fragmented mp4); Ctrl-C stops cleanly.
 set -eu
 . "$(dirname "$0")/env.sh"
 usage="usage: offline-file.sh VIDEO [OUT_DIR] (with MODEL, LEARN_REGION, LEARN_LABELS+LEARN_IMAGES or LEARN_SIM set)"
@@ -90,7 +91,7 @@ gst-launch-1.0 -q -e filesrc location="$VIDEO" ! decodebin ! videoconvert \
       ${NOISE_SIGMA:+noise-sigma=$NOISE_SIGMA} ${NOISE_EXPONENT:+noise-exponent=$NOISE_EXPONENT} \
   ! targetservo mode=static target-diameter="$DIAMETER" hfov="$HFOV" \
       telemetry="$work/telemetry.csv" message-interval=0 \
-  ! videoconvert ! $CS_ENCODER ! mp4mux ! filesink location="$work/annotated.mp4"
+  ! videoconvert ! $CS_ENCODER ! $CS_MP4OUT location="$work/annotated.mp4"
 cs_progress_stop
 [ -s "$work/telemetry.csv" ] && [ -s "$work/annotated.mp4" ] || die "the pipeline wrote no results"
 rows=$(($(wc -l < "$work/telemetry.csv") - 1))

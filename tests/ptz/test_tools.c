@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -155,6 +156,76 @@ START_TEST (test_tools_errors)
   st = pclose (f);
   ck_assert_msg (WIFEXITED (st) && WEXITSTATUS (st) == 1 &&
       strstr (out, "not a 127.x.y.z address") != NULL, "--host 10.0.0.1: '%s'", out);
+  /* --log on a symlink or a FIFO: refused (exit 2), the link's target untouched */
+  char target[] = "/tmp/cs-ptu-sim-target-XXXXXX";
+  int tfd = mkstemp (target);
+  ck_assert_int_ge (tfd, 0);
+  ck_assert_int_eq (write (tfd, "keep\n", 5), 5);
+  close (tfd);
+  char link[64], fifo[64];
+  snprintf (link, sizeof link, "%s.lnk", target);
+  snprintf (fifo, sizeof fifo, "%s.fifo", target);
+  ck_assert_int_eq (symlink (target, link), 0);
+  ck_assert_int_eq (mkfifo (fifo, 0600), 0);
+  const char *bad_logs[] = { link, fifo };
+  for (int k = 0; k < 2; k++) {
+    snprintf (cmd, sizeof cmd, "%s --protocol pelco-d --tcp 0 --duration 1 --log %s "
+        ">/dev/null 2>&1", sim_path, bad_logs[k]);
+    st = system (cmd);
+    ck_assert_msg (WEXITSTATUS (st) == 2, "--log %s: exit %d", bad_logs[k],
+        WEXITSTATUS (st));
+  }
+  FILE *tf = fopen (target, "r");
+  char kept[16] = "";
+  ck_assert_ptr_nonnull (fgets (kept, sizeof kept, tf));
+  fclose (tf);
+  ck_assert_str_eq (kept, "keep\n");
+  unlink (link);
+  unlink (fifo);
+  unlink (target);
+}
+END_TEST
+
+/* Issue 15 item 7: a goto the protocol (or the given head range) cannot express is
+ * refused with exit 2 and nothing is sent: the head stays where it is. */
+START_TEST (test_tools_goto_out_of_range)
+{
+  Proc p;
+  char logpath[] = "/tmp/cs-ptu-sim-log-XXXXXX";
+  int lfd = mkstemp (logpath);
+  ck_assert_int_ge (lfd, 0);
+  close (lfd);
+  sim_start (&p, "pelco-d", "--tcp", logpath);
+  char args[256], out[2048];
+  const char *bad[] = { "goto 400 100", "goto 1e308 0", "goto 0 100",
+    "--tilt-range -60:60 goto 0 80", "--pan-range -10:10 goto 20 0" };
+  for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+    snprintf (args, sizeof args, "--device tcp://127.0.0.1:%d --protocol pelco-d %s",
+        p.port, bad[k]);
+    ck_assert_msg (run_ptz (out, sizeof out, args) == 2, "%s: %s", bad[k], out);
+    ck_assert_msg (strstr (out, "refused") && strstr (out, "outside"), "%s: '%s'", bad[k],
+        out);
+  }
+  snprintf (args, sizeof args, "--device tcp://127.0.0.1:%d --protocol pelco-d goto abc 0",
+      p.port);
+  ck_assert_int_eq (run_ptz (out, sizeof out, args), 2);
+  ck_assert_msg (strstr (out, "'abc' is not a finite number"), "'%s'", out);
+  /* nothing was sent: the head is still at home */
+  usleep (300000);
+  snprintf (args, sizeof args, "--device tcp://127.0.0.1:%d --protocol pelco-d query",
+      p.port);
+  ck_assert_int_eq (run_ptz (out, sizeof out, args), 0);
+  double pan = 99, tilt = 99;
+  ck_assert_msg (sscanf (out, "pan=%lf tilt=%lf", &pan, &tilt) == 2, "'%s'", out);
+  ck_assert_msg (fabs (pan) < 0.01 && fabs (tilt) < 0.01, "head moved to %.2f,%.2f", pan,
+      tilt);
+  /* within range it goes */
+  snprintf (args, sizeof args, "--device tcp://127.0.0.1:%d --protocol pelco-d "
+      "--tilt-range -60:60 goto 170 -59", p.port);
+  ck_assert_msg (run_ptz (out, sizeof out, args) == 0, "%s", out);
+  char summary[256];
+  sim_stop (&p, summary, sizeof summary);
+  unlink (logpath);
 }
 END_TEST
 
@@ -173,6 +244,7 @@ main (void)
   tcase_set_timeout (tc, 60);
   tcase_add_test (tc, test_tools_tcp_udp);
   tcase_add_test (tc, test_tools_errors);
+  tcase_add_test (tc, test_tools_goto_out_of_range);
   suite_add_tcase (s, tc);
   SRunner *sr = srunner_create (s);
   srunner_run_all (sr, CK_NORMAL);
