@@ -306,7 +306,13 @@ serve_round (cs_ptz_serve *sv, int timeout_ms)
         from.sin_addr.s_addr == sv->self.sin_addr.s_addr;
     bool other = n > 0 && !own && (!sv->have_peer || from.sin_port != sv->peer.sin_port ||
         from.sin_addr.s_addr != sv->peer.sin_addr.s_addr);
-    if (other && controller_active (sv, now_s ())) {
+    /* A VISCA-over-IP client may use two sockets, one of them bound to the camera's
+     * port (Sony's convention, visca-over-ip's inquiry socket): from the controller's
+     * address, a socket on our port and the active one are one controller. */
+    bool sibling = other && sv->have_peer
+        && from.sin_addr.s_addr == sv->peer.sin_addr.s_addr
+        && (from.sin_port == sv->self.sin_port || sv->peer.sin_port == sv->self.sin_port);
+    if (other && !sibling && controller_active (sv, now_s ())) {
       bool again = from.sin_port == sv->refused_peer.sin_port &&
           from.sin_addr.s_addr == sv->refused_peer.sin_addr.s_addr;
       sv->refused_peer = from;
