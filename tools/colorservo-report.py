@@ -366,9 +366,15 @@ def save(fig, out, name):
 
 
 def plot(out, t, ex, ey, lost, pan, tilt, pan_cmd, tilt_cmd, dist, tdist, phase):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError as e:
+        raise InputError(f"--out: the plots need matplotlib, which {sys.executable} "
+                         f"cannot import ({e}); install python3-matplotlib and run "
+                         f"/usr/bin/python3, or omit --out (the scores above are "
+                         f"complete)") from None
     check_out(out)
     t0 = t[0]
     tt = [x - t0 for x in t]

@@ -93,4 +93,12 @@ with tempfile.TemporaryDirectory() as d:
           os.path.getsize(os.path.join(outd, "distance.png")) > 1000,
           f"plots written: {names}, exit {rc} {err.strip()!r}")
 
+    # a Python without matplotlib (here the same one with -S: no site packages): the
+    # scores, then one line naming what is missing, exit 2, never a traceback
+    p = subprocess.run([PY, "-S", REPORT, tel, "--truth", gt, "--out", outd, "--width",
+                        "160", "--height", "120"], capture_output=True, text=True, timeout=60)
+    check(p.returncode == 2 and "frames: 40" in p.stdout and "need matplotlib" in p.stderr
+          and "Traceback" not in p.stderr,
+          f"no matplotlib: exit {p.returncode}, {p.stderr.strip()!r}")
+
 sys.exit(1 if failures else 0)
