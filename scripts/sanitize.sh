@@ -56,4 +56,9 @@ PY
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:fast_unwind_on_malloc=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$(pwd)/tests/lsan.supp}
+# Suite python-gi is left out: its Python processes load the plugin themselves, and
+# CPython (not instrumented) can load an ASan-built plugin only with the runtime
+# preloaded, which then reports CPython's own exit-time allocations as leaks. Its
+# C twin, examples/track-c, runs here.
+if [ $# -eq 0 ]; then set -- --no-suite python-gi; fi
 meson test -C "$B" --print-errorlogs --num-processes 2 --timeout-multiplier 3 "$@"

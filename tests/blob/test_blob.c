@@ -602,7 +602,9 @@ START_TEST (test_sparse_equals_dense)
       draw_ellipse (rm, stride, rw, rh, cx, cy, a, b, (double) (lcg (&seed) % 180));
       if (lcg (&seed) % 3 == 0) {
         int x0 = (int) (lcg (&seed) % rw), y0 = (int) (lcg (&seed) % rh);
-        int x1 = MIN (rw, x0 + 1 + (int) (lcg (&seed) % 60)), y1 = MIN (rh, y0 + 1 + (int) (lcg (&seed) % 60));
+        /* MIN evaluates its arguments twice: draw the lengths first */
+        const int lx = 1 + (int) (lcg (&seed) % 60), ly = 1 + (int) (lcg (&seed) % 60);
+        int x1 = MIN (rw, x0 + lx), y1 = MIN (rh, y0 + ly);
         for (int y = y0; y < y1; y++)
           memset (rm + (size_t) y * stride + x0, 200, (size_t) (x1 - x0));
       }
