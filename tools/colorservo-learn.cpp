@@ -172,28 +172,10 @@ parse_double (const char *s, double *out)
 }
 
 bool
-is_dir (const std::string &p)
-{
-  struct stat st;
-  return stat (p.c_str (), &st) == 0 && S_ISDIR (st.st_mode);
-}
-
-bool
 exists (const std::string &p)
 {
   struct stat st;
   return stat (p.c_str (), &st) == 0;
-}
-
-bool
-has_image_ext (const std::string &p)
-{
-  std::string e = p.substr (p.find_last_of ('.') == std::string::npos ? p.size ()
-                                                                     : p.find_last_of ('.'));
-  for (char &c : e)
-    c = (char) tolower ((unsigned char) c);
-  return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".bmp" || e == ".ppm"
-      || e == ".pgm" || e == ".tif" || e == ".tiff" || e == ".webp";
 }
 
 std::string
@@ -313,7 +295,7 @@ bool
 is_sequence (const std::string &input)
 {
   size_t pc = input.find ('%');
-  if (pc == std::string::npos || !has_image_ext (input))
+  if (pc == std::string::npos || !cs_is_image_path (input))
     return false;
   size_t i = pc + 1;
   while (i < input.size () && isdigit ((unsigned char) input[i]))
@@ -364,10 +346,10 @@ open_source (const std::string &input, source &src, std::string *err)
     }
     return true;
   }
-  if (is_dir (input)) {
+  if (cs_is_dir (input)) {
     cv::glob (input, found, false);
     for (const cv::String &f : found)
-      if (has_image_ext (f))
+      if (cs_is_image_path (f))
         src.files.push_back (f);
     std::sort (src.files.begin (), src.files.end ());
     if (src.files.empty ()) {
@@ -396,7 +378,7 @@ open_source (const std::string &input, source &src, std::string *err)
       *err = input + ": " + strerror (ENOENT);
       return false;
     }
-    if (has_image_ext (input)) {
+    if (cs_is_image_path (input)) {
       src.files.push_back (input);
       return true;
     }
@@ -444,7 +426,7 @@ main (int argc, char **argv)
       info_path = need ("a model file");
     } else if (a == "--validate") {
       validate = need ("a directory");
-      if (!is_dir (validate)) {
+      if (!cs_is_dir (validate)) {
         fprintf (stderr, "%s: --validate %s is not a directory\n", prog, validate.c_str ());
         return 2;
       }
@@ -552,7 +534,7 @@ main (int argc, char **argv)
     fprintf (stderr, "%s: give exactly one of --region and --labels\n", prog);
     return 2;
   }
-  if (!labels.empty () && !is_dir (labels)) {
+  if (!labels.empty () && !cs_is_dir (labels)) {
     fprintf (stderr, "%s: --labels %s is not a directory\n", prog, labels.c_str ());
     return 2;
   }

@@ -19,26 +19,6 @@
 
 namespace {
 
-bool
-is_image (const std::string &p)
-{
-  size_t d = p.find_last_of ('.');
-  if (d == std::string::npos)
-    return false;
-  std::string e = p.substr (d);
-  for (char &c : e)
-    c = (char) tolower ((unsigned char) c);
-  return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".bmp" || e == ".ppm"
-      || e == ".tif" || e == ".tiff" || e == ".webp";
-}
-
-bool
-is_dir (const std::string &p)
-{
-  struct stat st;
-  return stat (p.c_str (), &st) == 0 && S_ISDIR (st.st_mode);
-}
-
 std::string
 label_path (const std::string &img)
 {
@@ -64,15 +44,33 @@ list_images (const std::string &dir, int depth, std::vector<std::string> *out)
     if (e->d_name[0] == '.')
       continue;
     const std::string p = dir + "/" + e->d_name;
-    if (is_image (p))
+    if (cs_is_image_path (p))
       out->push_back (p);
-    else if (depth > 0 && is_dir (p))
+    else if (depth > 0 && cs_is_dir (p))
       list_images (p, depth - 1, out);
   }
   closedir (d);
 }
 
 }  // namespace
+
+bool
+cs_is_image_path (const std::string &p)
+{
+  const size_t d = p.find_last_of ('.');
+  std::string e = d == std::string::npos ? std::string () : p.substr (d);
+  for (char &c : e)
+    c = (char) tolower ((unsigned char) c);
+  return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".bmp" || e == ".ppm"
+      || e == ".pgm" || e == ".tif" || e == ".tiff" || e == ".webp";
+}
+
+bool
+cs_is_dir (const std::string &p)
+{
+  struct stat st;
+  return stat (p.c_str (), &st) == 0 && S_ISDIR (st.st_mode);
+}
 
 bool
 cs_validation_list (const std::string &dir, std::vector<std::string> *images,

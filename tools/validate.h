@@ -28,6 +28,12 @@ struct cs_validation {
   long correct = 0;         /* ...whose centre lies in a box */
 };
 
+/* Whether path names an image file by its extension (png, jpg, jpeg, bmp, ppm, pgm,
+ * tif, tiff, webp; any case), and whether it is a directory: shared by the tool's
+ * input listing and the validation set's. */
+bool cs_is_image_path (const std::string &path);
+bool cs_is_dir (const std::string &path);
+
 /* The images of dir (its image files and those of its sub-folders, one level down,
  * sorted), each with its label file beside it (same stem, .txt; an image without one
  * has no target). Returns false with *err set when dir holds no image or a label

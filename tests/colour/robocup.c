@@ -284,7 +284,6 @@ static void
 test_venue (cs_classifier *cls, cs_blob *blob, const cs_hsv_range *hsv, const list_t *l,
     bool held_out, venue_score *vs)
 {
-  cs_classifier_reset (cls);
   uint8_t *prob = NULL, *mask = NULL;
   int pw = 0, ph = 0;
   for (int pass = 0; pass < 2; pass++) {
