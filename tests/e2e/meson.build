@@ -19,6 +19,9 @@ if gst_dep.found()
        timeout : 120, is_parallel : false, depends : [gstcolorservo])
   test('e2e/offline-file', find_program('offline-file.sh'), env : e2e_env, suite : 'e2e',
        timeout : 600, is_parallel : false, depends : [gstcolorservo, learn_tool])
+  # A red ball across a lab (python3-mecavideo's VP9 AVI), never tuned on.
+  test('e2e/offline-red', find_program('offline-red.sh'), env : e2e_env, suite : 'e2e',
+       timeout : 300, depends : [gstcolorservo, learn_tool])
   # The RoboCup stills as a stream through colorclassify ! targetservo mode=static,
   # learned at one venue, scored at its other robot and two other venues (skipped
   # without $CS_SHARED_DATA/robocup_ml).
