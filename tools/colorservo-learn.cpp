@@ -232,6 +232,11 @@ info (const char *path, const std::string &validate, int cls)
   printf ("%s: colorservo model version %d, \"%s\"\n", path, m.version, m.name);
   printf ("learned from %d frames of %d pixels, N_e = %d\n", m.n_frames, m.n_pixels, m.n_e);
   printf ("%d lighting condition%s\n", m.n_conditions, m.n_conditions == 1 ? "" : "s");
+  if (m.illum[0] > 0)
+    printf ("learning light (grey-edge, for colorclassify constancy=true): %.4f %.4f %.4f\n",
+        m.illum[0], m.illum[1], m.illum[2]);
+  else
+    printf ("learning light unknown (colorclassify constancy=true has no effect)\n");
   for (int i = 0; i < m.n_loglik; i++)
     printf ("  EM %2d component%s: log-likelihood %.4f per frame%s\n", i + 1,
         i ? "s" : " ", m.loglik[i], i + 1 == m.n_conditions ? "  <- chosen" : "");

@@ -111,6 +111,19 @@ cs_status cs_illum_grayworld (const cs_image *img, cs_rect roi, double illum[3])
 cs_status cs_illum_whitepatch (const cs_image *img, cs_rect roi, double percentile,
     double illum[3]);
 
+/* Grey-edge (van de Weijer, Gevers & Gijsenij 2007, first order, Minkowski norm p):
+ * the illuminant colour is e_c = (Σ |∇I_c|^p / n)^(1/p) over the region, the
+ * gradient ∇I = (I(x+step, y) − I(x, y), I(x, y+step) − I(x, y)) taken at every
+ * step-th pixel of every step-th row (step ≥ 1; 4–8 keep a 1080p frame under a
+ * millisecond), skipping points where any of the three pixels is clipped (a channel
+ * ≥ 250) or black (R+G+B < 15). Edges average over the surfaces on both sides, so a
+ * large uniform object (the target filling the frame) weighs only by its rim, unlike
+ * gray-world. p = 6 is the usual choice (1 ≤ p ≤ 16). illum[3] receives e
+ * normalised to a geometric mean of 1. CS_ERR_ARG on bad arguments; CS_ERR_NODATA
+ * with fewer than 64 usable points or no edge in some channel (a flat frame). */
+cs_status cs_illum_grey_edge (const cs_image *img, cs_rect roi, int step, double p,
+    double illum[3]);
+
 /* Von Kries correction: out_c = in_c / illum_c (clamped to 255) for the pixels of
  * roi, written as packed RGB into dst (roi.width × roi.height, dst_stride bytes per
  * row ≥ 3 · roi.width). Because a power law keeps a diagonal scaling diagonal, this is

@@ -31,7 +31,7 @@
 extern "C" {
 #endif
 
-#define CS_MODEL_VERSION 1
+#define CS_MODEL_VERSION 2          /* written; versions 1..2 are read */
 #define CS_MODEL_MAX_NE 16          /* most illuminant basis functions */
 #define CS_MODEL_MAX_CONDITIONS 32  /* most lighting conditions */
 #define CS_LEARN_MAX_PATCH 4096     /* most pixels per patch (cs_learn_config.patch_pixels) */
@@ -60,7 +60,20 @@ typedef struct {
   double loglik[CS_MODEL_MAX_CONDITIONS]; /* EM log-likelihood per component count (Fig. 1) */
   int n_loglik;                 /* entries of loglik */
   char name[64];                /* free text, e.g. "yellow ball" */
+  double illum[3];              /* the learning light as the camera saw it: the mean
+                                   (geometric) of the learning frames' grey-edge
+                                   estimates (cs_illum_grey_edge over the whole frame,
+                                   CS_LEARN_ILLUM_STEP, CS_LEARN_ILLUM_P), geometric
+                                   mean 1; (0, 0, 0) = unknown (a version-1 file,
+                                   pixels given without their frame). The classifier's
+                                   colour constancy maps a scene's estimate back to it
+                                   (classify.h, cs_classifier_set_illuminant) */
 } cs_model;
+
+/* The grey-edge estimate's sampling step and Minkowski norm, at learning and in
+ * colorclassify: the same estimator on both sides, so the ratio is the light's. */
+#define CS_LEARN_ILLUM_STEP 4
+#define CS_LEARN_ILLUM_P 6.0
 
 /* Learning configuration. */
 typedef struct {

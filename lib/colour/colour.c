@@ -232,6 +232,47 @@ cs_illum_whitepatch (const cs_image *img, cs_rect roi, double percentile,
 }
 
 cs_status
+cs_illum_grey_edge (const cs_image *img, cs_rect roi, int step, double p, double illum[3])
+{
+  cs_pixlayout lay;
+  if (!illum || check_region (img, roi, &lay) != CS_OK || step < 1 || !(p >= 1)
+      || !(p <= 16))
+    return CS_ERR_ARG;
+  double acc[3] = { 0, 0, 0 };
+  long n = 0;
+  for (int y = 0; y + step < roi.height; y += step) {
+    const uint8_t *row = img->data + (size_t) (roi.y + y) * img->stride
+        + (size_t) roi.x * lay.bpp;
+    const uint8_t *below = row + (size_t) step * img->stride;
+    for (int x = 0; x + step < roi.width; x += step) {
+      const uint8_t *a = row + (size_t) x * lay.bpp, *r = a + (size_t) step * lay.bpp;
+      const uint8_t *d = below + (size_t) x * lay.bpp;
+      if (!usable (a[lay.r], a[lay.g], a[lay.b]) || !usable (r[lay.r], r[lay.g], r[lay.b])
+          || !usable (d[lay.r], d[lay.g], d[lay.b]))
+        continue;
+      const int off[3] = { lay.r, lay.g, lay.b };
+      for (int c = 0; c < 3; c++) {
+        double gx = (double) r[off[c]] - a[off[c]], gy = (double) d[off[c]] - a[off[c]];
+        double m = sqrt (gx * gx + gy * gy);
+        acc[c] += pow (m, p);
+      }
+      n++;
+    }
+  }
+  if (n < 64 || !(acc[0] > 0) || !(acc[1] > 0) || !(acc[2] > 0))
+    return CS_ERR_NODATA;
+  double lg = 0;
+  for (int c = 0; c < 3; c++) {
+    illum[c] = pow (acc[c] / (double) n, 1.0 / p);
+    lg += log (illum[c]);
+  }
+  const double gm = exp (lg / 3.0);
+  for (int c = 0; c < 3; c++)
+    illum[c] /= gm;
+  return CS_OK;
+}
+
+cs_status
 cs_illum_correct (const cs_image *img, cs_rect roi, const double illum[3],
     uint8_t *dst, int dst_stride)
 {

@@ -327,6 +327,8 @@ struct cs_learner {
   std::vector<double> chroma;         /* f × p */
   int frames = 0;
   int skipped = 0;
+  double illum_log[3] = { 0, 0, 0 };  /* Σ log grey-edge estimate of accepted frames */
+  int illum_n = 0;
 };
 
 extern "C" {
@@ -417,6 +419,8 @@ cs_learner_reset (cs_learner *l)
   l->chroma.clear ();
   l->frames = 0;
   l->skipped = 0;
+  l->illum_log[0] = l->illum_log[1] = l->illum_log[2] = 0;
+  l->illum_n = 0;
 }
 
 int
@@ -498,7 +502,15 @@ cs_learner_add_frame (cs_learner *l, const cs_image *img, cs_rect region)
       int y = r.y + std::min (r.height - 1, (int) (l->cand_v[k] * r.height));
       px[k] = img->data + (size_t) y * img->stride + (size_t) x * lay.bpp;
     }
-    return add_patch (l, px.data (), lay.r, lay.g, lay.b);
+    cs_status st = add_patch (l, px.data (), lay.r, lay.g, lay.b);
+    double e[3];
+    if (st == CS_OK && cs_illum_grey_edge (img, (cs_rect) { 0, 0, img->width, img->height },
+            CS_LEARN_ILLUM_STEP, CS_LEARN_ILLUM_P, e) == CS_OK) {
+      for (int c = 0; c < 3; c++)
+        l->illum_log[c] += std::log (e[c]);
+      l->illum_n++;
+    }
+    return st;
   } catch (const std::bad_alloc &) {
     return CS_ERR_NOMEM;
   }
@@ -770,7 +782,17 @@ cs_learner_finish (cs_learner *l, cs_model *model)
   if (l->frames < l->cfg.min_frames)
     return CS_ERR_NODATA;
   try {
-    return learn (l, model);
+    cs_status st = learn (l, model);
+    /* the learning light: the geometric mean of the frames' estimates, when at
+     * least half of the accepted frames had one */
+    if (st == CS_OK && 2 * l->illum_n >= l->frames && l->illum_n > 0) {
+      double g = 0;
+      for (int c = 0; c < 3; c++)
+        g += l->illum_log[c] / l->illum_n;
+      for (int c = 0; c < 3; c++)
+        model->illum[c] = std::exp (l->illum_log[c] / l->illum_n - g / 3.0);
+    }
+    return st;
   } catch (const std::bad_alloc &) {
     return CS_ERR_NOMEM;
   } catch (...) {

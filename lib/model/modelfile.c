@@ -86,6 +86,7 @@ write_model (FILE *fp, const cs_model *m)
   fprintf (fp, "# r_inv: 3 x N_e, row-major, R^-1 = pinv(H_N) L (eq. 9)\n");
   put_list (fp, "r_inv", buf, 3 * ne);
   put_list (fp, "loglik", m->loglik, m->n_loglik);
+  put_list (fp, "illuminant", m->illum, 3);
   for (int n = 0; n < m->n_conditions; n++) {
     const cs_condition *c = &m->cond[n];
     fprintf (fp, "\n[condition %d]\n", n);
@@ -163,7 +164,7 @@ typedef struct {
 
 enum {
   HK_NAME, HK_NE, HK_NCOND, HK_NFRAMES, HK_NPIXELS, HK_SV, HK_SIGMA, HK_RINV, HK_LOGLIK,
-  CK_QE, CK_HN, CK_COV, CK_CMEAN, CK_CVAR, CK_WEIGHT, CK_USAGE, CK_LEARNED, N_KEYS
+  HK_ILLUM, CK_QE, CK_HN, CK_COV, CK_CMEAN, CK_CVAR, CK_WEIGHT, CK_USAGE, CK_LEARNED, N_KEYS
 };
 
 static const key_desc keys[N_KEYS] = {
@@ -176,6 +177,7 @@ static const key_desc keys[N_KEYS] = {
   [HK_SIGMA] = {"sigma_mean", K_LIST, false},
   [HK_RINV] = {"r_inv", K_LIST, false},
   [HK_LOGLIK] = {"loglik", K_LIST, false},
+  [HK_ILLUM] = {"illuminant", K_LIST, false},   /* from version 2 */
   [CK_QE] = {"q_e", K_LIST, true},
   [CK_HN] = {"h_n", K_LIST, true},
   [CK_COV] = {"cov", K_LIST, true},
@@ -198,6 +200,7 @@ typedef struct {
   const char *path;
   char **errmsg;
   int line;
+  int version;              /* the file's, 1..CS_MODEL_VERSION */
   key_val kv[N_KEYS];
 } parser;
 
@@ -302,6 +305,8 @@ check_counts (parser *p, bool cond, int ne, int here, const char *where)
     if (keys[k].in_condition != cond)
       continue;
     key_val *kv = &p->kv[k];
+    if (k == HK_ILLUM && p->version < 2)
+      continue;
     if (!kv->line)
       FAIL (p, here, "missing key '%s' in %s", keys[k].name, where);
     if (keys[k].kind != K_LIST)
@@ -311,7 +316,7 @@ check_counts (parser *p, bool cond, int ne, int here, const char *where)
       case HK_SV: case CK_QE: want = ne; break;
       case HK_SIGMA: case HK_RINV: want = 3 * ne; break;
       case HK_LOGLIK: want = -1; break;
-      case CK_HN: want = 3; break;
+      case CK_HN: case HK_ILLUM: want = 3; break;
       case CK_COV: want = 4; break;
       default: want = 1; break;
     }
@@ -364,6 +369,14 @@ finish_header (parser *p, cs_model *m, int here)
   m->n_loglik = kv[HK_LOGLIK].n;
   for (int i = 0; i < m->n_loglik; i++)
     m->loglik[i] = kv[HK_LOGLIK].v[i];
+  if (p->version >= 2) {
+    const double *e = kv[HK_ILLUM].v;
+    bool zero = e[0] == 0 && e[1] == 0 && e[2] == 0;
+    if (!zero && !(e[0] > 0 && e[1] > 0 && e[2] > 0))
+      FAIL (p, kv[HK_ILLUM].line, "illuminant needs three positive values or three zeros");
+    for (int c = 0; c < 3; c++)
+      m->illum[c] = e[c];
+  }
   return CS_OK;
 }
 
@@ -472,12 +485,13 @@ parse_text (const char *text, size_t len, const char *path, cs_model *m, char **
         st = CS_ERR_FORMAT;
         goto out;
       }
-      if (ver != CS_MODEL_VERSION) {
-        fail_at (p, p->line, "unsupported model version %ld (this library reads %d)",
+      if (ver < 1 || ver > CS_MODEL_VERSION) {
+        fail_at (p, p->line, "unsupported model version %ld (this library reads 1..%d)",
             ver, CS_MODEL_VERSION);
         st = CS_ERR_VERSION;
         goto out;
       }
+      p->version = (int) ver;
       state = S_HEADER;
       continue;
     }
@@ -539,7 +553,7 @@ parse_text (const char *text, size_t len, const char *path, cs_model *m, char **
     for (k = 0; k < N_KEYS; k++)
       if (strcmp (key, keys[k].name) == 0)
         break;
-    if (k == N_KEYS) {
+    if (k == N_KEYS || (k == HK_ILLUM && p->version < 2)) {
       fail_at (p, p->line, "unknown key '%.40s'", key);
       st = CS_ERR_FORMAT;
       goto out;

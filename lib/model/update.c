@@ -40,8 +40,15 @@ cs_model_validate (const cs_model *m)
 {
   if (!m)
     return CS_ERR_ARG;
-  if (m->version != CS_MODEL_VERSION)
+  if (m->version < 1 || m->version > CS_MODEL_VERSION)
     return CS_ERR_ARG;
+  {
+    const double *e = m->illum;
+    bool zero = e[0] == 0 && e[1] == 0 && e[2] == 0;
+    if (!zero && !(isfinite (e[0]) && isfinite (e[1]) && isfinite (e[2]) && e[0] > 0
+            && e[1] > 0 && e[2] > 0))
+      return CS_ERR_ARG;
+  }
   if (m->n_e < 1 || m->n_e > CS_MODEL_MAX_NE)
     return CS_ERR_ARG;
   if (m->n_conditions < 1 || m->n_conditions > CS_MODEL_MAX_CONDITIONS)
