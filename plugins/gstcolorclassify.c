@@ -50,6 +50,20 @@
  * followed condition by condition (new conditions are appended up to 10, then the
  * least used one is replaced).
  *
+ * ## Colour constancy
+ *
+ * With #GstColorClassify:constancy=true, every whole frame (not a windowcrop crop)
+ * gives a grey-edge estimate of the scene's light (cs_illum_grey_edge, the estimator
+ * colorservo-learn stored the learning light with, model format 2), and the
+ * classifier sees every colour through the von Kries gains that map it back to the
+ * learning light (cs_classifier_set_illuminant); its table is rebuilt only when a
+ * gain moves by more than 3 %. Online-update patches are taken through the same
+ * gains. Meant for cameras with a fixed white balance: behind an auto white balance
+ * the light is already corrected and the estimate only adds the scene's jitter
+ * (measured on the RoboCup stills, which come from such cameras: cross-venue
+ * single-target recall 0.27 without, 0.22 with). A model without a learning light
+ * (format 1) ignores it.
+ *
  * ## Threshold
  *
  * #GstColorClassify:threshold is applied live to the posterior of each pixel; the
@@ -179,6 +193,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_color_classify_debug);
 #define DEFAULT_PROP_NOISE_SIGMA CS_CLASSIFY_NOISE_SIGMA_DEFAULT
 #define DEFAULT_PROP_NOISE_EXPONENT CS_CLASSIFY_NOISE_EXPONENT_DEFAULT
 #define DEFAULT_PROP_HUGE_PAGES TRUE
+#define DEFAULT_PROP_CONSTANCY FALSE
 
 /* A crop's full frame larger than this per side is not believed (full-frame pixel
  * coordinates must stay far from G_MAXINT for the blob and drawing arithmetic). */
@@ -207,6 +222,7 @@ enum
   PROP_NOISE_SIGMA,
   PROP_NOISE_EXPONENT,
   PROP_HUGE_PAGES,
+  PROP_CONSTANCY,
 };
 
 #define VIDEO_CAPS GST_VIDEO_CAPS_MAKE ("{ RGB, BGR, RGBx, BGRx, xRGB, xBGR, RGBA, BGRA }")
@@ -230,6 +246,7 @@ struct _GstColorClassify
   gchar *learn_region_bad;      /* the last learn-region that did not parse, or NULL */
   gint learn_frames;
   gboolean update;
+  gboolean constancy;
   guint update_interval;
   gdouble update_novelty;
   gdouble threshold;
@@ -625,6 +642,20 @@ nearest_mahal (const cs_model * m, const double h[3], double cov[2][2])
   return best;
 }
 
+/* Colour constancy: the grey-edge estimate of the learning light's estimator
+ * (model.h) handed to the classifier. A flat frame (no estimate) keeps the last. */
+static void
+set_scene_light (GstColorClassify * self, const cs_image * img)
+{
+  double e[3];
+  if (cs_illum_grey_edge (img, (cs_rect) { 0, 0, img->width, img->height },
+          CS_LEARN_ILLUM_STEP, CS_LEARN_ILLUM_P, e) != CS_OK)
+    return;
+  cs_status st = cs_classifier_set_illuminant (self->cls, e);
+  if (st != CS_OK)
+    GST_WARNING_OBJECT (self, "colour constancy: %s", cs_strerror (st));
+}
+
 /* Online model update (paper 2.2.3, eq. 13) from a random patch inside the target. */
 static void
 online_update (GstColorClassify * self, const cs_image * img, const cs_target * t,
@@ -642,6 +673,20 @@ online_update (GstColorClassify * self, const cs_image * img, const cs_target * 
     return;
   float l1[16 * 16], l3[16 * 16], ch[16 * 16];
   guint8 valid[16 * 16];
+  /* with colour constancy the model lives in the learning light's colours: the
+   * patch is seen through the classifier's gains (von Kries, classify.h) */
+  double g[3];
+  cs_classifier_get_gains (self->cls, g);
+  guint8 corr[16 * 16 * 3];
+  const double inv[3] = { 1.0 / g[0], 1.0 / g[1], 1.0 / g[2] };
+  cs_image cimg = { corr, patch.width, patch.height, 3 * patch.width, CS_PIX_RGB };
+  cs_rect cpatch = { 0, 0, patch.width, patch.height };
+  if (g[0] != 1.0 || g[1] != 1.0 || g[2] != 1.0) {
+    if (cs_illum_correct (img, patch, inv, corr, 3 * patch.width) != CS_OK)
+      return;
+    img = &cimg;
+    patch = cpatch;
+  }
   if (cs_image_to_l1l2l3 (img, patch, CS_ACHROMATIC_DEFAULT, l1, l3, ch, valid) != CS_OK)
     return;
   double s1 = 0, s3 = 0, s11 = 0, s13 = 0, s33 = 0, sc = 0, scc = 0;
@@ -1093,7 +1138,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   GstColorClassifyDisplay display;
   guint message_interval, update_interval;
   gdouble update_novelty;
-  gboolean update, tuning;
+  gboolean update, tuning, constancy;
   gdouble threshold, shift_x, shift_y;
   cs_rect learn_region;
   cs_blob_config bcfg;
@@ -1104,6 +1149,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   display = self->display;
   message_interval = self->message_interval;
   update = self->update;
+  constancy = self->constancy;
   update_interval = self->update_interval;
   update_novelty = self->update_novelty;
   threshold = self->threshold;
@@ -1225,6 +1271,14 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   map_dy = CLAMP (map_dy, -MAX_SHIFT, MAX_SHIFT);
   if (map_dx != 0 || map_dy != 0)
     cs_classifier_shift_map (self->cls, map_dx, map_dy);
+
+  /* Colour constancy (classify.h): the scene's grey-edge light, from whole frames
+   * only (a crop is mostly the target, whose rim would bias it); the classifier
+   * rebuilds its table only when the light moved. */
+  if (constancy && full_w == self->width && full_h == self->height)
+    set_scene_light (self, &img);
+  else if (!constancy)
+    cs_classifier_set_illuminant (self->cls, NULL);
 
   cs_classify_stats stats = { 0 };
   const gboolean baseline = method == GST_COLOR_CLASSIFY_METHOD_GRAY_WORLD;
@@ -1558,6 +1612,13 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
           DEFAULT_PROP_UPDATE,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING |
           GST_PARAM_CONTROLLABLE));
+  g_object_class_install_property (gobject_class, PROP_CONSTANCY,
+      g_param_spec_boolean ("constancy", "Colour constancy",
+          "Follow light the model never saw: the scene's grey-edge illuminant maps "
+          "colours back to the learning light (von Kries). For cameras with a fixed "
+          "white balance; leave off behind auto white balance",
+          DEFAULT_PROP_CONSTANCY,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_UPDATE_INTERVAL,
       g_param_spec_uint ("update-interval", "Update interval",
           "Frames between two online update attempts (k)", 1, 10000,
@@ -1745,6 +1806,9 @@ gst_color_classify_set_property (GObject * object, guint prop_id,
     case PROP_UPDATE:
       self->update = g_value_get_boolean (value);
       break;
+    case PROP_CONSTANCY:
+      self->constancy = g_value_get_boolean (value);
+      break;
     case PROP_UPDATE_INTERVAL:
       self->update_interval = g_value_get_uint (value);
       break;
@@ -1818,6 +1882,9 @@ gst_color_classify_get_property (GObject * object, guint prop_id, GValue * value
       break;
     case PROP_UPDATE:
       g_value_set_boolean (value, self->update);
+      break;
+    case PROP_CONSTANCY:
+      g_value_set_boolean (value, self->constancy);
       break;
     case PROP_UPDATE_INTERVAL:
       g_value_set_uint (value, self->update_interval);

@@ -262,6 +262,24 @@ cs_status cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect ro
     uint8_t *prob, uint8_t *mask, int8_t *light, int out_stride,
     cs_classify_stats *stats);
 
+/* Colour constancy for light the model never saw (von Kries on the learned
+ * conditions). illum is the scene's light as the camera sees it, estimated by the
+ * same estimator the learner used (cs_illum_grey_edge over the whole frame with
+ * CS_LEARN_ILLUM_STEP and CS_LEARN_ILLUM_P, model.h); with the model's learning
+ * light e_0 (cs_model.illum) the classifier evaluates every colour x as
+ *   x' = diag(g) · x,   g_c = (e_0,c / e_c) / (Π_k e_0,k / e_k)^(1/3)
+ * i.e. as it would look under the learning light at the same brightness (a
+ * diagonal gain in linear light is a diagonal gain of gamma-encoded values too).
+ * Gains are clamped to [1/4, 4]. The colour table is rebuilt (build cost, see
+ * "Speed") only when a gain moved by more than 3 % from the table's, so a steady
+ * light costs nothing per frame. The background histogram and the map are kept
+ * (the histogram lives in the corrected colours). NULL illum, or a model without a
+ * learning light (illum all 0), restores g = 1. CS_ERR_ARG for a NULL classifier or
+ * a non-positive or non-finite illum; CS_ERR_NOMEM (the classifier unchanged). */
+cs_status cs_classifier_set_illuminant (cs_classifier *cls, const double illum[3]);
+/* The gains in use (1, 1, 1 without colour constancy). */
+void cs_classifier_get_gains (const cs_classifier *cls, double gain[3]);
+
 /* Moves the illumination map with the scene: the scene moved by (dx, dy) pixels in
  * the image (e.g. −focal·Δpan for a pan step). Whole cells are shifted, the rest is
  * carried to the next call; cells that enter are uniform. CS_ERR_ARG on NULL or

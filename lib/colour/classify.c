@@ -130,6 +130,8 @@ struct cs_classifier {
   double core_floor_cap;          /* the floor's ceiling that keeps core colours
                                      target at p(o) = p_o_floor (INFINITY: no core) */
   long frames;
+  double gain[3];                 /* von Kries gains the table was built with
+                                     (cs_classifier_set_illuminant; 1 = none) */
 
   /* illumination map */
   int width, height, cols, rows;
@@ -643,13 +645,18 @@ build_tables (cs_classifier *cls)
     for (int qg = 0; qg < levels; qg++)
       for (int qb = 0; qb < levels; qb++) {
         size_t idx = ((size_t) qr << (2 * bits)) | ((size_t) qg << bits) | (size_t) qb;
-        double r = (qr << shift) + half, g = (qg << shift) + half, b = (qb << shift) + half;
+        /* the colour as it would look under the learning light (von Kries gains of
+         * the colour constancy; 1 without it): its value and its noise scale */
+        const double *gn = cls->gain;
+        double r = gn[0] * ((qr << shift) + half), g = gn[1] * ((qg << shift) + half);
+        double b = gn[2] * ((qb << shift) + half);
         double h[3], c;
         if (!cs_l1l2l3 (r, g, b, thr > 0 ? thr : 1e-9, h, &c))
           continue;
         double d2[CS_MODEL_MAX_CONDITIONS], ln[CS_MODEL_MAX_CONDITIONS], dmin = INFINITY;
         double nz[9];
-        const double var[3] = { lvar[qr], lvar[qg], lvar[qb] };
+        const double var[3] = { gn[0] * gn[0] * lvar[qr], gn[1] * gn[1] * lvar[qg],
+          gn[2] * gn[2] * lvar[qb] };
         if (cls->cfg.noise_sigma > 0) {
           if (noise_achromatic (r, g, b, var))
             continue;
@@ -938,6 +945,7 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
   if (!cls)
     return CS_ERR_NOMEM;
   cls->cfg = *cfg;
+  cls->gain[0] = cls->gain[1] = cls->gain[2] = 1.0;
   for (int k = 0; k < DECAY_POW_N; k++)
     cls->decay_pow[k] = (float) pow (1.0 - cfg->map_decay, k);
   cs_status st = prepare_model (cls, model);
@@ -1034,6 +1042,53 @@ cs_classifier_set_model (cs_classifier *cls, const cs_model *model)
   if (cls->n != old_n)
     map_uniform (cls);
   return CS_OK;
+}
+
+/* A table rebuild follows the scene's light only when a gain moved by more than
+ * this (in ln units, 3 %) from the table's: estimates jitter from frame to frame. */
+#define CONSTANCY_TOL 0.03
+#define CONSTANCY_MAX_GAIN 4.0
+
+cs_status
+cs_classifier_set_illuminant (cs_classifier *cls, const double illum[3])
+{
+  if (!cls)
+    return CS_ERR_ARG;
+  double g[3] = { 1, 1, 1 };
+  const double *ref = cls->model.illum;
+  if (illum && ref[0] > 0) {
+    for (int c = 0; c < 3; c++)
+      if (!isfinite (illum[c]) || !(illum[c] > 0))
+        return CS_ERR_ARG;
+    double lg = 0;
+    for (int c = 0; c < 3; c++) {
+      g[c] = ref[c] / illum[c];
+      lg += log (g[c]);
+    }
+    for (int c = 0; c < 3; c++) {
+      g[c] /= exp (lg / 3.0);
+      g[c] = g[c] > CONSTANCY_MAX_GAIN ? CONSTANCY_MAX_GAIN
+          : g[c] < 1.0 / CONSTANCY_MAX_GAIN ? 1.0 / CONSTANCY_MAX_GAIN : g[c];
+    }
+  }
+  bool moved = false;
+  for (int c = 0; c < 3; c++)
+    moved = moved || fabs (log (g[c] / cls->gain[c])) > CONSTANCY_TOL;
+  if (!moved)
+    return CS_OK;
+  double old[3] = { cls->gain[0], cls->gain[1], cls->gain[2] };
+  memcpy (cls->gain, g, sizeof g);
+  cs_status st = build_tables (cls);   /* frees the old tables only on success */
+  if (st != CS_OK)
+    memcpy (cls->gain, old, sizeof old);
+  return st;
+}
+
+void
+cs_classifier_get_gains (const cs_classifier *cls, double gain[3])
+{
+  for (int c = 0; c < 3; c++)
+    gain[c] = cls ? cls->gain[c] : 1.0;
 }
 
 /* ---- per frame ----------------------------------------------------------------- */

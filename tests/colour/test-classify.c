@@ -717,6 +717,80 @@ START_TEST (test_set_model)
 }
 END_TEST
 
+/* ---- colour constancy (cs_classifier_set_illuminant) ------------------------------ */
+
+/* A model of the neutral light alone, with the neutral scene's grey-edge light as its
+ * learning light: under the warm light (a diagonal gain, the von Kries case) the
+ * constancy brings the ball back; under the learning light it changes nothing; a
+ * model without a learning light ignores it; bad lights are refused. */
+START_TEST (test_constancy)
+{
+  cs_model all, m;
+  model_init (&all);
+  m = all;
+  m.cond[0] = all.cond[L_NEUTRAL];
+  testmodel_finish (&m, 1);
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.light = light_of (L_NEUTRAL);
+  s.noise_seed = 31;
+  synth_render (&s, f->rgb, W * 3, f->truth, W);
+  cs_image img = frame_image (f);
+  ck_assert_int_eq (cs_illum_grey_edge (&img, full, CS_LEARN_ILLUM_STEP, CS_LEARN_ILLUM_P,
+          m.illum), CS_OK);
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  double e[3], g[3];
+  ck_assert_int_eq (cs_illum_grey_edge (&img, full, CS_LEARN_ILLUM_STEP, CS_LEARN_ILLUM_P, e),
+      CS_OK);
+  ck_assert_int_eq (cs_classifier_set_illuminant (cls, e), CS_OK);
+  cs_classifier_get_gains (cls, g);
+  ck_assert (g[0] == 1.0 && g[1] == 1.0 && g[2] == 1.0);   /* same light: no rebuild */
+  double neutral = run_f1 (cls, f, NULL);
+  s.light = light_of (L_WARM);
+  synth_render (&s, f->rgb, W * 3, f->truth, W);
+  cs_classifier_reset (cls);
+  ck_assert_int_eq (cs_classifier_set_illuminant (cls, NULL), CS_OK);
+  double plain = run_f1 (cls, f, NULL);
+  ck_assert_int_eq (cs_illum_grey_edge (&img, full, CS_LEARN_ILLUM_STEP, CS_LEARN_ILLUM_P, e),
+      CS_OK);
+  cs_classifier_reset (cls);
+  ck_assert_int_eq (cs_classifier_set_illuminant (cls, e), CS_OK);
+  cs_classifier_get_gains (cls, g);
+  double corrected = run_f1 (cls, f, NULL);
+  printf ("colour/classify: constancy: neutral F1 %.3f; warm light F1 %.3f without, %.3f "
+      "with (gains %.3f %.3f %.3f)\n", neutral, plain, corrected, g[0], g[1], g[2]);
+  ck_assert (neutral >= 0.85);
+  ck_assert (corrected >= 0.85);
+  ck_assert (corrected > plain + 0.3);
+  ck_assert (g[2] > g[0]);            /* a warm light: blue raised against red */
+  /* bad lights: refused, the gains kept */
+  const double bad[3] = { 1, -1, 1 }, nan3[3] = { 1, NAN, 1 };
+  ck_assert_int_eq (cs_classifier_set_illuminant (cls, bad), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_set_illuminant (cls, nan3), CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_set_illuminant (NULL, e), CS_ERR_ARG);
+  double g2[3];
+  cs_classifier_get_gains (cls, g2);
+  ck_assert (g2[0] == g[0] && g2[1] == g[1] && g2[2] == g[2]);
+  cs_classifier_destroy (cls);
+  /* a model without a learning light: gains stay 1 */
+  m.illum[0] = m.illum[1] = m.illum[2] = 0;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  ck_assert_int_eq (cs_classifier_set_illuminant (cls, e), CS_OK);
+  cs_classifier_get_gains (cls, g);
+  ck_assert (g[0] == 1.0 && g[1] == 1.0 && g[2] == 1.0);
+  cs_classifier_destroy (cls);
+  /* the estimator's refusals: a flat frame, bad arguments */
+  memset (f->rgb, 128, sizeof f->rgb);
+  ck_assert_int_eq (cs_illum_grey_edge (&img, full, 4, 6, e), CS_ERR_NODATA);
+  ck_assert_int_eq (cs_illum_grey_edge (&img, full, 0, 6, e), CS_ERR_ARG);
+  ck_assert_int_eq (cs_illum_grey_edge (&img, full, 4, 0.5, e), CS_ERR_ARG);
+  ck_assert_int_eq (cs_illum_grey_edge (NULL, full, 4, 6, e), CS_ERR_ARG);
+  free (f);
+}
+END_TEST
+
 /* ---- dark, noisy ball: noise propagation (classify.h, Σ_noise) ------------------ */
 
 /* Recall on the ball and false-positive rate on the background over frames 11..20
@@ -1025,6 +1099,7 @@ classify_suite (void)
   tcase_add_test (tc, test_roi_only);
   tcase_add_test (tc, test_formats_and_paths);
   tcase_add_test (tc, test_set_model);
+  tcase_add_test (tc, test_constancy);
   tcase_add_test (tc, test_dark_noisy_ball);
   tcase_add_test (tc, test_noise_default_is_the_simulator);
   tcase_add_test (tc, test_bad_arguments);

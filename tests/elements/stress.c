@@ -279,6 +279,7 @@ static const StressProp classify_props[] = {
   {"morphology-radius", "0", "2"},
   {"threshold", "0.4", "0.7"},
   {"update", "true", "false"},
+  {"constancy", "true", "false"},
   {"update-interval", "1", "5"},
   {"update-novelty", "1.5", "3"},
 };
@@ -312,7 +313,8 @@ GST_START_TEST (test_colorclassify)
   GST_INFO ("colorclassify: ball found in %u/%u frames under stress", found, n);
   fail_unless (found >= n * 3 / 4, "ball found in %u/%u frames", found, n);
   /* settled: the ball is found where it is */
-  g_object_set (h->element, "threshold", 0.5, "display", 0, "update", FALSE, NULL);
+  g_object_set (h->element, "threshold", 0.5, "display", 0, "update", FALSE, "constancy",
+      FALSE, NULL);
   for (guint k = 0; k < 5; k++, n++) {
     GstBuffer *out = gst_harness_push_and_pull (h, ball_buffer (170, 120, n));
     cs_target t;
