@@ -28,3 +28,10 @@ test('colour/classify-ref', executable('test-colour-classify-ref', 'test-classif
 test('colour/noise', executable('test-colour-noise', 'test-noise.c',
     dependencies : colour_test_deps, include_directories : unit_inc),
   env : test_env, suite : 'colour', timeout : 120)
+
+# The rendered stress family (issue 12): a red ball before a Mondrian of near-hue
+# reflectances, learned under D65, under every other embedded lamp, 12000 K, ×0.2,
+# lights-off and another camera response; this file's own renderer.
+test('colour/stress', executable('test-colour-stress', 'stress.c',
+    dependencies : colour_test_deps, include_directories : unit_inc),
+  env : test_env, suite : 'colour', timeout : 300)
