@@ -19,9 +19,10 @@
  * --true-pose gives the servo the true head pose (the floor the pose estimate is
  * measured against), --no-guard turns the limit-cycle guard off, --no-gain the
  * speed-table gain learning (servo.h), --plain-pose the pose estimate's head models
- * (pose.h: the fitted rate only).
+ * (pose.h: the fitted rate only), --blind runs the blind held-out cells (loopsim.c)
+ * instead of the others.
  * Usage: bench_loop [--old] [--true-pose] [--no-guard] [--no-gain] [--plain-pose]
- *                   [--cell NAME] [--fps N] [--trace FILE]
+ *                   [--blind] [--cell NAME] [--fps N] [--trace FILE]
  * Exit status 0 always: figures, not a pass/fail (tests/control/loop.c asserts). */
 #include <math.h>
 #include <stdio.h>
@@ -34,7 +35,7 @@ int
 main (int argc, char **argv)
 {
   bool old = false, true_pose = false, no_guard = false, no_gain = false,
-      plain_pose = false;
+      plain_pose = false, blind = false;
   const char *only = NULL, *trace = NULL;
   int only_fps = 0;
   for (int i = 1; i < argc; i++) {
@@ -48,6 +49,8 @@ main (int argc, char **argv)
       no_gain = true;
     else if (!strcmp (argv[i], "--plain-pose"))
       plain_pose = true;
+    else if (!strcmp (argv[i], "--blind"))
+      blind = true;
     else if (!strcmp (argv[i], "--cell") && i + 1 < argc)
       only = argv[++i];
     else if (!strcmp (argv[i], "--fps") && i + 1 < argc)
@@ -56,7 +59,7 @@ main (int argc, char **argv)
       trace = argv[++i];
     else {
       fprintf (stderr, "usage: bench_loop [--old] [--true-pose] [--no-guard] [--no-gain] "
-          "[--plain-pose] [--cell NAME] [--fps N] [--trace FILE]\n");
+          "[--plain-pose] [--blind] [--cell NAME] [--fps N] [--trace FILE]\n");
       return 2;
     }
   }
@@ -72,6 +75,8 @@ main (int argc, char **argv)
   for (int c = 0; c < cs_loopsim_n_cells (); c++) {
     const cs_loopsim_cell *cell = cs_loopsim_cell_get (c);
     if (only && strcmp (only, cell->name))
+      continue;
+    if (!only && cell->blind != blind)
       continue;
     printf ("%-14s %-5s", cell->name, cell->held_out ? "held" : "tune");
     for (size_t f = 0; f < sizeof fps / sizeof fps[0]; f++) {

@@ -36,6 +36,21 @@ static const cs_loopsim_cell cells[] = {
   { "rate-50", true, "dynamics=first-order,tau=0.05,rate=120,latency=0.06", 30, 60, false },
   { "abs-so-z1", true, "wn=8,zeta=1,position-only=1,latency=0.08,quantum=0.02,jitter=0.03",
         8, 0, true },
+  /* held out blind (issue 13, second round): chosen before that round's tuning, from
+   * dynamics none of the cells above has — ζ 0.6 with 120 ms dead time, an integrator
+   * with a soft acceleration limit polled at 6 Hz, a 150 ms lag told 50 % too fast
+   * with late jittered replies, a position-only integrator polled at 4 Hz, an
+   * underdamped Pelco head told 40 % too slow — and only run at the end */
+  { "b-so-z0.6", true, "wn=9,zeta=0.6,pan-rate=100,tilt-rate=70,latency=0.12,"
+        "quantum=0.05,jitter=0.03", 12, 0, false, true },
+  { "b-int-acc", true, "dynamics=integrator,pan-rate=80,tilt-rate=50,accel=150,"
+        "latency=0.07,quantum=0.03", 6, 0, false, true },
+  { "b-fo-told+50", true, "dynamics=first-order,tau=0.15,rate=90,latency=0.09,"
+        "report-delay=0.02,jitter=0.04", 25, 135, false, true },
+  { "b-abs-int", true, "dynamics=integrator,tau=0.03,position-only=1,pan-rate=70,"
+        "tilt-rate=45,latency=0.05", 4, 0, true, true },
+  { "b-so-pelco", true, "wn=20,zeta=0.4,accel=1000,table=pelco,latency=0.02", 30, 72,
+        false, true },
 };
 
 int

@@ -15,6 +15,8 @@ typedef struct {
   double told_rate;     /* deg/s, the max rate the servo is told (head-max-rate); 0 =
                            the head's pan top speed */
   bool abs;             /* position commands (command=abs) */
+  bool blind;           /* held out blind: fixed before issue 13's second round of
+                           tuning and not run while tuning (bench_loop --blind) */
 } cs_loopsim_cell;
 
 typedef struct {
