@@ -427,6 +427,7 @@ gst_target_servo_configure (GstTargetServo * self, gint frame_w, gint frame_h)
   pc.ident.mu = self->lms_mu;
   pc.init_frames = self->init_frames;
   pc.lost_frames = self->lost_frames;
+  pc.position_commands = self->command == GST_TARGET_SERVO_COMMAND_ABS;
   if (self->fps_n > 0 && self->fps_d > 0)
     pc.period = CLAMP ((gdouble) self->fps_d / self->fps_n, 1e-3, 1.0);
   tc = pc;

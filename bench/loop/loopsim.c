@@ -148,6 +148,7 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
     sc.cycle_guard = false;
   if (o->no_gain)
     sc.gain_learn = false;
+  sc.position_commands = cell->abs && !o->abs_gain;
   cs_servo_config tc = sc;
   tc.min_angle = hc.tilt.min_angle;
   tc.max_angle = hc.tilt.max_angle;

@@ -196,11 +196,21 @@
  *   that moved the head (the delay in use back, over those m frames and 0.1 s
  *   before) stayed within 30 % of their mean r (|r| ≥ 5 % of max_rate, none
  *   clamped), the bin of r moves by 0.2 of the way to Δpose / (r·m·T) (clamped to
- *   [0.2, 2]). The feed-forward (both phases) commands the r with r·g(r) = ω̂_t (three
- *   fixed-point steps, linear between bin centres). The PI and the identification
- *   are unchanged (they see the head as it is). bench/loop, pelco-int at 10 / 15 /
- *   30 / 60 fps, RMS % of width: 2.43 / 2.57 / 2.92 / 2.73 without, 2.00 / 1.79 /
- *   1.28 / 1.35 with; linear heads within ±0.05.
+ *   [0.2, 2]), and only while the head's own rate over those m frames is within
+ *   30 % of r of its mean rate over the 0.1 s before (steady state: a head still
+ *   closing on r reads as a low gain; without this check the PI below, on
+ *   tests/control/servo.c's pass-by with 6 frames of latency, peaked at 5.95° instead
+ *   of 2.8°). Phase 1 works in delivered rates: v = ω̂_t + PI(e)
+ *   (the PI's window [lo, hi] mapped to lo·g(lo), hi·g(hi)) is the rate the head is
+ *   to move at, and the command is the r with r·g(r) = v (three fixed-point steps,
+ *   linear between bin centres), so the PI's loop gain is the same at every speed
+ *   (near zero the table's gain is a quarter: the PI had a quarter of its gain at
+ *   the ends of a swing). Phase 2's feed-forward is mapped the same way; the
+ *   identification is unchanged (it sees the head as it is). Not with
+ *   position_commands. bench/loop, pelco-int at 5 / 10 / 15 / 30 / 60 fps, RMS % of
+ *   width: 4.21 / 2.53 / 2.71 / 2.94 / 2.73 without the map, 4.32 / 1.96 / 1.70 /
+ *   1.27 / 1.37 with it on the feed-forward only, 3.46 / 1.78 / 1.34 / 1.06 / 0.96 in
+ *   delivered rates; linear heads within ±0.05.
  * Identification output re-referencing: when the pose is more than 10° from the
  *   anchor, the anchor moves to the pose and the identifier gets a gap (2 samples) — a
  *   shift of the history (cs_ident_shift) is exact only for an exactly integrating
@@ -348,6 +358,11 @@ typedef struct {
                            integral"; default 2, 0 = the paper's eq. 37 alone) */
   bool gain_learn;      /* learn the head's speed table for the feed-forward (see
                            "Speed-table gain"; default true) */
+  bool position_commands; /* the head is sent setpoints (out->setpoint, command=abs),
+                           not rates: a position servo has no speed table, so no gain
+                           map is learned or used whatever gain_learn says (its lag
+                           read as a low gain: bench/loop abs-so-z1 at 60 fps learned
+                           0.5–0.7 for a linear head; default false) */
 } cs_servo_config;
 
 /* Why phase 2 last ended (cs_servo_axis_get_fallbacks). */

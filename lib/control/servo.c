@@ -44,6 +44,8 @@ struct cs_servo_axis {
   double p2_int;           /* phase 2: ∫y dt since entry, deg·s */
   double gain[GAIN_BINS];  /* delivered / commanded rate per |rate| bin (speed table) */
   double prev_pose;        /* the pose of the latest frame with a fresh measurement */
+  double prev_moved;       /* deg/s, exponential mean (GAIN_STEADY) of the pose's rate
+                              between fresh measurements */
   int since_fresh;         /* frames since then (0: none yet) */
   int diverge_run;         /* consecutive phase-2 frames judged as running away */
   long holdoff;            /* phase 1 frames to go before phase 2 may be entered again */
@@ -359,6 +361,7 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
     ax->gain[i] = 1.0;
   ax->since_fresh = 0;
   ax->prev_pose = 0.0;
+  ax->prev_moved = 0.0;
   ax->rate_lp = 0.0;
   ax->swing_sign = 0;
   ax->n_cross = ax->i_cross = 0;
@@ -388,7 +391,7 @@ gain_at (const cs_servo_axis *ax, double r)
 static double
 ff_command (const cs_servo_axis *ax, double w)
 {
-  if (!ax->cfg.gain_learn)
+  if (!ax->cfg.gain_learn || ax->cfg.position_commands)
     return w;
   double r = w;
   for (int i = 0; i < 3; i++)
@@ -398,14 +401,17 @@ ff_command (const cs_servo_axis *ax, double w)
 
 /* One gain sample: the pose moved by Δ over the last m frames (between two fresh
  * measurements) while the commands that moved it (delay d frames back, over those m
- * frames and GAIN_STEADY s before) stayed within GAIN_TOL of their mean r, unclamped;
- * the bin of r moves towards Δ/(r·m·T). */
+ * frames and GAIN_STEADY s before) stayed within GAIN_TOL of their mean r, unclamped,
+ * and the head's rate Δ/(m·T) within GAIN_TOL·|r| of its recent mean; the bin of r
+ * moves towards Δ/(r·m·T). */
 static void
 gain_update (cs_servo_axis *ax, double delta, int m, double T)
 {
   const cs_servo_config *c = &ax->cfg;
   const int d = (int) lround (ax->delay);
   const int n = m + (int) frames_for (c, GAIN_STEADY, 3);
+  const double moved = delta / (m * T), before = ax->prev_moved;
+  ax->prev_moved += fmin (1.0, m * T / GAIN_STEADY) * (moved - ax->prev_moved);
   if (d + n > CS_DELAY_MAX + 1)
     return;
   double r = 0.0;
@@ -417,6 +423,12 @@ gain_update (cs_servo_axis *ax, double delta, int m, double T)
   for (int j = d; j < d + n; j++)
     if (ax->limh[j] || fabs (ax->uh[j] / T - r) > GAIN_TOL * fabs (r))
       return;
+  /* the head in steady state too: its rate over these m frames within GAIN_TOL·|r| of
+   * its mean rate over about GAIN_STEADY before (prev_moved, an exponential mean of
+   * the pose's rates between fresh measurements: a lagging head still closing on r
+   * reads as a low gain) */
+  if (fabs (moved - before) > GAIN_TOL * fabs (r))
+    return;
   const double g = delta / (r * m * T);
   if (!isfinite (g))
     return;
@@ -705,7 +717,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     if (!in->pose_valid) {
       ax->since_fresh = 0;
     } else if (fresh) {
-      if (c->gain_learn && ax->since_fresh > 0)
+      if (c->gain_learn && !c->position_commands && ax->since_fresh > 0)
         gain_update (ax, pose - ax->prev_pose, ax->since_fresh, T);
       ax->prev_pose = pose;
       ax->since_fresh = 1;
@@ -736,7 +748,9 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   /* loop delay (delay.h): from the commands and the measured pose only */
   if (!in->pose_valid)
     cs_delay_gap (ax->dly);
-  else if (in->pose_stale || ax->limited_prev)
+  else if (ax->limited_prev)
+    cs_delay_push (ax->dly, ax->u_prev);   /* the head did not do what u says */
+  else if (in->pose_stale)
     cs_delay_push (ax->dly, ax->u_prev);   /* no measurement of what u did */
   else
     cs_delay_update (ax->dly, ax->u_prev, pose);
@@ -924,8 +938,12 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       /* target-rate feed-forward (pi_feedforward): the PI then carries only the
        * mismatch; without it the integrator holds the target rate and a target that
        * accelerates at θ̈ leaves the type-2 loop a steady error θ̈/ki (see servo.h) */
-      const double ff = ff_ok ? clampd (ff_command (ax, ax->w_ff), lo, hi) : 0.0;
-      rate = ff + cs_pi_step (&ax->pi, e, T, lo - ff, hi - ff);
+      /* in delivered rates (see "Speed-table gain"): v = ω̂_t + PI(e) is the rate the
+       * head is to move at, the command the one the learned table maps onto v, so
+       * the PI's loop gain is the same at any speed */
+      const double lo_d = lo * gain_at (ax, lo), hi_d = hi * gain_at (ax, hi);
+      const double ff = ff_ok ? clampd (ax->w_ff, lo_d, hi_d) : 0.0;
+      rate = ff_command (ax, ff + cs_pi_step (&ax->pi, e, T, lo_d - ff, hi_d - ff));
       if (c->excitation > 0)
         rate += c->excitation * probe (ax);
     } else {

@@ -30,8 +30,8 @@ run (const char *cell, int fps, bool pi_only, bool no_guard)
 }
 
 /* The Pelco speed table learned (servo.h "Speed-table gain"): within the goal at 15 to
- * 60 fps, and better than without (measured 1.79 / 1.28 / 1.35 % against 2.57 / 2.92 /
- * 2.73 %). */
+ * 60 fps, and better than without (measured, phase 1 in delivered rates, 1.34 / 1.06 /
+ * 0.96 % against 2.71 / 2.94 / 2.73 %). */
 START_TEST (test_speed_table_gain)
 {
   static const int fps[3] = { 15, 30, 60 };
