@@ -23,7 +23,12 @@
  * instead of the others.
  * Usage: bench_loop [--old] [--true-pose] [--no-guard] [--no-gain] [--plain-pose]
  *                   [--blind] [--cell NAME] [--fps N] [--trace FILE]
- * Exit status 0 always: figures, not a pass/fail (tests/control/loop.c asserts). */
+ * Exit status (plain runs, every cell and frame rate; not with --old, --true-pose,
+ * --no-*, --blind or --fps, which are diagnostics): 1 when a cell breaks what is
+ * asserted (loopsim.h: never out of view, RMS ≤ cs_loopsim_bound, phase 2 ≤ PI alone
+ * + 0.15), else 0; a cell short of the goal is marked `<` (one beyond what is asserted
+ * `!`) and listed with its goal below the table. tests/control/loop.c asserts the
+ * same. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -68,8 +73,13 @@ main (int argc, char **argv)
       "view / %% frames pan in phase 2%s\n", old ? " | old pose policy RMS % / out" : "");
   printf ("%-14s %-5s", "head", "set");
   for (size_t f = 0; f < sizeof fps / sizeof fps[0]; f++)
-    printf (" | %6d fps %17s", fps[f], "");
+    printf (" | %6d fps %18s", fps[f], "");
   printf ("\n");
+  const bool asserted = !old && !true_pose && !no_guard && !no_gain && !plain_pose &&
+      !blind && !only_fps;
+  char notes[4096] = "";
+  size_t nl = 0;
+  int failed = 0;
   double worst[2] = { 0, 0 };
   int worst_out[2] = { 0, 0 };
   for (int c = 0; c < cs_loopsim_n_cells (); c++) {
@@ -81,7 +91,7 @@ main (int argc, char **argv)
     printf ("%-14s %-5s", cell->name, cell->held_out ? "held" : "tune");
     for (size_t f = 0; f < sizeof fps / sizeof fps[0]; f++) {
       if (only_fps && fps[f] != only_fps) {
-        printf (" | %27s", "");
+        printf (" | %28s", "");
         continue;
       }
       cs_loopsim_result full, pi, po;
@@ -97,8 +107,22 @@ main (int argc, char **argv)
       o.trace = NULL;
       o.pi_only = true;
       cs_loopsim_run (cell, &o, &pi);
-      printf (" | %5.2f (%5.2f) %4d %3.0f%%", full.rms_pct, pi.rms_pct, full.out_of_view,
-          100.0 * full.phase2_frames / full.frames);
+      const double bound = cs_loopsim_bound (cell, fps[f]);
+      const bool at_goal = full.rms_pct <= CS_LOOPSIM_GOAL && full.out_of_view == 0 &&
+          full.rms_pct <= pi.rms_pct + 0.005;
+      const bool holds = full.out_of_view == 0 && full.rms_pct <= bound &&
+          full.rms_pct <= pi.rms_pct + CS_LOOPSIM_PI_MARGIN;
+      printf (" | %5.2f (%5.2f) %4d %3.0f%%%s", full.rms_pct, pi.rms_pct,
+          full.out_of_view, 100.0 * full.phase2_frames / full.frames,
+          cell->blind ? " " : (!holds ? "!" : (!at_goal ? "<" : " ")));
+      if (!cell->blind && (!at_goal || !holds) && nl < sizeof notes - 200)
+        nl += snprintf (notes + nl, sizeof notes - nl, "  %s%-14s %2d fps: RMS %.2f %% "
+            "(PI %.2f %%), %d out of view; goal <= %.1f %%, no worse than PI, 0 out; "
+            "asserted <= %.2f %%, PI + %.2f, 0 out\n", !holds ? "FAILED " : "",
+            cell->name, fps[f], full.rms_pct, pi.rms_pct, full.out_of_view,
+            CS_LOOPSIM_GOAL, bound, CS_LOOPSIM_PI_MARGIN);
+      if (!cell->blind && !holds)
+        failed++;
       if (old) {
         o.pi_only = false;
         o.old_pose = true;
@@ -114,5 +138,11 @@ main (int argc, char **argv)
   }
   printf ("worst RMS: tuning heads %.2f %% (%d frames out of view), held-out heads %.2f %% "
       "(%d)\n", worst[0], worst_out[0], worst[1], worst_out[1]);
+  if (nl)
+    printf ("short of the goal (<) or of what is asserted (!):\n%s", notes);
+  if (asserted && failed) {
+    printf ("%d cell(s) beyond what is asserted\n", failed);
+    return 1;
+  }
   return 0;
 }

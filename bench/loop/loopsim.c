@@ -53,6 +53,34 @@ static const cs_loopsim_cell cells[] = {
         false, true },
 };
 
+/* Cells not yet at the goal: the RMS asserted, % of width (the figure measured on
+ * issue 13's second round, in the comment, + about 0.25) */
+static const struct {
+  const char *name;
+  int fps;
+  double bound;
+} short_of_goal[] = {
+  { "pelco-int", 5, 3.7 },      /* 3.46 */
+  { "so-z0.5-q0.1", 5, 2.7 },   /* 2.47 */
+  { "pelco-2hz", 5, 5.8 },      /* 5.46 */
+  { "pelco-2hz", 10, 4.1 },     /* 3.81 */
+  { "pelco-2hz", 15, 2.7 },     /* 2.43 */
+  { "pelco-2hz", 30, 2.4 },     /* 2.14 */
+  { "pelco-2hz", 60, 2.6 },     /* 2.31 */
+  { "abs-so-z1", 5, 3.1 },      /* 2.85 */
+  { "abs-so-z1", 10, 2.4 },     /* 2.17 */
+  { "abs-so-z1", 60, 2.7 },     /* 2.42 */
+};
+
+double
+cs_loopsim_bound (const cs_loopsim_cell *cell, int fps)
+{
+  for (size_t i = 0; i < sizeof short_of_goal / sizeof short_of_goal[0]; i++)
+    if (!strcmp (short_of_goal[i].name, cell->name) && short_of_goal[i].fps == fps)
+      return short_of_goal[i].bound;
+  return CS_LOOPSIM_GOAL;
+}
+
 int
 cs_loopsim_n_cells (void)
 {

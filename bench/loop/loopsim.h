@@ -47,6 +47,15 @@ typedef struct {
   int guard_events;     /* limit-cycle guard activations (both axes) */
 } cs_loopsim_result;
 
+/* The issue's goal per cell: RMS ≤ CS_LOOPSIM_GOAL % of the width, never out of
+ * view, phase 2 no worse than PI alone. What is asserted (bench_loop's exit status,
+ * tests/control/loop.c): never out of view, RMS ≤ cs_loopsim_bound (the goal, or for a
+ * cell not there yet the figure measured when the bound was set plus a margin) and
+ * phase 2 ≤ PI alone + CS_LOOPSIM_PI_MARGIN. Blind cells are measured, not asserted. */
+#define CS_LOOPSIM_GOAL 2.0
+#define CS_LOOPSIM_PI_MARGIN 0.15
+double cs_loopsim_bound (const cs_loopsim_cell *cell, int fps);
+
 int cs_loopsim_n_cells (void);
 const cs_loopsim_cell *cs_loopsim_cell_get (int i);
 const cs_loopsim_cell *cs_loopsim_cell_find (const char *name);
