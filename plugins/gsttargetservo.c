@@ -932,8 +932,8 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
      * rate, not a measurement of what the commands did (the servo's delay estimate
      * skips it) */
     const gboolean stale = reports == 0;
-    cs_servo_input ip = { alpha, valid, ep.angle, servo_pose, dt, stale };
-    cs_servo_input it = { beta, valid, et.angle, servo_pose, dt, stale };
+    cs_servo_input ip = { alpha, valid, ep.angle, servo_pose, dt, stale, ep.age };
+    cs_servo_input it = { beta, valid, et.angle, servo_pose, dt, stale, et.age };
     if (cs_servo_axis_step (self->pan, &ip, &op) != CS_OK)
       GST_DEBUG_OBJECT (self, "pan servo held (non-finite input)");
     if (cs_servo_axis_step (self->tilt, &it, &ot) != CS_OK)
@@ -984,6 +984,7 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   }
   if (self->lost_declared && !is_static) {
     op.rate = ot.rate = 0.0;
+    op.delivered = ot.delivered = 0.0;
     op.u = ot.u = 0.0;
     op.setpoint = self->hold_pan;
     ot.setpoint = self->hold_tilt;
@@ -1021,8 +1022,9 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
     }
     GST_OBJECT_LOCK (self);
     if (vel) {
-      cs_pose_command_rate (self->pose_pan, now_s, cmd.pan_rate);
-      cs_pose_command_rate (self->pose_tilt, now_s, cmd.tilt_rate);
+      /* the rate the head is expected to move at (its learned speed table) */
+      cs_pose_command_rate (self->pose_pan, now_s, op.delivered);
+      cs_pose_command_rate (self->pose_tilt, now_s, ot.delivered);
     } else {
       cs_pose_command_position (self->pose_pan, now_s, cmd.pan);
       cs_pose_command_position (self->pose_tilt, now_s, cmd.tilt);

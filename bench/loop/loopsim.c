@@ -60,16 +60,12 @@ static const struct {
   int fps;
   double bound;
 } short_of_goal[] = {
-  { "pelco-int", 5, 3.7 },      /* 3.46 */
-  { "so-z0.5-q0.1", 5, 2.7 },   /* 2.47 */
-  { "pelco-2hz", 5, 5.8 },      /* 5.46 */
-  { "pelco-2hz", 10, 4.1 },     /* 3.81 */
-  { "pelco-2hz", 15, 2.7 },     /* 2.43 */
-  { "pelco-2hz", 30, 2.4 },     /* 2.14 */
-  { "pelco-2hz", 60, 2.6 },     /* 2.31 */
+  { "pelco-int", 5, 3.6 },      /* 3.34 */
+  { "so-z0.5-q0.1", 5, 2.7 },   /* 2.43 */
+  { "pelco-2hz", 5, 4.0 },      /* 3.76 */
+  { "pelco-2hz", 10, 3.7 },     /* 3.45 */
+  { "pelco-2hz", 15, 2.25 },    /* 2.00 */
   { "abs-so-z1", 5, 3.1 },      /* 2.85 */
-  { "abs-so-z1", 10, 2.4 },     /* 2.17 */
-  { "abs-so-z1", 60, 2.7 },     /* 2.42 */
 };
 
 double
@@ -177,6 +173,8 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
   if (o->no_gain)
     sc.gain_learn = false;
   sc.position_commands = cell->abs && !o->abs_gain;
+  if (o->no_stale_target)
+    sc.pose_rate_sigma = 0.0;
   cs_servo_config tc = sc;
   tc.min_angle = hc.tilt.min_angle;
   tc.max_angle = hc.tilt.max_angle;
@@ -280,7 +278,7 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
     const double ma = atan ((ex + CENTROID_NOISE * gauss (&rng)) / f) / DEG;
     const double mb = atan ((ey + CENTROID_NOISE * gauss (&rng)) / f) / DEG;
     /* pose at the capture time */
-    double pose_pan, pose_tilt;
+    double pose_pan, pose_tilt, age_pan = 0, age_tilt = 0;
     bool pose_ok, stale;
     op.per_frame += 0.1 * ((reports_frame < 2 ? reports_frame : 2) - op.per_frame);
     if (o->old_pose) {
@@ -298,6 +296,8 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
       cs_pose_get (pp, tk, &ea);
       cs_pose_get (pt, tk, &eb);
       pose_pan = ea.angle;
+      age_pan = ea.age;
+      age_tilt = eb.age;
       pose_tilt = eb.angle;
       pose_ok = ea.valid && eb.valid;
       stale = ea.fresh == 0;
@@ -308,11 +308,12 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
       pose_tilt = hp.tilt;
       pose_ok = true;
       stale = false;
+      age_pan = age_tilt = 0.0;
     }
     if (pose_ok)
       r->pose_err_max = fmax (r->pose_err_max, fabs (pose_pan - hp.pan));
-    cs_servo_input ip = { ma, in_view, pose_pan, pose_ok, T, stale };
-    cs_servo_input it = { mb, in_view, pose_tilt, pose_ok, T, stale };
+    cs_servo_input ip = { ma, in_view, pose_pan, pose_ok, T, stale, age_pan };
+    cs_servo_input it = { mb, in_view, pose_tilt, pose_ok, T, stale, age_tilt };
     cs_servo_output oa, ob;
     cs_servo_axis_step (pan, &ip, &oa);
     cs_servo_axis_step (tilt, &it, &ob);
@@ -332,8 +333,8 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
       cs_pose_command_position (pp, cmd_at, sp_pan);
       cs_pose_command_position (pt, cmd_at, sp_tilt);
     } else {
-      cs_pose_command_rate (pp, cmd_at, cmd_pan);
-      cs_pose_command_rate (pt, cmd_at, cmd_tilt);
+      cs_pose_command_rate (pp, cmd_at, oa.delivered);
+      cs_pose_command_rate (pt, cmd_at, ob.delivered);
     }
     if (tf)
       fprintf (tf, "%.4f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%d,%d,%d,%d,%d,"

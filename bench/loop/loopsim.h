@@ -31,6 +31,8 @@ typedef struct {
   bool no_guard;        /* the limit-cycle guard off */
   bool no_gain;         /* the speed-table gain learning off */
   bool plain_pose;      /* the pose estimate without its head models (fitted rate) */
+  bool no_stale_target; /* pose_rate_sigma = 0: stale poses do not correct the servo's
+                           target estimator (servo.h "Target estimator and pose age") */
   bool abs_gain;        /* position-command cells without servo position_commands (the
                            speed-table gain map learned on a position head) */
   unsigned seed;

@@ -211,6 +211,21 @@
  *   width: 4.21 / 2.53 / 2.71 / 2.94 / 2.73 without the map, 4.32 / 1.96 / 1.70 /
  *   1.27 / 1.37 with it on the feed-forward only, 3.46 / 1.78 / 1.34 / 1.06 / 0.96 in
  *   delivered rates; linear heads within ±0.05.
+ * Target estimator and pose age. θ_t = pose + y is a measurement of the target's
+ *   angle as good as the pose. A pose moved on from a report pose_age seconds old
+ *   (pose.h) is off by about pose_rate_sigma·pose_age (the rate error of the
+ *   extrapolation), so every frame with a valid pose corrects the target estimator
+ *   with the measurement variance
+ *     R = target_r + (pose_rate_sigma·pose_age)²
+ *   — with replies slower than frames (2–8 Hz at 15–60 fps) the estimator otherwise
+ *   learned the target's rate once per reply and lagged it at the ends of a swing.
+ *   A fresh pose keeps R = target_r; without pose_age (0) a stale pose does not
+ *   correct it. bench/loop, RMS % of width at 5 / 10 / 15 / 30 / 60 fps, stale poses
+ *   left out → in (pose_rate_sigma 3; 10 and 30 measured worse, abs-so-z1 at 30 fps
+ *   1.43 and 1.73 %): pelco-2hz 5.54 / 3.84 / 2.44 / 2.10 / 2.31 → 3.76 / 3.45 / 2.00 /
+ *   1.63 / 1.15, abs-so-z1 2.85 / 2.17 / 1.30 / 1.83 / 2.42 → 2.85 / 1.81 / 1.36 /
+ *   1.08 / 1.13, so-z0.5-q0.1 1.58 → 1.50 at 10 fps; pelco-int at 30 / 60 fps 1.03 /
+ *   0.94 → 1.15 / 1.09.
  * Identification output re-referencing: when the pose is more than 10° from the
  *   anchor, the anchor moves to the pose and the identifier gets a gap (2 samples) — a
  *   shift of the history (cs_ident_shift) is exact only for an exactly integrating
@@ -358,6 +373,9 @@ typedef struct {
                            integral"; default 2, 0 = the paper's eq. 37 alone) */
   bool gain_learn;      /* learn the head's speed table for the feed-forward (see
                            "Speed-table gain"; default true) */
+  double pose_rate_sigma; /* deg/s, ≥ 0: the growth of a pose estimate's error with
+                           the age of its report (see "Target estimator and pose
+                           age"; default 10; 0 = stale poses never correct it) */
   bool position_commands; /* the head is sent setpoints (out->setpoint, command=abs),
                            not rates: a position servo has no speed table, so no gain
                            map is learned or used whatever gain_learn says (its lag
@@ -389,12 +407,23 @@ typedef struct {
                            (θ_t = pose + y is only corrected on fresh poses) or the gain
                            map, and it counts against phase2_min_fresh (false = fresh;
                            zero-initialised inputs keep the old meaning) */
+  double pose_age;      /* s, ≥ 0: how old the report is that the pose was moved on
+                           from (pose.h cs_pose_estimate.age). With pose_age > 0 a
+                           stale pose corrects the target estimator too, weighted by
+                           its age (see "Target estimator and pose age"); 0 = not
+                           known: stale poses do not correct it */
 } cs_servo_input;
 
 typedef struct {
   cs_servo_phase phase;
   double u;             /* deg commanded over the next period (= rate·T) */
   double rate;          /* deg/s, velocity command */
+  double delivered;     /* deg/s, the rate the head is expected to move at under
+                           `rate`: rate·g(rate) through the learned speed table (see
+                           "Speed-table gain"; = rate without one, 0 when held). What
+                           a pose estimate is told as the rate command (pose.h
+                           cs_pose_command_rate): it extrapolates the head between
+                           replies from it */
   double setpoint;      /* deg, absolute command (integrated, clamped) */
   double pose;          /* deg, pose used this step */
   double target_angle;  /* deg, estimated absolute target angle θ̂_t */

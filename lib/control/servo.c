@@ -144,6 +144,7 @@ cs_servo_config_default (cs_servo_config *c)
   c->phase2_min_fresh = 0.67;
   c->p2_ki = 2.0;
   c->gain_learn = true;
+  c->pose_rate_sigma = 3.0;
 }
 
 static bool
@@ -205,7 +206,9 @@ cs_servo_config_validate (const cs_servo_config *c)
       c->cycle_window <= 0 || c->cycle_window > 10 || !isfinite (c->cycle_recover) ||
       c->cycle_recover < 0 || !isfinite (c->cycle_gain) || c->cycle_gain <= 0 ||
       c->cycle_gain > 1 || !isfinite (c->phase2_min_fresh) || c->phase2_min_fresh < 0 ||
-      c->phase2_min_fresh > 1 || !isfinite (c->p2_ki) || c->p2_ki < 0 || c->p2_ki > 100)
+      c->phase2_min_fresh > 1 || !isfinite (c->p2_ki) || c->p2_ki < 0 || c->p2_ki > 100 ||
+      !isfinite (c->pose_rate_sigma) || c->pose_rate_sigma < 0 ||
+      c->pose_rate_sigma > 1e4)
     return CS_ERR_ARG;
   if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
@@ -631,7 +634,7 @@ clampd (double v, double lo, double hi)
 
 /* Target estimator: constant-velocity model over dt. */
 static void
-target_predict (cs_servo_axis *ax, double dt)
+target_predict (cs_servo_axis *ax, double dt, double R)
 {
   const double A[4] = { 1.0, dt, 0.0, 1.0 };
   const double B[2] = { 0.0, 0.0 };
@@ -640,7 +643,7 @@ target_predict (cs_servo_axis *ax, double dt)
   const double Q[4] = { q * dt * dt * dt / 3.0, q * dt * dt / 2.0,
     q * dt * dt / 2.0, q * dt };
   cs_kalman_set_model (ax->tgt, A, B, C);
-  cs_kalman_set_noise (ax->tgt, Q, ax->cfg.target_r);
+  cs_kalman_set_noise (ax->tgt, Q, R);
   cs_kalman_predict (ax->tgt, 0.0);
 }
 
@@ -790,13 +793,16 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       ax->tgt_rebase = false;
     } else if (ax->tgt_rebase) {
       /* new pose source: keep the rate, take the angle as measured now */
-      target_predict (ax, T);
+      target_predict (ax, T, c->target_r);
       const double x1[2] = { theta, cs_kalman_state (ax->tgt)[1] };
       cs_kalman_set_state (ax->tgt, x1);
       ax->tgt_rebase = false;
     } else {
-      target_predict (ax, T);
-      if (!(in->pose_valid && in->pose_stale))
+      /* a stale pose only with its age (see "Target estimator and pose age") */
+      const double age = in->pose_valid && in->pose_stale && isfinite (in->pose_age) ?
+          fmax (in->pose_age, 0.0) : 0.0, sp = c->pose_rate_sigma * age;
+      target_predict (ax, T, c->target_r + sp * sp);
+      if (!(in->pose_valid && in->pose_stale) || sp > 0)
         cs_kalman_correct (ax->tgt, theta, NULL);
     }
     const cs_ident_config *ic = &c->ident;
@@ -815,7 +821,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   } else {
     ax->lost++;
     if (ax->tgt_init)
-      target_predict (ax, T);
+      target_predict (ax, T, c->target_r);
     if (ax->obs_valid)
       cs_kalman_predict (ax->obs, ax->ufbh[ax->model_delay - 1]);
     if (ax->lost > c->lost_frames) {
@@ -1028,6 +1034,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   out->phase = ax->phase;
   out->u = u;
   out->rate = rate;
+  out->delivered = rate * gain_at (ax, rate);
   out->setpoint = ax->setpoint;
   out->pose = pose;
   out->target_angle = ax->tgt_init ? xt[0] : pose;

@@ -50,10 +50,10 @@ END_TEST
 
 /* Every cell but the blind ones at 5, 10, 15, 30 and 60 fps, what bench_loop asserts
  * (loopsim.h): never out of view, RMS (from 2 s on) ≤ cs_loopsim_bound — the goal,
- * 2 % of the width, except the cells not there yet (loopsim.c short_of_goal: pelco-int
- * and so-z0.5-q0.1 at 5 fps, pelco-2hz at all rates, abs-so-z1 at 5, 10 and 60 fps) —
+ * 2 % of the width, except the cells not there yet (loopsim.c short_of_goal: pelco-int,
+ * so-z0.5-q0.1 and abs-so-z1 at 5 fps, pelco-2hz at 5, 10 and 15 fps) —
  * and phase 2 within CS_LOOPSIM_PI_MARGIN (0.15 %) of PI alone (goal: no worse;
- * measured up to 0.10 % worse, lag80 and so-z0.3 at 10 fps). */
+ * measured up to 0.11 % worse, so-z0.3 at 10 fps). */
 START_TEST (test_matrix)
 {
   static const int fps[5] = { 5, 10, 15, 30, 60 };
@@ -140,8 +140,8 @@ END_TEST
  * neither learned nor used, so the loop is the one without gain learning, exactly.
  * Learned on abs-so-z1 (ζ 1, 80 ms dead time, 8 Hz replies) the head's lag read as a
  * gain of 0.5–0.7, and with the PI in delivered rates the loop swung (measured at
- * 60 fps: 4.91 % against 2.42 %; 13.41 % before the steady-state check of the gain
- * samples). */
+ * 60 fps: 2.87 % against 1.13 %; 13.41 % before the steady-state check of the gain
+ * samples and the stale poses in the target estimator). */
 START_TEST (test_position_head_no_gain_map)
 {
   const cs_loopsim_cell *c = cs_loopsim_cell_find ("abs-so-z1");
@@ -163,6 +163,35 @@ START_TEST (test_position_head_no_gain_map)
 }
 END_TEST
 
+/* Replies slower than frames (servo.h "Target estimator and pose age"): with the stale
+ * poses in the target estimator, weighted by their age, pelco-2hz (2 Hz replies) and
+ * abs-so-z1 (8 Hz) at 30 and 60 fps are within the goal and better than with the
+ * target estimator corrected once per reply. */
+START_TEST (test_stale_pose_target)
+{
+  static const char *cells[2] = { "pelco-2hz", "abs-so-z1" };
+  static const int fps[2] = { 30, 60 };
+  for (int i = 0; i < 2; i++)
+    for (int f = 0; f < 2; f++) {
+      const cs_loopsim_cell *c = cs_loopsim_cell_find (cells[i]);
+      cs_loopsim_options o;
+      cs_loopsim_options_default (&o);
+      o.fps = fps[f];
+      cs_loopsim_result aged, fresh_only;
+      ck_assert_int_eq (cs_loopsim_run (c, &o, &aged), 0);
+      o.no_stale_target = true;
+      ck_assert_int_eq (cs_loopsim_run (c, &o, &fresh_only), 0);
+      printf ("%-10s %2d fps: stale poses by age %.2f %%, fresh poses only %.2f %%\n",
+          cells[i], fps[f], aged.rms_pct, fresh_only.rms_pct);
+      ck_assert_int_eq (aged.out_of_view, 0);
+      ck_assert_msg (aged.rms_pct <= CS_LOOPSIM_GOAL, "%s %d fps: %.2f %%", cells[i],
+          fps[f], aged.rms_pct);
+      ck_assert_msg (aged.rms_pct * 1.2 < fresh_only.rms_pct, "%s %d fps: %.2f vs "
+          "%.2f %%", cells[i], fps[f], aged.rms_pct, fresh_only.rms_pct);
+    }
+}
+END_TEST
+
 int
 main (void)
 {
@@ -174,6 +203,7 @@ main (void)
   tcase_add_test (tc, test_limit_cycle_guard);
   tcase_add_test (tc, test_speed_table_gain);
   tcase_add_test (tc, test_position_head_no_gain_map);
+  tcase_add_test (tc, test_stale_pose_target);
   suite_add_tcase (s, tc);
   SRunner *sr = srunner_create (s);
   srunner_run_all (sr, CK_NORMAL);
