@@ -136,8 +136,12 @@ main (int argc, char **argv)
     }
     printf ("\n");
   }
-  printf ("worst RMS: tuning heads %.2f %% (%d frames out of view), held-out heads %.2f %% "
-      "(%d)\n", worst[0], worst_out[0], worst[1], worst_out[1]);
+  if (blind)
+    printf ("worst RMS: blind held-out heads %.2f %% (%d frames out of view)\n", worst[1],
+        worst_out[1]);
+  else
+    printf ("worst RMS: tuning heads %.2f %% (%d frames out of view), held-out heads "
+        "%.2f %% (%d)\n", worst[0], worst_out[0], worst[1], worst_out[1]);
   if (nl)
     printf ("short of the goal (<) or of what is asserted (!):\n%s", notes);
   if (asserted && failed) {
