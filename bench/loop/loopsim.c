@@ -60,10 +60,10 @@ static const struct {
   int fps;
   double bound;
 } short_of_goal[] = {
-  { "pelco-int", 5, 3.6 },      /* 3.34 */
+  { "pelco-int", 5, 3.25 },     /* 2.98 */
   { "so-z0.5-q0.1", 5, 2.7 },   /* 2.43 */
   { "pelco-2hz", 5, 4.0 },      /* 3.76 */
-  { "pelco-2hz", 10, 3.7 },     /* 3.45 */
+  { "pelco-2hz", 10, 3.65 },    /* 3.39 */
   { "pelco-2hz", 15, 2.25 },    /* 2.00 */
   { "abs-so-z1", 5, 3.1 },      /* 2.85 */
 };

@@ -193,8 +193,8 @@
  *   speed (the ends of a swing, a slow tilt) the loop gain collapses. Per axis the
  *   servo learns g(|r|) = delivered / commanded rate in 8 bins of |r| over
  *   [0, max_rate]: between two fresh measured poses m frames apart, if the commands
- *   that moved the head (the delay in use back, over those m frames and 0.1 s
- *   before) stayed within 30 % of their mean r (|r| ≥ 5 % of max_rate, none
+ *   that moved the head (the delay in use back, over those m frames and 0.1 s —
+ *   at least one frame — before) stayed within 30 % of their mean r (|r| ≥ 5 % of max_rate, none
  *   clamped), the bin of r moves by 0.2 of the way to Δpose / (r·m·T) (clamped to
  *   [0.2, 2]), and only while the head's own rate over those m frames is within
  *   30 % of r of its mean rate over the 0.1 s before (steady state: a head still

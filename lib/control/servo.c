@@ -412,7 +412,7 @@ gain_update (cs_servo_axis *ax, double delta, int m, double T)
 {
   const cs_servo_config *c = &ax->cfg;
   const int d = (int) lround (ax->delay);
-  const int n = m + (int) frames_for (c, GAIN_STEADY, 3);
+  const int n = m + (int) frames_for (c, GAIN_STEADY, 1);
   const double moved = delta / (m * T), before = ax->prev_moved;
   ax->prev_moved += fmin (1.0, m * T / GAIN_STEADY) * (moved - ax->prev_moved);
   if (d + n > CS_DELAY_MAX + 1)
