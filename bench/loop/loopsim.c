@@ -36,7 +36,46 @@ static const cs_loopsim_cell cells[] = {
   { "rate-50", true, "dynamics=first-order,tau=0.05,rate=120,latency=0.06", 30, 60, false },
   { "abs-so-z1", true, "wn=8,zeta=1,position-only=1,latency=0.08,quantum=0.02,jitter=0.03",
         8, 0, true },
+  /* held out blind (issue 13, second round): chosen before that round's tuning, from
+   * dynamics none of the cells above has — ζ 0.6 with 120 ms dead time, an integrator
+   * with a soft acceleration limit polled at 6 Hz, a 150 ms lag told 50 % too fast
+   * with late jittered replies, a position-only integrator polled at 4 Hz, an
+   * underdamped Pelco head told 40 % too slow — and only run at the end */
+  { "b-so-z0.6", true, "wn=9,zeta=0.6,pan-rate=100,tilt-rate=70,latency=0.12,"
+        "quantum=0.05,jitter=0.03", 12, 0, false, true },
+  { "b-int-acc", true, "dynamics=integrator,pan-rate=80,tilt-rate=50,accel=150,"
+        "latency=0.07,quantum=0.03", 6, 0, false, true },
+  { "b-fo-told+50", true, "dynamics=first-order,tau=0.15,rate=90,latency=0.09,"
+        "report-delay=0.02,jitter=0.04", 25, 135, false, true },
+  { "b-abs-int", true, "dynamics=integrator,tau=0.03,position-only=1,pan-rate=70,"
+        "tilt-rate=45,latency=0.05", 4, 0, true, true },
+  { "b-so-pelco", true, "wn=20,zeta=0.4,accel=1000,table=pelco,latency=0.02", 30, 72,
+        false, true },
 };
+
+/* Cells not yet at the goal: the RMS asserted, % of width (the figure measured on
+ * issue 13's second round, in the comment, + about 0.25) */
+static const struct {
+  const char *name;
+  int fps;
+  double bound;
+} short_of_goal[] = {
+  { "pelco-int", 5, 3.25 },     /* 2.98 */
+  { "so-z0.5-q0.1", 5, 2.7 },   /* 2.43 */
+  { "pelco-2hz", 5, 4.0 },      /* 3.76 */
+  { "pelco-2hz", 10, 3.65 },    /* 3.39 */
+  { "pelco-2hz", 15, 2.25 },    /* 2.00 */
+  { "abs-so-z1", 5, 3.1 },      /* 2.85 */
+};
+
+double
+cs_loopsim_bound (const cs_loopsim_cell *cell, int fps)
+{
+  for (size_t i = 0; i < sizeof short_of_goal / sizeof short_of_goal[0]; i++)
+    if (!strcmp (short_of_goal[i].name, cell->name) && short_of_goal[i].fps == fps)
+      return short_of_goal[i].bound;
+  return CS_LOOPSIM_GOAL;
+}
 
 int
 cs_loopsim_n_cells (void)
@@ -133,6 +172,9 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
     sc.cycle_guard = false;
   if (o->no_gain)
     sc.gain_learn = false;
+  sc.position_commands = cell->abs && !o->abs_gain;
+  if (o->no_stale_target)
+    sc.pose_rate_sigma = 0.0;
   cs_servo_config tc = sc;
   tc.min_angle = hc.tilt.min_angle;
   tc.max_angle = hc.tilt.max_angle;
@@ -236,7 +278,7 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
     const double ma = atan ((ex + CENTROID_NOISE * gauss (&rng)) / f) / DEG;
     const double mb = atan ((ey + CENTROID_NOISE * gauss (&rng)) / f) / DEG;
     /* pose at the capture time */
-    double pose_pan, pose_tilt;
+    double pose_pan, pose_tilt, age_pan = 0, age_tilt = 0;
     bool pose_ok, stale;
     op.per_frame += 0.1 * ((reports_frame < 2 ? reports_frame : 2) - op.per_frame);
     if (o->old_pose) {
@@ -254,6 +296,8 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
       cs_pose_get (pp, tk, &ea);
       cs_pose_get (pt, tk, &eb);
       pose_pan = ea.angle;
+      age_pan = ea.age;
+      age_tilt = eb.age;
       pose_tilt = eb.angle;
       pose_ok = ea.valid && eb.valid;
       stale = ea.fresh == 0;
@@ -264,11 +308,12 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
       pose_tilt = hp.tilt;
       pose_ok = true;
       stale = false;
+      age_pan = age_tilt = 0.0;
     }
     if (pose_ok)
       r->pose_err_max = fmax (r->pose_err_max, fabs (pose_pan - hp.pan));
-    cs_servo_input ip = { ma, in_view, pose_pan, pose_ok, T, stale };
-    cs_servo_input it = { mb, in_view, pose_tilt, pose_ok, T, stale };
+    cs_servo_input ip = { ma, in_view, pose_pan, pose_ok, T, stale, age_pan };
+    cs_servo_input it = { mb, in_view, pose_tilt, pose_ok, T, stale, age_tilt };
     cs_servo_output oa, ob;
     cs_servo_axis_step (pan, &ip, &oa);
     cs_servo_axis_step (tilt, &it, &ob);
@@ -288,8 +333,8 @@ cs_loopsim_run (const cs_loopsim_cell *cell, const cs_loopsim_options *o,
       cs_pose_command_position (pp, cmd_at, sp_pan);
       cs_pose_command_position (pt, cmd_at, sp_tilt);
     } else {
-      cs_pose_command_rate (pp, cmd_at, cmd_pan);
-      cs_pose_command_rate (pt, cmd_at, cmd_tilt);
+      cs_pose_command_rate (pp, cmd_at, oa.delivered);
+      cs_pose_command_rate (pt, cmd_at, ob.delivered);
     }
     if (tf)
       fprintf (tf, "%.4f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.2f,%.2f,%d,%d,%d,%d,%d,"

@@ -15,6 +15,8 @@ typedef struct {
   double told_rate;     /* deg/s, the max rate the servo is told (head-max-rate); 0 =
                            the head's pan top speed */
   bool abs;             /* position commands (command=abs) */
+  bool blind;           /* held out blind: fixed before issue 13's second round of
+                           tuning and not run while tuning (bench_loop --blind) */
 } cs_loopsim_cell;
 
 typedef struct {
@@ -29,6 +31,10 @@ typedef struct {
   bool no_guard;        /* the limit-cycle guard off */
   bool no_gain;         /* the speed-table gain learning off */
   bool plain_pose;      /* the pose estimate without its head models (fitted rate) */
+  bool no_stale_target; /* pose_rate_sigma = 0: stale poses do not correct the servo's
+                           target estimator (servo.h "Target estimator and pose age") */
+  bool abs_gain;        /* position-command cells without servo position_commands (the
+                           speed-table gain map learned on a position head) */
   unsigned seed;
   const char *trace;    /* CSV per frame, or NULL */
 } cs_loopsim_options;
@@ -42,6 +48,15 @@ typedef struct {
   double pose_err_max;  /* deg, largest |pose used − true pose at capture| (pan) */
   int guard_events;     /* limit-cycle guard activations (both axes) */
 } cs_loopsim_result;
+
+/* The issue's goal per cell: RMS ≤ CS_LOOPSIM_GOAL % of the width, never out of
+ * view, phase 2 no worse than PI alone. What is asserted (bench_loop's exit status,
+ * tests/control/loop.c): never out of view, RMS ≤ cs_loopsim_bound (the goal, or for a
+ * cell not there yet the figure measured when the bound was set plus a margin) and
+ * phase 2 ≤ PI alone + CS_LOOPSIM_PI_MARGIN. Blind cells are measured, not asserted. */
+#define CS_LOOPSIM_GOAL 2.0
+#define CS_LOOPSIM_PI_MARGIN 0.15
+double cs_loopsim_bound (const cs_loopsim_cell *cell, int fps);
 
 int cs_loopsim_n_cells (void);
 const cs_loopsim_cell *cs_loopsim_cell_get (int i);

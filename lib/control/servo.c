@@ -44,6 +44,8 @@ struct cs_servo_axis {
   double p2_int;           /* phase 2: ∫y dt since entry, deg·s */
   double gain[GAIN_BINS];  /* delivered / commanded rate per |rate| bin (speed table) */
   double prev_pose;        /* the pose of the latest frame with a fresh measurement */
+  double prev_moved;       /* deg/s, exponential mean (GAIN_STEADY) of the pose's rate
+                              between fresh measurements */
   int since_fresh;         /* frames since then (0: none yet) */
   int diverge_run;         /* consecutive phase-2 frames judged as running away */
   long holdoff;            /* phase 1 frames to go before phase 2 may be entered again */
@@ -142,6 +144,7 @@ cs_servo_config_default (cs_servo_config *c)
   c->phase2_min_fresh = 0.67;
   c->p2_ki = 2.0;
   c->gain_learn = true;
+  c->pose_rate_sigma = 3.0;
 }
 
 static bool
@@ -203,7 +206,9 @@ cs_servo_config_validate (const cs_servo_config *c)
       c->cycle_window <= 0 || c->cycle_window > 10 || !isfinite (c->cycle_recover) ||
       c->cycle_recover < 0 || !isfinite (c->cycle_gain) || c->cycle_gain <= 0 ||
       c->cycle_gain > 1 || !isfinite (c->phase2_min_fresh) || c->phase2_min_fresh < 0 ||
-      c->phase2_min_fresh > 1 || !isfinite (c->p2_ki) || c->p2_ki < 0 || c->p2_ki > 100)
+      c->phase2_min_fresh > 1 || !isfinite (c->p2_ki) || c->p2_ki < 0 || c->p2_ki > 100 ||
+      !isfinite (c->pose_rate_sigma) || c->pose_rate_sigma < 0 ||
+      c->pose_rate_sigma > 1e4)
     return CS_ERR_ARG;
   if (!pos_fin (c->max_rate) || !pos_fin (c->obs_q) || !pos_fin (c->obs_r) ||
       !pos_fin (c->target_q) || !pos_fin (c->target_r))
@@ -359,6 +364,7 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
     ax->gain[i] = 1.0;
   ax->since_fresh = 0;
   ax->prev_pose = 0.0;
+  ax->prev_moved = 0.0;
   ax->rate_lp = 0.0;
   ax->swing_sign = 0;
   ax->n_cross = ax->i_cross = 0;
@@ -388,7 +394,7 @@ gain_at (const cs_servo_axis *ax, double r)
 static double
 ff_command (const cs_servo_axis *ax, double w)
 {
-  if (!ax->cfg.gain_learn)
+  if (!ax->cfg.gain_learn || ax->cfg.position_commands)
     return w;
   double r = w;
   for (int i = 0; i < 3; i++)
@@ -398,14 +404,17 @@ ff_command (const cs_servo_axis *ax, double w)
 
 /* One gain sample: the pose moved by Δ over the last m frames (between two fresh
  * measurements) while the commands that moved it (delay d frames back, over those m
- * frames and GAIN_STEADY s before) stayed within GAIN_TOL of their mean r, unclamped;
- * the bin of r moves towards Δ/(r·m·T). */
+ * frames and GAIN_STEADY s before) stayed within GAIN_TOL of their mean r, unclamped,
+ * and the head's rate Δ/(m·T) within GAIN_TOL·|r| of its recent mean; the bin of r
+ * moves towards Δ/(r·m·T). */
 static void
 gain_update (cs_servo_axis *ax, double delta, int m, double T)
 {
   const cs_servo_config *c = &ax->cfg;
   const int d = (int) lround (ax->delay);
-  const int n = m + (int) frames_for (c, GAIN_STEADY, 3);
+  const int n = m + (int) frames_for (c, GAIN_STEADY, 1);
+  const double moved = delta / (m * T), before = ax->prev_moved;
+  ax->prev_moved += fmin (1.0, m * T / GAIN_STEADY) * (moved - ax->prev_moved);
   if (d + n > CS_DELAY_MAX + 1)
     return;
   double r = 0.0;
@@ -417,6 +426,12 @@ gain_update (cs_servo_axis *ax, double delta, int m, double T)
   for (int j = d; j < d + n; j++)
     if (ax->limh[j] || fabs (ax->uh[j] / T - r) > GAIN_TOL * fabs (r))
       return;
+  /* the head in steady state too: its rate over these m frames within GAIN_TOL·|r| of
+   * its mean rate over about GAIN_STEADY before (prev_moved, an exponential mean of
+   * the pose's rates between fresh measurements: a lagging head still closing on r
+   * reads as a low gain) */
+  if (fabs (moved - before) > GAIN_TOL * fabs (r))
+    return;
   const double g = delta / (r * m * T);
   if (!isfinite (g))
     return;
@@ -619,7 +634,7 @@ clampd (double v, double lo, double hi)
 
 /* Target estimator: constant-velocity model over dt. */
 static void
-target_predict (cs_servo_axis *ax, double dt)
+target_predict (cs_servo_axis *ax, double dt, double R)
 {
   const double A[4] = { 1.0, dt, 0.0, 1.0 };
   const double B[2] = { 0.0, 0.0 };
@@ -628,7 +643,7 @@ target_predict (cs_servo_axis *ax, double dt)
   const double Q[4] = { q * dt * dt * dt / 3.0, q * dt * dt / 2.0,
     q * dt * dt / 2.0, q * dt };
   cs_kalman_set_model (ax->tgt, A, B, C);
-  cs_kalman_set_noise (ax->tgt, Q, ax->cfg.target_r);
+  cs_kalman_set_noise (ax->tgt, Q, R);
   cs_kalman_predict (ax->tgt, 0.0);
 }
 
@@ -705,7 +720,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     if (!in->pose_valid) {
       ax->since_fresh = 0;
     } else if (fresh) {
-      if (c->gain_learn && ax->since_fresh > 0)
+      if (c->gain_learn && !c->position_commands && ax->since_fresh > 0)
         gain_update (ax, pose - ax->prev_pose, ax->since_fresh, T);
       ax->prev_pose = pose;
       ax->since_fresh = 1;
@@ -736,7 +751,9 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   /* loop delay (delay.h): from the commands and the measured pose only */
   if (!in->pose_valid)
     cs_delay_gap (ax->dly);
-  else if (in->pose_stale || ax->limited_prev)
+  else if (ax->limited_prev)
+    cs_delay_push (ax->dly, ax->u_prev);   /* the head did not do what u says */
+  else if (in->pose_stale)
     cs_delay_push (ax->dly, ax->u_prev);   /* no measurement of what u did */
   else
     cs_delay_update (ax->dly, ax->u_prev, pose);
@@ -776,13 +793,16 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       ax->tgt_rebase = false;
     } else if (ax->tgt_rebase) {
       /* new pose source: keep the rate, take the angle as measured now */
-      target_predict (ax, T);
+      target_predict (ax, T, c->target_r);
       const double x1[2] = { theta, cs_kalman_state (ax->tgt)[1] };
       cs_kalman_set_state (ax->tgt, x1);
       ax->tgt_rebase = false;
     } else {
-      target_predict (ax, T);
-      if (!(in->pose_valid && in->pose_stale))
+      /* a stale pose only with its age (see "Target estimator and pose age") */
+      const double age = in->pose_valid && in->pose_stale && isfinite (in->pose_age) ?
+          fmax (in->pose_age, 0.0) : 0.0, sp = c->pose_rate_sigma * age;
+      target_predict (ax, T, c->target_r + sp * sp);
+      if (!(in->pose_valid && in->pose_stale) || sp > 0)
         cs_kalman_correct (ax->tgt, theta, NULL);
     }
     const cs_ident_config *ic = &c->ident;
@@ -801,7 +821,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   } else {
     ax->lost++;
     if (ax->tgt_init)
-      target_predict (ax, T);
+      target_predict (ax, T, c->target_r);
     if (ax->obs_valid)
       cs_kalman_predict (ax->obs, ax->ufbh[ax->model_delay - 1]);
     if (ax->lost > c->lost_frames) {
@@ -924,8 +944,12 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       /* target-rate feed-forward (pi_feedforward): the PI then carries only the
        * mismatch; without it the integrator holds the target rate and a target that
        * accelerates at θ̈ leaves the type-2 loop a steady error θ̈/ki (see servo.h) */
-      const double ff = ff_ok ? clampd (ff_command (ax, ax->w_ff), lo, hi) : 0.0;
-      rate = ff + cs_pi_step (&ax->pi, e, T, lo - ff, hi - ff);
+      /* in delivered rates (see "Speed-table gain"): v = ω̂_t + PI(e) is the rate the
+       * head is to move at, the command the one the learned table maps onto v, so
+       * the PI's loop gain is the same at any speed */
+      const double lo_d = lo * gain_at (ax, lo), hi_d = hi * gain_at (ax, hi);
+      const double ff = ff_ok ? clampd (ax->w_ff, lo_d, hi_d) : 0.0;
+      rate = ff_command (ax, ff + cs_pi_step (&ax->pi, e, T, lo_d - ff, hi_d - ff));
       if (c->excitation > 0)
         rate += c->excitation * probe (ax);
     } else {
@@ -1010,6 +1034,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   out->phase = ax->phase;
   out->u = u;
   out->rate = rate;
+  out->delivered = rate * gain_at (ax, rate);
   out->setpoint = ax->setpoint;
   out->pose = pose;
   out->target_angle = ax->tgt_init ? xt[0] : pose;
