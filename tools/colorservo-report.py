@@ -19,6 +19,7 @@ frames is said so instead of leaving the distance line out.
 """
 import argparse
 import csv
+import io
 import math
 import os
 import stat
@@ -55,40 +56,48 @@ def read_csv(path, what, required, numeric):
     line = 0
     try:
         with open(path, newline="", encoding="utf-8-sig") as f:
-            reader = csv.reader(f)
-            try:
-                header = [h.strip() for h in next(reader)]
-            except StopIteration:
-                raise InputError(f"{path}: empty file (no {what} header)") from None
-            missing = [c for c in required if c not in header]
-            if missing:
-                raise InputError(f"{path}: not a {what} CSV: missing column(s) "
-                                 f"{', '.join(missing)}")
-            if len(set(header)) != len(header):
-                raise InputError(f"{path}: line 1: a column name appears twice")
-            check = [c for c in header if c in numeric]
-            for fields in reader:
-                line = reader.line_num
-                if not fields:
-                    continue                      # blank line
-                if len(fields) != len(header):
-                    raise InputError(f"{path}: line {line}: {len(fields)} fields, the "
-                                     f"header has {len(header)}")
-                r = dict(zip(header, fields))
-                for c in check:
-                    try:
-                        v = float(r[c])
-                    except ValueError:
-                        raise InputError(f"{path}: line {line}: {c} = {r[c][:40]!r} is "
-                                         f"not a number") from None
-                    if not math.isfinite(v) or abs(v) > MAX_ABS:
-                        raise InputError(f"{path}: line {line}: {c} = {r[c][:40]!r} is "
-                                         f"not a finite number within +-{MAX_ABS:g}")
-                    if c in FLAGS and v not in (0.0, 1.0):
-                        raise InputError(f"{path}: line {line}: {c} = {r[c][:40]!r} is "
-                                         f"neither 0 nor 1")
-                    r[c] = v
-                rows.append(r)
+            text = f.read()
+        # a writer killed by SIGKILL may leave its last row cut at a page boundary
+        # (lib/colorservo/rowfile.h): a last line without its newline is dropped
+        if text and not text.endswith("\n") and "\n" in text:
+            cut = text[text.rindex("\n") + 1:]
+            print(f"{path}: warning: last line cut ({len(cut)} bytes, a killed writer?), "
+                  "ignored", file=sys.stderr)
+            text = text[:text.rindex("\n") + 1]
+        reader = csv.reader(io.StringIO(text, newline=""))
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise InputError(f"{path}: empty file (no {what} header)") from None
+        missing = [c for c in required if c not in header]
+        if missing:
+            raise InputError(f"{path}: not a {what} CSV: missing column(s) "
+                             f"{', '.join(missing)}")
+        if len(set(header)) != len(header):
+            raise InputError(f"{path}: line 1: a column name appears twice")
+        check = [c for c in header if c in numeric]
+        for fields in reader:
+            line = reader.line_num
+            if not fields:
+                continue                      # blank line
+            if len(fields) != len(header):
+                raise InputError(f"{path}: line {line}: {len(fields)} fields, the "
+                                 f"header has {len(header)}")
+            r = dict(zip(header, fields))
+            for c in check:
+                try:
+                    v = float(r[c])
+                except ValueError:
+                    raise InputError(f"{path}: line {line}: {c} = {r[c][:40]!r} is "
+                                     f"not a number") from None
+                if not math.isfinite(v) or abs(v) > MAX_ABS:
+                    raise InputError(f"{path}: line {line}: {c} = {r[c][:40]!r} is "
+                                     f"not a finite number within +-{MAX_ABS:g}")
+                if c in FLAGS and v not in (0.0, 1.0):
+                    raise InputError(f"{path}: line {line}: {c} = {r[c][:40]!r} is "
+                                     f"neither 0 nor 1")
+                r[c] = v
+            rows.append(r)
     except UnicodeDecodeError as e:
         raise InputError(f"{path}: not UTF-8 text (byte {e.start})") from None
     except csv.Error as e:

@@ -7,8 +7,11 @@
  *    it was checked to be one. Opening never blocks (a FIFO without a reader fails
  *    with ENXIO even when allowed).
  *  - A row is built with cs_rowfile_printf (any number of calls) and goes to the file
- *    with cs_rowfile_commit in one write(2): a process killed at any moment leaves only
- *    whole committed rows. A failed or short write (disk full, EIO) truncates a
+ *    with cs_rowfile_commit in one write(2): a process that exits or crashes at any
+ *    moment leaves only whole committed rows. A SIGKILL is the exception Linux makes:
+ *    it checks fatal signals between the pages one write(2) copies, so a kill can cut
+ *    the last row at a 4096-byte boundary of the file (then the file ends without a
+ *    newline; readers drop such a last line). A failed or short write (disk full, EIO) truncates a
  *    regular file back to the end of the last whole row and returns CS_ERR_IO; the
  *    file then refuses further rows (CS_ERR_STATE).
  *  - Errors carry the system's text in cs_rowfile_error ("write run.csv: No space left

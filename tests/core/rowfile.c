@@ -57,15 +57,20 @@ slurp (const char *path, size_t *len)
 }
 
 /* Every line ends with '\n' and has `fields` comma-separated fields whose row number
- * counts up from 0. Returns the number of rows. */
+ * counts up from 0. Returns the number of whole rows. With page_cut, the last row may
+ * be cut where a SIGKILL can cut one write(2) (rowfile.h): at a page boundary of the
+ * file, never elsewhere. */
 static long
-check_rows (const char *text, size_t len, int fields)
+check_rows_cut (const char *text, size_t len, int fields, bool page_cut)
 {
   long rows = 0;
   const char *p = text, *end = text + len;
   while (p < end) {
     const char *nl = memchr (p, '\n', (size_t) (end - p));
-    ck_assert_msg (nl != NULL, "cut last row after %ld rows: '%.40s'", rows, p);
+    if (!nl && page_cut && len % 4096 == 0)
+      break;
+    ck_assert_msg (nl != NULL, "cut last row after %ld rows (file length %zu): '%.40s'",
+        rows, len, p);
     int commas = 0;
     for (const char *q = p; q < nl; q++)
       commas += *q == ',';
@@ -75,6 +80,12 @@ check_rows (const char *text, size_t len, int fields)
     p = nl + 1;
   }
   return rows;
+}
+
+static long
+check_rows (const char *text, size_t len, int fields)
+{
+  return check_rows_cut (text, len, fields, false);
 }
 
 static cs_rowfile *
@@ -176,7 +187,7 @@ START_TEST (test_kill9_mid_run)
     close (ready[1]);
     size_t len;
     char *t = slurp (path, &len);
-    long rows = check_rows (t, len, 5);
+    long rows = check_rows_cut (t, len, 5, true);
     ck_assert_int_gt (rows, 100);
     free (t);
   }
