@@ -671,58 +671,20 @@ online_update (GstColorClassify * self, const cs_image * img, const cs_target * 
   int n = patch.width * patch.height;
   if (n < 9)
     return;
-  float l1[16 * 16], l3[16 * 16], ch[16 * 16];
-  guint8 valid[16 * 16];
   /* with colour constancy the model lives in the learning light's colours: the
    * patch is seen through the classifier's gains (von Kries, classify.h) */
-  double g[3];
+  double g[3], h_n[3], cov[2][2], mc, cvar;
   cs_classifier_get_gains (self->cls, g);
-  guint8 corr[16 * 16 * 3];
-  const double inv[3] = { 1.0 / g[0], 1.0 / g[1], 1.0 / g[2] };
-  cs_image cimg = { corr, patch.width, patch.height, 3 * patch.width, CS_PIX_RGB };
-  cs_rect cpatch = { 0, 0, patch.width, patch.height };
-  if (g[0] != 1.0 || g[1] != 1.0 || g[2] != 1.0) {
-    if (cs_illum_correct (img, patch, inv, corr, 3 * patch.width) != CS_OK)
-      return;
-    img = &cimg;
-    patch = cpatch;
-  }
-  if (cs_image_to_l1l2l3 (img, patch, CS_ACHROMATIC_DEFAULT, l1, l3, ch, valid) != CS_OK)
+  if (cs_model_patch_colour (img, patch, g, h_n, cov, &mc, &cvar) != CS_OK)
     return;
-  double s1 = 0, s3 = 0, s11 = 0, s13 = 0, s33 = 0, sc = 0, scc = 0;
-  int k = 0;
-  for (int i = 0; i < n; i++) {
-    if (!valid[i])
-      continue;
-    s1 += l1[i];
-    s3 += l3[i];
-    s11 += (double) l1[i] * l1[i];
-    s13 += (double) l1[i] * l3[i];
-    s33 += (double) l3[i] * l3[i];
-    sc += ch[i];
-    scc += (double) ch[i] * ch[i];
-    k++;
-  }
-  if (k < n / 2 || k < 5)
-    return;
-  double m1 = s1 / k, m3 = s3 / k, mc = sc / k;
-  double h_n[3] = { m1, 1.0 - m1 - m3, m3 };
-  double cov[2][2] = { {s11 / k - m1 * m1, s13 / k - m1 * m3},
-  {s13 / k - m1 * m3, s33 / k - m3 * m3}
-  };
-  /* One of l1, l2, l3 is always 1/2, so a patch of one hue lies on a line of the
-   * (l1, l3) chart and its covariance is singular: a small floor keeps it SPD. */
-  cov[0][0] += 1e-5;
-  cov[1][1] += 1e-5;
-  double cvar = MAX (scc / k - mc * mc, 0.0);
   cs_update_config ucfg;
   cs_update_config_default (&ucfg);
   ucfg.novelty_mahal = novelty;
   int replaced = -1;
   cs_status st = cs_model_update (self->model, &ucfg, h_n, cov, mc, cvar, &replaced);
   GST_LOG_OBJECT (self, "update patch %d,%d %dx%d: h_n %.4f %.4f %.4f, chroma %.3f, "
-      "%d/%d valid, nearest condition at Mahalanobis² %.2f: %s, replaced %d",
-      patch.x, patch.y, patch.width, patch.height, h_n[0], h_n[1], h_n[2], mc, k, n,
+      "nearest condition at Mahalanobis² %.2f: %s, replaced %d",
+      patch.x, patch.y, patch.width, patch.height, h_n[0], h_n[1], h_n[2], mc,
       nearest_mahal (self->model, h_n, cov), cs_strerror (st), replaced);
   if (st != CS_OK)
     return;

@@ -206,6 +206,20 @@ typedef struct {
 void cs_update_config_default (cs_update_config *cfg);
 /* CS_OK if every field is finite and in range, CS_ERR_ARG otherwise. */
 cs_status cs_update_config_check (const cs_update_config *cfg);
+/* The colour statistics of a patch inside the fitted target, the input of
+ * cs_model_update: over the chromatic pixels of `patch` (full-frame pixels, inside
+ * the image; achromatic threshold CS_ACHROMATIC_DEFAULT), each seen through the
+ * classifier's colour-constancy gains (gain = NULL: none; classify.h
+ * cs_classifier_get_gains) so that the statistics live where the model's colours
+ * do: h_n = the mean (l1, l2, l3), cov = the covariance of (l1, l3) + 1e-5·I (one
+ * of l1, l2, l3 is always 1/2, so one hue lies on a line of the chart and its
+ * covariance alone is singular), the chroma's mean and variance.
+ * CS_ERR_ARG: NULL arguments, an invalid image, a patch not inside it, a
+ * non-positive gain; CS_ERR_NODATA when fewer than half of the pixels (or fewer
+ * than 5) are chromatic. */
+cs_status cs_model_patch_colour (const cs_image *img, cs_rect patch, const double gain[3],
+    double h_n[3], double cov[2][2], double *chroma_mean, double *chroma_var);
+
 cs_status cs_model_update (cs_model *m, const cs_update_config *cfg,
     const double h_n[3], const double cov[2][2], double chroma_mean, double chroma_var,
     int *replaced);

@@ -17,8 +17,11 @@
  * full frame, never reset within a light) runs 20 frames. Scored per pixel against
  * the rendered disc: the least recall over frames 2..20, and F1 pooled over them.
  *
- * Run twice, without and with colour constancy (cs_classifier_set_illuminant from
- * cs_illum_grey_edge, as colorclassify constancy=true). Asserted: what holds today
+ * Run three times: plain; with colour constancy (cs_classifier_set_illuminant from
+ * cs_illum_grey_edge, as colorclassify constancy=true); with constancy and the online
+ * update (a random patch inside the blob stage's target every 10th frame through
+ * cs_model_patch_colour and cs_model_update, as colorclassify update=true with its
+ * default interval and novelty). Asserted: what holds today
  * (the bounds below); issue 12's goals — recall never
  * below 0.8 after the first frame, F1 ≥ 0.9 per light — are printed beside each
  * light, and the lights short of them are counted. */
@@ -27,6 +30,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "colorservo/blob.h"
 #include "colorservo/classify.h"
 #include "colorservo/colour.h"
 #include "colorservo/model.h"
@@ -43,6 +47,7 @@
 #define AT_GOAL_CC 1
 #define F1_MEAN_CC 0.30
 #define REC1_MEAN_CC 0.36
+#define F1_MEAN_UPD 0.33
 
 typedef struct {
   const char *name;
@@ -262,10 +267,16 @@ main (void)
     return 1;
   /* per light, without (0) and with (1) colour constancy: least recall after the
    * first frame, pooled F1 after it, the first frame's recall */
-  static double res[2][40][3];
-  for (int run = 0; run < 2; run++) {
-  const bool constancy = run == 1;
+  static double res[3][40][3];
+  cs_blob *blob = NULL;
+  if (cs_blob_create (NULL, &blob) != CS_OK)
+    return 1;
+  const int upd_every = 10;   /* colorclassify update-interval's default */
+  for (int run = 0; run < 3; run++) {
+  const bool constancy = run >= 1, update = run == 2;
   for (int li = 0; li < nl; li++) {
+    cs_model mm = model;
+    cs_classifier_set_model (cls, &mm);
     const light_t *L = &lights[li];
     for (int k = 0; k < n_refl; k++)
       surface_rgb (&cam, L->camera, refl[k], L->spd, bg[k]);
@@ -284,6 +295,26 @@ main (void)
               CS_LEARN_ILLUM_P, e) == CS_OK)
         cs_classifier_set_illuminant (cls, e);
       cs_classifier_run (cls, &im, (cs_rect) { 0, 0, W, H }, prob, mask, NULL, W, NULL);
+      /* the online update as colorclassify update=true does it (paper 2.2.3) */
+      cs_target tg;
+      if (update && f % upd_every == 0
+          && cs_blob_find (blob, mask, W, prob, (cs_rect) { 0, 0, W, H }, W, H, NULL, &tg) == CS_OK
+          && !tg.lost) {
+        int side = (int) (tg.radius / 2);
+        side = side < 4 ? 4 : side > 16 ? 16 : side;
+        cs_rect pr;
+        double gn[3], hn[3], cv[2][2], mc, vc;
+        cs_classifier_get_gains (cls, gn);
+        cs_update_config uc;
+        cs_update_config_default (&uc);
+        uc.novelty_mahal = 2.0;      /* colorclassify update-novelty */
+        int replaced = -1;
+        if (cs_blob_random_patch (&tg, (unsigned) f, side, &pr) == CS_OK
+            && (pr = cs_rect_clip (pr, W, H)).width * pr.height >= 9
+            && cs_model_patch_colour (&im, pr, gn, hn, cv, &mc, &vc) == CS_OK
+            && cs_model_update (&mm, &uc, hn, cv, mc, vc, &replaced) == CS_OK && replaced >= 0)
+          cs_classifier_set_model (cls, &mm);
+      }
       double t = 0, p = 0, n = 0;
       for (int y = 0; y < H; y++)
         for (int x = 0; x < W; x++) {
@@ -311,14 +342,18 @@ main (void)
   }
   }
   cs_classifier_destroy (cls);
-  printf ("stress: %-18s | %-26s | %-26s |\n", "", "without constancy", "with constancy");
-  printf ("stress: %-18s | %8s %8s %8s | %8s %8s %8s |\n", "light", "min rec", "F1",
-      "rec 1st", "min rec", "F1", "rec 1st");
-  double mean[2][3] = { { 0 } };
-  int at_goal[2] = { 0, 0 };
+  cs_blob_destroy (blob);
+  printf ("stress: %-18s | %-26s | %-26s | %-26s |\n", "", "plain", "constancy",
+      "constancy + online update");
+  printf ("stress: %-18s |", "light");
+  for (int run = 0; run < 3; run++)
+    printf (" %8s %8s %8s |", "min rec", "F1", "rec 1st");
+  printf ("\n");
+  double mean[3][3] = { { 0 } };
+  int at_goal[3] = { 0, 0, 0 };
   for (int li = 0; li < nl; li++) {
     printf ("stress: %-18s |", lights[li].name);
-    for (int run = 0; run < 2; run++) {
+    for (int run = 0; run < 3; run++) {
       bool ok = res[run][li][0] >= 0.8 && res[run][li][1] >= 0.9;
       at_goal[run] += ok;
       for (int k = 0; k < 3; k++)
@@ -329,17 +364,18 @@ main (void)
     printf ("\n");
   }
   printf ("stress: %-18s |", "mean");
-  for (int run = 0; run < 2; run++)
+  for (int run = 0; run < 3; run++)
     printf (" %8.3f %8.3f %8.3f |", mean[run][0], mean[run][1], mean[run][2]);
   printf ("\nstress: '<' short of goal (recall >= 0.80 on every frame after the first and "
-      "F1 >= 0.90): lights at goal %d of %d without, %d with constancy\n", at_goal[0], nl,
-      at_goal[1]);
+      "F1 >= 0.90): lights at goal %d of %d plain, %d with constancy, %d with constancy "
+      "and the online update\n", at_goal[0], nl, at_goal[1], at_goal[2]);
   /* What holds today, each with its goal beside it. */
   struct { const char *what; double v, bound, goal; } chk[] = {
     { "lights at goal, without constancy", at_goal[0], AT_GOAL_PLAIN, nl },
     { "lights at goal, with constancy", at_goal[1], AT_GOAL_CC, nl },
     { "mean F1, with constancy", mean[1][1], F1_MEAN_CC, 0.90 },
     { "mean first-frame recall, with constancy", mean[1][2], REC1_MEAN_CC, 0.80 },
+    { "mean F1, constancy + online update", mean[2][1], F1_MEAN_UPD, 0.90 },
   };
   int ok = 1;
   for (size_t k = 0; k < sizeof chk / sizeof chk[0]; k++) {
