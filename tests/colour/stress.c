@@ -10,21 +10,21 @@
  * Gaussian sensor noise and 8-bit quantisation. The ball's area cycles through
  * 1, 2, 5, 10, 20 and 30 % of the 320×240 frame, at a new place each frame.
  *
- * Learned under D65 alone (cs_learner, 30 frames, a region inside the ball); then for
- * every other lamp of the embedded tables, D65 dimmed ×0.2, a 12000 K daylight, D65
- * switched to 20 % half-way through (lights-off) and D65 seen by another camera
- * response (no colour matrix, gamma 1.8), a fresh classifier (default configuration,
- * full frame, never reset within a light) runs 20 frames. Scored per pixel against
+ * Learned while the light varies, as the paper learns (cs_learner, 90 frames, a region
+ * inside the ball, under D65, A and FL2 in turn: daylight, incandescent, fluorescent);
+ * then for every other lamp of the embedded tables (22), D65 dimmed ×0.2, a 12000 K
+ * daylight, D65 switched to 20 % half-way through (lights-off) and D65 seen by
+ * another camera response (no colour matrix, gamma 1.8), a fresh classifier (default
+ * configuration, full frame, never reset within a light) runs 20 frames. Scored per pixel against
  * the rendered disc: the least recall over frames 2..20, and F1 pooled over them.
  *
  * Run three times: plain; with colour constancy (cs_classifier_set_illuminant from
  * cs_illum_grey_edge, as colorclassify constancy=true); with constancy and the online
  * update (a random patch inside the blob stage's target every 10th frame through
  * cs_model_patch_colour and cs_model_update, as colorclassify update=true with its
- * default interval and novelty). Asserted: what holds today
- * (the bounds below); issue 12's goals — recall never
- * below 0.8 after the first frame, F1 ≥ 0.9 per light — are printed beside each
- * light, and the lights short of them are counted. */
+ * default interval and novelty). Asserted: what holds today (the bounds below);
+ * issue 12's goals — recall never below 0.8 after the first frame, F1 ≥ 0.9 per
+ * light — are printed beside them, and the lights short of them are marked. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -44,10 +44,14 @@
 
 /* What holds today (the goals are printed beside them). */
 #define AT_GOAL_PLAIN 3
-#define AT_GOAL_CC 1
-#define F1_MEAN_CC 0.30
-#define REC1_MEAN_CC 0.36
-#define F1_MEAN_UPD 0.33
+#define MIN_REC_PLAIN 0.68
+#define F1_PLAIN 0.58
+#define F1_CC 0.52
+#define F1_UPD 0.53
+
+/* The learning lamps, one of each kind: daylight, incandescent, fluorescent. */
+#define N_LEARN 3
+static const char *const learn_lamps[N_LEARN] = { "D65", "A", "FL2" };
 
 typedef struct {
   const char *name;
@@ -215,7 +219,10 @@ main (void)
   int nl = 0;
   for (size_t i = 0; i < cs_spectra_count (CS_SPECTRA_ILLUMINANT); i++) {
     const char *nm = cs_spectra_name (CS_SPECTRA_ILLUMINANT, i);
-    if (strcmp (nm, "D65") == 0)
+    bool learnt = false;
+    for (int k = 0; k < N_LEARN; k++)
+      learnt = learnt || strcmp (nm, learn_lamps[k]) == 0;
+    if (learnt)
       continue;
     lights[nl] = (light_t) { nm, { 0 }, 1.0, -1, 0 };
     cs_spectra_get (CS_SPECTRA_ILLUMINANT, nm, lights[nl++].spd);
@@ -233,17 +240,19 @@ main (void)
   static double bg[64][3];
   double ball[3], spec[3];
 
-  /* learning under D65 */
-  for (int k = 0; k < n_refl; k++)
-    surface_rgb (&cam, 0, refl[k], d65, bg[k]);
-  surface_rgb (&cam, 0, ball_r, d65, ball);
-  surface_rgb (&cam, 0, NULL, d65, spec);
+  /* learning while the light varies (paper 2.2.1): the three learning lamps in turn */
   cs_learn_config lc;
   cs_learn_config_default (&lc);
   cs_learner *lr = NULL;
   if (cs_learner_create (&lc, &lr) != CS_OK)
     return 1;
-  for (int f = 0; f < 30; f++) {
+  for (int f = 0; f < 30 * N_LEARN; f++) {
+    double spd[CS_SPECTRA_N];
+    cs_spectra_get (CS_SPECTRA_ILLUMINANT, learn_lamps[f % N_LEARN], spd);
+    for (int k = 0; k < n_refl; k++)
+      surface_rgb (&cam, 0, refl[k], spd, bg[k]);
+    surface_rgb (&cam, 0, ball_r, spd, ball);
+    surface_rgb (&cam, 0, NULL, spd, spec);
     ball_t b = place_ball (f);
     render (img, (const double (*)[3]) bg, ball, spec, b, 1.0, 0);
     int hr = (int) (b.rad * 0.5);
@@ -258,7 +267,8 @@ main (void)
     fprintf (stderr, "FAIL: learning failed (%d)\n", (int) st);
     return 1;
   }
-  printf ("stress: learned under D65: %d conditions, %d reflectances behind the ball\n",
+  printf ("stress: learned under %s, %s and %s (%d frames): %d conditions, %d reflectances "
+      "behind the ball\n", learn_lamps[0], learn_lamps[1], learn_lamps[2], 30 * N_LEARN,
       model.n_conditions, n_refl);
   printf ("stress: learning light (grey-edge estimate) %.3f %.3f %.3f\n", model.illum[0],
       model.illum[1], model.illum[2]);
@@ -309,8 +319,10 @@ main (void)
         cs_update_config_default (&uc);
         uc.novelty_mahal = 2.0;      /* colorclassify update-novelty */
         int replaced = -1;
-        if (cs_blob_random_patch (&tg, (unsigned) f, side, &pr) == CS_OK
-            && (pr = cs_rect_clip (pr, W, H)).width * pr.height >= 9
+        bool have = cs_blob_random_patch (&tg, (unsigned) f, side, &pr) == CS_OK;
+        if (have)
+          pr = cs_rect_clip (pr, W, H);
+        if (have && pr.width * pr.height >= 9
             && cs_model_patch_colour (&im, pr, gn, hn, cv, &mc, &vc) == CS_OK
             && cs_model_update (&mm, &uc, hn, cv, mc, vc, &replaced) == CS_OK && replaced >= 0)
           cs_classifier_set_model (cls, &mm);
@@ -371,11 +383,11 @@ main (void)
       "and the online update\n", at_goal[0], nl, at_goal[1], at_goal[2]);
   /* What holds today, each with its goal beside it. */
   struct { const char *what; double v, bound, goal; } chk[] = {
-    { "lights at goal, without constancy", at_goal[0], AT_GOAL_PLAIN, nl },
-    { "lights at goal, with constancy", at_goal[1], AT_GOAL_CC, nl },
-    { "mean F1, with constancy", mean[1][1], F1_MEAN_CC, 0.90 },
-    { "mean first-frame recall, with constancy", mean[1][2], REC1_MEAN_CC, 0.80 },
-    { "mean F1, constancy + online update", mean[2][1], F1_MEAN_UPD, 0.90 },
+    { "lights at goal, plain", at_goal[0], AT_GOAL_PLAIN, nl },
+    { "mean least recall after frame 1, plain", mean[0][0], MIN_REC_PLAIN, 0.80 },
+    { "mean F1, plain", mean[0][1], F1_PLAIN, 0.90 },
+    { "mean F1, constancy", mean[1][1], F1_CC, 0.90 },
+    { "mean F1, constancy + online update", mean[2][1], F1_UPD, 0.90 },
   };
   int ok = 1;
   for (size_t k = 0; k < sizeof chk / sizeof chk[0]; k++) {
