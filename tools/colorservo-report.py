@@ -61,8 +61,8 @@ def read_csv(path, what, required, numeric):
         # (lib/colorservo/rowfile.h): a last line without its newline is dropped
         if text and not text.endswith("\n") and "\n" in text:
             cut = text[text.rindex("\n") + 1:]
-            print(f"{path}: warning: last line cut ({len(cut)} bytes, a killed writer?), "
-                  "ignored", file=sys.stderr)
+            WARNINGS.append(f"{path}: last line cut ({len(cut)} bytes, a killed "
+                            "writer?), ignored")
             text = text[:text.rindex("\n") + 1]
         reader = csv.reader(io.StringIO(text, newline=""))
         try:
@@ -130,12 +130,20 @@ def median(values):
     return values[n // 2] if n % 2 else 0.5 * (values[n // 2 - 1] + values[n // 2])
 
 
+# Warnings about input that was still read (printed once the report is made, so a
+# refused input gets exactly one error line).
+WARNINGS = []
+
+
 def main(argv=None):
     try:
-        return run(argv)
+        rc = run(argv)
     except InputError as e:
         print(f"colorservo-report: {e}", file=sys.stderr)
         return 2
+    for w in WARNINGS:
+        print(f"colorservo-report: warning: {w}", file=sys.stderr)
+    return rc
 
 
 def run(argv):
