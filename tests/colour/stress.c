@@ -16,7 +16,9 @@
  * daylight, D65 switched to 20 % half-way through (lights-off) and D65 seen by
  * another camera response (no colour matrix, gamma 1.8), a fresh classifier (default
  * configuration, full frame, never reset within a light) runs 20 frames. Scored per pixel against
- * the rendered disc: the least recall over frames 2..20, and F1 pooled over them.
+ * the rendered disc: the least recall over frames 2..20, and F1 pooled over them;
+ * and the blob stage's single target (cs_blob_find, as colorclassify reports it):
+ * the share of frames 2..20 whose target centre lies on the ball.
  *
  * Run three times: plain; with colour constancy (cs_classifier_set_illuminant from
  * cs_illum_grey_edge, as colorclassify constancy=true); with constancy and the online
@@ -46,6 +48,7 @@
 #define AT_GOAL_PLAIN 3
 #define MIN_REC_PLAIN 0.68
 #define F1_PLAIN 0.58
+#define TGT_PLAIN 0.44
 #define F1_CC 0.52
 #define F1_UPD 0.53
 
@@ -277,7 +280,7 @@ main (void)
     return 1;
   /* per light, without (0) and with (1) colour constancy: least recall after the
    * first frame, pooled F1 after it, the first frame's recall */
-  static double res[3][40][3];
+  static double res[3][40][4];   /* least recall, F1, first recall, target on ball */
   cs_blob *blob = NULL;
   if (cs_blob_create (NULL, &blob) != CS_OK)
     return 1;
@@ -295,6 +298,7 @@ main (void)
     cs_classifier_reset (cls);
     cs_classifier_set_illuminant (cls, NULL);
     double tp = 0, fp = 0, fn = 0, minrec = 1, rec1 = 0;
+    int on_ball = 0;
     for (int f = 0; f < FRAMES; f++) {
       ball_t b = place_ball (f);
       double gain = L->dim * (L->off_at >= 0 && f >= L->off_at ? 0.2 : 1.0);
@@ -305,11 +309,14 @@ main (void)
               CS_LEARN_ILLUM_P, e) == CS_OK)
         cs_classifier_set_illuminant (cls, e);
       cs_classifier_run (cls, &im, (cs_rect) { 0, 0, W, H }, prob, mask, NULL, W, NULL);
-      /* the online update as colorclassify update=true does it (paper 2.2.3) */
+      /* the blob stage's single target, as colorclassify reports it */
       cs_target tg;
-      if (update && f % upd_every == 0
-          && cs_blob_find (blob, mask, W, prob, (cs_rect) { 0, 0, W, H }, W, H, NULL, &tg) == CS_OK
-          && !tg.lost) {
+      bool found = cs_blob_find (blob, mask, W, prob, (cs_rect) { 0, 0, W, H }, W, H, NULL,
+          &tg) == CS_OK && !tg.lost;
+      if (f > 0 && found && hypot (tg.cx - b.cx, tg.cy - b.cy) <= b.rad)
+        on_ball++;
+      /* the online update as colorclassify update=true does it (paper 2.2.3) */
+      if (update && f % upd_every == 0 && found) {
         int side = (int) (tg.radius / 2);
         side = side < 4 ? 4 : side > 16 ? 16 : side;
         cs_rect pr;
@@ -351,33 +358,35 @@ main (void)
     res[run][li][0] = minrec;
     res[run][li][1] = f1;
     res[run][li][2] = rec1;
+    res[run][li][3] = on_ball / (double) (FRAMES - 1);
   }
   }
   cs_classifier_destroy (cls);
   cs_blob_destroy (blob);
-  printf ("stress: %-18s | %-26s | %-26s | %-26s |\n", "", "plain", "constancy",
+  printf ("stress: %-18s | %-28s | %-28s | %-28s |\n", "", "plain", "constancy",
       "constancy + online update");
   printf ("stress: %-18s |", "light");
   for (int run = 0; run < 3; run++)
-    printf (" %8s %8s %8s |", "min rec", "F1", "rec 1st");
+    printf (" %7s %5s %7s %6s |", "min rec", "F1", "rec 1st", "target");
   printf ("\n");
-  double mean[3][3] = { { 0 } };
+  double mean[3][4] = { { 0 } };
   int at_goal[3] = { 0, 0, 0 };
   for (int li = 0; li < nl; li++) {
     printf ("stress: %-18s |", lights[li].name);
     for (int run = 0; run < 3; run++) {
       bool ok = res[run][li][0] >= 0.8 && res[run][li][1] >= 0.9;
       at_goal[run] += ok;
-      for (int k = 0; k < 3; k++)
+      for (int k = 0; k < 4; k++)
         mean[run][k] += res[run][li][k] / nl;
-      printf (" %8.3f %8.3f %8.3f%s|", res[run][li][0], res[run][li][1], res[run][li][2],
-          ok ? " " : "<");
+      printf (" %7.3f %5.3f %7.3f %6.3f%s|", res[run][li][0], res[run][li][1],
+          res[run][li][2], res[run][li][3], ok ? " " : "<");
     }
     printf ("\n");
   }
   printf ("stress: %-18s |", "mean");
   for (int run = 0; run < 3; run++)
-    printf (" %8.3f %8.3f %8.3f |", mean[run][0], mean[run][1], mean[run][2]);
+    printf (" %7.3f %5.3f %7.3f %6.3f |", mean[run][0], mean[run][1], mean[run][2],
+        mean[run][3]);
   printf ("\nstress: '<' short of goal (recall >= 0.80 on every frame after the first and "
       "F1 >= 0.90): lights at goal %d of %d plain, %d with constancy, %d with constancy "
       "and the online update\n", at_goal[0], nl, at_goal[1], at_goal[2]);
@@ -386,6 +395,7 @@ main (void)
     { "lights at goal, plain", at_goal[0], AT_GOAL_PLAIN, nl },
     { "mean least recall after frame 1, plain", mean[0][0], MIN_REC_PLAIN, 0.80 },
     { "mean F1, plain", mean[0][1], F1_PLAIN, 0.90 },
+    { "mean share of frames with the target on the ball, plain", mean[0][3], TGT_PLAIN, 0.90 },
     { "mean F1, constancy", mean[1][1], F1_CC, 0.90 },
     { "mean F1, constancy + online update", mean[2][1], F1_UPD, 0.90 },
   };
