@@ -1177,6 +1177,7 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, co
   const __m256 p_o = _mm256_set1_ps (rc->p_o), thr = _mm256_set1_ps (rc->thr);
   const __m256 bg_a = _mm256_set1_ps (rc->bg_a), bg_b = _mm256_set1_ps (rc->bg_b);
   const __m256 c255 = _mm256_set1_ps (255.0f), half = _mm256_set1_ps (0.5f);
+  const __m256 one_f = _mm256_set1_ps (1.0f);
   const __m256i nv = _mm256_set1_epi32 (rc->n), crow = _mm256_set1_epi32 (rc->cell_row);
   const __m256i ff = _mm256_set1_epi32 (0xff), i255 = _mm256_set1_epi32 (255);
   const __m256i seven = _mm256_set1_epi32 (7);
@@ -1221,30 +1222,39 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, co
             _mm256_set1_epi32 (bin_word)), 4);
     const __m256 h = _mm256_i32gather_ps (rc->hist, bin, 4);
     const __m256i l0 = _mm256_and_si256 (lpk, ff);
-    const __m256i l1 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 8), ff);
-    const __m256 t0 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw, id8, 4),
-        RHO_OF (l0));
-    const __m256 t1 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
-            _mm256_add_epi32 (id8, _mm256_set1_epi32 (1)), 4), RHO_OF (l1));
-    /* branch-free max, ties to the lower slot, as the scalar loop */
-    const __m256 g01 = _mm256_cmp_ps (t1, t0, _CMP_GT_OQ);
-    __m256 best = _mm256_blendv_ps (t0, t1, g01);
-    __m256i bl = _mm256_castps_si256 (_mm256_blendv_ps (_mm256_castsi256_ps (l0),
-            _mm256_castsi256_ps (l1), g01));
-    if (K > 2) {
-      const __m256i l2 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 16), ff);
-      const __m256i l3 = _mm256_srli_epi32 (lpk, 24);
-      const __m256 t2 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
-              _mm256_add_epi32 (id8, _mm256_set1_epi32 (2)), 4), RHO_OF (l2));
-      const __m256 t3 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
-              _mm256_add_epi32 (id8, _mm256_set1_epi32 (3)), 4), RHO_OF (l3));
-      const __m256 g23 = _mm256_cmp_ps (t3, t2, _CMP_GT_OQ);
-      const __m256 b23 = _mm256_blendv_ps (t2, t3, g23);
-      const __m256 l23 = _mm256_blendv_ps (_mm256_castsi256_ps (l2),
-          _mm256_castsi256_ps (l3), g23);
-      const __m256 g = _mm256_cmp_ps (b23, best, _CMP_GT_OQ);
-      best = _mm256_blendv_ps (best, b23, g);
-      bl = _mm256_castps_si256 (_mm256_blendv_ps (_mm256_castsi256_ps (bl), l23, g));
+    const __m256 r0 = RHO_OF (l0);
+    const __m256 t0 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw, id8, 4), r0);
+    __m256 best = t0;
+    __m256i bl = l0;
+    /* Slot 0 holds the colour's most likely condition (lik[0] ≥ lik[k]) and ρ ≤ 1, so
+     * where ρ(l0) = 1 every t_k = lik[k]·ρ ≤ lik[k] ≤ lik[0] = t0 and slot 0 wins the
+     * max (ties go to the lower slot). In cells whose map is uniform (never voted:
+     * most of a cluttered frame) that holds for every lane, and the other slots are
+     * not fetched; the result is the full evaluation's, bit for bit. */
+    if (_mm256_movemask_ps (_mm256_cmp_ps (r0, one_f, _CMP_EQ_OQ)) != 0xff) {
+      const __m256i l1 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 8), ff);
+      const __m256 t1 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
+              _mm256_add_epi32 (id8, _mm256_set1_epi32 (1)), 4), RHO_OF (l1));
+      /* branch-free max, ties to the lower slot, as the scalar loop */
+      const __m256 g01 = _mm256_cmp_ps (t1, t0, _CMP_GT_OQ);
+      best = _mm256_blendv_ps (t0, t1, g01);
+      bl = _mm256_castps_si256 (_mm256_blendv_ps (_mm256_castsi256_ps (l0),
+              _mm256_castsi256_ps (l1), g01));
+      if (K > 2) {
+        const __m256i l2 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 16), ff);
+        const __m256i l3 = _mm256_srli_epi32 (lpk, 24);
+        const __m256 t2 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
+                _mm256_add_epi32 (id8, _mm256_set1_epi32 (2)), 4), RHO_OF (l2));
+        const __m256 t3 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
+                _mm256_add_epi32 (id8, _mm256_set1_epi32 (3)), 4), RHO_OF (l3));
+        const __m256 g23 = _mm256_cmp_ps (t3, t2, _CMP_GT_OQ);
+        const __m256 b23 = _mm256_blendv_ps (t2, t3, g23);
+        const __m256 l23 = _mm256_blendv_ps (_mm256_castsi256_ps (l2),
+            _mm256_castsi256_ps (l3), g23);
+        const __m256 g = _mm256_cmp_ps (b23, best, _CMP_GT_OQ);
+        best = _mm256_blendv_ps (best, b23, g);
+        bl = _mm256_castps_si256 (_mm256_blendv_ps (_mm256_castsi256_ps (bl), l23, g));
+      }
     }
     const __m256 pt = _mm256_mul_ps (p_o, best);
     const __m256 bg = _mm256_add_ps (_mm256_mul_ps (bg_a, h), bg_b);
