@@ -15,6 +15,12 @@
 #else
 #define CS_HAVE_AVX2_PATH 0
 #endif
+#ifndef CS_HAVE_AVX512_PATH      /* set by lib/colour/meson.build */
+#define CS_HAVE_AVX512_PATH 0
+#endif
+#if CS_HAVE_AVX512_PATH
+#include "classify_simd.h"
+#endif
 
 /* Background histogram over the chart (l1, l3) ∈ [0, 0.5]² (one of l1, l2, l3 is
  * always exactly 1/2, so neither l1 nor l3 exceeds it) and chroma c ∈ [0, 2]. */
@@ -105,10 +111,10 @@ struct cs_classifier {
   cand_t *cand;                   /* n_cand candidate colours (NULL when cand2) */
   cand2_t *cand2;                 /* the same, compact, when n ≤ 2 (else NULL) */
   uint16_t *xcell;                /* width: map column of each image column */
-  uint16_t *row_x;                /* width + 8: candidate columns of the current row */
-  uint32_t *row_idx;              /* width + 8: their table indices (phase 1 scratch;
-                                     the AVX2 phase 1 stores 8 at a time) */
-  uint32_t *row_col;              /* width + 8: their quantised colours */
+  uint16_t *row_x;                /* width + 16: candidate columns of the current row */
+  uint32_t *row_idx;              /* width + 16: their table indices (phase 1 scratch;
+                                     the AVX2 phase 1 stores 8 at a time, AVX-512 16) */
+  uint32_t *row_col;              /* width + 16: their quantised colours */
   long n_cand;
   uint64_t *seen;                 /* n_cand bits: candidate is in pf (listed) */
   pf_entry *pf;                   /* PF_MAX: the colours of the last small call */
@@ -152,6 +158,10 @@ struct cs_classifier {
   bool avx2;                      /* phases 1 and 2 may use the AVX2 gather paths
                                      (off when the CPU lacks AVX2 or the environment
                                      variable CS_NO_AVX2 is set at create time) */
+  bool avx512;                    /* phase 1 may use the AVX-512 kernel
+                                     (classify_avx512.c; off when the CPU lacks F, BW,
+                                     VBMI or VPOPCNTDQ, or CS_NO_AVX512 or CS_NO_AVX2
+                                     is set at create time) */
   uint32_t pack_lut[256];         /* AVX2 phase 1: for an 8-bit candidate mask, the
                                      lanes of its set bits, 3 bits each, lowest first */
 };
@@ -866,9 +876,9 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->fc_cell = malloc ((size_t) cls->fc_cap * sizeof (uint32_t));
   cls->fc_bin = malloc ((size_t) cls->fc_cap * sizeof (uint32_t));
   cls->xcell = malloc ((size_t) width * sizeof (uint16_t));
-  cls->row_x = malloc (((size_t) width + 8) * sizeof (uint16_t));
-  cls->row_idx = malloc (((size_t) width + 8) * sizeof (uint32_t));
-  cls->row_col = malloc (((size_t) width + 8) * sizeof (uint32_t));
+  cls->row_x = malloc (((size_t) width + 16) * sizeof (uint16_t));
+  cls->row_idx = malloc (((size_t) width + 16) * sizeof (uint32_t));
+  cls->row_col = malloc (((size_t) width + 16) * sizeof (uint32_t));
   if (!cls->map || !cls->map_stamp || !cls->rho || !cls->cell_votes || !cls->zone || !cls->stack
       || !cls->fc_cell || !cls->fc_bin || !cls->xcell || !cls->row_x || !cls->row_idx
       || !cls->row_col) {
@@ -988,6 +998,11 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
 #if CS_HAVE_AVX2_PATH
   __builtin_cpu_init ();
   cls->avx2 = __builtin_cpu_supports ("avx2") && getenv ("CS_NO_AVX2") == NULL;
+#if CS_HAVE_AVX512_PATH
+  cls->avx512 = cls->avx2 && __builtin_cpu_supports ("avx512f")
+      && __builtin_cpu_supports ("avx512bw") && __builtin_cpu_supports ("avx512vbmi")
+      && __builtin_cpu_supports ("avx512vpopcntdq") && getenv ("CS_NO_AVX512") == NULL;
+#endif
 #endif
   *out = cls;
   return CS_OK;
@@ -1365,7 +1380,14 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   const uint8_t *p = src + (size_t) x0 * bpp;
   int m = 0, x = 0, m_vec = 0;   /* ids[0, m_vec) already hold candidate numbers */
 #if CS_HAVE_AVX2_PATH
-  if (cls->avx2) {
+  if (cls->avx512) {
+#if CS_HAVE_AVX512_PATH
+    m = cs_classify_phase1_avx512 (p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb,
+        cls->cand_rank, xs, ids, cls->row_col, &x);
+#endif
+    p += (size_t) x * bpp;
+    m_vec = m;
+  } else if (cls->avx2) {
     m = phase1_avx2 (p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb,
         cls->cand_rank, cls->pack_lut, xs, ids, cls->row_col, &x);
     p += (size_t) x * bpp;
@@ -1932,6 +1954,10 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
 #if CS_HAVE_AVX2_PATH
     if (cls->avx2) {
       prefetch_code ((const void *) phase1_avx2, 704);
+#if CS_HAVE_AVX512_PATH
+      if (cls->avx512)
+        prefetch_code ((const void *) cs_classify_phase1_avx512, 640);
+#endif
       prefetch_code ((const void *) phase2_avx2, 3712);
     }
 #endif

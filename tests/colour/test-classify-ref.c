@@ -9,7 +9,10 @@
  * after create/reset: p(o) = p_o_initial, a uniform map (ρ_l = w_l / max w) and an
  * empty background histogram (B = the floor alone). Later frames (learned
  * histogram, voted and shifted map, p(o) from the previous frame) are covered by
- * running the two paths side by side, which must agree bit for bit. */
+ * running the two paths side by side, which must agree bit for bit; so do the
+ * AVX-512 phase 1 (lib/colour/classify_avx512.c, off with CS_NO_AVX512), the AVX2
+ * one and the scalar one on frames of the pantiltsimsrc scene and on a heavily
+ * cluttered one (a quarter of the pixels candidates, ten conditions). */
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
@@ -18,6 +21,7 @@
 
 #include "colorservo/classify.h"
 #include "colorservo/colour.h"
+#include "colorservo/scene.h"
 #include "synth.h"
 #include "testmodel.h"
 
@@ -344,6 +348,206 @@ START_TEST (test_avx2_and_scalar_paths_identical)
 }
 END_TEST
 
+/* One lighting condition from the chromatic pixels of rgb[] where mask is set (all
+ * when mask is NULL): mean, covariance of (l1, l3) + 1e-4·I, chroma statistics. */
+static int
+condition_from (const uint8_t *rgb, const uint8_t *mask, int n, cs_condition *cd)
+{
+  double m[3] = { 0, 0, 0 }, s11 = 0, s13 = 0, s33 = 0, c1 = 0, c2 = 0;
+  int k = 0;
+  for (int i = 0; i < n; i++) {
+    double h[3], c;
+    if ((mask && !mask[i]) || !cs_l1l2l3 (rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2],
+            CS_ACHROMATIC_DEFAULT, h, &c))
+      continue;
+    for (int j = 0; j < 3; j++)
+      m[j] += h[j];
+    s11 += h[0] * h[0];
+    s13 += h[0] * h[2];
+    s33 += h[2] * h[2];
+    c1 += c;
+    c2 += c * c;
+    k++;
+  }
+  if (k < 10)
+    return 0;
+  memset (cd, 0, sizeof *cd);
+  for (int j = 0; j < 3; j++)
+    cd->h_n[j] = m[j] / k;
+  cd->cov[0][0] = s11 / k - cd->h_n[0] * cd->h_n[0] + 1e-4;
+  cd->cov[0][1] = cd->cov[1][0] = s13 / k - cd->h_n[0] * cd->h_n[2];
+  cd->cov[1][1] = s33 / k - cd->h_n[2] * cd->h_n[2] + 1e-4;
+  cd->chroma_mean = c1 / k;
+  cd->chroma_var = fmax (c2 / k - cd->chroma_mean * cd->chroma_mean, 0.0) + 1e-4;
+  cd->weight = 1.0;
+  cd->learned = true;
+  return k;
+}
+
+/* The three phase-1 paths: 0 the best the CPU has (AVX-512 or AVX2), 1 AVX2 (or
+ * scalar without it), 2 scalar. */
+static cs_classifier *
+make_path (const cs_model *m, const cs_classifier_config *cfg, int path)
+{
+  if (path >= 1)
+    setenv ("CS_NO_AVX512", "1", 1);
+  if (path == 2)
+    setenv ("CS_NO_AVX2", "1", 1);
+  cs_classifier *cls = NULL;
+  const cs_status st = cs_classifier_create (m, cfg, &cls);
+  unsetenv ("CS_NO_AVX512");
+  unsetenv ("CS_NO_AVX2");
+  ck_assert_int_eq (st, CS_OK);
+  return cls;
+}
+
+/* Runs the three paths side by side over `frames` frames from render(k) and checks
+ * outputs, statistics, map and p(o) identical; returns the candidate and target
+ * pixels of the default path in all. */
+typedef void (*frame_fn) (void *ctx, int k, uint8_t *rgb);
+
+static void
+three_paths (const cs_model *m, frame_fn render, void *ctx, int frames, long *n_cand,
+    long *n_target)
+{
+  static uint8_t rgb[NPIX * 3];
+  static outputs o[3];
+  cs_classifier_config cfg;
+  cs_classifier_config_default (&cfg);
+  cfg.map_cell = 16;
+  cs_classifier *cls[3];
+  for (int p = 0; p < 3; p++)
+    cls[p] = make_path (m, &cfg, p);
+  *n_cand = *n_target = 0;
+  for (int k = 0; k < frames; k++) {
+    render (ctx, k, rgb);
+    const cs_image img = { rgb, W, H, 3 * W, CS_PIX_RGB };
+    /* full frames, and every third a window of odd width (the vector loops' tails) */
+    cs_rect roi = { 0, 0, W, H };
+    if (k % 3 == 2)
+      roi = (cs_rect) { 13 + 7 * k, 21 + 3 * k, 181 + 2 * k, 120 };
+    cs_classify_stats st[3];
+    for (int p = 0; p < 3; p++) {
+      memset (&o[p], 0, sizeof o[p]);
+      ck_assert_int_eq (cs_classifier_run (cls[p], &img, roi, o[p].prob, o[p].mask,
+              o[p].light, W, &st[p]), CS_OK);
+    }
+    for (int p = 1; p < 3; p++) {
+      ck_assert_msg (memcmp (&o[0], &o[p], sizeof o[0]) == 0,
+          "frame %d: outputs of path 0 and %d differ", k, p);
+      ck_assert (memcmp (&st[0], &st[p], sizeof st[0]) == 0);
+      ck_assert (cs_classifier_p_o (cls[0]) == cs_classifier_p_o (cls[p]));
+    }
+    float ma[(W / 16) * (H / 16) * CS_MODEL_MAX_CONDITIONS];
+    float mb[(W / 16) * (H / 16) * CS_MODEL_MAX_CONDITIONS];
+    ck_assert_int_eq (cs_classifier_get_map (cls[0], ma, sizeof ma / sizeof ma[0]), CS_OK);
+    for (int p = 1; p < 3; p++) {
+      ck_assert_int_eq (cs_classifier_get_map (cls[p], mb, sizeof mb / sizeof mb[0]),
+          CS_OK);
+      ck_assert (memcmp (ma, mb, (size_t) (W / 16) * (H / 16) * m->n_conditions
+              * sizeof (float)) == 0);
+    }
+    *n_cand += st[0].n_candidates;
+    *n_target += st[0].n_target;
+  }
+  for (int p = 0; p < 3; p++)
+    cs_classifier_destroy (cls[p]);
+}
+
+/* pantiltsimsrc's scene (lib/sim, default room and lighting schedule), the head
+ * panning across the distractor wall while the lights change. */
+static void
+render_sim (void *ctx, int k, uint8_t *rgb)
+{
+  const double t = 1.5 * k;
+  ck_assert_int_eq (cs_scene_render ((cs_scene *) ctx, t, -25.0 + 4.0 * k, 2.0 - 0.5 * k,
+          rgb, 3 * W, CS_PIX_RGB, NULL, 0, NULL), CS_OK);
+}
+
+START_TEST (test_paths_identical_on_sim_scene)
+{
+  static uint8_t rgb[NPIX * 3], mask[NPIX];
+  cs_scene_config sc;
+  cs_scene_config_default (&sc);
+  ck_assert_int_eq (cs_scene_config_set_camera (&sc, W, H, 60.0), CS_OK);
+  cs_scene *scene = NULL;
+  ck_assert_int_eq (cs_scene_create (&sc, &scene), CS_OK);
+  /* the model: one condition per lighting phase, from the ball's pixels (the truth
+   * mask), the head pointed at the ball */
+  cs_model m;
+  memset (&m, 0, sizeof m);
+  int n = 0;
+  for (int i = 0; i < 8 && n < CS_MODEL_MAX_CONDITIONS; i++) {
+    const double t = 2.0 * i;
+    double world[3], cam[3], u, v;
+    ck_assert_int_eq (cs_scene_target_position (scene, t, world), CS_OK);
+    const double pan = atan2 (world[0], world[2]) * 180.0 / M_PI;
+    const double tilt = atan2 (world[1], hypot (world[0], world[2])) * 180.0 / M_PI;
+    ck_assert_int_eq (cs_scene_project (scene, pan, tilt, world, cam, &u, &v), CS_OK);
+    ck_assert_int_eq (cs_scene_render (scene, t, pan, tilt, rgb, 3 * W, CS_PIX_RGB, mask,
+            W, NULL), CS_OK);
+    n += condition_from (rgb, mask, NPIX, &m.cond[n]) > 0;
+  }
+  ck_assert_int_ge (n, 2);
+  m.version = CS_MODEL_VERSION;
+  m.n_e = 10;
+  m.n_conditions = n;
+  for (int l = 0; l < n; l++)
+    m.cond[l].weight = 1.0 / n;
+  long nc, nt;
+  three_paths (&m, render_sim, scene, getenv ("CS_UNDER_VALGRIND") ? 4 : 12, &nc, &nt);
+  ck_assert_msg (nc > 1000 && nt > 100, "only %ld candidates, %ld target pixels", nc, nt);
+  cs_scene_destroy (scene);
+}
+END_TEST
+
+/* The element benchmark's heavy clutter (bench/element): warm light, twelve
+ * look-alike discs, a ten-condition model; the ball moves from frame to frame. */
+static void
+render_clutter (void *ctx, int k, uint8_t *rgb)
+{
+  synth_scene s = *(const synth_scene *) ctx;
+  s.cx += 6 * k;
+  s.cy += 3 * k;
+  s.noise_seed = 1 + k;
+  ck_assert_int_eq (synth_render (&s, rgb, 3 * W, NULL, 0), 0);
+}
+
+START_TEST (test_paths_identical_on_heavy_clutter)
+{
+  static uint8_t patch[3 * 600];
+  synth_scene s;
+  synth_scene_default (&s, W, H);
+  s.shadow = 1;
+  const synth_light lights[10] = {
+    synth_light_neutral (1.0), synth_light_neutral (0.2), synth_light_warm (1.0),
+    synth_light_cool (1.0), synth_light_warm (0.2), synth_light_cool (0.2),
+    synth_light_kelvin (4000, 1.0), synth_light_kelvin (5000, 0.5),
+    synth_light_kelvin (10000, 0.6), synth_light_neutral (0.5),
+  };
+  cs_model m;
+  memset (&m, 0, sizeof m);
+  for (int l = 0; l < 10; l++) {
+    synth_scene q = s;
+    q.light = lights[l];
+    synth_patch (&q, 600, 100u + l, patch);
+    ck_assert_int_gt (condition_from (patch, NULL, 600, &m.cond[l]), 0);
+    m.cond[l].weight = 0.1;
+  }
+  m.version = CS_MODEL_VERSION;
+  m.n_e = 10;
+  m.n_conditions = 10;
+  s.light = synth_light_warm (0.6);
+  s.n_distractors = 12;
+  s.distractor_radius = 30;
+  long nc, nt;
+  const int frames = getenv ("CS_UNDER_VALGRIND") ? 4 : 12;
+  three_paths (&m, render_clutter, &s, frames, &nc, &nt);
+  ck_assert_msg (nc > 0.15 * NPIX * frames, "only %ld candidates", nc);
+  ck_assert_msg (nt > 400 * frames, "only %ld target pixels", nt);
+}
+END_TEST
+
 static Suite *
 ref_suite (void)
 {
@@ -352,6 +556,8 @@ ref_suite (void)
   tcase_set_timeout (tc, 60);
   tcase_add_test (tc, test_first_frame_matches_reference);
   tcase_add_test (tc, test_avx2_and_scalar_paths_identical);
+  tcase_add_test (tc, test_paths_identical_on_sim_scene);
+  tcase_add_test (tc, test_paths_identical_on_heavy_clutter);
   suite_add_tcase (s, tc);
   return s;
 }
