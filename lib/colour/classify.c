@@ -18,9 +18,7 @@
 #ifndef CS_HAVE_AVX512_PATH      /* set by lib/colour/meson.build */
 #define CS_HAVE_AVX512_PATH 0
 #endif
-#if CS_HAVE_AVX512_PATH
 #include "classify_simd.h"
-#endif
 
 /* Background histogram over the chart (l1, l3) ∈ [0, 0.5]² (one of l1, l2, l3 is
  * always exactly 1/2, so neither l1 nor l3 exceeds it) and chroma c ∈ [0, 2]. */
@@ -158,7 +156,7 @@ struct cs_classifier {
   bool avx2;                      /* phases 1 and 2 may use the AVX2 gather paths
                                      (off when the CPU lacks AVX2 or the environment
                                      variable CS_NO_AVX2 is set at create time) */
-  bool avx512;                    /* phase 1 may use the AVX-512 kernel
+  bool avx512;                    /* phases 1 and 2 may use the AVX-512 kernels
                                      (classify_avx512.c; off when the CPU lacks F, BW,
                                      VBMI or VPOPCNTDQ, or CS_NO_AVX512 or CS_NO_AVX2
                                      is set at create time) */
@@ -1142,23 +1140,6 @@ phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
   return m;
 }
 
-/* Everything phase 2 reads and writes for one row (classify_row fills it). */
-typedef struct {
-  const int *cw;             /* the candidate table as words (cand_t, or cand2_t when
-                                only two slots can be non-zero) */
-  const uint32_t *ids;       /* candidate numbers, m of them */
-  const uint16_t *xs;        /* their columns in the row (relative to x0) */
-  const float *rho, *hist;
-  int32_t *votes;
-  uint32_t *fcell, *fbin;    /* this row's part of fc_cell / fc_bin */
-  uint8_t *prob, *mask;
-  int8_t *light;
-  int cell_row, n, store_fc;
-  float p_o, thr, bg_a, bg_b;
-  int x0;                    /* the row's first column in the frame */
-  float inv_cell;            /* 1 / map_cell */
-} row_ctx;
-
 /* 8 int32 lanes (each 0..255 or −1) → 8 bytes, lane order kept. */
 __attribute__ ((target ("avx2"))) static inline uint64_t
 lanes_to_bytes (__m256i v)
@@ -1428,7 +1409,12 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
     const row_ctx rc = { cand2 ? (const int *) cand2 : (const int *) cand, ids, xs, rho_base, hist, votes, fcell, fbin, prob,
       mask, light, cell_row, n, store_fc, p_o, thr, bg_a, bg_b, x0,
       1.0f / (float) cls->cfg.map_cell };
-    i0 = phase2_avx2 (&rc, m, &nt, &sx, &sxx);
+#if CS_HAVE_AVX512_PATH
+    if (cls->avx512)
+      i0 = cs_classify_phase2_avx512 (&rc, m, &nt, &sx, &sxx);
+    else
+#endif
+      i0 = phase2_avx2 (&rc, m, &nt, &sx, &sxx);
   }
 #endif
   int vslot = -1, vrun = 0;    /* run-length of votes into one (cell, l) slot */
@@ -1955,8 +1941,10 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     if (cls->avx2) {
       prefetch_code ((const void *) phase1_avx2, 704);
 #if CS_HAVE_AVX512_PATH
-      if (cls->avx512)
+      if (cls->avx512) {
         prefetch_code ((const void *) cs_classify_phase1_avx512, 640);
+        prefetch_code ((const void *) cs_classify_phase2_avx512, 3072);
+      }
 #endif
       prefetch_code ((const void *) phase2_avx2, 3712);
     }

@@ -1,9 +1,9 @@
-/* lib/colour/classify_avx512.c — the classifier's phase 1 (which pixels of a row are
- * candidates, and their table numbers) with AVX-512, 16 pixels at a time. Built with
- * the AVX-512 flags (lib/colour/meson.build); called only when the CPU has them
- * (classify.c checks at create time). The contract and the table layout are
- * classify_simd.h's; the result is the AVX2 and the scalar phase 1's, entry for
- * entry. */
+/* lib/colour/classify_avx512.c — the classifier's phases 1 (which pixels of a row are
+ * candidates, and their table numbers) and 2 (their posteriors, eq. 10–11) with
+ * AVX-512, 16 at a time. Built with the AVX-512 flags (lib/colour/meson.build);
+ * called only when the CPU has them (classify.c checks at create time). The contract and the table layout are
+ * classify_simd.h's; the results are the AVX2 and the scalar paths', bit for bit
+ * (this file is compiled with -ffp-contract=off: no multiply-add is fused). */
 #include "classify_simd.h"
 
 #include <immintrin.h>
@@ -66,4 +66,162 @@ cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int
   }
   *done = x;
   return m;
+}
+
+/* Phase 2 for K table slots (2: the compact entries; 4), inlined into the two
+ * instances below. */
+static inline __attribute__ ((always_inline)) int
+phase2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, const int K)
+{
+  const int *const cw = rc->cw;
+  const int id_shift = K == 2 ? 2 : 3, l_word = K == 2 ? 2 : 4, bin_word = K == 2 ? 3 : 5;
+  const __m512 p_o = _mm512_set1_ps (rc->p_o), thr = _mm512_set1_ps (rc->thr);
+  const __m512 bg_a = _mm512_set1_ps (rc->bg_a), bg_b = _mm512_set1_ps (rc->bg_b);
+  const __m512 c255 = _mm512_set1_ps (255.0f), half = _mm512_set1_ps (0.5f);
+  const __m512 one_f = _mm512_set1_ps (1.0f);
+  const __m512i nv = _mm512_set1_epi32 (rc->n), crow = _mm512_set1_epi32 (rc->cell_row);
+  const __m512i ff = _mm512_set1_epi32 (0xff), i255 = _mm512_set1_epi32 (255);
+  const __m512i minus1 = _mm512_set1_epi32 (-1);
+  const __m512i x0v = _mm512_set1_epi32 (rc->x0);
+  const __m512 inv_cell = _mm512_set1_ps (rc->inv_cell);
+  int32_t *const votes = rc->votes;
+  const int n = rc->n;
+  const __mmask16 rho_lanes = (__mmask16) (n >= 16 ? 0xffff : (1u << n) - 1u);
+  __m512i acc_x = _mm512_setzero_si512 ();
+  __m512i acc_xx0 = _mm512_setzero_si512 (), acc_xx1 = _mm512_setzero_si512 ();
+  long ntl = 0;
+  int i = 0;
+  for (; i + 16 <= m; i += 16) {
+    const __m512i id = _mm512_slli_epi32 (_mm512_loadu_si512 ((const void *) (rc->ids + i)),
+        id_shift);
+    const __m512i xv = _mm512_cvtepu16_epi32 (_mm256_loadu_si256 ((const __m256i *) (rc->xs
+                + i)));
+    /* map column ⌊(x0 + x + ½)·(1/map_cell)⌋ in float, as the AVX2 path (exact for
+     * columns < 2^21) */
+    const __m512i cell = _mm512_add_epi32 (crow, _mm512_cvttps_epi32 (_mm512_mul_ps (
+                _mm512_add_ps (_mm512_cvtepi32_ps (_mm512_add_epi32 (xv, x0v)), half),
+                inv_cell)));
+    const __m512i rbase = _mm512_mullo_epi32 (cell, nv);
+    const __m512i lpk = _mm512_i32gather_epi32 (_mm512_add_epi32 (id, _mm512_set1_epi32 (
+                l_word)), (const void *) cw, 4);
+    /* ρ: when the 16 columns share one map cell and N_LS ≤ 16, the cell's ρ row is
+     * one register and a lane's value a permute of it; otherwise a gather */
+    const int c0 = _mm_cvtsi128_si32 (_mm512_castsi512_si128 (cell));
+    const int c15 = _mm_extract_epi32 (_mm512_extracti32x4_epi32 (cell, 3), 3);
+    const int one_cell = c0 == c15 && n <= 16;
+    const __m512 rrow = one_cell ? _mm512_maskz_loadu_ps (rho_lanes, rc->rho + (size_t) c0
+        * n) : _mm512_setzero_ps ();
+#define RHO_OF(L) (one_cell ? _mm512_permutexvar_ps ((L), rrow) \
+    : _mm512_i32gather_ps (_mm512_add_epi32 (rbase, (L)), (const void *) rc->rho, 4))
+    const __m512i bin = _mm512_i32gather_epi32 (_mm512_add_epi32 (id, _mm512_set1_epi32 (
+                bin_word)), (const void *) cw, 4);
+    const __m512 h = _mm512_i32gather_ps (bin, (const void *) rc->hist, 4);
+    const __m512i l0 = _mm512_and_si512 (lpk, ff);
+    const __m512 r0 = RHO_OF (l0);
+    const __m512 t0 = _mm512_mul_ps (_mm512_i32gather_ps (id, (const void *) cw, 4), r0);
+    __m512 best = t0;
+    __m512i bl = l0;
+    /* where ρ(l0) = 1 slot 0 wins (lik sorted, ρ ≤ 1): the other slots are not read */
+    if (_mm512_cmp_ps_mask (r0, one_f, _CMP_EQ_OQ) != 0xffff) {
+      const __m512i l1 = _mm512_and_si512 (_mm512_srli_epi32 (lpk, 8), ff);
+      const __m512 t1 = _mm512_mul_ps (_mm512_i32gather_ps (_mm512_add_epi32 (id,
+                  _mm512_set1_epi32 (1)), (const void *) cw, 4), RHO_OF (l1));
+      const __mmask16 g01 = _mm512_cmp_ps_mask (t1, t0, _CMP_GT_OQ);
+      best = _mm512_mask_blend_ps (g01, t0, t1);
+      bl = _mm512_mask_blend_epi32 (g01, l0, l1);
+      if (K > 2) {
+        const __m512i l2 = _mm512_and_si512 (_mm512_srli_epi32 (lpk, 16), ff);
+        const __m512i l3 = _mm512_srli_epi32 (lpk, 24);
+        const __m512 t2 = _mm512_mul_ps (_mm512_i32gather_ps (_mm512_add_epi32 (id,
+                    _mm512_set1_epi32 (2)), (const void *) cw, 4), RHO_OF (l2));
+        const __m512 t3 = _mm512_mul_ps (_mm512_i32gather_ps (_mm512_add_epi32 (id,
+                    _mm512_set1_epi32 (3)), (const void *) cw, 4), RHO_OF (l3));
+        const __mmask16 g23 = _mm512_cmp_ps_mask (t3, t2, _CMP_GT_OQ);
+        const __m512 b23 = _mm512_mask_blend_ps (g23, t2, t3);
+        const __m512i l23 = _mm512_mask_blend_epi32 (g23, l2, l3);
+        const __mmask16 g = _mm512_cmp_ps_mask (b23, best, _CMP_GT_OQ);
+        best = _mm512_mask_blend_ps (g, best, b23);
+        bl = _mm512_mask_blend_epi32 (g, bl, l23);
+      }
+    }
+#undef RHO_OF
+    const __m512 pt = _mm512_mul_ps (p_o, best);
+    const __m512 bg = _mm512_add_ps (_mm512_mul_ps (bg_a, h), bg_b);
+    const __m512 post = _mm512_div_ps (pt, _mm512_add_ps (pt, bg));
+    const __mmask16 tm = _mm512_cmp_ps_mask (post, thr, _CMP_GE_OQ);
+    const __m512i pq = _mm512_cvttps_epi32 (_mm512_add_ps (_mm512_mul_ps (post, c255),
+            half));
+    if (rc->store_fc) {
+      _mm512_storeu_si512 ((void *) (rc->fcell + i), cell);
+      _mm512_storeu_si512 ((void *) (rc->fbin + i), _mm512_or_si512 (bin,
+              _mm512_slli_epi32 (_mm512_sub_epi32 (i255, pq), 24)));
+    }
+    ntl += __builtin_popcount ((unsigned) tm);
+    /* moments of the target lanes' columns (row-relative: the per-lane Σx of a row
+     * stays below 2^31), squares in 64 bits */
+    const __m512i xt = _mm512_maskz_mov_epi32 (tm, xv);
+    acc_x = _mm512_add_epi32 (acc_x, xt);
+    acc_xx0 = _mm512_add_epi64 (acc_xx0, _mm512_mul_epu32 (xt, xt));
+    const __m512i xo = _mm512_srli_epi64 (xt, 32);
+    acc_xx1 = _mm512_add_epi64 (acc_xx1, _mm512_mul_epu32 (xo, xo));
+    const __m512i blt = _mm512_mask_blend_epi32 (tm, minus1, bl);
+    if (tm && c0 == c15) {
+      /* one cell: count the target lanes per condition */
+      int32_t *vc = votes + (size_t) c0 * n;
+      unsigned left = tm;
+      for (int l = 0; l < n && left; l++) {
+        const unsigned ml = _mm512_cmpeq_epi32_mask (blt, _mm512_set1_epi32 (l));
+        vc[l] += __builtin_popcount (ml);
+        left &= ~ml;
+      }
+    } else if (tm) {
+      int32_t cs[16], ls[16];
+      _mm512_storeu_si512 ((void *) cs, cell);
+      _mm512_storeu_si512 ((void *) ls, blt);
+      for (int j = 0; j < 16; j++)
+        if (tm & (1u << j))
+          votes[cs[j] * n + ls[j]]++;
+    }
+    /* outputs: one 16-byte store per plane when the 16 columns are consecutive */
+    const int xa = rc->xs[i];
+    if (rc->xs[i + 15] - xa == 15) {
+      if (rc->prob)
+        _mm_storeu_si128 ((__m128i *) (rc->prob + xa), _mm512_cvtepi32_epi8 (pq));
+      if (rc->mask)
+        _mm_storeu_si128 ((__m128i *) (rc->mask + xa), _mm512_cvtepi32_epi8 (
+                _mm512_maskz_mov_epi32 (tm, ff)));
+      if (rc->light)
+        _mm_storeu_si128 ((__m128i *) (rc->light + xa), _mm512_cvtepi32_epi8 (blt));
+    } else {
+      int32_t pqs[16], lts[16];
+      _mm512_storeu_si512 ((void *) pqs, pq);
+      _mm512_storeu_si512 ((void *) lts, blt);
+      for (int j = 0; j < 16; j++) {
+        const int xi = rc->xs[i + j];
+        if (rc->prob)
+          rc->prob[xi] = (uint8_t) pqs[j];
+        if (rc->mask)
+          rc->mask[xi] = (uint8_t) (((tm >> j) & 1) ? 255 : 0);
+        if (rc->light)
+          rc->light[xi] = (int8_t) lts[j];
+      }
+    }
+  }
+  *nt += ntl;
+  int32_t lx[16];
+  int64_t lxx[16];
+  _mm512_storeu_si512 ((void *) lx, acc_x);
+  _mm512_storeu_si512 ((void *) lxx, acc_xx0);
+  _mm512_storeu_si512 ((void *) (lxx + 8), acc_xx1);
+  for (int j = 0; j < 16; j++) {
+    *sx += lx[j];
+    *sxx += lxx[j];
+  }
+  return i;
+}
+
+int
+cs_classify_phase2_avx512 (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx)
+{
+  return rc->n <= 2 ? phase2_k (rc, m, nt, sx, sxx, 2) : phase2_k (rc, m, nt, sx, sxx, 4);
 }

@@ -25,4 +25,37 @@ int cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go,
     int bits, const uint32_t *bits32, const uint32_t *rank, uint16_t *xs, uint32_t *ids,
     uint32_t *cols, int *done);
 
+/* Everything phase 2 reads and writes for one row (classify.c's classify_row fills
+ * it). */
+typedef struct {
+  const int *cw;             /* the candidate table as 32-bit words: 8 per entry (K = 4:
+                                lik[0..3] as floats, the 4 conditions as bytes, bin,
+                                2 unused) or 4 (K = 2, at most two conditions: lik[0],
+                                lik[1], l0 | l1 << 8, bin); lik sorted, largest first */
+  const uint32_t *ids;       /* candidate numbers, m of them */
+  const uint16_t *xs;        /* their columns in the row (relative to x0), rising */
+  const float *rho, *hist;   /* ρ per (cell, condition) (≤ 1); background histogram */
+  int32_t *votes;            /* per (cell, condition) */
+  uint32_t *fcell, *fbin;    /* this row's part of fc_cell / fc_bin */
+  uint8_t *prob, *mask;      /* the row's outputs (NULL: not wanted) */
+  int8_t *light;
+  int cell_row, n, store_fc; /* first map cell of the row, N_LS, store fcell/fbin */
+  float p_o, thr, bg_a, bg_b;
+  int x0;                    /* the row's first column in the frame */
+  float inv_cell;            /* 1 / map_cell */
+} row_ctx;
+
+/* Phase 2 of one row with AVX-512, 16 candidates at a time: for candidate i (column
+ * c = cell_row + ⌊(x0 + xs[i] + ½)·inv_cell⌋ in float, entry e = cw[ids[i]]):
+ *   t_k = lik_k · ρ(c, l_k),  (best, l̂) = max_k t_k (ties to the lower slot),
+ *   post = p_o·best / (p_o·best + bg_a·hist[bin] + bg_b),  target = post ≥ thr,
+ *   prob = ⌊255·post + ½⌋, mask = 255·target, light = target ? l̂ : −1,
+ *   votes[c·n + l̂] += target, fcell = c, fbin = bin | (255 − prob) << 24,
+ * every operation in float, in this order, unfused: bit for bit the scalar loop's.
+ * Adds the target pixels to *nt and their row-relative Σx, Σx² to *sx, *sxx.
+ * Returns the candidates done (a multiple of 16); the caller does the rest. */
+__attribute__ ((visibility ("hidden")))
+int cs_classify_phase2_avx512 (const row_ctx *rc, int m, long *nt, int64_t *sx,
+    int64_t *sxx);
+
 #endif
