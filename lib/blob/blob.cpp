@@ -567,6 +567,25 @@ has_zero_byte (uint64_t v)
   return ((v - 0x0101010101010101ULL) & ~v & 0x8080808080808080ULL) != 0;
 }
 
+/* Whether pixels x .. x + 7 of a row of the filled component image (128 outside,
+ * anything else inside) have no crack edge: all outside, or none of them and none
+ * of their 4-neighbours (rp[x − 1 .. x + 8], up and dn[x .. x + 7]) outside. */
+inline bool
+quiet8 (const uint8_t *rp, const uint8_t *up, const uint8_t *dn, int x)
+{
+  const uint64_t k128 = 0x8080808080808080ULL;
+  uint64_t c, l, r, u, d;
+  std::memcpy (&c, rp + x, 8);
+  if (c == k128)
+    return true;
+  std::memcpy (&l, rp + x - 1, 8);
+  std::memcpy (&r, rp + x + 1, 8);
+  std::memcpy (&u, up + x, 8);
+  std::memcpy (&d, dn + x, 8);
+  return !has_zero_byte (c ^ k128) && !has_zero_byte (l ^ k128) &&
+      !has_zero_byte (r ^ k128) && !has_zero_byte (u ^ k128) && !has_zero_byte (d ^ k128);
+}
+
 /* The runs of the non-zero bytes of a W×H mask (row pitch stride) inside sup (the
  * rest is taken as zero and not read). Zero bytes are skipped 32 at a time,
  * foreground 8 at a time. */
@@ -1088,6 +1107,10 @@ cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride, const uint8
       const uint8_t *up = blob->comp.ptr<uint8_t> (y - 1);
       const uint8_t *dn = blob->comp.ptr<uint8_t> (y + 1);
       for (int x = 1; x < cw - 1; x++) {
+        if (x + 9 <= cw && quiet8 (rp, up, dn, x)) {
+          x += 7;                 /* pixels x .. x + 7 contribute no crack edge */
+          continue;
+        }
         if (rp[x] == 128)
           continue;
         double px = x + ox, py = y + oy;
