@@ -116,8 +116,10 @@ circle_tol (double r)
 #define CS_BLOB_AVX2 1
 #include <immintrin.h>
 /* For the points of xy (interleaved x, y), 4 at a time: e_i = |‖p_i − (a, b)‖ − r|,
- * *count = #{e_i < tol} and lane[k] = Σ e_i over the inliers with i ≡ k (mod 4);
- * returns how many points were done (the caller does the rest). No FMA: the
+ * *count = #{e_i < tol} and lane[k] += Σ e_i over the inliers with i ≡ k (mod 4)
+ * (added in point order to what lane[] holds, so that consecutive calls on
+ * consecutive blocks sum as one call would); returns how many points were done (the
+ * caller does the rest). No FMA: the
  * products and sums are rounded as the scalar code rounds them. */
 __attribute__ ((target ("avx2,popcnt"))) static int
 residuals_avx2 (const double *xy, int n, double a, double b, double r, double tol,
@@ -125,7 +127,7 @@ residuals_avx2 (const double *xy, int n, double a, double b, double r, double to
 {
   const __m256d va = _mm256_set1_pd (a), vb = _mm256_set1_pd (b), vr = _mm256_set1_pd (r);
   const __m256d sign = _mm256_set1_pd (-0.0), vt = _mm256_set1_pd (tol);
-  __m256d acc = _mm256_setzero_pd ();
+  __m256d acc = _mm256_loadu_pd (lane);
   int i = 0, cnt = 0;
   for (; i + 4 <= n; i += 4) {
     const __m256d p0 = _mm256_loadu_pd (xy + 2 * i);      /* x0 y0 x1 y1 */
@@ -439,26 +441,40 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
    * same order, so both give the same values. CS_NO_AVX2 set (any value): the
    * scalar path (as for the classifier, colorservo/classify.h). */
   const bool vec = cpu_has_avx2 () && !std::getenv ("CS_NO_AVX2");
-  auto score = [&] (double a, double b, double rr, double *sum) {
+  /* A hypothesis that cannot reach `need` inliers any more (its count so far plus
+   * every point not yet scored is below it) would lose against the best: it is
+   * left unscored (−1). The points go in blocks of SCORE_BLOCK, the lanes carried
+   * over, so a hypothesis scored to the end gets the sums one pass would give. */
+  const int SCORE_BLOCK = 256;
+  auto score = [&] (double a, double b, double rr, double *sum, int need) {
     const double tol = circle_tol (rr);
-    int i0 = 0, cnt = 0;
+    const int n4 = n & ~3;
+    int cnt = 0;
     double lane[4] = { 0, 0, 0, 0 };
+    for (int c0 = 0; c0 < n4; c0 += SCORE_BLOCK) {
+      const int c1 = std::min (n4, c0 + SCORE_BLOCK);
 #if CS_BLOB_AVX2
-    if (vec)
-      i0 = residuals_avx2 (xy, n, a, b, rr, tol, lane, &cnt);
+      if (vec) {
+        int c = 0;
+        residuals_avx2 (xy + 2 * c0, c1 - c0, a, b, rr, tol, lane, &c);
+        cnt += c;
+      } else
 #endif
-    if (i0 == 0) {
-      for (; i0 + 4 <= n; i0 += 4)
-        for (int k = 0; k < 4; k++) {
-          const int i = i0 + k;
-          double dx = xy[2 * i] - a, dy = xy[2 * i + 1] - b;
-          const double e = std::fabs (std::sqrt (dx * dx + dy * dy) - rr);
-          cnt += e < tol;
-          lane[k] += e < tol ? e : 0.0;
-        }
+      {
+        for (int i0 = c0; i0 < c1; i0 += 4)
+          for (int k = 0; k < 4; k++) {
+            const int i = i0 + k;
+            double dx = xy[2 * i] - a, dy = xy[2 * i + 1] - b;
+            const double e = std::fabs (std::sqrt (dx * dx + dy * dy) - rr);
+            cnt += e < tol;
+            lane[k] += e < tol ? e : 0.0;
+          }
+      }
+      if (cnt + (n - c1) < need)
+        return -1;
     }
     double acc = (lane[0] + lane[1]) + (lane[2] + lane[3]);
-    for (int i = i0; i < n; i++) {
+    for (int i = n4; i < n; i++) {
       double dx = xy[2 * i] - a, dy = xy[2 * i + 1] - b;
       const double e = std::fabs (std::sqrt (dx * dx + dy * dy) - rr);
       cnt += e < tol;
@@ -473,7 +489,7 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
   {
     double a, b, rr;
     if (cs_fit_circle_kasa (xy, n, &a, &b, &rr) == CS_OK && rr < rmax) {
-      bcnt = score (a, b, rr, &bsum);
+      bcnt = score (a, b, rr, &bsum, -1);
       ba = a;
       bb = b;
       br = rr;
@@ -489,7 +505,7 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
             xy[2 * k + 1], &a, &b, &rr) || rr > rmax || rr < 0.5)
       continue;
     double sum = 0;
-    int cnt = score (a, b, rr, &sum);
+    int cnt = score (a, b, rr, &sum, bcnt);
     if (cnt > bcnt || (cnt == bcnt && sum < bsum)) {
       bcnt = cnt;
       bsum = sum;
