@@ -17,9 +17,15 @@
 //    targetservo` in this process, the chain's CPU time per frame;
 //  - frame in (colorclassify's sink pad) → command bytes out (pantiltsink over TCP
 //    loopback), median.
+// Each figure is then checked against its goal (issue 14), one line each, "ok" or
+// "SHORT OF GOAL": element / OpenCV ≤ 1.0 on every scene (median over the rounds),
+// overlay / none ≤ 1.20 on every scene, ≥ 8 streams of 640×480@30 per core for the
+// whole process with every stream holding 30 fps (≥ 29.5), frame in → command bytes
+// out ≤ 1 ms median.
 // Exit status 2 when an element is missing (the plugin is not on GST_PLUGIN_PATH_1_0),
 // 1 when a run produced no figure (no frame timed, target lost in most frames, the
-// two blob paths disagreeing, too few commands).
+// two blob paths disagreeing, too few commands), 3 when every figure was measured
+// but one or more is short of its goal.
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -77,6 +83,25 @@ median (std::vector<double> v)
     return NAN;
   std::sort (v.begin (), v.end ());
   return v[v.size () / 2];
+}
+
+/* The goals a figure is checked against, and the failures so far. */
+#define GOAL_ELEMENT_RATIO 1.0
+#define GOAL_OVERLAY_RATIO 1.20
+#define GOAL_STREAMS_PER_CORE 8.0
+#define GOAL_STREAM_FPS 29.5
+#define GOAL_LATENCY_MS 1.0
+
+struct Goal {
+  std::string what;
+  double value, goal;
+  bool at_most;   // value ≤ goal (else ≥)
+};
+
+static bool
+goal_met (const Goal &g)
+{
+  return g.at_most ? g.value <= g.goal : g.value >= g.goal;
 }
 
 static void
@@ -740,6 +765,7 @@ main (int argc, char **argv)
       "cvtColor(RGB2HSV)+inRange on the same frame, same thread; %dx%d RGB, %d rounds of "
       "%d frames\n", W, H, rounds, per_round);
   int status = 0;
+  std::vector<Goal> goals;
   for (const Scene &sc : scenes) {
     std::printf ("scene %s: %.1f %% candidates, %.2f %% target pixels\n", sc.name.c_str (),
         100 * sc.cand_frac, 100 * sc.target_frac);
@@ -773,6 +799,10 @@ main (int argc, char **argv)
     std::printf ("  colorclassify display=overlay: %7.2f ms/frame; overlay / none %.3f "
         "(rounds %.3f–%.3f)\n", median (el_over), median (r_over), lo (r_over), hi (r_over));
     std::printf ("  target found in %d of %d frames\n", found, msgs);
+    goals.push_back ({ "element / OpenCV, " + sc.name, median (r_none), GOAL_ELEMENT_RATIO,
+        true });
+    goals.push_back ({ "overlay / none, " + sc.name, median (r_over), GOAL_OVERLAY_RATIO,
+        true });
     double l_cls, l_blob, l_dense, l_cv;
     library_breakdown (sc, W, H, std::max (per_round, 10), &l_cls, &l_blob, &l_dense, &l_cv);
     std::printf ("  library alone: cs_classifier_run %.2f ms (%.2f× OpenCV %.2f ms), "
@@ -815,6 +845,9 @@ main (int argc, char **argv)
         "targetservo in one process: chain %.3f ms/frame → %.1f streams per core; whole "
         "process (sources and all threads) %.1f streams per core; slowest stream %.1f fps\n",
         n_streams, chain_ms, spc_chain, spc_proc, fps_min);
+    goals.push_back ({ "streams per core (whole process)", spc_proc, GOAL_STREAMS_PER_CORE,
+        false });
+    goals.push_back ({ "slowest of the streams, fps", fps_min, GOAL_STREAM_FPS, false });
   }
 
   // Frame in → command bytes out.
@@ -824,6 +857,8 @@ main (int argc, char **argv)
     const double lat = command_latency (scenes[0], small, 150, &n_cmd);
     std::printf ("latency: frame into colorclassify → pantiltsink's command bytes on TCP "
         "loopback: median %.3f ms over %d commanded frames\n", lat, n_cmd);
+    goals.push_back ({ "latency frame in → command out, median ms", lat, GOAL_LATENCY_MS,
+        true });
     if (n_cmd < 20) {
       std::fprintf (stderr, "bench_element: too few commands arrived (%d)\n", n_cmd);
       status = 1;
@@ -832,5 +867,16 @@ main (int argc, char **argv)
   g_unlink (ball.model.c_str ());
   g_unlink (clutter_model.c_str ());
   g_rmdir (dir.c_str ());
-  return status;
+
+  int short_of = 0;
+  std::printf ("goals (issue 14):\n");
+  for (const Goal &g : goals) {
+    const bool ok = goal_met (g);
+    short_of += !ok;
+    std::printf ("  %-13s %-58s %8.3f (goal %s %.2f)\n", ok ? "ok" : "SHORT OF GOAL",
+        g.what.c_str (), g.value, g.at_most ? "≤" : "≥", g.goal);
+  }
+  if (short_of)
+    std::printf ("%d of %zu figures SHORT OF GOAL\n", short_of, goals.size ());
+  return status ? status : short_of ? 3 : 0;
 }

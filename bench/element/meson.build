@@ -2,7 +2,9 @@
 # cvtColor(RGB2HSV) + inRange on the same 1080p frames in the same thread (ball and
 # cluttered scenes), display=overlay's extra cost, the search window's ratio, streams
 # per core (N pipelines 640x480@30 in one process) and frame-in → command-bytes-out
-# latency. Needs the plugin, GStreamer app, OpenCV and the synthetic renderer.
+# latency, each checked against its goal (issue 14: a "SHORT OF GOAL" line and exit
+# status 3 when one is missed). Needs the plugin, GStreamer app, OpenCV and the
+# synthetic renderer.
 if gst_dep.found() and gstbase_dep.found() and is_variable('gstcolorservo')
   gstapp_dep_el = dependency('gstreamer-app-1.0', version : gst_req, required : false)
   if gstapp_dep_el.found()

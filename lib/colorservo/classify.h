@@ -106,12 +106,15 @@
  * 1-bit table, 32 KiB at 6 bits) and, for those candidates, p(h|l) of its four most
  * likely conditions and its histogram bin (32 bytes each). Conditions outside a
  * colour's best four are not evaluated for it (exact for N_LS ≤ 4). Per frame, pass 1
- * tests one table bit per pixel (8 pixels per AVX2 gather where the CPU has it),
- * pass 2 evaluates only the candidates (8 per step with AVX2 gathers of the table,
- * the map and the histogram). The AVX2 paths give bit-identical results to the
- * scalar ones (tests/colour/test-classify-ref.c); setting the environment variable
- * CS_NO_AVX2 (any value) before cs_classifier_create forces the scalar paths for
- * that classifier. A call on at most a quarter of the frame (a search window) lists
+ * tests one table bit per pixel, pass 2 evaluates only the candidates (where ρ of a
+ * colour's most likely condition is 1, as in cells whose map was never voted, its
+ * other conditions are not read). Both go 8 pixels per step with AVX2 gathers of
+ * the table, the map and the histogram, 16 with AVX-512 (F, BW, VBMI, VPOPCNTDQ:
+ * lib/colour/classify_avx512.c), where the CPU has them. The vector paths give
+ * bit-identical results to the scalar ones (tests/colour/test-classify-ref.c);
+ * setting the environment variable CS_NO_AVX512 (any value) before
+ * cs_classifier_create keeps that classifier on AVX2, CS_NO_AVX2 on the scalar
+ * paths. A call on at most a quarter of the frame (a search window) lists
  * the target colours it met, and the next call prefetches their table entries at
  * once: from memory, a window's cost is the latency of those few hundred scattered
  * entries, not their number (bench/window).
