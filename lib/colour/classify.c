@@ -1939,14 +1939,16 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     prefetch_code ((const void *) rows, 4160);
 #if CS_HAVE_AVX2_PATH
     if (cls->avx2) {
-      prefetch_code ((const void *) phase1_avx2, 704);
 #if CS_HAVE_AVX512_PATH
       if (cls->avx512) {
         prefetch_code ((const void *) cs_classify_phase1_avx512, 640);
-        prefetch_code ((const void *) cs_classify_phase2_avx512, 3072);
-      }
+        prefetch_code ((const void *) cs_classify_phase2_avx512, 3712);
+      } else
 #endif
-      prefetch_code ((const void *) phase2_avx2, 3712);
+      {
+        prefetch_code ((const void *) phase1_avx2, 704);
+        prefetch_code ((const void *) phase2_avx2, 3712);
+      }
     }
 #endif
     prefetch_code ((const void *) update_background, 1088);
