@@ -15,6 +15,10 @@
 #else
 #define CS_HAVE_AVX2_PATH 0
 #endif
+#ifndef CS_HAVE_AVX512_PATH      /* set by lib/colour/meson.build */
+#define CS_HAVE_AVX512_PATH 0
+#endif
+#include "classify_simd.h"
 
 /* Background histogram over the chart (l1, l3) ∈ [0, 0.5]² (one of l1, l2, l3 is
  * always exactly 1/2, so neither l1 nor l3 exceeds it) and chroma c ∈ [0, 2]. */
@@ -105,10 +109,10 @@ struct cs_classifier {
   cand_t *cand;                   /* n_cand candidate colours (NULL when cand2) */
   cand2_t *cand2;                 /* the same, compact, when n ≤ 2 (else NULL) */
   uint16_t *xcell;                /* width: map column of each image column */
-  uint16_t *row_x;                /* width + 8: candidate columns of the current row */
-  uint32_t *row_idx;              /* width + 8: their table indices (phase 1 scratch;
-                                     the AVX2 phase 1 stores 8 at a time) */
-  uint32_t *row_col;              /* width + 8: their quantised colours */
+  uint16_t *row_x;                /* width + 16: candidate columns of the current row */
+  uint32_t *row_idx;              /* width + 16: their table indices (phase 1 scratch;
+                                     the AVX2 phase 1 stores 8 at a time, AVX-512 16) */
+  uint32_t *row_col;              /* width + 16: their quantised colours */
   long n_cand;
   uint64_t *seen;                 /* n_cand bits: candidate is in pf (listed) */
   pf_entry *pf;                   /* PF_MAX: the colours of the last small call */
@@ -154,6 +158,10 @@ struct cs_classifier {
   bool avx2;                      /* phases 1 and 2 may use the AVX2 gather paths
                                      (off when the CPU lacks AVX2 or the environment
                                      variable CS_NO_AVX2 is set at create time) */
+  bool avx512;                    /* phases 1 and 2 may use the AVX-512 kernels
+                                     (classify_avx512.c; off when the CPU lacks F, BW,
+                                     VBMI or VPOPCNTDQ, or CS_NO_AVX512 or CS_NO_AVX2
+                                     is set at create time) */
   uint32_t pack_lut[256];         /* AVX2 phase 1: for an 8-bit candidate mask, the
                                      lanes of its set bits, 3 bits each, lowest first */
 };
@@ -873,9 +881,9 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->fc_cell = malloc ((size_t) cls->fc_cap * sizeof (uint32_t));
   cls->fc_bin = malloc ((size_t) cls->fc_cap * sizeof (uint32_t));
   cls->xcell = malloc ((size_t) width * sizeof (uint16_t));
-  cls->row_x = malloc (((size_t) width + 8) * sizeof (uint16_t));
-  cls->row_idx = malloc (((size_t) width + 8) * sizeof (uint32_t));
-  cls->row_col = malloc (((size_t) width + 8) * sizeof (uint32_t));
+  cls->row_x = malloc (((size_t) width + 16) * sizeof (uint16_t));
+  cls->row_idx = malloc (((size_t) width + 16) * sizeof (uint32_t));
+  cls->row_col = malloc (((size_t) width + 16) * sizeof (uint32_t));
   if (!cls->map || !cls->map_stamp || !cls->rho || !cls->cell_votes || !cls->zone || !cls->stack
       || !cls->fc_cell || !cls->fc_bin || !cls->xcell || !cls->row_x || !cls->row_idx
       || !cls->row_col) {
@@ -996,6 +1004,11 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
 #if CS_HAVE_AVX2_PATH
   __builtin_cpu_init ();
   cls->avx2 = __builtin_cpu_supports ("avx2") && getenv ("CS_NO_AVX2") == NULL;
+#if CS_HAVE_AVX512_PATH
+  cls->avx512 = cls->avx2 && __builtin_cpu_supports ("avx512f")
+      && __builtin_cpu_supports ("avx512bw") && __builtin_cpu_supports ("avx512vbmi")
+      && __builtin_cpu_supports ("avx512vpopcntdq") && getenv ("CS_NO_AVX512") == NULL;
+#endif
 #endif
   *out = cls;
   return CS_OK;
@@ -1182,23 +1195,6 @@ phase1_avx2 (const uint8_t *p, int w, int bpp, int ro, int go, int bo, int bits,
   return m;
 }
 
-/* Everything phase 2 reads and writes for one row (classify_row fills it). */
-typedef struct {
-  const int *cw;             /* the candidate table as words (cand_t, or cand2_t when
-                                only two slots can be non-zero) */
-  const uint32_t *ids;       /* candidate numbers, m of them */
-  const uint16_t *xs;        /* their columns in the row (relative to x0) */
-  const float *rho, *hist;
-  int32_t *votes;
-  uint32_t *fcell, *fbin;    /* this row's part of fc_cell / fc_bin */
-  uint8_t *prob, *mask;
-  int8_t *light;
-  int cell_row, n, store_fc;
-  float p_o, thr, bg_a, bg_b;
-  int x0;                    /* the row's first column in the frame */
-  float inv_cell;            /* 1 / map_cell */
-} row_ctx;
-
 /* 8 int32 lanes (each 0..255 or −1) → 8 bytes, lane order kept. */
 __attribute__ ((target ("avx2"))) static inline uint64_t
 lanes_to_bytes (__m256i v)
@@ -1232,6 +1228,7 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, co
   const __m256 p_o = _mm256_set1_ps (rc->p_o), thr = _mm256_set1_ps (rc->thr);
   const __m256 bg_a = _mm256_set1_ps (rc->bg_a), bg_b = _mm256_set1_ps (rc->bg_b);
   const __m256 c255 = _mm256_set1_ps (255.0f), half = _mm256_set1_ps (0.5f);
+  const __m256 one_f = _mm256_set1_ps (1.0f);
   const __m256i nv = _mm256_set1_epi32 (rc->n), crow = _mm256_set1_epi32 (rc->cell_row);
   const __m256i ff = _mm256_set1_epi32 (0xff), i255 = _mm256_set1_epi32 (255);
   const __m256i seven = _mm256_set1_epi32 (7);
@@ -1276,30 +1273,39 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, co
             _mm256_set1_epi32 (bin_word)), 4);
     const __m256 h = _mm256_i32gather_ps (rc->hist, bin, 4);
     const __m256i l0 = _mm256_and_si256 (lpk, ff);
-    const __m256i l1 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 8), ff);
-    const __m256 t0 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw, id8, 4),
-        RHO_OF (l0));
-    const __m256 t1 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
-            _mm256_add_epi32 (id8, _mm256_set1_epi32 (1)), 4), RHO_OF (l1));
-    /* branch-free max, ties to the lower slot, as the scalar loop */
-    const __m256 g01 = _mm256_cmp_ps (t1, t0, _CMP_GT_OQ);
-    __m256 best = _mm256_blendv_ps (t0, t1, g01);
-    __m256i bl = _mm256_castps_si256 (_mm256_blendv_ps (_mm256_castsi256_ps (l0),
-            _mm256_castsi256_ps (l1), g01));
-    if (K > 2) {
-      const __m256i l2 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 16), ff);
-      const __m256i l3 = _mm256_srli_epi32 (lpk, 24);
-      const __m256 t2 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
-              _mm256_add_epi32 (id8, _mm256_set1_epi32 (2)), 4), RHO_OF (l2));
-      const __m256 t3 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
-              _mm256_add_epi32 (id8, _mm256_set1_epi32 (3)), 4), RHO_OF (l3));
-      const __m256 g23 = _mm256_cmp_ps (t3, t2, _CMP_GT_OQ);
-      const __m256 b23 = _mm256_blendv_ps (t2, t3, g23);
-      const __m256 l23 = _mm256_blendv_ps (_mm256_castsi256_ps (l2),
-          _mm256_castsi256_ps (l3), g23);
-      const __m256 g = _mm256_cmp_ps (b23, best, _CMP_GT_OQ);
-      best = _mm256_blendv_ps (best, b23, g);
-      bl = _mm256_castps_si256 (_mm256_blendv_ps (_mm256_castsi256_ps (bl), l23, g));
+    const __m256 r0 = RHO_OF (l0);
+    const __m256 t0 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw, id8, 4), r0);
+    __m256 best = t0;
+    __m256i bl = l0;
+    /* Slot 0 holds the colour's most likely condition (lik[0] ≥ lik[k]) and ρ ≤ 1, so
+     * where ρ(l0) = 1 every t_k = lik[k]·ρ ≤ lik[k] ≤ lik[0] = t0 and slot 0 wins the
+     * max (ties go to the lower slot). In cells whose map is uniform (never voted:
+     * most of a cluttered frame) that holds for every lane, and the other slots are
+     * not fetched; the result is the full evaluation's, bit for bit. */
+    if (_mm256_movemask_ps (_mm256_cmp_ps (r0, one_f, _CMP_EQ_OQ)) != 0xff) {
+      const __m256i l1 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 8), ff);
+      const __m256 t1 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
+              _mm256_add_epi32 (id8, _mm256_set1_epi32 (1)), 4), RHO_OF (l1));
+      /* branch-free max, ties to the lower slot, as the scalar loop */
+      const __m256 g01 = _mm256_cmp_ps (t1, t0, _CMP_GT_OQ);
+      best = _mm256_blendv_ps (t0, t1, g01);
+      bl = _mm256_castps_si256 (_mm256_blendv_ps (_mm256_castsi256_ps (l0),
+              _mm256_castsi256_ps (l1), g01));
+      if (K > 2) {
+        const __m256i l2 = _mm256_and_si256 (_mm256_srli_epi32 (lpk, 16), ff);
+        const __m256i l3 = _mm256_srli_epi32 (lpk, 24);
+        const __m256 t2 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
+                _mm256_add_epi32 (id8, _mm256_set1_epi32 (2)), 4), RHO_OF (l2));
+        const __m256 t3 = _mm256_mul_ps (_mm256_i32gather_ps ((const float *) cw,
+                _mm256_add_epi32 (id8, _mm256_set1_epi32 (3)), 4), RHO_OF (l3));
+        const __m256 g23 = _mm256_cmp_ps (t3, t2, _CMP_GT_OQ);
+        const __m256 b23 = _mm256_blendv_ps (t2, t3, g23);
+        const __m256 l23 = _mm256_blendv_ps (_mm256_castsi256_ps (l2),
+            _mm256_castsi256_ps (l3), g23);
+        const __m256 g = _mm256_cmp_ps (b23, best, _CMP_GT_OQ);
+        best = _mm256_blendv_ps (best, b23, g);
+        bl = _mm256_castps_si256 (_mm256_blendv_ps (_mm256_castsi256_ps (bl), l23, g));
+      }
     }
     const __m256 pt = _mm256_mul_ps (p_o, best);
     const __m256 bg = _mm256_add_ps (_mm256_mul_ps (bg_a, h), bg_b);
@@ -1410,7 +1416,14 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   const uint8_t *p = src + (size_t) x0 * bpp;
   int m = 0, x = 0, m_vec = 0;   /* ids[0, m_vec) already hold candidate numbers */
 #if CS_HAVE_AVX2_PATH
-  if (cls->avx2) {
+  if (cls->avx512) {
+#if CS_HAVE_AVX512_PATH
+    m = cs_classify_phase1_avx512 (p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb,
+        cls->cand_rank, xs, ids, cls->row_col, &x);
+#endif
+    p += (size_t) x * bpp;
+    m_vec = m;
+  } else if (cls->avx2) {
     m = phase1_avx2 (p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb,
         cls->cand_rank, cls->pack_lut, xs, ids, cls->row_col, &x);
     p += (size_t) x * bpp;
@@ -1451,7 +1464,12 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
     const row_ctx rc = { cand2 ? (const int *) cand2 : (const int *) cand, ids, xs, rho_base, hist, votes, fcell, fbin, prob,
       mask, light, cell_row, n, store_fc, p_o, thr, bg_a, bg_b, x0,
       1.0f / (float) cls->cfg.map_cell };
-    i0 = phase2_avx2 (&rc, m, &nt, &sx, &sxx);
+#if CS_HAVE_AVX512_PATH
+    if (cls->avx512)
+      i0 = cs_classify_phase2_avx512 (&rc, m, &nt, &sx, &sxx);
+    else
+#endif
+      i0 = phase2_avx2 (&rc, m, &nt, &sx, &sxx);
   }
 #endif
   int vslot = -1, vrun = 0;    /* run-length of votes into one (cell, l) slot */
@@ -1976,8 +1994,16 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     prefetch_code ((const void *) rows, 4160);
 #if CS_HAVE_AVX2_PATH
     if (cls->avx2) {
-      prefetch_code ((const void *) phase1_avx2, 704);
-      prefetch_code ((const void *) phase2_avx2, 3712);
+#if CS_HAVE_AVX512_PATH
+      if (cls->avx512) {
+        prefetch_code ((const void *) cs_classify_phase1_avx512, 640);
+        prefetch_code ((const void *) cs_classify_phase2_avx512, 3712);
+      } else
+#endif
+      {
+        prefetch_code ((const void *) phase1_avx2, 704);
+        prefetch_code ((const void *) phase2_avx2, 3712);
+      }
     }
 #endif
     prefetch_code ((const void *) update_background, 1088);
