@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "colorservo/colour.h"
 #include "colorservo/model.h"
 #include "synth.h"
 
@@ -253,6 +254,48 @@ START_TEST (test_implausible_rejected)
 }
 END_TEST
 
+/* The patch statistics of the update (cs_model_patch_colour): a uniform orange patch
+ * gives its own l1l2l3 and chroma with the covariance floor only; through gains the
+ * colour seen is the gained one; grey patches and bad arguments are refused. */
+START_TEST (test_patch_colour)
+{
+  enum { PW = 20, PH = 10 };
+  static uint8_t px[PW * PH * 3];
+  for (int i = 0; i < PW * PH; i++) {
+    px[3 * i] = 200;
+    px[3 * i + 1] = 100;
+    px[3 * i + 2] = 50;
+  }
+  cs_image img = { px, PW, PH, 3 * PW, CS_PIX_RGB };
+  double h[3], cov[2][2], mc, vc, want[3], wc;
+  ck_assert_int_eq (cs_model_patch_colour (&img, (cs_rect) { 2, 2, 8, 6 }, NULL, h, cov, &mc,
+          &vc), CS_OK);
+  cs_l1l2l3 (200, 100, 50, 1, want, &wc);
+  for (int c = 0; c < 3; c++)
+    ck_assert_double_eq_tol (h[c], want[c], 1e-12);
+  ck_assert_double_eq_tol (mc, wc, 1e-12);
+  ck_assert_double_eq_tol (vc, 0, 1e-12);
+  ck_assert_double_eq_tol (cov[0][0], 1e-5, 1e-12);
+  ck_assert_double_eq_tol (cov[0][1], 0, 1e-12);
+  const double g[3] = { 0.5, 1.0, 2.0 };
+  /* 200·0.5, 100, 50·2 is grey: achromatic, refused */
+  ck_assert_int_eq (cs_model_patch_colour (&img, (cs_rect) { 0, 0, PW, PH }, g, h, cov, &mc,
+          &vc), CS_ERR_NODATA);
+  const double g2[3] = { 1.0, 1.0, 2.0 };
+  ck_assert_int_eq (cs_model_patch_colour (&img, (cs_rect) { 0, 0, PW, PH }, g2, h, cov, &mc,
+          &vc), CS_OK);
+  cs_l1l2l3 (200, 100, 100, 1, want, &wc);
+  ck_assert_double_eq_tol (h[0], want[0], 1e-12);
+  const double bad[3] = { 1, 0, 1 };
+  ck_assert_int_eq (cs_model_patch_colour (&img, (cs_rect) { 0, 0, PW, PH }, bad, h, cov,
+          &mc, &vc), CS_ERR_ARG);
+  ck_assert_int_eq (cs_model_patch_colour (&img, (cs_rect) { 15, 0, 8, 4 }, NULL, h, cov,
+          &mc, &vc), CS_ERR_ARG);                    /* outside the image */
+  ck_assert_int_eq (cs_model_patch_colour (NULL, (cs_rect) { 0, 0, 4, 4 }, NULL, h, cov,
+          &mc, &vc), CS_ERR_ARG);
+}
+END_TEST
+
 START_TEST (test_bad_args)
 {
   cs_model m = learned;
@@ -318,6 +361,7 @@ update_suite (void)
   tcase_add_test (tc, test_near_duplicate_ignored);
   tcase_add_test (tc, test_implausible_rejected);
   tcase_add_test (tc, test_bad_args);
+  tcase_add_test (tc, test_patch_colour);
   suite_add_tcase (s, tc);
   return s;
 }
