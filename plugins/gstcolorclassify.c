@@ -649,7 +649,7 @@ set_scene_light (GstColorClassify * self, const cs_image * img)
 {
   double e[3];
   if (cs_illum_grey_edge (img, (cs_rect) { 0, 0, img->width, img->height },
-          CS_LEARN_ILLUM_STEP, CS_LEARN_ILLUM_P, e) != CS_OK)
+          cs_illum_grey_edge_step (img->width, img->height), CS_LEARN_ILLUM_P, e) != CS_OK)
     return;
   cs_status st = cs_classifier_set_illuminant (self->cls, e);
   if (st != CS_OK)

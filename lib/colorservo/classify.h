@@ -268,7 +268,7 @@ cs_status cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect ro
 /* Colour constancy for light the model never saw (von Kries on the learned
  * conditions). illum is the scene's light as the camera sees it, estimated by the
  * same estimator the learner used (cs_illum_grey_edge over the whole frame with
- * CS_LEARN_ILLUM_STEP and CS_LEARN_ILLUM_P, model.h); with the model's learning
+ * cs_illum_grey_edge_step and CS_LEARN_ILLUM_P, model.h); with the model's learning
  * light e_0 (cs_model.illum) the classifier evaluates every colour x as
  *   x' = diag(g) · x,   g_c = (e_0,c / e_c) / (Π_k e_0,k / e_k)^(1/3)
  * i.e. as it would look under the learning light at the same brightness (a

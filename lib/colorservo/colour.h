@@ -123,6 +123,9 @@ cs_status cs_illum_whitepatch (const cs_image *img, cs_rect roi, double percenti
  * with fewer than 64 usable points or no edge in some channel (a flat frame). */
 cs_status cs_illum_grey_edge (const cs_image *img, cs_rect roi, int step, double p,
     double illum[3]);
+/* The step the learner and colorclassify use for a width × height frame: 4, or
+ * sparser so that about 20000 points are read (640×480: 4; 1920×1080: 10, ~0.15 ms). */
+int cs_illum_grey_edge_step (int width, int height);
 
 /* Von Kries correction: out_c = in_c / illum_c (clamped to 255) for the pixels of
  * roi, written as packed RGB into dst (roi.width × roi.height, dst_stride bytes per

@@ -63,16 +63,16 @@ typedef struct {
   double illum[3];              /* the learning light as the camera saw it: the mean
                                    (geometric) of the learning frames' grey-edge
                                    estimates (cs_illum_grey_edge over the whole frame,
-                                   CS_LEARN_ILLUM_STEP, CS_LEARN_ILLUM_P), geometric
+                                   cs_illum_grey_edge_step, CS_LEARN_ILLUM_P), geometric
                                    mean 1; (0, 0, 0) = unknown (a version-1 file,
                                    pixels given without their frame). The classifier's
                                    colour constancy maps a scene's estimate back to it
                                    (classify.h, cs_classifier_set_illuminant) */
 } cs_model;
 
-/* The grey-edge estimate's sampling step and Minkowski norm, at learning and in
- * colorclassify: the same estimator on both sides, so the ratio is the light's. */
-#define CS_LEARN_ILLUM_STEP 4
+/* The grey-edge estimate's Minkowski norm, at learning and in colorclassify (with
+ * cs_illum_grey_edge_step, colour.h): the same estimator on both sides, so the ratio
+ * is the light's. */
 #define CS_LEARN_ILLUM_P 6.0
 
 /* Learning configuration. */

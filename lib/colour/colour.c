@@ -231,6 +231,14 @@ cs_illum_whitepatch (const cs_image *img, cs_rect roi, double percentile,
   return normalise_max (illum);
 }
 
+int
+cs_illum_grey_edge_step (int width, int height)
+{
+  const double n = (double) (width > 0 ? width : 0) * (height > 0 ? height : 0);
+  const int s = (int) sqrt (n / 20000.0);
+  return s > 4 ? s : 4;
+}
+
 cs_status
 cs_illum_grey_edge (const cs_image *img, cs_rect roi, int step, double p, double illum[3])
 {
@@ -253,8 +261,8 @@ cs_illum_grey_edge (const cs_image *img, cs_rect roi, int step, double p, double
       const int off[3] = { lay.r, lay.g, lay.b };
       for (int c = 0; c < 3; c++) {
         double gx = (double) r[off[c]] - a[off[c]], gy = (double) d[off[c]] - a[off[c]];
-        double m = sqrt (gx * gx + gy * gy);
-        acc[c] += pow (m, p);
+        double m2 = gx * gx + gy * gy;      /* |∇I|^p = (|∇I|²)^(p/2) */
+        acc[c] += p == 6.0 ? m2 * m2 * m2 : p == 2.0 ? m2 : pow (m2, 0.5 * p);
       }
       n++;
     }

@@ -505,7 +505,7 @@ cs_learner_add_frame (cs_learner *l, const cs_image *img, cs_rect region)
     cs_status st = add_patch (l, px.data (), lay.r, lay.g, lay.b);
     double e[3];
     if (st == CS_OK && cs_illum_grey_edge (img, (cs_rect) { 0, 0, img->width, img->height },
-            CS_LEARN_ILLUM_STEP, CS_LEARN_ILLUM_P, e) == CS_OK) {
+            cs_illum_grey_edge_step (img->width, img->height), CS_LEARN_ILLUM_P, e) == CS_OK) {
       for (int c = 0; c < 3; c++)
         l->illum_log[c] += std::log (e[c]);
       l->illum_n++;

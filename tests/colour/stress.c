@@ -305,8 +305,8 @@ main (void)
       render (img, (const double (*)[3]) bg, ball, spec, b, gain, L->camera);
       cs_image im = { img, W, H, 3 * W, CS_PIX_RGB };
       double e[3];
-      if (constancy && cs_illum_grey_edge (&im, (cs_rect) { 0, 0, W, H }, CS_LEARN_ILLUM_STEP,
-              CS_LEARN_ILLUM_P, e) == CS_OK)
+      if (constancy && cs_illum_grey_edge (&im, (cs_rect) { 0, 0, W, H },
+              cs_illum_grey_edge_step (W, H), CS_LEARN_ILLUM_P, e) == CS_OK)
         cs_classifier_set_illuminant (cls, e);
       cs_classifier_run (cls, &im, (cs_rect) { 0, 0, W, H }, prob, mask, NULL, W, NULL);
       /* the blob stage's single target, as colorclassify reports it */

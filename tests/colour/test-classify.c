@@ -723,6 +723,7 @@ END_TEST
  * learning light: under the warm light (a diagonal gain, the von Kries case) the
  * constancy brings the ball back; under the learning light it changes nothing; a
  * model without a learning light ignores it; bad lights are refused. */
+#define GE_STEP cs_illum_grey_edge_step (W, H)
 START_TEST (test_constancy)
 {
   cs_model all, m;
@@ -737,12 +738,12 @@ START_TEST (test_constancy)
   s.noise_seed = 31;
   synth_render (&s, f->rgb, W * 3, f->truth, W);
   cs_image img = frame_image (f);
-  ck_assert_int_eq (cs_illum_grey_edge (&img, full, CS_LEARN_ILLUM_STEP, CS_LEARN_ILLUM_P,
+  ck_assert_int_eq (cs_illum_grey_edge (&img, full, GE_STEP, CS_LEARN_ILLUM_P,
           m.illum), CS_OK);
   cs_classifier *cls = NULL;
   ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
   double e[3], g[3];
-  ck_assert_int_eq (cs_illum_grey_edge (&img, full, CS_LEARN_ILLUM_STEP, CS_LEARN_ILLUM_P, e),
+  ck_assert_int_eq (cs_illum_grey_edge (&img, full, GE_STEP, CS_LEARN_ILLUM_P, e),
       CS_OK);
   ck_assert_int_eq (cs_classifier_set_illuminant (cls, e), CS_OK);
   cs_classifier_get_gains (cls, g);
@@ -753,7 +754,7 @@ START_TEST (test_constancy)
   cs_classifier_reset (cls);
   ck_assert_int_eq (cs_classifier_set_illuminant (cls, NULL), CS_OK);
   double plain = run_f1 (cls, f, NULL);
-  ck_assert_int_eq (cs_illum_grey_edge (&img, full, CS_LEARN_ILLUM_STEP, CS_LEARN_ILLUM_P, e),
+  ck_assert_int_eq (cs_illum_grey_edge (&img, full, GE_STEP, CS_LEARN_ILLUM_P, e),
       CS_OK);
   cs_classifier_reset (cls);
   ck_assert_int_eq (cs_classifier_set_illuminant (cls, e), CS_OK);
