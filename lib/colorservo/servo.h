@@ -134,9 +134,12 @@
  *   above: with ξ(k) = x(k + d_m − 1), ξ(k+1) = A·ξ(k) + B·u_fb(k), so eq. 37–45 place
  *   the poles of the delayed loop on ξ (a finite-spectrum-assignment predictor).
  *   The RUNAWAY test judges the feedback command d_m frames old (the one whose effect
- *   y shows now). d_m = round(d̂/2 − 1), at least 1 and at most
- *   round(max_phase2_delay/2 − 1) (so 1, the paper's model, at the default gate),
- *   with hysteresis (it moves when d̂/2 − 1 is more than 0.75 frame from d_m); a change
+ *   y shows now). d_m = round((1 − s)·d̂ − 1), s = min(1, T / (1/15 s)) the share of
+ *   the delay the model's two poles absorb (a half at 30 fps: d̂/2 − 1, as measured
+ *   below; a quarter at 60 fps; all of it at 15 fps and below), at least 1 and at
+ *   most round(gate/2 − 1) with the gate of "The gate" below (so 1, the paper's model,
+ *   at the default gate up to 30 fps; up to 3 at 60 fps), with hysteresis (it moves
+ *   when the wanted value is more than 0.75 frame from d_m); a change
  *   of d_m restarts the identification (a model for another dead time), so phase 2
  *   ends (MODEL). About half the delay, not all of it: on the pass-by with the gate
  *   opened (latency 6 / 8), d_m fixed from the start, phase 2's RMS from its switch was, for d_m = 1 … 6, 0.97 / 0.65 / 0.62 / 0.68 /
@@ -151,7 +154,17 @@
  *   0.41 / 0.54 deg, the compensated PI (with its feed-forward) alone 0.11 / 0.21 /
  *   0.06 / 0.03 deg over the same frames. The delay in the model helps phase 2, but
  *   at 6 and 8 frames the PI is better still, so max_phase2_delay stays 4 by default (up to
- *   CS_SERVO_MAX_PHASE2_DELAY = 10 may be set), and so d_m = 1 by default.
+ *   CS_SERVO_MAX_PHASE2_DELAY = 10 may be set), and so d_m = 1 by default at 30 fps.
+ *   Per second, not per frame (issue 13): the gate is max(max_phase2_delay,
+ *   phase2_delay_time / T) frames (default 4/30 s: 4 frames up to 30 fps, 8 at 60),
+ *   since the same head's delay is twice the frames at 60 fps. With the frame gate
+ *   and the 30 fps share (d_m = 1 at d̂ ≈ 4) the 60 fps model came out with a pole at
+ *   1 and a spurious one at −0.3 in place of the head's lag (lag80: â1 −0.68, â0
+ *   −0.32) and phase 2 swung at 1.5 Hz; bench/loop --true-pose at 60 fps, RMS % of
+ *   width before / after / PI alone: sim-default 0.82 / 0.22 / 0.28, lag80 0.79 / 0.27
+ *   / 0.27, so-z0.3 1.35 / 0.34 / 0.31, abs-lag 0.93 / 0.30 / 0.33 (d_m = d̂ − 1
+ *   measured a little better at 60 fps but lost to the PI on the pass-by at 30 fps,
+ *   latency 3, gate 9: 0.20 vs 0.04 deg). Unchanged at 5–30 fps.
  * Ramp and acceleration following (the main job's steady ~−5 px pan offset). With the
  *   PI alone the integrator holds the target rate: the loop (PI + integrating head)
  *   is of type 2, which follows a ramp without error but leaves a constant target
@@ -344,6 +357,10 @@ typedef struct {
   double max_phase2_delay; /* frames, 0..CS_SERVO_MAX_PHASE2_DELAY: phase 2 only with
                            the delay in use ≤ this, fall-back above this + 1 (default 9;
                            it was 4 before the delay-aware model) */
+  double phase2_delay_time; /* s, [0, 1]: when > 0 the gate is at least this long:
+                           max(max_phase2_delay, phase2_delay_time / period) frames, at
+                           most CS_SERVO_MAX_PHASE2_DELAY (default 4/30 s: 4 frames at
+                           30 fps, 8 at 60; see "Delay-aware phase 2") */
   bool phase2_delay_model; /* phase 2's model and observer carry the dead time d_m (see
                            "Delay-aware phase 2"; default true); false = the paper's
                            one-frame model whatever the delay (d_m = 1) */

@@ -78,6 +78,8 @@ struct cs_servo_axis {
 #define RAMP_HORIZON 10          /* frames of the model's ramp gain (cs_arx_ramp_gain) */
 #define FRESH_WINDOW 1.0         /* s, window of the fresh-pose share */
 #define FRESH_HYSTERESIS 0.6     /* phase 2 falls back below this × phase2_min_fresh */
+#define ABSORB_PERIOD (1.0 / 15.0)  /* s: the identified model's two poles absorb the
+                                    share T/ABSORB_PERIOD of the loop delay (d_m) */
 #define POSE_SETTLE 0.5          /* s of measured pose needed before phase 2 and the
                                     PI feed-forward (15 frames at 30 fps) */
 
@@ -132,6 +134,7 @@ cs_servo_config_default (cs_servo_config *c)
   c->delay_comp = true;
   c->pi_phase_margin = 45.0;
   c->max_phase2_delay = 4.0;
+  c->phase2_delay_time = 4.0 / 30.0;
   c->phase2_delay_model = true;
   c->pi_feedforward = true;
   c->pi_ff_tau = 0.0;
@@ -199,6 +202,8 @@ cs_servo_config_validate (const cs_servo_config *c)
       !isfinite (c->pi_phase_margin) || c->pi_phase_margin < 0 ||
       c->pi_phase_margin > 89 || !isfinite (c->max_phase2_delay) ||
       c->max_phase2_delay < 0 || c->max_phase2_delay > CS_SERVO_MAX_PHASE2_DELAY ||
+      !isfinite (c->phase2_delay_time) || c->phase2_delay_time < 0 ||
+      c->phase2_delay_time > 1 ||
       !isfinite (c->pi_ff_tau) || c->pi_ff_tau < 0 || c->pi_ff_tau > 10)
     return CS_ERR_ARG;
   if (!isfinite (c->cycle_amp) || c->cycle_amp <= 0 || c->cycle_amp > 1 ||
@@ -515,22 +520,35 @@ smith_error (const cs_servo_axis *ax, double y, double w_t, double T)
   return y + w_t * d * T - inflight;
 }
 
+/* The phase-2 delay gate in frames of the nominal period (see "Delay-aware phase 2"
+ * in servo.h): max_phase2_delay, or phase2_delay_time in frames when that is longer
+ * (the same dead time is twice the frames at twice the frame rate), at most
+ * CS_SERVO_MAX_PHASE2_DELAY. */
+static double
+phase2_gate (const cs_servo_config *c)
+{
+  const double t = c->phase2_delay_time > 0 ? c->phase2_delay_time / c->period : 0.0;
+  return fmin (CS_SERVO_MAX_PHASE2_DELAY, fmax (c->max_phase2_delay, t));
+}
+
 /* Dead time d_m of the identified model (see "Delay-aware phase 2" in servo.h):
- * d̂/2 − 1 rounded, at least 1 (the model's poles absorb the rest of the delay: that
- * measured best on the plant, see servo.h), at most what the gate admits
- * (max_phase2_delay/2 − 1 rounded, so 1 at the default gate of 4: the paper's model).
- * With hysteresis — d̂ jitters by ±0.5 frame under load and each change restarts the
- * identification: d_m moves only when d̂/2 − 1 is more than 0.75 frame from it. */
+ * the delay less one frame (the model's numerator spans it) less the share
+ * T/ABSORB_PERIOD (at most all) of the delay that the model's two poles absorb —
+ * half at 30 fps, d̂/2 − 1 (the rule measured on the pass-by), a quarter at 60 fps —
+ * rounded, at least 1, at most what the gate admits (gate/2 − 1 rounded: 1 at the
+ * default gate up to 30 fps, the paper's model; 3 at 60 fps). With hysteresis — d̂
+ * jitters by ±0.5 frame under load and each change restarts the identification: d_m
+ * moves only when the wanted value is more than 0.75 frame from it. */
 static int
 model_delay_for (const cs_servo_config *c, double delay, int cur)
 {
   if (!c->phase2_delay_model)
     return 1;
-  const double want = delay / 2.0 - 1.0;
+  const double want = (1.0 - fmin (1.0, c->period / ABSORB_PERIOD)) * delay - 1.0;
   int d = cur;
   if (fabs (want - cur) > 0.75)
     d = (int) lround (want);
-  const int hi = (int) lround (c->max_phase2_delay / 2.0 - 1.0);
+  const int hi = (int) lround (phase2_gate (c) / 2.0 - 1.0);
   if (d > hi)
     d = hi;
   if (d > CS_DELAY_MAX)
@@ -877,7 +895,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       why = CS_SERVO_FALLBACK_MODEL;
     else if (!plausible)
       why = CS_SERVO_FALLBACK_IMPLAUSIBLE;
-    else if (ax->delay > c->max_phase2_delay + 1.0)
+    else if (ax->delay > phase2_gate (c) + 1.0)
       why = CS_SERVO_FALLBACK_DELAY;
     else if (ax->diverge_run >= c->diverge_frames)
       why = CS_SERVO_FALLBACK_RUNAWAY;
@@ -902,7 +920,7 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   } else if (ax->holdoff > 0) {
     ax->holdoff--;
   } else if (in->valid && ist == CS_IDENT_CONVERGED && ax->obs_valid && plausible &&
-      ax->delay <= c->max_phase2_delay &&
+      ax->delay <= phase2_gate (c) &&
       (excited || c->min_excitation == 0) && ax->frames >= c->init_frames &&
       (!c->require_pose || (in->pose_valid && ax->pose_run >= settle &&
               ax->fresh_frac >= c->phase2_min_fresh))) {

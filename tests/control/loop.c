@@ -78,6 +78,38 @@ START_TEST (test_matrix)
 }
 END_TEST
 
+/* Phase 2 at 60 fps (the servo given the true head pose, so that the fresh-pose gate
+ * lets it in): the same loop delay is twice the frames of 30 fps, so the gate is in
+ * seconds (servo.h phase2_delay_time: 4/30 s, 8 frames at 60 fps) and the model's
+ * dead time d_m carries three quarters of the delay (servo.h "Delay-aware phase 2").
+ * With the frame gate and the 30 fps rule (d_m = 1 at d̂ ≈ 4) the identified model had
+ * a pole at 1 and a spurious one at −0.3 in place of the lag, and phase 2 swung:
+ * measured RMS % of width, before / now / PI alone: sim-default 0.82 / 0.22 / 0.28,
+ * lag80 0.79 / 0.27 / 0.27, so-z0.3 1.35 / 0.34 / 0.31, abs-lag 0.93 / 0.30 / 0.33. */
+START_TEST (test_phase2_60fps)
+{
+  static const char *cells[4] = { "sim-default", "lag80", "so-z0.3", "abs-lag" };
+  for (int i = 0; i < 4; i++) {
+    const cs_loopsim_cell *c = cs_loopsim_cell_find (cells[i]);
+    ck_assert_ptr_nonnull (c);
+    cs_loopsim_options o;
+    cs_loopsim_options_default (&o);
+    o.fps = 60;
+    o.true_pose = true;
+    cs_loopsim_result full, pi;
+    ck_assert_int_eq (cs_loopsim_run (c, &o, &full), 0);
+    o.pi_only = true;
+    ck_assert_int_eq (cs_loopsim_run (c, &o, &pi), 0);
+    printf ("%-12s 60 fps, true pose: RMS %.2f %% (PI %.2f %%), phase 2 %d frames\n",
+        cells[i], full.rms_pct, pi.rms_pct, full.phase2_frames);
+    ck_assert_int_eq (full.out_of_view, 0);
+    ck_assert_int_gt (full.phase2_frames, 100);
+    ck_assert_msg (full.rms_pct <= pi.rms_pct + 0.05, "%s: phase 2 %.2f %% vs PI %.2f %%",
+        cells[i], full.rms_pct, pi.rms_pct);
+  }
+}
+END_TEST
+
 /* The simulator's own head at 10–30 fps: within the goal (2 % of the width). */
 START_TEST (test_default_head)
 {
@@ -200,6 +232,7 @@ main (void)
   tcase_set_timeout (tc, 60);
   tcase_add_test (tc, test_matrix);
   tcase_add_test (tc, test_default_head);
+  tcase_add_test (tc, test_phase2_60fps);
   tcase_add_test (tc, test_limit_cycle_guard);
   tcase_add_test (tc, test_speed_table_gain);
   tcase_add_test (tc, test_position_head_no_gain_map);

@@ -471,7 +471,7 @@ START_TEST (test_bad_config)
   ck_assert_int_eq (cs_servo_axis_create (NULL, &ax), CS_ERR_ARG);
   ck_assert_ptr_null (ax);
   ck_assert_int_eq (cs_servo_axis_create (&ok, NULL), CS_ERR_ARG);
-  for (int i = 0; i < 42; i++) {
+  for (int i = 0; i < 44; i++) {
     cs_servo_config c = ok;
     switch (i) {
       case 0: c.period = 0; break;
@@ -516,6 +516,8 @@ START_TEST (test_bad_config)
       case 39: c.pi_ff_tau = NAN; break;
       case 40: c.pose_rate_sigma = -1; break;
       case 41: c.pose_rate_sigma = INFINITY; break;
+      case 42: c.phase2_delay_time = -0.1; break;
+      case 43: c.phase2_delay_time = NAN; break;
     }
     ck_assert_msg (cs_servo_config_validate (&c) == CS_ERR_ARG, "case %d accepted", i);
     ck_assert_msg (cs_servo_axis_create (&c, &ax) == CS_ERR_ARG, "case %d created", i);
