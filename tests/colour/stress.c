@@ -285,13 +285,13 @@ main (void)
   if (cs_blob_create (NULL, &blob) != CS_OK)
     return 1;
   const int upd_every = 10;   /* colorclassify update-interval's default */
-  for (int run = 0; run < 3; run++) {
-  const bool constancy = run >= 1, update = run == 2;
   /* under memcheck or the sanitizers (40–100× slower) a few lights check the code
    * paths; the figures are asserted in the plain build */
   const bool quick = getenv ("CS_UNDER_VALGRIND") || getenv ("CS_UNDER_SANITIZER");
   if (quick && nl > 3)
     nl = 3;
+  for (int run = 0; run < 3; run++) {
+  const bool constancy = run >= 1, update = run == 2;
   for (int li = 0; li < nl; li++) {
     cs_model mm = model;
     cs_classifier_set_model (cls, &mm);
@@ -395,6 +395,11 @@ main (void)
   printf ("\nstress: '<' short of goal (recall >= 0.80 on every frame after the first and "
       "F1 >= 0.90): lights at goal %d of %d plain, %d with constancy, %d with constancy "
       "and the online update\n", at_goal[0], nl, at_goal[1], at_goal[2]);
+  if (quick) {
+    printf ("stress: checked %d lights under memcheck or the sanitizers; the figures are "
+        "asserted in the plain build\n", nl);
+    return 0;
+  }
   /* What holds today, each with its goal beside it. */
   struct { const char *what; double v, bound, goal; } chk[] = {
     { "lights at goal, plain", at_goal[0], AT_GOAL_PLAIN, nl },
@@ -412,11 +417,6 @@ main (void)
       fprintf (stderr, "FAIL: %s = %.3f < %.3f\n", chk[k].what, chk[k].v, chk[k].bound);
       ok = 0;
     }
-  }
-  if (quick) {
-    printf ("stress: checked %d lights under memcheck or the sanitizers; the figures are "
-        "asserted in the plain build\n", nl);
-    return 0;
   }
   return ok ? 0 : 1;
 }
