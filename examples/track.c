@@ -47,6 +47,9 @@ on_buffer (G_GNUC_UNUSED GstPad * pad, GstPadProbeInfo * info,
   gst_structure_get (s, "lost", G_TYPE_BOOLEAN, &lost, "cx", G_TYPE_DOUBLE, &cx,
       "cy", G_TYPE_DOUBLE, &cy, "radius", G_TYPE_DOUBLE, &radius,
       "confidence", G_TYPE_DOUBLE, &confidence, NULL);
+  /* this line is printed in parts from the streaming thread while the main thread
+   * prints the bus messages: hold stdout's lock so no message lands inside it */
+  flockfile (stdout);
   printf ("buffer pts=%.3f found=%d cx=%.3f cy=%.3f radius=%.3f confidence=%.3f "
       "rect=%u,%u,%ux%u", (double) GST_BUFFER_PTS (buf) / GST_SECOND, !lost, cx, cy,
       radius, confidence, roi->x, roi->y, roi->w, roi->h);
@@ -57,6 +60,7 @@ on_buffer (G_GNUC_UNUSED GstPad * pad, GstPadProbeInfo * info,
   if (g && gst_structure_get (g, "cx", G_TYPE_DOUBLE, &cx, "cy", G_TYPE_DOUBLE, &cy, NULL))
     printf (" truth-cx=%.3f truth-cy=%.3f", cx, cy);
   printf ("\n");
+  funlockfile (stdout);
   return GST_PAD_PROBE_OK;
 }
 
