@@ -61,7 +61,8 @@ export CS_UNDER_SANITIZER=1
 # The AVX-512 kernels (lib/colour/classify_avx512.c) give wrong condition votes in
 # this build only (GCC 12, -O1 with ASan + UBSan: colour/classify's votes sum to more
 # than the target pixels, colour/classify-ref's statistics differ), while the -O1
-# and -O2 builds without sanitizers are bit-identical to the scalar path. Until that
+# and -O2 builds without sanitizers, and an -O1 build with UBSan alone, are
+# bit-identical to the scalar path (so ASan's instrumentation is involved). Until that
 # is understood (issue 14), the sanitizers check the AVX2 and scalar paths.
 export CS_NO_AVX512=1
 # Suite python-gi is left out: its Python processes load the plugin themselves, and
