@@ -58,16 +58,6 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$(pwd)/tests/lsan.supp}
 # Tests that scale their work down under a checker (colour/stress) read this.
 export CS_UNDER_SANITIZER=1
-# The AVX-512 kernels (lib/colour/classify_avx512.c) give wrong condition votes in
-# this build only (GCC 12, -O1 with ASan + UBSan: colour/classify's votes sum to more
-# than the target pixels, colour/classify-ref's statistics differ), while the -O1
-# and -O2 builds without sanitizers, and an -O1 build with UBSan alone, are
-# bit-identical to the scalar path. The object code shows why: a __mmask16 is
-# spilled with a 16-bit kmovw and read back 32 bits wide (popcnt and kmovd from the
-# same stack slot), so its count takes in the slot's stale upper half (a mask seen
-# as 0x87b9ffff). A code-generation fault of that build, not of the kernel; until
-# the kernel avoids mask spills, the sanitizers check the AVX2 and scalar paths.
-export CS_NO_AVX512=1
 # Suite python-gi is left out: its Python processes load the plugin themselves, and
 # CPython (not instrumented) can load an ASan-built plugin only with the runtime
 # preloaded, which then reports CPython's own exit-time allocations as leaks. Its

@@ -166,14 +166,14 @@ phase2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, const i
     acc_xx1 = _mm512_add_epi64 (acc_xx1, _mm512_mul_epu32 (xo, xo));
     const __m512i blt = _mm512_mask_blend_epi32 (tm, minus1, bl);
     if (tm && c0 == c15) {
-      /* one cell: count the target lanes per condition */
-      int32_t *vc = votes + (size_t) c0 * n;
-      unsigned left = tm;
-      for (int l = 0; l < n && left; l++) {
-        const unsigned ml = _mm512_cmpeq_epi32_mask (blt, _mm512_set1_epi32 (l));
-        vc[l] += __builtin_popcount (ml);
-        left &= ~ml;
-      }
+      /* one cell: count the target lanes per condition, from the stored lanes (a
+       * count of per-condition masks was miscompiled by GCC 12's -O1 ASan build:
+       * a __mmask16 spilled 16 bits wide and read back 32, scripts/sanitize.sh) */
+      int32_t *vc = votes + (size_t) c0 * n, ls[16];
+      _mm512_storeu_si512 ((void *) ls, blt);
+      for (int j = 0; j < 16; j++)
+        if (ls[j] >= 0)
+          vc[ls[j]]++;
     } else if (tm) {
       int32_t cs[16], ls[16];
       _mm512_storeu_si512 ((void *) cs, cell);
