@@ -190,7 +190,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_color_classify_debug);
 #define DEFAULT_PROP_METHOD GST_COLOR_CLASSIFY_METHOD_BAYES
 #define DEFAULT_PROP_MIN_AREA 20
 #define DEFAULT_PROP_MORPHOLOGY_RADIUS 1
-#define DEFAULT_PROP_NOISE_SIGMA CS_CLASSIFY_NOISE_SIGMA_DEFAULT
+#define DEFAULT_PROP_NOISE_SIGMA CS_CLASSIFY_NOISE_FROM_MODEL
 #define DEFAULT_PROP_NOISE_EXPONENT CS_CLASSIFY_NOISE_EXPONENT_DEFAULT
 #define DEFAULT_PROP_HUGE_PAGES TRUE
 #define DEFAULT_PROP_CONSTANCY FALSE
@@ -1635,14 +1635,10 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_NOISE_SIGMA,
       g_param_spec_double ("noise-sigma", "Sensor noise sigma",
-          "Camera noise standard deviation per channel, in 8-bit code values at "
-          "mid-grey (code 128); darker values are taken as noisier, "
-          "sigma(x) = noise-sigma * (x/128)^-noise-exponent (classify.h). It is propagated "
-          "into each colour's l1l2l3 likelihood, so dark, noise-bound colours get "
-          "broad likelihoods instead of being rejected. 0 = no noise propagation. "
-          "The default is the simulator's (pantiltsimsrc noise=1); colorservo-learn "
-          "measures a camera's. Read when the classifier is built (start, end of "
-          "learning)", 0.0, 64.0,
+          "Camera noise sigma per channel in 8-bit codes at mid-grey, propagated into "
+          "each colour's likelihood (classify.h, growing toward black with "
+          "noise-exponent); -1 = the model's, calibrated by colorservo-learn --labels, "
+          "else 2.4; 0 = none. Read when the classifier is built", -1.0, 64.0,
           DEFAULT_PROP_NOISE_SIGMA,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_NOISE_EXPONENT,
@@ -1780,8 +1776,10 @@ gst_color_classify_set_property (GObject * object, guint prop_id,
     case PROP_THRESHOLD:
       self->threshold = g_value_get_double (value);
       break;
-    case PROP_NOISE_SIGMA:
-      self->noise_sigma = g_value_get_double (value);
+    case PROP_NOISE_SIGMA:   /* any negative value: the model's */
+      self->noise_sigma = MAX (g_value_get_double (value), CS_CLASSIFY_NOISE_FROM_MODEL);
+      if (self->noise_sigma < 0)
+        self->noise_sigma = CS_CLASSIFY_NOISE_FROM_MODEL;
       break;
     case PROP_NOISE_EXPONENT:
       self->noise_exponent = g_value_get_double (value);

@@ -29,6 +29,10 @@
  *       level keep (nearly) Σ_h; the gate below uses the same covariance. At a tie
  *       of two channels (the sign of their difference is noise) the two one-sided
  *       propagations are averaged.
+ *       The σ in use is the config's, or (CS_CLASSIFY_NOISE_FROM_MODEL, the
+ *       default) the model's `noise_sigma`, calibrated on the learning camera's
+ *       labelled images (noise.h "Calibration"; compressed video's colour errors
+ *       exceed its sensor noise), else 2.4.
  *   π_l(x)     ∝ p(q_e | l) · p(l | x)                                     (eq. 11)
  *       p(q_e|l) is the condition weight of the model, p(l|x) the illumination map.
  *   T(h, x)    = max_l  p(h | l) · π_l(x) / max_k π_k(x)                   (eq. 10)
@@ -173,8 +177,10 @@ typedef struct {
                           bg_floor), > 0 (default 0.1) */
   double noise_sigma;  /* sensor noise σ in 8-bit code values at mid-grey (code 128),
                           per channel, 0..64; 0 = no noise propagation (p(h|l) uses
-                          Σ_h alone). Default CS_CLASSIFY_NOISE_SIGMA_DEFAULT = 2.4,
-                          the simulator's noise model (scene.h defaults) at code 128 */
+                          Σ_h alone). Default CS_CLASSIFY_NOISE_FROM_MODEL: the
+                          model's calibrated σ (model.h noise_sigma) when it has
+                          one, else CS_CLASSIFY_NOISE_SIGMA_DEFAULT = 2.4, the
+                          simulator's noise model (scene.h defaults) at code 128 */
   double noise_exponent; /* how σ grows toward black in code values:
                           σ(x) = noise_sigma · (max(x, 8) / 128)^(−noise_exponent)
                           for a channel value x (8-bit); 0..2. 0 = the same σ at
@@ -193,6 +199,7 @@ typedef struct {
 
 #define CS_CLASSIFY_CORE_GATE_DEFAULT 4.0
 #define CS_CLASSIFY_NOISE_SIGMA_DEFAULT 2.4
+#define CS_CLASSIFY_NOISE_FROM_MODEL (-1.0)
 #define CS_CLASSIFY_NOISE_EXPONENT_DEFAULT 0.7
 
 /* Fills *cfg with the defaults above. */

@@ -31,7 +31,8 @@
 extern "C" {
 #endif
 
-#define CS_MODEL_VERSION 2          /* written; versions 1..2 are read */
+#define CS_MODEL_VERSION 3          /* written; versions 1..3 are read */
+#define CS_MODEL_MAX_NOISE_SIGMA 64.0 /* largest calibrated noise_sigma (8-bit codes) */
 #define CS_MODEL_MAX_NE 16          /* most illuminant basis functions */
 #define CS_MODEL_MAX_CONDITIONS 32  /* most lighting conditions */
 #define CS_LEARN_MAX_PATCH 4096     /* most pixels per patch (cs_learn_config.patch_pixels) */
@@ -68,6 +69,14 @@ typedef struct {
                                    pixels given without their frame). The classifier's
                                    colour constancy maps a scene's estimate back to it
                                    (classify.h, cs_classifier_set_illuminant) */
+  double noise_sigma;           /* the camera's effective colour noise σ at code 128
+                                   (8-bit codes), calibrated on labelled images of
+                                   the learning camera (colorservo-learn --labels:
+                                   the σ whose classifier finds the labelled target
+                                   best), 0 = not calibrated (a version-1/2 file, or
+                                   learned without labels). The classifier uses it
+                                   for noise_sigma = CS_CLASSIFY_NOISE_FROM_MODEL
+                                   (classify.h, "Measurement noise") */
 } cs_model;
 
 /* The grey-edge estimate's Minkowski norm, at learning and in colorclassify (with

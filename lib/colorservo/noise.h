@@ -108,6 +108,27 @@ cs_status cs_noise_add_frame (cs_noise_est *est, const cs_image *img);
  * CS_ERR_ARG on NULL. */
 cs_status cs_noise_estimate (const cs_noise_est *est, cs_noise_result *out);
 
+/* Calibration on labelled images. Compressed video (JPEG, H.264, VP9: chroma
+ * subsampling and quantisation) hides the camera's noise from the estimate above and
+ * adds colour errors of its own, largest in dark, weakly coloured pixels and at
+ * edges; their hue is then noise while their likelihood says otherwise. The
+ * classifier's σ (model.h noise_sigma) is instead chosen where labels are known
+ * (colorservo-learn --labels): each σ of the grid cs_noise_cal_sigma is tried over
+ * the labelled learning images, each image on its own as a still (classifier reset),
+ * scored by the blob stage's single target (correct when its centre lies in a label
+ * box; F1 of recall over images with a box and precision over images with a
+ * target), and cs_noise_cal_pick takes the best: the smallest σ within
+ * CS_NOISE_CAL_TIE of the highest F1, so a camera whose σ does not matter keeps
+ * the default. Measured on robocup_ml (tests/colour/robocup.c): σ 8–24 for its
+ * three venues' cameras, against 2.4 for the simulator. */
+#define CS_NOISE_CAL_N 8
+#define CS_NOISE_CAL_TIE 0.01
+extern const double cs_noise_cal_sigma[CS_NOISE_CAL_N];
+
+/* Index into cs_noise_cal_sigma of the σ to use given score[k] (the F1 of σ k;
+ * non-finite scores count as 0). */
+int cs_noise_cal_pick (const double score[CS_NOISE_CAL_N]);
+
 #ifdef __cplusplus
 }
 #endif

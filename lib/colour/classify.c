@@ -86,6 +86,8 @@ typedef struct {
 
 struct cs_classifier {
   cs_classifier_config cfg;
+  double noise_sigma;          /* the σ in use: cfg.noise_sigma, or the model's
+                                  (CS_CLASSIFY_NOISE_FROM_MODEL), set by prepare_model */
   cs_model model;
   int n;                          /* conditions */
 
@@ -184,7 +186,7 @@ cs_classifier_config_default (cs_classifier_config *cfg)
   cfg->lut_bits = 6;
   cfg->use_chroma = true;
   cfg->max_target_fraction = 0.5;
-  cfg->noise_sigma = CS_CLASSIFY_NOISE_SIGMA_DEFAULT;
+  cfg->noise_sigma = CS_CLASSIFY_NOISE_FROM_MODEL;
   cfg->noise_exponent = CS_CLASSIFY_NOISE_EXPONENT_DEFAULT;
   cfg->bg_floor_min = 0.1;
   cfg->core_gate = CS_CLASSIFY_CORE_GATE_DEFAULT;
@@ -221,7 +223,8 @@ check_config (const cs_classifier_config *c)
     return CS_ERR_ARG;
   if (!in_range (c->max_target_fraction, 0, 1) || c->max_target_fraction <= 0)
     return CS_ERR_ARG;
-  if (!in_range (c->noise_sigma, 0, 64) || !in_range (c->noise_exponent, 0, 2))
+  if ((c->noise_sigma != CS_CLASSIFY_NOISE_FROM_MODEL && !in_range (c->noise_sigma, 0, 64))
+      || !in_range (c->noise_exponent, 0, 2))
     return CS_ERR_ARG;
   if (!in_range (c->core_gate, 0, c->gate))
     return CS_ERR_ARG;
@@ -234,6 +237,11 @@ prepare_model (cs_classifier *cls, const cs_model *m)
 {
   if (m->n_conditions < 1 || m->n_conditions > CS_MODEL_MAX_CONDITIONS)
     return CS_ERR_ARG;
+  if (!(m->noise_sigma >= 0 && m->noise_sigma <= CS_MODEL_MAX_NOISE_SIGMA))
+    return CS_ERR_ARG;
+  cls->noise_sigma = cls->cfg.noise_sigma != CS_CLASSIFY_NOISE_FROM_MODEL
+      ? cls->cfg.noise_sigma
+      : m->noise_sigma > 0 ? m->noise_sigma : CS_CLASSIFY_NOISE_SIGMA_DEFAULT;
   double wsum = 0;
   for (int l = 0; l < m->n_conditions; l++) {
     const cs_condition *c = &m->cond[l];
@@ -317,10 +325,10 @@ hist_bin (const cs_classifier *cls, double l1, double l3, double c)
  * σ(x)² = noise_sigma² · (max(x, 8)/128)^(−2·noise_exponent), plus q = w²/12, the
  * quantisation noise of a table bin of width w. */
 static double
-channel_var (const cs_classifier_config *cfg, double x, double q)
+channel_var (const cs_classifier *cls, double x, double q)
 {
   double xs = x < 8.0 ? 8.0 : x;
-  double sd = cfg->noise_sigma * pow (xs / 128.0, -cfg->noise_exponent);
+  double sd = cls->noise_sigma * pow (xs / 128.0, -cls->cfg.noise_exponent);
   return sd * sd + q;
 }
 
@@ -648,7 +656,7 @@ build_tables (cs_classifier *cls)
   const double qvar = (double) (1 << shift) * (double) (1 << shift) / 12.0;
   double lvar[128];
   for (int q = 0; q < levels; q++)
-    lvar[q] = channel_var (&cls->cfg, (q << shift) + half, qvar);
+    lvar[q] = channel_var (cls, (q << shift) + half, qvar);
   for (int qr = 0; qr < levels; qr++)
     for (int qg = 0; qg < levels; qg++)
       for (int qb = 0; qb < levels; qb++) {
@@ -665,7 +673,7 @@ build_tables (cs_classifier *cls)
         double nz[9];
         const double var[3] = { gn[0] * gn[0] * lvar[qr], gn[1] * gn[1] * lvar[qg],
           gn[2] * gn[2] * lvar[qb] };
-        if (cls->cfg.noise_sigma > 0) {
+        if (cls->noise_sigma > 0) {
           if (noise_achromatic (r, g, b, var))
             continue;
           /* before any propagation: |∂l1|, |∂l3| ≤ 2/D and |∂c| ≤ 4/S per channel
@@ -683,7 +691,7 @@ build_tables (cs_classifier *cls)
           if (!near)
             continue;
         }
-        const bool noisy = cls->cfg.noise_sigma > 0
+        const bool noisy = cls->noise_sigma > 0
             && colour_noise_cov (r, g, b, thr > 0 ? thr : 1e-9, var, nz);
         /* |e|² / (λmax(Σ_h) + tr Σ_noise) ≤ d² under Σ_h + Σ_noise: a cheap first test */
         const double ntr = noisy ? nz[0] + nz[4] + (cls->cfg.use_chroma ? nz[8] : 0.0) : 0;

@@ -2,6 +2,7 @@
  * for the classifier's noise_sigma / noise_exponent. Method and its reasons:
  * colorservo/noise.h. */
 #include "colorservo/noise.h"
+#include "colorservo/classify.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -295,4 +296,21 @@ cs_noise_estimate (const cs_noise_est *e, cs_noise_result *out)
   out->exponent_se = se;
   out->rms_log_residual = rms;
   return CS_OK;
+}
+
+const double cs_noise_cal_sigma[CS_NOISE_CAL_N] = {
+  CS_CLASSIFY_NOISE_SIGMA_DEFAULT, 4, 6, 8, 12, 16, 24, 32
+};
+
+int
+cs_noise_cal_pick (const double score[CS_NOISE_CAL_N])
+{
+  double best = 0;
+  for (int k = 0; k < CS_NOISE_CAL_N; k++)
+    if (isfinite (score[k]) && score[k] > best)
+      best = score[k];
+  for (int k = 0; k < CS_NOISE_CAL_N; k++)
+    if (isfinite (score[k]) && score[k] >= best - CS_NOISE_CAL_TIE)
+      return k;
+  return 0;
 }

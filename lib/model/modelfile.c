@@ -87,6 +87,7 @@ write_model (FILE *fp, const cs_model *m)
   put_list (fp, "r_inv", buf, 3 * ne);
   put_list (fp, "loglik", m->loglik, m->n_loglik);
   put_list (fp, "illuminant", m->illum, 3);
+  put_list (fp, "noise_sigma", &m->noise_sigma, 1);
   for (int n = 0; n < m->n_conditions; n++) {
     const cs_condition *c = &m->cond[n];
     fprintf (fp, "\n[condition %d]\n", n);
@@ -160,11 +161,12 @@ typedef struct {
   const char *name;
   key_kind kind;
   bool in_condition;
+  int since;                /* first file version with the key (0: every version) */
 } key_desc;
 
 enum {
   HK_NAME, HK_NE, HK_NCOND, HK_NFRAMES, HK_NPIXELS, HK_SV, HK_SIGMA, HK_RINV, HK_LOGLIK,
-  HK_ILLUM, CK_QE, CK_HN, CK_COV, CK_CMEAN, CK_CVAR, CK_WEIGHT, CK_USAGE, CK_LEARNED, N_KEYS
+  HK_ILLUM, HK_NOISE, CK_QE, CK_HN, CK_COV, CK_CMEAN, CK_CVAR, CK_WEIGHT, CK_USAGE, CK_LEARNED, N_KEYS
 };
 
 static const key_desc keys[N_KEYS] = {
@@ -177,7 +179,8 @@ static const key_desc keys[N_KEYS] = {
   [HK_SIGMA] = {"sigma_mean", K_LIST, false},
   [HK_RINV] = {"r_inv", K_LIST, false},
   [HK_LOGLIK] = {"loglik", K_LIST, false},
-  [HK_ILLUM] = {"illuminant", K_LIST, false},   /* from version 2 */
+  [HK_ILLUM] = {"illuminant", K_LIST, false, 2},
+  [HK_NOISE] = {"noise_sigma", K_LIST, false, 3},
   [CK_QE] = {"q_e", K_LIST, true},
   [CK_HN] = {"h_n", K_LIST, true},
   [CK_COV] = {"cov", K_LIST, true},
@@ -305,7 +308,7 @@ check_counts (parser *p, bool cond, int ne, int here, const char *where)
     if (keys[k].in_condition != cond)
       continue;
     key_val *kv = &p->kv[k];
-    if (k == HK_ILLUM && p->version < 2)
+    if (p->version < keys[k].since)
       continue;
     if (!kv->line)
       FAIL (p, here, "missing key '%s' in %s", keys[k].name, where);
@@ -317,6 +320,7 @@ check_counts (parser *p, bool cond, int ne, int here, const char *where)
       case HK_SIGMA: case HK_RINV: want = 3 * ne; break;
       case HK_LOGLIK: want = -1; break;
       case CK_HN: case HK_ILLUM: want = 3; break;
+      case HK_NOISE: want = 1; break;
       case CK_COV: want = 4; break;
       default: want = 1; break;
     }
@@ -376,6 +380,13 @@ finish_header (parser *p, cs_model *m, int here)
       FAIL (p, kv[HK_ILLUM].line, "illuminant needs three positive values or three zeros");
     for (int c = 0; c < 3; c++)
       m->illum[c] = e[c];
+  }
+  if (p->version >= 3) {
+    const double s = kv[HK_NOISE].v[0];
+    if (!(s == 0 || (s > 0 && s <= CS_MODEL_MAX_NOISE_SIGMA)))
+      FAIL (p, kv[HK_NOISE].line, "noise_sigma must be 0 (not calibrated) or in (0, %g]",
+          CS_MODEL_MAX_NOISE_SIGMA);
+    m->noise_sigma = s;
   }
   return CS_OK;
 }
@@ -553,7 +564,7 @@ parse_text (const char *text, size_t len, const char *path, cs_model *m, char **
     for (k = 0; k < N_KEYS; k++)
       if (strcmp (key, keys[k].name) == 0)
         break;
-    if (k == N_KEYS || (k == HK_ILLUM && p->version < 2)) {
+    if (k == N_KEYS || p->version < keys[k].since) {
       fail_at (p, p->line, "unknown key '%.40s'", key);
       st = CS_ERR_FORMAT;
       goto out;

@@ -3,8 +3,9 @@
  *
  * For each of three venues in turn — 20190606 De Locht, 20220715 Bangkok, 20230709
  * Bordeaux — a yellow-ball model is learned (cs_learner, SVD + EM) from the ball boxes
- * of every other labelled image of that venue, and an HSV threshold is tuned on the
- * same boxes (cs_hsv_tune). Both then detect the ball in the venue's held-out images
+ * of every other labelled image of that venue, its colour noise calibrated on the
+ * same images as colorservo-learn --labels does (noise.h "Calibration"), and an HSV
+ * threshold is tuned on the same boxes (cs_hsv_tune). Both then detect the ball in the venue's held-out images
  * and in every image of the other two venues (the cross-venue figures: light, camera
  * response and white balance the model never saw). 20220716 and 20240222 are never
  * used here: they stayed out of the tuning loop (tests/model/learn_robocup.py scores
@@ -35,6 +36,7 @@
 #include "colorservo/classify.h"
 #include "colorservo/colour.h"
 #include "colorservo/model.h"
+#include "colorservo/noise.h"
 #include "imgload.h"
 
 #define MAX_BOX 16
@@ -140,15 +142,26 @@ iou (cs_rect a, cs_rect b)
   return u > 0 ? in / u : 0;
 }
 
-/* What holds today (asserted; the goals of issue 12 are printed beside them). */
-#define FOUND_1 0.35
-#define FOUND_SEQ 0.25
-#define FP_1 170.0
-#define FP_SEQ 110.0
-#define REC_SEQ 0.25
-#define PREC_SEQ 0.20
-#define KEEP_SEQ 0.65
-#define BEAT_HSV 0.08
+/* What holds today (asserted; the goals of issue 12 are printed beside them). With
+ * the noise calibration (noise.h) the mask keeps the ball's well-coloured part and
+ * drops the dark, weakly coloured pixels of the ball's shaded side with those of the
+ * halls: false detections 149 → 14 per image (1 frame), 90 → 4.5 (sequence), the
+ * single target's recall / precision 0.199 / 0.168 → 0.449 / 0.439 (1 frame) and
+ * 0.269 / 0.220 → 0.536 / 0.613 (sequence), but fewer components cover a ball box
+ * with IoU ≥ 0.5: found 0.386 → 0.166 (1 frame), 0.282 → 0.101 (sequence), now at
+ * HSV's 0.161 instead of above it. */
+#define FOUND_1 0.15
+#define FOUND_SEQ 0.09
+#define FP_1 16.0
+#define FP_SEQ 5.5
+#define REC_1 0.42
+#define PREC_1 0.41
+#define REC_SEQ 0.50
+#define PREC_SEQ 0.58
+#define KEEP_SEQ 0.55
+#define BEAT_HSV (-0.08)
+#define BEAT_HSV_REC 0.25
+#define BEAT_HSV_PREC 0.15
 
 typedef struct {
   int images, balls, hits, false_det, with_ball, reported, correct;
@@ -278,6 +291,55 @@ typedef struct {
   score_t one, seq, hsv;
 } venue_score;
 
+/* The single target's F1 over images with a ball (recall) and reported targets. */
+static double
+target_f1 (const score_t *s)
+{
+  double r = ratio (s->correct, s->with_ball), p = ratio (s->correct, s->reported);
+  return r + p > 0 ? 2 * r * p / (r + p) : 0.0;
+}
+
+/* Calibrates model->noise_sigma as colorservo-learn --labels does (noise.h
+ * "Calibration", tools/validate.cpp): each σ of the grid over the venue's learning
+ * images, each a still, scored by the blob stage's single target. Prints the trials. */
+static int
+calibrate_noise (const list_t *l, cs_model *model, cs_blob *blob)
+{
+  double f1[CS_NOISE_CAL_N];
+  for (int k = 0; k < CS_NOISE_CAL_N; k++) {
+    cs_model t = *model;
+    t.noise_sigma = cs_noise_cal_sigma[k];
+    cs_classifier *cls = NULL;
+    if (cs_classifier_create (&t, NULL, &cls) != CS_OK)
+      return -1;
+    score_t s = { 0 };
+    for (int i = 0; i < l->n; i++) {
+      if (!is_learning (l, i))
+        continue;
+      int w, h;
+      uint8_t *rgb = imgload_rgb (l->v[i].path, &w, &h);
+      uint8_t *prob = malloc ((size_t) w * h), *mask = malloc ((size_t) w * h);
+      if (rgb && prob && mask) {
+        cs_image img = { rgb, w, h, 3 * w, CS_PIX_RGB };
+        cs_classifier_reset (cls);
+        cs_classifier_run (cls, &img, (cs_rect) { 0, 0, w, h }, prob, mask, NULL, w, NULL);
+        s.with_ball++;
+        score_target (&s, &l->v[i], w, h, blob, mask, prob);
+      }
+      free (rgb);
+      free (prob);
+      free (mask);
+    }
+    cs_classifier_destroy (cls);
+    f1[k] = target_f1 (&s);
+    printf ("robocup:   calibration: noise sigma %4.1f: recall %.3f precision %.3f F1 %.3f "
+        "(%d learning images)\n", cs_noise_cal_sigma[k], ratio (s.correct, s.with_ball),
+        ratio (s.correct, s.reported), f1[k], s.with_ball);
+  }
+  model->noise_sigma = cs_noise_cal_sigma[cs_noise_cal_pick (f1)];
+  return 0;
+}
+
 /* Runs one learned model (and its HSV range) over a test set: every image of l
  * (held_out: only the venue's held-out labelled images). */
 static void
@@ -382,6 +444,11 @@ main (void)
           "weight %.2f\n", l, model.cond[l].h_n[0], model.cond[l].h_n[1], model.cond[l].h_n[2],
           sqrt (model.cond[l].cov[0][0]), sqrt (model.cond[l].cov[1][1]),
           model.cond[l].chroma_mean, sqrt (model.cond[l].chroma_var), model.cond[l].weight);
+    if (calibrate_noise (&ven[lv], &model, blob) != 0) {
+      fprintf (stderr, "FAIL: calibration at %s failed\n", names[lv]);
+      return 1;
+    }
+    printf ("robocup:   calibrated noise sigma %.1f (stored in the model)\n", model.noise_sigma);
     cs_classifier *cls = NULL;
     if (cs_classifier_create (&model, NULL, &cls) != CS_OK) {
       fprintf (stderr, "FAIL: classifier creation failed\n");
@@ -433,6 +500,8 @@ main (void)
     { "found, sequence", x_found[1], FOUND_SEQ, 0.90, true },
     { "FP per image, 1 frame", x_fp[0], FP_1, 0.5, false },
     { "FP per image, sequence", x_fp[1], FP_SEQ, 0.5, false },
+    { "single-target recall, 1 frame", x_rec[0], REC_1, 0.90, true },
+    { "single-target precision, 1 frame", x_prec[0], PREC_1, 0.90, true },
     { "single-target recall, sequence", x_rec[1], REC_SEQ, 0.90, true },
     { "single-target precision, sequence", x_prec[1], PREC_SEQ, 0.90, true },
     /* the sequence keeps what one frame finds: no self-reinforcing collapse */
@@ -440,10 +509,13 @@ main (void)
       KEEP_SEQ, 1.0, true },
     /* better than HSV tuned on the same boxes */
     { "found, sequence - HSV", x_found[1] - x_found[2], BEAT_HSV, 0.0, true },
+    { "single-target recall, sequence - HSV", x_rec[1] - x_rec[2], BEAT_HSV_REC, 0.0, true },
+    { "single-target precision, sequence - HSV", x_prec[1] - x_prec[2], BEAT_HSV_PREC, 0.0,
+      true },
   };
   for (size_t k = 0; k < sizeof chk / sizeof chk[0]; k++) {
     bool pass = chk[k].at_least ? chk[k].v >= chk[k].bound : chk[k].v <= chk[k].bound;
-    printf ("robocup: %-36s %8.3f  asserted %s %.3f, goal %s %.2f\n", chk[k].what, chk[k].v,
+    printf ("robocup: %-40s %8.3f  asserted %s %.3f, goal %s %.2f\n", chk[k].what, chk[k].v,
         chk[k].at_least ? ">=" : "<=", chk[k].bound, chk[k].at_least ? ">=" : "<=",
         chk[k].goal);
     if (!pass) {

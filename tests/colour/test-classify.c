@@ -153,6 +153,54 @@ START_TEST (test_light_change_f1)
 }
 END_TEST
 
+/* The model's calibrated noise σ (model.h noise_sigma) is the classifier's by default
+ * (CS_CLASSIFY_NOISE_FROM_MODEL); a σ in the config overrides it; a bad one in the
+ * model is refused. */
+START_TEST (test_noise_from_model)
+{
+  cs_model m;
+  model_init (&m);
+  frame_buf *f = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.light = light_of (L_NEUTRAL);
+  s.noise_seed = 700;
+  synth_render (&s, f->rgb, W * 3, f->truth, W);
+  cs_classify_stats st;
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  const double f1_default = run_f1 (cls, f, &st);
+  static uint8_t mask_default[W * H];
+  memcpy (mask_default, f->mask, sizeof mask_default);
+  cs_classifier_destroy (cls);
+  /* a model calibrated at the largest σ: its hues are noise nearly everywhere */
+  m.noise_sigma = CS_MODEL_MAX_NOISE_SIGMA;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  const double f1_model = run_f1 (cls, f, &st);
+  cs_classifier_destroy (cls);
+  /* the config's σ wins over the model's: the default σ's mask, bit for bit */
+  cs_classifier_config cfg;
+  cs_classifier_config_default (&cfg);
+  cfg.noise_sigma = CS_CLASSIFY_NOISE_SIGMA_DEFAULT;
+  ck_assert_int_eq (cs_classifier_create (&m, &cfg, &cls), CS_OK);
+  const double f1_cfg = run_f1 (cls, f, &st);
+  ck_assert (memcmp (mask_default, f->mask, sizeof mask_default) == 0);
+  cs_classifier_destroy (cls);
+  printf ("colour/classify: model noise sigma: F1 %.3f (uncalibrated model, sigma 2.4), "
+      "%.3f (model sigma %.0f), %.3f (the same model, config sigma 2.4)\n", f1_default,
+      f1_model, CS_MODEL_MAX_NOISE_SIGMA, f1_cfg);
+  ck_assert (f1_default >= 0.9);
+  ck_assert (f1_model < 0.5 * f1_default);
+  const double bad[] = { -1, NAN, CS_MODEL_MAX_NOISE_SIGMA + 1 };
+  for (int k = 0; k < 3; k++) {
+    m.noise_sigma = bad[k];
+    ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_ERR_ARG);
+    ck_assert_ptr_null (cls);
+  }
+  free (f);
+}
+END_TEST
+
 /* The chroma cue beside l1l2l3: measured, and it must not hurt. */
 START_TEST (test_chroma_cue)
 {
@@ -917,7 +965,9 @@ START_TEST (test_noise_default_is_the_simulator)
   }
   cs_classifier_config cfg;
   cs_classifier_config_default (&cfg);
-  ck_assert (fabs (cfg.noise_sigma - CS_CLASSIFY_NOISE_SIGMA_DEFAULT) < 1e-12);
+  /* the default takes the model's calibrated σ, which a model without one lacks */
+  ck_assert (cfg.noise_sigma == CS_CLASSIFY_NOISE_FROM_MODEL);
+  cfg.noise_sigma = CS_CLASSIFY_NOISE_SIGMA_DEFAULT;
   for (int j = 0; j < NB; j++) {
     ck_assert_msg (nn[j] > 500, "band %d..%d: %ld samples", band[j][0], band[j][1], nn[j]);
     double meas = sqrt (s2[j] / nn[j]), x = sx[j] / nn[j];
@@ -1091,6 +1141,7 @@ classify_suite (void)
   tcase_set_timeout (tc, 120);
   tcase_add_test (tc, test_light_change_f1);
   tcase_add_test (tc, test_chroma_cue);
+  tcase_add_test (tc, test_noise_from_model);
   tcase_add_test (tc, test_background_only);
   tcase_add_test (tc, test_p_o_floor_recovers);
   tcase_add_test (tc, test_target_never_erased);

@@ -16,6 +16,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "colorservo/model.h"
 #include "colorservo/noise.h"
 #include "synth.h"
 
@@ -321,6 +322,31 @@ START_TEST (test_bad_args)
 END_TEST
 
 /* The cost of one 640×480 frame (printed; bounded loosely, not under valgrind). */
+/* The calibration grid and its rule (noise.h "Calibration"): ascending σ from the
+ * default, the best F1, the smallest σ within CS_NOISE_CAL_TIE of it, bad scores 0. */
+START_TEST (test_calibration_pick)
+{
+  ck_assert (cs_noise_cal_sigma[0] == 2.4);
+  for (int k = 1; k < CS_NOISE_CAL_N; k++)
+    ck_assert (cs_noise_cal_sigma[k] > cs_noise_cal_sigma[k - 1]);
+  ck_assert (cs_noise_cal_sigma[CS_NOISE_CAL_N - 1] <= CS_MODEL_MAX_NOISE_SIGMA);
+  double f[CS_NOISE_CAL_N] = { 0.136, 0.186, 0.169, 0.153, 0.254, 0.424, 0.523, 0.185 };
+  ck_assert_int_eq (cs_noise_cal_pick (f), 6);
+  f[5] = 0.515;                       /* within the tie of the best: the smaller σ */
+  ck_assert_int_eq (cs_noise_cal_pick (f), 5);
+  for (int k = 0; k < CS_NOISE_CAL_N; k++)
+    f[k] = 0.875;                     /* σ does not matter: the default */
+  ck_assert_int_eq (cs_noise_cal_pick (f), 0);
+  for (int k = 0; k < CS_NOISE_CAL_N; k++)
+    f[k] = 0;
+  f[0] = NAN;
+  f[3] = 0.2;
+  ck_assert_int_eq (cs_noise_cal_pick (f), 3);
+  f[3] = INFINITY;                    /* not a score: counts as 0, like all of them */
+  ck_assert_int_eq (cs_noise_cal_pick (f), 1);
+}
+END_TEST
+
 START_TEST (test_cost)
 {
   enum { BW = 640, BH = 480 };
@@ -364,6 +390,7 @@ noise_suite (void)
   TCase *tc = tcase_create ("noise");
   tcase_set_timeout (tc, 120);
   tcase_add_test (tc, test_synth_noise);
+  tcase_add_test (tc, test_calibration_pick);
   tcase_add_test (tc, test_added_noise);
   tcase_add_test (tc, test_noise_free);
   tcase_add_test (tc, test_too_little_data);

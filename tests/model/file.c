@@ -230,40 +230,40 @@ expect_error (const char *from, const char *to, cs_status want, int line,
  * 46 end. */
 START_TEST (test_corrupt)
 {
-  expect_error ("colorservo-model 2", "colorservo-model 3", CS_ERR_VERSION, 1, "version 3");
-  expect_error ("colorservo-model 2", "colorservo-model 0", CS_ERR_VERSION, 1, "version");
-  expect_error ("colorservo-model 2", "colorservo-model one", CS_ERR_FORMAT, 1, "version");
-  expect_error ("colorservo-model 2", "colourservo-model 2", CS_ERR_FORMAT, 1, "not a colorservo model");
+  expect_error ("colorservo-model 3", "colorservo-model 4", CS_ERR_VERSION, 1, "version 4");
+  expect_error ("colorservo-model 3", "colorservo-model 0", CS_ERR_VERSION, 1, "version");
+  expect_error ("colorservo-model 3", "colorservo-model one", CS_ERR_FORMAT, 1, "version");
+  expect_error ("colorservo-model 3", "colourservo-model 3", CS_ERR_FORMAT, 1, "not a colorservo model");
   expect_error ("n_e = 10", "n_e = 17", CS_ERR_FORMAT, 4, "n_e");
   expect_error ("n_e = 10", "n_e = 9", CS_ERR_FORMAT, 8, "singular_values");
   expect_error ("n_e = 10", "n_e = ten", CS_ERR_FORMAT, 4, "integer");
-  expect_error ("n_conditions = 3", "n_conditions = 4", CS_ERR_FORMAT, 46, "missing [condition 3]");
-  expect_error ("n_conditions = 3", "n_conditions = 2", CS_ERR_FORMAT, 36, "n_conditions = 2");
+  expect_error ("n_conditions = 3", "n_conditions = 4", CS_ERR_FORMAT, 47, "missing [condition 3]");
+  expect_error ("n_conditions = 3", "n_conditions = 2", CS_ERR_FORMAT, 37, "n_conditions = 2");
   expect_error ("n_conditions = 3", "n_conditions = 0", CS_ERR_FORMAT, 5, "out of range");
   expect_error ("n_frames = 300", "n_frames = 300\nn_frames = 301", CS_ERR_FORMAT, 7, "duplicate key 'n_frames' (first on line 6)");
-  expect_error ("n_pixels = 64\n", "", CS_ERR_FORMAT, 15, "missing key 'n_pixels'");
+  expect_error ("n_pixels = 64\n", "", CS_ERR_FORMAT, 16, "missing key 'n_pixels'");
   expect_error ("n_pixels = 64", "n_pixel = 64", CS_ERR_FORMAT, 7, "unknown key");
   expect_error ("n_pixels = 64", "n_pixels 64", CS_ERR_FORMAT, 7, "key = value");
-  expect_error ("\n[condition 1]", "\nweight = 1\n[condition 1]", CS_ERR_FORMAT, 26, "duplicate key 'weight'");
-  expect_error ("[condition 1]", "[condition 2]", CS_ERR_FORMAT, 26, "expected [condition 1]");
-  expect_error ("[condition 1]", "[condition 0]", CS_ERR_FORMAT, 26, "expected [condition 1]");
-  expect_error ("[condition 1]", "[condition 1", CS_ERR_FORMAT, 26, "section");
-  expect_error ("[condition 0]\n", "", CS_ERR_FORMAT, 16, "belongs in a [condition N] block");
-  expect_error ("h_n = ", "h_n = 0.1 ", CS_ERR_FORMAT, 18, "h_n");
-  expect_error ("h_n = ", "h_n = nan ", CS_ERR_FORMAT, 18, "not a finite number");
-  expect_error ("h_n = ", "h_n = inf ", CS_ERR_FORMAT, 18, "not a finite number");
-  expect_error ("h_n = ", "h_n = 1e999 ", CS_ERR_FORMAT, 18, "not a finite number");
-  expect_error ("h_n = ", "h_n = 0x1p-3 ", CS_ERR_FORMAT, 18, "not a finite number");
-  expect_error ("h_n = ", "h_n = 0.1.2 ", CS_ERR_FORMAT, 18, "not a finite number");
-  expect_error ("cov = ", "cov = -1 ", CS_ERR_FORMAT, 19, "cov");
-  expect_error ("cov = ", "cov = 1 1 1 1 ", CS_ERR_FORMAT, 19, "'cov' needs 4 values");
-  expect_error ("chroma_var = ", "chroma_var = -", CS_ERR_FORMAT, 21, "chroma_var");
-  expect_error ("weight = 0.5", "weight = 0.6", CS_ERR_FORMAT, 46, "weights sum");
-  expect_error ("weight = 0.5", "weight = -0.5", CS_ERR_FORMAT, 22, "weight is negative");
-  expect_error ("learned = 1", "learned = 2", CS_ERR_FORMAT, 24, "0 or 1");
-  expect_error ("usage = 0\n", "", CS_ERR_FORMAT, 25, "missing key 'usage' in [condition 0]");
-  expect_error ("\nend\n", "\nend\nn_e = 3\n", CS_ERR_FORMAT, 47, "after 'end'");
-  expect_error ("\nend\n", "\n", CS_ERR_FORMAT, 45, "truncated");
+  expect_error ("\n[condition 1]", "\nweight = 1\n[condition 1]", CS_ERR_FORMAT, 27, "duplicate key 'weight'");
+  expect_error ("[condition 1]", "[condition 2]", CS_ERR_FORMAT, 27, "expected [condition 1]");
+  expect_error ("[condition 1]", "[condition 0]", CS_ERR_FORMAT, 27, "expected [condition 1]");
+  expect_error ("[condition 1]", "[condition 1", CS_ERR_FORMAT, 27, "section");
+  expect_error ("[condition 0]\n", "", CS_ERR_FORMAT, 17, "belongs in a [condition N] block");
+  expect_error ("h_n = ", "h_n = 0.1 ", CS_ERR_FORMAT, 19, "h_n");
+  expect_error ("h_n = ", "h_n = nan ", CS_ERR_FORMAT, 19, "not a finite number");
+  expect_error ("h_n = ", "h_n = inf ", CS_ERR_FORMAT, 19, "not a finite number");
+  expect_error ("h_n = ", "h_n = 1e999 ", CS_ERR_FORMAT, 19, "not a finite number");
+  expect_error ("h_n = ", "h_n = 0x1p-3 ", CS_ERR_FORMAT, 19, "not a finite number");
+  expect_error ("h_n = ", "h_n = 0.1.2 ", CS_ERR_FORMAT, 19, "not a finite number");
+  expect_error ("cov = ", "cov = -1 ", CS_ERR_FORMAT, 20, "cov");
+  expect_error ("cov = ", "cov = 1 1 1 1 ", CS_ERR_FORMAT, 20, "'cov' needs 4 values");
+  expect_error ("chroma_var = ", "chroma_var = -", CS_ERR_FORMAT, 22, "chroma_var");
+  expect_error ("weight = 0.5", "weight = 0.6", CS_ERR_FORMAT, 47, "weights sum");
+  expect_error ("weight = 0.5", "weight = -0.5", CS_ERR_FORMAT, 23, "weight is negative");
+  expect_error ("learned = 1", "learned = 2", CS_ERR_FORMAT, 25, "0 or 1");
+  expect_error ("usage = 0\n", "", CS_ERR_FORMAT, 26, "missing key 'usage' in [condition 0]");
+  expect_error ("\nend\n", "\nend\nn_e = 3\n", CS_ERR_FORMAT, 48, "after 'end'");
+  expect_error ("\nend\n", "\n", CS_ERR_FORMAT, 46, "truncated");
   expect_error ("name = orange", "name = or\001ange", CS_ERR_FORMAT, 3, "control character");
 }
 END_TEST
@@ -293,7 +293,7 @@ START_TEST (test_non_spd)
     char *err = NULL;
     cs_model r;
     ck_assert_int_eq (cs_model_parse (buf, strlen (buf), &r, &err), CS_ERR_FORMAT);
-    ck_assert_msg (strstr (err, "<memory>:19:") == err, "%s", err);
+    ck_assert_msg (strstr (err, "<memory>:20:") == err, "%s", err);
     ck_assert_ptr_nonnull (strstr (err, "cov"));
     free (err);
   }
@@ -367,12 +367,15 @@ START_TEST (test_io_and_args)
   ck_assert_int_ne (access (path, F_OK), 0);
   b = m; b.n_e = 0;                     ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; b.n_conditions = 33;           ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
-  b = m; b.version = 3;                 ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.version = 4;                 ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; b.cond[0].cov[0][1] = 1;       ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; b.cond[0].h_n[0] = NAN;        ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; b.cond[0].h_n[0] += 0.1;       ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; b.r_inv[1][2] = INFINITY;      ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; b.n_loglik = -1;               ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.noise_sigma = -1;            ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.noise_sigma = NAN;           ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.noise_sigma = 65;            ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; b.cond[2].usage = -1;          ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; b.name[3] = '\n';              ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; memset (b.name, 'x', sizeof b.name); ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
@@ -440,47 +443,86 @@ START_TEST (test_mutations)
 END_TEST
 
 /* The example in lib/model/FORMAT.md is a valid file. */
-/* Version 2 stores the learning light; a version-1 file (no such key) still loads,
- * with the light unknown, and in a version-1 file the key is unknown. */
-START_TEST (test_illuminant_versions)
+/* The text of m with the line of `key` removed and the version digit set to v. */
+static char *
+versioned_text (const cs_model *m, const char *drop1, const char *drop2, char v)
+{
+  size_t len;
+  char *text = model_text (m, &len);
+  static char out[65536];
+  snprintf (out, sizeof out, "%s", text);
+  const char *drop[2] = { drop1, drop2 };
+  for (int k = 0; k < 2; k++) {
+    if (!drop[k])
+      continue;
+    char *at = strstr (out, drop[k]);
+    ck_assert_ptr_nonnull (at);
+    char *eol = strchr (at, '\n');
+    memmove (at, eol + 1, strlen (eol + 1) + 1);
+  }
+  out[17] = v;                   /* "colorservo-model 3" -> "colorservo-model v" */
+  return out;
+}
+
+static void
+expect_key_error (const char *text, const char *what)
+{
+  cs_model r;
+  char *err = NULL;
+  ck_assert_int_eq (cs_model_parse (text, strlen (text), &r, &err), CS_ERR_FORMAT);
+  ck_assert_msg (strstr (err, what) != NULL, "%s (expected %s)", err, what);
+  free (err);
+}
+
+/* Version 2 added the learning light, version 3 the calibrated noise: older files
+ * (without those keys) still load, with the light unknown and the noise not
+ * calibrated; a key an older version lacks is unknown there, and missing in the
+ * version that has it. */
+START_TEST (test_versions)
 {
   cs_model m, r;
   make_model (&m);
   m.illum[0] = 1.1;
   m.illum[1] = 0.95;
   m.illum[2] = 1.0 / (1.1 * 0.95);
+  m.noise_sigma = 12;
   size_t len;
   char *text = model_text (&m, &len);
-  ck_assert_ptr_nonnull (strstr (text, "colorservo-model 2\n"));
+  ck_assert_ptr_nonnull (strstr (text, "colorservo-model 3\n"));
   ck_assert_int_eq (cs_model_parse (text, len, &r, NULL), CS_OK);
   ck_assert_double_eq_tol (r.illum[0], 1.1, 1e-15);
   ck_assert_double_eq_tol (r.illum[2], m.illum[2], 1e-15);
-  /* the same text as version 1 without the key */
-  static char v1[65536];
-  char *il = strstr (text, "illuminant = ");
-  ck_assert_ptr_nonnull (il);
-  char *eol = strchr (il, '\n');
-  size_t pre = (size_t) (il - text);
-  memcpy (v1, text, pre);
-  strcpy (v1 + pre, eol + 1);
-  v1[17] = '1';                  /* "colorservo-model 2" -> "colorservo-model 1" */
-  ck_assert_int_eq (cs_model_parse (v1, strlen (v1), &r, NULL), CS_OK);
-  ck_assert (r.illum[0] == 0 && r.illum[1] == 0 && r.illum[2] == 0);
+  ck_assert (r.noise_sigma == 12);
+  /* version 2: the light, no noise */
+  char *t = versioned_text (&m, "noise_sigma = ", NULL, '2');
+  ck_assert_int_eq (cs_model_parse (t, strlen (t), &r, NULL), CS_OK);
+  ck_assert_double_eq_tol (r.illum[0], 1.1, 1e-15);
+  ck_assert (r.noise_sigma == 0);
   ck_assert_int_eq (r.version, CS_MODEL_VERSION);
-  /* version 1 with the key: unknown */
-  char *err = NULL;
-  text = model_text (&m, &len);
-  text[17] = '1';
-  ck_assert_int_eq (cs_model_parse (text, len, &r, &err), CS_ERR_FORMAT);
-  ck_assert_ptr_nonnull (strstr (err, "unknown key 'illuminant'"));
-  free (err);
-  /* version 2 without the key: missing; a bad light */
-  memcpy (v1, text, pre);
-  strcpy (v1 + pre, eol + 1);
-  v1[17] = '2';
-  ck_assert_int_eq (cs_model_parse (v1, strlen (v1), &r, &err), CS_ERR_FORMAT);
-  ck_assert_ptr_nonnull (strstr (err, "missing key 'illuminant'"));
-  free (err);
+  /* version 1: neither */
+  t = versioned_text (&m, "noise_sigma = ", "illuminant = ", '1');
+  ck_assert_int_eq (cs_model_parse (t, strlen (t), &r, NULL), CS_OK);
+  ck_assert (r.illum[0] == 0 && r.illum[1] == 0 && r.illum[2] == 0);
+  ck_assert (r.noise_sigma == 0);
+  ck_assert_int_eq (r.version, CS_MODEL_VERSION);
+  /* a later key in an earlier version: unknown; a key of the version missing */
+  expect_key_error (versioned_text (&m, NULL, NULL, '2'), "unknown key 'noise_sigma'");
+  expect_key_error (versioned_text (&m, "noise_sigma = ", NULL, '1'),
+      "unknown key 'illuminant'");
+  expect_key_error (versioned_text (&m, "noise_sigma = ", NULL, '3'),
+      "missing key 'noise_sigma'");
+  expect_key_error (versioned_text (&m, "noise_sigma = ", "illuminant = ", '2'),
+      "missing key 'illuminant'");
+  /* bad values */
+  m.noise_sigma = 0;
+  t = model_text (&m, &len);
+  static char bad[65536];
+  char *at = strstr (t, "noise_sigma = ");
+  ck_assert_ptr_nonnull (at);
+  memcpy (bad, t, (size_t) (at - t));
+  snprintf (bad + (at - t), sizeof bad - (size_t) (at - t), "noise_sigma = -2%s",
+      strchr (at, '\n'));
+  expect_key_error (bad, "noise_sigma must be 0");
   m.illum[1] = -1;
   ck_assert_int_eq (cs_model_validate (&m), CS_ERR_ARG);
   m.illum[0] = m.illum[1] = m.illum[2] = 0;
@@ -529,7 +571,7 @@ file_suite (void)
   tcase_add_test (tc, test_truncated);
   tcase_add_test (tc, test_io_and_args);
   tcase_add_test (tc, test_format_doc_example);
-  tcase_add_test (tc, test_illuminant_versions);
+  tcase_add_test (tc, test_versions);
   tcase_add_test (tc, test_mutations);
   suite_add_tcase (s, tc);
   return s;
