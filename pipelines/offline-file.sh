@@ -13,9 +13,10 @@
 #   LEARN_SIM=REFLECTANCE   learn from the simulator (e.g. cc:yellow): only for a ball
 #                           of that reflectance under the simulator's lights
 # Learning writes OUT_DIR/model.csm; LEARN_ARGS adds colorservo-learn options
-# (e.g. "--step 5 --frames 200"). The noise colorservo-learn recommends (its "use
-# colorclassify noise-sigma=S noise-exponent=P" line) is passed to colorclassify;
-# NOISE_SIGMA / NOISE_EXPONENT override it (or set it with MODEL).
+# (e.g. "--step 5 --frames 200"). Learning from a region, the noise colorservo-learn
+# recommends (its "use colorclassify noise-sigma=S noise-exponent=P" line) is passed
+# to colorclassify; from labels the model carries its calibrated colour noise
+# instead. NOISE_SIGMA / NOISE_EXPONENT override either (or set it with MODEL).
 # Other settings (optional): DIAMETER (target diameter, m; 0.066 for a tennis ball),
 # HFOV (horizontal field of view of the camera, deg; 60), ENCODER (see env.sh).
 # Writes OUT_DIR (default out/offline): annotated.mp4, telemetry.csv, summary.txt
@@ -71,7 +72,11 @@ if [ -z "${MODEL:-}" ]; then
     fi
     # shellcheck disable=SC2086
     colorservo-learn ${LEARN_ARGS:-} -o "$model" "$@" | tee "$work/learn.txt"
-    rec=$(sed -n 's/.*use colorclassify noise-sigma=\([0-9.]*\) noise-exponent=\([0-9.]*\).*/\1 \2/p' "$work/learn.txt")
+    # --labels calibrates the colour noise into the model (colorclassify's default
+    # noise-sigma=-1 takes it); otherwise use the tool's sensor-noise estimate
+    rec=""
+    [ -n "${LEARN_LABELS:-}" ] ||
+      rec=$(sed -n 's/.*use colorclassify noise-sigma=\([0-9.]*\) noise-exponent=\([0-9.]*\).*/\1 \2/p' "$work/learn.txt")
     if [ -n "$rec" ]; then
       NOISE_SIGMA=${NOISE_SIGMA:-${rec% *}}
       NOISE_EXPONENT=${NOISE_EXPONENT:-${rec#* }}

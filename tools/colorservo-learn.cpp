@@ -92,6 +92,10 @@ usage (FILE *out)
       "  -v, --verbose      also print every accepted/skipped frame\n"
       "  -q, --quiet        print only errors\n"
       "  --info MODEL       load MODEL, check it and print what it holds\n"
+      "  --no-calibrate     with --labels: keep the default colour noise instead of\n"
+      "                     calibrating it on the labelled learning images (each\n"
+      "                     noise-sigma of a grid tried, the one whose single target\n"
+      "                     scores best stored in the model for colorclassify)\n"
       "  --validate DIR     after learning (or with --info), run the model as\n"
       "                     colorclassify does over the labelled images of DIR (and\n"
       "                     of its sub-folders; YOLO label files beside the images,\n"
@@ -237,6 +241,12 @@ info (const char *path, const std::string &validate, int cls)
         m.illum[0], m.illum[1], m.illum[2]);
   else
     printf ("learning light unknown (colorclassify constancy=true has no effect)\n");
+  if (m.noise_sigma > 0)
+    printf ("colour noise calibrated on labelled images: sigma %.1f at code 128 "
+        "(colorclassify's default noise-sigma=-1 uses it)\n", m.noise_sigma);
+  else
+    printf ("colour noise not calibrated (colorclassify noise-sigma=-1 takes %.1f)\n",
+        CS_CLASSIFY_NOISE_SIGMA_DEFAULT);
   for (int i = 0; i < m.n_loglik; i++)
     printf ("  EM %2d component%s: log-likelihood %.4f per frame%s\n", i + 1,
         i ? "s" : " ", m.loglik[i], i + 1 == m.n_conditions ? "  <- chosen" : "");
@@ -408,6 +418,7 @@ main (int argc, char **argv)
   bool have_region = false;
   std::string labels, output, input, name, validate, info_path;
   int cls = 0, max_frames = 0, step = 1, noise_frames = 50;
+  bool calibrate = true;
   double shrink = 0.6;
   int min_box = 16;
 
@@ -429,6 +440,8 @@ main (int argc, char **argv)
       return 0;
     } else if (a == "--info") {
       info_path = need ("a model file");
+    } else if (a == "--no-calibrate") {
+      calibrate = false;
     } else if (a == "--validate") {
       validate = need ("a directory");
       if (!cs_is_dir (validate)) {
@@ -578,6 +591,7 @@ main (int argc, char **argv)
       cs_noise_destroy);
   long noise_fed = 0;
   long read = 0, used = 0, skipped = 0, unlabelled = 0, small = 0;
+  std::vector<std::string> used_images, used_labels;  /* for the noise calibration */
   bool tty = isatty (STDERR_FILENO) && verbosity == 1;
   cv::Mat frame, first;
   cs_rect first_region = {0, 0, 0, 0};
@@ -630,9 +644,10 @@ main (int argc, char **argv)
         noise_fed++;
     }
     cs_rect r = region;
+    std::string lf;
     if (!labels.empty ()) {
       /* no label file: an image without objects; a malformed one: bad input */
-      std::string lf = labels + "/" + stem_of (src.current) + ".txt";
+      lf = labels + "/" + stem_of (src.current) + ".txt";
       yolo_labels yl;
       char why[512];
       if (!exists (lf)) {
@@ -684,9 +699,13 @@ main (int argc, char **argv)
       first = frame.clone ();     /* for the "on the background" check */
       first_region = r;
     }
-    if (st == CS_OK)
+    if (st == CS_OK) {
       used++;
-    else if (st == CS_ERR_NODATA)
+      if (!lf.empty ()) {
+        used_images.push_back (src.current);
+        used_labels.push_back (lf);
+      }
+    } else if (st == CS_ERR_NODATA)
       skipped++;
     else {
       fprintf (stderr, "%s: frame %ld: %s\n", prog, read, cs_strerror (st));
@@ -721,6 +740,35 @@ main (int argc, char **argv)
     return 1;
   }
   snprintf (m.name, sizeof m.name, "%s", name.c_str ());
+  if (calibrate && !used_images.empty ()) {
+    /* the labelled learning images, at most CALIBRATE_MAX of them, evenly spread */
+    const size_t CALIBRATE_MAX = 200;
+    std::vector<std::string> ci, cl;
+    const size_t n = used_images.size (), k = std::min (n, CALIBRATE_MAX);
+    for (size_t i = 0; i < k; i++) {
+      ci.push_back (used_images[i * n / k]);
+      cl.push_back (used_labels[i * n / k]);
+    }
+    std::vector<cs_validation> trials;
+    std::string cerr;
+    if (!cs_calibrate_noise (&m, ci, cl, cls, verbosity >= 1, &trials, &cerr)) {
+      fprintf (stderr, "%s: noise calibration: %s\n", prog, cerr.c_str ());
+      return 1;
+    }
+    if (verbosity >= 1) {
+      printf ("calibrated the colour noise on %zu labelled learning images (each a still; "
+          "single target's F1):\n", k);
+      for (int j = 0; j < CS_NOISE_CAL_N; j++) {
+        const cs_validation &v = trials[j];
+        printf ("  noise-sigma %4.1f: recall %.3f precision %.3f F1 %.3f, false detections "
+            "per image %.1f%s\n", cs_noise_cal_sigma[j],
+            v.with_target ? (double) v.correct / v.with_target : 0.0,
+            v.reported ? (double) v.correct / v.reported : 0.0, cs_validation_f1 (v),
+            v.images ? (double) v.false_det / v.images : 0.0,
+            cs_noise_cal_sigma[j] == m.noise_sigma ? "  <- stored in the model" : "");
+      }
+    }
+  }
   char *serr = NULL;
   st = cs_model_save (&m, output.c_str (), &serr);
   if (st != CS_OK) {

@@ -1,6 +1,8 @@
 /* tools/validate.cpp — colorservo-learn --validate: see validate.h. */
 #include "validate.h"
 
+#include "colorservo/noise.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -90,6 +92,17 @@ bool
 cs_validate (const cs_model *m, const std::vector<std::string> &images, int cls,
     bool progress, cs_validation *v, std::string *err)
 {
+  std::vector<std::string> labels;
+  for (const std::string &path : images)
+    labels.push_back (label_path (path));
+  return cs_validate_labelled (m, images, labels, cls, progress, v, err);
+}
+
+bool
+cs_validate_labelled (const cs_model *m, const std::vector<std::string> &images,
+    const std::vector<std::string> &label_files, int cls, bool progress,
+    cs_validation *v, std::string *err)
+{
   *v = cs_validation ();
   cs_classifier *c = nullptr;
   if (cs_classifier_create (m, nullptr, &c) != CS_OK) {
@@ -118,7 +131,7 @@ cs_validate (const cs_model *m, const std::vector<std::string> &images, int cls,
     }
     std::vector<cv::Rect> boxes;
     struct stat st;
-    const std::string lp = label_path (path);
+    const std::string &lp = label_files[i];
     if (stat (lp.c_str (), &st) == 0) {
       yolo_labels yl;
       char why[512];
@@ -185,6 +198,35 @@ cs_validate (const cs_model *m, const std::vector<std::string> &images, int cls,
       last = now;
     }
   }
+  return true;
+}
+
+double
+cs_validation_f1 (const cs_validation &v)
+{
+  const double r = v.with_target > 0 ? (double) v.correct / v.with_target : 0.0;
+  const double p = v.reported > 0 ? (double) v.correct / v.reported : 0.0;
+  return r + p > 0 ? 2 * r * p / (r + p) : 0.0;
+}
+
+bool
+cs_calibrate_noise (cs_model *m, const std::vector<std::string> &images,
+    const std::vector<std::string> &label_files, int cls, bool progress,
+    std::vector<cs_validation> *trials, std::string *err)
+{
+  trials->assign (CS_NOISE_CAL_N, cs_validation ());
+  double f1[CS_NOISE_CAL_N];
+  cs_model t = *m;
+  for (int k = 0; k < CS_NOISE_CAL_N; k++) {
+    t.noise_sigma = cs_noise_cal_sigma[k];
+    if (!cs_validate_labelled (&t, images, label_files, cls, false, &(*trials)[k], err))
+      return false;
+    f1[k] = cs_validation_f1 ((*trials)[k]);
+    if (progress)
+      fprintf (stderr, "calibrate: noise sigma %g: %d of %d\n", cs_noise_cal_sigma[k], k + 1,
+          CS_NOISE_CAL_N);
+  }
+  m->noise_sigma = cs_noise_cal_sigma[cs_noise_cal_pick (f1)];
   return true;
 }
 

@@ -47,6 +47,23 @@ bool cs_validation_list (const std::string &dir, std::vector<std::string> *image
 bool cs_validate (const cs_model *m, const std::vector<std::string> &images, int cls,
     bool progress, cs_validation *v, std::string *err);
 
+/* The same with the label file of images[i] in label_files[i] (a missing file: no
+ * target in that image). */
+bool cs_validate_labelled (const cs_model *m, const std::vector<std::string> &images,
+    const std::vector<std::string> &label_files, int cls, bool progress,
+    cs_validation *v, std::string *err);
+
+/* The single target's F1: 2 R P / (R + P), recall R = correct / with_target,
+ * precision P = correct / reported (0 when both are 0). */
+double cs_validation_f1 (const cs_validation &v);
+
+/* Calibrates m->noise_sigma on labelled images (noise.h "Calibration"): validates m
+ * with each σ of cs_noise_cal_sigma (trials[k] receives σ k's figures) and sets the
+ * one cs_noise_cal_pick chooses. False with *err set as cs_validate. */
+bool cs_calibrate_noise (cs_model *m, const std::vector<std::string> &images,
+    const std::vector<std::string> &label_files, int cls, bool progress,
+    std::vector<cs_validation> *trials, std::string *err);
+
 /* Warnings about a learned model, one line each (empty: none):
  *  - low chroma: every condition's mean chroma below 0.15 (a near-grey target, whose
  *    l1l2l3 is noise-bound);

@@ -30,8 +30,11 @@ if not os.path.isdir(os.path.join(data, "20190606", "r4")):
 tool = os.path.join(build, "tools", "colorservo-learn")
 W, H = 608, 800  # every robocup_ml image
 
-# (folder, least recall, least precision) that hold today; goal 0.90 / 0.90
-TESTS = [("20190606/r2", 0.08, 0.07), ("20220715", 0.38, 0.28), ("20230709", 0.14, 0.14)]
+# (folder, least recall, least precision) that hold today; goal 0.90 / 0.90. With the
+# model's calibrated colour noise (colorservo-learn --labels, sigma 24 on r4;
+# colorclassify's default noise-sigma=-1 takes it) from 0.095 / 0.083, 0.425 / 0.314
+# and 0.161 / 0.157 to 0.429 / 0.818, 0.483 / 0.393 and 0.530 / 0.908.
+TESTS = [("20190606/r2", 0.38, 0.75), ("20220715", 0.44, 0.35), ("20230709", 0.48, 0.85)]
 
 
 def boxes(jpg):

@@ -47,15 +47,22 @@ with tempfile.TemporaryDirectory(prefix="cs-learn-robocup-") as tmp:
         if not (l2 + l3 > 0.75 and l1 < 0.3):
             sys.exit("FAIL: nominal colour (%.3f %.3f %.3f) is not yellow-like" % (l1, l2, l3))
     print("learned: %d conditions, nominal colours %s" % (n, cols))
+    sig = re.search(r"colour noise calibrated on labelled images: sigma ([0-9.]+)", info.stdout)
+    if not sig:
+        sys.exit("FAIL: the model's colour noise was not calibrated: " + info.stdout)
+    print("calibrated colour noise sigma %s" % sig.group(1))
     # held out: (folder, least boxes found, most false detections per image, least
-    # single-target recall); goals: 0.90, 0.5, 0.90
+    # single-target recall, least precision); goals: 0.90, 0.5, 0.90, 0.90.
     # 20220716 (Bangkok, next day) and 20240222 (De Locht, five years later) were kept
-    # out of every tuning run of issue 12: measured once with the finished code.
-    held = [("20190606/r2", 0.60, 200.0, 0.15), ("20220715", 0.65, 290.0, 0.35),
-            ("20230709", 0.50, 140.0, 0.20),
-            ("20220716", 0.38, 125.0, 0.14), ("20240222", 0.53, 200.0, 0.20)]
+    # out of every tuning run of issue 12: measured once with each finished change.
+    # With the noise calibration (sigma 24 on r4) found fell and everything else rose
+    # (before: found 0.42 / 0.59, FP 110 / 180, recall 0.16 / 0.23, precision
+    # 0.16 / 0.23 on 20220716 / 20240222).
+    held = [("20190606/r2", 0.08, 1.5, 0.37, 0.62), ("20220715", 0.40, 17.0, 0.55, 0.40),
+            ("20230709", 0.02, 3.0, 0.60, 0.75),
+            ("20220716", 0.20, 6.0, 0.40, 0.45), ("20240222", 0.10, 1.5, 0.33, 0.70)]
     bad = []
-    for folder, found_min, fp_max, rec_min in held:
+    for folder, found_min, fp_max, rec_min, prec_min in held:
         v = subprocess.run([tool, "-q", "--info", model, "--validate",
                             os.path.join(data, "robocup_ml", folder)],
                            capture_output=True, text=True, timeout=300)
@@ -65,9 +72,10 @@ with tempfile.TemporaryDirectory(prefix="cs-learn-robocup-") as tmp:
             sys.exit("FAIL: --validate %s: %s%s" % (folder, v.stdout, v.stderr))
         found, fp, rec, prec = (float(g) for g in m.groups())
         print("validate %-12s found %.3f (asserted >= %.2f, goal >= 0.90), FP/img %.2f "
-              "(<= %.0f, goal <= 0.5), single-target recall %.3f (>= %.2f, goal >= 0.90), "
-              "precision %.3f" % (folder, found, found_min, fp, fp_max, rec, rec_min, prec))
-        if found < found_min or fp > fp_max or rec < rec_min:
+              "(<= %.1f, goal <= 0.5), single-target recall %.3f (>= %.2f, goal >= 0.90), "
+              "precision %.3f (>= %.2f, goal >= 0.90)" % (folder, found, found_min, fp, fp_max,
+                                                          rec, rec_min, prec, prec_min))
+        if found < found_min or fp > fp_max or rec < rec_min or prec < prec_min:
             bad.append(folder)
     if bad:
         sys.exit("FAIL: --validate below what held: " + ", ".join(bad))
