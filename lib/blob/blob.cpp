@@ -72,8 +72,9 @@ struct Candidate {
   double score;           /* how much it looks like one target (blob.h, step 3) */
 };
 
-/* Step 3's score of a component (blob.h): mean posterior × (aspect × fill)² ×
- * ln(1 + area), from its second moments (px², pixel extent 1/12 included). */
+/* Step 3's score of a component (blob.h): mean posterior × (roundness × fill)² ×
+ * ln(1 + area), roundness = min(1, aspect / CS_BLOB_ROUND_ASPECT), from its second
+ * moments (px², pixel extent 1/12 included). */
 static double
 target_score (long area, double mass, double vxx, double vyy, double vxy)
 {
@@ -84,7 +85,7 @@ target_score (long area, double mass, double vxx, double vyy, double vxy)
   const double lmax = 0.5 * tr + disc, lmin = std::max (0.5 * tr - disc, 1e-12);
   const double aspect = std::sqrt (lmin / lmax);
   const double fill = std::min (1.0, (double) area / (4.0 * M_PI * std::sqrt (det)));
-  const double q = aspect * fill;
+  const double q = std::min (1.0, aspect / CS_BLOB_ROUND_ASPECT) * fill;
   return mass / (double) area * q * q * std::log1p ((double) area);
 }
 

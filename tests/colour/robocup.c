@@ -149,19 +149,22 @@ iou (cs_rect a, cs_rect b)
  * single target's recall / precision 0.199 / 0.168 → 0.449 / 0.439 (1 frame) and
  * 0.269 / 0.220 → 0.536 / 0.613 (sequence), but fewer components cover a ball box
  * with IoU ≥ 0.5: found 0.386 → 0.166 (1 frame), 0.282 → 0.101 (sequence), now at
- * HSV's 0.161 instead of above it. */
-#define FOUND_1 0.15
-#define FOUND_SEQ 0.09
-#define FP_1 16.0
-#define FP_SEQ 5.5
-#define REC_1 0.42
-#define PREC_1 0.41
-#define REC_SEQ 0.50
-#define PREC_SEQ 0.58
+ * HSV's 0.161 instead of above it. Then the blob stage's roundness (blob.h step 3:
+ * a half-lit ball is as round as a whole one) 1 frame 0.166 / 13.8 / 0.449 / 0.439
+ * → 0.153 / 6.5 / 0.537 / 0.669, sequence 0.101 / 4.5 / 0.536 / 0.613 → 0.095 / 3.4
+ * / 0.456 / 0.669 (Bangkok's calibration moved from σ 8 to 24). */
+#define FOUND_1 0.14
+#define FOUND_SEQ 0.085
+#define FP_1 8.0
+#define FP_SEQ 4.2
+#define REC_1 0.50
+#define PREC_1 0.63
+#define REC_SEQ 0.43
+#define PREC_SEQ 0.63
 #define KEEP_SEQ 0.55
 #define BEAT_HSV (-0.08)
-#define BEAT_HSV_REC 0.25
-#define BEAT_HSV_PREC 0.15
+#define BEAT_HSV_REC 0.16
+#define BEAT_HSV_PREC 0.20
 
 typedef struct {
   int images, balls, hits, false_det, with_ball, reported, correct;

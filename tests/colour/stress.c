@@ -48,7 +48,7 @@
 #define AT_GOAL_PLAIN 2
 #define MIN_REC_PLAIN 0.68
 #define F1_PLAIN 0.58
-#define TGT_PLAIN 0.44
+#define TGT_PLAIN 0.51   /* 0.476 → 0.545 with the blob stage's roundness (blob.h step 3) */
 #define F1_CC 0.52
 #define F1_UPD 0.53
 

@@ -58,9 +58,11 @@ with tempfile.TemporaryDirectory(prefix="cs-learn-robocup-") as tmp:
     # With the noise calibration (sigma 24 on r4) found fell and everything else rose
     # (before: found 0.42 / 0.59, FP 110 / 180, recall 0.16 / 0.23, precision
     # 0.16 / 0.23 on 20220716 / 20240222).
-    held = [("20190606/r2", 0.08, 1.5, 0.37, 0.62), ("20220715", 0.40, 17.0, 0.55, 0.40),
-            ("20230709", 0.02, 3.0, 0.60, 0.75),
-            ("20220716", 0.20, 6.0, 0.40, 0.45), ("20240222", 0.10, 1.5, 0.33, 0.70)]
+    # The blob stage's roundness (blob.h step 3) then: 20220716 recall / precision
+    # 0.440 / 0.493 -> 0.473 / 0.530, 20240222 unchanged.
+    held = [("20190606/r2", 0.08, 1.5, 0.37, 0.62), ("20220715", 0.40, 17.0, 0.58, 0.43),
+            ("20230709", 0.02, 3.0, 0.63, 0.79),
+            ("20220716", 0.20, 6.0, 0.44, 0.49), ("20240222", 0.10, 1.5, 0.33, 0.70)]
     bad = []
     for folder, found_min, fp_max, rec_min, prec_min in held:
         v = subprocess.run([tool, "-q", "--info", model, "--validate",
