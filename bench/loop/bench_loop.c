@@ -20,9 +20,10 @@
  * measured against), --no-guard turns the limit-cycle guard off, --no-gain the
  * speed-table gain learning (servo.h), --plain-pose the pose estimate's head models
  * (pose.h: the fitted rate only), --blind runs the blind held-out cells (loopsim.c)
- * instead of the others.
+ * instead of the others; --trace FILE writes the run's frames (CSV), --trace-pi FILE
+ * those of the same run with phase 2 disabled, to set the two side by side.
  * Usage: bench_loop [--old] [--true-pose] [--no-guard] [--no-gain] [--plain-pose]
- *                   [--blind] [--cell NAME] [--fps N] [--trace FILE]
+ *                   [--blind] [--cell NAME] [--fps N] [--trace FILE] [--trace-pi FILE]
  * Exit status (plain runs, every cell and frame rate; not with --old, --true-pose,
  * --no-*, --blind or --fps, which are diagnostics): 1 when a cell breaks what is
  * asserted (loopsim.h: never out of view, RMS ≤ cs_loopsim_bound, phase 2 ≤ PI alone
@@ -41,7 +42,7 @@ main (int argc, char **argv)
 {
   bool old = false, true_pose = false, no_guard = false, no_gain = false,
       plain_pose = false, blind = false;
-  const char *only = NULL, *trace = NULL;
+  const char *only = NULL, *trace = NULL, *trace_pi = NULL;
   int only_fps = 0;
   for (int i = 1; i < argc; i++) {
     if (!strcmp (argv[i], "--old"))
@@ -62,9 +63,12 @@ main (int argc, char **argv)
       only_fps = atoi (argv[++i]);
     else if (!strcmp (argv[i], "--trace") && i + 1 < argc)
       trace = argv[++i];
+    else if (!strcmp (argv[i], "--trace-pi") && i + 1 < argc)
+      trace_pi = argv[++i];
     else {
       fprintf (stderr, "usage: bench_loop [--old] [--true-pose] [--no-guard] [--no-gain] "
-          "[--plain-pose] [--blind] [--cell NAME] [--fps N] [--trace FILE]\n");
+          "[--plain-pose] [--blind] [--cell NAME] [--fps N] [--trace FILE] "
+          "[--trace-pi FILE]\n");
       return 2;
     }
   }
@@ -104,7 +108,7 @@ main (int argc, char **argv)
       o.no_gain = no_gain;
       o.plain_pose = plain_pose;
       cs_loopsim_run (cell, &o, &full);
-      o.trace = NULL;
+      o.trace = trace_pi;
       o.pi_only = true;
       cs_loopsim_run (cell, &o, &pi);
       const double bound = cs_loopsim_bound (cell, fps[f]);
