@@ -114,7 +114,11 @@
  * colour's most likely condition is 1, as in cells whose map was never voted, its
  * other conditions are not read). Both go 8 pixels per step with AVX2 gathers of
  * the table, the map and the histogram, 16 with AVX-512 (F, BW, VBMI, VPOPCNTDQ:
- * lib/colour/classify_avx512.c), where the CPU has them. The vector paths give
+ * lib/colour/classify_avx512.c), where the CPU has them. The AVX-512 pass 1 first
+ * looks each group of 16 pixels up in a 512-bit table of 32×32×32 RGB cubes that
+ * hold a candidate (one register, a byte permute): a group in none skips the
+ * table's gather (1080p, videotestsrc ball, element / OpenCV 0.45–0.47 → 0.19–0.22;
+ * cluttered scenes, where candidates are everywhere, within the runs' spread). The vector paths give
  * bit-identical results to the scalar ones (tests/colour/test-classify-ref.c);
  * setting the environment variable CS_NO_AVX512 (any value) before
  * cs_classifier_create keeps that classifier on AVX2, CS_NO_AVX2 on the scalar

@@ -107,6 +107,12 @@ struct cs_classifier {
   /* RGB table */
   int bits, shift;
   uint64_t *cand_bits;            /* 1 bit per quantised colour: candidate? */
+  uint8_t coarse[64] __attribute__ ((aligned (64)));
+                                  /* 1 bit per 32×32×32 cube of 8-bit RGB, bit c of
+                                     byte c >> 3, c = (R>>5)<<6 | (G>>5)<<3 | (B>>5):
+                                     set when a candidate colour lies in it (the
+                                     AVX-512 phase 1 skips the table for groups of
+                                     16 pixels in empty cubes) */
   uint32_t *cand_rank;            /* per 32 colours: candidates before them (rank) */
   cand_t *cand;                   /* n_cand candidate colours (NULL when cand2) */
   cand2_t *cand2;                 /* the same, compact, when n ≤ 2 (else NULL) */
@@ -777,6 +783,14 @@ build_tables (cs_classifier *cls)
   free (cls->seen);
   cls->cand2 = c2;
   cls->cand_bits = cb;
+  memset (cls->coarse, 0, sizeof cls->coarse);
+  for (size_t q = 0; q < ((size_t) 1 << (3 * bits)); q++)
+    if (cb[q >> 6] >> (q & 63) & 1) {
+      const size_t qr = q >> (2 * bits), qg = (q >> bits) & ((1u << bits) - 1);
+      const size_t qb = q & ((1u << bits) - 1);
+      const size_t c = (qr >> (bits - 3)) << 6 | (qg >> (bits - 3)) << 3 | (qb >> (bits - 3));
+      cls->coarse[c >> 3] |= (uint8_t) (1u << (c & 7));
+    }
   cls->cand_rank = ci;
   cls->cand = cand;
   cls->seen = seen;
@@ -1427,7 +1441,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   if (cls->avx512) {
 #if CS_HAVE_AVX512_PATH
     m = cs_classify_phase1_avx512 (p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb,
-        cls->cand_rank, xs, ids, cls->row_col, &x);
+        cls->cand_rank, cls->coarse, xs, ids, cls->row_col, &x);
 #endif
     p += (size_t) x * bpp;
     m_vec = m;

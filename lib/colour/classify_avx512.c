@@ -8,11 +8,17 @@
 
 #include <immintrin.h>
 
+#define COARSE_HOLD 4
+
 int
 cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int bo,
-    int bits, const uint32_t *bits32, const uint32_t *rank, uint16_t *xs, uint32_t *ids,
-    uint32_t *cols, int *done)
+    int bits, const uint32_t *bits32, const uint32_t *rank, const uint8_t *coarse,
+    uint16_t *xs, uint32_t *ids, uint32_t *cols, int *done)
 {
+  const __m512i ctab = _mm512_loadu_si512 ((const void *) coarse);
+  const __m128i c_r = _mm_cvtsi32_si128 (8 * ro + 5), c_g = _mm_cvtsi32_si128 (8 * go + 5);
+  const __m128i c_b = _mm_cvtsi32_si128 (8 * bo + 5);
+  const __m512i seven = _mm512_set1_epi32 (7), ffv = _mm512_set1_epi32 (0xff);
   const int shift = 8 - bits;
   const __m128i cr = _mm_cvtsi32_si128 (8 * ro + shift);
   const __m128i cg = _mm_cvtsi32_si128 (8 * go + shift);
@@ -30,7 +36,7 @@ cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int
       0, 8, 7, 6, 0, 5, 4, 3, 0, 2, 1, 0);
   const __mmask64 keep3 = 0x7777777777777777ULL;
   const __mmask64 first48 = 0x0000ffffffffffffULL;
-  int m = 0, x = 0;
+  int m = 0, x = 0, hold = 0;
   for (; x + 16 <= w; x += 16) {
     __m512i v;
     if (bpp == 3)   /* a masked load reads only the 48 bytes of the 16 pixels */
@@ -41,11 +47,32 @@ cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int
     const __m512i r = _mm512_and_si512 (_mm512_srl_epi32 (v, cr), lm);
     const __m512i g = _mm512_and_si512 (_mm512_srl_epi32 (v, cg), lm);
     const __m512i b = _mm512_and_si512 (_mm512_srl_epi32 (v, cbb), lm);
+    /* the coarse cube first: byte (R>>5)<<3 | (G>>5) of the 64-byte table (a byte
+     * permute of the register), bit B>>5 of it; a group of 16 outside every
+     * candidate's cube skips the table. Candidates come in runs (a target, a
+     * look-alike): after a group that passes, the next COARSE_HOLD go straight to
+     * the table, where the test would cost more than it saves. */
+    __mmask16 kc = 0xffff;
+    if (hold == 0) {
+      const __m512i cbyte = _mm512_or_si512 (_mm512_slli_epi32 (_mm512_and_si512 (
+                  _mm512_srl_epi32 (v, c_r), seven), 3), _mm512_and_si512 (
+              _mm512_srl_epi32 (v, c_g), seven));
+      const __m512i cword = _mm512_and_si512 (_mm512_permutexvar_epi8 (cbyte, ctab), ffv);
+      kc = _mm512_test_epi32_mask (cword, _mm512_sllv_epi32 (one,
+              _mm512_and_si512 (_mm512_srl_epi32 (v, c_b), seven)));
+      if (!kc)
+        continue;
+      hold = COARSE_HOLD;
+    } else {
+      hold--;
+    }
     const __m512i idx = _mm512_or_si512 (_mm512_or_si512 (_mm512_sll_epi32 (r, sr),
             _mm512_sll_epi32 (g, sg)), b);
     const __m512i wi = _mm512_srli_epi32 (idx, 5);
     const __m512i bit = _mm512_sllv_epi32 (one, _mm512_and_si512 (idx, m31));
-    const __m512i word = _mm512_i32gather_epi32 (wi, (const void *) bits32, 4);
+    const __m512i word = kc == 0xffff ? _mm512_i32gather_epi32 (wi, (const void *) bits32,
+        4) : _mm512_mask_i32gather_epi32 (_mm512_setzero_si512 (), kc, wi,
+        (const void *) bits32, 4);
     const __mmask16 k = _mm512_test_epi32_mask (word, bit);
     if (k) {
       /* a candidate's number: the rank of its 32-colour word plus the set bits of

@@ -14,7 +14,10 @@
  *   idx = (r >> s) << 2b | (g >> s) << b | (b >> s),  s = 8 − b, b = bits,
  * a candidate when bit idx of the bit table bits32 is set (bit idx & 31 of word
  * idx >> 5), and its number is rank[idx >> 5] + popcount(bits32[idx >> 5] &
- * ((1 << (idx & 31)) − 1)).
+ * ((1 << (idx & 31)) − 1)). coarse (64 bytes) has bit c = (R>>5)<<6 | (G>>5)<<3 |
+ * (B>>5) set when a candidate lies in that cube of 8-bit RGB: a superset of bits32
+ * (bits ≥ 3), looked up in registers, so a group of 16 pixels outside it skips the
+ * table's gather (same results).
  *
  * Appends, in column order, the candidates' columns to xs, their numbers to ids
  * and their colours idx to cols, and returns how many; each of the three must have
@@ -22,8 +25,8 @@
  * consumed (a multiple of 16): the caller classifies [*done, w) itself. */
 __attribute__ ((visibility ("hidden")))
 int cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int bo,
-    int bits, const uint32_t *bits32, const uint32_t *rank, uint16_t *xs, uint32_t *ids,
-    uint32_t *cols, int *done);
+    int bits, const uint32_t *bits32, const uint32_t *rank, const uint8_t *coarse,
+    uint16_t *xs, uint32_t *ids, uint32_t *cols, int *done);
 
 /* Everything phase 2 reads and writes for one row (classify.c's classify_row fills
  * it). */
