@@ -8,6 +8,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
@@ -166,6 +167,11 @@ struct cs_classifier {
   bool avx2;                      /* phases 1 and 2 may use the AVX2 gather paths
                                      (off when the CPU lacks AVX2 or the environment
                                      variable CS_NO_AVX2 is set at create time) */
+  bool p1_avx2;                   /* this frame's phase 1 on the AVX2 kernel although
+                                     avx512 is set (see choose_phase1) */
+  double p1_ns[2];                /* rows' time per pixel, ns, with the AVX-512 [0]
+                                     and the AVX2 [1] phase 1 (EMA; 0 = not yet) */
+  uint64_t p1_frames;             /* frames timed */
   bool avx512;                    /* phases 1 and 2 may use the AVX-512 kernels
                                      (classify_avx512.c; off when the CPU lacks F, BW,
                                      VBMI or VPOPCNTDQ, or CS_NO_AVX512 or CS_NO_AVX2
@@ -1438,7 +1444,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   const uint8_t *p = src + (size_t) x0 * bpp;
   int m = 0, x = 0, m_vec = 0;   /* ids[0, m_vec) already hold candidate numbers */
 #if CS_HAVE_AVX2_PATH
-  if (cls->avx512) {
+  if (cls->avx512 && !cls->p1_avx2) {
 #if CS_HAVE_AVX512_PATH
     m = cs_classify_phase1_avx512 (p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb,
         cls->cand_rank, cls->coarse, xs, ids, cls->row_col, &x);
@@ -1925,6 +1931,34 @@ prefetch_code (const void *fn, size_t len)
     __builtin_prefetch ((const char *) fn + i, 0, 2);
 }
 
+/* Phase 1 kernel choice on AVX-512 CPUs. Both kernels find the same candidates (bit
+ * for bit: colour/classify-ref); which is faster depends on the CPU and the scene:
+ * the AVX-512 one skips groups of 16 pixels in empty RGB cubes (sparse scenes), the
+ * AVX2 one gathers faster where its gathers are cheaper (measured on an AMD EPYC VM,
+ * 1080p element / OpenCV: AVX2 phase 1 0.86 against 1.17–1.21 with 5 % candidates,
+ * 1.50–1.57 against 1.75–1.86 with 28 %; AVX-512 0.24–0.25 against 0.44–0.45 on the
+ * sparse videotestsrc ball). So each kernel's rows time per pixel is kept (EMA, 1/4
+ * per frame) and the faster one runs; both are measured on the first two frames,
+ * and every P1_PROBE-th frame runs the slower one so its figure follows the scene. */
+#define P1_PROBE 16
+
+static void
+choose_phase1 (cs_classifier *cls)
+{
+  if (!cls->avx512)
+    return;
+  const uint64_t k = cls->p1_frames;
+  bool avx2;
+  if (cls->p1_ns[0] <= 0 || cls->p1_ns[1] <= 0)
+    avx2 = cls->p1_ns[0] > 0;            /* measure each once: AVX-512, then AVX2 */
+  else {
+    avx2 = cls->p1_ns[1] < cls->p1_ns[0];
+    if (k % P1_PROBE == P1_PROBE - 1)
+      avx2 = !avx2;                      /* the other one, to keep its figure fresh */
+  }
+  cls->p1_avx2 = avx2;
+}
+
 cs_status
 cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     uint8_t *prob, uint8_t *mask, int8_t *light, int out_stride,
@@ -2032,7 +2066,20 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     prefetch_code ((const void *) find_zone, 2368);
     prefetch_code ((const void *) cs_classifier_run, 3584);
   }
+  choose_phase1 (cls);
+  struct timespec t0, t1;
+  const bool timed = cls->avx512;
+  if (timed)
+    clock_gettime (CLOCK_MONOTONIC, &t0);
   rows (cls, &fc, img, roi, prob, mask, light, out_stride, pf);
+  if (timed) {
+    clock_gettime (CLOCK_MONOTONIC, &t1);
+    const double ns = ((double) (t1.tv_sec - t0.tv_sec) * 1e9
+        + (double) (t1.tv_nsec - t0.tv_nsec)) / (double) npix;
+    double *e = &cls->p1_ns[cls->p1_avx2 ? 1 : 0];
+    *e = *e > 0 ? *e + 0.25 * (ns - *e) : ns;
+    cls->p1_frames++;
+  }
 
   update_background (cls, &fc, roi);
 
