@@ -67,6 +67,19 @@ frame_new (void)
   return f;
 }
 
+/* A frame of the synth scene under the neutral light, noise seed `seed`, rendered
+ * into a new frame_buf (free it). */
+static frame_buf *
+neutral_frame (synth_scene *s, unsigned seed)
+{
+  frame_buf *f = frame_new ();
+  scene_init (s);
+  s->light = light_of (L_NEUTRAL);
+  s->noise_seed = seed;
+  synth_render (s, f->rgb, W * 3, f->truth, W);
+  return f;
+}
+
 static cs_image
 frame_image (frame_buf *f)
 {
@@ -160,12 +173,8 @@ START_TEST (test_noise_from_model)
 {
   cs_model m;
   model_init (&m);
-  frame_buf *f = frame_new ();
   synth_scene s;
-  scene_init (&s);
-  s.light = light_of (L_NEUTRAL);
-  s.noise_seed = 700;
-  synth_render (&s, f->rgb, W * 3, f->truth, W);
+  frame_buf *f = neutral_frame (&s, 700);
   cs_classify_stats st;
   cs_classifier *cls = NULL;
   ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
@@ -395,12 +404,8 @@ START_TEST (test_p_o_follows_window)
 {
   cs_model m;
   model_init (&m);
-  frame_buf *f = frame_new ();
   synth_scene s;
-  scene_init (&s);
-  s.light = light_of (L_NEUTRAL);
-  s.noise_seed = 3;
-  synth_render (&s, f->rgb, W * 3, f->truth, W);
+  frame_buf *f = neutral_frame (&s, 3);
   cs_classifier *cls = NULL;
   ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
   cs_classify_stats st;
