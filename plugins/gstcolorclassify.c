@@ -64,6 +64,16 @@
  * single-target recall 0.27 without, 0.22 with). A model without a learning light
  * (format 1) ignores it.
  *
+ * ## Colour noise
+ *
+ * #GstColorClassify:noise-sigma=-1 (the default) takes the model's calibrated colour
+ * noise: colorservo-learn --labels tries a grid of sigmas over its labelled learning
+ * images and stores the one whose single target scores best (model format 3,
+ * lib/colorservo/noise.h "Calibration"). Compressed video's colour errors exceed the
+ * sensor noise, so on such footage it is much larger than the simulator's 2.4 (24 on
+ * the RoboCup cameras): dark, weakly coloured pixels then count as grey instead of
+ * as target. A model without a calibrated sigma uses 2.4; a value >= 0 overrides.
+ *
  * ## Threshold
  *
  * #GstColorClassify:threshold is applied live to the posterior of each pixel; the
