@@ -24,16 +24,9 @@
  *     16/(9π²)) / (1/2) = 0.53; its fill is 0.95): a ball lit from above whose
  *     shaded half the classifier drops (a model with a calibrated colour noise,
  *     noise.h) is as round as a whole one, while stripes and edges (aspect < 0.3)
- *     still lose. Measured with the full aspect in its place (RoboCup, colour/robocup
- *     cross-venue, the ball's component was there but another chosen in 1 163 of
- *     the 1 498 images with a wrong target; the ball's aspect median 0.55 against
- *     0.80 for the chosen one), the single target 1 frame recall / precision 0.449
- *     / 0.439 → 0.537 / 0.669 (the venues' calibration moved too: Bangkok σ 8 →
- *     24; sequence 0.536 / 0.613 → 0.456 / 0.669); dates kept out of tuning
- *     (model/learn-robocup) 20220716 0.440 / 0.493 → 0.473 / 0.530, 20240222
- *     unchanged 0.364 / 0.762; the rendered stress family's frames with the target
- *     on the ball 0.476 → 0.545; the two Debian videos unchanged. When a predicted point is given: with a gate, the
- *     component within it of the largest score × exp(−2 (d / gate)²), d its
+ *     still lose (figures: docs/detection-experiments.md). When a predicted point
+ *     is given: with a gate, the component within it of the largest score ×
+ *     exp(−2 (d / gate)²), d its
  *     centroid's distance to the point (so a speck next to the prediction does not
  *     beat the target a little farther off); without a gate, the nearest;
  *  4. moments of the component: area m00, centroid (m10/m00, m01/m00), standard

@@ -117,12 +117,11 @@
  * lib/colour/classify_avx512.c), where the CPU has them. The AVX-512 pass 1 first
  * looks each group of 16 pixels up in a 512-bit table of 32×32×32 RGB cubes that
  * hold a candidate (one register, a byte permute): a group in none skips the
- * table's gather (1080p, videotestsrc ball, element / OpenCV 0.45–0.47 → 0.19–0.22;
- * cluttered scenes, where candidates are everywhere, within the runs' spread). Where
- * the CPU gathers faster 8 at a time, the AVX2 pass 1 is faster in clutter: on an
- * AVX-512 CPU the classifier times its frames with each and runs the faster
- * (classify.c choose_phase1; the results are the same either way). The vector paths give
- * bit-identical results to the scalar ones (tests/colour/test-classify-ref.c);
+ * table's gather. Where the CPU gathers faster 8 at a time, the AVX2 pass 1 is
+ * faster in clutter: on an AVX-512 CPU the classifier times its frames with each and
+ * runs the faster (classify.c choose_phase1; the results are the same either way;
+ * figures in README, "The elements at the speed of the library"). The vector paths
+ * give bit-identical results to the scalar ones (tests/colour/test-classify-ref.c);
  * setting the environment variable CS_NO_AVX512 (any value) before
  * cs_classifier_create keeps that classifier on AVX2, CS_NO_AVX2 on the scalar
  * paths. A call on at most a quarter of the frame (a search window) lists

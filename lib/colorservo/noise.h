@@ -119,8 +119,7 @@ cs_status cs_noise_estimate (const cs_noise_est *est, cs_noise_result *out);
  * box; F1 of recall over images with a box and precision over images with a
  * target), and cs_noise_cal_pick takes the best: the smallest σ within
  * CS_NOISE_CAL_TIE of the highest F1, so a camera whose σ does not matter keeps
- * the default. Measured on robocup_ml (tests/colour/robocup.c): σ 8–24 for its
- * three venues' cameras, against 2.4 for the simulator. */
+ * the default (figures: docs/detection-experiments.md). */
 #define CS_NOISE_CAL_N 8
 #define CS_NOISE_CAL_TIE 0.01
 extern const double cs_noise_cal_sigma[CS_NOISE_CAL_N];

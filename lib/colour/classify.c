@@ -1934,10 +1934,9 @@ prefetch_code (const void *fn, size_t len)
 /* Phase 1 kernel choice on AVX-512 CPUs. Both kernels find the same candidates (bit
  * for bit: colour/classify-ref); which is faster depends on the CPU and the scene:
  * the AVX-512 one skips groups of 16 pixels in empty RGB cubes (sparse scenes), the
- * AVX2 one gathers faster where its gathers are cheaper (measured on an AMD EPYC VM,
- * 1080p element / OpenCV: AVX2 phase 1 0.86 against 1.17–1.21 with 5 % candidates,
- * 1.50–1.57 against 1.75–1.86 with 28 %; AVX-512 0.24–0.25 against 0.44–0.45 on the
- * sparse videotestsrc ball). So each kernel's rows time per pixel is kept (EMA, 1/4
+ * AVX2 one is faster where its 8-wide gathers are cheaper (clutter on an AMD EPYC:
+ * README, "The elements at the speed of the library"). So each kernel's rows time
+ * per pixel is kept (EMA, 1/4
  * per frame) and the faster one runs; both are measured on the first two frames,
  * and every P1_PROBE-th frame runs the slower one so its figure follows the scene. */
 #define P1_PROBE 16
