@@ -233,7 +233,7 @@ info (const char *path, const std::string &validate, int cls)
     free (err);
     return st == CS_ERR_IO ? 2 : 1;
   }
-  printf ("%s: colorservo model version %d, \"%s\"\n", path, m.version, m.name);
+  printf ("%s: colorservo model, format version %d, \"%s\"\n", path, m.version, m.name);
   printf ("learned from %d frames of %d pixels, N_e = %d\n", m.n_frames, m.n_pixels, m.n_e);
   printf ("%d lighting condition%s\n", m.n_conditions, m.n_conditions == 1 ? "" : "s");
   if (m.illum[0] > 0)

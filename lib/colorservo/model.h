@@ -49,7 +49,10 @@ typedef struct {
 } cs_condition;
 
 typedef struct {
-  int version;                  /* CS_MODEL_VERSION */
+  int version;                  /* format version: CS_MODEL_VERSION for a model
+                                   learned or built in memory, the file's (1 ..
+                                   CS_MODEL_VERSION) for one loaded; saving always
+                                   writes CS_MODEL_VERSION */
   int n_e;                      /* N_e, basis functions kept from the SVD (default 10) */
   int n_conditions;             /* N_LS */
   cs_condition cond[CS_MODEL_MAX_CONDITIONS];

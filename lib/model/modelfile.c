@@ -595,7 +595,7 @@ parse_text (const char *text, size_t len, const char *path, cs_model *m, char **
     st = CS_ERR_FORMAT;
     goto out;
   }
-  m->version = CS_MODEL_VERSION;
+  m->version = p->version;     /* the file's: 1 .. CS_MODEL_VERSION */
   {
     double ws = 0;
     for (int i = 0; i < m->n_conditions; i++)

@@ -498,13 +498,13 @@ START_TEST (test_versions)
   ck_assert_int_eq (cs_model_parse (t, strlen (t), &r, NULL), CS_OK);
   ck_assert_double_eq_tol (r.illum[0], 1.1, 1e-15);
   ck_assert (r.noise_sigma == 0);
-  ck_assert_int_eq (r.version, CS_MODEL_VERSION);
+  ck_assert_int_eq (r.version, 2);
   /* version 1: neither */
   t = versioned_text (&m, "noise_sigma = ", "illuminant = ", '1');
   ck_assert_int_eq (cs_model_parse (t, strlen (t), &r, NULL), CS_OK);
   ck_assert (r.illum[0] == 0 && r.illum[1] == 0 && r.illum[2] == 0);
   ck_assert (r.noise_sigma == 0);
-  ck_assert_int_eq (r.version, CS_MODEL_VERSION);
+  ck_assert_int_eq (r.version, 1);
   /* a later key in an earlier version: unknown; a key of the version missing */
   expect_key_error (versioned_text (&m, NULL, NULL, '2'), "unknown key 'noise_sigma'");
   expect_key_error (versioned_text (&m, "noise_sigma = ", NULL, '1'),
