@@ -385,7 +385,9 @@ condition_from (const uint8_t *rgb, const uint8_t *mask, int n, cs_condition *cd
 }
 
 /* The three phase-1 paths: 0 the best the CPU has (AVX-512 or AVX2), 1 AVX2 (or
- * scalar without it), 2 scalar. */
+ * scalar without it), 2 scalar. On an AVX-512 CPU path 0 switches kernels as it
+ * goes (classify.c choose_phase1: frame 0 on the AVX-512 phase 1, frame 1 on the
+ * AVX2 one, then the faster), so the frame-by-frame comparison covers the switch. */
 static cs_classifier *
 make_path (const cs_model *m, const cs_classifier_config *cfg, int path)
 {
