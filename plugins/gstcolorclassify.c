@@ -1787,9 +1787,8 @@ gst_color_classify_set_property (GObject * object, guint prop_id,
       self->threshold = g_value_get_double (value);
       break;
     case PROP_NOISE_SIGMA:   /* any negative value: the model's */
-      self->noise_sigma = MAX (g_value_get_double (value), CS_CLASSIFY_NOISE_FROM_MODEL);
-      if (self->noise_sigma < 0)
-        self->noise_sigma = CS_CLASSIFY_NOISE_FROM_MODEL;
+      self->noise_sigma = g_value_get_double (value) < 0 ? CS_CLASSIFY_NOISE_FROM_MODEL
+          : g_value_get_double (value);
       break;
     case PROP_NOISE_EXPONENT:
       self->noise_exponent = g_value_get_double (value);

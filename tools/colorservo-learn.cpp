@@ -207,8 +207,8 @@ run_validation (const cs_model *m, const std::string &dir, int cls)
   printf ("validate: %ld images of %s, %ld with class %d (%ld boxes): boxes found %.3f "
       "(IoU >= 0.5), false detections %.2f per image; single target: recall %.3f, "
       "precision %.3f\n", v.images, dir.c_str (), v.with_target, cls, v.boxes,
-      ratio (v.found, v.boxes), ratio (v.false_det, v.images), ratio (v.correct,
-          v.with_target), ratio (v.correct, v.reported));
+      ratio (v.found, v.boxes), ratio (v.false_det, v.images), cs_validation_recall (v),
+      cs_validation_precision (v));
   if (v.with_target == 0)
     printf ("validate: warning: no image of %s has a class %d box: nothing to find\n",
         dir.c_str (), cls);
@@ -762,8 +762,7 @@ main (int argc, char **argv)
         const cs_validation &v = trials[j];
         printf ("  noise-sigma %4.1f: recall %.3f precision %.3f F1 %.3f, false detections "
             "per image %.1f%s\n", cs_noise_cal_sigma[j],
-            v.with_target ? (double) v.correct / v.with_target : 0.0,
-            v.reported ? (double) v.correct / v.reported : 0.0, cs_validation_f1 (v),
+            cs_validation_recall (v), cs_validation_precision (v), cs_validation_f1 (v),
             v.images ? (double) v.false_det / v.images : 0.0,
             cs_noise_cal_sigma[j] == m.noise_sigma ? "  <- stored in the model" : "");
       }

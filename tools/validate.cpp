@@ -202,10 +202,21 @@ cs_validate_labelled (const cs_model *m, const std::vector<std::string> &images,
 }
 
 double
+cs_validation_recall (const cs_validation &v)
+{
+  return v.with_target > 0 ? (double) v.correct / v.with_target : 0.0;
+}
+
+double
+cs_validation_precision (const cs_validation &v)
+{
+  return v.reported > 0 ? (double) v.correct / v.reported : 0.0;
+}
+
+double
 cs_validation_f1 (const cs_validation &v)
 {
-  const double r = v.with_target > 0 ? (double) v.correct / v.with_target : 0.0;
-  const double p = v.reported > 0 ? (double) v.correct / v.reported : 0.0;
+  const double r = cs_validation_recall (v), p = cs_validation_precision (v);
   return r + p > 0 ? 2 * r * p / (r + p) : 0.0;
 }
 

@@ -53,8 +53,11 @@ bool cs_validate_labelled (const cs_model *m, const std::vector<std::string> &im
     const std::vector<std::string> &label_files, int cls, bool progress,
     cs_validation *v, std::string *err);
 
-/* The single target's F1: 2 R P / (R + P), recall R = correct / with_target,
- * precision P = correct / reported (0 when both are 0). */
+/* The single target's recall R = correct / with_target, precision P = correct /
+ * reported (each 0 when its denominator is) and F1 = 2 R P / (R + P) (0 when both
+ * are 0). */
+double cs_validation_recall (const cs_validation &v);
+double cs_validation_precision (const cs_validation &v);
 double cs_validation_f1 (const cs_validation &v);
 
 /* Calibrates m->noise_sigma on labelled images (noise.h "Calibration"): validates m

@@ -1936,15 +1936,18 @@ prefetch_code (const void *fn, size_t len)
  * the AVX-512 one skips groups of 16 pixels in empty RGB cubes (sparse scenes), the
  * AVX2 one is faster where its 8-wide gathers are cheaper (clutter on an AMD EPYC:
  * README, "The elements at the speed of the library"). So each kernel's rows time
- * per pixel is kept (EMA, 1/4
- * per frame) and the faster one runs; both are measured on the first two frames,
- * and every P1_PROBE-th frame runs the slower one so its figure follows the scene. */
+ * per pixel over whole-width calls is kept (EMA, 1/4 a call) and the faster one
+ * runs; both are measured on the first two such calls, and every P1_PROBE-th runs
+ * the slower one so its figure follows the scene. A window (narrower than the
+ * frame: latency-bound, its cost per pixel not comparable with a whole frame's)
+ * always takes the AVX-512 kernel and is not timed. */
 #define P1_PROBE 16
 
 static void
-choose_phase1 (cs_classifier *cls)
+choose_phase1 (cs_classifier *cls, bool window)
 {
-  if (!cls->avx512)
+  cls->p1_avx2 = false;
+  if (!cls->avx512 || window)
     return;
   const uint64_t k = cls->p1_frames;
   bool avx2;
@@ -2065,9 +2068,9 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     prefetch_code ((const void *) find_zone, 2368);
     prefetch_code ((const void *) cs_classifier_run, 3584);
   }
-  choose_phase1 (cls);
+  choose_phase1 (cls, pf);
   struct timespec t0, t1;
-  const bool timed = cls->avx512;
+  const bool timed = cls->avx512 && !pf;
   if (timed)
     clock_gettime (CLOCK_MONOTONIC, &t0);
   rows (cls, &fc, img, roi, prob, mask, light, out_stride, pf);

@@ -44,9 +44,6 @@ cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int
           _mm512_maskz_loadu_epi8 (first48, p + 3 * (size_t) x));
     else
       v = _mm512_loadu_si512 ((const void *) (p + 4 * (size_t) x));
-    const __m512i r = _mm512_and_si512 (_mm512_srl_epi32 (v, cr), lm);
-    const __m512i g = _mm512_and_si512 (_mm512_srl_epi32 (v, cg), lm);
-    const __m512i b = _mm512_and_si512 (_mm512_srl_epi32 (v, cbb), lm);
     /* the coarse cube first: byte (R>>5)<<3 | (G>>5) of the 64-byte table (a byte
      * permute of the register), bit B>>5 of it; a group of 16 outside every
      * candidate's cube skips the table. Candidates come in runs (a target, a
@@ -66,6 +63,9 @@ cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int
     } else {
       hold--;
     }
+    const __m512i r = _mm512_and_si512 (_mm512_srl_epi32 (v, cr), lm);
+    const __m512i g = _mm512_and_si512 (_mm512_srl_epi32 (v, cg), lm);
+    const __m512i b = _mm512_and_si512 (_mm512_srl_epi32 (v, cbb), lm);
     const __m512i idx = _mm512_or_si512 (_mm512_or_si512 (_mm512_sll_epi32 (r, sr),
             _mm512_sll_epi32 (g, sg)), b);
     const __m512i wi = _mm512_srli_epi32 (idx, 5);

@@ -320,7 +320,6 @@ check_counts (parser *p, bool cond, int ne, int here, const char *where)
       case HK_SIGMA: case HK_RINV: want = 3 * ne; break;
       case HK_LOGLIK: want = -1; break;
       case CK_HN: case HK_ILLUM: want = 3; break;
-      case HK_NOISE: want = 1; break;
       case CK_COV: want = 4; break;
       default: want = 1; break;
     }
@@ -383,7 +382,7 @@ finish_header (parser *p, cs_model *m, int here)
   }
   if (p->version >= 3) {
     const double s = kv[HK_NOISE].v[0];
-    if (!(s == 0 || (s > 0 && s <= CS_MODEL_MAX_NOISE_SIGMA)))
+    if (!(s >= 0 && s <= CS_MODEL_MAX_NOISE_SIGMA))
       FAIL (p, kv[HK_NOISE].line, "noise_sigma must be 0 (not calibrated) or in (0, %g]",
           CS_MODEL_MAX_NOISE_SIGMA);
     m->noise_sigma = s;
