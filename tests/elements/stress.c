@@ -503,7 +503,11 @@ GST_START_TEST (test_targetservo)
 {
   GstElement *e = gst_element_factory_make ("targetservo", NULL);
   fail_unless (e != NULL);
-  g_object_set (e, "camera-matrix", MATRIX_A, NULL);
+  /* the rate limits within the widest stressed (drain_commands' check) from the
+   * first frame: with the defaults (120 deg/s) a command=abs frame before the
+   * stress first set them carried 120 deg/s */
+  g_object_set (e, "camera-matrix", MATRIX_A, "max-pan-rate", 90.0, "max-tilt-rate", 90.0,
+      NULL);
   GstBus *bus = attach_bus (e);
   GstHarness *h = gst_harness_new_with_element (e, "sink", "src");
   gst_object_unref (e);
