@@ -35,12 +35,15 @@
  *   pair with the least exponentially weighted (0.95) squared error is used, after
  *   5 reports; before that (0, position_lag).
  * Velocity heads (the latest command a rate, rate_model): the same for the rate: from
- *   a_r moving at ω̂, the head's rate closes on each rate command (in effect L s after
- *   it was given, at most max_rate) as a first-order lag τ (τ = 0: at once), â(t) the
- *   integral. Candidates L ∈ {0, 0.04, …, 0.24} s × τ ∈ {0, 0.02, 0.04, 0.08, 0.12,
- *   0.16, 0.24, 0.32} s, scored like the position model; the fitted-rate extrapolation
- *   (ω̂·h) is scored too, and used while it predicts the reports at least as well as
- *   the best model (a head that does not follow its rate commands).
+ *   a_r moving at ω̂, the head's rate closes on g × each rate command (in effect L s
+ *   after it was given, at most max_rate) as a first-order lag τ (τ = 0: at once),
+ *   â(t) the integral. Candidates L ∈ {0, 0.04, …, 0.24} s × τ ∈ {0, 0.02, 0.04, 0.08,
+ *   0.12, 0.16, 0.24, 0.32} s × g ∈ {0.25, 0.35, 0.5, 0.7, 1, 1.4, 2}, scored like the
+ *   position model; g is what the commands' rates miss of the head's (a speed table
+ *   or a top speed other than the caller's model: between 2 Hz replies a Pelco head
+ *   at half the rate it was told was extrapolated at the told one). The fitted-rate
+ *   extrapolation (ω̂·h) is scored too, and used while it predicts the reports at
+ *   least as well as the best model (a head that does not follow its rate commands).
  * Errors bound: for a head that follows its commands within its top speed, |â − a| ≤
  * |a_r − a(t_r)| + h·(spread of the commanded rates) — with reports every frame and
  * a steady command, a few quantisation steps; the unit tests

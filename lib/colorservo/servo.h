@@ -213,7 +213,14 @@
  *   30 % of r of its mean rate over the 0.1 s before (steady state: a head still
  *   closing on r reads as a low gain; without this check the PI below, on
  *   tests/control/servo.c's pass-by with 6 frames of latency, peaked at 5.95° instead
- *   of 2.8°). Phase 1 works in delivered rates: v = ω̂_t + PI(e)
+ *   of 2.8°). Fresh poses 0.25 s or more apart (sparse replies, over which the
+ *   commands are seldom that steady) give a least-squares sample instead: with
+ *   φ_b = Σ_j w_b(r_j)·r_j·T over the m commands (w_b the map's interpolation
+ *   weights, so g·φ is the motion the map predicts; none clamped, mean |r| ≥ 5 % of
+ *   max_rate), the normalised LMS step g ← g + 0.2·(Δpose − g·φ)·φ/|φ|² (bins
+ *   clamped to [0.2, 2]); the lag's transient is small beside a quarter second of
+ *   motion. Shorter intervals stay on the steady rule: at 5 fps with a reply every
+ *   frame (0.2 s) the least-squares sample diverged on several heads. Phase 1 works in delivered rates: v = ω̂_t + PI(e)
  *   (the PI's window [lo, hi] mapped to lo·g(lo), hi·g(hi)) is the rate the head is
  *   to move at, and the command is the r with r·g(r) = v (three fixed-point steps,
  *   linear between bin centres), so the PI's loop gain is the same at every speed

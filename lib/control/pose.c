@@ -11,6 +11,9 @@
 #define DEAD_STEP 0.04
 #define TAUR_N 8                 /* candidate rate lags for rate commands, s */
 static const double taur[TAUR_N] = { 0.0, 0.02, 0.04, 0.08, 0.12, 0.16, 0.24, 0.32 };
+#define GAIN_N 7                 /* candidate rate gains (delivered / commanded) */
+static const double gainr[GAIN_N] = { 0.25, 0.35, 0.5, 0.7, 1.0, 1.4, 2.0 };
+#define GAIN_ONE 4               /* gainr[GAIN_ONE] = 1 */
 #define LAG_MIN 0.02
 #define LAG_STEP 1.4
 #define LAG_FORGET 0.95
@@ -31,7 +34,7 @@ struct cs_pose {
   double lag_err[DEAD_N][LAG_N]; /* exponentially weighted squared prediction error
                               per candidate dead time and lag (position commands) */
   int lag_n;               /* samples so far */
-  double rate_err[DEAD_N][TAUR_N]; /* the same for rate commands */
+  double rate_err[DEAD_N][TAUR_N][GAIN_N]; /* the same for rate commands */
   double base_err;         /* ... and for the fitted-rate extrapolation */
   int rate_n;
 };
@@ -199,18 +202,18 @@ lag_update (cs_pose *p, double t1, double a1, double t2, double a2)
 }
 
 /* The angle at t1 of a velocity head that was at a0 moving at r0 at t0, whose rate
- * closes on each rate command (in effect `dead` s after it was given, at most
+ * closes on gain × each rate command (in effect `dead` s after it was given, at most
  * max_rate) as a first-order lag tau (0: at once). */
 static double
 simulate_rate (const cs_pose *p, double a0, double r0, double t0, double t1, double dead,
-    double tau)
+    double tau, double gain)
 {
   const double vmax = p->cfg.max_rate;
   int i = 0;
   double c = NAN;
   while (i < p->c_len && cmd_at (p, i)->t + dead <= t0) {
     if (cmd_at (p, i)->rate)
-      c = clampd (cmd_at (p, i)->v, -vmax, vmax);
+      c = clampd (gain * cmd_at (p, i)->v, -vmax, vmax);
     i++;
   }
   double a = a0, r = clampd (r0, -vmax, vmax), t = t0;
@@ -233,29 +236,33 @@ simulate_rate (const cs_pose *p, double a0, double r0, double t0, double t1, dou
     if (until >= t1 || i >= p->c_len)
       break;
     if (cmd_at (p, i)->rate)
-      c = clampd (cmd_at (p, i)->v, -vmax, vmax);
+      c = clampd (gain * cmd_at (p, i)->v, -vmax, vmax);
   }
   return a;
 }
 
 /* The rate-head model in use (see "Velocity heads"): false while the fitted rate
- * predicts the reports at least as well as the best (dead, tau) candidate. */
+ * predicts the reports at least as well as the best (dead, tau, gain) candidate. */
 static bool
-rate_model_in_use (const cs_pose *p, double *dead, double *tau)
+rate_model_in_use (const cs_pose *p, double *dead, double *tau, double *gain)
 {
+  *gain = 1.0;
   if (!p->cfg.rate_model || p->rate_n < LAG_MIN_SAMPLES)
     return false;
-  int bj = 0, bi = 0;
+  int bj = 0, bi = 0, bg = GAIN_ONE;
   for (int j = 0; j < DEAD_N; j++)
     for (int i = 0; i < TAUR_N; i++)
-      if (p->rate_err[j][i] < p->rate_err[bj][bi]) {
-        bj = j;
-        bi = i;
-      }
-  if (p->rate_err[bj][bi] >= p->base_err)
+      for (int g = 0; g < GAIN_N; g++)
+        if (p->rate_err[j][i][g] < p->rate_err[bj][bi][bg]) {
+          bj = j;
+          bi = i;
+          bg = g;
+        }
+  if (p->rate_err[bj][bi][bg] >= p->base_err)
     return false;
   *dead = DEAD_STEP * bj;
   *tau = taur[bi];
+  *gain = gainr[bg];
   return true;
 }
 
@@ -278,10 +285,12 @@ rate_update (cs_pose *p, double t2, double a2)
   const double eb = a2 - (a1 + r1 * (t2 - t1));
   p->base_err = LAG_FORGET * p->base_err + eb * eb;
   for (int j = 0; j < DEAD_N; j++)
-    for (int i = 0; i < TAUR_N; i++) {
-      const double e = a2 - simulate_rate (p, a1, r1, t1, t2, DEAD_STEP * j, taur[i]);
-      p->rate_err[j][i] = LAG_FORGET * p->rate_err[j][i] + e * e;
-    }
+    for (int i = 0; i < TAUR_N; i++)
+      for (int g = 0; g < GAIN_N; g++) {
+        const double e = a2 - simulate_rate (p, a1, r1, t1, t2, DEAD_STEP * j, taur[i],
+            gainr[g]);
+        p->rate_err[j][i][g] = LAG_FORGET * p->rate_err[j][i][g] + e * e;
+      }
   p->rate_n++;
 }
 
@@ -492,9 +501,9 @@ cs_pose_get (cs_pose *p, double t, cs_pose_estimate *out)
     lag_in_use (p, &dead, &tau);
     d = simulate_position (p, ar, tr, tr + h, dead, tau) - ar;
   } else if (have_cmd && rate_mode) {
-    double dead, tau;
-    if (rate_model_in_use (p, &dead, &tau))
-      d = simulate_rate (p, ar, w, tr, tr + h, dead, tau) - ar;
+    double dead, tau, gain;
+    if (rate_model_in_use (p, &dead, &tau, &gain))
+      d = simulate_rate (p, ar, w, tr, tr + h, dead, tau, gain) - ar;
   }
   d = clampd (d, d_lo, d_hi);
   out->angle = ar + d;

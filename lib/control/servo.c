@@ -10,6 +10,8 @@
 #define GAIN_STEADY 0.1          /* s of steady commands before a gain sample */
 #define GAIN_TOL 0.3             /* ... within this share of their mean */
 #define GAIN_RATE 0.2            /* learning rate of a bin */
+#define GAIN_LS_SPAN 0.25        /* s: fresh poses this far apart give a least-squares
+                                    sample instead (gain_update_ls) */
 
 static double clampd (double v, double lo, double hi);
 
@@ -407,15 +409,71 @@ ff_command (const cs_servo_axis *ax, double w)
   return clampd (r, -ax->cfg.max_rate, ax->cfg.max_rate);
 }
 
+/* One gain sample over a long interval (m·T ≥ GAIN_LS_SPAN: sparse replies, whose
+ * commands are seldom steady that long): the pose moved by Δ over m frames under the
+ * commands r_j (the delay d frames back, none clamped, mean |r| ≥ 5 % of max_rate);
+ * with φ_b = Σ_j w_b(r_j)·r_j·T (w_b: the weights of gain_at's interpolation, so
+ * that g·φ = Σ_j g(r_j)·r_j·T is the motion the map predicts), the normalised LMS
+ * step g ← g + GAIN_RATE·(Δ − g·φ)·φ / |φ|², each bin clamped to [0.2, 2]. */
+static void
+gain_update_ls (cs_servo_axis *ax, double delta, int m, double T)
+{
+  const cs_servo_config *c = &ax->cfg;
+  const int d = (int) lround (ax->delay);
+  if (d + m > CS_DELAY_MAX + 1)
+    return;
+  double phi[GAIN_BINS] = { 0 }, pred = 0.0, mean = 0.0;
+  for (int j = d; j < d + m; j++) {
+    if (ax->limh[j])
+      return;
+    const double r = ax->uh[j] / T;
+    mean += r;
+    const double x = fabs (r) / c->max_rate * GAIN_BINS - 0.5;
+    int i0, i1;
+    double f;
+    if (x <= 0) {
+      i0 = i1 = 0;
+      f = 0;
+    } else if (x >= GAIN_BINS - 1) {
+      i0 = i1 = GAIN_BINS - 1;
+      f = 0;
+    } else {
+      i0 = (int) floor (x);
+      i1 = i0 + 1;
+      f = x - i0;
+    }
+    phi[i0] += (1 - f) * r * T;
+    phi[i1] += f * r * T;
+  }
+  mean /= m;
+  if (fabs (mean) < 0.05 * c->max_rate)
+    return;
+  double pp = 0.0;
+  for (int b = 0; b < GAIN_BINS; b++) {
+    pred += ax->gain[b] * phi[b];
+    pp += phi[b] * phi[b];
+  }
+  if (!(pp > 0))
+    return;
+  const double e = delta - pred;
+  for (int b = 0; b < GAIN_BINS; b++)
+    ax->gain[b] = clampd (ax->gain[b] + GAIN_RATE * e * phi[b] / pp, 0.2, 2.0);
+}
+
 /* One gain sample: the pose moved by Δ over the last m frames (between two fresh
  * measurements) while the commands that moved it (delay d frames back, over those m
  * frames and GAIN_STEADY s before) stayed within GAIN_TOL of their mean r, unclamped,
  * and the head's rate Δ/(m·T) within GAIN_TOL·|r| of its recent mean; the bin of r
- * moves towards Δ/(r·m·T). */
+ * moves towards Δ/(r·m·T). Intervals of GAIN_LS_SPAN or longer go to
+ * gain_update_ls. */
 static void
 gain_update (cs_servo_axis *ax, double delta, int m, double T)
 {
   const cs_servo_config *c = &ax->cfg;
+  if (m * T >= GAIN_LS_SPAN) {
+    gain_update_ls (ax, delta, m, T);
+    return;
+  }
   const int d = (int) lround (ax->delay);
   const int n = m + (int) frames_for (c, GAIN_STEADY, 1);
   const double moved = delta / (m * T), before = ax->prev_moved;

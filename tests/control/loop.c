@@ -198,7 +198,9 @@ END_TEST
 /* Replies slower than frames (servo.h "Target estimator and pose age"): with the stale
  * poses in the target estimator, weighted by their age, pelco-2hz (2 Hz replies) and
  * abs-so-z1 (8 Hz) at 30 and 60 fps are within the goal and better than with the
- * target estimator corrected once per reply. */
+ * target estimator corrected once per reply (by ≥ 5 %: since the pose model learns
+ * the head's rate gain, pose.h "Velocity heads", pelco-2hz at 30 fps is 1.23 against
+ * 1.34 %, where it was 1.2× better before). */
 START_TEST (test_stale_pose_target)
 {
   static const char *cells[2] = { "pelco-2hz", "abs-so-z1" };
@@ -218,7 +220,7 @@ START_TEST (test_stale_pose_target)
       ck_assert_int_eq (aged.out_of_view, 0);
       ck_assert_msg (aged.rms_pct <= CS_LOOPSIM_GOAL, "%s %d fps: %.2f %%", cells[i],
           fps[f], aged.rms_pct);
-      ck_assert_msg (aged.rms_pct * 1.2 < fresh_only.rms_pct, "%s %d fps: %.2f vs "
+      ck_assert_msg (aged.rms_pct * 1.05 < fresh_only.rms_pct, "%s %d fps: %.2f vs "
           "%.2f %%", cells[i], fps[f], aged.rms_pct, fresh_only.rms_pct);
     }
 }
