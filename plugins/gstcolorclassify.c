@@ -74,6 +74,21 @@
  * the RoboCup cameras): dark, weakly coloured pixels then count as grey instead of
  * as target. A model without a calibrated sigma uses 2.4; a value >= 0 overrides.
  *
+ * ## Growth
+ *
+ * With #GstColorClassify:grow=true (the default) the target, once chosen on the
+ * classifier's decision, grows into its weakly coloured part before it is fitted: a
+ * milder decision (the same posterior with the colour noise sigma divided by 3,
+ * classify.h "Growth") extends its component over connected pixels within its box
+ * widened by its size, and the circle and ellipse are fitted on the result
+ * (blob.h step 8). A ball lit from one side, whose shaded half the calibrated
+ * decision drops, is then fitted as a disc: its centre, radius and distance, and
+ * the mask, cover the whole ball. Which component is the target does not change, and
+ * a target that already fills its fitted circle or ellipse is left as it is.
+ * Measured on the RoboCup stills (tests/colour/robocup.c, cross-venue, one frame):
+ * ball boxes matched by a mask component 0.153 → 0.266, the target's median diameter
+ * error 0.47 → 0.34, its recall and precision unchanged.
+ *
  * ## Threshold
  *
  * #GstColorClassify:threshold is applied live to the posterior of each pixel; the
@@ -204,6 +219,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_color_classify_debug);
 #define DEFAULT_PROP_NOISE_EXPONENT CS_CLASSIFY_NOISE_EXPONENT_DEFAULT
 #define DEFAULT_PROP_HUGE_PAGES TRUE
 #define DEFAULT_PROP_CONSTANCY FALSE
+#define DEFAULT_PROP_GROW TRUE
 
 /* A crop's full frame larger than this per side is not believed (full-frame pixel
  * coordinates must stay far from G_MAXINT for the blob and drawing arithmetic). */
@@ -233,6 +249,7 @@ enum
   PROP_NOISE_EXPONENT,
   PROP_HUGE_PAGES,
   PROP_CONSTANCY,
+  PROP_GROW,
 };
 
 #define VIDEO_CAPS GST_VIDEO_CAPS_MAKE ("{ RGB, BGR, RGBx, BGRx, xRGB, xBGR, RGBA, BGRA }")
@@ -257,6 +274,7 @@ struct _GstColorClassify
   gint learn_frames;
   gboolean update;
   gboolean constancy;
+  gboolean grow;
   guint update_interval;
   gdouble update_novelty;
   gdouble threshold;
@@ -1110,7 +1128,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   GstColorClassifyDisplay display;
   guint message_interval, update_interval;
   gdouble update_novelty;
-  gboolean update, tuning, constancy;
+  gboolean update, tuning, constancy, grow;
   gdouble threshold, shift_x, shift_y;
   cs_rect learn_region;
   cs_blob_config bcfg;
@@ -1122,6 +1140,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   message_interval = self->message_interval;
   update = self->update;
   constancy = self->constancy;
+  grow = self->grow;
   update_interval = self->update_interval;
   update_novelty = self->update_novelty;
   threshold = self->threshold;
@@ -1317,6 +1336,9 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   if (st == CS_OK && (!prefer || t.lost))
     st = cs_blob_find_within (self->blob, self->mask + o, self->width, self->prob + o,
         proc, support, full_w, full_h, NULL, &t);
+  if (st == CS_OK && grow && !baseline && !t.lost)
+    st = cs_blob_grow_target (self->blob, self->cls, &img, off_x, off_y, self->mask,
+        self->prob, self->width, proc, full_w, full_h, &t);
   if (st != CS_OK)
     goto blob_failed;
   t.p_o = stats.p_o;
@@ -1591,6 +1613,12 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
           "white balance; leave off behind auto white balance",
           DEFAULT_PROP_CONSTANCY,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_GROW,
+      g_param_spec_boolean ("grow", "Grow the target",
+          "Grow the target's outline into its shaded part with a milder decision "
+          "before it is fitted (see the element documentation, \"Growth\")",
+          DEFAULT_PROP_GROW,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
   g_object_class_install_property (gobject_class, PROP_UPDATE_INTERVAL,
       g_param_spec_uint ("update-interval", "Update interval",
           "Frames between two online update attempts (k)", 1, 10000,
@@ -1722,6 +1750,7 @@ gst_color_classify_init (GstColorClassify * self)
   self->min_area = DEFAULT_PROP_MIN_AREA;
   self->morphology_radius = DEFAULT_PROP_MORPHOLOGY_RADIUS;
   self->noise_sigma = DEFAULT_PROP_NOISE_SIGMA;
+  self->grow = DEFAULT_PROP_GROW;
   self->noise_exponent = DEFAULT_PROP_NOISE_EXPONENT;
   self->huge_pages = DEFAULT_PROP_HUGE_PAGES;
   self->last = cs_target_lost ();
@@ -1773,6 +1802,9 @@ gst_color_classify_set_property (GObject * object, guint prop_id,
       break;
     case PROP_UPDATE:
       self->update = g_value_get_boolean (value);
+      break;
+    case PROP_GROW:
+      self->grow = g_value_get_boolean (value);
       break;
     case PROP_CONSTANCY:
       self->constancy = g_value_get_boolean (value);
@@ -1851,6 +1883,9 @@ gst_color_classify_get_property (GObject * object, guint prop_id, GValue * value
       break;
     case PROP_UPDATE:
       g_value_set_boolean (value, self->update);
+      break;
+    case PROP_GROW:
+      g_value_set_boolean (value, self->grow);
       break;
     case PROP_CONSTANCY:
       g_value_set_boolean (value, self->constancy);

@@ -95,17 +95,21 @@ cs_validate (const cs_model *m, const std::vector<std::string> &images, int cls,
   std::vector<std::string> labels;
   for (const std::string &path : images)
     labels.push_back (label_path (path));
-  return cs_validate_labelled (m, images, labels, cls, progress, v, err);
+  return cs_validate_labelled (m, images, labels, cls, progress, true, v, err);
 }
 
 bool
 cs_validate_labelled (const cs_model *m, const std::vector<std::string> &images,
-    const std::vector<std::string> &label_files, int cls, bool progress,
+    const std::vector<std::string> &label_files, int cls, bool progress, bool grow,
     cs_validation *v, std::string *err)
 {
   *v = cs_validation ();
   cs_classifier *c = nullptr;
-  if (cs_classifier_create (m, nullptr, &c) != CS_OK) {
+  cs_classifier_config cc;
+  cs_classifier_config_default (&cc);
+  if (!grow)
+    cc.grow_ratio = 0;
+  if (cs_classifier_create (m, &cc, &c) != CS_OK) {
     *err = "the classifier refuses the model";
     return false;
   }
@@ -158,6 +162,23 @@ cs_validate_labelled (const cs_model *m, const std::vector<std::string> &images,
     v->images++;
     v->with_target += !boxes.empty ();
     v->boxes += (long) boxes.size ();
+    /* the single target (grown: mask and prob change where it grows) */
+    const cs_rect full = {0, 0, img.cols, img.rows};
+    cs_target t;
+    if (cs_blob_find (b, mask.data, (int) mask.step, prob.data, full, img.cols, img.rows,
+            nullptr, &t) != CS_OK)
+      t = cs_target_lost ();
+    if (grow && cs_blob_grow_target (b, c, &ci, 0, 0, mask.data, prob.data,
+            (int) mask.step, full, img.cols, img.rows, &t) != CS_OK)
+      t = cs_target_lost ();
+    if (!t.lost) {
+      v->reported++;
+      for (const cv::Rect &g : boxes)
+        if (g.contains (cv::Point2d (t.cx, t.cy))) {
+          v->correct++;
+          break;
+        }
+    }
     /* components as detections */
     cv::morphologyEx (mask, opened, cv::MORPH_OPEN, cv::Mat::ones (3, 3, CV_8U));
     int n = cv::connectedComponentsWithStats (opened, labels, stats, cent, 8, CV_32S);
@@ -178,18 +199,6 @@ cs_validate_labelled (const cs_model *m, const std::vector<std::string> &images,
     }
     for (int l = 1; l < n; l++)
       v->false_det += stats.at<int> (l, cv::CC_STAT_AREA) >= 12 && !used[l];
-    /* the single target */
-    cs_target t;
-    if (cs_blob_find (b, mask.data, (int) mask.step, prob.data,
-            (cs_rect) {0, 0, img.cols, img.rows}, img.cols, img.rows, nullptr, &t) == CS_OK
-        && !t.lost) {
-      v->reported++;
-      for (const cv::Rect &g : boxes)
-        if (g.contains (cv::Point2d (t.cx, t.cy))) {
-          v->correct++;
-          break;
-        }
-    }
     auto now = std::chrono::steady_clock::now ();
     if (progress && (now - last > std::chrono::seconds (1) || i + 1 == images.size ())) {
       const double s = std::chrono::duration<double> (now - t0).count ();
@@ -230,7 +239,8 @@ cs_calibrate_noise (cs_model *m, const std::vector<std::string> &images,
   cs_model t = *m;
   for (int k = 0; k < CS_NOISE_CAL_N; k++) {
     t.noise_sigma = cs_noise_cal_sigma[k];
-    if (!cs_validate_labelled (&t, images, label_files, cls, false, &(*trials)[k], err))
+    if (!cs_validate_labelled (&t, images, label_files, cls, false, false, &(*trials)[k],
+            err))
       return false;
     f1[k] = cs_validation_f1 ((*trials)[k]);
     if (progress)

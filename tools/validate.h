@@ -48,9 +48,11 @@ bool cs_validate (const cs_model *m, const std::vector<std::string> &images, int
     bool progress, cs_validation *v, std::string *err);
 
 /* The same with the label file of images[i] in label_files[i] (a missing file: no
- * target in that image). */
+ * target in that image). grow: the single target grown into its shaded part as
+ * colorclassify's is (blob.h step 8; the components are scored after it); false:
+ * the classifier's decision alone, which is what the noise calibration chooses. */
 bool cs_validate_labelled (const cs_model *m, const std::vector<std::string> &images,
-    const std::vector<std::string> &label_files, int cls, bool progress,
+    const std::vector<std::string> &label_files, int cls, bool progress, bool grow,
     cs_validation *v, std::string *err);
 
 /* The single target's recall R = correct / with_target, precision P = correct /

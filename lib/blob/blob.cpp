@@ -3,6 +3,7 @@
  * morphology and connected components, Eigen for the small eigenproblems) behind the
  * C API of blob.h. */
 #include "colorservo/blob.h"
+#include "colorservo/classify.h"
 
 #include <opencv2/imgproc.hpp>
 #include <Eigen/Dense>
@@ -1270,3 +1271,44 @@ cs_blob_random_patch (const cs_target *t, unsigned seed, int patch_w, cs_rect *o
 }
 
 } // extern "C"
+
+cs_status
+cs_blob_grow_target (cs_blob *blob, cs_classifier *cls, const cs_image *img, int off_x,
+    int off_y, uint8_t *mask, uint8_t *prob, int stride, cs_rect roi, int frame_w,
+    int frame_h, cs_target *t)
+{
+  if (!blob || !cls || !img || !mask || !t)
+    return CS_ERR_ARG;
+  if (t->lost)
+    return CS_OK;
+  const cs_rect br = { roi.x - off_x, roi.y - off_y, roi.width, roi.height };
+  if (br.x < 0 || br.y < 0 || br.width <= 0 || br.height <= 0 ||
+      br.x > img->width - br.width || br.y > img->height - br.height)
+    return CS_ERR_ARG;
+  /* a component that already fills its fitted shape has nothing to grow into */
+  if (blob->detail.fill >= CS_BLOB_GROW_FILL)
+    return CS_OK;
+  const cs_rect seed = { t->bbox.x - off_x, t->bbox.y - off_y, t->bbox.width,
+    t->bbox.height };
+  cs_rect grown;
+  long n = 0;
+  cs_status st = cs_classifier_grow (cls, img, seed, prob, mask, stride, &grown, &n);
+  if (st != CS_OK || n == 0)
+    return st;
+  /* the grown component: nearest to t's centre within the grown box (no gate) */
+  const cs_blob_config cfg = blob->cfg;
+  blob->cfg.prefer_gate = 0.0;
+  const double at[2] = { t->cx, t->cy };
+  const cs_rect support = { grown.x + off_x, grown.y + off_y, grown.width, grown.height };
+  const size_t o = (size_t) br.y * stride + br.x;
+  cs_target g;
+  st = cs_blob_find_within (blob, mask + o, stride, prob ? prob + o : nullptr, roi,
+      support, frame_w, frame_h, at, &g);
+  blob->cfg = cfg;
+  if (st != CS_OK || g.lost)
+    return st;
+  g.p_o = t->p_o;
+  g.lighting = t->lighting;
+  *t = g;
+  return CS_OK;
+}

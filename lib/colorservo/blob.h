@@ -71,6 +71,7 @@
 #ifndef COLORSERVO_BLOB_H
 #define COLORSERVO_BLOB_H
 
+#include "colorservo/classify.h"
 #include "colorservo/common.h"
 #include "colorservo/target.h"
 
@@ -171,6 +172,37 @@ cs_status cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride,
 cs_status cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride,
     const uint8_t *prob, cs_rect roi, cs_rect support, int frame_w, int frame_h,
     const double *prefer_xy, cs_target *out);
+
+/* A target whose component fills at least this share of its fitted shape
+ * (cs_blob_detail.fill) is not grown (step 8). */
+#define CS_BLOB_GROW_FILL 0.9
+
+/* Step 8, growth: a target found on the classifier's decision (t, from this blob
+ * stage's last cs_blob_find / _within, on the same mask) grown into its shaded part
+ * and fitted again. The classifier's weak decision extends the component
+ * (classify.h "Growth", seeded with t's box); then the component nearest to t's
+ * centre within the grown box is the target, its moments, outline and fits redone.
+ * The target is chosen on the confident mask, so growth changes where its outline
+ * lies (a half-lit ball becomes a disc: its circle, radius and distance), not which
+ * component it is. A component that already fills its fitted circle or ellipse
+ * (fill ≥ CS_BLOB_GROW_FILL) is left as it is: growing a whole ball only adds the
+ * rim's blend with the background, and costs a second pass of the blob stage
+ * (measured on the RoboCup stills, tests/colour/robocup.c: growing every target
+ * moved more centres out of their ball box than it brought in, single-target recall
+ * 0.537 → 0.527; with the rule 0.540).
+ *  cls, img   the classifier and the image of the last cs_classifier_run call;
+ *  off_x/y    where img's origin lies in the full frame (0 unless the classifier saw
+ *             a crop); mask and prob that call's outputs (img's layout, `stride`;
+ *             prob may be NULL), written where the target grows;
+ *  roi, frame_w, frame_h   as for the cs_blob_find call that found t (full frame;
+ *             roi − (off_x, off_y) must lie in img);
+ *  t          in: the target (unchanged when lost, or when nothing grew); out: the
+ *             grown one (p_o and lighting kept).
+ * CS_OK, CS_ERR_ARG (NULL blob, cls, img, mask or t, bad roi), CS_ERR_STATE (no
+ * classifier call to grow from), CS_ERR_NOMEM. */
+cs_status cs_blob_grow_target (cs_blob *blob, cs_classifier *cls, const cs_image *img,
+    int off_x, int off_y, uint8_t *mask, uint8_t *prob, int stride, cs_rect roi,
+    int frame_w, int frame_h, cs_target *t);
 
 /* Copies the details of the last cs_blob_find() call (zeros before the first). */
 void cs_blob_get_detail (const cs_blob *blob, cs_blob_detail *out);

@@ -201,12 +201,17 @@ typedef struct {
                           the background and the floor keeps it target at p_o_floor;
                           0 ≤ core_gate ≤ gate, 0 = no core (default
                           CS_CLASSIFY_CORE_GATE_DEFAULT = 4, i.e. 2 σ) */
+  double grow_ratio;   /* the weak decision of cs_classifier_grow (see "Growth"):
+                          the noise σ in use divided by this, 1..100; 0 = none
+                          (cs_classifier_grow then grows nothing). Default
+                          CS_CLASSIFY_GROW_RATIO_DEFAULT = 3 */
 } cs_classifier_config;
 
 #define CS_CLASSIFY_CORE_GATE_DEFAULT 4.0
 #define CS_CLASSIFY_NOISE_SIGMA_DEFAULT 2.4
 #define CS_CLASSIFY_NOISE_FROM_MODEL (-1.0)
 #define CS_CLASSIFY_NOISE_EXPONENT_DEFAULT 0.7
+#define CS_CLASSIFY_GROW_RATIO_DEFAULT 3.0
 
 /* Fills *cfg with the defaults above. */
 void cs_classifier_config_default (cs_classifier_config *cfg);
@@ -277,6 +282,32 @@ cs_status cs_classifier_set_model (cs_classifier *cls, const cs_model *model);
 cs_status cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     uint8_t *prob, uint8_t *mask, int8_t *light, int out_stride,
     cs_classify_stats *stats);
+
+/* Growth: the target's outline into its weakly coloured part. With a calibrated
+ * colour noise (noise.h) the decision keeps a ball's well-lit, well-coloured half and
+ * drops its shaded half with the dark, weakly coloured clutter of the scene: the
+ * target component is a half disc, or a speck at the top of a small ball. The weak
+ * decision is this classifier's posterior (same p(o), map, background histogram and
+ * threshold, the last call's) under the noise σ in use divided by grow_ratio: the
+ * likelihood is narrower, but the achromatic rule (D < 2.5 σ_D) lets darker colours
+ * through. From the non-zero mask pixels inside `seed` (frame coordinates; the
+ * blob stage's target component, blob.h cs_blob_grow_target) the mask grows over
+ * 8-connected pixels that pass the weak decision, within `seed` widened by its
+ * larger side on every side (a shaded half lies within one diameter of the lit one;
+ * clutter does not grow without bound) and within the last cs_classifier_run call's
+ * roi. Grown pixels get mask 255 and prob the weak posterior (·255). The other
+ * pixels, and the classifier's state, are unchanged. mask and prob are the last
+ * call's outputs (frame layout, `stride`; prob may be NULL); img its image.
+ * *grown (may be NULL): the box of the seed pixels and the grown ones ({0,0,0,0}
+ * without seeds); returns the number of pixels grown in *n (may be NULL).
+ * The weak decision's table is built by the first call after create, set_model or
+ * a change of the colour-constancy gains (as long as the classifier's own build,
+ * "Speed"); a classifier that never grows never builds it.
+ * CS_ERR_ARG for NULL cls, img or mask, or stride < width; CS_ERR_STATE before the
+ * first call, or with an image of another size; CS_ERR_NOMEM. Figures (RoboCup):
+ * docs/detection-experiments.md. */
+cs_status cs_classifier_grow (cs_classifier *cls, const cs_image *img, cs_rect seed,
+    uint8_t *prob, uint8_t *mask, int stride, cs_rect *grown, long *n);
 
 /* Colour constancy for light the model never saw (von Kries on the learned
  * conditions). illum is the scene's light as the camera sees it, estimated by the

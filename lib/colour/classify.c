@@ -178,6 +178,20 @@ struct cs_classifier {
                                      is set at create time) */
   uint32_t pack_lut[256];         /* AVX2 phase 1: for an 8-bit candidate mask, the
                                      lanes of its set bits, 3 bits each, lowest first */
+
+  /* growth (classify.h "Growth") */
+  cs_classifier *weak;            /* the same model and config at σ / grow_ratio: only
+                                     its tables are read (NULL: no growth) */
+  bool weak_stale;                /* weak is not (yet) for this model: made by the next
+                                     cs_classifier_grow */
+  bool weak_gains_stale;          /* ... or not for these gains: its tables rebuilt */
+  bool ran;                       /* a call since create / reset: rho, run_p_o and
+                                     run_roi hold it */
+  double run_p_o;                 /* the p(o) that call used */
+  cs_rect run_roi;                /* and its clipped roi */
+  uint8_t *grow_state;            /* region scratch: 0 unknown, 1 not weak, 2 in */
+  int *grow_queue;
+  size_t grow_cap;
 };
 
 void
@@ -202,6 +216,7 @@ cs_classifier_config_default (cs_classifier_config *cfg)
   cfg->noise_exponent = CS_CLASSIFY_NOISE_EXPONENT_DEFAULT;
   cfg->bg_floor_min = 0.1;
   cfg->core_gate = CS_CLASSIFY_CORE_GATE_DEFAULT;
+  cfg->grow_ratio = CS_CLASSIFY_GROW_RATIO_DEFAULT;
 }
 
 static bool
@@ -239,6 +254,8 @@ check_config (const cs_classifier_config *c)
       || !in_range (c->noise_exponent, 0, 2))
     return CS_ERR_ARG;
   if (!in_range (c->core_gate, 0, c->gate))
+    return CS_ERR_ARG;
+  if (!in_range (c->grow_ratio, 0, 100) || (c->grow_ratio > 0 && c->grow_ratio < 1))
     return CS_ERR_ARG;
   return CS_OK;
 }
@@ -960,6 +977,35 @@ cs_classifier_reset (cs_classifier *cls)
   cls->prev_target = -1;
   hist_clear (cls);
   cls->frames = 0;
+  cls->ran = false;
+}
+
+/* (Re)creates the weak classifier of "Growth" for cls's model and gains: none when
+ * grow_ratio is 0 or no noise is propagated. */
+static cs_status
+make_weak (cs_classifier *cls)
+{
+  cs_classifier_destroy (cls->weak);
+  cls->weak = NULL;
+  if (!(cls->cfg.grow_ratio > 0) || !(cls->noise_sigma > 0))
+    return CS_OK;
+  cs_classifier_config wc = cls->cfg;
+  wc.grow_ratio = 0;
+  wc.noise_sigma = cls->noise_sigma / cls->cfg.grow_ratio;
+  cs_classifier *w = NULL;
+  cs_status st = cs_classifier_create (&cls->model, &wc, &w);
+  if (st != CS_OK)
+    return st;
+  if (cls->gain[0] != 1.0 || cls->gain[1] != 1.0 || cls->gain[2] != 1.0) {
+    memcpy (w->gain, cls->gain, sizeof w->gain);
+    st = build_tables (w);
+    if (st != CS_OK) {
+      cs_classifier_destroy (w);
+      return st;
+    }
+  }
+  cls->weak = w;
+  return CS_OK;
 }
 
 cs_status
@@ -1021,6 +1067,7 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
   }
   build_core (cls);
   cs_classifier_reset (cls);
+  cls->weak_stale = true;
   for (int msk = 0; msk < 256; msk++) {
     uint32_t v = 0;
     int k = 0;
@@ -1059,6 +1106,9 @@ cs_classifier_destroy (cs_classifier *cls)
   free (cls->live);
   free (cls->live_mark);
   free (cls->core_bin);
+  free (cls->grow_state);
+  free (cls->grow_queue);
+  cs_classifier_destroy (cls->weak);
   free_map (cls);
   free (cls);
 }
@@ -1082,6 +1132,9 @@ cs_classifier_set_model (cs_classifier *cls, const cs_model *model)
   build_core (cls);
   if (cls->n != old_n)
     map_uniform (cls);
+  /* the map's rows may have another length now: growth waits for the next call */
+  cls->ran = false;
+  cls->weak_stale = true;
   return CS_OK;
 }
 
@@ -1120,9 +1173,12 @@ cs_classifier_set_illuminant (cs_classifier *cls, const double illum[3])
   double old[3] = { cls->gain[0], cls->gain[1], cls->gain[2] };
   memcpy (cls->gain, g, sizeof g);
   cs_status st = build_tables (cls);   /* frees the old tables only on success */
-  if (st != CS_OK)
+  if (st != CS_OK) {
     memcpy (cls->gain, old, sizeof old);
-  return st;
+    return st;
+  }
+  cls->weak_gains_stale = true;
+  return CS_OK;
 }
 
 void
@@ -2110,6 +2166,9 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
    * rescales it to its own window), with its floor (never stuck at 0) */
   double frac = (double) fc.n_target / (double) npix;
   double used = cls->p_o;
+  cls->ran = true;
+  cls->run_p_o = used;
+  cls->run_roi = roi;
   cls->p_o = frac < f ? f : frac > 1 - f ? 1 - f : frac;
   cls->prev_target = fc.n_target;
 
@@ -2146,6 +2205,181 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
       stats->target_cov_xy = fc.sxy / nt - cx * cy;
     }
   }
+  return CS_OK;
+}
+
+/* ---- growth (classify.h "Growth") ------------------------------------------------- */
+
+/* The weak posterior of the colour (r, g, b) at (x, y), frame coordinates inside the
+ * last call's roi: the weak table's likelihoods, this classifier's ρ, histogram and
+ * p(o) (classify_row's formula; bg_a, bg_b as there). −1 when the colour is no weak
+ * candidate. */
+static float
+weak_post (const cs_classifier *cls, float bg_a, float bg_b, const uint8_t *px,
+    const cs_pixlayout *lay, int x, int y)
+{
+  const cs_classifier *w = cls->weak;
+  const int bits = w->bits, shift = w->shift;
+  const uint32_t idx = ((uint32_t) (px[lay->r] >> shift) << (2 * bits))
+      | ((uint32_t) (px[lay->g] >> shift) << bits) | (uint32_t) (px[lay->b] >> shift);
+  if (!((w->cand_bits[idx >> 6] >> (idx & 63)) & 1))
+    return -1.0f;
+  const uint32_t id = cand_id (w->cand_bits, w->cand_rank, idx);
+  const int c = (y / cls->cfg.map_cell) * cls->cols + x / cls->cfg.map_cell;
+  const float *rho = cls->rho + (size_t) c * cls->n;
+  float best = 0.0f;
+  uint32_t bin;
+  if (w->cand2) {
+    const cand2_t *e = &w->cand2[id];
+    const float t0 = e->lik[0] * rho[e->lpk & 0xff], t1 = e->lik[1] * rho[e->lpk >> 8];
+    best = t1 > t0 ? t1 : t0;
+    bin = e->bin;
+  } else {
+    const cand_t *e = &w->cand[id];
+    for (int k = 0; k < TOP_K; k++) {
+      const float t = e->lik[k] * rho[e->l[k]];
+      best = t > best ? t : best;
+    }
+    bin = e->bin;
+  }
+  const float pt = (float) cls->run_p_o * best;
+  return pt / (pt + bg_a * cls->hist[bin] + bg_b);
+}
+
+/* Region scratch states (cs_classifier_grow). */
+enum { GROW_UNSEEN = 0, GROW_NOT = 1, GROW_IN = 2 };
+
+cs_status
+cs_classifier_grow (cs_classifier *cls, const cs_image *img, cs_rect seed,
+    uint8_t *prob, uint8_t *mask, int stride, cs_rect *grown, long *n)
+{
+  if (grown)
+    *grown = (cs_rect) { 0, 0, 0, 0 };
+  if (n)
+    *n = 0;
+  if (!cls || !mask || cs_image_validate (img) != CS_OK || stride < img->width)
+    return CS_ERR_ARG;
+  if (!cls->ran || img->width != cls->width || img->height != cls->height)
+    return CS_ERR_STATE;
+  cs_pixlayout lay;
+  if (cs_pixfmt_layout (img->format, &lay) != CS_OK)
+    return CS_ERR_ARG;
+  if (cls->weak_stale) {
+    const cs_status st = make_weak (cls);
+    if (st != CS_OK)
+      return st;
+    cls->weak_stale = cls->weak_gains_stale = false;
+  } else if (cls->weak_gains_stale && cls->weak) {
+    double old[3];
+    memcpy (old, cls->weak->gain, sizeof old);
+    memcpy (cls->weak->gain, cls->gain, sizeof old);
+    const cs_status st = build_tables (cls->weak);
+    if (st != CS_OK) {
+      memcpy (cls->weak->gain, old, sizeof old);
+      return st;
+    }
+    cls->weak_gains_stale = false;
+  }
+  /* the seed box within the last call's roi, and the region around it */
+  const cs_rect rr = cls->run_roi;
+  seed = cs_rect_clip (seed, img->width, img->height);
+  const int e = seed.width > seed.height ? seed.width : seed.height;
+  int sx0 = seed.x > rr.x ? seed.x : rr.x, sy0 = seed.y > rr.y ? seed.y : rr.y;
+  int sx1 = seed.x + seed.width, sy1 = seed.y + seed.height;    /* exclusive */
+  sx1 = sx1 < rr.x + rr.width ? sx1 : rr.x + rr.width;
+  sy1 = sy1 < rr.y + rr.height ? sy1 : rr.y + rr.height;
+  if (seed.width <= 0 || seed.height <= 0 || sx1 <= sx0 || sy1 <= sy0)
+    return CS_OK;
+  int x0 = seed.x - e, y0 = seed.y - e, x1 = seed.x + seed.width + e;
+  int y1 = seed.y + seed.height + e;
+  x0 = x0 > rr.x ? x0 : rr.x;
+  y0 = y0 > rr.y ? y0 : rr.y;
+  x1 = x1 < rr.x + rr.width ? x1 : rr.x + rr.width;
+  y1 = y1 < rr.y + rr.height ? y1 : rr.y + rr.height;
+  const int rw = x1 - x0, rh = y1 - y0;
+  const size_t area = (size_t) rw * rh;
+  if (area > cls->grow_cap) {
+    uint8_t *st = realloc (cls->grow_state, area);
+    if (st)
+      cls->grow_state = st;
+    int *q = realloc (cls->grow_queue, area * sizeof *q);
+    if (q)
+      cls->grow_queue = q;
+    if (!st || !q)
+      return CS_ERR_NOMEM;
+    cls->grow_cap = area;
+  }
+  uint8_t *state = cls->grow_state;
+  int *queue = cls->grow_queue;
+  memset (state, GROW_UNSEEN, area);
+  /* seeds: the mask's pixels in the seed box, all marked in; only those on the
+   * mask's edge (a 4-neighbour outside it) can reach a new pixel, so only they are
+   * queued (a large target's interior costs a read, not a search) */
+  int qn = 0, bx0 = INT_MAX, by0 = INT_MAX, bx1 = -1, by1 = -1;
+  for (int y = sy0; y < sy1; y++) {
+    const uint8_t *m = mask + (size_t) y * stride;
+    for (int x = sx0; x < sx1; x++) {
+      if (!m[x])
+        continue;
+      const int k = (y - y0) * rw + (x - x0);
+      state[k] = GROW_IN;
+      bx0 = x < bx0 ? x : bx0;
+      bx1 = x > bx1 ? x : bx1;
+      by0 = y < by0 ? y : by0;
+      by1 = y > by1 ? y : by1;
+      const bool edge = x == x0 || x == x1 - 1 || y == y0 || y == y1 - 1 || !m[x - 1]
+          || !m[x + 1] || !m[x - (ptrdiff_t) stride] || !m[x + (ptrdiff_t) stride];
+      if (edge)
+        queue[qn++] = k;
+    }
+  }
+  long added = 0;
+  if (cls->weak && qn > 0) {
+    const float thr = (float) cls->cfg.threshold;
+    const double q = 1.0 - cls->run_p_o;
+    const float bg_a = (float) (q * cls->hist_scale * cls->inv_binvol);
+    const float bg_b = (float) (q * floor_now (cls));
+    for (int h = 0; h < qn; h++) {
+      const int rx = queue[h] % rw, ry = queue[h] / rw;
+      for (int dy = -1; dy <= 1; dy++)
+        for (int dx = -1; dx <= 1; dx++) {
+          const int nx = rx + dx, ny = ry + dy;
+          if (nx < 0 || ny < 0 || nx >= rw || ny >= rh)
+            continue;
+          uint8_t *sp = &state[(size_t) ny * rw + nx];
+          if (*sp != GROW_UNSEEN)
+            continue;
+          const int X = nx + x0, Y = ny + y0;
+          const size_t o = (size_t) Y * stride + X;
+          float post = 0.0f;
+          if (!mask[o]) {
+            post = weak_post (cls, bg_a, bg_b, img->data + (size_t) Y * img->stride
+                + (size_t) X * lay.bpp, &lay, X, Y);
+            if (!(post >= thr)) {
+              *sp = GROW_NOT;
+              continue;
+            }
+          }
+          /* a weak pixel, or the mask where the region touches it: joins */
+          *sp = GROW_IN;
+          queue[qn++] = ny * rw + nx;
+          bx0 = X < bx0 ? X : bx0;
+          bx1 = X > bx1 ? X : bx1;
+          by0 = Y < by0 ? Y : by0;
+          by1 = Y > by1 ? Y : by1;
+          if (!mask[o]) {
+            mask[o] = 255;
+            if (prob)
+              prob[o] = (uint8_t) (int) (post * 255.0f + 0.5f);
+            added++;
+          }
+        }
+    }
+  }
+  if (grown && bx1 >= 0)
+    *grown = (cs_rect) { bx0, by0, bx1 - bx0 + 1, by1 - by0 + 1 };
+  if (n)
+    *n = added;
   return CS_OK;
 }
 

@@ -20,9 +20,11 @@
  *  - components: every connected component of the mask (3×3 opening, ≥ 12 px) is a
  *    detection; a ball box is found when a detection box has IoU ≥ 0.5 with it, a
  *    detection matching no ball box is false (FP per image);
- *  - single target: the blob stage's target (cs_blob_find, as colorclassify reports
- *    it; the HSV mask goes through the same stage): correct when its centre lies in a
- *    ball box; recall = correct / images with a ball, precision = correct / reported.
+ *  - single target: the blob stage's target (cs_blob_find, then grown into its
+ *    shaded part, cs_blob_grow_target, as colorclassify reports it; the HSV mask goes
+ *    through the blob stage without growth): correct when its centre lies in a ball
+ *    box; recall = correct / images with a ball, precision = correct / reported; the
+ *    components are scored after the growth.
  * Asserted with the goal beside each figure (issue 12: found ≥ 0.90, ≤ 0.5 FP per
  * image, single-target recall and precision ≥ 0.90, better than HSV): what holds
  * today, so a regression fails and a gain shows as a tightening to make. */
@@ -152,22 +154,36 @@ iou (cs_rect a, cs_rect b)
  * HSV's 0.161 instead of above it. Then the blob stage's roundness (blob.h step 3:
  * a half-lit ball is as round as a whole one) 1 frame 0.166 / 13.8 / 0.449 / 0.439
  * → 0.153 / 6.5 / 0.537 / 0.669, sequence 0.101 / 4.5 / 0.536 / 0.613 → 0.095 / 3.4
- * / 0.456 / 0.669 (Bangkok's calibration moved from σ 8 to 24). */
-#define FOUND_1 0.14
-#define FOUND_SEQ 0.085
+ * / 0.456 / 0.669 (Bangkok's calibration moved from σ 8 to 24). Then the target grown
+ * into its shaded part where it does not fill its fitted shape (blob.h step 8):
+ * found 0.153 → 0.266 (1 frame), 0.095 → 0.183 (sequence), now above HSV's 0.161;
+ * FP 6.47 → 6.47, 3.35 → 3.28; single target 0.537 / 0.669 → 0.540 / 0.673, 0.456 /
+ * 0.669 → 0.456 / 0.673; the correct targets' median diameter error 0.466 → 0.340,
+ * 0.486 → 0.361 (HSV's 0.400). Growing every target: found 0.302 / 0.212, diameter
+ * error 0.272 / 0.300, but single target 0.527 / 0.661, 0.440 / 0.657. */
+#define FOUND_1 0.25
+#define FOUND_SEQ 0.17
+#define DERR_1 0.37
+#define DERR_SEQ 0.39
 #define FP_1 8.0
 #define FP_SEQ 4.2
 #define REC_1 0.50
 #define PREC_1 0.63
 #define REC_SEQ 0.43
 #define PREC_SEQ 0.63
-#define KEEP_SEQ 0.55
-#define BEAT_HSV (-0.08)
+#define KEEP_SEQ 0.65
+#define BEAT_HSV 0.01
 #define BEAT_HSV_REC 0.16
 #define BEAT_HSV_PREC 0.20
 
+#define MAX_DERR 1024
+
 typedef struct {
   int images, balls, hits, false_det, with_ball, reported, correct;
+  /* |2r − d| / d of the correct single targets on balls wholly inside the frame (d:
+   * the box's larger side): the size cue of the distance (locate.h) */
+  double derr[MAX_DERR];
+  int n_derr;
 } score_t;
 
 /* Components of the mask as detections (IoU ≥ 0.5 with a ball box). */
@@ -196,23 +212,49 @@ score_components (score_t *s, const item_t *it, int w, int h, const uint8_t *mas
     s->false_det += !used[d];
 }
 
-/* The blob stage's single target: correct when its centre lies in a ball box. */
+/* The blob stage's single target: correct when its centre lies in a ball box. With
+ * the classifier that made the mask (cls, img; NULL for HSV) the target grows into
+ * its shaded part as colorclassify's does (blob.h step 8), in mask and prob. */
 static void
 score_target (score_t *s, const item_t *it, int w, int h, cs_blob *blob,
-    const uint8_t *mask, const uint8_t *prob)
+    cs_classifier *cls, const cs_image *img, uint8_t *mask, uint8_t *prob)
 {
   cs_target t;
-  if (cs_blob_find (blob, mask, w, prob, (cs_rect) { 0, 0, w, h }, w, h, NULL, &t)
-      != CS_OK || t.lost)
+  const cs_rect full = { 0, 0, w, h };
+  if (cs_blob_find (blob, mask, w, prob, full, w, h, NULL, &t) != CS_OK || t.lost)
+    return;
+  if (cls && cs_blob_grow_target (blob, cls, img, 0, 0, mask, prob, w, full, w, h, &t)
+      != CS_OK)
     return;
   s->reported++;
   for (int k = 0; k < it->n; k++) {
     cs_rect g = box_px (it->rel[k], w, h);
     if (t.cx >= g.x && t.cx < g.x + g.width && t.cy >= g.y && t.cy < g.y + g.height) {
       s->correct++;
+      const double d = g.width > g.height ? g.width : g.height;
+      if (g.x > 0 && g.y > 0 && g.x + g.width < w && g.y + g.height < h
+          && s->n_derr < MAX_DERR)
+        s->derr[s->n_derr++] = fabs (2.0 * t.radius - d) / d;
       return;
     }
   }
+}
+
+static int
+cmp_double (const void *a, const void *b)
+{
+  const double x = *(const double *) a, y = *(const double *) b;
+  return x < y ? -1 : x > y;
+}
+
+/* The median diameter error of s (0 without samples). */
+static double
+median_derr (score_t *s)
+{
+  if (s->n_derr == 0)
+    return 0.0;
+  qsort (s->derr, (size_t) s->n_derr, sizeof s->derr[0], cmp_double);
+  return s->derr[s->n_derr / 2];
 }
 
 static double
@@ -312,8 +354,11 @@ calibrate_noise (const list_t *l, cs_model *model, cs_blob *blob)
   for (int k = 0; k < CS_NOISE_CAL_N; k++) {
     cs_model t = *model;
     t.noise_sigma = cs_noise_cal_sigma[k];
+    cs_classifier_config cc;
+    cs_classifier_config_default (&cc);
+    cc.grow_ratio = 0;          /* the decision alone (tools/validate.h) */
     cs_classifier *cls = NULL;
-    if (cs_classifier_create (&t, NULL, &cls) != CS_OK)
+    if (cs_classifier_create (&t, &cc, &cls) != CS_OK)
       return -1;
     score_t s = { 0 };
     for (int i = 0; i < l->n; i++) {
@@ -327,7 +372,7 @@ calibrate_noise (const list_t *l, cs_model *model, cs_blob *blob)
         cs_classifier_reset (cls);
         cs_classifier_run (cls, &img, (cs_rect) { 0, 0, w, h }, prob, mask, NULL, w, NULL);
         s.with_ball++;
-        score_target (&s, &l->v[i], w, h, blob, mask, prob);
+        score_target (&s, &l->v[i], w, h, blob, NULL, NULL, mask, prob);
       }
       free (rgb);
       free (prob);
@@ -376,12 +421,12 @@ test_venue (cs_classifier *cls, cs_blob *blob, const cs_hsv_range *hsv, const li
       if (pass == 0)
         cs_classifier_reset (cls);
       cs_classifier_run (cls, &img, full, prob, mask, NULL, w, NULL);
+      score_target (s, it, w, h, blob, cls, &img, mask, prob);
       score_components (s, it, w, h, mask);
-      score_target (s, it, w, h, blob, mask, prob);
       if (pass == 0) {
         cs_hsv_classify (hsv, &img, full, mask, w, NULL);
         score_components (&vs->hsv, it, w, h, mask);
-        score_target (&vs->hsv, it, w, h, blob, mask, NULL);
+        score_target (&vs->hsv, it, w, h, blob, NULL, NULL, mask, NULL);
       }
       free (rgb);
     }
@@ -430,6 +475,7 @@ main (void)
   printf ("\n");
   /* means over the cross-venue pairs (learned at one venue, tested at another) */
   double x_found[3] = { 0 }, x_fp[3] = { 0 }, x_rec[3] = { 0 }, x_prec[3] = { 0 };
+  double x_derr[3] = { 0 };
   int n_pairs = 0, ok = 1;
   for (int lv = 0; lv < 3; lv++) {
     cs_model model;
@@ -475,8 +521,9 @@ main (void)
         fprintf (stderr, "FAIL: not every image of %s was read\n", names[tv]);
         ok = 0;
       }
-      const score_t *sc[3] = { &vs.one, &vs.seq, &vs.hsv };
+      score_t *sc[3] = { &vs.one, &vs.seq, &vs.hsv };
       for (int j = 0; j < 3; j++) {
+        x_derr[j] += median_derr (sc[j]);
         x_found[j] += ratio (sc[j]->hits, sc[j]->balls);
         x_fp[j] += ratio (sc[j]->false_det, sc[j]->images);
         x_rec[j] += ratio (sc[j]->correct, sc[j]->with_ball);
@@ -491,12 +538,16 @@ main (void)
     x_fp[j] /= n_pairs;
     x_rec[j] /= n_pairs;
     x_prec[j] /= n_pairs;
+    x_derr[j] /= n_pairs;
   }
   printf ("robocup: cross-venue mean (%d pairs), found / FP per image / single-target recall "
       "/ precision: ours 1 frame %.3f / %.2f / %.3f / %.3f, ours sequence %.3f / %.2f / "
       "%.3f / %.3f, HSV %.3f / %.2f / %.3f / %.3f\n", n_pairs, x_found[0], x_fp[0], x_rec[0],
       x_prec[0], x_found[1], x_fp[1], x_rec[1], x_prec[1], x_found[2], x_fp[2], x_rec[2],
       x_prec[2]);
+  printf ("robocup: cross-venue mean of the median diameter error of the correct single "
+      "targets (balls wholly in the frame): ours 1 frame %.3f, sequence %.3f, HSV %.3f\n",
+      x_derr[0], x_derr[1], x_derr[2]);
   /* What holds today, each with the goal of issue 12 beside it. */
   struct { const char *what; double v, bound, goal; bool at_least; } chk[] = {
     { "found, 1 frame", x_found[0], FOUND_1, 0.90, true },
@@ -507,6 +558,9 @@ main (void)
     { "single-target precision, 1 frame", x_prec[0], PREC_1, 0.90, true },
     { "single-target recall, sequence", x_rec[1], REC_SEQ, 0.90, true },
     { "single-target precision, sequence", x_prec[1], PREC_SEQ, 0.90, true },
+    /* the size cue of the distance (our goal: the distance's error is the diameter's) */
+    { "diameter error of the target, 1 frame", x_derr[0], DERR_1, 0.10, false },
+    { "diameter error of the target, sequence", x_derr[1], DERR_SEQ, 0.10, false },
     /* the sequence keeps what one frame finds: no self-reinforcing collapse */
     { "found, sequence / 1 frame", x_found[1] / (x_found[0] > 0 ? x_found[0] : 1),
       KEEP_SEQ, 1.0, true },

@@ -314,10 +314,13 @@ main (void)
               cs_illum_grey_edge_step (W, H), CS_LEARN_ILLUM_P, e) == CS_OK)
         cs_classifier_set_illuminant (cls, e);
       cs_classifier_run (cls, &im, (cs_rect) { 0, 0, W, H }, prob, mask, NULL, W, NULL);
-      /* the blob stage's single target, as colorclassify reports it */
+      /* the blob stage's single target, grown into its shaded part (blob.h step 8),
+       * as colorclassify reports it; the mask is scored after the growth */
       cs_target tg;
-      bool found = cs_blob_find (blob, mask, W, prob, (cs_rect) { 0, 0, W, H }, W, H, NULL,
-          &tg) == CS_OK && !tg.lost;
+      const cs_rect full = { 0, 0, W, H };
+      bool found = cs_blob_find (blob, mask, W, prob, full, W, H, NULL, &tg) == CS_OK
+          && !tg.lost && cs_blob_grow_target (blob, cls, &im, 0, 0, mask, prob, W, full,
+              W, H, &tg) == CS_OK;
       if (f > 0 && found && hypot (tg.cx - b.cx, tg.cy - b.cy) <= b.rad)
         on_ball++;
       /* the online update as colorclassify update=true does it (paper 2.2.3) */

@@ -8,6 +8,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "colorservo/blob.h"
 #include "colorservo/classify.h"
 #include "colorservo/colour.h"
 #include "colorservo/scene.h"
@@ -930,6 +931,129 @@ START_TEST (test_dark_noisy_ball)
 }
 END_TEST
 
+/* Growth (classify.h "Growth"): under a large calibrated σ the decision keeps the
+ * ball's lit part only; grown from the target's box, the mask covers the shaded part
+ * too without spilling onto the background, and nothing outside the region moves. */
+START_TEST (test_grow)
+{
+  cs_model m;
+  model_init (&m);
+  m.noise_sigma = 24.0;        /* the RoboCup cameras' calibration */
+  synth_scene s;
+  frame_buf *f = neutral_frame (&s, 900);
+  cs_image img = frame_image (f);
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  cs_rect box;
+  long n = -1;
+  /* before any call there is nothing to grow from */
+  ck_assert_int_eq (cs_classifier_grow (cls, &img, full, f->prob, f->mask, W, &box, &n),
+      CS_ERR_STATE);
+  cs_classify_stats st;
+  ck_assert_int_eq (cs_classifier_run (cls, &img, full, f->prob, f->mask, f->light, W,
+          &st), CS_OK);
+  double p0, r0, p1, r1;
+  synth_f1 (f->mask, W, f->truth, W, W, H, 0, 0, 0, 0, &p0, &r0);
+  static uint8_t before[W * H];
+  memcpy (before, f->mask, sizeof before);
+  ck_assert_int_gt (st.n_target, 0);
+  ck_assert_int_eq (cs_classifier_grow (cls, &img, st.target_bbox, f->prob, f->mask, W,
+          &box, &n), CS_OK);
+  synth_f1 (f->mask, W, f->truth, W, W, H, 0, 0, 0, 0, &p1, &r1);
+  printf ("colour/classify: grow (sigma 24): recall %.3f -> %.3f, precision %.3f -> %.3f, "
+      "%ld px grown\n", r0, r1, p0, p1, n);
+  /* measured: recall 0.669 -> 0.981, precision 1.000 -> 1.000 */
+  ck_assert_msg (r1 >= r0 + 0.2 && r1 >= 0.9, "recall %.3f -> %.3f", r0, r1);
+  ck_assert_msg (p1 >= p0 - 0.02, "precision %.3f -> %.3f", p0, p1);
+  ck_assert_int_gt (n, 0);
+  /* only pixels of the region changed, only from 0 to 255, and the box holds them */
+  const cs_rect sb = st.target_bbox;
+  const int e = sb.width > sb.height ? sb.width : sb.height;
+  long changed = 0;
+  for (int y = 0; y < H; y++)
+    for (int x = 0; x < W; x++) {
+      const uint8_t a = before[y * W + x], b = f->mask[y * W + x];
+      if (a == b)
+        continue;
+      changed++;
+      ck_assert (a == 0 && b == 255);
+      ck_assert (x >= sb.x - e && x < sb.x + sb.width + e && y >= sb.y - e
+          && y < sb.y + sb.height + e);
+      ck_assert (x >= box.x && x < box.x + box.width && y >= box.y && y < box.y + box.height);
+    }
+  ck_assert_int_eq (changed, n);
+  /* through the blob stage (blob.h step 8): the target's radius from the grown
+   * outline, against the ball's */
+  {
+    memcpy (f->mask, before, sizeof before);
+    ck_assert_int_eq (cs_classifier_run (cls, &img, full, f->prob, f->mask, f->light, W,
+            &st), CS_OK);
+    cs_blob *blob = NULL;
+    ck_assert_int_eq (cs_blob_create (NULL, &blob), CS_OK);
+    cs_target t0, t1;
+    ck_assert_int_eq (cs_blob_find (blob, f->mask, W, f->prob, full, W, H, NULL, &t0),
+        CS_OK);
+    ck_assert (!t0.lost);
+    t1 = t0;
+    ck_assert_int_eq (cs_blob_grow_target (blob, cls, &img, 0, 0, f->mask, f->prob, W,
+            full, W, H, &t1), CS_OK);
+    ck_assert (!t1.lost);
+    printf ("colour/classify: blob stage, radius %.1f -> %.1f (ball %.1f), centre off by "
+        "%.1f -> %.1f px\n", t0.radius, t1.radius, s.radius, hypot (t0.cx - s.cx,
+            t0.cy - s.cy), hypot (t1.cx - s.cx, t1.cy - s.cy));
+    ck_assert_msg (fabs (t1.radius - s.radius) <= 0.1 * s.radius, "radius %.1f, ball "
+        "%.1f", t1.radius, s.radius);
+    ck_assert (hypot (t1.cx - s.cx, t1.cy - s.cy) <= 0.1 * s.radius);
+    /* a lost target stays lost; NULL arguments */
+    cs_target lost = cs_target_lost ();
+    ck_assert_int_eq (cs_blob_grow_target (blob, cls, &img, 0, 0, f->mask, f->prob, W,
+            full, W, H, &lost), CS_OK);
+    ck_assert (lost.lost);
+    ck_assert_int_eq (cs_blob_grow_target (blob, NULL, &img, 0, 0, f->mask, f->prob, W,
+            full, W, H, &t1), CS_ERR_ARG);
+    ck_assert_int_eq (cs_blob_grow_target (blob, cls, &img, 0, 0, f->mask, f->prob, W,
+            (cs_rect) { 1, 1, W, H }, W, H, &t1), CS_ERR_ARG);
+    cs_blob_destroy (blob);
+  }
+  /* a seed box holding no target pixel grows nothing */
+  ck_assert_int_eq (cs_classifier_grow (cls, &img, (cs_rect) { 0, 0, 8, 8 }, f->prob,
+          f->mask, W, &box, &n), CS_OK);
+  ck_assert_int_eq (n, 0);
+  ck_assert_int_eq (box.width, 0);
+  /* bad arguments */
+  ck_assert_int_eq (cs_classifier_grow (NULL, &img, full, f->prob, f->mask, W, NULL, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_grow (cls, NULL, full, f->prob, f->mask, W, NULL, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_grow (cls, &img, full, f->prob, NULL, W, NULL, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_classifier_grow (cls, &img, full, f->prob, f->mask, W - 1, NULL,
+          NULL), CS_ERR_ARG);
+  cs_classifier_destroy (cls);
+  /* grow_ratio 0: no weak decision, nothing grows */
+  cs_classifier_config cfg;
+  cs_classifier_config_default (&cfg);
+  cfg.grow_ratio = 0;
+  ck_assert_int_eq (cs_classifier_create (&m, &cfg, &cls), CS_OK);
+  ck_assert_int_eq (cs_classifier_run (cls, &img, full, f->prob, f->mask, f->light, W,
+          &st), CS_OK);
+  ck_assert_int_eq (cs_classifier_grow (cls, &img, st.target_bbox, f->prob, f->mask, W,
+          &box, &n), CS_OK);
+  ck_assert_int_eq (n, 0);
+  /* after a reset, as before the first call */
+  cs_classifier_reset (cls);
+  ck_assert_int_eq (cs_classifier_grow (cls, &img, full, f->prob, f->mask, W, &box, &n),
+      CS_ERR_STATE);
+  cs_classifier_destroy (cls);
+  /* out of range */
+  cfg.grow_ratio = 0.5;
+  ck_assert_int_eq (cs_classifier_create (&m, &cfg, &cls), CS_ERR_ARG);
+  cfg.grow_ratio = NAN;
+  ck_assert_int_eq (cs_classifier_create (&m, &cfg, &cls), CS_ERR_ARG);
+  free (f);
+}
+END_TEST
+
 /* The default noise model (noise_sigma 2.4 at code 128, exponent 0.7) is the
  * simulator's: the same frame rendered with and without sensor noise (scene.h
  * defaults), the per-channel noise σ measured in bands of the clean code value. */
@@ -1158,6 +1282,7 @@ classify_suite (void)
   tcase_add_test (tc, test_set_model);
   tcase_add_test (tc, test_constancy);
   tcase_add_test (tc, test_dark_noisy_ball);
+  tcase_add_test (tc, test_grow);
   tcase_add_test (tc, test_noise_default_is_the_simulator);
   tcase_add_test (tc, test_bad_arguments);
   suite_add_tcase (s, tc);

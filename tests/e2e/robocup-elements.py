@@ -33,7 +33,10 @@ W, H = 608, 800  # every robocup_ml image
 # (folder, least recall, least precision) that hold today; goal 0.90 / 0.90. With the
 # model's calibrated colour noise (colorservo-learn --labels, sigma 24 on r4;
 # colorclassify's default noise-sigma=-1 takes it) from 0.095 / 0.083, 0.425 / 0.314
-# and 0.161 / 0.157 to 0.429 / 0.818, 0.483 / 0.393 and 0.530 / 0.908.
+# and 0.161 / 0.157 to 0.429 / 0.818, 0.483 / 0.393 and 0.530 / 0.908. Growing the
+# target into its shaded part (colorclassify grow=true, blob.h step 8): r2 and
+# 20220715 unchanged (0.429 / 0.818, 0.494 / 0.402), 20230709 0.530 / 0.908 -> 0.524 /
+# 0.898.
 TESTS = [("20190606/r2", 0.38, 0.75), ("20220715", 0.44, 0.35), ("20230709", 0.48, 0.85)]
 
 

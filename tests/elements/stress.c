@@ -280,6 +280,7 @@ static const StressProp classify_props[] = {
   {"threshold", "0.4", "0.7"},
   {"update", "true", "false"},
   {"constancy", "true", "false"},
+  {"grow", "false", "true"},
   {"update-interval", "1", "5"},
   {"update-novelty", "1.5", "3"},
 };
