@@ -1013,6 +1013,32 @@ START_TEST (test_grow)
             full, W, H, &t1), CS_ERR_ARG);
     ck_assert_int_eq (cs_blob_grow_target (blob, cls, &img, 0, 0, f->mask, f->prob, W,
             (cs_rect) { 1, 1, W, H }, W, H, &t1), CS_ERR_ARG);
+    /* the classifier on a crop of the frame (windowcrop mode=crop): the target and its
+     * growth in full-frame coordinates through the offsets */
+    {
+      enum { CW = 160, CH = 120, OX = 80, OY = 60 };
+      static uint8_t crop[CW * CH * 3], cp[CW * CH], cm[CW * CH];
+      for (int y = 0; y < CH; y++)
+        memcpy (crop + (size_t) y * CW * 3, f->rgb + ((size_t) (y + OY) * W + OX) * 3,
+            CW * 3);
+      cs_image ci = { crop, CW, CH, CW * 3, CS_PIX_RGB };
+      cs_classifier *cc = NULL;
+      ck_assert_int_eq (cs_classifier_create (&m, NULL, &cc), CS_OK);
+      ck_assert_int_eq (cs_classifier_run (cc, &ci, (cs_rect) { 0, 0, CW, CH }, cp, cm,
+              NULL, CW, NULL), CS_OK);
+      const cs_rect roi = { OX, OY, CW, CH };   /* the crop in the full frame */
+      cs_target tc;
+      ck_assert_int_eq (cs_blob_find (blob, cm, CW, cp, roi, W, H, NULL, &tc), CS_OK);
+      ck_assert (!tc.lost);
+      ck_assert_int_eq (cs_blob_grow_target (blob, cc, &ci, OX, OY, cm, cp, CW, roi, W, H,
+              &tc), CS_OK);
+      ck_assert_msg (hypot (tc.cx - t1.cx, tc.cy - t1.cy) <= 0.5 && fabs (tc.radius
+              - t1.radius) <= 0.5, "crop: %.1f,%.1f r %.1f against %.1f,%.1f r %.1f",
+          tc.cx, tc.cy, tc.radius, t1.cx, t1.cy, t1.radius);
+      printf ("colour/classify: grown through a crop's offsets: centre %.2f,%.2f r %.2f, "
+          "full frame %.2f,%.2f r %.2f\n", tc.cx, tc.cy, tc.radius, t1.cx, t1.cy, t1.radius);
+      cs_classifier_destroy (cc);
+    }
     cs_blob_destroy (blob);
   }
   /* a seed box holding no target pixel grows nothing */
