@@ -292,7 +292,8 @@ cs_status cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect ro
  * likelihood is narrower, but the achromatic rule (D < 2.5 σ_D) lets darker colours
  * through. From the non-zero mask pixels inside `seed` (frame coordinates; the
  * blob stage's target component, blob.h cs_blob_grow_target) the mask grows over
- * 8-connected pixels that pass the weak decision, within `seed` widened by its
+ * 8-connected pixels that pass the weak decision (or are in the mask already: a
+ * component it reaches joins and grows too), within `seed` widened by its
  * larger side on every side (a shaded half lies within one diameter of the lit one;
  * clutter does not grow without bound) and within the last cs_classifier_run call's
  * roi. Grown pixels get mask 255 and prob the weak posterior (·255). The other
