@@ -87,7 +87,10 @@
  * a target that already fills its fitted circle or ellipse is left as it is.
  * Measured on the RoboCup stills (tests/colour/robocup.c, cross-venue, one frame):
  * ball boxes matched by a mask component 0.153 → 0.266, the target's median diameter
- * error 0.47 → 0.34, its recall and precision unchanged.
+ * error 0.47 → 0.34, its recall and precision unchanged. The milder decision has a
+ * colour table of its own, built at the first growth after the model or the
+ * constancy gains changed: with #GstColorClassify:update=true or constancy=true such
+ * a frame costs one table build more (as long as the classifier's own).
  *
  * ## Threshold
  *
