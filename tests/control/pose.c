@@ -312,6 +312,57 @@ START_TEST (test_rate_head_model)
 }
 END_TEST
 
+/* A head that delivers half the rate it is told (a speed table, a wrong top speed),
+ * polled at 2 Hz: the velocity-head model learns the gain (pose.h "Velocity heads"),
+ * and the estimate stays below top speed × one frame period at 10 fps (measured: max
+ * error 4.78°, 10.6° before the model had a gain, 11.9° with the fitted rate). */
+START_TEST (test_rate_gain_sparse)
+{
+  double worst[2];
+  for (int m = 0; m < 2; m++) {
+    cs_head_config hc;
+    cs_head_config_default (&hc);
+    ck_assert_int_eq (cs_head_config_parse (&hc, "dynamics=integrator,rate=90,accel=200,"
+            "latency=0.05", NULL, 0), CS_OK);
+    cs_head *h;
+    ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+    cs_pose_config pc;
+    cs_pose_config_default (&pc);
+    pc.max_rate = 90;
+    pc.rate_model = m == 1;
+    cs_pose *p;
+    ck_assert_int_eq (cs_pose_create (&pc, &p), CS_OK);
+    double t = 0, next_q = 0.021;
+    worst[m] = 0;
+    for (int k = 0; k < 200; k++) {
+      const double tk = k * 0.1;
+      while (t < tk - 1e-9) {
+        cs_head_step (h, 0.001);
+        t += 0.001;
+        if (t >= next_q - 1e-9) {
+          next_q += 0.5;
+          cs_pose_report (p, t + 0.01, cs_head_get_report (h).pan);
+        }
+      }
+      cs_pose_estimate e;
+      cs_pose_get (p, tk, &e);
+      if (tk > 5.0)
+        worst[m] = fmax (worst[m], fabs (e.angle - cs_head_get_pose (h).pan));
+      const double r = 40.0 * sin (2 * M_PI * tk / 4.0) + 10.0 * sin (2 * M_PI * tk / 1.3);
+      cs_head_move (h, 0.5 * r, 0);   /* the head moves at half of what it is told */
+      cs_pose_command_rate (p, tk, r);
+    }
+    cs_pose_destroy (p);
+    cs_head_destroy (h);
+  }
+  printf ("velocity head at half its told rate, 2 Hz polls, 10 fps: max error %.3f deg "
+      "with the learned model, %.3f deg with the fitted rate (bound %.1f)\n", worst[1],
+      worst[0], 90.0 / 10);
+  ck_assert_double_lt (worst[1], 90.0 / 10);
+  ck_assert_double_le (worst[1] * 2, worst[0]);
+}
+END_TEST
+
 int
 main (void)
 {
@@ -324,6 +375,7 @@ main (void)
   tcase_add_test (tc, test_bounded_by_commands);
   tcase_add_test (tc, test_position_head_model);
   tcase_add_test (tc, test_rate_head_model);
+  tcase_add_test (tc, test_rate_gain_sparse);
   tcase_add_test (tc, test_bad_config);
   suite_add_tcase (s, tc);
   SRunner *sr = srunner_create (s);
