@@ -199,6 +199,13 @@
  *   0.66 / 0.49 / 0.38, p2_ki 2: 0.53 / 0.45 / 0.27, p2_ki 3: 0.49 / 0.43 / 0.30 (PI
  *   alone 0.42 / 0.39 / 0.36); p2_ki 6 swung at 30 fps (0.83), and 3 cost the
  *   pass-by of tests/control/servo.c at 3 frames of latency (0.13 → 0.18 deg).
+ *   p2_ki is the gain at 30 fps; at a frame period T the gain is
+ *   p2_ki·(30 T)^0.75 (4.6 at 10 fps, 3.4 at 15, 1.2 at 60): at 10 fps the delay and
+ *   the feed-forward's lag are larger parts of the motion a frame, and one gain for
+ *   all rates left phase 2 up to 0.09 % of the width worse than PI alone in nine
+ *   tuning and held-out cells at 10 and 15 fps (bench/loop; with (30 T)^0.75 two, by
+ *   0.01; the exponent 1, the same gain per frame: dead150 at 10 fps 0.96 against
+ *   PI's 0.80).
  * Speed-table gain (gain_learn). A Pelco-style head delivers a rate that is a
  *   non-linear function of the speed code (head.h CS_HEAD_TABLE_PELCO: a quarter of
  *   the commanded rate near 0, 1.75× at full speed); a head slower than max_rate
@@ -393,8 +400,9 @@ typedef struct {
                            back (POSE) below 0.6 × this (default 0.67: a report about
                            every frame; an extrapolated pose identifies the
                            extrapolation, not the head) */
-  double p2_ki;         /* (deg/s)/(deg·s), [0, 100]: phase 2 integral gain (see "Phase 2
-                           integral"; default 2, 0 = the paper's eq. 37 alone) */
+  double p2_ki;         /* (deg/s)/(deg·s), [0, 100]: phase 2 integral gain at 30 fps,
+                           scaled with the period (see "Phase 2 integral"; default 2,
+                           0 = the paper's eq. 37 alone) */
   bool gain_learn;      /* learn the head's speed table for the feed-forward (see
                            "Speed-table gain"; default true) */
   double pose_rate_sigma; /* deg/s, ≥ 0: the growth of a pose estimate's error with

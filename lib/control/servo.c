@@ -10,6 +10,8 @@
 #define GAIN_STEADY 0.1          /* s of steady commands before a gain sample */
 #define GAIN_TOL 0.3             /* ... within this share of their mean */
 #define GAIN_RATE 0.2            /* learning rate of a bin */
+#define P2_KI_PERIOD (1.0 / 30)  /* s: the frame period at which p2_ki is the gain */
+#define P2_KI_EXP 0.75           /* the phase-2 integral gain ∝ T^P2_KI_EXP */
 #define GAIN_LS_SPAN 0.25        /* s: fresh poses this far apart give a least-squares
                                     sample instead (gain_update_ls) */
 
@@ -1039,12 +1041,13 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       const double u_fb = -(ax->K[0] * x[0] + ax->K[1] * x[1]);   /* eq. 37, 41 */
       rate = (u_fb + u_ff) / T;
       if (c->p2_ki > 0) {
-        /* integral action on y (see "Phase 2 integral" in servo.h), its share of the
-         * rate at most half the rate limit */
+        /* integral action on y (see "Phase 2 integral" in servo.h), p2_ki at 30 fps
+         * and ∝ T^0.75, its share of the rate at most half the rate limit */
+        const double ki = c->p2_ki * pow (T / P2_KI_PERIOD, P2_KI_EXP);
         ax->p2_int += in->y * T;
-        const double lim = 0.5 * c->max_rate / c->p2_ki;
+        const double lim = 0.5 * c->max_rate / ki;
         ax->p2_int = clampd (ax->p2_int, -lim, lim);
-        rate += c->p2_ki * ax->p2_int;
+        rate += ki * ax->p2_int;
       }
     } else if (ax->lost <= c->coast_frames) {
       rate = u_ff / T;
