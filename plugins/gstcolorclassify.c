@@ -84,10 +84,12 @@
  * (blob.h step 8). A ball lit from one side, whose shaded half the calibrated
  * decision drops, is then fitted as a disc: its centre, radius and distance, and
  * the mask, cover the whole ball. Which component is the target does not change, and
- * a target that already fills its fitted circle or ellipse is left as it is.
- * Measured on the RoboCup stills (tests/colour/robocup.c, cross-venue, one frame):
- * ball boxes matched by a mask component 0.153 → 0.266, the target's median diameter
- * error 0.47 → 0.34, its recall and precision unchanged. The milder decision has a
+ * a target that already fills its fitted circle or ellipse is left as it is. When no
+ * component passes (a small ball of which the decision kept a few pixels), the
+ * mask's best speck of 3 pixels or more grows instead, and the target is what it
+ * grows into. Measured on the RoboCup stills (tests/colour/robocup.c, cross-venue,
+ * one frame): ball boxes matched by a mask component 0.153 → 0.268, the single
+ * target's recall / precision 0.537 / 0.669 → 0.618 / 0.686. The milder decision has a
  * colour table of its own, built at the first growth after the model or the
  * constancy gains changed: with #GstColorClassify:update=true or constancy=true such
  * a frame costs one table build more (as long as the classifier's own).
@@ -1339,7 +1341,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   if (st == CS_OK && (!prefer || t.lost))
     st = cs_blob_find_within (self->blob, self->mask + o, self->width, self->prob + o,
         proc, support, full_w, full_h, NULL, &t);
-  if (st == CS_OK && grow && !baseline && !t.lost)
+  if (st == CS_OK && grow && !baseline)
     st = cs_blob_grow_target (self->blob, self->cls, &img, off_x, off_y, self->mask,
         self->prob, self->width, proc, full_w, full_h, &t);
   if (st != CS_OK)

@@ -1279,28 +1279,38 @@ cs_blob_grow_target (cs_blob *blob, cs_classifier *cls, const cs_image *img, int
 {
   if (!blob || !cls || !img || !mask || !t)
     return CS_ERR_ARG;
-  if (t->lost)
-    return CS_OK;
   const cs_rect br = { roi.x - off_x, roi.y - off_y, roi.width, roi.height };
   if (br.x < 0 || br.y < 0 || br.width <= 0 || br.height <= 0 ||
       br.x > img->width - br.width || br.y > img->height - br.height)
     return CS_ERR_ARG;
-  /* a component that already fills its fitted shape has nothing to grow into */
-  if (blob->detail.fill >= CS_BLOB_GROW_FILL)
-    return CS_OK;
-  const cs_rect seed = { t->bbox.x - off_x, t->bbox.y - off_y, t->bbox.width,
-    t->bbox.height };
+  const size_t o = (size_t) br.y * stride + br.x;
+  const cs_blob_config cfg = blob->cfg;
+  cs_target from = *t;
+  if (t->lost) {
+    /* no component passed: the best speck of the mask (no morphology, at least
+     * CS_BLOB_SPECK_AREA px) is the seed: a small ball whose calibrated decision kept
+     * a few pixels of its top */
+    blob->cfg.open_radius = blob->cfg.close_radius = 0;
+    blob->cfg.min_area = std::min (cfg.min_area, CS_BLOB_SPECK_AREA);
+    cs_status st = cs_blob_find_within (blob, mask + o, stride, prob ? prob + o : nullptr,
+        roi, roi, frame_w, frame_h, nullptr, &from);
+    blob->cfg = cfg;
+    if (st != CS_OK || from.lost)
+      return st;
+  } else if (blob->detail.fill >= CS_BLOB_GROW_FILL) {
+    return CS_OK;   /* a component that fills its fitted shape has nothing to grow into */
+  }
+  const cs_rect seed = { from.bbox.x - off_x, from.bbox.y - off_y, from.bbox.width,
+    from.bbox.height };
   cs_rect grown;
   long n = 0;
   cs_status st = cs_classifier_grow (cls, img, seed, prob, mask, stride, &grown, &n);
   if (st != CS_OK || n == 0)
     return st;
-  /* the grown component: nearest to t's centre within the grown box (no gate) */
-  const cs_blob_config cfg = blob->cfg;
+  /* the grown component: nearest to the seed's centre within the grown box (no gate) */
   blob->cfg.prefer_gate = 0.0;
-  const double at[2] = { t->cx, t->cy };
+  const double at[2] = { from.cx, from.cy };
   const cs_rect support = { grown.x + off_x, grown.y + off_y, grown.width, grown.height };
-  const size_t o = (size_t) br.y * stride + br.x;
   cs_target g;
   st = cs_blob_find_within (blob, mask + o, stride, prob ? prob + o : nullptr, roi,
       support, frame_w, frame_h, at, &g);

@@ -176,6 +176,8 @@ cs_status cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride,
 /* A target whose component fills at least this share of its fitted shape
  * (cs_blob_detail.fill) is not grown (step 8). */
 #define CS_BLOB_GROW_FILL 0.9
+/* The least speck a lost target grows from (step 8), px. */
+#define CS_BLOB_SPECK_AREA 3
 
 /* Step 8, growth: a target found on the classifier's decision (t, from this blob
  * stage's last cs_blob_find / _within, on the same mask) grown into its shaded part
@@ -184,7 +186,10 @@ cs_status cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride,
  * centre within the grown box is the target, its moments, outline and fits redone.
  * The target is chosen on the confident mask, so growth changes where its outline
  * lies (a half-lit ball becomes a disc: its circle, radius and distance), not which
- * component it is. A component that already fills its fitted circle or ellipse
+ * component it is. When no component passed (t lost), the seed is the best speck of
+ * the mask, without morphology and from CS_BLOB_SPECK_AREA pixels on (a small ball
+ * of which the decision kept a few pixels): the target is what grows from it, if it
+ * then passes min_area. A component that already fills its fitted circle or ellipse
  * (fill ≥ CS_BLOB_GROW_FILL) is left as it is: growing a whole ball only adds the
  * rim's blend with the background, and costs a second pass of the blob stage
  * (measured on the RoboCup stills, tests/colour/robocup.c: growing every target
@@ -196,8 +201,8 @@ cs_status cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride,
  *             prob may be NULL), written where the target grows;
  *  roi, frame_w, frame_h   as for the cs_blob_find call that found t (full frame;
  *             roi − (off_x, off_y) must lie in img);
- *  t          in: the target (unchanged when lost, or when nothing grew); out: the
- *             grown one (p_o and lighting kept).
+ *  t          in: the target, or a lost one; out: the grown one (p_o and lighting
+ *             kept), unchanged when nothing grew.
  * CS_OK, CS_ERR_ARG (NULL blob, cls, img, mask or t, bad roi), CS_ERR_STATE (no
  * classifier call to grow from), CS_ERR_NOMEM. */
 cs_status cs_blob_grow_target (cs_blob *blob, cs_classifier *cls, const cs_image *img,

@@ -160,17 +160,21 @@ iou (cs_rect a, cs_rect b)
  * FP 6.47 → 6.47, 3.35 → 3.28; single target 0.537 / 0.669 → 0.540 / 0.673, 0.456 /
  * 0.669 → 0.456 / 0.673; the correct targets' median diameter error 0.466 → 0.340,
  * 0.486 → 0.361 (HSV's 0.400). Growing every target: found 0.302 / 0.212, diameter
- * error 0.272 / 0.300, but single target 0.527 / 0.661, 0.440 / 0.657. */
+ * error 0.272 / 0.300, but single target 0.527 / 0.661, 0.440 / 0.657. Then a lost
+ * target grown from the mask's best speck: single target 0.540 / 0.673 → 0.618 /
+ * 0.686 (1 frame), 0.456 / 0.673 → 0.558 / 0.696 (sequence); found 0.268 / 0.184, FP
+ * 6.55 / 3.38; the diameter error 0.372 / 0.407 over the correct targets, now with
+ * more small balls among them. */
 #define FOUND_1 0.25
 #define FOUND_SEQ 0.17
-#define DERR_1 0.37
-#define DERR_SEQ 0.39
+#define DERR_1 0.40
+#define DERR_SEQ 0.43
 #define FP_1 8.0
 #define FP_SEQ 4.2
-#define REC_1 0.50
-#define PREC_1 0.63
-#define REC_SEQ 0.43
-#define PREC_SEQ 0.63
+#define REC_1 0.59
+#define PREC_1 0.65
+#define REC_SEQ 0.53
+#define PREC_SEQ 0.66
 #define KEEP_SEQ 0.65
 #define BEAT_HSV 0.01
 #define BEAT_HSV_REC 0.16
@@ -221,10 +225,12 @@ score_target (score_t *s, const item_t *it, int w, int h, cs_blob *blob,
 {
   cs_target t;
   const cs_rect full = { 0, 0, w, h };
-  if (cs_blob_find (blob, mask, w, prob, full, w, h, NULL, &t) != CS_OK || t.lost)
+  if (cs_blob_find (blob, mask, w, prob, full, w, h, NULL, &t) != CS_OK)
     return;
   if (cls && cs_blob_grow_target (blob, cls, img, 0, 0, mask, prob, w, full, w, h, &t)
       != CS_OK)
+    return;
+  if (t.lost)
     return;
   s->reported++;
   for (int k = 0; k < it->n; k++) {

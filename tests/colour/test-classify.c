@@ -1004,11 +1004,33 @@ START_TEST (test_grow)
     ck_assert_msg (fabs (t1.radius - s.radius) <= 0.1 * s.radius, "radius %.1f, ball "
         "%.1f", t1.radius, s.radius);
     ck_assert (hypot (t1.cx - s.cx, t1.cy - s.cy) <= 0.1 * s.radius);
-    /* a lost target stays lost; NULL arguments */
+    /* a lost target grows from the mask's best speck: of the whole ball only a 4×4
+     * patch at its centre left in the mask (16 px, below min_area 20); it grows within
+     * the speck's box widened by its side, 12×12 px, into a target there */
+    static uint8_t speck[W * H];
+    memset (speck, 0, sizeof speck);
+    const int sx = (int) s.cx - 2, sy = (int) s.cy - 2;
+    for (int y = 0; y < 4; y++)
+      for (int x = 0; x < 4; x++)
+        speck[(sy + y) * W + sx + x] = 255;
     cs_target lost = cs_target_lost ();
-    ck_assert_int_eq (cs_blob_grow_target (blob, cls, &img, 0, 0, f->mask, f->prob, W,
+    ck_assert_int_eq (cs_blob_grow_target (blob, cls, &img, 0, 0, speck, f->prob, W,
+            full, W, H, &lost), CS_OK);
+    printf ("colour/classify: lost, grown from a 4x4 speck: area %.0f px, box %dx%d, "
+        "centre off by %.1f px\n", lost.area, lost.bbox.width, lost.bbox.height,
+        hypot (lost.cx - s.cx, lost.cy - s.cy));
+    ck_assert (!lost.lost);
+    ck_assert (lost.area > 16);
+    ck_assert (lost.bbox.x >= sx - 4 && lost.bbox.y >= sy - 4
+        && lost.bbox.x + lost.bbox.width <= sx + 8 && lost.bbox.y + lost.bbox.height <= sy + 8);
+    ck_assert (hypot (lost.cx - s.cx, lost.cy - s.cy) <= 2.0);
+    /* an empty mask: still lost */
+    memset (speck, 0, sizeof speck);
+    lost = cs_target_lost ();
+    ck_assert_int_eq (cs_blob_grow_target (blob, cls, &img, 0, 0, speck, f->prob, W,
             full, W, H, &lost), CS_OK);
     ck_assert (lost.lost);
+    /* NULL arguments */
     ck_assert_int_eq (cs_blob_grow_target (blob, NULL, &img, 0, 0, f->mask, f->prob, W,
             full, W, H, &t1), CS_ERR_ARG);
     ck_assert_int_eq (cs_blob_grow_target (blob, cls, &img, 0, 0, f->mask, f->prob, W,
