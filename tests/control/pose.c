@@ -262,6 +262,65 @@ START_TEST (test_position_head_model)
 END_TEST
 
 
+/* One velocity-command run for the rate-model tests: the head `spec` (top speed
+ * max_rate) moves at head_scale × each command r(k) = cmd(k, t_k) given every T s
+ * (frames), is polled every `poll` s from `first` (replies arrive 10 ms later), and
+ * the largest |estimate − true pose| from `from` s on is returned, with the rate
+ * model on or off. */
+typedef double (*rate_fn) (int k, double t);
+
+static double
+rate_run (const char *spec, double max_rate, bool rate_model, double T, int frames,
+    double poll, double first, double from, double head_scale, rate_fn cmd)
+{
+  cs_head_config hc;
+  cs_head_config_default (&hc);
+  ck_assert_int_eq (cs_head_config_parse (&hc, spec, NULL, 0), CS_OK);
+  cs_head *h;
+  ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+  cs_pose_config pc;
+  cs_pose_config_default (&pc);
+  pc.max_rate = max_rate;
+  pc.rate_model = rate_model;
+  cs_pose *p;
+  ck_assert_int_eq (cs_pose_create (&pc, &p), CS_OK);
+  double t = 0, next_q = first, worst = 0;
+  for (int k = 0; k < frames; k++) {
+    const double tk = k * T;
+    while (t < tk - 1e-9) {
+      cs_head_step (h, 0.001);
+      t += 0.001;
+      if (t >= next_q - 1e-9) {
+        next_q += poll;
+        cs_pose_report (p, t + 0.01, cs_head_get_report (h).pan);
+      }
+    }
+    cs_pose_estimate e;
+    cs_pose_get (p, tk, &e);
+    if (tk > from)
+      worst = fmax (worst, fabs (e.angle - cs_head_get_pose (h).pan));
+    const double r = cmd (k, tk);
+    cs_head_move (h, head_scale * r, 0);
+    cs_pose_command_rate (p, tk, r);
+  }
+  cs_pose_destroy (p);
+  cs_head_destroy (h);
+  return worst;
+}
+
+static double
+reversing (int k, double t)
+{
+  return (k % 2 ? -50.0 : 50.0) + 5.0 * sin (t);
+}
+
+static double
+swinging (int k, double t)
+{
+  (void) k;
+  return 40.0 * sin (2 * M_PI * t / 4.0) + 10.0 * sin (2 * M_PI * t / 1.3);
+}
+
 /* A velocity head that follows its commands at once (integrator, no acceleration
  * limit, 60 deg/s, 30 ms dead time) driven by commands that reverse every 200 ms (a 5
  * fps loop in a limit cycle), polled at 7 Hz: the learned rate model (pose.h
@@ -269,42 +328,9 @@ END_TEST
 START_TEST (test_rate_head_model)
 {
   double worst[2];
-  for (int m = 0; m < 2; m++) {
-    cs_head_config hc;
-    cs_head_config_default (&hc);
-    ck_assert_int_eq (cs_head_config_parse (&hc, "dynamics=integrator,rate=60,accel=off,"
-            "latency=0.03", NULL, 0), CS_OK);
-    cs_head *h;
-    ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
-    cs_pose_config pc;
-    cs_pose_config_default (&pc);
-    pc.max_rate = 60;
-    pc.rate_model = m == 1;
-    cs_pose *p;
-    ck_assert_int_eq (cs_pose_create (&pc, &p), CS_OK);
-    double t = 0, next_q = 0.013;
-    worst[m] = 0;
-    for (int k = 0; k < 60; k++) {
-      const double tk = k * 0.2;
-      while (t < tk - 1e-9) {
-        cs_head_step (h, 0.001);
-        t += 0.001;
-        if (t >= next_q - 1e-9) {
-          next_q += 1.0 / 7;
-          cs_pose_report (p, t + 0.01, cs_head_get_report (h).pan);
-        }
-      }
-      cs_pose_estimate e;
-      cs_pose_get (p, tk, &e);
-      if (tk > 3.0)
-        worst[m] = fmax (worst[m], fabs (e.angle - cs_head_get_pose (h).pan));
-      const double r = (k % 2 ? -50.0 : 50.0) + 5.0 * sin (tk);
-      cs_head_move (h, r, 0);
-      cs_pose_command_rate (p, tk, r);
-    }
-    cs_pose_destroy (p);
-    cs_head_destroy (h);
-  }
+  for (int m = 0; m < 2; m++)
+    worst[m] = rate_run ("dynamics=integrator,rate=60,accel=off,latency=0.03", 60, m == 1,
+        0.2, 60, 1.0 / 7, 0.013, 3.0, 1.0, reversing);
   printf ("velocity head reversing every 200 ms, 7 Hz polls: max error %.3f deg with "
       "the learned model, %.3f deg with the fitted rate\n", worst[1], worst[0]);
   ck_assert_double_le (worst[1], 1.0);
@@ -319,42 +345,9 @@ END_TEST
 START_TEST (test_rate_gain_sparse)
 {
   double worst[2];
-  for (int m = 0; m < 2; m++) {
-    cs_head_config hc;
-    cs_head_config_default (&hc);
-    ck_assert_int_eq (cs_head_config_parse (&hc, "dynamics=integrator,rate=90,accel=200,"
-            "latency=0.05", NULL, 0), CS_OK);
-    cs_head *h;
-    ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
-    cs_pose_config pc;
-    cs_pose_config_default (&pc);
-    pc.max_rate = 90;
-    pc.rate_model = m == 1;
-    cs_pose *p;
-    ck_assert_int_eq (cs_pose_create (&pc, &p), CS_OK);
-    double t = 0, next_q = 0.021;
-    worst[m] = 0;
-    for (int k = 0; k < 200; k++) {
-      const double tk = k * 0.1;
-      while (t < tk - 1e-9) {
-        cs_head_step (h, 0.001);
-        t += 0.001;
-        if (t >= next_q - 1e-9) {
-          next_q += 0.5;
-          cs_pose_report (p, t + 0.01, cs_head_get_report (h).pan);
-        }
-      }
-      cs_pose_estimate e;
-      cs_pose_get (p, tk, &e);
-      if (tk > 5.0)
-        worst[m] = fmax (worst[m], fabs (e.angle - cs_head_get_pose (h).pan));
-      const double r = 40.0 * sin (2 * M_PI * tk / 4.0) + 10.0 * sin (2 * M_PI * tk / 1.3);
-      cs_head_move (h, 0.5 * r, 0);   /* the head moves at half of what it is told */
-      cs_pose_command_rate (p, tk, r);
-    }
-    cs_pose_destroy (p);
-    cs_head_destroy (h);
-  }
+  for (int m = 0; m < 2; m++)
+    worst[m] = rate_run ("dynamics=integrator,rate=90,accel=200,latency=0.05", 90, m == 1,
+        0.1, 200, 0.5, 0.021, 5.0, 0.5, swinging);
   printf ("velocity head at half its told rate, 2 Hz polls, 10 fps: max error %.3f deg "
       "with the learned model, %.3f deg with the fitted rate (bound %.1f)\n", worst[1],
       worst[0], 90.0 / 10);
