@@ -1343,7 +1343,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
         proc, support, full_w, full_h, NULL, &t);
   if (st == CS_OK && grow && !baseline)
     st = cs_blob_grow_target (self->blob, self->cls, &img, off_x, off_y, self->mask,
-        self->prob, self->width, proc, full_w, full_h, &t);
+        self->prob, self->width, proc, support, full_w, full_h, &t);
   if (st != CS_OK)
     goto blob_failed;
   t.p_o = stats.p_o;

@@ -169,7 +169,7 @@ cs_validate_labelled (const cs_model *m, const std::vector<std::string> &images,
             nullptr, &t) != CS_OK)
       t = cs_target_lost ();
     if (grow && cs_blob_grow_target (b, c, &ci, 0, 0, mask.data, prob.data,
-            (int) mask.step, full, img.cols, img.rows, &t) != CS_OK)
+            (int) mask.step, full, full, img.cols, img.rows, &t) != CS_OK)
       t = cs_target_lost ();
     if (!t.lost) {
       v->reported++;

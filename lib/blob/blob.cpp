@@ -1274,8 +1274,8 @@ cs_blob_random_patch (const cs_target *t, unsigned seed, int patch_w, cs_rect *o
 
 cs_status
 cs_blob_grow_target (cs_blob *blob, cs_classifier *cls, const cs_image *img, int off_x,
-    int off_y, uint8_t *mask, uint8_t *prob, int stride, cs_rect roi, int frame_w,
-    int frame_h, cs_target *t)
+    int off_y, uint8_t *mask, uint8_t *prob, int stride, cs_rect roi, cs_rect support,
+    int frame_w, int frame_h, cs_target *t)
 {
   if (!blob || !cls || !img || !mask || !t)
     return CS_ERR_ARG;
@@ -1293,7 +1293,7 @@ cs_blob_grow_target (cs_blob *blob, cs_classifier *cls, const cs_image *img, int
     blob->cfg.open_radius = blob->cfg.close_radius = 0;
     blob->cfg.min_area = std::min (cfg.min_area, CS_BLOB_SPECK_AREA);
     cs_status st = cs_blob_find_within (blob, mask + o, stride, prob ? prob + o : nullptr,
-        roi, roi, frame_w, frame_h, nullptr, &from);
+        roi, support, frame_w, frame_h, nullptr, &from);
     blob->cfg = cfg;
     if (st != CS_OK || from.lost)
       return st;
@@ -1310,10 +1310,10 @@ cs_blob_grow_target (cs_blob *blob, cs_classifier *cls, const cs_image *img, int
   /* the grown component: nearest to the seed's centre within the grown box (no gate) */
   blob->cfg.prefer_gate = 0.0;
   const double at[2] = { from.cx, from.cy };
-  const cs_rect support = { grown.x + off_x, grown.y + off_y, grown.width, grown.height };
+  const cs_rect within = { grown.x + off_x, grown.y + off_y, grown.width, grown.height };
   cs_target g;
   st = cs_blob_find_within (blob, mask + o, stride, prob ? prob + o : nullptr, roi,
-      support, frame_w, frame_h, at, &g);
+      within, frame_w, frame_h, at, &g);
   blob->cfg = cfg;
   if (st != CS_OK || g.lost)
     return st;

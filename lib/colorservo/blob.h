@@ -199,15 +199,16 @@ cs_status cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride,
  *  off_x/y    where img's origin lies in the full frame (0 unless the classifier saw
  *             a crop); mask and prob that call's outputs (img's layout, `stride`;
  *             prob may be NULL), written where the target grows;
- *  roi, frame_w, frame_h   as for the cs_blob_find call that found t (full frame;
- *             roi − (off_x, off_y) must lie in img);
+ *  roi, support, frame_w, frame_h   as for the cs_blob_find(_within) call that found
+ *             t (full frame; roi − (off_x, off_y) must lie in img; support = roi for
+ *             cs_blob_find): a lost target's speck is looked for within support;
  *  t          in: the target, or a lost one; out: the grown one (p_o and lighting
  *             kept), unchanged when nothing grew.
  * CS_OK, CS_ERR_ARG (NULL blob, cls, img, mask or t, bad roi), CS_ERR_STATE (no
  * classifier call to grow from), CS_ERR_NOMEM. */
 cs_status cs_blob_grow_target (cs_blob *blob, cs_classifier *cls, const cs_image *img,
     int off_x, int off_y, uint8_t *mask, uint8_t *prob, int stride, cs_rect roi,
-    int frame_w, int frame_h, cs_target *t);
+    cs_rect support, int frame_w, int frame_h, cs_target *t);
 
 /* Copies the details of the last cs_blob_find() call (zeros before the first). */
 void cs_blob_get_detail (const cs_blob *blob, cs_blob_detail *out);

@@ -227,8 +227,8 @@ score_target (score_t *s, const item_t *it, int w, int h, cs_blob *blob,
   const cs_rect full = { 0, 0, w, h };
   if (cs_blob_find (blob, mask, w, prob, full, w, h, NULL, &t) != CS_OK)
     return;
-  if (cls && cs_blob_grow_target (blob, cls, img, 0, 0, mask, prob, w, full, w, h, &t)
-      != CS_OK)
+  if (cls && cs_blob_grow_target (blob, cls, img, 0, 0, mask, prob, w, full, full, w, h,
+          &t) != CS_OK)
     return;
   if (t.lost)
     return;

@@ -319,8 +319,8 @@ main (void)
       cs_target tg;
       const cs_rect full = { 0, 0, W, H };
       bool found = cs_blob_find (blob, mask, W, prob, full, W, H, NULL, &tg) == CS_OK
-          && cs_blob_grow_target (blob, cls, &im, 0, 0, mask, prob, W, full, W, H, &tg)
-          == CS_OK && !tg.lost;
+          && cs_blob_grow_target (blob, cls, &im, 0, 0, mask, prob, W, full, full, W, H,
+              &tg) == CS_OK && !tg.lost;
       if (f > 0 && found && hypot (tg.cx - b.cx, tg.cy - b.cy) <= b.rad)
         on_ball++;
       /* the online update as colorclassify update=true does it (paper 2.2.3) */

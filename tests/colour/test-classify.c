@@ -996,7 +996,7 @@ START_TEST (test_grow)
     ck_assert (!t0.lost);
     t1 = t0;
     ck_assert_int_eq (cs_blob_grow_target (blob, cls, &img, 0, 0, f->mask, f->prob, W,
-            full, W, H, &t1), CS_OK);
+            full, full, W, H, &t1), CS_OK);
     ck_assert (!t1.lost);
     printf ("colour/classify: blob stage, radius %.1f -> %.1f (ball %.1f), centre off by "
         "%.1f -> %.1f px\n", t0.radius, t1.radius, s.radius, hypot (t0.cx - s.cx,
@@ -1015,7 +1015,7 @@ START_TEST (test_grow)
         speck[(sy + y) * W + sx + x] = 255;
     cs_target lost = cs_target_lost ();
     ck_assert_int_eq (cs_blob_grow_target (blob, cls, &img, 0, 0, speck, f->prob, W,
-            full, W, H, &lost), CS_OK);
+            full, full, W, H, &lost), CS_OK);
     printf ("colour/classify: lost, grown from a 4x4 speck: area %.0f px, box %dx%d, "
         "centre off by %.1f px\n", lost.area, lost.bbox.width, lost.bbox.height,
         hypot (lost.cx - s.cx, lost.cy - s.cy));
@@ -1028,13 +1028,13 @@ START_TEST (test_grow)
     memset (speck, 0, sizeof speck);
     lost = cs_target_lost ();
     ck_assert_int_eq (cs_blob_grow_target (blob, cls, &img, 0, 0, speck, f->prob, W,
-            full, W, H, &lost), CS_OK);
+            full, full, W, H, &lost), CS_OK);
     ck_assert (lost.lost);
     /* NULL arguments */
     ck_assert_int_eq (cs_blob_grow_target (blob, NULL, &img, 0, 0, f->mask, f->prob, W,
-            full, W, H, &t1), CS_ERR_ARG);
+            full, full, W, H, &t1), CS_ERR_ARG);
     ck_assert_int_eq (cs_blob_grow_target (blob, cls, &img, 0, 0, f->mask, f->prob, W,
-            (cs_rect) { 1, 1, W, H }, W, H, &t1), CS_ERR_ARG);
+            (cs_rect) { 1, 1, W, H }, full, W, H, &t1), CS_ERR_ARG);
     /* the classifier on a crop of the frame (windowcrop mode=crop): the target and its
      * growth in full-frame coordinates through the offsets */
     {
@@ -1052,8 +1052,8 @@ START_TEST (test_grow)
       cs_target tc;
       ck_assert_int_eq (cs_blob_find (blob, cm, CW, cp, roi, W, H, NULL, &tc), CS_OK);
       ck_assert (!tc.lost);
-      ck_assert_int_eq (cs_blob_grow_target (blob, cc, &ci, OX, OY, cm, cp, CW, roi, W, H,
-              &tc), CS_OK);
+      ck_assert_int_eq (cs_blob_grow_target (blob, cc, &ci, OX, OY, cm, cp, CW, roi, roi,
+              W, H, &tc), CS_OK);
       ck_assert_msg (hypot (tc.cx - t1.cx, tc.cy - t1.cy) <= 0.5 && fabs (tc.radius
               - t1.radius) <= 0.5, "crop: %.1f,%.1f r %.1f against %.1f,%.1f r %.1f",
           tc.cx, tc.cy, tc.radius, t1.cx, t1.cy, t1.radius);
