@@ -75,6 +75,16 @@ static const struct {
   { "pelco-2hz", 5, 3.25 },     /* 2.98 */
   { "pelco-2hz", 10, 3.2 },     /* 2.96 */
   { "abs-so-z1", 5, 3.1 },      /* 2.85 */
+  /* blind heads (asserted by tests/control/loop.c without printing their figures) */
+  { "b-so-z0.6", 5, 2.45 },     /* 2.17 */
+  { "b-fo-told+50", 5, 2.9 },   /* 2.66 */
+  { "b-abs-int", 5, 4.15 },     /* 3.88 */
+  { "b-so-pelco", 5, 3.85 },    /* 3.59 */
+  { "c-pelco-3hz", 5, 3.45 },   /* 3.18 */
+  { "c-pelco-3hz", 10, 2.5 },   /* 2.22 */
+  { "c-fo-2.5hz", 5, 2.5 },     /* 2.25 */
+  { "c-so-pelco-4hz", 5, 5.15 },  /* 4.88 */
+  { "c-so-pelco-4hz", 10, 3.15 }, /* 2.89 */
 };
 
 double

@@ -383,19 +383,30 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->guard_events = 0;
 }
 
-/* The gain map (see "Speed-table gain" in servo.h): g(|r|), linear between bin
- * centres, flat beyond the outer ones. */
+/* The gain map's interpolation at rate r (see "Speed-table gain" in servo.h): g(|r|) =
+ * (1 − f)·gain[i0] + f·gain[i1], linear between bin centres, flat beyond the outer
+ * ones. */
+static void
+gain_weights (const cs_servo_axis *ax, double r, int *i0, int *i1, double *f)
+{
+  const double x = fabs (r) / ax->cfg.max_rate * GAIN_BINS - 0.5;
+  if (x <= 0 || x >= GAIN_BINS - 1) {
+    *i0 = *i1 = x <= 0 ? 0 : GAIN_BINS - 1;
+    *f = 0.0;
+    return;
+  }
+  *i0 = (int) floor (x);
+  *i1 = *i0 + 1;
+  *f = x - *i0;
+}
+
 static double
 gain_at (const cs_servo_axis *ax, double r)
 {
-  const double x = fabs (r) / ax->cfg.max_rate * GAIN_BINS - 0.5;
-  if (x <= 0)
-    return ax->gain[0];
-  if (x >= GAIN_BINS - 1)
-    return ax->gain[GAIN_BINS - 1];
-  const int i = (int) floor (x);
-  const double f = x - i;
-  return (1 - f) * ax->gain[i] + f * ax->gain[i + 1];
+  int i0, i1;
+  double f;
+  gain_weights (ax, r, &i0, &i1, &f);
+  return (1 - f) * ax->gain[i0] + f * ax->gain[i1];
 }
 
 /* The command whose delivered rate is w: r·g(r) = w, two fixed-point steps from w
@@ -430,20 +441,9 @@ gain_update_ls (cs_servo_axis *ax, double delta, int m, double T)
       return;
     const double r = ax->uh[j] / T;
     mean += r;
-    const double x = fabs (r) / c->max_rate * GAIN_BINS - 0.5;
     int i0, i1;
     double f;
-    if (x <= 0) {
-      i0 = i1 = 0;
-      f = 0;
-    } else if (x >= GAIN_BINS - 1) {
-      i0 = i1 = GAIN_BINS - 1;
-      f = 0;
-    } else {
-      i0 = (int) floor (x);
-      i1 = i0 + 1;
-      f = x - i0;
-    }
+    gain_weights (ax, r, &i0, &i1, &f);
     phi[i0] += (1 - f) * r * T;
     phi[i1] += f * r * T;
   }

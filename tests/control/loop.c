@@ -51,7 +51,7 @@ END_TEST
 /* Every cell but the blind ones at 5, 10, 15, 30 and 60 fps, what bench_loop asserts
  * (loopsim.h): never out of view, RMS (from 2 s on) ≤ cs_loopsim_bound — the goal,
  * 2 % of the width, except the cells not there yet (loopsim.c short_of_goal: pelco-int,
- * so-z0.5-q0.1 and abs-so-z1 at 5 fps, pelco-2hz at 5, 10 and 15 fps) —
+ * so-z0.5-q0.1 and abs-so-z1 at 5 fps, pelco-2hz at 5 and 10 fps) —
  * and phase 2 within CS_LOOPSIM_PI_MARGIN (0.15 %) of PI alone (goal: no worse;
  * measured up to 0.11 % worse, so-z0.3 at 10 fps). */
 START_TEST (test_matrix)
@@ -75,6 +75,37 @@ START_TEST (test_matrix)
           "phase 2 %.2f %% vs PI %.2f %%", c->name, fps[f], full.rms_pct, pi.rms_pct);
     }
   }
+}
+END_TEST
+
+/* The blind heads (loopsim.c; not run while tuning), asserted as the others are —
+ * never out of view, RMS ≤ cs_loopsim_bound, phase 2 within CS_LOOPSIM_PI_MARGIN of PI
+ * alone — so that a change that breaks one fails here. Their figures are printed only
+ * when an assertion fails: they stay out of the tuning loop's output
+ * (bench_loop --blind prints them). */
+START_TEST (test_blind)
+{
+  static const int fps[5] = { 5, 10, 15, 30, 60 };
+  int n = 0;
+  for (int i = 0; i < cs_loopsim_n_cells (); i++) {
+    const cs_loopsim_cell *c = cs_loopsim_cell_get (i);
+    if (!c->blind)
+      continue;
+    n++;
+    for (int f = 0; f < 5; f++) {
+      cs_loopsim_result full = run (c->name, fps[f], false, false);
+      cs_loopsim_result pi = run (c->name, fps[f], true, false);
+      const double bound = cs_loopsim_bound (c, fps[f]);
+      ck_assert_msg (full.out_of_view == 0, "%s %d fps: %d frames out of view", c->name,
+          fps[f], full.out_of_view);
+      ck_assert_msg (full.rms_pct <= bound, "%s %d fps: %.2f %% > %.2f", c->name, fps[f],
+          full.rms_pct, bound);
+      ck_assert_msg (full.rms_pct <= pi.rms_pct + CS_LOOPSIM_PI_MARGIN, "%s %d fps: "
+          "phase 2 %.2f %% vs PI %.2f %%", c->name, fps[f], full.rms_pct, pi.rms_pct);
+    }
+  }
+  printf ("blind heads: %d, asserted at 5-60 fps (figures: bench_loop --blind)\n", n);
+  ck_assert_int_ge (n, 8);
 }
 END_TEST
 
@@ -233,6 +264,7 @@ main (void)
   TCase *tc = tcase_create ("core");
   tcase_set_timeout (tc, 60);
   tcase_add_test (tc, test_matrix);
+  tcase_add_test (tc, test_blind);
   tcase_add_test (tc, test_default_head);
   tcase_add_test (tc, test_phase2_60fps);
   tcase_add_test (tc, test_limit_cycle_guard);
