@@ -42,7 +42,8 @@
  * which the target is found, a random square patch inside the fitted ellipse (side
  * radius/2, 4..16 px) gives a nominal colour and covariance; a new lighting condition
  * replaces the least used one when it is far from all known ones (eq. 13,
- * cs_model_update), and the classifier continues with the updated model (paper 2.2.3).
+ * cs_model_update), and the classifier continues with the updated model (paper 2.2.3;
+ * the library's cs_target_update_model, blob.h, does all of it).
  * The update can only learn a light while the target is still found under it, so
  * the novelty threshold (#GstColorClassify:update-novelty, Mahalanobis² with the
  * condition's and the patch's covariances summed) must lie below the distance at
@@ -655,26 +656,6 @@ finish_learning (GstColorClassify * self)
   return TRUE;
 }
 
-/* Smallest (h − h_n(l))ᵀ(Σ_h(l) + cov)⁻¹(h − h_n(l)) over the conditions, in the
- * (l1, l3) chart: the novelty measure of cs_model_update (for the log). */
-static double
-nearest_mahal (const cs_model * m, const double h[3], double cov[2][2])
-{
-  double best = INFINITY;
-  for (int l = 0; l < m->n_conditions; l++) {
-    const cs_condition *c = &m->cond[l];
-    double a = c->cov[0][0] + cov[0][0], b = c->cov[0][1] + cov[0][1],
-        d = c->cov[1][1] + cov[1][1];
-    double det = a * d - b * b;
-    if (!(det > 0))
-      continue;
-    double v0 = h[0] - c->h_n[0], v1 = h[2] - c->h_n[2];
-    double q = (d * v0 * v0 - 2 * b * v0 * v1 + a * v1 * v1) / det;
-    best = MIN (best, q);
-  }
-  return best;
-}
-
 /* Colour constancy: the grey-edge estimate of the learning light's estimator
  * (model.h) handed to the classifier. A flat frame (no estimate) keeps the last. */
 static void
@@ -689,48 +670,29 @@ set_scene_light (GstColorClassify * self, const cs_image * img)
     GST_WARNING_OBJECT (self, "colour constancy: %s", cs_strerror (st));
 }
 
-/* Online model update (paper 2.2.3, eq. 13) from a random patch inside the target. */
+/* Online model update (paper 2.2.3, eq. 13) from a random patch inside the target
+ * (blob.h cs_target_update_model). */
 static void
 online_update (GstColorClassify * self, const cs_image * img, const cs_target * t,
     gint off_x, gint off_y, gdouble novelty)
 {
-  int side = CLAMP ((int) (t->radius / 2), 4, 16);
-  cs_rect patch;
-  if (cs_blob_random_patch (t, (unsigned) self->frames, side, &patch) != CS_OK)
-    return;
-  patch.x -= off_x;             /* full-frame -> buffer coordinates */
-  patch.y -= off_y;
-  patch = cs_rect_clip (patch, img->width, img->height);
-  int n = patch.width * patch.height;
-  if (n < 9)
-    return;
-  /* with colour constancy the model lives in the learning light's colours: the
-   * patch is seen through the classifier's gains (von Kries, classify.h) */
-  double g[3], h_n[3], cov[2][2], mc, cvar;
-  cs_classifier_get_gains (self->cls, g);
-  if (cs_model_patch_colour (img, patch, g, h_n, cov, &mc, &cvar) != CS_OK)
-    return;
   cs_update_config ucfg;
   cs_update_config_default (&ucfg);
   ucfg.novelty_mahal = novelty;
-  int replaced = -1;
-  cs_status st = cs_model_update (self->model, &ucfg, h_n, cov, mc, cvar, &replaced);
+  cs_target_update u;
+  cs_status st = cs_target_update_model (t, (unsigned) self->frames, img, off_x, off_y,
+      self->cls, self->model, &ucfg, &u);
   GST_LOG_OBJECT (self, "update patch %d,%d %dx%d: h_n %.4f %.4f %.4f, chroma %.3f, "
-      "nearest condition at Mahalanobis² %.2f: %s, replaced %d",
-      patch.x, patch.y, patch.width, patch.height, h_n[0], h_n[1], h_n[2], mc,
-      nearest_mahal (self->model, h_n, cov), cs_strerror (st), replaced);
-  if (st != CS_OK)
-    return;
-  if (replaced >= 0) {
-    st = cs_classifier_set_model (self->cls, self->model);
-    if (st == CS_OK) {
-      self->updates++;
-      GST_INFO_OBJECT (self, "online update replaced lighting condition %d "
-          "(h_n %.3f %.3f %.3f)", replaced, h_n[0], h_n[1], h_n[2]);
-    } else {
-      GST_WARNING_OBJECT (self, "classifier rejected the updated model: %s",
-          cs_strerror (st));
-    }
+      "nearest condition at Mahalanobis² %.2f: %s, replaced %d", u.patch.x, u.patch.y,
+      u.patch.width, u.patch.height, u.h_n[0], u.h_n[1], u.h_n[2], u.chroma, u.novelty,
+      cs_strerror (st), u.replaced);
+  if (st != CS_OK && u.replaced >= 0) {
+    GST_WARNING_OBJECT (self, "classifier rejected the updated model: %s",
+        cs_strerror (st));
+  } else if (st == CS_OK && u.replaced >= 0) {
+    self->updates++;
+    GST_INFO_OBJECT (self, "online update replaced lighting condition %d "
+        "(h_n %.3f %.3f %.3f)", u.replaced, u.h_n[0], u.h_n[1], u.h_n[2]);
   }
 }
 

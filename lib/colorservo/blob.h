@@ -237,6 +237,37 @@ cs_status cs_fit_circle_kasa (const double *xy, int n, double *cx, double *cy, d
 cs_status cs_blob_random_patch (const cs_target *t, unsigned seed, int patch_w,
     cs_rect *out);
 
+/* Online model update from the target (paper 2.2.3, eq. 13), as colorclassify
+ * update=true runs it: a random square patch (cs_blob_random_patch with `seed`, side
+ * clamp(radius / 2, 4, 16) px) inside t's fitted ellipse, its colour statistics
+ * seen through cls's colour-constancy gains (cs_model_patch_colour, model.h: the
+ * statistics live where the model's colours do), offered to cs_model_update with
+ * cfg (NULL: cs_update_config_default). When that adds or replaces a condition, cls
+ * is given the updated model (cs_classifier_set_model). model is the caller's copy
+ * of cls's model, changed in place; img holds the frame's pixels from (off_x,
+ * off_y) on (a crop of it; t is in frame coordinates).
+ * *out (may be NULL): the patch (frame coordinates, {0,0,0,0} when none was taken),
+ * its nominal colour h_n and mean chroma, its novelty (the least (h − h_n(l))ᵀ
+ * (Σ_h(l) + cov)⁻¹ (h − h_n(l)) over the conditions, the measure cs_model_update
+ * compares with cfg->novelty_mahal; NaN without a patch) and the condition added or
+ * replaced (−1: none).
+ * CS_OK also when nothing changed: t lost, no patch fits in it or inside the
+ * image, too few chromatic pixels, a colour that is not new or not plausible.
+ * CS_ERR_ARG for NULL cls, model, img or t, or a cfg out of range; an error of
+ * cs_classifier_set_model leaves the classifier on its old model while `model` holds
+ * the new one (the caller may retry or restore it). */
+typedef struct {
+  cs_rect patch;
+  double h_n[3];
+  double chroma;
+  double novelty;
+  int replaced;
+} cs_target_update;
+
+cs_status cs_target_update_model (const cs_target *t, unsigned seed, const cs_image *img,
+    int off_x, int off_y, cs_classifier *cls, cs_model *model,
+    const cs_update_config *cfg, cs_target_update *out);
+
 #ifdef __cplusplus
 }
 #endif

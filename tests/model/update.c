@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "colorservo/blob.h"
 #include "colorservo/colour.h"
 #include "colorservo/model.h"
 #include "synth.h"
@@ -296,6 +297,80 @@ START_TEST (test_patch_colour)
 }
 END_TEST
 
+/* The update from the target as colorclassify runs it (blob.h cs_target_update_model):
+ * a ball under a light neither learned condition covers adds a condition, and the
+ * classifier is given it; the same light again adds nothing; a lost target, a patch
+ * off the image and bad arguments change nothing. */
+START_TEST (test_update_from_target)
+{
+  cs_model m = learned;
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  static uint8_t rgb[W * H * 3];
+  synth_scene s = scene (light_mid, orange, 21);
+  ck_assert_int_eq (synth_render (&s, rgb, 3 * W, NULL, 0), 0);
+  const cs_image img = { rgb, W, H, 3 * W, CS_PIX_RGB };
+  cs_target t;
+  memset (&t, 0, sizeof t);
+  t.cx = s.cx;
+  t.cy = s.cy;
+  t.major = t.minor = t.radius = 16;
+  cs_target_update u;
+  ck_assert_int_eq (cs_target_update_model (&t, 1, &img, 0, 0, cls, &m, NULL, &u), CS_OK);
+  ck_assert_int_eq (u.replaced, 2);
+  ck_assert_int_eq (m.n_conditions, 3);
+  ck_assert_int_eq (u.patch.width, 8);          /* radius / 2 */
+  ck_assert (u.novelty > 9.0);
+  cs_classify_stats st;
+  ck_assert_int_eq (cs_classifier_run (cls, &img, (cs_rect) { 0, 0, W, H }, NULL, NULL,
+          NULL, W, &st), CS_OK);
+  ck_assert_int_eq (st.n_conditions, 3);
+  /* the same light again: not new */
+  ck_assert_int_eq (cs_target_update_model (&t, 2, &img, 0, 0, cls, &m, NULL, &u), CS_OK);
+  ck_assert_int_eq (u.replaced, -1);
+  ck_assert (u.novelty < 9.0);
+  ck_assert_int_eq (m.n_conditions, 3);
+  /* a crop: the same pixels from (5, 7) on, the target in frame coordinates */
+  cs_model m2 = learned;
+  ck_assert_int_eq (cs_classifier_set_model (cls, &m2), CS_OK);
+  cs_target tc = t;
+  tc.cx += 5;
+  tc.cy += 7;
+  ck_assert_int_eq (cs_target_update_model (&tc, 1, &img, 5, 7, cls, &m2, NULL, &u), CS_OK);
+  ck_assert_int_eq (u.replaced, 2);
+  ck_assert_int_ge (u.patch.x, 5);
+  /* nothing to do */
+  cs_model before = m;
+  cs_target lost = t;
+  lost.lost = true;
+  ck_assert_int_eq (cs_target_update_model (&lost, 1, &img, 0, 0, cls, &m, NULL, &u), CS_OK);
+  ck_assert_int_eq (u.replaced, -1);
+  ck_assert_int_eq (u.patch.width, 0);
+  ck_assert (isnan (u.novelty));
+  cs_target off = t;
+  off.cx = -100;
+  ck_assert_int_eq (cs_target_update_model (&off, 1, &img, 0, 0, cls, &m, NULL, &u), CS_OK);
+  ck_assert_int_eq (u.replaced, -1);
+  ck_assert_int_eq (memcmp (&m, &before, sizeof m), 0);
+  /* bad arguments */
+  cs_update_config bad;
+  cs_update_config_default (&bad);
+  bad.novelty_mahal = NAN;
+  ck_assert_int_eq (cs_target_update_model (&t, 1, &img, 0, 0, cls, &m, &bad, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_target_update_model (NULL, 1, &img, 0, 0, cls, &m, NULL, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_target_update_model (&t, 1, NULL, 0, 0, cls, &m, NULL, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_target_update_model (&t, 1, &img, 0, 0, NULL, &m, NULL, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_target_update_model (&t, 1, &img, 0, 0, cls, NULL, NULL, NULL),
+      CS_ERR_ARG);
+  ck_assert_int_eq (memcmp (&m, &before, sizeof m), 0);
+  cs_classifier_destroy (cls);
+}
+END_TEST
+
 START_TEST (test_bad_args)
 {
   cs_model m = learned;
@@ -362,6 +437,7 @@ update_suite (void)
   tcase_add_test (tc, test_implausible_rejected);
   tcase_add_test (tc, test_bad_args);
   tcase_add_test (tc, test_patch_colour);
+  tcase_add_test (tc, test_update_from_target);
   suite_add_tcase (s, tc);
   return s;
 }
