@@ -11,11 +11,15 @@
  * used here: they stayed out of the tuning loop (tests/model/learn_robocup.py scores
  * them once, with colorservo-learn --validate).
  *
- * Two ways to run the classifier over a venue's images:
+ * Three ways to run the classifier over a venue's images:
  *  - "1 frame": reset per image, scored after one frame (floor-only background);
  *  - "sequence": the venue's images in order (per robot, in time) through one
  *    classifier that is never reset, each scored as it comes (the background
- *    histogram, p(o) and the map carried from image to image, as in a stream).
+ *    histogram, p(o) and the map carried from image to image, as in a stream);
+ *  - "sequence + update": the same with the paper's online update (2.2.3, eq. 13) as
+ *    colorclassify update=true runs it (blob.h cs_target_update_model, every 10th
+ *    frame with a target): conditions of the new venue's ball learned from its
+ *    detections.
  * Two scores per run:
  *  - components: every connected component of the mask (3×3 opening, ≥ 12 px) is a
  *    detection; a ball box is found when a detection box has IoU ≥ 0.5 with it, a
@@ -177,6 +181,11 @@ iou (cs_rect a, cs_rect b)
 #define PREC_SEQ 0.66
 #define KEEP_SEQ 0.65
 #define BEAT_HSV 0.01
+#define FOUND_UPD 0.18
+#define FP_UPD 3.7
+#define REC_UPD 0.55
+#define PREC_UPD 0.68
+#define UPD_GAIN 0.01
 #define BEAT_HSV_REC 0.16
 #define BEAT_HSV_PREC 0.20
 
@@ -184,6 +193,7 @@ iou (cs_rect a, cs_rect b)
 
 typedef struct {
   int images, balls, hits, false_det, with_ball, reported, correct;
+  int updates;              /* conditions the online update added or replaced */
   /* |2r − d| / d of the correct single targets on balls wholly inside the frame (d:
    * the box's larger side): the size cue of the distance (locate.h) */
   double derr[MAX_DERR];
@@ -221,9 +231,10 @@ score_components (score_t *s, const item_t *it, int w, int h, const uint8_t *mas
  * its shaded part as colorclassify's does (blob.h step 8), in mask and prob. */
 static void
 score_target (score_t *s, const item_t *it, int w, int h, cs_blob *blob,
-    cs_classifier *cls, const cs_image *img, uint8_t *mask, uint8_t *prob)
+    cs_classifier *cls, const cs_image *img, uint8_t *mask, uint8_t *prob, cs_target *out)
 {
   cs_target t;
+  out->lost = true;
   const cs_rect full = { 0, 0, w, h };
   if (cs_blob_find (blob, mask, w, prob, full, w, h, NULL, &t) != CS_OK)
     return;
@@ -232,6 +243,7 @@ score_target (score_t *s, const item_t *it, int w, int h, cs_blob *blob,
     return;
   if (t.lost)
     return;
+  *out = t;
   s->reported++;
   for (int k = 0; k < it->n; k++) {
     cs_rect g = box_px (it->rel[k], w, h);
@@ -339,8 +351,9 @@ learn_venue (const list_t *l, cs_model *model, cs_hsv_range *hsv, int *patches)
 }
 
 typedef struct {
-  score_t one, seq, hsv;
+  score_t one, seq, upd, hsv;
 } venue_score;
+#define N_RUNS 4              /* one, seq, upd, hsv, in this order below */
 
 /* The single target's F1 over images with a ball (recall) and reported targets. */
 static double
@@ -378,7 +391,8 @@ calibrate_noise (const list_t *l, cs_model *model, cs_blob *blob)
         cs_classifier_reset (cls);
         cs_classifier_run (cls, &img, (cs_rect) { 0, 0, w, h }, prob, mask, NULL, w, NULL);
         s.with_ball++;
-        score_target (&s, &l->v[i], w, h, blob, NULL, NULL, mask, prob);
+        cs_target tg;
+        score_target (&s, &l->v[i], w, h, blob, NULL, NULL, mask, prob, &tg);
       }
       free (rgb);
       free (prob);
@@ -394,17 +408,29 @@ calibrate_noise (const list_t *l, cs_model *model, cs_blob *blob)
   return 0;
 }
 
+/* The online update as colorclassify update=true runs it by default: every
+ * UPDATE_INTERVAL frames with a target, novelty Mahalanobis² UPDATE_NOVELTY. */
+#define UPDATE_INTERVAL 10
+#define UPDATE_NOVELTY 2.0
+
 /* Runs one learned model (and its HSV range) over a test set: every image of l
- * (held_out: only the venue's held-out labelled images). */
+ * (held_out: only the venue's held-out labelled images). cls runs `model`; after
+ * the updating pass it is given `model` back. */
 static void
-test_venue (cs_classifier *cls, cs_blob *blob, const cs_hsv_range *hsv, const list_t *l,
-    bool held_out, venue_score *vs)
+test_venue (cs_classifier *cls, const cs_model *model, cs_blob *blob,
+    const cs_hsv_range *hsv, const list_t *l, bool held_out, venue_score *vs)
 {
   uint8_t *prob = NULL, *mask = NULL;
   int pw = 0, ph = 0;
-  for (int pass = 0; pass < 2; pass++) {
-    /* pass 0: one frame per image (reset) and HSV; pass 1: the sequence */
+  cs_update_config uc;
+  cs_update_config_default (&uc);
+  uc.novelty_mahal = UPDATE_NOVELTY;
+  cs_model upd = *model;
+  for (int pass = 0; pass < 3; pass++) {
+    /* pass 0: one frame per image (reset) and HSV; pass 1: the sequence; pass 2: the
+     * sequence with the online update */
     cs_classifier_reset (cls);
+    long frame = 0;
     for (int i = 0; i < l->n; i++) {
       const item_t *it = &l->v[i];
       if (held_out && (it->n == 0 || is_learning (l, i)))
@@ -423,19 +449,29 @@ test_venue (cs_classifier *cls, cs_blob *blob, const cs_hsv_range *hsv, const li
       }
       cs_image img = { rgb, w, h, 3 * w, CS_PIX_RGB };
       cs_rect full = { 0, 0, w, h };
-      score_t *s = pass == 0 ? &vs->one : &vs->seq;
+      score_t *s = pass == 0 ? &vs->one : pass == 1 ? &vs->seq : &vs->upd;
       if (pass == 0)
         cs_classifier_reset (cls);
       cs_classifier_run (cls, &img, full, prob, mask, NULL, w, NULL);
-      score_target (s, it, w, h, blob, cls, &img, mask, prob);
+      cs_target t;
+      score_target (s, it, w, h, blob, cls, &img, mask, prob, &t);
       score_components (s, it, w, h, mask);
+      cs_target_update u;
+      if (pass == 2 && ++frame % UPDATE_INTERVAL == 0 && !t.lost) {
+        if (cs_target_update_model (&t, (unsigned) frame, &img, 0, 0, cls, &upd, &uc, &u)
+            != CS_OK)
+          fprintf (stderr, "robocup: the online update failed\n");
+        s->updates += u.replaced >= 0;
+      }
       if (pass == 0) {
         cs_hsv_classify (hsv, &img, full, mask, w, NULL);
         score_components (&vs->hsv, it, w, h, mask);
-        score_target (&vs->hsv, it, w, h, blob, NULL, NULL, mask, NULL);
+        score_target (&vs->hsv, it, w, h, blob, NULL, NULL, mask, NULL, &t);
       }
       free (rgb);
     }
+    if (pass == 2)
+      cs_classifier_set_model (cls, model);
   }
   free (prob);
   free (mask);
@@ -444,9 +480,9 @@ test_venue (cs_classifier *cls, cs_blob *blob, const cs_hsv_range *hsv, const li
 static void
 print_row (const char *learn, const char *test, const venue_score *vs)
 {
-  const score_t *sc[3] = { &vs->one, &vs->seq, &vs->hsv };
+  const score_t *sc[N_RUNS] = { &vs->one, &vs->seq, &vs->upd, &vs->hsv };
   printf ("robocup: %-9s %-20s %4d %4d |", learn, test, vs->one.images, vs->one.balls);
-  for (int j = 0; j < 3; j++)
+  for (int j = 0; j < N_RUNS; j++)
     printf (" %5.3f %6.2f %5.3f %5.3f |", ratio (sc[j]->hits, sc[j]->balls),
         ratio (sc[j]->false_det, sc[j]->images), ratio (sc[j]->correct, sc[j]->with_ball),
         ratio (sc[j]->correct, sc[j]->reported));
@@ -473,15 +509,17 @@ main (void)
   cs_blob *blob = NULL;
   if (cs_blob_create (&bc, &blob) != CS_OK)
     return 1;
-  printf ("robocup: %-9s %-20s %4s %4s | %-26s | %-26s | %-26s\n", "learned", "tested on",
-      "imgs", "bals", "ours, 1 frame", "ours, sequence", "HSV (same boxes)");
+  printf ("robocup: %-9s %-20s %4s %4s | %-26s | %-26s | %-26s | %-26s\n", "learned",
+      "tested on", "imgs", "bals", "ours, 1 frame", "ours, sequence",
+      "ours, sequence + update", "HSV (same boxes)");
   printf ("robocup: %-9s %-20s %4s %4s |", "", "", "", "");
-  for (int j = 0; j < 3; j++)
+  for (int j = 0; j < N_RUNS; j++)
     printf (" %-26s |", "found FP/img recall prec");
   printf ("\n");
   /* means over the cross-venue pairs (learned at one venue, tested at another) */
-  double x_found[3] = { 0 }, x_fp[3] = { 0 }, x_rec[3] = { 0 }, x_prec[3] = { 0 };
-  double x_derr[3] = { 0 };
+  double x_found[N_RUNS] = { 0 }, x_fp[N_RUNS] = { 0 }, x_rec[N_RUNS] = { 0 };
+  double x_prec[N_RUNS] = { 0 }, x_derr[N_RUNS] = { 0 };
+  int x_updates = 0;
   int n_pairs = 0, ok = 1;
   for (int lv = 0; lv < 3; lv++) {
     cs_model model;
@@ -511,7 +549,7 @@ main (void)
     }
     for (int tv = 0; tv < 3; tv++) {
       venue_score vs = { { 0 } };
-      test_venue (cls, blob, &hsv, &ven[tv], tv == lv, &vs);
+      test_venue (cls, &model, blob, &hsv, &ven[tv], tv == lv, &vs);
       char test[64];
       snprintf (test, sizeof test, "%s%s", names[tv], tv == lv ? " (held out)" : "");
       print_row (names[lv], test, &vs);
@@ -527,19 +565,20 @@ main (void)
         fprintf (stderr, "FAIL: not every image of %s was read\n", names[tv]);
         ok = 0;
       }
-      score_t *sc[3] = { &vs.one, &vs.seq, &vs.hsv };
-      for (int j = 0; j < 3; j++) {
+      score_t *sc[N_RUNS] = { &vs.one, &vs.seq, &vs.upd, &vs.hsv };
+      for (int j = 0; j < N_RUNS; j++) {
         x_derr[j] += median_derr (sc[j]);
         x_found[j] += ratio (sc[j]->hits, sc[j]->balls);
         x_fp[j] += ratio (sc[j]->false_det, sc[j]->images);
         x_rec[j] += ratio (sc[j]->correct, sc[j]->with_ball);
         x_prec[j] += ratio (sc[j]->correct, sc[j]->reported);
       }
+      x_updates += vs.upd.updates;
       n_pairs++;
     }
     cs_classifier_destroy (cls);
   }
-  for (int j = 0; j < 3; j++) {
+  for (int j = 0; j < N_RUNS; j++) {
     x_found[j] /= n_pairs;
     x_fp[j] /= n_pairs;
     x_rec[j] /= n_pairs;
@@ -549,11 +588,15 @@ main (void)
   printf ("robocup: cross-venue mean (%d pairs), found / FP per image / single-target recall "
       "/ precision: ours 1 frame %.3f / %.2f / %.3f / %.3f, ours sequence %.3f / %.2f / "
       "%.3f / %.3f, HSV %.3f / %.2f / %.3f / %.3f\n", n_pairs, x_found[0], x_fp[0], x_rec[0],
-      x_prec[0], x_found[1], x_fp[1], x_rec[1], x_prec[1], x_found[2], x_fp[2], x_rec[2],
+      x_prec[0], x_found[1], x_fp[1], x_rec[1], x_prec[1], x_found[3], x_fp[3], x_rec[3],
+      x_prec[3]);
+  printf ("robocup: cross-venue mean, the sequence with the online update (every %d "
+      "frames, as colorclassify update=true; %d conditions added or replaced in all): %.3f "
+      "/ %.2f / %.3f / %.3f\n", UPDATE_INTERVAL, x_updates, x_found[2], x_fp[2], x_rec[2],
       x_prec[2]);
   printf ("robocup: cross-venue mean of the median diameter error of the correct single "
-      "targets (balls wholly in the frame): ours 1 frame %.3f, sequence %.3f, HSV %.3f\n",
-      x_derr[0], x_derr[1], x_derr[2]);
+      "targets (balls wholly in the frame): ours 1 frame %.3f, sequence %.3f, sequence + "
+      "update %.3f, HSV %.3f\n", x_derr[0], x_derr[1], x_derr[2], x_derr[3]);
   /* What holds today, each with the goal of issue 12 beside it. */
   struct { const char *what; double v, bound, goal; bool at_least; } chk[] = {
     { "found, 1 frame", x_found[0], FOUND_1, 0.90, true },
@@ -571,10 +614,16 @@ main (void)
     { "found, sequence / 1 frame", x_found[1] / (x_found[0] > 0 ? x_found[0] : 1),
       KEEP_SEQ, 1.0, true },
     /* better than HSV tuned on the same boxes */
-    { "found, sequence - HSV", x_found[1] - x_found[2], BEAT_HSV, 0.0, true },
-    { "single-target recall, sequence - HSV", x_rec[1] - x_rec[2], BEAT_HSV_REC, 0.0, true },
-    { "single-target precision, sequence - HSV", x_prec[1] - x_prec[2], BEAT_HSV_PREC, 0.0,
+    { "found, sequence - HSV", x_found[1] - x_found[3], BEAT_HSV, 0.0, true },
+    { "single-target recall, sequence - HSV", x_rec[1] - x_rec[3], BEAT_HSV_REC, 0.0, true },
+    { "single-target precision, sequence - HSV", x_prec[1] - x_prec[3], BEAT_HSV_PREC, 0.0,
       true },
+    /* the paper's online update (2.2.3) learns the new venue's ball from its detections */
+    { "found, seq + update", x_found[2], FOUND_UPD, 0.90, true },
+    { "FP per image, seq + update", x_fp[2], FP_UPD, 0.5, false },
+    { "single-target recall, seq + update", x_rec[2], REC_UPD, 0.90, true },
+    { "single-target precision, seq + update", x_prec[2], PREC_UPD, 0.90, true },
+    { "single-target recall, seq + update - seq", x_rec[2] - x_rec[1], UPD_GAIN, 0.0, true },
   };
   for (size_t k = 0; k < sizeof chk / sizeof chk[0]; k++) {
     bool pass = chk[k].at_least ? chk[k].v >= chk[k].bound : chk[k].v <= chk[k].bound;
