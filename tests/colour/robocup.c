@@ -17,8 +17,8 @@
  *    classifier that is never reset, each scored as it comes (the background
  *    histogram, p(o) and the map carried from image to image, as in a stream);
  *  - "sequence + update": the same with the paper's online update (2.2.3, eq. 13) as
- *    colorclassify update=true runs it (blob.h cs_target_update_model, every 10th
- *    frame with a target): conditions of the new venue's ball learned from its
+ *    colorclassify update=true runs it (blob.h cs_target_update_model on every 10th
+ *    frame that has a target): conditions of the new venue's ball learned from its
  *    detections.
  * Two scores per run:
  *  - components: every connected component of the mask (3×3 opening, ≥ 12 px) is a
@@ -194,6 +194,7 @@ iou (cs_rect a, cs_rect b)
 typedef struct {
   int images, balls, hits, false_det, with_ball, reported, correct;
   int updates;              /* conditions the online update added or replaced */
+  int update_errors;        /* cs_target_update_model calls that failed */
   /* |2r − d| / d of the correct single targets on balls wholly inside the frame (d:
    * the box's larger side): the size cue of the distance (locate.h) */
   double derr[MAX_DERR];
@@ -228,13 +229,15 @@ score_components (score_t *s, const item_t *it, int w, int h, const uint8_t *mas
 
 /* The blob stage's single target: correct when its centre lies in a ball box. With
  * the classifier that made the mask (cls, img; NULL for HSV) the target grows into
- * its shaded part as colorclassify's does (blob.h step 8), in mask and prob. */
+ * its shaded part as colorclassify's does (blob.h step 8), in mask and prob. The
+ * target goes to *out (may be NULL; lost when none was reported). */
 static void
 score_target (score_t *s, const item_t *it, int w, int h, cs_blob *blob,
     cs_classifier *cls, const cs_image *img, uint8_t *mask, uint8_t *prob, cs_target *out)
 {
   cs_target t;
-  out->lost = true;
+  if (out)
+    out->lost = true;
   const cs_rect full = { 0, 0, w, h };
   if (cs_blob_find (blob, mask, w, prob, full, w, h, NULL, &t) != CS_OK)
     return;
@@ -243,7 +246,8 @@ score_target (score_t *s, const item_t *it, int w, int h, cs_blob *blob,
     return;
   if (t.lost)
     return;
-  *out = t;
+  if (out)
+    *out = t;
   s->reported++;
   for (int k = 0; k < it->n; k++) {
     cs_rect g = box_px (it->rel[k], w, h);
@@ -391,8 +395,7 @@ calibrate_noise (const list_t *l, cs_model *model, cs_blob *blob)
         cs_classifier_reset (cls);
         cs_classifier_run (cls, &img, (cs_rect) { 0, 0, w, h }, prob, mask, NULL, w, NULL);
         s.with_ball++;
-        cs_target tg;
-        score_target (&s, &l->v[i], w, h, blob, NULL, NULL, mask, prob, &tg);
+        score_target (&s, &l->v[i], w, h, blob, NULL, NULL, mask, prob, NULL);
       }
       free (rgb);
       free (prob);
@@ -408,8 +411,8 @@ calibrate_noise (const list_t *l, cs_model *model, cs_blob *blob)
   return 0;
 }
 
-/* The online update as colorclassify update=true runs it by default: every
- * UPDATE_INTERVAL frames with a target, novelty Mahalanobis² UPDATE_NOVELTY. */
+/* The online update as colorclassify update=true runs it by default: on every
+ * UPDATE_INTERVAL-th frame that has a target, novelty Mahalanobis² UPDATE_NOVELTY. */
 #define UPDATE_INTERVAL 10
 #define UPDATE_NOVELTY 2.0
 
@@ -456,17 +459,16 @@ test_venue (cs_classifier *cls, const cs_model *model, cs_blob *blob,
       cs_target t;
       score_target (s, it, w, h, blob, cls, &img, mask, prob, &t);
       score_components (s, it, w, h, mask);
-      cs_target_update u;
       if (pass == 2 && ++frame % UPDATE_INTERVAL == 0 && !t.lost) {
-        if (cs_target_update_model (&t, (unsigned) frame, &img, 0, 0, cls, &upd, &uc, &u)
-            != CS_OK)
-          fprintf (stderr, "robocup: the online update failed\n");
+        cs_target_update u;
+        s->update_errors += cs_target_update_model (&t, (unsigned) frame, &img, 0, 0, cls,
+            &upd, &uc, &u) != CS_OK;
         s->updates += u.replaced >= 0;
       }
       if (pass == 0) {
         cs_hsv_classify (hsv, &img, full, mask, w, NULL);
         score_components (&vs->hsv, it, w, h, mask);
-        score_target (&vs->hsv, it, w, h, blob, NULL, NULL, mask, NULL, &t);
+        score_target (&vs->hsv, it, w, h, blob, NULL, NULL, mask, NULL, NULL);
       }
       free (rgb);
     }
@@ -574,6 +576,11 @@ main (void)
         x_prec[j] += ratio (sc[j]->correct, sc[j]->reported);
       }
       x_updates += vs.upd.updates;
+      if (vs.upd.update_errors > 0) {
+        fprintf (stderr, "FAIL: %s on %s: %d online updates failed\n", names[lv], names[tv],
+            vs.upd.update_errors);
+        ok = 0;
+      }
       n_pairs++;
     }
     cs_classifier_destroy (cls);
