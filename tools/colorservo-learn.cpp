@@ -104,7 +104,8 @@ usage (FILE *out)
       "  -h, --help         this text\n"
       "\n"
       "After learning, warnings name what makes a model weak: a near-grey target, a\n"
-      "condition too narrow to hold under other light, a region on the background.\n"
+      "condition too narrow to hold under other light, a region on the background, a\n"
+      "noise calibration whose choice is chance (too few labelled images).\n"
       "\n"
       "Exit status: 0 success, 1 learning failed (too few usable frames, numeric\n"
       "failure, cannot write), 2 bad command line or unreadable input.\n",
@@ -740,6 +741,7 @@ main (int argc, char **argv)
     return 1;
   }
   snprintf (m.name, sizeof m.name, "%s", name.c_str ());
+  std::string calibration_warning;
   if (calibrate && !used_images.empty ()) {
     /* the labelled learning images, at most CALIBRATE_MAX of them, evenly spread */
     const size_t CALIBRATE_MAX = 200;
@@ -755,6 +757,7 @@ main (int argc, char **argv)
       fprintf (stderr, "%s: noise calibration: %s\n", prog, cerr.c_str ());
       return 1;
     }
+    calibration_warning = cs_calibration_warning (trials, m.noise_sigma);
     if (verbosity >= 1) {
       printf ("calibrated the colour noise on %zu labelled learning images (each a still; "
           "single target's F1):\n", k);
@@ -811,7 +814,10 @@ main (int argc, char **argv)
     }
     cs_classifier_destroy (c);
   }
-  if (verbosity >= 1)
+  if (verbosity >= 1) {
     print_warnings (&m, claimed);
+    if (!calibration_warning.empty ())
+      printf ("warning: %s\n", calibration_warning.c_str ());
+  }
   return validate.empty () ? 0 : run_validation (&m, validate, cls);
 }

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 #include <dirent.h>
@@ -249,6 +250,33 @@ cs_calibrate_noise (cs_model *m, const std::vector<std::string> &images,
   }
   m->noise_sigma = cs_noise_cal_sigma[cs_noise_cal_pick (f1)];
   return true;
+}
+
+std::string
+cs_calibration_warning (const std::vector<cs_validation> &trials, double chosen_sigma)
+{
+  int k = -1;
+  for (int j = 0; j < CS_NOISE_CAL_N && j < (int) trials.size (); j++)
+    if (cs_noise_cal_sigma[j] == chosen_sigma)
+      k = j;
+  if (k < 0 || trials[k].with_target <= 0)
+    return "";
+  const double f = cs_validation_f1 (trials[k]);
+  const double se = std::sqrt (f * (1 - f) / trials[k].with_target);
+  int rival = -1;
+  for (int j = 0; j < (int) trials.size () && j < CS_NOISE_CAL_N; j++)
+    if (std::abs (j - k) >= 2 && cs_validation_f1 (trials[j]) >= f - se &&
+        (rival < 0 || cs_validation_f1 (trials[j]) > cs_validation_f1 (trials[rival])))
+      rival = j;
+  if (rival < 0)
+    return "";
+  char line[512];
+  snprintf (line, sizeof line, "uncertain noise calibration: noise-sigma %.1f (F1 %.3f) "
+      "and %.1f (F1 %.3f) differ by less than one standard error (%.3f) over %ld images: "
+      "which one is stored is chance; label more learning images, and compare the two "
+      "with --validate on images held out", chosen_sigma, f, cs_noise_cal_sigma[rival],
+      cs_validation_f1 (trials[rival]), se, trials[k].with_target);
+  return line;
 }
 
 std::vector<std::string>

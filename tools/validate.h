@@ -69,6 +69,17 @@ bool cs_calibrate_noise (cs_model *m, const std::vector<std::string> &images,
     const std::vector<std::string> &label_files, int cls, bool progress,
     std::vector<cs_validation> *trials, std::string *err);
 
+/* A warning (empty: none) when the calibration's choice is not firm: another σ of the
+ * grid, not a neighbour of the chosen one in the grid, scores an F1 within one
+ * standard error of the chosen σ's, se = √(F1 (1 − F1) / n) with n the images with a
+ * target (the binomial error of a share over n images). The F1 curve is then flat
+ * between two different σ, and which one the images pick is chance: a one-pixel change
+ * of the learning patches flipped RoboCup Bangkok's 44 images from σ 24 to 4
+ * (docs/detection-experiments.md). The warning names the best such rival (equal
+ * F1: the smaller σ). trials as cs_calibrate_noise fills them. */
+std::string cs_calibration_warning (const std::vector<cs_validation> &trials,
+    double chosen_sigma);
+
 /* Warnings about a learned model, one line each (empty: none):
  *  - low chroma: every condition's mean chroma below 0.15 (a near-grey target, whose
  *    l1l2l3 is noise-bound);

@@ -29,3 +29,11 @@ test('model/labels', executable('test_model_labels', 'labels.c',
     meson.project_source_root() / 'tools' / 'labels.c',
     dependencies : unit_deps, include_directories : unit_inc),
   env : test_env, suite : 'model', timeout : 120)
+
+# colorservo-learn's warning when the noise calibration's choice is chance
+# (tools/validate.cpp cs_calibration_warning, tool-private).
+test('model/calibration-warning', executable('test_model_calwarn', 'calwarn.cpp',
+    meson.project_source_root() / 'tools' / 'validate.cpp',
+    meson.project_source_root() / 'tools' / 'labels.c',
+    dependencies : [libcolorservo_dep, opencv_dep], include_directories : unit_inc),
+  env : test_env, suite : 'model', timeout : 60)
