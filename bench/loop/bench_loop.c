@@ -86,6 +86,7 @@ main (int argc, char **argv)
   int failed = 0;
   double worst[2] = { 0, 0 };
   int worst_out[2] = { 0, 0 };
+  int n_cells = 0, n_goal = 0, n_phase2 = 0;
   for (int c = 0; c < cs_loopsim_n_cells (); c++) {
     const cs_loopsim_cell *cell = cs_loopsim_cell_get (c);
     if (only && strcmp (only, cell->name))
@@ -127,6 +128,9 @@ main (int argc, char **argv)
             CS_LOOPSIM_GOAL, bound, CS_LOOPSIM_PI_MARGIN);
       if (!cell->blind && !holds)
         failed++;
+      n_cells++;
+      n_goal += at_goal;
+      n_phase2 += full.phase2_frames > 0;
       if (old) {
         o.pi_only = false;
         o.old_pose = true;
@@ -146,6 +150,9 @@ main (int argc, char **argv)
   else
     printf ("worst RMS: tuning heads %.2f %% (%d frames out of view), held-out heads "
         "%.2f %% (%d)\n", worst[0], worst_out[0], worst[1], worst_out[1]);
+  printf ("cells at the goal (RMS <= %.1f %%, no worse than PI alone, never out of view): "
+      "%d of %d; phase 2 reached in %d of %d (goal: wherever the model applies)\n",
+      CS_LOOPSIM_GOAL, n_goal, n_cells, n_phase2, n_cells);
   if (nl)
     printf ("short of the goal (<) or of what is asserted (!):\n%s", notes);
   if (asserted && failed) {
