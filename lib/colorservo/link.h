@@ -4,7 +4,17 @@
  *   - a serial port through libserialport ("/dev/ttyUSB0", "COM3"): baud, parity,
  *     data bits, stop bits, no flow control;
  *   - a TCP client, "tcp://host:port" (raw bytes, as ser2net or a FLIR E-series PTU);
- *   - a UDP socket connected to "udp://host:port" (VISCA over IP).
+ *   - a UDP socket connected to "udp://host:port" (VISCA over IP);
+ *   - HTTP, "http://host:port/path" (an ONVIF camera's PTZ service): every write is
+ *     one request, POST path with the bytes as its body (Content-Type
+ *     application/soap+xml), on a connection of its own (Connection: close, as
+ *     HTTP/1.0 servers need), and returns once the reply is in; the reply's body is
+ *     what the next reads return. A reply that is not 2xx and holds no SOAP envelope
+ *     is CS_ERR_IO ("HTTP 404"); a refused or reset connection CS_ERR_LINK. Opening
+ *     checks that the server accepts a connection. An exchange is not cut short by
+ *     cs_link_interrupt (a half-sent request would be lost anyway): it ends within
+ *     the write's timeout (plus the connect timeout), and the interrupt applies to
+ *     the next wait.
  * Every wait is bounded: connect, write and read take a timeout in milliseconds
  * (≥ 1; 0 for read/write means "do not wait"), implemented with non-blocking I/O and
  * poll(). cs_link_interrupt() wakes any wait from another thread (an element's unlock).
@@ -28,6 +38,7 @@ typedef enum {
   CS_LINK_SERIAL = 0,
   CS_LINK_TCP,
   CS_LINK_UDP,
+  CS_LINK_HTTP,
 } cs_link_kind;
 
 typedef enum {
@@ -37,7 +48,8 @@ typedef enum {
 } cs_link_parity;
 
 typedef struct {
-  const char *device;      /* serial path, "tcp://host:port" or "udp://host:port" (copied) */
+  const char *device;      /* serial path, "tcp://host:port", "udp://host:port" or
+                              "http://host:port/path" (copied) */
   int baud;                /* serial: 50..4000000 (standard rates), default 9600 */
   cs_link_parity parity;
   int data_bits;           /* 5..8 */
@@ -49,8 +61,10 @@ typedef struct cs_link cs_link;
 
 /* 9600 8N1, 2000 ms connect timeout, device NULL. */
 void cs_link_config_default (cs_link_config *cfg);
-/* Parses cfg->device: kind, and for TCP/UDP host and port (host ≤ 255 chars, port
- * 1..65535). CS_ERR_ARG for a malformed address or bad serial settings. */
+/* Parses cfg->device: kind, and for TCP/UDP/HTTP host and port (host ≤ 255 chars,
+ * port 1..65535; HTTP: port 80 when absent, a path < 512 chars without spaces or
+ * control characters, "/" when absent). CS_ERR_ARG for a malformed address or bad
+ * serial settings. */
 cs_status cs_link_config_check (const cs_link_config *cfg, cs_link_kind *kind);
 
 /* Opens the link (connects TCP within the timeout). On failure *out is NULL and, when

@@ -14,6 +14,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <linux/sockios.h>
@@ -37,7 +38,14 @@ struct cs_link {
   int wake[2];             /* self-pipe for cs_link_interrupt */
   atomic_bool interrupted;
   char err[256];
+  /* HTTP: the request path, whether the link is up, and the reply bodies not read yet */
+  char path[512];
+  bool http_up;
+  uint8_t *rx;
+  size_t rx_len;
 };
+
+#define HTTP_MAX_REPLY 65536     /* a larger reply is refused (CS_ERR_IO) */
 
 static const int std_bauds[] = { 50, 75, 110, 134, 150, 200, 300, 600, 1200, 1800, 2400,
   4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600,
@@ -114,6 +122,28 @@ check (const cs_link_config *cfg, cs_link_kind *kind, char *host, size_t hl, cha
       *kind = cfg->device[0] == 't' ? CS_LINK_TCP : CS_LINK_UDP;
     return CS_OK;
   }
+  if (strncmp (cfg->device, "http://", 7) == 0) {
+    const char *auth = cfg->device + 7, *slash = strchr (auth, '/');
+    char a[300];
+    const size_t an = slash ? (size_t) (slash - auth) : strlen (auth);
+    if (an == 0 || an >= sizeof a || (slash && strlen (slash) >= 512))
+      return CS_ERR_ARG;
+    memcpy (a, auth, an);
+    a[an] = '\0';
+    const char *colon = strrchr (a, ':'), *rb = strrchr (a, ']');
+    if ((!colon || (rb && colon < rb)) && an + 3 < sizeof a)
+      strcat (a, ":80");                   /* no port: HTTP's */
+    if (parse_net (a, host, hl, port, pl) != CS_OK)
+      return CS_ERR_ARG;
+    for (const char *c = slash; c && *c; c++)
+      if ((unsigned char) *c <= 0x20 || (unsigned char) *c >= 0x7f)
+        return CS_ERR_ARG;                 /* the path goes into the request line */
+    if (cfg->connect_timeout_ms < 1 || cfg->connect_timeout_ms > 60000)
+      return CS_ERR_ARG;
+    if (kind)
+      *kind = CS_LINK_HTTP;
+    return CS_OK;
+  }
   if (strstr (cfg->device, "://"))
     return CS_ERR_ARG;                     /* an unknown scheme, not a path */
   bool baud_ok = false;
@@ -180,6 +210,26 @@ wait_fd (cs_link *l, short events, int timeout_ms)
       return 1;
     if (now_ms () >= deadline)
       return 0;
+  }
+}
+
+/* As wait_fd, on the socket alone: an HTTP exchange is not interrupted (it ends within
+ * its timeout; an interrupt then applies to the next wait). Returns 1, 0 or CS_ERR_IO. */
+static int
+wait_sock (cs_link *l, short events, int timeout_ms)
+{
+  double deadline = now_ms () + timeout_ms;
+  for (;;) {
+    struct pollfd p = { .fd = l->fd, .events = events };
+    int left = (int) (deadline - now_ms () + 0.999);
+    int r = poll (&p, 1, left < 0 ? 0 : left);
+    if (r < 0 && errno == EINTR)
+      continue;
+    if (r < 0) {
+      set_err (l, "poll: %s", strerror (errno));
+      return CS_ERR_IO;
+    }
+    return r > 0 ? 1 : 0;
   }
 }
 
@@ -258,7 +308,7 @@ static cs_status
 open_net (cs_link *l)
 {
   struct addrinfo hints = { 0 }, *res = NULL;
-  hints.ai_socktype = l->kind == CS_LINK_TCP ? SOCK_STREAM : SOCK_DGRAM;
+  hints.ai_socktype = l->kind == CS_LINK_UDP ? SOCK_DGRAM : SOCK_STREAM;
   hints.ai_flags = AI_NUMERICSERV;
   int g = getaddrinfo (l->host, l->port, &hints, &res);
   if (g != 0) {
@@ -284,7 +334,8 @@ open_net (cs_link *l)
       continue;
     }
     l->fd = fd;
-    int w = wait_fd (l, POLLOUT, l->cfg.connect_timeout_ms);
+    int w = l->kind == CS_LINK_HTTP ? wait_sock (l, POLLOUT, l->cfg.connect_timeout_ms)
+        : wait_fd (l, POLLOUT, l->cfg.connect_timeout_ms);
     if (w == 1) {
       int e = 0;
       socklen_t el = sizeof e;
@@ -308,9 +359,23 @@ open_net (cs_link *l)
       break;
   }
   freeaddrinfo (res);
-  if (st == CS_OK && l->kind == CS_LINK_TCP) {
+  if (st == CS_OK && l->kind != CS_LINK_UDP) {
     int one = 1;
     setsockopt (l->fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  }
+  return st;
+}
+
+/* HTTP: the link is "up" while the server accepts connections; each write opens its
+ * own (one request per connection), so opening only checks that one can. */
+static cs_status
+open_http (cs_link *l)
+{
+  cs_status st = open_net (l);
+  if (st == CS_OK) {
+    close (l->fd);
+    l->fd = -1;
+    l->http_up = true;
   }
   return st;
 }
@@ -319,6 +384,8 @@ static cs_status
 do_open (cs_link *l)
 {
   l->err[0] = '\0';
+  if (l->kind == CS_LINK_HTTP)
+    return open_http (l);
   if (l->kind == CS_LINK_SERIAL) {
 #if HAVE_LIBSERIALPORT
     return open_serial (l);
@@ -345,6 +412,8 @@ do_close (cs_link *l)
     close (l->fd);
     l->fd = -1;
   }
+  l->http_up = false;
+  l->rx_len = 0;
 }
 
 cs_status
@@ -371,6 +440,10 @@ cs_link_open (const cs_link_config *cfg, cs_link **out, char *err, size_t errlen
   }
   l->cfg = *cfg;
   l->kind = kind;
+  if (kind == CS_LINK_HTTP) {
+    const char *slash = strchr (cfg->device + 7, '/');
+    snprintf (l->path, sizeof l->path, "%s", slash ? slash : "/");
+  }
   l->device = strdup (cfg->device);
   if (!l->device || pipe2 (l->wake, O_NONBLOCK | O_CLOEXEC) < 0) {
     free (l->device);
@@ -400,6 +473,7 @@ cs_link_close (cs_link *l)
   if (l->wake[1] >= 0)
     close (l->wake[1]);
   free (l->device);
+  free (l->rx);
   free (l);
 }
 
@@ -475,6 +549,154 @@ try_write (cs_link *l, const uint8_t *buf, size_t n)
   return is_down_errno (errno) ? CS_ERR_LINK : CS_ERR_IO;
 }
 
+/* Sends all n bytes before the deadline (ms, now_ms's clock) on a stream socket (HTTP:
+ * not interrupted, wait_sock). */
+static cs_status
+send_all (cs_link *l, const uint8_t *buf, size_t n, double deadline)
+{
+  size_t done = 0;
+  while (done < n) {
+    long w = try_write (l, buf + done, n - done);
+    if (w < 0)
+      return (cs_status) w;
+    done += (size_t) w;
+    if (done == n)
+      break;
+    int left = (int) (deadline - now_ms ());
+    if (left <= 0) {
+      set_err (l, "write %s: peer took %zu of %zu bytes in time", l->device, done, n);
+      return CS_ERR_TIMEOUT;
+    }
+    int r = l->kind == CS_LINK_HTTP ? wait_sock (l, POLLOUT, left)
+        : wait_fd (l, POLLOUT, left);
+    if (r < 0)
+      return (cs_status) r;
+  }
+  return CS_OK;
+}
+
+/* Where the header of an HTTP reply ends (just past its blank line), 0 when not yet. */
+static size_t
+http_header_end (const uint8_t *p, size_t n)
+{
+  for (size_t i = 0; i + 3 < n; i++)
+    if (p[i] == '\r' && p[i + 1] == '\n' && p[i + 2] == '\r' && p[i + 3] == '\n')
+      return i + 4;
+  return 0;
+}
+
+/* The Content-Length of a reply header (case-insensitive name), −1 without one. */
+static long
+http_content_length (const uint8_t *p, size_t hdr)
+{
+  static const char name[] = "content-length:";
+  for (size_t i = 0; i + sizeof name - 1 < hdr; i++) {
+    if (i > 0 && p[i - 1] != '\n')
+      continue;
+    if (strncasecmp ((const char *) p + i, name, sizeof name - 1) != 0)
+      continue;
+    char *end = NULL;
+    errno = 0;
+    long v = strtol ((const char *) p + i + sizeof name - 1, &end, 10);
+    return errno || v < 0 ? -1 : v;
+  }
+  return -1;
+}
+
+/* HTTP (link.h): one POST exchange on a connection of its own, the reply's body queued
+ * for cs_link_read. Connection refused or reset: CS_ERR_LINK (the link goes down). */
+static cs_status
+http_exchange (cs_link *l, const uint8_t *body, size_t n, int timeout_ms)
+{
+  const double deadline = now_ms () + timeout_ms;
+  cs_status st = open_net (l);
+  if (st != CS_OK) {
+    l->http_up = st == CS_ERR_STATE;
+    return st == CS_ERR_STATE || st == CS_ERR_TIMEOUT ? st : CS_ERR_LINK;
+  }
+  char head[1024];
+  const bool v6 = strchr (l->host, ':') != NULL;
+  int hn = snprintf (head, sizeof head, "POST %s HTTP/1.1\r\nHost: %s%s%s:%s\r\n"
+      "Content-Type: application/soap+xml; charset=utf-8\r\nContent-Length: %zu\r\n"
+      "Connection: close\r\n\r\n", l->path, v6 ? "[" : "", l->host, v6 ? "]" : "",
+      l->port, n);
+  uint8_t *resp = NULL;
+  size_t rl = 0, hdr = 0;
+  long clen = -1;
+  if ((st = send_all (l, (const uint8_t *) head, (size_t) hn, deadline)) != CS_OK ||
+      (st = send_all (l, body, n, deadline)) != CS_OK)
+    goto done;
+  if (!(resp = malloc (HTTP_MAX_REPLY + 1))) {
+    st = CS_ERR_NOMEM;
+    goto done;
+  }
+  for (;;) {
+    if (hdr && clen >= 0 && rl >= hdr + (size_t) clen)
+      break;                               /* the whole body is here */
+    int left = (int) (deadline - now_ms ());
+    if (left <= 0) {
+      set_err (l, "%s: no complete reply within %d ms", l->device, timeout_ms);
+      st = CS_ERR_TIMEOUT;
+      goto done;
+    }
+    int r = wait_sock (l, POLLIN, left);
+    if (r < 0) {
+      st = (cs_status) r;
+      goto done;
+    }
+    if (r == 0)
+      continue;
+    if (rl == HTTP_MAX_REPLY) {
+      set_err (l, "%s: reply longer than %d bytes", l->device, HTTP_MAX_REPLY);
+      st = CS_ERR_IO;
+      goto done;
+    }
+    ssize_t got = recv (l->fd, resp + rl, HTTP_MAX_REPLY - rl, MSG_DONTWAIT);
+    if (got < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR))
+      continue;
+    if (got < 0) {
+      set_err (l, "read %s: %s", l->device, strerror (errno));
+      st = is_down_errno (errno) ? CS_ERR_LINK : CS_ERR_IO;
+      goto done;
+    }
+    if (got == 0)
+      break;                               /* the server closed: the reply is complete */
+    rl += (size_t) got;
+    if (!hdr && (hdr = http_header_end (resp, rl)) > 0)
+      clen = http_content_length (resp, hdr);
+  }
+  resp[rl] = '\0';
+  int code = 0;
+  if (!hdr || sscanf ((const char *) resp, "HTTP/%*d.%*d %d", &code) != 1) {
+    set_err (l, "%s: not an HTTP reply", l->device);
+    st = CS_ERR_IO;
+    goto done;
+  }
+  size_t blen = rl - hdr;
+  if (clen >= 0 && (size_t) clen < blen)
+    blen = (size_t) clen;
+  const bool soap = memmem (resp + hdr, blen, "Envelope", 8) != NULL;
+  if ((code < 200 || code > 299) && !soap) {
+    set_err (l, "%s: HTTP %d", l->device, code);
+    st = CS_ERR_IO;
+    goto done;
+  }
+  if (l->rx_len + blen > HTTP_MAX_REPLY)
+    l->rx_len = 0;                         /* nobody reads: keep the newest */
+  if (!l->rx && !(l->rx = malloc (HTTP_MAX_REPLY))) {
+    st = CS_ERR_NOMEM;
+    goto done;
+  }
+  memcpy (l->rx + l->rx_len, resp + hdr, blen);
+  l->rx_len += blen;
+  st = CS_OK;
+done:
+  free (resp);
+  close (l->fd);
+  l->fd = -1;
+  return st;
+}
+
 cs_status
 cs_link_write (cs_link *l, const uint8_t *buf, size_t n, int timeout_ms, size_t *written)
 {
@@ -482,6 +704,18 @@ cs_link_write (cs_link *l, const uint8_t *buf, size_t n, int timeout_ms, size_t 
     *written = 0;
   if (!l || (!buf && n) || timeout_ms < 0)
     return CS_ERR_ARG;
+  if (l->kind == CS_LINK_HTTP) {
+    if (!l->http_up) {
+      set_err (l, "write %s: link is closed", l->device);
+      return CS_ERR_LINK;
+    }
+    if (n == 0)
+      return CS_OK;
+    cs_status st = http_exchange (l, buf, n, timeout_ms > 0 ? timeout_ms : 1);
+    if (st == CS_OK && written)
+      *written = n;
+    return st;
+  }
   if (l->fd < 0) {
     set_err (l, "write %s: link is closed", l->device);
     return CS_ERR_LINK;
@@ -519,6 +753,22 @@ cs_link_read (cs_link *l, uint8_t *buf, size_t cap, size_t *got, int timeout_ms)
     *got = 0;
   if (!l || !buf || !got || cap == 0 || timeout_ms < 0)
     return CS_ERR_ARG;
+  if (l->kind == CS_LINK_HTTP) {
+    if (!l->http_up) {
+      set_err (l, "read %s: link is closed", l->device);
+      return CS_ERR_LINK;
+    }
+    if (l->rx_len == 0) {                  /* replies arrive with the writes: wait idle */
+      int r = wait_fd (l, 0, timeout_ms);
+      return r < 0 ? (cs_status) r : CS_ERR_TIMEOUT;
+    }
+    const size_t k = cap < l->rx_len ? cap : l->rx_len;
+    memcpy (buf, l->rx, k);
+    memmove (l->rx, l->rx + k, l->rx_len - k);
+    l->rx_len -= k;
+    *got = k;
+    return CS_OK;
+  }
   if (l->fd < 0) {
     set_err (l, "read %s: link is closed", l->device);
     return CS_ERR_LINK;
@@ -567,6 +817,8 @@ cs_link_pending (cs_link *l, size_t *bytes)
     *bytes = 0;
   if (!l || !bytes)
     return CS_ERR_ARG;
+  if (l->kind == CS_LINK_HTTP)
+    return l->http_up ? CS_OK : CS_ERR_LINK;  /* every write completes its exchange */
   if (l->fd < 0)
     return CS_ERR_LINK;
 #if HAVE_LIBSERIALPORT
@@ -598,6 +850,8 @@ cs_link_pending (cs_link *l, size_t *bytes)
 void
 cs_link_drain (cs_link *l)
 {
+  if (l && l->kind == CS_LINK_HTTP)
+    l->rx_len = 0;
   if (!l || l->fd < 0)
     return;
 #if HAVE_LIBSERIALPORT

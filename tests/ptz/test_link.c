@@ -599,6 +599,181 @@ START_TEST (test_serve_host_shared_port)
 }
 END_TEST
 
+/* ---- HTTP (ONVIF) ------------------------------------------------------------------ */
+
+/* A loopback HTTP/1.0-style server: per connection it reads one request, checks it,
+ * answers with `mode`'s reply and closes (as Python's http.server does). */
+typedef struct {
+  int lfd, port;
+  int mode;              /* 0: 200 + echo of the body; 1: 404; 2: 500 + SOAP fault;
+                            3: never answers; 4: 200 split in two writes, no length */
+  int n_ok;              /* requests that were well-formed */
+  char path[64];
+} http_srv;
+
+static void *
+http_serve (void *arg)
+{
+  http_srv *h = arg;
+  for (;;) {
+    int fd = accept (h->lfd, NULL, NULL);
+    if (fd < 0)
+      return NULL;
+    char req[4096];
+    size_t n = 0;
+    char *hdr_end = NULL;
+    long clen = -1;
+    for (;;) {
+      ssize_t r = recv (fd, req + n, sizeof req - 1 - n, 0);
+      if (r <= 0)
+        break;
+      n += (size_t) r;
+      req[n] = '\0';
+      if (!hdr_end && (hdr_end = strstr (req, "\r\n\r\n"))) {
+        const char *cl = strcasestr (req, "Content-Length:");
+        clen = cl ? strtol (cl + 15, NULL, 10) : -1;
+      }
+      if (hdr_end && clen >= 0 && (long) (n - (size_t) (hdr_end + 4 - req)) >= clen)
+        break;
+    }
+    char line[128];
+    snprintf (line, sizeof line, "POST %s HTTP/1.1\r\n", h->path);
+    const char *body = hdr_end ? hdr_end + 4 : "";
+    if (strncmp (req, line, strlen (line)) == 0 && strcasestr (req, "\r\nHost: 127.0.0.1:") &&
+        strstr (req, "Content-Type: application/soap+xml") &&
+        strstr (req, "Connection: close") && clen == (long) strlen (body))
+      h->n_ok++;
+    char out[8192];
+    int k = 0;
+    if (h->mode == 0)
+      k = snprintf (out, sizeof out, "HTTP/1.0 200 OK\r\nContent-Type: application/soap+xml"
+          "\r\nContent-Length: %zu\r\n\r\n%s", strlen (body), body);
+    else if (h->mode == 1)
+      k = snprintf (out, sizeof out, "HTTP/1.0 404 Not Found\r\nContent-Length: 9\r\n\r\n"
+          "not found");
+    else if (h->mode == 2)
+      k = snprintf (out, sizeof out, "HTTP/1.0 500 Internal\r\ncontent-length: 50\r\n\r\n"
+          "<s:Envelope><s:Body><s:Fault/></s:Body></s:Envelope>");
+    if (h->mode == 3) {
+      usleep (800 * 1000);
+    } else if (h->mode == 4) {
+      static const char a[] = "HTTP/1.0 200 OK\r\nServer: t\r\n\r\n<Envelope>";
+      send (fd, a, sizeof a - 1, MSG_NOSIGNAL);
+      usleep (30 * 1000);
+      send (fd, "</Envelope>", 11, MSG_NOSIGNAL);
+    } else {
+      send (fd, out, (size_t) k, MSG_NOSIGNAL);
+    }
+    close (fd);
+  }
+}
+
+static void
+http_start (http_srv *h, pthread_t *th)
+{
+  h->lfd = socket (AF_INET, SOCK_STREAM, 0);
+  struct sockaddr_in a = { .sin_family = AF_INET, .sin_addr.s_addr = htonl (INADDR_LOOPBACK) };
+  ck_assert_int_eq (bind (h->lfd, (struct sockaddr *) &a, sizeof a), 0);
+  socklen_t l = sizeof a;
+  getsockname (h->lfd, (struct sockaddr *) &a, &l);
+  h->port = ntohs (a.sin_port);
+  ck_assert_int_eq (listen (h->lfd, 8), 0);
+  pthread_create (th, NULL, http_serve, h);
+}
+
+START_TEST (test_http_exchange)
+{
+  http_srv h = { .mode = 0 };
+  snprintf (h.path, sizeof h.path, "/onvif/ptz_service");
+  pthread_t th;
+  http_start (&h, &th);
+  char dev[128];
+  snprintf (dev, sizeof dev, "http://127.0.0.1:%d/onvif/ptz_service", h.port);
+  cs_link_config c = cfg_for (dev);
+  cs_link_kind k;
+  ck_assert_int_eq (cs_link_config_check (&c, &k), CS_OK);
+  ck_assert_int_eq (k, CS_LINK_HTTP);
+  cs_link *l = NULL;
+  char err[256];
+  ck_assert_int_eq (cs_link_open (&c, &l, err, sizeof err), CS_OK);
+  ck_assert_int_eq (cs_link_get_kind (l), CS_LINK_HTTP);
+  /* nothing queued: a read waits and times out */
+  uint8_t in[64];
+  size_t got = 7;
+  ck_assert_int_eq (cs_link_read (l, in, sizeof in, &got, 10), CS_ERR_TIMEOUT);
+  ck_assert_uint_eq (got, 0);
+  /* two exchanges: each body comes back as its reply, read in small pieces */
+  const char *b1 = "<s:Envelope>one</s:Envelope>", *b2 = "<s:Envelope>two</s:Envelope>";
+  size_t w = 0;
+  ck_assert_int_eq (cs_link_write (l, (const uint8_t *) b1, strlen (b1), 500, &w), CS_OK);
+  ck_assert_uint_eq (w, strlen (b1));
+  ck_assert_int_eq (cs_link_write (l, (const uint8_t *) b2, strlen (b2), 500, NULL), CS_OK);
+  ck_assert_uint_eq (h.n_ok, 2);
+  char all[128] = "";
+  size_t an = 0;
+  while (cs_link_read (l, in, 5, &got, 0) == CS_OK) {
+    memcpy (all + an, in, got);
+    an += got;
+  }
+  all[an] = '\0';
+  ck_assert_str_eq (all, "<s:Envelope>one</s:Envelope><s:Envelope>two</s:Envelope>");
+  size_t pend = 9;
+  ck_assert_int_eq (cs_link_pending (l, &pend), CS_OK);
+  ck_assert_uint_eq (pend, 0);
+  /* an interrupt does not cut an exchange short; it ends the next wait */
+  cs_link_interrupt (l);
+  ck_assert_int_eq (cs_link_write (l, (const uint8_t *) b1, strlen (b1), 500, NULL), CS_OK);
+  cs_link_drain (l);
+  ck_assert_int_eq (cs_link_read (l, in, sizeof in, &got, 100), CS_ERR_STATE);
+  cs_link_clear_interrupt (l);
+  /* a reply without Content-Length, split: complete when the server closes */
+  h.mode = 4;
+  ck_assert_int_eq (cs_link_write (l, (const uint8_t *) b1, strlen (b1), 500, NULL), CS_OK);
+  ck_assert_int_eq (cs_link_read (l, in, sizeof in, &got, 0), CS_OK);
+  ck_assert_int_eq ((int) got, 21);
+  ck_assert_int_eq (memcmp (in, "<Envelope></Envelope>", 21), 0);
+  /* a fault with HTTP 500 is a reply (the codec reads the fault); 404 is an error */
+  h.mode = 2;
+  ck_assert_int_eq (cs_link_write (l, (const uint8_t *) b1, strlen (b1), 500, NULL), CS_OK);
+  ck_assert_int_eq (cs_link_read (l, in, sizeof in, &got, 0), CS_OK);
+  ck_assert_uint_eq (got, 50);
+  h.mode = 1;
+  ck_assert_int_eq (cs_link_write (l, (const uint8_t *) b1, strlen (b1), 500, NULL),
+      CS_ERR_IO);
+  ck_assert_msg (strstr (cs_link_error (l), "HTTP 404"), "%s", cs_link_error (l));
+  /* a server that never answers: the write times out within its bound */
+  h.mode = 3;
+  double t0 = now_s ();
+  ck_assert_int_eq (cs_link_write (l, (const uint8_t *) b1, strlen (b1), 200, NULL),
+      CS_ERR_TIMEOUT);
+  ck_assert (now_s () - t0 < 0.6);
+  /* the server gone: the exchange fails as a link fault, the link opens no more */
+  shutdown (h.lfd, SHUT_RDWR);
+  close (h.lfd);
+  pthread_join (th, NULL);
+  ck_assert_int_eq (cs_link_write (l, (const uint8_t *) b1, strlen (b1), 200, NULL),
+      CS_ERR_LINK);
+  ck_assert_int_eq (cs_link_write (l, (const uint8_t *) b1, strlen (b1), 200, NULL),
+      CS_ERR_LINK);
+  ck_assert_int_ne (cs_link_reopen (l), CS_OK);
+  cs_link_close (l);
+  /* addresses: no port, a path with a space, an unknown scheme */
+  static const char *const bad[] = { "http://h:0/onvif", "http://h:80/a b",
+    "https://h:443/x", "http://:80/x", "http:///x" };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    cs_link_config b = cfg_for (bad[i]);
+    ck_assert_msg (cs_link_config_check (&b, NULL) == CS_ERR_ARG, "'%s' accepted", bad[i]);
+  }
+  static const char *const good[] = { "http://[::1]:8080", "http://192.168.1.64/onvif",
+    "http://[fe80::1]/onvif/ptz_service", "http://camera" };
+  for (size_t i = 0; i < sizeof good / sizeof good[0]; i++) {
+    cs_link_config g = cfg_for (good[i]);
+    ck_assert_msg (cs_link_config_check (&g, &k) == CS_OK && k == CS_LINK_HTTP,
+        "'%s' refused", good[i]);
+  }
+}
+END_TEST
+
 static Suite *
 link_suite (void)
 {
@@ -615,6 +790,7 @@ link_suite (void)
   tcase_add_test (tc, test_serve_errors);
   tcase_add_test (tc, test_serve_host_shared_port);
   tcase_add_test (tc, test_second_controller_refused);
+  tcase_add_test (tc, test_http_exchange);
   suite_add_tcase (s, tc);
   return s;
 }
