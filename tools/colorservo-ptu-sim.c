@@ -152,6 +152,12 @@ main (int argc, char **argv)
         "visca, visca-ip, flir-ptu, maestro\n");
     return 2;
   }
+  if (proto == CS_PTZ_ONVIF) {
+    fprintf (stderr, "colorservo-ptu-sim: onvif is not simulated (the simulated heads "
+        "speak the byte protocols: pelco-d, pelco-p, visca, visca-ip, flir-ptu, "
+        "maestro)\n");
+    return 2;
+  }
   if (transport < 0) {
     fprintf (stderr, "colorservo-ptu-sim: give --tcp PORT or --udp PORT\n");
     return 2;

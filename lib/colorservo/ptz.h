@@ -53,6 +53,22 @@
  *     90 ch → lo hi      get position (quarter-microseconds, little-endian)
  *     A2                 go home
  *   Degrees ↔ µs per channel by a calibrated linear map (cs_maestro_channel).
+ * ONVIF PTZ service (IP cameras; ONVIF PTZ Service Specification, SOAP 1.2 over HTTP,
+ *   link "http://host:port/path", e.g. /onvif/ptz_service): one SOAP envelope per
+ *   request, namespaces tptz = http://www.onvif.org/ver20/ptz/wsdl, tt =
+ *   http://www.onvif.org/ver10/schema, every request carrying the profile token:
+ *     GOTO   AbsoluteMove  Position PanTilt x y (PositionGenericSpace, ±1), Speed
+ *            PanTilt x y (0..1 of the top rates) when a rate is given
+ *     REL    RelativeMove  Translation PanTilt x y (TranslationGenericSpace)
+ *     MOVE   ContinuousMove Velocity PanTilt x y (VelocityGenericSpace, ±1)
+ *     STOP   Stop (PanTilt true, Zoom false)
+ *     HOME   GotoHomePosition
+ *     QUERY  GetStatus → PTZStatus Position PanTilt x="…" y="…"
+ *   Generic-space values are clamped to ±1 (speeds to 0..1); a reported position
+ *   beyond ±1.5 is not in the generic space and counts as malformed. A reply that
+ *   holds a SOAP Fault counts as an error (its Reason text kept), other replies as
+ *   acks.
+ *   The client reads the replies' bodies as the HTTP link delivers them (link.h).
  *
  * VISCA units per degree (from the models' technical manuals)
  *   model              pan units/deg  tilt units/deg  pan nibbles  range (pan / tilt)
@@ -114,6 +130,13 @@
  *   Maestro framing         compact (84 …) or Pololu     the common maestro.py    S: both (device 12);
  *                           (AA dev 04 …)                uses Pololu, device 12   C: compact
  *   Maestro target 0        pulses off                   servo goes limp          S: that axis holds
+ *   ONVIF action            SOAP 1.2: action= in the     ipycam 1.3.0: SOAPAction C: none; the body's
+ *                           Content-Type (optional)      header, else the request element names it
+ *                                                        element's name in the body
+ *   ONVIF connection        HTTP/1.1, kept alive         ipycam (http.server):    C: one request per
+ *                                                        HTTP/1.0, closes         connection
+ *   ONVIF profile token     from GetProfiles             ipycam ignores it        C: onvif_profile as set
+ * (S: none for ONVIF; its client is run against ipycam, tests/interop/onvif-camera.sh.)
  */
 #ifndef COLORSERVO_PTZ_H
 #define COLORSERVO_PTZ_H
@@ -131,10 +154,12 @@ typedef enum {
   CS_PTZ_VISCA_IP,
   CS_PTZ_FLIR_PTU,
   CS_PTZ_MAESTRO,
+  CS_PTZ_ONVIF,
   CS_PTZ_N_PROTOCOLS
 } cs_ptz_protocol;
 
-/* "pelco-d", "pelco-p", "visca", "visca-ip", "flir-ptu", "maestro"; "invalid" else. */
+/* "pelco-d", "pelco-p", "visca", "visca-ip", "flir-ptu", "maestro", "onvif";
+ * "invalid" else. */
 const char *cs_ptz_protocol_name (cs_ptz_protocol p);
 /* Inverse of cs_ptz_protocol_name; CS_ERR_ARG for an unknown name or NULL. */
 cs_status cs_ptz_protocol_from_name (const char *name, cs_ptz_protocol *out);
@@ -166,11 +191,17 @@ typedef struct {
   double flir_pan_res, flir_tilt_res;
   /* Maestro */
   cs_maestro_channel maestro_pan, maestro_tilt;
+  /* ONVIF: the media profile's token, and the degrees at the generic spaces' ±1
+   * (position x, y = pan / onvif_pan_range, tilt / onvif_tilt_range; velocity ±1 =
+   * pan_max_rate, tilt_max_rate) */
+  char onvif_profile[64];
+  double onvif_pan_range, onvif_tilt_range;   /* > 0 */
 } cs_ptz_config;
 
 /* Defaults for a protocol: address 1, 60 deg/s top rates (VISCA: 100/90 deg/s),
  * generic VISCA units, PTU-D46 resolution 185.1428"/count, Maestro channels 0 (pan) and
- * 1 (tilt) at 1000…2000 µs ↔ −90…+90°. CS_ERR_ARG for an unknown protocol. */
+ * 1 (tilt) at 1000…2000 µs ↔ −90…+90°, ONVIF profile "Profile_1" with ±1 = ±180° pan
+ * and ±90° tilt. CS_ERR_ARG for an unknown protocol. */
 cs_status cs_ptz_config_default (cs_ptz_protocol protocol, cs_ptz_config *cfg);
 /* CS_OK when every field the protocol uses is in range, CS_ERR_ARG otherwise. */
 cs_status cs_ptz_config_validate (const cs_ptz_config *cfg);
@@ -294,7 +325,8 @@ typedef struct {
   double pan_rate, tilt_rate;  /* deg/s */
 } cs_ptz_request;
 
-#define CS_PTZ_MAX_ENCODED 64   /* longest byte sequence one request encodes to */
+#define CS_PTZ_MAX_ENCODED 1024 /* longest byte sequence one request encodes to (an
+                                   ONVIF SOAP request; the byte protocols ≤ 64) */
 
 /* Encodes a request as the byte sequence to send (several frames where the protocol
  * needs them, e.g. Pelco set pan + set tilt). seq is the VISCA-over-IP sequence number

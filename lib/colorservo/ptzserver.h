@@ -74,7 +74,9 @@ typedef struct {
 
 /* Creates a server speaking cfg->protocol (cfg copied; only cfg->address is answered,
  * plus VISCA broadcast 0x88). `head` is borrowed: it must outlive the server.
- * CS_ERR_ARG: NULL pointers or an invalid cfg (cs_ptz_config_validate). */
+ * CS_ERR_ARG: NULL pointers or an invalid cfg (cs_ptz_config_validate);
+ * CS_ERR_UNSUPPORTED for CS_PTZ_ONVIF (the simulated heads speak the byte protocols;
+ * the ONVIF client is tested against a third-party ONVIF camera, tests/interop). */
 cs_status cs_ptz_server_create (const cs_ptz_config *cfg, cs_head *head,
     cs_ptz_server **out);
 /* NULL is a no-op. Does not destroy the head. */

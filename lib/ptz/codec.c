@@ -8,7 +8,7 @@
 #include <string.h>
 
 static const char *const protocol_names[CS_PTZ_N_PROTOCOLS] = {
-  "pelco-d", "pelco-p", "visca", "visca-ip", "flir-ptu", "maestro"
+  "pelco-d", "pelco-p", "visca", "visca-ip", "flir-ptu", "maestro", "onvif"
 };
 
 const char *
@@ -58,6 +58,9 @@ cs_ptz_config_default (cs_ptz_protocol protocol, cs_ptz_config *cfg)
   cfg->maestro_pan = ch;
   ch.channel = 1;
   cfg->maestro_tilt = ch;
+  snprintf (cfg->onvif_profile, sizeof cfg->onvif_profile, "Profile_1");
+  cfg->onvif_pan_range = 180.0;
+  cfg->onvif_tilt_range = 90.0;
   return CS_OK;
 }
 
@@ -74,6 +77,22 @@ maestro_ok (const cs_maestro_channel *c)
       isfinite (c->us_max) && c->us_min >= 64.0 && c->us_min <= 4000.0 &&
       c->us_max >= 64.0 && c->us_max <= 4000.0 && c->us_min != c->us_max &&
       isfinite (c->deg_min) && isfinite (c->deg_max) && c->deg_min != c->deg_max;
+}
+
+/* A profile token goes into the XML as it is: 1..63 characters, none that XML would
+ * need escaped or that ends the string. */
+static bool
+onvif_token_ok (const char *t)
+{
+  size_t n = strnlen (t, 64);
+  if (n == 0 || n >= 64)
+    return false;
+  for (size_t i = 0; i < n; i++) {
+    const unsigned char c = (unsigned char) t[i];
+    if (c < 0x21 || c == '<' || c == '>' || c == '&' || c == '"' || c == '\'' || c >= 0x7f)
+      return false;
+  }
+  return true;
 }
 
 cs_status
@@ -110,6 +129,11 @@ cs_ptz_config_validate (const cs_ptz_config *cfg)
     case CS_PTZ_MAESTRO:
       if (!maestro_ok (&cfg->maestro_pan) || !maestro_ok (&cfg->maestro_tilt) ||
           cfg->maestro_pan.channel == cfg->maestro_tilt.channel)
+        return CS_ERR_ARG;
+      break;
+    case CS_PTZ_ONVIF:
+      if (!pos_finite (cfg->onvif_pan_range) || !pos_finite (cfg->onvif_tilt_range) ||
+          !onvif_token_ok (cfg->onvif_profile))
         return CS_ERR_ARG;
       break;
     default:
@@ -814,6 +838,75 @@ encode_maestro (const cs_ptz_config *cfg, const cs_ptz_request *r, outbuf *o)
   return CS_OK;
 }
 
+/* ONVIF: one SOAP 1.2 envelope (ptz.h "ONVIF PTZ service"). */
+#define ONVIF_HEAD "<?xml version=\"1.0\" encoding=\"UTF-8\"?>" \
+  "<s:Envelope xmlns:s=\"http://www.w3.org/2003/05/soap-envelope\" " \
+  "xmlns:tptz=\"http://www.onvif.org/ver20/ptz/wsdl\" " \
+  "xmlns:tt=\"http://www.onvif.org/ver10/schema\"><s:Body>"
+#define ONVIF_TAIL "</s:Body></s:Envelope>"
+#define ONVIF_SPACE "http://www.onvif.org/ver10/tptz/PanTiltSpaces/"
+
+static double
+unit_clamp (double v, double lo)
+{
+  return v < lo ? lo : (v > 1.0 ? 1.0 : v);
+}
+
+static int
+encode_onvif (const cs_ptz_config *cfg, const cs_ptz_request *r, outbuf *o)
+{
+  char b[CS_PTZ_MAX_ENCODED];
+  const char *tok = cfg->onvif_profile;
+  const double x = unit_clamp (r->pan / cfg->onvif_pan_range, -1.0);
+  const double y = unit_clamp (r->tilt / cfg->onvif_tilt_range, -1.0);
+  int n;
+  switch (r->type) {
+    case CS_PTZ_REQ_GOTO:
+    case CS_PTZ_REQ_REL: {
+      const bool rel = r->type == CS_PTZ_REQ_REL;
+      const char *op = rel ? "RelativeMove" : "AbsoluteMove";
+      const char *el = rel ? "Translation" : "Position";
+      char speed[256] = "";
+      if (fabs (r->pan_rate) > 0 || fabs (r->tilt_rate) > 0)
+        snprintf (speed, sizeof speed, "<tptz:Speed><tt:PanTilt x=\"%.4f\" y=\"%.4f\" "
+            "space=\"" ONVIF_SPACE "GenericSpeedSpace\"/></tptz:Speed>",
+            unit_clamp (fabs (r->pan_rate) / cfg->pan_max_rate, 0.0),
+            unit_clamp (fabs (r->tilt_rate) / cfg->tilt_max_rate, 0.0));
+      n = snprintf (b, sizeof b, ONVIF_HEAD "<tptz:%s><tptz:ProfileToken>%s"
+          "</tptz:ProfileToken><tptz:%s><tt:PanTilt x=\"%.5f\" y=\"%.5f\" space=\""
+          ONVIF_SPACE "%sGenericSpace\"/></tptz:%s>%s</tptz:%s>" ONVIF_TAIL, op, tok, el,
+          x, y, rel ? "Translation" : "Position", el, speed, op);
+      break;
+    }
+    case CS_PTZ_REQ_MOVE:
+      n = snprintf (b, sizeof b, ONVIF_HEAD "<tptz:ContinuousMove><tptz:ProfileToken>%s"
+          "</tptz:ProfileToken><tptz:Velocity><tt:PanTilt x=\"%.4f\" y=\"%.4f\" "
+          "space=\"" ONVIF_SPACE "VelocityGenericSpace\"/></tptz:Velocity>"
+          "</tptz:ContinuousMove>" ONVIF_TAIL, tok,
+          unit_clamp (r->pan_rate / cfg->pan_max_rate, -1.0),
+          unit_clamp (r->tilt_rate / cfg->tilt_max_rate, -1.0));
+      break;
+    case CS_PTZ_REQ_STOP:
+      n = snprintf (b, sizeof b, ONVIF_HEAD "<tptz:Stop><tptz:ProfileToken>%s"
+          "</tptz:ProfileToken><tptz:PanTilt>true</tptz:PanTilt><tptz:Zoom>false"
+          "</tptz:Zoom></tptz:Stop>" ONVIF_TAIL, tok);
+      break;
+    case CS_PTZ_REQ_HOME:
+      n = snprintf (b, sizeof b, ONVIF_HEAD "<tptz:GotoHomePosition><tptz:ProfileToken>%s"
+          "</tptz:ProfileToken></tptz:GotoHomePosition>" ONVIF_TAIL, tok);
+      break;
+    case CS_PTZ_REQ_QUERY:
+    default:
+      n = snprintf (b, sizeof b, ONVIF_HEAD "<tptz:GetStatus><tptz:ProfileToken>%s"
+          "</tptz:ProfileToken></tptz:GetStatus>" ONVIF_TAIL, tok);
+      break;
+  }
+  if (n < 0 || (size_t) n >= sizeof b)
+    return CS_ERR_ARG;
+  put (o, (const uint8_t *) b, n);
+  return 0;
+}
+
 static int
 encode_any (const cs_ptz_config *cfg, const cs_ptz_request *req, uint32_t seq,
     uint8_t *buf, size_t cap, int *n_replies)
@@ -839,6 +932,9 @@ encode_any (const cs_ptz_config *cfg, const cs_ptz_request *req, uint32_t seq,
       break;
     case CS_PTZ_MAESTRO:
       st = encode_maestro (cfg, req, &o);
+      break;
+    case CS_PTZ_ONVIF:
+      st = encode_onvif (cfg, req, &o);
       break;
     default:
       return CS_ERR_ARG;
@@ -867,7 +963,7 @@ typedef enum {
   EXP_TILT_RES,
 } expect_kind;
 
-#define CLIENT_BUF 256
+#define CLIENT_BUF 8192         /* an ONVIF reply envelope; the byte protocols ≤ 64 */
 #define CLIENT_EXPECT 64
 
 struct cs_ptz_client {
@@ -1278,6 +1374,119 @@ parse_maestro (cs_ptz_client *c)
   return true;
 }
 
+/* The first occurrence of the NUL-terminated needle in p[0, n), or NULL. */
+static const char *
+find (const char *p, size_t n, const char *needle)
+{
+  const size_t k = strlen (needle);
+  for (size_t i = 0; k <= n && i <= n - k; i++)
+    if (p[i] == needle[0] && memcmp (p + i, needle, k) == 0)
+      return p + i;
+  return NULL;
+}
+
+/* The value of attribute name="…" of the first element tag at or after p whose local
+ * name is `elem` (any namespace prefix), within p[0, n). */
+static bool
+xml_attr (const char *p, size_t n, const char *elem, const char *name, double *v)
+{
+  const char *end = p + n;
+  char pat[64];
+  snprintf (pat, sizeof pat, "%s ", elem);
+  for (const char *q = find (p, n, pat); q; q = find (q + 1, (size_t) (end - q - 1), pat)) {
+    if (q == p || (q[-1] != '<' && q[-1] != ':'))
+      continue;                             /* part of another name */
+    const char *close = find (q, (size_t) (end - q), ">");
+    if (!close)
+      return false;
+    char an[40];
+    snprintf (an, sizeof an, " %s=\"", name);
+    const char *a = find (q, (size_t) (close - q), an);
+    if (!a)
+      return false;
+    a += strlen (an);
+    char num[40];
+    size_t k = 0;
+    while (a + k < close && a[k] != '"' && k < sizeof num - 1) {
+      num[k] = a[k];
+      k++;
+    }
+    num[k] = '\0';
+    char *e = NULL;
+    const double d = strtod (num, &e);
+    if (k == 0 || e != num + k || !isfinite (d))
+      return false;
+    *v = d;
+    return true;
+  }
+  return false;
+}
+
+/* A position beyond this is not in the generic space (±1): malformed for us. */
+#define ONVIF_MAX_GENERIC 1.5
+
+/* One ONVIF reply envelope (the body the HTTP link delivered): a GetStatus reply
+ * gives the pose, a Fault an error, anything else an acknowledgement. */
+static bool
+parse_onvif (cs_ptz_client *c)
+{
+  size_t ws = 0;
+  while (ws < c->len && (c->buf[ws] == ' ' || c->buf[ws] == '\n' || c->buf[ws] == '\r' ||
+          c->buf[ws] == '\t'))
+    ws++;
+  consume (c, ws);                          /* between envelopes: not malformed */
+  const char *b = (const char *) c->buf;
+  size_t end = 0;
+  for (const char *q = find (b, c->len, "Envelope>"); q;
+      q = find (q + 1, c->len - (size_t) (q + 1 - b), "Envelope>")) {
+    const char *lt = q;
+    while (lt > b && *lt != '<')
+      lt--;
+    if (*lt == '<' && lt[1] == '/') {
+      end = (size_t) (q - b) + strlen ("Envelope>");
+      break;
+    }
+  }
+  if (end == 0) {
+    if (c->len > 0 && !find (b, c->len, "<")) {
+      c->fb.n_bad += (unsigned) c->len;    /* not XML at all */
+      c->len = 0;
+    }
+    return false;
+  }
+  const char *fault = find (b, end, "Fault>");
+  if (fault) {
+    char text[64] = "ONVIF fault";
+    const char *t = find (b, end, "Text");
+    const char *gt = t ? find (t, (size_t) (b + end - t), ">") : NULL;
+    if (gt) {
+      size_t k = 0;
+      const char *u = gt + 1;
+      while (u + k < b + end && u[k] != '<' && k < sizeof text - 1) {
+        text[k] = u[k];
+        k++;
+      }
+      text[k] = '\0';
+    }
+    set_error (c, 0, text);
+  } else if (find (b, end, "GetStatusResponse")) {
+    const char *pos = find (b, end, "Position");
+    double x, y;
+    if (pos && xml_attr (pos, (size_t) (b + end - pos), "PanTilt", "x", &x) &&
+        xml_attr (pos, (size_t) (b + end - pos), "PanTilt", "y", &y) &&
+        fabs (x) <= ONVIF_MAX_GENERIC && fabs (y) <= ONVIF_MAX_GENERIC) {
+      got_axis (c, 0, x * c->cfg.onvif_pan_range);
+      got_axis (c, 1, y * c->cfg.onvif_tilt_range);
+    } else {
+      c->fb.n_bad++;
+    }
+  } else {
+    c->fb.n_acks++;
+  }
+  consume (c, end);
+  return true;
+}
+
 cs_status
 cs_ptz_client_feed (cs_ptz_client *c, const uint8_t *in, size_t n)
 {
@@ -1307,6 +1516,9 @@ cs_ptz_client_feed (cs_ptz_client *c, const uint8_t *in, size_t n)
         case CS_PTZ_FLIR_PTU:
           more = parse_flir (c);
           break;
+        case CS_PTZ_ONVIF:
+          more = parse_onvif (c);
+          break;
         case CS_PTZ_MAESTRO:
         default:
           more = parse_maestro (c);
@@ -1315,7 +1527,7 @@ cs_ptz_client_feed (cs_ptz_client *c, const uint8_t *in, size_t n)
       if (!more)
         break;
     }
-    if (c->len == CLIENT_BUF) {            /* cannot happen with the parsers above */
+    if (c->len == CLIENT_BUF) {            /* only an ONVIF reply larger than the buffer */
       c->fb.n_bad++;
       c->len = 0;
     }

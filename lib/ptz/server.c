@@ -55,6 +55,8 @@ cs_ptz_server_create (const cs_ptz_config *cfg, cs_head *head, cs_ptz_server **o
   *out = NULL;
   if (!head || cs_ptz_config_validate (cfg) != CS_OK)
     return CS_ERR_ARG;
+  if (cfg->protocol == CS_PTZ_ONVIF)
+    return CS_ERR_UNSUPPORTED;   /* the simulated heads speak the byte protocols */
   cs_ptz_server *s = calloc (1, sizeof *s);
   if (!s)
     return CS_ERR_NOMEM;

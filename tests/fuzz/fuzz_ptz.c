@@ -32,8 +32,8 @@ LLVMFuzzerTestOneInput (const uint8_t *data, size_t size)
   cs_head *head = NULL;
   if (cs_head_create (&hc, &head) != CS_OK)
     abort ();
-  cs_ptz_server *server = NULL;
-  if (cs_ptz_server_create (&cfg, head, &server) != CS_OK)
+  cs_ptz_server *server = NULL;      /* none for ONVIF: its client alone is fuzzed */
+  if (proto != CS_PTZ_ONVIF && cs_ptz_server_create (&cfg, head, &server) != CS_OK)
     abort ();
 
   size_t pos = 0;
@@ -44,7 +44,8 @@ LLVMFuzzerTestOneInput (const uint8_t *data, size_t size)
     cs_ptz_client_feed (client, data + pos, n);
     uint8_t reply[512];
     size_t rlen = 0;
-    cs_ptz_server_feed (server, data + pos, n, reply, sizeof reply, &rlen);
+    if (server)
+      cs_ptz_server_feed (server, data + pos, n, reply, sizeof reply, &rlen);
     if (rlen > sizeof reply)
       abort ();
     cs_head_step (head, 0.05);

@@ -640,6 +640,145 @@ START_TEST (test_client_fuzz)
 }
 END_TEST
 
+/* ONVIF (ptz.h "ONVIF PTZ service"): the SOAP bodies of every request, the replies of
+ * a third-party camera (ipycam's GetStatus envelope) and of another prefix style,
+ * faults, acks, byte-by-byte delivery, positions outside the generic space, tokens. */
+static const char onvif_status[] =
+    "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+    "<soap:Envelope xmlns:soap=\"http://www.w3.org/2003/05/soap-envelope\" "
+    "xmlns:tt=\"http://www.onvif.org/ver10/schema\" "
+    "xmlns:ptz=\"http://www.onvif.org/ver20/ptz/wsdl\"><soap:Body>"
+    "<ptz:GetStatusResponse><ptz:PTZStatus><tt:Position>"
+    "<tt:PanTilt x=\"0.25\" y=\"-0.5\" space=\"http://www.onvif.org/ver10/tptz/"
+    "PanTiltSpaces/PositionGenericSpace\"/><tt:Zoom x=\"0.0\"/></tt:Position>"
+    "<tt:MoveStatus><tt:PanTilt>IDLE</tt:PanTilt></tt:MoveStatus>"
+    "</ptz:PTZStatus></ptz:GetStatusResponse></soap:Body></soap:Envelope>\n";
+
+START_TEST (test_onvif_encode)
+{
+  cs_ptz_config cfg;
+  ck_assert_int_eq (cs_ptz_config_default (CS_PTZ_ONVIF, &cfg), CS_OK);
+  ck_assert_str_eq (cs_ptz_protocol_name (CS_PTZ_ONVIF), "onvif");
+  cfg.pan_max_rate = cfg.tilt_max_rate = 90;
+  char b[CS_PTZ_MAX_ENCODED + 1];
+  struct {
+    cs_ptz_request r;
+    const char *want[4];
+  } cases[] = {
+    { { CS_PTZ_REQ_MOVE, 0, 0, 45, -90 }, { "<tptz:ContinuousMove>",
+        "<tptz:ProfileToken>Profile_1</tptz:ProfileToken>",
+        "<tt:PanTilt x=\"0.5000\" y=\"-1.0000\"", "VelocityGenericSpace" } },
+    { { CS_PTZ_REQ_MOVE, 0, 0, 900, 0 }, { "x=\"1.0000\" y=\"0.0000\"", NULL } },
+    { { CS_PTZ_REQ_GOTO, 90, -45, 0, 0 }, { "<tptz:AbsoluteMove>",
+        "<tptz:Position><tt:PanTilt x=\"0.50000\" y=\"-0.50000\"",
+        "PositionGenericSpace", NULL } },
+    { { CS_PTZ_REQ_GOTO, 400, 0, 45, 9 }, { "x=\"1.00000\"",
+        "<tptz:Speed><tt:PanTilt x=\"0.5000\" y=\"0.1000\"", NULL } },
+    { { CS_PTZ_REQ_REL, -18, 9, 0, 0 }, { "<tptz:RelativeMove>",
+        "<tptz:Translation><tt:PanTilt x=\"-0.10000\" y=\"0.10000\"",
+        "TranslationGenericSpace", NULL } },
+    { { CS_PTZ_REQ_STOP }, { "<tptz:Stop>", "<tptz:PanTilt>true</tptz:PanTilt>", NULL } },
+    { { CS_PTZ_REQ_HOME }, { "<tptz:GotoHomePosition>", NULL } },
+    { { CS_PTZ_REQ_QUERY }, { "<tptz:GetStatus>", NULL } },
+  };
+  for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+    int n = cs_ptz_encode (&cfg, &cases[k].r, 0, (uint8_t *) b, sizeof b - 1);
+    ck_assert_int_gt (n, 0);
+    b[n] = '\0';
+    ck_assert_msg (strstr (b, "<s:Envelope") && strstr (b, "</s:Body></s:Envelope>"),
+        "%s", b);
+    for (int j = 0; j < 4 && cases[k].want[j]; j++)
+      ck_assert_msg (strstr (b, cases[k].want[j]), "case %zu: no %s in %s", k,
+          cases[k].want[j], b);
+  }
+  /* a token that would break the XML, empty, or a range ≤ 0 */
+  cs_ptz_request q = { .type = CS_PTZ_REQ_QUERY };
+  const char *bad[] = { "", "a b", "x\"y", "<t>", "a&b" };
+  for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+    cs_ptz_config c2 = cfg;
+    snprintf (c2.onvif_profile, sizeof c2.onvif_profile, "%s", bad[k]);
+    ck_assert_int_eq (cs_ptz_config_validate (&c2), CS_ERR_ARG);
+    ck_assert_int_eq (cs_ptz_encode (&c2, &q, 0, (uint8_t *) b, sizeof b), CS_ERR_ARG);
+  }
+  cs_ptz_config c3 = cfg;
+  c3.onvif_tilt_range = 0;
+  ck_assert_int_eq (cs_ptz_config_validate (&c3), CS_ERR_ARG);
+  ck_assert_int_eq (cs_ptz_encode (&cfg, &q, 0, (uint8_t *) b, 100), CS_ERR_ARG);
+}
+END_TEST
+
+START_TEST (test_onvif_replies)
+{
+  cs_ptz_client *c = client_for (CS_PTZ_ONVIF);   /* ±1 = 180° pan, 90° tilt */
+  cs_ptz_feedback fb;
+  uint32_t seq = 0;
+  query (c);
+  /* byte by byte */
+  for (size_t i = 0; i < sizeof onvif_status - 1; i++)
+    ck_assert_int_eq (cs_ptz_client_feed (c, (const uint8_t *) onvif_status + i, 1), CS_OK);
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert_uint_eq (seq, 1);
+  ck_assert_double_eq_tol (fb.pan, 45.0, 1e-9);
+  ck_assert_double_eq_tol (fb.tilt, -45.0, 1e-9);
+  ck_assert_uint_eq (fb.n_unanswered, 0);
+  ck_assert_uint_eq (fb.n_bad, 0);
+  /* another prefix style, two envelopes in one read: an ack and a status */
+  const char *ack = "<env:Envelope xmlns:env=\"http://www.w3.org/2003/05/soap-envelope\">"
+      "<env:Body><tptz:ContinuousMoveResponse/></env:Body></env:Envelope>";
+  const char *st2 = "<Envelope><Body><GetStatusResponse><PTZStatus><Position>"
+      "<PanTilt space=\"g\" x=\"-1\" y=\"1e-1\"/></Position></PTZStatus>"
+      "</GetStatusResponse></Body></Envelope>";
+  char two[1024];
+  snprintf (two, sizeof two, "%s%s", ack, st2);
+  ck_assert_int_eq (cs_ptz_client_feed (c, (const uint8_t *) two, strlen (two)), CS_OK);
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert_uint_eq (seq, 2);
+  ck_assert_uint_eq (fb.n_acks, 1);
+  ck_assert_double_eq_tol (fb.pan, -180.0, 1e-9);
+  ck_assert_double_eq_tol (fb.tilt, 9.0, 1e-9);
+  /* a fault: an error with its reason, the pose unchanged */
+  const char *fault = "<s:Envelope><s:Body><s:Fault><s:Code><s:Value>s:Sender</s:Value>"
+      "</s:Code><s:Reason><s:Text xml:lang=\"en\">Sender not authorized</s:Text>"
+      "</s:Reason></s:Fault></s:Body></s:Envelope>";
+  ck_assert_int_eq (cs_ptz_client_feed (c, (const uint8_t *) fault, strlen (fault)), CS_OK);
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert_uint_eq (fb.n_errors, 1);
+  ck_assert_str_eq (fb.last_error_text, "Sender not authorized");
+  ck_assert_uint_eq (seq, 2);
+  /* malformed: a position outside the generic space, no x, not a number, not XML */
+  const char *badv[] = {
+    "<Envelope><GetStatusResponse><Position><PanTilt x=\"3\" y=\"0\"/></Position>"
+        "</GetStatusResponse></Envelope>",
+    "<Envelope><GetStatusResponse><Position><PanTilt y=\"0\"/></Position>"
+        "</GetStatusResponse></Envelope>",
+    "<Envelope><GetStatusResponse><Position><PanTilt x=\"nan\" y=\"0\"/></Position>"
+        "</GetStatusResponse></Envelope>",
+    "HTTP junk without markup",
+  };
+  for (size_t k = 0; k < sizeof badv / sizeof badv[0]; k++) {
+    const unsigned before = fb.n_bad;
+    ck_assert_int_eq (cs_ptz_client_feed (c, (const uint8_t *) badv[k], strlen (badv[k])),
+        CS_OK);
+    cs_ptz_client_feedback (c, &fb, &seq);
+    ck_assert_uint_gt (fb.n_bad, before);
+    ck_assert_uint_eq (seq, 2);
+    ck_assert_double_eq_tol (fb.pan, -180.0, 1e-9);
+  }
+  /* an envelope larger than the client's buffer is dropped, and the next one read */
+  static char big[9000];
+  memset (big, ' ', sizeof big);
+  memcpy (big, "<Envelope>", 10);
+  ck_assert_int_eq (cs_ptz_client_feed (c, (const uint8_t *) big, sizeof big), CS_OK);
+  ck_assert_int_eq (cs_ptz_client_feed (c, (const uint8_t *) "</Envelope>", 11), CS_OK);
+  ck_assert_int_eq (cs_ptz_client_feed (c, (const uint8_t *) onvif_status,
+          sizeof onvif_status - 1), CS_OK);
+  cs_ptz_client_feedback (c, &fb, &seq);
+  ck_assert_uint_eq (seq, 3);
+  ck_assert_double_eq_tol (fb.pan, 45.0, 1e-9);
+  cs_ptz_client_destroy (c);
+}
+END_TEST
+
 static Suite *
 codec_suite (void)
 {
@@ -658,6 +797,8 @@ codec_suite (void)
   tcase_add_test (tc, test_client_visca_replies);
   tcase_add_test (tc, test_client_flir_maestro_replies);
   tcase_add_test (tc, test_client_visca_lenient);
+  tcase_add_test (tc, test_onvif_encode);
+  tcase_add_test (tc, test_onvif_replies);
   tcase_add_test (tc, test_client_visca_ip_lenient);
   tcase_add_test (tc, test_client_pelco_lenient);
   tcase_add_test (tc, test_client_flir_lenient);

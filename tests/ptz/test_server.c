@@ -8,6 +8,10 @@
 
 #include "colorservo/ptzserver.h"
 
+/* The protocols the simulated heads speak: all before CS_PTZ_ONVIF (whose server
+ * side is a third-party camera's, tests/interop). */
+#define N_SIMULATED CS_PTZ_ONVIF
+
 typedef struct {
   cs_head *head;
   cs_ptz_server *srv;
@@ -249,6 +253,16 @@ START_TEST (test_rejects)
   cs_ptz_config_default (CS_PTZ_PELCO_D, &cfg);
   ck_assert_int_eq (cs_ptz_server_create (&cfg, NULL, &s), CS_ERR_ARG);
   ck_assert_ptr_null (s);
+  /* ONVIF is not simulated */
+  cs_head_config hc;
+  cs_head_config_default (&hc);
+  cs_head *h = NULL;
+  ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+  cs_ptz_config_default (CS_PTZ_ONVIF, &cfg);
+  s = (cs_ptz_server *) 1;
+  ck_assert_int_eq (cs_ptz_server_create (&cfg, h, &s), CS_ERR_UNSUPPORTED);
+  ck_assert_ptr_null (s);
+  cs_head_destroy (h);
 }
 END_TEST
 
@@ -600,7 +614,7 @@ END_TEST
 START_TEST (test_server_fuzz)
 {
   srand (4242);
-  for (int p = 0; p < CS_PTZ_N_PROTOCOLS; p++) {
+  for (int p = 0; p < N_SIMULATED; p++) {
     rig r;
     rig_init (&r, (cs_ptz_protocol) p);
     const cs_head_config *hc = cs_head_get_config (r.head);
@@ -627,8 +641,8 @@ server_suite (void)
 {
   Suite *s = suite_create ("ptz-server");
   TCase *tc = tcase_create ("server");
-  tcase_add_loop_test (tc, test_goto_query_roundtrip, 0, CS_PTZ_N_PROTOCOLS);
-  tcase_add_loop_test (tc, test_move_stop_home, 0, CS_PTZ_N_PROTOCOLS);
+  tcase_add_loop_test (tc, test_goto_query_roundtrip, 0, N_SIMULATED);
+  tcase_add_loop_test (tc, test_move_stop_home, 0, N_SIMULATED);
   tcase_add_test (tc, test_relative);
   tcase_add_test (tc, test_rejects);
   tcase_add_test (tc, test_server_fuzz);
