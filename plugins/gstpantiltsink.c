@@ -82,6 +82,9 @@
  *     protocol=pelco-d address=1 baud=9600 pan-min=-90 pan-max=90
  * gst-launch-1.0 pantiltsimsrc port=4000 ! … ! targetservo name=s … \
  *     s.control ! pantiltsink device=tcp://127.0.0.1:4000 protocol=pelco-d
+ * … s.control ! pantiltsink protocol=onvif \
+ *     device=http://192.168.1.64/onvif/ptz_service onvif-profile=Profile_1 \
+ *     onvif-pan-range=180 onvif-tilt-range=90 head-max-rate=90
  * ]|
  */
 #ifdef HAVE_CONFIG_H
@@ -102,6 +105,9 @@ GST_DEBUG_CATEGORY_STATIC (gst_pan_tilt_sink_debug);
 #define DEFAULT_PROP_ADDRESS 1
 #define DEFAULT_PROP_BAUD 9600
 #define DEFAULT_PROP_VISCA_MODEL CS_VISCA_GENERIC
+#define DEFAULT_PROP_ONVIF_PROFILE "Profile_1"
+#define DEFAULT_PROP_ONVIF_PAN_RANGE 180.0
+#define DEFAULT_PROP_ONVIF_TILT_RANGE 90.0
 #define DEFAULT_PROP_PAN_MIN -170.0
 #define DEFAULT_PROP_PAN_MAX 170.0
 #define DEFAULT_PROP_TILT_MIN -60.0
@@ -135,6 +141,9 @@ enum
   PROP_ADDRESS,
   PROP_BAUD,
   PROP_VISCA_MODEL,
+  PROP_ONVIF_PROFILE,
+  PROP_ONVIF_PAN_RANGE,
+  PROP_ONVIF_TILT_RANGE,
   PROP_PAN_MIN,
   PROP_PAN_MAX,
   PROP_TILT_MIN,
@@ -172,6 +181,7 @@ gst_pan_tilt_sink_protocol_get_type (void)
     {CS_PTZ_VISCA_IP, "Sony VISCA over IP (UDP 52381)", "visca-ip"},
     {CS_PTZ_FLIR_PTU, "FLIR / Directed Perception PTU ASCII", "flir-ptu"},
     {CS_PTZ_MAESTRO, "Pololu Maestro compact protocol (servos)", "maestro"},
+    {CS_PTZ_ONVIF, "ONVIF PTZ service (IP cameras; SOAP over http://)", "onvif"},
     {0, NULL, NULL},
   };
   if (g_once_init_enter (&type)) {
@@ -990,6 +1000,7 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   gint address, baud;
   gdouble head_rate;
   cs_visca_model visca_model;
+  cs_link_kind kind;
 
   GST_OBJECT_LOCK (self);
   device = g_strdup (self->device);
@@ -998,6 +1009,9 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   baud = self->baud;
   head_rate = self->head_max_rate;
   visca_model = self->visca_model;
+  gchar *onvif_profile = g_strdup (self->onvif_profile ? self->onvif_profile : "");
+  const gdouble onvif_pan_range = self->onvif_pan_range;
+  const gdouble onvif_tilt_range = self->onvif_tilt_range;
   GST_OBJECT_UNLOCK (self);
 
   if (!device || !device[0])
@@ -1014,6 +1028,13 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   self->ptz_cfg.address = address;
   self->ptz_cfg.pan_max_rate = self->ptz_cfg.tilt_max_rate = head_rate;
   self->ptz_cfg.visca_model = visca_model;
+  g_strlcpy (self->ptz_cfg.onvif_profile, onvif_profile, sizeof self->ptz_cfg.onvif_profile);
+  g_free (onvif_profile);
+  self->ptz_cfg.onvif_pan_range = onvif_pan_range;
+  self->ptz_cfg.onvif_tilt_range = onvif_tilt_range;
+  if ((proto == CS_PTZ_ONVIF) != (cs_link_config_check (&self->link_cfg, &kind) == CS_OK &&
+          kind == CS_LINK_HTTP))
+    goto bad_transport;
   if (cs_ptz_client_create (&self->ptz_cfg, &self->client) != CS_OK)
     goto bad_protocol;
   {
@@ -1071,18 +1092,27 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
 
 no_device:
   GST_ELEMENT_ERROR (self, RESOURCE, NOT_FOUND, ("No device set"),
-      ("set device= to a serial port path, tcp://host:port or udp://host:port"));
+      ("set device= to a serial port path, tcp://host:port, udp://host:port or "
+          "http://host:port/path (onvif)"));
   g_free (device);
   return FALSE;
 bad_device:
   GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Invalid device '%s'", device),
       ("expected a serial port path (with a standard baud rate, %d given), "
-          "tcp://host:port or udp://host:port", baud));
+          "tcp://host:port, udp://host:port or http://host:port/path", baud));
+  return FALSE;
+bad_transport:
+  GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Protocol %s does not run over '%s'",
+          cs_ptz_protocol_name (proto), device), ("onvif needs device=http://host:port/"
+          "path (the camera's PTZ service, e.g. /onvif/ptz_service); the other "
+          "protocols a serial port, tcp:// or udp://"));
   return FALSE;
 bad_protocol:
   GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS, ("Invalid settings for protocol %s",
           cs_ptz_protocol_name (proto)), ("address %d out of range for the protocol "
-          "(Pelco-D 1..255, Pelco-P 1..32, VISCA 1..7) or head-max-rate invalid", address));
+          "(Pelco-D 1..255, Pelco-P 1..32, VISCA 1..7), head-max-rate invalid, or an "
+          "onvif-profile token that is empty, over 63 characters or holds spaces, "
+          "quotes or <>&", address));
   return FALSE;
 open_failed:
   cs_ptz_client_destroy (self->client);
@@ -1243,6 +1273,7 @@ gst_pan_tilt_sink_finalize (GObject * object)
 {
   GstPanTiltSink *self = GST_PAN_TILT_SINK (object);
   g_free (self->device);
+  g_free (self->onvif_profile);
   g_free ((gchar *) self->link_cfg.device);
   g_byte_array_unref (self->line);
   g_mutex_clear (&self->lock);
@@ -1269,7 +1300,8 @@ gst_pan_tilt_sink_class_init (GstPanTiltSinkClass * klass)
   g_object_class_install_property (gobject_class, PROP_DEVICE,
       g_param_spec_string ("device", "Device",
           "Where the head is: a serial port path (/dev/ttyUSB0), tcp://host:port "
-          "(raw socket, e.g. ser2net) or udp://host:port (e.g. VISCA over IP on 52381)",
+          "(raw socket, e.g. ser2net), udp://host:port (e.g. VISCA over IP on 52381) or "
+          "http://host:port/path (onvif: the camera's PTZ service)",
           DEFAULT_PROP_DEVICE, rw | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_PROTOCOL,
       g_param_spec_enum ("protocol", "Protocol", "Pan-tilt protocol the head speaks",
@@ -1289,6 +1321,19 @@ gst_pan_tilt_sink_class_init (GstPanTiltSinkClass * klass)
           "VISCA position units per degree of the camera model (visca, visca-ip)",
           GST_TYPE_PAN_TILT_SINK_VISCA_MODEL, DEFAULT_PROP_VISCA_MODEL,
           rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_ONVIF_PROFILE,
+      g_param_spec_string ("onvif-profile", "ONVIF profile",
+          "Media profile token every ONVIF PTZ request names (onvif)",
+          DEFAULT_PROP_ONVIF_PROFILE, rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_ONVIF_PAN_RANGE,
+      g_param_spec_double ("onvif-pan-range", "ONVIF pan range",
+          "Pan degrees at the ONVIF generic position space's x = 1 (onvif; velocity 1 "
+          "is head-max-rate)", 0.001, 3600.0, DEFAULT_PROP_ONVIF_PAN_RANGE,
+          rw | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_ONVIF_TILT_RANGE,
+      g_param_spec_double ("onvif-tilt-range", "ONVIF tilt range",
+          "Tilt degrees at the ONVIF generic position space's y = 1 (onvif)", 0.001,
+          3600.0, DEFAULT_PROP_ONVIF_TILT_RANGE, rw | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_PAN_MIN,
       g_param_spec_double ("pan-min", "Pan minimum",
           "Soft limit: smallest pan angle ever commanded, degrees", -360.0, 360.0,
@@ -1353,7 +1398,8 @@ gst_pan_tilt_sink_class_init (GstPanTiltSinkClass * klass)
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_set_static_metadata (element_class, "Pan-tilt head sink",
       "Sink/Device", "Drives a pan-tilt head (Pelco-D/P, VISCA, VISCA over IP, FLIR PTU, "
-      "Pololu Maestro) over serial, TCP or UDP from application/x-pan-tilt commands. "
+      "Pololu Maestro, ONVIF) over serial, TCP, UDP or HTTP from application/x-pan-tilt "
+      "commands. "
       "Line format, messages: " CS_DOCDIR "/control-pad.md, messages.md",
       "colorservo developers");
 
@@ -1376,6 +1422,9 @@ gst_pan_tilt_sink_init (GstPanTiltSink * self)
   self->address = DEFAULT_PROP_ADDRESS;
   self->baud = DEFAULT_PROP_BAUD;
   self->visca_model = DEFAULT_PROP_VISCA_MODEL;
+  self->onvif_profile = g_strdup (DEFAULT_PROP_ONVIF_PROFILE);
+  self->onvif_pan_range = DEFAULT_PROP_ONVIF_PAN_RANGE;
+  self->onvif_tilt_range = DEFAULT_PROP_ONVIF_TILT_RANGE;
   self->pan_min = DEFAULT_PROP_PAN_MIN;
   self->pan_max = DEFAULT_PROP_PAN_MAX;
   self->tilt_min = DEFAULT_PROP_TILT_MIN;
@@ -1422,6 +1471,16 @@ gst_pan_tilt_sink_set_property (GObject * object, guint prop_id, const GValue * 
       break;
     case PROP_VISCA_MODEL:
       self->visca_model = (cs_visca_model) g_value_get_enum (value);
+      break;
+    case PROP_ONVIF_PROFILE:
+      g_free (self->onvif_profile);
+      self->onvif_profile = g_value_dup_string (value);
+      break;
+    case PROP_ONVIF_PAN_RANGE:
+      self->onvif_pan_range = g_value_get_double (value);
+      break;
+    case PROP_ONVIF_TILT_RANGE:
+      self->onvif_tilt_range = g_value_get_double (value);
       break;
     case PROP_PAN_MIN:
       self->pan_min = g_value_get_double (value);
@@ -1505,6 +1564,15 @@ gst_pan_tilt_sink_get_property (GObject * object, guint prop_id, GValue * value,
       break;
     case PROP_VISCA_MODEL:
       g_value_set_enum (value, self->visca_model);
+      break;
+    case PROP_ONVIF_PROFILE:
+      g_value_set_string (value, self->onvif_profile);
+      break;
+    case PROP_ONVIF_PAN_RANGE:
+      g_value_set_double (value, self->onvif_pan_range);
+      break;
+    case PROP_ONVIF_TILT_RANGE:
+      g_value_set_double (value, self->onvif_tilt_range);
       break;
     case PROP_PAN_MIN:
       g_value_set_double (value, self->pan_min);

@@ -36,6 +36,8 @@ struct _GstPanTiltSink {
   gint address;
   gint baud;
   cs_visca_model visca_model;
+  gchar *onvif_profile;
+  gdouble onvif_pan_range, onvif_tilt_range;
   gdouble pan_min, pan_max, tilt_min, tilt_max;
   gdouble max_pan_rate, max_tilt_rate;
   gdouble head_max_rate;

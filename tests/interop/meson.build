@@ -9,3 +9,9 @@ foreach client : ['visca-over-ip', 'pyptzcontroller']
     env : test_env, suite : 'interop', timeout : 300, depends : [ptu_sim],
     is_parallel : false)
 endforeach
+
+# pantiltsink protocol=onvif against a third-party ONVIF PTZ camera (PyPI ipycam 1.3.0,
+# its ONVIF service and digital PTZ; tests/interop/onvif_camera.py).
+test('interop/onvif-ipycam', find_program('onvif-camera.sh'),
+  args : [meson.project_source_root(), meson.project_build_root()],
+  env : test_env, suite : 'interop', timeout : 600, is_parallel : false)

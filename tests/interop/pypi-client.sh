@@ -21,32 +21,8 @@ dir=$build/tests/interop
 venv=$dir/venv
 mkdir -p "$dir"
 
-if ! "$venv/bin/python" -c "import $mod" 2>/dev/null; then
-  if [ ! -x "$venv/bin/python" ]; then
-    python3 -m venv "$venv" || { echo "python3 -m venv failed (python3-venv missing?)"; exit 1; }
-  fi
-  if ! out=$("$venv/bin/pip" install --disable-pip-version-check -q "$pkg" 2>&1); then
-    echo "$out"
-    # Skip only when the index pip uses cannot be reached at all; an index that
-    # answers but does not give the package is a failure.
-    index=${PIP_INDEX_URL:-$("$venv/bin/pip" config get global.index-url 2>/dev/null ||
-      echo https://pypi.org/simple)}
-    if ! "$venv/bin/python" - "$index" <<'PY'
-import sys, urllib.error, urllib.request
-try:
-    urllib.request.urlopen(sys.argv[1].rstrip("/") + "/", timeout=15).close()
-except urllib.error.HTTPError:
-    pass                      # it answered
-except Exception as e:
-    print(f"index {sys.argv[1]} unreachable: {e}")
-    sys.exit(1)
-PY
-    then
-      echo "SKIP: the package index is unreachable"; exit 77
-    fi
-    echo "pip install $pkg failed (the index $index answers)"; exit 1
-  fi
-fi
+. "$src/tests/interop/pypi-venv.sh"
+pypi_install "$venv" "$pkg" "$mod"
 
 log=$dir/$client-sim.log
 out=$dir/$client-sim.out

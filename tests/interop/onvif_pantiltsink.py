@@ -1,0 +1,116 @@
+#!/usr/bin/env python3
+"""tests/interop/onvif_pantiltsink.py — pantiltsink protocol=onvif against ipycam's
+ONVIF PTZ service (onvif_camera.py), through the element as a user runs it:
+
+  fdsrc ! pantiltsink device=http://127.0.0.1:PORT/onvif/ptz_service protocol=onvif
+      head-max-rate=90 onvif-pan-range=180 onvif-tilt-range=90 query-rate=10
+
+fed PTC1 command lines (docs/reference/control-pad.md) on stdin: turn at 30 / -15 deg/s
+for 2 s, stop, go to (-20, 10). Checked on the camera's own state (its log, generic
+units x 180 / 90 degrees) and on pantiltsink's pose messages (GetStatus replies).
+
+usage: onvif_pantiltsink.py SOURCE_DIR BUILD_DIR
+"""
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+
+src, build = sys.argv[1], sys.argv[2]
+PAN_RANGE, TILT_RANGE = 180.0, 90.0
+failures = []
+
+
+def check(ok, what):
+    print(("ok: " if ok else "FAIL: ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+
+
+def cam_at(log, t):
+    """The camera's (pan, tilt) in degrees at its time t (the last row before t)."""
+    last = None
+    for row in log:
+        if row[0] > t:
+            break
+        last = row
+    return last[1] * PAN_RANGE, last[2] * TILT_RANGE
+
+
+with tempfile.TemporaryDirectory(prefix="cs-onvif-") as tmp:
+    camlog = os.path.join(tmp, "camera.log")
+    cam = subprocess.Popen([sys.executable, os.path.join(src, "tests", "interop",
+                                                        "onvif_camera.py"), camlog],
+                           stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    line = cam.stdout.readline()
+    m = re.match(r"port (\d+)", line)
+    if not m:
+        sys.exit("FAIL: the ONVIF camera did not start: %r" % line)
+    port = int(m.group(1))
+    print("ipycam ONVIF PTZ service on 127.0.0.1:%d" % port, flush=True)
+    env = dict(os.environ, GST_PLUGIN_PATH_1_0=os.path.join(build, "plugins"))
+    sink = subprocess.Popen(
+        ["gst-launch-1.0", "-m", "fdsrc", "fd=0", "!", "pantiltsink",
+         "device=http://127.0.0.1:%d/onvif/ptz_service" % port, "protocol=onvif",
+         "head-max-rate=90", "onvif-pan-range=%g" % PAN_RANGE,
+         "onvif-tilt-range=%g" % TILT_RANGE, "query-rate=10", "fault-is-error=true"],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        text=True, env=env)
+    t0 = time.monotonic()
+
+    def send(seq, mode, pan=0, tilt=0, pr=0, tr=0):
+        sink.stdin.write("PTC1 seq=%d t=-1 mode=%s pan=%g tilt=%g pan_rate=%g "
+                         "tilt_rate=%g\n" % (seq, mode, pan, tilt, pr, tr))
+        sink.stdin.flush()
+        return time.monotonic() - t0
+
+    time.sleep(0.5)
+    t_vel = send(0, "vel", pr=30, tr=-15)
+    time.sleep(2.0)
+    t_stop = send(1, "stop")
+    time.sleep(0.6)
+    send(2, "abs", pan=-20, tilt=10)         # slewed at max-pan-rate: ~1.4 s
+    time.sleep(2.5)
+    out, _ = sink.communicate(timeout=30)     # closes stdin: EOS
+    cam.stdin.close()
+    cam.wait(timeout=10)
+    log = [tuple(float(v) for v in r.split()) for r in open(camlog) if r.strip()]
+
+# the camera's clock started before ours: align on its first movement
+moving = [r for r in log if abs(r[1]) > 1e-6]
+check(bool(moving), "the camera moved at all")
+if failures:
+    print(out[-3000:])
+    sys.exit(1)
+tc0 = moving[0][0] - 0.05                    # camera time of the vel command, ±50 ms
+stop_c = tc0 + (t_stop - t_vel)
+p_stop, t_stopd = cam_at(log, stop_c + 0.3)
+check(abs(p_stop - 30 * (t_stop - t_vel)) < 6.0 and abs(t_stopd + 15 * (t_stop - t_vel)) < 3.0,
+      "turned at 30 / -15 deg/s for %.2f s: camera at pan %.1f, tilt %.1f deg (expected "
+      "%.1f, %.1f, within 6 / 3)" % (t_stop - t_vel, p_stop, t_stopd, 30 * (t_stop - t_vel),
+                                     -15 * (t_stop - t_vel)))
+p_still, t_still = cam_at(log, stop_c + 0.55)
+check(abs(p_still - p_stop) < 0.05 and abs(t_still - t_stopd) < 0.05,
+      "stopped: pan %.2f -> %.2f over 0.25 s" % (p_stop, p_still))
+p_end, t_end = cam_at(log, log[-1][0])
+check(abs(p_end + 20) < 0.5 and abs(t_end - 10) < 0.5,
+      "went to (-20, 10): camera at (%.2f, %.2f) deg" % (p_end, t_end))
+poses = [(float(a), float(b), float(c)) for a, b, c in re.findall(
+    r"pantiltsink-pose, pan=\(double\)([-0-9.e]+), tilt=\(double\)([-0-9.e]+), "
+    r"pan-rate=\(double\)([-0-9.e]+)", out)]
+check(len(poses) >= 30, "%d pose reports from GetStatus (query-rate 10 over ~5.6 s)"
+      % len(poses))
+if poses:
+    rates = [r for _, _, r in poses if abs(r) > 1]
+    check(any(abs(r - 30) < 3 for r in rates),
+          "pose rate while turning near 30 deg/s (seen %s)" % sorted(set(round(r) for r in rates)))
+    check(abs(poses[-1][0] - p_end) < 0.5 and abs(poses[-1][1] - t_end) < 0.5,
+          "last reported pose (%.2f, %.2f) = the camera's (%.2f, %.2f)"
+          % (poses[-1][0], poses[-1][1], p_end, t_end))
+check("ERROR" not in out and "link-down" not in out, "no error, no link fault")
+if failures:
+    print(out[-3000:])
+    sys.exit(1)
+print("PASS")
