@@ -1009,7 +1009,9 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   baud = self->baud;
   head_rate = self->head_max_rate;
   visca_model = self->visca_model;
-  gchar *onvif_profile = g_strdup (self->onvif_profile ? self->onvif_profile : "");
+  gchar onvif_profile[sizeof self->ptz_cfg.onvif_profile];
+  const gboolean profile_fits = g_strlcpy (onvif_profile, self->onvif_profile ?
+      self->onvif_profile : "", sizeof onvif_profile) < sizeof onvif_profile;
   const gdouble onvif_pan_range = self->onvif_pan_range;
   const gdouble onvif_tilt_range = self->onvif_tilt_range;
   GST_OBJECT_UNLOCK (self);
@@ -1028,14 +1030,13 @@ gst_pan_tilt_sink_start (GstBaseSink * bsink)
   self->ptz_cfg.address = address;
   self->ptz_cfg.pan_max_rate = self->ptz_cfg.tilt_max_rate = head_rate;
   self->ptz_cfg.visca_model = visca_model;
-  g_strlcpy (self->ptz_cfg.onvif_profile, onvif_profile, sizeof self->ptz_cfg.onvif_profile);
-  g_free (onvif_profile);
+  memcpy (self->ptz_cfg.onvif_profile, onvif_profile, sizeof onvif_profile);
   self->ptz_cfg.onvif_pan_range = onvif_pan_range;
   self->ptz_cfg.onvif_tilt_range = onvif_tilt_range;
   if ((proto == CS_PTZ_ONVIF) != (cs_link_config_check (&self->link_cfg, &kind) == CS_OK &&
           kind == CS_LINK_HTTP))
     goto bad_transport;
-  if (cs_ptz_client_create (&self->ptz_cfg, &self->client) != CS_OK)
+  if (!profile_fits || cs_ptz_client_create (&self->ptz_cfg, &self->client) != CS_OK)
     goto bad_protocol;
   {
     Limits lim;

@@ -654,6 +654,27 @@ GST_START_TEST (test_bad_settings)
   fail_unless_equals_int (gst_element_set_state (e, GST_STATE_PAUSED),
       GST_STATE_CHANGE_FAILURE);
   gst_element_set_state (e, GST_STATE_NULL);
+  /* ONVIF runs over http:// only, and the other protocols not over it; a profile
+   * token that would break the XML, or longer than 63 characters, is refused */
+  g_object_set (e, "device", "tcp://127.0.0.1:9", "protocol", CS_PTZ_ONVIF, NULL);
+  fail_unless_equals_int (gst_element_set_state (e, GST_STATE_PAUSED),
+      GST_STATE_CHANGE_FAILURE);
+  gst_element_set_state (e, GST_STATE_NULL);
+  g_object_set (e, "device", "http://127.0.0.1:9/onvif", "protocol", CS_PTZ_PELCO_D,
+      "address", 1, NULL);
+  fail_unless_equals_int (gst_element_set_state (e, GST_STATE_PAUSED),
+      GST_STATE_CHANGE_FAILURE);
+  gst_element_set_state (e, GST_STATE_NULL);
+  const gchar *bad_tokens[] = { "a b", "Profile_<1>",
+    "P123456789012345678901234567890123456789012345678901234567890123" };
+  for (guint k = 0; k < G_N_ELEMENTS (bad_tokens); k++) {
+    g_object_set (e, "device", "http://127.0.0.1:9/onvif", "protocol", CS_PTZ_ONVIF,
+        "onvif-profile", bad_tokens[k], NULL);
+    fail_unless_equals_int (gst_element_set_state (e, GST_STATE_PAUSED),
+        GST_STATE_CHANGE_FAILURE);
+    gst_element_set_state (e, GST_STATE_NULL);
+  }
+  g_object_set (e, "onvif-profile", "Profile_1", NULL);
   count_messages (bus, GST_MESSAGE_ERROR, NULL);
   /* A refused connection: a warning by default (the head may come later) … */
   int fd = socket (AF_INET, SOCK_STREAM, 0);
