@@ -15,3 +15,9 @@ endforeach
 test('interop/onvif-ipycam', find_program('onvif-camera.sh'),
   args : [meson.project_source_root(), meson.project_build_root()],
   env : test_env, suite : 'interop', timeout : 600, is_parallel : false)
+
+# The closed loop around that camera's digital PTZ (a head this project did not write):
+# RMS centring error at 10 / 15 / 30 fps, with and without phase 2 (onvif_loop.py).
+test('interop/onvif-ipycam-loop', find_program('onvif-camera.sh'),
+  args : [meson.project_source_root(), meson.project_build_root(), 'onvif_loop.py'],
+  env : test_env, suite : 'interop', timeout : 600, is_parallel : false)
