@@ -7,6 +7,7 @@
 #include <fcntl.h>
 #include <netdb.h>
 #include <netinet/in.h>
+#include <math.h>
 #include <netinet/tcp.h>
 #include <poll.h>
 #include <stdarg.h>
@@ -549,30 +550,40 @@ try_write (cs_link *l, const uint8_t *buf, size_t n)
   return is_down_errno (errno) ? CS_ERR_LINK : CS_ERR_IO;
 }
 
-/* Sends all n bytes before the deadline (ms, now_ms's clock) on a stream socket (HTTP:
- * not interrupted, wait_sock). */
+/* Sends the n bytes within timeout_ms on the link's socket (UDP: one datagram; HTTP:
+ * not interrupted, wait_sock); *written (may be NULL) says how many went out. */
 static cs_status
-send_all (cs_link *l, const uint8_t *buf, size_t n, double deadline)
+send_all (cs_link *l, const uint8_t *buf, size_t n, int timeout_ms, size_t *written)
 {
+  const double deadline = now_ms () + timeout_ms;
   size_t done = 0;
+  cs_status st = CS_OK;
   while (done < n) {
     long w = try_write (l, buf + done, n - done);
-    if (w < 0)
-      return (cs_status) w;
-    done += (size_t) w;
-    if (done == n)
+    if (w < 0) {
+      st = (cs_status) w;
       break;
+    }
+    done += (size_t) w;
+    if (done == n || (l->kind == CS_LINK_UDP && w > 0))
+      break;                               /* all sent, or one datagram */
     int left = (int) (deadline - now_ms ());
     if (left <= 0) {
-      set_err (l, "write %s: peer took %zu of %zu bytes in time", l->device, done, n);
-      return CS_ERR_TIMEOUT;
+      set_err (l, "write %s: peer took %zu of %zu bytes in %d ms", l->device, done, n,
+          timeout_ms);
+      st = CS_ERR_TIMEOUT;
+      break;
     }
     int r = l->kind == CS_LINK_HTTP ? wait_sock (l, POLLOUT, left)
         : wait_fd (l, POLLOUT, left);
-    if (r < 0)
-      return (cs_status) r;
+    if (r < 0) {
+      st = (cs_status) r;
+      break;
+    }
   }
-  return CS_OK;
+  if (written)
+    *written = done;
+  return st;
 }
 
 /* Where the header of an HTTP reply ends (just past its blank line), 0 when not yet. */
@@ -623,8 +634,8 @@ http_exchange (cs_link *l, const uint8_t *body, size_t n, int timeout_ms)
   uint8_t *resp = NULL;
   size_t rl = 0, hdr = 0;
   long clen = -1;
-  if ((st = send_all (l, (const uint8_t *) head, (size_t) hn, deadline)) != CS_OK ||
-      (st = send_all (l, body, n, deadline)) != CS_OK)
+  if ((st = send_all (l, (const uint8_t *) head, (size_t) hn, timeout_ms, NULL)) != CS_OK
+      || (st = send_all (l, body, n, (int) fmax (1, deadline - now_ms ()), NULL)) != CS_OK)
     goto done;
   if (!(resp = malloc (HTTP_MAX_REPLY + 1))) {
     st = CS_ERR_NOMEM;
@@ -720,30 +731,7 @@ cs_link_write (cs_link *l, const uint8_t *buf, size_t n, int timeout_ms, size_t 
     set_err (l, "write %s: link is closed", l->device);
     return CS_ERR_LINK;
   }
-  double deadline = now_ms () + timeout_ms;
-  size_t done = 0;
-  while (done < n) {
-    long w = try_write (l, buf + done, n - done);
-    if (w < 0)
-      return (cs_status) w;
-    done += (size_t) w;
-    if (written)
-      *written = done;
-    if (done == n)
-      break;
-    if (l->kind == CS_LINK_UDP && w > 0)
-      break;                               /* one datagram */
-    int left = (int) (deadline - now_ms ());
-    if (left <= 0) {
-      set_err (l, "write %s: peer took %zu of %zu bytes in %d ms", l->device, done, n,
-          timeout_ms);
-      return CS_ERR_TIMEOUT;
-    }
-    int r = wait_fd (l, POLLOUT, left);
-    if (r < 0)
-      return (cs_status) r;
-  }
-  return CS_OK;
+  return send_all (l, buf, n, timeout_ms, written);
 }
 
 cs_status
