@@ -1,4 +1,5 @@
 /* colorservo — pan-tilt protocol byte codecs; see colorservo/ptz.h. */
+#define _GNU_SOURCE                        /* memmem */
 #include "colorservo/ptz.h"
 
 #include <limits.h>
@@ -875,7 +876,7 @@ encode_onvif (const cs_ptz_config *cfg, const cs_ptz_request *r, outbuf *o)
       n = snprintf (b, sizeof b, ONVIF_HEAD "<tptz:%s><tptz:ProfileToken>%s"
           "</tptz:ProfileToken><tptz:%s><tt:PanTilt x=\"%.5f\" y=\"%.5f\" space=\""
           ONVIF_SPACE "%sGenericSpace\"/></tptz:%s>%s</tptz:%s>" ONVIF_TAIL, op, tok, el,
-          x, y, rel ? "Translation" : "Position", el, speed, op);
+          x, y, el, el, speed, op);
       break;
     }
     case CS_PTZ_REQ_MOVE:
@@ -1378,11 +1379,7 @@ parse_maestro (cs_ptz_client *c)
 static const char *
 find (const char *p, size_t n, const char *needle)
 {
-  const size_t k = strlen (needle);
-  for (size_t i = 0; k <= n && i <= n - k; i++)
-    if (p[i] == needle[0] && memcmp (p + i, needle, k) == 0)
-      return p + i;
-  return NULL;
+  return memmem (p, n, needle, strlen (needle));
 }
 
 /* The value of attribute name="…" of the first element tag at or after p whose local

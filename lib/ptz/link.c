@@ -621,9 +621,9 @@ http_exchange (cs_link *l, const uint8_t *body, size_t n, int timeout_ms)
 {
   const double deadline = now_ms () + timeout_ms;
   cs_status st = open_net (l);
-  if (st != CS_OK) {
-    l->http_up = st == CS_ERR_STATE;
-    return st == CS_ERR_STATE || st == CS_ERR_TIMEOUT ? st : CS_ERR_LINK;
+  if (st != CS_OK) {                       /* refused, unreachable or timed out */
+    l->http_up = false;
+    return st == CS_ERR_TIMEOUT ? st : CS_ERR_LINK;
   }
   char head[1024];
   const bool v6 = strchr (l->host, ':') != NULL;
