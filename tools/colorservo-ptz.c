@@ -2,19 +2,25 @@
  *
  *   colorservo-ptz --device DEV --protocol P [--address N] [--baud B] [--timeout MS]
  *                  [--pan-range LO:HI] [--tilt-range LO:HI]
+ *                  [--onvif-profile TOKEN] [--onvif-pan-range DEG] [--onvif-tilt-range DEG]
  *                  goto PAN TILT | rel PAN TILT | move PAN_SPEED TILT_SPEED | stop |
  *                  home | query
  *
- * DEV: a serial port, tcp://host:port or udp://host:port. Angles in degrees, speeds
- * in deg/s. "query" prints "pan=<deg> tilt=<deg>"; other commands print what the head
- * answered (VISCA ack/completion, PTU "*"/"!", nothing for Pelco/Maestro, which do not
- * acknowledge). Exit status: 0 done, 1 link/protocol failure, 2 usage.
+ * DEV: a serial port, tcp://host:port, udp://host:port or (onvif) http://host[:port]/path,
+ * the camera's PTZ service. Angles in degrees, speeds in deg/s. "query" prints
+ * "pan=<deg> tilt=<deg>"; other commands print what the head answered (VISCA
+ * ack/completion, PTU "*"/"!", ONVIF the SOAP response's name, nothing for Pelco/Maestro,
+ * which do not acknowledge). ONVIF: the media profile token every request names
+ * (default Profile_1) and the degrees at the generic spaces' ±1 (default 180 pan, 90
+ * tilt), as pantiltsink's onvif-* properties. Exit status: 0 done, 1 link/protocol
+ * failure, 2 usage.
  *
  * A goto or rel the protocol cannot express as given is refused (exit 2) rather than
  * sent wrapped or clamped: Pelco-D/P pan and tilt −180…180° (the wire wraps at 360°),
  * VISCA the model's range (colorservo/ptz.h: generic and EVI-D70 pan ±170°, tilt
  * −30…+90°; EVI-D30 ±100° / ±25°), Maestro the calibrated channel range (−90…+90°),
- * FLIR PTU pan ±180°, tilt ±90°, and Pelco tilt ±90°; --pan-range/--tilt-range narrow
+ * FLIR PTU pan ±180°, tilt ±90°, Pelco tilt ±90°, ONVIF ±onvif-pan-range /
+ * ±onvif-tilt-range (the generic space's ±1); --pan-range/--tilt-range narrow
  * that to the head's own limits (a head clamps silently). rel moves by at most the
  * width of the range. Speeds are at most 1000 deg/s.
  */
@@ -35,12 +41,17 @@ usage (FILE *f)
       "usage: colorservo-ptz --device DEV --protocol P [--address N] [--baud B] "
       "[--timeout MS]\n"
       "                      [--pan-range LO:HI] [--tilt-range LO:HI]\n"
+      "                      [--onvif-profile TOKEN] [--onvif-pan-range DEG] "
+      "[--onvif-tilt-range DEG]\n"
       "                      goto PAN TILT | rel PAN TILT | move PAN_SPEED TILT_SPEED |\n"
       "                      stop | home | query\n"
-      "  DEV: /dev/ttyUSB0, tcp://host:port or udp://host:port\n"
-      "  P:   pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro\n"
+      "  DEV: /dev/ttyUSB0, tcp://host:port, udp://host:port or (onvif)\n"
+      "       http://host[:port]/path (the camera's PTZ service, e.g. /onvif/ptz_service)\n"
+      "  P:   pelco-d, pelco-p, visca, visca-ip, flir-ptu, maestro, onvif\n"
       "  --pan-range/--tilt-range: the head's limits, deg; goto/rel outside them (or\n"
-      "  outside what P can express) is refused\n");
+      "  outside what P can express) is refused\n"
+      "  --onvif-profile: the media profile token (default Profile_1); --onvif-pan-range,\n"
+      "  --onvif-tilt-range: degrees at the generic position space's 1 (default 180, 90)\n");
 }
 
 /* A number, or -1 (not one, or not finite). */
@@ -77,6 +88,10 @@ angle_range (const cs_ptz_config *pc, double pan[2], double tilt[2])
     case CS_PTZ_FLIR_PTU:
       pan[0] = -180, pan[1] = 180, tilt[0] = -90, tilt[1] = 90;
       break;
+    case CS_PTZ_ONVIF:                       /* the generic space's −1 … 1 */
+      pan[0] = -pc->onvif_pan_range, pan[1] = pc->onvif_pan_range;
+      tilt[0] = -pc->onvif_tilt_range, tilt[1] = pc->onvif_tilt_range;
+      break;
     default:                                 /* Pelco-D/P: hundredths 0..35999 */
       pan[0] = -180, pan[1] = 180, tilt[0] = -90, tilt[1] = 90;
       break;
@@ -110,6 +125,8 @@ main (int argc, char **argv)
   const char *device = NULL, *proto_name = NULL;
   long address = 1, baud = 9600, timeout = 1000;
   double user_pan[2] = { -INFINITY, INFINITY }, user_tilt[2] = { -INFINITY, INFINITY };
+  const char *onvif_profile = NULL;
+  double onvif_range[2] = { 0, 0 };          /* pan, tilt; 0 = the default */
   int i = 1;
   for (; i < argc; i++) {
     const char *a = argv[i];
@@ -143,6 +160,14 @@ main (int argc, char **argv)
       }
     } else if (!strcmp (a, "--protocol")) {
       proto_name = v;
+    } else if (!strcmp (a, "--onvif-profile")) {
+      onvif_profile = v;
+    } else if (!strcmp (a, "--onvif-pan-range") || !strcmp (a, "--onvif-tilt-range")) {
+      double *r = &onvif_range[a[8] == 'p' ? 0 : 1];
+      if (num (v, r) < 0 || *r <= 0 || *r > 3600) {
+        fprintf (stderr, "colorservo-ptz: %s wants degrees in (0, 3600], not '%s'\n", a, v);
+        return 2;
+      }
     } else if (!strcmp (a, "--address") || !strcmp (a, "--baud") || !strcmp (a, "--timeout")) {
       errno = 0;
       long n = strtol (v, &end, 10);
@@ -219,6 +244,27 @@ main (int argc, char **argv)
   cs_ptz_config pc;
   cs_ptz_config_default (proto, &pc);
   pc.address = (int) address;
+  if ((onvif_profile || onvif_range[0] > 0 || onvif_range[1] > 0) && proto != CS_PTZ_ONVIF) {
+    fprintf (stderr, "colorservo-ptz: the --onvif-* options are for --protocol onvif\n");
+    return 2;
+  }
+  if (onvif_profile) {
+    if (strlen (onvif_profile) >= sizeof pc.onvif_profile) {
+      fprintf (stderr, "colorservo-ptz: --onvif-profile is over %zu characters\n",
+          sizeof pc.onvif_profile - 1);
+      return 2;
+    }
+    strcpy (pc.onvif_profile, onvif_profile);
+  }
+  if (onvif_range[0] > 0)
+    pc.onvif_pan_range = onvif_range[0];
+  if (onvif_range[1] > 0)
+    pc.onvif_tilt_range = onvif_range[1];
+  if (cs_ptz_config_validate (&pc) != CS_OK) {
+    fprintf (stderr, "colorservo-ptz: --onvif-profile '%s' is not a token (empty or with "
+        "spaces or markup)\n", pc.onvif_profile);
+    return 2;
+  }
   if (req.type == CS_PTZ_REQ_GOTO || req.type == CS_PTZ_REQ_REL) {
     double pr[2], tr[2];
     angle_range (&pc, pr, tr);
@@ -278,7 +324,7 @@ main (int argc, char **argv)
   /* Replies: wait for the pose (query) or collect acknowledgements for a while. */
   double end = now_ms () + (req.type == CS_PTZ_REQ_QUERY ? timeout : fmin (timeout, 300));
   uint32_t seq = 0;
-  uint8_t raw[256];
+  uint8_t raw[2048];
   size_t n_raw = 0;
   while (now_ms () < end) {
     uint8_t in[512];
@@ -311,6 +357,17 @@ main (int argc, char **argv)
     if (n_raw > 0) {
       /* The head's own words: text protocols as text, the others in hex. */
       printf ("reply:");
+      if (proto == CS_PTZ_ONVIF) {
+        /* the SOAP body's first element (the response or the Fault); the envelope
+         * around it is long */
+        raw[n_raw < sizeof raw ? n_raw : sizeof raw - 1] = '\0';
+        const char *b = strstr ((const char *) raw, "Body");
+        b = b ? strchr (b, '>') : NULL;
+        b = b ? strchr (b, '<') : NULL;
+        size_t k = b ? strcspn (b + 1, " />\r\n") : 0;
+        printf (" %.*s", (int) k, b ? b + 1 : "(no SOAP body)");
+        n_raw = 0;
+      }
       for (size_t k = 0; k < n_raw; k++) {
         if (proto == CS_PTZ_FLIR_PTU)
           putchar (raw[k] == '\r' ? ' ' : (raw[k] == '\n' ? '|' : raw[k]));

@@ -8,6 +8,8 @@ ONVIF PTZ service (onvif_camera.py), through the element as a user runs it:
 fed PTC1 command lines (docs/reference/control-pad.md) on stdin: turn at 30 / -15 deg/s
 for 2 s, stop, go to (-20, 10). Checked on the camera's own state (its log, generic
 units x 180 / 90 degrees) and on pantiltsink's pose messages (GetStatus replies).
+Then colorservo-ptz (--protocol onvif) against a fresh camera: goto, query, a goto
+beyond the range refused.
 
 usage: onvif_pantiltsink.py SOURCE_DIR BUILD_DIR
 """
@@ -110,6 +112,34 @@ if poses:
           "last reported pose (%.2f, %.2f) = the camera's (%.2f, %.2f)"
           % (poses[-1][0], poses[-1][1], p_end, t_end))
 check("ERROR" not in out and "link-down" not in out, "no error, no link fault")
+
+# colorservo-ptz, the command-line check of a head, on the same camera: a goto, then
+# a query reads it back (ipycam jumps to a setpoint), an out-of-range goto is refused.
+with tempfile.TemporaryDirectory(prefix="cs-onvif-ptz-") as tmp:
+    cam = subprocess.Popen([sys.executable, os.path.join(src, "tests", "interop",
+                                                        "onvif_camera.py"),
+                            os.path.join(tmp, "camera.log")],
+                           stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    m = re.match(r"port (\d+)", cam.stdout.readline())
+    ptz = [os.path.join(build, "tools", "colorservo-ptz"), "--device",
+           "http://127.0.0.1:%d/onvif/ptz_service" % int(m.group(1)) if m else "?",
+           "--protocol", "onvif", "--onvif-pan-range", "%g" % PAN_RANGE,
+           "--onvif-tilt-range", "%g" % TILT_RANGE]
+    g = subprocess.run(ptz + ["goto", "33.5", "-12"], capture_output=True, text=True)
+    check(g.returncode == 0 and "AbsoluteMoveResponse" in g.stdout,
+          "colorservo-ptz goto 33.5 -12: exit %d, %r" % (g.returncode, (g.stdout + g.stderr).strip()))
+    q = subprocess.run(ptz + ["query"], capture_output=True, text=True)
+    pq = re.match(r"pan=([-0-9.]+) tilt=([-0-9.]+)", q.stdout)
+    check(q.returncode == 0 and pq and abs(float(pq.group(1)) - 33.5) < 0.05 and
+          abs(float(pq.group(2)) + 12) < 0.05,
+          "colorservo-ptz query: exit %d, %r (expected pan=33.5 tilt=-12)"
+          % (q.returncode, (q.stdout + q.stderr).strip()))
+    r = subprocess.run(ptz + ["goto", "190", "0"], capture_output=True, text=True)
+    check(r.returncode == 2 and "refused" in r.stderr,
+          "colorservo-ptz goto 190 0 beyond onvif-pan-range 180: exit %d, %r"
+          % (r.returncode, r.stderr.strip()))
+    cam.stdin.close()
+    cam.wait(timeout=10)
 if failures:
     print(out[-3000:])
     sys.exit(1)
