@@ -13,7 +13,7 @@ The ranges are the small-angle degrees of ipycam's ±1 (pan: 240 output px at f 
 AbsoluteMove setpoints and ipycam jumps to each. Scored on the camera's own truth
 (where the ball is in the frame it streamed): RMS centring error from 2 s on, % of
 the width, frames with the ball out of view; the same with PI alone (targetservo
-init-frames huge: phase 2 never entered). Issue 13's goal: every run <= 2 %, never out
+init-frames=100000, its maximum: phase 2 never entered, which is checked). Issue 13's goal: every run <= 2 %, never out
 of view, phase 2 reached, and phase 2 no worse than PI alone. What holds today is
 asserted; the goal is printed beside it.
 
@@ -30,13 +30,16 @@ import tempfile
 src, build = sys.argv[1], sys.argv[2]
 SECONDS = 15
 # (fps, RMS % bound, margin over PI alone) that hold today (issue 13's goals: 2 %, 0).
-# Four runs each measured 2026-12-24 (wall-clock loops on a shared 2-core machine):
-# 10 fps 0.85 / 0.71 / 0.73 / 0.73 % (PI alone 0.72 / 3.89 / 0.74 / 0.85), 15 fps 1.26
-# / 0.61 / 0.77 / 0.83 (0.84 / 0.97 / 0.62 / 1.04), 30 fps 0.82 / 0.84 / 0.80 / 0.68
-# (0.37 / 0.84 / 0.99 / 0.95), 5 fps once 1.50; never out of view; phase 2 worse than
-# PI alone in 3 of the 12 pairs. At 10 fps one run in five or so settles around 4 %
-# instead of 0.7–0.9 (PI alone 3.89 once; under ASan 4.12 with PI alone 1.14, phase 2
-# never entered): the bound there holds that, with the goal printed beside.
+# Measured 2026-12-24 (wall-clock loops on a shared 2-core machine), two runs of this
+# test with PI alone for real (before, init-frames=1000000 was out of range and left
+# at its default: the "PI alone" runs were full runs): 10 fps 0.73 / 0.90 % (PI alone
+# 0.77 / 0.75), 15 fps 0.59 / 0.87 (0.41 / 0.40), 30 fps 0.80 / 0.92 (0.33 / 0.35);
+# never out of view. Phase 2 is worse than PI alone on this head at 15 and 30 fps.
+# At 10 fps 6 of 30 runs (pantiltsink's default update-rate, 20 Hz) settled at 1.9–3.9 %:
+# the believed pose one 20 Hz setpoint step (~1.3 deg) off the crop ipycam rendered
+# kicks the target-rate feed-forward and the loop rings at 5 Hz until the delay is
+# identified; with update-rate=50, 12 of 12 runs were 0.62–0.89 %. The bounds hold
+# that, with the goal printed beside.
 RUNS = [(10, 5.0, 3.5), (15, 2.5, 1.0), (30, 2.5, 1.0)]
 failures = []
 
@@ -78,7 +81,7 @@ def run(tmp, model, fps, pi_only):
            "framerate=%d/1" % fps, "!", "colorclassify", "model=" + model, "!",
            "targetservo", "name=s", "hfov=60", "target-diameter=0.2", "telemetry=" + tel]
     if pi_only:
-        cmd.append("init-frames=1000000")
+        cmd.append("init-frames=100000")
     cmd += ["!", "fakesink", "sync=false", "s.control", "!", "queue", "max-size-buffers=2",
             "leaky=downstream", "!", "pantiltsink",
             "device=http://127.0.0.1:%d/onvif/ptz_service" % port, "protocol=onvif",
@@ -111,7 +114,9 @@ with tempfile.TemporaryDirectory(prefix="cs-onvif-loop-") as tmp:
           "%% of width from 2 s on, frames out of view, frames in phase 2" % SECONDS)
     for fps, bound, margin in RUNS:
         rms, oov, p2, n = run(tmp, model, fps, False)
-        pi, pi_oov, _, _ = run(tmp, model, fps, True)
+        pi, pi_oov, pi_p2, _ = run(tmp, model, fps, True)
+        if pi_p2:
+            sys.exit("FAIL: the PI-alone run entered phase 2 in %d frames" % pi_p2)
         print("onvif-loop: %2d fps: %.2f %% (PI alone %.2f %%), out of view %d (%d), "
               "phase 2 in %d of %d frames; asserted <= %.1f %%, 0 out, PI + %.2f; goal "
               "<= 2 %%, 0 out, phase 2 reached, no worse than PI"
