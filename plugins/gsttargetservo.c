@@ -46,7 +46,11 @@
  * of the last 0.5 s, never further than the commands of that time could have moved
  * the head and never faster than max-pan-rate / max-tilt-rate; a report older than
  * 0.5 s is no estimate. Without reports (or none in the last 0.5 s) the pose is the
- * integrated command. The servo takes the estimate whenever there is one, and
+ * integrated command. A frame's capture is when it came, less its age by its PTS
+ * (at most 0.5 s) when upstream is live; a non-live source (fdsrc or appsrc carrying
+ * a camera's stream) stamps frames from its first one, not at capture, so its frames
+ * are taken as captured when they come (make appsrc is-live=true with capture times
+ * as PTS when they are late). The servo takes the estimate whenever there is one, and
  * enters phase 2 only while about every frame brings a fresh report (libcolorservo
  * servo.h phase2_min_fresh: two thirds of the frames of the last second; e.g.
  * pantiltsink query-rate=30 at up to 30 fps): with sparser reports it stays on the
@@ -231,6 +235,8 @@ enum
   PROP_DISTANCE_TAU,
 };
 
+#define FRAME_MAX_AGE 0.5     /* s: cs_pose_config max_age's default */
+
 struct _GstTargetServo
 {
   GstBaseTransform parent;
@@ -277,6 +283,7 @@ struct _GstTargetServo
   guint32 seq;
   guint64 frames;
   GstClockTime last_pts;
+  gint upstream_live;          /* −1 not asked yet (see frame_capture_time), 0, 1 */
   gdouble last_alpha, last_beta;
   gint guard_pan, guard_tilt;  /* limit-cycle guard levels last seen */
   guint64 lost_run;            /* consecutive frames without target */
@@ -702,6 +709,7 @@ gst_target_servo_start (GstBaseTransform * trans)
   self->seq = 0;
   self->frames = 0;
   self->last_pts = GST_CLOCK_TIME_NONE;
+  self->upstream_live = -1;
   self->last_alpha = self->last_beta = 0.0;
   self->lost_run = 0;
   self->lost_declared = FALSE;
@@ -784,6 +792,7 @@ gst_target_servo_sink_event (GstBaseTransform * trans, GstEvent * event)
       break;
     case GST_EVENT_SEGMENT:
       gst_event_copy_segment (event, &self->segment);
+      self->upstream_live = -1;     /* a new segment may come from another source */
       if (self->segment.format == GST_FORMAT_TIME && self->control_ready)
         gst_target_servo_enqueue (self,
             GST_MINI_OBJECT_CAST (gst_event_new_segment (&self->segment)));
@@ -839,6 +848,45 @@ gst_target_servo_control_event (GstPad * pad, GstObject * parent, GstEvent * eve
   }
 }
 
+/* The frame's capture on the monotonic clock, which the pose reports and commands
+ * are stamped on: now, less the frame's age (the pipeline's running time now − the
+ * frame's, by its PTS) when upstream is live and the age is plausible (0 ..
+ * FRAME_MAX_AGE, the pose estimate's horizon); else now. Only a live source (a camera
+ * element, appsrc is-live=true) stamps frames at their capture; a non-live one (fdsrc
+ * or appsrc carrying a camera's stream, a file) counts PTS from its first frame, and
+ * its "age" is how long the pipeline ran before that frame came: an offset of any
+ * size, which would read the pose that much early. Upstream liveness is asked once per
+ * segment (a latency query). */
+static gdouble
+frame_capture_time (GstTargetServo * self, GstClockTime pts)
+{
+  const gdouble now_s = g_get_monotonic_time () / 1e6;
+  if (self->upstream_live < 0) {
+    GstQuery *q = gst_query_new_latency ();
+    gboolean live = FALSE;
+    if (gst_pad_peer_query (GST_BASE_TRANSFORM_SINK_PAD (self), q))
+      gst_query_parse_latency (q, &live, NULL, NULL);
+    gst_query_unref (q);
+    self->upstream_live = live ? 1 : 0;
+    GST_DEBUG_OBJECT (self, "upstream is %slive: frames %s", live ? "" : "not ",
+        live ? "aged by their PTS" : "taken as captured when they come");
+  }
+  const GstClockTime rt = gst_segment_to_running_time (&self->segment, GST_FORMAT_TIME,
+      pts);
+  GstClock *clock = GST_CLOCK_TIME_IS_VALID (rt) ?
+      gst_element_get_clock (GST_ELEMENT (self)) : NULL;
+  if (!clock)
+    return now_s;
+  const GstClockTime cnow = gst_clock_get_time (clock);
+  const GstClockTime base = gst_element_get_base_time (GST_ELEMENT (self));
+  gst_object_unref (clock);
+  if (cnow < base)
+    return now_s;
+  const gdouble age = ((gdouble) (cnow - base) - (gdouble) rt) / GST_SECOND;
+  GST_LOG_OBJECT (self, "frame %.4f s behind the running time", age);
+  return self->upstream_live && age > 0.0 && age <= FRAME_MAX_AGE ? now_s - age : now_s;
+}
+
 static GstFlowReturn
 gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
 {
@@ -880,27 +928,9 @@ gst_target_servo_transform_ip (GstBaseTransform * trans, GstBuffer * buf)
   const gdouble T = dt > 0 ? dt : (self->fps_n > 0 && self->fps_d > 0 ?
       (gdouble) self->fps_d / self->fps_n : 1.0 / 30.0);
 
-  /* head pose at the frame's capture (colorservo/pose.h): reports and commands are on
-   * the monotonic clock; the capture is `now` less the frame's age on the pipeline
-   * clock, when that is plausible (live sources: 0..0.2 s), else now */
+  /* head pose at the frame's capture (colorservo/pose.h) */
   const gdouble now_s = g_get_monotonic_time () / 1e6;
-  gdouble t_frame = now_s;
-  {
-    const GstClockTime rt = gst_segment_to_running_time (&self->segment, GST_FORMAT_TIME,
-        pts);
-    GstClock *clock = gst_element_get_clock (GST_ELEMENT (self));
-    if (clock && GST_CLOCK_TIME_IS_VALID (rt)) {
-      const GstClockTime cnow = gst_clock_get_time (clock);
-      const GstClockTime base = gst_element_get_base_time (GST_ELEMENT (self));
-      if (cnow >= base) {
-        const gdouble lag = ((gdouble) (cnow - base) - (gdouble) rt) / GST_SECOND;
-        if (lag > 0.0 && lag <= 0.2)
-          t_frame = now_s - lag;
-      }
-    }
-    if (clock)
-      gst_object_unref (clock);
-  }
+  const gdouble t_frame = frame_capture_time (self, pts);
   cs_pose_estimate ep = { 0 }, et = { 0 };
   GST_OBJECT_LOCK (self);
   have_pose = self->have_pose;
