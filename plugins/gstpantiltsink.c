@@ -18,7 +18,10 @@
  *   clamped to [pan-min, pan-max] × [tilt-min, tilt-max] and approached at no more than
  *   max-pan-rate / max-tilt-rate; velocity commands are clamped to the rate limits and
  *   integrated into a setpoint that stops at the soft limits. The setpoint goes to the
- *   head as absolute positions at update-rate; no velocity is ever sent. While the
+ *   head as absolute positions at update-rate; no velocity is ever sent. A head that
+ *   jumps to each setpoint (a digital PTZ) moves in those steps, and a servo reading
+ *   its pose between frames sees a step's worth of error: give it an update-rate of 5×
+ *   the frame rate or more (README, "A head this project did not write"). While the
  *   head's position is not known (no position reply yet, query-rate = 0, a head that
  *   does not answer) the setpoint starts from the pose dead-reckoned from the commands
  *   sent at no more than head-max-rate (colorservo/ptguard.h): the pose commanded last,
