@@ -134,6 +134,19 @@ START_TEST (test_tools_errors)
   ck_assert_int_eq (run_ptz (out, sizeof out, "--device /dev/ttyCSNOSUCH0 --protocol visca query"), 1);
   ck_assert_msg (strstr (out, "/dev/ttyCSNOSUCH0") != NULL, "'%s'", out);
   ck_assert_int_eq (run_ptz (out, sizeof out, "--device /dev/ttyUSB0 --baud 1234 --protocol visca stop"), 2);
+  /* ONVIF options: only with onvif, in range, a profile that is a token; a goto
+   * beyond ±onvif-pan-range refused before any connection (port 1: nothing there) */
+  ck_assert_int_eq (run_ptz (out, sizeof out, "--device tcp://127.0.0.1:1 --protocol pelco-d "
+          "--onvif-pan-range 50 query"), 2);
+  ck_assert_msg (strstr (out, "for --protocol onvif") != NULL, "'%s'", out);
+  ck_assert_int_eq (run_ptz (out, sizeof out, "--device http://127.0.0.1:1/onvif/ptz_service "
+          "--protocol onvif --onvif-tilt-range 0 query"), 2);
+  ck_assert_int_eq (run_ptz (out, sizeof out, "--device http://127.0.0.1:1/onvif/ptz_service "
+          "--protocol onvif --onvif-profile 'a b' query"), 2);
+  ck_assert_msg (strstr (out, "not a token") != NULL, "'%s'", out);
+  ck_assert_int_eq (run_ptz (out, sizeof out, "--device http://127.0.0.1:1/onvif/ptz_service "
+          "--protocol onvif --onvif-pan-range 50 goto 60 0"), 2);
+  ck_assert_msg (strstr (out, "outside -50..50") != NULL, "'%s'", out);
   char cmd[1200];
   snprintf (cmd, sizeof cmd, "%s --protocol visca --tcp 99999 >/dev/null 2>&1", sim_path);
   int st = system (cmd);
