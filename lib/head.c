@@ -41,6 +41,8 @@ struct cs_head {
   pending_cmd queue[HEAD_QUEUE];
   int q_head, q_len;
   history_entry hist[HEAD_HISTORY];   /* ring of the poses at the end of each sub-step */
+  double shown[2], shown_vel[2];      /* step_rate > 0: the pose at the last tick */
+  long ticks;                         /* ticks taken since reset */
   int h_next, h_len;
   uint32_t rng;
 };
@@ -93,6 +95,8 @@ cs_head_config_validate (const cs_head_config *cfg)
       !isfinite (cfg->report_jitter) || cfg->report_jitter < 0 ||
       cfg->report_delay + cfg->report_jitter > MAX_REPORT_AGE)
     return CS_ERR_ARG;
+  if (!isfinite (cfg->step_rate) || cfg->step_rate < 0 || cfg->step_rate > 1000)
+    return CS_ERR_ARG;
   return CS_OK;
 }
 
@@ -131,14 +135,44 @@ clampd (double v, double lo, double hi)
   return v < lo ? lo : (v > hi ? hi : v);
 }
 
+/* step_rate > 0: at each tick k/step_rate the shown pose jumps to the model's; its
+ * rate is the jump over the tick period (0 while it stands). */
+static void
+tick (cs_head *h)
+{
+  if (h->cfg.step_rate <= 0)
+    return;
+  const double period = 1.0 / h->cfg.step_rate;
+  if (h->time + 1e-9 < (double) (h->ticks + 1) * period)
+    return;
+  h->ticks = (long) floor ((h->time + 1e-9) / period);
+  for (int i = 0; i < 2; i++) {
+    h->shown_vel[i] = (h->ax[i].pos - h->shown[i]) / period;
+    h->shown[i] = h->ax[i].pos;
+  }
+}
+
+/* The pose the head shows: the model's, or with step_rate its value at the last tick. */
+static double
+shown_pos (const cs_head *h, int i)
+{
+  return h->cfg.step_rate > 0 ? h->shown[i] : h->ax[i].pos;
+}
+
+static double
+shown_rate (const cs_head *h, int i)
+{
+  return h->cfg.step_rate > 0 ? h->shown_vel[i] : h->ax[i].vel;
+}
+
 static void
 record (cs_head *h)
 {
   history_entry *e = &h->hist[h->h_next];
   e->time = h->time;
   for (int i = 0; i < 2; i++) {
-    e->pos[i] = h->ax[i].pos;
-    e->vel[i] = h->ax[i].vel;
+    e->pos[i] = shown_pos (h, i);
+    e->vel[i] = shown_rate (h, i);
   }
   h->h_next = (h->h_next + 1) % HEAD_HISTORY;
   if (h->h_len < HEAD_HISTORY)
@@ -153,7 +187,10 @@ cs_head_reset (cs_head *h)
     h->ax[i].mode = MODE_POSITION;
     h->ax[i].pos = clampd (0.0, axis_cfg (h, i)->min_angle, axis_cfg (h, i)->max_angle);
     h->ax[i].sp = h->ax[i].pos;
+    h->shown[i] = h->ax[i].pos;
+    h->shown_vel[i] = 0.0;
   }
+  h->ticks = 0;
   h->time = 0.0;
   h->q_head = h->q_len = 0;
   h->h_next = h->h_len = 0;
@@ -301,6 +338,7 @@ cs_head_step (cs_head *h, double dt)
       axis_substep (&h->ax[i], axis_cfg (h, i), h->cfg.dynamics, sub);
     h->time += sub;
     remaining -= sub;
+    tick (h);
     record (h);
   }
   apply_due (h);
@@ -311,10 +349,10 @@ cs_head_pose
 cs_head_get_pose (const cs_head *h)
 {
   cs_head_pose p = {0};
-  p.pan = h->ax[CS_AXIS_PAN].pos;
-  p.tilt = h->ax[CS_AXIS_TILT].pos;
-  p.pan_rate = h->ax[CS_AXIS_PAN].vel;
-  p.tilt_rate = h->ax[CS_AXIS_TILT].vel;
+  p.pan = shown_pos (h, CS_AXIS_PAN);
+  p.tilt = shown_pos (h, CS_AXIS_TILT);
+  p.pan_rate = shown_rate (h, CS_AXIS_PAN);
+  p.tilt_rate = shown_rate (h, CS_AXIS_TILT);
   p.time = h->time;
   p.moving = fabs (p.pan_rate) > 1e-3 || fabs (p.tilt_rate) > 1e-3;
   return p;
@@ -498,6 +536,8 @@ apply_pair (cs_head_config *c, char *key, char *val, char *err, size_t errlen)
     c->quantum = d;
   else if (!strcmp (key, "report-delay"))
     c->report_delay = d;
+  else if (!strcmp (key, "steps"))
+    c->step_rate = d;
   else if (!strcmp (key, "jitter"))
     c->report_jitter = d;
   else if (!strcmp (key, "seed")) {

@@ -28,6 +28,14 @@ static const cs_loopsim_cell cells[] = {
   { "abs-lag", false, "dynamics=first-order,tau=0.08,position-only=1,latency=0.03", 10, 0,
         true },
   { "rate+50", false, "dynamics=integrator,rate=60,accel=0,latency=0.03", 15, 90, false },
+  /* a velocity head emulated by 20 Hz setpoints on a head that jumps to each (what
+   * pantiltsink's default update-rate makes of ipycam's digital PTZ) */
+  { "steps20", false, "dynamics=integrator,rate=50,accel=0,latency=0.01,steps=20", 10, 0,
+        false },
+  /* the same as interop/onvif-ipycam-loop sets it up at 30 fps: polled at 30 Hz, the
+   * servo told 120 deg/s (targetservo's default) of a 50 deg/s head */
+  { "steps20-t120", false, "dynamics=integrator,rate=50,accel=0,latency=0.01,steps=20",
+        30, 120, false },
   /* held out */
   { "so-z0.5-q0.1", true, "wn=10,zeta=0.5,latency=0.1,quantum=0.1,jitter=0.05", 5, 0,
         false },

@@ -278,6 +278,32 @@ START_TEST (test_position_only)
 }
 END_TEST
 
+/* steps=20: the pose stands between ticks of 50 ms and jumps to the model's at each;
+ * the model itself (an integrator at 30 deg/s) runs on. */
+START_TEST (test_steps)
+{
+  cs_head *h = make_spec ("dynamics=integrator,accel=0,latency=0,steps=20");
+  ck_assert_int_eq (cs_head_move (h, 30.0, 0.0), CS_OK);
+  cs_head_step (h, 0.049);
+  ck_assert_double_eq_tol (cs_head_get_pose (h).pan, 0.0, 1e-9);
+  ck_assert_double_eq_tol (cs_head_get_report (h).pan, 0.0, 1e-9);
+  cs_head_step (h, 0.002);                       /* t = 0.051: the 50 ms tick */
+  ck_assert_double_eq_tol (cs_head_get_pose (h).pan, 1.5, 0.031);
+  ck_assert_double_eq_tol (cs_head_get_pose (h).pan_rate, 30.0, 0.7);
+  cs_head_step (h, 0.040);                       /* t = 0.091: still the same step */
+  ck_assert_double_eq_tol (cs_head_get_pose (h).pan, 1.5, 0.031);
+  cs_head_step (h, 0.960);                       /* t = 1.051: 21 ticks */
+  ck_assert_double_eq_tol (cs_head_get_pose (h).pan, 31.5, 0.031);
+  cs_head_destroy (h);
+  cs_head_config c;
+  cs_head_config_default (&c);
+  c.step_rate = -1;
+  ck_assert_int_eq (cs_head_config_validate (&c), CS_ERR_ARG);
+  c.step_rate = 2000;
+  ck_assert_int_eq (cs_head_config_validate (&c), CS_ERR_ARG);
+}
+END_TEST
+
 START_TEST (test_parse)
 {
   cs_head_config c;
@@ -285,7 +311,8 @@ START_TEST (test_parse)
   char err[200];
   ck_assert_int_eq (cs_head_config_parse (&c, " dynamics = first-order , tau=0.05,"
           "pan-rate=90, tilt-rate=60,accel=off,latency=0.15,table=pelco,quantum=0.05,"
-          "jitter=0.05,report-delay=0.01,command=abs,seed=9,tilt-min=-30", err, sizeof err),
+          "jitter=0.05,report-delay=0.01,command=abs,seed=9,tilt-min=-30,steps=20", err,
+          sizeof err),
       CS_OK);
   ck_assert_int_eq (c.dynamics, CS_HEAD_FIRST_ORDER);
   ck_assert_double_eq (c.pan.tau, 0.05);
@@ -298,6 +325,7 @@ START_TEST (test_parse)
   ck_assert_double_eq (c.report_jitter, 0.05);
   ck_assert (c.position_only);
   ck_assert_uint_eq (c.seed, 9);
+  ck_assert_double_eq (c.step_rate, 20);
   ck_assert_double_eq (c.tilt.min_angle, -30);
   ck_assert_double_eq (c.pan.min_angle, -170);
   ck_assert_int_eq (cs_head_config_parse (&c, NULL, err, sizeof err), CS_OK);
@@ -308,7 +336,7 @@ START_TEST (test_parse)
   const char *bad[] = { "bogus=1", "rate", "rate=fast", "rate=-1", "dynamics=third",
     "table=sony", "tau=0,dynamics=first-order", "latency=2", "jitter=0.4,report-delay=0.2",
     "quantum=5", "pan-bogus=1", "seed=-1", "position-only=maybe", "rate=1e999",
-    "tilt-min=100" };
+    "tilt-min=100", "steps=-5", "steps=5000" };
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     err[0] = '\0';
     ck_assert_msg (cs_head_config_parse (&c, bad[i], err, sizeof err) == CS_ERR_FORMAT,
@@ -338,6 +366,7 @@ main (void)
   tcase_add_test (tc, test_pelco_table);
   tcase_add_test (tc, test_reports_quantised_and_aged);
   tcase_add_test (tc, test_position_only);
+  tcase_add_test (tc, test_steps);
   tcase_add_test (tc, test_parse);
   suite_add_tcase (s, tc);
   SRunner *sr = srunner_create (s);
