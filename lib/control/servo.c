@@ -53,6 +53,8 @@ struct cs_servo_axis {
   int since_fresh;         /* frames since then (0: none yet) */
   int diverge_run;         /* consecutive phase-2 frames judged as running away */
   long holdoff;            /* phase 1 frames to go before phase 2 may be entered again */
+  int failed_entries;      /* phase-2 stints in a row that ended IMPLAUSIBLE or RUNAWAY */
+  long p2_run;             /* frames of the current phase-2 stint */
   double y_prev;           /* y of the previous valid frame */
   bool y_prev_valid;
   int fallbacks;           /* phase 2 → 1 switches since reset (introspection) */
@@ -84,6 +86,9 @@ struct cs_servo_axis {
 #define FRESH_HYSTERESIS 0.6     /* phase 2 falls back below this × phase2_min_fresh */
 #define ABSORB_PERIOD (1.0 / 15.0)  /* s: the identified model's two poles absorb the
                                     share T/ABSORB_PERIOD of the loop delay (d_m) */
+#define P2_TRUSTED 5.0           /* s in phase 2 without a fall-back that clear the
+                                    failed-stint count (see "Switch and fall-back") */
+#define P2_BACKOFF_MAX 4         /* the hold-off doubles at most this often (× 16) */
 #define POSE_SETTLE 0.5          /* s of measured pose needed before phase 2 and the
                                     PI feed-forward (15 frames at 30 fps) */
 
@@ -355,6 +360,8 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->fresh_frac = 0.0;
   ax->diverge_run = 0;
   ax->holdoff = 0;
+  ax->failed_entries = 0;
+  ax->p2_run = 0;
   ax->y_prev = 0.0;
   ax->y_prev_valid = false;
   ax->fallbacks = 0;
@@ -965,9 +972,13 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
       ax->last_fallback = why;
       ax->diverge_run = 0;
       /* a model that failed in the loop is not trusted again at once: phase 2 only
-       * after init_frames more frames of PI (and the entry checks again) */
-      if (why == CS_SERVO_FALLBACK_IMPLAUSIBLE || why == CS_SERVO_FALLBACK_RUNAWAY)
-        ax->holdoff = c->init_frames;
+       * after init_frames more frames of PI, doubled for each stint in a row that
+       * failed so (see "Switch and fall-back"), and the entry checks again */
+      if (why == CS_SERVO_FALLBACK_IMPLAUSIBLE || why == CS_SERVO_FALLBACK_RUNAWAY) {
+        ax->holdoff = c->init_frames << (ax->failed_entries < P2_BACKOFF_MAX ?
+            ax->failed_entries : P2_BACKOFF_MAX);
+        ax->failed_entries++;
+      }
       /* precondition the integrator on the target rate (the rate that keeps the
        * target centred), not on the last feedback command, which may be swinging */
       const double w0 = ax->tgt_init && isfinite (xt0[1]) ? xt0[1] : 0.0;
@@ -987,7 +998,10 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
     ax->phase = CS_SERVO_PHASE_FEEDBACK;
     ax->p2_int = 0.0;
     ax->diverge_run = 0;
+    ax->p2_run = 0;
   }
+  if (ax->phase == CS_SERVO_PHASE_FEEDBACK && ++ax->p2_run >= frames_for (c, P2_TRUSTED, 1))
+    ax->failed_entries = 0;     /* a stint this long: phase 2 works on this head */
 
   /* 4. command, limited */
   /* rate window: the next angle pose + rate·T inside the limits, |rate| ≤ max_rate

@@ -750,6 +750,73 @@ START_TEST (test_runaway_falls_back)
 }
 END_TEST
 
+START_TEST (test_runaway_backoff)
+{
+  /* A head on which phase 2 always runs away (the actuator inverts whenever the state
+   * feedback is in use: a model that never fits). Each RUNAWAY or IMPLAUSIBLE
+   * fall-back holds phase 2 off for init_frames × 2^(stints failed in a row), so
+   * the PI gets ever longer spells ("Switch and fall-back"); before, every hold-off
+   * was init_frames and phase 2 came back every 1.5 s. */
+  cs_plant_config pc;
+  cs_plant_config_default (&pc);
+  pc.traj.type = CS_TRAJ_CIRCLE;
+  pc.traj.p0[0] = 0.0;
+  pc.traj.p0[2] = 4.0;
+  pc.traj.amp = 1.0;
+  pc.traj.omega = 0.5;
+  pc.initial_pan = atan2 (1.0, 4.0) * 180 / M_PI;
+  cs_plant *pl;
+  ck_assert_int_eq (cs_plant_create (&pc, &pl), CS_OK);
+  cs_servo_config sc;
+  cs_servo_config_default (&sc);
+  cs_servo_axis *pan;
+  ck_assert_int_eq (cs_servo_axis_create (&sc, &pan), CS_OK);
+  cs_servo_axis_reset (pan, cs_head_get_pose (cs_plant_head (pl)).pan);
+  int entries[16], exits[16], n_in = 0, n_out = 0;
+  cs_servo_phase prev = CS_SERVO_PHASE_PI;
+  for (int k = 0; k < 60 * 30; k++) {
+    cs_target m;
+    cs_plant_truth tr;
+    ck_assert_int_eq (cs_plant_observe (pl, &m, &tr), CS_OK);
+    double a = 0, b = 0;
+    if (!m.lost)
+      ck_assert_int_eq (cs_camera_pixel_to_angles (&pc.camera, m.cx, m.cy, &a, &b), CS_OK);
+    cs_servo_input ip = { a, !m.lost, tr.pose.pan, true, T };
+    cs_servo_output op;
+    ck_assert_int_eq (cs_servo_axis_step (pan, &ip, &op), CS_OK);
+    if (op.phase != prev && n_in < 16 && n_out < 16) {
+      if (op.phase == CS_SERVO_PHASE_FEEDBACK)
+        entries[n_in++] = k;
+      else
+        exits[n_out++] = k;
+    }
+    prev = op.phase;
+    const bool inverted = op.phase == CS_SERVO_PHASE_FEEDBACK;
+    cs_head_move (cs_plant_head (pl), inverted ? -op.rate : op.rate, 0.0);
+    ck_assert_int_eq (cs_plant_step (pl, T), CS_OK);
+  }
+  cs_servo_fallback why;
+  cs_servo_axis_get_fallbacks (pan, &why);
+  printf ("phase 2 entered at frames");
+  for (int i = 0; i < n_in; i++)
+    printf (" %d", entries[i]);
+  printf (", left at");
+  for (int i = 0; i < n_out; i++)
+    printf (" %d", exits[i]);
+  printf (" (last: %s)\n", cs_servo_fallback_name (why));
+  ck_assert (why == CS_SERVO_FALLBACK_RUNAWAY || why == CS_SERVO_FALLBACK_IMPLAUSIBLE);
+  ck_assert_int_ge (n_in, 3);
+  /* the k-th spell of PI after a failed stint lasts at least init_frames · 2^k */
+  for (int i = 0; i + 1 < n_in && i < n_out && i < 4; i++)
+    ck_assert_msg (entries[i + 1] - exits[i] >= (long) sc.init_frames << i,
+        "PI spell %d: %d frames, hold-off %ld", i, entries[i + 1] - exits[i],
+        (long) sc.init_frames << i);
+  ck_assert_int_le (n_in, 6);       /* 1 min at 30 fps: 1.5 + 3 + 6 + 12 + 24 s of PI */
+  cs_servo_axis_destroy (pan);
+  cs_plant_destroy (pl);
+}
+END_TEST
+
 /* Loop delay (servo.h "Loop delay"): the pass-by of plant_passby with the head's
  * command latency set to `delay` frames, PI only (phase 1), pose fed back. */
 typedef struct {
@@ -1066,6 +1133,7 @@ main (void)
   tcase_add_test (tc, test_noisy_pose_no_runaway);
   tcase_add_test (tc, test_pose_dropout_no_kick);
   tcase_add_test (tc, test_runaway_falls_back);
+  tcase_add_test (tc, test_runaway_backoff);
   suite_add_tcase (s, tc);
   TCase *td = tcase_create ("delay");
   tcase_set_timeout (td, 100);
