@@ -95,7 +95,8 @@ cs_head_config_validate (const cs_head_config *cfg)
       !isfinite (cfg->report_jitter) || cfg->report_jitter < 0 ||
       cfg->report_delay + cfg->report_jitter > MAX_REPORT_AGE)
     return CS_ERR_ARG;
-  if (!isfinite (cfg->step_rate) || cfg->step_rate < 0 || cfg->step_rate > 1000)
+  if (!isfinite (cfg->step_rate) || cfg->step_rate < 0 || cfg->step_rate > 1000 ||
+      !isfinite (cfg->step_phase) || cfg->step_phase < 0 || cfg->step_phase >= 1)
     return CS_ERR_ARG;
   return CS_OK;
 }
@@ -142,10 +143,10 @@ tick (cs_head *h)
 {
   if (h->cfg.step_rate <= 0)
     return;
-  const double period = 1.0 / h->cfg.step_rate;
-  if (h->time + 1e-9 < (double) (h->ticks + 1) * period)
+  const double period = 1.0 / h->cfg.step_rate, t0 = h->cfg.step_phase * period;
+  if (h->time + 1e-9 < t0 + (double) (h->ticks + 1) * period)
     return;
-  h->ticks = (long) floor ((h->time + 1e-9) / period);
+  h->ticks = (long) floor ((h->time - t0 + 1e-9) / period);
   for (int i = 0; i < 2; i++) {
     h->shown_vel[i] = (h->ax[i].pos - h->shown[i]) / period;
     h->shown[i] = h->ax[i].pos;
@@ -538,6 +539,8 @@ apply_pair (cs_head_config *c, char *key, char *val, char *err, size_t errlen)
     c->report_delay = d;
   else if (!strcmp (key, "steps"))
     c->step_rate = d;
+  else if (!strcmp (key, "steps-phase"))
+    c->step_phase = d;
   else if (!strcmp (key, "jitter"))
     c->report_jitter = d;
   else if (!strcmp (key, "seed")) {

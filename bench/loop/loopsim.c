@@ -29,9 +29,11 @@ static const cs_loopsim_cell cells[] = {
         true },
   { "rate+50", false, "dynamics=integrator,rate=60,accel=0,latency=0.03", 15, 90, false },
   /* a velocity head emulated by 20 Hz setpoints on a head that jumps to each (what
-   * pantiltsink's default update-rate makes of ipycam's digital PTZ) */
-  { "steps20", false, "dynamics=integrator,rate=50,accel=0,latency=0.01,steps=20", 10, 0,
-        false },
+   * pantiltsink's default update-rate makes of ipycam's digital PTZ); the ticks 10 ms
+   * off the frames (at phase 0 they fall on them, which hides the ringing ipycam
+   * shows) */
+  { "steps20", false, "dynamics=integrator,rate=50,accel=0,latency=0.01,steps=20,"
+        "steps-phase=0.2", 10, 0, false },
   /* the same as interop/onvif-ipycam-loop sets it up at 30 fps: polled at 30 Hz, the
    * servo told 120 deg/s (targetservo's default) of a 50 deg/s head */
   { "steps20-t120", false, "dynamics=integrator,rate=50,accel=0,latency=0.01,steps=20",

@@ -37,10 +37,11 @@
  *                command=abs).
  *   step_rate    the pose moves in jumps, step_rate per second (0 = continuously):
  *                the model above runs as usual, and the pose the head shows and
- *                reports is its value at the last tick k/step_rate. A velocity head
- *                emulated by setpoints (pantiltsink sends absolute positions at
- *                update-rate) on a head that jumps to each one (a digital PTZ such
- *                as ipycam's), or a stepper that moves once per control period.
+ *                reports is its value at the last tick (k + step_phase)/step_rate,
+ *                k ≥ 1: a velocity head emulated by setpoints (pantiltsink sends
+ *                absolute positions at update-rate) on a head that jumps to each one
+ *                (a digital PTZ such as ipycam's), or a stepper that moves once per
+ *                control period.
  * Angles in degrees, rates deg/s, time in seconds.
  *
  * cs_head_config_parse reads all of this from one "key=value,key=value" string, the
@@ -87,6 +88,7 @@ typedef struct {
   double report_jitter;  /* s, plus U(0, jitter); delay + jitter ≤ 0.5 */
   bool position_only; /* velocity commands refused */
   double step_rate;   /* Hz, 0 .. 1000: the pose jumps at this rate (0 = continuous) */
+  double step_phase;  /* [0, 1): the ticks' offset, in periods */
   uint32_t seed;      /* jitter sequence (any value; 0 is taken as 1) */
 } cs_head_config;
 
@@ -117,7 +119,8 @@ cs_status cs_head_config_validate (const cs_head_config *cfg);
  *   pan-wn=, pan-zeta=, pan-tau=, pan-rate=, pan-accel=, pan-min=, pan-max=, and the
  *   same with tilt-                                  one axis
  *   latency= (also dead-time=), table=linear|pelco, quantum=, report-delay=,
- *   jitter=, position-only=0|1 (also command=abs|vel), steps= (step_rate, Hz), seed=
+ *   jitter=, position-only=0|1 (also command=abs|vel), steps= (step_rate, Hz),
+ *   steps-phase=, seed=
  * accel=0 (or accel=off) removes the acceleration limit. Returns CS_OK, CS_ERR_ARG
  * for NULL cfg, CS_ERR_FORMAT for an unknown key, a malformed pair or value, or a
  * result out of range; *cfg is then unchanged and, when err is not NULL, err

@@ -86,6 +86,8 @@ struct cs_servo_axis {
 #define FRESH_HYSTERESIS 0.6     /* phase 2 falls back below this × phase2_min_fresh */
 #define ABSORB_PERIOD (1.0 / 15.0)  /* s: the identified model's two poles absorb the
                                     share T/ABSORB_PERIOD of the loop delay (d_m) */
+#define GUARD_FF_TAU 0.2         /* s, low-pass of the PI's target-rate feed-forward
+                                    from guard level 2 (see "Limit-cycle guard") */
 #define P2_TRUSTED 5.0           /* s in phase 2 without a fall-back that clear the
                                     failed-stint count (see "Switch and fall-back") */
 #define P2_BACKOFF_MAX 4         /* the hold-off doubles at most this often (× 16) */
@@ -1020,8 +1022,12 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
    * gain, so its lag behind a ramp in ω_t is constant too */
   if (!ff_ok)
     ax->w_ff = w_t;
-  else if (in->valid)
-    ax->w_ff += (c->pi_ff_tau > 0 ? fmin (1.0, T / c->pi_ff_tau) : 1.0) * (w_t - ax->w_ff);
+  else if (in->valid) {
+    /* from guard level 2 on, at least GUARD_FF_TAU (see "Limit-cycle guard") */
+    const double tau = ax->guard_level >= 2 ? fmax (c->pi_ff_tau, GUARD_FF_TAU) :
+        c->pi_ff_tau;
+    ax->w_ff += (tau > 0 ? fmin (1.0, T / tau) : 1.0) * (w_t - ax->w_ff);
+  }
   if (ax->phase == CS_SERVO_PHASE_PI) {
     if (ff_ok != ax->pi_ff) {
       /* bumpless: the integrator takes over (or hands back) the feed-forward */

@@ -301,6 +301,17 @@ START_TEST (test_steps)
   ck_assert_int_eq (cs_head_config_validate (&c), CS_ERR_ARG);
   c.step_rate = 2000;
   ck_assert_int_eq (cs_head_config_validate (&c), CS_ERR_ARG);
+  /* steps-phase=0.5: the ticks at 75, 125, … ms (k ≥ 1) */
+  h = make_spec ("dynamics=integrator,accel=0,latency=0,steps=20,steps-phase=0.5");
+  ck_assert_int_eq (cs_head_move (h, 30.0, 0.0), CS_OK);
+  cs_head_step (h, 0.074);
+  ck_assert_double_eq_tol (cs_head_get_pose (h).pan, 0.0, 1e-9);
+  cs_head_step (h, 0.002);                       /* t = 0.076: past the 75 ms tick */
+  ck_assert_double_eq_tol (cs_head_get_pose (h).pan, 2.25, 0.031);
+  cs_head_destroy (h);
+  cs_head_config_default (&c);
+  c.step_phase = 1.0;
+  ck_assert_int_eq (cs_head_config_validate (&c), CS_ERR_ARG);
 }
 END_TEST
 
@@ -336,7 +347,7 @@ START_TEST (test_parse)
   const char *bad[] = { "bogus=1", "rate", "rate=fast", "rate=-1", "dynamics=third",
     "table=sony", "tau=0,dynamics=first-order", "latency=2", "jitter=0.4,report-delay=0.2",
     "quantum=5", "pan-bogus=1", "seed=-1", "position-only=maybe", "rate=1e999",
-    "tilt-min=100", "steps=-5", "steps=5000" };
+    "tilt-min=100", "steps=-5", "steps=5000", "steps-phase=1" };
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     err[0] = '\0';
     ck_assert_msg (cs_head_config_parse (&c, bad[i], err, sizeof err) == CS_ERR_FORMAT,
