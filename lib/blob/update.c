@@ -1,8 +1,11 @@
 /* lib/blob/update.c — the online model update from the target (blob.h,
  * cs_target_update_model; paper 2.2.3, eq. 13). */
 #include <math.h>
+#include <string.h>
 
 #include "colorservo/blob.h"
+
+#define UPDATE_TRIES 8   /* patches drawn; the most novel is offered (blob.h) */
 
 /* Smallest (h − h_n(l))ᵀ(Σ_h(l) + cov)⁻¹(h − h_n(l)) over the conditions, in the
  * (l1, l3) chart: the novelty measure of cs_model_update. */
@@ -45,20 +48,36 @@ cs_target_update_model (const cs_target *t, unsigned seed, const cs_image *img,
     return CS_OK;
   double side = isfinite (t->radius) ? floor (t->radius / 2) : 4;
   side = side < 4 ? 4 : side > 16 ? 16 : side;
-  cs_rect patch;
-  if (cs_blob_random_patch (t, seed, (int) side, &patch) != CS_OK)
-    return CS_OK;
-  patch.x -= off_x;             /* frame -> buffer coordinates */
-  patch.y -= off_y;
-  patch = cs_rect_clip (patch, img->width, img->height);
-  if (patch.width * patch.height < 9)
-    return CS_OK;
-  double g[3], cov[2][2], cvar;
+  double g[3];
   cs_classifier_get_gains (cls, g);
-  if (cs_model_patch_colour (img, patch, g, r.h_n, cov, &r.chroma, &cvar) != CS_OK)
-    return CS_OK;             /* too few chromatic pixels */
-  r.patch = (cs_rect) { patch.x + off_x, patch.y + off_y, patch.width, patch.height };
-  r.novelty = nearest_mahal (model, r.h_n, cov);
+  /* UPDATE_TRIES random patches; the most novel one is offered */
+  double best_nov = -1, cov[2][2] = { { 0, 0 }, { 0, 0 } }, cvar = 0;
+  for (int k = 0; k < UPDATE_TRIES; k++) {
+    cs_rect patch;
+    if (cs_blob_random_patch (t, seed * UPDATE_TRIES + (unsigned) k, (int) side,
+            &patch) != CS_OK)
+      return CS_OK;
+    patch.x -= off_x;             /* frame -> buffer coordinates */
+    patch.y -= off_y;
+    patch = cs_rect_clip (patch, img->width, img->height);
+    if (patch.width * patch.height < 9)
+      continue;
+    double h[3], cv[2][2], chroma, var;
+    if (cs_model_patch_colour (img, patch, g, h, cv, &chroma, &var) != CS_OK)
+      continue;             /* too few chromatic pixels */
+    const double nov = nearest_mahal (model, h, cv);
+    if (nov > best_nov) {
+      best_nov = nov;
+      r.patch = (cs_rect) { patch.x + off_x, patch.y + off_y, patch.width, patch.height };
+      memcpy (r.h_n, h, sizeof h);
+      memcpy (cov, cv, sizeof cv);
+      r.chroma = chroma;
+      cvar = var;
+      r.novelty = nov;
+    }
+  }
+  if (best_nov < 0)
+    return CS_OK;
   cs_status st = cs_model_update (model, &uc, r.h_n, cov, r.chroma, cvar, &r.replaced);
   if (st == CS_OK && r.replaced >= 0)
     st = cs_classifier_set_model (cls, model);

@@ -238,11 +238,14 @@ cs_status cs_blob_random_patch (const cs_target *t, unsigned seed, int patch_w,
     cs_rect *out);
 
 /* Online model update from the target (paper 2.2.3, eq. 13), as colorclassify
- * update=true runs it: a random square patch (cs_blob_random_patch with `seed`, side
- * clamp(radius / 2, 4, 16) px) inside t's fitted ellipse, its colour statistics
- * seen through cls's colour-constancy gains (cs_model_patch_colour, model.h: the
- * statistics live where the model's colours do), offered to cs_model_update with
- * cfg (NULL: cs_update_config_default). When that adds or replaces a condition, cls
+ * update=true runs it: of 8 random square patches (cs_blob_random_patch with seeds
+ * 8·seed … 8·seed + 7, side clamp(radius / 2, 4, 16) px) inside t's fitted ellipse,
+ * their colour statistics seen through cls's colour-constancy gains
+ * (cs_model_patch_colour, model.h: the statistics live where the model's colours
+ * do), the most novel one (below) is offered to cs_model_update with cfg (NULL:
+ * cs_update_config_default): a patch on the part of the ball the model already
+ * takes teaches nothing (RoboCup cross-venue, one random patch: 46 of 73 offered
+ * were not new). When that adds or replaces a condition, cls
  * is given the updated model (cs_classifier_set_model). model is the caller's copy
  * of cls's model, changed in place; img holds the frame's pixels from (off_x,
  * off_y) on (a crop of it; t is in frame coordinates).

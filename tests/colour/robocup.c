@@ -181,11 +181,14 @@ iou (cs_rect a, cs_rect b)
 #define PREC_SEQ 0.66
 #define KEEP_SEQ 0.65
 #define BEAT_HSV 0.01
-#define FOUND_UPD 0.18
+/* sequence + update: the most novel of 8 random patches offered (blob.h), measured
+ * 0.203 / 3.42 / 0.594 / 0.709, recall 0.036 over the sequence (one patch: 0.195 /
+ * 3.39 / 0.578 / 0.707, 0.020) */
+#define FOUND_UPD 0.19
 #define FP_UPD 3.7
-#define REC_UPD 0.55
+#define REC_UPD 0.57
 #define PREC_UPD 0.68
-#define UPD_GAIN 0.01
+#define UPD_GAIN 0.025
 #define BEAT_HSV_REC 0.16
 #define BEAT_HSV_PREC 0.20
 
