@@ -281,12 +281,12 @@
  *   cycle_window seconds are a limit cycle. Then (an event): the guard level rises by
  *   one (at most 3), the Smith compensation is off while the level is ≥ 1 (the PI
  *   regulates y itself: it no longer subtracts motion the head may not have made),
- *   from level 2 the PI runs on cycle_gain^(level − 1) of its scheduled gains (s ×
- *   that factor; default 1) and its target-rate feed-forward is low-passed over at
- *   least 0.2 s (ω̂_t comes from pose + y: a pose estimate that follows the swinging
- *   commands faster than the head does feeds the swing back through ω̂_t, a loop of
- *   its own that the PI's gains do not reach — bench/loop steps20 at 30 fps, a head
- *   moving in 20 Hz steps: 4.31 → 1.14 % of the width), phase 2 falls back
+ *   and its target-rate feed-forward is low-passed over at least 0.2 s (ω̂_t comes
+ *   from pose + y: a pose estimate that follows the swinging commands faster than the
+ *   head does feeds the swing back through ω̂_t, a loop of its own that the PI's
+ *   gains do not reach; a head moving in setpoint steps rang so: bench/loop steps20,
+ *   interop/onvif-ipycam-loop), from level 2 the PI runs on cycle_gain^(level − 1)
+ *   of its scheduled gains (s × that factor; default 1), phase 2 falls back
  *   (CS_SERVO_FALLBACK_CYCLE) and is held off for init_frames frames.
  *   After cycle_recover seconds without an event a level is given back. The swing
  *   window is in seconds, so the guard means the same at 5 and at 60 fps.

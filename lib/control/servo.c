@@ -87,7 +87,7 @@ struct cs_servo_axis {
 #define ABSORB_PERIOD (1.0 / 15.0)  /* s: the identified model's two poles absorb the
                                     share T/ABSORB_PERIOD of the loop delay (d_m) */
 #define GUARD_FF_TAU 0.2         /* s, low-pass of the PI's target-rate feed-forward
-                                    from guard level 2 (see "Limit-cycle guard") */
+                                    from guard level 1 (see "Limit-cycle guard") */
 #define P2_TRUSTED 5.0           /* s in phase 2 without a fall-back that clear the
                                     failed-stint count (see "Switch and fall-back") */
 #define P2_BACKOFF_MAX 4         /* the hold-off doubles at most this often (× 16) */
@@ -1023,8 +1023,8 @@ cs_servo_axis_step (cs_servo_axis *ax, const cs_servo_input *in, cs_servo_output
   if (!ff_ok)
     ax->w_ff = w_t;
   else if (in->valid) {
-    /* from guard level 2 on, at least GUARD_FF_TAU (see "Limit-cycle guard") */
-    const double tau = ax->guard_level >= 2 ? fmax (c->pi_ff_tau, GUARD_FF_TAU) :
+    /* from guard level 1 on, at least GUARD_FF_TAU (see "Limit-cycle guard") */
+    const double tau = ax->guard_level >= 1 ? fmax (c->pi_ff_tau, GUARD_FF_TAU) :
         c->pi_ff_tau;
     ax->w_ff += (tau > 0 ? fmin (1.0, T / tau) : 1.0) * (w_t - ax->w_ff);
   }

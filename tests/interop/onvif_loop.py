@@ -30,17 +30,14 @@ import tempfile
 src, build = sys.argv[1], sys.argv[2]
 SECONDS = 15
 # (fps, RMS % bound, margin over PI alone) that hold today (issue 13's goals: 2 %, 0).
-# Measured 2026-12-24 (wall-clock loops on a shared 2-core machine), two runs of this
-# test with PI alone for real (before, init-frames=1000000 was out of range and left
-# at its default: the "PI alone" runs were full runs): 10 fps 0.73 / 0.90 % (PI alone
-# 0.77 / 0.75), 15 fps 0.59 / 0.87 (0.41 / 0.40), 30 fps 0.80 / 0.92 (0.33 / 0.35);
-# never out of view. Phase 2 is worse than PI alone on this head at 15 and 30 fps.
-# At 10 fps 6 of 30 runs (pantiltsink's default update-rate, 20 Hz) settled at 1.9–3.9 %:
-# the believed pose one 20 Hz setpoint step (~1.3 deg) off the crop ipycam rendered
-# kicks the target-rate feed-forward and the loop rings at 5 Hz until the delay is
-# identified; with update-rate=50, 12 of 12 runs were 0.62–0.89 %. The bounds hold
-# that, with the goal printed beside.
-RUNS = [(10, 5.0, 3.5), (15, 2.5, 1.0), (30, 2.5, 1.0)]
+# Measured 2026-12-24 (wall-clock loops on a shared 2-core machine), PI alone for real
+# (init-frames=100000; until 52917ca init-frames=1000000 was out of range and left at
+# its default, so the "PI alone" runs were full runs). Before the limit-cycle guard
+# low-passed the feed-forward from its first level (servo.h), 6 of 30 runs at 10 fps
+# rang at 1.9-3.9 %; after, 10 fps 0.67-1.12 % in 16 runs and 1.89 once (PI alone
+# 0.76), 15 fps 0.47-0.77 and 1.32 / 1.36 (PI alone 0.39-0.42, 1.04 / 1.21), 30 fps
+# 0.60-0.92 (PI alone 0.32-0.40: phase 2 still loses there); never out of view.
+RUNS = [(10, 2.5, 2.0), (15, 2.5, 1.5), (30, 2.5, 1.0)]
 failures = []
 
 
