@@ -33,6 +33,45 @@ plant_passby (cs_plant_config *pc)
   pc->seed = 11;
 }
 
+/* A frontal circle (1 m at 4 m, omega rad/s), the target in view from the start. */
+static void
+plant_circle (cs_plant_config *pc, double omega)
+{
+  cs_plant_config_default (pc);
+  pc->traj.type = CS_TRAJ_CIRCLE;
+  pc->traj.p0[0] = 0.0;
+  pc->traj.p0[2] = 4.0;
+  pc->traj.amp = 1.0;
+  pc->traj.omega = omega;
+  pc->initial_pan = atan2 (1.0, 4.0) * 180 / M_PI;
+}
+
+/* A plant and a pan servo on it, reset to the head's pose. */
+static void
+pan_start (const cs_plant_config *pc, const cs_servo_config *sc, cs_plant **pl,
+    cs_servo_axis **pan)
+{
+  ck_assert_int_eq (cs_plant_create (pc, pl), CS_OK);
+  ck_assert_int_eq (cs_servo_axis_create (sc, pan), CS_OK);
+  cs_servo_axis_reset (*pan, cs_head_get_pose (cs_plant_head (*pl)).pan);
+}
+
+/* One frame of a pan servo on the plant: observe, the target's angle, a servo step
+ * with the true pose fed back; *tr the truth of the frame. */
+static cs_servo_output
+pan_step (cs_plant *pl, const cs_plant_config *pc, cs_servo_axis *pan, cs_plant_truth *tr)
+{
+  cs_target m;
+  ck_assert_int_eq (cs_plant_observe (pl, &m, tr), CS_OK);
+  double a = 0, b = 0;
+  if (!m.lost)
+    ck_assert_int_eq (cs_camera_pixel_to_angles (&pc->camera, m.cx, m.cy, &a, &b), CS_OK);
+  cs_servo_input ip = { a, !m.lost, tr->pose.pan, true, T };
+  cs_servo_output op;
+  ck_assert_int_eq (cs_servo_axis_step (pan, &ip, &op), CS_OK);
+  return op;
+}
+
 /* Runs pan and tilt servos on the plant for n frames, velocity commands, head pose
  * fed back (as pantiltsink reports it). */
 static void
@@ -150,13 +189,7 @@ START_TEST (test_circle_tracks)
 {
   /* a frontal circle exercises both axes; the target stays in view all along */
   cs_plant_config pc;
-  cs_plant_config_default (&pc);
-  pc.traj.type = CS_TRAJ_CIRCLE;
-  pc.traj.p0[0] = 0.0;
-  pc.traj.p0[2] = 4.0;
-  pc.traj.amp = 1.0;
-  pc.traj.omega = 1.0;
-  pc.initial_pan = atan2 (1.0, 4.0) * 180 / M_PI;
+  plant_circle (&pc, 1.0);
   pc.dropout = 0.05;
   cs_servo_config sc;
   cs_servo_config_default (&sc);
@@ -707,25 +740,16 @@ START_TEST (test_runaway_falls_back)
    * frames (back to PI at frame 229 with the error at −23 deg; measured). */
   cs_plant_config pc;
   plant_passby (&pc);
-  cs_plant *pl;
-  ck_assert_int_eq (cs_plant_create (&pc, &pl), CS_OK);
   cs_servo_config sc;
   cs_servo_config_default (&sc);
+  cs_plant *pl;
   cs_servo_axis *pan;
-  ck_assert_int_eq (cs_servo_axis_create (&sc, &pan), CS_OK);
-  cs_servo_axis_reset (pan, cs_head_get_pose (cs_plant_head (pl)).pan);
+  pan_start (&pc, &sc, &pl, &pan);
   int flip_at = -1, back_at = -1;
   double err_at_back = 0;
   for (int k = 0; k < 400 && back_at < 0; k++) {
-    cs_target m;
     cs_plant_truth tr;
-    ck_assert_int_eq (cs_plant_observe (pl, &m, &tr), CS_OK);
-    double a = 0, b = 0;
-    if (!m.lost)
-      ck_assert_int_eq (cs_camera_pixel_to_angles (&pc.camera, m.cx, m.cy, &a, &b), CS_OK);
-    cs_servo_input ip = { a, !m.lost, tr.pose.pan, true, T };
-    cs_servo_output op;
-    ck_assert_int_eq (cs_servo_axis_step (pan, &ip, &op), CS_OK);
+    const cs_servo_output op = pan_step (pl, &pc, pan, &tr);
     if (flip_at < 0 && op.phase == CS_SERVO_PHASE_FEEDBACK && k >= 150)
       flip_at = k;
     if (flip_at >= 0 && k > flip_at && op.phase == CS_SERVO_PHASE_PI) {
@@ -758,32 +782,17 @@ START_TEST (test_runaway_backoff)
    * the PI gets ever longer spells ("Switch and fall-back"); before, every hold-off
    * was init_frames and phase 2 came back every 1.5 s. */
   cs_plant_config pc;
-  cs_plant_config_default (&pc);
-  pc.traj.type = CS_TRAJ_CIRCLE;
-  pc.traj.p0[0] = 0.0;
-  pc.traj.p0[2] = 4.0;
-  pc.traj.amp = 1.0;
-  pc.traj.omega = 0.5;
-  pc.initial_pan = atan2 (1.0, 4.0) * 180 / M_PI;
-  cs_plant *pl;
-  ck_assert_int_eq (cs_plant_create (&pc, &pl), CS_OK);
+  plant_circle (&pc, 0.5);
   cs_servo_config sc;
   cs_servo_config_default (&sc);
+  cs_plant *pl;
   cs_servo_axis *pan;
-  ck_assert_int_eq (cs_servo_axis_create (&sc, &pan), CS_OK);
-  cs_servo_axis_reset (pan, cs_head_get_pose (cs_plant_head (pl)).pan);
+  pan_start (&pc, &sc, &pl, &pan);
   int entries[16], exits[16], n_in = 0, n_out = 0;
   cs_servo_phase prev = CS_SERVO_PHASE_PI;
   for (int k = 0; k < 60 * 30; k++) {
-    cs_target m;
     cs_plant_truth tr;
-    ck_assert_int_eq (cs_plant_observe (pl, &m, &tr), CS_OK);
-    double a = 0, b = 0;
-    if (!m.lost)
-      ck_assert_int_eq (cs_camera_pixel_to_angles (&pc.camera, m.cx, m.cy, &a, &b), CS_OK);
-    cs_servo_input ip = { a, !m.lost, tr.pose.pan, true, T };
-    cs_servo_output op;
-    ck_assert_int_eq (cs_servo_axis_step (pan, &ip, &op), CS_OK);
+    const cs_servo_output op = pan_step (pl, &pc, pan, &tr);
     if (op.phase != prev && n_in < 16 && n_out < 16) {
       if (op.phase == CS_SERVO_PHASE_FEEDBACK)
         entries[n_in++] = k;
