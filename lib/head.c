@@ -136,8 +136,8 @@ clampd (double v, double lo, double hi)
   return v < lo ? lo : (v > hi ? hi : v);
 }
 
-/* step_rate > 0: at each tick k/step_rate the shown pose jumps to the model's; its
- * rate is the jump over the tick period (0 while it stands). */
+/* step_rate > 0: at each tick (k + step_phase)/step_rate, k ≥ 1, the shown pose
+ * jumps to the model's; its rate is the last jump over the tick period. */
 static void
 tick (cs_head *h)
 {

@@ -243,9 +243,8 @@ cs_status cs_blob_random_patch (const cs_target *t, unsigned seed, int patch_w,
  * their colour statistics seen through cls's colour-constancy gains
  * (cs_model_patch_colour, model.h: the statistics live where the model's colours
  * do), the most novel one (below) is offered to cs_model_update with cfg (NULL:
- * cs_update_config_default): a patch on the part of the ball the model already
- * takes teaches nothing (RoboCup cross-venue, one random patch: 46 of 73 offered
- * were not new). When that adds or replaces a condition, cls
+ * cs_update_config_default): a patch on the part of the target the model already
+ * takes teaches nothing. When that adds or replaces a condition, cls
  * is given the updated model (cs_classifier_set_model). model is the caller's copy
  * of cls's model, changed in place; img holds the frame's pixels from (off_x,
  * off_y) on (a crop of it; t is in frame coordinates).

@@ -67,8 +67,7 @@
  *       frames of PI first, doubled for each phase-2 stint in a row that ended so, up
  *       to 16 × init_frames; a stint of 5 s clears the count). A head whose
  *       dynamics the identified model does not capture (setpoint steps, a delay that
- *       varies by a frame; interop/onvif-ipycam-loop: 5 RUNAWAY fall-backs in 15 s at
- *       30 fps) so spends ever less time in a phase 2 that loses to the PI.
+ *       varies by a frame) so spends ever less time in a phase 2 that loses to the PI.
  *   Phase 2 FALLS BACK to phase 1 at once, checked every frame (in this order):
  *     LOST         the target lost for more than lost_frames frames;
  *     POSE         (require_pose) the pose is not measured this frame;
