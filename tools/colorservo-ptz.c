@@ -3,6 +3,7 @@
  *   colorservo-ptz --device DEV --protocol P [--address N] [--baud B] [--timeout MS]
  *                  [--pan-range LO:HI] [--tilt-range LO:HI]
  *                  [--onvif-profile TOKEN] [--onvif-pan-range DEG] [--onvif-tilt-range DEG]
+ *                  [--max-rate PAN[:TILT]]
  *                  goto PAN TILT | rel PAN TILT | move PAN_SPEED TILT_SPEED | stop |
  *                  home | query
  *
@@ -12,8 +13,10 @@
  * ack/completion, PTU "*"/"!", ONVIF the SOAP response's name, nothing for Pelco/Maestro,
  * which do not acknowledge). ONVIF: the media profile token every request names
  * (default Profile_1) and the degrees at the generic spaces' ±1 (default 180 pan, 90
- * tilt), as pantiltsink's onvif-* properties. Exit status: 0 done, 1 link/protocol
- * failure, 2 usage.
+ * tilt), as pantiltsink's onvif-* properties. --max-rate: the deg/s of the top speed
+ * (Pelco code 0x3F, VISCA's top code, ONVIF velocity 1; default the protocol's, 60
+ * or VISCA 100/90), which `move` speeds are scaled to. Exit status: 0 done, 1
+ * link/protocol failure, 2 usage.
  *
  * A goto or rel the protocol cannot express as given is refused (exit 2) rather than
  * sent wrapped or clamped: Pelco-D/P pan and tilt −180…180° (the wire wraps at 360°),
@@ -43,6 +46,7 @@ usage (FILE *f)
       "                      [--pan-range LO:HI] [--tilt-range LO:HI]\n"
       "                      [--onvif-profile TOKEN] [--onvif-pan-range DEG] "
       "[--onvif-tilt-range DEG]\n"
+      "                      [--max-rate PAN[:TILT]]\n"
       "                      goto PAN TILT | rel PAN TILT | move PAN_SPEED TILT_SPEED |\n"
       "                      stop | home | query\n"
       "  DEV: /dev/ttyUSB0, tcp://host:port, udp://host:port or (onvif)\n"
@@ -51,7 +55,9 @@ usage (FILE *f)
       "  --pan-range/--tilt-range: the head's limits, deg; goto/rel outside them (or\n"
       "  outside what P can express) is refused\n"
       "  --onvif-profile: the media profile token (default Profile_1); --onvif-pan-range,\n"
-      "  --onvif-tilt-range: degrees at the generic position space's 1 (default 180, 90)\n");
+      "  --onvif-tilt-range: degrees at the generic position space's 1 (default 180, 90)\n"
+      "  --max-rate: deg/s at the top speed (ONVIF: at velocity 1), which move speeds\n"
+      "  are scaled to; TILT defaults to PAN\n");
 }
 
 /* A number, or -1 (not one, or not finite). */
@@ -127,6 +133,7 @@ main (int argc, char **argv)
   double user_pan[2] = { -INFINITY, INFINITY }, user_tilt[2] = { -INFINITY, INFINITY };
   const char *onvif_profile = NULL;
   double onvif_range[2] = { 0, 0 };          /* pan, tilt; 0 = the default */
+  double max_rate[2] = { 0, 0 };             /* pan, tilt deg/s; 0 = the default */
   int i = 1;
   for (; i < argc; i++) {
     const char *a = argv[i];
@@ -160,6 +167,27 @@ main (int argc, char **argv)
       }
     } else if (!strcmp (a, "--protocol")) {
       proto_name = v;
+    } else if (!strcmp (a, "--max-rate")) {
+      const char *colon = strchr (v, ':');
+      char pan[64];
+      const size_t n = colon ? (size_t) (colon - v) : strlen (v);
+      if (n >= sizeof pan) {
+        fprintf (stderr, "colorservo-ptz: --max-rate wants PAN[:TILT], not '%s'\n", v);
+        return 2;
+      }
+      memcpy (pan, v, n);
+      pan[n] = '\0';
+      bool ok = num (pan, &max_rate[0]) == 0;
+      max_rate[1] = max_rate[0];
+      if (ok && colon)
+        ok = num (colon + 1, &max_rate[1]) == 0;
+      for (int k = 0; k < 2; k++)
+        ok = ok && max_rate[k] > 0 && max_rate[k] <= 1000;
+      if (!ok) {
+        fprintf (stderr, "colorservo-ptz: --max-rate wants PAN[:TILT] in (0, 1000] deg/s, "
+            "not '%s'\n", v);
+        return 2;
+      }
     } else if (!strcmp (a, "--onvif-profile")) {
       onvif_profile = v;
     } else if (!strcmp (a, "--onvif-pan-range") || !strcmp (a, "--onvif-tilt-range")) {
@@ -260,6 +288,10 @@ main (int argc, char **argv)
     pc.onvif_pan_range = onvif_range[0];
   if (onvif_range[1] > 0)
     pc.onvif_tilt_range = onvif_range[1];
+  if (max_rate[0] > 0) {
+    pc.pan_max_rate = max_rate[0];
+    pc.tilt_max_rate = max_rate[1];
+  }
   if (cs_ptz_config_validate (&pc) != CS_OK) {
     fprintf (stderr, "colorservo-ptz: --onvif-profile '%s' is not a token (empty or with "
         "spaces or markup)\n", pc.onvif_profile);

@@ -8,8 +8,8 @@ ONVIF PTZ service (onvif_camera.py), through the element as a user runs it:
 fed PTC1 command lines (docs/reference/control-pad.md) on stdin: turn at 30 / -15 deg/s
 for 2 s, stop, go to (-20, 10). Checked on the camera's own state (its log, generic
 units x 180 / 90 degrees) and on pantiltsink's pose messages (GetStatus replies).
-Then colorservo-ptz (--protocol onvif) against a fresh camera: goto, query, a goto
-beyond the range refused.
+Then colorservo-ptz (--protocol onvif) against a fresh camera: goto, query, move and
+stop, a goto beyond the range refused.
 
 usage: onvif_pantiltsink.py SOURCE_DIR BUILD_DIR
 """
@@ -134,6 +134,20 @@ with tempfile.TemporaryDirectory(prefix="cs-onvif-ptz-") as tmp:
           abs(float(pq.group(2)) + 12) < 0.05,
           "colorservo-ptz query: exit %d, %r (expected pan=33.5 tilt=-12)"
           % (q.returncode, (q.stdout + q.stderr).strip()))
+    # move: ContinuousMove, velocity 1 = --max-rate; ipycam moves one generic unit per
+    # second at velocity 1, so 180:90 deg/s; the camera turns from the move's arrival
+    # to the stop's (1 s of sleep plus the tool's start-up)
+    mv = ptz + ["--max-rate", "180:90"]
+    g = subprocess.run(mv + ["move", "30", "-15"], capture_output=True, text=True)
+    time.sleep(1.0)
+    subprocess.run(mv + ["stop"], capture_output=True, text=True)
+    q = subprocess.run(ptz + ["query"], capture_output=True, text=True)
+    pq = re.match(r"pan=([-0-9.]+) tilt=([-0-9.]+)", q.stdout)
+    dp, dt = (float(pq.group(1)) - 33.5, float(pq.group(2)) + 12) if pq else (0, 0)
+    check(g.returncode == 0 and "ContinuousMoveResponse" in g.stdout and
+          0.9 <= dp / 30 <= 2.5 and abs(dt / dp + 0.5) < 0.05 if dp else False,
+          "colorservo-ptz move 30 -15 (--max-rate 180:90) for ~1 s, then stop: moved "
+          "%.1f / %.1f deg (%r)" % (dp, dt, (g.stdout + g.stderr).strip()[-60:]))
     r = subprocess.run(ptz + ["goto", "190", "0"], capture_output=True, text=True)
     check(r.returncode == 2 and "refused" in r.stderr,
           "colorservo-ptz goto 190 0 beyond onvif-pan-range 180: exit %d, %r"

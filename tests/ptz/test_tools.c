@@ -147,6 +147,12 @@ START_TEST (test_tools_errors)
   ck_assert_int_eq (run_ptz (out, sizeof out, "--device http://127.0.0.1:1/onvif/ptz_service "
           "--protocol onvif --onvif-pan-range 50 goto 60 0"), 2);
   ck_assert_msg (strstr (out, "outside -50..50") != NULL, "'%s'", out);
+  /* --max-rate: PAN[:TILT] deg/s in (0, 1000] */
+  ck_assert_int_eq (run_ptz (out, sizeof out, "--device tcp://127.0.0.1:1 --protocol pelco-d "
+          "--max-rate 0 stop"), 2);
+  ck_assert_int_eq (run_ptz (out, sizeof out, "--device tcp://127.0.0.1:1 --protocol pelco-d "
+          "--max-rate 90:x stop"), 2);
+  ck_assert_msg (strstr (out, "--max-rate wants") != NULL, "'%s'", out);
   char cmd[1200];
   snprintf (cmd, sizeof cmd, "%s --protocol visca --tcp 99999 >/dev/null 2>&1", sim_path);
   int st = system (cmd);
