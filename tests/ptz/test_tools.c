@@ -135,24 +135,25 @@ START_TEST (test_tools_errors)
   ck_assert_msg (strstr (out, "/dev/ttyCSNOSUCH0") != NULL, "'%s'", out);
   ck_assert_int_eq (run_ptz (out, sizeof out, "--device /dev/ttyUSB0 --baud 1234 --protocol visca stop"), 2);
   /* ONVIF options: only with onvif, in range, a profile that is a token; a goto
-   * beyond ±onvif-pan-range refused before any connection (port 1: nothing there) */
-  ck_assert_int_eq (run_ptz (out, sizeof out, "--device tcp://127.0.0.1:1 --protocol pelco-d "
-          "--onvif-pan-range 50 query"), 2);
-  ck_assert_msg (strstr (out, "for --protocol onvif") != NULL, "'%s'", out);
-  ck_assert_int_eq (run_ptz (out, sizeof out, "--device http://127.0.0.1:1/onvif/ptz_service "
-          "--protocol onvif --onvif-tilt-range 0 query"), 2);
-  ck_assert_int_eq (run_ptz (out, sizeof out, "--device http://127.0.0.1:1/onvif/ptz_service "
-          "--protocol onvif --onvif-profile 'a b' query"), 2);
-  ck_assert_msg (strstr (out, "not a token") != NULL, "'%s'", out);
-  ck_assert_int_eq (run_ptz (out, sizeof out, "--device http://127.0.0.1:1/onvif/ptz_service "
-          "--protocol onvif --onvif-pan-range 50 goto 60 0"), 2);
-  ck_assert_msg (strstr (out, "outside -50..50") != NULL, "'%s'", out);
-  /* --max-rate: PAN[:TILT] deg/s in (0, 1000] */
-  ck_assert_int_eq (run_ptz (out, sizeof out, "--device tcp://127.0.0.1:1 --protocol pelco-d "
-          "--max-rate 0 stop"), 2);
-  ck_assert_int_eq (run_ptz (out, sizeof out, "--device tcp://127.0.0.1:1 --protocol pelco-d "
-          "--max-rate 90:x stop"), 2);
-  ck_assert_msg (strstr (out, "--max-rate wants") != NULL, "'%s'", out);
+   * beyond ±onvif-pan-range and a --max-rate not PAN[:TILT] deg/s in (0, 1000]:
+   * each exit 2 with its message, before any connection (port 1: nothing there) */
+  static const struct { const char *args, *says; } refused[] = {
+    { "--device tcp://127.0.0.1:1 --protocol pelco-d --onvif-pan-range 50 query",
+      "for --protocol onvif" },
+    { "--device http://127.0.0.1:1/p --protocol onvif --onvif-tilt-range 0 query",
+      "wants degrees" },
+    { "--device http://127.0.0.1:1/p --protocol onvif --onvif-profile 'a b' query",
+      "not a token" },
+    { "--device http://127.0.0.1:1/p --protocol onvif --onvif-pan-range 50 goto 60 0",
+      "outside -50..50" },
+    { "--device tcp://127.0.0.1:1 --protocol pelco-d --max-rate 0 stop", "--max-rate wants" },
+    { "--device tcp://127.0.0.1:1 --protocol pelco-d --max-rate 90:x stop",
+      "--max-rate wants" },
+  };
+  for (size_t k = 0; k < sizeof refused / sizeof refused[0]; k++) {
+    ck_assert_int_eq (run_ptz (out, sizeof out, refused[k].args), 2);
+    ck_assert_msg (strstr (out, refused[k].says) != NULL, "%s: '%s'", refused[k].args, out);
+  }
   char cmd[1200];
   snprintf (cmd, sizeof cmd, "%s --protocol visca --tcp 99999 >/dev/null 2>&1", sim_path);
   int st = system (cmd);
