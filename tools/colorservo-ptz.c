@@ -292,7 +292,9 @@ main (int argc, char **argv)
     pc.pan_max_rate = max_rate[0];
     pc.tilt_max_rate = max_rate[1];
   }
-  if (cs_ptz_config_validate (&pc) != CS_OK) {
+  /* the profile is the one ONVIF field the options set that can be malformed (the
+   * address is checked at cs_ptz_client_create, with its own message) */
+  if (proto == CS_PTZ_ONVIF && cs_ptz_config_validate (&pc) != CS_OK) {
     fprintf (stderr, "colorservo-ptz: --onvif-profile '%s' is not a token (empty or with "
         "spaces or markup)\n", pc.onvif_profile);
     return 2;

@@ -35,8 +35,9 @@ SECONDS = 15
 # its default, so the "PI alone" runs were full runs). Before the limit-cycle guard
 # low-passed the feed-forward from its first level (servo.h), 6 of 30 runs at 10 fps
 # rang at 1.9-3.9 %; after, 10 fps 0.67-1.12 % in 16 runs and 1.89 once (PI alone
-# 0.76), 15 fps 0.47-0.77 and 1.32 / 1.36 (PI alone 0.39-0.42, 1.04 / 1.21), 30 fps
-# 0.60-0.92 (PI alone 0.32-0.40: phase 2 still loses there); never out of view.
+# 0.76), 15 fps 0.47-0.77 in 5 of 10 runs and 1.01-1.36 in the others (PI alone
+# 0.39-0.62, and 1.04-1.33 in 3 of 9), 30 fps 0.41-0.92 (PI alone 0.32-0.40: phase 2
+# still loses there); never out of view.
 RUNS = [(10, 2.5, 2.0), (15, 2.5, 1.5), (30, 2.5, 1.0)]
 failures = []
 

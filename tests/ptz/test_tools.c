@@ -149,6 +149,8 @@ START_TEST (test_tools_errors)
     { "--device tcp://127.0.0.1:1 --protocol pelco-d --max-rate 0 stop", "--max-rate wants" },
     { "--device tcp://127.0.0.1:1 --protocol pelco-d --max-rate 90:x stop",
       "--max-rate wants" },
+    { "--device tcp://127.0.0.1:1 --protocol pelco-d --address 300 stop",
+      "address 300 is not valid" },
   };
   for (size_t k = 0; k < sizeof refused / sizeof refused[0]; k++) {
     ck_assert_int_eq (run_ptz (out, sizeof out, refused[k].args), 2);
