@@ -48,17 +48,21 @@
  *       a reset, never below `bg_floor_min` (a broad, noise-widened likelihood
  *       at a dark colour, peak ~10¹–10², can then beat the floor once the scene's
  *       background is known, while a new look-alike on the first frames cannot). Only
- *       pixels outside the target zone teach it: the zone is the group of map cells
- *       holding the densest block of target pixels (grown over cells at least half
- *       as full as the fullest, dilated by one cell), so the target never learns
- *       itself as background while false detections elsewhere do. A frame with no
- *       target pixel only decays the histogram (an undetected target may be what
- *       fills the window); a frame whose target pixels exceed
- *       `max_target_fraction` of the window teaches with every pixel. The first
- *       frame (and the first after a reset) has only the floor. One target is
- *       assumed: a second object of the target's colour outside the zone is learned
- *       as background and lowers the posterior of that colour, which is what its
- *       presence means for a single-target tracker.
+ *       pixels outside the target zone teach it, each with weight 1 − posterior:
+ *       the zone is the group of map cells holding the densest block of target
+ *       pixels (grown over cells at least half as full as the fullest, dilated by
+ *       one cell), so the target never learns itself as background. Detected
+ *       pixels (posterior ≥ threshold) outside the zone teach only when the zone
+ *       is clearly the target: it holds at least 0.7 of the frame's target pixels,
+ *       or the frame is implausible (below). A frame with no target pixel only
+ *       decays the histogram (an undetected target may be what fills the window);
+ *       a frame whose target pixels exceed `max_target_fraction` of the window
+ *       (implausible: a broad model, a target-coloured scene) teaches with every
+ *       pixel outside the zone. The first frame (and the first after a reset) has
+ *       only the floor. One target is assumed: a second object of the target's
+ *       colour beside a dominant target is learned as background and lowers the
+ *       posterior of that colour, which is what its presence means for a
+ *       single-target tracker.
  *       Except the model's core: pixels whose histogram bin lies within
  *       Mahalanobis² `core_gate` of a principal condition never teach it (below).
  *   p(o)       = target prior: the previous frame's target fraction in the processed
@@ -70,18 +74,29 @@
  * Stability. The posterior feeds back through p(o) (next frame's prior) and B (what
  * the background histogram learns), and on its own that loop collapses: a partly
  * missed target (a ring, a small target away from the densest cells) teaches its
- * own colours as background, so the next frame misses more. Two rules bound it:
+ * own colours as background, so the next frame misses more. Three rules bound it:
  *   - the model's core — the bins within Mahalanobis² core_gate of a principal
  *     condition (weight ≥ 0.1 of the largest) — never teaches the background, so
  *     B at a core colour is the floor alone;
  *   - the floor never exceeds p_o_floor/(1 − p_o_floor) · (1 − t)/t · T_core, T_core
  *     the least T on the core boundary (uniform map), so at any p(o) ≥ p_o_floor a
- *     core colour has posterior ≥ t.
+ *     core colour has posterior ≥ t;
+ *   - a detected pixel teaches only beside a dominant zone (B(h) above). Under a
+ *     light the model never saw, the target's colours leave the core while some
+ *     look-alikes' enter it; the densest block is then often a look-alike (a small
+ *     target beside larger patches), the target lies outside the zone, and its
+ *     detected pixels, teaching with weight 1 − posterior, drove it out within a
+ *     few frames (tests/colour/stress under FL4: recall 1.00 on the first frame,
+ *     0.18 later). Now a detected colour loses its posterior only through pixels
+ *     of that colour the scene shows as not target, or beside a zone that holds
+ *     most of the target pixels, where the other detections are look-alikes.
  * So a target whose colours lie in the core is found in every frame it is visible,
- * whatever earlier frames did; the feedback acts on the rest of the likelihood (rim,
- * shading, blended colours), where look-alikes are lowered as before. The price: a
- * look-alike of the core colour is not suppressed by B — the blob stage (shape,
- * size) and the search window pick the target among such components.
+ * whatever earlier frames did, and one outside it is not driven out by its own
+ * detections; the feedback acts on the rest of the likelihood (rim, shading,
+ * blended colours), where look-alikes are lowered as before. The price: a
+ * look-alike of the core colour is not suppressed by B, nor is a detected one
+ * beside a doubtful zone — the blob stage (shape, size) and the search window pick
+ * the target among such components (figures: docs/detection-experiments.md).
  *
  * Achromatic pixels (|R−G|+|R−B|+|G−B| < `achromatic` 8-bit counts) are never
  * target (posterior 0, light −1). With `noise_sigma` > 0 a colour is also

@@ -60,6 +60,10 @@ typedef struct {
  * clearing touch only those. */
 #define HIST_SCALE_MIN 1e-12
 
+/* The share of a frame's target pixels its zone must hold for detections outside
+ * the zone to teach the background (classify.h "Stability"). */
+#define ZONE_DOMINANT 0.7
+
 /* The map's decay toward uniform (every cell, every call) is applied lazily: a cell
  * is brought up to date when it is read, k pending steps at once, since k steps of
  * m ← (1−d)·m + d/N are m ← 1/N + (1−d)^k·(m − 1/N). A windowed call then costs its
@@ -1725,8 +1729,9 @@ clear_zone (cs_classifier *cls, cs_rect roi)
  * inside it. Works on roi_cells only: every cell outside has no votes and no roi
  * pixel, so the result is the one a scan of the whole map would give. */
 static long
-find_zone (cs_classifier *cls, cs_rect roi)
+find_zone (cs_classifier *cls, cs_rect roi, long *votes)
 {
+  *votes = 0;
   const int cols = cls->cols;
   const cell_range g = roi_cells (cls, roi);
   clear_zone (cls, roi);
@@ -1802,14 +1807,17 @@ find_zone (cs_classifier *cls, cs_rect roi)
   long inside = 0;
   for (int r = g.r0; r <= g.r1; r++)
     for (int c = g.c0; c <= g.c1; c++)
-      if (cls->zone[r * cols + c])
+      if (cls->zone[r * cols + c]) {
         inside += cell_area (cls, r * cols + c, roi);
+        *votes += cell_total (cls, r * cols + c);
+      }
   return inside;
 }
 
 /* Running background histogram, H ← (1−λ)H + λ·F/|F|, from the pixels of the window
  * OUTSIDE the target zone (so the target never teaches the background, and false
- * detections away from it do). λ ≥ 1/(frames+1) so the first frames are not diluted
+ * detections away from it do while the zone is clearly the target: see "Stability"
+ * in classify.h). λ ≥ 1/(frames+1) so the first frames are not diluted
  * by the empty start. A frame with no target pixel only decays H: with nothing
  * found, an undetected target could be what fills the window, and learning it as
  * background would lock it out. */
@@ -1827,19 +1835,24 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
       hist_fold_scale (cls);
     return;
   }
-  /* A "target" covering most of the window is implausible: a broad model or a
-   * target-coloured scene, before any background was learned. Then every pixel
-   * teaches the background (the target's own share is small next to the scene's),
-   * instead of the scene being shielded as the target's zone. */
-  long inside = 0;
-  if ((double) fc->n_target <= cls->cfg.max_target_fraction * roi.width * roi.height)
-    inside = find_zone (cls, roi);
-  else
-    clear_zone (cls, roi);
-  /* outside the zone each pixel teaches with weight 1 − posterior: confident
-   * detections away from the zone (a second target-like object) teach little,
-   * the mass of the scene teaches fully */
-  double ftot = (double) roi.width * roi.height - (double) inside;
+  /* The zone never teaches. Outside it, a pixel teaches with weight 1 − posterior,
+   * except a detected one (posterior ≥ threshold) in a frame whose zone may not be
+   * the target (classify.h "Stability"): a plausible frame whose zone holds less
+   * than ZONE_DOMINANT of its target pixels. A "target" covering more than
+   * max_target_fraction of the window is implausible (a broad model, or a
+   * target-coloured scene before any background was learned): then every pixel
+   * outside the zone teaches, detected or not, as if the zone were dominant. */
+  const double area = (double) roi.width * roi.height;
+  const bool plausible = (double) fc->n_target <= cls->cfg.max_target_fraction * area;
+  long zone_votes;
+  const long inside = find_zone (cls, roi, &zone_votes);
+  /* a detected pixel's stored weight 1 − posterior is at most 1 − threshold (to the
+   * posterior's 1/255) */
+  const bool dominant = (double) zone_votes >= ZONE_DOMINANT * (double) fc->n_target;
+  const float det_w = plausible && !dominant ? 1.0f - (float) cls->cfg.threshold : -1.0f;
+  /* outside the zone each other pixel teaches with weight 1 − posterior: the mass
+   * of the scene teaches fully */
+  double ftot = area - (double) inside;
   float *const fh = cls->frame_hist;
   uint32_t *const touched = cls->touched;
   long nt = 0;
@@ -1847,8 +1860,9 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
     if (!cls->zone[cls->fc_cell[i]]) {
       float wgt = (float) (cls->fc_bin[i] >> 24) * (1.0f / 255.0f);
       uint32_t b = cls->fc_bin[i] & 0xffffff;
-      if (cls->core_bin[b]) {
-        ftot -= 1.0;            /* the model's core never teaches (Stability) */
+      if (cls->core_bin[b] || wgt <= det_w) {
+        ftot -= 1.0;            /* the model's core never teaches, nor do
+                                   detections beside a doubtful zone (Stability) */
         continue;
       }
       if (fh[b] == 0.0f && wgt > 0.0f)

@@ -168,7 +168,9 @@ iou (cs_rect a, cs_rect b)
  * target grown from the mask's best speck: single target 0.540 / 0.673 → 0.618 /
  * 0.686 (1 frame), 0.456 / 0.673 → 0.558 / 0.696 (sequence); found 0.268 / 0.184, FP
  * 6.55 / 3.38; the diameter error 0.372 / 0.407 over the correct targets, now with
- * more small balls among them. */
+ * more small balls among them. Then detected pixels teaching the background only
+ * beside a dominant zone (classify.h "Stability"): sequence 0.184 / 3.38 / 0.558 /
+ * 0.696 → 0.187 / 3.35 / 0.566 / 0.702, 1 frame unchanged. */
 #define FOUND_1 0.25
 #define FOUND_SEQ 0.17
 #define DERR_1 0.40
@@ -177,17 +179,18 @@ iou (cs_rect a, cs_rect b)
 #define FP_SEQ 4.2
 #define REC_1 0.59
 #define PREC_1 0.65
-#define REC_SEQ 0.53
-#define PREC_SEQ 0.66
+#define REC_SEQ 0.54
+#define PREC_SEQ 0.67
 #define KEEP_SEQ 0.65
 #define BEAT_HSV 0.01
 /* sequence + update: the most novel of 8 random patches offered (blob.h), measured
  * 0.203 / 3.42 / 0.594 / 0.709, recall 0.036 over the sequence (one patch: 0.195 /
- * 3.39 / 0.578 / 0.707, 0.020) */
+ * 3.39 / 0.578 / 0.707, 0.020); with the dominant-zone rule 0.208 / 3.39 / 0.601 /
+ * 0.715, 0.036 */
 #define FOUND_UPD 0.19
 #define FP_UPD 3.7
-#define REC_UPD 0.57
-#define PREC_UPD 0.68
+#define REC_UPD 0.58
+#define PREC_UPD 0.69
 #define UPD_GAIN 0.025
 #define BEAT_HSV_REC 0.16
 #define BEAT_HSV_PREC 0.20

@@ -44,13 +44,20 @@
 #define PATCH 24         /* Mondrian cell size, px (cells are merged at random) */
 #define NOISE 2.0        /* sensor noise σ, 8-bit codes */
 
-/* What holds today (the goals are printed beside them). */
-#define AT_GOAL_PLAIN 2
-#define MIN_REC_PLAIN 0.68
-#define F1_PLAIN 0.58
-#define TGT_PLAIN 0.51   /* 0.476 → 0.545 with the blob stage's roundness (blob.h step 3) */
+/* What holds today (the goals are printed beside them). Since detected pixels
+ * teach the background only beside a dominant zone (classify.h "Stability"), the
+ * target is no longer driven out under most unseen lights: lights whose recall
+ * never falls below 0.8 after the first frame 15 → 24 of 26, mean least recall
+ * 0.713 → 0.912, target on the ball 0.545 → 0.613; look-alikes beside a doubtful
+ * zone stay detected: mean F1 0.612 → 0.573 (constancy 0.553 → 0.544, with the
+ * update 0.569 → 0.543), lights at both goals 3 → 1. */
+#define AT_GOAL_PLAIN 1
+#define REC_OK_PLAIN 22  /* lights whose recall stays ≥ 0.8 after the first frame */
+#define MIN_REC_PLAIN 0.89
+#define F1_PLAIN 0.55
+#define TGT_PLAIN 0.58   /* 0.476 → 0.545 with the blob stage's roundness (blob.h step 3) */
 #define F1_CC 0.52
-#define F1_UPD 0.53
+#define F1_UPD 0.52
 
 /* The learning lamps, one of each kind: daylight, incandescent, fluorescent. */
 #define N_LEARN 3
@@ -378,12 +385,13 @@ main (void)
     printf (" %7s %5s %7s %6s |", "min rec", "F1", "rec 1st", "target");
   printf ("\n");
   double mean[3][4] = { { 0 } };
-  int at_goal[3] = { 0, 0, 0 };
+  int at_goal[3] = { 0, 0, 0 }, rec_ok[3] = { 0, 0, 0 };
   for (int li = 0; li < nl; li++) {
     printf ("stress: %-18s |", lights[li].name);
     for (int run = 0; run < 3; run++) {
       bool ok = res[run][li][0] >= 0.8 && res[run][li][1] >= 0.9;
       at_goal[run] += ok;
+      rec_ok[run] += res[run][li][0] >= 0.8;
       for (int k = 0; k < 4; k++)
         mean[run][k] += res[run][li][k] / nl;
       printf (" %7.3f %5.3f %7.3f %6.3f%s|", res[run][li][0], res[run][li][1],
@@ -406,6 +414,7 @@ main (void)
   /* What holds today, each with its goal beside it. */
   struct { const char *what; double v, bound, goal; } chk[] = {
     { "lights at goal, plain", at_goal[0], AT_GOAL_PLAIN, nl },
+    { "lights with recall >= 0.8 after frame 1, plain", rec_ok[0], REC_OK_PLAIN, nl },
     { "mean least recall after frame 1, plain", mean[0][0], MIN_REC_PLAIN, 0.80 },
     { "mean F1, plain", mean[0][1], F1_PLAIN, 0.90 },
     { "mean share of frames with the target on the ball, plain", mean[0][3], TGT_PLAIN, 0.90 },
