@@ -90,6 +90,26 @@ target_score (long area, double mass, double vxx, double vyy, double vxy)
   return mass / (double) area * q * q * std::log1p ((double) area);
 }
 
+/* Step 3's rectangle factor (blob.h): a component filling more than
+ * CS_BLOB_BOX_FILL of its bounding box (sides ≥ 8 px) is a rectangle, not a disc,
+ * half disc or disc cut by one straight edge (≤ 0.85): its score falls with k², k
+ * from 1 at CS_BLOB_BOX_FILL to 0.1 at a full box. A component touching the support
+ * on two adjacent sides (a corner piece of a larger ball) keeps its score. */
+static double
+box_factor (const CompStat &s, cs_rect sup)
+{
+  const int bw = s.x1 - s.x0 + 1, bh = s.y1 - s.y0 + 1;
+  if (bw < 8 || bh < 8)
+    return 1.0;
+  const bool corner = (s.x0 <= sup.x || s.x1 >= sup.x + sup.width - 1)
+      && (s.y0 <= sup.y || s.y1 >= sup.y + sup.height - 1);
+  const double fb = (double) s.area / ((double) bw * bh);
+  if (corner || fb <= CS_BLOB_BOX_FILL)
+    return 1.0;
+  const double k = std::max (0.1, 1.0 - (fb - CS_BLOB_BOX_FILL) / (1.0 - CS_BLOB_BOX_FILL));
+  return k * k;
+}
+
 bool
 circle_through (double x1, double y1, double x2, double y2, double x3, double y3,
     double *cx, double *cy, double *r)
@@ -996,6 +1016,7 @@ cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride, const uint8
         const double n = (double) s.area, mx = s.sx / n, my = s.sy / n;
         c.score = target_score (s.area, c.mass, s.sxx / n - mx * mx, s.syy / n - my * my,
             s.sxy / n - mx * my);
+        c.score *= box_factor (s, sup);
       }
       blob->cands.push_back (c);
     }

@@ -24,11 +24,18 @@
  *     16/(9π²)) / (1/2) = 0.53; its fill is 0.95): a ball lit from above whose
  *     shaded half the classifier drops (a model with a calibrated colour noise,
  *     noise.h) is as round as a whole one, while stripes and edges (aspect < 0.3)
- *     still lose (figures: docs/detection-experiments.md). When a predicted point
- *     is given: with a gate, the component within it of the largest score ×
- *     exp(−2 (d / gate)²), d its
- *     centroid's distance to the point (so a speck next to the prediction does not
- *     beat the target a little farther off); without a gate, the nearest;
+ *     still lose (figures: docs/detection-experiments.md). A component that
+ *     fills more than CS_BLOB_BOX_FILL of its bounding box (both sides ≥ 8 px) is
+ *     a rectangle (a patch, a panel): a disc fills π/4 of its box, so does a half
+ *     disc, and a disc cut by one straight edge at most 0.85, while the moments
+ *     above take a rectangle for a disc (aspect ≥ 0.5 saturates, fill 12/4π =
+ *     0.955). Its score is multiplied by k², k falling linearly from 1 at
+ *     CS_BLOB_BOX_FILL to 0.1 at a full box; a component touching two adjacent
+ *     sides of the support (the corner piece of a larger ball) is exempt. When a
+ *     predicted point is given: with a gate, the component within it of the
+ *     largest score × exp(−2 (d / gate)²), d its centroid's distance to the point
+ *     (so a speck next to the prediction does not beat the target a little farther
+ *     off); without a gate, the nearest;
  *  4. moments of the component: area m00, centroid (m10/m00, m01/m00), standard
  *     deviations sigma_x = sqrt(mu20/m00), sigma_y = sqrt(mu02/m00), bounding box;
  *  5. boundary: the crack-edge points (midpoints between a pixel of the hole-filled
@@ -81,6 +88,9 @@ extern "C" {
 
 /* The aspect (√(λmin/λmax)) from which a component counts as round (step 3). */
 #define CS_BLOB_ROUND_ASPECT 0.5
+/* The share of its bounding box above which a component counts as a rectangle
+ * (step 3). */
+#define CS_BLOB_BOX_FILL 0.88
 
 /* Which shape fits run (bit set). */
 typedef enum {

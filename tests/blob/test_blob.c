@@ -340,6 +340,49 @@ START_TEST (test_target_shape_wins)
 }
 END_TEST
 
+/* Step 3's rectangle factor (blob.h): a solid square three times the disc's area
+ * loses to the disc (on moments alone it would win: aspect 1, fill 0.955, a larger
+ * ln(1 + area)); a disc cut by the frame's edge does not lose to the square's
+ * equal; a square in the frame's corner keeps its score. */
+START_TEST (test_rectangle_loses)
+{
+  uint8_t *m = calloc (W * H, 1);
+  draw_ellipse (m, W, W, H, 200, 60, 15, 15, 0);          /* the ball: ~707 px */
+  for (int y = 120; y < 166; y++)                          /* a patch: 46×46 */
+    for (int x = 40; x < 86; x++)
+      m[y * W + x] = 255;
+  cs_blob_config c;
+  cs_blob_config_default (&c);
+  c.open_radius = 0;
+  c.close_radius = 0;
+  cs_blob *b = NULL;
+  ck_assert_int_eq (cs_blob_create (&c, &b), CS_OK);
+  cs_target t;
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+  ck_assert_msg (!t.lost && hypot (t.cx - 200, t.cy - 60) < 1.5, "picked (%.1f, %.1f)",
+      t.cx, t.cy);
+  /* the ball cut by the top edge (centre 5 px inside: 0.6 of it visible) */
+  memset (m, 0, W * H);
+  draw_ellipse (m, W, W, H, 200, 5, 15, 15, 0);
+  for (int y = 120; y < 146; y++)                          /* a patch of ~its area */
+    for (int x = 40; x < 60; x++)
+      m[y * W + x] = 255;
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+  ck_assert_msg (!t.lost && hypot (t.cx - 200, t.cy - 9) < 4, "picked (%.1f, %.1f)",
+      t.cx, t.cy);
+  /* a square in the frame's corner may be the corner of a ball: not lowered */
+  memset (m, 0, W * H);
+  draw_ellipse (m, W, W, H, 200, 60, 10, 10, 0);           /* ~314 px */
+  for (int y = 0; y < 40; y++)
+    for (int x = 0; x < 40; x++)
+      m[y * W + x] = 255;
+  ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
+  ck_assert_msg (!t.lost && t.cx < 40 && t.cy < 40, "picked (%.1f, %.1f)", t.cx, t.cy);
+  cs_blob_destroy (b);
+  free (m);
+}
+END_TEST
+
 START_TEST (test_roi_offset)
 {
   /* The mask covers a 100×80 window at (90, 70) of a 320×240 frame. */
@@ -982,6 +1025,7 @@ blob_suite (void)
   tcase_add_test (tc2, test_prefer_nearest);
   tcase_add_test (tc2, test_posterior_mass);
   tcase_add_test (tc2, test_target_shape_wins);
+  tcase_add_test (tc2, test_rectangle_loses);
   tcase_add_test (tc2, test_roi_offset);
   tcase_add_test (tc2, test_empty_and_specks);
   tcase_add_test (tc2, test_degenerate_shapes);

@@ -55,7 +55,8 @@
 #define REC_OK_PLAIN 22  /* lights whose recall stays ≥ 0.8 after the first frame */
 #define MIN_REC_PLAIN 0.89
 #define F1_PLAIN 0.55
-#define TGT_PLAIN 0.58   /* 0.476 → 0.545 with the blob stage's roundness (blob.h step 3) */
+#define TGT_PLAIN 0.69   /* 0.476 → 0.545 with the blob stage's roundness (blob.h step 3),
+                            0.613 → 0.725 with its rectangle factor */
 #define F1_CC 0.52
 #define F1_UPD 0.52
 
