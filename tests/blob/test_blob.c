@@ -71,6 +71,19 @@ make_blob (cs_blob_fit fit)
   return b;
 }
 
+/* A blob stage without morphology: the masks drawn are the components scored. */
+static cs_blob *
+make_blob_raw (void)
+{
+  cs_blob_config cfg;
+  cs_blob_config_default (&cfg);
+  cfg.open_radius = 0;
+  cfg.close_radius = 0;
+  cs_blob *b = NULL;
+  ck_assert_int_eq (cs_blob_create (&cfg, &b), CS_OK);
+  return b;
+}
+
 static const cs_rect full = {0, 0, W, H};
 
 /* ---- circles: clean, noisy, occluded (Fig. 16) -------------------------------- */
@@ -321,12 +334,7 @@ START_TEST (test_target_shape_wins)
       m[y * W + x] = 255;
   for (int i = 0; i < W * H; i++)
     p[i] = m[i] ? 200 : 0;
-  cs_blob_config c;
-  cs_blob_config_default (&c);
-  c.open_radius = 0;
-  c.close_radius = 0;
-  cs_blob *b = NULL;
-  ck_assert_int_eq (cs_blob_create (&c, &b), CS_OK);
+  cs_blob *b = make_blob_raw ();
   cs_target t;
   ck_assert_int_eq (cs_blob_find (b, m, W, p, full, W, H, NULL, &t), CS_OK);
   ck_assert (!t.lost);
@@ -351,12 +359,7 @@ START_TEST (test_rectangle_loses)
   for (int y = 120; y < 166; y++)                          /* a patch: 46×46 */
     for (int x = 40; x < 86; x++)
       m[y * W + x] = 255;
-  cs_blob_config c;
-  cs_blob_config_default (&c);
-  c.open_radius = 0;
-  c.close_radius = 0;
-  cs_blob *b = NULL;
-  ck_assert_int_eq (cs_blob_create (&c, &b), CS_OK);
+  cs_blob *b = make_blob_raw ();
   cs_target t;
   ck_assert_int_eq (cs_blob_find (b, m, W, NULL, full, W, H, NULL, &t), CS_OK);
   ck_assert_msg (!t.lost && hypot (t.cx - 200, t.cy - 60) < 1.5, "picked (%.1f, %.1f)",
