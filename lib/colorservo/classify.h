@@ -86,13 +86,14 @@
  *     look-alikes' enter it; the densest block is then often a look-alike (a small
  *     target beside larger patches), the target lies outside the zone, and its
  *     detected pixels, teaching with weight 1 − posterior, drove it out within a
- *     few frames (tests/colour/stress under FL4: recall 1.00 on the first frame,
- *     0.18 later). Now a detected colour loses its posterior only through pixels
- *     of that colour the scene shows as not target, or beside a zone that holds
- *     most of the target pixels, where the other detections are look-alikes.
+ *     few frames (figures: docs/detection-experiments.md). Now a detected colour
+ *     loses its posterior only through pixels of that colour the scene shows as
+ *     not target, or beside a zone that holds most of the target pixels, where the
+ *     other detections are taken for look-alikes.
  * So a target whose colours lie in the core is found in every frame it is visible,
  * whatever earlier frames did, and one outside it is not driven out by its own
- * detections; the feedback acts on the rest of the likelihood (rim, shading,
+ * detections unless a look-alike holds most of the frame's target pixels; the
+ * feedback acts on the rest of the likelihood (rim, shading,
  * blended colours), where look-alikes are lowered as before. The price: a
  * look-alike of the core colour is not suppressed by B, nor is a detected one
  * beside a doubtful zone — the blob stage (shape, size) and the search window pick

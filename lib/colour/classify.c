@@ -1726,7 +1726,7 @@ clear_zone (cs_classifier *cls, cs_rect roi)
  * cell fraction, so a compact target is followed while speckled false detections
  * next to it are not), then dilated by one cell to cover the target's rim.
  * Marks cls->zone (valid inside roi_cells) and returns the number of roi pixels
- * inside it. Works on roi_cells only: every cell outside has no votes and no roi
+ * inside it, *votes the target pixels inside it. Works on roi_cells only: every cell outside has no votes and no roi
  * pixel, so the result is the one a scan of the whole map would give. */
 static long
 find_zone (cs_classifier *cls, cs_rect roi, long *votes)
@@ -1846,9 +1846,9 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
   const bool plausible = (double) fc->n_target <= cls->cfg.max_target_fraction * area;
   long zone_votes;
   const long inside = find_zone (cls, roi, &zone_votes);
+  const bool dominant = (double) zone_votes >= ZONE_DOMINANT * (double) fc->n_target;
   /* a detected pixel's stored weight 1 − posterior is at most 1 − threshold (to the
    * posterior's 1/255) */
-  const bool dominant = (double) zone_votes >= ZONE_DOMINANT * (double) fc->n_target;
   const float det_w = plausible && !dominant ? 1.0f - (float) cls->cfg.threshold : -1.0f;
   /* outside the zone each other pixel teaches with weight 1 − posterior: the mass
    * of the scene teaches fully */
