@@ -47,7 +47,7 @@
 /* What holds today (the goals are printed beside them). Since detected pixels
  * teach the background only beside a dominant zone (classify.h "Stability"), the
  * target is no longer driven out under most unseen lights: lights whose recall
- * never falls below 0.8 after the first frame 15 → 24 of 26, mean least recall
+ * never falls below 0.8 after the first frame 15 → 23 of 26, mean least recall
  * 0.713 → 0.912, target on the ball 0.545 → 0.613; look-alikes beside a doubtful
  * zone stay detected: mean F1 0.612 → 0.573 (constancy 0.553 → 0.544, with the
  * update 0.569 → 0.543), lights at both goals 3 → 1. */
