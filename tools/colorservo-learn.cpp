@@ -105,7 +105,9 @@ usage (FILE *out)
       "\n"
       "After learning, warnings name what makes a model weak: a near-grey target, a\n"
       "condition too narrow to hold under other light, a region on the background, a\n"
-      "noise calibration whose choice is chance (too few labelled images).\n"
+      "noise calibration whose choice is chance (too few labelled images), a pale\n"
+      "target (over a quarter of the labelled target's core pixels below the\n"
+      "saturation floor the calibrated noise sets: never detected).\n"
       "\n"
       "Exit status: 0 success, 1 learning failed (too few usable frames, numeric\n"
       "failure, cannot write), 2 bad command line or unreadable input.\n",
@@ -210,9 +212,17 @@ run_validation (const cs_model *m, const std::string &dir, int cls)
       "precision %.3f\n", v.images, dir.c_str (), v.with_target, cls, v.boxes,
       ratio (v.found, v.boxes), ratio (v.false_det, v.images), cs_validation_recall (v),
       cs_validation_precision (v));
+  if (v.core_pixels > 0)
+    printf ("validate: the boxes' core pixels (%ld): %.3f detected, %.3f achromatic to "
+        "the classifier at noise-sigma %.1f (never target)\n", v.core_pixels,
+        ratio (v.core_detected, v.core_pixels), ratio (v.core_pale, v.core_pixels),
+        m->noise_sigma);
   if (v.with_target == 0)
     printf ("validate: warning: no image of %s has a class %d box: nothing to find\n",
         dir.c_str (), cls);
+  const std::string pale = cs_pale_warning (v, m->noise_sigma);
+  if (!pale.empty ())
+    printf ("validate: warning: %s\n", pale.c_str ());
   return 0;
 }
 
@@ -741,7 +751,7 @@ main (int argc, char **argv)
     return 1;
   }
   snprintf (m.name, sizeof m.name, "%s", name.c_str ());
-  std::string calibration_warning;
+  std::string calibration_warning, pale_warning;
   if (calibrate && !used_images.empty ()) {
     /* the labelled learning images, at most CALIBRATE_MAX of them, evenly spread */
     const size_t CALIBRATE_MAX = 200;
@@ -758,6 +768,9 @@ main (int argc, char **argv)
       return 1;
     }
     calibration_warning = cs_calibration_warning (trials, m.noise_sigma);
+    for (int j = 0; j < CS_NOISE_CAL_N; j++)
+      if (cs_noise_cal_sigma[j] == m.noise_sigma)
+        pale_warning = cs_pale_warning (trials[j], m.noise_sigma);
     if (verbosity >= 1) {
       printf ("calibrated the colour noise on %zu labelled learning images (each a still; "
           "single target's F1):\n", k);
@@ -818,6 +831,8 @@ main (int argc, char **argv)
     print_warnings (&m, claimed);
     if (!calibration_warning.empty ())
       printf ("warning: %s\n", calibration_warning.c_str ());
+    if (!pale_warning.empty ())
+      printf ("warning: %s\n", pale_warning.c_str ());
   }
   return validate.empty () ? 0 : run_validation (&m, validate, cls);
 }

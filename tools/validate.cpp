@@ -134,7 +134,7 @@ cs_validate_labelled (const cs_model *m, const std::vector<std::string> &images,
       *err = "cannot read image " + path;
       return false;
     }
-    std::vector<cv::Rect> boxes;
+    std::vector<cv::Rect> boxes, cores;
     struct stat st;
     const std::string &lp = label_files[i];
     if (stat (lp.c_str (), &st) == 0) {
@@ -149,6 +149,10 @@ cs_validate_labelled (const cs_model *m, const std::vector<std::string> &images,
             img.cols, img.rows);
         if (r.width > 0 && r.height > 0)
           boxes.emplace_back (r.x, r.y, r.width, r.height);
+        const cs_rect u = yolo_box_rect (&yl.box[k], 1.0, img.cols, img.rows);
+        if (u.width >= 8 && u.height >= 8 && u.x == r.x && u.y == r.y &&
+            u.width == r.width && u.height == r.height)
+          cores.emplace_back (r.x, r.y, r.width, r.height);
       }
     }
     prob.create (img.rows, img.cols, CV_8UC1);
@@ -159,6 +163,20 @@ cs_validate_labelled (const cs_model *m, const std::vector<std::string> &images,
             mask.data, nullptr, (int) mask.step, nullptr) != CS_OK) {
       *err = "cannot classify " + path;
       return false;
+    }
+    for (const cv::Rect &g : cores) {
+      const double cx = g.x + 0.5 * g.width, cy = g.y + 0.5 * g.height;
+      const double ax = 0.35 * g.width, ay = 0.35 * g.height;
+      for (int y = g.y; y < g.y + g.height; y++)
+        for (int x = g.x; x < g.x + g.width; x++) {
+          const double dx = (x + 0.5 - cx) / ax, dy = (y + 0.5 - cy) / ay;
+          if (dx * dx + dy * dy > 1)
+            continue;
+          const uint8_t *px = img.ptr<uint8_t> (y) + 3 * x;   /* BGR */
+          v->core_pixels++;
+          v->core_detected += mask.at<uint8_t> (y, x) != 0;
+          v->core_pale += cs_classifier_is_achromatic (c, px[2], px[1], px[0]);
+        }
     }
     v->images++;
     v->with_target += !boxes.empty ();
@@ -276,6 +294,21 @@ cs_calibration_warning (const std::vector<cs_validation> &trials, double chosen_
       "which one is stored is chance; label more learning images, and compare the two "
       "with --validate on images held out", chosen_sigma, f, cs_noise_cal_sigma[rival],
       cs_validation_f1 (trials[rival]), se, trials[k].with_target);
+  return line;
+}
+
+std::string
+cs_pale_warning (const cs_validation &v, double sigma)
+{
+  if (v.core_pixels <= 0 || v.core_pale <= 0.25 * v.core_pixels)
+    return "";
+  char line[512];
+  snprintf (line, sizeof line, "pale target: %.0f %% of the labelled target's core "
+      "pixels are achromatic to the classifier at noise-sigma %.1f (below its "
+      "saturation floor, never target) and %.0f %% are detected: a camera or light "
+      "that shows the target paler loses it; label learning images where it looks pale "
+      "(the calibration weighs them), or try a smaller colorclassify noise-sigma",
+      100.0 * v.core_pale / v.core_pixels, sigma, 100.0 * v.core_detected / v.core_pixels);
   return line;
 }
 

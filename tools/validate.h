@@ -26,6 +26,11 @@ struct cs_validation {
   long false_det = 0;       /* components matching no box */
   long reported = 0;        /* images where the blob stage reported a target */
   long correct = 0;         /* ...whose centre lies in a box */
+  /* the boxes' cores (the inscribed ellipse shrunk to 0.7, boxes wholly in the image
+   * with both sides ≥ 8 px): their pixels, those the classifier's decision takes
+   * (before any growth) and those it can never take, being achromatic to it
+   * (cs_classifier_is_achromatic: below the saturation floor the noise σ sets) */
+  long core_pixels = 0, core_detected = 0, core_pale = 0;
 };
 
 /* Whether path names an image file by its extension (png, jpg, jpeg, bmp, ppm, pgm,
@@ -79,6 +84,13 @@ bool cs_calibrate_noise (cs_model *m, const std::vector<std::string> &images,
  * F1: the smaller σ). trials as cs_calibrate_noise fills them. */
 std::string cs_calibration_warning (const std::vector<cs_validation> &trials,
     double chosen_sigma);
+
+/* A warning (empty: none) when more than a quarter of the boxes' core pixels in v
+ * are achromatic to the classifier (v.core_pale / v.core_pixels > 0.25): those
+ * colours are never target at this noise σ, so a camera or light that shows the
+ * target paler than the learning images do loses it (cross-venue RoboCup: 0.61 of
+ * the balls' core pixels, against 0.37 detected; docs/detection-experiments.md). */
+std::string cs_pale_warning (const cs_validation &v, double sigma);
 
 /* Warnings about a learned model, one line each (empty: none):
  *  - low chroma: every condition's mean chroma below 0.15 (a near-grey target, whose

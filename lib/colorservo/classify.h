@@ -368,6 +368,15 @@ cs_status cs_classifier_map_at (const cs_classifier *cls, int x, int y, float *p
 /* The target prior the next frame will use. */
 double cs_classifier_p_o (const cs_classifier *cls);
 
+/* Whether the classifier takes the colour (r, g, b) (8-bit) as achromatic, so never
+ * as target whatever the model: the rule of "Achromatic pixels" above (D below
+ * `achromatic`, or with noise_sigma > 0 below 2.5 σ_D) as the tables apply it, at the
+ * colour's table bin and through the colour constancy's gains. False for NULL. With a
+ * calibrated σ far above the sensor's noise this is a saturation floor: a pale
+ * target's colours fall under it (docs/detection-experiments.md). */
+bool cs_classifier_is_achromatic (const cs_classifier *cls, uint8_t r, uint8_t g,
+    uint8_t b);
+
 #ifdef __cplusplus
 }
 #endif

@@ -2487,3 +2487,26 @@ cs_classifier_p_o (const cs_classifier *cls)
 {
   return cls ? cls->p_o : 0.0;
 }
+
+bool
+cs_classifier_is_achromatic (const cs_classifier *cls, uint8_t r, uint8_t g, uint8_t b)
+{
+  if (!cls)
+    return false;
+  /* as build_tables decides it for the bin of (r, g, b) */
+  const int shift = 8 - cls->cfg.lut_bits;
+  const double half = ((1 << shift) - 1) / 2.0;
+  const double qvar = (double) (1 << shift) * (double) (1 << shift) / 12.0;
+  const uint8_t in[3] = { r, g, b };
+  double v[3], var[3];
+  for (int k = 0; k < 3; k++) {
+    const double centre = ((in[k] >> shift) << shift) + half;
+    v[k] = cls->gain[k] * centre;
+    var[k] = cls->gain[k] * cls->gain[k] * channel_var (cls, centre, qvar);
+  }
+  const double thr = cls->cfg.achromatic;
+  double h[3];
+  if (!cs_l1l2l3 (v[0], v[1], v[2], thr > 0 ? thr : 1e-9, h, NULL))
+    return true;
+  return cls->noise_sigma > 0 && noise_achromatic (v[0], v[1], v[2], var);
+}

@@ -1161,6 +1161,65 @@ START_TEST (test_noise_default_is_the_simulator)
 }
 END_TEST
 
+/* cs_classifier_is_achromatic: the colours it names are never target (every colour of
+ * a 4-count grid, classified as an image), the others include targets, and the floor
+ * rises with the noise σ: a pale yellow (D = 120) passes at σ 2.4 and not at σ 24;
+ * grey never passes. */
+START_TEST (test_achromatic_query)
+{
+  cs_model m;
+  model_init (&m);
+  const double sig[2] = { CS_CLASSIFY_NOISE_SIGMA_DEFAULT, 24.0 };
+  enum { GW = 64 * 64, GH = 64 };
+  uint8_t *img = malloc ((size_t) GW * GH * 3), *prob = malloc ((size_t) GW * GH);
+  uint8_t *mask = malloc ((size_t) GW * GH);
+  ck_assert (img && prob && mask);
+  for (int r = 0; r < 64; r++)
+    for (int g = 0; g < 64; g++)
+      for (int b = 0; b < 64; b++) {
+        uint8_t *q = img + 3 * ((size_t) b * GW + r * 64 + g);
+        q[0] = (uint8_t) (4 * r + 1);
+        q[1] = (uint8_t) (4 * g + 2);
+        q[2] = (uint8_t) (4 * b + 3);
+      }
+  for (int k = 0; k < 2; k++) {
+    cs_classifier_config cfg;
+    cs_classifier_config_default (&cfg);
+    cfg.noise_sigma = sig[k];
+    cs_classifier *cls = NULL;
+    ck_assert_int_eq (cs_classifier_create (&m, &cfg, &cls), CS_OK);
+    const cs_image im = { img, GW, GH, GW * 3, CS_PIX_RGB };
+    ck_assert_int_eq (cs_classifier_run (cls, &im, (cs_rect) { 0, 0, GW, GH }, prob, mask,
+            NULL, GW, NULL), CS_OK);
+    long pale = 0, pale_hit = 0, other_hit = 0;
+    for (size_t i = 0; i < (size_t) GW * GH; i++) {
+      const uint8_t *q = img + 3 * i;
+      if (cs_classifier_is_achromatic (cls, q[0], q[1], q[2])) {
+        pale++;
+        pale_hit += prob[i] != 0 || mask[i] != 0;
+      } else {
+        other_hit += mask[i] != 0;
+      }
+    }
+    printf ("colour/classify: sigma %.1f: %ld of %d grid colours achromatic, %ld of "
+        "them with a posterior; %ld others target\n", sig[k], pale, GW * GH, pale_hit,
+        other_hit);
+    ck_assert_int_eq (pale_hit, 0);
+    ck_assert (pale > 0 && other_hit > 0);
+    ck_assert (cs_classifier_is_achromatic (cls, 128, 128, 128));
+    ck_assert (!cs_classifier_is_achromatic (cls, 250, 210, 40));
+    /* a channel at 0 has the noise of code 8, 7σ: at σ 24 even a saturated yellow */
+    ck_assert (cs_classifier_is_achromatic (cls, 255, 200, 0) == (k == 1));
+    ck_assert (cs_classifier_is_achromatic (cls, 200, 185, 140) == (k == 1));
+    cs_classifier_destroy (cls);
+  }
+  ck_assert (!cs_classifier_is_achromatic (NULL, 255, 0, 0));
+  free (img);
+  free (prob);
+  free (mask);
+}
+END_TEST
+
 /* ---- bad arguments ------------------------------------------------------------------- */
 
 START_TEST (test_bad_arguments)
@@ -1332,6 +1391,7 @@ classify_suite (void)
   tcase_add_test (tc, test_dark_noisy_ball);
   tcase_add_test (tc, test_grow);
   tcase_add_test (tc, test_noise_default_is_the_simulator);
+  tcase_add_test (tc, test_achromatic_query);
   tcase_add_test (tc, test_bad_arguments);
   suite_add_tcase (s, tc);
   return s;

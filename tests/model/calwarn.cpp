@@ -1,7 +1,9 @@
 /* tests/model/calwarn.cpp — colorservo-learn's calibration warning
  * (tools/validate.h cs_calibration_warning): a flat F1 curve between two σ that are
  * not grid neighbours warns; a clear best, a tie with a neighbour only, a σ not in the
- * grid and a set without targets do not. */
+ * grid and a set without targets do not. And its pale-target warning
+ * (cs_pale_warning): more than a quarter of the core pixels achromatic warns, with
+ * the shares and the σ; a quarter or less, or no core pixel, does not. */
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -62,5 +64,18 @@ main ()
   expect (cs_calibration_warning ({}, cs_noise_cal_sigma[1]).empty (), "no trials", "");
   expect (cs_calibration_warning (trials (flat, 0), cs_noise_cal_sigma[1]).empty (),
       "no image with a target", "");
+  /* pale target: r4's learning images at σ 24 (42 % of the core pixels below the
+   * floor, 58 % detected) */
+  cs_validation v;
+  v.core_pixels = 1000;
+  v.core_pale = 420;
+  v.core_detected = 580;
+  w = cs_pale_warning (v, 24.0);
+  expect (w.find ("pale target: 42 %") != std::string::npos
+      && w.find ("noise-sigma 24.0") != std::string::npos
+      && w.find ("58 % are detected") != std::string::npos, "pale target warns", w);
+  v.core_pale = 250;
+  expect (cs_pale_warning (v, 24.0).empty (), "a quarter pale: no warning", "");
+  expect (cs_pale_warning (cs_validation (), 24.0).empty (), "no core pixel", "");
   return failures ? 1 : 0;
 }
