@@ -88,8 +88,8 @@ std::string cs_calibration_warning (const std::vector<cs_validation> &trials,
 /* A warning (empty: none) when more than a quarter of the boxes' core pixels in v
  * are achromatic to the classifier (v.core_pale / v.core_pixels > 0.25): those
  * colours are never target at this noise σ, so a camera or light that shows the
- * target paler than the learning images do loses it (cross-venue RoboCup: 0.61 of
- * the balls' core pixels, against 0.37 detected; docs/detection-experiments.md). */
+ * target paler than the learning images do loses it (where RoboCup's balls go:
+ * docs/detection-experiments.md). */
 std::string cs_pale_warning (const cs_validation &v, double sigma);
 
 /* Warnings about a learned model, one line each (empty: none):
