@@ -376,8 +376,8 @@ typedef struct {
   double pi_phase_margin; /* deg, [0, 89]: PI gain schedule target, 0 = fixed gains
                            (default 45) */
   double max_phase2_delay; /* frames, 0..CS_SERVO_MAX_PHASE2_DELAY: phase 2 only with
-                           the delay in use ≤ this, fall-back above this + 1 (default 9;
-                           it was 4 before the delay-aware model) */
+                           the delay in use ≤ this, fall-back above this + 1 (default 4;
+                           see "The gate") */
   double phase2_delay_time; /* s, [0, 1]: when > 0 the gate is at least this long:
                            max(max_phase2_delay, phase2_delay_time / period) frames, at
                            most CS_SERVO_MAX_PHASE2_DELAY (default 4/30 s: 4 frames at
