@@ -145,11 +145,11 @@ cs_validate_labelled (const cs_model *m, const std::vector<std::string> &images,
         return false;
       }
       for (int k = 0; k < std::min (yl.n_class, YOLO_LABELS_MAX_KEEP); k++) {
-        cs_rect r = cs_rect_clip (yolo_box_rect (&yl.box[k], 1.0, img.cols, img.rows),
-            img.cols, img.rows);
+        const cs_rect u = yolo_box_rect (&yl.box[k], 1.0, img.cols, img.rows);
+        const cs_rect r = cs_rect_clip (u, img.cols, img.rows);
         if (r.width > 0 && r.height > 0)
           boxes.emplace_back (r.x, r.y, r.width, r.height);
-        const cs_rect u = yolo_box_rect (&yl.box[k], 1.0, img.cols, img.rows);
+        /* the core: boxes wholly in the image (not clipped), both sides ≥ 8 px */
         if (u.width >= 8 && u.height >= 8 && u.x == r.x && u.y == r.y &&
             u.width == r.width && u.height == r.height)
           cores.emplace_back (r.x, r.y, r.width, r.height);

@@ -1726,8 +1726,9 @@ clear_zone (cs_classifier *cls, cs_rect roi)
  * cell fraction, so a compact target is followed while speckled false detections
  * next to it are not), then dilated by one cell to cover the target's rim.
  * Marks cls->zone (valid inside roi_cells) and returns the number of roi pixels
- * inside it, *votes the target pixels inside it. Works on roi_cells only: every cell outside has no votes and no roi
- * pixel, so the result is the one a scan of the whole map would give. */
+ * inside it, *votes the target pixels inside it. Works on roi_cells only: every
+ * cell outside has no votes and no roi pixel, so the result is the one a scan of the
+ * whole map would give. */
 static long
 find_zone (cs_classifier *cls, cs_rect roi, long *votes)
 {
