@@ -136,11 +136,18 @@
  * table's gather. Where the CPU gathers faster 8 at a time, the AVX2 pass 1 is
  * faster in clutter: on an AVX-512 CPU the classifier times its frames with each and
  * runs the faster (classify.c choose_phase1; the results are the same either way;
- * figures in README, "The elements at the speed of the library"). The vector paths
- * give bit-identical results to the scalar ones (tests/colour/test-classify-ref.c);
- * setting the environment variable CS_NO_AVX512 (any value) before
- * cs_classifier_create keeps that classifier on AVX2, CS_NO_AVX2 on the scalar
- * paths. A call on at most a quarter of the frame (a search window) lists
+ * figures in README, "The elements at the speed of the library"). Where the last
+ * call found candidates in more than 1/16 of its pixels (clutter), a frame's rows
+ * take one fused AVX-512 pass instead: each group of 16 pixels is tested, evaluated
+ * and written whole; and in cells whose map is still uniform (never voted, the bulk
+ * of a cluttered frame) a candidate's result is read from a per-call table of every
+ * candidate colour's posterior under that map, built once from the histogram and
+ * p(o). The vector paths give bit-identical results to the scalar ones
+ * (tests/colour/test-classify-ref.c); setting the environment variable CS_NO_AVX512
+ * (any value) before cs_classifier_create keeps that classifier on AVX2, CS_NO_AVX2
+ * on the scalar paths, CS_DENSE=always puts every call with a mask on the fused
+ * pass but a window of at most a quarter of the frame, CS_DENSE=never none (for
+ * tests and benchmarks). A call on at most a quarter of the frame (a search window) lists
  * the target colours it met, and the next call prefetches their table entries at
  * once: from memory, a window's cost is the latency of those few hundred scattered
  * entries, not their number (bench/window).

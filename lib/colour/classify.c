@@ -127,6 +127,9 @@ struct cs_classifier {
                                      the AVX2 phase 1 stores 8 at a time, AVX-512 16) */
   uint32_t *row_col;              /* width + 16: their quantised colours */
   long n_cand;
+  uint32_t *lut;                  /* n_cand: per call, each candidate's result where ρ
+                                     is the uniform map's row (classify_simd.h
+                                     CS_LUT_*; built by build_lut for dense calls) */
   uint64_t *seen;                 /* n_cand bits: candidate is in pf (listed) */
   pf_entry *pf;                   /* PF_MAX: the colours of the last small call */
   int n_pf;
@@ -160,6 +163,12 @@ struct cs_classifier {
   int32_t *cell_votes;            /* cols·rows·n, this frame's votes */
   double acc_dx, acc_dy;
   uint8_t *zone;                  /* cols·rows: cell belongs to the target zone */
+  uint8_t *uni;                   /* cols·rows: this call's ρ row of the cell is the
+                                     uniform map's (the lut applies) */
+  double cand_share;              /* candidates per pixel of the last call (0: none) */
+  int dense_mode;                 /* 0: by cand_share; 1: every call that can (the
+                                     environment variable CS_DENSE=always at create
+                                     time, for the tests); −1: never (CS_DENSE=never) */
   int *stack;                     /* cols·rows: flood-fill scratch */
 
   /* this frame's candidate pixels: cell and histogram bin (for the bg update) */
@@ -678,6 +687,7 @@ build_tables (cs_classifier *cls)
   size_t cap = 4096;
   cand_t *cand = malloc (cap * sizeof *cand);
   uint64_t *seen = NULL;
+  uint32_t *lut = NULL;
   cand2_t *c2 = NULL;
   if (!cb || !ci || !cand)
     goto nomem;
@@ -787,7 +797,8 @@ build_tables (cs_classifier *cls)
   }
   /* the marks of the frame-to-frame prefetch list */
   seen = calloc ((size_t) nc / 64 + 1, sizeof *seen);
-  if (!seen)
+  lut = malloc (((size_t) nc + 1) * sizeof *lut);
+  if (!seen || !lut)
     goto nomem;
   /* at most two conditions: the compact table (cand2_t) replaces cand_t */
   if (cls->n <= 2) {
@@ -808,6 +819,8 @@ build_tables (cs_classifier *cls)
   free (cls->cand);
   free (cls->cand2);
   free (cls->seen);
+  free (cls->lut);
+  cls->lut = lut;
   cls->cand2 = c2;
   cls->cand_bits = cb;
   memset (cls->coarse, 0, sizeof cls->coarse);
@@ -833,6 +846,7 @@ nomem:
   free (cand);
   free (c2);
   free (seen);
+  free (lut);
   return CS_ERR_NOMEM;
 }
 
@@ -892,6 +906,7 @@ free_map (cs_classifier *cls)
   free (cls->rho);
   free (cls->cell_votes);
   free (cls->zone);
+  free (cls->uni);
   free (cls->stack);
   free (cls->fc_cell);
   free (cls->fc_bin);
@@ -907,6 +922,7 @@ free_map (cs_classifier *cls)
   cls->rho = NULL;
   cls->cell_votes = NULL;
   cls->zone = NULL;
+  cls->uni = NULL;
   cls->stack = NULL;
   cls->fc_cell = cls->fc_bin = NULL;
   cls->fc_cap = 0;
@@ -925,15 +941,17 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->rho = malloc (n * sizeof (float));
   cls->cell_votes = malloc (n * sizeof (int32_t));
   cls->zone = malloc ((size_t) cols * rows);
+  cls->uni = malloc ((size_t) cols * rows);
   cls->stack = malloc ((size_t) cols * rows * sizeof (int));
   cls->fc_cap = (long) width * height / 16 + 1024;
-  cls->fc_cell = malloc ((size_t) cls->fc_cap * sizeof (uint32_t));
-  cls->fc_bin = malloc ((size_t) cls->fc_cap * sizeof (uint32_t));
+  /* + 16: the fused kernel stores 16 words at a time */
+  cls->fc_cell = malloc (((size_t) cls->fc_cap + 16) * sizeof (uint32_t));
+  cls->fc_bin = malloc (((size_t) cls->fc_cap + 16) * sizeof (uint32_t));
   cls->xcell = malloc ((size_t) width * sizeof (uint16_t));
   cls->row_x = malloc (((size_t) width + 16) * sizeof (uint16_t));
   cls->row_idx = malloc (((size_t) width + 16) * sizeof (uint32_t));
   cls->row_col = malloc (((size_t) width + 16) * sizeof (uint32_t));
-  if (!cls->map || !cls->map_stamp || !cls->rho || !cls->cell_votes || !cls->zone || !cls->stack
+  if (!cls->map || !cls->map_stamp || !cls->rho || !cls->cell_votes || !cls->zone || !cls->uni || !cls->stack
       || !cls->fc_cell || !cls->fc_bin || !cls->xcell || !cls->row_x || !cls->row_idx
       || !cls->row_col) {
     free_map (cls);
@@ -1083,6 +1101,9 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
 #if CS_HAVE_AVX2_PATH
   __builtin_cpu_init ();
   cls->avx2 = __builtin_cpu_supports ("avx2") && getenv ("CS_NO_AVX2") == NULL;
+  const char *dm = getenv ("CS_DENSE");
+  cls->dense_mode = !dm ? 0 : strcmp (dm, "always") == 0 ? 1 : strcmp (dm, "never") == 0
+      ? -1 : 0;
 #if CS_HAVE_AVX512_PATH
   cls->avx512 = cls->avx2 && __builtin_cpu_supports ("avx512f")
       && __builtin_cpu_supports ("avx512bw") && __builtin_cpu_supports ("avx512vbmi")
@@ -1103,6 +1124,7 @@ cs_classifier_destroy (cs_classifier *cls)
   free (cls->cand);
   free (cls->cand2);
   free (cls->seen);
+  free (cls->lut);
   free (cls->pf);
   free (cls->hist);
   free (cls->frame_hist);
@@ -1200,6 +1222,8 @@ typedef struct {
   long n_cand, n_target;
   int overflow;      /* the candidate buffer was too small: skip the bg update */
   int collect;       /* list this call's colours for the next call's prefetch */
+  int dense;         /* rows through the fused AVX-512 kernel (DENSE_SHARE) */
+  int use_lut;       /* cls->lut and cls->uni hold for this call */
   double sx, sy, sxx, syy, sxy;  /* sums over the target pixels (frame coordinates) */
   int tx0, ty0, tx1, ty1;        /* bounding box of the target pixels (inclusive) */
 } frame_ctx;
@@ -1488,6 +1512,65 @@ phase2_avx2 (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx)
 }
 #endif
 
+/* The MAP of candidate id over its table slots with its cell's ρ row (eq. 10–11):
+ * max_k lik_k·ρ(l_k), ties to the lower slot; *bl = l̂, *bin = its histogram bin.
+ * Branch-free: which slot wins varies from pixel to pixel, so a branch mispredicts.
+ * The compact table has two slots (the other two would be 0·ρ and never win). */
+static inline __attribute__ ((always_inline)) float
+cand_best (const cand_t *cand, const cand2_t *cand2, uint32_t id, const float *rho,
+    int *bl, uint32_t *bin)
+{
+  if (cand2) {
+    const cand2_t *e = &cand2[id];
+    const int la = (int) (e->lpk & 0xff), lb = (int) (e->lpk >> 8);
+    const float t0 = e->lik[0] * rho[la], t1 = e->lik[1] * rho[lb];
+    const int g01 = t1 > t0;
+    *bl = g01 ? lb : la;
+    *bin = e->bin;
+    return g01 ? t1 : t0;
+  }
+  const cand_t *e = &cand[id];
+  const float t0 = e->lik[0] * rho[e->l[0]], t1 = e->lik[1] * rho[e->l[1]];
+  const float t2 = e->lik[2] * rho[e->l[2]], t3 = e->lik[3] * rho[e->l[3]];
+  const int g01 = t1 > t0, g23 = t3 > t2;
+  const float b01 = g01 ? t1 : t0, b23 = g23 ? t3 : t2;
+  const int l01 = e->l[g01], l23 = e->l[2 + g23];
+  const int g = b23 > b01;
+  *bl = g ? l23 : l01;
+  *bin = e->bin;
+  return g ? b23 : b01;
+}
+
+/* The posterior of classify.h from the MAP term: p(o)·best / (p(o)·best + (1 −
+ * p(o))·B(h)), B from the background histogram. */
+static inline float
+posterior (float p_o, float bg_a, float bg_b, float h, float best)
+{
+  const float pt = p_o * best;
+  const float bg = bg_a * h + bg_b;
+  return pt / (pt + bg);
+}
+
+#if CS_HAVE_AVX512_PATH
+/* Every candidate's result for this call where ρ is the uniform map's row urho
+ * (classify_simd.h CS_LUT_*): a dense call's groups of uniform cells read it in
+ * place of their table entries, slots and histogram bins. Same operations as the
+ * row loop, so the same bits. */
+static void
+build_lut (cs_classifier *cls, const frame_ctx *fc, const float *urho)
+{
+  for (long id = 0; id < cls->n_cand; id++) {
+    int bl;
+    uint32_t bin;
+    const float best = cand_best (cls->cand, cls->cand2, (uint32_t) id, urho, &bl, &bin);
+    const float post = posterior (fc->p_o, fc->bg_a, fc->bg_b, cls->hist[bin], best);
+    const uint32_t pq = (uint8_t) (int) (post * 255.0f + 0.5f);
+    cls->lut[id] = bin | (uint32_t) bl << CS_LUT_L_SHIFT
+        | (post >= fc->thr ? CS_LUT_TARGET : 0u) | (255u - pq) << 24;
+  }
+}
+#endif
+
 /* The hot loop over one row, for one pixel layout and table size (inlined with
  * constant offsets and shifts). Phase 1 is branch-free: one table bit per pixel,
  * compacting the candidates' columns; phase 2 evaluates only those. */
@@ -1502,7 +1585,36 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   uint16_t *xs = cls->row_x;
   uint32_t *ids = cls->row_idx;
   const uint8_t *p = src + (size_t) x0 * bpp;
+  const cand_t *const cand = cls->cand;
+  const cand2_t *const cand2 = cls->cand2;
+  const float *const hist = cls->hist;
+  const float p_o = fc->p_o, thr = fc->thr, bg_a = fc->bg_a, bg_b = fc->bg_b;
   int m = 0, x = 0, m_vec = 0;   /* ids[0, m_vec) already hold candidate numbers */
+  long nt = 0;
+  int64_t sx = 0, sxx = 0;     /* Σ x, Σ x² of the row's target pixels (row-relative) */
+  int t_first = -1, t_last = -1; /* the fused kernel's first and last target column */
+#if CS_HAVE_AVX2_PATH
+  const row_ctx rc0 = { cand2 ? (const int *) cand2 : (const int *) cand, ids, xs,
+    cls->rho, hist, cls->cell_votes, cls->fc_cell + fc->n_cand, cls->fc_bin + fc->n_cand,
+    prob, mask, light, cell_row, n, 1, p_o, thr, bg_a, bg_b, x0,
+    1.0f / (float) cls->cfg.map_cell, fc->use_lut ? cls->lut : NULL, cls->uni };
+#endif
+#if CS_HAVE_AVX512_PATH
+  if (fc->dense) {
+    /* phases 1 and 2 in one pass; the tail [x, w) below */
+    const row_pixels px = { p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb,
+      cls->cand_rank, cls->coarse };
+    row_found f;
+    x = cs_classify_row_dense_avx512 (&px, &rc0, &f);
+    p += (size_t) x * bpp;
+    fc->n_cand += f.m;
+    nt = f.nt;
+    sx = f.sx;
+    sxx = f.sxx;
+    t_first = f.first;
+    t_last = f.last;
+  } else
+#endif
 #if CS_HAVE_AVX2_PATH
   if (cls->avx512 && !cls->p1_avx2) {
 #if CS_HAVE_AVX512_PATH
@@ -1525,7 +1637,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
     ids[m] = idx;
     m += (int) ((cb[idx >> 6] >> (idx & 63)) & 1);
   }
-  if (m == 0)
+  if (m == 0 && nt == 0)
     return;
   for (int i = m_vec; i < m; i++) {
     cls->row_col[i] = ids[i];
@@ -1535,23 +1647,18 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
     fc->overflow = 1;
   /* everything the loop reads goes into locals: the byte stores below may alias
    * anything, and would otherwise force reloads of the classifier's fields */
-  const float p_o = fc->p_o, thr = fc->thr, bg_a = fc->bg_a, bg_b = fc->bg_b;
-  const float *const hist = cls->hist;
   const int store_fc = !fc->overflow;
-  const cand_t *const cand = cls->cand;
-  const cand2_t *const cand2 = cls->cand2;
   const uint16_t *const xcell = cls->xcell + x0;
   const float *const rho_base = cls->rho;
   int32_t *const votes = cls->cell_votes;
   uint32_t *const fcell = cls->fc_cell + fc->n_cand, *const fbin = cls->fc_bin + fc->n_cand;
-  long nt = 0;
-  int64_t sx = 0, sxx = 0;     /* Σ x, Σ x² of the row's target pixels (row-relative) */
-  int i0 = 0;                  /* candidates done by the AVX2 phase 2 */
+  int i0 = 0;                  /* candidates done by the vector phase 2 */
 #if CS_HAVE_AVX2_PATH
   if (cls->avx2 && m >= 8) {
-    const row_ctx rc = { cand2 ? (const int *) cand2 : (const int *) cand, ids, xs, rho_base, hist, votes, fcell, fbin, prob,
-      mask, light, cell_row, n, store_fc, p_o, thr, bg_a, bg_b, x0,
-      1.0f / (float) cls->cfg.map_cell };
+    row_ctx rc = rc0;
+    rc.fcell = fcell;
+    rc.fbin = fbin;
+    rc.store_fc = store_fc;
 #if CS_HAVE_AVX512_PATH
     if (cls->avx512)
       i0 = cs_classify_phase2_avx512 (&rc, m, &nt, &sx, &sxx);
@@ -1565,37 +1672,12 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
     /* candidate: MAP over its conditions with the map prior ρ (eq. 10–11) */
     const int xi = xs[i];
     const int c = cell_row + xcell[xi];
-    const float *rho = rho_base + (size_t) c * n;
-    /* branch-free max over the TOP_K (= 4) entries: which one wins varies from
-     * pixel to pixel, so a branch here mispredicts. The compact table has two (the
-     * other two would be 0 · ρ and never win: ties go to the lower slot). */
-    float best;
     int bl;
     uint32_t ebin;
-    if (cand2) {
-      const cand2_t *e = &cand2[ids[i]];
-      const int la = (int) (e->lpk & 0xff), lb = (int) (e->lpk >> 8);
-      const float t0 = e->lik[0] * rho[la], t1 = e->lik[1] * rho[lb];
-      const int g01 = t1 > t0;
-      best = g01 ? t1 : t0;
-      bl = g01 ? lb : la;
-      ebin = e->bin;
-    } else {
-      const cand_t *e = &cand[ids[i]];
-      const float t0 = e->lik[0] * rho[e->l[0]], t1 = e->lik[1] * rho[e->l[1]];
-      const float t2 = e->lik[2] * rho[e->l[2]], t3 = e->lik[3] * rho[e->l[3]];
-      const int g01 = t1 > t0, g23 = t3 > t2;
-      const float b01 = g01 ? t1 : t0, b23 = g23 ? t3 : t2;
-      const int l01 = e->l[g01], l23 = e->l[2 + g23];
-      const int g = b23 > b01;
-      best = g ? b23 : b01;
-      bl = g ? l23 : l01;
-      ebin = e->bin;
-    }
-    const float pt = p_o * best;
+    const float best = cand_best (cand, cand2, ids[i], rho_base + (size_t) c * n, &bl,
+        &ebin);
     /* (1 − p(o))·B(h), from the background histogram (classify.h) */
-    const float bg = bg_a * hist[ebin] + bg_b;
-    const float post = pt / (pt + bg);
+    const float post = posterior (p_o, bg_a, bg_b, hist[ebin], best);
     const int is_t = post >= thr;
     const uint8_t pq = (uint8_t) (int) (post * 255.0f + 0.5f);
     if (store_fc) {
@@ -1643,18 +1725,26 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   fc->n_cand += m;
   fc->n_target += nt;
   if (nt) {
-    /* the row's first and last target pixel (any candidate's without a mask) */
-    int ia = 0, ib = m - 1;
-    if (mask) {
-      while (!mask[xs[ia]])
-        ia++;
-      while (!mask[xs[ib]])
-        ib--;
+    /* the row's first and last target pixel: the fused kernel's (it runs only with
+     * a mask), then the tail's candidates (any candidate's without a mask) */
+    int xa = t_first, xb = t_last;
+    if (m > 0) {
+      int ia = 0, ib = m - 1;
+      if (mask) {
+        while (ia < m && !mask[xs[ia]])
+          ia++;
+        while (ib >= 0 && !mask[xs[ib]])
+          ib--;
+      }
+      if (ia < m && (xa < 0 || xs[ia] < xa))
+        xa = xs[ia];
+      if (ib >= 0 && xs[ib] > xb)
+        xb = xs[ib];
     }
-    if (x0 + xs[ia] < fc->tx0)
-      fc->tx0 = x0 + xs[ia];
-    if (x0 + xs[ib] > fc->tx1)
-      fc->tx1 = x0 + xs[ib];
+    if (x0 + xa < fc->tx0)
+      fc->tx0 = x0 + xa;
+    if (x0 + xb > fc->tx1)
+      fc->tx1 = x0 + xb;
     if (y < fc->ty0)
       fc->ty0 = y;
     fc->ty1 = y;
@@ -1932,9 +2022,12 @@ prefetch_span (const void *p, size_t n, int write)
   for (int y = roi.y; y < roi.y + roi.height; y++) {                           \
     size_t o = (size_t) y * out_stride + roi.x;                                \
     ROW_PREFETCH (BPP, y)                                                      \
-    if (prob) memset (prob + o, 0, (size_t) roi.width);                        \
-    if (mask) memset (mask + o, 0, (size_t) roi.width);                        \
-    if (light) memset (light + o, 0xff, (size_t) roi.width);                   \
+    /* the fused kernel writes its groups of 16 whole: clear only the tail */  \
+    const size_t o0 = fc.dense ? (size_t) (roi.width & ~15) : 0;               \
+    const size_t nw = (size_t) roi.width - o0;                                 \
+    if (prob) memset (prob + o + o0, 0, nw);                                   \
+    if (mask) memset (mask + o + o0, 0, nw);                                   \
+    if (light) memset (light + o + o0, 0xff, nw);                              \
     classify_row (cls, &fc, img->data + (size_t) y * img->stride, BPP, RO, GO, \
         BO, BITS, y, roi.x, roi.width, prob ? prob + o : NULL,                 \
         mask ? mask + o : NULL, light ? light + o : NULL);                     \
@@ -2032,6 +2125,29 @@ choose_phase1 (cs_classifier *cls, bool window)
   cls->p1_avx2 = avx2;
 }
 
+/* ρ_l = π_l / max π of one cell (eq. 11), π_l = p(q_e|l)·p(l|cell), from its map
+ * entries m. */
+static void
+rho_row (const cs_classifier *cls, const float *m, float *r)
+{
+  const int n = cls->n;
+  float mx = 0;
+  for (int l = 0; l < n; l++) {
+    r[l] = (float) (cls->weight[l] * m[l]);
+    if (r[l] > mx)
+      mx = r[l];
+  }
+  for (int l = 0; l < n; l++)
+    r[l] = mx > 0 ? r[l] / mx : 1.0f;
+}
+
+/* The fused kernel (classify_simd.h cs_classify_row_dense_avx512) runs a call whose
+ * previous call found at least DENSE_SHARE candidates per pixel, and the call builds
+ * the lut when it expects at least LUT_MIN candidate pixels per table entry. Both
+ * change the cost alone, never a result (colour/classify-ref). */
+#define DENSE_SHARE (1.0 / 16)
+#define LUT_MIN 2.0
+
 cs_status
 cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     uint8_t *prob, uint8_t *mask, int8_t *light, int out_stride,
@@ -2068,19 +2184,18 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
   }
 
   /* per-cell condition prior relative to its best: ρ_l = π_l / max π (eq. 11), in
-   * the cells of the roi (only they are read); their votes start at 0 */
+   * the cells of the roi (only they are read); their votes start at 0. The uniform
+   * map's row, and which cells have it (the lut's cells) */
+  float urow[CS_MODEL_MAX_CONDITIONS], umap[CS_MODEL_MAX_CONDITIONS];
+  for (int l = 0; l < n; l++)
+    umap[l] = 1.0f / n;            /* map_uniform's value */
+  rho_row (cls, umap, urow);
   for (int row = g.r0; row <= g.r1; row++) {
     for (int c = row * cls->cols + g.c0; c <= row * cls->cols + g.c1; c++) {
       map_cell_update (cls, c);
-      float *m = cls->map + (size_t) c * n, *r = cls->rho + (size_t) c * n;
-      float mx = 0;
-      for (int l = 0; l < n; l++) {
-        r[l] = (float) (cls->weight[l] * m[l]);
-        if (r[l] > mx)
-          mx = r[l];
-      }
-      for (int l = 0; l < n; l++)
-        r[l] = mx > 0 ? r[l] / mx : 1.0f;
+      float *r = cls->rho + (size_t) c * n;
+      rho_row (cls, cls->map + (size_t) c * n, r);
+      cls->uni[c] = memcmp (r, urow, (size_t) n * sizeof (float)) == 0;
     }
     memset (cls->cell_votes + ((size_t) row * cls->cols + g.c0) * n, 0,
         (size_t) (g.c1 - g.c0 + 1) * n * sizeof (int32_t));
@@ -2106,15 +2221,23 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
   /* make room for every pixel of the roi as a candidate (grown once, kept) */
   long need = (long) roi.width * roi.height;
   if (need > cls->fc_cap) {
-    uint32_t *nc = realloc (cls->fc_cell, (size_t) need * sizeof (uint32_t));
+    uint32_t *nc = realloc (cls->fc_cell, ((size_t) need + 16) * sizeof (uint32_t));
     if (nc)
       cls->fc_cell = nc;
-    uint32_t *nb = realloc (cls->fc_bin, (size_t) need * sizeof (uint32_t));
+    uint32_t *nb = realloc (cls->fc_bin, ((size_t) need + 16) * sizeof (uint32_t));
     if (nb)
       cls->fc_bin = nb;
     if (nc && nb)
       cls->fc_cap = need;
   }
+#if CS_HAVE_AVX512_PATH
+  fc.dense = cls->dense_mode >= 0 && cls->avx512 && mask && !fc.collect
+      && cls->fc_cap >= need && (cls->dense_mode > 0 || cls->cand_share >= DENSE_SHARE);
+  fc.use_lut = fc.dense && (cls->dense_mode > 0
+      || cls->cand_share * (double) npix >= LUT_MIN * (double) cls->n_cand);
+  if (fc.use_lut)
+    build_lut (cls, &fc, urow);
+#endif
   const int pf = roi.width < img->width;
   const rows_fn rows = pick_rows (img->format, cls->bits);
   if (!rows)
@@ -2141,7 +2264,7 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
   }
   choose_phase1 (cls, pf);
   struct timespec t0, t1;
-  const bool timed = cls->avx512 && !pf;
+  const bool timed = cls->avx512 && !pf && !fc.dense;  /* phase 1 kernels' figures */
   if (timed)
     clock_gettime (CLOCK_MONOTONIC, &t0);
   rows (cls, &fc, img, roi, prob, mask, light, out_stride, pf);
@@ -2154,6 +2277,7 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     cls->p1_frames++;
   }
 
+  cls->cand_share = (double) fc.n_cand / (double) npix;
   update_background (cls, &fc, roi);
 
   /* illumination map: voting in cells with target pixels, then decay (sec. 2.2.2);

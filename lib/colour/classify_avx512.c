@@ -39,9 +39,12 @@ cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int
   int m = 0, x = 0, hold = 0;
   for (; x + 16 <= w; x += 16) {
     __m512i v;
-    if (bpp == 3)   /* a masked load reads only the 48 bytes of the 16 pixels */
-      v = _mm512_maskz_permutexvar_epi8 (keep3, spread,
-          _mm512_maskz_loadu_epi8 (first48, p + 3 * (size_t) x));
+    if (bpp == 3)   /* a plain load while 64 bytes lie within the row (a masked one,
+                     * reading only the 48 bytes of the 16 pixels, costs ~15 % of the
+                     * fused kernel's time on an AMD EPYC), else a masked one */
+      v = _mm512_maskz_permutexvar_epi8 (keep3, spread, 3 * x + 64 <= 3 * w
+          ? _mm512_loadu_si512 ((const void *) (p + 3 * (size_t) x))
+          : _mm512_maskz_loadu_epi8 (first48, p + 3 * (size_t) x));
     else
       v = _mm512_loadu_si512 ((const void *) (p + 4 * (size_t) x));
     /* the coarse cube first: byte (R>>5)<<3 | (G>>5) of the 64-byte table (a byte
@@ -95,120 +98,204 @@ cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int
   return m;
 }
 
+/* The MAP over a candidate's K table slots with its cell's ρ (eq. 10–11) and the
+ * posterior, for the lanes of k (the others: post 0). id: the candidates' numbers
+ * times the entry's words; one_cell: the 16 lanes share cell c0 and N_LS ≤ 16, so ρ
+ * is a permute of that cell's row. Returns the posterior; *blp = l̂, *binp = bin. */
+static inline __attribute__ ((always_inline)) __m512
+post16 (const row_ctx *rc, __m512i id, __m512i cell, __mmask16 k, int one_cell, int c0,
+    const int K, __m512i *blp, __m512i *binp)
+{
+  const int *const cw = rc->cw;
+  const int l_word = K == 2 ? 2 : 4, bin_word = K == 2 ? 3 : 5;
+  const int n = rc->n;
+  const __mmask16 rho_lanes = (__mmask16) (n >= 16 ? 0xffff : (1u << n) - 1u);
+  const __m512i ff = _mm512_set1_epi32 (0xff), z = _mm512_setzero_si512 ();
+  const __m512 zf = _mm512_setzero_ps ();
+  const __m512i rbase = _mm512_mullo_epi32 (cell, _mm512_set1_epi32 (n));
+  const __m512i lpk = _mm512_mask_i32gather_epi32 (z, k, _mm512_add_epi32 (id,
+          _mm512_set1_epi32 (l_word)), (const void *) cw, 4);
+  const __m512 rrow = one_cell ? _mm512_maskz_loadu_ps (rho_lanes, rc->rho + (size_t) c0
+      * n) : zf;
+#define RHO_OF(L) (one_cell ? _mm512_permutexvar_ps ((L), rrow) \
+    : _mm512_mask_i32gather_ps (zf, k, _mm512_add_epi32 (rbase, (L)), (const void *) rc->rho, 4))
+  const __m512i bin = _mm512_mask_i32gather_epi32 (z, k, _mm512_add_epi32 (id,
+          _mm512_set1_epi32 (bin_word)), (const void *) cw, 4);
+  const __m512 h = _mm512_mask_i32gather_ps (zf, k, bin, (const void *) rc->hist, 4);
+  const __m512i l0 = _mm512_and_si512 (lpk, ff);
+  const __m512 r0 = RHO_OF (l0);
+  const __m512 t0 = _mm512_mul_ps (_mm512_mask_i32gather_ps (zf, k, id, (const void *) cw,
+          4), r0);
+  __m512 best = t0;
+  __m512i bl = l0;
+  /* where ρ(l0) = 1 slot 0 wins (lik sorted, ρ ≤ 1): the other slots are not read */
+  if (_mm512_mask_cmp_ps_mask (k, r0, _mm512_set1_ps (1.0f), _CMP_EQ_OQ) != k) {
+    const __m512i l1 = _mm512_and_si512 (_mm512_srli_epi32 (lpk, 8), ff);
+    const __m512 t1 = _mm512_mul_ps (_mm512_mask_i32gather_ps (zf, k, _mm512_add_epi32 (id,
+                _mm512_set1_epi32 (1)), (const void *) cw, 4), RHO_OF (l1));
+    const __mmask16 g01 = _mm512_cmp_ps_mask (t1, t0, _CMP_GT_OQ);
+    best = _mm512_mask_blend_ps (g01, t0, t1);
+    bl = _mm512_mask_blend_epi32 (g01, l0, l1);
+    if (K > 2) {
+      const __m512i l2 = _mm512_and_si512 (_mm512_srli_epi32 (lpk, 16), ff);
+      const __m512i l3 = _mm512_srli_epi32 (lpk, 24);
+      const __m512 t2 = _mm512_mul_ps (_mm512_mask_i32gather_ps (zf, k, _mm512_add_epi32 (id,
+                  _mm512_set1_epi32 (2)), (const void *) cw, 4), RHO_OF (l2));
+      const __m512 t3 = _mm512_mul_ps (_mm512_mask_i32gather_ps (zf, k, _mm512_add_epi32 (id,
+                  _mm512_set1_epi32 (3)), (const void *) cw, 4), RHO_OF (l3));
+      const __mmask16 g23 = _mm512_cmp_ps_mask (t3, t2, _CMP_GT_OQ);
+      const __m512 b23 = _mm512_mask_blend_ps (g23, t2, t3);
+      const __m512i l23 = _mm512_mask_blend_epi32 (g23, l2, l3);
+      const __mmask16 g = _mm512_cmp_ps_mask (b23, best, _CMP_GT_OQ);
+      best = _mm512_mask_blend_ps (g, best, b23);
+      bl = _mm512_mask_blend_epi32 (g, bl, l23);
+    }
+  }
+#undef RHO_OF
+  const __m512 pt = _mm512_mul_ps (_mm512_set1_ps (rc->p_o), best);
+  const __m512 bg = _mm512_add_ps (_mm512_mul_ps (_mm512_set1_ps (rc->bg_a), h),
+      _mm512_set1_ps (rc->bg_b));
+  *blp = bl;
+  *binp = bin;
+  return _mm512_maskz_div_ps (k, pt, _mm512_add_ps (pt, bg));
+}
+
+/* The lanes' cells c0..c15 (rising, consecutive) all have the uniform map's ρ row. */
+static inline int
+all_uniform (const row_ctx *rc, int c0, int c15)
+{
+  if (!rc->lut)
+    return 0;
+  for (int c = c0; c <= c15; c++)
+    if (!rc->uni[c])
+      return 0;
+  return 1;
+}
+
+/* One group's results: from the uniform-row table where every lane's cell has that
+ * row, else post16. k: the candidate lanes, id their numbers. Sets *tm (target
+ * lanes), *bl (l̂), *pq (⌊255·post + ½⌋, 0 off k) and *fb (the fbin word). */
+static inline __attribute__ ((always_inline)) void
+group16 (const row_ctx *rc, __m512i id, __m512i cell, __mmask16 k, const int K,
+    __mmask16 *tm, __m512i *bl, __m512i *pq, __m512i *fb)
+{
+  const int c0 = _mm_cvtsi128_si32 (_mm512_castsi512_si128 (cell));
+  const int c15 = _mm_extract_epi32 (_mm512_extracti32x4_epi32 (cell, 3), 3);
+  const __m512i i255 = _mm512_set1_epi32 (255);
+  if (all_uniform (rc, c0, c15)) {
+    const __m512i w = _mm512_mask_i32gather_epi32 (_mm512_setzero_si512 (), k, id,
+        (const void *) rc->lut, 4);
+    *tm = _mm512_mask_test_epi32_mask (k, w, _mm512_set1_epi32 ((int) CS_LUT_TARGET));
+    *bl = _mm512_and_si512 (_mm512_srli_epi32 (w, CS_LUT_L_SHIFT), _mm512_set1_epi32 (31));
+    *pq = _mm512_maskz_sub_epi32 (k, i255, _mm512_srli_epi32 (w, 24));
+    *fb = _mm512_and_si512 (w, _mm512_set1_epi32 ((int) CS_LUT_FBIN));
+    return;
+  }
+  __m512i bin;
+  const __m512 post = post16 (rc, _mm512_slli_epi32 (id, K == 2 ? 2 : 3), cell, k,
+      c0 == c15 && rc->n <= 16, c0, K, bl, &bin);
+  *tm = _mm512_mask_cmp_ps_mask (k, post, _mm512_set1_ps (rc->thr), _CMP_GE_OQ);
+  *pq = _mm512_cvttps_epi32 (_mm512_add_ps (_mm512_mul_ps (post, _mm512_set1_ps (255.0f)),
+          _mm512_set1_ps (0.5f)));
+  *fb = _mm512_or_si512 (bin, _mm512_slli_epi32 (_mm512_sub_epi32 (i255, *pq), 24));
+}
+
+/* The map cells of 16 row-relative columns xv: ⌊(x0 + x + ½)·(1/map_cell)⌋ in float
+ * (exact for columns < 2^21), plus the row's first cell. */
+static inline __m512i
+cells16 (const row_ctx *rc, __m512i xv)
+{
+  return _mm512_add_epi32 (_mm512_set1_epi32 (rc->cell_row), _mm512_cvttps_epi32 (
+          _mm512_mul_ps (_mm512_add_ps (_mm512_cvtepi32_ps (_mm512_add_epi32 (xv,
+                          _mm512_set1_epi32 (rc->x0))), _mm512_set1_ps (0.5f)),
+              _mm512_set1_ps (rc->inv_cell))));
+}
+
+/* Votes of the target lanes tm into their (cell, l̂) slots; blt = l̂ there, −1
+ * elsewhere. */
+static inline void
+vote16 (const row_ctx *rc, __m512i cell, __m512i blt, __mmask16 tm)
+{
+  if (!tm)
+    return;
+  const int n = rc->n;
+  const int c0 = _mm_cvtsi128_si32 (_mm512_castsi512_si128 (cell));
+  const int c15 = _mm_extract_epi32 (_mm512_extracti32x4_epi32 (cell, 3), 3);
+  int32_t ls[16];
+  _mm512_storeu_si512 ((void *) ls, blt);
+  if (c0 == c15) {
+    /* one cell: count the target lanes per condition, from the stored lanes (a
+     * count of per-condition masks was miscompiled by GCC 12's -O1 ASan build: a
+     * __mmask16 spilled 16 bits wide and read back 32, scripts/sanitize.sh) */
+    int32_t *vc = rc->votes + (size_t) c0 * n;
+    for (int j = 0; j < 16; j++)
+      if (ls[j] >= 0)
+        vc[ls[j]]++;
+  } else {
+    int32_t cs[16];
+    _mm512_storeu_si512 ((void *) cs, cell);
+    for (int j = 0; j < 16; j++)
+      if (tm & (1u << j))
+        rc->votes[cs[j] * n + ls[j]]++;
+  }
+}
+
+/* Σx and Σx² of the target lanes' columns (row-relative: a lane's Σx over a row stays
+ * below 2^31), the squares in 64 bits. */
+typedef struct {
+  __m512i x, xx0, xx1;
+} moments16;
+
+static inline void
+moments_add (moments16 *a, __m512i xv, __mmask16 tm)
+{
+  const __m512i xt = _mm512_maskz_mov_epi32 (tm, xv);
+  a->x = _mm512_add_epi32 (a->x, xt);
+  a->xx0 = _mm512_add_epi64 (a->xx0, _mm512_mul_epu32 (xt, xt));
+  const __m512i xo = _mm512_srli_epi64 (xt, 32);
+  a->xx1 = _mm512_add_epi64 (a->xx1, _mm512_mul_epu32 (xo, xo));
+}
+
+static inline void
+moments_sum (const moments16 *a, int64_t *sx, int64_t *sxx)
+{
+  int32_t lx[16];
+  int64_t lxx[16];
+  _mm512_storeu_si512 ((void *) lx, a->x);
+  _mm512_storeu_si512 ((void *) lxx, a->xx0);
+  _mm512_storeu_si512 ((void *) (lxx + 8), a->xx1);
+  for (int j = 0; j < 16; j++) {
+    *sx += lx[j];
+    *sxx += lxx[j];
+  }
+}
+
 /* Phase 2 for K table slots (2: the compact entries; 4), inlined into the two
  * instances below. */
 static inline __attribute__ ((always_inline)) int
 phase2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, const int K)
 {
-  const int *const cw = rc->cw;
-  const int id_shift = K == 2 ? 2 : 3, l_word = K == 2 ? 2 : 4, bin_word = K == 2 ? 3 : 5;
-  const __m512 p_o = _mm512_set1_ps (rc->p_o), thr = _mm512_set1_ps (rc->thr);
-  const __m512 bg_a = _mm512_set1_ps (rc->bg_a), bg_b = _mm512_set1_ps (rc->bg_b);
-  const __m512 c255 = _mm512_set1_ps (255.0f), half = _mm512_set1_ps (0.5f);
-  const __m512 one_f = _mm512_set1_ps (1.0f);
-  const __m512i nv = _mm512_set1_epi32 (rc->n), crow = _mm512_set1_epi32 (rc->cell_row);
-  const __m512i ff = _mm512_set1_epi32 (0xff), i255 = _mm512_set1_epi32 (255);
-  const __m512i minus1 = _mm512_set1_epi32 (-1);
-  const __m512i x0v = _mm512_set1_epi32 (rc->x0);
-  const __m512 inv_cell = _mm512_set1_ps (rc->inv_cell);
-  int32_t *const votes = rc->votes;
-  const int n = rc->n;
-  const __mmask16 rho_lanes = (__mmask16) (n >= 16 ? 0xffff : (1u << n) - 1u);
-  __m512i acc_x = _mm512_setzero_si512 ();
-  __m512i acc_xx0 = _mm512_setzero_si512 (), acc_xx1 = _mm512_setzero_si512 ();
+  const __m512i ff = _mm512_set1_epi32 (0xff), minus1 = _mm512_set1_epi32 (-1);
+  moments16 acc = { _mm512_setzero_si512 (), _mm512_setzero_si512 (),
+    _mm512_setzero_si512 () };
   long ntl = 0;
   int i = 0;
   for (; i + 16 <= m; i += 16) {
-    const __m512i id = _mm512_slli_epi32 (_mm512_loadu_si512 ((const void *) (rc->ids + i)),
-        id_shift);
+    const __m512i id = _mm512_loadu_si512 ((const void *) (rc->ids + i));
     const __m512i xv = _mm512_cvtepu16_epi32 (_mm256_loadu_si256 ((const __m256i *) (rc->xs
                 + i)));
-    /* map column ⌊(x0 + x + ½)·(1/map_cell)⌋ in float, as the AVX2 path (exact for
-     * columns < 2^21) */
-    const __m512i cell = _mm512_add_epi32 (crow, _mm512_cvttps_epi32 (_mm512_mul_ps (
-                _mm512_add_ps (_mm512_cvtepi32_ps (_mm512_add_epi32 (xv, x0v)), half),
-                inv_cell)));
-    const __m512i rbase = _mm512_mullo_epi32 (cell, nv);
-    const __m512i lpk = _mm512_i32gather_epi32 (_mm512_add_epi32 (id, _mm512_set1_epi32 (
-                l_word)), (const void *) cw, 4);
-    /* ρ: when the 16 columns share one map cell and N_LS ≤ 16, the cell's ρ row is
-     * one register and a lane's value a permute of it; otherwise a gather */
-    const int c0 = _mm_cvtsi128_si32 (_mm512_castsi512_si128 (cell));
-    const int c15 = _mm_extract_epi32 (_mm512_extracti32x4_epi32 (cell, 3), 3);
-    const int one_cell = c0 == c15 && n <= 16;
-    const __m512 rrow = one_cell ? _mm512_maskz_loadu_ps (rho_lanes, rc->rho + (size_t) c0
-        * n) : _mm512_setzero_ps ();
-#define RHO_OF(L) (one_cell ? _mm512_permutexvar_ps ((L), rrow) \
-    : _mm512_i32gather_ps (_mm512_add_epi32 (rbase, (L)), (const void *) rc->rho, 4))
-    const __m512i bin = _mm512_i32gather_epi32 (_mm512_add_epi32 (id, _mm512_set1_epi32 (
-                bin_word)), (const void *) cw, 4);
-    const __m512 h = _mm512_i32gather_ps (bin, (const void *) rc->hist, 4);
-    const __m512i l0 = _mm512_and_si512 (lpk, ff);
-    const __m512 r0 = RHO_OF (l0);
-    const __m512 t0 = _mm512_mul_ps (_mm512_i32gather_ps (id, (const void *) cw, 4), r0);
-    __m512 best = t0;
-    __m512i bl = l0;
-    /* where ρ(l0) = 1 slot 0 wins (lik sorted, ρ ≤ 1): the other slots are not read */
-    if (_mm512_cmp_ps_mask (r0, one_f, _CMP_EQ_OQ) != 0xffff) {
-      const __m512i l1 = _mm512_and_si512 (_mm512_srli_epi32 (lpk, 8), ff);
-      const __m512 t1 = _mm512_mul_ps (_mm512_i32gather_ps (_mm512_add_epi32 (id,
-                  _mm512_set1_epi32 (1)), (const void *) cw, 4), RHO_OF (l1));
-      const __mmask16 g01 = _mm512_cmp_ps_mask (t1, t0, _CMP_GT_OQ);
-      best = _mm512_mask_blend_ps (g01, t0, t1);
-      bl = _mm512_mask_blend_epi32 (g01, l0, l1);
-      if (K > 2) {
-        const __m512i l2 = _mm512_and_si512 (_mm512_srli_epi32 (lpk, 16), ff);
-        const __m512i l3 = _mm512_srli_epi32 (lpk, 24);
-        const __m512 t2 = _mm512_mul_ps (_mm512_i32gather_ps (_mm512_add_epi32 (id,
-                    _mm512_set1_epi32 (2)), (const void *) cw, 4), RHO_OF (l2));
-        const __m512 t3 = _mm512_mul_ps (_mm512_i32gather_ps (_mm512_add_epi32 (id,
-                    _mm512_set1_epi32 (3)), (const void *) cw, 4), RHO_OF (l3));
-        const __mmask16 g23 = _mm512_cmp_ps_mask (t3, t2, _CMP_GT_OQ);
-        const __m512 b23 = _mm512_mask_blend_ps (g23, t2, t3);
-        const __m512i l23 = _mm512_mask_blend_epi32 (g23, l2, l3);
-        const __mmask16 g = _mm512_cmp_ps_mask (b23, best, _CMP_GT_OQ);
-        best = _mm512_mask_blend_ps (g, best, b23);
-        bl = _mm512_mask_blend_epi32 (g, bl, l23);
-      }
-    }
-#undef RHO_OF
-    const __m512 pt = _mm512_mul_ps (p_o, best);
-    const __m512 bg = _mm512_add_ps (_mm512_mul_ps (bg_a, h), bg_b);
-    const __m512 post = _mm512_div_ps (pt, _mm512_add_ps (pt, bg));
-    const __mmask16 tm = _mm512_cmp_ps_mask (post, thr, _CMP_GE_OQ);
-    const __m512i pq = _mm512_cvttps_epi32 (_mm512_add_ps (_mm512_mul_ps (post, c255),
-            half));
+    const __m512i cell = cells16 (rc, xv);
+    __mmask16 tm;
+    __m512i bl, pq, fb;
+    group16 (rc, id, cell, 0xffff, K, &tm, &bl, &pq, &fb);
     if (rc->store_fc) {
       _mm512_storeu_si512 ((void *) (rc->fcell + i), cell);
-      _mm512_storeu_si512 ((void *) (rc->fbin + i), _mm512_or_si512 (bin,
-              _mm512_slli_epi32 (_mm512_sub_epi32 (i255, pq), 24)));
+      _mm512_storeu_si512 ((void *) (rc->fbin + i), fb);
     }
     ntl += __builtin_popcount ((unsigned) tm);
-    /* moments of the target lanes' columns (row-relative: the per-lane Σx of a row
-     * stays below 2^31), squares in 64 bits */
-    const __m512i xt = _mm512_maskz_mov_epi32 (tm, xv);
-    acc_x = _mm512_add_epi32 (acc_x, xt);
-    acc_xx0 = _mm512_add_epi64 (acc_xx0, _mm512_mul_epu32 (xt, xt));
-    const __m512i xo = _mm512_srli_epi64 (xt, 32);
-    acc_xx1 = _mm512_add_epi64 (acc_xx1, _mm512_mul_epu32 (xo, xo));
+    moments_add (&acc, xv, tm);
     const __m512i blt = _mm512_mask_blend_epi32 (tm, minus1, bl);
-    if (tm && c0 == c15) {
-      /* one cell: count the target lanes per condition, from the stored lanes (a
-       * count of per-condition masks was miscompiled by GCC 12's -O1 ASan build:
-       * a __mmask16 spilled 16 bits wide and read back 32, scripts/sanitize.sh) */
-      int32_t *vc = votes + (size_t) c0 * n, ls[16];
-      _mm512_storeu_si512 ((void *) ls, blt);
-      for (int j = 0; j < 16; j++)
-        if (ls[j] >= 0)
-          vc[ls[j]]++;
-    } else if (tm) {
-      int32_t cs[16], ls[16];
-      _mm512_storeu_si512 ((void *) cs, cell);
-      _mm512_storeu_si512 ((void *) ls, blt);
-      for (int j = 0; j < 16; j++)
-        if (tm & (1u << j))
-          votes[cs[j] * n + ls[j]]++;
-    }
+    vote16 (rc, cell, blt, tm);
     /* outputs: one 16-byte store per plane when the 16 columns are consecutive */
     const int xa = rc->xs[i];
     if (rc->xs[i + 15] - xa == 15) {
@@ -235,15 +322,7 @@ phase2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, const i
     }
   }
   *nt += ntl;
-  int32_t lx[16];
-  int64_t lxx[16];
-  _mm512_storeu_si512 ((void *) lx, acc_x);
-  _mm512_storeu_si512 ((void *) lxx, acc_xx0);
-  _mm512_storeu_si512 ((void *) (lxx + 8), acc_xx1);
-  for (int j = 0; j < 16; j++) {
-    *sx += lx[j];
-    *sxx += lxx[j];
-  }
+  moments_sum (&acc, sx, sxx);
   return i;
 }
 
@@ -251,4 +330,122 @@ int
 cs_classify_phase2_avx512 (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx)
 {
   return rc->n <= 2 ? phase2_k (rc, m, nt, sx, sxx, 2) : phase2_k (rc, m, nt, sx, sxx, 4);
+}
+
+/* The fused kernel for K table slots. */
+static inline __attribute__ ((always_inline)) int
+row_dense_k (const row_pixels *px, const row_ctx *rc, row_found *out, const int K)
+{
+  const uint8_t *const p = px->p;
+  const int w = px->w, bpp = px->bpp, bits = px->bits, shift = 8 - bits;
+  const __m512i ctab = _mm512_loadu_si512 ((const void *) px->coarse);
+  const __m128i c_r = _mm_cvtsi32_si128 (8 * px->ro + 5);
+  const __m128i c_g = _mm_cvtsi32_si128 (8 * px->go + 5);
+  const __m128i c_b = _mm_cvtsi32_si128 (8 * px->bo + 5);
+  const __m128i cr = _mm_cvtsi32_si128 (8 * px->ro + shift);
+  const __m128i cg = _mm_cvtsi32_si128 (8 * px->go + shift);
+  const __m128i cbb = _mm_cvtsi32_si128 (8 * px->bo + shift);
+  const __m128i sr = _mm_cvtsi32_si128 (2 * bits), sg = _mm_cvtsi32_si128 (bits);
+  const __m512i seven = _mm512_set1_epi32 (7), ff = _mm512_set1_epi32 (0xff);
+  const __m512i lm = _mm512_set1_epi32 ((1 << bits) - 1);
+  const __m512i m31 = _mm512_set1_epi32 (31), one = _mm512_set1_epi32 (1);
+  const __m512i minus1 = _mm512_set1_epi32 (-1);
+  const __m512i iota = _mm512_setr_epi32 (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13,
+      14, 15);
+  const __m512i spread = _mm512_set_epi8 (0, 47, 46, 45, 0, 44, 43, 42, 0, 41, 40, 39,
+      0, 38, 37, 36, 0, 35, 34, 33, 0, 32, 31, 30, 0, 29, 28, 27, 0, 26, 25, 24,
+      0, 23, 22, 21, 0, 20, 19, 18, 0, 17, 16, 15, 0, 14, 13, 12, 0, 11, 10, 9,
+      0, 8, 7, 6, 0, 5, 4, 3, 0, 2, 1, 0);
+  const __m128i z16 = _mm_setzero_si128 (), m16 = _mm_set1_epi8 (-1);
+  moments16 acc = { _mm512_setzero_si512 (), _mm512_setzero_si512 (),
+    _mm512_setzero_si512 () };
+  long m = 0, ntl = 0;
+  int first = -1, last = -1, hold = 0, x = 0;
+  for (; x + 16 <= w; x += 16) {
+    __m512i v;
+    if (bpp == 3)   /* as phase 1 */
+      v = _mm512_maskz_permutexvar_epi8 (0x7777777777777777ULL, spread, 3 * x + 64 <= 3 * w
+          ? _mm512_loadu_si512 ((const void *) (p + 3 * (size_t) x))
+          : _mm512_maskz_loadu_epi8 (0x0000ffffffffffffULL, p + 3 * (size_t) x));
+    else
+      v = _mm512_loadu_si512 ((const void *) (p + 4 * (size_t) x));
+    /* the coarse cube first, as phase 1 */
+    __mmask16 kc = 0xffff;
+    if (hold == 0) {
+      const __m512i cbyte = _mm512_or_si512 (_mm512_slli_epi32 (_mm512_and_si512 (
+                  _mm512_srl_epi32 (v, c_r), seven), 3), _mm512_and_si512 (
+              _mm512_srl_epi32 (v, c_g), seven));
+      const __m512i cword = _mm512_and_si512 (_mm512_permutexvar_epi8 (cbyte, ctab), ff);
+      kc = _mm512_test_epi32_mask (cword, _mm512_sllv_epi32 (one,
+              _mm512_and_si512 (_mm512_srl_epi32 (v, c_b), seven)));
+      if (kc)
+        hold = COARSE_HOLD;
+    } else {
+      hold--;
+    }
+    __mmask16 k = 0;
+    __m512i wi = _mm512_setzero_si512 (), word = wi, bit = wi;
+    if (kc) {
+      const __m512i r = _mm512_and_si512 (_mm512_srl_epi32 (v, cr), lm);
+      const __m512i g = _mm512_and_si512 (_mm512_srl_epi32 (v, cg), lm);
+      const __m512i b = _mm512_and_si512 (_mm512_srl_epi32 (v, cbb), lm);
+      const __m512i idx = _mm512_or_si512 (_mm512_or_si512 (_mm512_sll_epi32 (r, sr),
+              _mm512_sll_epi32 (g, sg)), b);
+      wi = _mm512_srli_epi32 (idx, 5);
+      bit = _mm512_sllv_epi32 (one, _mm512_and_si512 (idx, m31));
+      word = _mm512_mask_i32gather_epi32 (_mm512_setzero_si512 (), kc, wi,
+          (const void *) px->bits32, 4);
+      k = _mm512_test_epi32_mask (word, bit);
+    }
+    if (!k) {
+      if (rc->prob)
+        _mm_storeu_si128 ((__m128i *) (rc->prob + x), z16);
+      if (rc->mask)
+        _mm_storeu_si128 ((__m128i *) (rc->mask + x), z16);
+      if (rc->light)
+        _mm_storeu_si128 ((__m128i *) (rc->light + x), m16);
+      continue;
+    }
+    const __m512i pc = _mm512_popcnt_epi32 (_mm512_and_si512 (word, _mm512_sub_epi32 (bit,
+                one)));
+    const __m512i id = _mm512_add_epi32 (_mm512_mask_i32gather_epi32 (
+            _mm512_setzero_si512 (), k, wi, (const void *) px->rank, 4), pc);
+    const __m512i xv = _mm512_add_epi32 (_mm512_set1_epi32 (x), iota);
+    const __m512i cell = cells16 (rc, xv);
+    __mmask16 tm;
+    __m512i bl, pq, fb;
+    group16 (rc, id, cell, k, K, &tm, &bl, &pq, &fb);
+    _mm512_storeu_si512 ((void *) (rc->fcell + m), _mm512_maskz_compress_epi32 (k, cell));
+    _mm512_storeu_si512 ((void *) (rc->fbin + m), _mm512_maskz_compress_epi32 (k, fb));
+    m += __builtin_popcount ((unsigned) k);
+    const __m512i blt = _mm512_mask_blend_epi32 (tm, minus1, bl);
+    if (tm) {
+      ntl += __builtin_popcount ((unsigned) tm);
+      moments_add (&acc, xv, tm);
+      vote16 (rc, cell, blt, tm);
+      if (first < 0)
+        first = x + __builtin_ctz ((unsigned) tm);
+      last = x + 31 - __builtin_clz ((unsigned) tm);
+    }
+    if (rc->prob)
+      _mm_storeu_si128 ((__m128i *) (rc->prob + x), _mm512_cvtepi32_epi8 (pq));
+    if (rc->mask)
+      _mm_storeu_si128 ((__m128i *) (rc->mask + x), _mm512_cvtepi32_epi8 (
+              _mm512_maskz_mov_epi32 (tm, ff)));
+    if (rc->light)
+      _mm_storeu_si128 ((__m128i *) (rc->light + x), _mm512_cvtepi32_epi8 (blt));
+  }
+  out->m = m;
+  out->nt = ntl;
+  out->sx = out->sxx = 0;
+  moments_sum (&acc, &out->sx, &out->sxx);
+  out->first = first;
+  out->last = last;
+  return x;
+}
+
+int
+cs_classify_row_dense_avx512 (const row_pixels *px, const row_ctx *rc, row_found *out)
+{
+  return rc->n <= 2 ? row_dense_k (px, rc, out, 2) : row_dense_k (px, rc, out, 4);
 }

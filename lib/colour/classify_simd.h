@@ -46,7 +46,34 @@ typedef struct {
   float p_o, thr, bg_a, bg_b;
   int x0;                    /* the row's first column in the frame */
   float inv_cell;            /* 1 / map_cell */
+  const uint32_t *lut;       /* NULL, or per candidate number its result in a cell whose
+                                ρ row is the uniform map's (CS_LUT_* fields below) */
+  const uint8_t *uni;        /* with lut: per map cell, 1 when its ρ row is that row */
 } row_ctx;
+
+/* A candidate's result where ρ is the uniform map's row, the same for every such
+ * cell (classify.c builds it per call from the histogram, p(o) and the floor): the
+ * bin (< 2^17), the winning condition l̂, target (post ≥ thr) and 255 − prob. Masked
+ * with CS_LUT_FBIN it is the fbin word. */
+#define CS_LUT_L_SHIFT 17
+#define CS_LUT_TARGET (1u << 22)
+#define CS_LUT_FBIN 0xff01ffffu
+
+/* Phase 1 inputs of a row (cs_classify_phase1_avx512's parameters). */
+typedef struct {
+  const uint8_t *p;
+  int w, bpp, ro, go, bo, bits;
+  const uint32_t *bits32, *rank;
+  const uint8_t *coarse;
+} row_pixels;
+
+/* What the fused kernel found in a row: candidates m, target pixels nt, their
+ * row-relative Σx, Σx², and first and last column (−1 / −1 without one). */
+typedef struct {
+  long m, nt;
+  int64_t sx, sxx;
+  int first, last;
+} row_found;
 
 /* Phase 2 of one row with AVX-512, 16 candidates at a time: for candidate i (column
  * c = cell_row + ⌊(x0 + xs[i] + ½)·inv_cell⌋ in float, entry e = cw[ids[i]]):
@@ -55,10 +82,23 @@ typedef struct {
  *   prob = ⌊255·post + ½⌋, mask = 255·target, light = target ? l̂ : −1,
  *   votes[c·n + l̂] += target, fcell = c, fbin = bin | (255 − prob) << 24,
  * every operation in float, in this order, unfused: bit for bit the scalar loop's.
+ * Where rc->lut is set and every cell of the 16 lanes has the uniform map's ρ row
+ * (rc->uni), the group's results are read from rc->lut instead (the same bits).
  * Adds the target pixels to *nt and their row-relative Σx, Σx² to *sx, *sxx.
  * Returns the candidates done (a multiple of 16); the caller does the rest. */
 __attribute__ ((visibility ("hidden")))
 int cs_classify_phase2_avx512 (const row_ctx *rc, int m, long *nt, int64_t *sx,
     int64_t *sxx);
+
+/* Phases 1 and 2 fused, for rows dense with candidates: the pixels of px, 16 at a
+ * time, each group's candidates evaluated in place (phase 2's formulas, bit for
+ * bit; rc->lut where the group's cells are uniform) and all 16 outputs written with
+ * one store per plane (non-candidates prob 0, mask 0, light −1). rc->ids and rc->xs
+ * are not used; the candidates' cell and fbin words are appended to rc->fcell /
+ * rc->fbin in column order (rc->store_fc must be set and both must have room for
+ * the row's candidates + 16). Returns the pixels done (a multiple of 16); the caller
+ * classifies the rest. */
+__attribute__ ((visibility ("hidden")))
+int cs_classify_row_dense_avx512 (const row_pixels *px, const row_ctx *rc, row_found *out);
 
 #endif

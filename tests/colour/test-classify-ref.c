@@ -11,8 +11,9 @@
  * histogram, voted and shifted map, p(o) from the previous frame) are covered by
  * running the two paths side by side, which must agree bit for bit; so do the
  * AVX-512 phase 1 (lib/colour/classify_avx512.c, off with CS_NO_AVX512), the AVX2
- * one and the scalar one on frames of the pantiltsimsrc scene and on a heavily
- * cluttered one (a quarter of the pixels candidates, ten conditions). */
+ * one, the scalar one and the AVX-512 fused kernel with its table of uniform cells
+ * (CS_DENSE=always) on frames of the pantiltsimsrc scene and on a heavily cluttered
+ * one (a quarter of the pixels candidates, ten conditions). */
 #include <check.h>
 #include <math.h>
 #include <stdio.h>
@@ -148,15 +149,19 @@ build_model (cs_model *m, int n)
     m->cond[l].weight *= 1.0 + 0.3 * l;
 }
 
-/* A classifier on the AVX2 path (if the CPU has it) or forced onto the scalar one. */
+/* A classifier on the best path the CPU has (scalar 0), forced onto the scalar one
+ * (1), or on the best with the AVX-512 fused kernel on every call (2: CS_DENSE). */
 static cs_classifier *
 make (const cs_model *m, const cs_classifier_config *cfg, int scalar)
 {
-  if (scalar)
+  if (scalar == 1)
     setenv ("CS_NO_AVX2", "1", 1);
+  if (scalar == 2)
+    setenv ("CS_DENSE", "always", 1);
   cs_classifier *cls = NULL;
   const cs_status st = cs_classifier_create (m, cfg, &cls);
   unsetenv ("CS_NO_AVX2");
+  unsetenv ("CS_DENSE");
   ck_assert_int_eq (st, CS_OK);
   return cls;
 }
@@ -178,7 +183,9 @@ START_TEST (test_first_frame_matches_reference)
   const int n_cond[3] = { 2, 3, 6 };
   /* full frame, and a window with an odd origin and width (row tails of 1..7) */
   const cs_rect rois[2] = { { 0, 0, W, H }, { 37, 21, 203, 187 } };
-  const int slow = getenv ("CS_UNDER_VALGRIND") != NULL;  /* memcheck: fewer cases */
+  /* memcheck, ASan: fewer cases (each builds 6 tables, ~1 s each under ASan) */
+  const int slow = getenv ("CS_UNDER_VALGRIND") != NULL || getenv ("CS_UNDER_SANITIZER")
+      != NULL;
   for (int ci = 0; ci < 3; ci++)
     for (int chroma = 0; chroma < 2; chroma++) {
       if (slow && (ci == 1 || !chroma))
@@ -197,7 +204,7 @@ START_TEST (test_first_frame_matches_reference)
       render_frame (rgb, ci, synth_light_warm (0.8));
       for (int i = 0; i < NPIX; i++)
         ref_post[i] = ref_pixel (&m, &cfg, rgb + 3 * (size_t) i, &ref_l[i]);
-      for (int scalar = 0; scalar < 2; scalar++)
+      for (int scalar = 0; scalar < 3; scalar++)
         for (int ri = 0; ri < 2; ri++) {
           cs_classifier *cls = make (&m, &cfg, scalar);
           const cs_image img = { rgb, W, H, 3 * W, CS_PIX_RGB };
@@ -246,7 +253,8 @@ START_TEST (test_first_frame_matches_reference)
                 ck_assert (o.prob[y * W + x] == 0x5a && o.mask[y * W + x] == 0x5a);
           if (ci == 2 && chroma && ri == 0)
             printf ("reference (n=%d, %s): %ld candidates, %ld target, worst |Δprob| "
-                "%ld/255\n", n_cond[ci], scalar ? "scalar" : "default path", cand,
+                "%ld/255\n", n_cond[ci], scalar == 1 ? "scalar" : scalar == 2
+                ? "fused kernel" : "default path", cand,
                 target, worst);
           cs_classifier_destroy (cls);
         }
@@ -384,21 +392,29 @@ condition_from (const uint8_t *rgb, const uint8_t *mask, int n, cs_condition *cd
   return k;
 }
 
-/* The three phase-1 paths: 0 the best the CPU has (AVX-512 or AVX2), 1 AVX2 (or
- * scalar without it), 2 scalar. On an AVX-512 CPU path 0 switches kernels as it
- * goes (classify.c choose_phase1: frame 0 on the AVX-512 phase 1, frame 1 on the
- * AVX2 one, then the faster), so the frame-by-frame comparison covers the switch. */
+/* The phase-1 paths: 0 the best the CPU has (AVX-512 or AVX2), 1 AVX2 (or scalar
+ * without it), 2 scalar, 3 the best with the AVX-512 fused kernel and its table of
+ * uniform cells on every full frame (CS_DENSE=always; path 0 takes them only where
+ * candidates are dense enough to pay, at 1080p). On an AVX-512 CPU path 0 switches
+ * kernels as it goes (classify.c choose_phase1: frame 0 on the AVX-512 phase 1,
+ * frame 1 on the AVX2 one, then the faster), so the frame-by-frame comparison covers
+ * the switch. */
+#define N_PATHS 4
+
 static cs_classifier *
 make_path (const cs_model *m, const cs_classifier_config *cfg, int path)
 {
-  if (path >= 1)
+  if (path == 1 || path == 2)
     setenv ("CS_NO_AVX512", "1", 1);
   if (path == 2)
     setenv ("CS_NO_AVX2", "1", 1);
+  if (path == 3)
+    setenv ("CS_DENSE", "always", 1);
   cs_classifier *cls = NULL;
   const cs_status st = cs_classifier_create (m, cfg, &cls);
   unsetenv ("CS_NO_AVX512");
   unsetenv ("CS_NO_AVX2");
+  unsetenv ("CS_DENSE");
   ck_assert_int_eq (st, CS_OK);
   return cls;
 }
@@ -409,16 +425,16 @@ make_path (const cs_model *m, const cs_classifier_config *cfg, int path)
 typedef void (*frame_fn) (void *ctx, int k, uint8_t *rgb);
 
 static void
-three_paths (const cs_model *m, frame_fn render, void *ctx, int frames, long *n_cand,
+paths_side_by_side (const cs_model *m, frame_fn render, void *ctx, int frames, long *n_cand,
     long *n_target)
 {
   static uint8_t rgb[NPIX * 3];
-  static outputs o[3];
+  static outputs o[N_PATHS];
   cs_classifier_config cfg;
   cs_classifier_config_default (&cfg);
   cfg.map_cell = 16;
-  cs_classifier *cls[3];
-  for (int p = 0; p < 3; p++)
+  cs_classifier *cls[N_PATHS];
+  for (int p = 0; p < N_PATHS; p++)
     cls[p] = make_path (m, &cfg, p);
   *n_cand = *n_target = 0;
   for (int k = 0; k < frames; k++) {
@@ -428,13 +444,13 @@ three_paths (const cs_model *m, frame_fn render, void *ctx, int frames, long *n_
     cs_rect roi = { 0, 0, W, H };
     if (k % 3 == 2)
       roi = (cs_rect) { 13 + 7 * k, 21 + 3 * k, 181 + 2 * k, 120 };
-    cs_classify_stats st[3];
-    for (int p = 0; p < 3; p++) {
+    cs_classify_stats st[N_PATHS];
+    for (int p = 0; p < N_PATHS; p++) {
       memset (&o[p], 0, sizeof o[p]);
       ck_assert_int_eq (cs_classifier_run (cls[p], &img, roi, o[p].prob, o[p].mask,
               o[p].light, W, &st[p]), CS_OK);
     }
-    for (int p = 1; p < 3; p++) {
+    for (int p = 1; p < N_PATHS; p++) {
       ck_assert_msg (memcmp (&o[0], &o[p], sizeof o[0]) == 0,
           "frame %d: outputs of path 0 and %d differ", k, p);
       ck_assert (memcmp (&st[0], &st[p], sizeof st[0]) == 0);
@@ -443,7 +459,7 @@ three_paths (const cs_model *m, frame_fn render, void *ctx, int frames, long *n_
     float ma[(W / 16) * (H / 16) * CS_MODEL_MAX_CONDITIONS];
     float mb[(W / 16) * (H / 16) * CS_MODEL_MAX_CONDITIONS];
     ck_assert_int_eq (cs_classifier_get_map (cls[0], ma, sizeof ma / sizeof ma[0]), CS_OK);
-    for (int p = 1; p < 3; p++) {
+    for (int p = 1; p < N_PATHS; p++) {
       ck_assert_int_eq (cs_classifier_get_map (cls[p], mb, sizeof mb / sizeof mb[0]),
           CS_OK);
       ck_assert (memcmp (ma, mb, (size_t) (W / 16) * (H / 16) * m->n_conditions
@@ -452,7 +468,7 @@ three_paths (const cs_model *m, frame_fn render, void *ctx, int frames, long *n_
     *n_cand += st[0].n_candidates;
     *n_target += st[0].n_target;
   }
-  for (int p = 0; p < 3; p++)
+  for (int p = 0; p < N_PATHS; p++)
     cs_classifier_destroy (cls[p]);
 }
 
@@ -497,7 +513,7 @@ START_TEST (test_paths_identical_on_sim_scene)
   for (int l = 0; l < n; l++)
     m.cond[l].weight = 1.0 / n;
   long nc, nt;
-  three_paths (&m, render_sim, scene, getenv ("CS_UNDER_VALGRIND") ? 4 : 12, &nc, &nt);
+  paths_side_by_side (&m, render_sim, scene, getenv ("CS_UNDER_VALGRIND") ? 4 : 12, &nc, &nt);
   ck_assert_msg (nc > 1000 && nt > 100, "only %ld candidates, %ld target pixels", nc, nt);
   cs_scene_destroy (scene);
 }
@@ -544,7 +560,7 @@ START_TEST (test_paths_identical_on_heavy_clutter)
   s.distractor_radius = 30;
   long nc, nt;
   const int frames = getenv ("CS_UNDER_VALGRIND") ? 4 : 12;
-  three_paths (&m, render_clutter, &s, frames, &nc, &nt);
+  paths_side_by_side (&m, render_clutter, &s, frames, &nc, &nt);
   ck_assert_msg (nc > 0.15 * NPIX * frames, "only %ld candidates", nc);
   ck_assert_msg (nt > 400 * frames, "only %ld target pixels", nt);
 }
