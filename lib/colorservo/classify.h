@@ -137,7 +137,7 @@
  * faster in clutter: on an AVX-512 CPU the classifier times its frames with each and
  * runs the faster (classify.c choose_phase1; the results are the same either way;
  * figures in README, "The elements at the speed of the library"). Where the last
- * call found candidates in more than 1/16 of its pixels (clutter), a frame's rows
+ * call found candidates in more than 1/32 of its pixels (clutter), a frame's rows
  * take one fused AVX-512 pass instead: each group of 16 pixels is tested, evaluated
  * and written whole; and in cells whose map is still uniform (never voted, the bulk
  * of a cluttered frame) a candidate's result is read from a per-call table of every

@@ -119,6 +119,8 @@ struct cs_classifier {
                                      AVX-512 phase 1 skips the table for groups of
                                      16 pixels in empty cubes) */
   uint32_t *cand_rank;            /* per 32 colours: candidates before them (rank) */
+  uint64_t *cand_wr;              /* per 32 colours: their bit word | rank << 32 (the
+                                     fused kernel's one gather for both) */
   cand_t *cand;                   /* n_cand candidate colours (NULL when cand2) */
   cand2_t *cand2;                 /* the same, compact, when n ≤ 2 (else NULL) */
   uint16_t *xcell;                /* width: map column of each image column */
@@ -688,6 +690,7 @@ build_tables (cs_classifier *cls)
   cand_t *cand = malloc (cap * sizeof *cand);
   uint64_t *seen = NULL;
   uint32_t *lut = NULL;
+  uint64_t *wr = NULL;
   cand2_t *c2 = NULL;
   if (!cb || !ci || !cand)
     goto nomem;
@@ -798,8 +801,11 @@ build_tables (cs_classifier *cls)
   /* the marks of the frame-to-frame prefetch list */
   seen = calloc ((size_t) nc / 64 + 1, sizeof *seen);
   lut = malloc (((size_t) nc + 1) * sizeof *lut);
-  if (!seen || !lut)
+  wr = malloc ((ncol + 31) / 32 * sizeof *wr);
+  if (!seen || !lut || !wr)
     goto nomem;
+  for (size_t w = 0; w < (ncol + 31) / 32; w++)
+    wr[w] = rank_word (cb, w) | (uint64_t) ci[w] << 32;
   /* at most two conditions: the compact table (cand2_t) replaces cand_t */
   if (cls->n <= 2) {
     c2 = malloc (((size_t) nc + 1) * sizeof *c2);
@@ -832,6 +838,8 @@ build_tables (cs_classifier *cls)
       cls->coarse[c >> 3] |= (uint8_t) (1u << (c & 7));
     }
   cls->cand_rank = ci;
+  free (cls->cand_wr);
+  cls->cand_wr = wr;
   cls->cand = cand;
   cls->seen = seen;
   cls->n_pf = 0;                 /* its entries named the old tables */
@@ -847,6 +855,7 @@ nomem:
   free (c2);
   free (seen);
   free (lut);
+  free (wr);
   return CS_ERR_NOMEM;
 }
 
@@ -1121,6 +1130,7 @@ cs_classifier_destroy (cs_classifier *cls)
     return;
   free (cls->cand_bits);
   free (cls->cand_rank);
+  free (cls->cand_wr);
   free (cls->cand);
   free (cls->cand2);
   free (cls->seen);
@@ -1602,8 +1612,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
 #if CS_HAVE_AVX512_PATH
   if (fc->dense) {
     /* phases 1 and 2 in one pass; the tail [x, w) below */
-    const row_pixels px = { p, w, bpp, ro, go, bo, bits, (const uint32_t *) cb,
-      cls->cand_rank, cls->coarse };
+    const row_pixels px = { p, w, bpp, ro, go, bo, bits, cls->cand_wr };
     row_found f;
     x = cs_classify_row_dense_avx512 (&px, &rc0, &f);
     p += (size_t) x * bpp;
@@ -2145,7 +2154,7 @@ rho_row (const cs_classifier *cls, const float *m, float *r)
  * previous call found at least DENSE_SHARE candidates per pixel, and the call builds
  * the lut when it expects at least LUT_MIN candidate pixels per table entry. Both
  * change the cost alone, never a result (colour/classify-ref). */
-#define DENSE_SHARE (1.0 / 16)
+#define DENSE_SHARE (1.0 / 32)
 #define LUT_MIN 2.0
 
 cs_status

@@ -332,71 +332,84 @@ cs_classify_phase2_avx512 (const row_ctx *rc, int m, long *nt, int64_t *sx, int6
   return rc->n <= 2 ? phase2_k (rc, m, nt, sx, sxx, 2) : phase2_k (rc, m, nt, sx, sxx, 4);
 }
 
-/* The fused kernel for K table slots. */
+/* The fused kernel's phase-1 half for the 16 pixels at x: which are candidates (k)
+ * and their numbers (id). */
+typedef struct {
+  __mmask16 k;
+  __m512i id;
+} group_ids;
+
+static inline __attribute__ ((always_inline)) group_ids
+group_ids16 (const row_pixels *px, int x)
+{
+  const int bits = px->bits, shift = 8 - bits;
+  const __m512i one = _mm512_set1_epi32 (1);
+  const uint8_t *const p = px->p;
+  __m512i v;
+  if (px->bpp == 3) {  /* as phase 1 */
+    const __m512i spread = _mm512_set_epi8 (0, 47, 46, 45, 0, 44, 43, 42, 0, 41, 40, 39,
+        0, 38, 37, 36, 0, 35, 34, 33, 0, 32, 31, 30, 0, 29, 28, 27, 0, 26, 25, 24,
+        0, 23, 22, 21, 0, 20, 19, 18, 0, 17, 16, 15, 0, 14, 13, 12, 0, 11, 10, 9,
+        0, 8, 7, 6, 0, 5, 4, 3, 0, 2, 1, 0);
+    v = _mm512_maskz_permutexvar_epi8 (0x7777777777777777ULL, spread, 3 * x + 64 <= 3 * px->w
+        ? _mm512_loadu_si512 ((const void *) (p + 3 * (size_t) x))
+        : _mm512_maskz_loadu_epi8 (0x0000ffffffffffffULL, p + 3 * (size_t) x));
+  } else {
+    v = _mm512_loadu_si512 ((const void *) (p + 4 * (size_t) x));
+  }
+  /* no coarse cube test (phase 1's): in a dense row nearly every group passes it,
+   * and it would only delay the gather */
+  group_ids g;
+  const __m512i lm = _mm512_set1_epi32 ((1 << bits) - 1);
+  const __m512i r = _mm512_and_si512 (_mm512_srl_epi32 (v, _mm_cvtsi32_si128 (8 * px->ro
+              + shift)), lm);
+  const __m512i gg = _mm512_and_si512 (_mm512_srl_epi32 (v, _mm_cvtsi32_si128 (8 * px->go
+              + shift)), lm);
+  const __m512i b = _mm512_and_si512 (_mm512_srl_epi32 (v, _mm_cvtsi32_si128 (8 * px->bo
+              + shift)), lm);
+  const __m512i idx = _mm512_or_si512 (_mm512_or_si512 (_mm512_sll_epi32 (r,
+              _mm_cvtsi32_si128 (2 * bits)), _mm512_sll_epi32 (gg, _mm_cvtsi32_si128 (bits))), b);
+  const __m512i wi = _mm512_srli_epi32 (idx, 5);
+  const __m512i bit = _mm512_sllv_epi32 (one, _mm512_and_si512 (idx, _mm512_set1_epi32 (31)));
+  /* bit word and rank in one 64-bit gather per 8 lanes */
+  const __m512i qa = _mm512_i32gather_epi64 (_mm512_castsi512_si256 (wi),
+      (const void *) px->wr, 8);
+  const __m512i qb = _mm512_i32gather_epi64 (_mm512_extracti64x4_epi64 (wi, 1),
+      (const void *) px->wr, 8);
+  const __m512i even = _mm512_setr_epi32 (0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26,
+      28, 30);
+  const __m512i word = _mm512_permutex2var_epi32 (qa, even, qb);
+  const __m512i rk = _mm512_permutex2var_epi32 (qa, _mm512_add_epi32 (even, one), qb);
+  g.k = _mm512_test_epi32_mask (word, bit);
+  /* a candidate's number: its word's rank plus the set bits below it in the word */
+  g.id = _mm512_add_epi32 (rk, _mm512_popcnt_epi32 (_mm512_and_si512 (word,
+              _mm512_sub_epi32 (bit, one))));
+  return g;
+}
+
+/* The fused kernel for K table slots. The next group's candidates are looked up
+ * before this group is evaluated, so their gathers overlap this group's work and
+ * survive a mispredicted branch on it. */
 static inline __attribute__ ((always_inline)) int
 row_dense_k (const row_pixels *px, const row_ctx *rc, row_found *out, const int K)
 {
-  const uint8_t *const p = px->p;
-  const int w = px->w, bpp = px->bpp, bits = px->bits, shift = 8 - bits;
-  const __m512i ctab = _mm512_loadu_si512 ((const void *) px->coarse);
-  const __m128i c_r = _mm_cvtsi32_si128 (8 * px->ro + 5);
-  const __m128i c_g = _mm_cvtsi32_si128 (8 * px->go + 5);
-  const __m128i c_b = _mm_cvtsi32_si128 (8 * px->bo + 5);
-  const __m128i cr = _mm_cvtsi32_si128 (8 * px->ro + shift);
-  const __m128i cg = _mm_cvtsi32_si128 (8 * px->go + shift);
-  const __m128i cbb = _mm_cvtsi32_si128 (8 * px->bo + shift);
-  const __m128i sr = _mm_cvtsi32_si128 (2 * bits), sg = _mm_cvtsi32_si128 (bits);
-  const __m512i seven = _mm512_set1_epi32 (7), ff = _mm512_set1_epi32 (0xff);
-  const __m512i lm = _mm512_set1_epi32 ((1 << bits) - 1);
-  const __m512i m31 = _mm512_set1_epi32 (31), one = _mm512_set1_epi32 (1);
-  const __m512i minus1 = _mm512_set1_epi32 (-1);
+  const int w = px->w;
+  const __m512i ff = _mm512_set1_epi32 (0xff), minus1 = _mm512_set1_epi32 (-1);
   const __m512i iota = _mm512_setr_epi32 (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13,
       14, 15);
-  const __m512i spread = _mm512_set_epi8 (0, 47, 46, 45, 0, 44, 43, 42, 0, 41, 40, 39,
-      0, 38, 37, 36, 0, 35, 34, 33, 0, 32, 31, 30, 0, 29, 28, 27, 0, 26, 25, 24,
-      0, 23, 22, 21, 0, 20, 19, 18, 0, 17, 16, 15, 0, 14, 13, 12, 0, 11, 10, 9,
-      0, 8, 7, 6, 0, 5, 4, 3, 0, 2, 1, 0);
   const __m128i z16 = _mm_setzero_si128 (), m16 = _mm_set1_epi8 (-1);
   moments16 acc = { _mm512_setzero_si512 (), _mm512_setzero_si512 (),
     _mm512_setzero_si512 () };
   long m = 0, ntl = 0;
-  int first = -1, last = -1, hold = 0, x = 0;
+  int first = -1, last = -1, x = 0;
+  group_ids cur = { 0, _mm512_setzero_si512 () };
+  if (w >= 16)
+    cur = group_ids16 (px, 0);
   for (; x + 16 <= w; x += 16) {
-    __m512i v;
-    if (bpp == 3)   /* as phase 1 */
-      v = _mm512_maskz_permutexvar_epi8 (0x7777777777777777ULL, spread, 3 * x + 64 <= 3 * w
-          ? _mm512_loadu_si512 ((const void *) (p + 3 * (size_t) x))
-          : _mm512_maskz_loadu_epi8 (0x0000ffffffffffffULL, p + 3 * (size_t) x));
-    else
-      v = _mm512_loadu_si512 ((const void *) (p + 4 * (size_t) x));
-    /* the coarse cube first, as phase 1 */
-    __mmask16 kc = 0xffff;
-    if (hold == 0) {
-      const __m512i cbyte = _mm512_or_si512 (_mm512_slli_epi32 (_mm512_and_si512 (
-                  _mm512_srl_epi32 (v, c_r), seven), 3), _mm512_and_si512 (
-              _mm512_srl_epi32 (v, c_g), seven));
-      const __m512i cword = _mm512_and_si512 (_mm512_permutexvar_epi8 (cbyte, ctab), ff);
-      kc = _mm512_test_epi32_mask (cword, _mm512_sllv_epi32 (one,
-              _mm512_and_si512 (_mm512_srl_epi32 (v, c_b), seven)));
-      if (kc)
-        hold = COARSE_HOLD;
-    } else {
-      hold--;
-    }
-    __mmask16 k = 0;
-    __m512i wi = _mm512_setzero_si512 (), word = wi, bit = wi;
-    if (kc) {
-      const __m512i r = _mm512_and_si512 (_mm512_srl_epi32 (v, cr), lm);
-      const __m512i g = _mm512_and_si512 (_mm512_srl_epi32 (v, cg), lm);
-      const __m512i b = _mm512_and_si512 (_mm512_srl_epi32 (v, cbb), lm);
-      const __m512i idx = _mm512_or_si512 (_mm512_or_si512 (_mm512_sll_epi32 (r, sr),
-              _mm512_sll_epi32 (g, sg)), b);
-      wi = _mm512_srli_epi32 (idx, 5);
-      bit = _mm512_sllv_epi32 (one, _mm512_and_si512 (idx, m31));
-      word = _mm512_mask_i32gather_epi32 (_mm512_setzero_si512 (), kc, wi,
-          (const void *) px->bits32, 4);
-      k = _mm512_test_epi32_mask (word, bit);
-    }
+    const group_ids g = cur;
+    if (x + 32 <= w)
+      cur = group_ids16 (px, x + 16);
+    const __mmask16 k = g.k;
     if (!k) {
       if (rc->prob)
         _mm_storeu_si128 ((__m128i *) (rc->prob + x), z16);
@@ -406,15 +419,11 @@ row_dense_k (const row_pixels *px, const row_ctx *rc, row_found *out, const int 
         _mm_storeu_si128 ((__m128i *) (rc->light + x), m16);
       continue;
     }
-    const __m512i pc = _mm512_popcnt_epi32 (_mm512_and_si512 (word, _mm512_sub_epi32 (bit,
-                one)));
-    const __m512i id = _mm512_add_epi32 (_mm512_mask_i32gather_epi32 (
-            _mm512_setzero_si512 (), k, wi, (const void *) px->rank, 4), pc);
     const __m512i xv = _mm512_add_epi32 (_mm512_set1_epi32 (x), iota);
     const __m512i cell = cells16 (rc, xv);
     __mmask16 tm;
     __m512i bl, pq, fb;
-    group16 (rc, id, cell, k, K, &tm, &bl, &pq, &fb);
+    group16 (rc, g.id, cell, k, K, &tm, &bl, &pq, &fb);
     _mm512_storeu_si512 ((void *) (rc->fcell + m), _mm512_maskz_compress_epi32 (k, cell));
     _mm512_storeu_si512 ((void *) (rc->fbin + m), _mm512_maskz_compress_epi32 (k, fb));
     m += __builtin_popcount ((unsigned) k);

@@ -59,12 +59,12 @@ typedef struct {
 #define CS_LUT_TARGET (1u << 22)
 #define CS_LUT_FBIN 0xff01ffffu
 
-/* Phase 1 inputs of a row (cs_classify_phase1_avx512's parameters). */
+/* A row's pixels and the candidate tables, for the fused kernel (as phase 1's
+ * parameters; wr: per 32 colours, the bits32 word | the rank << 32). */
 typedef struct {
   const uint8_t *p;
   int w, bpp, ro, go, bo, bits;
-  const uint32_t *bits32, *rank;
-  const uint8_t *coarse;
+  const uint64_t *wr;
 } row_pixels;
 
 /* What the fused kernel found in a row: candidates m, target pixels nt, their
