@@ -599,6 +599,25 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
 
 namespace {
 
+/* Σ p[0 .. n): the posterior mass of one run (16 bytes a step with SSE2's sum of
+ * absolute differences against 0 on x86-64; exact either way). */
+inline int64_t
+byte_sum (const uint8_t *p, int n)
+{
+  int64_t acc = 0;
+  int i = 0;
+#if CS_BLOB_AVX2
+  __m128i s = _mm_setzero_si128 ();
+  for (; i + 16 <= n; i += 16)
+    s = _mm_add_epi64 (s, _mm_sad_epu8 (_mm_loadu_si128 ((const __m128i *) (p + i)),
+            _mm_setzero_si128 ()));
+  acc = _mm_cvtsi128_si64 (s) + _mm_cvtsi128_si64 (_mm_unpackhi_epi64 (s, s));
+#endif
+  for (; i < n; i++)
+    acc += p[i];
+  return acc;
+}
+
 inline bool
 has_zero_byte (uint64_t v)
 {
@@ -625,8 +644,8 @@ quiet8 (const uint8_t *rp, const uint8_t *up, const uint8_t *dn, int x)
 }
 
 /* The runs of the non-zero bytes of a W×H mask (row pitch stride) inside sup (the
- * rest is taken as zero and not read). Zero bytes are skipped 32 at a time,
- * foreground 8 at a time. */
+ * rest is taken as zero and not read). Zero bytes are skipped 64 at a time,
+ * foreground 16 at a time (SSE2; elsewhere 32 and 8). */
 void
 runs_from_mask (const uint8_t *mask, int stride, int H, cs_rect sup, Runs &out)
 {
@@ -640,6 +659,28 @@ runs_from_mask (const uint8_t *mask, int stride, int H, cs_rect sup, Runs &out)
     const uint8_t *m = mask + (size_t) y * stride;
     int x = sup.x;
     while (x < xe) {
+#if CS_BLOB_AVX2
+      /* SSE2: 64 zero bytes a step, then the first non-zero one of 16 */
+      const __m128i z = _mm_setzero_si128 ();
+      while (x + 64 <= xe) {
+        const __m128i o = _mm_or_si128 (_mm_or_si128 (_mm_loadu_si128 ((const __m128i *)
+                    (m + x)), _mm_loadu_si128 ((const __m128i *) (m + x + 16))),
+            _mm_or_si128 (_mm_loadu_si128 ((const __m128i *) (m + x + 32)),
+                _mm_loadu_si128 ((const __m128i *) (m + x + 48))));
+        if (_mm_movemask_epi8 (_mm_cmpeq_epi8 (o, z)) != 0xffff)
+          break;
+        x += 64;
+      }
+      while (x + 16 <= xe) {
+        const int nz = ~_mm_movemask_epi8 (_mm_cmpeq_epi8 (_mm_loadu_si128 (
+                    (const __m128i *) (m + x)), z)) & 0xffff;
+        if (nz) {
+          x += __builtin_ctz ((unsigned) nz);
+          break;
+        }
+        x += 16;
+      }
+#else
       while (x + 32 <= xe) {
         uint64_t a, b, c, d;
         std::memcpy (&a, m + x, 8);
@@ -650,11 +691,23 @@ runs_from_mask (const uint8_t *mask, int stride, int H, cs_rect sup, Runs &out)
           break;
         x += 32;
       }
+#endif
       while (x < xe && !m[x])
         x++;
       if (x >= xe)
         break;
       const int x0 = x;
+#if CS_BLOB_AVX2
+      while (x + 16 <= xe) {
+        const int zb = _mm_movemask_epi8 (_mm_cmpeq_epi8 (_mm_loadu_si128 (
+                    (const __m128i *) (m + x)), z));
+        if (zb) {
+          x += __builtin_ctz ((unsigned) zb);
+          break;
+        }
+        x += 16;
+      }
+#else
       while (x + 8 <= xe) {
         uint64_t v;
         std::memcpy (&v, m + x, 8);
@@ -662,6 +715,7 @@ runs_from_mask (const uint8_t *mask, int stride, int H, cs_rect sup, Runs &out)
           break;
         x += 8;
       }
+#endif
       while (x < xe && m[x])
         x++;
       out.r.push_back (Run { x0, x });
@@ -887,12 +941,8 @@ components_sparse (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t
       c.sxx += (double) (b * (b + 1) * (2 * b + 1) / 6 - a * (a + 1) * (2 * a + 1) / 6);
       c.syy += (double) ((long) y * y * len);
       c.sxy += (double) y * rx;
-      if (p) {
-        int64_t acc = 0;
-        for (int x = q.x0; x < q.x1; x++)
-          acc += p[x];
-        c.psum += acc;
-      }
+      if (p)
+        c.psum += byte_sum (p + q.x0, q.x1 - q.x0);
     }
   }
 }
