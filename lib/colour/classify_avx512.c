@@ -240,6 +240,20 @@ vote16 (const row_ctx *rc, __m512i cell, __m512i blt, __mmask16 tm)
   }
 }
 
+/* The outputs of 16 consecutive columns from xa: prob = pq, mask = 255 on the
+ * target lanes tm, light = blt; one 16-byte store per plane. */
+static inline void
+store16 (const row_ctx *rc, int xa, __m512i pq, __mmask16 tm, __m512i blt)
+{
+  if (rc->prob)
+    _mm_storeu_si128 ((__m128i *) (rc->prob + xa), _mm512_cvtepi32_epi8 (pq));
+  if (rc->mask)
+    _mm_storeu_si128 ((__m128i *) (rc->mask + xa), _mm512_cvtepi32_epi8 (
+            _mm512_maskz_mov_epi32 (tm, _mm512_set1_epi32 (0xff))));
+  if (rc->light)
+    _mm_storeu_si128 ((__m128i *) (rc->light + xa), _mm512_cvtepi32_epi8 (blt));
+}
+
 /* Σx and Σx² of the target lanes' columns (row-relative: a lane's Σx over a row stays
  * below 2^31), the squares in 64 bits. */
 typedef struct {
@@ -275,7 +289,7 @@ moments_sum (const moments16 *a, int64_t *sx, int64_t *sxx)
 static inline __attribute__ ((always_inline)) int
 phase2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, const int K)
 {
-  const __m512i ff = _mm512_set1_epi32 (0xff), minus1 = _mm512_set1_epi32 (-1);
+  const __m512i minus1 = _mm512_set1_epi32 (-1);
   moments16 acc = { _mm512_setzero_si512 (), _mm512_setzero_si512 (),
     _mm512_setzero_si512 () };
   long ntl = 0;
@@ -299,13 +313,7 @@ phase2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, const i
     /* outputs: one 16-byte store per plane when the 16 columns are consecutive */
     const int xa = rc->xs[i];
     if (rc->xs[i + 15] - xa == 15) {
-      if (rc->prob)
-        _mm_storeu_si128 ((__m128i *) (rc->prob + xa), _mm512_cvtepi32_epi8 (pq));
-      if (rc->mask)
-        _mm_storeu_si128 ((__m128i *) (rc->mask + xa), _mm512_cvtepi32_epi8 (
-                _mm512_maskz_mov_epi32 (tm, ff)));
-      if (rc->light)
-        _mm_storeu_si128 ((__m128i *) (rc->light + xa), _mm512_cvtepi32_epi8 (blt));
+      store16 (rc, xa, pq, tm, blt);
     } else {
       int32_t pqs[16], lts[16];
       _mm512_storeu_si512 ((void *) pqs, pq);
@@ -394,7 +402,7 @@ static inline __attribute__ ((always_inline)) int
 row_dense_k (const row_pixels *px, const row_ctx *rc, row_found *out, const int K)
 {
   const int w = px->w;
-  const __m512i ff = _mm512_set1_epi32 (0xff), minus1 = _mm512_set1_epi32 (-1);
+  const __m512i minus1 = _mm512_set1_epi32 (-1);
   const __m512i iota = _mm512_setr_epi32 (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13,
       14, 15);
   const __m128i z16 = _mm_setzero_si128 (), m16 = _mm_set1_epi8 (-1);
@@ -436,13 +444,7 @@ row_dense_k (const row_pixels *px, const row_ctx *rc, row_found *out, const int 
         first = x + __builtin_ctz ((unsigned) tm);
       last = x + 31 - __builtin_clz ((unsigned) tm);
     }
-    if (rc->prob)
-      _mm_storeu_si128 ((__m128i *) (rc->prob + x), _mm512_cvtepi32_epi8 (pq));
-    if (rc->mask)
-      _mm_storeu_si128 ((__m128i *) (rc->mask + x), _mm512_cvtepi32_epi8 (
-              _mm512_maskz_mov_epi32 (tm, ff)));
-    if (rc->light)
-      _mm_storeu_si128 ((__m128i *) (rc->light + x), _mm512_cvtepi32_epi8 (blt));
+    store16 (rc, x, pq, tm, blt);
   }
   out->m = m;
   out->nt = ntl;
