@@ -3,7 +3,12 @@
 // one core (cv::setNumThreads(1); the classifier has no threads of its own).
 // Prints ms/frame of thread CPU time (median and minimum of the repetitions, the two
 // timed alternately so both see the same machine load) for both and their ratio.
+// Then real frames, when $CS_SHARED_DATA holds robocup_ml (meson sets it; else one
+// "skipped" line): a model learned (cs_learner, SVD + EM) from the ball boxes of De
+// Locht (20190606), the stills of the two other venues played as one sequence each,
+// the same per-frame comparison.
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -11,12 +16,15 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
+#include <string>
 #include <vector>
 #include <time.h>
 
 extern "C" {
 #include "colorservo/classify.h"
 #include "colorservo/colour.h"
+#include "colorservo/model.h"
 #include "synth.h"
 }
 
@@ -62,6 +70,149 @@ fill_condition (cs_condition *cd, const synth_scene *scene, synth_light light,
   cd->chroma_var = c2 / k - cd->chroma_mean * cd->chroma_mean;
   cd->weight = 0.1;
   cd->learned = true;
+}
+
+// The stills of one date folder (all robots, in name order) as RGB, and their ball
+// boxes (YOLO labels, class 0; {0,0,0,0} without a ball).
+struct Still {
+  cv::Mat rgb;
+  cs_rect ball;
+};
+
+static std::vector<Still>
+load_stills (const std::string &dir)
+{
+  namespace fs = std::filesystem;
+  std::vector<std::string> names;
+  std::error_code ec;
+  for (const fs::directory_entry &r : fs::directory_iterator (dir, ec))
+    if (r.is_directory ())
+      for (const fs::directory_entry &f : fs::directory_iterator (r.path (), ec))
+        if (f.path ().extension () == ".jpg")
+          names.push_back (f.path ().string ());
+  std::sort (names.begin (), names.end ());
+  std::vector<Still> out;
+  for (const std::string &n : names) {
+    cv::Mat bgr = cv::imread (n, cv::IMREAD_COLOR);
+    if (bgr.empty ())
+      continue;
+    Still st;
+    cv::cvtColor (bgr, st.rgb, cv::COLOR_BGR2RGB);
+    st.ball = cs_rect { 0, 0, 0, 0 };
+    FILE *f = std::fopen ((n.substr (0, n.size () - 4) + ".txt").c_str (), "r");
+    if (f) {
+      int c;
+      double cx, cy, w, h;
+      while (std::fscanf (f, "%d %lf %lf %lf %lf", &c, &cx, &cy, &w, &h) == 5)
+        if (c == 0 && st.ball.width == 0) {
+          const int W = st.rgb.cols, H = st.rgb.rows;
+          st.ball = cs_rect { (int) ((cx - w / 2) * W), (int) ((cy - h / 2) * H),
+            (int) (w * W), (int) (h * H) };
+        }
+      std::fclose (f);
+    }
+    out.push_back (std::move (st));
+  }
+  return out;
+}
+
+// Real frames (see the header); returns 0, or 1 when the data is there but no model
+// could be learned from it.
+static int
+real_frames (int passes)
+{
+  const char *root = std::getenv ("CS_SHARED_DATA");
+  const std::string base = root ? std::string (root) + "/robocup_ml" : "";
+  if (!root || !std::filesystem::is_directory (base + "/20190606")) {
+    std::printf ("real frames: skipped (no robocup_ml under $CS_SHARED_DATA)\n");
+    return 0;
+  }
+  // learn: the middle of each ball box (half its sides) of De Locht's stills
+  cs_learn_config lc;
+  cs_learn_config_default (&lc);
+  cs_learner *ln = nullptr;
+  if (cs_learner_create (&lc, &ln) != CS_OK)
+    return 1;
+  for (const Still &st : load_stills (base + "/20190606")) {
+    const cs_rect b = st.ball;
+    if (b.width < 8 || b.height < 8)
+      continue;
+    const cs_image img = { st.rgb.data, st.rgb.cols, st.rgb.rows, (int) st.rgb.step,
+      CS_PIX_RGB };
+    cs_learner_add_frame (ln, &img, cs_rect { b.x + b.width / 4, b.y + b.height / 4,
+        b.width / 2, b.height / 2 });
+  }
+  cs_model model;
+  const cs_status ls = cs_learner_finish (ln, &model);
+  const int n_frames = cs_learner_frames (ln);
+  cs_learner_destroy (ln);
+  if (ls != CS_OK) {
+    std::fprintf (stderr, "bench-classify: no model from the De Locht stills\n");
+    return 1;
+  }
+  std::printf ("real frames (RoboCup stills, one core): model learned from %d ball boxes "
+      "of De Locht, %d conditions; each venue's stills as one sequence, %d passes\n",
+      n_frames, model.n_conditions, passes);
+  const struct { const char *dir, *venue; } sets[] = {
+    { "20220715", "Bangkok" }, { "20230709", "Bordeaux" },
+  };
+  for (const auto &set : sets) {
+   const std::vector<Still> stills = load_stills (base + "/" + set.dir);
+   if (stills.empty ())
+     continue;
+   // σ as learned (not calibrated: the default noise model), and 24, what
+   // colorservo-learn's calibration on labelled images picks for De Locht
+   for (const double sigma : { model.noise_sigma, 24.0 }) {
+    cs_model ms = model;
+    ms.noise_sigma = sigma;
+    cs_classifier *cls = nullptr;
+    if (cs_classifier_create (&ms, nullptr, &cls) != CS_OK)
+      return 1;
+    std::vector<double> ours, cvt;
+    double share = 0;
+    long n = 0;
+    std::vector<uint8_t> prob, mask;
+    std::vector<int8_t> light;
+    for (int pass = 0; pass < passes; pass++)
+      for (const Still &st : stills) {
+        const int W = st.rgb.cols, H = st.rgb.rows;
+        prob.resize ((size_t) W * H);
+        mask.resize ((size_t) W * H);
+        light.resize ((size_t) W * H);
+        const cs_image img = { st.rgb.data, W, H, (int) st.rgb.step, CS_PIX_RGB };
+        cs_classify_stats cst;
+        cv::Mat hsv, cvmask;
+        const bool cv_first = (n & 1) != 0;   // alternate who goes first
+        double tc = 0, to = 0;
+        for (int k = 0; k < 2; k++) {
+          const double a = now_ms ();
+          if ((k == 0) == cv_first) {
+            cv::cvtColor (st.rgb, hsv, cv::COLOR_RGB2HSV);
+            cv::inRange (hsv, cv::Scalar (5, 100, 60), cv::Scalar (25, 255, 255), cvmask);
+            tc = now_ms () - a;
+          } else {
+            cs_classifier_run (cls, &img, cs_rect { 0, 0, W, H }, prob.data (), mask.data (),
+                light.data (), W, &cst);
+            to = now_ms () - a;
+          }
+        }
+        ours.push_back (to);
+        cvt.push_back (tc);
+        share += (double) cst.n_candidates / (double) cst.n_pixels;
+        n++;
+      }
+    cs_classifier_destroy (cls);
+    std::sort (ours.begin (), ours.end ());
+    std::sort (cvt.begin (), cvt.end ());
+    const double mo = ours[ours.size () / 2], mc = cvt[cvt.size () / 2];
+    std::printf ("  %-8s %s, %zu stills %dx%d, model σ %s: %.1f %% of the pixels "
+        "candidates, cs_classifier_run %.3f ms, OpenCV HSV + inRange %.3f ms, ratio "
+        "%.2f\n", set.venue, set.dir, stills.size (), stills[0].rgb.cols,
+        stills[0].rgb.rows, sigma > 0 ? "24" : "as learned", 100.0 * share / (double) n,
+        mo, mc, mo / mc);
+   }
+  }
+  return 0;
 }
 
 int
@@ -165,5 +316,5 @@ main (int argc, char **argv)
         wt[wt.size () / 2]);
   }
   cs_classifier_destroy (cls);
-  return 0;
+  return real_frames (3);
 }
