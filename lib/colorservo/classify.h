@@ -152,12 +152,10 @@
  * once: from memory, a window's cost is the latency of those few hundred scattered
  * entries, not their number (bench/window).
  * Colours outside the gate get posterior 0 (their likelihood is below e^(−gate/2) of
- * the peak). Measured (bench/classify, 1920×1080, 10 conditions, one core, a shared
- * machine): with the AVX2 paths 0.6× the time of OpenCV cvtColor(RGB2HSV) + inRange
- * when ~5 % of the frame is target-coloured, 1.3× when 27 % is (before the AVX2
- * phase 2, in the same runs: 0.65× and 1.4×). Noise propagation (noise_sigma > 0)
- * costs at table build time
- * (measured, 10 conditions, 6 bits, same run: 10 ms → 63–66 ms, 5.9–6.3×; 2
+ * the peak). Against OpenCV cvtColor(RGB2HSV) + inRange on the same frames
+ * (bench/classify: rendered 1080p scenes and the RoboCup stills; bench/element): see
+ * README, "The elements at the speed of the library". Noise propagation
+ * (noise_sigma > 0) costs at table build time (measured, 10 conditions, 6 bits, same run: 10 ms → 63–66 ms, 5.9–6.3×; 2
  * conditions ~4 → 17–32 ms) and adds candidate colours near the learned ones (table
  * colours: 10-condition synthetic model 28.5k → 35.3k, the simulator's 2-condition
  * model 63.6k → 72.1k); per frame it is unchanged on lit scenes (0.88–0.90×) and

@@ -222,16 +222,21 @@ vote16 (const row_ctx *rc, __m512i cell, __m512i blt, __mmask16 tm)
   const int c0 = _mm_cvtsi128_si32 (_mm512_castsi512_si128 (cell));
   const int c15 = _mm_extract_epi32 (_mm512_extracti32x4_epi32 (cell, 3), 3);
   int32_t ls[16];
-  _mm512_storeu_si512 ((void *) ls, blt);
   if (c0 == c15) {
-    /* one cell: count the target lanes per condition, from the stored lanes (a
-     * count of per-condition masks was miscompiled by GCC 12's -O1 ASan build: a
-     * __mmask16 spilled 16 bits wide and read back 32, scripts/sanitize.sh) */
+    /* one cell: count the target lanes per condition, a compare per condition
+     * present (usually one or two). The masks go to plain unsigned ints at once: a
+     * __mmask16 kept as such was miscompiled by GCC 12's -O1 ASan build (spilled 16
+     * bits wide, read back 32; scripts/sanitize.sh) */
     int32_t *vc = rc->votes + (size_t) c0 * n;
-    for (int j = 0; j < 16; j++)
-      if (ls[j] >= 0)
-        vc[ls[j]]++;
+    unsigned left = _cvtmask16_u32 (tm);
+    for (int l = 0; l < n && left; l++) {
+      const unsigned ml = _cvtmask16_u32 (_mm512_cmpeq_epi32_mask (blt,
+              _mm512_set1_epi32 (l)));
+      vc[l] += __builtin_popcount (ml & left);
+      left &= ~ml;
+    }
   } else {
+    _mm512_storeu_si512 ((void *) ls, blt);
     int32_t cs[16];
     _mm512_storeu_si512 ((void *) cs, cell);
     for (int j = 0; j < 16; j++)
