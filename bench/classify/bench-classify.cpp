@@ -205,11 +205,12 @@ real_frames (int passes)
     std::sort (ours.begin (), ours.end ());
     std::sort (cvt.begin (), cvt.end ());
     const double mo = ours[ours.size () / 2], mc = cvt[cvt.size () / 2];
+    // the goal of the element's (issue 14, bench/element): ≤ 1.0 × OpenCV
     std::printf ("  %-8s %s, %zu stills %dx%d, model σ %s: %.1f %% of the pixels "
         "candidates, cs_classifier_run %.3f ms, OpenCV HSV + inRange %.3f ms, ratio "
-        "%.2f\n", set.venue, set.dir, stills.size (), stills[0].rgb.cols,
+        "%.2f (%s)\n", set.venue, set.dir, stills.size (), stills[0].rgb.cols,
         stills[0].rgb.rows, sigma > 0 ? "24" : "as learned", 100.0 * share / (double) n,
-        mo, mc, mo / mc);
+        mo, mc, mo / mc, mo / mc <= 1.0 ? "ok, goal <= 1.00" : "SHORT OF GOAL <= 1.00");
    }
   }
   return 0;
