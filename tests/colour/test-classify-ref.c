@@ -419,9 +419,9 @@ make_path (const cs_model *m, const cs_classifier_config *cfg, int path)
   return cls;
 }
 
-/* Runs the three paths side by side over `frames` frames from render(k) and checks
- * outputs, statistics, map and p(o) identical; returns the candidate and target
- * pixels of the default path in all. */
+/* Runs the paths side by side over `frames` frames from render(k) (every fourth as
+ * BGRx) and checks outputs, statistics, map and p(o) identical; returns the
+ * candidate and target pixels of the default path in all. */
 typedef void (*frame_fn) (void *ctx, int k, uint8_t *rgb);
 
 static void
@@ -437,9 +437,20 @@ paths_side_by_side (const cs_model *m, frame_fn render, void *ctx, int frames, l
   for (int p = 0; p < N_PATHS; p++)
     cls[p] = make_path (m, &cfg, p);
   *n_cand = *n_target = 0;
+  static uint8_t bgrx[NPIX * 4];
   for (int k = 0; k < frames; k++) {
     render (ctx, k, rgb);
-    const cs_image img = { rgb, W, H, 3 * W, CS_PIX_RGB };
+    cs_image img = { rgb, W, H, 3 * W, CS_PIX_RGB };
+    if (k % 4 == 1) {
+      /* every fourth frame as BGRx: the 4-byte loads of every kernel */
+      for (int i = 0; i < NPIX; i++) {
+        bgrx[4 * i] = rgb[3 * i + 2];
+        bgrx[4 * i + 1] = rgb[3 * i + 1];
+        bgrx[4 * i + 2] = rgb[3 * i];
+        bgrx[4 * i + 3] = (uint8_t) (17 * i);   /* the padding byte is not read */
+      }
+      img = (cs_image) { bgrx, W, H, 4 * W, CS_PIX_BGRX };
+    }
     /* full frames, and every third a window of odd width (the vector loops' tails) */
     cs_rect roi = { 0, 0, W, H };
     if (k % 3 == 2)
