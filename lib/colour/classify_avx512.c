@@ -10,6 +10,55 @@
 
 #define COARSE_HOLD 4
 
+/* The 16 pixels at x of a row of w pixels of bpp (3 or 4) bytes, one 32-bit lane
+ * each (bpp 3: lane i's bytes 0..2 are the pixel's, byte 3 zero). Packed 3-byte
+ * pixels take a plain 64-byte load while it lies within the row, else a masked one
+ * of the 48 bytes (slower: masked loads cost ~15 % of the fused kernel's time on an
+ * AMD EPYC). */
+static inline __attribute__ ((always_inline)) __m512i
+pixels16 (const uint8_t *p, int x, int w, int bpp)
+{
+  if (bpp != 3)
+    return _mm512_loadu_si512 ((const void *) (p + 4 * (size_t) x));
+  const __m512i spread = _mm512_set_epi8 (0, 47, 46, 45, 0, 44, 43, 42, 0, 41, 40, 39,
+      0, 38, 37, 36, 0, 35, 34, 33, 0, 32, 31, 30, 0, 29, 28, 27, 0, 26, 25, 24,
+      0, 23, 22, 21, 0, 20, 19, 18, 0, 17, 16, 15, 0, 14, 13, 12, 0, 11, 10, 9,
+      0, 8, 7, 6, 0, 5, 4, 3, 0, 2, 1, 0);
+  return _mm512_maskz_permutexvar_epi8 (0x7777777777777777ULL, spread, 3 * x + 64 <= 3 * w
+      ? _mm512_loadu_si512 ((const void *) (p + 3 * (size_t) x))
+      : _mm512_maskz_loadu_epi8 (0x0000ffffffffffffULL, p + 3 * (size_t) x));
+}
+
+/* The shift counts and mask of a row's quantisation (made once per row, outside
+ * the loops: built inside them they cost the sparse phase 1 ~12 %). */
+typedef struct {
+  __m128i r, g, b, sr, sg;
+  __m512i lm;
+} colour_shifts;
+
+static inline colour_shifts
+colour_shifts_of (int ro, int go, int bo, int bits)
+{
+  const int shift = 8 - bits;
+  const colour_shifts c = { _mm_cvtsi32_si128 (8 * ro + shift),
+    _mm_cvtsi32_si128 (8 * go + shift), _mm_cvtsi32_si128 (8 * bo + shift),
+    _mm_cvtsi32_si128 (2 * bits), _mm_cvtsi32_si128 (bits),
+    _mm512_set1_epi32 ((1 << bits) - 1) };
+  return c;
+}
+
+/* The lanes' quantised colours (classify_simd.h: idx = (r >> s) << 2b | (g >> s) << b
+ * | (b >> s), s = 8 − b). */
+static inline __attribute__ ((always_inline)) __m512i
+colour16 (__m512i v, const colour_shifts *c)
+{
+  const __m512i r = _mm512_and_si512 (_mm512_srl_epi32 (v, c->r), c->lm);
+  const __m512i g = _mm512_and_si512 (_mm512_srl_epi32 (v, c->g), c->lm);
+  const __m512i b = _mm512_and_si512 (_mm512_srl_epi32 (v, c->b), c->lm);
+  return _mm512_or_si512 (_mm512_or_si512 (_mm512_sll_epi32 (r, c->sr),
+          _mm512_sll_epi32 (g, c->sg)), b);
+}
+
 int
 cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int bo,
     int bits, const uint32_t *bits32, const uint32_t *rank, const uint8_t *coarse,
@@ -19,34 +68,13 @@ cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int
   const __m128i c_r = _mm_cvtsi32_si128 (8 * ro + 5), c_g = _mm_cvtsi32_si128 (8 * go + 5);
   const __m128i c_b = _mm_cvtsi32_si128 (8 * bo + 5);
   const __m512i seven = _mm512_set1_epi32 (7), ffv = _mm512_set1_epi32 (0xff);
-  const int shift = 8 - bits;
-  const __m128i cr = _mm_cvtsi32_si128 (8 * ro + shift);
-  const __m128i cg = _mm_cvtsi32_si128 (8 * go + shift);
-  const __m128i cbb = _mm_cvtsi32_si128 (8 * bo + shift);
-  const __m128i sr = _mm_cvtsi32_si128 (2 * bits), sg = _mm_cvtsi32_si128 (bits);
-  const __m512i lm = _mm512_set1_epi32 ((1 << bits) - 1);
+  const colour_shifts cq = colour_shifts_of (ro, go, bo, bits);
   const __m512i m31 = _mm512_set1_epi32 (31), one = _mm512_set1_epi32 (1);
   const __m512i iota = _mm512_setr_epi32 (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13,
       14, 15);
-  /* packed 3-byte pixels → one 32-bit lane each: lane i's bytes 0..2 are bytes
-   * 3i..3i+2 of the 48 loaded, byte 3 is zeroed (mask 0x7777...) */
-  const __m512i spread = _mm512_set_epi8 (0, 47, 46, 45, 0, 44, 43, 42, 0, 41, 40, 39,
-      0, 38, 37, 36, 0, 35, 34, 33, 0, 32, 31, 30, 0, 29, 28, 27, 0, 26, 25, 24,
-      0, 23, 22, 21, 0, 20, 19, 18, 0, 17, 16, 15, 0, 14, 13, 12, 0, 11, 10, 9,
-      0, 8, 7, 6, 0, 5, 4, 3, 0, 2, 1, 0);
-  const __mmask64 keep3 = 0x7777777777777777ULL;
-  const __mmask64 first48 = 0x0000ffffffffffffULL;
   int m = 0, x = 0, hold = 0;
   for (; x + 16 <= w; x += 16) {
-    __m512i v;
-    if (bpp == 3)   /* a plain load while 64 bytes lie within the row (a masked one,
-                     * reading only the 48 bytes of the 16 pixels, costs ~15 % of the
-                     * fused kernel's time on an AMD EPYC), else a masked one */
-      v = _mm512_maskz_permutexvar_epi8 (keep3, spread, 3 * x + 64 <= 3 * w
-          ? _mm512_loadu_si512 ((const void *) (p + 3 * (size_t) x))
-          : _mm512_maskz_loadu_epi8 (first48, p + 3 * (size_t) x));
-    else
-      v = _mm512_loadu_si512 ((const void *) (p + 4 * (size_t) x));
+    const __m512i v = pixels16 (p, x, w, bpp);
     /* the coarse cube first: byte (R>>5)<<3 | (G>>5) of the 64-byte table (a byte
      * permute of the register), bit B>>5 of it; a group of 16 outside every
      * candidate's cube skips the table. Candidates come in runs (a target, a
@@ -66,11 +94,7 @@ cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int
     } else {
       hold--;
     }
-    const __m512i r = _mm512_and_si512 (_mm512_srl_epi32 (v, cr), lm);
-    const __m512i g = _mm512_and_si512 (_mm512_srl_epi32 (v, cg), lm);
-    const __m512i b = _mm512_and_si512 (_mm512_srl_epi32 (v, cbb), lm);
-    const __m512i idx = _mm512_or_si512 (_mm512_or_si512 (_mm512_sll_epi32 (r, sr),
-            _mm512_sll_epi32 (g, sg)), b);
+    const __m512i idx = colour16 (v, &cq);
     const __m512i wi = _mm512_srli_epi32 (idx, 5);
     const __m512i bit = _mm512_sllv_epi32 (one, _mm512_and_si512 (idx, m31));
     const __m512i word = kc == 0xffff ? _mm512_i32gather_epi32 (wi, (const void *) bits32,
@@ -353,35 +377,13 @@ typedef struct {
 } group_ids;
 
 static inline __attribute__ ((always_inline)) group_ids
-group_ids16 (const row_pixels *px, int x)
+group_ids16 (const row_pixels *px, const colour_shifts *cq, int x)
 {
-  const int bits = px->bits, shift = 8 - bits;
   const __m512i one = _mm512_set1_epi32 (1);
-  const uint8_t *const p = px->p;
-  __m512i v;
-  if (px->bpp == 3) {  /* as phase 1 */
-    const __m512i spread = _mm512_set_epi8 (0, 47, 46, 45, 0, 44, 43, 42, 0, 41, 40, 39,
-        0, 38, 37, 36, 0, 35, 34, 33, 0, 32, 31, 30, 0, 29, 28, 27, 0, 26, 25, 24,
-        0, 23, 22, 21, 0, 20, 19, 18, 0, 17, 16, 15, 0, 14, 13, 12, 0, 11, 10, 9,
-        0, 8, 7, 6, 0, 5, 4, 3, 0, 2, 1, 0);
-    v = _mm512_maskz_permutexvar_epi8 (0x7777777777777777ULL, spread, 3 * x + 64 <= 3 * px->w
-        ? _mm512_loadu_si512 ((const void *) (p + 3 * (size_t) x))
-        : _mm512_maskz_loadu_epi8 (0x0000ffffffffffffULL, p + 3 * (size_t) x));
-  } else {
-    v = _mm512_loadu_si512 ((const void *) (p + 4 * (size_t) x));
-  }
   /* no coarse cube test (phase 1's): in a dense row nearly every group passes it,
    * and it would only delay the gather */
+  const __m512i idx = colour16 (pixels16 (px->p, x, px->w, px->bpp), cq);
   group_ids g;
-  const __m512i lm = _mm512_set1_epi32 ((1 << bits) - 1);
-  const __m512i r = _mm512_and_si512 (_mm512_srl_epi32 (v, _mm_cvtsi32_si128 (8 * px->ro
-              + shift)), lm);
-  const __m512i gg = _mm512_and_si512 (_mm512_srl_epi32 (v, _mm_cvtsi32_si128 (8 * px->go
-              + shift)), lm);
-  const __m512i b = _mm512_and_si512 (_mm512_srl_epi32 (v, _mm_cvtsi32_si128 (8 * px->bo
-              + shift)), lm);
-  const __m512i idx = _mm512_or_si512 (_mm512_or_si512 (_mm512_sll_epi32 (r,
-              _mm_cvtsi32_si128 (2 * bits)), _mm512_sll_epi32 (gg, _mm_cvtsi32_si128 (bits))), b);
   const __m512i wi = _mm512_srli_epi32 (idx, 5);
   const __m512i bit = _mm512_sllv_epi32 (one, _mm512_and_si512 (idx, _mm512_set1_epi32 (31)));
   /* bit word and rank in one 64-bit gather per 8 lanes */
@@ -415,13 +417,14 @@ row_dense_k (const row_pixels *px, const row_ctx *rc, row_found *out, const int 
     _mm512_setzero_si512 () };
   long m = 0, ntl = 0;
   int first = -1, last = -1, x = 0;
+  const colour_shifts cq = colour_shifts_of (px->ro, px->go, px->bo, px->bits);
   group_ids cur = { 0, _mm512_setzero_si512 () };
   if (w >= 16)
-    cur = group_ids16 (px, 0);
+    cur = group_ids16 (px, &cq, 0);
   for (; x + 16 <= w; x += 16) {
     const group_ids g = cur;
     if (x + 32 <= w)
-      cur = group_ids16 (px, x + 16);
+      cur = group_ids16 (px, &cq, x + 16);
     const __mmask16 k = g.k;
     if (!k) {
       if (rc->prob)
