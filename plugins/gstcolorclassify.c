@@ -738,24 +738,9 @@ post_frame_message (GstColorClassify * self, GstBuffer * buf, const cs_target * 
 static gint
 dominant_lighting (GstColorClassify * self, const cs_target * t, gint off_x, gint off_y)
 {
-  guint hist[256] = { 0 };
   cs_rect r = { t->bbox.x - off_x, t->bbox.y - off_y, t->bbox.width, t->bbox.height };
   r = cs_rect_clip (r, self->width, self->height);
-  for (int y = r.y; y < r.y + r.height; y++) {
-    const guint8 *m = self->mask + (gsize) y * self->width;
-    const gint8 *l = self->light + (gsize) y * self->width;
-    for (int x = r.x; x < r.x + r.width; x++)
-      if (m[x] && l[x] >= 0)
-        hist[(guint8) l[x]]++;
-  }
-  gint best = -1;
-  guint bc = 0;
-  for (int i = 0; i < 256; i++)
-    if (hist[i] > bc) {
-      bc = hist[i];
-      best = i;
-    }
-  return best;
+  return cs_target_lighting (self->mask, self->light, self->width, r);
 }
 
 static void

@@ -283,6 +283,57 @@ cs_blob_get_config (const cs_blob *blob, cs_blob_config *cfg)
     *cfg = blob->cfg;
 }
 
+int
+cs_target_lighting (const uint8_t *mask, const int8_t *light, int stride, cs_rect r)
+{
+  if (!mask || !light || r.width <= 0 || r.height <= 0 || stride < r.x + r.width)
+    return -1;
+  /* key = the pixel's condition where the mask is set, else −1 (byte 255): four
+   * histograms of the keys, so consecutive pixels do not wait on one counter */
+  uint32_t h[4][256];
+  std::memset (h, 0, sizeof h);
+  for (int y = r.y; y < r.y + r.height; y++) {
+    const uint8_t *m = mask + (size_t) y * stride + r.x;
+    const uint8_t *l = (const uint8_t *) light + (size_t) y * stride + r.x;
+    int x = 0;
+#if CS_BLOB_AVX2
+    const __m128i ones = _mm_set1_epi8 (-1);
+    for (; x + 16 <= r.width; x += 16) {
+      const __m128i k = _mm_or_si128 (_mm_loadu_si128 ((const __m128i *) (l + x)),
+          _mm_cmpeq_epi8 (_mm_loadu_si128 ((const __m128i *) (m + x)),
+              _mm_setzero_si128 ()));
+      if (_mm_movemask_epi8 (_mm_cmpeq_epi8 (k, ones)) == 0xffff)
+        continue;               /* nothing of the target here */
+      const uint8_t k0 = (uint8_t) _mm_cvtsi128_si32 (k);
+      if (_mm_movemask_epi8 (_mm_cmpeq_epi8 (k, _mm_set1_epi8 ((char) k0))) == 0xffff) {
+        h[0][k0] += 16;         /* one condition over the 16 */
+        continue;
+      }
+      alignas (16) uint8_t kb[16];
+      _mm_store_si128 ((__m128i *) kb, k);
+      for (int j = 0; j < 16; j += 4) {
+        h[0][kb[j]]++;
+        h[1][kb[j + 1]]++;
+        h[2][kb[j + 2]]++;
+        h[3][kb[j + 3]]++;
+      }
+    }
+#endif
+    for (; x < r.width; x++)
+      h[x & 3][m[x] ? l[x] : 255]++;
+  }
+  int best = -1;
+  uint32_t bc = 0;
+  for (int i = 0; i < 128; i++) {   /* conditions 0..127; keys ≥ 128 are −1 … −128 */
+    const uint32_t c = h[0][i] + h[1][i] + h[2][i] + h[3][i];
+    if (c > bc) {
+      bc = c;
+      best = i;
+    }
+  }
+  return best;
+}
+
 void
 cs_blob_get_detail (const cs_blob *blob, cs_blob_detail *out)
 {

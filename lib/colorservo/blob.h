@@ -220,6 +220,13 @@ cs_status cs_blob_grow_target (cs_blob *blob, cs_classifier *cls, const cs_image
     int off_x, int off_y, uint8_t *mask, uint8_t *prob, int stride, cs_rect roi,
     cs_rect support, int frame_w, int frame_h, cs_target *t);
 
+/* The most frequent lighting condition (cs_target.lighting) among the pixels of r
+ * whose mask is non-zero and whose light (cs_classifier_run's map output: the
+ * condition index, < 0 for none) is ≥ 0; ties go to the lower index. mask and light
+ * share the row pitch `stride` and r lies inside both (the caller clips it). −1 when
+ * no such pixel, for NULL input, an empty r or stride < r.x + r.width. */
+int cs_target_lighting (const uint8_t *mask, const int8_t *light, int stride, cs_rect r);
+
 /* Copies the details of the last cs_blob_find() call (zeros before the first). */
 void cs_blob_get_detail (const cs_blob *blob, cs_blob_detail *out);
 

@@ -1013,6 +1013,76 @@ START_TEST (test_fit_cost)
 }
 END_TEST
 
+/* cs_target_lighting: the most frequent condition under the mask, as a plain count
+ * gives it (ties to the lower index), on random masks and maps whose rows are not a
+ * multiple of the 16-byte step, with runs of one condition (the step's fast case),
+ * offsets inside the buffer, and the -1 cases. */
+static int
+lighting_naive (const uint8_t *m, const int8_t *l, int stride, cs_rect r)
+{
+  long h[128] = { 0 };
+  for (int y = r.y; y < r.y + r.height; y++)
+    for (int x = r.x; x < r.x + r.width; x++)
+      if (m[(size_t) y * stride + x] && l[(size_t) y * stride + x] >= 0)
+        h[l[(size_t) y * stride + x]]++;
+  int best = -1;
+  long bc = 0;
+  for (int i = 0; i < 128; i++)
+    if (h[i] > bc) {
+      bc = h[i];
+      best = i;
+    }
+  return best;
+}
+
+START_TEST (test_target_lighting)
+{
+  const int LW = 157, LH = 61;
+  uint8_t *m = malloc ((size_t) LW * LH);
+  int8_t *l = malloc ((size_t) LW * LH);
+  unsigned seed = 7;
+  for (int trial = 0; trial < 300; trial++) {
+    const int n_cond = 1 + trial % 12, mode = trial % 3;
+    for (int i = 0; i < LW * LH; i++) {
+      seed = seed * 1103515245u + 12345u;
+      const unsigned v = seed >> 8;
+      /* mode 0 speckled, 1 long runs of one condition, 2 a few pixels only */
+      m[i] = mode == 2 ? (v % 97 == 0 ? 255 : 0)
+          : mode == 1 ? (v % 50 ? 255 : 0) : (v % 4 ? (uint8_t) (1 + v % 255) : 0);
+      l[i] = mode == 1 ? (int8_t) ((i / 37) % n_cond) : (int8_t) ((int) (v >> 4) % (n_cond + 1) - 1);
+    }
+    cs_rect r = { (int) (seed % 20), (int) ((seed >> 5) % 10), 1 + (int) ((seed >> 9) % 130),
+      1 + (int) ((seed >> 17) % 50) };
+    ck_assert_int_eq (cs_target_lighting (m, l, LW, r), lighting_naive (m, l, LW, r));
+  }
+  /* a tie goes to the lower index; nothing under the mask, NULL, empty: -1 */
+  memset (m, 0, (size_t) LW * LH);
+  memset (l, -1, (size_t) LW * LH);
+  cs_rect all = { 0, 0, LW, LH };
+  /* 32 pixels of condition 2 in two whole 16-byte steps of a row against 31 of
+   * condition 1 spread over rows: 2 wins by one */
+  memset (m + LW, 255, 32);
+  memset (l + LW, 2, 32);
+  for (int k = 0; k < 31; k++) {
+    m[(size_t) (3 + k) * LW + 5] = 255;
+    l[(size_t) (3 + k) * LW + 5] = 1;
+  }
+  ck_assert_int_eq (cs_target_lighting (m, l, LW, all), 2);
+  memset (m, 0, (size_t) LW * LH);
+  memset (l, -1, (size_t) LW * LH);
+  ck_assert_int_eq (cs_target_lighting (m, l, LW, all), -1);
+  m[5] = m[40] = m[300] = m[301] = 255;
+  l[5] = 3; l[40] = 1; l[300] = 3; l[301] = 1;
+  ck_assert_int_eq (cs_target_lighting (m, l, LW, all), 1);
+  ck_assert_int_eq (cs_target_lighting (NULL, l, LW, all), -1);
+  ck_assert_int_eq (cs_target_lighting (m, NULL, LW, all), -1);
+  ck_assert_int_eq (cs_target_lighting (m, l, LW, (cs_rect) { 0, 0, 0, 5 }), -1);
+  ck_assert_int_eq (cs_target_lighting (m, l, LW - 1, all), -1);
+  free (m);
+  free (l);
+}
+END_TEST
+
 static Suite *
 blob_suite (void)
 {
@@ -1043,6 +1113,7 @@ blob_suite (void)
   tcase_add_test (tc3, test_find_within);
   tcase_add_test (tc3, test_classifier_support);
   tcase_add_test (tc3, test_circle_scalar_path);
+  tcase_add_test (tc3, test_target_lighting);
   suite_add_tcase (s, tc3);
   return s;
 }
