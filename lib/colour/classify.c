@@ -140,8 +140,9 @@ struct cs_classifier {
   int n_bins;
   float *hist;                    /* running mass per bin, divided by hist_scale */
   double hist_scale;
-  float *frame_hist;              /* this frame's background pixel counts (0 between
-                                     calls: only the touched bins are cleared) */
+  uint32_t *frame_hist;           /* this frame's background mass per bin, in 1/255 of
+                                     a pixel (0 between calls: only the touched bins
+                                     are cleared) */
   uint32_t *touched;              /* n_bins: bins of frame_hist this frame wrote */
   uint32_t *live;                 /* n_bins: bins of hist written since the clear */
   uint8_t *live_mark;             /* n_bins: bin is in live */
@@ -1069,7 +1070,7 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
   cls->model = *model;
   cls->n_bins = HB_L * HB_L * (cfg->use_chroma ? HB_C : 1);
   cls->hist = calloc ((size_t) cls->n_bins, sizeof (float));
-  cls->frame_hist = calloc ((size_t) cls->n_bins, sizeof (float));
+  cls->frame_hist = calloc ((size_t) cls->n_bins, sizeof (uint32_t));
   cls->touched = malloc ((size_t) cls->n_bins * sizeof (uint32_t));
   cls->live = malloc ((size_t) cls->n_bins * sizeof (uint32_t));
   cls->live_mark = calloc ((size_t) cls->n_bins, 1);
@@ -1948,28 +1949,33 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
   const long inside = find_zone (cls, roi, &zone_votes);
   const bool dominant = (double) zone_votes >= ZONE_DOMINANT * (double) fc->n_target;
   /* a detected pixel's stored weight 1 − posterior is at most 1 − threshold (to the
-   * posterior's 1/255) */
+   * posterior's 1/255): weights w/255 ≤ det_w are those with w ≤ det8 */
   const float det_w = plausible && !dominant ? 1.0f - (float) cls->cfg.threshold : -1.0f;
-  /* outside the zone each other pixel teaches with weight 1 − posterior: the mass
-   * of the scene teaches fully */
-  double ftot = area - (double) inside;
-  float *const fh = cls->frame_hist;
+  int det8 = -1;
+  while (det8 < 255 && (float) (det8 + 1) * (1.0f / 255.0f) <= det_w)
+    det8++;
+  /* outside the zone each other pixel teaches with weight w/255 = 1 − posterior: the
+   * mass of the scene teaches fully. Masses are counted in 1/255 of a pixel, in
+   * integers, so the sums do not depend on the order of the pixels (and carry no
+   * chain of rounded additions). */
+  uint32_t *const fh = cls->frame_hist;
   uint32_t *const touched = cls->touched;
+  const uint8_t *const zone = cls->zone, *const core = cls->core_bin;
   long nt = 0;
-  for (long i = 0; i < fc->n_cand; i++)
-    if (!cls->zone[cls->fc_cell[i]]) {
-      float wgt = (float) (cls->fc_bin[i] >> 24) * (1.0f / 255.0f);
-      uint32_t b = cls->fc_bin[i] & 0xffffff;
-      if (cls->core_bin[b] || wgt <= det_w) {
-        ftot -= 1.0;            /* the model's core never teaches, nor do
-                                   detections beside a doubtful zone (Stability) */
-        continue;
-      }
-      if (fh[b] == 0.0f && wgt > 0.0f)
-        touched[nt++] = b;      /* fh[b] > 0 from here on: listed once */
-      fh[b] += wgt;
-      ftot -= 1.0 - wgt;
-    }
+  uint64_t lost255 = 0;         /* Σ over teaching-eligible pixels of 255 − taught */
+  for (long i = 0; i < fc->n_cand; i++) {
+    if (zone[cls->fc_cell[i]])
+      continue;
+    const uint32_t w = cls->fc_bin[i] >> 24, b = cls->fc_bin[i] & 0xffffff;
+    /* the model's core never teaches, nor do detections beside a doubtful zone
+     * (Stability) */
+    const uint32_t add = (core[b] | ((int) w <= det8)) ? 0 : w;
+    if (fh[b] == 0 && add > 0)
+      touched[nt++] = b;        /* fh[b] > 0 from here on: listed once */
+    fh[b] += add;
+    lost255 += 255 - add;
+  }
+  const double ftot = area - (double) inside - (double) lost255 / 255.0;
   if (ftot >= 1) {
     /* H ← (1−λ)·H + λ·F/|F|: the scale takes the (1−λ), the touched bins the rest */
     double s = cls->hist_scale * (1.0 - lam);
@@ -1980,10 +1986,10 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
       hist_fold_scale (cls);
       s = 1.0 - lam;
     }
-    const float bsc = (float) (lam / ftot / s);
+    const float bsc = (float) (lam / ftot / s / 255.0);
     for (long i = 0; i < nt; i++) {
       uint32_t b = touched[i];
-      cls->hist[b] += bsc * fh[b];
+      cls->hist[b] += bsc * (float) fh[b];
       if (!cls->live_mark[b]) {
         cls->live_mark[b] = 1;
         cls->live[cls->n_live++] = b;
@@ -1992,7 +1998,7 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
     cls->hist_scale = s;
   }
   for (long i = 0; i < nt; i++)
-    fh[touched[i]] = 0.0f;
+    fh[touched[i]] = 0;
 }
 
 /* A window's rows are not contiguous (each starts on another page), so the hardware
