@@ -148,7 +148,7 @@ struct cs_classifier {
   uint8_t *live_mark;             /* n_bins: bin is in live */
   long n_live;
   double inv_binvol, floor_density, floor_min_density;
-  uint8_t *core_bin;              /* n_bins: the bin's colour is in the model's core
+  uint64_t *core_bin;             /* n_bins bits: the bin's colour is in the model's core
                                      (classify.h "Stability"): it never teaches */
   double core_floor_cap;          /* the floor's ceiling that keeps core colours
                                      target at p(o) = p_o_floor (INFINITY: no core) */
@@ -612,11 +612,25 @@ floor_now (const cs_classifier *cls)
  * under which a core colour's posterior stays ≥ t at the least prior. */
 #define CORE_WEIGHT 0.1
 
+/* cls->core_bin is a bit set of bins (16 KiB at full size: it stays in L1 while the
+ * background update looks up every candidate's bin) */
+static inline void
+core_set (uint64_t *set, uint32_t b)
+{
+  set[b >> 6] |= (uint64_t) 1 << (b & 63);
+}
+
+static inline bool
+core_has (const uint64_t *set, uint32_t b)
+{
+  return (set[b >> 6] >> (b & 63)) & 1;
+}
+
 static void
 build_core (cs_classifier *cls)
 {
   const double cg = cls->cfg.core_gate;
-  memset (cls->core_bin, 0, (size_t) cls->n_bins);
+  memset (cls->core_bin, 0, (size_t) cls->n_bins / 8);
   cls->core_floor_cap = INFINITY;
   if (!(cg > 0))
     return;
@@ -648,14 +662,14 @@ build_core (cs_classifier *cls)
           const double q = cls->icov[l][0] * e0 * e0 + 2 * cls->icov[l][1] * e0 * e1
               + cls->icov[l][2] * e1 * e1 + ec * ec * cls->cinv[l];
           if (q <= cg) {
-            cls->core_bin[(k * HB_L + j) * HB_L + i] = 1;
+            core_set (cls->core_bin, (uint32_t) ((k * HB_L + j) * HB_L + i));
             break;
           }
         }
       }
   /* a new model's core forgets what the histogram held there */
   for (long i = 0; i < cls->n_live; i++)
-    if (cls->core_bin[cls->live[i]])
+    if (core_has (cls->core_bin, cls->live[i]))
       cls->hist[cls->live[i]] = 0.0f;
 }
 
@@ -1074,7 +1088,7 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
   cls->touched = malloc ((size_t) cls->n_bins * sizeof (uint32_t));
   cls->live = malloc ((size_t) cls->n_bins * sizeof (uint32_t));
   cls->live_mark = calloc ((size_t) cls->n_bins, 1);
-  cls->core_bin = calloc ((size_t) cls->n_bins, 1);
+  cls->core_bin = calloc ((size_t) cls->n_bins / 64, sizeof (uint64_t));
   cls->pf = malloc (PF_MAX * sizeof *cls->pf);
   cls->hist_scale = 1.0;
   if (!cls->hist || !cls->frame_hist || !cls->touched || !cls->live || !cls->live_mark
@@ -1960,7 +1974,8 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
    * chain of rounded additions). */
   uint32_t *const fh = cls->frame_hist;
   uint32_t *const touched = cls->touched;
-  const uint8_t *const zone = cls->zone, *const core = cls->core_bin;
+  const uint8_t *const zone = cls->zone;
+  const uint64_t *const core = cls->core_bin;
   long nt = 0;
   uint64_t lost255 = 0;         /* Σ over teaching-eligible pixels of 255 − taught */
   for (long i = 0; i < fc->n_cand; i++) {
@@ -1969,7 +1984,7 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
     const uint32_t w = cls->fc_bin[i] >> 24, b = cls->fc_bin[i] & 0xffffff;
     /* the model's core never teaches, nor do detections beside a doubtful zone
      * (Stability) */
-    const uint32_t add = (core[b] | ((int) w <= det8)) ? 0 : w;
+    const uint32_t add = (core_has (core, b) || (int) w <= det8) ? 0 : w;
     if (fh[b] == 0 && add > 0)
       touched[nt++] = b;        /* fh[b] > 0 from here on: listed once */
     fh[b] += add;
