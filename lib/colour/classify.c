@@ -140,9 +140,10 @@ struct cs_classifier {
   int n_bins;
   float *hist;                    /* running mass per bin, divided by hist_scale */
   double hist_scale;
-  uint32_t *frame_hist;           /* this frame's background mass per bin, in 1/255 of
+  uint64_t *frame_hist;           /* this frame's background mass per bin, in 1/255 of
                                      a pixel (0 between calls: only the touched bins
-                                     are cleared) */
+                                     are cleared); 64 bits, as a frame of more than
+                                     2^32 / 255 pixels can put them in one bin */
   uint32_t *touched;              /* n_bins: bins of frame_hist this frame wrote */
   uint32_t *live;                 /* n_bins: bins of hist written since the clear */
   uint8_t *live_mark;             /* n_bins: bin is in live */
@@ -1084,7 +1085,7 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
   cls->model = *model;
   cls->n_bins = HB_L * HB_L * (cfg->use_chroma ? HB_C : 1);
   cls->hist = calloc ((size_t) cls->n_bins, sizeof (float));
-  cls->frame_hist = calloc ((size_t) cls->n_bins, sizeof (uint32_t));
+  cls->frame_hist = calloc ((size_t) cls->n_bins, sizeof (uint64_t));
   cls->touched = malloc ((size_t) cls->n_bins * sizeof (uint32_t));
   cls->live = malloc ((size_t) cls->n_bins * sizeof (uint32_t));
   cls->live_mark = calloc ((size_t) cls->n_bins, 1);
@@ -1972,7 +1973,7 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
    * mass of the scene teaches fully. Masses are counted in 1/255 of a pixel, in
    * integers, so the sums do not depend on the order of the pixels (and carry no
    * chain of rounded additions). */
-  uint32_t *const fh = cls->frame_hist;
+  uint64_t *const fh = cls->frame_hist;
   uint32_t *const touched = cls->touched;
   const uint8_t *const zone = cls->zone;
   const uint64_t *const core = cls->core_bin;
