@@ -18,7 +18,11 @@
 # to colorclassify; from labels the model carries its calibrated colour noise
 # instead. NOISE_SIGMA / NOISE_EXPONENT override either (or set it with MODEL).
 # Other settings (optional): DIAMETER (target diameter, m; 0.066 for a tennis ball),
-# HFOV (horizontal field of view of the camera, deg; 60), ENCODER (see env.sh).
+# HFOV (horizontal field of view of the camera, deg; 60), ENCODER (see env.sh),
+# DECODER (the elements that decode VIDEO; default decodebin). A frame-threaded
+# decoder conceals a damaged stream start differently from run to run; for the same
+# frames on every run name a single-threaded one, e.g.
+# DECODER="qtdemux ! h264parse ! avdec_h264 max-threads=1" for an H.264 mp4.
 # Writes OUT_DIR (default out/offline): annotated.mp4, telemetry.csv, summary.txt
 # (colorservo-report: detection rate, position jitter, distance), and model.csm,
 # learn.txt when it learned. On any error nothing of this run is left in OUT_DIR.
@@ -90,7 +94,8 @@ fi
 echo "== processing $VIDEO${NOISE_SIGMA:+ (noise-sigma=$NOISE_SIGMA${NOISE_EXPONENT:+ noise-exponent=$NOISE_EXPONENT})}"
 info=$(cs_video_info "$VIDEO")
 cs_progress_start "$work/telemetry.csv" "${info%% *}"
-gst-launch-1.0 -q -e filesrc location="$VIDEO" ! decodebin ! videoconvert \
+# shellcheck disable=SC2086
+gst-launch-1.0 -q -e filesrc location="$VIDEO" ! ${DECODER:-decodebin} ! videoconvert \
   ! video/x-raw,format=RGBx \
   ! colorclassify model="$model" display=overlay message-interval=0 \
       ${NOISE_SIGMA:+noise-sigma=$NOISE_SIGMA} ${NOISE_EXPONENT:+noise-exponent=$NOISE_EXPONENT} \

@@ -16,9 +16,15 @@ video="$src/$samples/balle-jbart.mp4"
 rm -rf "$out"
 mkdir -p "$out/learn" "$out/labels"
 track="$src/tests/e2e/balle-jbart-track.txt"
+# One decoder thread: the stream starts on a frame whose reference is missing, and
+# avdec_h264's frame threads (decodebin's default) conceal it differently from run
+# to run under load, so the learning frames, the model and the score changed (1 run
+# in 5 with two busy processes beside it: 37 instead of 38 of 39)
+dec="qtdemux ! h264parse ! avdec_h264 max-threads=1"
 
 # 1. frames 9..30 as PNG with a YOLO box (18 px square) around the marked centre
-gst-launch-1.0 -q filesrc location="$video" ! decodebin ! videoconvert \
+# shellcheck disable=SC2086
+gst-launch-1.0 -q filesrc location="$video" ! $dec ! videoconvert \
   ! video/x-raw,format=RGB ! identity eos-after=31 ! pngenc compression-level=1 \
   ! multifilesink location="$out/learn/%03d.png"
 for f in "$out"/learn/*.png; do
@@ -32,12 +38,13 @@ done
 colorservo-learn --labels "$out/labels" --min-frames 15 -o "$out/model.csm" "$out/learn"
 
 # 2. the offline pipeline
-MODEL="$out/model.csm" "$src/pipelines/offline-file.sh" "$video" "$out"
+MODEL="$out/model.csm" DECODER="$dec" "$src/pipelines/offline-file.sh" "$video" "$out"
 test -s "$out/annotated.mp4" || { echo "FAIL: no annotated video"; exit 1; }
 
 # 3. score against the marked track: the offline pipeline (full frame), then the same
 #    frames through windowcrop's LMS search window (mark mode)
-gst-launch-1.0 -q filesrc location="$video" ! decodebin ! videoconvert \
+# shellcheck disable=SC2086
+gst-launch-1.0 -q filesrc location="$video" ! $dec ! videoconvert \
   ! video/x-raw,format=RGBx ! windowcrop ! colorclassify model="$out/model.csm" \
   ! targetservo mode=static telemetry="$out/windowed.csv" ! fakesink
 /usr/bin/python3 - "$track" "$out/telemetry.csv" "$out/windowed.csv" <<'PY'
