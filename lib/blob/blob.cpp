@@ -568,8 +568,24 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
       br = rr;
     }
   }
+  /* From CS_FIT_CIRCLE_ADAPT_POINTS points on, RANSAC stops once the best circle's
+   * inlier share w makes a better triple unlikely to be missed: after
+   * N = ⌈log(1 − CS_FIT_CIRCLE_ADAPT_P) / log(1 − w³)⌉ triples, at least
+   * CS_FIT_CIRCLE_ADAPT_MIN (blob.h) */
+  const bool adapt = n >= CS_FIT_CIRCLE_ADAPT_POINTS;
+  int budget = iterations;
+  auto rebudget = [&] () {
+    if (!adapt || bcnt <= 0)
+      return;
+    const double w = (double) bcnt / n, w3 = w * w * w;
+    const double need = w3 >= 1.0 ? 1.0
+        : std::ceil (std::log (1.0 - CS_FIT_CIRCLE_ADAPT_P) / std::log (1.0 - w3));
+    budget = (int) std::min ((double) iterations,
+        std::max ((double) CS_FIT_CIRCLE_ADAPT_MIN, need));
+  };
+  rebudget ();
   Rng rng (seed);
-  for (int it = 0; it < iterations; it++) {
+  for (int it = 0; it < budget; it++) {
     int i = rng.below (n), j = rng.below (n), k = rng.below (n);
     if (i == j || j == k || i == k)
       continue;
@@ -585,6 +601,7 @@ cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed, do
       ba = a;
       bb = b;
       br = rr;
+      rebudget ();
     }
   }
   if (bcnt < 3)

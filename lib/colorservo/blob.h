@@ -239,7 +239,18 @@ cs_status cs_fit_ellipse_direct (const double *xy, int n, double *cx, double *cy
 
 /* Robust circle fit of n points (Kåsa start, RANSAC with `iterations` triples from
  * `seed`, trimmed geometric refinement). inlier_ratio and rms may be NULL.
+ * From CS_FIT_CIRCLE_ADAPT_POINTS points on, `iterations` is a ceiling: RANSAC stops
+ * after N = ⌈log(1 − p) / log(1 − w³)⌉ triples (p = CS_FIT_CIRCLE_ADAPT_P, w the
+ * best circle's inlier share so far; at least CS_FIT_CIRCLE_ADAPT_MIN), the usual
+ * adaptive rule: a triple costs n residuals, and the outline of a large target
+ * (a ball of r = 180 px has 1 440 crack points) mostly lies on its circle, so 200
+ * triples there cost the blob stage 40 % of its time (bench/element's 28 % scene)
+ * for nothing. Fewer points keep the full count: they cost little, and every
+ * RoboCup ball of the tests is below the bound (their figures are the same).
  * CS_ERR_ARG (NULL, n < 3, iterations < 1), CS_ERR_NUMERIC (collinear points). */
+#define CS_FIT_CIRCLE_ADAPT_POINTS 512
+#define CS_FIT_CIRCLE_ADAPT_P 0.99999
+#define CS_FIT_CIRCLE_ADAPT_MIN 8
 cs_status cs_fit_circle_robust (const double *xy, int n, int iterations, unsigned seed,
     double *cx, double *cy, double *r, double *inlier_ratio, double *rms);
 

@@ -953,6 +953,56 @@ START_TEST (test_circle_scalar_path)
 }
 END_TEST
 
+/* The adaptive RANSAC budget (blob.h CS_FIT_CIRCLE_ADAPT_*): on large outlines with
+ * 0, 30, 55 and 75 % of the points off the circle (scattered over its box), the fit
+ * is as close to the circle as with the full count forced by a copy below the
+ * bound's size. A budget stuck at the minimum (8 triples) misses the last case. */
+START_TEST (test_circle_adaptive_budget)
+{
+  uint32_t seed = 99u;
+  const int n = 1500;
+  double *xy = malloc (sizeof (double) * 2 * n);
+  const double share[4] = { 0.0, 0.3, 0.55, 0.75 };
+  for (int c = 0; c < 4; c++) {
+    const double cx = 400.5, cy = 300.25, r = 180.0;
+    for (int i = 0; i < n; i++) {
+      const double a = 2 * M_PI * i / n;
+      const double noise = ((lcg (&seed) % 2001) / 1000.0 - 1.0) * 0.5;
+      if ((lcg (&seed) % 1000) < share[c] * 1000) {
+        xy[2 * i] = cx - r + (lcg (&seed) % 3600) / 10.0;
+        xy[2 * i + 1] = cy - r + (lcg (&seed) % 3600) / 10.0;
+      } else {
+        xy[2 * i] = cx + (r + noise) * cos (a);
+        xy[2 * i + 1] = cy + (r + noise) * sin (a);
+      }
+    }
+    double ax, ay, ar, ai, bx, by, br, bi;
+    ck_assert_int_eq (cs_fit_circle_robust (xy, n, 200, 7, &ax, &ay, &ar, &ai, NULL), CS_OK);
+    /* every other point: still a circle, below the adaptive bound (full count) */
+    double *half = malloc (sizeof (double) * 2 * (CS_FIT_CIRCLE_ADAPT_POINTS - 1));
+    const int m = CS_FIT_CIRCLE_ADAPT_POINTS - 1;
+    for (int i = 0; i < m; i++) {
+      half[2 * i] = xy[2 * (i * n / m)];
+      half[2 * i + 1] = xy[2 * (i * n / m) + 1];
+    }
+    ck_assert_int_eq (cs_fit_circle_robust (half, m, 200, 7, &bx, &by, &br, &bi, NULL), CS_OK);
+    free (half);
+    printf ("adaptive budget, %.0f %% off the circle: centre error %.3f px, radius %.3f "
+        "(inliers %.3f); full count on %d of the points: %.3f px, %.3f (%.3f)\n",
+        100 * share[c], hypot (ax - cx, ay - cy), ar - r, ai, m, hypot (bx - cx, by - cy),
+        br - r, bi);
+    ck_assert_msg (hypot (ax - cx, ay - cy) < 0.15 && fabs (ar - r) < 0.15,
+        "adaptive, %.0f %% off: centre error %g, radius error %g", 100 * share[c],
+        hypot (ax - cx, ay - cy), ar - r);
+    /* the reference sees a third of the points: its error may be larger */
+    ck_assert_msg (hypot (bx - cx, by - cy) < 0.5 && fabs (br - r) < 0.5,
+        "full count, %.0f %% off: centre error %g, radius error %g", 100 * share[c],
+        hypot (bx - cx, by - cy), br - r);
+  }
+  free (xy);
+}
+END_TEST
+
 /* ---- cost of the fits (figures only; the paper: circle slower) ------------------- */
 
 static double
@@ -1114,6 +1164,7 @@ blob_suite (void)
   tcase_add_test (tc3, test_classifier_support);
   tcase_add_test (tc3, test_circle_scalar_path);
   tcase_add_test (tc3, test_target_lighting);
+  tcase_add_test (tc3, test_circle_adaptive_budget);
   suite_add_tcase (s, tc3);
   return s;
 }
