@@ -245,8 +245,10 @@ cs_status cs_fit_ellipse_direct (const double *xy, int n, double *cx, double *cy
  * adaptive rule: a triple costs n residuals, and the outline of a large target
  * (a ball of r = 180 px has 1 440 crack points) mostly lies on its circle, so 200
  * triples there cost the blob stage 40 % of its time (bench/element's 28 % scene)
- * for nothing. Fewer points keep the full count: they cost little, and every
- * RoboCup ball of the tests is below the bound (their figures are the same).
+ * for nothing. Fewer points keep the full count: they cost little, and the
+ * detection figures of the RoboCup stills and the real videos were chosen with it
+ * (with the bound they are the same; every outline adaptive moved them by up to
+ * ±0.035).
  * CS_ERR_ARG (NULL, n < 3, iterations < 1), CS_ERR_NUMERIC (collinear points). */
 #define CS_FIT_CIRCLE_ADAPT_POINTS 512
 #define CS_FIT_CIRCLE_ADAPT_P 0.99999
