@@ -430,6 +430,7 @@ classify_gray_world (GstColorClassify * self, const cs_image * img, cs_rect pb)
   for (int y = 0; y < pb.height; y++)
     memcpy (self->prob + (gsize) (pb.y + y) * self->width + pb.x,
         m + (gsize) y * self->width, pb.width);
+  cs_classifier_outputs_changed (self->cls, pb);
   return CS_OK;
 }
 
@@ -594,6 +595,9 @@ make_classifier (GstColorClassify * self, gdouble threshold)
   cs_classifier_config cfg;
   cs_classifier_config_default (&cfg);
   cfg.threshold = CLAMP (threshold, 0.001, 0.999);  /* the classifier wants 0 < t < 1 */
+  /* the planes stay ours between frames; every write of ours to them is reported
+   * (cs_classifier_outputs_changed), so rows left cleared are not cleared again */
+  cfg.retain_outputs = TRUE;
   GST_OBJECT_LOCK (self);
   cfg.noise_sigma = self->noise_sigma;
   cfg.noise_exponent = self->noise_exponent;
@@ -1038,6 +1042,9 @@ gst_color_classify_set_info (GstVideoFilter * filter, GstCaps * incaps,
         ("three %dx%d planes", self->width, self->height));
     return FALSE;
   }
+  /* new planes (perhaps at the old addresses): none of their rows is known cleared */
+  if (self->cls)
+    cs_classifier_outputs_changed (self->cls, (cs_rect) { 0, 0, self->width, self->height });
   self->have_off = FALSE;
   GST_DEBUG_OBJECT (self, "%dx%d %s", self->width, self->height,
       gst_video_format_to_string (GST_VIDEO_INFO_FORMAT (in_info)));
@@ -1228,6 +1235,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
   if (baseline && self->hsv_tuned) {
     st = classify_gray_world (self, &img, pb);
     memset (self->light + (gsize) pb.y * self->width, -1, (gsize) pb.height * self->width);
+    cs_classifier_outputs_changed (self->cls, pb);
   } else {
     /* The baseline is tuned on the first frame where the Bayes classifier finds the
      * target: until then it runs, and the corrected region is kept for the tuning. */
@@ -1254,6 +1262,7 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
         target_pixels += p[x] >= thr;
       }
     }
+    cs_classifier_outputs_changed (self->cls, pb);
   } else if (baseline) {
     for (int y = pb.y; y < pb.y + pb.height; y++) {
       const guint8 *m = self->mask + (gsize) y * self->width;

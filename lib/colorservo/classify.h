@@ -151,6 +151,14 @@
  * the target colours it met, and the next call prefetches their table entries at
  * once: from memory, a window's cost is the latency of those few hundred scattered
  * entries, not their number (bench/window).
+ * Each call clears the roi's rows of its planes and writes the candidates. With
+ * retain_outputs a caller that keeps the planes between calls (colorclassify) skips
+ * the clearing of rows the last call left without a candidate: those already hold
+ * prob 0, mask 0, light −1. The flags hold for the same planes, stride and roi
+ * columns; other planes or columns are cleared whole. The caller reports its own
+ * writes (cs_classifier_outputs_changed); the growth reports its own. Clearing was
+ * most of a sparse frame's cost at live rates, when the planes have left the caches
+ * between frames (README, "The elements at the speed of the library").
  * Colours outside the gate get posterior 0 (their likelihood is below e^(−gate/2) of
  * the peak). Against OpenCV cvtColor(RGB2HSV) + inRange on the same frames
  * (bench/classify: rendered 1080p scenes and the RoboCup stills; bench/element): see
@@ -226,6 +234,11 @@ typedef struct {
                           the noise σ in use divided by this, 1..100; 0 = none
                           (cs_classifier_grow then grows nothing). Default
                           CS_CLASSIFY_GROW_RATIO_DEFAULT = 3 */
+  bool retain_outputs; /* the caller keeps prob, mask and light as the last call left
+                          them, and reports any change it makes with
+                          cs_classifier_outputs_changed: rows the last call left
+                          cleared (no candidate) are then not cleared again (see
+                          "Speed"). Default false: every call writes every roi pixel */
 } cs_classifier_config;
 
 #define CS_CLASSIFY_CORE_GATE_DEFAULT 4.0
@@ -303,6 +316,12 @@ cs_status cs_classifier_set_model (cs_classifier *cls, const cs_model *model);
 cs_status cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     uint8_t *prob, uint8_t *mask, int8_t *light, int out_stride,
     cs_classify_stats *stats);
+
+/* With retain_outputs: rows r.y .. r.y + r.height − 1 of the output planes were
+ * changed by the caller since the last call (e.g. a mask decided again at another
+ * threshold), so the next call writes them whole. cs_classifier_grow reports its own
+ * writes. No effect without retain_outputs, for NULL cls or an empty r. */
+void cs_classifier_outputs_changed (cs_classifier *cls, cs_rect r);
 
 /* Growth: the target's outline into its weakly coloured part. With a calibrated
  * colour noise (noise.h) the decision keeps a ball's well-lit, well-coloured half and

@@ -177,6 +177,12 @@ struct cs_classifier {
 
   /* this frame's candidate pixels: cell and histogram bin (for the bg update) */
   uint32_t *fc_cell, *fc_bin;     /* fc_bin: bin | (255 − posterior·255) << 24 */
+  /* retain_outputs (classify.h "Speed"): per row of the frame, whether the last
+   * call's planes hold only cleared values there (prob 0, mask 0, light −1), and
+   * the planes and columns those flags describe */
+  uint8_t *row_clean;
+  const void *out_prob, *out_mask, *out_light;
+  int out_stride, out_x0, out_w;
   long fc_cap;
 
   double p_o;
@@ -234,6 +240,7 @@ cs_classifier_config_default (cs_classifier_config *cfg)
   cfg->bg_floor_min = 0.1;
   cfg->core_gate = CS_CLASSIFY_CORE_GATE_DEFAULT;
   cfg->grow_ratio = CS_CLASSIFY_GROW_RATIO_DEFAULT;
+  cfg->retain_outputs = false;
 }
 
 static bool
@@ -940,6 +947,8 @@ free_map (cs_classifier *cls)
   free (cls->row_idx);
   free (cls->row_col);
   cls->row_col = NULL;
+  free (cls->row_clean);
+  cls->row_clean = NULL;
   cls->xcell = NULL;
   cls->row_x = NULL;
   cls->row_idx = NULL;
@@ -976,9 +985,10 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->row_x = malloc (((size_t) width + 16) * sizeof (uint16_t));
   cls->row_idx = malloc (((size_t) width + 16) * sizeof (uint32_t));
   cls->row_col = malloc (((size_t) width + 16) * sizeof (uint32_t));
+  cls->row_clean = calloc ((size_t) height, 1);
   if (!cls->map || !cls->map_stamp || !cls->rho || !cls->cell_votes || !cls->zone || !cls->uni || !cls->stack
       || !cls->fc_cell || !cls->fc_bin || !cls->xcell || !cls->row_x || !cls->row_idx
-      || !cls->row_col) {
+      || !cls->row_col || !cls->row_clean) {
     free_map (cls);
     return CS_ERR_NOMEM;
   }
@@ -1038,6 +1048,7 @@ make_weak (cs_classifier *cls)
     return CS_OK;
   cs_classifier_config wc = cls->cfg;
   wc.grow_ratio = 0;
+  wc.retain_outputs = false;
   wc.noise_sigma = cls->noise_sigma / cls->cfg.grow_ratio;
   cs_classifier *w = NULL;
   cs_status st = cs_classifier_create (&cls->model, &wc, &w);
@@ -1252,6 +1263,8 @@ typedef struct {
   int use_lut;       /* cls->lut and cls->uni hold for this call */
   double sx, sy, sxx, syy, sxy;  /* sums over the target pixels (frame coordinates) */
   int tx0, ty0, tx1, ty1;        /* bounding box of the target pixels (inclusive) */
+  uint8_t *clean;    /* cls->row_clean with retain_outputs: this call records in it */
+  int skip;          /* its flags hold for this call's planes: cleared rows are kept */
 } frame_ctx;
 
 #if CS_HAVE_AVX2_PATH
@@ -1623,7 +1636,8 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   const row_ctx rc0 = { cand2 ? (const int *) cand2 : (const int *) cand, ids, xs,
     cls->rho, hist, cls->cell_votes, cls->fc_cell + fc->n_cand, cls->fc_bin + fc->n_cand,
     prob, mask, light, cell_row, n, 1, p_o, thr, bg_a, bg_b, x0,
-    1.0f / (float) cls->cfg.map_cell, fc->use_lut ? cls->lut : NULL, cls->uni };
+    1.0f / (float) cls->cfg.map_cell, fc->use_lut ? cls->lut : NULL, cls->uni,
+    fc->skip && fc->clean[y] };
 #endif
 #if CS_HAVE_AVX512_PATH
   if (fc->dense) {
@@ -2056,12 +2070,18 @@ prefetch_span (const void *p, size_t n, int write)
     /* the fused kernel writes its groups of 16 whole: clear only the tail */  \
     const size_t o0 = fc.dense ? (size_t) (roi.width & ~15) : 0;               \
     const size_t nw = (size_t) roi.width - o0;                                 \
-    if (prob) memset (prob + o + o0, 0, nw);                                   \
-    if (mask) memset (mask + o + o0, 0, nw);                                   \
-    if (light) memset (light + o + o0, 0xff, nw);                              \
+    /* a row the last call left cleared needs no clearing (retain_outputs) */  \
+    if (!(fc.skip && fc.clean[y])) {                                           \
+      if (prob) memset (prob + o + o0, 0, nw);                                 \
+      if (mask) memset (mask + o + o0, 0, nw);                                 \
+      if (light) memset (light + o + o0, 0xff, nw);                            \
+    }                                                                          \
+    const long n_before = fc.n_cand;                                           \
     classify_row (cls, &fc, img->data + (size_t) y * img->stride, BPP, RO, GO, \
         BO, BITS, y, roi.x, roi.width, prob ? prob + o : NULL,                 \
         mask ? mask + o : NULL, light ? light + o : NULL);                     \
+    if (fc.clean)                                                              \
+      fc.clean[y] = fc.n_cand == n_before; /* no candidate: all cleared */     \
   }
 
 /* The row loop of one pixel layout and table size, as a function of its own (the
@@ -2235,6 +2255,22 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
     (float) ((1.0 - cls->p_o) * cls->hist_scale * cls->inv_binvol),
     (float) ((1.0 - cls->p_o) * floor_now (cls)), 0, 0, 0, 0 };
   fc.tx0 = fc.ty0 = INT_MAX;
+  if (cls->cfg.retain_outputs) {
+    /* the flags describe the last call's planes and columns: other planes, or other
+     * columns, are cleared whole (and recorded) */
+    fc.skip = prob == cls->out_prob && mask == cls->out_mask
+        && (const void *) light == cls->out_light && out_stride == cls->out_stride
+        && roi.x == cls->out_x0 && roi.width == cls->out_w;
+    if (!fc.skip)
+      memset (cls->row_clean, 0, (size_t) cls->height);
+    cls->out_prob = prob;
+    cls->out_mask = mask;
+    cls->out_light = light;
+    cls->out_stride = out_stride;
+    cls->out_x0 = roi.x;
+    cls->out_w = roi.width;
+    fc.clean = cls->row_clean;
+  }
   fc.tx1 = fc.ty1 = -1;
   /* frame-to-frame prefetch (PF_MAX): the last small call's colours, all at once */
   for (int k = 0; k < cls->n_pf; k++) {
@@ -2419,6 +2455,25 @@ weak_post (const cs_classifier *cls, float bg_a, float bg_b, const uint8_t *px,
 /* Region scratch states (cs_classifier_grow). */
 enum { GROW_UNSEEN = 0, GROW_NOT = 1, GROW_IN = 2 };
 
+/* Rows y0 .. y1 − 1 of the planes may hold other than cleared values now. */
+static void
+outputs_changed_rows (cs_classifier *cls, int y0, int y1)
+{
+  if (!cls->row_clean)
+    return;
+  y0 = y0 > 0 ? y0 : 0;
+  y1 = y1 < cls->height ? y1 : cls->height;
+  if (y1 > y0)
+    memset (cls->row_clean + y0, 0, (size_t) (y1 - y0));
+}
+
+void
+cs_classifier_outputs_changed (cs_classifier *cls, cs_rect r)
+{
+  if (cls && r.width > 0 && r.height > 0)
+    outputs_changed_rows (cls, r.y, r.y + r.height);
+}
+
 cs_status
 cs_classifier_grow (cs_classifier *cls, const cs_image *img, cs_rect seed,
     uint8_t *prob, uint8_t *mask, int stride, cs_rect *grown, long *n)
@@ -2467,6 +2522,7 @@ cs_classifier_grow (cs_classifier *cls, const cs_image *img, cs_rect seed,
   x1 = x1 < rr.x + rr.width ? x1 : rr.x + rr.width;
   y1 = y1 < rr.y + rr.height ? y1 : rr.y + rr.height;
   const int rw = x1 - x0, rh = y1 - y0;
+  outputs_changed_rows (cls, y0, y1);
   const size_t area = (size_t) rw * rh;
   if (area > cls->grow_cap) {
     uint8_t *st = realloc (cls->grow_state, area);

@@ -427,6 +427,8 @@ row_dense_k (const row_pixels *px, const row_ctx *rc, row_found *out, const int 
       cur = group_ids16 (px, &cq, x + 16);
     const __mmask16 k = g.k;
     if (!k) {
+      if (rc->cleared)
+        continue;
       if (rc->prob)
         _mm_storeu_si128 ((__m128i *) (rc->prob + x), z16);
       if (rc->mask)

@@ -49,6 +49,9 @@ typedef struct {
   const uint32_t *lut;       /* NULL, or per candidate number its result in a cell whose
                                 ρ row is the uniform map's (CS_LUT_* fields below) */
   const uint8_t *uni;        /* with lut: per map cell, 1 when its ρ row is that row */
+  int cleared;               /* the row's outputs already hold the cleared values
+                                (retain_outputs): the fused kernel stores only the
+                                groups with a candidate */
 } row_ctx;
 
 /* A candidate's result where ρ is the uniform map's row, the same for every such

@@ -934,6 +934,108 @@ END_TEST
 /* Growth (classify.h "Growth"): under a large calibrated σ the decision keeps the
  * ball's lit part only; grown from the target's box, the mask covers the shaded part
  * too without spilling onto the background, and nothing outside the region moves. */
+/* retain_outputs (classify.h "Speed"): a classifier that skips clearing the rows its
+ * last call left cleared gives the planes of one that clears every row, frame after
+ * frame: the ball moving across rows (rows it leaves must be cleared), a frame
+ * without it, the growth writing into the planes every third frame (it reports its
+ * rows itself) and the caller deciding the mask again at another threshold every
+ * fifth frame (reported with cs_classifier_outputs_changed). A row written behind
+ * the classifier's back and not reported keeps what was written: that is the
+ * contract, and it shows the rows are really skipped. */
+START_TEST (test_retain_outputs)
+{
+  cs_model m;
+  model_init (&m);
+  m.noise_sigma = 24.0;        /* so that the growth grows */
+  cs_classifier_config cfg;
+  cs_classifier_config_default (&cfg);
+  cs_classifier *a = NULL, *b = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, &cfg, &b), CS_OK);
+  cfg.retain_outputs = true;
+  ck_assert_int_eq (cs_classifier_create (&m, &cfg, &a), CS_OK);
+  frame_buf *fa = frame_new (), *fb = frame_new ();
+  long grown = 0, skipped_rows = 0;
+  for (int k = 0; k < 24; k++) {
+    synth_scene s;
+    scene_init (&s);
+    s.light = light_of (k % 3 == 2 ? L_WARM : L_NEUTRAL);
+    s.noise_seed = 40 + k;
+    s.textured = 0;            /* a grey wall: rows without the ball or a disc have no
+                                  candidate */
+    s.cx += 9 * k - 100;
+    s.cy += 5 * k - 50;
+    if (k == 11)
+      s.cx = -1000;            /* no ball in this frame */
+    synth_render (&s, fa->rgb, W * 3, fa->truth, W);
+    memcpy (fb->rgb, fa->rgb, sizeof fa->rgb);
+    cs_image ia = frame_image (fa), ib = frame_image (fb);
+    cs_classify_stats sa, sb;
+    ck_assert_int_eq (cs_classifier_run (a, &ia, full, fa->prob, fa->mask, fa->light, W,
+            &sa), CS_OK);
+    ck_assert_int_eq (cs_classifier_run (b, &ib, full, fb->prob, fb->mask, fb->light, W,
+            &sb), CS_OK);
+    ck_assert_int_eq (memcmp (fa->prob, fb->prob, sizeof fa->prob), 0);
+    ck_assert_int_eq (memcmp (fa->mask, fb->mask, sizeof fa->mask), 0);
+    ck_assert_int_eq (memcmp (fa->light, fb->light, sizeof fa->light), 0);
+    for (int y = 0; y < H; y++) {
+      int clean = 1;
+      for (int x = 0; x < W && clean; x++)
+        clean = !fa->prob[y * W + x] && !fa->mask[y * W + x] && fa->light[y * W + x] == -1;
+      skipped_rows += clean;
+    }
+    ck_assert_int_gt (sa.n_candidates, 0);
+    if (k % 3 == 0 && sa.n_target > 0) {
+      long na = 0, nb = 0;
+      cs_rect ga, gb;
+      ck_assert_int_eq (cs_classifier_grow (a, &ia, sa.target_bbox, fa->prob, fa->mask, W,
+              &ga, &na), CS_OK);
+      ck_assert_int_eq (cs_classifier_grow (b, &ib, sb.target_bbox, fb->prob, fb->mask, W,
+              &gb, &nb), CS_OK);
+      ck_assert_int_eq (na, nb);
+      grown += na;
+    }
+    if (k % 5 == 4) {
+      for (int i = 0; i < W * H; i++) {
+        fa->mask[i] = fa->prob[i] >= 20 ? 255 : 0;
+        fb->mask[i] = fb->prob[i] >= 20 ? 255 : 0;
+      }
+      cs_classifier_outputs_changed (a, full);
+    }
+  }
+  /* the planes' rows left without a candidate, the ones a retaining call skips */
+  ck_assert_int_gt (skipped_rows, 24 * H / 4);
+  ck_assert_int_gt (grown, 0);
+  /* an unreported write to a cleared row stays: the rows are skipped. The row:
+   * the last one the last call left without a candidate (the same frame again
+   * leaves it so) */
+  int y = -1;
+  for (int r = 0; r < H; r++) {
+    int clean = 1;
+    for (int x = 0; x < W && clean; x++)
+      clean = !fa->prob[r * W + x] && !fa->mask[r * W + x] && fa->light[r * W + x] == -1;
+    if (clean)
+      y = r;
+  }
+  ck_assert_int_ge (y, 0);
+  fa->prob[y * W] = 77;
+  cs_image ia = frame_image (fa);
+  ck_assert_int_eq (cs_classifier_run (a, &ia, full, fa->prob, fa->mask, fa->light, W,
+          NULL), CS_OK);
+  ck_assert_int_eq (fa->prob[y * W], 77);
+  /* reported, it is cleared */
+  cs_classifier_outputs_changed (a, (cs_rect) { 0, y, W, 1 });
+  ck_assert_int_eq (cs_classifier_run (a, &ia, full, fa->prob, fa->mask, fa->light, W,
+          NULL), CS_OK);
+  ck_assert_int_eq (fa->prob[y * W], 0);
+  printf ("colour/classify: retain_outputs: 24 frames equal to clearing every row; "
+      "%ld of %d rows had no candidate; %ld px grown\n", skipped_rows, 24 * H, grown);
+  cs_classifier_destroy (a);
+  cs_classifier_destroy (b);
+  free (fa);
+  free (fb);
+}
+END_TEST
+
 START_TEST (test_grow)
 {
   cs_model m;
@@ -1390,6 +1492,7 @@ classify_suite (void)
   tcase_add_test (tc, test_constancy);
   tcase_add_test (tc, test_dark_noisy_ball);
   tcase_add_test (tc, test_grow);
+  tcase_add_test (tc, test_retain_outputs);
   tcase_add_test (tc, test_noise_default_is_the_simulator);
   tcase_add_test (tc, test_achromatic_query);
   tcase_add_test (tc, test_bad_arguments);
