@@ -430,8 +430,7 @@ classify_gray_world (GstColorClassify * self, const cs_image * img, cs_rect pb)
   for (int y = 0; y < pb.height; y++)
     memcpy (self->prob + (gsize) (pb.y + y) * self->width + pb.x,
         m + (gsize) y * self->width, pb.width);
-  cs_classifier_outputs_changed (self->cls, pb);
-  return CS_OK;
+  return CS_OK;   /* the caller reports the writes (cs_classifier_outputs_changed) */
 }
 
 

@@ -1002,7 +1002,8 @@ START_TEST (test_retain_outputs)
       cs_classifier_outputs_changed (a, full);
     }
   }
-  /* the planes' rows left without a candidate, the ones a retaining call skips */
+  /* rows that held only cleared values (an upper bound of those a retaining call
+   * skips: a row of candidates with posterior 0 looks the same) */
   ck_assert_int_gt (skipped_rows, 24 * H / 4);
   ck_assert_int_gt (grown, 0);
   /* an unreported write to a cleared row stays: the rows are skipped. The row:
@@ -1028,7 +1029,8 @@ START_TEST (test_retain_outputs)
           NULL), CS_OK);
   ck_assert_int_eq (fa->prob[y * W], 0);
   printf ("colour/classify: retain_outputs: 24 frames equal to clearing every row; "
-      "%ld of %d rows had no candidate; %ld px grown\n", skipped_rows, 24 * H, grown);
+      "%ld of %d rows held only cleared values; %ld px grown\n", skipped_rows, 24 * H,
+      grown);
   cs_classifier_destroy (a);
   cs_classifier_destroy (b);
   free (fa);
