@@ -401,6 +401,14 @@ double cs_classifier_p_o (const cs_classifier *cls);
 bool cs_classifier_is_achromatic (const cs_classifier *cls, uint8_t r, uint8_t g,
     uint8_t b);
 
+/* The background density B(h) the posterior of the colour (r, g, b) (8-bit) takes
+ * now: the running histogram of the colour's bin, per unit volume of the bins, plus
+ * the floor (B(h) above, "Posterior"); the posterior's denominator is p(o)·L +
+ * (1 − p(o))·B. Negative for a colour that is never a candidate (achromatic or
+ * outside every condition's gate: it has no posterior) and for NULL. */
+double cs_classifier_background (const cs_classifier *cls, uint8_t r, uint8_t g,
+    uint8_t b);
+
 #ifdef __cplusplus
 }
 #endif

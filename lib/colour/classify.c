@@ -59,6 +59,7 @@ typedef struct {
  * clear are listed (live) so that folding the scale back in (when it gets small) and
  * clearing touch only those. */
 #define HIST_SCALE_MIN 1e-12
+#define TEACH_SCAN_RATIO 2       /* candidates per listed bin from which teach scans */
 
 /* The share of a frame's target pixels its zone must hold for detections outside
  * the zone to teach the background (classify.h "Stability"). */
@@ -145,6 +146,12 @@ struct cs_classifier {
                                      are cleared); 64 bits, as a frame of more than
                                      2^32 / 255 pixels can put them in one bin */
   uint32_t *touched;              /* n_bins: bins of frame_hist this frame wrote */
+  uint32_t *cand_bins;            /* the bins the candidate colours fall in, rising */
+  long n_cand_bins;
+  int teach_mode;                 /* the background update lists its bins by 0: the
+                                     candidates' count (teach_range), 1: scanning
+                                     (CS_TEACH=scan at create time, for the tests),
+                                     −1: testing each add (CS_TEACH=test) */
   uint32_t *live;                 /* n_bins: bins of hist written since the clear */
   uint8_t *live_mark;             /* n_bins: bin is in live */
   long n_live;
@@ -175,8 +182,14 @@ struct cs_classifier {
                                      time, for the tests); −1: never (CS_DENSE=never) */
   int *stack;                     /* cols·rows: flood-fill scratch */
 
-  /* this frame's candidate pixels: cell and histogram bin (for the bg update) */
-  uint32_t *fc_cell, *fc_bin;     /* fc_bin: bin | (255 − posterior·255) << 24 */
+  /* this frame's candidate pixels, for the background update: their histogram bins
+   * and weights in raster order, and per (row of the frame, map column) how many of
+   * the row's candidates lie in that cell (a row's candidates rise along it, so the
+   * counts cut fc_bin into cells: the zone test is one per cell, not per pixel) */
+  uint32_t *fc_bin;               /* bin | (255 − posterior·255) << 24 */
+  uint16_t *fc_cnt;               /* height·cols; a row holds ≤ 65535 pixels; valid in
+                                     the rows whose fc_rown is non-zero */
+  uint16_t *fc_rown;              /* height: the row's candidates */
   /* retain_outputs (classify.h "Speed"): per row of the frame, whether the last
    * call's planes hold only cleared values there (prob 0, mask 0, light −1), and
    * the planes and columns those flags describe */
@@ -713,7 +726,9 @@ build_tables (cs_classifier *cls)
   cand_t *cand = malloc (cap * sizeof *cand);
   uint64_t *seen = NULL;
   uint32_t *lut = NULL;
-  uint64_t *wr = NULL;
+  uint64_t *wr = NULL, *bm = NULL;
+  uint32_t *cbins = NULL;
+  long nbins = 0;
   cand2_t *c2 = NULL;
   if (!cb || !ci || !cand)
     goto nomem;
@@ -814,6 +829,23 @@ build_tables (cs_classifier *cls)
         cb[idx >> 6] |= (uint64_t) 1 << (idx & 63);
         nc++;
       }
+  /* the bins the candidates fall in (every bin the background update can write) */
+  bm = calloc ((size_t) cls->n_bins / 64 + 1, sizeof *bm);
+  if (!bm)
+    goto nomem;
+  for (long k = 0; k < nc; k++)
+    bm[cand[k].bin >> 6] |= (uint64_t) 1 << (cand[k].bin & 63);
+  for (size_t w = 0; w <= (size_t) cls->n_bins / 64; w++)
+    nbins += __builtin_popcountll (bm[w]);
+  cbins = malloc (((size_t) nbins + 1) * sizeof *cbins);
+  if (!cbins)
+    goto nomem;
+  nbins = 0;
+  for (size_t w = 0; w <= (size_t) cls->n_bins / 64; w++)
+    for (uint64_t v = bm[w]; v; v &= v - 1)
+      cbins[nbins++] = (uint32_t) (w * 64 + (size_t) __builtin_ctzll (v));
+  free (bm);
+  bm = NULL;
   /* candidates are numbered in colour order, so a colour's number is its rank among
    * the set bits: the count before its 32-colour word plus the set bits below it */
   uint32_t before = 0;
@@ -849,6 +881,9 @@ build_tables (cs_classifier *cls)
   free (cls->cand2);
   free (cls->seen);
   free (cls->lut);
+  free (cls->cand_bins);
+  cls->cand_bins = cbins;
+  cls->n_cand_bins = nbins;
   cls->lut = lut;
   cls->cand2 = c2;
   cls->cand_bits = cb;
@@ -872,6 +907,8 @@ build_tables (cs_classifier *cls)
   return CS_OK;
 
 nomem:
+  free (bm);
+  free (cbins);
   free (cb);
   free (ci);
   free (cand);
@@ -940,8 +977,9 @@ free_map (cs_classifier *cls)
   free (cls->zone);
   free (cls->uni);
   free (cls->stack);
-  free (cls->fc_cell);
   free (cls->fc_bin);
+  free (cls->fc_cnt);
+  free (cls->fc_rown);
   free (cls->xcell);
   free (cls->row_x);
   free (cls->row_idx);
@@ -958,7 +996,9 @@ free_map (cs_classifier *cls)
   cls->zone = NULL;
   cls->uni = NULL;
   cls->stack = NULL;
-  cls->fc_cell = cls->fc_bin = NULL;
+  cls->fc_bin = NULL;
+  cls->fc_cnt = NULL;
+  cls->fc_rown = NULL;
   cls->fc_cap = 0;
   cls->width = cls->height = cls->cols = cls->rows = 0;
 }
@@ -979,16 +1019,17 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->stack = malloc ((size_t) cols * rows * sizeof (int));
   cls->fc_cap = (long) width * height / 16 + 1024;
   /* + 16: the fused kernel stores 16 words at a time */
-  cls->fc_cell = malloc (((size_t) cls->fc_cap + 16) * sizeof (uint32_t));
   cls->fc_bin = malloc (((size_t) cls->fc_cap + 16) * sizeof (uint32_t));
+  cls->fc_cnt = malloc ((size_t) height * cols * sizeof (uint16_t));
+  cls->fc_rown = malloc ((size_t) height * sizeof (uint16_t));
   cls->xcell = malloc ((size_t) width * sizeof (uint16_t));
   cls->row_x = malloc (((size_t) width + 16) * sizeof (uint16_t));
   cls->row_idx = malloc (((size_t) width + 16) * sizeof (uint32_t));
   cls->row_col = malloc (((size_t) width + 16) * sizeof (uint32_t));
   cls->row_clean = calloc ((size_t) height, 1);
-  if (!cls->map || !cls->map_stamp || !cls->rho || !cls->cell_votes || !cls->zone || !cls->uni || !cls->stack
-      || !cls->fc_cell || !cls->fc_bin || !cls->xcell || !cls->row_x || !cls->row_idx
-      || !cls->row_col || !cls->row_clean) {
+  if (!cls->map || !cls->map_stamp || !cls->rho || !cls->cell_votes || !cls->zone
+      || !cls->uni || !cls->stack || !cls->fc_bin || !cls->fc_cnt || !cls->fc_rown || !cls->xcell
+      || !cls->row_x || !cls->row_idx || !cls->row_col || !cls->row_clean) {
     free_map (cls);
     return CS_ERR_NOMEM;
   }
@@ -1137,6 +1178,9 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
 #if CS_HAVE_AVX2_PATH
   __builtin_cpu_init ();
   cls->avx2 = __builtin_cpu_supports ("avx2") && getenv ("CS_NO_AVX2") == NULL;
+  const char *tm = getenv ("CS_TEACH");
+  cls->teach_mode = !tm ? 0 : strcmp (tm, "scan") == 0 ? 1 : strcmp (tm, "test") == 0
+      ? -1 : 0;
   const char *dm = getenv ("CS_DENSE");
   cls->dense_mode = !dm ? 0 : strcmp (dm, "always") == 0 ? 1 : strcmp (dm, "never") == 0
       ? -1 : 0;
@@ -1166,6 +1210,7 @@ cs_classifier_destroy (cs_classifier *cls)
   free (cls->hist);
   free (cls->frame_hist);
   free (cls->touched);
+  free (cls->cand_bins);
   free (cls->live);
   free (cls->live_mark);
   free (cls->core_bin);
@@ -1465,7 +1510,13 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, co
     const __m256i pq = _mm256_cvttps_epi32 (_mm256_add_ps (_mm256_mul_ps (post, c255),
             half));
     if (rc->store_fc) {
-      _mm256_storeu_si256 ((__m256i *) (rc->fcell + i), cell);
+      if (c0 == c7) {
+        rc->ccnt[c0] += 8;
+      } else {
+        int32_t cs[8];
+        _mm256_storeu_si256 ((__m256i *) cs, cell);
+        cs_count_cells (rc->ccnt, cs, 0xff, 8);
+      }
       _mm256_storeu_si256 ((__m256i *) (rc->fbin + i), _mm256_or_si256 (bin,
               _mm256_slli_epi32 (_mm256_sub_epi32 (i255, pq), 24)));
     }
@@ -1610,6 +1661,15 @@ build_lut (cs_classifier *cls, const frame_ctx *fc, const float *urho)
 }
 #endif
 
+/* Zeroes the counts ccnt (indexed by map cell) of the cells a row's columns
+ * [x0, x0 + w) fall in; cell_row: the row's first cell. */
+static inline void
+clear_row_counts (const cs_classifier *cls, uint16_t *ccnt, int cell_row, int x0, int w)
+{
+  const int c0 = cls->xcell[x0], c1 = cls->xcell[x0 + w - 1];
+  memset (ccnt + cell_row + c0, 0, (size_t) (c1 - c0 + 1) * sizeof (uint16_t));
+}
+
 /* The hot loop over one row, for one pixel layout and table size (inlined with
  * constant offsets and shifts). Phase 1 is branch-free: one table bit per pixel,
  * compacting the candidates' columns; phase 2 evaluates only those. */
@@ -1621,6 +1681,8 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   const uint64_t *cb = cls->cand_bits;
   const int shift = 8 - bits, n = cls->n;
   const int cell_row = (y / cls->cfg.map_cell) * cls->cols;
+  /* the row's candidate counts, indexed by map cell (cell_row + column) */
+  uint16_t *const ccnt = cls->fc_cnt + (size_t) y * cls->cols - cell_row;
   uint16_t *xs = cls->row_x;
   uint32_t *ids = cls->row_idx;
   const uint8_t *p = src + (size_t) x0 * bpp;
@@ -1634,14 +1696,15 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   int t_first = -1, t_last = -1; /* the fused kernel's first and last target column */
 #if CS_HAVE_AVX2_PATH
   const row_ctx rc0 = { cand2 ? (const int *) cand2 : (const int *) cand, ids, xs,
-    cls->rho, hist, cls->cell_votes, cls->fc_cell + fc->n_cand, cls->fc_bin + fc->n_cand,
-    prob, mask, light, cell_row, n, 1, p_o, thr, bg_a, bg_b, x0,
+    cls->rho, hist, cls->cell_votes, ccnt, cls->fc_bin + fc->n_cand, prob, mask, light,
+    cell_row, n, 1, p_o, thr, bg_a, bg_b, x0,
     1.0f / (float) cls->cfg.map_cell, fc->use_lut ? cls->lut : NULL, cls->uni,
     fc->skip && fc->clean[y] };
 #endif
 #if CS_HAVE_AVX512_PATH
   if (fc->dense) {
     /* phases 1 and 2 in one pass; the tail [x, w) below */
+    clear_row_counts (cls, ccnt, cell_row, x0, w);
     const row_pixels px = { p, w, bpp, ro, go, bo, bits, cls->cand_wr };
     row_found f;
     x = cs_classify_row_dense_avx512 (&px, &rc0, &f);
@@ -1678,6 +1741,10 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   }
   if (m == 0 && nt == 0)
     return;
+#if CS_HAVE_AVX512_PATH
+  if (!fc->dense)
+#endif
+    clear_row_counts (cls, ccnt, cell_row, x0, w);
   for (int i = m_vec; i < m; i++) {
     cls->row_col[i] = ids[i];
     ids[i] = cand_id (cb, cls->cand_rank, ids[i]);
@@ -1690,12 +1757,11 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
   const uint16_t *const xcell = cls->xcell + x0;
   const float *const rho_base = cls->rho;
   int32_t *const votes = cls->cell_votes;
-  uint32_t *const fcell = cls->fc_cell + fc->n_cand, *const fbin = cls->fc_bin + fc->n_cand;
+  uint32_t *const fbin = cls->fc_bin + fc->n_cand;
   int i0 = 0;                  /* candidates done by the vector phase 2 */
 #if CS_HAVE_AVX2_PATH
   if (cls->avx2 && m >= 8) {
     row_ctx rc = rc0;
-    rc.fcell = fcell;
     rc.fbin = fbin;
     rc.store_fc = store_fc;
 #if CS_HAVE_AVX512_PATH
@@ -1720,7 +1786,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
     const int is_t = post >= thr;
     const uint8_t pq = (uint8_t) (int) (post * 255.0f + 0.5f);
     if (store_fc) {
-      fcell[i] = (uint32_t) c;
+      ccnt[c]++;
       fbin[i] = ebin | ((uint32_t) (255 - pq) << 24);  /* bin < 2^17 */
     }
     const int slot = c * n + bl;
@@ -1944,6 +2010,76 @@ find_zone (cs_classifier *cls, cs_rect roi, long *votes)
   return inside;
 }
 
+/* The frame histogram F of the background update, in 1/255 of a pixel. teach_range
+ * adds candidates [a, b) of fc_bin, each with weight w = 255 − 255·posterior,
+ * except a bin of the model's core or a weight ≤ det8 (0 then); teach_end lists
+ * the bins it made non-zero (touched, nt of them) and sums 255 − what was added
+ * (lost255). Sums of integers: the result does not depend on the order of the adds.
+ *
+ * Two ways to list the bins, the same result: testing each add (cheap for few
+ * candidates), or, with scan, adding without a test and then scanning the bins the
+ * candidate colours fall in (cand_bins), where the core's bins give their mass back
+ * to lost255. For a frame with many candidates the scan is cheaper: a test on every
+ * add costs about as much as the add itself. */
+typedef struct {
+  uint64_t *fh;
+  uint32_t *touched;
+  const uint64_t *core;
+  int det8;
+  bool scan;
+  long nt;
+  uint64_t lost255;
+} teach_acc;
+
+static void
+teach_range (teach_acc *t, const uint32_t *fbin, long a, long b)
+{
+  uint64_t *const fh = t->fh;
+  const int det8 = t->det8;
+  uint64_t lost = 0;
+  if (t->scan) {
+    for (long i = a; i < b; i++) {
+      const uint32_t w = fbin[i] >> 24, bin = fbin[i] & 0xffffff;
+      const uint32_t add = w & -(uint32_t) ((int) w > det8);
+      fh[bin] += add;
+      lost += 255 - add;
+    }
+  } else {
+    long nt = t->nt;
+    for (long i = a; i < b; i++) {
+      const uint32_t w = fbin[i] >> 24, bin = fbin[i] & 0xffffff;
+      const uint32_t add = (core_has (t->core, bin) || (int) w <= det8) ? 0 : w;
+      if (fh[bin] == 0 && add > 0)
+        t->touched[nt++] = bin; /* fh[bin] > 0 from here on: listed once */
+      fh[bin] += add;
+      lost += 255 - add;
+    }
+    t->nt = nt;
+  }
+  t->lost255 += lost;
+}
+
+static void
+teach_end (teach_acc *t, const uint32_t *cand_bins, long n_cand_bins)
+{
+  if (!t->scan)
+    return;
+  uint64_t *const fh = t->fh;
+  long nt = t->nt;
+  for (long i = 0; i < n_cand_bins; i++) {
+    const uint32_t bin = cand_bins[i];
+    if (!fh[bin])
+      continue;
+    if (core_has (t->core, bin)) {
+      t->lost255 += fh[bin];     /* the core never teaches: its mass is lost */
+      fh[bin] = 0;
+    } else {
+      t->touched[nt++] = bin;
+    }
+  }
+  t->nt = nt;
+}
+
 /* Running background histogram, H ← (1−λ)H + λ·F/|F|, from the pixels of the window
  * OUTSIDE the target zone (so the target never teaches the background, and false
  * detections away from it do while the zone is clearly the target: see "Stability"
@@ -1987,25 +2123,36 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
    * mass of the scene teaches fully. Masses are counted in 1/255 of a pixel, in
    * integers, so the sums do not depend on the order of the pixels (and carry no
    * chain of rounded additions). */
-  uint64_t *const fh = cls->frame_hist;
-  uint32_t *const touched = cls->touched;
-  const uint8_t *const zone = cls->zone;
-  const uint64_t *const core = cls->core_bin;
-  long nt = 0;
-  uint64_t lost255 = 0;         /* Σ over teaching-eligible pixels of 255 − taught */
-  for (long i = 0; i < fc->n_cand; i++) {
-    if (zone[cls->fc_cell[i]])
-      continue;
-    const uint32_t w = cls->fc_bin[i] >> 24, b = cls->fc_bin[i] & 0xffffff;
-    /* the model's core never teaches, nor do detections beside a doubtful zone
-     * (Stability) */
-    const uint32_t add = (core_has (core, b) || (int) w <= det8) ? 0 : w;
-    if (fh[b] == 0 && add > 0)
-      touched[nt++] = b;        /* fh[b] > 0 from here on: listed once */
-    fh[b] += add;
-    lost255 += 255 - add;
+  /* the scan pays from a few candidates per bin it reads */
+  const bool scan = cls->teach_mode != 0 ? cls->teach_mode > 0
+      : fc->n_cand >= TEACH_SCAN_RATIO * cls->n_cand_bins;
+  teach_acc t = { cls->frame_hist, cls->touched, cls->core_bin, det8, scan, 0, 0 };
+  const uint32_t *const fbin = cls->fc_bin;
+  const int cols = cls->cols, map_cell = cls->cfg.map_cell;
+  const int cx0 = roi.x / map_cell, cx1 = (roi.x + roi.width - 1) / map_cell;
+  /* The candidates in raster order, cut into cells by the rows' counts: [k0, k) is
+   * the stretch since the last zone cell, taught in one loop when the next zone cell
+   * (or the end) is reached. A loop per cell would mispredict its exit at each. */
+  long k0 = 0, k = 0;
+  for (int y = roi.y; y < roi.y + roi.height; y++) {
+    if (!cls->fc_rown[y])
+      continue;                 /* its counts were not written */
+    const uint16_t *const cn = cls->fc_cnt + (size_t) y * cols;
+    const uint8_t *const zr = cls->zone + (size_t) (y / map_cell) * cols;
+    for (int c = cx0; c <= cx1; c++) {
+      if (zr[c]) {
+        teach_range (&t, fbin, k0, k);
+        k0 = k + cn[c];          /* the zone cell's candidates never teach */
+      }
+      k += cn[c];
+    }
   }
-  const double ftot = area - (double) inside - (double) lost255 / 255.0;
+  teach_range (&t, fbin, k0, k);
+  teach_end (&t, cls->cand_bins, cls->n_cand_bins);
+  uint64_t *const fh = cls->frame_hist;
+  const uint32_t *const touched = cls->touched;
+  const long nt = t.nt;
+  const double ftot = area - (double) inside - (double) t.lost255 / 255.0;
   if (ftot >= 1) {
     /* H ← (1−λ)·H + λ·F/|F|: the scale takes the (1−λ), the touched bins the rest */
     double s = cls->hist_scale * (1.0 - lam);
@@ -2080,6 +2227,7 @@ prefetch_span (const void *p, size_t n, int write)
     classify_row (cls, &fc, img->data + (size_t) y * img->stride, BPP, RO, GO, \
         BO, BITS, y, roi.x, roi.width, prob ? prob + o : NULL,                 \
         mask ? mask + o : NULL, light ? light + o : NULL);                     \
+    cls->fc_rown[y] = (uint16_t) (fc.n_cand - n_before);                       \
     if (fc.clean)                                                              \
       fc.clean[y] = fc.n_cand == n_before; /* no candidate: all cleared */     \
   }
@@ -2288,14 +2436,11 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
   /* make room for every pixel of the roi as a candidate (grown once, kept) */
   long need = (long) roi.width * roi.height;
   if (need > cls->fc_cap) {
-    uint32_t *nc = realloc (cls->fc_cell, ((size_t) need + 16) * sizeof (uint32_t));
-    if (nc)
-      cls->fc_cell = nc;
     uint32_t *nb = realloc (cls->fc_bin, ((size_t) need + 16) * sizeof (uint32_t));
-    if (nb)
+    if (nb) {
       cls->fc_bin = nb;
-    if (nc && nb)
       cls->fc_cap = need;
+    }
   }
 #if CS_HAVE_AVX512_PATH
   fc.dense = cls->dense_mode >= 0 && cls->avx512 && mask && !fc.collect
@@ -2721,4 +2866,19 @@ cs_classifier_is_achromatic (const cs_classifier *cls, uint8_t r, uint8_t g, uin
   if (!cs_l1l2l3 (v[0], v[1], v[2], thr > 0 ? thr : 1e-9, h, NULL))
     return true;
   return cls->noise_sigma > 0 && noise_achromatic (v[0], v[1], v[2], var);
+}
+
+double
+cs_classifier_background (const cs_classifier *cls, uint8_t r, uint8_t g, uint8_t b)
+{
+  if (!cls)
+    return -1.0;
+  const int bits = cls->bits, shift = 8 - bits;
+  const uint32_t idx = ((uint32_t) (r >> shift) << (2 * bits))
+      | ((uint32_t) (g >> shift) << bits) | (uint32_t) (b >> shift);
+  if (!((cls->cand_bits[idx >> 6] >> (idx & 63)) & 1))
+    return -1.0;
+  const uint32_t id = cand_id (cls->cand_bits, cls->cand_rank, idx);
+  const uint32_t bin = cls->cand2 ? cls->cand2[id].bin : cls->cand[id].bin;
+  return (double) cls->hist[bin] * cls->hist_scale * cls->inv_binvol + floor_now (cls);
 }

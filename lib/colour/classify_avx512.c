@@ -283,6 +283,24 @@ store16 (const row_ctx *rc, int xa, __m512i pq, __mmask16 tm, __m512i blt)
     _mm_storeu_si128 ((__m128i *) (rc->light + xa), _mm512_cvtepi32_epi8 (blt));
 }
 
+/* The candidate lanes k counted into their cells (rc->ccnt): one add when the 16
+ * lanes share a cell (the usual case: map cells are ≥ 16 columns wide in practice),
+ * else per lane. */
+static inline void
+count16 (const row_ctx *rc, __m512i cell, __mmask16 k)
+{
+  const int c0 = _mm_cvtsi128_si32 (_mm512_castsi512_si128 (cell));
+  const int c15 = _mm_extract_epi32 (_mm512_extracti32x4_epi32 (cell, 3), 3);
+  const unsigned ku = _cvtmask16_u32 (k);
+  if (c0 == c15) {
+    rc->ccnt[c0] += (uint16_t) __builtin_popcount (ku);
+  } else {
+    int32_t cs[16];
+    _mm512_storeu_si512 ((void *) cs, cell);
+    cs_count_cells (rc->ccnt, cs, ku, 16);
+  }
+}
+
 /* Σx and Σx² of the target lanes' columns (row-relative: a lane's Σx over a row stays
  * below 2^31), the squares in 64 bits. */
 typedef struct {
@@ -332,7 +350,7 @@ phase2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, const i
     __m512i bl, pq, fb;
     group16 (rc, id, cell, 0xffff, K, &tm, &bl, &pq, &fb);
     if (rc->store_fc) {
-      _mm512_storeu_si512 ((void *) (rc->fcell + i), cell);
+      count16 (rc, cell, 0xffff);
       _mm512_storeu_si512 ((void *) (rc->fbin + i), fb);
     }
     ntl += __builtin_popcount ((unsigned) tm);
@@ -442,7 +460,7 @@ row_dense_k (const row_pixels *px, const row_ctx *rc, row_found *out, const int 
     __mmask16 tm;
     __m512i bl, pq, fb;
     group16 (rc, g.id, cell, k, K, &tm, &bl, &pq, &fb);
-    _mm512_storeu_si512 ((void *) (rc->fcell + m), _mm512_maskz_compress_epi32 (k, cell));
+    count16 (rc, cell, k);
     _mm512_storeu_si512 ((void *) (rc->fbin + m), _mm512_maskz_compress_epi32 (k, fb));
     m += __builtin_popcount ((unsigned) k);
     const __m512i blt = _mm512_mask_blend_epi32 (tm, minus1, bl);

@@ -39,10 +39,11 @@ typedef struct {
   const uint16_t *xs;        /* their columns in the row (relative to x0), rising */
   const float *rho, *hist;   /* ρ per (cell, condition) (≤ 1); background histogram */
   int32_t *votes;            /* per (cell, condition) */
-  uint32_t *fcell, *fbin;    /* this row's part of fc_cell / fc_bin */
+  uint16_t *ccnt;            /* per map cell c of the row, ccnt[c]: its candidates */
+  uint32_t *fbin;            /* this row's part of fc_bin */
   uint8_t *prob, *mask;      /* the row's outputs (NULL: not wanted) */
   int8_t *light;
-  int cell_row, n, store_fc; /* first map cell of the row, N_LS, store fcell/fbin */
+  int cell_row, n, store_fc; /* first map cell of the row, N_LS, store fbin/ccnt */
   float p_o, thr, bg_a, bg_b;
   int x0;                    /* the row's first column in the frame */
   float inv_cell;            /* 1 / map_cell */
@@ -83,7 +84,7 @@ typedef struct {
  *   t_k = lik_k · ρ(c, l_k),  (best, l̂) = max_k t_k (ties to the lower slot),
  *   post = p_o·best / (p_o·best + bg_a·hist[bin] + bg_b),  target = post ≥ thr,
  *   prob = ⌊255·post + ½⌋, mask = 255·target, light = target ? l̂ : −1,
- *   votes[c·n + l̂] += target, fcell = c, fbin = bin | (255 − prob) << 24,
+ *   votes[c·n + l̂] += target, ccnt[c] += 1, fbin = bin | (255 − prob) << 24,
  * every operation in float, in this order, unfused: bit for bit the scalar loop's.
  * Where rc->lut is set and every cell of the 16 lanes has the uniform map's ρ row
  * (rc->uni), the group's results are read from rc->lut instead (the same bits).
@@ -97,11 +98,20 @@ int cs_classify_phase2_avx512 (const row_ctx *rc, int m, long *nt, int64_t *sx,
  * time, each group's candidates evaluated in place (phase 2's formulas, bit for
  * bit; rc->lut where the group's cells are uniform) and all 16 outputs written with
  * one store per plane (non-candidates prob 0, mask 0, light −1). rc->ids and rc->xs
- * are not used; the candidates' cell and fbin words are appended to rc->fcell /
- * rc->fbin in column order (rc->store_fc must be set and both must have room for
- * the row's candidates + 16). Returns the pixels done (a multiple of 16); the caller
- * classifies the rest. */
+ * are not used; the candidates' fbin words are appended to rc->fbin in column order
+ * (rc->store_fc must be set and fbin must have room for the row's candidates + 16)
+ * and counted per cell in rc->ccnt. Returns the pixels done (a multiple of 16); the
+ * caller classifies the rest. */
 __attribute__ ((visibility ("hidden")))
 int cs_classify_row_dense_avx512 (const row_pixels *px, const row_ctx *rc, row_found *out);
+
+/* ccnt[c] += 1 for each lane j of k (lanes rising, n of them) with cell cells[j]:
+ * the vector paths' count where a group's lanes straddle map cells. */
+static inline void
+cs_count_cells (uint16_t *ccnt, const int32_t *cells, unsigned k, int n)
+{
+  for (int j = 0; j < n; j++)
+    ccnt[cells[j]] += (uint16_t) ((k >> j) & 1);
+}
 
 #endif

@@ -9,7 +9,8 @@
  * after create/reset: p(o) = p_o_initial, a uniform map (ρ_l = w_l / max w) and an
  * empty background histogram (B = the floor alone). Later frames (learned
  * histogram, voted and shifted map, p(o) from the previous frame) are covered by
- * running the two paths side by side, which must agree bit for bit; so do the
+ * running the two paths side by side, which must agree bit for bit (outputs,
+ * statistics, map, p(o) and the background density of a grid of colours); so do the
  * AVX-512 phase 1 (lib/colour/classify_avx512.c, off with CS_NO_AVX512), the AVX2
  * one, the scalar one and the AVX-512 fused kernel with its table of uniform cells
  * (CS_DENSE=always) on frames of the pantiltsimsrc scene and on a heavily cluttered
@@ -395,11 +396,13 @@ condition_from (const uint8_t *rgb, const uint8_t *mask, int n, cs_condition *cd
 /* The phase-1 paths: 0 the best the CPU has (AVX-512 or AVX2), 1 AVX2 (or scalar
  * without it), 2 scalar, 3 the best with the AVX-512 fused kernel and its table of
  * uniform cells on every full frame (CS_DENSE=always; path 0 takes them only where
- * candidates are dense enough to pay, at 1080p). On an AVX-512 CPU path 0 switches
- * kernels as it goes (classify.c choose_phase1: frame 0 on the AVX-512 phase 1,
- * frame 1 on the AVX2 one, then the faster), so the frame-by-frame comparison covers
- * the switch. */
-#define N_PATHS 4
+ * candidates are dense enough to pay, at 1080p). The background update lists the
+ * bins it teaches by scanning on path 3 (CS_TEACH=scan), by testing each add on
+ * path 4 (CS_TEACH=test), by the frame's candidate count on the others. On an
+ * AVX-512 CPU path 0 switches kernels as it goes (classify.c choose_phase1: frame 0
+ * on the AVX-512 phase 1, frame 1 on the AVX2 one, then the faster), so the
+ * frame-by-frame comparison covers the switch. */
+#define N_PATHS 5
 
 static cs_classifier *
 make_path (const cs_model *m, const cs_classifier_config *cfg, int path)
@@ -408,13 +411,18 @@ make_path (const cs_model *m, const cs_classifier_config *cfg, int path)
     setenv ("CS_NO_AVX512", "1", 1);
   if (path == 2)
     setenv ("CS_NO_AVX2", "1", 1);
-  if (path == 3)
+  if (path == 3) {
     setenv ("CS_DENSE", "always", 1);
+    setenv ("CS_TEACH", "scan", 1);
+  }
+  if (path == 4)
+    setenv ("CS_TEACH", "test", 1);
   cs_classifier *cls = NULL;
   const cs_status st = cs_classifier_create (m, cfg, &cls);
   unsetenv ("CS_NO_AVX512");
   unsetenv ("CS_NO_AVX2");
   unsetenv ("CS_DENSE");
+  unsetenv ("CS_TEACH");
   ck_assert_int_eq (st, CS_OK);
   return cls;
 }
@@ -476,6 +484,17 @@ paths_side_by_side (const cs_model *m, frame_fn render, void *ctx, int frames, l
       ck_assert (memcmp (ma, mb, (size_t) (W / 16) * (H / 16) * m->n_conditions
               * sizeof (float)) == 0);
     }
+    /* the background histogram (which the outputs show only to 1/255), on a grid of
+     * colours: the same double on every path */
+    for (int r = 0; r < 256; r += 5)
+      for (int g = 0; g < 256; g += 5)
+        for (int b = 0; b < 256; b += 5) {
+          const double b0 = cs_classifier_background (cls[0], r, g, b);
+          for (int p = 1; p < N_PATHS; p++)
+            ck_assert_msg (cs_classifier_background (cls[p], r, g, b) == b0,
+                "frame %d: background of (%d, %d, %d) on path 0 and %d differs", k, r, g,
+                b, p);
+        }
     *n_cand += st[0].n_candidates;
     *n_target += st[0].n_target;
   }
