@@ -309,6 +309,7 @@ struct _GstColorClassify
   cs_blob *blob;
   guint8 *prob, *mask;
   gint8 *light;
+  cs_span *spans;                 /* height: the classifier's target columns per row */
   gint learn_frames_target;
   gint last_off_x, last_off_y;
   gboolean have_off;
@@ -1002,6 +1003,7 @@ gst_color_classify_stop (GstBaseTransform * trans)
   g_clear_pointer (&self->prob, cs_frame_free);
   g_clear_pointer (&self->mask, cs_frame_free);
   g_clear_pointer (&self->light, cs_frame_free);
+  g_clear_pointer (&self->spans, g_free);
   g_clear_pointer (&self->gw_rgb, g_free);
   self->gw_size = 0;
   self->hsv_tuned = FALSE;
@@ -1033,6 +1035,8 @@ gst_color_classify_set_info (GstVideoFilter * filter, GstCaps * incaps,
   self->prob = cs_frame_alloc (n, NULL);
   self->mask = cs_frame_alloc (n, NULL);
   self->light = cs_frame_alloc (n, NULL);
+  g_free (self->spans);
+  self->spans = g_new (cs_span, self->height);
   if (!self->prob || !self->mask || !self->light) {
     g_clear_pointer (&self->prob, cs_frame_free);
     g_clear_pointer (&self->mask, cs_frame_free);
@@ -1076,6 +1080,20 @@ gst_color_classify_src_event (GstBaseTransform * trans, GstEvent * event)
   }
   /* always forwarded upstream (windowcrop needs it too) */
   return GST_BASE_TRANSFORM_CLASS (parent_class)->src_event (trans, event);
+}
+
+
+/* The blob stage on the planes at offset o: within the classifier's target columns
+ * (self->spans, frame coordinates) when by_rows, else within support. */
+static cs_status
+find_target (GstColorClassify *self, gsize o, cs_rect proc, cs_rect support,
+    gboolean by_rows, int full_w, int full_h, const double *prefer, cs_target *t)
+{
+  if (by_rows)
+    return cs_blob_find_spans (self->blob, self->mask + o, self->width, self->prob + o,
+        proc, self->spans, full_w, full_h, prefer, t);
+  return cs_blob_find_within (self->blob, self->mask + o, self->width, self->prob + o,
+      proc, support, full_w, full_h, prefer, t);
 }
 
 static GstFlowReturn
@@ -1250,6 +1268,8 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
    * pixels, so the blob stage reads only that; the whole region when the mask comes
    * from elsewhere (the baseline) or is re-decided below. */
   cs_rect support = proc;
+  /* and, where it is the classifier's mask, its target columns row by row */
+  gboolean by_rows = FALSE;
   /* The decision threshold is live: re-decide from the posterior. */
   if (threshold != self->threshold_applied) {
     int thr = (int) ceil (threshold * 255.0 - 1e-9);
@@ -1273,6 +1293,11 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
     support = stats.target_bbox;   /* buffer coordinates, as the classifier saw it */
     support.x += off_x;
     support.y += off_y;
+    by_rows = cs_classifier_target_spans (self->cls, self->spans, pb.height) == CS_OK;
+    for (int i = 0; by_rows && i < pb.height; i++) {
+      self->spans[i].x0 += off_x;
+      self->spans[i].x1 += off_x;
+    }
   }
 
   /* Blob: prefer the previous target moved by the commanded image motion. */
@@ -1290,12 +1315,10 @@ gst_color_classify_transform_frame_ip (GstVideoFilter * filter, GstVideoFrame * 
     cs_blob_get_config (self->blob, &cur);
     cur.prefer_gate = MAX (40.0, 4.0 * self->last.radius);
     cs_blob_set_config (self->blob, &cur);
-    st = cs_blob_find_within (self->blob, self->mask + o, self->width, self->prob + o,
-        proc, support, full_w, full_h, prefer, &t);
+    st = find_target (self, o, proc, support, by_rows, full_w, full_h, prefer, &t);
   }
   if (st == CS_OK && (!prefer || t.lost))
-    st = cs_blob_find_within (self->blob, self->mask + o, self->width, self->prob + o,
-        proc, support, full_w, full_h, NULL, &t);
+    st = find_target (self, o, proc, support, by_rows, full_w, full_h, NULL, &t);
   if (st == CS_OK && grow && !baseline)
     st = cs_blob_grow_target (self->blob, self->cls, &img, off_x, off_y, self->mask,
         self->prob, self->width, proc, support, full_w, full_h, &t);

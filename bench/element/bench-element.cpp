@@ -449,6 +449,7 @@ library_breakdown (const Scene &s, int w, int h, int reps, double *t_cls, double
   cs_blob_create (&bc, &bd);
   std::vector<uint8_t> prob ((size_t) w * h), mask ((size_t) w * h);
   std::vector<int8_t> light ((size_t) w * h);
+  std::vector<cs_span> spans ((size_t) h);
   cv::Mat hsv, cvm;
   std::vector<double> a, b, c, d;
   for (int i = 0; i < reps + 2; i++) {
@@ -460,8 +461,9 @@ library_breakdown (const Scene &s, int w, int h, int reps, double *t_cls, double
     cs_classifier_run (cls, &img, cs_rect { 0, 0, w, h }, prob.data (), mask.data (),
         light.data (), w, &st);
     const double t1 = cpu_ms ();
-    cs_blob_find_within (bs, mask.data (), w, prob.data (), cs_rect { 0, 0, w, h },
-        st.target_bbox, w, h, nullptr, &ts);
+    cs_classifier_target_spans (cls, spans.data (), h);
+    cs_blob_find_spans (bs, mask.data (), w, prob.data (), cs_rect { 0, 0, w, h },
+        spans.data (), w, h, nullptr, &ts);
     const double t2 = cpu_ms ();
     cs_blob_find (bd, mask.data (), w, prob.data (), cs_rect { 0, 0, w, h }, w, h, nullptr, &td);
     const double t3 = cpu_ms ();
@@ -806,7 +808,7 @@ main (int argc, char **argv)
     double l_cls, l_blob, l_dense, l_cv;
     library_breakdown (sc, W, H, std::max (per_round, 10), &l_cls, &l_blob, &l_dense, &l_cv);
     std::printf ("  library alone: cs_classifier_run %.2f ms (%.2f× OpenCV %.2f ms), "
-        "cs_blob_find_within %.3f ms (full-frame OpenCV path %.3f ms: %.1f×)\n", l_cls,
+        "cs_blob_find_spans %.3f ms (full-frame OpenCV path %.3f ms: %.1f×)\n", l_cls,
         l_cls / l_cv, l_cv, l_blob, l_dense, l_dense / l_blob);
     if (msgs == 0 || found < msgs / 2) {
       std::fprintf (stderr, "bench_element: the target was not found in scene %s: the "

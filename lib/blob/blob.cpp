@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -50,6 +51,12 @@ struct Runs {
 /* One row of a structuring element: offsets dx in [lo, hi] at row offset dy. */
 struct KRow {
   int dy, lo, hi;
+};
+
+/* Dilation's merge: the next run i (up to e) of the input row an element row reads,
+ * and that element row's offsets. */
+struct Head {
+  int i, e, lo, hi;
 };
 
 /* Per component: area, bbox, centroid and posterior mass, as
@@ -190,6 +197,8 @@ struct cs_blob {
   cv::Mat bin, work, labels, stats, centroids, comp;  /* comp: also the sparse path */
   Runs ra, rb;                  /* sparse path: the mask's runs, morphology scratch */
   std::vector<Run> s1, s2;
+  std::vector<Head> heads;
+  std::vector<cs_span> spans;   /* cs_blob_find_spans: the rows' spans, mask coordinates */
   std::vector<KRow> kernel;
   std::vector<int> parent, run_label;
   std::vector<CompStat> cstats; /* per label, [0] unused */
@@ -711,21 +720,26 @@ quiet8 (const uint8_t *rp, const uint8_t *up, const uint8_t *dn, int x)
       !has_zero_byte (r ^ k128) && !has_zero_byte (u ^ k128) && !has_zero_byte (d ^ k128);
 }
 
-/* The runs of the non-zero bytes of a W×H mask (row pitch stride) inside sup (the
- * rest is taken as zero and not read). Zero bytes are skipped 64 at a time,
- * foreground 16 at a time (SSE2; elsewhere 32 and 8). */
+/* The runs of the non-zero bytes of a W×H mask (row pitch stride) inside sup and,
+ * with spans, inside spans[y] of each row y (mask coordinates; the rest is taken as
+ * zero and not read). Zero bytes are skipped 64 at a time, foreground 16 at a time
+ * (SSE2; elsewhere 32 and 8). */
 void
-runs_from_mask (const uint8_t *mask, int stride, int H, cs_rect sup, Runs &out)
+runs_from_mask (const uint8_t *mask, int stride, int H, cs_rect sup, const cs_span *spans,
+    Runs &out)
 {
   out.r.clear ();
   out.row.resize ((size_t) H + 1);
-  const int xe = sup.x + sup.width;
   for (int y = 0; y < H; y++) {
     out.row[y] = (int) out.r.size ();
     if (y < sup.y || y >= sup.y + sup.height)
       continue;
     const uint8_t *m = mask + (size_t) y * stride;
-    int x = sup.x;
+    int x = sup.x, xe = sup.x + sup.width;
+    if (spans) {
+      x = std::max (x, spans[y].x0);
+      xe = std::min (xe, spans[y].x1);
+    }
     while (x < xe) {
 #if CS_BLOB_AVX2
       /* SSE2: 64 zero bytes a step, then the first non-zero one of 16 */
@@ -813,6 +827,18 @@ disc_rows (int r, std::vector<KRow> &k)
   }
 }
 
+/* The first and last rows of in that hold a run (*y0 > *y1 when none does). */
+void
+row_extent (const Runs &in, int H, int *y0, int *y1)
+{
+  *y0 = 0;
+  *y1 = H - 1;
+  while (*y0 < H && in.row[*y0] == in.row[*y0 + 1])
+    ++*y0;
+  while (*y1 >= *y0 && in.row[*y1] == in.row[*y1 + 1])
+    --*y1;
+}
+
 /* Erosion as cv::erode with its default border (outside the image counts as
  * foreground): x is kept in row y iff for every element row (dy, lo, hi) with y + dy
  * inside the image, [x + lo, x + hi] ∩ [0, W) lies in one run of row y + dy. */
@@ -822,8 +848,13 @@ erode_runs (const Runs &in, const std::vector<KRow> &k, int W, int H, Runs &out,
 {
   out.r.clear ();
   out.row.resize ((size_t) H + 1);
+  /* a row of the result lies in a row of the input (the element holds dy = 0) */
+  int ya, yb;
+  row_extent (in, H, &ya, &yb);
   for (int y = 0; y < H; y++) {
     out.row[y] = (int) out.r.size ();
+    if (y < ya || y > yb)
+      continue;
     bool empty = false, first = true;
     for (const KRow &kr : k) {
       const int yy = y + kr.dy;
@@ -879,35 +910,56 @@ erode_runs (const Runs &in, const std::vector<KRow> &k, int W, int H, Runs &out,
 
 /* Dilation as cv::dilate with its default border (outside is background): x is in
  * row y iff some element row (dy, lo, hi) has a foreground pixel of row y + dy in
- * [x + lo, x + hi]. */
+ * [x + lo, x + hi]. Each element row's runs, shifted, stay in order, so the union of
+ * a row is a merge of those lists (no sort). */
 void
 dilate_runs (const Runs &in, const std::vector<KRow> &k, int W, int H, Runs &out,
-    std::vector<Run> &a)
+    std::vector<Head> &h)
 {
   out.r.clear ();
   out.row.resize ((size_t) H + 1);
+  /* the rows an input row can reach */
+  int ya, yb, dlo = 0, dhi = 0;
+  row_extent (in, H, &ya, &yb);
+  for (const KRow &kr : k) {
+    dlo = std::min (dlo, kr.dy);
+    dhi = std::max (dhi, kr.dy);
+  }
   for (int y = 0; y < H; y++) {
     out.row[y] = (int) out.r.size ();
-    a.clear ();
+    if (y < ya - dhi || y > yb - dlo)
+      continue;
+    h.clear ();
     for (const KRow &kr : k) {
       const int yy = y + kr.dy;
-      if (yy < 0 || yy >= H)
-        continue;
-      for (int i = in.row[yy]; i < in.row[yy + 1]; i++) {
-        const Run &q = in.r[i];
-        a.push_back (Run { std::max (0, q.x0 - kr.hi), std::min (W, q.x1 - kr.lo) });
-      }
+      if (yy >= 0 && yy < H && in.row[yy] < in.row[yy + 1])
+        h.push_back (Head { in.row[yy], in.row[yy + 1], kr.lo, kr.hi });
     }
-    if (a.empty ())
+    if (h.empty ())
       continue;
-    std::sort (a.begin (), a.end (), [] (const Run &p, const Run &q) { return p.x0 < q.x0; });
-    Run cur = a[0];
-    for (size_t i = 1; i < a.size (); i++) {
-      if (a[i].x0 <= cur.x1) {
-        cur.x1 = std::max (cur.x1, a[i].x1);
+    Run cur { -1, -1 };
+    for (;;) {
+      /* the head whose shifted run starts first */
+      int best = -1, bx = 0;
+      for (int j = 0; j < (int) h.size (); j++) {
+        if (h[j].i == h[j].e)
+          continue;
+        const int x = std::max (0, in.r[h[j].i].x0 - h[j].hi);
+        if (best < 0 || x < bx) {
+          best = j;
+          bx = x;
+        }
+      }
+      if (best < 0)
+        break;
+      const Run q { bx, std::min (W, in.r[h[best].i].x1 - h[best].lo) };
+      h[best].i++;
+      if (cur.x1 >= 0 && q.x0 <= cur.x1) {
+        cur.x1 = std::max (cur.x1, q.x1);
       } else {
-        out.r.push_back (cur);
-        cur = a[i];
+        if (cur.x1 >= 0)
+          out.r.push_back (cur);
+        cur = q;
       }
     }
     out.r.push_back (cur);
@@ -932,18 +984,18 @@ uf_find (std::vector<int> &parent, int i)
  * of run i of blob->ra (the final runs). */
 static void
 components_sparse (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
-    int W, int H, cs_rect sup)
+    int W, int H, cs_rect sup, const cs_span *spans)
 {
   const cs_blob_config &cfg = blob->cfg;
-  runs_from_mask (mask, stride, H, sup, blob->ra);
+  runs_from_mask (mask, stride, H, sup, spans, blob->ra);
   if (cfg.open_radius > 0 && !blob->ra.r.empty ()) {
     disc_rows (cfg.open_radius, blob->kernel);
     erode_runs (blob->ra, blob->kernel, W, H, blob->rb, blob->s1, blob->s2);
-    dilate_runs (blob->rb, blob->kernel, W, H, blob->ra, blob->s1);
+    dilate_runs (blob->rb, blob->kernel, W, H, blob->ra, blob->heads);
   }
   if (cfg.close_radius > 0 && !blob->ra.r.empty ()) {
     disc_rows (cfg.close_radius, blob->kernel);
-    dilate_runs (blob->ra, blob->kernel, W, H, blob->rb, blob->s1);
+    dilate_runs (blob->ra, blob->kernel, W, H, blob->rb, blob->heads);
     erode_runs (blob->rb, blob->kernel, W, H, blob->ra, blob->s1, blob->s2);
   }
   const Runs &R = blob->ra;
@@ -1018,7 +1070,7 @@ components_sparse (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t
 /* The same with OpenCV over the whole roi (the reference path, cfg.dense). */
 static void
 components_dense (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
-    int W, int H, cs_rect sup)
+    int W, int H, cs_rect sup, const cs_span *spans)
 {
   const cs_blob_config &cfg = blob->cfg;
   blob->bin.create (H, W, CV_8UC1);
@@ -1026,7 +1078,9 @@ components_dense (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t 
   for (int y = sup.y; y < sup.y + sup.height; y++) {
     const uint8_t *src = mask + (size_t) y * stride;
     uint8_t *dst = blob->bin.ptr<uint8_t> (y);
-    for (int x = sup.x; x < sup.x + sup.width; x++)
+    const int xa = spans ? std::max (sup.x, spans[y].x0) : sup.x;
+    const int xe = spans ? std::min (sup.x + sup.width, spans[y].x1) : sup.x + sup.width;
+    for (int x = xa; x < xe; x++)
       dst[x] = src[x] ? 255 : 0;
   }
   if (cfg.open_radius > 0) {
@@ -1086,10 +1140,12 @@ cs_blob_find (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *pro
       prefer_xy, out);
 }
 
-cs_status
-cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
-    cs_rect roi, cs_rect support, int frame_w, int frame_h, const double *prefer_xy,
-    cs_target *out)
+/* cs_blob_find_within, and with spans (mask coordinates, one per roi row, all
+ * inside support) cs_blob_find_spans. */
+static cs_status
+find_impl (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
+    cs_rect roi, cs_rect support, const cs_span *spans, int frame_w, int frame_h,
+    const double *prefer_xy, cs_target *out)
 {
   if (!blob || !mask || !out)
     return CS_ERR_ARG;
@@ -1114,9 +1170,9 @@ cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride, const uint8
   try {
     /* 1–2. Morphology, components. */
     if (cfg.dense)
-      components_dense (blob, mask, stride, prob, W, H, sup);
+      components_dense (blob, mask, stride, prob, W, H, sup, spans);
     else
-      components_sparse (blob, mask, stride, prob, W, H, sup);
+      components_sparse (blob, mask, stride, prob, W, H, sup, spans);
     const std::vector<CompStat> &cs = blob->cstats;
     blob->cands.clear ();
     for (int l = 1; l < (int) cs.size (); l++) {
@@ -1364,6 +1420,51 @@ cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride, const uint8
   return CS_OK;
 }
 
+
+cs_status
+cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
+    cs_rect roi, cs_rect support, int frame_w, int frame_h, const double *prefer_xy,
+    cs_target *out)
+{
+  return find_impl (blob, mask, stride, prob, roi, support, nullptr, frame_w, frame_h,
+      prefer_xy, out);
+}
+
+cs_status
+cs_blob_find_spans (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
+    cs_rect roi, const cs_span *rows, int frame_w, int frame_h, const double *prefer_xy,
+    cs_target *out)
+{
+  if (!blob || !rows || !out || roi.width <= 0 || roi.height <= 0 || frame_h <= 0 ||
+      roi.height > frame_h)
+    return CS_ERR_ARG;      /* the rest is find_impl's to check */
+  /* the support is the spans' box; the spans to mask coordinates */
+  try {
+    std::vector<cs_span> &sp = blob->spans;
+    sp.resize ((size_t) roi.height);
+    int x0 = INT_MAX, x1 = INT_MIN, y0 = -1, y1 = -1;
+    for (int i = 0; i < roi.height; i++) {
+      const int a = std::max (rows[i].x0, roi.x);
+      const int b = std::min (rows[i].x1, roi.x + roi.width);
+      sp[i] = a < b ? cs_span { a - roi.x, b - roi.x } : cs_span { 0, 0 };
+      if (a < b) {
+        x0 = std::min (x0, a);
+        x1 = std::max (x1, b);
+        if (y0 < 0)
+          y0 = i;
+        y1 = i;
+      }
+    }
+    const cs_rect support = y0 < 0 ? cs_rect { roi.x, roi.y, 0, 0 }
+        : cs_rect { x0, roi.y + y0, x1 - x0, y1 - y0 + 1 };
+    return find_impl (blob, mask, stride, prob, roi, support, sp.data (), frame_w, frame_h,
+        prefer_xy, out);
+  } catch (const std::bad_alloc &) {
+    if (out)
+      *out = cs_target_lost ();
+    return CS_ERR_NOMEM;
+  }
+}
 
 cs_status
 cs_blob_random_patch (const cs_target *t, unsigned seed, int patch_w, cs_rect *out)

@@ -183,6 +183,16 @@ cs_status cs_blob_find_within (cs_blob *blob, const uint8_t *mask, int stride,
     const uint8_t *prob, cs_rect roi, cs_rect support, int frame_w, int frame_h,
     const double *prefer_xy, cs_target *out);
 
+/* cs_blob_find() when the non-zero mask pixels of roi row i lie in rows[i] (frame
+ * columns; i < roi.height; e.g. cs_classifier_target_spans): only those columns are
+ * read, so the cost follows the target pixels' rows, not the box around them. The
+ * result is that of cs_blob_find_within() with the spans' bounding box as support,
+ * on the mask with the pixels outside the spans zeroed. Same errors as
+ * cs_blob_find_within, and CS_ERR_ARG for NULL rows. */
+cs_status cs_blob_find_spans (cs_blob *blob, const uint8_t *mask, int stride,
+    const uint8_t *prob, cs_rect roi, const cs_span *rows, int frame_w, int frame_h,
+    const double *prefer_xy, cs_target *out);
+
 /* A target whose component fills at least this share of its fitted shape
  * (cs_blob_detail.fill) is not grown (step 8). */
 #define CS_BLOB_GROW_FILL 0.9

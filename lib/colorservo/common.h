@@ -109,6 +109,11 @@ typedef struct {
   int x, y, width, height;
 } cs_rect;
 
+/* The columns [x0, x1) of one row; empty when x1 <= x0. */
+typedef struct {
+  int x0, x1;
+} cs_span;
+
 /* Clips r to a width x height frame; an empty result has width == height == 0. */
 cs_rect cs_rect_clip (cs_rect r, int width, int height);
 

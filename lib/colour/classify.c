@@ -181,6 +181,9 @@ struct cs_classifier {
                                      environment variable CS_DENSE=always at create
                                      time, for the tests); −1: never (CS_DENSE=never) */
   int *stack;                     /* cols·rows: flood-fill scratch */
+  int32_t *cell_tot;              /* cols·rows: find_zone's votes per cell (scratch) */
+  cs_span *tspan;                 /* height: per row of the last call's roi, its first
+                                     to one past its last target column */
 
   /* this frame's candidate pixels, for the background update: their histogram bins
    * and weights in raster order, and per (row of the frame, map column) how many of
@@ -977,6 +980,8 @@ free_map (cs_classifier *cls)
   free (cls->zone);
   free (cls->uni);
   free (cls->stack);
+  free (cls->cell_tot);
+  free (cls->tspan);
   free (cls->fc_bin);
   free (cls->fc_cnt);
   free (cls->fc_rown);
@@ -996,6 +1001,8 @@ free_map (cs_classifier *cls)
   cls->zone = NULL;
   cls->uni = NULL;
   cls->stack = NULL;
+  cls->cell_tot = NULL;
+  cls->tspan = NULL;
   cls->fc_bin = NULL;
   cls->fc_cnt = NULL;
   cls->fc_rown = NULL;
@@ -1017,6 +1024,8 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->zone = malloc ((size_t) cols * rows);
   cls->uni = malloc ((size_t) cols * rows);
   cls->stack = malloc ((size_t) cols * rows * sizeof (int));
+  cls->cell_tot = malloc ((size_t) cols * rows * sizeof (int32_t));
+  cls->tspan = malloc ((size_t) height * sizeof (cs_span));
   cls->fc_cap = (long) width * height / 16 + 1024;
   /* + 16: the fused kernel stores 16 words at a time */
   cls->fc_bin = malloc (((size_t) cls->fc_cap + 16) * sizeof (uint32_t));
@@ -1028,7 +1037,7 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->row_col = malloc (((size_t) width + 16) * sizeof (uint32_t));
   cls->row_clean = calloc ((size_t) height, 1);
   if (!cls->map || !cls->map_stamp || !cls->rho || !cls->cell_votes || !cls->zone
-      || !cls->uni || !cls->stack || !cls->fc_bin || !cls->fc_cnt || !cls->fc_rown || !cls->xcell
+      || !cls->uni || !cls->stack || !cls->cell_tot || !cls->tspan || !cls->fc_bin || !cls->fc_cnt || !cls->fc_rown || !cls->xcell
       || !cls->row_x || !cls->row_idx || !cls->row_col || !cls->row_clean) {
     free_map (cls);
     return CS_ERR_NOMEM;
@@ -1846,6 +1855,7 @@ classify_row (cs_classifier *cls, frame_ctx *fc, const uint8_t *src, int bpp, in
       if (ib >= 0 && xs[ib] > xb)
         xb = xs[ib];
     }
+    cls->tspan[y] = (cs_span) { x0 + xa, x0 + xb + 1 };
     if (x0 + xa < fc->tx0)
       fc->tx0 = x0 + xa;
     if (x0 + xb > fc->tx1)
@@ -1934,11 +1944,13 @@ find_zone (cs_classifier *cls, cs_rect roi, long *votes)
   /* per-cell target fraction, kept in the flood-fill stack's memory as floats
    * would alias; use the rho scratch instead (recomputed every frame) */
   float *frac = cls->rho;
+  int32_t *const tot = cls->cell_tot;  /* each cell's votes, summed once */
   float fmax = 0;
   for (int r = g.r0; r <= g.r1; r++)
     for (int c = g.c0; c <= g.c1; c++) {
       const int k = r * cols + c;
-      long a = cell_area (cls, k, roi), v = cell_total (cls, k);
+      const long a = cell_area (cls, k, roi), v = cell_total (cls, k);
+      tot[k] = (int32_t) v;
       frac[k] = a > 0 ? (float) v / (float) a : 0.0f;
       if (frac[k] > fmax)
         fmax = frac[k];
@@ -1953,7 +1965,7 @@ find_zone (cs_classifier *cls, cs_rect roi, long *votes)
       for (int rr = r - 1; rr <= r + 1; rr++)
         for (int cc = c - 1; cc <= c + 1; cc++)
           if (rr >= g.r0 && rr <= g.r1 && cc >= g.c0 && cc <= g.c1)
-            s += cell_total (cls, rr * cols + cc);
+            s += tot[rr * cols + cc];
       if (s > best) {
         best = s;
         bc = r * cols + c;
@@ -2005,7 +2017,7 @@ find_zone (cs_classifier *cls, cs_rect roi, long *votes)
     for (int c = g.c0; c <= g.c1; c++)
       if (cls->zone[r * cols + c]) {
         inside += cell_area (cls, r * cols + c, roi);
-        *votes += cell_total (cls, r * cols + c);
+        *votes += tot[r * cols + c];
       }
   return inside;
 }
@@ -2224,6 +2236,7 @@ prefetch_span (const void *p, size_t n, int write)
       if (light) memset (light + o + o0, 0xff, nw);                            \
     }                                                                          \
     const long n_before = fc.n_cand;                                           \
+    cls->tspan[y] = (cs_span) { 0, 0 };     /* classify_row sets a target's */ \
     classify_row (cls, &fc, img->data + (size_t) y * img->stride, BPP, RO, GO, \
         BO, BITS, y, roi.x, roi.width, prob ? prob + o : NULL,                 \
         mask ? mask + o : NULL, light ? light + o : NULL);                     \
@@ -2881,4 +2894,13 @@ cs_classifier_background (const cs_classifier *cls, uint8_t r, uint8_t g, uint8_
   const uint32_t id = cand_id (cls->cand_bits, cls->cand_rank, idx);
   const uint32_t bin = cls->cand2 ? cls->cand2[id].bin : cls->cand[id].bin;
   return (double) cls->hist[bin] * cls->hist_scale * cls->inv_binvol + floor_now (cls);
+}
+
+cs_status
+cs_classifier_target_spans (const cs_classifier *cls, cs_span *rows, int n)
+{
+  if (!cls || !rows || !cls->ran || n < 0 || n > cls->run_roi.height)
+    return CS_ERR_ARG;
+  memcpy (rows, cls->tspan + cls->run_roi.y, (size_t) n * sizeof *rows);
+  return CS_OK;
 }

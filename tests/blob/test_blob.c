@@ -3,6 +3,7 @@
  * Figures are printed on stdout (meson's testlog) so the Fig. 16 comparison of the
  * ellipse and circle fits can be read off a run. All noise comes from fixed seeds. */
 #include <check.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,6 +17,7 @@
 
 #define W 240
 #define MIN(a, b) ((a) < (b) ? (a) : (b))
+#define MAX(a, b) ((a) > (b) ? (a) : (b))
 #define H 200
 
 static uint32_t
@@ -817,6 +819,91 @@ START_TEST (test_find_within)
 }
 END_TEST
 
+/* cs_blob_find_spans: the result of cs_blob_find_within on the mask zeroed outside
+ * the rows' spans, with their bounding box as support; random masks and spans (some
+ * rows empty, some spans past the roi), both component paths, and the bad calls. */
+START_TEST (test_find_spans)
+{
+  const int FW = 300, FH = 220;
+  uint8_t *m = malloc ((size_t) FW * FH), *z = malloc ((size_t) FW * FH);
+  uint8_t *p = malloc ((size_t) FW * FH);
+  cs_span *sp = malloc (sizeof (cs_span) * FH);
+  uint32_t seed = 4711u;
+  for (int i = 0; i < FW * FH; i++)
+    p[i] = (uint8_t) lcg (&seed);
+  for (int k = 0; k < 40; k++) {
+    memset (m, 0, (size_t) FW * FH);
+    for (int d = 0; d < 5; d++)
+      draw_ellipse (m, FW, FW, FH, lcg (&seed) % FW, lcg (&seed) % FH, 3 + lcg (&seed) % 30,
+          3 + lcg (&seed) % 30, lcg (&seed) % 180);
+    if (k % 2)
+      salt_pepper (m, FW, FW, FH, 0.05, seed);
+    const cs_rect roi = { (int) (lcg (&seed) % 40), (int) (lcg (&seed) % 30), FW - 40, FH - 30 };
+    /* spans in frame columns: random, a quarter empty, some reaching past the roi */
+    int bx0 = INT_MAX, bx1 = INT_MIN, by0 = -1, by1 = -1;
+    memset (z, 0, (size_t) FW * FH);
+    for (int i = 0; i < roi.height; i++) {
+      int a = (int) (lcg (&seed) % (FW + 40)) - 20, e = a + (int) (lcg (&seed) % FW);
+      if (lcg (&seed) % 4 == 0)
+        e = a - (int) (lcg (&seed) % 3);
+      sp[i] = (cs_span) { a, e };
+      const int ca = MAX (a, roi.x), ce = MIN (e, roi.x + roi.width);
+      const int y = roi.y + i;
+      for (int x = ca; x < ce; x++)
+        z[(size_t) y * FW + x] = m[(size_t) y * FW + x];
+      if (ca < ce) {
+        bx0 = MIN (bx0, ca);
+        bx1 = MAX (bx1, ce);
+        if (by0 < 0)
+          by0 = y;
+        by1 = y;
+      }
+    }
+    const cs_rect box = by0 < 0 ? (cs_rect) { roi.x, roi.y, 0, 0 }
+        : (cs_rect) { bx0, by0, bx1 - bx0, by1 - by0 + 1 };
+    const size_t o = (size_t) roi.y * FW + roi.x;
+    for (int dense = 0; dense < 2; dense++) {
+      cs_blob_config cfg;
+      cs_blob_config_default (&cfg);
+      cfg.ransac_iterations = 50;
+      cfg.dense = dense;
+      cs_blob *b = NULL;
+      ck_assert_int_eq (cs_blob_create (&cfg, &b), CS_OK);
+      cs_target ts, tz;
+      cs_blob_detail ds, dz;
+      const uint8_t *pp = k % 3 ? p + o : NULL;
+      ck_assert_int_eq (cs_blob_find_spans (b, m + o, FW, pp, roi, sp, FW, FH, NULL, &ts),
+          CS_OK);
+      cs_blob_get_detail (b, &ds);
+      ck_assert_int_eq (cs_blob_find_within (b, z + o, FW, pp, roi, box, FW, FH, NULL, &tz),
+          CS_OK);
+      cs_blob_get_detail (b, &dz);
+      assert_same_result (&ts, &tz, &ds, &dz, k);
+      cs_blob_destroy (b);
+    }
+  }
+  cs_blob *b = make_blob (CS_BLOB_FIT_BOTH);
+  cs_target t;
+  const cs_rect roi = { 0, 0, FW, FH };
+  ck_assert_int_eq (cs_blob_find_spans (b, m, FW, NULL, roi, NULL, FW, FH, NULL, &t),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_find_spans (NULL, m, FW, NULL, roi, sp, FW, FH, NULL, &t),
+      CS_ERR_ARG);
+  ck_assert_int_eq (cs_blob_find_spans (b, m, FW, NULL, (cs_rect) { 0, 0, FW, FH + 1 }, sp,
+          FW, FH, NULL, &t), CS_ERR_ARG);
+  for (int i = 0; i < FH; i++)
+    sp[i] = (cs_span) { 0, 0 };
+  memset (m, 255, (size_t) FW * FH);
+  ck_assert_int_eq (cs_blob_find_spans (b, m, FW, NULL, roi, sp, FW, FH, NULL, &t), CS_OK);
+  ck_assert (t.lost);              /* no span: nothing is read */
+  cs_blob_destroy (b);
+  free (m);
+  free (z);
+  free (p);
+  free (sp);
+}
+END_TEST
+
 /* The support the element passes: cs_classify_stats.target_bbox is the bounding box of
  * the mask's non-zero pixels (tight with a mask, containing them without), and the
  * blob stage within it gives cs_blob_find's result. An orange disc and orange
@@ -887,6 +974,32 @@ START_TEST (test_classifier_support)
     cs_blob_get_detail (b, &df);
     assert_same_result (&tw, &tf, &dw, &df, k);
     ck_assert (!tf.lost);
+    /* the rows' spans: each row's first to one past its last target pixel, and the
+     * blob stage within them gives the same result again */
+    cs_span sp[FH];
+    ck_assert_int_eq (cs_classifier_target_spans (cls, sp, roi.height), CS_OK);
+    for (int i = 0; i < roi.height; i++) {
+      const uint8_t *mr = mask + (size_t) (roi.y + i) * FW;
+      int a = -1, e = -1;
+      for (int x = roi.x; x < roi.x + roi.width; x++)
+        if (mr[x]) {
+          if (a < 0)
+            a = x;
+          e = x + 1;
+        }
+      if (a < 0)
+        ck_assert_int_le (sp[i].x1, sp[i].x0);
+      else
+        ck_assert_msg (sp[i].x0 == a && sp[i].x1 == e, "frame %d row %d: span %d..%d, "
+            "mask %d..%d", k, i, sp[i].x0, sp[i].x1, a, e);
+    }
+    cs_target ts;
+    cs_blob_detail ds;
+    ck_assert_int_eq (cs_blob_find_spans (b, mm, FW, pp, roi, sp, FW, FH, NULL, &ts), CS_OK);
+    cs_blob_get_detail (b, &ds);
+    assert_same_result (&ts, &tw, &ds, &dw, k);
+    ck_assert_int_eq (cs_classifier_target_spans (cls, sp, roi.height + 1), CS_ERR_ARG);
+    ck_assert_int_eq (cs_classifier_target_spans (cls, NULL, 1), CS_ERR_ARG);
     /* without a mask the box still holds every target pixel */
     cs_classify_stats s2;
     cs_classifier_reset (cls);
@@ -1161,6 +1274,7 @@ blob_suite (void)
   tcase_add_loop_test (tc3, test_sparse_equals_dense, 0, 4);
   tcase_add_test (tc3, test_equal_area_tie);
   tcase_add_test (tc3, test_find_within);
+  tcase_add_test (tc3, test_find_spans);
   tcase_add_test (tc3, test_classifier_support);
   tcase_add_test (tc3, test_circle_scalar_path);
   tcase_add_test (tc3, test_target_lighting);
