@@ -2030,16 +2030,16 @@ find_zone (cs_classifier *cls, cs_rect roi, long *votes)
  *
  * Two ways to list the bins, the same result: testing each add (cheap for few
  * candidates), or, with scan, adding without a test and then scanning the bins the
- * candidate colours fall in (cand_bins), where the core's bins give their mass back
- * to lost255. For a frame with many candidates the scan is cheaper: a test on every
- * add costs about as much as the add itself. */
+ * candidate colours fall in (cand_bins): there the core's bins are emptied, and
+ * lost255 is 255 per candidate less the mass left. For a frame with many candidates
+ * the scan is cheaper: a test on every add costs about as much as the add itself. */
 typedef struct {
   uint64_t *fh;
   uint32_t *touched;
   const uint64_t *core;
   int det8;
   bool scan;
-  long nt;
+  long nt, n;                   /* n: candidates added (scan) */
   uint64_t lost255;
 } teach_acc;
 
@@ -2048,16 +2048,20 @@ teach_range (teach_acc *t, const uint32_t *fbin, long a, long b)
 {
   uint64_t *const fh = t->fh;
   const int det8 = t->det8;
-  uint64_t lost = 0;
-  if (t->scan) {
+  if (t->scan && det8 < 0) {
+    /* every weight teaches: F[bin] += w, nothing else per candidate */
+    for (long i = a; i < b; i++)
+      fh[fbin[i] & 0xffffff] += fbin[i] >> 24;
+    t->n += b - a;
+  } else if (t->scan) {
     for (long i = a; i < b; i++) {
-      const uint32_t w = fbin[i] >> 24, bin = fbin[i] & 0xffffff;
-      const uint32_t add = w & -(uint32_t) ((int) w > det8);
-      fh[bin] += add;
-      lost += 255 - add;
+      const uint32_t w = fbin[i] >> 24;
+      fh[fbin[i] & 0xffffff] += w & -(uint32_t) ((int) w > det8);
     }
+    t->n += b - a;
   } else {
     long nt = t->nt;
+    uint64_t lost = 0;
     for (long i = a; i < b; i++) {
       const uint32_t w = fbin[i] >> 24, bin = fbin[i] & 0xffffff;
       const uint32_t add = (core_has (t->core, bin) || (int) w <= det8) ? 0 : w;
@@ -2067,8 +2071,8 @@ teach_range (teach_acc *t, const uint32_t *fbin, long a, long b)
       lost += 255 - add;
     }
     t->nt = nt;
+    t->lost255 += lost;
   }
-  t->lost255 += lost;
 }
 
 static void
@@ -2078,18 +2082,20 @@ teach_end (teach_acc *t, const uint32_t *cand_bins, long n_cand_bins)
     return;
   uint64_t *const fh = t->fh;
   long nt = t->nt;
+  uint64_t kept = 0;
   for (long i = 0; i < n_cand_bins; i++) {
     const uint32_t bin = cand_bins[i];
     if (!fh[bin])
       continue;
     if (core_has (t->core, bin)) {
-      t->lost255 += fh[bin];     /* the core never teaches: its mass is lost */
-      fh[bin] = 0;
+      fh[bin] = 0;               /* the core never teaches: its mass is lost */
     } else {
+      kept += fh[bin];
       t->touched[nt++] = bin;
     }
   }
   t->nt = nt;
+  t->lost255 += 255 * (uint64_t) t->n - kept;
 }
 
 /* Running background histogram, H ← (1−λ)H + λ·F/|F|, from the pixels of the window
@@ -2138,7 +2144,7 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
   /* the scan pays from a few candidates per bin it reads */
   const bool scan = cls->teach_mode != 0 ? cls->teach_mode > 0
       : fc->n_cand >= TEACH_SCAN_RATIO * cls->n_cand_bins;
-  teach_acc t = { cls->frame_hist, cls->touched, cls->core_bin, det8, scan, 0, 0 };
+  teach_acc t = { cls->frame_hist, cls->touched, cls->core_bin, det8, scan, 0, 0, 0 };
   const uint32_t *const fbin = cls->fc_bin;
   const int cols = cls->cols, map_cell = cls->cfg.map_cell;
   const int cx0 = roi.x / map_cell, cx1 = (roi.x + roi.width - 1) / map_cell;
