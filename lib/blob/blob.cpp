@@ -199,6 +199,7 @@ struct cs_blob {
   std::vector<Run> s1, s2;
   std::vector<Head> heads;
   std::vector<cs_span> spans;   /* cs_blob_find_spans: the rows' spans, mask coordinates */
+  std::vector<Run> crow;        /* the chosen component's run per row, when one */
   std::vector<KRow> kernel;
   std::vector<int> parent, run_label;
   std::vector<CompStat> cstats; /* per label, [0] unused */
@@ -967,6 +968,54 @@ dilate_runs (const Runs &in, const std::vector<KRow> &k, int W, int H, Runs &out
   out.row[H] = (int) out.r.size ();
 }
 
+/* The crack-edge points of a piece with one run a row, rows[j] (mask columns) in
+ * row y0 + j (frame rows; frame column = mask column + x_off): in raster order of
+ * their pixels, and per pixel left, right, up, down, as step 5's scan of the filled
+ * image gives them. A pixel of row j has an edge where its neighbour is outside:
+ * left at the run's start, right at its end, up where row j − 1's run does not
+ * cover it, down likewise for row j + 1. */
+void
+outline_of_rows (const std::vector<Run> &rows, int x_off, int y0, std::vector<double> &pts)
+{
+  const int n = (int) rows.size ();
+  for (int j = 0; j < n; j++) {
+    const int a = rows[j].x0, b = rows[j].x1;
+    const Run up = j > 0 ? rows[j - 1] : Run { 0, 0 };
+    const Run dn = j + 1 < n ? rows[j + 1] : Run { 0, 0 };
+    /* the pixels with an edge: a, b − 1 and the parts not covered above or below */
+    Run iv[6] = { { a, a + 1 }, { b - 1, b }, { a, std::min (b, up.x0) },
+      { std::max (a, up.x1), b }, { a, std::min (b, dn.x0) }, { std::max (a, dn.x1), b } };
+    if (up.x1 <= up.x0)
+      iv[2] = Run { a, b };
+    if (dn.x1 <= dn.x0)
+      iv[4] = Run { a, b };
+    std::sort (iv, iv + 6, [] (const Run &p, const Run &q) { return p.x0 < q.x0; });
+    const double py = y0 + j;
+    int x = a;                  /* the next pixel not yet looked at */
+    for (const Run &r : iv) {
+      for (x = std::max (x, r.x0); x < r.x1; x++) {
+        const double px = x + x_off;
+        if (x == a) {
+          pts.push_back (px - 0.5);
+          pts.push_back (py);
+        }
+        if (x == b - 1) {
+          pts.push_back (px + 0.5);
+          pts.push_back (py);
+        }
+        if (up.x1 <= up.x0 || x < up.x0 || x >= up.x1) {
+          pts.push_back (px);
+          pts.push_back (py - 0.5);
+        }
+        if (dn.x1 <= dn.x0 || x < dn.x0 || x >= dn.x1) {
+          pts.push_back (px);
+          pts.push_back (py + 0.5);
+        }
+      }
+    }
+  }
+}
+
 int
 uf_find (std::vector<int> &parent, int i)
 {
@@ -1241,9 +1290,30 @@ find_impl (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
     const int L = pick->label;
     const CompStat &ps = cs[L];
     const int bx = ps.x0, by = ps.y0, bw = ps.x1 - ps.x0 + 1, bh = ps.y1 - ps.y0 + 1;
-    blob->comp.create (bh + 2, bw + 2, CV_8UC1);
-    blob->comp.setTo (0);
-    if (cfg.dense) {
+    /* One run a row (a disc, an ellipse, any convex piece): no hole, and the outline
+     * comes from the runs (step 5) without the image. */
+    std::vector<Run> &rows = blob->crow;
+    bool simple = !cfg.dense;
+    if (simple) {
+      const Runs &R = blob->ra;
+      rows.resize ((size_t) bh);
+      for (int y = by; y <= ps.y1 && simple; y++) {
+        int n = 0;
+        for (int i = R.row[y]; i < R.row[y + 1]; i++)
+          if (blob->run_label[i] == L) {
+            rows[(size_t) (y - by)] = R.r[i];
+            n++;
+          }
+        simple = n == 1;
+      }
+    }
+    if (!simple) {
+      blob->comp.create (bh + 2, bw + 2, CV_8UC1);
+      blob->comp.setTo (0);
+    }
+    if (simple) {
+      /* the image is not made */
+    } else if (cfg.dense) {
       for (int y = 0; y < bh; y++) {
         const int *lab = blob->labels.ptr<int> (by + y) + bx;
         uint8_t *cr = blob->comp.ptr<uint8_t> (y + 1) + 1;
@@ -1310,12 +1380,15 @@ find_impl (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
     dt.mean_posterior = prob ? psum / m00 : 1.0;
 
     /* 5. Fill holes (flood the outside from the padding), collect crack edges. */
-    cv::floodFill (blob->comp, cv::Point (0, 0), cv::Scalar (128));
     std::vector<double> &pts = blob->pts;
     pts.clear ();
+    if (simple)
+      outline_of_rows (rows, roi.x, by + roi.y, pts);
+    else
+      cv::floodFill (blob->comp, cv::Point (0, 0), cv::Scalar (128));
     const int cw = bw + 2, ch = bh + 2;
     const double ox = bx + roi.x - 1, oy = by + roi.y - 1;
-    for (int y = 1; y < ch - 1; y++) {
+    for (int y = 1; y < (simple ? 1 : ch - 1); y++) {
       const uint8_t *rp = blob->comp.ptr<uint8_t> (y);
       const uint8_t *up = blob->comp.ptr<uint8_t> (y - 1);
       const uint8_t *dn = blob->comp.ptr<uint8_t> (y + 1);
