@@ -133,6 +133,9 @@ struct cs_classifier {
   uint32_t *lut;                  /* n_cand: per call, each candidate's result where ρ
                                      is the uniform map's row (classify_simd.h
                                      CS_LUT_*; built by build_lut for dense calls) */
+  float *lut_best;                /* n_cand: its MAP term T under that row (eq. 10) */
+  uint32_t *lut_lb;               /* n_cand: its bin | l̂ << CS_LUT_L_SHIFT there; both
+                                     fixed with the tables, as the row is */
   uint64_t *seen;                 /* n_cand bits: candidate is in pf (listed) */
   pf_entry *pf;                   /* PF_MAX: the colours of the last small call */
   int n_pf;
@@ -718,6 +721,10 @@ cand_id (const uint64_t *cb, const uint32_t *rank, uint32_t idx)
   return rank[idx >> 5] + (uint32_t) __builtin_popcount (below);
 }
 
+static void rho_row (const cs_classifier *cls, const float *m, float *r);
+static inline float cand_best (const cand_t *cand, const cand2_t *cand2, uint32_t id,
+    const float *rho, int *bl, uint32_t *bin);
+
 static cs_status
 build_tables (cs_classifier *cls)
 {
@@ -730,7 +737,8 @@ build_tables (cs_classifier *cls)
   uint64_t *seen = NULL;
   uint32_t *lut = NULL;
   uint64_t *wr = NULL, *bm = NULL;
-  uint32_t *cbins = NULL;
+  uint32_t *cbins = NULL, *llb = NULL;
+  float *lbest = NULL;
   long nbins = 0;
   cand2_t *c2 = NULL;
   if (!cb || !ci || !cand)
@@ -859,8 +867,10 @@ build_tables (cs_classifier *cls)
   /* the marks of the frame-to-frame prefetch list */
   seen = calloc ((size_t) nc / 64 + 1, sizeof *seen);
   lut = malloc (((size_t) nc + 1) * sizeof *lut);
+  lbest = malloc (((size_t) nc + 16) * sizeof *lbest);
+  llb = malloc (((size_t) nc + 16) * sizeof *llb);
   wr = malloc ((ncol + 31) / 32 * sizeof *wr);
-  if (!seen || !lut || !wr)
+  if (!seen || !lut || !lbest || !llb || !wr)
     goto nomem;
   for (size_t w = 0; w < (ncol + 31) / 32; w++)
     wr[w] = rank_word (cb, w) | (uint64_t) ci[w] << 32;
@@ -878,12 +888,30 @@ build_tables (cs_classifier *cls)
     free (cand);
     cand = NULL;
   }
+  {
+    /* each candidate's MAP term and winner under the uniform map's ρ row, as
+     * cs_classifier_run makes that row (build_lut adds the per-call posterior) */
+    float umap[CS_MODEL_MAX_CONDITIONS], urow[CS_MODEL_MAX_CONDITIONS];
+    for (int l = 0; l < cls->n; l++)
+      umap[l] = 1.0f / cls->n;
+    rho_row (cls, umap, urow);
+    for (long id = 0; id < nc; id++) {
+      int bl;
+      uint32_t bin;
+      lbest[id] = cand_best (cand, c2, (uint32_t) id, urow, &bl, &bin);
+      llb[id] = bin | (uint32_t) bl << CS_LUT_L_SHIFT;
+    }
+  }
   free (cls->cand_bits);
   free (cls->cand_rank);
   free (cls->cand);
   free (cls->cand2);
   free (cls->seen);
   free (cls->lut);
+  free (cls->lut_best);
+  free (cls->lut_lb);
+  cls->lut_best = lbest;
+  cls->lut_lb = llb;
   free (cls->cand_bins);
   cls->cand_bins = cbins;
   cls->n_cand_bins = nbins;
@@ -910,6 +938,8 @@ build_tables (cs_classifier *cls)
   return CS_OK;
 
 nomem:
+  free (lbest);
+  free (llb);
   free (bm);
   free (cbins);
   free (cb);
@@ -1215,6 +1245,8 @@ cs_classifier_destroy (cs_classifier *cls)
   free (cls->cand2);
   free (cls->seen);
   free (cls->lut);
+  free (cls->lut_best);
+  free (cls->lut_lb);
   free (cls->pf);
   free (cls->hist);
   free (cls->frame_hist);
@@ -1651,21 +1683,25 @@ posterior (float p_o, float bg_a, float bg_b, float h, float best)
 }
 
 #if CS_HAVE_AVX512_PATH
-/* Every candidate's result for this call where ρ is the uniform map's row urho
+/* Every candidate's result for this call where ρ is the uniform map's row
  * (classify_simd.h CS_LUT_*): a dense call's groups of uniform cells read it in
- * place of their table entries, slots and histogram bins. Same operations as the
- * row loop, so the same bits. */
+ * place of their table entries, slots and histogram bins. The MAP term and its
+ * winner are fixed with the tables (lut_best, lut_lb); the posterior is this call's,
+ * by the row loop's operations, so the same bits. */
 static void
-build_lut (cs_classifier *cls, const frame_ctx *fc, const float *urho)
+build_lut (cs_classifier *cls, const frame_ctx *fc)
 {
+  if (cls->avx512) {
+    cs_lut_posteriors_avx512 (cls->lut_best, cls->lut_lb, cls->hist, cls->n_cand, fc->p_o,
+        fc->bg_a, fc->bg_b, fc->thr, cls->lut);
+    return;
+  }
   for (long id = 0; id < cls->n_cand; id++) {
-    int bl;
-    uint32_t bin;
-    const float best = cand_best (cls->cand, cls->cand2, (uint32_t) id, urho, &bl, &bin);
-    const float post = posterior (fc->p_o, fc->bg_a, fc->bg_b, cls->hist[bin], best);
+    const uint32_t lb = cls->lut_lb[id];
+    const float post = posterior (fc->p_o, fc->bg_a, fc->bg_b, cls->hist[lb & 0x1ffff],
+        cls->lut_best[id]);
     const uint32_t pq = (uint8_t) (int) (post * 255.0f + 0.5f);
-    cls->lut[id] = bin | (uint32_t) bl << CS_LUT_L_SHIFT
-        | (post >= fc->thr ? CS_LUT_TARGET : 0u) | (255u - pq) << 24;
+    cls->lut[id] = lb | (post >= fc->thr ? CS_LUT_TARGET : 0u) | (255u - pq) << 24;
   }
 }
 #endif
@@ -2467,7 +2503,7 @@ cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect roi,
   fc.use_lut = fc.dense && (cls->dense_mode > 0
       || cls->cand_share * (double) npix >= LUT_MIN * (double) cls->n_cand);
   if (fc.use_lut)
-    build_lut (cls, &fc, urow);
+    build_lut (cls, &fc);
 #endif
   const int pf = roi.width < img->width;
   const rows_fn rows = pick_rows (img->format, cls->bits);

@@ -488,3 +488,30 @@ cs_classify_row_dense_avx512 (const row_pixels *px, const row_ctx *rc, row_found
 {
   return rc->n <= 2 ? row_dense_k (px, rc, out, 2) : row_dense_k (px, rc, out, 4);
 }
+
+void
+cs_lut_posteriors_avx512 (const float *best, const uint32_t *lb, const float *hist,
+    long n, float p_o, float bg_a, float bg_b, float thr, uint32_t *lut)
+{
+  const __m512 po = _mm512_set1_ps (p_o), ba = _mm512_set1_ps (bg_a);
+  const __m512 bb = _mm512_set1_ps (bg_b), th = _mm512_set1_ps (thr);
+  const __m512 c255 = _mm512_set1_ps (255.0f), half = _mm512_set1_ps (0.5f);
+  const __m512i i255 = _mm512_set1_epi32 (255), bins = _mm512_set1_epi32 (0x1ffff);
+  const __m512i target = _mm512_set1_epi32 ((int) CS_LUT_TARGET);
+  for (long i = 0; i < n; i += 16) {
+    const __mmask16 k = n - i >= 16 ? 0xffff : (__mmask16) ((1u << (unsigned) (n - i)) - 1u);
+    const __m512i w = _mm512_loadu_si512 ((const void *) (lb + i));
+    const __m512 h = _mm512_mask_i32gather_ps (_mm512_setzero_ps (), k,
+        _mm512_and_si512 (w, bins), (const void *) hist, 4);
+    /* posterior (classify.c): pt / (pt + bg_a·h + bg_b), unfused, in that order */
+    const __m512 pt = _mm512_mul_ps (po, _mm512_loadu_ps (best + i));
+    const __m512 post = _mm512_div_ps (pt, _mm512_add_ps (pt, _mm512_add_ps (_mm512_mul_ps (
+                    ba, h), bb)));
+    const __mmask16 tm = _mm512_cmp_ps_mask (post, th, _CMP_GE_OQ);
+    const __m512i pq = _mm512_cvttps_epi32 (_mm512_add_ps (_mm512_mul_ps (post, c255),
+            half));
+    __m512i r = _mm512_or_si512 (w, _mm512_slli_epi32 (_mm512_sub_epi32 (i255, pq), 24));
+    r = _mm512_mask_or_epi32 (r, tm, r, target);
+    _mm512_mask_storeu_epi32 ((void *) (lut + i), k, r);
+  }
+}
