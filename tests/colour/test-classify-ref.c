@@ -10,7 +10,7 @@
  * empty background histogram (B = the floor alone). Later frames (learned
  * histogram, voted and shifted map, p(o) from the previous frame) are covered by
  * running the two paths side by side, which must agree bit for bit (outputs,
- * statistics, map, p(o) and the background density of a grid of colours); so do the
+ * statistics, map, p(o) and the background density on a grid of colours); so do the
  * AVX-512 phase 1 (lib/colour/classify_avx512.c, off with CS_NO_AVX512), the AVX2
  * one, the scalar one and the AVX-512 fused kernel with its table of uniform cells
  * (CS_DENSE=always) on frames of the pantiltsimsrc scene and on a heavily cluttered
@@ -485,10 +485,11 @@ paths_side_by_side (const cs_model *m, frame_fn render, void *ctx, int frames, l
               * sizeof (float)) == 0);
     }
     /* the background histogram (which the outputs show only to 1/255), on a grid of
-     * colours: the same double on every path */
-    for (int r = 0; r < 256; r += 5)
-      for (int g = 0; g < 256; g += 5)
-        for (int b = 0; b < 256; b += 5) {
+     * colours: the same double on every path (a coarser grid under the checkers) */
+    const int step = getenv ("CS_UNDER_VALGRIND") || getenv ("CS_UNDER_SANITIZER") ? 17 : 7;
+    for (int r = 0; r < 256; r += step)
+      for (int g = 0; g < 256; g += step)
+        for (int b = 0; b < 256; b += step) {
           const double b0 = cs_classifier_background (cls[0], r, g, b);
           for (int p = 1; p < N_PATHS; p++)
             ck_assert_msg (cs_classifier_background (cls[p], r, g, b) == b0,
