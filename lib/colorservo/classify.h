@@ -141,8 +141,12 @@
  * take one fused AVX-512 pass instead: each group of 16 pixels is tested, evaluated
  * and written whole; and in cells whose map is still uniform (never voted, the bulk
  * of a cluttered frame) a candidate's result is read from a per-call table of every
- * candidate colour's posterior under that map, built once from the histogram and
- * p(o). The vector paths give bit-identical results to the scalar ones
+ * candidate colour's posterior under that map: its MAP term is fixed with the tables,
+ * the call adds the histogram and p(o). The background update counts each row's
+ * candidates per map cell (no cell word per pixel) and tests the zone once a cell;
+ * with many candidates per bin it adds without testing for a bin's first touch and
+ * scans the bins the candidate colours fall in afterwards (CS_TEACH=scan / test
+ * forces either). The vector paths give bit-identical results to the scalar ones
  * (tests/colour/test-classify-ref.c); setting the environment variable CS_NO_AVX512
  * (any value) before cs_classifier_create keeps that classifier on AVX2, CS_NO_AVX2
  * on the scalar paths, CS_DENSE=always puts every call with a mask on the fused
