@@ -753,6 +753,33 @@ START_TEST (test_equal_area_tie)
 }
 END_TEST
 
+/* Five random ellipses in a w × h mask (row pitch w), with salt-and-pepper noise
+ * when noise is set. */
+static void
+random_mask (uint8_t *m, int w, int h, int noise, uint32_t *seed)
+{
+  memset (m, 0, (size_t) w * h);
+  for (int d = 0; d < 5; d++)
+    draw_ellipse (m, w, w, h, lcg (seed) % w, lcg (seed) % h, 3 + lcg (seed) % 30,
+        3 + lcg (seed) % 30, lcg (seed) % 180);
+  if (noise)
+    salt_pepper (m, w, w, h, 0.05, *seed);
+}
+
+/* A blob stage of the default config with 50 RANSAC iterations, on the dense
+ * (OpenCV) or the run-length path. */
+static cs_blob *
+make_blob_path (int dense)
+{
+  cs_blob_config cfg;
+  cs_blob_config_default (&cfg);
+  cfg.ransac_iterations = 50;
+  cfg.dense = dense;
+  cs_blob *b = NULL;
+  ck_assert_int_eq (cs_blob_create (&cfg, &b), CS_OK);
+  return b;
+}
+
 /* cs_blob_find_within: the same result as cs_blob_find on the mask with the pixels
  * outside the support zeroed (both paths), whatever lies outside; an empty support or
  * one outside the roi finds nothing. */
@@ -762,12 +789,7 @@ START_TEST (test_find_within)
   uint8_t *m = malloc ((size_t) FW * FH), *z = malloc ((size_t) FW * FH);
   uint32_t seed = 777u;
   for (int k = 0; k < 40; k++) {
-    memset (m, 0, (size_t) FW * FH);
-    for (int d = 0; d < 5; d++)
-      draw_ellipse (m, FW, FW, FH, lcg (&seed) % FW, lcg (&seed) % FH, 3 + lcg (&seed) % 30,
-          3 + lcg (&seed) % 30, lcg (&seed) % 180);
-    if (k % 2)
-      salt_pepper (m, FW, FW, FH, 0.05, seed);
+    random_mask (m, FW, FH, k % 2, &seed);
     const cs_rect roi = { (int) (lcg (&seed) % 40), (int) (lcg (&seed) % 30), FW - 40, FH - 30 };
     cs_rect sup = { (int) (lcg (&seed) % FW) - 20, (int) (lcg (&seed) % FH) - 20,
       (int) (lcg (&seed) % FW), (int) (lcg (&seed) % FH) };
@@ -780,12 +802,7 @@ START_TEST (test_find_within)
           z[(size_t) y * FW + x] = 0;
     const uint8_t *mm = m + (size_t) roi.y * FW + roi.x, *zz = z + (size_t) roi.y * FW + roi.x;
     for (int dense = 0; dense < 2; dense++) {
-      cs_blob_config cfg;
-      cs_blob_config_default (&cfg);
-      cfg.ransac_iterations = 50;
-      cfg.dense = dense;
-      cs_blob *b = NULL;
-      ck_assert_int_eq (cs_blob_create (&cfg, &b), CS_OK);
+      cs_blob *b = make_blob_path (dense);
       cs_target tw, tz;
       cs_blob_detail dw, dz;
       ck_assert_int_eq (cs_blob_find_within (b, mm, FW, NULL, roi, sup, FW, FH, NULL, &tw),
@@ -832,12 +849,7 @@ START_TEST (test_find_spans)
   for (int i = 0; i < FW * FH; i++)
     p[i] = (uint8_t) lcg (&seed);
   for (int k = 0; k < 40; k++) {
-    memset (m, 0, (size_t) FW * FH);
-    for (int d = 0; d < 5; d++)
-      draw_ellipse (m, FW, FW, FH, lcg (&seed) % FW, lcg (&seed) % FH, 3 + lcg (&seed) % 30,
-          3 + lcg (&seed) % 30, lcg (&seed) % 180);
-    if (k % 2)
-      salt_pepper (m, FW, FW, FH, 0.05, seed);
+    random_mask (m, FW, FH, k % 2, &seed);
     const cs_rect roi = { (int) (lcg (&seed) % 40), (int) (lcg (&seed) % 30), FW - 40, FH - 30 };
     /* spans in frame columns: random, a quarter empty, some reaching past the roi */
     int bx0 = INT_MAX, bx1 = INT_MIN, by0 = -1, by1 = -1;
@@ -863,12 +875,7 @@ START_TEST (test_find_spans)
         : (cs_rect) { bx0, by0, bx1 - bx0, by1 - by0 + 1 };
     const size_t o = (size_t) roi.y * FW + roi.x;
     for (int dense = 0; dense < 2; dense++) {
-      cs_blob_config cfg;
-      cs_blob_config_default (&cfg);
-      cfg.ransac_iterations = 50;
-      cfg.dense = dense;
-      cs_blob *b = NULL;
-      ck_assert_int_eq (cs_blob_create (&cfg, &b), CS_OK);
+      cs_blob *b = make_blob_path (dense);
       cs_target ts, tz;
       cs_blob_detail ds, dz;
       const uint8_t *pp = k % 3 ? p + o : NULL;
