@@ -867,8 +867,8 @@ build_tables (cs_classifier *cls)
   /* the marks of the frame-to-frame prefetch list */
   seen = calloc ((size_t) nc / 64 + 1, sizeof *seen);
   lut = malloc (((size_t) nc + 1) * sizeof *lut);
-  lbest = malloc (((size_t) nc + 16) * sizeof *lbest);
-  llb = malloc (((size_t) nc + 16) * sizeof *llb);
+  lbest = malloc (((size_t) nc + 1) * sizeof *lbest);
+  llb = malloc (((size_t) nc + 1) * sizeof *llb);
   wr = malloc ((ncol + 31) / 32 * sizeof *wr);
   if (!seen || !lut || !lbest || !llb || !wr)
     goto nomem;
@@ -1067,8 +1067,9 @@ alloc_map (cs_classifier *cls, int width, int height)
   cls->row_col = malloc (((size_t) width + 16) * sizeof (uint32_t));
   cls->row_clean = calloc ((size_t) height, 1);
   if (!cls->map || !cls->map_stamp || !cls->rho || !cls->cell_votes || !cls->zone
-      || !cls->uni || !cls->stack || !cls->cell_tot || !cls->tspan || !cls->fc_bin || !cls->fc_cnt || !cls->fc_rown || !cls->xcell
-      || !cls->row_x || !cls->row_idx || !cls->row_col || !cls->row_clean) {
+      || !cls->uni || !cls->stack || !cls->cell_tot || !cls->tspan || !cls->fc_bin
+      || !cls->fc_cnt || !cls->fc_rown || !cls->xcell || !cls->row_x || !cls->row_idx
+      || !cls->row_col || !cls->row_clean) {
     free_map (cls);
     return CS_ERR_NOMEM;
   }

@@ -500,11 +500,11 @@ cs_lut_posteriors_avx512 (const float *best, const uint32_t *lb, const float *hi
   const __m512i target = _mm512_set1_epi32 ((int) CS_LUT_TARGET);
   for (long i = 0; i < n; i += 16) {
     const __mmask16 k = n - i >= 16 ? 0xffff : (__mmask16) ((1u << (unsigned) (n - i)) - 1u);
-    const __m512i w = _mm512_loadu_si512 ((const void *) (lb + i));
+    const __m512i w = _mm512_maskz_loadu_epi32 (k, (const void *) (lb + i));
     const __m512 h = _mm512_mask_i32gather_ps (_mm512_setzero_ps (), k,
         _mm512_and_si512 (w, bins), (const void *) hist, 4);
     /* posterior (classify.c): pt / (pt + bg_a·h + bg_b), unfused, in that order */
-    const __m512 pt = _mm512_mul_ps (po, _mm512_loadu_ps (best + i));
+    const __m512 pt = _mm512_mul_ps (po, _mm512_maskz_loadu_ps (k, best + i));
     const __m512 post = _mm512_div_ps (pt, _mm512_add_ps (pt, _mm512_add_ps (_mm512_mul_ps (
                     ba, h), bb)));
     const __mmask16 tm = _mm512_cmp_ps_mask (post, th, _CMP_GE_OQ);

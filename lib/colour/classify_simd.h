@@ -108,8 +108,7 @@ int cs_classify_row_dense_avx512 (const row_pixels *px, const row_ctx *rc, row_f
 /* The per-call part of classify.c's build_lut with AVX-512: for id < n, from the
  * MAP term best[id] and lb[id] = bin | l̂ << CS_LUT_L_SHIFT, post = p_o·best /
  * (p_o·best + bg_a·hist[bin] + bg_b) and lut[id] = lb | CS_LUT_TARGET (post ≥ thr) |
- * (255 − ⌊255·post + ½⌋) << 24, bit for bit the scalar loop's. best and lb are read
- * in whole groups of 16 (room past n). */
+ * (255 − ⌊255·post + ½⌋) << 24, bit for bit the scalar loop's. */
 __attribute__ ((visibility ("hidden")))
 void cs_lut_posteriors_avx512 (const float *best, const uint32_t *lb, const float *hist,
     long n, float p_o, float bg_a, float bg_b, float thr, uint32_t *lut);
