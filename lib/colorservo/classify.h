@@ -326,10 +326,9 @@ cs_status cs_classifier_run (cs_classifier *cls, const cs_image *img, cs_rect ro
  * (frame coordinates) from the row's first to one past its last target pixel, empty
  * (0, 0) for a row without one (without a mask, a row's span covers its candidates).
  * Their bounding box is cs_classify_stats.target_bbox. What the call wrote, not what
- * the caller or cs_classifier_grow changed since. For
- * the blob stage (blob.h cs_blob_find_spans), so that it reads only those columns.
- * CS_ERR_ARG for NULL cls or rows, before the first call, or n outside 0 ..
- * roi.height. */
+ * the caller or cs_classifier_grow changed since. For the blob stage (blob.h
+ * cs_blob_find_spans), so that it reads only those columns. CS_ERR_ARG for NULL cls
+ * or rows, before the first call, or n outside 0 .. roi.height. */
 cs_status cs_classifier_target_spans (const cs_classifier *cls, cs_span *rows, int n);
 
 /* With retain_outputs: rows r.y .. r.y + r.height − 1 of the output planes were
