@@ -1978,8 +1978,11 @@ find_zone (cs_classifier *cls, cs_rect roi, long *votes)
   const int cols = cls->cols;
   const cell_range g = roi_cells (cls, roi);
   clear_zone (cls, roi);
-  /* per-cell target fraction, kept in the flood-fill stack's memory as floats
-   * would alias; use the rho scratch instead (recomputed every frame) */
+  /* per-cell target fraction, in the rho scratch (recomputed every frame). Known
+   * defect: the growth (cs_classifier_grow) reads the ρ rows of the last call after
+   * it, and these writes clobber the rows of the first cells (the frame's top cell
+   * rows), so a target grows there from wrong ρ; a scratch of its own changes the
+   * detection figures (docs/detection-experiments.md, "ρ clobbered"). */
   float *frac = cls->rho;
   int32_t *const tot = cls->cell_tot;  /* each cell's votes, summed once */
   float fmax = 0;
