@@ -968,6 +968,45 @@ dilate_runs (const Runs &in, const std::vector<KRow> &k, int W, int H, Runs &out
   out.row[H] = (int) out.r.size ();
 }
 
+/* The crack-edge points of a filled component image (128 outside, anything else
+ * inside, one pixel of outside around it), pixel (x, y) of the image at frame
+ * (x + ox, y + oy): in raster order, per pixel left, right, up, down. */
+void
+outline_of_image (const cv::Mat &comp, double ox, double oy, std::vector<double> &pts)
+{
+  const int cw = comp.cols, ch = comp.rows;
+  for (int y = 1; y < ch - 1; y++) {
+    const uint8_t *rp = comp.ptr<uint8_t> (y);
+    const uint8_t *up = comp.ptr<uint8_t> (y - 1);
+    const uint8_t *dn = comp.ptr<uint8_t> (y + 1);
+    for (int x = 1; x < cw - 1; x++) {
+      if (x + 9 <= cw && quiet8 (rp, up, dn, x)) {
+        x += 7;                 /* pixels x .. x + 7 contribute no crack edge */
+        continue;
+      }
+      if (rp[x] == 128)
+        continue;
+      double px = x + ox, py = y + oy;
+      if (rp[x - 1] == 128) {
+        pts.push_back (px - 0.5);
+        pts.push_back (py);
+      }
+      if (rp[x + 1] == 128) {
+        pts.push_back (px + 0.5);
+        pts.push_back (py);
+      }
+      if (up[x] == 128) {
+        pts.push_back (px);
+        pts.push_back (py - 0.5);
+      }
+      if (dn[x] == 128) {
+        pts.push_back (px);
+        pts.push_back (py + 0.5);
+      }
+    }
+  }
+}
+
 /* The crack-edge points of a piece with one run a row, rows[j] (mask columns) in
  * row y0 + j (frame rows; frame column = mask column + x_off): in raster order of
  * their pixels, and per pixel left, right, up, down, as step 5's scan of the filled
@@ -1310,24 +1349,22 @@ find_impl (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
     if (!simple) {
       blob->comp.create (bh + 2, bw + 2, CV_8UC1);
       blob->comp.setTo (0);
-    }
-    if (simple) {
-      /* the image is not made */
-    } else if (cfg.dense) {
-      for (int y = 0; y < bh; y++) {
-        const int *lab = blob->labels.ptr<int> (by + y) + bx;
-        uint8_t *cr = blob->comp.ptr<uint8_t> (y + 1) + 1;
-        for (int x = 0; x < bw; x++)
-          if (lab[x] == L)
-            cr[x] = 255;
-      }
-    } else {
-      const Runs &R = blob->ra;
-      for (int y = by; y <= ps.y1; y++) {
-        uint8_t *cr = blob->comp.ptr<uint8_t> (y - by + 1) + 1 - bx;
-        for (int i = R.row[y]; i < R.row[y + 1]; i++)
-          if (blob->run_label[i] == L)
-            std::memset (cr + R.r[i].x0, 255, (size_t) (R.r[i].x1 - R.r[i].x0));
+      if (cfg.dense) {
+        for (int y = 0; y < bh; y++) {
+          const int *lab = blob->labels.ptr<int> (by + y) + bx;
+          uint8_t *cr = blob->comp.ptr<uint8_t> (y + 1) + 1;
+          for (int x = 0; x < bw; x++)
+            if (lab[x] == L)
+              cr[x] = 255;
+        }
+      } else {
+        const Runs &R = blob->ra;
+        for (int y = by; y <= ps.y1; y++) {
+          uint8_t *cr = blob->comp.ptr<uint8_t> (y - by + 1) + 1 - bx;
+          for (int i = R.row[y]; i < R.row[y + 1]; i++)
+            if (blob->run_label[i] == L)
+              std::memset (cr + R.r[i].x0, 255, (size_t) (R.r[i].x1 - R.r[i].x0));
+        }
       }
     }
     /* Moments in bbox coordinates. Sums of integers: exact in doubles, so the runs'
@@ -1379,44 +1416,15 @@ find_impl (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
     dt.centroid_y = myl + by + roi.y;
     dt.mean_posterior = prob ? psum / m00 : 1.0;
 
-    /* 5. Fill holes (flood the outside from the padding), collect crack edges. */
+    /* 5. Crack edges: from the runs of a one-run-a-row piece, else from its image
+     * with the holes filled (the outside flooded from the padding). */
     std::vector<double> &pts = blob->pts;
     pts.clear ();
-    if (simple)
+    if (simple) {
       outline_of_rows (rows, roi.x, by + roi.y, pts);
-    else
+    } else {
       cv::floodFill (blob->comp, cv::Point (0, 0), cv::Scalar (128));
-    const int cw = bw + 2, ch = bh + 2;
-    const double ox = bx + roi.x - 1, oy = by + roi.y - 1;
-    for (int y = 1; y < (simple ? 1 : ch - 1); y++) {
-      const uint8_t *rp = blob->comp.ptr<uint8_t> (y);
-      const uint8_t *up = blob->comp.ptr<uint8_t> (y - 1);
-      const uint8_t *dn = blob->comp.ptr<uint8_t> (y + 1);
-      for (int x = 1; x < cw - 1; x++) {
-        if (x + 9 <= cw && quiet8 (rp, up, dn, x)) {
-          x += 7;                 /* pixels x .. x + 7 contribute no crack edge */
-          continue;
-        }
-        if (rp[x] == 128)
-          continue;
-        double px = x + ox, py = y + oy;
-        if (rp[x - 1] == 128) {
-          pts.push_back (px - 0.5);
-          pts.push_back (py);
-        }
-        if (rp[x + 1] == 128) {
-          pts.push_back (px + 0.5);
-          pts.push_back (py);
-        }
-        if (up[x] == 128) {
-          pts.push_back (px);
-          pts.push_back (py - 0.5);
-        }
-        if (dn[x] == 128) {
-          pts.push_back (px);
-          pts.push_back (py + 0.5);
-        }
-      }
+      outline_of_image (blob->comp, bx + roi.x - 1, by + roi.y - 1, pts);
     }
     const int np = (int) (pts.size () / 2);
     dt.n_boundary = np;
