@@ -40,7 +40,8 @@ typedef struct {
   float lik[TOP_K];   /* p(h|l) of its TOP_K most likely conditions, 0 = unused */
   uint8_t l[TOP_K];   /* those conditions */
   uint32_t bin;       /* background histogram bin */
-  uint32_t pad[2];
+  float lik0;         /* lik[0] again, and bin | l[0] << CS_LUT_L_SHIFT: one 64-bit */
+  uint32_t bin_l0;    /* word, all the AVX-512 kernel reads where slot 0 wins */
 } cand_t;
 
 /* The same in 16 bytes, for models of at most two conditions (a candidate then has
@@ -837,6 +838,8 @@ build_tables (cs_classifier *cls)
           }
         }
         e->bin = (uint32_t) hist_bin (cls, h[0], h[2], c);
+        e->lik0 = e->lik[0];
+        e->bin_l0 = e->bin | (uint32_t) e->l[0] << CS_LUT_L_SHIFT;
         cb[idx >> 6] |= (uint64_t) 1 << (idx & 63);
         nc++;
       }
@@ -1459,7 +1462,7 @@ phase2_avx2_k (const row_ctx *rc, int m, long *nt, int64_t *sx, int64_t *sxx, co
 {
   __m256i acc_x = _mm256_setzero_si256 ();           /* Σ x of target lanes, per lane */
   __m256i acc_xx0 = _mm256_setzero_si256 (), acc_xx1 = _mm256_setzero_si256 ();
-  /* entry layout: cand_t (8 words: lik[0..3], l packed, bin) for K = 4, cand2_t (4
+  /* entry layout: cand_t (8 words: lik[0..3], l packed, bin, …) for K = 4, cand2_t (4
    * words: lik[0..1], l packed, bin) for K = 2 */
   const int *const cw = rc->cw;
   const int id_shift = K == 2 ? 2 : 3, l_word = K == 2 ? 2 : 4, bin_word = K == 2 ? 3 : 5;

@@ -122,6 +122,23 @@ cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go, int
   return m;
 }
 
+/* Words w and w + 1 of the lanes k's table entries (w = the lanes' word indices into
+ * cw, 4-byte aligned pairs), as two 64-bit gathers of 8: *a = word w, *b = w + 1
+ * (0 off k). */
+static inline __attribute__ ((always_inline)) void
+gather_pair (const int *cw, __m512i w, __mmask16 k, __m512i *a, __m512i *b)
+{
+  const __m512i z = _mm512_setzero_si512 ();
+  const __m512i qa = _mm512_mask_i32gather_epi64 (z, (__mmask8) k,
+      _mm512_castsi512_si256 (w), (const void *) cw, 4);
+  const __m512i qb = _mm512_mask_i32gather_epi64 (z, (__mmask8) (k >> 8),
+      _mm512_extracti64x4_epi64 (w, 1), (const void *) cw, 4);
+  const __m512i even = _mm512_setr_epi32 (0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24,
+      26, 28, 30);
+  *a = _mm512_permutex2var_epi32 (qa, even, qb);
+  *b = _mm512_permutex2var_epi32 (qa, _mm512_add_epi32 (even, _mm512_set1_epi32 (1)), qb);
+}
+
 /* The MAP over a candidate's K table slots with its cell's ρ (eq. 10–11) and the
  * posterior, for the lanes of k (the others: post 0). id: the candidates' numbers
  * times the entry's words; one_cell: the 16 lanes share cell c0 and N_LS ≤ 16, so ρ
@@ -131,42 +148,56 @@ post16 (const row_ctx *rc, __m512i id, __m512i cell, __mmask16 k, int one_cell, 
     const int K, __m512i *blp, __m512i *binp)
 {
   const int *const cw = rc->cw;
-  const int l_word = K == 2 ? 2 : 4, bin_word = K == 2 ? 3 : 5;
   const int n = rc->n;
   const __mmask16 rho_lanes = (__mmask16) (n >= 16 ? 0xffff : (1u << n) - 1u);
   const __m512i ff = _mm512_set1_epi32 (0xff), z = _mm512_setzero_si512 ();
   const __m512 zf = _mm512_setzero_ps ();
   const __m512i rbase = _mm512_mullo_epi32 (cell, _mm512_set1_epi32 (n));
-  const __m512i lpk = _mm512_mask_i32gather_epi32 (z, k, _mm512_add_epi32 (id,
-          _mm512_set1_epi32 (l_word)), (const void *) cw, 4);
   const __m512 rrow = one_cell ? _mm512_maskz_loadu_ps (rho_lanes, rc->rho + (size_t) c0
       * n) : zf;
 #define RHO_OF(L) (one_cell ? _mm512_permutexvar_ps ((L), rrow) \
     : _mm512_mask_i32gather_ps (zf, k, _mm512_add_epi32 (rbase, (L)), (const void *) rc->rho, 4))
-  const __m512i bin = _mm512_mask_i32gather_epi32 (z, k, _mm512_add_epi32 (id,
-          _mm512_set1_epi32 (bin_word)), (const void *) cw, 4);
+  __m512i lpk = z, bin, l0;
+  __m512 lik0;
+  if (K == 2) {
+    /* the conditions and the bin in one 64-bit word (cand2_t's last two) */
+    gather_pair (cw, _mm512_add_epi32 (id, _mm512_set1_epi32 (2)), k, &lpk, &bin);
+    l0 = _mm512_and_si512 (lpk, ff);
+    lik0 = _mm512_mask_i32gather_ps (zf, k, id, (const void *) cw, 4);
+  } else {
+    /* slot 0's likelihood and bin | l0 << CS_LUT_L_SHIFT: cand_t's last two words */
+    __m512i lk, bl0;
+    gather_pair (cw, _mm512_add_epi32 (id, _mm512_set1_epi32 (6)), k, &lk, &bl0);
+    lik0 = _mm512_castsi512_ps (lk);
+    bin = _mm512_and_si512 (bl0, _mm512_set1_epi32 ((1 << CS_LUT_L_SHIFT) - 1));
+    l0 = _mm512_srli_epi32 (bl0, CS_LUT_L_SHIFT);
+  }
   const __m512 h = _mm512_mask_i32gather_ps (zf, k, bin, (const void *) rc->hist, 4);
-  const __m512i l0 = _mm512_and_si512 (lpk, ff);
   const __m512 r0 = RHO_OF (l0);
-  const __m512 t0 = _mm512_mul_ps (_mm512_mask_i32gather_ps (zf, k, id, (const void *) cw,
-          4), r0);
+  const __m512 t0 = _mm512_mul_ps (lik0, r0);
   __m512 best = t0;
   __m512i bl = l0;
   /* where ρ(l0) = 1 slot 0 wins (lik sorted, ρ ≤ 1): the other slots are not read */
   if (_mm512_mask_cmp_ps_mask (k, r0, _mm512_set1_ps (1.0f), _CMP_EQ_OQ) != k) {
+    /* K = 4: words 1–2 (lik[1], lik[2]) and 3–4 (lik[3], the conditions) in pairs */
+    __m512i lk1 = z, lk2 = z, lk3 = z;
+    if (K > 2) {
+      gather_pair (cw, _mm512_add_epi32 (id, _mm512_set1_epi32 (1)), k, &lk1, &lk2);
+      gather_pair (cw, _mm512_add_epi32 (id, _mm512_set1_epi32 (3)), k, &lk3, &lpk);
+    } else {
+      lk1 = _mm512_mask_i32gather_epi32 (z, k, _mm512_add_epi32 (id, _mm512_set1_epi32 (1)),
+          (const void *) cw, 4);
+    }
     const __m512i l1 = _mm512_and_si512 (_mm512_srli_epi32 (lpk, 8), ff);
-    const __m512 t1 = _mm512_mul_ps (_mm512_mask_i32gather_ps (zf, k, _mm512_add_epi32 (id,
-                _mm512_set1_epi32 (1)), (const void *) cw, 4), RHO_OF (l1));
+    const __m512 t1 = _mm512_mul_ps (_mm512_castsi512_ps (lk1), RHO_OF (l1));
     const __mmask16 g01 = _mm512_cmp_ps_mask (t1, t0, _CMP_GT_OQ);
     best = _mm512_mask_blend_ps (g01, t0, t1);
     bl = _mm512_mask_blend_epi32 (g01, l0, l1);
     if (K > 2) {
       const __m512i l2 = _mm512_and_si512 (_mm512_srli_epi32 (lpk, 16), ff);
       const __m512i l3 = _mm512_srli_epi32 (lpk, 24);
-      const __m512 t2 = _mm512_mul_ps (_mm512_mask_i32gather_ps (zf, k, _mm512_add_epi32 (id,
-                  _mm512_set1_epi32 (2)), (const void *) cw, 4), RHO_OF (l2));
-      const __m512 t3 = _mm512_mul_ps (_mm512_mask_i32gather_ps (zf, k, _mm512_add_epi32 (id,
-                  _mm512_set1_epi32 (3)), (const void *) cw, 4), RHO_OF (l3));
+      const __m512 t2 = _mm512_mul_ps (_mm512_castsi512_ps (lk2), RHO_OF (l2));
+      const __m512 t3 = _mm512_mul_ps (_mm512_castsi512_ps (lk3), RHO_OF (l3));
       const __mmask16 g23 = _mm512_cmp_ps_mask (t3, t2, _CMP_GT_OQ);
       const __m512 b23 = _mm512_mask_blend_ps (g23, t2, t3);
       const __m512i l23 = _mm512_mask_blend_epi32 (g23, l2, l3);

@@ -33,8 +33,9 @@ int cs_classify_phase1_avx512 (const uint8_t *p, int w, int bpp, int ro, int go,
 typedef struct {
   const int *cw;             /* the candidate table as 32-bit words: 8 per entry (K = 4:
                                 lik[0..3] as floats, the 4 conditions as bytes, bin,
-                                2 unused) or 4 (K = 2, at most two conditions: lik[0],
-                                lik[1], l0 | l1 << 8, bin); lik sorted, largest first */
+                                lik[0] again, bin | l0 << CS_LUT_L_SHIFT) or 4 (K = 2,
+                                at most two conditions: lik[0], lik[1], l0 | l1 << 8,
+                                bin); lik sorted, largest first */
   const uint32_t *ids;       /* candidate numbers, m of them */
   const uint16_t *xs;        /* their columns in the row (relative to x0), rising */
   const float *rho, *hist;   /* ρ per (cell, condition) (≤ 1); background histogram */
