@@ -146,15 +146,18 @@
  * candidates per map cell (no cell word per pixel) and tests the zone once a cell;
  * with many candidates per bin it adds without testing for a bin's first touch and
  * scans the bins the candidate colours fall in afterwards (CS_TEACH=scan / test
- * forces either). The vector paths give bit-identical results to the scalar ones
- * (tests/colour/test-classify-ref.c); setting the environment variable CS_NO_AVX512
- * (any value) before cs_classifier_create keeps that classifier on AVX2, CS_NO_AVX2
- * on the scalar paths, CS_DENSE=always puts every call with a mask on the fused
- * pass but a window of at most a quarter of the frame, CS_DENSE=never none (for
- * tests and benchmarks). A call on at most a quarter of the frame (a search window) lists
- * the target colours it met, and the next call prefetches their table entries at
- * once: from memory, a window's cost is the latency of those few hundred scattered
- * entries, not their number (bench/window).
+ * forces either). The histogram keeps the candidate colours' bins side by side (on
+ * bench/element's models they are 1 322 and 1 628 of 131 072 bins: a few cache
+ * lines, not one each); a table rebuild moves its state with them. The fused pass reads a
+ * candidate's table words in 64-bit pairs. The vector paths give bit-identical
+ * results to the scalar ones (tests/colour/test-classify-ref.c); setting the
+ * environment variable CS_NO_AVX512 (any value) before cs_classifier_create keeps
+ * that classifier on AVX2, CS_NO_AVX2 on the scalar paths, CS_DENSE=always puts every
+ * call with a mask on the fused pass but a window of at most a quarter of the frame,
+ * CS_DENSE=never none (for tests and benchmarks). A call on at most a quarter of the
+ * frame (a search window) lists the target colours it met, and the next call
+ * prefetches their table entries at once: from memory, a window's cost is the latency
+ * of those few hundred scattered entries, not their number (bench/window).
  * Each call clears the roi's rows of its planes and writes the candidates. With
  * retain_outputs a caller that keeps the planes between calls (colorclassify) skips
  * the clearing of rows the last call left without a candidate: those already hold

@@ -141,9 +141,14 @@ struct cs_classifier {
   pf_entry *pf;                   /* PF_MAX: the colours of the last small call */
   int n_pf;
 
-  /* background histogram */
+  /* background histogram. Its n_bins bins are stored in slots: slot_of[bin], bin_at
+   * [slot] its inverse. build_tables gives the candidate colours' bins the first
+   * slots (rising), so the few bins a frame reads and writes (about 1 600 of the
+   * 131 072 on bench/element's scenes) share a few cache lines instead of one line
+   * each. Every per-bin array below (and cand_t's bin) is indexed by slot. */
   int n_bins;
-  float *hist;                    /* running mass per bin, divided by hist_scale */
+  uint32_t *slot_of, *bin_at;     /* n_bins each */
+  float *hist;                    /* running mass per slot, divided by hist_scale */
   double hist_scale;
   uint64_t *frame_hist;           /* this frame's background mass per bin, in 1/255 of
                                      a pixel (0 between calls: only the touched bins
@@ -690,7 +695,7 @@ build_core (cs_classifier *cls)
           const double q = cls->icov[l][0] * e0 * e0 + 2 * cls->icov[l][1] * e0 * e1
               + cls->icov[l][2] * e1 * e1 + ec * ec * cls->cinv[l];
           if (q <= cg) {
-            core_set (cls->core_bin, (uint32_t) ((k * HB_L + j) * HB_L + i));
+            core_set (cls->core_bin, cls->slot_of[(k * HB_L + j) * HB_L + i]);
             break;
           }
         }
@@ -738,8 +743,9 @@ build_tables (cs_classifier *cls)
   uint64_t *seen = NULL;
   uint32_t *lut = NULL;
   uint64_t *wr = NULL, *bm = NULL;
-  uint32_t *cbins = NULL, *llb = NULL;
-  float *lbest = NULL;
+  uint32_t *cbins = NULL, *llb = NULL, *slot_of = NULL, *bin_at = NULL;
+  float *lbest = NULL, *nhist = NULL;
+  uint8_t *nmark = NULL;
   long nbins = 0;
   cand2_t *c2 = NULL;
   if (!cb || !ci || !cand)
@@ -837,9 +843,7 @@ build_tables (cs_classifier *cls)
             }
           }
         }
-        e->bin = (uint32_t) hist_bin (cls, h[0], h[2], c);
-        e->lik0 = e->lik[0];
-        e->bin_l0 = e->bin | (uint32_t) e->l[0] << CS_LUT_L_SHIFT;
+        e->bin = (uint32_t) hist_bin (cls, h[0], h[2], c);   /* the slot below */
         cb[idx >> 6] |= (uint64_t) 1 << (idx & 63);
         nc++;
       }
@@ -860,6 +864,37 @@ build_tables (cs_classifier *cls)
       cbins[nbins++] = (uint32_t) (w * 64 + (size_t) __builtin_ctzll (v));
   free (bm);
   bm = NULL;
+  /* the slots: the candidates' bins first (rising), then the others (rising) */
+  const int nb = cls->n_bins;
+  slot_of = malloc ((size_t) nb * sizeof *slot_of);
+  bin_at = malloc ((size_t) nb * sizeof *bin_at);
+  if (!slot_of || !bin_at)
+    goto nomem;
+  for (int b = 0; b < nb; b++)
+    slot_of[b] = UINT32_MAX;
+  for (long i = 0; i < nbins; i++) {
+    slot_of[cbins[i]] = (uint32_t) i;
+    bin_at[i] = cbins[i];
+    cbins[i] = (uint32_t) i;
+  }
+  for (int b = 0, sl = (int) nbins; b < nb; b++)
+    if (slot_of[b] == UINT32_MAX) {
+      slot_of[b] = (uint32_t) sl;
+      bin_at[sl++] = (uint32_t) b;
+    }
+  for (long k = 0; k < nc; k++) {
+    cand[k].bin = slot_of[cand[k].bin];
+    cand[k].lik0 = cand[k].lik[0];
+    cand[k].bin_l0 = cand[k].bin | (uint32_t) cand[k].l[0] << CS_LUT_L_SHIFT;
+  }
+  /* the histogram's state moves to the new slots (a model or gain change moves the
+   * candidates' bins) */
+  if (cls->bin_at) {
+    nhist = calloc ((size_t) nb, sizeof *nhist);
+    nmark = calloc ((size_t) nb, 1);
+    if (!nhist || !nmark)
+      goto nomem;
+  }
   /* candidates are numbered in colour order, so a colour's number is its rank among
    * the set bits: the count before its 32-colour word plus the set bits below it */
   uint32_t before = 0;
@@ -918,6 +953,22 @@ build_tables (cs_classifier *cls)
   free (cls->cand_bins);
   cls->cand_bins = cbins;
   cls->n_cand_bins = nbins;
+  if (nhist) {
+    for (long i = 0; i < cls->n_live; i++) {
+      const uint32_t o = cls->live[i], t = slot_of[cls->bin_at[o]];
+      nhist[t] = cls->hist[o];
+      nmark[t] = 1;
+      cls->live[i] = t;
+    }
+    free (cls->hist);
+    free (cls->live_mark);
+    cls->hist = nhist;
+    cls->live_mark = nmark;
+  }
+  free (cls->slot_of);
+  free (cls->bin_at);
+  cls->slot_of = slot_of;
+  cls->bin_at = bin_at;
   cls->lut = lut;
   cls->cand2 = c2;
   cls->cand_bits = cb;
@@ -938,11 +989,16 @@ build_tables (cs_classifier *cls)
   cls->n_cand = nc;
   cls->bits = bits;
   cls->shift = shift;
+  build_core (cls);              /* its bins are slots: where this build put them */
   return CS_OK;
 
 nomem:
   free (lbest);
   free (llb);
+  free (slot_of);
+  free (bin_at);
+  free (nhist);
+  free (nmark);
   free (bm);
   free (cbins);
   free (cb);
@@ -1207,7 +1263,6 @@ cs_classifier_create (const cs_model *model, const cs_classifier_config *cfg,
     cs_classifier_destroy (cls);
     return st;
   }
-  build_core (cls);
   cs_classifier_reset (cls);
   cls->weak_stale = true;
   for (int msk = 0; msk < 256; msk++) {
@@ -1259,6 +1314,8 @@ cs_classifier_destroy (cs_classifier *cls)
   free (cls->live);
   free (cls->live_mark);
   free (cls->core_bin);
+  free (cls->slot_of);
+  free (cls->bin_at);
   free (cls->grow_state);
   free (cls->grow_queue);
   cs_classifier_destroy (cls->weak);
@@ -1282,7 +1339,6 @@ cs_classifier_set_model (cs_classifier *cls, const cs_model *model)
   int old_n = cls->n;
   tmp.model = *model;
   *cls = tmp;
-  build_core (cls);
   if (cls->n != old_n)
     map_uniform (cls);
   /* the map's rows may have another length now: growth waits for the next call */
@@ -2656,7 +2712,8 @@ weak_post (const cs_classifier *cls, float bg_a, float bg_b, const uint8_t *px,
     bin = e->bin;
   }
   const float pt = (float) cls->run_p_o * best;
-  return pt / (pt + bg_a * cls->hist[bin] + bg_b);
+  /* the weak table's slot → the bin → this classifier's slot */
+  return pt / (pt + bg_a * cls->hist[cls->slot_of[w->bin_at[bin]]] + bg_b);
 }
 
 /* Region scratch states (cs_classifier_grow). */

@@ -846,6 +846,79 @@ START_TEST (test_constancy)
 }
 END_TEST
 
+/* A table rebuild moves the candidates' histogram bins (classify.c keeps the bins in
+ * slots, the candidates' first): gains there and back (two rebuilds, the second with
+ * the first's candidates) leave the background histogram and every output as those of
+ * a classifier that was never rebuilt, bit for bit. */
+/* Asserts B(h) of a and b equal on a grid of colours; returns the candidates among
+ * them. */
+static int
+same_background (const cs_classifier *a, const cs_classifier *b)
+{
+  int n = 0;
+  for (int r = 0; r < 256; r += 5)
+    for (int g = 0; g < 256; g += 5)
+      for (int c = 0; c < 256; c += 5) {
+        const double ba = cs_classifier_background (a, (uint8_t) r, (uint8_t) g,
+            (uint8_t) c);
+        ck_assert (ba == cs_classifier_background (b, (uint8_t) r, (uint8_t) g,
+                (uint8_t) c));
+        n += ba >= 0;
+      }
+  return n;
+}
+
+START_TEST (test_rebuild_keeps_histogram)
+{
+  cs_model m;
+  model_init (&m);
+  frame_buf *f = frame_new (), *g = frame_new ();
+  synth_scene s;
+  scene_init (&s);
+  s.light = light_of (L_NEUTRAL);
+  s.noise_seed = 41;
+  synth_render (&s, f->rgb, W * 3, f->truth, W);
+  cs_image img = frame_image (f);
+  ck_assert_int_eq (cs_illum_grey_edge (&img, full, GE_STEP, CS_LEARN_ILLUM_P,
+          m.illum), CS_OK);
+  cs_classifier *a = NULL, *b = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &a), CS_OK);
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &b), CS_OK);
+  for (int k = 0; k < 6; k++) {
+    s.noise_seed = 50 + k;
+    s.light = light_of (k % 2 ? L_WARM : L_NEUTRAL);
+    synth_render (&s, f->rgb, W * 3, f->truth, W);
+    memcpy (g->rgb, f->rgb, sizeof f->rgb);
+    run_f1 (a, f, NULL);
+    run_f1 (b, g, NULL);
+  }
+  /* there (the warm frame's light: other candidates) and back */
+  double e[3], gains[3];
+  ck_assert_int_eq (cs_illum_grey_edge (&img, full, GE_STEP, CS_LEARN_ILLUM_P, e), CS_OK);
+  ck_assert_int_eq (cs_classifier_set_illuminant (a, e), CS_OK);
+  cs_classifier_get_gains (a, gains);
+  ck_assert (gains[0] != 1.0 || gains[2] != 1.0);
+  ck_assert_int_eq (cs_classifier_set_illuminant (a, NULL), CS_OK);
+  const int compared = same_background (a, b);
+  ck_assert (compared > 100);
+  /* the next frame: the same outputs, and the same teaching (the core kept) */
+  s.noise_seed = 60;
+  synth_render (&s, f->rgb, W * 3, f->truth, W);
+  memcpy (g->rgb, f->rgb, sizeof f->rgb);
+  run_f1 (a, f, NULL);
+  run_f1 (b, g, NULL);
+  ck_assert (memcmp (f->prob, g->prob, sizeof f->prob) == 0);
+  ck_assert (memcmp (f->mask, g->mask, sizeof f->mask) == 0);
+  ck_assert_int_eq (same_background (a, b), compared);
+  printf ("colour/classify: gains there and back: background of %d candidate colours and "
+      "the next frame's outputs as without the rebuilds\n", compared);
+  cs_classifier_destroy (a);
+  cs_classifier_destroy (b);
+  free (f);
+  free (g);
+}
+END_TEST
+
 /* ---- dark, noisy ball: noise propagation (classify.h, Σ_noise) ------------------ */
 
 /* Recall on the ball and false-positive rate on the background over frames 11..20
@@ -1492,6 +1565,7 @@ classify_suite (void)
   tcase_add_test (tc, test_formats_and_paths);
   tcase_add_test (tc, test_set_model);
   tcase_add_test (tc, test_constancy);
+  tcase_add_test (tc, test_rebuild_keeps_histogram);
   tcase_add_test (tc, test_dark_noisy_ball);
   tcase_add_test (tc, test_grow);
   tcase_add_test (tc, test_retain_outputs);
