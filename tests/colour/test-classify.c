@@ -778,6 +778,19 @@ END_TEST
  * constancy brings the ball back; under the learning light it changes nothing; a
  * model without a learning light ignores it; bad lights are refused. */
 #define GE_STEP cs_illum_grey_edge_step (W, H)
+
+/* A neutral frame of seed `seed` into a new *f, its grey-edge light as m's learning
+ * light; returns the frame's image. */
+static cs_image
+learning_light (cs_model *m, synth_scene *s, unsigned seed, frame_buf **f)
+{
+  *f = neutral_frame (s, seed);
+  cs_image img = frame_image (*f);
+  ck_assert_int_eq (cs_illum_grey_edge (&img, full, GE_STEP, CS_LEARN_ILLUM_P,
+          m->illum), CS_OK);
+  return img;
+}
+
 START_TEST (test_constancy)
 {
   cs_model all, m;
@@ -785,15 +798,9 @@ START_TEST (test_constancy)
   m = all;
   m.cond[0] = all.cond[L_NEUTRAL];
   testmodel_finish (&m, 1);
-  frame_buf *f = frame_new ();
+  frame_buf *f;
   synth_scene s;
-  scene_init (&s);
-  s.light = light_of (L_NEUTRAL);
-  s.noise_seed = 31;
-  synth_render (&s, f->rgb, W * 3, f->truth, W);
-  cs_image img = frame_image (f);
-  ck_assert_int_eq (cs_illum_grey_edge (&img, full, GE_STEP, CS_LEARN_ILLUM_P,
-          m.illum), CS_OK);
+  cs_image img = learning_light (&m, &s, 31, &f);
   cs_classifier *cls = NULL;
   ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
   double e[3], g[3];
@@ -872,15 +879,9 @@ START_TEST (test_rebuild_keeps_histogram)
 {
   cs_model m;
   model_init (&m);
-  frame_buf *f = frame_new (), *g = frame_new ();
+  frame_buf *f, *g = frame_new ();
   synth_scene s;
-  scene_init (&s);
-  s.light = light_of (L_NEUTRAL);
-  s.noise_seed = 41;
-  synth_render (&s, f->rgb, W * 3, f->truth, W);
-  cs_image img = frame_image (f);
-  ck_assert_int_eq (cs_illum_grey_edge (&img, full, GE_STEP, CS_LEARN_ILLUM_P,
-          m.illum), CS_OK);
+  cs_image img = learning_light (&m, &s, 41, &f);
   cs_classifier *a = NULL, *b = NULL;
   ck_assert_int_eq (cs_classifier_create (&m, NULL, &a), CS_OK);
   ck_assert_int_eq (cs_classifier_create (&m, NULL, &b), CS_OK);
