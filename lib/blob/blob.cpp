@@ -194,12 +194,14 @@ cpu_has_avx2 ()
 struct cs_blob {
   cs_blob_config cfg;
   cs_blob_detail detail;
-  cv::Mat bin, work, labels, stats, centroids, comp;  /* comp: also the sparse path */
+  cv::Mat bin, work, labels, stats, centroids, comp;  /* the dense path's images */
   Runs ra, rb;                  /* sparse path: the mask's runs, morphology scratch */
   std::vector<Run> s1, s2;
   std::vector<Head> heads;
   std::vector<cs_span> spans;   /* cs_blob_find_spans: the rows' spans, mask coordinates */
-  std::vector<Run> crow;        /* the chosen component's run per row, when one */
+  Runs fill;                    /* the chosen component, holes filled (filled_rows) */
+  std::vector<Run> fill_tmp, gaps;    /* filled_rows scratch: merged runs, background */
+  std::vector<int> gap_row, gap_parent;   /* gaps, their rows and union-find */
   std::vector<KRow> kernel;
   std::vector<int> parent, run_label;
   std::vector<CompStat> cstats; /* per label, [0] unused */
@@ -1007,32 +1009,44 @@ outline_of_image (const cv::Mat &comp, double ox, double oy, std::vector<double>
   }
 }
 
-/* The crack-edge points of a piece with one run a row, rows[j] (mask columns) in
- * row y0 + j (frame rows; frame column = mask column + x_off): in raster order of
- * their pixels, and per pixel left, right, up, down, as step 5's scan of the filled
- * image gives them. A pixel of row j has an edge where its neighbour is outside:
- * left at the run's start, right at its end, up where row j − 1's run does not
- * cover it, down likewise for row j + 1. */
-void
-outline_of_rows (const std::vector<Run> &rows, int x_off, int y0, std::vector<double> &pts)
+/* Whether x lies in one of the runs [r[*i], r[e]) of a row, the runs rising and x not
+ * falling between calls (*i moves on past the runs left of x). */
+inline bool
+covers (const std::vector<Run> &r, int *i, int e, int x)
 {
-  const int n = (int) rows.size ();
+  while (*i < e && r[*i].x1 <= x)
+    (*i)++;
+  return *i < e && r[*i].x0 <= x;
+}
+
+/* The crack-edge points of a filled piece (F: its runs, row j of it in frame row
+ * y0 + j; mask columns, frame column = mask column + x_off): in raster order of their
+ * pixels, and per pixel left, right, up, down, as step 5's scan of the flood-filled
+ * image gives them. A pixel has an edge where its neighbour is outside: left at a
+ * run's start, right at its end (the runs of a filled row are maximal), up where row
+ * j − 1 does not cover it, down likewise for row j + 1. */
+void
+outline_of_filled (const Runs &F, int x_off, int y0, std::vector<double> &pts)
+{
+  const int n = (int) F.row.size () - 1;
   for (int j = 0; j < n; j++) {
-    const int a = rows[j].x0, b = rows[j].x1;
-    const Run up = j > 0 ? rows[j - 1] : Run { 0, 0 };
-    const Run dn = j + 1 < n ? rows[j + 1] : Run { 0, 0 };
-    /* the pixels with an edge: a, b − 1 and the parts not covered above or below */
-    Run iv[6] = { { a, a + 1 }, { b - 1, b }, { a, std::min (b, up.x0) },
-      { std::max (a, up.x1), b }, { a, std::min (b, dn.x0) }, { std::max (a, dn.x1), b } };
-    if (up.x1 <= up.x0)
-      iv[2] = Run { a, b };
-    if (dn.x1 <= dn.x0)
-      iv[4] = Run { a, b };
-    std::sort (iv, iv + 6, [] (const Run &p, const Run &q) { return p.x0 < q.x0; });
+    const int ue = j > 0 ? F.row[j] : 0, de = j + 1 < n ? F.row[j + 2] : 0;
+    int ui = j > 0 ? F.row[j - 1] : 0, di = j + 1 < n ? F.row[j + 1] : 0;
     const double py = y0 + j;
-    int x = a;                  /* the next pixel not yet looked at */
-    for (const Run &r : iv) {
-      for (x = std::max (x, r.x0); x < r.x1; x++) {
+    for (int k = F.row[j]; k < F.row[j + 1]; k++) {
+      const int a = F.r[k].x0, b = F.r[k].x1;
+      for (int x = a; x < b; x++) {
+        const bool up = !covers (F.r, &ui, ue, x), dn = !covers (F.r, &di, de, x);
+        if (!up && !dn && x != a && x != b - 1) {
+          /* inside both neighbours: jump to the next pixel with an edge */
+          int nx = b - 1;
+          if (ui < ue)
+            nx = std::min (nx, F.r[ui].x1);
+          if (di < de)
+            nx = std::min (nx, F.r[di].x1);
+          x = std::max (x, nx - 1);
+          continue;
+        }
         const double px = x + x_off;
         if (x == a) {
           pts.push_back (px - 0.5);
@@ -1042,11 +1056,11 @@ outline_of_rows (const std::vector<Run> &rows, int x_off, int y0, std::vector<do
           pts.push_back (px + 0.5);
           pts.push_back (py);
         }
-        if (up.x1 <= up.x0 || x < up.x0 || x >= up.x1) {
+        if (up) {
           pts.push_back (px);
           pts.push_back (py - 0.5);
         }
-        if (dn.x1 <= dn.x0 || x < dn.x0 || x >= dn.x1) {
+        if (dn) {
           pts.push_back (px);
           pts.push_back (py + 0.5);
         }
@@ -1153,6 +1167,98 @@ components_sparse (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t
         c.psum += byte_sum (p + q.x0, q.x1 - q.x0);
     }
   }
+}
+
+/* gaps' union-find (path halving) */
+inline int
+gap_root (std::vector<int> &p, int i)
+{
+  while (p[i] != i)
+    i = p[i] = p[p[i]];
+  return i;
+}
+
+/* blob->fill: component L of blob->ra (rows by .. by + bh − 1, columns bx .. bx + bw
+ * − 1) filled: its runs and its holes, the background between them not 4-connected
+ * to the outside of its bbox (what cv::floodFill of the padded image from its corner,
+ * 4-connected, leaves unflooded), merged into maximal runs per row. */
+void
+filled_rows (cs_blob *blob, int L, int bx, int by, int bw, int bh)
+{
+  const Runs &R = blob->ra;
+  Runs &F = blob->fill;
+  F.r.clear ();
+  F.row.resize ((size_t) bh + 1);
+  bool several = false;
+  for (int j = 0; j < bh; j++) {
+    F.row[j] = (int) F.r.size ();
+    for (int i = R.row[by + j]; i < R.row[by + j + 1]; i++)
+      if (blob->run_label[i] == L)
+        F.r.push_back (R.r[i]);
+    several = several || (int) F.r.size () - F.row[j] > 1;
+  }
+  F.row[bh] = (int) F.r.size ();
+  if (!several)
+    return;                     /* one run a row: no hole */
+  /* every row's background gaps in the bbox; a gap at the bbox's side or in its first
+   * or last row touches the padding: joined to the outside, node `out` */
+  std::vector<Run> &g = blob->gaps;
+  std::vector<int> &go = blob->gap_row, &gp = blob->gap_parent;
+  g.clear ();
+  go.resize ((size_t) bh + 1);
+  for (int j = 0; j < bh; j++) {
+    go[j] = (int) g.size ();
+    int x = bx;
+    for (int k = F.row[j]; k < F.row[j + 1]; k++) {
+      if (F.r[k].x0 > x)
+        g.push_back (Run { x, F.r[k].x0 });
+      x = F.r[k].x1;
+    }
+    if (x < bx + bw)
+      g.push_back (Run { x, bx + bw });
+  }
+  go[bh] = (int) g.size ();
+  const int out = (int) g.size ();
+  gp.resize ((size_t) out + 1);
+  for (int i = 0; i <= out; i++)
+    gp[i] = i;
+  auto join = [&gp] (int a, int b) {
+    a = gap_root (gp, a);
+    b = gap_root (gp, b);
+    gp[std::min (a, b)] = std::max (a, b);
+  };
+  for (int j = 0; j < bh; j++)
+    for (int i = go[j]; i < go[j + 1]; i++)
+      if (j == 0 || j == bh - 1 || g[i].x0 == bx || g[i].x1 == bx + bw)
+        join (i, out);
+  /* 4-connected: gaps of adjacent rows that share a column */
+  for (int j = 0; j + 1 < bh; j++) {
+    int k = go[j + 1];
+    for (int i = go[j]; i < go[j + 1]; i++) {
+      while (k < go[j + 2] && g[k].x1 <= g[i].x0)
+        k++;
+      for (int q = k; q < go[j + 2] && g[q].x0 < g[i].x1; q++)
+        join (i, q);
+    }
+  }
+  /* the runs merged across their holes; the gap before run k > first of row j is
+   * that row's gap number lead + (k − first) − 1 (lead: a gap at the bbox's left) */
+  const int root_out = gap_root (gp, out);
+  std::vector<Run> &merged = blob->fill_tmp;
+  merged.clear ();
+  for (int j = 0; j < bh; j++) {
+    const int first = F.row[j], lead = F.r[first].x0 > bx ? 1 : 0;
+    F.row[j] = (int) merged.size ();
+    merged.push_back (F.r[first]);
+    for (int k = first + 1; k < F.row[j + 1]; k++) {
+      if (gap_root (gp, go[j] + lead + (k - first) - 1) != root_out)
+        merged.back ().x1 = F.r[k].x1;   /* a hole: inside */
+      else
+        merged.push_back (F.r[k]);
+    }
+  }
+  F.row[bh] = (int) merged.size ();
+  F.r.swap (merged);
 }
 
 /* The same with OpenCV over the whole roi (the reference path, cfg.dense). */
@@ -1324,48 +1430,24 @@ find_impl (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
     if (!pick)
       return CS_OK;
 
-    /* 4. The component in its bbox padded by one background pixel (comp), then its
-     * moments over those pixels. */
+    /* 4. The component: its runs with the holes filled (the sparse path), or its
+     * image in its bbox padded by one background pixel (comp, the dense path); then
+     * its moments over its own pixels. */
     const int L = pick->label;
     const CompStat &ps = cs[L];
     const int bx = ps.x0, by = ps.y0, bw = ps.x1 - ps.x0 + 1, bh = ps.y1 - ps.y0 + 1;
-    /* One run a row (a disc, an ellipse, any convex piece): no hole, and the outline
-     * comes from the runs (step 5) without the image. */
-    std::vector<Run> &rows = blob->crow;
-    bool simple = !cfg.dense;
-    if (simple) {
-      const Runs &R = blob->ra;
-      rows.resize ((size_t) bh);
-      for (int y = by; y <= ps.y1 && simple; y++) {
-        int n = 0;
-        for (int i = R.row[y]; i < R.row[y + 1]; i++)
-          if (blob->run_label[i] == L) {
-            rows[(size_t) (y - by)] = R.r[i];
-            n++;
-          }
-        simple = n == 1;
-      }
-    }
-    if (!simple) {
+    if (cfg.dense) {
       blob->comp.create (bh + 2, bw + 2, CV_8UC1);
       blob->comp.setTo (0);
-      if (cfg.dense) {
-        for (int y = 0; y < bh; y++) {
-          const int *lab = blob->labels.ptr<int> (by + y) + bx;
-          uint8_t *cr = blob->comp.ptr<uint8_t> (y + 1) + 1;
-          for (int x = 0; x < bw; x++)
-            if (lab[x] == L)
-              cr[x] = 255;
-        }
-      } else {
-        const Runs &R = blob->ra;
-        for (int y = by; y <= ps.y1; y++) {
-          uint8_t *cr = blob->comp.ptr<uint8_t> (y - by + 1) + 1 - bx;
-          for (int i = R.row[y]; i < R.row[y + 1]; i++)
-            if (blob->run_label[i] == L)
-              std::memset (cr + R.r[i].x0, 255, (size_t) (R.r[i].x1 - R.r[i].x0));
-        }
+      for (int y = 0; y < bh; y++) {
+        const int *lab = blob->labels.ptr<int> (by + y) + bx;
+        uint8_t *cr = blob->comp.ptr<uint8_t> (y + 1) + 1;
+        for (int x = 0; x < bw; x++)
+          if (lab[x] == L)
+            cr[x] = 255;
       }
+    } else {
+      filled_rows (blob, L, bx, by, bw, bh);
     }
     /* Moments in bbox coordinates. Sums of integers: exact in doubles, so the runs'
      * closed forms equal the per-pixel sums; the posterior sum is the component's
@@ -1416,15 +1498,15 @@ find_impl (cs_blob *blob, const uint8_t *mask, int stride, const uint8_t *prob,
     dt.centroid_y = myl + by + roi.y;
     dt.mean_posterior = prob ? psum / m00 : 1.0;
 
-    /* 5. Crack edges: from the runs of a one-run-a-row piece, else from its image
-     * with the holes filled (the outside flooded from the padding). */
+    /* 5. Crack edges: from the filled runs, or from the image with the outside
+     * flooded from the padding (the same points in the same order). */
     std::vector<double> &pts = blob->pts;
     pts.clear ();
-    if (simple) {
-      outline_of_rows (rows, roi.x, by + roi.y, pts);
-    } else {
+    if (cfg.dense) {
       cv::floodFill (blob->comp, cv::Point (0, 0), cv::Scalar (128));
       outline_of_image (blob->comp, bx + roi.x - 1, by + roi.y - 1, pts);
+    } else {
+      outline_of_filled (blob->fill, roi.x, by + roi.y, pts);
     }
     const int np = (int) (pts.size () / 2);
     dt.n_boundary = np;
