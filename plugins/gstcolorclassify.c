@@ -803,7 +803,10 @@ render_display (GstColorClassify * self, GstVideoFrame * frame,
       }
       break;
     case GST_COLOR_CLASSIFY_DISPLAY_OVERLAY:
-      draw_rect (&c, pb, 255, 255, 0);
+      /* the window, when there is one (the whole frame's border would say nothing,
+       * and its two columns cost a cache line a row) */
+      if (pb.x > 0 || pb.y > 0 || pb.width < c.width || pb.height < c.height)
+        draw_rect (&c, pb, 255, 255, 0);
       if (!t->lost) {
         double cx = t->cx - off_x, cy = t->cy - off_y;
         draw_conic (&c, cx, cy, t->major, t->minor, t->angle, 0, 0, 255);
