@@ -155,8 +155,8 @@ struct cs_classifier {
                                      are cleared); 64 bits, as a frame of more than
                                      2^32 / 255 pixels can put them in one bin */
   uint32_t *touched;              /* n_bins: bins of frame_hist this frame wrote */
-  uint32_t *cand_bins;            /* the bins the candidate colours fall in, rising */
-  long n_cand_bins;
+  long n_cand_bins;               /* the bins the candidate colours fall in: slots 0 ..
+                                     n_cand_bins − 1 */
   int teach_mode;                 /* the background update lists its bins by 0: the
                                      candidates' count (teach_range), 1: scanning
                                      (CS_TEACH=scan at create time, for the tests),
@@ -875,7 +875,6 @@ build_tables (cs_classifier *cls)
   for (long i = 0; i < nbins; i++) {
     slot_of[cbins[i]] = (uint32_t) i;
     bin_at[i] = cbins[i];
-    cbins[i] = (uint32_t) i;
   }
   for (int b = 0, sl = (int) nbins; b < nb; b++)
     if (slot_of[b] == UINT32_MAX) {
@@ -950,8 +949,7 @@ build_tables (cs_classifier *cls)
   free (cls->lut_lb);
   cls->lut_best = lbest;
   cls->lut_lb = llb;
-  free (cls->cand_bins);
-  cls->cand_bins = cbins;
+  free (cbins);                  /* their slots are 0 .. nbins − 1 */
   cls->n_cand_bins = nbins;
   if (nhist) {
     for (long i = 0; i < cls->n_live; i++) {
@@ -1310,7 +1308,6 @@ cs_classifier_destroy (cs_classifier *cls)
   free (cls->hist);
   free (cls->frame_hist);
   free (cls->touched);
-  free (cls->cand_bins);
   free (cls->live);
   free (cls->live_mark);
   free (cls->core_bin);
@@ -2129,9 +2126,10 @@ find_zone (cs_classifier *cls, cs_rect roi, long *votes)
  *
  * Two ways to list the bins, the same result: testing each add (cheap for few
  * candidates), or, with scan, adding without a test and then scanning the bins the
- * candidate colours fall in (cand_bins): there the core's bins are emptied, and
- * lost255 is 255 per candidate less the mass left. For a frame with many candidates
- * the scan is cheaper: a test on every add costs about as much as the add itself. */
+ * candidate colours fall in (slots 0 .. n_cand_bins − 1): there the core's bins are
+ * emptied, and lost255 is 255 per candidate less the mass left. For a frame with many
+ * candidates the scan is cheaper: a test on every add costs about as much as the add
+ * itself. */
 typedef struct {
   uint64_t *fh;
   uint32_t *touched;
@@ -2175,7 +2173,7 @@ teach_range (teach_acc *t, const uint32_t *fbin, long a, long b)
 }
 
 static void
-teach_end (teach_acc *t, const uint32_t *cand_bins, long n_cand_bins)
+teach_end (teach_acc *t, long n_cand_bins)
 {
   if (!t->scan)
     return;
@@ -2183,7 +2181,7 @@ teach_end (teach_acc *t, const uint32_t *cand_bins, long n_cand_bins)
   long nt = t->nt;
   uint64_t kept = 0;
   for (long i = 0; i < n_cand_bins; i++) {
-    const uint32_t bin = cand_bins[i];
+    const uint32_t bin = (uint32_t) i;
     if (!fh[bin])
       continue;
     if (core_has (t->core, bin)) {
@@ -2265,7 +2263,7 @@ update_background (cs_classifier *cls, const frame_ctx *fc, cs_rect roi)
     }
   }
   teach_range (&t, fbin, k0, k);
-  teach_end (&t, cls->cand_bins, cls->n_cand_bins);
+  teach_end (&t, cls->n_cand_bins);
   uint64_t *const fh = cls->frame_hist;
   const uint32_t *const touched = cls->touched;
   const long nt = t.nt;
