@@ -337,8 +337,8 @@ gst_color_classify_display_get_type (void)
   static const GEnumValue values[] = {
     {GST_COLOR_CLASSIFY_DISPLAY_NONE, "Video passes unchanged", "none"},
     {GST_COLOR_CLASSIFY_DISPLAY_OVERLAY,
-        "Draw the fitted ellipse (blue), circle (green), centre, window (yellow) and a "
-        "status line (lighting condition, p(o), or LOST)",
+        "Draw the fitted ellipse (blue), circle (green), centre, search window (yellow, "
+        "when there is one) and a status line (lighting condition, p(o), or LOST)",
         "overlay"},
     {GST_COLOR_CLASSIFY_DISPLAY_MASK,
         "Binary frame: pixels classified as target white, all else black", "mask"},

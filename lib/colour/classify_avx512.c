@@ -435,15 +435,9 @@ group_ids16 (const row_pixels *px, const colour_shifts *cq, int x)
   group_ids g;
   const __m512i wi = _mm512_srli_epi32 (idx, 5);
   const __m512i bit = _mm512_sllv_epi32 (one, _mm512_and_si512 (idx, _mm512_set1_epi32 (31)));
-  /* bit word and rank in one 64-bit gather per 8 lanes */
-  const __m512i qa = _mm512_i32gather_epi64 (_mm512_castsi512_si256 (wi),
-      (const void *) px->wr, 8);
-  const __m512i qb = _mm512_i32gather_epi64 (_mm512_extracti64x4_epi64 (wi, 1),
-      (const void *) px->wr, 8);
-  const __m512i even = _mm512_setr_epi32 (0, 2, 4, 6, 8, 10, 12, 14, 16, 18, 20, 22, 24, 26,
-      28, 30);
-  const __m512i word = _mm512_permutex2var_epi32 (qa, even, qb);
-  const __m512i rk = _mm512_permutex2var_epi32 (qa, _mm512_add_epi32 (even, one), qb);
+  /* bit word and rank: the two 32-bit halves of wr's 64-bit word */
+  __m512i word, rk;
+  gather_pair ((const int *) px->wr, _mm512_slli_epi32 (wi, 1), 0xffff, &word, &rk);
   g.k = _mm512_test_epi32_mask (word, bit);
   /* a candidate's number: its word's rank plus the set bits below it in the word */
   g.id = _mm512_add_epi32 (rk, _mm512_popcnt_epi32 (_mm512_and_si512 (word,
