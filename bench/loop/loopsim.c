@@ -74,7 +74,7 @@ static const cs_loopsim_cell cells[] = {
 };
 
 /* Cells not yet at the goal: the RMS asserted, % of width (the figure measured, in
- * the comment, + about 0.25; pelco-2hz as of the third round's sparse-reply gains) */
+ * the comment, + about 0.25; the sparse-reply heads as of the Kalman gain map) */
 static const struct {
   const char *name;
   int fps;
@@ -82,19 +82,19 @@ static const struct {
 } short_of_goal[] = {
   { "pelco-int", 5, 3.4 },      /* 3.14 */
   { "so-z0.5-q0.1", 5, 2.7 },   /* 2.43 */
-  { "pelco-2hz", 5, 3.25 },     /* 2.98 */
-  { "pelco-2hz", 10, 3.2 },     /* 2.96 */
+  { "pelco-2hz", 5, 2.95 },     /* 2.71 */
+  { "pelco-2hz", 10, 2.3 },     /* 2.06 */
   { "abs-so-z1", 5, 3.1 },      /* 2.85 */
   /* blind heads (asserted by tests/control/loop.c without printing their figures) */
   { "b-so-z0.6", 5, 2.45 },     /* 2.17 */
   { "b-fo-told+50", 5, 2.9 },   /* 2.66 */
   { "b-abs-int", 5, 4.15 },     /* 3.88 */
   { "b-so-pelco", 5, 3.85 },    /* 3.59 */
-  { "c-pelco-3hz", 5, 3.45 },   /* 3.18 */
-  { "c-pelco-3hz", 10, 2.5 },   /* 2.22 */
+  { "c-pelco-3hz", 5, 3.15 },   /* 2.92 */
+  { "c-pelco-3hz", 10, 2.25 },  /* 2.00 */
   { "c-fo-2.5hz", 5, 2.5 },     /* 2.25 */
-  { "c-so-pelco-4hz", 5, 5.15 },  /* 4.88 */
-  { "c-so-pelco-4hz", 10, 3.15 }, /* 2.89 */
+  { "c-so-pelco-4hz", 5, 4.55 },  /* 4.30 */
+  { "c-so-pelco-4hz", 10, 3.1 },  /* 2.87 */
 };
 
 double

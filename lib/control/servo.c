@@ -9,11 +9,17 @@
 #define GAIN_BINS 8              /* bins of |rate| over [0, max_rate] for the gain map */
 #define GAIN_STEADY 0.1          /* s of steady commands before a gain sample */
 #define GAIN_TOL 0.3             /* ... within this share of their mean */
-#define GAIN_RATE 0.2            /* learning rate of a bin */
+#define GAIN_RATE 0.2            /* learning rate of a bin (steady samples) */
+#define GAIN_PRIOR_SD 0.5        /* prior sd of a bin's gain about 1 (sparse samples) */
+#define GAIN_PRIOR_LEN 1.5       /* bins: the prior's correlation length */
+#define GAIN_POSE_SD 0.05        /* deg: a fresh pose's own error */
+#define GAIN_TIME_SD 0.02        /* s: a fresh pose's timing error (reply jitter) */
+#define GAIN_LAG 0.1             /* s: the head's lag assumed where the command varies */
+#define GAIN_DRIFT_SD 0.01       /* a bin's drift per sample (a table that changes) */
 #define P2_KI_PERIOD (1.0 / 30)  /* s: the frame period at which p2_ki is the gain */
 #define P2_KI_EXP 0.75           /* the phase-2 integral gain ∝ T^P2_KI_EXP */
-#define GAIN_LS_SPAN 0.25        /* s: fresh poses this far apart give a least-squares
-                                    sample instead (gain_update_ls) */
+#define GAIN_LS_SPAN 0.25        /* s: fresh poses this far apart give a sparse sample
+                                    instead (gain_update_ls) */
 
 static double clampd (double v, double lo, double hi);
 
@@ -47,6 +53,7 @@ struct cs_servo_axis {
   double fresh_frac;       /* running share of frames with a fresh measured pose */
   double p2_int;           /* phase 2: ∫y dt since entry, deg·s */
   double gain[GAIN_BINS];  /* delivered / commanded rate per |rate| bin (speed table) */
+  double gain_P[GAIN_BINS][GAIN_BINS];  /* its covariance for the sparse samples */
   double prev_pose;        /* the pose of the latest frame with a fresh measurement */
   double prev_moved;       /* deg/s, exponential mean (GAIN_STEADY) of the pose's rate
                               between fresh measurements */
@@ -378,8 +385,12 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->pi_ff = false;
   ax->w_ff = 0.0;
   ax->xpred[0] = ax->xpred[1] = 0.0;
-  for (int i = 0; i < GAIN_BINS; i++)
+  for (int i = 0; i < GAIN_BINS; i++) {
     ax->gain[i] = 1.0;
+    for (int j = 0; j < GAIN_BINS; j++)
+      ax->gain_P[i][j] = GAIN_PRIOR_SD * GAIN_PRIOR_SD *
+          exp (-0.5 * (i - j) * (i - j) / (GAIN_PRIOR_LEN * GAIN_PRIOR_LEN));
+  }
   ax->since_fresh = 0;
   ax->prev_pose = 0.0;
   ax->prev_moved = 0.0;
@@ -431,44 +442,71 @@ ff_command (const cs_servo_axis *ax, double w)
   return clampd (r, -ax->cfg.max_rate, ax->cfg.max_rate);
 }
 
-/* One gain sample over a long interval (m·T ≥ GAIN_LS_SPAN: sparse replies, whose
- * commands are seldom steady that long): the pose moved by Δ over m frames under the
- * commands r_j (the delay d frames back, none clamped, mean |r| ≥ 5 % of max_rate);
- * with φ_b = Σ_j w_b(r_j)·r_j·T (w_b: the weights of gain_at's interpolation, so
- * that g·φ = Σ_j g(r_j)·r_j·T is the motion the map predicts), the normalised LMS
- * step g ← g + GAIN_RATE·(Δ − g·φ)·φ / |φ|², each bin clamped to [0.2, 2]. */
+/* One sparse gain sample (m·T ≥ GAIN_LS_SPAN: replies slower than frames, whose
+ * commands are seldom steady that long; see "Speed-table gain" in servo.h): the pose
+ * moved by Δ over m frames. With the delay in use D (frames, fractional) command
+ * u(k−1−j) acts over [k−1−j+D, k−j+D), and its overlap o_j with [k−m, k] weighs it:
+ * φ_b = Σ_j o_j·w_b(r_j)·r_j·T (w_b the weights of gain_at's interpolation, so that
+ * g·φ is the motion the map predicts). The map and its covariance gain_P (prior:
+ * mean 1, sd GAIN_PRIOR_SD, neighbouring bins correlated over GAIN_PRIOR_LEN bins: a
+ * smooth table) take the Kalman step for Δ = g·φ + v, v's variance the two poses'
+ * own error, their timing error at the mean rate r̄, and what a lagging head or a
+ * delay off by a frame moves between the commands (the spread of the rates of the
+ * interval and a frame either side, over GAIN_LAG + T); then every bin's variance
+ * grows by GAIN_DRIFT_SD², and the gains are clamped to [0.2, 2]. No sample when a
+ * command involved was clamped or |r̄| < 5 % of max_rate. */
 static void
 gain_update_ls (cs_servo_axis *ax, double delta, int m, double T)
 {
   const cs_servo_config *c = &ax->cfg;
-  const int d = (int) lround (ax->delay);
-  if (d + m > CS_DELAY_MAX + 1)
+  const double D = fmax (0.0, ax->delay);
+  const int jmax = m + (int) ceil (D);
+  if (jmax > CS_DELAY_MAX + 1)
     return;
-  double phi[GAIN_BINS] = { 0 }, pred = 0.0, mean = 0.0;
-  for (int j = d; j < d + m; j++) {
+  double phi[GAIN_BINS] = { 0 }, mean = 0.0;
+  for (int j = 0; j <= jmax; j++) {
+    const double o = fmin (0.0, D - j) - fmax (-(double) m, D - 1 - j);
+    if (o <= 0)
+      continue;
     if (ax->limh[j])
       return;
     const double r = ax->uh[j] / T;
-    mean += r;
+    mean += o * r;
     int i0, i1;
     double f;
     gain_weights (ax, r, &i0, &i1, &f);
-    phi[i0] += (1 - f) * r * T;
-    phi[i1] += f * r * T;
+    phi[i0] += (1 - f) * o * r * T;
+    phi[i1] += f * o * r * T;
   }
   mean /= m;
-  if (fabs (mean) < 0.05 * c->max_rate)
+  if (!(fabs (mean) >= 0.05 * c->max_rate))
     return;
-  double pp = 0.0;
-  for (int b = 0; b < GAIN_BINS; b++) {
-    pred += ax->gain[b] * phi[b];
-    pp += phi[b] * phi[b];
+  double rmin = INFINITY, rmax = -INFINITY;
+  for (int j = 0; j <= jmax + 1 && j <= CS_DELAY_MAX + 1; j++) {
+    rmin = fmin (rmin, ax->uh[j] / T);
+    rmax = fmax (rmax, ax->uh[j] / T);
   }
-  if (!(pp > 0))
-    return;
+  double Pphi[GAIN_BINS], pred = 0.0, S = 0.0;
+  for (int a = 0; a < GAIN_BINS; a++) {
+    Pphi[a] = 0.0;
+    for (int b = 0; b < GAIN_BINS; b++)
+      Pphi[a] += ax->gain_P[a][b] * phi[b];
+    pred += ax->gain[a] * phi[a];
+  }
+  for (int a = 0; a < GAIN_BINS; a++)
+    S += phi[a] * Pphi[a];
+  const double ts = GAIN_TIME_SD * mean, ls = (GAIN_LAG + T) * (rmax - rmin);
+  S += 2.0 * GAIN_POSE_SD * GAIN_POSE_SD + 2.0 * ts * ts + ls * ls;
   const double e = delta - pred;
-  for (int b = 0; b < GAIN_BINS; b++)
-    ax->gain[b] = clampd (ax->gain[b] + GAIN_RATE * e * phi[b] / pp, 0.2, 2.0);
+  if (!(S > 0) || !isfinite (e))
+    return;
+  for (int a = 0; a < GAIN_BINS; a++)
+    ax->gain[a] = clampd (ax->gain[a] + Pphi[a] * e / S, 0.2, 2.0);
+  for (int a = 0; a < GAIN_BINS; a++) {
+    for (int b = 0; b < GAIN_BINS; b++)
+      ax->gain_P[a][b] -= Pphi[a] * Pphi[b] / S;
+    ax->gain_P[a][a] += GAIN_DRIFT_SD * GAIN_DRIFT_SD;
+  }
 }
 
 /* One gain sample: the pose moved by Δ over the last m frames (between two fresh
