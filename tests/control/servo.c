@@ -1068,6 +1068,81 @@ START_TEST (test_delay_phase2_gate)
 }
 END_TEST
 
+/* One run of test_sparse_speed_table: mean |g − g_true| of the commands of 10 % of the
+ * top speed or more, over the first (e[0]) and the last (e[1]) 10 s. */
+static void
+run_sparse_table (bool learn, double e[2])
+{
+  const double P = 0.1, max = 60.0;
+  cs_head_config hc;
+  cs_head_config_default (&hc);
+  ck_assert_int_eq (cs_head_config_parse (&hc, "dynamics=integrator,pan-rate=60,"
+          "tilt-rate=40,accel=0,table=pelco,latency=0.05", NULL, 0), CS_OK);
+  cs_head *h;
+  ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+  cs_servo_config sc;
+  cs_servo_config_default (&sc);
+  sc.period = P;
+  sc.max_rate = max;
+  sc.gain_learn = learn;
+  cs_servo_axis *ax;
+  ck_assert_int_eq (cs_servo_axis_create (&sc, &ax), CS_OK);
+  cs_servo_axis_reset (ax, 0.0);
+  double report = 0.0, t_report = 0.0, err[2] = { 0, 0 };
+  int cnt[2] = { 0, 0 };
+  for (int k = 0; k < 200; k++) {
+    const double t = k * P;
+    const double pan = cs_head_get_pose (h).pan;
+    const bool fresh = k % 5 == 0;
+    if (fresh) {
+      report = pan;
+      t_report = t;
+    }
+    const double target = 30.0 * sin (2.0 * M_PI * t / 10.0);
+    cs_servo_input in = { target - pan, true, report, true, P, !fresh, t - t_report };
+    cs_servo_output out;
+    ck_assert_int_eq (cs_servo_axis_step (ax, &in, &out), CS_OK);
+    ck_assert_int_eq (cs_head_move (h, out.rate, 0.0), CS_OK);
+    if (fabs (out.rate) >= 0.1 * max) {
+      const double f = round (63.0 * fabs (out.rate) / max) / 63.0;
+      const double g_true = max * f * (1.0 + 3.0 * f) / 4.0 / fabs (out.rate);
+      const double g = learn ? out.delivered / out.rate : 1.0;
+      err[k >= 100] += fabs (g - g_true);
+      cnt[k >= 100]++;
+    }
+    for (int i = 0; i < 10; i++)
+      ck_assert_int_eq (cs_head_step (h, P / 10), CS_OK);
+  }
+  ck_assert_int_gt (cnt[0], 20);
+  ck_assert_int_gt (cnt[1], 20);
+  e[0] = err[0] / cnt[0];
+  e[1] = err[1] / cnt[1];
+  cs_servo_axis_destroy (ax);
+  cs_head_destroy (h);
+}
+
+/* The speed-table map from sparse replies (servo.h, "Speed-table gain"): a Pelco
+ * head (head.h: a quarter of the told rate near 0, the top speed at full command),
+ * pan integrator 60 deg/s, 50 ms latency, polled at 2 Hz; the servo at 10 fps follows
+ * a target swinging ±30° in 10 s (up to 19 deg/s), the pose between replies the last
+ * reply (stale, aged). The rate the servo expects of each command (out.delivered)
+ * against what the table delivers, mean |g − g_true| over the commands of 10 % of
+ * the top speed or more in the last 10 s. Measured: 0.093 with the Kalman step,
+ * 0.157 with the normalised LMS step it replaced, 0.458 for the map left at 1. */
+START_TEST (test_sparse_speed_table)
+{
+  double learned[2], flat[2];
+  run_sparse_table (true, learned);
+  run_sparse_table (false, flat);
+  printf ("sparse speed table (Pelco, 2 Hz replies, 10 fps): mean |g - g_true| %.3f / "
+      "%.3f over the first / last 10 s; the map left at 1: %.3f / %.3f\n", learned[0],
+      learned[1], flat[0], flat[1]);
+  fflush (stdout);
+  ck_assert_double_le (learned[1], 0.11);
+  ck_assert_double_le (learned[1], 0.5 * flat[1]);
+}
+END_TEST
+
 START_TEST (test_acceleration_offset)
 {
   /* The main job's steady pan offset (about −5 px = −0.45 deg for seconds, the sign
@@ -1150,6 +1225,7 @@ main (void)
   tcase_add_test (td, test_delay_schedule_only);
   tcase_add_test (td, test_delay_phase2_gate);
   tcase_add_test (td, test_acceleration_offset);
+  tcase_add_test (td, test_sparse_speed_table);
   suite_add_tcase (s, td);
   SRunner *sr = srunner_create (s);
   srunner_run_all (sr, CK_NORMAL);
