@@ -16,6 +16,10 @@
  * targetservo used before (last report + finite-difference rate × age, a pose source
  * switched by reports per frame). Heads marked "held out" were not used for tuning.
  *
+ * --seeds N runs every cell over seeds 1 … N (the plain run is seed 7: the centroid
+ * noise, the reply jitter and the head's report timing) and prints, per cell and
+ * frame rate, the mean RMS, the worst and how many seeds are at the goal: what one
+ * seed's luck hides (a diagnostic, never asserted).
  * --true-pose gives the servo the true head pose (the floor the pose estimate is
  * measured against), --no-guard turns the limit-cycle guard off, --no-gain the
  * speed-table gain learning (servo.h), --plain-pose the pose estimate's head models
@@ -24,6 +28,7 @@
  * those of the same run with phase 2 disabled, to set the two side by side.
  * Usage: bench_loop [--old] [--true-pose] [--no-guard] [--no-gain] [--plain-pose]
  *                   [--blind] [--cell NAME] [--fps N] [--trace FILE] [--trace-pi FILE]
+ *                   [--seeds N]
  * Exit status (plain runs, every cell and frame rate; not with --old, --true-pose,
  * --no-*, --blind or --fps, which are diagnostics): 1 when a cell breaks what is
  * asserted (loopsim.h: never out of view, RMS ≤ cs_loopsim_bound, phase 2 ≤ PI alone
@@ -37,13 +42,57 @@
 
 #include "loopsim.h"
 
+/* --seeds: every cell (of the blind set or the others, or `only`) at every frame rate
+ * over seeds 1 … n: mean RMS % of width (worst) and the seeds at the goal. */
+static void
+seed_sweep (bool blind, const char *only, int n)
+{
+  static const int fps[] = { 5, 10, 15, 30, 60 };
+  printf ("over seeds 1-%d: mean RMS %% of width (worst) seeds at the goal\n", n);
+  printf ("%-14s", "head");
+  for (size_t f = 0; f < sizeof fps / sizeof fps[0]; f++)
+    printf (" | %6d fps %8s", fps[f], "");
+  printf ("\n");
+  int runs = 0, at_goal = 0;
+  for (int c = 0; c < cs_loopsim_n_cells (); c++) {
+    const cs_loopsim_cell *cell = cs_loopsim_cell_get (c);
+    if (only ? strcmp (only, cell->name) != 0 : cell->blind != blind)
+      continue;
+    printf ("%-14s", cell->name);
+    for (size_t f = 0; f < sizeof fps / sizeof fps[0]; f++) {
+      double sum = 0, worst = 0;
+      int good = 0;
+      for (int seed = 1; seed <= n; seed++) {
+        cs_loopsim_options o;
+        cs_loopsim_options_default (&o);
+        o.fps = fps[f];
+        o.seed = (unsigned) seed;
+        cs_loopsim_result full, pi;
+        cs_loopsim_run (cell, &o, &full);
+        o.pi_only = true;
+        cs_loopsim_run (cell, &o, &pi);
+        sum += full.rms_pct;
+        worst = fmax (worst, full.rms_pct);
+        good += full.rms_pct <= CS_LOOPSIM_GOAL && full.out_of_view == 0 &&
+            full.rms_pct <= pi.rms_pct + 0.005;
+      }
+      printf (" | %5.2f (%5.2f) %2d", sum / n, worst, good);
+      runs += n;
+      at_goal += good;
+    }
+    printf ("\n");
+  }
+  printf ("runs at the goal (RMS <= %.1f %%, no worse than PI alone, never out of view): "
+      "%d of %d\n", CS_LOOPSIM_GOAL, at_goal, runs);
+}
+
 int
 main (int argc, char **argv)
 {
   bool old = false, true_pose = false, no_guard = false, no_gain = false,
       plain_pose = false, blind = false;
   const char *only = NULL, *trace = NULL, *trace_pi = NULL;
-  int only_fps = 0;
+  int only_fps = 0, seeds = 0;
   for (int i = 1; i < argc; i++) {
     if (!strcmp (argv[i], "--old"))
       old = true;
@@ -65,12 +114,18 @@ main (int argc, char **argv)
       trace = argv[++i];
     else if (!strcmp (argv[i], "--trace-pi") && i + 1 < argc)
       trace_pi = argv[++i];
+    else if (!strcmp (argv[i], "--seeds") && i + 1 < argc && atoi (argv[i + 1]) > 0)
+      seeds = atoi (argv[++i]);
     else {
       fprintf (stderr, "usage: bench_loop [--old] [--true-pose] [--no-guard] [--no-gain] "
           "[--plain-pose] [--blind] [--cell NAME] [--fps N] [--trace FILE] "
-          "[--trace-pi FILE]\n");
+          "[--trace-pi FILE] [--seeds N]\n");
       return 2;
     }
+  }
+  if (seeds > 0) {
+    seed_sweep (blind, only, seeds);
+    return 0;
   }
   static const int fps[] = { 5, 10, 15, 30, 60 };
   printf ("cell: RMS centring error from 2 s on, %% of width (PI only) / frames out of "
