@@ -1,5 +1,6 @@
 /* colorservo — time-variant Kalman filter used as a current observer (paper section
- * 3.4, eq. 35–36, Fig. 14), for small state dimensions (1..4) and a scalar output.
+ * 3.4, eq. 35–36, Fig. 14), for small state dimensions (1..8) and a scalar output; also
+ * the servo's speed-table map (servo.h, "Speed-table gain": 8 bins, A = I, C per sample).
  *
  * Model, re-set every step from the identification (time-variant A, B, C):
  *   x(k+1) = A(k+1,k)·x(k) + B(k+1,k)·u(k) + v1(k),   v1 ~ N(0, Q)       (eq. 35)
@@ -19,7 +20,7 @@
 extern "C" {
 #endif
 
-#define CS_KALMAN_MAX_N 4
+#define CS_KALMAN_MAX_N 8
 
 typedef struct {
   int n;                 /* state dimension, 1..CS_KALMAN_MAX_N */

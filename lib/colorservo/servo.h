@@ -229,14 +229,15 @@
  *   (o_j the share of the interval each was in effect, the delay in use back, as a
  *   fraction; w_b the map's interpolation weights, so g·φ is the motion the map
  *   predicts; none clamped, mean |r| ≥ 5 % of max_rate), the map is a Gaussian
- *   estimate: prior mean 1 with sd 0.5, neighbouring bins correlated (a smooth
- *   table, correlation length 1.5 bins), each sample a Kalman step for Δpose = g·φ +
- *   v, v's variance the poses' error (0.05°), their timing error (0.02 s at the mean
- *   rate) and what a lagging head or a delay off by a frame moves between the
- *   commands ((0.1 s + T) × the spread of the rates over the interval and a frame
- *   either side); bins clamped to [0.2, 2], each bin's variance growing by 0.01² a
- *   sample (a table that changes). A sample so moves the bins it is sure of and
- *   their neighbours, the bins it barely touches stay where they were. (Before, the
+ *   estimate (the state of a kalman.h filter, A = I, C = φ): prior mean 1 with sd
+ *   0.5, neighbouring bins correlated (a smooth table, correlation length 1.5 bins),
+ *   each sample a Kalman step for Δpose = g·φ + v, v's variance the poses' error
+ *   (0.05°), their timing error (0.02 s at the mean rate) and what a lagging head or
+ *   a delay off by a frame moves between the commands ((0.1 s + T) × the spread of
+ *   the rates over the interval and a frame either side); each bin's variance grows
+ *   by 0.01² a sample (a table that changes), bins clamped to [0.2, 2]. A sample so
+ *   moves the bins it is sure of and their neighbours, the bins it barely touches
+ *   stay where they were. (Before, the
  *   normalised LMS step g ← g + 0.2·(Δpose − g·φ)·φ/|φ|², the commands aligned to
  *   the delay rounded: bench/loop pelco-2hz at 5 / 10 / 15 / 30 / 60 fps, RMS % of
  *   width 2.98 / 2.77 / 1.61 / 1.23 / 0.91 → 2.71 / 2.06 / 1.19 / 0.88 / 0.69; the
@@ -247,7 +248,8 @@
  *   at 5 fps with a reply every frame (0.2 s) the least-squares sample diverged on
  *   several heads (the LMS step; the Kalman step on them: pelco-int at 5 fps 3.14 →
  *   2.29, but dead150 1.96 → 2.70 and so-z0.5-q0.1 at 60 fps 0.75 → 13.1, a delay
- *   estimate that never confirms 0.1 s of dead time). Phase 1 works in delivered rates: v = ω̂_t + PI(e)
+ *   estimate that never confirms 0.1 s of dead time).
+ *   Phase 1 works in delivered rates: v = ω̂_t + PI(e)
  *   (the PI's window [lo, hi] mapped to lo·g(lo), hi·g(hi)) is the rate the head is
  *   to move at, and the command is the r with r·g(r) = v (three fixed-point steps,
  *   linear between bin centres), so the PI's loop gain is the same at every speed

@@ -53,7 +53,7 @@ struct cs_servo_axis {
   double fresh_frac;       /* running share of frames with a fresh measured pose */
   double p2_int;           /* phase 2: ∫y dt since entry, deg·s */
   double gain[GAIN_BINS];  /* delivered / commanded rate per |rate| bin (speed table) */
-  double gain_P[GAIN_BINS][GAIN_BINS];  /* its covariance for the sparse samples */
+  cs_kalman *gmap;         /* the map as a Gaussian estimate, for the sparse samples */
   double prev_pose;        /* the pose of the latest frame with a fresh measurement */
   double prev_moved;       /* deg/s, exponential mean (GAIN_STEADY) of the pose's rate
                               between fresh measurements */
@@ -256,7 +256,7 @@ make_filters (cs_servo_axis *ax)
   const cs_servo_config *c = &ax->cfg;
   cs_status st;
   cs_ident *id = NULL;
-  cs_kalman *obs = NULL, *tgt = NULL;
+  cs_kalman *obs = NULL, *tgt = NULL, *gmap = NULL;
   cs_delay *dly = NULL;
   if ((st = cs_ident_create (&c->ident, &id)) != CS_OK)
     goto fail;
@@ -272,13 +272,28 @@ make_filters (cs_servo_axis *ax)
   cs_kalman_config tc = { .n = 2, .Q = Qt, .R = c->target_r, .x0 = NULL, .P0 = Pt };
   if ((st = cs_kalman_create (&tc, &tgt)) != CS_OK)
     goto fail;
+  /* the speed-table map (see gain_update_ls): prior mean 1, neighbouring bins
+   * correlated; each sample drifts every bin by GAIN_DRIFT_SD */
+  double Qg[GAIN_BINS * GAIN_BINS] = { 0 }, Pg[GAIN_BINS * GAIN_BINS], xg[GAIN_BINS];
+  for (int i = 0; i < GAIN_BINS; i++) {
+    xg[i] = 1.0;
+    Qg[i * GAIN_BINS + i] = GAIN_DRIFT_SD * GAIN_DRIFT_SD;
+    for (int j = 0; j < GAIN_BINS; j++)
+      Pg[i * GAIN_BINS + j] = GAIN_PRIOR_SD * GAIN_PRIOR_SD *
+          exp (-0.5 * (i - j) * (i - j) / (GAIN_PRIOR_LEN * GAIN_PRIOR_LEN));
+  }
+  cs_kalman_config gc = { .n = GAIN_BINS, .Q = Qg, .R = 1.0, .x0 = xg, .P0 = Pg };
+  if ((st = cs_kalman_create (&gc, &gmap)) != CS_OK)
+    goto fail;
   cs_ident_destroy (ax->id);
   cs_kalman_destroy (ax->obs);
   cs_kalman_destroy (ax->tgt);
+  cs_kalman_destroy (ax->gmap);
   cs_delay_destroy (ax->dly);
   ax->id = id;
   ax->obs = obs;
   ax->tgt = tgt;
+  ax->gmap = gmap;
   ax->dly = dly;
   return CS_OK;
 fail:
@@ -286,6 +301,7 @@ fail:
   cs_ident_destroy (id);
   cs_kalman_destroy (obs);
   cs_kalman_destroy (tgt);
+  cs_kalman_destroy (gmap);
   return st;
 }
 
@@ -334,6 +350,7 @@ cs_servo_axis_destroy (cs_servo_axis *ax)
   cs_ident_destroy (ax->id);
   cs_kalman_destroy (ax->obs);
   cs_kalman_destroy (ax->tgt);
+  cs_kalman_destroy (ax->gmap);
   cs_delay_destroy (ax->dly);
   free (ax);
 }
@@ -385,12 +402,9 @@ cs_servo_axis_reset (cs_servo_axis *ax, double pose)
   ax->pi_ff = false;
   ax->w_ff = 0.0;
   ax->xpred[0] = ax->xpred[1] = 0.0;
-  for (int i = 0; i < GAIN_BINS; i++) {
+  for (int i = 0; i < GAIN_BINS; i++)
     ax->gain[i] = 1.0;
-    for (int j = 0; j < GAIN_BINS; j++)
-      ax->gain_P[i][j] = GAIN_PRIOR_SD * GAIN_PRIOR_SD *
-          exp (-0.5 * (i - j) * (i - j) / (GAIN_PRIOR_LEN * GAIN_PRIOR_LEN));
-  }
+  cs_kalman_reset (ax->gmap);
   ax->since_fresh = 0;
   ax->prev_pose = 0.0;
   ax->prev_moved = 0.0;
@@ -447,14 +461,15 @@ ff_command (const cs_servo_axis *ax, double w)
  * moved by Δ over m frames. With the delay in use D (frames, fractional) command
  * u(k−1−j) acts over [k−1−j+D, k−j+D), and its overlap o_j with [k−m, k] weighs it:
  * φ_b = Σ_j o_j·w_b(r_j)·r_j·T (w_b the weights of gain_at's interpolation, so that
- * g·φ is the motion the map predicts). The map and its covariance gain_P (prior:
- * mean 1, sd GAIN_PRIOR_SD, neighbouring bins correlated over GAIN_PRIOR_LEN bins: a
- * smooth table) take the Kalman step for Δ = g·φ + v, v's variance the two poses'
+ * g·φ is the motion the map predicts). The map is the state of a Kalman filter
+ * (gmap, kalman.h; prior mean 1, sd GAIN_PRIOR_SD, neighbouring bins correlated
+ * over GAIN_PRIOR_LEN bins: a smooth table): every bin drifts by GAIN_DRIFT_SD (a
+ * table that changes), then Δ = g·φ + v corrects it, v's variance the two poses'
  * own error, their timing error at the mean rate r̄, and what a lagging head or a
  * delay off by a frame moves between the commands (the spread of the rates of the
- * interval and a frame either side, over GAIN_LAG + T); then every bin's variance
- * grows by GAIN_DRIFT_SD², and the gains are clamped to [0.2, 2]. No sample when a
- * command involved was clamped or |r̄| < 5 % of max_rate. */
+ * interval and a frame either side, over GAIN_LAG + T); the gains are clamped to
+ * [0.2, 2]. No sample when a command involved was clamped or |r̄| < 5 % of
+ * max_rate. */
 static void
 gain_update_ls (cs_servo_axis *ax, double delta, int m, double T)
 {
@@ -486,27 +501,25 @@ gain_update_ls (cs_servo_axis *ax, double delta, int m, double T)
     rmin = fmin (rmin, ax->uh[j] / T);
     rmax = fmax (rmax, ax->uh[j] / T);
   }
-  double Pphi[GAIN_BINS], pred = 0.0, S = 0.0;
-  for (int a = 0; a < GAIN_BINS; a++) {
-    Pphi[a] = 0.0;
-    for (int b = 0; b < GAIN_BINS; b++)
-      Pphi[a] += ax->gain_P[a][b] * phi[b];
-    pred += ax->gain[a] * phi[a];
-  }
+  /* the map as the filter's state (the steady rule moves it too), A = I, C = φ */
+  static const double B0[GAIN_BINS] = { 0 };
+  double A[GAIN_BINS * GAIN_BINS] = { 0 };
   for (int a = 0; a < GAIN_BINS; a++)
-    S += phi[a] * Pphi[a];
+    A[a * GAIN_BINS + a] = 1.0;
   const double ts = GAIN_TIME_SD * mean, ls = (GAIN_LAG + T) * (rmax - rmin);
-  S += 2.0 * GAIN_POSE_SD * GAIN_POSE_SD + 2.0 * ts * ts + ls * ls;
-  const double e = delta - pred;
-  if (!(S > 0) || !isfinite (e))
-    return;
+  const double R = 2.0 * GAIN_POSE_SD * GAIN_POSE_SD + 2.0 * ts * ts + ls * ls;
+  double Qg[GAIN_BINS * GAIN_BINS] = { 0 };
   for (int a = 0; a < GAIN_BINS; a++)
-    ax->gain[a] = clampd (ax->gain[a] + Pphi[a] * e / S, 0.2, 2.0);
-  for (int a = 0; a < GAIN_BINS; a++) {
-    for (int b = 0; b < GAIN_BINS; b++)
-      ax->gain_P[a][b] -= Pphi[a] * Pphi[b] / S;
-    ax->gain_P[a][a] += GAIN_DRIFT_SD * GAIN_DRIFT_SD;
-  }
+    Qg[a * GAIN_BINS + a] = GAIN_DRIFT_SD * GAIN_DRIFT_SD;
+  cs_kalman_set_state (ax->gmap, ax->gain);
+  if (cs_kalman_set_model (ax->gmap, A, B0, phi) != CS_OK ||
+      cs_kalman_set_noise (ax->gmap, Qg, R) != CS_OK ||
+      cs_kalman_predict (ax->gmap, 0.0) != CS_OK ||
+      cs_kalman_correct (ax->gmap, delta, NULL) != CS_OK)
+    return;
+  const double *g = cs_kalman_state (ax->gmap);
+  for (int a = 0; a < GAIN_BINS; a++)
+    ax->gain[a] = clampd (g[a], 0.2, 2.0);
 }
 
 /* One gain sample: the pose moved by Δ over the last m frames (between two fresh
