@@ -62,7 +62,7 @@
  *     - persistent excitation (min_excitation);
  *     - with require_pose, the pose measured this frame and the 14 before it (a
  *       change of pose source re-references the target estimator; see below);
- *     - the loop delay in use ≤ max_phase2_delay (see "Loop delay");
+ *     - the loop delay in use ≤ the phase-2 gate (see "The gate");
  *     - no hold-off running (after an IMPLAUSIBLE or RUNAWAY fall-back: init_frames
  *       frames of PI first, doubled for each phase-2 stint in a row that ended so, up
  *       to 16 × init_frames; a stint of 5 s clears the count). A head whose
@@ -74,7 +74,7 @@
  *     MODEL        the identification is no longer CONVERGED or the model not sane;
  *     IMPLAUSIBLE  the current model fails the ramp-gain check (re-validated every
  *                  frame, since the identification keeps adapting in phase 2);
- *     DELAY        the delay in use exceeds max_phase2_delay + 1 (see "Loop delay");
+ *     DELAY        the delay in use exceeds the gate + 1 frame (see "The gate");
  *     RUNAWAY      for diverge_frames consecutive frames |y| grew, |y| ≥ diverge_min,
  *                  and the previous command was clamped or its feedback part u − u_ff
  *                  pointed away from the target (u_fb·y < 0): the loop is diverging
@@ -127,9 +127,9 @@
  *   4–6 frames for pan, so phase 2 is entered less often than before.
  *   (Those figures are from before the PI feed-forward; with it, 0.35 / 0.33 / 0.67 /
  *   1.26 deg.) Phase 2's one-frame model (the c0 tap of ident.h) swung at 4 frames of
- *   latency; phase 2 is entered only with the delay in use ≤ max_phase2_delay (d̂
- *   reads ~0.5 frame late, see delay.h: 4 admits latency 3, not 4) and falls back
- *   (DELAY) when it exceeds max_phase2_delay + 1; see "Delay-aware phase 2".
+ *   latency; phase 2 is entered only with the delay in use ≤ the gate (4 frames at
+ *   30 fps; d̂ reads ~0.5 frame late, see delay.h: 4 admits latency 3, not 4) and
+ *   falls back (DELAY) when it exceeds the gate + 1; see "Delay-aware phase 2".
  * Delay-aware phase 2. The ARX model of ident.h has one frame of dead time; a longer
  *   loop delay is given to it as d_m frames of input delay: the identifier pairs z(k)
  *   with u(k − d_m), u(k − d_m − 1) (a sample is a gap when the command u(k − d_m)
@@ -156,11 +156,18 @@
  *   0.14 / 0.29 / 0.33 deg (d_m 1 / 1 / 2 / 3), the one-frame model 0.06 / 0.14 /
  *   0.41 / 0.54 deg, the compensated PI (with its feed-forward) alone 0.11 / 0.21 /
  *   0.06 / 0.03 deg over the same frames. The delay in the model helps phase 2, but
- *   at 6 and 8 frames the PI is better still, so max_phase2_delay stays 4 by default (up to
- *   CS_SERVO_MAX_PHASE2_DELAY = 10 may be set), and so d_m = 1 by default at 30 fps.
+ *   at 6 and 8 frames the PI is better still, so the gate is 4 frames at 30 fps by
+ *   default (up to CS_SERVO_MAX_PHASE2_DELAY = 10 may be set), and so d_m = 1 by
+ *   default at 30 fps.
  *   Per second, not per frame (issue 13): the gate is max(max_phase2_delay,
- *   phase2_delay_time / T) frames (default 4/30 s: 4 frames up to 30 fps, 8 at 60),
- *   since the same head's delay is twice the frames at 60 fps. With the frame gate
+ *   phase2_delay_time / T) frames (default 0 and 4/30 s: 4 frames at 30 fps, 8 at
+ *   60, 2 at 15, 1.33 at 10), since the same head's delay is twice the frames at
+ *   60 fps and a third at 10. (Until session 17 max_phase2_delay was 4, so the gate
+ *   stayed 4 frames below 30 fps, 0.4 s at 10 fps: over seeds 1–8 of bench/loop
+ *   phase 2 then lost to the PI on the heads with 120–150 ms of delay at 10–15 fps,
+ *   blind b-so-z0.6 at 10 / 15 fps 5 / 5 of 8 seeds at the goal, abs-so-z1 at 10 fps
+ *   4; with the gate in seconds 8 / 8 and 8; runs at the goal 428 → 432 of 520
+ *   tuning, 223 → 231 of 320 blind; 30 and 60 fps unchanged.) With the frame gate
  *   and the 30 fps share (d_m = 1 at d̂ ≈ 4) the 60 fps model came out with a pole at
  *   1 and a spurious one at −0.3 in place of the head's lag (lag80: â1 −0.68, â0
  *   −0.32) and phase 2 swung at 1.5 Hz; bench/loop --true-pose at 60 fps, RMS % of
@@ -394,13 +401,14 @@ typedef struct {
   bool delay_comp;      /* phase 1 Smith-predictor compensation (default true) */
   double pi_phase_margin; /* deg, [0, 89]: PI gain schedule target, 0 = fixed gains
                            (default 45) */
-  double max_phase2_delay; /* frames, 0..CS_SERVO_MAX_PHASE2_DELAY: phase 2 only with
-                           the delay in use ≤ this, fall-back above this + 1 (default 4;
-                           see "The gate") */
-  double phase2_delay_time; /* s, [0, 1]: when > 0 the gate is at least this long:
+  double max_phase2_delay; /* frames, 0..CS_SERVO_MAX_PHASE2_DELAY: the least phase-2
+                           gate in frames whatever phase2_delay_time says (default 0:
+                           the gate is phase2_delay_time; see "The gate") */
+  double phase2_delay_time; /* s, [0, 1]: phase 2 only with the delay in use ≤ the gate,
+                           fall-back above the gate + 1 frame; the gate is
                            max(max_phase2_delay, phase2_delay_time / period) frames, at
                            most CS_SERVO_MAX_PHASE2_DELAY (default 4/30 s: 4 frames at
-                           30 fps, 8 at 60; see "Delay-aware phase 2") */
+                           30 fps, 8 at 60, 1.33 at 10; see "The gate") */
   bool phase2_delay_model; /* phase 2's model and observer carry the dead time d_m (see
                            "Delay-aware phase 2"; default true); false = the paper's
                            one-frame model whatever the delay (d_m = 1) */
@@ -449,7 +457,7 @@ typedef enum {
   CS_SERVO_FALLBACK_MODEL,        /* identification not CONVERGED / model not sane */
   CS_SERVO_FALLBACK_IMPLAUSIBLE,  /* ramp gain outside [min_ramp_gain, max_ramp_gain] */
   CS_SERVO_FALLBACK_RUNAWAY,      /* error growing under a clamped or wrong-way command */
-  CS_SERVO_FALLBACK_DELAY,        /* loop delay beyond max_phase2_delay */
+  CS_SERVO_FALLBACK_DELAY,        /* loop delay beyond the phase-2 gate + 1 frame */
   CS_SERVO_FALLBACK_CYCLE,        /* the limit-cycle guard fired */
 } cs_servo_fallback;
 

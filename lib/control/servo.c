@@ -151,7 +151,7 @@ cs_servo_config_default (cs_servo_config *c)
   c->nominal_delay_time = 0.1;
   c->delay_comp = true;
   c->pi_phase_margin = 45.0;
-  c->max_phase2_delay = 4.0;
+  c->max_phase2_delay = 0.0;
   c->phase2_delay_time = 4.0 / 30.0;
   c->phase2_delay_model = true;
   c->pi_feedforward = true;
@@ -640,9 +640,9 @@ smith_error (const cs_servo_axis *ax, double y, double w_t, double T)
   return y + w_t * d * T - inflight;
 }
 
-/* The phase-2 delay gate in frames of the nominal period (see "Delay-aware phase 2"
- * in servo.h): max_phase2_delay, or phase2_delay_time in frames when that is longer
- * (the same dead time is twice the frames at twice the frame rate), at most
+/* The phase-2 delay gate in frames of the nominal period (see "The gate" in
+ * servo.h): phase2_delay_time in frames (the same dead time is twice the frames at
+ * twice the frame rate), or max_phase2_delay when that is longer, at most
  * CS_SERVO_MAX_PHASE2_DELAY. */
 static double
 phase2_gate (const cs_servo_config *c)
