@@ -8,6 +8,7 @@
 
 #include "colorservo/head.h"
 #include "colorservo/pose.h"
+#include "simhead.h"
 
 typedef struct {
   const char *head;     /* cs_head_config_parse spec */
@@ -22,11 +23,7 @@ static double
 run (const scenario *sc, double *rms)
 {
   cs_head_config hc;
-  cs_head_config_default (&hc);
-  char err[200];
-  ck_assert_msg (cs_head_config_parse (&hc, sc->head, err, sizeof err) == CS_OK, "%s", err);
-  cs_head *h;
-  ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+  cs_head *h = sim_head (sc->head, &hc);
   cs_pose_config pc;
   cs_pose_config_default (&pc);
   pc.max_rate = hc.pan.max_rate;
@@ -215,12 +212,8 @@ START_TEST (test_position_head_model)
   double worst[2];
   double tau = 0, dead = 0;
   for (int m = 0; m < 2; m++) {
-    cs_head_config hc;
-    cs_head_config_default (&hc);
-    ck_assert_int_eq (cs_head_config_parse (&hc, "dynamics=first-order,tau=0.08,"
-            "latency=0.04,position-only=1", NULL, 0), CS_OK);
-    cs_head *h;
-    ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+    cs_head *h = sim_head ("dynamics=first-order,tau=0.08,latency=0.04,position-only=1",
+        NULL);
     cs_pose_config pc;
     cs_pose_config_default (&pc);
     pc.position_lag = m == 0 ? 0.0 : 0.1;
@@ -273,11 +266,7 @@ static double
 rate_run (const char *spec, double max_rate, bool rate_model, double T, int frames,
     double poll, double first, double from, double head_scale, rate_fn cmd)
 {
-  cs_head_config hc;
-  cs_head_config_default (&hc);
-  ck_assert_int_eq (cs_head_config_parse (&hc, spec, NULL, 0), CS_OK);
-  cs_head *h;
-  ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+  cs_head *h = sim_head (spec, NULL);
   cs_pose_config pc;
   cs_pose_config_default (&pc);
   pc.max_rate = max_rate;

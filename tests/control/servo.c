@@ -10,6 +10,7 @@
 
 #include "colorservo/plant.h"
 #include "colorservo/servo.h"
+#include "simhead.h"
 
 #define T (1.0 / 30.0)
 
@@ -1074,12 +1075,8 @@ static void
 run_sparse_table (bool learn, double e[2])
 {
   const double P = 0.1, max = 60.0;
-  cs_head_config hc;
-  cs_head_config_default (&hc);
-  ck_assert_int_eq (cs_head_config_parse (&hc, "dynamics=integrator,pan-rate=60,"
-          "tilt-rate=40,accel=0,table=pelco,latency=0.05", NULL, 0), CS_OK);
-  cs_head *h;
-  ck_assert_int_eq (cs_head_create (&hc, &h), CS_OK);
+  cs_head *h = sim_head ("dynamics=integrator,pan-rate=60,tilt-rate=40,accel=0,"
+      "table=pelco,latency=0.05", NULL);
   cs_servo_config sc;
   cs_servo_config_default (&sc);
   sc.period = P;
