@@ -244,9 +244,8 @@
  *   the rates over the interval and a frame either side); each bin's variance grows
  *   by 0.01² a sample (a table that changes), bins clamped to [0.2, 2]. A sample so
  *   moves the bins it is sure of and their neighbours, the bins it barely touches
- *   stay where they were. (Before, the
- *   normalised LMS step g ← g + 0.2·(Δpose − g·φ)·φ/|φ|², the commands aligned to
- *   the delay rounded: bench/loop pelco-2hz at 5 / 10 / 15 / 30 / 60 fps, RMS % of
+ *   stay where they were. (Before, the normalised LMS step g ← g + 0.2·(Δpose −
+ *   g·φ)·φ/|φ|², the commands aligned to the delay rounded: bench/loop pelco-2hz at 5 / 10 / 15 / 30 / 60 fps, RMS % of
  *   width 2.98 / 2.77 / 1.61 / 1.23 / 0.91 → 2.71 / 2.06 / 1.19 / 0.88 / 0.69; the
  *   blind heads polled at 2.5–4 Hz gained too, c-pelco-3hz 3.18 / 2.34 / 1.67 / 1.59
  *   / 0.89 → 2.92 / 2.00 / 1.38 / 0.72 / 0.61; no head polled faster moved. With the
@@ -254,8 +253,9 @@
  *   rest is the first seconds' learning.) Shorter intervals stay on the steady rule:
  *   at 5 fps with a reply every frame (0.2 s) the least-squares sample diverged on
  *   several heads (the LMS step; the Kalman step on them: pelco-int at 5 fps 3.14 →
- *   2.29, but dead150 1.96 → 2.70 and so-z0.5-q0.1 at 60 fps 0.75 → 13.1, a delay
- *   estimate that never confirms 0.1 s of dead time).
+ *   1.63, but dead150 1.96 → 4.35 and so-z0.5-q0.1 at 60 fps 0.75 → 21.9, a delay
+ *   estimate that never confirms 0.1 s of dead time; with a wider variance while
+ *   the delay is unconfirmed and no sample across a reversal, 2.29 / 2.70 / 13.1).
  *   Phase 1 works in delivered rates: v = ω̂_t + PI(e)
  *   (the PI's window [lo, hi] mapped to lo·g(lo), hi·g(hi)) is the rate the head is
  *   to move at, and the command is the r with r·g(r) = v (three fixed-point steps,
