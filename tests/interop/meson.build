@@ -21,3 +21,15 @@ test('interop/onvif-ipycam', find_program('onvif-camera.sh'),
 test('interop/onvif-ipycam-loop', find_program('onvif-camera.sh'),
   args : [meson.project_source_root(), meson.project_build_root(), 'onvif_loop.py'],
   env : test_env, suite : 'interop', timeout : 600, is_parallel : false)
+
+# The closed loop around a Pelco-D head that is not head.h: issue 13's head written in
+# Python from the protocol (speed byte to 90 / 60 deg/s, pure integration, separate pan
+# and tilt queries), its camera rendered in real time; 5-60 fps, 320x240 and 640x480,
+# with and without phase 2 (pelco_d_head_loop.py).
+if gst_dep.found()
+  test('interop/pelco-d-head-loop', find_program('/usr/bin/python3', 'python3'),
+    args : [files('pelco_d_head_loop.py'), meson.project_source_root(),
+      meson.project_build_root()],
+    env : test_env, suite : 'interop', timeout : 600, is_parallel : false,
+    depends : [gstcolorservo, learn_tool])
+endif
