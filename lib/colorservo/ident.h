@@ -103,9 +103,12 @@ void cs_ident_reset (cs_ident *id);
 cs_status cs_ident_update (cs_ident *id, double y, double u_prev, double *err);
 
 /* Re-references the output: adds dy to the stored output history (the next samples
- * are expected dy higher too). For an integrating plant (1 + a1 + a0 = 0) or with the
- * bias tap this leaves the equation unchanged; used to keep an unbounded output
- * (e.g. an axis angle) near zero. */
+ * are expected dy higher too), to keep an unbounded output (e.g. an axis angle) near
+ * zero. Exact with the bias tap (b̂ takes (1 + â1 + â0)·dy, so every prediction moves
+ * by dy) and in the differenced form; without either only for an exactly integrating
+ * estimate (1 + â1 + â0 = 0), the equation moving by (1 + â1 + â0)·dy otherwise.
+ * (servo.c re-references with a gap instead: see servo.h, "Identification output
+ * re-referencing".) */
 void cs_ident_shift (cs_ident *id, double dy);
 
 /* A missing sample (target lost): clears the history, keeps the parameters. */

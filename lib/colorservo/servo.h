@@ -283,9 +283,17 @@
  *   1.08 / 1.13, so-z0.5-q0.1 1.58 → 1.50 at 10 fps; pelco-int at 30 / 60 fps 1.03 /
  *   0.94 → 1.15 / 1.09.
  * Identification output re-referencing: when the pose is more than 10° from the
- *   anchor, the anchor moves to the pose and the identifier gets a gap (2 samples) — a
- *   shift of the history (cs_ident_shift) is exact only for an exactly integrating
- *   estimate and put (1 + â1 + â0)·10° of error into one NLMS update.
+ *   anchor, the anchor moves to the pose and the identifier gets a gap (2 samples).
+ *   A shift of the history alone put (1 + â1 + â0)·10° of error into one NLMS update
+ *   (the estimate is not an exact integrator). cs_ident_shift is now exact with the
+ *   bias tap (ident.h), but measured as the re-reference (2026-12-25) it lets phase 2
+ *   in at 5 fps, where it is 0.01–0.02 % of the width behind PI alone: bench/loop
+ *   over seeds 1–8, runs at the goal 432 → 400 of 520 (10 fps gains: abs-lag 0 → 6
+ *   seeds, lag80 1 → 5; 5 fps loses: sim-default, abs-lag, rate+50 8 → 1), blind
+ *   231 → 227; with phase 2 also refused while ωn·T > 1 (5 fps), 438 and 232 but
+ *   15–30 fps worse (steps20 at 15 fps 7 → 1 seeds, mean RMS 0.881 → 0.883 %). So
+ *   the gap stays, and with it phase 2's absence at 5 fps (each re-reference, every
+ *   few frames there, restarts the identifier's history).
  * Pose source: a change between measured and integrated pose is a gap for the
  *   identification, and the target estimator keeps ω̂_t but takes θ_t afresh (the two
  *   sources differ by the head's lag: the jump read as a target rate gave −37 deg/s

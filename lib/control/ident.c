@@ -148,6 +148,17 @@ cs_ident_shift (cs_ident *id, double dy)
     return;
   for (int i = 0; i < 3; i++)
     id->y[i] += dy;
+  if (id->cfg.bias && !id->cfg.differenced) {
+    /* ŷ + dy = w0·(y1 + dy) + w1·(y2 + dy) + … + b' with b' = b + dy·(1 − w0 − w1),
+     * i.e. b + (1 + a1 + a0)·dy: the bias takes up what the shift does to the
+     * equation (a differenced regression sees no shift at all) */
+    const int n = cs_lms_order (id->lms);
+    double w[5];
+    memcpy (w, cs_lms_weights (id->lms), sizeof (double) * n);
+    w[4] += dy * (1.0 - w[0] - w[1]);
+    cs_lms_set_weights (id->lms, w);
+    id->wbar[4] += dy * (1.0 - id->wbar[0] - id->wbar[1]);
+  }
 }
 
 void

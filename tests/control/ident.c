@@ -100,6 +100,41 @@ START_TEST (test_bias_absorbs_offset)
 }
 END_TEST
 
+START_TEST (test_shift_exact)
+{
+  /* a lagging plant (1 + a1 + a0 = 0.15, not an integrator): with the bias tap a
+   * re-reference moves every prediction by exactly dy, and the next samples of the
+   * shifted output fit as well as the unshifted ones */
+  const cs_arx truth = { -1.2, 0.35, 0.4, 0.2 };
+  cs_ident_config cfg;
+  cs_ident_config_default (&cfg);
+  cs_ident *id;
+  ck_assert_int_eq (cs_ident_create (&cfg, &id), CS_OK);
+  uint64_t rng = 5;
+  double y1 = 0, y2 = 0, u1 = 0, u2 = 0, off = 0.0, worst = 0.0;
+  for (int k = 0; k < 3000; k++) {
+    const double y = -truth.a1 * y1 - truth.a0 * y2 + truth.c1 * u1 + truth.c0 * u2;
+    if (k >= 1000 && k % 200 == 0) {
+      double before, after;
+      ck_assert_int_eq (cs_ident_predict (id, u1, &before), CS_OK);
+      cs_ident_shift (id, 10.0);
+      off += 10.0;
+      ck_assert_int_eq (cs_ident_predict (id, u1, &after), CS_OK);
+      ck_assert_double_eq_tol (after, before + 10.0, 1e-9);
+    }
+    double e = 0.0;
+    cs_ident_update (id, y + off, u1, &e);
+    if (k >= 1000)
+      worst = fmax (worst, fabs (e));
+    const double u = cs_plant_gauss (&rng);
+    y2 = y1, y1 = y, u2 = u1, u1 = u;
+  }
+  ck_assert_msg (worst < 1e-3, "worst a-priori error after shifts %.2e", worst);
+  ck_assert_int_eq (cs_ident_get_state (id), CS_IDENT_CONVERGED);
+  cs_ident_destroy (id);
+}
+END_TEST
+
 START_TEST (test_divergence)
 {
   cs_ident_config cfg;
@@ -216,6 +251,7 @@ main (void)
   TCase *tc = tcase_create ("ident");
   tcase_add_loop_test (tc, test_converges_to_truth, 0, 3);
   tcase_add_test (tc, test_bias_absorbs_offset);
+  tcase_add_test (tc, test_shift_exact);
   tcase_add_test (tc, test_divergence);
   tcase_add_test (tc, test_bad_config);
   tcase_add_test (tc, test_ramp_gain);
