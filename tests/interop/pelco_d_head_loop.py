@@ -37,6 +37,7 @@ import argparse
 import csv
 import math
 import os
+import re
 import socket
 import socketserver
 import subprocess
@@ -67,10 +68,11 @@ BALL_R, BALL_D = 0.11, 3.0         # m: radius, distance of its path
 # pose comes in under two frames of three, servo.h phase2_min_fresh).
 
 # The lights-off run (fps, width, seconds; off at half-way) and its bound. Measured
-# 2026-12-25 (14 s, off at 7 s): 10 / 15 / 30 fps 1.30 / 1.26 / 0.98 % (2-7 s 0.65 /
-# 0.40 / 0.26, after 1.61 / 1.61 / 1.27), never lost: in the dim light the target's
-# shaded half is missed (fitted radius 9.9 -> 7.8 px), so its centre sits 2.2-2.4 px
-# above the ball's (issue 12, "Growth").
+# 2026-12-25 (14 s, off at 7 s): 15 fps 0.36 / 0.37 % (before 0.38 / 0.39, after 0.34
+# / 0.35), never lost. With the classifier's default noise model instead of the one
+# colorservo-learn measured (noise-exponent 0.7, this camera's 0.00), 10 / 15 / 30 fps
+# 1.30 / 1.26 / 0.98 %, after the event 1.61 / 1.61 / 1.27: the dim ball's shaded half
+# was taken for noise (fitted radius 9.9 -> 7.8 px, centre 2.2-2.4 px off).
 LIGHTS_RUN, LIGHTS_BOUND = (15, 320, 14.0), 2.0
 RUNS = [(5, 320, 2.0, 0.15, 0), (10, 320, 2.0, 0.15, 0), (15, 320, 2.0, 0.15, 1),
         (30, 320, 2.0, 0.15, 1), (60, 320, 2.0, 0.15, 0), (10, 640, 2.0, 0.15, 0)]
@@ -228,7 +230,8 @@ class Camera:
 
 def learn(tmp, build, w):
     """A model learned from a few frames of the ball at the centre (colorservo-learn
-    --region, as a user does with a still camera)."""
+    --region, as a user does with a still camera), and the colorclassify properties of
+    the camera's noise the tool measures on them (--noise-frames)."""
     cam = Camera(w, seed=7)
     d = os.path.join(tmp, "learn%d" % w)
     os.makedirs(d, exist_ok=True)
@@ -241,10 +244,20 @@ def learn(tmp, build, w):
             fh.write(img.tobytes())
     s = int(cam.f * BALL_R / BALL_D * 0.8)
     model = os.path.join(tmp, "ball%d.csm" % w)
-    subprocess.run([os.path.join(build, "tools", "colorservo-learn"), "-q", "--region",
-                    "%d,%d,%d,%d" % (cam.w // 2 - s // 2, cam.h // 2 - s // 2, s, s),
-                    "-o", model, os.path.join(d, "%05d.ppm")], check=True)
-    return model
+    r = subprocess.run([os.path.join(build, "tools", "colorservo-learn"), "--region",
+                        "%d,%d,%d,%d" % (cam.w // 2 - s // 2, cam.h // 2 - s // 2, s, s),
+                        "--noise-frames", "40", "-o", model, os.path.join(d, "%05d.ppm")],
+                       check=True, capture_output=True, text=True)
+    # the camera's noise as the tool measured it ("use colorclassify noise-sigma=…
+    # noise-exponent=…"): the renderer's is constant in code values (exponent 0), the
+    # classifier's default grows toward black (0.7) and would take the dim ball's
+    # shaded half for noise once the lights go off
+    m = re.search(r"use colorclassify (noise-sigma=\S+) (noise-exponent=\S+)",
+                  r.stdout + r.stderr)
+    if not m:
+        sys.exit("FAIL: colorservo-learn --noise-frames gave no estimate:\n" +
+                 r.stdout + r.stderr)
+    return model, [m.group(1), m.group(2)]
 
 
 def run(tmp, build, model, fps, w, seconds, pi_only, lights_off=None):
@@ -258,7 +271,7 @@ def run(tmp, build, model, fps, w, seconds, pi_only, lights_off=None):
     cmd = ["gst-launch-1.0", "-q", "fdsrc", "fd=0", "blocksize=%d" % (cam.w * cam.h * 3),
            "!", "rawvideoparse", "format=rgb", "width=%d" % cam.w, "height=%d" % cam.h,
            "framerate=%d/1" % fps, "!", "windowcrop", "!", "colorclassify",
-           "model=" + model, "update=true", "!", "targetservo", "name=s", "hfov=%g" % HFOV,
+           "model=" + model[0]] + model[1] + ["update=true", "!", "targetservo", "name=s", "hfov=%g" % HFOV,
            "target-diameter=%g" % (2 * BALL_R), "telemetry=" + tel]
     if pi_only:
         cmd.append("init-frames=100000")
