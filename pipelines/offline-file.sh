@@ -13,10 +13,11 @@
 #   LEARN_SIM=REFLECTANCE   learn from the simulator (e.g. cc:yellow): only for a ball
 #                           of that reflectance under the simulator's lights
 # Learning writes OUT_DIR/model.csm; LEARN_ARGS adds colorservo-learn options
-# (e.g. "--step 5 --frames 200"). Learning from a region, the noise colorservo-learn
-# recommends (its "use colorclassify noise-sigma=S noise-exponent=P" line) is passed
-# to colorclassify; from labels the model carries its calibrated colour noise
-# instead. NOISE_SIGMA / NOISE_EXPONENT override either (or set it with MODEL).
+# (e.g. "--step 5 --frames 200"). The model carries the colour noise: calibrated from
+# labels, or measured on the frames when learning from a region; a measurement that
+# fits badly (compressed video) is not stored but recommended (the tool's "use
+# colorclassify noise-sigma=S noise-exponent=P" line), and then passed to
+# colorclassify. NOISE_SIGMA / NOISE_EXPONENT override either (or set it with MODEL).
 # Other settings (optional): DIAMETER (target diameter, m; 0.066 for a tennis ball),
 # HFOV (horizontal field of view of the camera, deg; 60), ENCODER (see env.sh),
 # DECODER (the elements that decode VIDEO; default decodebin). A frame-threaded
@@ -76,8 +77,8 @@ if [ -z "${MODEL:-}" ]; then
     fi
     # shellcheck disable=SC2086
     colorservo-learn ${LEARN_ARGS:-} -o "$model" "$@" | tee "$work/learn.txt"
-    # --labels calibrates the colour noise into the model (colorclassify's default
-    # noise-sigma=-1 takes it); otherwise use the tool's sensor-noise estimate
+    # the model carries its colour noise (colorclassify's defaults take it) unless
+    # the tool only recommended its estimate
     rec=""
     [ -n "${LEARN_LABELS:-}" ] ||
       rec=$(sed -n 's/.*use colorclassify noise-sigma=\([0-9.]*\) noise-exponent=\([0-9.]*\).*/\1 \2/p' "$work/learn.txt")

@@ -222,7 +222,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_color_classify_debug);
 #define DEFAULT_PROP_MIN_AREA 20
 #define DEFAULT_PROP_MORPHOLOGY_RADIUS 1
 #define DEFAULT_PROP_NOISE_SIGMA CS_CLASSIFY_NOISE_FROM_MODEL
-#define DEFAULT_PROP_NOISE_EXPONENT CS_CLASSIFY_NOISE_EXPONENT_DEFAULT
+#define DEFAULT_PROP_NOISE_EXPONENT CS_CLASSIFY_NOISE_FROM_MODEL
 #define DEFAULT_PROP_HUGE_PAGES TRUE
 #define DEFAULT_PROP_CONSTANCY FALSE
 #define DEFAULT_PROP_GROW TRUE
@@ -1661,17 +1661,16 @@ gst_color_classify_class_init (GstColorClassifyClass * klass)
       g_param_spec_double ("noise-sigma", "Sensor noise sigma",
           "Camera noise sigma per channel in 8-bit codes at mid-grey, propagated into "
           "each colour's likelihood (classify.h, growing toward black with "
-          "noise-exponent); -1 = the model's, calibrated by colorservo-learn --labels, "
-          "else 2.4; 0 = none. Read when the classifier is built", -1.0, 64.0,
+          "noise-exponent); -1 = the model's (colorservo-learn measures or calibrates "
+          "it), else 2.4; 0 = none. Read when the classifier is built", -1.0, 64.0,
           DEFAULT_PROP_NOISE_SIGMA,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_NOISE_EXPONENT,
       g_param_spec_double ("noise-exponent", "Sensor noise exponent",
           "How fast the noise grows toward dark codes: sigma(x) = noise-sigma * "
-          "(x/128)^-noise-exponent. A sensor whose noise is constant in linear light "
-          "behind a gamma-2.2 encoding has 1.2, pure shot noise about 0; the default "
-          "0.7 is the simulator's. colorservo-learn measures a camera's (with "
-          "noise-sigma). Read when the classifier is built", 0.0, 2.0,
+          "(x/128)^-noise-exponent (noise constant in linear light behind gamma 2.2: "
+          "1.2; pure shot noise: about 0); -1 = the model's (colorservo-learn measures "
+          "it), else 0.7, the simulator's. Read when the classifier is built", -1.0, 2.0,
           DEFAULT_PROP_NOISE_EXPONENT,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_HUGE_PAGES,
@@ -1808,8 +1807,9 @@ gst_color_classify_set_property (GObject * object, guint prop_id,
       self->noise_sigma = g_value_get_double (value) < 0 ? CS_CLASSIFY_NOISE_FROM_MODEL
           : g_value_get_double (value);
       break;
-    case PROP_NOISE_EXPONENT:
-      self->noise_exponent = g_value_get_double (value);
+    case PROP_NOISE_EXPONENT:   /* any negative value: the model's */
+      self->noise_exponent = g_value_get_double (value) < 0 ? CS_CLASSIFY_NOISE_FROM_MODEL
+          : g_value_get_double (value);
       break;
     case PROP_HUGE_PAGES:
       self->huge_pages = g_value_get_boolean (value);

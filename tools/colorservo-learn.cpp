@@ -4,7 +4,9 @@
  *
  * C++ only for OpenCV's VideoCapture/imread/glob; the learning is libcolorservo's
  * C API (colorservo/model.h). It also estimates the camera's sensor noise from the
- * same frames (colorservo/noise.h) and suggests colorclassify's noise-sigma.
+ * same frames (colorservo/noise.h) and stores it in the model, where colorclassify's
+ * default noise-sigma and noise-exponent take it (unless a labelled calibration sets
+ * the noise instead, or the estimate fits badly).
  */
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -83,9 +85,10 @@ usage (FILE *out)
       "  --name TEXT        description stored in the model\n"
       "  --noise-frames N   estimate the camera noise sigma(x) = s * (x/128)^-p from\n"
       "                     the flat areas of the first N frames (after --step, whole\n"
-      "                     frames, labelled or not; default 50, 0 = off) and print\n"
-      "                     s and p for colorclassify's noise-sigma and\n"
-      "                     noise-exponent\n"
+      "                     frames, labelled or not; default 50, 0 = off); stored\n"
+      "                     in the model for colorclassify's default noise-sigma\n"
+      "                     and noise-exponent when the power law fits (rms <= 20 %%)\n"
+      "                     and no labelled calibration runs\n"
       "\n"
       "Output:\n"
       "  -o, --output MODEL the model file to write\n"
@@ -116,19 +119,34 @@ usage (FILE *out)
 
 int verbosity = 1;
 
-/* The camera-noise estimate and the classifier settings it suggests (stdout). */
+/* The power law's fit residual (log units) up to which the estimate is stored in the
+ * model: beyond it the frames hide their noise (compression, denoising). */
+#define NOISE_STORE_MAX_RMS 0.2
+
+/* The camera-noise estimate in *r; true when it may be stored in the model (a fit
+ * within NOISE_STORE_MAX_RMS, σ and p in the model's ranges). */
+bool
+noise_result (const cs_noise_est *est, cs_noise_result *r)
+{
+  return cs_noise_estimate (est, r) == CS_OK && r->rms_log_residual <= NOISE_STORE_MAX_RMS
+      && r->sigma128 > 0 && r->sigma128 <= CS_MODEL_MAX_NOISE_SIGMA && r->exponent >= 0
+      && r->exponent <= CS_MODEL_MAX_NOISE_EXPONENT;
+}
+
+/* The estimate and the classifier settings it gives (stdout); `stored`: they are in
+ * the model. */
 void
-print_noise (const cs_noise_est *est)
+print_noise (const cs_noise_est *est, bool stored)
 {
   cs_noise_result r;
   cs_status st = cs_noise_estimate (est, &r);
   if (st == CS_OK) {
     printf ("noise: sigma %.2f at code 128, exponent %.2f +- %.2f (from %ld px in %d bins "
-        "of %ld frames, fit rms %.0f %%); use colorclassify noise-sigma=%.2f "
+        "of %ld frames, fit rms %.0f %%); %s colorclassify noise-sigma=%.2f "
         "noise-exponent=%.2f\n", r.sigma128, r.exponent, r.exponent_se,
-        r.n_samples, r.n_bins, r.n_frames, 100 * r.rms_log_residual, r.sigma128,
-        r.exponent);
-    if (r.rms_log_residual > 0.2)
+        r.n_samples, r.n_bins, r.n_frames, 100 * r.rms_log_residual,
+        stored ? "stored in the model, as" : "use", r.sigma128, r.exponent);
+    if (r.rms_log_residual > NOISE_STORE_MAX_RMS)
       printf ("noise: warning: the power law fits poorly (fit rms %.0f %% > 20 %%); "
           "compressed or denoised frames (JPEG, camera noise reduction) hide part of "
           "the noise: take it as a rough, low figure\n", 100 * r.rms_log_residual);
@@ -253,11 +271,13 @@ info (const char *path, const std::string &validate, int cls)
   else
     printf ("learning light unknown (colorclassify constancy=true has no effect)\n");
   if (m.noise_sigma > 0)
-    printf ("colour noise calibrated on labelled images: sigma %.1f at code 128 "
-        "(colorclassify's default noise-sigma=-1 uses it)\n", m.noise_sigma);
+    printf ("colour noise (calibrated on labelled images or measured on the learning "
+        "frames): sigma %.2f at code 128, exponent %.2f (colorclassify's defaults "
+        "noise-sigma=-1 noise-exponent=-1 use them)\n", m.noise_sigma, m.noise_exponent);
   else
-    printf ("colour noise not calibrated (colorclassify noise-sigma=-1 takes %.1f)\n",
-        CS_CLASSIFY_NOISE_SIGMA_DEFAULT);
+    printf ("colour noise neither calibrated nor measured (colorclassify's defaults take "
+        "sigma %.1f, exponent %.1f)\n", CS_CLASSIFY_NOISE_SIGMA_DEFAULT,
+        CS_CLASSIFY_NOISE_EXPONENT_DEFAULT);
   for (int i = 0; i < m.n_loglik; i++)
     printf ("  EM %2d component%s: log-likelihood %.4f per frame%s\n", i + 1,
         i ? "s" : " ", m.loglik[i], i + 1 == m.n_conditions ? "  <- chosen" : "");
@@ -735,8 +755,13 @@ main (int argc, char **argv)
     cs_learner_destroy (lr);
     return 2;
   }
+  /* the measured noise goes into the model unless a labelled calibration sets σ (on
+   * compressed images it is the better figure: noise.h "Calibration") */
+  const bool will_calibrate = calibrate && !used_images.empty ();
+  cs_noise_result nr;
+  const bool store_noise = noise && !will_calibrate && noise_result (noise.get (), &nr);
   if (noise && verbosity >= 1)
-    print_noise (noise.get ());
+    print_noise (noise.get (), store_noise);
   if (used < cfg.min_frames) {
     fprintf (stderr, "%s: too few usable frames: %ld of the %d needed (--min-frames); "
         "is the region on the target?\n", prog, used, cfg.min_frames);
@@ -751,8 +776,12 @@ main (int argc, char **argv)
     return 1;
   }
   snprintf (m.name, sizeof m.name, "%s", name.c_str ());
+  if (store_noise) {
+    m.noise_sigma = nr.sigma128;
+    m.noise_exponent = nr.exponent;
+  }
   std::string calibration_warning, pale_warning;
-  if (calibrate && !used_images.empty ()) {
+  if (will_calibrate) {
     /* the labelled learning images, at most CALIBRATE_MAX of them, evenly spread */
     const size_t CALIBRATE_MAX = 200;
     std::vector<std::string> ci, cl;

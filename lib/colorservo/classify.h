@@ -220,7 +220,8 @@ typedef struct {
   double noise_sigma;  /* sensor noise σ in 8-bit code values at mid-grey (code 128),
                           per channel, 0..64; 0 = no noise propagation (p(h|l) uses
                           Σ_h alone). Default CS_CLASSIFY_NOISE_FROM_MODEL: the
-                          model's calibrated σ (model.h noise_sigma) when it has
+                          model's σ (model.h noise_sigma: calibrated on labelled
+                          images or measured on the learning frames) when it has
                           one, else CS_CLASSIFY_NOISE_SIGMA_DEFAULT = 2.4, the
                           simulator's noise model (scene.h defaults) at code 128 */
   double noise_exponent; /* how σ grows toward black in code values:
@@ -229,9 +230,15 @@ typedef struct {
                           every level; a sensor whose noise is constant in linear
                           light behind a gamma-γ encoding has γ − 1 (1.2 at 2.2),
                           pure shot noise γ/2 − 1 (≈ 0). Default
+                          CS_CLASSIFY_NOISE_FROM_MODEL: the model's (model.h
+                          noise_exponent) when its noise_sigma > 0, else
                           CS_CLASSIFY_NOISE_EXPONENT_DEFAULT = 0.7, the simulator's
                           shot + read noise behind gamma 2.2 fitted over codes 16..128
-                          (σ 10 at code 16, 2.4 at code 128) */
+                          (σ 10 at code 16, 2.4 at code 128). Measured: a camera whose
+                          noise is constant in code values (exponent 0) left at 0.7
+                          lost the dim half of a ball under a lamp turned off
+                          (tests/interop/pelco_d_head_loop.py: centre 2.2–2.4 px off,
+                          RMS centring 1.2–1.7 % of the width against 0.34–0.35) */
   double core_gate;    /* the model's core (see "Stability"): Mahalanobis² under
                           a principal condition within which a colour never teaches
                           the background and the floor keeps it target at p_o_floor;
@@ -251,7 +258,7 @@ typedef struct {
 #define CS_CLASSIFY_CORE_GATE_DEFAULT 4.0
 #define CS_CLASSIFY_NOISE_SIGMA_DEFAULT 2.4
 #define CS_CLASSIFY_NOISE_FROM_MODEL (-1.0)
-#define CS_CLASSIFY_NOISE_EXPONENT_DEFAULT 0.7
+#define CS_CLASSIFY_NOISE_EXPONENT_DEFAULT CS_MODEL_NOISE_EXPONENT_DEFAULT
 #define CS_CLASSIFY_GROW_RATIO_DEFAULT 3.0
 
 /* Fills *cfg with the defaults above. */

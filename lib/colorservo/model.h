@@ -31,8 +31,13 @@
 extern "C" {
 #endif
 
-#define CS_MODEL_VERSION 3          /* written; versions 1..3 are read */
+#define CS_MODEL_VERSION 4          /* written; versions 1..4 are read */
 #define CS_MODEL_MAX_NOISE_SIGMA 64.0 /* largest calibrated noise_sigma (8-bit codes) */
+#define CS_MODEL_MAX_NOISE_EXPONENT 2.0 /* largest noise_exponent */
+/* The noise exponent of a model whose file does not say (versions 1..3) and of a new
+ * one (cs_learner_finish): the classifier's default, at which colorservo-learn
+ * --labels calibrates noise_sigma (= CS_CLASSIFY_NOISE_EXPONENT_DEFAULT). */
+#define CS_MODEL_NOISE_EXPONENT_DEFAULT 0.7
 #define CS_MODEL_MAX_NE 16          /* most illuminant basis functions */
 #define CS_MODEL_MAX_CONDITIONS 32  /* most lighting conditions */
 #define CS_LEARN_MAX_PATCH 4096     /* most pixels per patch (cs_learn_config.patch_pixels) */
@@ -79,7 +84,17 @@ typedef struct {
                                    best), 0 = not calibrated (a version-1/2 file, or
                                    learned without labels). The classifier uses it
                                    for noise_sigma = CS_CLASSIFY_NOISE_FROM_MODEL
-                                   (classify.h, "Measurement noise") */
+                                   (classify.h, "Measurement noise"). Also the σ
+                                   colorservo-learn measured on unlabelled learning
+                                   frames (noise.h, --noise-frames), with: */
+  double noise_exponent;        /* [0, CS_MODEL_MAX_NOISE_EXPONENT]: the exponent p of
+                                   that σ's law σ(x) = noise_sigma·(x/128)^(−p),
+                                   meaningful with noise_sigma > 0: measured with it,
+                                   or CS_MODEL_NOISE_EXPONENT_DEFAULT for a calibrated
+                                   σ (the exponent it was calibrated at), a version
+                                   1–3 file and a new model. The classifier uses it
+                                   for noise_exponent = CS_CLASSIFY_NOISE_FROM_MODEL.
+                                   A model built by hand sets it with noise_sigma */
 } cs_model;
 
 /* The grey-edge estimate's Minkowski norm, at learning and in colorclassify (with

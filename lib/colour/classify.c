@@ -95,6 +95,7 @@ struct cs_classifier {
   cs_classifier_config cfg;
   double noise_sigma;          /* the σ in use: cfg.noise_sigma, or the model's
                                   (CS_CLASSIFY_NOISE_FROM_MODEL), set by prepare_model */
+  double noise_exponent;       /* the exponent in use, the same way */
   cs_model model;
   int n;                          /* conditions */
 
@@ -261,7 +262,7 @@ cs_classifier_config_default (cs_classifier_config *cfg)
   cfg->use_chroma = true;
   cfg->max_target_fraction = 0.5;
   cfg->noise_sigma = CS_CLASSIFY_NOISE_FROM_MODEL;
-  cfg->noise_exponent = CS_CLASSIFY_NOISE_EXPONENT_DEFAULT;
+  cfg->noise_exponent = CS_CLASSIFY_NOISE_FROM_MODEL;
   cfg->bg_floor_min = 0.1;
   cfg->core_gate = CS_CLASSIFY_CORE_GATE_DEFAULT;
   cfg->grow_ratio = CS_CLASSIFY_GROW_RATIO_DEFAULT;
@@ -300,7 +301,8 @@ check_config (const cs_classifier_config *c)
   if (!in_range (c->max_target_fraction, 0, 1) || c->max_target_fraction <= 0)
     return CS_ERR_ARG;
   if ((c->noise_sigma != CS_CLASSIFY_NOISE_FROM_MODEL && !in_range (c->noise_sigma, 0, 64))
-      || !in_range (c->noise_exponent, 0, 2))
+      || (c->noise_exponent != CS_CLASSIFY_NOISE_FROM_MODEL &&
+          !in_range (c->noise_exponent, 0, 2)))
     return CS_ERR_ARG;
   if (!in_range (c->core_gate, 0, c->gate))
     return CS_ERR_ARG;
@@ -320,6 +322,11 @@ prepare_model (cs_classifier *cls, const cs_model *m)
   cls->noise_sigma = cls->cfg.noise_sigma != CS_CLASSIFY_NOISE_FROM_MODEL
       ? cls->cfg.noise_sigma
       : m->noise_sigma > 0 ? m->noise_sigma : CS_CLASSIFY_NOISE_SIGMA_DEFAULT;
+  if (!(m->noise_exponent >= 0 && m->noise_exponent <= CS_MODEL_MAX_NOISE_EXPONENT))
+    return CS_ERR_ARG;
+  cls->noise_exponent = cls->cfg.noise_exponent != CS_CLASSIFY_NOISE_FROM_MODEL
+      ? cls->cfg.noise_exponent
+      : m->noise_sigma > 0 ? m->noise_exponent : CS_CLASSIFY_NOISE_EXPONENT_DEFAULT;
   double wsum = 0;
   for (int l = 0; l < m->n_conditions; l++) {
     const cs_condition *c = &m->cond[l];
@@ -406,7 +413,7 @@ static double
 channel_var (const cs_classifier *cls, double x, double q)
 {
   double xs = x < 8.0 ? 8.0 : x;
-  double sd = cls->noise_sigma * pow (xs / 128.0, -cls->cfg.noise_exponent);
+  double sd = cls->noise_sigma * pow (xs / 128.0, -cls->noise_exponent);
   return sd * sd + q;
 }
 

@@ -690,6 +690,7 @@ learn (cs_learner *lr, cs_model *model)
 
   std::memset (model, 0, sizeof *model);
   model->version = CS_MODEL_VERSION;
+  model->noise_exponent = CS_MODEL_NOISE_EXPONENT_DEFAULT;
   model->n_e = ne;
   model->n_conditions = K;
   model->n_frames = f;

@@ -88,6 +88,7 @@ write_model (FILE *fp, const cs_model *m)
   put_list (fp, "loglik", m->loglik, m->n_loglik);
   put_list (fp, "illuminant", m->illum, 3);
   put_list (fp, "noise_sigma", &m->noise_sigma, 1);
+  put_list (fp, "noise_exponent", &m->noise_exponent, 1);
   for (int n = 0; n < m->n_conditions; n++) {
     const cs_condition *c = &m->cond[n];
     fprintf (fp, "\n[condition %d]\n", n);
@@ -166,7 +167,7 @@ typedef struct {
 
 enum {
   HK_NAME, HK_NE, HK_NCOND, HK_NFRAMES, HK_NPIXELS, HK_SV, HK_SIGMA, HK_RINV, HK_LOGLIK,
-  HK_ILLUM, HK_NOISE, CK_QE, CK_HN, CK_COV, CK_CMEAN, CK_CVAR, CK_WEIGHT, CK_USAGE, CK_LEARNED, N_KEYS
+  HK_ILLUM, HK_NOISE, HK_NOISE_EXP, CK_QE, CK_HN, CK_COV, CK_CMEAN, CK_CVAR, CK_WEIGHT, CK_USAGE, CK_LEARNED, N_KEYS
 };
 
 static const key_desc keys[N_KEYS] = {
@@ -181,6 +182,7 @@ static const key_desc keys[N_KEYS] = {
   [HK_LOGLIK] = {"loglik", K_LIST, false},
   [HK_ILLUM] = {"illuminant", K_LIST, false, 2},
   [HK_NOISE] = {"noise_sigma", K_LIST, false, 3},
+  [HK_NOISE_EXP] = {"noise_exponent", K_LIST, false, 4},
   [CK_QE] = {"q_e", K_LIST, true},
   [CK_HN] = {"h_n", K_LIST, true},
   [CK_COV] = {"cov", K_LIST, true},
@@ -386,6 +388,14 @@ finish_header (parser *p, cs_model *m, int here)
       FAIL (p, kv[HK_NOISE].line, "noise_sigma must be 0 (not calibrated) or in (0, %g]",
           CS_MODEL_MAX_NOISE_SIGMA);
     m->noise_sigma = s;
+  }
+  m->noise_exponent = CS_MODEL_NOISE_EXPONENT_DEFAULT;
+  if (p->version >= 4) {
+    const double x = kv[HK_NOISE_EXP].v[0];
+    if (!(x >= 0 && x <= CS_MODEL_MAX_NOISE_EXPONENT))
+      FAIL (p, kv[HK_NOISE_EXP].line, "noise_exponent must be in [0, %g]",
+          CS_MODEL_MAX_NOISE_EXPONENT);
+    m->noise_exponent = x;
   }
   return CS_OK;
 }

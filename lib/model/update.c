@@ -51,6 +51,8 @@ cs_model_validate (const cs_model *m)
   }
   if (!(m->noise_sigma >= 0 && m->noise_sigma <= CS_MODEL_MAX_NOISE_SIGMA))
     return CS_ERR_ARG;
+  if (!(m->noise_exponent >= 0 && m->noise_exponent <= CS_MODEL_MAX_NOISE_EXPONENT))
+    return CS_ERR_ARG;
   if (m->n_e < 1 || m->n_e > CS_MODEL_MAX_NE)
     return CS_ERR_ARG;
   if (m->n_conditions < 1 || m->n_conditions > CS_MODEL_MAX_CONDITIONS)

@@ -1320,9 +1320,11 @@ START_TEST (test_noise_default_is_the_simulator)
   }
   cs_classifier_config cfg;
   cs_classifier_config_default (&cfg);
-  /* the default takes the model's calibrated σ, which a model without one lacks */
+  /* the default takes the model's σ and exponent, which a model without them lacks */
   ck_assert (cfg.noise_sigma == CS_CLASSIFY_NOISE_FROM_MODEL);
+  ck_assert (cfg.noise_exponent == CS_CLASSIFY_NOISE_FROM_MODEL);
   cfg.noise_sigma = CS_CLASSIFY_NOISE_SIGMA_DEFAULT;
+  cfg.noise_exponent = CS_CLASSIFY_NOISE_EXPONENT_DEFAULT;
   for (int j = 0; j < NB; j++) {
     ck_assert_msg (nn[j] > 500, "band %d..%d: %ld samples", band[j][0], band[j][1], nn[j]);
     double meas = sqrt (s2[j] / nn[j]), x = sx[j] / nn[j];
@@ -1343,6 +1345,48 @@ END_TEST
  * a 4-count grid, classified as an image), the others include targets, and the floor
  * rises with the noise σ: a pale yellow (D = 120) passes at σ 2.4 and not at σ 24;
  * grey never passes. */
+/* The noise the model carries (colorservo-learn's measurement: σ and exponent) is the
+ * default's; the config overrides it. A dim orange (36, 21, 5): within 2.5 σ_D of grey
+ * under noise growing toward black (exponent 0.7, the classifier's own default), a
+ * colour under noise constant in code values (exponent 0, as measured on a camera that
+ * has it: tests/interop/pelco_d_head_loop.py). */
+START_TEST (test_noise_exponent_from_model)
+{
+  cs_model m;
+  model_init (&m);
+  m.noise_sigma = 2.0;
+  m.noise_exponent = 0.0;
+  cs_classifier *cls = NULL;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  ck_assert (!cs_classifier_is_achromatic (cls, 36, 21, 5));
+  cs_classifier_destroy (cls);
+  m.noise_exponent = CS_MODEL_NOISE_EXPONENT_DEFAULT;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  ck_assert (cs_classifier_is_achromatic (cls, 36, 21, 5));
+  cs_classifier_destroy (cls);
+  /* the config's exponent wins over the model's */
+  m.noise_exponent = 0.0;
+  cs_classifier_config cfg;
+  cs_classifier_config_default (&cfg);
+  cfg.noise_exponent = CS_CLASSIFY_NOISE_EXPONENT_DEFAULT;
+  ck_assert_int_eq (cs_classifier_create (&m, &cfg, &cls), CS_OK);
+  ck_assert (cs_classifier_is_achromatic (cls, 36, 21, 5));
+  cs_classifier_destroy (cls);
+  /* a model without noise: the exponent it holds is not used (0.7, the default) */
+  m.noise_sigma = 0.0;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_OK);
+  ck_assert (cs_classifier_is_achromatic (cls, 36, 21, 5));
+  cs_classifier_destroy (cls);
+  /* out of range in the model or the config: refused */
+  m.noise_sigma = 2.0;
+  m.noise_exponent = 2.5;
+  ck_assert_int_eq (cs_classifier_create (&m, NULL, &cls), CS_ERR_ARG);
+  m.noise_exponent = 0.0;
+  cfg.noise_exponent = -0.5;
+  ck_assert_int_eq (cs_classifier_create (&m, &cfg, &cls), CS_ERR_ARG);
+}
+END_TEST
+
 START_TEST (test_achromatic_query)
 {
   cs_model m;
@@ -1571,6 +1615,7 @@ classify_suite (void)
   tcase_add_test (tc, test_grow);
   tcase_add_test (tc, test_retain_outputs);
   tcase_add_test (tc, test_noise_default_is_the_simulator);
+  tcase_add_test (tc, test_noise_exponent_from_model);
   tcase_add_test (tc, test_achromatic_query);
   tcase_add_test (tc, test_bad_arguments);
   suite_add_tcase (s, tc);

@@ -66,6 +66,7 @@ testmodel_build (cs_model *m, const synth_scene *scene, const synth_light *light
     int n, double reg)
 {
   memset (m, 0, sizeof *m);
+  m->noise_exponent = CS_MODEL_NOISE_EXPONENT_DEFAULT;
   for (int l = 0; l < n; l++)
     testmodel_condition (m, l, scene, lights[l], 600, 1000u + (unsigned) l, reg);
   testmodel_finish (m, n);

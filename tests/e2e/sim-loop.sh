@@ -17,7 +17,9 @@
 #                           M = 60 % of the frames from 5.5 s on (its HSV V range,
 #                           tuned in the lamp's light, no longer holds).
 # Measured (seeds 1, 2, 3): bayes 0 frames lost, RMS 1.9-2.0 px, distance 2.3-2.6 %; gray-world 100 % lost
-# after 5.5 s. Before the noise propagation ours lost 100 % too (and still does with
+# after 5.5 s. With the noise colorservo-learn measures stored in the model (format 4,
+# 2026-12-25; sigma 2.55, exponent 0.42 on these frames), seed 1, two runs: RMS 0.9 /
+# 0.8 px, distance 2.7 / 2.7 % (before: 0.8 / 1.0 px, 2.3 / 2.4 %). Before the noise propagation ours lost 100 % too (and still does with
 # noise-sigma=0, i.e. NOISE_SIGMA=0).
 set -eu
 method=$1

@@ -356,11 +356,13 @@ GST_START_TEST (test_noise_properties)
   fail_unless (flat != def && def != steep, "noise-exponent has no effect (%.3f %.3f %.3f)",
       flat, def, steep);
   fail_unless (none != def);
-  /* out of range is refused (GLib warns, the value stays) */
+  /* out of range is refused (GLib warns, the value stays); -1, the default, is the
+   * model's (0.7 for a model without a measured or calibrated noise) */
   GstElement *e = gst_element_factory_make ("colorclassify", NULL);
   GParamSpecDouble *ps = G_PARAM_SPEC_DOUBLE (g_object_class_find_property (
           G_OBJECT_GET_CLASS (e), "noise-exponent"));
-  fail_unless (ps->minimum == 0.0 && ps->maximum == 2.0 && ps->default_value == 0.7);
+  fail_unless (ps->minimum == -1.0 && ps->maximum == 2.0 && ps->default_value == -1.0);
+  fail_unless (ball_probability (2.4, -1.0) == def, "the default is not 0.7 here");
   gst_object_unref (e);
 }
 GST_END_TEST;

@@ -230,8 +230,8 @@ class Camera:
 
 def learn(tmp, build, w):
     """A model learned from a few frames of the ball at the centre (colorservo-learn
-    --region, as a user does with a still camera), and the colorclassify properties of
-    the camera's noise the tool measures on them (--noise-frames)."""
+    --region, as a user does with a still camera), with the camera's noise the tool
+    measures on them (--noise-frames) in it."""
     cam = Camera(w, seed=7)
     d = os.path.join(tmp, "learn%d" % w)
     os.makedirs(d, exist_ok=True)
@@ -248,16 +248,15 @@ def learn(tmp, build, w):
                         "%d,%d,%d,%d" % (cam.w // 2 - s // 2, cam.h // 2 - s // 2, s, s),
                         "--noise-frames", "40", "-o", model, os.path.join(d, "%05d.ppm")],
                        check=True, capture_output=True, text=True)
-    # the camera's noise as the tool measured it ("use colorclassify noise-sigma=…
-    # noise-exponent=…"): the renderer's is constant in code values (exponent 0), the
-    # classifier's default grows toward black (0.7) and would take the dim ball's
-    # shaded half for noise once the lights go off
-    m = re.search(r"use colorclassify (noise-sigma=\S+) (noise-exponent=\S+)",
-                  r.stdout + r.stderr)
-    if not m:
-        sys.exit("FAIL: colorservo-learn --noise-frames gave no estimate:\n" +
+    # the camera's noise as the tool measured it, stored in the model for colorclassify's
+    # defaults: the renderer's is constant in code values (exponent 0), the classifier's
+    # own default grows toward black (0.7) and took the dim ball's shaded half for
+    # noise once the lights went off
+    if not re.search(r"stored in the model, as colorclassify noise-sigma=\S+ "
+                     r"noise-exponent=0\.0", r.stdout):
+        sys.exit("FAIL: colorservo-learn did not store the camera's noise:\n" +
                  r.stdout + r.stderr)
-    return model, [m.group(1), m.group(2)]
+    return model
 
 
 def run(tmp, build, model, fps, w, seconds, pi_only, lights_off=None):
@@ -271,7 +270,7 @@ def run(tmp, build, model, fps, w, seconds, pi_only, lights_off=None):
     cmd = ["gst-launch-1.0", "-q", "fdsrc", "fd=0", "blocksize=%d" % (cam.w * cam.h * 3),
            "!", "rawvideoparse", "format=rgb", "width=%d" % cam.w, "height=%d" % cam.h,
            "framerate=%d/1" % fps, "!", "windowcrop", "!", "colorclassify",
-           "model=" + model[0]] + model[1] + ["update=true", "!", "targetservo", "name=s", "hfov=%g" % HFOV,
+           "model=" + model, "update=true", "!", "targetservo", "name=s", "hfov=%g" % HFOV,
            "target-diameter=%g" % (2 * BALL_R), "telemetry=" + tel]
     if pi_only:
         cmd.append("init-frames=100000")

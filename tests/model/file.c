@@ -224,46 +224,46 @@ expect_error (const char *from, const char *to, cs_status want, int line,
 
 /* Line numbers of the saved text (see write_model): 1 header, 2 comment, 3 name,
  * 4 n_e, 5 n_conditions, 6 n_frames, 7 n_pixels, 8 singular_values, 9 comment,
- * 10 sigma_mean, 11 comment, 12 r_inv, 13 loglik, 14 illuminant, 15 blank,
- * 16 [condition 0], 17 q_e, 18 h_n, 19 cov, 20 chroma_mean, 21 chroma_var, 22 weight,
- * 23 usage, 24 learned, 25 blank, 26 [condition 1] … 36 [condition 2] … 45 blank,
- * 46 end. */
+ * 10 sigma_mean, 11 comment, 12 r_inv, 13 loglik, 14 illuminant, 15 noise_sigma,
+ * 16 noise_exponent, 17 blank, 18 [condition 0], 19 q_e, 20 h_n, 21 cov, 22
+ * chroma_mean, 23 chroma_var, 24 weight, 25 usage, 26 learned, 27 blank, 28 [condition
+ * 1] … 38 [condition 2] … 47 blank, 48 end. */
 START_TEST (test_corrupt)
 {
-  expect_error ("colorservo-model 3", "colorservo-model 4", CS_ERR_VERSION, 1, "version 4");
-  expect_error ("colorservo-model 3", "colorservo-model 0", CS_ERR_VERSION, 1, "version");
-  expect_error ("colorservo-model 3", "colorservo-model one", CS_ERR_FORMAT, 1, "version");
-  expect_error ("colorservo-model 3", "colourservo-model 3", CS_ERR_FORMAT, 1, "not a colorservo model");
+  expect_error ("colorservo-model 4", "colorservo-model 5", CS_ERR_VERSION, 1, "version 5");
+  expect_error ("colorservo-model 4", "colorservo-model 0", CS_ERR_VERSION, 1, "version");
+  expect_error ("colorservo-model 4", "colorservo-model one", CS_ERR_FORMAT, 1, "version");
+  expect_error ("colorservo-model 4", "colourservo-model 4", CS_ERR_FORMAT, 1, "not a colorservo model");
   expect_error ("n_e = 10", "n_e = 17", CS_ERR_FORMAT, 4, "n_e");
   expect_error ("n_e = 10", "n_e = 9", CS_ERR_FORMAT, 8, "singular_values");
   expect_error ("n_e = 10", "n_e = ten", CS_ERR_FORMAT, 4, "integer");
-  expect_error ("n_conditions = 3", "n_conditions = 4", CS_ERR_FORMAT, 47, "missing [condition 3]");
-  expect_error ("n_conditions = 3", "n_conditions = 2", CS_ERR_FORMAT, 37, "n_conditions = 2");
+  expect_error ("n_conditions = 3", "n_conditions = 4", CS_ERR_FORMAT, 48, "missing [condition 3]");
+  expect_error ("n_conditions = 3", "n_conditions = 2", CS_ERR_FORMAT, 38, "n_conditions = 2");
   expect_error ("n_conditions = 3", "n_conditions = 0", CS_ERR_FORMAT, 5, "out of range");
   expect_error ("n_frames = 300", "n_frames = 300\nn_frames = 301", CS_ERR_FORMAT, 7, "duplicate key 'n_frames' (first on line 6)");
-  expect_error ("n_pixels = 64\n", "", CS_ERR_FORMAT, 16, "missing key 'n_pixels'");
+  expect_error ("n_pixels = 64\n", "", CS_ERR_FORMAT, 17, "missing key 'n_pixels'");
   expect_error ("n_pixels = 64", "n_pixel = 64", CS_ERR_FORMAT, 7, "unknown key");
   expect_error ("n_pixels = 64", "n_pixels 64", CS_ERR_FORMAT, 7, "key = value");
-  expect_error ("\n[condition 1]", "\nweight = 1\n[condition 1]", CS_ERR_FORMAT, 27, "duplicate key 'weight'");
-  expect_error ("[condition 1]", "[condition 2]", CS_ERR_FORMAT, 27, "expected [condition 1]");
-  expect_error ("[condition 1]", "[condition 0]", CS_ERR_FORMAT, 27, "expected [condition 1]");
-  expect_error ("[condition 1]", "[condition 1", CS_ERR_FORMAT, 27, "section");
-  expect_error ("[condition 0]\n", "", CS_ERR_FORMAT, 17, "belongs in a [condition N] block");
-  expect_error ("h_n = ", "h_n = 0.1 ", CS_ERR_FORMAT, 19, "h_n");
-  expect_error ("h_n = ", "h_n = nan ", CS_ERR_FORMAT, 19, "not a finite number");
-  expect_error ("h_n = ", "h_n = inf ", CS_ERR_FORMAT, 19, "not a finite number");
-  expect_error ("h_n = ", "h_n = 1e999 ", CS_ERR_FORMAT, 19, "not a finite number");
-  expect_error ("h_n = ", "h_n = 0x1p-3 ", CS_ERR_FORMAT, 19, "not a finite number");
-  expect_error ("h_n = ", "h_n = 0.1.2 ", CS_ERR_FORMAT, 19, "not a finite number");
-  expect_error ("cov = ", "cov = -1 ", CS_ERR_FORMAT, 20, "cov");
-  expect_error ("cov = ", "cov = 1 1 1 1 ", CS_ERR_FORMAT, 20, "'cov' needs 4 values");
-  expect_error ("chroma_var = ", "chroma_var = -", CS_ERR_FORMAT, 22, "chroma_var");
-  expect_error ("weight = 0.5", "weight = 0.6", CS_ERR_FORMAT, 47, "weights sum");
-  expect_error ("weight = 0.5", "weight = -0.5", CS_ERR_FORMAT, 23, "weight is negative");
-  expect_error ("learned = 1", "learned = 2", CS_ERR_FORMAT, 25, "0 or 1");
-  expect_error ("usage = 0\n", "", CS_ERR_FORMAT, 26, "missing key 'usage' in [condition 0]");
-  expect_error ("\nend\n", "\nend\nn_e = 3\n", CS_ERR_FORMAT, 48, "after 'end'");
-  expect_error ("\nend\n", "\n", CS_ERR_FORMAT, 46, "truncated");
+  expect_error ("\n[condition 1]", "\nweight = 1\n[condition 1]", CS_ERR_FORMAT, 28, "duplicate key 'weight'");
+  expect_error ("[condition 1]", "[condition 2]", CS_ERR_FORMAT, 28, "expected [condition 1]");
+  expect_error ("[condition 1]", "[condition 0]", CS_ERR_FORMAT, 28, "expected [condition 1]");
+  expect_error ("[condition 1]", "[condition 1", CS_ERR_FORMAT, 28, "section");
+  expect_error ("[condition 0]\n", "", CS_ERR_FORMAT, 18, "belongs in a [condition N] block");
+  expect_error ("h_n = ", "h_n = 0.1 ", CS_ERR_FORMAT, 20, "h_n");
+  expect_error ("h_n = ", "h_n = nan ", CS_ERR_FORMAT, 20, "not a finite number");
+  expect_error ("h_n = ", "h_n = inf ", CS_ERR_FORMAT, 20, "not a finite number");
+  expect_error ("h_n = ", "h_n = 1e999 ", CS_ERR_FORMAT, 20, "not a finite number");
+  expect_error ("h_n = ", "h_n = 0x1p-3 ", CS_ERR_FORMAT, 20, "not a finite number");
+  expect_error ("h_n = ", "h_n = 0.1.2 ", CS_ERR_FORMAT, 20, "not a finite number");
+  expect_error ("cov = ", "cov = -1 ", CS_ERR_FORMAT, 21, "cov");
+  expect_error ("cov = ", "cov = 1 1 1 1 ", CS_ERR_FORMAT, 21, "'cov' needs 4 values");
+  expect_error ("chroma_var = ", "chroma_var = -", CS_ERR_FORMAT, 23, "chroma_var");
+  expect_error ("weight = 0.5", "weight = 0.6", CS_ERR_FORMAT, 48, "weights sum");
+  expect_error ("weight = 0.5", "weight = -0.5", CS_ERR_FORMAT, 24, "weight is negative");
+  expect_error ("learned = 1", "learned = 2", CS_ERR_FORMAT, 26, "0 or 1");
+  expect_error ("usage = 0\n", "", CS_ERR_FORMAT, 27, "missing key 'usage' in [condition 0]");
+  expect_error ("\nend\n", "\nend\nn_e = 3\n", CS_ERR_FORMAT, 49, "after 'end'");
+  expect_error ("\nend\n", "\n", CS_ERR_FORMAT, 47, "truncated");
   expect_error ("name = orange", "name = or\001ange", CS_ERR_FORMAT, 3, "control character");
 }
 END_TEST
@@ -293,7 +293,7 @@ START_TEST (test_non_spd)
     char *err = NULL;
     cs_model r;
     ck_assert_int_eq (cs_model_parse (buf, strlen (buf), &r, &err), CS_ERR_FORMAT);
-    ck_assert_msg (strstr (err, "<memory>:20:") == err, "%s", err);
+    ck_assert_msg (strstr (err, "<memory>:21:") == err, "%s", err);
     ck_assert_ptr_nonnull (strstr (err, "cov"));
     free (err);
   }
@@ -367,7 +367,7 @@ START_TEST (test_io_and_args)
   ck_assert_int_ne (access (path, F_OK), 0);
   b = m; b.n_e = 0;                     ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; b.n_conditions = 33;           ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
-  b = m; b.version = 4;                 ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
+  b = m; b.version = 5;                 ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; b.cond[0].cov[0][1] = 1;       ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; b.cond[0].h_n[0] = NAN;        ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
   b = m; b.cond[0].h_n[0] += 0.1;       ck_assert_int_eq (cs_model_validate (&b), CS_ERR_ARG);
@@ -443,16 +443,18 @@ START_TEST (test_mutations)
 END_TEST
 
 /* The example in lib/model/FORMAT.md is a valid file. */
-/* The text of m with the line of `key` removed and the version digit set to v. */
+/* The text of m with the lines of up to three keys removed and the version digit set
+ * to v. */
 static char *
-versioned_text (const cs_model *m, const char *drop1, const char *drop2, char v)
+versioned_text3 (const cs_model *m, const char *drop1, const char *drop2,
+    const char *drop3, char v)
 {
   size_t len;
   char *text = model_text (m, &len);
   static char out[65536];
   snprintf (out, sizeof out, "%s", text);
-  const char *drop[2] = { drop1, drop2 };
-  for (int k = 0; k < 2; k++) {
+  const char *drop[3] = { drop1, drop2, drop3 };
+  for (int k = 0; k < 3; k++) {
     if (!drop[k])
       continue;
     char *at = strstr (out, drop[k]);
@@ -460,8 +462,14 @@ versioned_text (const cs_model *m, const char *drop1, const char *drop2, char v)
     char *eol = strchr (at, '\n');
     memmove (at, eol + 1, strlen (eol + 1) + 1);
   }
-  out[17] = v;                   /* "colorservo-model 3" -> "colorservo-model v" */
+  out[17] = v;                   /* "colorservo-model 4" -> "colorservo-model v" */
   return out;
+}
+
+static char *
+versioned_text (const cs_model *m, const char *drop1, const char *drop2, char v)
+{
+  return versioned_text3 (m, drop1, drop2, NULL, v);
 }
 
 static void
@@ -474,10 +482,10 @@ expect_key_error (const char *text, const char *what)
   free (err);
 }
 
-/* Version 2 added the learning light, version 3 the calibrated noise: older files
- * (without those keys) still load, with the light unknown and the noise not
- * calibrated; a key an older version lacks is unknown there, and missing in the
- * version that has it. */
+/* Version 2 added the learning light, version 3 the calibrated noise σ, version 4 its
+ * exponent: older files (without those keys) still load, with the light unknown, the
+ * noise not calibrated and the exponent the classifier's default; a key an older
+ * version lacks is unknown there, and missing in the version that has it. */
 START_TEST (test_versions)
 {
   cs_model m, r;
@@ -486,33 +494,46 @@ START_TEST (test_versions)
   m.illum[1] = 0.95;
   m.illum[2] = 1.0 / (1.1 * 0.95);
   m.noise_sigma = 12;
+  m.noise_exponent = 0.25;
   size_t len;
   char *text = model_text (&m, &len);
-  ck_assert_ptr_nonnull (strstr (text, "colorservo-model 3\n"));
+  ck_assert_ptr_nonnull (strstr (text, "colorservo-model 4\n"));
   ck_assert_int_eq (cs_model_parse (text, len, &r, NULL), CS_OK);
   ck_assert_double_eq_tol (r.illum[0], 1.1, 1e-15);
   ck_assert_double_eq_tol (r.illum[2], m.illum[2], 1e-15);
   ck_assert (r.noise_sigma == 12);
+  ck_assert (r.noise_exponent == 0.25);
+  /* version 3: the light and σ, the default exponent */
+  char *t = versioned_text (&m, "noise_exponent = ", NULL, '3');
+  ck_assert_int_eq (cs_model_parse (t, strlen (t), &r, NULL), CS_OK);
+  ck_assert (r.noise_sigma == 12);
+  ck_assert (r.noise_exponent == CS_MODEL_NOISE_EXPONENT_DEFAULT);
+  ck_assert_int_eq (r.version, 3);
   /* version 2: the light, no noise */
-  char *t = versioned_text (&m, "noise_sigma = ", NULL, '2');
+  t = versioned_text (&m, "noise_sigma = ", "noise_exponent = ", '2');
   ck_assert_int_eq (cs_model_parse (t, strlen (t), &r, NULL), CS_OK);
   ck_assert_double_eq_tol (r.illum[0], 1.1, 1e-15);
   ck_assert (r.noise_sigma == 0);
+  ck_assert (r.noise_exponent == CS_MODEL_NOISE_EXPONENT_DEFAULT);
   ck_assert_int_eq (r.version, 2);
   /* version 1: neither */
-  t = versioned_text (&m, "noise_sigma = ", "illuminant = ", '1');
+  t = versioned_text3 (&m, "noise_sigma = ", "noise_exponent = ", "illuminant = ", '1');
   ck_assert_int_eq (cs_model_parse (t, strlen (t), &r, NULL), CS_OK);
   ck_assert (r.illum[0] == 0 && r.illum[1] == 0 && r.illum[2] == 0);
   ck_assert (r.noise_sigma == 0);
   ck_assert_int_eq (r.version, 1);
   /* a later key in an earlier version: unknown; a key of the version missing */
-  expect_key_error (versioned_text (&m, NULL, NULL, '2'), "unknown key 'noise_sigma'");
-  expect_key_error (versioned_text (&m, "noise_sigma = ", NULL, '1'),
+  expect_key_error (versioned_text (&m, NULL, NULL, '3'), "unknown key 'noise_exponent'");
+  expect_key_error (versioned_text (&m, "noise_exponent = ", NULL, '2'),
+      "unknown key 'noise_sigma'");
+  expect_key_error (versioned_text3 (&m, "noise_sigma = ", "noise_exponent = ", NULL, '1'),
       "unknown key 'illuminant'");
-  expect_key_error (versioned_text (&m, "noise_sigma = ", NULL, '3'),
+  expect_key_error (versioned_text (&m, "noise_exponent = ", NULL, '4'),
+      "missing key 'noise_exponent'");
+  expect_key_error (versioned_text (&m, "noise_sigma = ", "noise_exponent = ", '3'),
       "missing key 'noise_sigma'");
-  expect_key_error (versioned_text (&m, "noise_sigma = ", "illuminant = ", '2'),
-      "missing key 'illuminant'");
+  expect_key_error (versioned_text3 (&m, "noise_sigma = ", "noise_exponent = ",
+          "illuminant = ", '2'), "missing key 'illuminant'");
   /* bad values */
   m.noise_sigma = 0;
   t = model_text (&m, &len);
@@ -523,6 +544,18 @@ START_TEST (test_versions)
   snprintf (bad + (at - t), sizeof bad - (size_t) (at - t), "noise_sigma = -2%s",
       strchr (at, '\n'));
   expect_key_error (bad, "noise_sigma must be 0");
+  at = strstr (t, "noise_exponent = ");
+  ck_assert_ptr_nonnull (at);
+  memcpy (bad, t, (size_t) (at - t));
+  snprintf (bad + (at - t), sizeof bad - (size_t) (at - t), "noise_exponent = 2.5%s",
+      strchr (at, '\n'));
+  expect_key_error (bad, "noise_exponent must be in [0, 2]");
+  m.noise_exponent = -0.1;
+  ck_assert_int_eq (cs_model_validate (&m), CS_ERR_ARG);
+  m.noise_exponent = 2.1;
+  ck_assert_int_eq (cs_model_validate (&m), CS_ERR_ARG);
+  m.noise_exponent = 0.0;
+  ck_assert_int_eq (cs_model_validate (&m), CS_OK);
   m.illum[1] = -1;
   ck_assert_int_eq (cs_model_validate (&m), CS_ERR_ARG);
   m.illum[0] = m.illum[1] = m.illum[2] = 0;

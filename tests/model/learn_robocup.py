@@ -47,7 +47,9 @@ with tempfile.TemporaryDirectory(prefix="cs-learn-robocup-") as tmp:
         if not (l2 + l3 > 0.75 and l1 < 0.3):
             sys.exit("FAIL: nominal colour (%.3f %.3f %.3f) is not yellow-like" % (l1, l2, l3))
     print("learned: %d conditions, nominal colours %s" % (n, cols))
-    sig = re.search(r"colour noise calibrated on labelled images: sigma ([0-9.]+)", info.stdout)
+    sig = re.search(r"colour noise \(calibrated on labelled images or measured on the "
+                    r"learning frames\): sigma ([0-9.]+) at code 128, exponent 0\.70",
+                    info.stdout)
     if not sig:
         sys.exit("FAIL: the model's colour noise was not calibrated: " + info.stdout)
     print("calibrated colour noise sigma %s" % sig.group(1))

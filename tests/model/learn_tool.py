@@ -107,10 +107,16 @@ def main():
             sys.exit("FAIL: --info does not show the learned model")
         # The frames' noise is N(0, 2) after gamma plus the rounding: sigma(x) = 2.02, p = 0.
         m = re.search(r"noise: sigma ([0-9.]+) at code 128, exponent (-?[0-9.]+).*"
-                      r"use colorclassify noise-sigma=([0-9.]+)", p.stdout)
+                      r"stored in the model, as colorclassify noise-sigma=([0-9.]+)", p.stdout)
         if not m or abs(float(m.group(1)) / math.sqrt(4 + 1 / 12) - 1) > 0.15 \
                 or abs(float(m.group(2))) > 0.2 or m.group(3) != m.group(1):
             sys.exit("FAIL: noise estimate (true sigma 2.02, exponent 0):\n" + p.stdout)
+        # ... and the model carries it for colorclassify's defaults
+        s = re.search(r"measured on the learning frames\): sigma ([0-9.]+) at code 128, "
+                      r"exponent (-?[0-9.]+)", info)
+        if not s or abs(float(s.group(1)) - float(m.group(1))) > 0.01 \
+                or abs(float(s.group(2)) - float(m.group(2))) > 0.01:
+            sys.exit("FAIL: --info does not show the measured noise:\n" + info)
         p = run([tool, "--region", "25,17,14,14", "--min-frames", "20", "--noise-frames", "0",
                  "-o", model, pattern])
         if "noise:" in p.stdout:
