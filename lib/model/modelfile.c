@@ -382,20 +382,25 @@ finish_header (parser *p, cs_model *m, int here)
     for (int c = 0; c < 3; c++)
       m->illum[c] = e[c];
   }
-  if (p->version >= 3) {
-    const double s = kv[HK_NOISE].v[0];
-    if (!(s >= 0 && s <= CS_MODEL_MAX_NOISE_SIGMA))
-      FAIL (p, kv[HK_NOISE].line, "noise_sigma must be 0 (not calibrated) or in (0, %g]",
-          CS_MODEL_MAX_NOISE_SIGMA);
-    m->noise_sigma = s;
-  }
+  /* the camera noise (version 3: σ, 4: its exponent), each in [0, max] */
+  static const struct {
+    int key, since;
+    double max;
+    const char *what;
+  } noise[2] = {
+    { HK_NOISE, 3, CS_MODEL_MAX_NOISE_SIGMA, "0 (not calibrated) or in (0, " },
+    { HK_NOISE_EXP, 4, CS_MODEL_MAX_NOISE_EXPONENT, "in [0, " },
+  };
+  double *const dst[2] = { &m->noise_sigma, &m->noise_exponent };
   m->noise_exponent = CS_MODEL_NOISE_EXPONENT_DEFAULT;
-  if (p->version >= 4) {
-    const double x = kv[HK_NOISE_EXP].v[0];
-    if (!(x >= 0 && x <= CS_MODEL_MAX_NOISE_EXPONENT))
-      FAIL (p, kv[HK_NOISE_EXP].line, "noise_exponent must be in [0, %g]",
-          CS_MODEL_MAX_NOISE_EXPONENT);
-    m->noise_exponent = x;
+  for (int i = 0; i < 2; i++) {
+    if (p->version < noise[i].since)
+      continue;
+    const double x = kv[noise[i].key].v[0];
+    if (!(x >= 0 && x <= noise[i].max))
+      FAIL (p, kv[noise[i].key].line, "%s must be %s%g]", keys[noise[i].key].name,
+          noise[i].what, noise[i].max);
+    *dst[i] = x;
   }
   return CS_OK;
 }
