@@ -131,6 +131,12 @@ def main():
                 out.write(np.ascontiguousarray(frame).tobytes())   # RGB
             except BrokenPipeError:
                 break
+            if k == 0:
+                # the first write returns once the pipeline reads (gst-launch takes
+                # 0.5-0.7 s to start): the clock starts then, or the next frames come
+                # in a burst whose ball has moved by 0.7 s under timestamps 1/fps
+                # apart (rawvideoparse's), a jump the loop reads as a target rate
+                t0 = time.monotonic()
         out.close()
     srv.shutdown()
     cam.ptz.stop()

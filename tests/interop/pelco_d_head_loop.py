@@ -280,7 +280,7 @@ def run(tmp, build, model, fps, w, seconds, pi_only, lights_off=None):
     log = open(os.path.join(tmp, tag + ".log"), "w+")
     g = subprocess.Popen(cmd, env=env, stdin=subprocess.PIPE, stdout=log, stderr=log)
     truth = []
-    t0 = time.monotonic() + 0.5
+    t0 = time.monotonic()
     n = int(seconds * fps)
     try:
         for k in range(n):
@@ -294,6 +294,10 @@ def run(tmp, build, model, fps, w, seconds, pi_only, lights_off=None):
             truth.append((t, bx, by, pan, tilt))
             g.stdin.write(img.tobytes())
             g.stdin.flush()
+            if k == 0:
+                # the clock starts once the pipeline has taken the first frame (the
+                # write blocks until gst-launch is up), so no burst follows
+                t0 = time.monotonic()
         g.stdin.close()
         g.wait(timeout=60)
     finally:
