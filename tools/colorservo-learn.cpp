@@ -123,23 +123,21 @@ int verbosity = 1;
  * model: beyond it the frames hide their noise (compression, denoising). */
 #define NOISE_STORE_MAX_RMS 0.2
 
-/* The camera-noise estimate in *r; true when it may be stored in the model (a fit
- * within NOISE_STORE_MAX_RMS, σ and p in the model's ranges). */
+/* Whether an estimate (cs_noise_estimate's status st, result r) may be stored in the
+ * model: a fit within NOISE_STORE_MAX_RMS, σ and p in the model's ranges. */
 bool
-noise_result (const cs_noise_est *est, cs_noise_result *r)
+noise_storable (cs_status st, const cs_noise_result &r)
 {
-  return cs_noise_estimate (est, r) == CS_OK && r->rms_log_residual <= NOISE_STORE_MAX_RMS
-      && r->sigma128 > 0 && r->sigma128 <= CS_MODEL_MAX_NOISE_SIGMA && r->exponent >= 0
-      && r->exponent <= CS_MODEL_MAX_NOISE_EXPONENT;
+  return st == CS_OK && r.rms_log_residual <= NOISE_STORE_MAX_RMS && r.sigma128 > 0
+      && r.sigma128 <= CS_MODEL_MAX_NOISE_SIGMA && r.exponent >= 0
+      && r.exponent <= CS_MODEL_MAX_NOISE_EXPONENT;
 }
 
 /* The estimate and the classifier settings it gives (stdout); `stored`: they are in
  * the model. */
 void
-print_noise (const cs_noise_est *est, bool stored)
+print_noise (cs_status st, const cs_noise_result &r, bool stored)
 {
-  cs_noise_result r;
-  cs_status st = cs_noise_estimate (est, &r);
   if (st == CS_OK) {
     printf ("noise: sigma %.2f at code 128, exponent %.2f +- %.2f (from %ld px in %d bins "
         "of %ld frames, fit rms %.0f %%); %s colorclassify noise-sigma=%.2f "
@@ -759,9 +757,10 @@ main (int argc, char **argv)
    * compressed images it is the better figure: noise.h "Calibration") */
   const bool will_calibrate = calibrate && !used_images.empty ();
   cs_noise_result nr;
-  const bool store_noise = noise && !will_calibrate && noise_result (noise.get (), &nr);
+  const cs_status nst = noise ? cs_noise_estimate (noise.get (), &nr) : CS_ERR_NODATA;
+  const bool store_noise = noise && !will_calibrate && noise_storable (nst, nr);
   if (noise && verbosity >= 1)
-    print_noise (noise.get (), store_noise);
+    print_noise (nst, nr, store_noise);
   if (used < cfg.min_frames) {
     fprintf (stderr, "%s: too few usable frames: %ld of the %d needed (--min-frames); "
         "is the region on the target?\n", prog, used, cfg.min_frames);
